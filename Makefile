@@ -1,0 +1,70 @@
+# rrc: reward-rational (implicit) choice. `make help` lists the targets.
+# `make reproduce` and `make test` create the virtual environment (.venv) when it is missing or
+# older than pyproject.toml, so a fresh machine with Python 3.11 and make needs nothing else.
+
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+N_JOBS ?= 2
+export MPLBACKEND := Agg
+
+.DEFAULT_GOAL := help
+.PHONY: help venv test test-fast reproduce appendix_a fig2 fig3 fig4 fig5 fig6 report verify bench lint clean
+
+help:  ## list the targets
+	@grep -hE '^[a-zA-Z0-9_-]+:.*## ' $(MAKEFILE_LIST) | \
+	  awk 'BEGIN {FS = ":.*## "}; {printf "  %-12s %s\n", $$1, $$2}'
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev,slurm]'
+	@touch $(STAMP)
+
+venv: $(STAMP)  ## create or update the virtual environment in .venv
+
+test: $(STAMP)  ## run the whole test suite (unit, property, config, pipeline smoke)
+	$(PY) -m pytest -q
+
+test-fast: $(STAMP)  ## run the tests not marked slow
+	$(PY) -m pytest -q -m "not slow"
+
+reproduce: $(STAMP)  ## reproduce every figure at the paper's sizes, check every claim, build the report
+	$(MAKE) appendix_a fig2 fig3 fig4 fig5 fig6
+	$(PY) -m pipelines.verify
+
+appendix_a: $(STAMP)  ## Appendix A: beta(eps) and the maximum-entropy check
+	$(PY) -m pipelines.appendix_a n_jobs=$(N_JOBS)
+
+fig2: $(STAMP)  ## Figure 2: robot arm, proxy + improvement + comparison
+	$(PY) -m pipelines.fig2 n_jobs=$(N_JOBS)
+
+fig3: $(STAMP)  ## Figure 3: the eight RGB gridworlds
+	$(PY) -m pipelines.fig3
+
+fig4: $(STAMP)  ## Figure 4: active demonstrations vs comparisons vs both (and the soft variant)
+	$(PY) -m pipelines.fig4 n_jobs=$(N_JOBS)
+
+fig5: $(STAMP)  ## Figure 5: meta-choice in the lava gridworld
+	$(PY) -m pipelines.fig5 n_jobs=$(N_JOBS)
+
+fig6: $(STAMP)  ## Figure 6: misspecified beta_0, a Hydra multirun merged by the aggregator
+	$(PY) -m pipelines.fig6_sweep n_jobs=$(N_JOBS)
+
+report: $(STAMP)  ## rebuild outputs/report/index.html from the saved figures and claims
+	$(PY) -m pipelines.report
+
+verify: $(STAMP)  ## re-check every claim from the saved results; non-zero exit if one fails
+	$(PY) -m pipelines.verify
+
+bench: $(STAMP)  ## run the benchmarks (each against a reference implementation in the same run)
+	$(PY) -m benchmarks
+
+lint: $(STAMP)  ## ruff check
+	$(VENV)/bin/ruff check .
+
+clean:  ## remove generated outputs and caches (keeps .venv)
+	rm -rf outputs/runs outputs/multiruns outputs/cache outputs/figures outputs/report outputs/results
+	find . -name __pycache__ -type d -prune -exec rm -rf {} +
+	rm -rf .pytest_cache .ruff_cache .hypothesis

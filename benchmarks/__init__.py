@@ -1,0 +1,1 @@
+"""Benchmarks: each kernel timed beside a straightforward reference in the same run."""

@@ -1,0 +1,1 @@
+"""Pipelines: one module per figure, each a thin Hydra entry around run(cfg)."""

@@ -1,0 +1,1 @@
+"""Environments: RGB gridworlds, the lava gridworld and the 7-DoF arm."""

@@ -1,0 +1,1 @@
+"""Plotting: data in, (fig, axes) out. One module per figure; shared style in style.py."""
