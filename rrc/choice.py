@@ -1,0 +1,281 @@
+"""Boltzmann-rational choice (Eq. 1) in log space, its constraint limit, and Appendix A.
+
+Array convention: ``values[..., choice]``. The last axis enumerates the choice set C; every
+leading axis (typically ``reward``, optionally a grid of betas in front of it) is a batch axis.
+``values[r, c]`` is the expected return of choice c's grounding under reward r,
+
+    values[r, c] = E_{xi ~ psi(c)}[r(xi)],
+
+the return of the trajectory itself for a deterministic grounding, and the expectation over the
+grounding's trajectory distribution for a stochastic one (for a linear reward
+``r(xi) = w . phi(xi)`` this is ``w . E[phi(xi)]``, the reward times the feature expectation).
+
+A value of ``-inf`` marks a choice that is not reachable in that row: it gets probability zero
+for every beta (including beta = 0) and never takes part in normalization.
+
+Eq. 1 (Boltzmann-rational choice)::
+
+    P(c | r, C) = exp(beta * values[r, c]) / sum_{c' in C} exp(beta * values[r, c'])
+
+beta = +inf is the constraint interpretation (mass spread equally over the argmax set),
+beta = 0 is uniformly random, beta = -inf is anti-rational (the argmin set).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import brentq
+
+TIE_TOLERANCE = 1e-9
+"""Relative tolerance deciding ties in the beta = +/-inf limit.
+
+Two values of a row are tied when they differ by at most ``TIE_TOLERANCE * max_c |values[c]|``.
+Identical trajectories reached through different floating-point paths (summed in another order,
+say) must count as one best answer, or a hard constraint would wrongly rule out rewards."""
+
+_BETA_SEARCH_LIMIT = 1e12
+"""Largest |beta| * (max - min) tried by ``beta_from_epsilon`` before answering +/-inf: beyond it
+the Boltzmann distribution equals its limit to double precision."""
+
+
+def _as_values(values: np.ndarray) -> np.ndarray:
+    values = np.asarray(values, dtype=float)
+    if values.ndim < 1 or values.shape[-1] == 0:
+        raise ValueError(
+            f"values must have a non-empty last (choice) axis; got shape {values.shape}"
+        )
+    if np.isnan(values).any() or (values == np.inf).any():
+        raise ValueError("values must be finite or -inf (unreachable choice); got nan or +inf")
+    return values
+
+
+def _as_beta(beta: float | np.ndarray, batch_shape: tuple[int, ...]) -> np.ndarray:
+    beta = np.asarray(beta, dtype=float)
+    if np.isnan(beta).any():
+        raise ValueError("beta must be a number in [-inf, +inf]; got nan")
+    try:
+        shape = np.broadcast_shapes(beta.shape, batch_shape)
+    except ValueError:
+        raise ValueError(
+            f"beta of shape {beta.shape} does not broadcast with the batch shape {batch_shape} "
+            "of values (values.shape[:-1])"
+        ) from None
+    return np.broadcast_to(beta, shape)
+
+
+def _limit_log_probabilities(values: np.ndarray, sign: float) -> np.ndarray:
+    """Log-probabilities of the beta = sign * inf limit: uniform over the argmax (argmin) set."""
+    reachable = values > -np.inf
+    oriented = np.where(reachable, sign * values, -np.inf)
+    best = oriented.max(axis=-1, keepdims=True)
+    scale = np.where(reachable, np.abs(values), 0.0).max(axis=-1, keepdims=True)
+    tied = reachable & (oriented >= best - TIE_TOLERANCE * scale)
+    count = tied.sum(axis=-1, keepdims=True)
+    return np.where(tied, -np.log(count), -np.inf)
+
+
+def _finite_log_probabilities(values: np.ndarray, beta: np.ndarray) -> np.ndarray:
+    """Eq. 1 with a max-shift: values are shifted by the row's max (beta >= 0) or min (beta < 0)
+    before scaling, so every exponent is <= 0, the best choice's exponent is 0 and the
+    normalizer is in [1, |C|]: no overflow and no nan for any finite beta."""
+    beta = beta[..., None]
+    reachable = values > -np.inf
+    if reachable.all():
+        reference = np.where(
+            beta >= 0, values.max(axis=-1, keepdims=True), values.min(axis=-1, keepdims=True)
+        )
+        exponent = beta * (values - reference)
+    else:
+        finite = np.where(reachable, values, 0.0)
+        high = np.where(reachable, values, -np.inf).max(axis=-1, keepdims=True)
+        low = np.where(reachable, values, np.inf).min(axis=-1, keepdims=True)
+        reference = np.where(beta >= 0, high, low)
+        with np.errstate(invalid="ignore"):
+            exponent = np.where(reachable, beta * (finite - reference), -np.inf)
+    return exponent - np.log(np.exp(exponent).sum(axis=-1, keepdims=True))
+
+
+def log_choice_probabilities(values: np.ndarray, beta: float | np.ndarray) -> np.ndarray:
+    """Log of Eq. 1, ``log P(c | r, C)``, batched over every leading axis.
+
+    Parameters
+    ----------
+    values : array, shape (..., choice)
+        Expected return of each choice's grounding (see the module docstring); ``-inf`` marks an
+        unreachable choice. Each row needs at least one reachable choice.
+    beta : float or array
+        Rationality coefficient, broadcastable with ``values.shape[:-1]`` (one beta per reward,
+        or a grid of betas on a leading axis the caller adds, e.g. ``values[None]`` with
+        ``beta[:, None]``). ``+inf`` / ``-inf`` give the constraint limits.
+
+    Returns
+    -------
+    log_probabilities : array, shape broadcast(beta.shape, values.shape[:-1]) + (choice,)
+        ``log P(c | r, C)``; each row's probabilities sum to one. Finite for every reachable
+        choice whenever ``|beta| * (max - min)`` stays below about 1e300; in the +/-inf limit,
+        ``-log k`` on the k tied best (worst) choices (ties within ``TIE_TOLERANCE``) and
+        ``-inf`` elsewhere. Never nan.
+    """
+    values = _as_values(values)
+    beta = _as_beta(beta, values.shape[:-1])
+    if not (values > -np.inf).any(axis=-1).all():
+        raise ValueError("every row of values needs at least one reachable (> -inf) choice")
+    values = np.broadcast_to(values, beta.shape + values.shape[-1:])
+    infinite = np.isinf(beta)
+    if not infinite.any():
+        return _finite_log_probabilities(values, beta)
+    result = _finite_log_probabilities(values, np.where(infinite, 0.0, beta))
+    for sign in (1.0, -1.0):
+        rows = beta == sign * np.inf
+        if rows.any():
+            result = np.where(rows[..., None], _limit_log_probabilities(values, sign), result)
+    return result
+
+
+def choice_probabilities(values: np.ndarray, beta: float | np.ndarray) -> np.ndarray:
+    """Eq. 1, ``P(c | r, C)``; shapes as in :func:`log_choice_probabilities`."""
+    return np.exp(log_choice_probabilities(values, beta))
+
+
+def expected_value(values: np.ndarray, beta: float | np.ndarray) -> np.ndarray:
+    """Expected value of the chosen option, ``E_beta[v] = sum_c P_beta(c) values[..., c]``.
+
+    Parameters
+    ----------
+    values : array, shape (..., choice)
+    beta : float or array, broadcastable with ``values.shape[:-1]``
+
+    Returns
+    -------
+    array, shape broadcast(beta.shape, values.shape[:-1])
+        Non-decreasing in beta (strictly increasing unless all reachable values are equal).
+    """
+    probabilities = choice_probabilities(values, beta)
+    values = np.broadcast_to(np.asarray(values, dtype=float), probabilities.shape)
+    return np.where(probabilities > 0, probabilities * values, 0.0).sum(axis=-1)
+
+
+def boltzmann_entropy(values: np.ndarray, beta: float | np.ndarray) -> np.ndarray:
+    """Shannon entropy (nats) of Eq. 1, ``H = -sum_c P(c) log P(c)``, with ``0 log 0 = 0``.
+
+    Returns an array of shape broadcast(beta.shape, values.shape[:-1]); ``log |C|`` at beta = 0,
+    ``log k`` in the +/-inf limit with k tied choices.
+    """
+    log_probabilities = log_choice_probabilities(values, beta)
+    probabilities = np.exp(log_probabilities)
+    terms = np.where(probabilities > 0, probabilities * log_probabilities, 0.0)
+    return -terms.sum(axis=-1)
+
+
+def _as_choice_values(values: np.ndarray) -> np.ndarray:
+    values = np.asarray(values, dtype=float)
+    if values.ndim != 1 or values.size == 0 or not np.isfinite(values).all():
+        raise ValueError(
+            f"values must be a non-empty 1-D array of finite returns, one per choice; "
+            f"got shape {values.shape}"
+        )
+    return values
+
+
+def epsilon_from_beta(values: np.ndarray, beta: float | np.ndarray) -> np.ndarray | float:
+    """Satisficing error of a Boltzmann chooser (Appendix A): ``eps = max v - E_beta[v]``.
+
+    Parameters
+    ----------
+    values : array, shape (choice,)
+        Finite returns of the choice set.
+    beta : float or array of any shape
+
+    Returns
+    -------
+    float or array of beta's shape
+        In ``[0, max - min]``; 0 at beta = +inf, ``max - mean`` at beta = 0, ``max - min`` at
+        beta = -inf. Non-increasing in beta.
+    """
+    values = _as_choice_values(values)
+    epsilon = values.max() - expected_value(values, beta)
+    return float(epsilon) if np.ndim(epsilon) == 0 else epsilon
+
+
+def _solve_beta(values: np.ndarray, epsilon: float) -> float:
+    low, high = values.min(), values.max()
+    span = high - low
+    if span == 0:
+        # Every distribution has expected value max: eps = 0 is the only satisfiable threshold
+        # and the maximum-entropy answer is uniform, i.e. beta = 0.
+        if epsilon != 0:
+            raise ValueError(
+                f"epsilon must be 0 when all values are equal (max - min = 0); got {epsilon}"
+            )
+        return 0.0
+    if not 0 <= epsilon <= span:
+        raise ValueError(
+            f"epsilon must lie in [0, max - min] = [0, {span}]; got {epsilon}"
+        )
+    if epsilon == 0:
+        return np.inf
+    if epsilon == span:
+        return -np.inf
+    # Solve on values scaled to [0, 1], so the root has a scale-free bracket. On the rational
+    # side the shortfall sum_c P(c) (1 - u_c) is matched to eps / span, on the anti-rational
+    # side the surplus sum_c P(c) u_c to (span - eps) / span: each is computed without
+    # cancellation, so eps within a few ulps of 0 or of span still gives a finite beta.
+    unit_values = (values - low) / span
+    mean_shortfall = 1.0 - unit_values.mean()
+    if epsilon / span == mean_shortfall:
+        return 0.0
+    if epsilon / span < mean_shortfall:
+        direction, weights, target = 1.0, 1.0 - unit_values, epsilon / span
+    else:
+        direction, weights, target = -1.0, unit_values, (span - epsilon) / span
+
+    def gap(unit_beta: float) -> float:
+        probabilities = choice_probabilities(unit_values, unit_beta)
+        return float(probabilities @ weights) - target
+
+    inner, outer = 0.0, direction
+    while gap(outer) > 0:
+        if abs(outer) > _BETA_SEARCH_LIMIT:
+            return direction * np.inf
+        inner, outer = outer, 2.0 * outer
+    bracket = sorted((inner, outer))
+    unit_beta = brentq(gap, bracket[0], bracket[1], xtol=1e-14, rtol=1e-14, maxiter=500)
+    return unit_beta / span
+
+
+def beta_from_epsilon(values: np.ndarray, epsilon: float | np.ndarray) -> np.ndarray | float:
+    """Rationality of a satisficing chooser (Appendix A, Theorem A.1 and Corollary A.1).
+
+    Solves the satisficing constraint (8), ``E_beta[v] = max v - eps``, for beta with a
+    bracketing root finder (Brent's method; the bracket grows geometrically from 0 in the
+    direction of the root). The Boltzmann distribution with this beta is the maximum-entropy
+    distribution meeting the constraint.
+
+    Parameters
+    ----------
+    values : array, shape (choice,)
+        Finite returns of the choice set.
+    epsilon : float or array
+        Satisficing error, in ``[0, eps_max]`` with ``eps_max = max - min`` (the paper prints
+        ``min - max``, a sign typo).
+
+    Returns
+    -------
+    float or array of epsilon's shape
+        beta, decreasing in eps: ``+inf`` at eps = 0, 0 at eps = ``max - mean``, ``-inf`` at
+        eps = ``max - min``. An eps so close to a limit that no finite beta with
+        ``|beta| (max - min) <= 1e12`` reaches it also gives ``+/-inf``. When all values are
+        equal, eps must be 0 and the answer is beta = 0 (every beta gives the uniform
+        distribution, which is the maximum-entropy one).
+
+    Raises
+    ------
+    ValueError
+        If eps lies outside ``[0, max - min]``.
+    """
+    values = _as_choice_values(values)
+    epsilon = np.asarray(epsilon, dtype=float)
+    if np.isnan(epsilon).any():
+        raise ValueError("epsilon must be a number in [0, max - min]; got nan")
+    betas = np.array([_solve_beta(values, float(eps)) for eps in epsilon.ravel()])
+    return float(betas[0]) if epsilon.ndim == 0 else betas.reshape(epsilon.shape)
