@@ -1,0 +1,174 @@
+"""What every pipeline shares: validation, tasks, claims, outputs, and the Hydra entry.
+
+A pipeline module defines ``FIGURE``, ``validate(cfg)``, ``run(cfg) -> dict[str, DataFrame]``
+(a "results" table is required), ``plot(tables) -> dict[str, Figure]`` and
+``claims(tables) -> list[Claim]``, and ends with::
+
+    main = hydra_entry(__name__, config_name="<pipeline>")
+    if __name__ == "__main__":
+        main()
+
+A run then goes: validate (a :class:`ConfigError` prints ``error: <message>``, exits 2 and
+leaves nothing written) -> ``run`` -> every table as ``<name>.csv`` in the Hydra run folder
+(next to ``.hydra/config.yaml``) and in ``<paths.outputs>/results/<FIGURE>/`` -> the figures
+in ``<paths.outputs>/figures/`` -> the claims merged into ``<paths.outputs>/report/claims.csv``
+-> ``<paths.outputs>/report/index.html``. A job of a Hydra multirun writes its tables only;
+``python -m pipelines.aggregate`` merges the jobs and does the rest.
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+import shutil
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import hydra
+from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
+
+from pipelines._outputs import (
+    CLAIM_COLUMNS,
+    Claim,
+    check_tables,
+    collect_claims,
+    load_results,
+    merge_claims,
+    module_name,
+    publish,
+    save_figures,
+    write_job_description,
+    write_results,
+    write_tables,
+    write_text_atomic,
+)
+from pipelines._tasks import plain_config, read_csv, run_tasks, task_hash, write_csv_atomic
+from pipelines._validation import (
+    ConfigError,
+    lookup,
+    require_int,
+    require_keys,
+    require_non_empty,
+    require_non_negative_int,
+    require_number,
+    require_numbers,
+    require_one_of,
+    require_positive,
+    require_positive_int,
+    require_range,
+    validate_base,
+)
+
+__all__ = [
+    "CLAIM_COLUMNS",
+    "CONF_DIR",
+    "Claim",
+    "ConfigError",
+    "check_tables",
+    "collect_claims",
+    "execute",
+    "hydra_entry",
+    "load_results",
+    "lookup",
+    "merge_claims",
+    "module_name",
+    "plain_config",
+    "publish",
+    "read_csv",
+    "require_int",
+    "require_keys",
+    "require_non_empty",
+    "require_non_negative_int",
+    "require_number",
+    "require_numbers",
+    "require_one_of",
+    "require_positive",
+    "require_positive_int",
+    "require_range",
+    "run_tasks",
+    "save_figures",
+    "task_hash",
+    "validate_base",
+    "write_csv_atomic",
+    "write_job_description",
+    "write_results",
+    "write_tables",
+    "write_text_atomic",
+]
+
+CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
+
+log = logging.getLogger(__name__)
+
+
+def _forget_log_files_under(folder: Path) -> None:
+    """Close Hydra's job log file when it lives in a folder about to be removed."""
+    root = logging.getLogger()
+    for handler in list(root.handlers):
+        filename = getattr(handler, "baseFilename", None)
+        if filename and Path(filename).resolve().is_relative_to(folder.resolve()):
+            handler.close()
+            root.removeHandler(handler)
+
+
+def _remove_run_folder(run_dir: Path, outputs: Path | None) -> None:
+    """Remove the run folder Hydra created for this run, and the parents it left empty,
+    never going above ``outputs`` (or the working directory when it is unknown)."""
+    stop = (outputs or Path.cwd()).resolve()
+    run_dir = run_dir.resolve()
+    if not run_dir.is_relative_to(stop) or run_dir == stop:
+        return
+    _forget_log_files_under(run_dir)
+    shutil.rmtree(run_dir, ignore_errors=True)
+    parent = run_dir.parent
+    while parent != stop and parent.is_relative_to(stop) and not any(parent.iterdir()):
+        parent.rmdir()
+        parent = parent.parent
+
+
+def _outputs_or_none(cfg: Any) -> Path | None:
+    value = lookup(cfg, "paths.outputs", default=None)
+    return Path(value) if isinstance(value, str) and value.strip() else None
+
+
+def _abort(error: ConfigError, run_dir: Path, cfg: Any) -> None:
+    _remove_run_folder(run_dir, _outputs_or_none(cfg))
+    print(f"error: {error}", file=sys.stderr, flush=True)
+    raise SystemExit(2)
+
+
+def execute(module: ModuleType, cfg: Any) -> list[Claim] | None:
+    """One Hydra job of a pipeline ``module`` (called by the entry ``hydra_entry`` returns)."""
+    hydra_config = HydraConfig.get()
+    run_dir = Path(hydra_config.runtime.output_dir)
+    try:
+        validate_base(cfg)
+        module.validate(cfg)
+    except ConfigError as error:
+        _abort(error, run_dir, cfg)
+    tables = check_tables(module.run(cfg), module)
+    write_tables(tables, run_dir)
+    log.info("tables: %s", ", ".join(str(run_dir / f"{name}.csv") for name in tables))
+    if hydra_config.mode == RunMode.MULTIRUN:
+        write_job_description(run_dir, module)
+        return None
+    return publish(module, tables, cfg.paths.outputs)
+
+
+def hydra_entry(module_name: str, config_name: str) -> Callable[[], Any]:
+    """The ``main`` of a pipeline: a ``@hydra.main`` function on ``conf/<config_name>.yaml``.
+
+    ``module_name`` is the pipeline module's ``__name__`` (``"__main__"`` under ``python -m``
+    works too); the module is looked up when the job starts, after it has been fully defined.
+    """
+
+    @hydra.main(config_path=str(CONF_DIR), config_name=config_name, version_base="1.3")
+    def main(cfg) -> list[Claim] | None:
+        module = sys.modules.get(module_name) or importlib.import_module(module_name)
+        return execute(module, cfg)
+
+    return main

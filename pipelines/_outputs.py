@@ -1,0 +1,178 @@
+"""What a finished run leaves behind, with the same names for every figure.
+
+``<outputs>/results/<FIGURE>/<table>.csv`` (plus ``pipeline.json`` naming the module that made
+them, so ``pipelines.verify`` can re-check its claims), ``<outputs>/figures/<name>.png|pdf``,
+``<outputs>/report/claims.csv`` (columns figure, claim, passed, evidence) and
+``<outputs>/report/index.html``. Every file is written atomically.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import logging
+import os
+import traceback
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
+
+import pandas as pd
+
+from pipelines._tasks import read_csv, write_csv_atomic
+from rrc.plotting.style import save_figure
+
+log = logging.getLogger(__name__)
+
+CLAIM_COLUMNS = ["figure", "claim", "passed", "evidence"]
+PIPELINE_FILE = "pipeline.json"
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One claim of the paper checked on the data: ``passed`` with ``evidence`` (numbers)."""
+
+    figure: str
+    claim: str
+    passed: bool
+    evidence: str
+
+    @classmethod
+    def check(cls, figure: str, claim: str, check: Callable[[], tuple[bool, str]]) -> Claim:
+        """Run ``check() -> (passed, evidence)``; an exception becomes a failed claim whose
+        evidence is the exception, so a broken check is reported rather than lost."""
+        try:
+            passed, evidence = check()
+        except Exception as error:  # noqa: BLE001 - any failure of a check is a failed claim
+            return cls(figure, claim, False, f"check raised {type(error).__name__}: {error}")
+        return cls(figure, claim, bool(passed), str(evidence))
+
+
+def write_text_atomic(text: str, path: str | os.PathLike) -> Path:
+    """Write ``text`` to ``path`` through a temporary file and a rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        temporary.write_text(text, encoding="utf-8")
+        os.replace(temporary, path)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            temporary.unlink()
+    return path
+
+
+def module_name(module: ModuleType) -> str:
+    """The importable name of a module, also when it runs as ``python -m`` (``__main__``)."""
+    spec = getattr(module, "__spec__", None)
+    return spec.name if spec is not None and spec.name else module.__name__
+
+
+def check_tables(tables: object, module: ModuleType) -> dict[str, pd.DataFrame]:
+    """``run``'s return value must be a dict of DataFrames with a "results" table."""
+    if not isinstance(tables, Mapping) or "results" not in tables:
+        raise TypeError(f"{module_name(module)}.run must return a dict with a 'results' table")
+    for name, table in tables.items():
+        if not isinstance(table, pd.DataFrame):
+            raise TypeError(f"{module_name(module)}.run: table {name!r} is not a DataFrame")
+    return dict(tables)
+
+
+def write_tables(tables: Mapping[str, pd.DataFrame], folder: str | os.PathLike) -> list[Path]:
+    """Write every table as ``<folder>/<name>.csv``."""
+    return [write_csv_atomic(table, Path(folder) / f"{name}.csv") for name, table in tables.items()]
+
+
+def write_results(
+    tables: Mapping[str, pd.DataFrame], outputs: str | os.PathLike, module: ModuleType
+) -> Path:
+    """Write the tables into ``<outputs>/results/<FIGURE>/`` with ``pipeline.json`` beside them.
+
+    CSVs of an earlier run that this run no longer produces are removed, so the folder always
+    holds one consistent set of tables.
+    """
+    folder = Path(outputs) / "results" / module.FIGURE
+    write_tables(tables, folder)
+    for stale in folder.glob("*.csv"):
+        if stale.stem not in tables:
+            stale.unlink()
+    description = {"module": module_name(module), "figure": module.FIGURE, "tables": list(tables)}
+    write_text_atomic(json.dumps(description, indent=2) + "\n", folder / PIPELINE_FILE)
+    return folder
+
+
+def write_job_description(folder: str | os.PathLike, module: ModuleType) -> Path:
+    """``pipeline.json`` in a multirun job folder, so the aggregator knows the module."""
+    description = {"module": module_name(module), "figure": module.FIGURE}
+    return write_text_atomic(json.dumps(description, indent=2) + "\n", Path(folder) / PIPELINE_FILE)
+
+
+def load_results(folder: str | os.PathLike) -> tuple[str, dict[str, pd.DataFrame]]:
+    """Read ``<outputs>/results/<FIGURE>/``: the module name and its tables."""
+    folder = Path(folder)
+    description = json.loads((folder / PIPELINE_FILE).read_text(encoding="utf-8"))
+    names = description.get("tables") or sorted(path.stem for path in folder.glob("*.csv"))
+    return description["module"], {name: read_csv(folder / f"{name}.csv") for name in names}
+
+
+def save_figures(figures: Mapping, outputs: str | os.PathLike) -> list[Path]:
+    """Save each ``name -> Figure`` as ``<outputs>/figures/<name>.png`` and ``.pdf``."""
+    written = []
+    for name, fig in figures.items():
+        written += save_figure(fig, Path(outputs) / "figures" / name)
+    return written
+
+
+def collect_claims(module: ModuleType, tables: Mapping[str, pd.DataFrame]) -> list[Claim]:
+    """The module's claims; if ``claims`` itself raises, one failed claim carrying the error."""
+    try:
+        claims = list(module.claims(tables))
+    except Exception as error:  # noqa: BLE001 - a broken claims function is reported, not lost
+        detail = traceback.format_exception_only(type(error), error)[-1].strip()
+        return [Claim(module.FIGURE, "the claims could be checked", False, detail)]
+    return [
+        claim
+        if isinstance(claim, Claim)
+        else Claim(module.FIGURE, str(claim), False, "claims() returned a non-Claim")
+        for claim in claims
+    ]
+
+
+def merge_claims(
+    claims: Iterable[Claim], outputs: str | os.PathLike, replace: Iterable[str]
+) -> pd.DataFrame:
+    """Merge ``claims`` into ``<outputs>/report/claims.csv``, replacing the rows of the
+    figures named in ``replace``. Returns the merged table."""
+    path = Path(outputs) / "report" / "claims.csv"
+    existing = read_csv(path) if path.exists() else pd.DataFrame(columns=CLAIM_COLUMNS)
+    existing = existing[~existing["figure"].astype(str).isin(set(replace))]
+    new = pd.DataFrame([vars(claim) for claim in claims], columns=CLAIM_COLUMNS)
+    merged = new if existing.empty else pd.concat([existing, new], ignore_index=True)
+    merged = merged.astype({"passed": bool})
+    write_csv_atomic(merged, path)
+    return merged
+
+
+def publish(
+    module: ModuleType,
+    tables: Mapping[str, pd.DataFrame],
+    outputs: str | os.PathLike,
+) -> list[Claim]:
+    """Results, figures, claims and report for a finished run (single run or aggregate)."""
+    from pipelines.report import build_report
+
+    write_results(tables, outputs, module)
+    figures = module.plot(tables)
+    saved = save_figures(figures, outputs)
+    claims = collect_claims(module, tables)
+    replaced = {claim.figure for claim in claims} | {module.FIGURE}
+    merge_claims(claims, outputs, replaced)
+    report = build_report(outputs)
+    passed = sum(claim.passed for claim in claims)
+    log.info("results: %s", Path(outputs) / "results" / module.FIGURE)
+    log.info("figures: %s", ", ".join(str(path) for path in saved))
+    log.info("claims: %d passed, %d failed; report: %s", passed, len(claims) - passed, report)
+    for claim in claims:
+        log.info("  [%s] %s: %s", "pass" if claim.passed else "FAIL", claim.claim, claim.evidence)
+    return claims

@@ -1,0 +1,226 @@
+"""Parallel, seeded, resumable tasks.
+
+A pipeline splits its work into tasks (one per ground-truth reward, seed or sweep point), each a
+plain dict, and hands them to :func:`run_tasks` with a module-level function
+``fn(task, rng, context) -> pandas.DataFrame``. Seeds come from
+``np.random.SeedSequence(cfg.seed).spawn(len(tasks))``, so task ``i`` always sees the same
+random stream whatever ``n_jobs`` is. Every finished task is cached as a CSV under
+``<paths.outputs>/cache/tasks/<FIGURE>/<sha256>.csv``; a rerun reads the finished tasks back
+instead of recomputing them, and, because both paths return the frame as read back from CSV, an
+interrupted-then-resumed run gives the identical final table.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import numbers
+import os
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import joblib
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig, ListConfig, OmegaConf
+from tqdm.auto import tqdm
+
+from pipelines._validation import ConfigError
+
+TaskFunction = Callable[[dict, np.random.Generator, Any], pd.DataFrame]
+
+# These keys change where or how fast a run goes, never what it computes.
+_KEYS_OUTSIDE_HASH = ("n_jobs", "paths", "progress", "hydra")
+
+FLOAT_FORMAT = "%.17g"
+
+
+def write_csv_atomic(frame: pd.DataFrame, path: str | os.PathLike) -> Path:
+    """Write ``frame`` to ``path`` through a temporary file and a rename, floats round-tripping.
+
+    A reader never sees a partial file: either the old file or the complete new one.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        frame.to_csv(temporary, index=False, float_format=FLOAT_FORMAT)
+        os.replace(temporary, path)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            temporary.unlink()
+    return path
+
+
+def read_csv(path: str | os.PathLike) -> pd.DataFrame:
+    """Read a CSV written by :func:`write_csv_atomic`, floats exactly as written."""
+    return pd.read_csv(path, float_precision="round_trip")
+
+
+def plain_config(cfg: Any) -> Any:
+    """The config as plain Python containers, interpolations resolved."""
+    if isinstance(cfg, DictConfig | ListConfig):
+        return OmegaConf.to_container(cfg, resolve=True)
+    return cfg
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return str(value)
+
+
+def task_hash(cfg: Any, task: Mapping, index: int, function_name: str = "") -> str:
+    """The cache key of a task: sha256 over the resolved config (without n_jobs, paths,
+    progress), the task dict, its index and the task function's qualified name."""
+    config = plain_config(cfg)
+    if isinstance(config, dict):
+        config = {key: value for key, value in config.items() if key not in _KEYS_OUTSIDE_HASH}
+    payload = {
+        "config": config,
+        "task": dict(task),
+        "index": int(index),
+        "function": function_name,
+    }
+    text = json.dumps(payload, sort_keys=True, default=_json_default)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _is_scalar(value: Any) -> bool:
+    return value is None or isinstance(value, str | bool | numbers.Number | np.generic)
+
+
+def _with_task_columns(frame: pd.DataFrame, task: Mapping) -> pd.DataFrame:
+    frame = frame.copy()
+    scalars = [(key, value) for key, value in task.items() if _is_scalar(value)]
+    for position, (key, value) in enumerate(scalars):
+        if key not in frame.columns:
+            frame.insert(min(position, len(frame.columns)), key, value)
+    return frame
+
+
+def _run_one(
+    fn: TaskFunction,
+    task: dict,
+    seed: np.random.SeedSequence,
+    context: Any,
+    cache_path: Path,
+) -> pd.DataFrame:
+    """Compute one task, cache it atomically, and return it as read back from the cache."""
+    frame = fn(task, np.random.default_rng(seed), context)
+    if not isinstance(frame, pd.DataFrame):
+        raise TypeError(
+            f"task function {fn.__qualname__} returned {type(frame).__name__}; "
+            "allowed: a pandas DataFrame"
+        )
+    frame = _with_task_columns(frame, task)
+    if frame.columns.empty:
+        raise ValueError(f"task function {fn.__qualname__} returned a frame without columns")
+    write_csv_atomic(frame, cache_path)
+    return read_csv(cache_path)
+
+
+def _figure_of(fn: Callable) -> str:
+    module = sys.modules.get(fn.__module__)
+    figure = getattr(module, "FIGURE", None)
+    if isinstance(figure, str) and figure:
+        return figure
+    return fn.__module__.rsplit(".", 1)[-1]
+
+
+def _function_name(fn: Callable) -> str:
+    module = sys.modules.get(fn.__module__)
+    spec = getattr(module, "__spec__", None)
+    module_name = spec.name if spec is not None else fn.__module__
+    return f"{module_name}.{fn.__qualname__}"
+
+
+def _show_progress(cfg: Any) -> bool:
+    wanted = cfg.get("progress", True) if hasattr(cfg, "get") else True
+    return bool(wanted) and sys.stderr.isatty()
+
+
+def run_tasks(
+    fn: TaskFunction,
+    tasks: Sequence[Mapping],
+    *,
+    cfg: Any,
+    context: Any = None,
+    desc: str = "tasks",
+    figure: str | None = None,
+) -> pd.DataFrame:
+    """Run ``fn(task, rng, context)`` for every task, in parallel, seeded, cached and resumable.
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level function ``fn(task: dict, rng: np.random.Generator, context)`` returning
+        a tidy ``pandas.DataFrame``. It must be picklable (module level) for ``n_jobs > 1``.
+    tasks : sequence of dict
+        One dict of plain values per task. Its scalar items are added as columns to the task's
+        frame when the frame lacks them.
+    cfg : DictConfig or mapping
+        The run's config: ``seed``, ``n_jobs`` (1 runs in-process), ``paths.outputs`` and
+        optionally ``progress``. Its resolved content (without ``n_jobs``, ``paths``,
+        ``progress``) is part of every task's cache key.
+    context : object, optional
+        Shared read-only inputs (large arrays) passed to every call; not part of the cache key,
+        so it must be derived from the config alone.
+    desc : str
+        The progress bar's label.
+    figure : str, optional
+        The cache folder name; defaults to the ``FIGURE`` of ``fn``'s module.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The task frames concatenated in task order, each exactly as read back from its cache CSV
+        (so a resumed run gives the identical table).
+    """
+    tasks = [dict(task) for task in tasks]
+    n_jobs = int(cfg.get("n_jobs", 1))
+    seeds = np.random.SeedSequence(int(cfg["seed"])).spawn(len(tasks))
+    cache_dir = Path(str(cfg["paths"]["outputs"])) / "cache" / "tasks" / (figure or _figure_of(fn))
+    name = _function_name(fn)
+    paths = [cache_dir / f"{task_hash(cfg, task, i, name)}.csv" for i, task in enumerate(tasks)]
+
+    frames: dict[int, pd.DataFrame] = {i: read_csv(p) for i, p in enumerate(paths) if p.exists()}
+    pending = [i for i in range(len(tasks)) if i not in frames]
+    bar = tqdm(total=len(tasks), initial=len(frames), desc=desc, disable=not _show_progress(cfg))
+    try:
+        for index, frame in _compute(fn, tasks, seeds, context, paths, pending, n_jobs):
+            frames[index] = frame
+            bar.update(1)
+    finally:
+        bar.close()
+    if not tasks:
+        return pd.DataFrame()
+    return pd.concat([frames[i] for i in range(len(tasks))], ignore_index=True)
+
+
+def _compute(fn, tasks, seeds, context, paths, pending, n_jobs):
+    """Yield ``(index, frame)`` for the pending tasks as they finish."""
+    if n_jobs == 1 or len(pending) <= 1:
+        for i in pending:
+            yield i, _run_one(fn, tasks[i], seeds[i], context, paths[i])
+        return
+    if n_jobs == 0 or n_jobs < -1:
+        raise ConfigError(f"n_jobs: got {n_jobs}; allowed: an integer >= 1, or -1")
+    # One BLAS thread per worker: the parallelism is across tasks, and oversubscribing the
+    # cores with nested BLAS threads makes every task slower.
+    with joblib.parallel_config(backend="loky", inner_max_num_threads=1):
+        parallel = joblib.Parallel(n_jobs=n_jobs, return_as="generator_unordered")
+        jobs = (
+            joblib.delayed(_indexed_run)(i, fn, tasks[i], seeds[i], context, paths[i])
+            for i in pending
+        )
+        yield from parallel(jobs)
+
+
+def _indexed_run(index, fn, task, seed, context, cache_path):
+    return index, _run_one(fn, task, seed, context, cache_path)
