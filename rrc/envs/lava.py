@@ -1,0 +1,392 @@
+"""The lava gridworld of Figure 5: a robot drives from a start to a goal past lava.
+
+The world
+---------
+A grid of ``n_rows x n_cols`` cells, some of them lava, with a start and a goal cell. Moves are
+deterministic and 4-connected, plus "stay"; a move off the grid stays in place. Every trajectory
+lasts exactly ``horizon`` steps: a shorter path is held at its last cell for the remaining steps.
+
+Features of a trajectory ``xi`` (cells ``s_0 .. s_T``, ``T = horizon``), in this order:
+
+- ``goal``: progress towards the goal at the end, ``1 - d(s_T, goal) / d(start, goal)`` with the
+  Manhattan distance ``d``: 1 when the trajectory ends on the goal, 0 when it ends as far away as
+  the start, negative further away.
+- ``lava``: the number of steps ``t = 1 .. T`` spent on a lava cell (so crossing three lava cells
+  counts 3, and sitting in lava counts every step).
+
+A reward is linear, ``r(xi) = w_goal * goal(xi) + w_lava * lava(xi)``, with ``w`` on the unit
+circle (D-10: ``rrc.reward_space.circle(n)``, uniform prior). Rewards with ``w_goal > 0`` and
+``w_lava < 0`` trade progress against lava; the ratio ``-w_lava / w_goal`` decides when crossing
+lava is worth it.
+
+Feedback (Figure 5)
+-------------------
+A ``Scene`` is a layout with the robot's trajectory ``xi_R`` (through the lava), a stop point and a
+fixed set of corrections (D-12: deformations of ``xi_R``, given as waypoints). Its two feedback
+types (``feedback_types``) are:
+
+- ``off`` with choice set ``{off, continue}`` (D-11, Table 1): off grounds to ``xi_R`` stopped at
+  the stop point and held there, continue to ``xi_R``. The naive robot learns from it too.
+- ``correction`` with the corrections as choices, each grounding to itself.
+
+Within-type betas are fixed and configurable (D-12, default 1).
+
+The two scenes of Figure 5 (``figure5_scenes``) share a 5 x 7 grid, the start on the left and the
+goal on the right, the robot driving straight through a 3 x 3 lava block (3 lava steps) and
+stopping, when turned off, one cell after the start (progress 1/6, no lava):
+
+- ``every_correction_crosses_lava``: the block has spurs to the top and bottom rows, so the
+  detours over the top and bottom rows cross one lava cell and the tight detour crosses three.
+  Off beats the best correction exactly when ``-w_lava > 5/6 w_goal``: for a human who dislikes
+  lava this strongly, turning the robot off is the rational meta-choice.
+- ``a_correction_avoids_lava``: no spurs, so the top and bottom detours are lava-free and reach
+  the goal; correcting is the rational meta-choice for every reward with ``w_goal > 0`` and
+  ``w_lava < 0``.
+
+Held-out layouts (``held_out_layouts``) measure regret: lava walls of thickness one and two, a
+wall whose gap lies beyond the horizon, and an avoidable block. Each puts the "cross or stop
+short" threshold of ``-w_lava / w_goal`` elsewhere, so the regret depends on how well the
+feedback pinned down that ratio.
+
+Array conventions
+-----------------
+``lava[row, col]`` (bool); a path is ``path[step, 2]`` of ``(row, col)`` cells;
+``features[..., feature]`` with features ``(goal, lava)``; ``rewards[reward, feature]``;
+``regret_matrix[true_reward, reward]``. Planning (``plan``) is exact finite-horizon value
+iteration, vectorized over rewards (the only Python loop runs over the ``horizon`` time steps).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from rrc.meta import FeedbackType
+
+FEATURES = ("goal", "lava")
+"""Names of the feature axis, in order."""
+
+# stay, up, down, left, right; stay first so that ties favour doing nothing.
+MOVES = np.array([(0, 0), (-1, 0), (1, 0), (0, -1), (0, 1)])
+
+_MAP_SYMBOLS = {".": "free", "L": "lava", "S": "start", "G": "goal"}
+
+
+@dataclass(frozen=True)
+class LavaLayout:
+    """One grid: lava cells, start, goal and horizon (build with ``layout_from_rows``)."""
+
+    name: str
+    lava: np.ndarray
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    horizon: int
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.lava.shape
+
+    def progress(self) -> np.ndarray:
+        """The goal feature of ending in each cell: ``progress[row, col]``."""
+        rows, cols = np.indices(self.shape)
+        distance = np.abs(rows - self.goal[0]) + np.abs(cols - self.goal[1])
+        start_distance = abs(self.start[0] - self.goal[0]) + abs(self.start[1] - self.goal[1])
+        return 1.0 - distance / start_distance
+
+
+def layout_from_rows(name: str, rows: Sequence[str], horizon: int) -> LavaLayout:
+    """Parse a text map: ``.`` free, ``L`` lava, ``S`` start, ``G`` goal (one each), one string
+    per grid row.
+
+    Raises
+    ------
+    ValueError
+        On ragged rows, unknown symbols, not exactly one start and one goal, or a horizon < 1.
+    """
+    if len(rows) == 0 or len({len(row) for row in rows}) != 1 or len(rows[0]) == 0:
+        raise ValueError(f"layout {name!r}: rows must be non-empty strings of equal length")
+    grid = np.array([list(row) for row in rows])
+    unknown = set(np.unique(grid)) - set(_MAP_SYMBOLS)
+    if unknown:
+        raise ValueError(
+            f"layout {name!r}: unknown map symbols {sorted(unknown)}; allowed: "
+            + ", ".join(f"{symbol!r} ({meaning})" for symbol, meaning in _MAP_SYMBOLS.items())
+        )
+    for symbol in "SG":
+        if (grid == symbol).sum() != 1:
+            raise ValueError(f"layout {name!r}: the map needs exactly one {symbol!r}")
+    if isinstance(horizon, bool) or int(horizon) != horizon or horizon < 1:
+        raise ValueError(f"layout {name!r}: horizon must be an integer >= 1; got {horizon!r}")
+    start = tuple(int(i) for i in np.argwhere(grid == "S")[0])
+    goal = tuple(int(i) for i in np.argwhere(grid == "G")[0])
+    if start == goal:
+        raise ValueError(f"layout {name!r}: start and goal must differ")
+    lava = grid == "L"
+    lava.setflags(write=False)
+    return LavaLayout(name=name, lava=lava, start=start, goal=goal, horizon=int(horizon))
+
+
+def path_from_waypoints(waypoints: Sequence[Sequence[int]]) -> np.ndarray:
+    """The cells of a path through waypoints joined by straight row or column segments.
+
+    Returns
+    -------
+    ndarray of int, shape (step, 2)
+
+    Raises
+    ------
+    ValueError
+        When two consecutive waypoints share neither a row nor a column.
+    """
+    points = np.asarray(waypoints, dtype=int)
+    if points.ndim != 2 or points.shape[1] != 2 or len(points) == 0:
+        raise ValueError(f"waypoints must be a list of (row, col) pairs; got shape {points.shape}")
+    cells = [points[0]]
+    for here, there in zip(points[:-1], points[1:], strict=True):
+        if here[0] != there[0] and here[1] != there[1]:
+            raise ValueError(
+                f"waypoints {here.tolist()} -> {there.tolist()} share neither a row nor a "
+                "column; allowed: straight row or column segments"
+            )
+        length = int(np.abs(there - here).sum())
+        step = np.sign(there - here)
+        cells.extend(here + step * k for k in range(1, length + 1))
+    return np.array(cells, dtype=int)
+
+
+def _check_path(layout: LavaLayout, path: np.ndarray) -> np.ndarray:
+    path = np.asarray(path, dtype=int)
+    if path.ndim != 2 or path.shape[1] != 2 or len(path) == 0:
+        raise ValueError(f"a path must be a (step, 2) array of cells; got shape {path.shape}")
+    inside = (path >= 0).all() and (path < np.array(layout.shape)).all()
+    if not inside:
+        raise ValueError(f"layout {layout.name!r}: path leaves the {layout.shape} grid")
+    if tuple(path[0]) != layout.start:
+        raise ValueError(f"layout {layout.name!r}: a path must begin at the start {layout.start}")
+    if len(path) - 1 > layout.horizon:
+        raise ValueError(
+            f"layout {layout.name!r}: a path of {len(path) - 1} steps exceeds the horizon "
+            f"{layout.horizon}"
+        )
+    if (np.abs(np.diff(path, axis=0)).sum(axis=1) > 1).any():
+        raise ValueError(f"layout {layout.name!r}: a path must move one cell at a time")
+    return path
+
+
+def held_path(layout: LavaLayout, path: np.ndarray) -> np.ndarray:
+    """The path padded to ``horizon + 1`` cells by holding its last cell."""
+    path = _check_path(layout, path)
+    padding = np.repeat(path[-1:], layout.horizon + 1 - len(path), axis=0)
+    return np.concatenate([path, padding])
+
+
+def trajectory_features(layout: LavaLayout, path: np.ndarray) -> np.ndarray:
+    """``(goal, lava)`` features of one path, held at its end until the horizon.
+
+    Returns
+    -------
+    ndarray, shape (feature,)
+    """
+    cells = held_path(layout, path)
+    lava_steps = layout.lava[cells[1:, 0], cells[1:, 1]].sum()
+    return np.array([layout.progress()[tuple(cells[-1])], float(lava_steps)])
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A layout with the robot's trajectory, its stop point and the corrections on offer.
+
+    ``robot_path[step, 2]``; ``stop_step`` indexes the cell where off holds the robot;
+    ``corrections`` is a tuple of paths (D-12: a fixed set of deformations of the robot's path).
+    """
+
+    layout: LavaLayout
+    robot_path: np.ndarray
+    stop_step: int
+    corrections: tuple[np.ndarray, ...]
+
+    def __post_init__(self):
+        _check_path(self.layout, self.robot_path)
+        if not 0 <= self.stop_step < len(self.robot_path):
+            raise ValueError(
+                f"scene {self.layout.name!r}: stop_step {self.stop_step} out of range; "
+                f"allowed: 0..{len(self.robot_path) - 1}"
+            )
+        if len(self.corrections) == 0:
+            raise ValueError(f"scene {self.layout.name!r}: at least one correction is needed")
+        for correction in self.corrections:
+            _check_path(self.layout, correction)
+
+    @property
+    def off_path(self) -> np.ndarray:
+        """Off's grounding: the robot's path stopped at ``stop_step`` (held there)."""
+        return self.robot_path[: self.stop_step + 1]
+
+    @property
+    def stop_cell(self) -> tuple[int, int]:
+        return tuple(int(i) for i in self.robot_path[self.stop_step])
+
+
+def scene_from_spec(
+    name: str, rows: Sequence[str], horizon: int, robot: Sequence, stop_step: int,
+    corrections: Sequence[Sequence],
+) -> Scene:
+    """Build a ``Scene`` from plain values (a text map and waypoint lists), e.g. from a config."""
+    layout = layout_from_rows(name, rows, horizon)
+    return Scene(
+        layout=layout,
+        robot_path=path_from_waypoints(robot),
+        stop_step=int(stop_step),
+        corrections=tuple(path_from_waypoints(waypoints) for waypoints in corrections),
+    )
+
+
+def feedback_types(scene: Scene, beta_off: float = 1.0, beta_correction: float = 1.0):
+    """The two feedback types of the scene, for ``rrc.meta``: ``[off, correction]``.
+
+    ``off`` has choices ``(off, continue)`` (D-11); ``correction`` one choice per correction.
+    """
+    layout = scene.layout
+    off_features = [trajectory_features(layout, p) for p in (scene.off_path, scene.robot_path)]
+    correction_features = [trajectory_features(layout, p) for p in scene.corrections]
+    return [
+        FeedbackType("off", np.array(off_features), beta_off, labels=("off", "continue")),
+        FeedbackType(
+            "correction",
+            np.array(correction_features),
+            beta_correction,
+            labels=tuple(f"correction {k + 1}" for k in range(len(scene.corrections))),
+        ),
+    ]
+
+
+def _transitions(layout: LavaLayout) -> np.ndarray:
+    """``next_cell[cell, move]`` over flat cell indices (moves off the grid stay put)."""
+    n_rows, n_cols = layout.shape
+    rows, cols = np.divmod(np.arange(n_rows * n_cols), n_cols)
+    target_rows = np.clip(rows[:, None] + MOVES[None, :, 0], 0, n_rows - 1)
+    target_cols = np.clip(cols[:, None] + MOVES[None, :, 1], 0, n_cols - 1)
+    return target_rows * n_cols + target_cols
+
+
+def plan(layout: LavaLayout, rewards: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Optimal horizon-``T`` trajectory of every reward, by exact value iteration.
+
+    ``V_T(s) = w_goal * progress(s)``; ``Q_t(s, a) = w_lava * lava(s') + V_{t+1}(s')`` with
+    ``s'`` the cell reached by move ``a``; ``V_t = max_a Q_t``. Ties go to the first move of
+    ``MOVES`` (stay, up, down, left, right).
+
+    Parameters
+    ----------
+    rewards : ndarray, shape (reward, 2)
+
+    Returns
+    -------
+    features : ndarray, shape (reward, 2)
+        ``(goal, lava)`` of each reward's optimal trajectory.
+    paths : ndarray of int, shape (reward, horizon + 1, 2)
+    """
+    rewards = np.asarray(rewards, dtype=float)
+    if rewards.ndim != 2 or rewards.shape[1] != len(FEATURES):
+        raise ValueError(f"rewards must have shape (reward, 2); got {rewards.shape}")
+    next_cell = _transitions(layout)
+    lava = layout.lava.ravel().astype(float)
+    goal_weight, lava_weight = rewards[:, :1], rewards[:, 1:]
+    step_reward = lava_weight[:, :, None] * lava[next_cell][None]  # [reward, cell, move]
+    value = goal_weight * layout.progress().ravel()[None]  # [reward, cell]
+    policies = []
+    for _ in range(layout.horizon):
+        q_values = step_reward + value[:, next_cell]
+        policies.append(q_values.argmax(axis=-1))
+        value = q_values.max(axis=-1)
+    policies.reverse()
+    return _roll_out(layout, next_cell, lava, policies)
+
+
+def _roll_out(layout, next_cell, lava, policies):
+    n_rewards = policies[0].shape[0]
+    everyone = np.arange(n_rewards)
+    cell = np.full(n_rewards, layout.start[0] * layout.shape[1] + layout.start[1])
+    cells, lava_steps = [cell], np.zeros(n_rewards)
+    for policy in policies:
+        cell = next_cell[cell, policy[everyone, cell]]
+        lava_steps += lava[cell]
+        cells.append(cell)
+    flat_paths = np.stack(cells, axis=1)
+    paths = np.stack(np.divmod(flat_paths, layout.shape[1]), axis=-1)
+    features = np.stack([layout.progress().ravel()[cell], lava_steps], axis=-1)
+    return features, paths
+
+
+def regret_matrix(layouts: Sequence[LavaLayout], rewards: np.ndarray) -> np.ndarray:
+    """Regret of acting on each reward when another is true, averaged over layouts.
+
+    ``regret[t, r] = mean_e [r_t(xi_e(r_t)) - r_t(xi_e(r))]`` with ``xi_e(r)`` the optimal
+    trajectory of ``r`` in layout ``e`` (``plan``). Non-negative, zero on the diagonal.
+
+    Returns
+    -------
+    ndarray, shape (true_reward, reward)
+    """
+    if len(layouts) == 0:
+        raise ValueError("regret_matrix needs at least one layout; got none")
+    rewards = np.asarray(rewards, dtype=float)
+    total = np.zeros((len(rewards), len(rewards)))
+    for layout in layouts:
+        features, _ = plan(layout, rewards)
+        returns = rewards @ features.T  # [true_reward, planned_for]
+        total += np.diag(returns)[:, None] - returns
+    # Planning is exact, so any negative entry is rounding in equal-return ties.
+    return np.clip(total / len(layouts), 0.0, None)
+
+
+_FIGURE5_MAPS = {
+    "every_correction_crosses_lava": (
+        "...L...",
+        "..LLL..",
+        "S.LLL.G",
+        "..LLL..",
+        "...L...",
+    ),
+    "a_correction_avoids_lava": (
+        ".......",
+        "..LLL..",
+        "S.LLL.G",
+        "..LLL..",
+        ".......",
+    ),
+}
+FIGURE5_ROBOT = ((2, 0), (2, 6))
+FIGURE5_STOP_STEP = 1
+FIGURE5_CORRECTIONS = (
+    ((2, 0), (2, 1), (0, 1), (0, 5), (2, 5), (2, 6)),  # over the top row
+    ((2, 0), (2, 1), (4, 1), (4, 5), (2, 5), (2, 6)),  # along the bottom row
+    ((2, 0), (2, 1), (1, 1), (1, 5), (2, 5), (2, 6)),  # a tight detour through the block's edge
+)
+FIGURE5_HORIZON = 12
+
+_HELD_OUT_MAPS = {
+    "wall_of_one": ("...L...", "...L...", "S..L..G", "...L...", "...L..."),
+    "wall_of_two": ("..LL...", "..LL...", "S.LL..G", "..LL...", "..LL..."),
+    "gap_beyond_horizon": ("S..L..G", "...L...", "...L...", "...L...", "......."),
+    "avoidable_block": (".......", "S.LL...", "..LL...", "..LL..G", "......."),
+}
+
+
+def figure5_scenes() -> dict[str, Scene]:
+    """The two scenes of Figure 5 (see the module docstring), keyed by name."""
+    return {
+        name: scene_from_spec(
+            name, rows, FIGURE5_HORIZON, FIGURE5_ROBOT, FIGURE5_STOP_STEP, FIGURE5_CORRECTIONS
+        )
+        for name, rows in _FIGURE5_MAPS.items()
+    }
+
+
+def held_out_layouts() -> list[LavaLayout]:
+    """The held-out layouts on which Figure 5 and 6 measure regret."""
+    return [
+        layout_from_rows(name, rows, FIGURE5_HORIZON) for name, rows in _HELD_OUT_MAPS.items()
+    ]
