@@ -1,0 +1,287 @@
+"""Planning in the RGB gridworlds, batched over a whole reward space at once.
+
+Dynamics and return (decision D-7)
+----------------------------------
+Moves are deterministic and 4-connected (up, down, left, right; a move off the grid is not
+allowed). A trajectory for the pair (s, g) is a walk ``s = x_0, x_1, ..., x_T = g`` that reaches
+the goal for the first time at step ``T <= horizon``, where
+``horizon = manhattan(s, g) + detour``; the goal is absorbing and earns nothing after arrival,
+and walks that have not reached the goal by the horizon are not trajectories. Its features are
+the summed colours of the cells it enters,
+
+    phi(xi) = sum_{k=1..T} colour(x_k),        r(xi) = r . phi(xi),
+
+(the start cell is left out: it is shared by every trajectory of the pair, so it changes no
+comparison). Every reward on the sphere has a finite, attained optimum: negative rewards take
+short paths through dark cells, positive rewards spend the detour in bright cells, and the
+walk set is finite.
+
+Value iteration
+---------------
+With ``W_t(x)`` the best return from ``x`` with at most ``t`` moves left,
+
+    W_t(g) = 0,   W_0(x) = -inf (x != g),   W_t(x) = max_{y in N(x)} r(y) + W_{t-1}(y),
+
+computed for every reward at once on arrays ``values[reward, row, column]`` padded with a
+``-inf`` border, so the four neighbours are four shifted slices. Rollouts from the start
+follow the greedy move for all rewards at once (a loop over time steps only); ties go to the
+first move in the order up, down, left, right. Noisy rollouts (decision D-9) add Gaussian
+noise of standard deviation ``noise_scale`` (in units of one cell's reward, which lies in
+[-sqrt(3), sqrt(3)]) to the four look-ahead values ``r(y) + W_{t-1}(y)`` at every step; a move
+that can no longer reach the goal in time stays excluded.
+
+Array conventions: ``rewards[reward, feature]``, ``cell_rewards[reward, cell]``,
+``features[reward, feature]`` for rollouts and ``features[trajectory, feature]`` for
+trajectory sets, ``paths[reward, step]`` (flat cells, ``-1`` after the goal is reached).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rrc.envs.gridworld import GridWorld
+
+MOVE_NAMES = ("up", "down", "left", "right")
+DEFAULT_CHUNK = 256
+
+
+@dataclass(frozen=True)
+class TrajectorySet:
+    """The trajectory set Xi of one (world, start, goal), deduplicated by features.
+
+    Attributes
+    ----------
+    features : ndarray, shape (trajectories, 3)
+        ``features[trajectory, feature]``, summed colours of each distinct trajectory.
+    optimal : ndarray of int, shape (rewards,)
+        Index into ``features`` of each planned reward's optimal trajectory.
+    start, goal, horizon : int
+    """
+
+    features: np.ndarray
+    optimal: np.ndarray
+    start: int
+    goal: int
+    horizon: int
+
+    @property
+    def optimal_features(self) -> np.ndarray:
+        """``[reward, feature]``: the features of each reward's optimal trajectory."""
+        return self.features[self.optimal]
+
+
+def manhattan(world: GridWorld, start: int, goal: int) -> int:
+    (row_s, col_s), (row_g, col_g) = world.coordinates(np.array([start, goal]))
+    return int(abs(row_s - row_g) + abs(col_s - col_g))
+
+
+def _padded(world: GridWorld, per_cell: np.ndarray, fill: float) -> np.ndarray:
+    """``per_cell[..., cell]`` -> ``[..., padded_cell]`` on the grid with a one-cell border."""
+    height, width = world.shape
+    out = np.full(per_cell.shape[:-1] + (height + 2, width + 2), fill, dtype=float)
+    out[..., 1:-1, 1:-1] = per_cell.reshape(per_cell.shape[:-1] + (height, width))
+    return out.reshape(per_cell.shape[:-1] + (-1,))
+
+
+def _to_padded_cell(world: GridWorld, cells: np.ndarray) -> np.ndarray:
+    rows, columns = np.divmod(np.asarray(cells), world.shape[1])
+    return (rows + 1) * (world.shape[1] + 2) + columns + 1
+
+
+def _to_cell(world: GridWorld, padded_cells: np.ndarray) -> np.ndarray:
+    rows, columns = np.divmod(np.asarray(padded_cells), world.shape[1] + 2)
+    return (rows - 1) * world.shape[1] + columns - 1
+
+
+def value_iteration(
+    world: GridWorld,
+    cell_rewards: np.ndarray,
+    goal: int,
+    horizon: int,
+    out: np.ndarray | None = None,
+):
+    """``W_t`` for ``t = 0..horizon`` and every reward (module docstring), padded layout.
+
+    Parameters
+    ----------
+    cell_rewards : ndarray, shape (rewards, cells)
+    goal : int
+        Flat goal cell.
+    horizon : int
+        Largest number of moves, >= 0.
+    out : ndarray, optional
+        A float array of at least ``(horizon + 1) * rewards * padded_cells`` elements to write
+        into; reusing one buffer across calls avoids re-faulting a large fresh allocation.
+
+    Returns
+    -------
+    values : ndarray, shape (horizon + 1, rewards, (height + 2) * (width + 2))
+        ``values[t, reward, padded_cell]``; ``-inf`` on the border and where the goal cannot
+        be reached in ``t`` moves.
+    """
+    height, width = world.shape
+    shape = (horizon + 1, cell_rewards.shape[0], height + 2, width + 2)
+    if out is None or out.size < np.prod(shape):
+        out = np.empty(int(np.prod(shape)))
+    values = out[: int(np.prod(shape))].reshape(shape)
+    gain = _padded(world, cell_rewards, -np.inf).reshape(shape[1:])
+    ahead = np.empty(shape[1:])
+    goal_row, goal_column = divmod(int(_to_padded_cell(world, goal)), width + 2)
+    values[0] = -np.inf
+    values[0, :, goal_row, goal_column] = 0.0
+    for steps_left in range(1, horizon + 1):
+        np.add(gain, values[steps_left - 1], out=ahead)
+        current = values[steps_left]
+        current[:, [0, -1], :] = -np.inf
+        current[:, :, [0, -1]] = -np.inf
+        inner = current[:, 1:-1, 1:-1]
+        np.maximum(ahead[:, :-2, 1:-1], ahead[:, 2:, 1:-1], out=inner)
+        np.maximum(inner, ahead[:, 1:-1, :-2], out=inner)
+        np.maximum(inner, ahead[:, 1:-1, 2:], out=inner)
+        current[:, goal_row, goal_column] = 0.0
+    return values.reshape(shape[0], shape[1], -1)
+
+
+def rollouts(
+    world: GridWorld,
+    cell_rewards: np.ndarray,
+    values: np.ndarray,
+    start: int,
+    goal: int,
+    *,
+    noise_scale: float = 0.0,
+    rng: np.random.Generator | None = None,
+):
+    """Greedy (or noisy-greedy) walks from ``start`` for every reward at once.
+
+    Parameters
+    ----------
+    cell_rewards : ndarray, shape (rewards, cells)
+    values : ndarray, shape (horizon + 1, rewards, padded_cells)
+        From :func:`value_iteration`.
+    noise_scale : float
+        Standard deviation of the noise added to the look-ahead values (D-9); 0 is optimal.
+    rng : numpy.random.Generator, required when ``noise_scale > 0``.
+
+    Returns
+    -------
+    features : ndarray, shape (rewards, 3)
+        Summed colours of the entered cells.
+    paths : ndarray of int, shape (rewards, horizon + 1)
+        Flat cells visited, ``-1`` after arrival.
+    """
+    if noise_scale < 0:
+        raise ValueError(f"noise_scale must be >= 0, got {noise_scale}")
+    if noise_scale > 0 and rng is None:
+        raise ValueError("rng is required when noise_scale > 0")
+    horizon, n_rewards = values.shape[0] - 1, values.shape[1]
+    if not np.all(np.isfinite(values[horizon, :, _to_padded_cell(world, start)])):
+        raise ValueError(f"goal {goal} is not reachable from start {start} within {horizon} moves")
+    padded_width = world.shape[1] + 2
+    offsets = np.array([-padded_width, padded_width, -1, 1])
+    gain = _padded(world, cell_rewards, -np.inf)
+    colours = _padded(world, world.cell_features.T, 0.0).T
+    goal_padded = int(_to_padded_cell(world, goal))
+    reward_index = np.arange(n_rewards)[:, None]
+    position = np.full(n_rewards, int(_to_padded_cell(world, start)))
+    arrived = position == goal_padded
+    features = np.zeros((n_rewards, colours.shape[1]))
+    paths = np.full((n_rewards, horizon + 1), -1)
+    paths[:, 0] = start
+    for step in range(horizon):
+        candidates = position[:, None] + offsets
+        look_ahead = gain[reward_index, candidates] + values[horizon - step - 1][
+            reward_index, candidates
+        ]
+        if noise_scale > 0:
+            look_ahead = look_ahead + noise_scale * rng.standard_normal(look_ahead.shape)
+        chosen = candidates[np.arange(n_rewards), np.argmax(look_ahead, axis=1)]
+        position = np.where(arrived, position, chosen)
+        features += np.where(arrived[:, None], 0.0, colours[position])
+        paths[:, step + 1] = np.where(arrived, -1, _to_cell(world, position))
+        arrived = arrived | (position == goal_padded)
+    return features, paths
+
+
+def plan(
+    world: GridWorld,
+    rewards: np.ndarray,
+    start: int,
+    goal: int,
+    horizon: int,
+    *,
+    noise_scale: float = 0.0,
+    n_noisy: int = 0,
+    rng: np.random.Generator | None = None,
+    chunk_size: int = DEFAULT_CHUNK,
+):
+    """Optimal (and ``n_noisy`` noisy) rollouts of every reward, in chunks of rewards.
+
+    Returns
+    -------
+    optimal_features : ndarray, shape (rewards, 3)
+    noisy_features : ndarray, shape (n_noisy * rewards, 3)
+    """
+    if horizon < manhattan(world, start, goal):
+        raise ValueError(
+            f"horizon {horizon} is shorter than the distance {manhattan(world, start, goal)} "
+            "from start to goal; allowed: horizon >= distance"
+        )
+    optimal, noisy = [], []
+    buffer = None
+    for first in range(0, len(rewards), chunk_size):
+        cell_rewards = rewards[first : first + chunk_size] @ world.cell_features.T
+        values = value_iteration(world, cell_rewards, goal, horizon, out=buffer)
+        buffer = values.reshape(-1)
+        optimal.append(rollouts(world, cell_rewards, values, start, goal)[0])
+        noisy.extend(
+            rollouts(world, cell_rewards, values, start, goal, noise_scale=noise_scale, rng=rng)[0]
+            for _ in range(n_noisy)
+        )
+    noisy_features = np.concatenate(noisy) if noisy else np.zeros((0, rewards.shape[1]))
+    return np.concatenate(optimal), noisy_features
+
+
+def trajectory_set(
+    world: GridWorld,
+    rewards: np.ndarray,
+    pair: int,
+    *,
+    detour: int,
+    noise_scale: float,
+    n_noisy: int,
+    rng: np.random.Generator,
+    decimals: int = 9,
+) -> TrajectorySet:
+    """Xi for ``world.start_goal_pairs[pair]``: every reward's optimal trajectory plus
+    ``n_noisy`` noisy rollouts per reward (D-9), deduplicated by features rounded to
+    ``decimals`` (trajectories with equal features are equal under every linear reward).
+
+    Parameters
+    ----------
+    rewards : ndarray, shape (rewards, 3)
+    detour : int
+        Moves allowed beyond the Manhattan distance, >= 0.
+    """
+    if detour < 0:
+        raise ValueError(f"detour must be >= 0, got {detour}")
+    if n_noisy < 0:
+        raise ValueError(f"n_noisy must be >= 0, got {n_noisy}")
+    start, goal = (int(c) for c in world.start_goal_pairs[pair])
+    horizon = manhattan(world, start, goal) + detour
+    optimal, noisy = plan(
+        world, rewards, start, goal, horizon, noise_scale=noise_scale, n_noisy=n_noisy, rng=rng
+    )
+    pooled = np.concatenate([optimal, noisy])
+    _, first, inverse = np.unique(
+        np.round(pooled, decimals), axis=0, return_index=True, return_inverse=True
+    )
+    return TrajectorySet(
+        features=pooled[first],
+        optimal=inverse.reshape(-1)[: len(rewards)],
+        start=start,
+        goal=goal,
+        horizon=horizon,
+    )

@@ -1,0 +1,165 @@
+"""RGB gridworlds and the planner batched over rewards, against brute-force enumeration."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from rrc.envs.gridworld import GridWorld, colour_field, make_gridworlds, sample_start_goal_pairs
+from rrc.envs.planning import manhattan, plan, trajectory_set
+
+
+def tiny_world(seed: int, height: int = 3, width: int = 3) -> GridWorld:
+    rng = np.random.default_rng(seed)
+    colours = rng.uniform(size=(height, width, 3))
+    pairs = sample_start_goal_pairs(height, width, 1, 2, rng)
+    return GridWorld(name="tiny", colours=colours, start_goal_pairs=pairs)
+
+
+def all_trajectory_features(world: GridWorld, start: int, goal: int, horizon: int) -> np.ndarray:
+    """Every walk that first reaches the goal within the horizon, enumerated depth first."""
+    height, width = world.shape
+    found = []
+
+    def extend(cell, features, moves_left):
+        if cell == goal:
+            found.append(features)
+            return
+        if moves_left == 0:
+            return
+        row, column = divmod(cell, width)
+        for d_row, d_column in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+            next_row, next_column = row + d_row, column + d_column
+            if 0 <= next_row < height and 0 <= next_column < width:
+                nxt = next_row * width + next_column
+                extend(nxt, features + world.colours[next_row, next_column], moves_left - 1)
+
+    extend(start, np.zeros(3), horizon)
+    return np.array(found)
+
+
+def random_rewards(rng, n):
+    rewards = rng.standard_normal((n, 3))
+    return rewards / np.linalg.norm(rewards, axis=1, keepdims=True)
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), detour=st.integers(0, 3))
+def test_batched_planner_matches_brute_force(seed, detour):
+    world = tiny_world(seed)
+    start, goal = (int(c) for c in world.start_goal_pairs[0])
+    horizon = manhattan(world, start, goal) + detour
+    signed = np.array([[1.0, 1.0, 1.0], [-1.0, -1.0, -1.0]]) / np.sqrt(3)
+    rewards = np.concatenate([signed, random_rewards(np.random.default_rng(seed), 40)])
+    optimal, _ = plan(world, rewards, start, goal, horizon, chunk_size=16)
+    every = all_trajectory_features(world, start, goal, horizon)
+    best = (rewards @ every.T).max(axis=1)
+    np.testing.assert_allclose(np.einsum("rf,rf->r", rewards, optimal), best, atol=1e-9)
+
+
+def test_positive_and_negative_rewards_are_both_covered():
+    """The all-positive reward detours (longer walk), the all-negative one takes a shortest path."""
+    world = tiny_world(3, 4, 4)
+    start, goal = (int(c) for c in world.start_goal_pairs[0])
+    distance = manhattan(world, start, goal)
+    rewards = np.array([[1.0, 1.0, 1.0], [-1.0, -1.0, -1.0]]) / np.sqrt(3)
+    features, _ = plan(world, rewards, start, goal, distance + 2)
+    total = features.sum(axis=1)
+    assert total[0] > total[1]
+    every = all_trajectory_features(world, start, goal, distance + 2)
+    np.testing.assert_allclose(total[1], every.sum(axis=1).min(), atol=1e-9)
+
+
+def test_rollout_paths_are_walks_that_end_at_the_goal():
+    world = make_gridworlds(
+        n_train=1, n_test=1, height=8, width=9, n_pairs=2, smoothness=1.0,
+        min_pair_distance=4, seed=5,
+    )[0][0]
+    rewards = random_rewards(np.random.default_rng(0), 30)
+    start, goal = (int(c) for c in world.start_goal_pairs[1])
+    from rrc.envs.planning import rollouts, value_iteration
+
+    cell_rewards = rewards @ world.cell_features.T
+    horizon = manhattan(world, start, goal) + 4
+    values = value_iteration(world, cell_rewards, goal, horizon)
+    features, paths = rollouts(
+        world, cell_rewards, values, start, goal, noise_scale=1.0, rng=np.random.default_rng(1)
+    )
+    for path, feature in zip(paths, features, strict=True):
+        visited = path[path >= 0]
+        assert visited[0] == start and visited[-1] == goal and (visited[:-1] != goal).all()
+        steps = np.abs(np.diff(world.coordinates(visited), axis=0)).sum(axis=1)
+        assert (steps == 1).all()
+        np.testing.assert_allclose(feature, world.cell_features[visited[1:]].sum(axis=0))
+
+
+@pytest.fixture(scope="module")
+def small_set():
+    train, _ = make_gridworlds(
+        n_train=1, n_test=1, height=10, width=10, n_pairs=3, smoothness=1.5,
+        min_pair_distance=5, seed=11,
+    )
+    rewards = random_rewards(np.random.default_rng(2), 200)
+    xi = trajectory_set(
+        train[0], rewards, 0, detour=4, noise_scale=0.5, n_noisy=2, rng=np.random.default_rng(3)
+    )
+    return rewards, xi
+
+
+def test_every_planned_trajectory_is_optimal_in_its_set(small_set):
+    rewards, xi = small_set
+    values = rewards @ xi.features.T
+    planned = values[np.arange(len(rewards)), xi.optimal]
+    assert (planned >= values.max(axis=1) - 1e-9).all()
+
+
+def test_trajectory_set_is_deduplicated_and_holds_noisy_trajectories(small_set):
+    rewards, xi = small_set
+    assert len(np.unique(np.round(xi.features, 9), axis=0)) == len(xi.features)
+    assert len(xi.features) > len(np.unique(xi.optimal))
+
+
+def test_planning_is_deterministic_given_the_seed():
+    def build():
+        train, test = make_gridworlds(
+            n_train=1, n_test=1, height=9, width=9, n_pairs=2, smoothness=1.0,
+            min_pair_distance=4, seed=7,
+        )
+        rewards = random_rewards(np.random.default_rng(0), 50)
+        xi = trajectory_set(
+            test[0], rewards, 1, detour=3, noise_scale=0.3, n_noisy=1,
+            rng=np.random.default_rng(9),
+        )
+        return test[0], xi
+
+    (world_a, xi_a), (world_b, xi_b) = build(), build()
+    np.testing.assert_array_equal(world_a.colours, world_b.colours)
+    np.testing.assert_array_equal(xi_a.features, xi_b.features)
+    np.testing.assert_array_equal(xi_a.optimal, xi_b.optimal)
+
+
+def test_worlds_differ_and_colours_fill_the_unit_cube():
+    train, test = make_gridworlds(
+        n_train=2, n_test=2, height=12, width=12, n_pairs=3, smoothness=2.0,
+        min_pair_distance=6, seed=0,
+    )
+    worlds = train + test
+    assert len({w.colours.tobytes() for w in worlds}) == 4
+    for world in worlds:
+        assert world.colours.min() == 0.0 and world.colours.max() == 1.0
+        starts, goals = world.start_goal_pairs.T
+        assert all(manhattan(world, s, g) >= 6 for s, g in zip(starts, goals, strict=True))
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: colour_field(1, 5, 1.0, np.random.default_rng(0)),
+        lambda: colour_field(5, 5, -1.0, np.random.default_rng(0)),
+        lambda: sample_start_goal_pairs(3, 3, 5, 10, np.random.default_rng(0)),
+        lambda: plan(tiny_world(0), np.ones((1, 3)), 0, 8, 1),
+    ],
+)
+def test_bad_input_raises_a_value_error(call):
+    with pytest.raises(ValueError):
+        call()
