@@ -1,0 +1,300 @@
+"""Misspecified meta-rationality (Appendix D.3) and a robot that infers beta_0 from feedback.
+
+A human with ground-truth reward r* and meta-rationality beta_0* picks a feedback type by Eq. 10
+and an answer within it by Eq. 1; the probability of each (type, answer) pair is Eq. 11-12
+(`rrc.meta`). A robot that updates its belief with beta_0 in place of beta_0* gets the posterior
+Q_{beta_0}(r | a) instead of the correct P(r | a) = Q_{beta_0*}(r | a). This module measures the
+cost of that misspecification exactly over the human's answers (D-13), with the answer
+frequencies always taken at beta_0* and only the robot's posterior at beta_0 (D-14), and
+vectorized over a grid of beta_0.
+
+Beyond the paper: a robot that does not assume a beta_0 but infers it, jointly with the reward,
+from a sequence of one human's independent feedback events (Eq. 6), and plans with the reward
+marginal of that joint posterior.
+
+Array convention (one for the whole module): the likelihood of one feedback event is
+``log_likelihood[beta0, reward, answer]`` = log P(a | r, beta_0) of Eq. 12 (``rrc.meta``'s
+stacked ``answer`` axis enumerates the (type, answer) pairs); results per ground truth are
+``[true, beta0]`` with ``true`` an index into the reward space; ``regret_matrix[true, reward]`` =
+r*(xi_{r*}) - r*(xi_r) for the reward r the robot plans with. For sequences of feedback events,
+answers are ``answers[sequence, event]`` and likelihoods and posteriors
+``[sequence, (event,) beta0, reward]``: the reward axis last.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+from scipy.special import logsumexp
+
+from rrc import meta
+
+__all__ = [
+    "MisspecificationCurves",
+    "beta0_log_marginal",
+    "fixed_beta0_log_posteriors",
+    "joint_log_posterior",
+    "misspecification_curves",
+    "posterior_expected_regret",
+    "reward_log_marginal",
+    "sample_answer_sequences",
+    "sequence_log_likelihood",
+]
+
+
+class MisspecificationCurves(NamedTuple):
+    """Cost of misspecified meta-rationality for each ground truth and each robot's beta_0.
+
+    Attributes
+    ----------
+    kl : ndarray, shape (true, beta0)
+        Expected KL(P_{beta_0*} || Q_{beta_0}) of the posteriors over rewards.
+    expected_regret : ndarray, shape (true, beta0)
+        Expected regret of the robot with beta_0 (Appendix D.3).
+    """
+
+    kl: np.ndarray
+    expected_regret: np.ndarray
+
+
+def _normalize(log_values: np.ndarray, axis) -> np.ndarray:
+    """Normalize log weights over ``axis``; an all-impossible slice stays -inf (not NaN)."""
+    log_total = logsumexp(log_values, axis=axis, keepdims=True)
+    safe_total = np.where(np.isfinite(log_total), log_total, 0.0)
+    return log_values - safe_total
+
+
+def _check_grid(beta0_grid) -> np.ndarray:
+    grid = np.asarray(beta0_grid, dtype=float)
+    if grid.ndim != 1 or grid.size == 0 or not np.isfinite(grid).all():
+        raise ValueError(
+            f"beta0_grid: expected a non-empty 1-D array of finite values, got {beta0_grid!r}"
+        )
+    return grid
+
+
+def _check_indices(true_indices, n_rewards: int) -> np.ndarray:
+    indices = np.asarray(true_indices)
+    if indices.ndim != 1 or not np.issubdtype(indices.dtype, np.integer):
+        raise ValueError("true_indices: expected a 1-D array of integer reward indices")
+    if indices.size and (indices.min() < 0 or indices.max() >= n_rewards):
+        raise ValueError(f"true_indices: indices must lie in [0, {n_rewards}), got {indices}")
+    return indices
+
+
+def misspecification_curves(
+    rewards: np.ndarray,
+    types: Sequence,
+    beta0_star: float,
+    beta0_grid,
+    true_indices,
+    regret_matrix: np.ndarray,
+    log_prior: np.ndarray | None = None,
+) -> MisspecificationCurves:
+    """KL and expected regret of robots with beta_0 on a grid, facing a human with beta_0*.
+
+    For one feedback event (types ``C_1..C_n``), exact over the human's answers ``a = (i, c*)``
+    (D-13), the answer frequencies at the human's beta_0* and the robot's posterior at beta_0
+    (D-14):
+
+    - ``P(r | a) ∝ P(a | r, beta_0*) Q(r)`` and ``Q_{beta_0}(r | a) ∝ P(a | r, beta_0) Q(r)``
+      with ``P(a | r, beta)`` of Eq. 12 and the same prior on both sides;
+    - ``KL[r*, beta_0] = sum_a P(a | r*, beta_0*) KL(P(. | a) || Q_{beta_0}(. | a))``: the
+      paper's KL is defined for one answer, we take its expectation over the human's answers;
+    - ``E[Regret | r*, beta_0] = sum_a P(a | r*, beta_0*) sum_r regret(r*, r) Q_{beta_0}(r | a)``:
+      the formula of Appendix D.3 for one r* (its sum over r* is the caller's average over rows).
+
+    Parameters
+    ----------
+    rewards : ndarray, shape (reward, feature)
+        The reward space (D-10).
+    types : sequence of feedback types (see ``rrc.meta``)
+    beta0_star : float
+        The human's meta-rationality.
+    beta0_grid : ndarray, shape (beta0,)
+        The robots' meta-rationalities.
+    true_indices : int ndarray, shape (true,)
+        Reward-space index of each ground truth r*.
+    regret_matrix : ndarray, shape (true, reward)
+        ``regret(r*, r) = r*(xi_{r*}) - r*(xi_r)``, e.g. averaged over held-out environments.
+    log_prior : ndarray, shape (reward,), optional
+        Uniform when omitted.
+
+    Returns
+    -------
+    MisspecificationCurves
+        ``kl`` and ``expected_regret``, each shape (true, beta0); ``kl`` is zero at
+        ``beta0 == beta0_star``.
+    """
+    rewards = np.asarray(rewards, dtype=float)
+    grid = _check_grid(beta0_grid)
+    if not np.isfinite(beta0_star):
+        raise ValueError(f"beta0_star: expected a finite float, got {beta0_star!r}")
+    indices = _check_indices(true_indices, len(rewards))
+    regret_matrix = np.asarray(regret_matrix, dtype=float)
+    if regret_matrix.shape != (len(indices), len(rewards)):
+        raise ValueError(
+            f"regret_matrix: expected shape (true, reward) = ({len(indices)}, {len(rewards)}), "
+            f"got {regret_matrix.shape}"
+        )
+    frequencies = meta.answer_probabilities(rewards[indices], types, float(beta0_star))
+    log_p = meta.posterior_log_weights(
+        meta.metareasoning_log_likelihoods(rewards, types, float(beta0_star)), log_prior
+    )  # (reward, answer)
+    log_q = meta.posterior_log_weights(
+        meta.metareasoning_log_likelihoods(rewards, types, grid), log_prior
+    )  # (beta0, reward, answer)
+    kl = meta.expected_kl_over_answers(frequencies, log_p, log_q)  # (beta0, true)
+    regret = meta.expected_regret_over_answers(frequencies, log_q, regret_matrix)
+    return MisspecificationCurves(kl=kl.T, expected_regret=regret.T)
+
+
+def sample_answer_sequences(
+    answer_frequencies: Sequence[np.ndarray], n_sequences: int, rng: np.random.Generator
+) -> np.ndarray:
+    """Draw sequences of one simulated human's answers to independent feedback events.
+
+    Event ``k`` is answered from its own ``P(i, c | r*, beta_0*)`` (Eq. 12), independently of
+    the others (Eq. 6).
+
+    Parameters
+    ----------
+    answer_frequencies : sequence of ndarray, each shape (answer_k,)
+        The human's answer distribution at each event (``rrc.meta.answer_probabilities`` for
+        the ground truth and beta_0*).
+    n_sequences : int
+        Number of independent sequences (humans sharing r* and beta_0*).
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    int ndarray, shape (sequence, event)
+        The answer index of every event.
+    """
+    if n_sequences < 1:
+        raise ValueError(f"n_sequences: must be >= 1, got {n_sequences}")
+    if len(answer_frequencies) == 0:
+        raise ValueError("answer_frequencies: need at least one feedback event, got none")
+    answers = np.empty((n_sequences, len(answer_frequencies)), dtype=np.int64)
+    for event, frequencies in enumerate(answer_frequencies):
+        cumulative = np.cumsum(np.asarray(frequencies, dtype=float))
+        draws = rng.random(n_sequences) * cumulative[-1]
+        # side="right" never picks an answer of zero frequency; the clip guards rounding at 1.
+        answers[:, event] = np.minimum(
+            np.searchsorted(cumulative, draws, side="right"), len(cumulative) - 1
+        )
+    return answers
+
+
+def sequence_log_likelihood(
+    event_log_likelihoods: Sequence[np.ndarray], answers: np.ndarray, cumulative: bool = False
+) -> np.ndarray:
+    """log-likelihood of each answer sequence under every (beta_0, reward) (Eq. 6 with Eq. 12).
+
+    ``log P(a_1..a_K | r, beta_0) = sum_k log P(a_k | r, beta_0)``: the events are independent
+    given the reward and the human's beta_0.
+
+    Parameters
+    ----------
+    event_log_likelihoods : sequence of ndarray, each shape (beta0, reward, answer_k)
+        ``rrc.meta.metareasoning_log_likelihoods`` of each event on the beta_0 grid.
+    answers : int ndarray, shape (sequence, event)
+    cumulative : bool
+        If true, return the log-likelihood after each prefix of the sequence.
+
+    Returns
+    -------
+    ndarray, shape (sequence, beta0, reward), or (sequence, event, beta0, reward) if cumulative
+        Entry ``[s, k]`` of the cumulative form uses events ``0..k``.
+    """
+    answers = np.asarray(answers)
+    if answers.ndim != 2 or answers.shape[1] != len(event_log_likelihoods):
+        raise ValueError(
+            f"answers: expected shape (sequence, event) with {len(event_log_likelihoods)} "
+            f"events, got {answers.shape}"
+        )
+    per_event = np.stack(
+        [
+            np.moveaxis(np.asarray(log_likelihood, dtype=float)[:, :, answers[:, event]], -1, 0)
+            for event, log_likelihood in enumerate(event_log_likelihoods)
+        ],
+        axis=1,
+    )  # (sequence, event, beta0, reward)
+    return np.cumsum(per_event, axis=1) if cumulative else per_event.sum(axis=1)
+
+
+def fixed_beta0_log_posteriors(log_likelihood: np.ndarray, log_prior: np.ndarray) -> np.ndarray:
+    """Posterior over rewards of each robot that assumes one beta_0 of the grid.
+
+    ``log Q_{beta_0}(r | a_1..a_K) = log P(a_1..a_K | r, beta_0) + log Q(r) - const``.
+
+    Parameters
+    ----------
+    log_likelihood : ndarray, shape (..., beta0, reward)
+    log_prior : ndarray, shape (reward,)
+
+    Returns
+    -------
+    ndarray, shape (..., beta0, reward), normalized over ``reward``.
+    """
+    return _normalize(np.asarray(log_likelihood, dtype=float) + log_prior, axis=-1)
+
+
+def joint_log_posterior(
+    log_likelihood: np.ndarray, log_prior_beta0: np.ndarray, log_prior_reward: np.ndarray
+) -> np.ndarray:
+    """Joint posterior over (beta_0, reward) of the robot that infers beta_0.
+
+    ``log P(beta_0, r | a_1..a_K) = log P(a_1..a_K | r, beta_0) + log P(beta_0) + log P(r)
+    - const``: beta_0 is one more unknown of the human, shared by all the events.
+
+    Parameters
+    ----------
+    log_likelihood : ndarray, shape (..., beta0, reward)
+    log_prior_beta0 : ndarray, shape (beta0,)
+    log_prior_reward : ndarray, shape (reward,)
+
+    Returns
+    -------
+    ndarray, shape (..., beta0, reward), normalized over the last two axes.
+    """
+    log_likelihood = np.asarray(log_likelihood, dtype=float)
+    if log_likelihood.shape[-2:] != (len(log_prior_beta0), len(log_prior_reward)):
+        raise ValueError(
+            f"log_likelihood: expected trailing shape [beta0, reward] = "
+            f"({len(log_prior_beta0)}, {len(log_prior_reward)}), got {log_likelihood.shape}"
+        )
+    joint = log_likelihood + np.asarray(log_prior_beta0)[:, None] + np.asarray(log_prior_reward)
+    return _normalize(joint, axis=(-2, -1))
+
+
+def beta0_log_marginal(joint: np.ndarray) -> np.ndarray:
+    """``log P(beta_0 | a_1..a_K) = log sum_r P(beta_0, r | ...)``; returns ``[..., beta0]``."""
+    return logsumexp(joint, axis=-1)
+
+
+def reward_log_marginal(joint: np.ndarray) -> np.ndarray:
+    """``log P(r | a_1..a_K) = log sum_{beta_0} P(beta_0, r | ...)``; returns ``[..., reward]``.
+
+    The adaptive robot plans with this marginal: it is the mixture of the fixed-beta_0
+    posteriors weighted by the posterior over beta_0.
+    """
+    return logsumexp(joint, axis=-2)
+
+
+def posterior_expected_regret(log_posterior: np.ndarray, regret_row: np.ndarray) -> np.ndarray:
+    """``sum_r (r*(xi_{r*}) - r*(xi_r)) P(r | ...)``, the regret of Appendix D.3 for one r*.
+
+    Parameters
+    ----------
+    log_posterior : ndarray, shape (..., reward)
+    regret_row : ndarray, shape (reward,)
+        regret of planning with each reward, for one ground truth.
+
+    Returns
+    -------
+    ndarray, shape (...)
+    """
+    return np.exp(log_posterior) @ np.asarray(regret_row, dtype=float)

@@ -1,0 +1,275 @@
+"""Tests of rrc.misspecification: Appendix D.3 against loops, and the beta_0-inferring robot."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.special import logsumexp
+from scipy.stats import binom
+
+from rrc import meta
+from rrc import misspecification as mis
+from rrc.reward_space import circle
+
+# Two features (goal reached, lava cells crossed). "off" stops short of the goal; "continue" and
+# the corrections reach it through different amounts of lava, so the better type depends on r.
+OFF = meta.FeedbackType("off", np.array([[0.0, 0.0], [1.0, 1.0]]), beta=1.0)
+CORRECTION = meta.FeedbackType(
+    "correction", np.array([[1.0, 1.5], [0.8, 1.0], [0.5, 2.0]]), beta=2.0
+)
+TYPES = (OFF, CORRECTION)
+
+
+def _reference_answer_probabilities(reward, types, beta0):
+    """Eq. 9-12 with plain loops: P(i, c | r) for every stacked answer."""
+    within, type_values = [], []
+    for feedback_type in types:
+        returns = [float(np.dot(reward, f)) for f in feedback_type.choice_features]
+        weights = [math.exp(feedback_type.beta * value) for value in returns]
+        probabilities = [w / sum(weights) for w in weights]
+        within.append(probabilities)
+        type_values.append(sum(p * v for p, v in zip(probabilities, returns, strict=True)))
+    type_weights = [math.exp(beta0 * value) for value in type_values]
+    answers = []
+    for i, probabilities in enumerate(within):
+        for p in probabilities:
+            answers.append(p * type_weights[i] / sum(type_weights))
+    return answers
+
+
+def _reference_curves(rewards, types, beta0_star, grid, true_indices, regret_matrix):
+    """Appendix D.3 (KL and expected regret) with loops over r*, beta_0 and the answers."""
+    n_rewards = len(rewards)
+    kl = np.zeros((len(true_indices), len(grid)))
+    regret = np.zeros((len(true_indices), len(grid)))
+    human = [_reference_answer_probabilities(r, types, beta0_star) for r in rewards]
+    for t, true in enumerate(true_indices):
+        for b, beta0 in enumerate(grid):
+            robot = [_reference_answer_probabilities(r, types, beta0) for r in rewards]
+            for a, frequency in enumerate(human[true]):
+                p = np.array([human[r][a] for r in range(n_rewards)])
+                q = np.array([robot[r][a] for r in range(n_rewards)])
+                p, q = p / p.sum(), q / q.sum()
+                kl[t, b] += frequency * sum(p[r] * math.log(p[r] / q[r]) for r in range(n_rewards))
+                regret[t, b] += frequency * float(q @ regret_matrix[t])
+    return kl, regret
+
+
+def _random_regret(rng, n_true, n_rewards):
+    return rng.uniform(0.0, 2.0, size=(n_true, n_rewards))
+
+
+def test_curves_agree_with_looped_reference():
+    rng = np.random.default_rng(3)
+    rewards = circle(12)
+    grid = np.array([0.0, 1.0, 2.5, 6.0])
+    true_indices = np.array([0, 4, 7])
+    regret_matrix = _random_regret(rng, len(true_indices), len(rewards))
+    curves = mis.misspecification_curves(rewards, TYPES, 2.5, grid, true_indices, regret_matrix)
+    kl, regret = _reference_curves(rewards, TYPES, 2.5, grid, true_indices, regret_matrix)
+    np.testing.assert_allclose(curves.kl, kl, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(curves.expected_regret, regret, rtol=1e-9)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    beta0_star=st.sampled_from([0.0, 2.5, 5.0, 7.5]),
+    n_rewards=st.integers(3, 40),
+    seed=st.integers(0, 2**16),
+)
+def test_kl_is_nonnegative_and_zero_at_the_true_beta0(beta0_star, n_rewards, seed):
+    rng = np.random.default_rng(seed)
+    grid = np.linspace(0.0, 10.0, 41)
+    true_indices = rng.choice(n_rewards, size=min(5, n_rewards), replace=False)
+    regret_matrix = _random_regret(rng, len(true_indices), n_rewards)
+    curves = mis.misspecification_curves(
+        circle(n_rewards), TYPES, beta0_star, grid, true_indices, regret_matrix
+    )
+    assert curves.kl.shape == curves.expected_regret.shape == (len(true_indices), len(grid))
+    assert np.all(curves.kl >= -1e-12)
+    at_truth = np.flatnonzero(np.isclose(grid, beta0_star))
+    np.testing.assert_allclose(curves.kl[:, at_truth], 0.0, atol=1e-12)
+    # The expected regret is an average of the regret matrix's rows: inside their range.
+    assert np.all(curves.expected_regret >= regret_matrix.min(axis=1, keepdims=True) - 1e-12)
+    assert np.all(curves.expected_regret <= regret_matrix.max(axis=1, keepdims=True) + 1e-12)
+
+
+def test_answer_frequencies_use_the_humans_beta0_not_the_robots():
+    # D-14: at a grid point beta_0 != beta_0*, the regret is the average over the human's answers
+    # at beta_0*; computing it with frequencies at beta_0 (the paper's formula as printed) differs.
+    rewards = circle(16)
+    true_indices = np.array([1, 5, 9, 13])
+    regret_matrix = _random_regret(np.random.default_rng(0), 4, 16)
+    curves = mis.misspecification_curves(rewards, TYPES, 0.0, [8.0], true_indices, regret_matrix)
+    log_q = meta.posterior_log_weights(meta.metareasoning_log_likelihoods(rewards, TYPES, 8.0))
+    at_robot_beta = meta.expected_regret_over_answers(
+        meta.answer_probabilities(rewards[true_indices], TYPES, 8.0), log_q, regret_matrix
+    )
+    at_human_beta = meta.expected_regret_over_answers(
+        meta.answer_probabilities(rewards[true_indices], TYPES, 0.0), log_q, regret_matrix
+    )
+    np.testing.assert_allclose(curves.expected_regret[:, 0], at_human_beta)
+    assert not np.allclose(curves.expected_regret[:, 0], at_robot_beta)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"beta0_grid": []}, "beta0_grid"),
+        ({"beta0_grid": [[0.0, 1.0]]}, "beta0_grid"),
+        ({"beta0_star": float("nan")}, "beta0_star"),
+        ({"true_indices": np.array([0, 99])}, "true_indices"),
+        ({"true_indices": np.array([0.5])}, "true_indices"),
+        ({"regret_matrix": np.zeros((2, 3))}, "regret_matrix"),
+    ],
+)
+def test_bad_input_names_the_argument(kwargs, message):
+    arguments = {
+        "rewards": circle(8),
+        "types": TYPES,
+        "beta0_star": 1.0,
+        "beta0_grid": [0.0, 1.0],
+        "true_indices": np.array([0, 1]),
+        "regret_matrix": np.zeros((2, 8)),
+    }
+    arguments.update(kwargs)
+    with pytest.raises(ValueError, match=message):
+        mis.misspecification_curves(**arguments)
+
+
+# ---- the robot that infers beta_0 -------------------------------------------------------------
+
+
+def _event_likelihoods(rewards, grid, n_events):
+    return [meta.metareasoning_log_likelihoods(rewards, TYPES, grid)] * n_events
+
+
+def test_sampled_answers_follow_the_frequencies():
+    frequencies = np.array([0.5, 0.0, 0.2, 0.3])
+    n = 20_000
+    answers = mis.sample_answer_sequences([frequencies], n, np.random.default_rng(1))[:, 0]
+    counts = np.bincount(answers, minlength=4)
+    assert counts[1] == 0  # an answer the human never gives is never drawn
+    # Binomial standard deviation sqrt(n p (1-p)): five of them is a false alarm 1 in 10^6.
+    tolerance = 5 * np.sqrt(n * frequencies * (1 - frequencies))
+    assert np.all(np.abs(counts - n * frequencies) <= tolerance)
+
+
+def test_sampling_is_reproducible_from_the_generator():
+    frequencies = [np.array([0.3, 0.7]), np.array([0.1, 0.1, 0.8])]
+    first = mis.sample_answer_sequences(frequencies, 50, np.random.default_rng(7))
+    second = mis.sample_answer_sequences(frequencies, 50, np.random.default_rng(7))
+    np.testing.assert_array_equal(first, second)
+    assert first.shape == (50, 2)
+
+
+def test_sequence_log_likelihood_sums_the_events():
+    rewards, grid = circle(10), np.array([0.0, 3.0, 9.0])
+    events = [
+        meta.metareasoning_log_likelihoods(rewards, TYPES, grid),
+        meta.metareasoning_log_likelihoods(rewards, (OFF,), grid),
+    ]
+    answers = np.array([[0, 1], [4, 0], [2, 1]])
+    total = mis.sequence_log_likelihood(events, answers)
+    running = mis.sequence_log_likelihood(events, answers, cumulative=True)
+    for s, (first, second) in enumerate(answers):
+        np.testing.assert_allclose(total[s], events[0][:, :, first] + events[1][:, :, second])
+        np.testing.assert_allclose(running[s, 0], events[0][:, :, first])
+    np.testing.assert_allclose(running[:, -1], total)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**16), n_events=st.integers(1, 6), point=st.integers(0, 5))
+def test_joint_posterior_marginals(seed, n_events, point):
+    rng = np.random.default_rng(seed)
+    rewards, grid = circle(20), np.linspace(0.0, 10.0, 6)
+    events = _event_likelihoods(rewards, grid, n_events)
+    answers = rng.integers(0, 5, size=(8, n_events))
+    log_likelihood = mis.sequence_log_likelihood(events, answers)
+    log_prior_reward = np.full(20, -np.log(20))
+    joint = mis.joint_log_posterior(log_likelihood, np.full(6, -np.log(6)), log_prior_reward)
+    np.testing.assert_allclose(logsumexp(joint, axis=(-2, -1)), 0.0, atol=1e-12)
+    # The reward marginal is the mixture of the fixed-beta_0 posteriors weighted by P(beta_0 | a).
+    fixed = mis.fixed_beta0_log_posteriors(log_likelihood, log_prior_reward)
+    mixture = logsumexp(mis.beta0_log_marginal(joint)[..., None] + fixed, axis=-2)
+    np.testing.assert_allclose(mis.reward_log_marginal(joint), mixture, atol=1e-10)
+    # So the adaptive robot's regret lies between the best and worst fixed robot's, per sequence.
+    regret_row = rng.uniform(0, 1, size=20)
+    adaptive = mis.posterior_expected_regret(mis.reward_log_marginal(joint), regret_row)
+    fixed_regret = mis.posterior_expected_regret(fixed, regret_row)
+    assert np.all(adaptive >= fixed_regret.min(axis=-1) - 1e-12)
+    assert np.all(adaptive <= fixed_regret.max(axis=-1) + 1e-12)
+    # A prior that puts all its mass on one beta_0 gives back that fixed robot.
+    point_prior = np.where(np.arange(6) == point, 0.0, -np.inf)
+    pinned = mis.joint_log_posterior(log_likelihood, point_prior, log_prior_reward)
+    np.testing.assert_allclose(
+        np.exp(mis.reward_log_marginal(pinned)), np.exp(fixed[:, point]), atol=1e-12
+    )
+
+
+def _window_mass(log_marginal, grid, centre, half_width):
+    return np.exp(log_marginal)[..., np.abs(grid - centre) <= half_width].sum(axis=-1)
+
+
+def test_beta0_posterior_concentrates_exactly_when_the_reward_is_known():
+    # One reward: the within-type answers carry no information on beta_0, so the beta_0
+    # posterior depends on how many of the K events chose "off"; that count is Binomial(K, p*),
+    # and the expected posterior mass near beta_0* is an exact finite sum over it.
+    reward = np.array([[0.0, -1.0]])  # lava-averse: stopping beats every correction
+    grid = np.linspace(0.0, 10.0, 41)
+    beta0_star, half_width = 2.5, 1.0
+    log_type = meta.type_log_probabilities(reward, TYPES, grid)[:, 0, :]  # (beta0, type)
+    p_off = math.exp(meta.type_log_probabilities(reward, TYPES, beta0_star)[0, 0])
+    gap = float(np.diff(meta.type_values(reward, TYPES)[0])[0])
+    # Fisher information of one Bernoulli type choice with logit beta_0 * gap: gap^2 p (1 - p).
+    posterior_sd = lambda k: 1.0 / math.sqrt(k * gap**2 * p_off * (1 - p_off))  # noqa: E731
+    expected_mass = []
+    for n_events in (1, 4, 16, 64, 256):
+        offs = np.arange(n_events + 1)
+        log_marginal = offs[:, None] * log_type[:, 0] + (n_events - offs[:, None]) * log_type[:, 1]
+        log_marginal -= logsumexp(log_marginal, axis=-1, keepdims=True)
+        mass = _window_mass(log_marginal, grid, beta0_star, half_width)
+        expected_mass.append(float(binom.pmf(offs, n_events, p_off) @ mass))
+    assert np.all(np.diff(expected_mass) > 0)
+    # Asymptotic normality at K = 256: the posterior has standard deviation sd and its centre
+    # (the maximum-likelihood beta_0) deviates from beta_0* by about N(0, sd^2), so the expected
+    # mass outside the window is about P(|N(0, 2 sd^2)| > half_width); allow twice that tail.
+    sigmas = half_width / (math.sqrt(2) * posterior_sd(256))
+    assert sigmas > 2.5
+    assert expected_mass[-1] > 1 - 2 * math.erfc(sigmas / math.sqrt(2))
+    # With one event the posterior is close to the uniform prior's mass in the window.
+    assert expected_mass[0] < 0.5
+
+
+def test_beta0_posterior_concentrates_for_a_simulated_human_with_unknown_reward():
+    rng = np.random.default_rng(2024)
+    rewards, grid = circle(36), np.linspace(0.0, 10.0, 41)
+    beta0_star, half_width = 2.5, 1.5
+    # beta_0 is identifiable where the two types differ in value: take the r* where they differ
+    # most (lava-averse), so the type choice carries the signal.
+    gaps = np.abs(np.diff(meta.type_values(rewards, TYPES), axis=-1)[:, 0])
+    true_index = int(np.argmax(gaps))
+    assert gaps[true_index] > 0.5
+    n_events, n_sequences = 64, 200
+    frequencies = meta.answer_probabilities(rewards[true_index], TYPES, beta0_star)
+    answers = mis.sample_answer_sequences([frequencies] * n_events, n_sequences, rng)
+
+    def mass_after(k):
+        log_likelihood = mis.sequence_log_likelihood(
+            _event_likelihoods(rewards, grid, k), answers[:, :k]
+        )
+        joint = mis.joint_log_posterior(
+            log_likelihood, np.full(41, -np.log(41)), np.full(36, -np.log(36))
+        )
+        return _window_mass(mis.beta0_log_marginal(joint), grid, beta0_star, half_width)
+
+    few, many = mass_after(2), mass_after(n_events)
+    difference = many - few
+    standard_error = difference.std(ddof=1) / math.sqrt(n_sequences)
+    # The mean mass grows by far more than its Monte Carlo error (4 standard errors).
+    assert difference.mean() > 4 * standard_error
+    assert many.mean() > few.mean()
