@@ -23,6 +23,8 @@ beta = 0 is uniformly random, beta = -inf is anti-rational (the argmin set).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from scipy.optimize import brentq
 
@@ -152,7 +154,9 @@ def expected_value(values: np.ndarray, beta: float | np.ndarray) -> np.ndarray:
     """
     probabilities = choice_probabilities(values, beta)
     values = np.broadcast_to(np.asarray(values, dtype=float), probabilities.shape)
-    return np.where(probabilities > 0, probabilities * values, 0.0).sum(axis=-1)
+    # Unreachable choices (-inf) have probability zero and must add 0, not 0 * -inf = nan.
+    safe_values = np.where(probabilities > 0, values, 0.0)
+    return (probabilities * safe_values).sum(axis=-1)
 
 
 def boltzmann_entropy(values: np.ndarray, beta: float | np.ndarray) -> np.ndarray:
@@ -163,8 +167,8 @@ def boltzmann_entropy(values: np.ndarray, beta: float | np.ndarray) -> np.ndarra
     """
     log_probabilities = log_choice_probabilities(values, beta)
     probabilities = np.exp(log_probabilities)
-    terms = np.where(probabilities > 0, probabilities * log_probabilities, 0.0)
-    return -terms.sum(axis=-1)
+    safe_logs = np.where(probabilities > 0, log_probabilities, 0.0)
+    return -(probabilities * safe_logs).sum(axis=-1)
 
 
 def _as_choice_values(values: np.ndarray) -> np.ndarray:
@@ -221,26 +225,36 @@ def _solve_beta(values: np.ndarray, epsilon: float) -> float:
     # side the surplus sum_c P(c) u_c to (span - eps) / span: each is computed without
     # cancellation, so eps within a few ulps of 0 or of span still gives a finite beta.
     unit_values = (values - low) / span
-    mean_shortfall = 1.0 - unit_values.mean()
-    if epsilon / span == mean_shortfall:
-        return 0.0
-    if epsilon / span < mean_shortfall:
-        direction, weights, target = 1.0, 1.0 - unit_values, epsilon / span
-    else:
-        direction, weights, target = -1.0, unit_values, (span - epsilon) / span
+    shortfall = _satisficing_gap(unit_values, 1.0 - unit_values, epsilon / span)
+    if shortfall(0.0) > 0:
+        return _root_from_zero(shortfall, direction=1.0) / span
+    surplus = _satisficing_gap(unit_values, unit_values, (span - epsilon) / span)
+    if surplus(0.0) > 0:
+        return _root_from_zero(surplus, direction=-1.0) / span
+    # Neither side is short of its target at beta = 0: eps is max - mean up to rounding.
+    return 0.0
+
+
+def _satisficing_gap(
+    unit_values: np.ndarray, weights: np.ndarray, target: float
+) -> Callable[[float], float]:
+    """``beta -> sum_c P_beta(c) weights[c] - target``, decreasing in |beta| on its side."""
 
     def gap(unit_beta: float) -> float:
-        probabilities = choice_probabilities(unit_values, unit_beta)
-        return float(probabilities @ weights) - target
+        return float(choice_probabilities(unit_values, unit_beta) @ weights) - target
 
+    return gap
+
+
+def _root_from_zero(gap: Callable[[float], float], direction: float) -> float:
+    """Root of ``gap`` (positive at 0) on the side ``direction``; the bracket doubles outward."""
     inner, outer = 0.0, direction
     while gap(outer) > 0:
         if abs(outer) > _BETA_SEARCH_LIMIT:
             return direction * np.inf
         inner, outer = outer, 2.0 * outer
-    bracket = sorted((inner, outer))
-    unit_beta = brentq(gap, bracket[0], bracket[1], xtol=1e-14, rtol=1e-14, maxiter=500)
-    return unit_beta / span
+    low, high = sorted((inner, outer))
+    return brentq(gap, low, high, xtol=1e-14, rtol=1e-14, maxiter=500)
 
 
 def beta_from_epsilon(values: np.ndarray, epsilon: float | np.ndarray) -> np.ndarray | float:
