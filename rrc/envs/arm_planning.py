@@ -157,21 +157,25 @@ def optimize_for_thetas(
     )
 
 
-def merge_pools(pools: list[TrajectoryPool], feature_tolerance: float = 1e-6) -> TrajectoryPool:
+def merge_pools(pools: list[TrajectoryPool], feature_tolerance: float = 1e-3) -> TrajectoryPool:
     """Concatenate pools and keep one trajectory per distinct feature vector.
 
-    Trajectories whose features agree within ``feature_tolerance`` (max-norm, after rounding to
-    that grid) count as one: the claims compare features, and near-duplicates from different
-    initializations would otherwise split ties arbitrarily.
+    Trajectories whose features agree within ``feature_tolerance`` (max-norm) count as one, and
+    the first of them is kept: the claims compare features, and optimizations from different
+    initializations that stop a little short of the same local optimum would otherwise split
+    the thetas that prefer it between near-copies.
     """
-    if feature_tolerance <= 0:
+    if not feature_tolerance > 0:
         raise ValueError(f"feature_tolerance: {feature_tolerance}; allowed: > 0")
     trajectories = np.concatenate([pool.trajectories for pool in pools])
     features = np.concatenate([pool.features for pool in pools])
     sources = np.concatenate([pool.source_thetas for pool in pools])
-    keys = np.round(features / feature_tolerance).astype(np.int64)
-    _, first = np.unique(keys, axis=0, return_index=True)
-    keep = np.sort(first)
+    gaps = np.max(np.abs(features[:, None, :] - features[None, :, :]), axis=-1)
+    duplicate_of_earlier = np.tril(gaps <= feature_tolerance, k=-1)
+    keep = np.ones(len(features), dtype=bool)
+    for index in np.flatnonzero(duplicate_of_earlier.any(axis=1)):
+        # a trajectory goes only when it copies one that is itself kept
+        keep[index] = not np.any(duplicate_of_earlier[index] & keep)
     return TrajectoryPool(trajectories[keep], features[keep], sources[keep])
 
 
