@@ -49,7 +49,9 @@ def regret(
             f"feature axes differ: true_reward {true_reward.shape}, planned_features "
             f"{planned_features.shape}, optimal_features {optimal_features.shape}"
         )
-    return optimal_features @ true_reward - planned_features @ true_reward
+    # Subtracting features first makes the regret of a trajectory identical to the optimum
+    # exactly 0, whatever order the dot products would have been rounded in.
+    return (optimal_features - planned_features) @ true_reward
 
 
 def expected_regret(
