@@ -1,0 +1,340 @@
+"""Active selection of the next query: demonstrations, comparisons, or the better of the two.
+
+A query set is one (environment, start, goal) with its trajectory set Xi; its matrix
+``values[reward, trajectory] = r(xi)`` scores every trajectory under every reward of the
+discretized space. A selection function takes a list of such matrices (one per query set, all
+over the same rewards) and the current belief, and returns a :class:`Query`.
+
+Hard constraints (the paper's Figure 4)
+---------------------------------------
+The belief is a feasible mask ``mask[reward]``. The simulated human is perfectly rational
+(Eq. 1 with beta = +inf, ties within :data:`rrc.choice.TIE_TOLERANCE` shared).
+
+* A demonstration of ``xi_d`` in a query set keeps ``{r : r(xi_d) >= r(xi) for all xi}``, the
+  rewards for which ``xi_d`` is among the best. A feasible reward ``r`` would demonstrate its
+  own first best trajectory ``d(r)``, so the expected remaining count is
+  ``V_demo = min_sets mean_{r feasible} |{r' feasible : d(r) optimal for r'}|``, computed from
+  the boolean ``optimal[reward, trajectory]`` matrix by column sums.
+* A comparison of ``(xi_i, xi_j)`` keeps the rewards agreeing with the answer (ties kept either
+  way). With ``counts[i, j] = |{r feasible : r(xi_i) >= r(xi_j)}|`` the worst case over the two
+  answers is ``max(counts[i, j], counts[j, i])`` and
+  ``V_comp = min_sets min_{i != j} max(counts[i, j], counts[j, i])``.
+  Candidates: to keep the ``reward x pair`` work small, at most ``max_candidates``
+  trajectories per set take part, the ones optimal for the most feasible rewards first, then
+  the remaining ones in their index order (shuffle the rows of Xi beforehand for a random
+  fill). Trajectories optimal for no feasible reward split the set only when few are left.
+* "Both" takes the type with the smaller volume; a tie goes to the comparison (when nothing
+  can be learned, asking a comparison costs the human less).
+
+Volumes are reward counts (the fraction times the size of the space), so the two types
+compare on one scale.
+
+Soft beliefs (Appendix C)
+-------------------------
+The belief is a :class:`rrc.belief.Belief` and the human is Boltzmann-rational with a finite
+beta. The score of a query is the mutual information between the reward and the answer,
+
+    I(r; c) = sum_r b(r) sum_c p(c | r) log( p(c | r) / sum_r' b(r') p(c | r') ),
+
+with ``p(c | r)`` from Eq. 1 (:func:`rrc.choice.log_choice_probabilities`), computed exactly
+over the choice set (every trajectory of Xi for a demonstration, the two shown for a
+comparison). Greedy selection maximizes it over the same query sets and candidates.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from rrc.belief import Belief, FeasibleSet
+from rrc.choice import TIE_TOLERANCE, log_choice_probabilities
+
+METHODS = ("demonstrations", "comparisons", "both")
+DEMONSTRATION = "demonstration"
+COMPARISON = "comparison"
+
+
+@dataclass(frozen=True)
+class Query:
+    """A chosen query.
+
+    Attributes
+    ----------
+    kind : str
+        ``"demonstration"`` or ``"comparison"``.
+    query_set : int
+        Index of the query set (environment, start, goal).
+    shown : tuple of int
+        The two trajectories of a comparison; empty for a demonstration (the choice set is Xi).
+    score : float
+        Expected (demonstration) or worst-case (comparison) remaining reward count for hard
+        selection; information gain in nats for soft selection.
+    """
+
+    kind: str
+    query_set: int
+    shown: tuple[int, ...] = ()
+    score: float = np.nan
+
+
+def _check_method(method: str) -> None:
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
+
+
+def _check_sets(values_sets: Sequence[np.ndarray], n_rewards: int) -> None:
+    if len(values_sets) == 0:
+        raise ValueError("values_sets must hold at least one query set")
+    for index, values in enumerate(values_sets):
+        if values.ndim != 2 or values.shape[0] != n_rewards or values.shape[1] == 0:
+            raise ValueError(
+                f"values_sets[{index}] has shape {values.shape}; allowed: (rewards={n_rewards}, "
+                "trajectories >= 1)"
+            )
+
+
+def optimal_indicator(values: np.ndarray) -> np.ndarray:
+    """``optimal[reward, trajectory]``: the trajectory is among the reward's best (ties shared)."""
+    return log_choice_probabilities(values, np.inf) > -np.inf
+
+
+# --- hard constraints: volume removal ---------------------------------------------------------
+
+
+def expected_demonstration_volume(values: np.ndarray) -> float:
+    """Expected remaining count after a demonstration, over ``values[feasible, trajectory]``.
+
+    Each feasible reward (equally likely) demonstrates its first best trajectory; the count left
+    is the number of feasible rewards for which that trajectory is among the best.
+    """
+    optimal = optimal_indicator(values)
+    kept = optimal.sum(axis=0)
+    return float(kept[optimal.argmax(axis=1)].mean())
+
+
+def comparison_counts(values: np.ndarray) -> np.ndarray:
+    """``counts[i, j] = |{r : values[r, i] >= values[r, j]}|`` (ties counted both ways).
+
+    Parameters
+    ----------
+    values : ndarray, shape (rewards, candidates)
+
+    Returns
+    -------
+    ndarray of int, shape (candidates, candidates)
+    """
+    first, second = values[:, :, None], values[:, None, :]
+    scale = np.maximum(np.abs(first), np.abs(second))
+    return (first >= second - TIE_TOLERANCE * scale).sum(axis=0)
+
+
+def comparison_candidates(values: np.ndarray, max_candidates: int) -> np.ndarray:
+    """Indices of at most ``max_candidates`` trajectories of ``values[feasible, trajectory]``:
+    the most often optimal first, then the rest in index order (stable)."""
+    if max_candidates < 2:
+        raise ValueError(f"max_candidates must be >= 2; got {max_candidates}")
+    popularity = optimal_indicator(values).sum(axis=0)
+    return np.sort(np.argsort(-popularity, kind="stable")[:max_candidates])
+
+
+def best_comparison(values: np.ndarray, max_candidates: int) -> tuple[float, tuple[int, int]]:
+    """The pair of one query set with the smallest worst-case remaining count.
+
+    Returns ``(worst_case_count, (i, j))`` with trajectory indices into ``values``' columns;
+    ``(count, (-1, -1))`` when the set has fewer than two trajectories.
+    """
+    n_feasible = values.shape[0]
+    if values.shape[1] < 2:
+        return float(n_feasible), (-1, -1)
+    candidates = comparison_candidates(values, max_candidates)
+    counts = comparison_counts(values[:, candidates])
+    worst = np.maximum(counts, counts.T)
+    np.fill_diagonal(worst, n_feasible + 1)
+    flat = int(np.argmin(worst))
+    i, j = np.unravel_index(flat, worst.shape)
+    return float(worst[i, j]), (int(candidates[i]), int(candidates[j]))
+
+
+def select_demonstration(values_sets: Sequence[np.ndarray], mask: np.ndarray) -> Query:
+    """The query set minimizing the expected remaining count of a demonstration (V_demo)."""
+    _check_sets(values_sets, len(mask))
+    volumes = [expected_demonstration_volume(values[mask]) for values in values_sets]
+    best = int(np.argmin(volumes))
+    return Query(DEMONSTRATION, best, (), volumes[best])
+
+
+def select_comparison(
+    values_sets: Sequence[np.ndarray], mask: np.ndarray, max_candidates: int
+) -> Query:
+    """The query set and pair minimizing the worst-case remaining count (V_comp)."""
+    _check_sets(values_sets, len(mask))
+    scored = [best_comparison(values[mask], max_candidates) for values in values_sets]
+    best = int(np.argmin([score for score, _ in scored]))
+    return Query(COMPARISON, best, scored[best][1], scored[best][0])
+
+
+def choose_type(demonstration: Query, comparison: Query) -> Query:
+    """"Both": the type with the smaller score; a tie goes to the comparison."""
+    return demonstration if demonstration.score < comparison.score else comparison
+
+
+def select_query(
+    method: str, values_sets: Sequence[np.ndarray], mask: np.ndarray, max_candidates: int
+) -> Query:
+    """Greedy volume removal for ``method`` in demonstrations, comparisons, both."""
+    _check_method(method)
+    mask = np.asarray(mask, dtype=bool)
+    if method == "demonstrations":
+        return select_demonstration(values_sets, mask)
+    comparison = select_comparison(values_sets, mask, max_candidates)
+    if method == "comparisons":
+        return comparison
+    return choose_type(select_demonstration(values_sets, mask), comparison)
+
+
+def choice_values(query: Query, values_sets: Sequence[np.ndarray]) -> np.ndarray:
+    """``values[reward, choice]`` of the query's choice set (Xi, or the two shown)."""
+    values = values_sets[query.query_set]
+    if query.kind == COMPARISON:
+        if min(query.shown, default=-1) < 0:
+            raise ValueError("a comparison query needs two shown trajectories")
+        return values[:, list(query.shown)]
+    return values
+
+
+def rational_answer(query: Query, values_sets: Sequence[np.ndarray], true_reward: int) -> int:
+    """The perfectly rational human's answer for reward index ``true_reward``: the first best
+    choice (an index into the choice set)."""
+    return int(np.argmax(optimal_indicator(choice_values(query, values_sets)[true_reward])))
+
+
+def constrain(
+    feasible: FeasibleSet, query: Query, answer: int, values_sets: Sequence[np.ndarray]
+) -> FeasibleSet:
+    """The hard update: keep the rewards under which ``answer`` is among the best choices."""
+    log_probabilities = log_choice_probabilities(choice_values(query, values_sets), np.inf)
+    return feasible.constrain(log_probabilities[:, answer])
+
+
+# --- soft beliefs: information gain -----------------------------------------------------------
+
+
+def information_gain(log_probabilities: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Mutual information ``I(r; c)`` (Appendix C) for a batch of queries, in nats.
+
+    Parameters
+    ----------
+    log_probabilities : ndarray, shape (rewards, ..., choices)
+        ``log p(c | r)`` of each query (leading query axes after the reward axis).
+    weights : ndarray, shape (rewards,)
+        The belief ``b(r)``, summing to one.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        ``H(sum_r b(r) p(. | r)) - sum_r b(r) H(p(. | r))``, >= 0.
+    """
+    weights = np.asarray(weights, dtype=float)
+    if log_probabilities.shape[:1] != weights.shape:
+        raise ValueError(
+            f"weights {weights.shape} must match the reward axis of log_probabilities "
+            f"{log_probabilities.shape}"
+        )
+    probabilities = np.exp(log_probabilities)
+    marginal = np.tensordot(weights, probabilities, axes=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        joint_terms = np.where(probabilities > 0, probabilities * log_probabilities, 0.0)
+        marginal_terms = np.where(marginal > 0, marginal * np.log(marginal), 0.0)
+    conditional_entropy = -np.tensordot(weights, joint_terms.sum(axis=-1), axes=1)
+    gain = -marginal_terms.sum(axis=-1) - conditional_entropy
+    return np.maximum(gain, 0.0)
+
+
+def _support(belief: Belief, min_weight: float) -> tuple[np.ndarray, np.ndarray]:
+    """Rewards carrying weight above ``min_weight`` and their renormalized weights."""
+    probabilities = belief.probabilities
+    kept = probabilities > min_weight
+    weights = probabilities[kept]
+    return kept, weights / weights.sum()
+
+
+def demonstration_gain(values: np.ndarray, weights: np.ndarray, beta: float) -> float:
+    """Information gain of a Boltzmann demonstration over ``values[reward, trajectory]``."""
+    return float(information_gain(log_choice_probabilities(values, beta), weights))
+
+
+def comparison_gains(
+    values: np.ndarray, weights: np.ndarray, beta: float, candidates: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Information gains of every pair ``i < j`` of ``candidates``.
+
+    Returns
+    -------
+    gains : ndarray, shape (pairs,)
+    pairs : ndarray of int, shape (pairs, 2), trajectory indices into ``values``' columns
+    """
+    first, second = np.triu_indices(len(candidates), k=1)
+    pairs = np.stack([candidates[first], candidates[second]], axis=1)
+    pair_values = values[:, pairs]
+    return information_gain(log_choice_probabilities(pair_values, beta), weights), pairs
+
+
+def select_query_soft(
+    method: str,
+    values_sets: Sequence[np.ndarray],
+    belief: Belief,
+    beta: float,
+    max_candidates: int,
+    min_weight: float = 0.0,
+) -> Query:
+    """Greedy information gain (Appendix C) for ``method``; "both" takes the larger gain.
+
+    ``min_weight`` > 0 leaves out rewards lighter than it (the gain then changes by at most
+    about their total weight times log of the choice count); 0 is exact.
+    """
+    _check_method(method)
+    _check_sets(values_sets, len(belief))
+    kept, weights = _support(belief, min_weight)
+    best_demonstration = Query(DEMONSTRATION, 0, (), -np.inf)
+    best_pair = Query(COMPARISON, 0, (), -np.inf)
+    if method in ("demonstrations", "both"):
+        gains = [demonstration_gain(values[kept], weights, beta) for values in values_sets]
+        best = int(np.argmax(gains))
+        best_demonstration = Query(DEMONSTRATION, best, (), gains[best])
+    if method in ("comparisons", "both"):
+        for index, values in enumerate(values_sets):
+            if values.shape[1] < 2:
+                continue
+            candidates = comparison_candidates(values[kept], max_candidates)
+            gains, pairs = comparison_gains(values[kept], weights, beta, candidates)
+            top = int(np.argmax(gains))
+            if gains[top] > best_pair.score:
+                best_pair = Query(COMPARISON, index, tuple(int(t) for t in pairs[top]), gains[top])
+    if method == "demonstrations":
+        return best_demonstration
+    if method == "comparisons":
+        return best_pair
+    return best_demonstration if best_demonstration.score > best_pair.score else best_pair
+
+
+def boltzmann_answer(
+    query: Query,
+    values_sets: Sequence[np.ndarray],
+    true_reward: int,
+    beta: float,
+    rng: np.random.Generator,
+) -> int:
+    """A Boltzmann-rational human's answer (Eq. 1) for reward index ``true_reward``."""
+    values = choice_values(query, values_sets)[true_reward]
+    probabilities = np.exp(log_choice_probabilities(values, beta))
+    return int(rng.choice(probabilities.size, p=probabilities / probabilities.sum()))
+
+
+def update_soft(
+    belief: Belief, query: Query, answer: int, values_sets: Sequence[np.ndarray], beta: float
+) -> Belief:
+    """Bayes' rule (Eq. 6) with the Boltzmann likelihood of ``answer``."""
+    log_probabilities = log_choice_probabilities(choice_values(query, values_sets), beta)
+    return belief.update(log_probabilities[:, answer])
