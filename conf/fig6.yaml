@@ -1,0 +1,37 @@
+# Figure 6: misspecified meta-rationality (Appendix D.3). The human gives feedback with beta_0*,
+# robots update their belief with beta_0 on a grid over [0, 10]; KL between the posteriors (top
+# row) and expected regret on the held-out lava layouts (bottom row), a column per beta_0*.
+#
+#   make fig6   # = a Hydra multirun, one job per beta_0*, merged by the aggregator:
+#   python -m pipelines.fig6 -m human.beta0_true=0,2.5,5,7.5 hydra/launcher=joblib \
+#       hydra.sweep.dir=outputs/multiruns/fig6/make
+#   python -m pipelines.aggregate outputs/multiruns/fig6/make --pipeline fig6
+#
+# A single run (`python -m pipelines.fig6`) takes human.beta0_true as a list and draws every
+# column itself. On a cluster add hydra/launcher=slurm_cluster (see conf/hydra/launcher/).
+defaults:
+  - base
+  - _self_
+  - experiment: null     # experiment=fig6_smoke shrinks every size for CI
+
+reward_space:
+  n: 100                 # D-10: rewards are n angles on the unit circle, uniform prior
+
+human:
+  # beta_0*: a number (one multirun job per value) or a list (every column in one run)
+  beta0_true: [0.0, 2.5, 5.0, 7.5]
+  beta_off: 1.0          # D-12: within-type rationality of the off channel
+  beta_correction: 1.0   # D-12: within-type rationality of the corrections
+
+robot:
+  beta0_grid:            # the robots' beta_0: numpy.linspace(start, stop, num)
+    start: 0.0
+    stop: 10.0
+    num: 41              # step 0.25, so every beta_0* of the paper lies on the grid
+
+# Scenes of Figure 5 (rrc.envs.lava.figure5_scenes) on which the human gives one feedback event;
+# the figure averages over them. Regret is measured on rrc.envs.lava.held_out_layouts().
+scenes: [every_correction_crosses_lava, a_correction_avoids_lava]
+
+n_true_rewards: 50       # ground truths r*, drawn without replacement from the reward space
+
