@@ -1,0 +1,6 @@
+# @package _global_
+# About a second: a coarse reward space and beta_0 grid.
+reward_space:
+  n: 24
+beta0_grid:
+  num: 5

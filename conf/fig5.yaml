@@ -1,0 +1,33 @@
+# Figure 5: meta-choice in the lava gridworld, the naive robot against the metareasoning robot
+# (Appendix D.2). `python -m pipelines.fig5 [key=value ...]`, `make fig5`.
+defaults:
+  - base
+  - lava: paper          # the two scenes and the held-out layouts (conf/lava/paper.yaml)
+  - _self_
+  - experiment: null     # experiment=fig5_smoke shrinks every size for CI
+
+reward_space:
+  n: 100                 # D-10: rewards are n angles on the unit circle, uniform prior
+
+human:
+  beta_off: 1.0          # D-12: within-type rationality of the off channel {off, continue}
+  beta_correction: 1.0   # D-12: within-type rationality of the corrections
+
+# The x-axis of the regret panel: the human's meta-rationality beta_0, which the metareasoning
+# robot knows (Figure 6 lifts that). numpy.linspace(start, stop, num); start must be 0, where
+# the two robots must agree.
+beta0_grid:
+  start: 0.0
+  stop: 10.0
+  num: 21
+
+# Ground truths r* for the regret panel: null averages over every reward of the space (the
+# paper's sum over r* in R), a list of angles in degrees over the nearest rewards.
+ground_truth_angles_deg: null
+
+belief:                  # the middle panels: the belief after the feedback the human gives
+  beta0: 10.0            # with this beta_0 (the paper's 10), naive and metareasoning
+  true_angle_deg: -60.0  # r*: likes the goal, dislikes lava more (-w_lava > 5/6 w_goal)
+
+claims:
+  tolerance: 1.0e-9      # slack of "equal", "<=" and "non-decreasing" on the mean regrets

@@ -1,0 +1,353 @@
+"""Figure 5: meta-choice in the lava gridworld, the naive robot against the metareasoning robot.
+
+Appendix D.2. In each of two scenes (``conf/lava/``) the human can turn the robot off or correct
+it; the human picks the type by Eq. 10 with meta-rationality beta_0 and the answer by Eq. 1
+(``rrc.meta``). The naive robot updates with ``P(c | r, C_i)``, the metareasoning robot with
+``P(i, c | r)`` (Eq. 12), both from a uniform prior over the reward circle (D-10).
+
+- Regret: for every ground truth r*, the expected regret on the held-out layouts of the belief
+  after one feedback event, exact over the human's (type, answer) (D-13): one task per
+  (scene, r*), through ``run_tasks``; the answer frequencies and the posteriors after every
+  possible answer are computed once per scene and shared as the tasks' context.
+- Beliefs: after the most probable feedback of the human with ``belief.true_angle_deg`` at
+  ``belief.beta0`` (off in the first scene, the lava-free correction in the second).
+
+Tables: ``results`` (scene, model, beta0, true_index, true_angle_deg, expected_regret),
+``beliefs`` (scene, model, reward_index, angle_deg, probability, entropy and the feedback shown)
+and ``scenes`` (the cells of every map and path, for drawing).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from pipelines._framework import (
+    Claim,
+    ConfigError,
+    hydra_entry,
+    lookup,
+    require_int,
+    require_keys,
+    require_non_empty,
+    require_number,
+    require_positive,
+    require_positive_int,
+    require_range,
+    run_tasks,
+)
+from rrc import meta
+from rrc.belief import Belief
+from rrc.envs import lava
+from rrc.reward_space import circle
+
+FIGURE = "fig5"
+MODELS = ("naive", "metareasoning")
+
+
+# --- building the world from config -------------------------------------------------------------
+
+def build_scenes(cfg) -> dict[str, lava.Scene]:
+    """The scenes of ``lava.scenes``, keyed by name."""
+    horizon = lookup(cfg, "lava.horizon")
+    return {
+        name: lava.scene_from_spec(name, spec["map"], horizon, spec["robot"], spec["stop_step"],
+                                   spec["corrections"])
+        for name, spec in lookup(cfg, "lava.scenes").items()
+    }
+
+
+def build_held_out(cfg) -> list[lava.LavaLayout]:
+    horizon = lookup(cfg, "lava.horizon")
+    return [lava.layout_from_rows(name, rows, horizon)
+            for name, rows in lookup(cfg, "lava.held_out").items()]
+
+
+def beta0_grid(cfg) -> np.ndarray:
+    grid = lookup(cfg, "beta0_grid")
+    return np.linspace(grid["start"], grid["stop"], grid["num"])
+
+
+def reward_angles_deg(rewards: np.ndarray) -> np.ndarray:
+    """Angle of each reward in degrees, in (-180, 180]."""
+    return np.degrees(np.arctan2(rewards[:, 1], rewards[:, 0]))
+
+
+def nearest_reward(rewards: np.ndarray, angle_deg: float) -> int:
+    angle = np.radians(angle_deg)
+    return int(np.argmax(rewards @ np.array([np.cos(angle), np.sin(angle)])))
+
+
+def ground_truth_indices(cfg, rewards: np.ndarray) -> list[int]:
+    angles = lookup(cfg, "ground_truth_angles_deg")
+    if angles is None:
+        return list(range(len(rewards)))
+    return sorted({nearest_reward(rewards, angle) for angle in angles})
+
+
+def feedback_types(cfg, scene: lava.Scene) -> list[meta.FeedbackType]:
+    return lava.feedback_types(scene, lookup(cfg, "human.beta_off"),
+                               lookup(cfg, "human.beta_correction"))
+
+
+# --- regret --------------------------------------------------------------------------------------
+
+def scene_context(rewards, types, beta0) -> dict[str, np.ndarray]:
+    """What every ground truth of a scene shares: the human's answer frequencies and both
+    robots' posteriors after every possible answer.
+
+    Shapes: ``frequencies[beta0, true, answer]``, ``naive[reward, answer]``,
+    ``metareasoning[beta0, reward, answer]`` (log posteriors).
+    """
+    return {
+        "frequencies": meta.answer_probabilities(rewards, types, beta0),
+        "naive": meta.posterior_log_weights(meta.naive_log_likelihoods(rewards, types)),
+        "metareasoning": meta.posterior_log_weights(
+            meta.metareasoning_log_likelihoods(rewards, types, beta0)
+        ),
+    }
+
+
+def regret_of_ground_truth(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
+    """One task: both robots' expected regret for one (scene, r*), at every beta_0 of the grid.
+
+    The human answers at the same beta_0 the metareasoning robot assumes; the computation is
+    exact (D-13), so ``rng`` is not needed.
+    """
+    shared = context["scenes"][task["scene"]]
+    true_index = task["true_index"]
+    frequencies = shared["frequencies"][:, true_index : true_index + 1]  # [beta0, 1, answer]
+    regret_row = context["regret_matrix"][true_index : true_index + 1]    # [1, reward]
+    rows = []
+    for model in MODELS:
+        regret = meta.expected_regret_over_answers(frequencies, shared[model], regret_row)[:, 0]
+        rows.append(pd.DataFrame({"model": model, "beta0": context["beta0"],
+                                  "expected_regret": regret}))
+    frame = pd.concat(rows, ignore_index=True)
+    frame.insert(0, "true_angle_deg", context["angles_deg"][true_index])
+    return frame
+
+
+def regret_table(cfg, rewards, scenes) -> pd.DataFrame:
+    beta0 = beta0_grid(cfg)
+    context = {
+        "beta0": beta0,
+        "angles_deg": reward_angles_deg(rewards),
+        "regret_matrix": lava.regret_matrix(build_held_out(cfg), rewards),
+        "scenes": {name: scene_context(rewards, feedback_types(cfg, scene), beta0)
+                   for name, scene in scenes.items()},
+    }
+    tasks = [{"scene": name, "true_index": index}
+             for name in scenes for index in ground_truth_indices(cfg, rewards)]
+    return run_tasks(regret_of_ground_truth, tasks, cfg=cfg, context=context,
+                     desc="fig5 ground truths")
+
+
+# --- beliefs and scene drawings ------------------------------------------------------------------
+
+def belief_table(cfg, rewards, scenes) -> pd.DataFrame:
+    """Both robots' beliefs after the human's most probable feedback under ``belief.*``."""
+    beta0 = lookup(cfg, "belief.beta0")
+    true_index = nearest_reward(rewards, lookup(cfg, "belief.true_angle_deg"))
+    frames = []
+    for name, scene in scenes.items():
+        types = feedback_types(cfg, scene)
+        type_of_answer, choice_of_answer = meta.answer_index(types)
+        shown = int(np.argmax(meta.answer_probabilities(rewards[true_index], types, beta0)))
+        type_index, answer = int(type_of_answer[shown]), int(choice_of_answer[shown])
+        likelihoods = {
+            "naive": meta.naive_log_likelihood(rewards, types, type_index, answer),
+            "metareasoning": meta.metareasoning_log_likelihood(rewards, types, type_index,
+                                                               answer, beta0),
+        }
+        for model in MODELS:
+            belief = Belief.uniform(len(rewards)).update(likelihoods[model])
+            frames.append(pd.DataFrame({
+                "scene": name, "model": model, "reward_index": np.arange(len(rewards)),
+                "angle_deg": reward_angles_deg(rewards), "probability": belief.probabilities,
+                "entropy": belief.entropy(), "beta0": beta0,
+                "true_angle_deg": reward_angles_deg(rewards)[true_index],
+                "feedback_type": types[type_index].name,
+                "feedback_answer": types[type_index].labels[answer],
+            }))
+    return pd.concat(frames, ignore_index=True)
+
+
+def _cells(scene_name: str, element: str, cells, index: int = 0) -> pd.DataFrame:
+    cells = np.asarray(cells, dtype=int).reshape(-1, 2)
+    return pd.DataFrame({"scene": scene_name, "element": element, "index": index,
+                         "step": np.arange(len(cells)), "row": cells[:, 0], "col": cells[:, 1]})
+
+
+def scene_table(scenes) -> pd.DataFrame:
+    """Every map cell and path of the scenes, one row per cell: enough to draw them."""
+    frames = []
+    for name, scene in scenes.items():
+        layout = scene.layout
+        frames += [
+            _cells(name, "grid", [[layout.shape[0] - 1, layout.shape[1] - 1]]),
+            _cells(name, "lava", np.argwhere(layout.lava)),
+            _cells(name, "start", [layout.start]),
+            _cells(name, "goal", [layout.goal]),
+            _cells(name, "robot", scene.robot_path),
+            _cells(name, "stop", [scene.stop_cell]),
+        ]
+        frames += [_cells(name, "correction", path, k) for k, path in enumerate(scene.corrections)]
+    return pd.concat(frames, ignore_index=True)
+
+
+def run(cfg) -> dict[str, pd.DataFrame]:
+    rewards = circle(lookup(cfg, "reward_space.n"))
+    scenes = build_scenes(cfg)
+    results = regret_table(cfg, rewards, scenes)
+    results["tolerance"] = lookup(cfg, "claims.tolerance")
+    return {"results": results, "beliefs": belief_table(cfg, rewards, scenes),
+            "scenes": scene_table(scenes)}
+
+
+# --- plot and claims -----------------------------------------------------------------------------
+
+def plot(tables: dict[str, pd.DataFrame]) -> dict:
+    from rrc.plotting.fig5 import plot_figure5
+
+    fig, _ = plot_figure5(tables["scenes"], tables["beliefs"], mean_regret(tables["results"]))
+    return {FIGURE: fig}
+
+
+def mean_regret(results: pd.DataFrame) -> pd.DataFrame:
+    """Regret averaged over ground truths: scene, model, beta0, mean, stderr."""
+    grouped = results.groupby(["scene", "model", "beta0"], sort=False)["expected_regret"]
+    summary = grouped.agg(["mean", "sem", "count"]).reset_index()
+    return summary.rename(columns={"sem": "stderr"})
+
+
+def _curves(tables):
+    """Per scene: (beta0 grid, naive mean, metareasoning mean), and the tolerance."""
+    summary = mean_regret(tables["results"])
+    curves = {}
+    for scene, part in summary.groupby("scene", sort=False):
+        wide = part.pivot(index="beta0", columns="model", values="mean").sort_index()
+        curves[scene] = (wide.index.to_numpy(), wide["naive"].to_numpy(),
+                         wide["metareasoning"].to_numpy())
+    return curves, float(tables["results"]["tolerance"].iloc[0])
+
+
+def _equal_at_zero(tables) -> tuple[bool, str]:
+    curves, tolerance = _curves(tables)
+    parts, passed = [], True
+    for scene, (beta0, naive, metareasoning) in curves.items():
+        if beta0[0] != 0:
+            return False, f"{scene}: the beta_0 grid does not start at 0"
+        difference = abs(naive[0] - metareasoning[0])
+        passed &= difference <= tolerance * max(1.0, abs(naive[0]))
+        parts.append(f"{scene}: naive {naive[0]:.4f}, metareasoning {metareasoning[0]:.4f}")
+    return passed, "; ".join(parts) + f" at beta_0 = 0 (tolerance {tolerance:g})"
+
+
+def _never_worse(tables) -> tuple[bool, str]:
+    curves, tolerance = _curves(tables)
+    parts, passed = [], True
+    for scene, (beta0, naive, metareasoning) in curves.items():
+        gap = naive[beta0 > 0] - metareasoning[beta0 > 0]
+        passed &= bool((gap >= -tolerance).all())
+        parts.append(f"{scene}: smallest naive - metareasoning over beta_0 > 0 is {gap.min():.4f}")
+    return passed, "; ".join(parts)
+
+
+def _gap_grows(tables) -> tuple[bool, str]:
+    curves, tolerance = _curves(tables)
+    parts, passed = [], True
+    for scene, (beta0, naive, metareasoning) in curves.items():
+        gap = naive - metareasoning
+        steps = np.diff(gap)
+        monotone = bool((steps >= -tolerance).all()) and gap[-1] > gap[0] + tolerance
+        passed &= monotone
+        parts.append(f"{scene}: gap {gap[0]:.4f} at beta_0 = {beta0[0]:g} -> {gap[-1]:.4f} at "
+                     f"{beta0[-1]:g}, smallest step {steps.min():.2e}")
+    return passed, "checked monotone non-decreasing over the grid: " + "; ".join(parts)
+
+
+def _lower_entropy(tables) -> tuple[bool, str]:
+    beliefs = tables["beliefs"]
+    entropy = beliefs.groupby(["scene", "model"], sort=False)["entropy"].first().unstack()
+    passed = bool((entropy["metareasoning"] < entropy["naive"]).all())
+    parts = [f"{scene}: {row['metareasoning']:.3f} vs naive {row['naive']:.3f} nats"
+             for scene, row in entropy.iterrows()]
+    return passed, "; ".join(parts)
+
+
+def _rational_meta_choice(tables) -> tuple[bool, str]:
+    shown = tables["beliefs"].groupby("scene", sort=False).first()
+    expected = {"every_correction_crosses_lava": "off", "a_correction_avoids_lava": "correction"}
+    parts = [f"{scene}: {row['feedback_type']} ({row['feedback_answer']})"
+             for scene, row in shown.iterrows()]
+    passed = all(shown.loc[scene, "feedback_type"] == kind
+                 for scene, kind in expected.items() if scene in shown.index)
+    return passed, "most probable feedback of r*: " + "; ".join(parts)
+
+
+def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
+    checks = [
+        ("the human turns the robot off when every correction crosses lava, and corrects it "
+         "when a correction avoids lava", _rational_meta_choice),
+        ("naive and metareasoning robots have equal regret at beta_0 = 0", _equal_at_zero),
+        ("the metareasoning robot's regret is at most the naive robot's for every beta_0 > 0",
+         _never_worse),
+        ("the metareasoning robot's advantage grows with beta_0", _gap_grows),
+        ("the metareasoning belief has lower entropy than the naive belief in both layouts "
+         "(beta_0 = 10)", _lower_entropy),
+    ]
+    return [Claim.check(FIGURE, text, lambda check=check: check(tables)) for text, check in checks]
+
+
+# --- validation ----------------------------------------------------------------------------------
+
+def _validate_lava(cfg) -> None:
+    require_keys(cfg, "lava", ["horizon", "scenes", "held_out"], required=["horizon", "scenes",
+                                                                          "held_out"])
+    require_positive_int(cfg, "lava.horizon")
+    for name in require_non_empty(cfg, "lava.scenes"):
+        key = f"lava.scenes.{name}"
+        fields = ["map", "robot", "stop_step", "corrections"]
+        require_keys(cfg, key, fields, required=fields)
+        require_non_empty(cfg, f"{key}.corrections")
+    require_non_empty(cfg, "lava.held_out")
+    try:
+        build_scenes(cfg)
+        build_held_out(cfg)
+    except ValueError as error:
+        raise ConfigError(f"lava: {error}") from None
+
+
+def validate(cfg) -> None:
+    require_keys(cfg, "", ["seed", "n_jobs", "progress", "paths", "lava", "reward_space",
+                           "human", "beta0_grid", "ground_truth_angles_deg", "belief", "claims"])
+    require_keys(cfg, "reward_space", ["n"], required=["n"])
+    require_int(cfg, "reward_space.n", minimum=4)
+    require_keys(cfg, "human", ["beta_off", "beta_correction"],
+                 required=["beta_off", "beta_correction"])
+    require_number(cfg, "human.beta_off")
+    require_number(cfg, "human.beta_correction")
+    require_keys(cfg, "beta0_grid", ["start", "stop", "num"], required=["start", "stop", "num"])
+    require_range(cfg, "beta0_grid.start", 0.0, 0.0)
+    require_positive(cfg, "beta0_grid.stop")
+    require_int(cfg, "beta0_grid.num", minimum=2)
+    angles = lookup(cfg, "ground_truth_angles_deg")
+    if angles is not None:
+        if not isinstance(angles, list) or not angles or not all(
+            isinstance(a, int | float) and not isinstance(a, bool) for a in angles
+        ):
+            raise ConfigError(f"ground_truth_angles_deg: got {angles!r}; allowed: null (every "
+                              "reward of the space) or a non-empty list of angles in degrees")
+    require_keys(cfg, "belief", ["beta0", "true_angle_deg"], required=["beta0", "true_angle_deg"])
+    require_number(cfg, "belief.beta0")
+    require_number(cfg, "belief.true_angle_deg")
+    require_keys(cfg, "claims", ["tolerance"], required=["tolerance"])
+    require_positive(cfg, "claims.tolerance")
+    _validate_lava(cfg)
+
+
+main = hydra_entry(__name__, config_name="fig5")
+
+if __name__ == "__main__":
+    main()
