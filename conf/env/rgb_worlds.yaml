@@ -1,0 +1,10 @@
+# The eight RGB gridworlds of Figure 3 (D-6: colours are smooth random fields from `seed`).
+name: rgb_worlds
+height: 25
+width: 25
+n_train: 4                # used for queries
+n_test: 4                 # held out: regret is measured here
+pairs_per_world: 10       # start-goal pairs per world
+min_pair_distance: 10     # Manhattan distance between a start and its goal, at least
+smoothness: 2.0           # width (cells) of the Gaussian blur that turns noise into regions
+seed: 0                   # the worlds depend on this seed only (not on the run's `seed`)

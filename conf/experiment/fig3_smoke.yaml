@@ -1,0 +1,9 @@
+# @package _global_
+env:
+  height: 9
+  width: 9
+  n_train: 2
+  n_test: 2
+  pairs_per_world: 3
+  min_pair_distance: 4
+  smoothness: 1.0

@@ -1,0 +1,399 @@
+"""Figure 4: active demonstrations vs comparisons vs both, on the RGB gridworlds of Figure 3.
+
+``run`` builds the worlds, plans every reward of the sphere in every (world, start, goal) once
+(the trajectory sets Xi of the training worlds, the optimal trajectories of the held-out ones)
+and hands these to one task per (variant, method, ground-truth reward). A hard task queries
+``iterations`` times with greedy volume removal and a perfectly rational human; a soft task
+(Appendix C) with greedy information gain, a Boltzmann belief and a Boltzmann human.
+
+The table ``results`` has one row per (variant, method, true reward, iteration), iteration 0
+being the prior: volume (fraction of the sphere kept), diameter, max and average regret on the
+held-out worlds (``r*(xi_{r*}) - r*(xi_r)`` over the held-out (world, start, goal) and the kept
+rewards r; PAPER.md fixes the paper's typo), the type asked and its score. Soft rows take these
+metrics on the smallest set of rewards holding ``soft.credible_mass`` of the belief, the
+average regret as the belief's expectation.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+
+import joblib
+import numpy as np
+import pandas as pd
+
+from pipelines._framework import (
+    Claim,
+    ConfigError,
+    hydra_entry,
+    lookup,
+    plain_config,
+    require_non_empty,
+    require_non_negative_int,
+    require_one_of,
+    require_positive,
+    require_positive_int,
+    require_range,
+    run_tasks,
+)
+from rrc import active, metrics
+from rrc.belief import Belief, FeasibleSet
+from rrc.envs.gridworld import make_gridworlds
+from rrc.envs.planning import trajectory_set
+from rrc.reward_space import fibonacci_sphere
+
+FIGURE = "fig4"
+METRICS = ("volume", "diameter", "max_regret", "avg_regret")
+
+# Per worker process: the query chosen for a feasible set does not depend on r*, and many r*
+# share their early feasible sets, so selections are memoized by (context, method, mask).
+_SELECTION_CACHE: dict[tuple, active.Query] = {}
+
+
+# --- config -----------------------------------------------------------------------------------
+
+def validate_env(cfg) -> None:
+    """The ``env`` group (conf/env/rgb_worlds.yaml)."""
+    require_one_of(cfg, "env.name", ["rgb_worlds"])
+    for key in ("height", "width", "n_train", "n_test", "pairs_per_world"):
+        require_positive_int(cfg, f"env.{key}")
+    if min(lookup(cfg, "env.height"), lookup(cfg, "env.width")) < 2:
+        raise ConfigError("env.height, env.width: too small; allowed: integers >= 2")
+    require_non_negative_int(cfg, "env.min_pair_distance")
+    require_non_negative_int(cfg, "env.seed")
+    require_range(cfg, "env.smoothness", 0.0, np.inf)
+
+
+def validate(cfg) -> None:
+    validate_env(cfg)
+    n_rewards = require_positive_int(cfg, "reward_space.count")
+    require_non_negative_int(cfg, "trajectories.detour")
+    require_range(cfg, "trajectories.noise_scale", 0.0, np.inf)
+    require_non_negative_int(cfg, "trajectories.noisy_per_reward")
+    require_range(cfg, "ground_truth_count", 1, n_rewards)
+    require_positive_int(cfg, "ground_truth_count")
+    require_positive_int(cfg, "iterations")
+    methods = require_non_empty(cfg, "methods")
+    for index, method in enumerate(methods):
+        require_one_of(cfg, f"methods[{index}]", active.METHODS)
+    require_range(cfg, "selection.max_candidates", 2, np.inf)
+    require_positive_int(cfg, "selection.max_candidates")
+    if lookup(cfg, "soft.enabled") not in (True, False):
+        raise ConfigError("soft.enabled: not a boolean; allowed: true or false")
+    require_positive(cfg, "soft.beta")
+    require_range(cfg, "soft.ground_truth_count", 1, lookup(cfg, "ground_truth_count"))
+    require_positive_int(cfg, "soft.ground_truth_count")
+    require_range(cfg, "soft.max_candidates", 2, np.inf)
+    require_positive_int(cfg, "soft.max_candidates")
+    require_range(cfg, "soft.min_weight", 0.0, 1e-3)
+    require_range(cfg, "soft.credible_mass", 0.0, 1.0, inclusive=False)
+
+
+# --- shared data: worlds, trajectory sets, held-out optima ------------------------------------
+
+def build_worlds(env: dict):
+    """Training and held-out worlds from the ``env`` config (a plain dict)."""
+    return make_gridworlds(
+        n_train=env["n_train"],
+        n_test=env["n_test"],
+        height=env["height"],
+        width=env["width"],
+        n_pairs=env["pairs_per_world"],
+        smoothness=env["smoothness"],
+        min_pair_distance=env["min_pair_distance"],
+        seed=env["seed"],
+    )
+
+
+def plan_world(world, rewards: np.ndarray, trajectories: dict, seed: np.random.SeedSequence):
+    """Trajectory sets of every pair of one world, the rows of each shuffled by its seed (the
+    order in which comparison candidates are filled, see :mod:`rrc.active`)."""
+    sets = []
+    for pair, child in enumerate(seed.spawn(len(world.start_goal_pairs))):
+        rng = np.random.default_rng(child)
+        xi = trajectory_set(
+            world, rewards, pair, detour=trajectories["detour"],
+            noise_scale=trajectories["noise_scale"], n_noisy=trajectories["noisy_per_reward"],
+            rng=rng,
+        )
+        order = rng.permutation(len(xi.features))
+        position = np.argsort(order)
+        sets.append((xi.features[order], position[xi.optimal]))
+    return sets
+
+
+def build_context(cfg) -> dict:
+    """Rewards, training trajectory features and held-out optimal features, planned once."""
+    config = plain_config(cfg)
+    rewards = fibonacci_sphere(config["reward_space"]["count"])
+    train, test = build_worlds(config["env"])
+    seeds = np.random.SeedSequence(config["env"]["seed"]).spawn(len(train) + len(test))
+    n_jobs = int(config.get("n_jobs", 1))
+    planned = joblib.Parallel(n_jobs=n_jobs)(
+        joblib.delayed(plan_world)(world, rewards, config["trajectories"], seed)
+        for world, seed in zip(train + test, seeds, strict=True)
+    )
+    train_sets = [features for world in planned[: len(train)] for features, _ in world]
+    test_optimal = np.stack(
+        [features[optimal] for world in planned[len(train):] for features, optimal in world]
+    )
+    key_source = {k: config[k] for k in ("env", "reward_space", "trajectories", "selection")}
+    key = hashlib.sha256(json.dumps(key_source, sort_keys=True).encode()).hexdigest()[:16]
+    return {
+        "key": key,
+        "rewards": rewards,
+        "train_features": train_sets,
+        "test_optimal": test_optimal,
+        "soft": config["soft"],
+        "max_candidates": config["selection"]["max_candidates"],
+        "iterations": config["iterations"],
+    }
+
+
+def ground_truth_indices(cfg) -> np.ndarray:
+    """The r* (indices into the reward space), drawn without replacement from ``seed``."""
+    rng = np.random.default_rng(np.random.SeedSequence([int(cfg.seed), 4]))
+    return np.sort(rng.choice(int(cfg.reward_space.count), int(cfg.ground_truth_count), False))
+
+
+# --- one task ----------------------------------------------------------------------------------
+
+def held_out_regret(context: dict, true_reward: int) -> np.ndarray:
+    """``regret[reward, held-out set]`` of planning with each reward, under r*."""
+    optimal = context["test_optimal"]  # [set, reward, feature]
+    per_set = metrics.regret(
+        context["rewards"][true_reward], optimal, optimal[:, true_reward][:, None, :]
+    )
+    return per_set.T
+
+
+def hard_metrics(context: dict, mask: np.ndarray, regret: np.ndarray) -> dict:
+    kept = regret[mask]
+    return {
+        "volume": metrics.volume(mask),
+        "diameter": metrics.diameter(context["rewards"], mask),
+        "max_regret": float(kept.max()),
+        "avg_regret": float(kept.mean()),
+    }
+
+
+def feasible_values(context: dict, mask: np.ndarray) -> list[np.ndarray]:
+    """``values[feasible reward, trajectory]`` of every training query set."""
+    kept = context["rewards"][mask]
+    return [kept @ features.T for features in context["train_features"]]
+
+
+def cached_selection(context: dict, method: str, mask: np.ndarray, values_sets) -> active.Query:
+    key = (context["key"], method, np.packbits(mask).tobytes())
+    if key not in _SELECTION_CACHE:
+        _SELECTION_CACHE[key] = active.select_query(
+            method, values_sets, np.ones(len(values_sets[0]), dtype=bool),
+            context["max_candidates"],
+        )
+    return _SELECTION_CACHE[key]
+
+
+def run_hard(task: dict, context: dict) -> list[dict]:
+    """Greedy volume removal with a perfectly rational human for r* (Figure 4)."""
+    true_reward = task["true_reward"]
+    regret = held_out_regret(context, true_reward)
+    mask = np.ones(len(context["rewards"]), dtype=bool)
+    rows = [{"iteration": 0, "feedback": "none", "query_set": -1, "score": np.nan,
+             **hard_metrics(context, mask, regret)}]
+    for iteration in range(1, context["iterations"] + 1):
+        values_sets = feasible_values(context, mask)
+        query = cached_selection(context, task["method"], mask, values_sets)
+        position = int(np.count_nonzero(mask[:true_reward]))  # r* among the feasible rewards
+        answer = active.rational_answer(query, values_sets, position)
+        kept = active.constrain(FeasibleSet.full(len(values_sets[0])), query, answer, values_sets)
+        mask = mask.copy()
+        mask[mask] = kept.mask
+        rows.append({"iteration": iteration, "feedback": query.kind,
+                     "query_set": query.query_set, "score": query.score,
+                     **hard_metrics(context, mask, regret)})
+    return rows
+
+
+def credible_set(belief: Belief, mass: float) -> np.ndarray:
+    """Mask of the smallest set of rewards whose belief adds up to at least ``mass``."""
+    probabilities = belief.probabilities
+    order = np.argsort(-probabilities, kind="stable")
+    needed = int(np.searchsorted(np.cumsum(probabilities[order]), mass)) + 1
+    mask = np.zeros(len(probabilities), dtype=bool)
+    mask[order[: min(needed, len(order))]] = True
+    return mask
+
+
+def soft_metrics(context: dict, belief: Belief, regret: np.ndarray) -> dict:
+    mask = credible_set(belief, context["soft"]["credible_mass"])
+    row = hard_metrics(context, mask, regret)
+    row["avg_regret"] = float(belief.expectation(regret.mean(axis=1)))
+    row["entropy"] = belief.entropy()
+    return row
+
+
+def run_soft(task: dict, rng: np.random.Generator, context: dict) -> list[dict]:
+    """Greedy information gain, Boltzmann belief and Boltzmann human (Appendix C)."""
+    soft = context["soft"]
+    true_reward = task["true_reward"]
+    regret = held_out_regret(context, true_reward)
+    values_sets = feasible_values(context, np.ones(len(context["rewards"]), dtype=bool))
+    belief = Belief.uniform(len(context["rewards"]))
+    rows = [{"iteration": 0, "feedback": "none", "query_set": -1, "score": np.nan,
+             **soft_metrics(context, belief, regret)}]
+    for iteration in range(1, context["iterations"] + 1):
+        query = active.select_query_soft(
+            task["method"], values_sets, belief, soft["beta"], soft["max_candidates"],
+            soft["min_weight"],
+        )
+        answer = active.boltzmann_answer(query, values_sets, true_reward, soft["beta"], rng)
+        belief = active.update_soft(belief, query, answer, values_sets, soft["beta"])
+        rows.append({"iteration": iteration, "feedback": query.kind,
+                     "query_set": query.query_set, "score": query.score,
+                     **soft_metrics(context, belief, regret)})
+    return rows
+
+
+def run_one(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
+    """One (variant, method, r*) run: a row per iteration."""
+    if task["variant"] == "hard":
+        rows = run_hard(task, context)
+    else:
+        rows = run_soft(task, rng, context)
+    return pd.DataFrame(rows)
+
+
+def tasks_for(cfg) -> list[dict]:
+    truths = ground_truth_indices(cfg)
+    methods = list(cfg.methods)
+    tasks = [{"variant": "hard", "method": m, "true_reward": int(r)}
+             for m in methods for r in truths]
+    if cfg.soft.enabled:
+        tasks += [{"variant": "soft", "method": m, "true_reward": int(r)}
+                  for m in methods for r in truths[: int(cfg.soft.ground_truth_count)]]
+    return tasks
+
+
+def run(cfg) -> dict[str, pd.DataFrame]:
+    context = build_context(cfg)
+    results = run_tasks(run_one, tasks_for(cfg), cfg=cfg, context=context, desc="fig4 runs")
+    return {"results": results}
+
+
+# --- figures and claims ------------------------------------------------------------------------
+
+def summary(results: pd.DataFrame, variant: str = "hard") -> pd.DataFrame:
+    """Mean and standard error over r* of every metric, per (method, iteration)."""
+    frame = results[results["variant"] == variant].copy()
+    frame["chose_demonstration"] = (frame["feedback"] == active.DEMONSTRATION).astype(float)
+    grouped = frame.groupby(["method", "iteration"])[[*METRICS, "chose_demonstration"]]
+    table = grouped.agg(["mean", "sem"])
+    table.columns = [f"{metric}_{statistic}" for metric, statistic in table.columns]
+    return table.reset_index()
+
+
+def plot(tables: dict[str, pd.DataFrame]) -> dict:
+    from rrc.plotting.fig4 import active_learning_curves
+
+    results = tables["results"]
+    figures = {}
+    for variant, name in (("hard", "fig4"), ("soft", "fig4_soft")):
+        if (results["variant"] == variant).any():
+            fig, _ = active_learning_curves(*curves_of(summary(results, variant)), soft=variant == "soft")
+            figures[name] = fig
+    return figures
+
+
+def curves_of(table: pd.DataFrame):
+    """Arrays for :func:`rrc.plotting.fig4.active_learning_curves`."""
+    curves = {}
+    for method, rows in table.groupby("method", sort=False):
+        rows = rows.sort_values("iteration")
+        curves[method] = {
+            metric: (rows[f"{metric}_mean"].to_numpy(), rows[f"{metric}_sem"].fillna(0).to_numpy())
+            for metric in (*METRICS, "chose_demonstration")
+        }
+        curves[method]["iteration"] = rows["iteration"].to_numpy()
+    return (curves,)
+
+
+def _mean_curve(table: pd.DataFrame, method: str, metric: str) -> np.ndarray:
+    rows = table[table["method"] == method].sort_values("iteration")
+    return rows[f"{metric}_mean"].to_numpy()
+
+
+def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
+    table = summary(tables["results"], "hard")
+    present = set(table["method"])
+    if not set(active.METHODS) <= present:
+        return [Claim(FIGURE, "all three methods ran", False, f"methods present: {sorted(present)}")]
+    demo, comp, both = (
+        {metric: _mean_curve(table, method, metric) for metric in (*METRICS, "chose_demonstration")}
+        for method in active.METHODS
+    )
+    return [
+        claim_demonstrations_flatten(demo["volume"]),
+        claim_comparisons_keep_reducing(comp["volume"]),
+        claim_both_at_most_demonstrations(demo, both),
+        claim_both_faster_than_comparisons(comp["volume"], both["volume"]),
+        claim_both_demonstrations_first(both["chose_demonstration"]),
+    ]
+
+
+def claim_demonstrations_flatten(volume: np.ndarray) -> Claim:
+    drops = -np.diff(volume)
+    late = drops[len(drops) // 2:]
+    passed = bool(drops[0] == drops.max() and late.mean() < 0.1 * drops[0])
+    return Claim(
+        FIGURE, "demonstrations reduce volume most at iteration 1, then flatten", passed,
+        f"volume drop at iteration 1: {drops[0]:.4f}; largest later drop {drops[1:].max():.4f}; "
+        f"mean drop over the last {len(late)} iterations {late.mean():.5f} (< 10% of the first)",
+    )
+
+
+def claim_comparisons_keep_reducing(volume: np.ndarray) -> Claim:
+    drops = -np.diff(volume)
+    half = len(drops) // 2
+    passed = bool((drops >= 0).all() and volume[-1] < volume[half])
+    return Claim(
+        FIGURE, "comparisons keep reducing the volume", passed,
+        f"mean volume never rises; iteration {half}: {volume[half]:.4f} -> last: {volume[-1]:.4f}",
+    )
+
+
+def claim_both_at_most_demonstrations(demo: dict, both: dict) -> Claim:
+    last = {metric: (both[metric][-1], demo[metric][-1]) for metric in METRICS}
+    passed = all(b <= d + 1e-12 for b, d in last.values())
+    evidence = "; ".join(f"{m}: both {b:.4g} vs demonstrations {d:.4g}" for m, (b, d) in last.items())
+    return Claim(FIGURE, "both <= demonstrations on all four metrics at the last iteration",
+                 passed, f"at the last iteration, {evidence}")
+
+
+def claim_both_faster_than_comparisons(comparison_volume: np.ndarray, both_volume: np.ndarray):
+    target = comparison_volume[-1]
+    reached = np.flatnonzero(both_volume <= target + 1e-12)
+    first = int(reached[0]) if reached.size else None
+    last_iteration = len(comparison_volume) - 1
+    passed = first is not None and first < last_iteration
+    return Claim(
+        FIGURE, "both reaches the final volume of comparisons in fewer iterations", passed,
+        f"comparisons' volume at iteration {last_iteration}: {target:.4f}; both reaches it at "
+        f"iteration {first}",
+    )
+
+
+def claim_both_demonstrations_first(fraction: np.ndarray) -> Claim:
+    early, late = fraction[1], fraction[-1]
+    passed = bool(early >= 0.5 and late <= 0.5 and early > late)
+    return Claim(
+        FIGURE, "both picks demonstrations early and comparisons later", passed,
+        f"fraction of 'both' runs asking a demonstration: {early:.2f} at iteration 1, "
+        f"{late:.2f} at the last iteration",
+    )
+
+
+main = hydra_entry(__name__, config_name="fig4")
+
+if __name__ == "__main__":
+    main()
