@@ -1,0 +1,387 @@
+"""The feedback types of the paper's Table 1, each a choice set C plus a grounding psi.
+
+Every type reduces to the same object, a :class:`Feedback`: the matrix
+``choice_features[choice, feature]`` holding, for each choice c in C, the feature vector of its
+grounding psi(c) (or the feature expectation ``E_{xi ~ psi(c)}[phi(xi)]`` of a stochastic
+grounding), the human's answer (an index into the choices) and the rationality beta. With linear
+rewards ``r(xi) = w . phi(xi)`` the likelihood over a reward space ``rewards[reward, feature]``
+is Eq. 1 on ``values[reward, choice] = rewards @ choice_features.T``; beta = +inf gives the hard
+constraint ``r(psi(c*)) >= r(psi(c))`` for all c (log-likelihood 0 on the rewards that satisfy
+it, -inf elsewhere).
+
+Array convention: ``values[reward, choice]``, ``rewards[reward, feature]``,
+``choice_features[choice, feature]``; the log-likelihood of an answer is ``[reward]``.
+
+The environment supplies what is specific to it through :class:`FeedbackEnvironment`; each
+constructor calls only the methods it needs, so an environment implements those of the feedback
+types it supports. Trajectories are whatever the environment uses (arrays, tuples of states...);
+:func:`Feedback.credit_assignment` also needs them to support slicing.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Sequence
+from dataclasses import dataclass, replace
+from typing import Any, Protocol
+
+import numpy as np
+
+from rrc.choice import log_choice_probabilities
+
+Trajectory = Any
+
+KINDS = (
+    "comparison",
+    "demonstration",
+    "correction",
+    "improvement",
+    "off",
+    "language",
+    "proxy_reward",
+    "reward_punishment",
+    "initial_state",
+    "credit_assignment",
+    "custom",
+)
+"""The ten types of Table 1, plus ``custom`` for a choice set built by hand."""
+
+
+class FeedbackEnvironment(Protocol):
+    """What an environment provides to ground feedback. A constructor uses only its own methods:
+
+    - ``trajectory_features``: every type;
+    - ``all_trajectories``: demonstration (when no explicit set is given);
+    - ``deformations``: correction; ``stopped``: off; ``trajectories_for``: language;
+    - ``optimal_trajectory``: proxy reward; ``trajectories_ending_in``: initial state.
+    """
+
+    def trajectory_features(self, trajectory: Trajectory) -> np.ndarray:
+        """phi(xi), shape (feature,)."""
+
+    def all_trajectories(self) -> Sequence[Trajectory]:
+        """The trajectory set Xi a demonstration is chosen from."""
+
+    def deformations(self, trajectory: Trajectory) -> Sequence[Trajectory]:
+        """The corrections a human can make to the robot's trajectory."""
+
+    def stopped(self, trajectory: Trajectory, time: int) -> Trajectory:
+        """The trajectory stopped at ``time`` and held at that state until its end."""
+
+    def trajectories_for(self, utterance: Hashable) -> Sequence[Trajectory]:
+        """The trajectories consistent with an utterance (its grounding is uniform over them)."""
+
+    def optimal_trajectory(self, reward: np.ndarray) -> Trajectory:
+        """The trajectory the robot plans with reward weights ``reward`` (feature,)."""
+
+    def trajectories_ending_in(self, state: Hashable) -> Sequence[Trajectory]:
+        """The human's trajectories that leave the world in ``state``."""
+
+
+def _features(env: FeedbackEnvironment, trajectories: Sequence[Trajectory]) -> np.ndarray:
+    features = [np.asarray(env.trajectory_features(trajectory), dtype=float)
+                for trajectory in trajectories]
+    if not features:
+        raise ValueError("the choice set is empty: need at least one trajectory")
+    return np.stack(features)
+
+
+def _mean_features(
+    env: FeedbackEnvironment, trajectories: Sequence[Trajectory], what: str
+) -> np.ndarray:
+    if len(trajectories) == 0:
+        raise ValueError(f"{what} has no trajectories: a stochastic grounding needs at least one")
+    return _features(env, trajectories).mean(axis=0)
+
+
+@dataclass(frozen=True)
+class Feedback:
+    """One piece of human feedback: a choice set grounded in features, an answer, a beta.
+
+    Attributes
+    ----------
+    kind : str
+        One of :data:`KINDS`.
+    choice_features : array, shape (choice, feature)
+        ``phi(psi(c))`` (or its expectation) for each choice c.
+    answer : int or None
+        Index of the human's choice c*; None for a query not yet answered.
+    beta : float
+        Rationality of Eq. 1 (+inf: the hard constraint).
+    labels : tuple of str or None
+        A name per choice (e.g. ``("off", "continue")``).
+    """
+
+    kind: str
+    choice_features: np.ndarray
+    answer: int | None = None
+    beta: float = 1.0
+    labels: tuple[str, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"unknown feedback kind {self.kind!r}; allowed: {', '.join(KINDS)}")
+        features = np.array(self.choice_features, dtype=float)
+        if features.ndim != 2 or features.shape[0] == 0 or not np.isfinite(features).all():
+            raise ValueError(
+                f"{self.kind}: choice_features must be a finite (choice, feature) matrix with at "
+                f"least one choice; got shape {features.shape}"
+            )
+        features.flags.writeable = False
+        object.__setattr__(self, "choice_features", features)
+        if np.isnan(self.beta):
+            raise ValueError(f"{self.kind}: beta must be a number in [-inf, +inf]; got nan")
+        if self.answer is not None:
+            object.__setattr__(self, "answer", self._checked_answer(self.answer))
+        if self.labels is not None and len(self.labels) != self.n_choices:
+            raise ValueError(
+                f"{self.kind}: {len(self.labels)} labels for {self.n_choices} choices"
+            )
+
+    @property
+    def n_choices(self) -> int:
+        return self.choice_features.shape[0]
+
+    def _checked_answer(self, answer: Any) -> int:
+        if isinstance(answer, bool) or not isinstance(answer, int | np.integer):
+            raise ValueError(f"{self.kind}: answer must be a choice index; got {answer!r}")
+        if not 0 <= answer < self.n_choices:
+            raise ValueError(
+                f"{self.kind}: answer {answer} out of range; allowed 0..{self.n_choices - 1}"
+            )
+        return int(answer)
+
+    def values(self, rewards: np.ndarray) -> np.ndarray:
+        """``values[reward, choice] = rewards[reward] . choice_features[choice]``.
+
+        ``rewards`` is (reward, feature), or (feature,) for one reward (then (choice,)).
+        """
+        rewards = np.asarray(rewards, dtype=float)
+        if rewards.ndim not in (1, 2) or rewards.shape[-1] != self.choice_features.shape[1]:
+            raise ValueError(
+                f"{self.kind}: rewards must be (reward, {self.choice_features.shape[1]}) "
+                f"or ({self.choice_features.shape[1]},); got shape {rewards.shape}"
+            )
+        return rewards @ self.choice_features.T
+
+    def log_probabilities(self, rewards: np.ndarray, beta: float | None = None) -> np.ndarray:
+        """Eq. 1, ``log P(c | r, C)`` as ``[reward, choice]``; ``beta`` overrides ``self.beta``."""
+        return log_choice_probabilities(self.values(rewards), self.beta if beta is None else beta)
+
+    def log_likelihood(
+        self, rewards: np.ndarray, answer: int | None = None, beta: float | None = None
+    ) -> np.ndarray:
+        """``log P(c* | r, C)`` for every reward, shape (reward,).
+
+        ``answer`` defaults to ``self.answer``; with beta = +inf this is the constraint:
+        0 where the answer is among the best choices (ties within ``choice.TIE_TOLERANCE``),
+        -inf elsewhere.
+        """
+        answer = self.answer if answer is None else self._checked_answer(answer)
+        if answer is None:
+            raise ValueError(f"{self.kind}: no answer given and the feedback has none")
+        return self.log_probabilities(rewards, beta)[..., answer]
+
+    def answered(self, answer: int) -> Feedback:
+        """The same query with the human's answer set."""
+        return replace(self, answer=self._checked_answer(answer))
+
+    def sample_answer(
+        self, reward: np.ndarray, rng: np.random.Generator, beta: float | None = None
+    ) -> int:
+        """Draw the answer of a Boltzmann human with reward weights ``reward`` (feature,)."""
+        probabilities = np.exp(self.log_probabilities(reward, beta))
+        return int(rng.choice(self.n_choices, p=probabilities / probabilities.sum()))
+
+    # The constructors: one per row of Table 1.
+
+    @classmethod
+    def comparison(
+        cls,
+        env: FeedbackEnvironment,
+        trajectories: Sequence[Trajectory],
+        answer: int | None = None,
+        beta: float = 1.0,
+    ) -> Feedback:
+        """Best of K (K >= 2): C = the trajectories shown, psi = identity."""
+        if len(trajectories) < 2:
+            raise ValueError(
+                f"comparison: need at least 2 trajectories to compare; got {len(trajectories)}"
+            )
+        return cls("comparison", _features(env, trajectories), answer, beta)
+
+    @classmethod
+    def demonstration(
+        cls,
+        env: FeedbackEnvironment,
+        trajectories: Sequence[Trajectory] | None = None,
+        answer: int | None = None,
+        beta: float = 1.0,
+    ) -> Feedback:
+        """C = all trajectories Xi (``env.all_trajectories()`` unless given), psi = identity.
+
+        ``answer`` is the index of the demonstrated trajectory in Xi.
+        """
+        trajectories = env.all_trajectories() if trajectories is None else trajectories
+        return cls("demonstration", _features(env, trajectories), answer, beta)
+
+    @classmethod
+    def correction(
+        cls,
+        env: FeedbackEnvironment,
+        robot_trajectory: Trajectory,
+        answer: int | None = None,
+        beta: float = 1.0,
+    ) -> Feedback:
+        """C = ``env.deformations(xi_R)``, psi = the deformed trajectory."""
+        return cls("correction", _features(env, env.deformations(robot_trajectory)), answer, beta)
+
+    @classmethod
+    def improvement(
+        cls,
+        env: FeedbackEnvironment,
+        improved: Trajectory,
+        robot_trajectory: Trajectory,
+        beta: float = 1.0,
+    ) -> Feedback:
+        """C = {xi_improved, xi_R} (choices 0 and 1), psi = identity; the answer is 0."""
+        features = _features(env, [improved, robot_trajectory])
+        return cls("improvement", features, 0, beta, labels=("improved", "robot"))
+
+    @classmethod
+    def off(
+        cls,
+        env: FeedbackEnvironment,
+        robot_trajectory: Trajectory,
+        stop_time: int,
+        answer: int | None = None,
+        beta: float = 1.0,
+    ) -> Feedback:
+        """C = {off, continue} (choices 0 and 1).
+
+        psi(off) = xi_R stopped at ``stop_time`` and held there (``env.stopped``);
+        psi(continue) = xi_R.
+        """
+        stopped = env.stopped(robot_trajectory, stop_time)
+        features = _features(env, [stopped, robot_trajectory])
+        return cls("off", features, answer, beta, labels=("off", "continue"))
+
+    @classmethod
+    def language(
+        cls,
+        env: FeedbackEnvironment,
+        utterances: Sequence[Hashable],
+        answer: int | None = None,
+        beta: float = 1.0,
+    ) -> Feedback:
+        """C = utterances g; psi(g) uniform over ``env.trajectories_for(g)`` (stochastic).
+
+        The choice's feature is the mean feature of its consistent trajectories, so its value is
+        the expected return over the grounding.
+        """
+        features = np.stack([
+            _mean_features(env, env.trajectories_for(utterance), f"utterance {utterance!r}")
+            for utterance in utterances
+        ]) if len(utterances) else np.empty((0, 0))
+        labels = tuple(str(utterance) for utterance in utterances)
+        return cls("language", features, answer, beta, labels=labels or None)
+
+    @classmethod
+    def proxy_reward(
+        cls,
+        env: FeedbackEnvironment,
+        proxy_rewards: np.ndarray,
+        answer: int | None = None,
+        beta: float = 1.0,
+    ) -> Feedback:
+        """C = proxy rewards r~ (rows of ``proxy_rewards[proxy, feature]``).
+
+        psi(r~) = ``env.optimal_trajectory(r~)``, the behaviour the proxy produces in the
+        training environment ``env``. For several training environments, build one feedback per
+        environment (independent evidence, Eq. 6).
+        """
+        proxy_rewards = np.asarray(proxy_rewards, dtype=float)
+        if proxy_rewards.ndim != 2:
+            raise ValueError(
+                f"proxy_reward: proxy_rewards must be (proxy, feature); got {proxy_rewards.shape}"
+            )
+        trajectories = [env.optimal_trajectory(proxy) for proxy in proxy_rewards]
+        return cls("proxy_reward", _features(env, trajectories), answer, beta)
+
+    @classmethod
+    def reward_punishment(
+        cls,
+        env: FeedbackEnvironment,
+        robot_trajectory: Trajectory,
+        expected_trajectories: Sequence[Trajectory],
+        sign: int | None = None,
+        beta: float = 1.0,
+        weights: np.ndarray | None = None,
+    ) -> Feedback:
+        """C = {+1, -1} (choices 0 and 1).
+
+        psi(+1) = xi_R; psi(-1) = the trajectory the human expected, a distribution over
+        ``expected_trajectories`` (uniform, or ``weights``), grounded in its feature expectation.
+        ``sign`` is the human's +1 (reward) or -1 (punishment).
+        """
+        expected = _features(env, expected_trajectories)
+        if weights is None:
+            expected_features = expected.mean(axis=0)
+        else:
+            weights = np.asarray(weights, dtype=float)
+            if weights.shape != (len(expected),) or (weights < 0).any() or weights.sum() <= 0:
+                raise ValueError(
+                    "reward_punishment: weights must be non-negative, one per expected "
+                    f"trajectory ({len(expected)}), with a positive sum"
+                )
+            expected_features = weights @ expected / weights.sum()
+        features = np.stack([_features(env, [robot_trajectory])[0], expected_features])
+        if sign not in (None, 1, -1):
+            raise ValueError(f"reward_punishment: sign must be +1 or -1; got {sign!r}")
+        answer = None if sign is None else (0 if sign == 1 else 1)
+        return cls("reward_punishment", features, answer, beta, labels=("+1", "-1"))
+
+    @classmethod
+    def initial_state(
+        cls,
+        env: FeedbackEnvironment,
+        states: Sequence[Hashable],
+        answer: int | None = None,
+        beta: float = 1.0,
+    ) -> Feedback:
+        """The state s0 the human left the world in, read as a choice.
+
+        C = the candidate states; psi(s) uniform over ``env.trajectories_ending_in(s)``, the
+        human's trajectories that end in s (stochastic, grounded in their mean feature). The
+        answer is the index of the observed s0.
+        """
+        features = np.stack([
+            _mean_features(env, env.trajectories_ending_in(state), f"state {state!r}")
+            for state in states
+        ]) if len(states) else np.empty((0, 0))
+        labels = tuple(str(state) for state in states)
+        return cls("initial_state", features, answer, beta, labels=labels or None)
+
+    @classmethod
+    def credit_assignment(
+        cls,
+        env: FeedbackEnvironment,
+        robot_trajectory: Trajectory,
+        length: int,
+        answer: int | None = None,
+        beta: float = 1.0,
+    ) -> Feedback:
+        """C = all length-k segments ``xi_R[i : i + k]`` (choice i), psi = identity.
+
+        Each segment is scored as a trajectory (``env.trajectory_features(segment)``).
+        """
+        horizon = len(robot_trajectory)
+        if isinstance(length, bool) or not isinstance(length, int | np.integer) or not (
+            1 <= length <= horizon
+        ):
+            raise ValueError(
+                f"credit_assignment: length must be an integer in 1..{horizon} (the trajectory's "
+                f"length); got {length!r}"
+            )
+        segments = [robot_trajectory[start : start + length]
+                    for start in range(horizon - length + 1)]
+        return cls("credit_assignment", _features(env, segments), answer, beta)
