@@ -6,9 +6,9 @@ it; the human picks the type by Eq. 10 with meta-rationality beta_0 and the answ
 ``P(i, c | r)`` (Eq. 12), both from a uniform prior over the reward circle (D-10).
 
 - Regret: for every ground truth r*, the expected regret on the held-out layouts of the belief
-  after one feedback event, exact over the human's (type, answer) (D-13): one task per
-  (scene, r*), through ``run_tasks``; the answer frequencies and the posteriors after every
-  possible answer are computed once per scene and shared as the tasks' context.
+  after one feedback event, exact over the human's (type, answer) (D-13): one task per r*,
+  through ``run_tasks``; the answer frequencies and the posteriors after every possible answer
+  are computed once per scene and shared as the tasks' context.
 - Beliefs: after the most probable feedback of the human with ``belief.true_angle_deg`` at
   ``belief.beta0`` (off in the first scene, the lava-free correction in the second).
 
@@ -109,20 +109,20 @@ def scene_context(rewards, types, beta0) -> dict[str, np.ndarray]:
 
 
 def regret_of_ground_truth(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
-    """One task: both robots' expected regret for one (scene, r*), at every beta_0 of the grid.
+    """One task: both robots' expected regret for one r*, in every scene, at every beta_0.
 
     The human answers at the same beta_0 the metareasoning robot assumes; the computation is
     exact (D-13), so ``rng`` is not needed.
     """
-    shared = context["scenes"][task["scene"]]
     true_index = task["true_index"]
-    frequencies = shared["frequencies"][:, true_index : true_index + 1]  # [beta0, 1, answer]
-    regret_row = context["regret_matrix"][true_index : true_index + 1]    # [1, reward]
+    regret_row = context["regret_matrix"][true_index : true_index + 1]  # [1, reward]
     rows = []
-    for model in MODELS:
-        regret = meta.expected_regret_over_answers(frequencies, shared[model], regret_row)[:, 0]
-        rows.append(pd.DataFrame({"model": model, "beta0": context["beta0"],
-                                  "expected_regret": regret}))
+    for scene, shared in context["scenes"].items():
+        frequencies = shared["frequencies"][:, true_index : true_index + 1]  # [beta0, 1, answer]
+        for model in MODELS:
+            regret = meta.expected_regret_over_answers(frequencies, shared[model], regret_row)
+            rows.append(pd.DataFrame({"scene": scene, "model": model, "beta0": context["beta0"],
+                                      "expected_regret": regret[:, 0]}))
     frame = pd.concat(rows, ignore_index=True)
     frame.insert(0, "true_angle_deg", context["angles_deg"][true_index])
     return frame
@@ -137,8 +137,7 @@ def regret_table(cfg, rewards, scenes) -> pd.DataFrame:
         "scenes": {name: scene_context(rewards, feedback_types(cfg, scene), beta0)
                    for name, scene in scenes.items()},
     }
-    tasks = [{"scene": name, "true_index": index}
-             for name in scenes for index in ground_truth_indices(cfg, rewards)]
+    tasks = [{"true_index": index} for index in ground_truth_indices(cfg, rewards)]
     return run_tasks(regret_of_ground_truth, tasks, cfg=cfg, context=context,
                      desc="fig5 ground truths")
 
@@ -281,8 +280,10 @@ def _rational_meta_choice(tables) -> tuple[bool, str]:
     expected = {"every_correction_crosses_lava": "off", "a_correction_avoids_lava": "correction"}
     parts = [f"{scene}: {row['feedback_type']} ({row['feedback_answer']})"
              for scene, row in shown.iterrows()]
-    passed = all(shown.loc[scene, "feedback_type"] == kind
-                 for scene, kind in expected.items() if scene in shown.index)
+    missing = [scene for scene in expected if scene not in shown.index]
+    if missing:
+        return False, f"the paper's scenes {missing} are not in this run"
+    passed = all(shown.loc[scene, "feedback_type"] == kind for scene, kind in expected.items())
     return passed, "most probable feedback of r*: " + "; ".join(parts)
 
 

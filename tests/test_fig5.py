@@ -1,0 +1,157 @@
+"""Figure 5's pipeline: config, validation, the smoke run, its claims and its figure."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+import pytest  # noqa: E402
+from hydra import compose, initialize_config_dir  # noqa: E402
+
+from pipelines import fig5  # noqa: E402
+from pipelines._framework import CONF_DIR, ConfigError  # noqa: E402
+from rrc.envs import lava  # noqa: E402
+from rrc.reward_space import circle  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def compose_fig5(tmp_path, *overrides):
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        return compose("fig5", overrides=[f"paths.outputs={tmp_path}", "n_jobs=1",
+                                          "experiment=fig5_smoke", *overrides])
+
+
+@pytest.fixture(scope="module")
+def smoke_tables(tmp_path_factory):
+    cfg = compose_fig5(tmp_path_factory.mktemp("fig5"))
+    fig5.validate(cfg)
+    return fig5.run(cfg), cfg
+
+
+def test_config_layouts_are_the_library_defaults(tmp_path):
+    cfg = compose_fig5(tmp_path)
+    configured, defaults = fig5.build_scenes(cfg), lava.figure5_scenes()
+    assert configured.keys() == defaults.keys()
+    for name, scene in configured.items():
+        expected = defaults[name]
+        np.testing.assert_array_equal(scene.layout.lava, expected.layout.lava)
+        np.testing.assert_array_equal(scene.robot_path, expected.robot_path)
+        assert scene.stop_step == expected.stop_step
+        for got, want in zip(scene.corrections, expected.corrections, strict=True):
+            np.testing.assert_array_equal(got, want)
+    held_out = {layout.name: layout for layout in fig5.build_held_out(cfg)}
+    for layout in lava.held_out_layouts():
+        np.testing.assert_array_equal(held_out[layout.name].lava, layout.lava)
+        assert held_out[layout.name].start == layout.start
+
+
+def test_smoke_run_tables_cover_every_condition(smoke_tables):
+    tables, cfg = smoke_tables
+    results = tables["results"]
+    n_rewards, n_beta0 = cfg.reward_space.n, cfg.beta0_grid.num
+    assert len(results) == n_rewards * 2 * len(fig5.MODELS) * n_beta0
+    assert (results["expected_regret"] >= 0).all()
+    beliefs = tables["beliefs"]
+    sums = beliefs.groupby(["scene", "model"])["probability"].sum()
+    np.testing.assert_allclose(sums, 1.0)
+    assert set(tables["scenes"]["element"]) >= {"lava", "start", "goal", "robot", "stop",
+                                                "correction"}
+
+
+def test_smoke_claims_all_pass(smoke_tables):
+    tables, _ = smoke_tables
+    outcomes = fig5.claims(tables)
+    assert len(outcomes) == 5
+    assert all(claim.passed for claim in outcomes), [c for c in outcomes if not c.passed]
+
+
+def test_claims_fail_when_the_metareasoning_curve_is_worse(smoke_tables):
+    tables, _ = smoke_tables
+    results = tables["results"].copy()
+    worse = (results["model"] == "metareasoning") & (results["beta0"] > 0)
+    results.loc[worse, "expected_regret"] += 10.0
+    outcomes = {c.claim: c.passed for c in fig5.claims({**tables, "results": results})}
+    assert not outcomes["the metareasoning robot's regret is at most the naive robot's for every "
+                        "beta_0 > 0"]
+
+
+def test_rerun_reads_the_cache_and_gives_the_identical_table(smoke_tables):
+    tables, cfg = smoke_tables
+    again = fig5.run(cfg)
+    pd.testing.assert_frame_equal(tables["results"], again["results"])
+
+
+@pytest.mark.slow
+def test_results_do_not_depend_on_n_jobs(smoke_tables, tmp_path):
+    tables, _ = smoke_tables
+    parallel = fig5.run(compose_fig5(tmp_path, "n_jobs=2", "reward_space.n=24"))
+    pd.testing.assert_frame_equal(tables["results"], parallel["results"])
+
+
+def test_plot_draws_every_panel(smoke_tables):
+    tables, _ = smoke_tables
+    figure = fig5.plot(tables)[fig5.FIGURE]
+    assert len(figure.axes) == 2 * 4
+    assert all(ax.has_data() for ax in figure.axes)
+
+
+@pytest.mark.parametrize(
+    ("override", "key"),
+    [
+        ("reward_space.n=2", "reward_space.n"),
+        ("beta0_grid.start=1.0", "beta0_grid.start"),
+        ("beta0_grid.num=1", "beta0_grid.num"),
+        ("+reward_space.count=5", "reward_space.count"),
+        ("human.beta_off=fast", "human.beta_off"),
+        ("ground_truth_angles_deg=[]", "ground_truth_angles_deg"),
+        ("lava.horizon=3", "lava"),
+        ("lava.scenes.a_correction_avoids_lava.stop_step=40", "lava"),
+    ],
+)
+def test_invalid_config_names_the_key(tmp_path, override, key):
+    cfg = compose_fig5(tmp_path, override)
+    with pytest.raises(ConfigError, match=rf"^{key}"):
+        fig5.validate(cfg)
+
+
+def test_ground_truth_angles_pick_the_nearest_rewards(tmp_path):
+    cfg = compose_fig5(tmp_path, "ground_truth_angles_deg=[-60,-59,30]")
+    rewards = circle(24)
+    indices = fig5.ground_truth_indices(cfg, rewards)
+    angles = fig5.reward_angles_deg(rewards)[indices]
+    np.testing.assert_allclose(sorted(angles), [-60.0, 30.0], atol=1e-9)
+
+
+def _command_line(*overrides):
+    command = [sys.executable, "-m", "pipelines.fig5", "experiment=fig5_smoke", *overrides]
+    return subprocess.run(command, cwd=ROOT, env={**os.environ, "MPLBACKEND": "Agg"},
+                          capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.slow
+def test_command_line_smoke_run(tmp_path):
+    done = _command_line(f"paths.outputs={tmp_path}")
+    assert done.returncode == 0, done.stderr
+    claims = pd.read_csv(tmp_path / "report" / "claims.csv")
+    assert claims[claims["figure"] == "fig5"]["passed"].all()
+    assert (tmp_path / "figures" / "fig5.png").exists()
+    assert (tmp_path / "results" / "fig5" / "results.csv").exists()
+
+
+@pytest.mark.slow
+def test_command_line_bad_config_exits_2_and_writes_nothing(tmp_path):
+    bad_outputs = tmp_path / "bad"
+    bad = _command_line(f"paths.outputs={bad_outputs}", "reward_space.n=-3")
+    assert bad.returncode == 2
+    assert bad.stderr.strip().splitlines()[-1].startswith("error: reward_space.n")
+    assert not bad_outputs.exists() or not any(bad_outputs.rglob("*.csv"))
+
