@@ -217,3 +217,14 @@ def test_bad_input_raises_a_clear_error(call, message):
     types = random_types(np.random.default_rng(0))
     with pytest.raises(ValueError, match=message):
         call(types)
+
+
+def test_feedback_objects_work_as_types():
+    from rrc.feedback import Feedback
+
+    types = random_types(np.random.default_rng(10))
+    as_feedback = [Feedback("comparison", t.choice_features, beta=t.beta) for t in types]
+    np.testing.assert_allclose(
+        meta.metareasoning_log_likelihoods(REWARDS, as_feedback, np.array([0.0, 4.0])),
+        meta.metareasoning_log_likelihoods(REWARDS, types, np.array([0.0, 4.0])),
+    )
