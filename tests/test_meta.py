@@ -228,3 +228,20 @@ def test_feedback_objects_work_as_types():
         meta.metareasoning_log_likelihoods(REWARDS, as_feedback, np.array([0.0, 4.0])),
         meta.metareasoning_log_likelihoods(REWARDS, types, np.array([0.0, 4.0])),
     )
+
+
+def test_expectations_broadcast_a_human_at_one_beta0_against_a_robot_grid():
+    # Figure 6's case (D-14): answer frequencies at one beta_0*, posteriors over a beta_0 grid.
+    types = random_types(np.random.default_rng(11))
+    frequencies = meta.answer_probabilities(REWARDS, types, 2.0)  # [true, answer]
+    grid = np.array([0.0, 2.0, 7.0])
+    log_q = meta.posterior_log_weights(meta.metareasoning_log_likelihoods(REWARDS, types, grid))
+    regret_matrix = np.random.default_rng(12).uniform(size=(len(REWARDS), len(REWARDS)))
+    regret = meta.expected_regret_over_answers(frequencies, log_q, regret_matrix)
+    kl = meta.expected_kl_over_answers(frequencies, log_q[1], log_q)
+    assert regret.shape == kl.shape == (grid.size, len(REWARDS))
+    for b in range(grid.size):
+        np.testing.assert_allclose(
+            regret[b], meta.expected_regret_over_answers(frequencies, log_q[b], regret_matrix)
+        )
+    np.testing.assert_allclose(kl[1], 0.0, atol=1e-12)
