@@ -40,14 +40,18 @@ _BETA_SEARCH_LIMIT = 1e12
 the Boltzmann distribution equals its limit to double precision."""
 
 
+_BLOCK_ELEMENTS = 2**16
+"""Elements of ``values`` processed at once: rows are handled in blocks small enough for the
+CPU cache, so the several passes of the kernel do not each stream the whole matrix from memory
+and no matrix-sized temporaries are allocated."""
+
+
 def _as_values(values: np.ndarray) -> np.ndarray:
     values = np.asarray(values, dtype=float)
     if values.ndim < 1 or values.shape[-1] == 0:
         raise ValueError(
             f"values must have a non-empty last (choice) axis; got shape {values.shape}"
         )
-    if np.isnan(values).any() or (values == np.inf).any():
-        raise ValueError("values must be finite or -inf (unreachable choice); got nan or +inf")
     return values
 
 
@@ -65,9 +69,28 @@ def _as_beta(beta: float | np.ndarray, batch_shape: tuple[int, ...]) -> np.ndarr
     return np.broadcast_to(beta, shape)
 
 
+def _check_block(values: np.ndarray) -> bool:
+    """Validate a block of rows; True when every choice is reachable (all values finite)."""
+    if np.isfinite(values).all():
+        return True
+    if np.isnan(values).any() or (values == np.inf).any():
+        raise ValueError("values must be finite or -inf (unreachable choice); got nan or +inf")
+    if not (values > -np.inf).any(axis=-1).all():
+        raise ValueError("every row of values needs at least one reachable (> -inf) choice")
+    return False
+
+
 def _limit_log_probabilities(values: np.ndarray, sign: float) -> np.ndarray:
     """Log-probabilities of the beta = sign * inf limit: uniform over the argmax (argmin) set."""
     reachable = values > -np.inf
+    if reachable.all():
+        top, low = values.max(axis=-1, keepdims=True), values.min(axis=-1, keepdims=True)
+        scale = np.maximum(np.abs(top), np.abs(low))
+        if sign > 0:
+            tied = values >= top - TIE_TOLERANCE * scale
+        else:
+            tied = values <= low + TIE_TOLERANCE * scale
+        return np.where(tied, -np.log(tied.sum(axis=-1, keepdims=True)), -np.inf)
     oriented = np.where(reachable, sign * values, -np.inf)
     best = oriented.max(axis=-1, keepdims=True)
     scale = np.where(reachable, np.abs(values), 0.0).max(axis=-1, keepdims=True)
@@ -76,25 +99,72 @@ def _limit_log_probabilities(values: np.ndarray, sign: float) -> np.ndarray:
     return np.where(tied, -np.log(count), -np.inf)
 
 
-def _finite_log_probabilities(values: np.ndarray, beta: np.ndarray) -> np.ndarray:
-    """Eq. 1 with a max-shift: values are shifted by the row's max (beta >= 0) or min (beta < 0)
-    before scaling, so every exponent is <= 0, the best choice's exponent is 0 and the
-    normalizer is in [1, |C|]: no overflow and no nan for any finite beta."""
-    beta = beta[..., None]
-    reachable = values > -np.inf
-    if reachable.all():
-        reference = np.where(
-            beta >= 0, values.max(axis=-1, keepdims=True), values.min(axis=-1, keepdims=True)
-        )
-        exponent = beta * (values - reference)
+def _shift_reference(values: np.ndarray, beta: np.ndarray) -> np.ndarray:
+    """The row's max where beta >= 0 and min where beta < 0 (over reachable choices)."""
+    if (beta >= 0).all():
+        return values.max(axis=-1, keepdims=True)
+    low = np.where(values > -np.inf, values, np.inf).min(axis=-1, keepdims=True)
+    if (beta < 0).all():
+        return low
+    return np.where(beta >= 0, values.max(axis=-1, keepdims=True), low)
+
+
+def _finite_log_probabilities(
+    values: np.ndarray, beta: np.ndarray, all_reachable: bool, out: np.ndarray
+) -> None:
+    """Eq. 1 for finite beta, written into ``out``; ``values`` (rows, choice), ``beta`` (rows,).
+
+    Values are shifted by the row's max (beta >= 0) or min (beta < 0) before scaling, so every
+    exponent is <= 0, the best choice's exponent is 0 and the normalizer lies in [1, |C|]: no
+    overflow and no nan for any finite beta.
+    """
+    beta = beta[:, None]
+    reference = _shift_reference(values, beta)
+    if all_reachable:
+        np.subtract(values, reference, out=out)
+        out *= beta
     else:
-        finite = np.where(reachable, values, 0.0)
-        high = np.where(reachable, values, -np.inf).max(axis=-1, keepdims=True)
-        low = np.where(reachable, values, np.inf).min(axis=-1, keepdims=True)
-        reference = np.where(beta >= 0, high, low)
-        with np.errstate(invalid="ignore"):
-            exponent = np.where(reachable, beta * (finite - reference), -np.inf)
-    return exponent - np.log(np.exp(exponent).sum(axis=-1, keepdims=True))
+        reachable = values > -np.inf
+        shifted = np.where(reachable, values - reference, 0.0)
+        out[...] = np.where(reachable, beta * shifted, -np.inf)
+    out -= np.log(np.exp(out).sum(axis=-1, keepdims=True))
+
+
+def _rational_log_probabilities(values: np.ndarray, beta: np.ndarray, out: np.ndarray) -> bool:
+    """The common case, every beta finite and > 0, in the fewest passes; False if not taken.
+
+    Here an unreachable choice needs no mask (``beta * (-inf - max) = -inf``), and the row max
+    alone validates the block: nan and +inf propagate into it, and a max of -inf means a row
+    without reachable choices.
+    """
+    if not ((beta > 0) & (beta < np.inf)).all():
+        return False
+    top = values.max(axis=-1, keepdims=True)
+    if not np.isfinite(top).all():
+        _check_block(values)
+    np.subtract(values, top, out=out)
+    out *= beta[:, None]
+    out -= np.log(np.exp(out).sum(axis=-1, keepdims=True))
+    return True
+
+
+def _block_log_probabilities(values: np.ndarray, beta: np.ndarray, out: np.ndarray) -> None:
+    if _rational_log_probabilities(values, beta, out):
+        return
+    all_reachable = _check_block(values)
+    infinite = np.isinf(beta)
+    if not infinite.any():
+        _finite_log_probabilities(values, beta, all_reachable, out)
+        return
+    finite = ~infinite
+    if finite.any():
+        finite_out = np.empty((int(finite.sum()), values.shape[-1]))
+        _finite_log_probabilities(values[finite], beta[finite], all_reachable, finite_out)
+        out[finite] = finite_out
+    for sign in (1.0, -1.0):
+        rows = beta == sign * np.inf
+        if rows.any():
+            out[rows] = _limit_log_probabilities(values[rows], sign)
 
 
 def log_choice_probabilities(values: np.ndarray, beta: float | np.ndarray) -> np.ndarray:
@@ -120,18 +190,15 @@ def log_choice_probabilities(values: np.ndarray, beta: float | np.ndarray) -> np
     """
     values = _as_values(values)
     beta = _as_beta(beta, values.shape[:-1])
-    if not (values > -np.inf).any(axis=-1).all():
-        raise ValueError("every row of values needs at least one reachable (> -inf) choice")
-    values = np.broadcast_to(values, beta.shape + values.shape[-1:])
-    infinite = np.isinf(beta)
-    if not infinite.any():
-        return _finite_log_probabilities(values, beta)
-    result = _finite_log_probabilities(values, np.where(infinite, 0.0, beta))
-    for sign in (1.0, -1.0):
-        rows = beta == sign * np.inf
-        if rows.any():
-            result = np.where(rows[..., None], _limit_log_probabilities(values, sign), result)
-    return result
+    n_choices = values.shape[-1]
+    rows = np.broadcast_to(values, beta.shape + (n_choices,)).reshape(-1, n_choices)
+    betas = beta.reshape(-1)
+    out = np.empty(rows.shape)
+    block = max(1, _BLOCK_ELEMENTS // n_choices)
+    for start in range(0, rows.shape[0], block):
+        stop = start + block
+        _block_log_probabilities(rows[start:stop], betas[start:stop], out[start:stop])
+    return out.reshape(beta.shape + (n_choices,))
 
 
 def choice_probabilities(values: np.ndarray, beta: float | np.ndarray) -> np.ndarray:

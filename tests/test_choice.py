@@ -121,6 +121,17 @@ def test_beta_broadcasts_per_reward_and_over_a_grid():
         assert np.array_equal(gridded[index], log_choice_probabilities(values, beta))
 
 
+def test_many_rows_in_blocks_equal_row_by_row_results():
+    rng = np.random.default_rng(1)
+    values = rng.normal(size=(3000, 50))
+    values[rng.random(values.shape) < 0.1] = -np.inf
+    values[:, 0] = 0.0  # every row keeps a reachable choice
+    beta = rng.choice([-np.inf, -2.0, 0.0, 0.7, 5.0, np.inf], size=3000)
+    batched = log_choice_probabilities(values, beta)
+    for row in range(0, 3000, 7):
+        assert np.array_equal(batched[row], log_choice_probabilities(values[row], beta[row]))
+
+
 @given(arrays(float, st.integers(2, 6), elements=st.floats(-10, 10)),
        st.lists(st.floats(-30, 30), min_size=2, max_size=6))
 def test_expected_value_is_non_decreasing_in_beta(values, betas):
