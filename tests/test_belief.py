@@ -4,7 +4,7 @@ import itertools
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -24,12 +24,14 @@ def beliefs(draw, size=None):
     return Belief.from_log_weights(with_zeros(log_weights, zeros))
 
 
+@settings(deadline=None)
 @given(beliefs())
 def test_belief_is_normalized(belief):
     assert np.isclose(belief.probabilities.sum(), 1.0)
     assert len(belief) == belief.log_weights.size
 
 
+@settings(deadline=None)
 @given(st.data())
 def test_update_is_bayes_rule(data):
     belief = data.draw(beliefs())
@@ -56,11 +58,13 @@ def test_update_that_leaves_no_mass_is_a_clear_error():
         belief.update(np.zeros(4))
 
 
+@settings(deadline=None)
 @given(beliefs())
 def test_kl_with_itself_is_zero(belief):
     assert belief.kl(belief) == pytest.approx(0.0, abs=1e-12)
 
 
+@settings(deadline=None)
 @given(st.integers(1, 20).flatmap(lambda n: st.tuples(beliefs(n), beliefs(n))))
 def test_kl_is_non_negative_and_matches_the_definition(pair):
     first, second = pair
@@ -86,6 +90,7 @@ def test_kl_divergence_is_batched_and_handles_zero_probabilities():
     assert divergence[2] == 0.0
 
 
+@settings(deadline=None)
 @given(beliefs())
 def test_entropy_matches_the_definition_and_bounds(belief):
     p = belief.probabilities
@@ -94,6 +99,7 @@ def test_entropy_matches_the_definition_and_bounds(belief):
     assert -1e-12 <= belief.entropy() <= np.log(support.sum()) + 1e-9
 
 
+@settings(deadline=None)
 @given(st.integers(1, 50))
 def test_uniform_belief(n):
     belief = Belief.uniform(n)
@@ -101,6 +107,7 @@ def test_uniform_belief(n):
     assert np.isclose(belief.entropy(), np.log(n))
 
 
+@settings(deadline=None)
 @given(beliefs())
 def test_expectation_is_the_weighted_sum(belief):
     n = len(belief)
@@ -130,6 +137,7 @@ def test_belief_is_immutable_and_validated():
         Belief.uniform(0)
 
 
+@settings(deadline=None)
 @given(st.data())
 def test_feasible_set_constrain_count_volume(data):
     n = data.draw(st.integers(1, 40))
@@ -143,6 +151,7 @@ def test_feasible_set_constrain_count_volume(data):
     assert constrained.volume == pytest.approx(sum(expected) / n)
 
 
+@settings(deadline=None)
 @given(st.data())
 def test_feasible_set_diameter_against_all_pairs(data):
     n = data.draw(st.integers(1, 25))

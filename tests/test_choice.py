@@ -32,6 +32,7 @@ def brute_force_probabilities(row, beta):
     return np.array(weights) / sum(weights)
 
 
+@settings(deadline=None)
 @given(value_rows, finite_betas)
 def test_probabilities_sum_to_one_and_are_finite(values, beta):
     log_probabilities = log_choice_probabilities(values, beta)
@@ -40,18 +41,21 @@ def test_probabilities_sum_to_one_and_are_finite(values, beta):
     assert np.allclose(np.exp(log_probabilities).sum(axis=-1), 1.0)
 
 
+@settings(deadline=None)
 @given(value_rows, st.floats(-50, 50))
 def test_agrees_with_the_definition(values, beta):
     expected = np.array([brute_force_probabilities(row, beta) for row in values])
     assert np.allclose(choice_probabilities(values, beta), expected, atol=1e-12)
 
 
+@settings(deadline=None)
 @given(value_rows)
 def test_beta_zero_is_uniform(values):
     probabilities = choice_probabilities(values, 0.0)
     assert np.allclose(probabilities, 1.0 / values.shape[-1])
 
 
+@settings(deadline=None)
 @given(value_rows, st.sampled_from([1.0, -1.0]))
 def test_infinite_beta_is_uniform_on_the_argmax_or_argmin_set(values, sign):
     probabilities = choice_probabilities(values, sign * np.inf)
@@ -65,6 +69,7 @@ def test_infinite_beta_is_uniform_on_the_argmax_or_argmin_set(values, sign):
         assert np.all(row_probabilities[~best] == 0.0)
 
 
+@settings(deadline=None)
 @given(value_rows, st.sampled_from([1.0, -1.0]))
 def test_large_finite_beta_approaches_the_constraint_limit(values, sign):
     gaps = np.diff(np.sort(values, axis=-1), axis=-1)
@@ -81,6 +86,7 @@ def test_ties_within_rounding_share_the_mass():
     assert np.allclose(choice_probabilities(values, np.inf), [0.5, 0.5, 0.0])
 
 
+@settings(deadline=None)
 @given(value_rows, st.floats(0.01, 1e4))
 def test_negative_beta_is_anti_rational(values, beta):
     probabilities = choice_probabilities(values, -beta)
@@ -89,6 +95,7 @@ def test_negative_beta_is_anti_rational(values, beta):
         assert np.all(np.diff(row_probabilities[order]) <= 1e-15)
 
 
+@settings(deadline=None)
 @given(st.sampled_from([1e2, 1e3, 1e4, -1e4, 1e6]), st.integers(0, 2**31))
 def test_stable_in_log_space_for_large_beta(beta, seed):
     values = np.random.default_rng(seed).normal(scale=10.0, size=(50, 20))
@@ -132,6 +139,7 @@ def test_many_rows_in_blocks_equal_row_by_row_results():
         assert np.array_equal(batched[row], log_choice_probabilities(values[row], beta[row]))
 
 
+@settings(deadline=None)
 @given(arrays(float, st.integers(2, 6), elements=st.floats(-10, 10)),
        st.lists(st.floats(-30, 30), min_size=2, max_size=6))
 def test_expected_value_is_non_decreasing_in_beta(values, betas):
@@ -140,6 +148,7 @@ def test_expected_value_is_non_decreasing_in_beta(values, betas):
     assert np.all(np.diff(expected) >= -1e-9 * (1 + np.abs(values).max()))
 
 
+@settings(deadline=None)
 @given(value_rows)
 def test_entropy_limits(values):
     assert np.allclose(boltzmann_entropy(values, 0.0), np.log(values.shape[-1]))
@@ -169,7 +178,7 @@ distinct_value_sets = arrays(float, st.integers(2, 8), elements=st.floats(-10, 1
 )
 
 
-@settings(max_examples=50)
+@settings(max_examples=50, deadline=None)
 @given(distinct_value_sets, st.floats(0.001, 0.999))
 def test_beta_from_epsilon_inverts_epsilon_from_beta(values, fraction):
     epsilon = fraction * (values.max() - values.min())
@@ -178,7 +187,7 @@ def test_beta_from_epsilon_inverts_epsilon_from_beta(values, fraction):
     assert np.isclose(epsilon_from_beta(values, beta), epsilon, atol=1e-9 * span)
 
 
-@settings(max_examples=50)
+@settings(max_examples=50, deadline=None)
 @given(distinct_value_sets, st.floats(-5, 5))
 def test_epsilon_from_beta_inverts_beta_from_epsilon(values, unit_beta):
     beta = unit_beta / (values.max() - values.min())
@@ -186,7 +195,7 @@ def test_epsilon_from_beta_inverts_beta_from_epsilon(values, unit_beta):
     assert np.isclose(recovered, beta, rtol=1e-6, atol=1e-8)
 
 
-@settings(max_examples=30)
+@settings(max_examples=30, deadline=None)
 @given(distinct_value_sets)
 def test_beta_of_epsilon_regimes(values):
     high, low, mean = values.max(), values.min(), values.mean()

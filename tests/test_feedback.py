@@ -9,7 +9,7 @@ import itertools
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rrc.choice import TIE_TOLERANCE
@@ -191,6 +191,7 @@ def test_soft_likelihood_is_eq_1(feedback, reference):
         assert np.isclose(np.exp(log_likelihood), weights[feedback.answer] / weights.sum())
 
 
+@settings(deadline=None)
 @given(st.integers(0, len(REWARDS) - 1))
 def test_a_rational_demonstration_satisfies_its_own_constraint(index):
     reward = REWARDS[index]

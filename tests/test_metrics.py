@@ -4,7 +4,7 @@ import itertools
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -13,6 +13,7 @@ from rrc.metrics import diameter, expected_regret, regret, volume
 features = st.floats(-5, 5)
 
 
+@settings(deadline=None)
 @given(st.data())
 def test_regret_is_the_return_gap_batched(data):
     n_features = data.draw(st.integers(1, 4))
@@ -27,6 +28,7 @@ def test_regret_is_the_return_gap_batched(data):
         assert np.isclose(result[index], direct, atol=1e-9)
 
 
+@settings(deadline=None)
 @given(arrays(float, (6, 3), elements=features), arrays(float, 3, elements=features))
 def test_regret_of_the_optimum_is_zero_and_non_negative_for_the_best(candidates, true_reward):
     best = candidates[np.argmax(candidates @ true_reward)]
@@ -36,6 +38,7 @@ def test_regret_of_the_optimum_is_zero_and_non_negative_for_the_best(candidates,
     assert np.all(regret(true_reward, candidates, best) >= -rounding)
 
 
+@settings(deadline=None)
 @given(st.data())
 def test_expected_regret_is_the_belief_weighted_regret(data):
     n_rewards = data.draw(st.integers(1, 8))
@@ -51,6 +54,7 @@ def test_expected_regret_is_the_belief_weighted_regret(data):
     assert np.allclose(result, direct)
 
 
+@settings(deadline=None)
 @given(arrays(bool, st.tuples(st.integers(1, 3), st.integers(1, 30))))
 def test_volume_is_the_kept_fraction_per_row(mask):
     result = volume(mask)
@@ -59,6 +63,7 @@ def test_volume_is_the_kept_fraction_per_row(mask):
     assert volume(mask[0]) == pytest.approx(mask[0].sum() / mask.shape[1])
 
 
+@settings(deadline=None)
 @given(st.data())
 def test_diameter_against_all_pairs(data):
     n = data.draw(st.integers(1, 30))

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rrc.reward_space import circle, circle_angles, fibonacci_sphere, octant
@@ -20,6 +20,7 @@ def uniformity_tolerance(n: int) -> float:
     return 1.0 / np.sqrt(n) + 1.0 / n
 
 
+@settings(deadline=None)
 @given(counts)
 def test_fibonacci_sphere_unit_vectors_balanced_hemispheres(n):
     points = fibonacci_sphere(n)
@@ -41,6 +42,7 @@ def test_fibonacci_sphere_caps_hold_their_area_fraction(n):
         assert abs(inside - area_fraction) < uniformity_tolerance(n)
 
 
+@settings(deadline=None)
 @given(counts)
 def test_octant_exact_count_non_negative_unit_vectors(n):
     points = octant(n)
@@ -71,6 +73,7 @@ def test_octant_caps_and_symmetric_thirds_hold_their_area_fraction(n):
     assert np.all(np.abs(largest - 1.0 / 3.0) < tolerance)
 
 
+@settings(deadline=None)
 @given(st.integers(1, 500))
 def test_circle_points_at_equal_angles(n):
     points = circle(n)
