@@ -144,8 +144,25 @@ def within_type_log_probabilities(rewards: np.ndarray, types: Sequence) -> list[
     list of ndarray, each shape (reward, choice_i)
         Each row sums (in probability) to one.
     """
+    return _within_types(rewards, types)[1]
+
+
+def _within_types(rewards, types) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Each type's ``values[reward, choice_i]`` and Eq. 1 ``log P(c | r, C_i)``."""
     values = within_type_values(rewards, types)
-    return [log_choice_probabilities(v, t.beta) for v, t in zip(values, types, strict=True)]
+    log_probabilities = [
+        log_choice_probabilities(v, t.beta) for v, t in zip(values, types, strict=True)
+    ]
+    return values, log_probabilities
+
+
+def _type_values(values, log_probabilities) -> np.ndarray:
+    # Answers of zero probability (constraint limit) may sit beside infinite values: drop them.
+    columns = [
+        np.where(np.isneginf(lp), 0.0, np.exp(lp) * v).sum(axis=-1)
+        for v, lp in zip(values, log_probabilities, strict=True)
+    ]
+    return np.stack(columns, axis=-1)
 
 
 def type_values(rewards: np.ndarray, types: Sequence) -> np.ndarray:
@@ -159,14 +176,14 @@ def type_values(rewards: np.ndarray, types: Sequence) -> np.ndarray:
     -------
     ndarray, shape (reward, type)
     """
-    values = within_type_values(rewards, types)
-    log_probabilities = within_type_log_probabilities(rewards, types)
-    # Answers of zero probability (constraint limit) may sit beside infinite values: drop them.
-    columns = [
-        np.where(np.isneginf(lp), 0.0, np.exp(lp) * v).sum(axis=-1)
-        for v, lp in zip(values, log_probabilities, strict=True)
-    ]
-    return np.stack(columns, axis=-1)
+    return _type_values(*_within_types(rewards, types))
+
+
+def _type_log_probabilities(values: np.ndarray, beta0) -> np.ndarray:
+    beta0_grid, keep_axis = _beta0_array(beta0)
+    stacked = np.broadcast_to(values, (beta0_grid.size, *values.shape))
+    log_probabilities = log_choice_probabilities(stacked, beta0_grid[:, None])
+    return log_probabilities if keep_axis else log_probabilities[0]
 
 
 def type_log_probabilities(rewards: np.ndarray, types: Sequence, beta0) -> np.ndarray:
@@ -180,11 +197,7 @@ def type_log_probabilities(rewards: np.ndarray, types: Sequence, beta0) -> np.nd
     -------
     ndarray, shape (beta0, reward, type) for a grid of ``beta0``, else (reward, type)
     """
-    beta0_grid, keep_axis = _beta0_array(beta0)
-    values = type_values(rewards, types)
-    stacked = np.broadcast_to(values, (beta0_grid.size, *values.shape))
-    log_probabilities = log_choice_probabilities(stacked, beta0_grid[:, None])
-    return log_probabilities if keep_axis else log_probabilities[0]
+    return _type_log_probabilities(type_values(rewards, types), beta0)
 
 
 def joint_log_probabilities(rewards: np.ndarray, types: Sequence, beta0) -> list[np.ndarray]:
@@ -197,8 +210,8 @@ def joint_log_probabilities(rewards: np.ndarray, types: Sequence, beta0) -> list
     list of ndarray, each shape (beta0, reward, choice_i) for a grid of ``beta0``,
     else (reward, choice_i)
     """
-    log_type = type_log_probabilities(rewards, types, beta0)
-    within = within_type_log_probabilities(rewards, types)
+    values, within = _within_types(rewards, types)
+    log_type = _type_log_probabilities(_type_values(values, within), beta0)
     return [lp + log_type[..., i, None] for i, lp in enumerate(within)]
 
 
@@ -255,9 +268,9 @@ def metareasoning_log_likelihood(
     ndarray, shape (beta0, reward) for a grid of ``beta0``, else (reward,)
     """
     _check_answer(types, type_index, answer)
-    log_type = type_log_probabilities(rewards, types, beta0)
-    within = within_type_log_probabilities(rewards, [types[type_index]])[0]
-    return within[:, answer] + log_type[..., type_index]
+    values, within = _within_types(rewards, types)
+    log_type = _type_log_probabilities(_type_values(values, within), beta0)
+    return within[type_index][:, answer] + log_type[..., type_index]
 
 
 def naive_log_likelihood(
