@@ -282,7 +282,9 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
     ]
 
 
-main = hydra_entry(__name__, config_name="fig6")
+# The importable name, not __name__: under `python -m` a launcher worker (joblib, submitit)
+# has its own __main__ and must import the pipeline by name.
+main = hydra_entry("pipelines.fig6", config_name="fig6")
 
 if __name__ == "__main__":
     main()

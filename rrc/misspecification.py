@@ -27,13 +27,13 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
-from scipy.special import logsumexp
 
 from rrc import meta
 
 __all__ = [
     "MisspecificationCurves",
     "beta0_log_marginal",
+    "beta0_log_posterior",
     "fixed_beta0_log_posteriors",
     "joint_log_posterior",
     "misspecification_curves",
@@ -59,9 +59,22 @@ class MisspecificationCurves(NamedTuple):
     expected_regret: np.ndarray
 
 
+def _logsumexp(log_values: np.ndarray, axis, keepdims: bool = False) -> np.ndarray:
+    """``log sum exp`` over ``axis`` (shifted by the maximum); an all -inf slice gives -inf.
+
+    A lean numpy version: the sequence posteriors are the hot path of the adaptive robot and
+    scipy's general one costs several extra passes over the array.
+    """
+    shift = np.max(log_values, axis=axis, keepdims=True)
+    shift = np.where(np.isfinite(shift), shift, 0.0)
+    with np.errstate(divide="ignore"):
+        total = np.log(np.sum(np.exp(log_values - shift), axis=axis, keepdims=True)) + shift
+    return total if keepdims else np.squeeze(total, axis=axis)
+
+
 def _normalize(log_values: np.ndarray, axis) -> np.ndarray:
     """Normalize log weights over ``axis``; an all-impossible slice stays -inf (not NaN)."""
-    log_total = logsumexp(log_values, axis=axis, keepdims=True)
+    log_total = _logsumexp(log_values, axis=axis, keepdims=True)
     safe_total = np.where(np.isfinite(log_total), log_total, 0.0)
     return log_values - safe_total
 
@@ -215,14 +228,19 @@ def sequence_log_likelihood(
             f"answers: expected shape (sequence, event) with {len(event_log_likelihoods)} "
             f"events, got {answers.shape}"
         )
-    per_event = np.stack(
-        [
-            np.moveaxis(np.asarray(log_likelihood, dtype=float)[:, :, answers[:, event]], -1, 0)
-            for event, log_likelihood in enumerate(event_log_likelihoods)
-        ],
-        axis=1,
-    )  # (sequence, event, beta0, reward)
-    return np.cumsum(per_event, axis=1) if cumulative else per_event.sum(axis=1)
+    n_sequences, n_events = answers.shape
+    n_beta0, n_rewards = np.shape(event_log_likelihoods[0])[:2]
+    shape = (n_sequences, n_events, n_beta0, n_rewards) if cumulative else (
+        n_sequences, n_beta0, n_rewards)
+    total = np.zeros(shape)
+    running = np.zeros((n_sequences, n_beta0, n_rewards))
+    for event, log_likelihood in enumerate(event_log_likelihoods):
+        # answer-major, so that picking each sequence's answer is one contiguous gather
+        by_answer = np.moveaxis(np.asarray(log_likelihood, dtype=float), -1, 0)
+        running += by_answer[answers[:, event]]
+        if cumulative:
+            total[:, event] = running
+    return total if cumulative else running
 
 
 def fixed_beta0_log_posteriors(log_likelihood: np.ndarray, log_prior: np.ndarray) -> np.ndarray:
@@ -272,7 +290,29 @@ def joint_log_posterior(
 
 def beta0_log_marginal(joint: np.ndarray) -> np.ndarray:
     """``log P(beta_0 | a_1..a_K) = log sum_r P(beta_0, r | ...)``; returns ``[..., beta0]``."""
-    return logsumexp(joint, axis=-1)
+    return _logsumexp(joint, axis=-1)
+
+
+def beta0_log_posterior(
+    log_likelihood: np.ndarray, log_prior_beta0: np.ndarray, log_prior_reward: np.ndarray
+) -> np.ndarray:
+    """``log P(beta_0 | a_1..a_K)`` straight from the likelihood, without the joint.
+
+    ``P(beta_0 | a) ∝ P(beta_0) sum_r P(a | r, beta_0) P(r)``: equal to
+    ``beta0_log_marginal(joint_log_posterior(...))`` with one pass over the reward axis.
+
+    Parameters
+    ----------
+    log_likelihood : ndarray, shape (..., beta0, reward)
+    log_prior_beta0 : ndarray, shape (beta0,)
+    log_prior_reward : ndarray, shape (reward,)
+
+    Returns
+    -------
+    ndarray, shape (..., beta0), normalized over ``beta0``.
+    """
+    evidence = _logsumexp(np.asarray(log_likelihood, dtype=float) + log_prior_reward, axis=-1)
+    return _normalize(evidence + log_prior_beta0, axis=-1)
 
 
 def reward_log_marginal(joint: np.ndarray) -> np.ndarray:
@@ -281,7 +321,7 @@ def reward_log_marginal(joint: np.ndarray) -> np.ndarray:
     The adaptive robot plans with this marginal: it is the mixture of the fixed-beta_0
     posteriors weighted by the posterior over beta_0.
     """
-    return logsumexp(joint, axis=-2)
+    return _logsumexp(joint, axis=-2)
 
 
 def posterior_expected_regret(log_posterior: np.ndarray, regret_row: np.ndarray) -> np.ndarray:

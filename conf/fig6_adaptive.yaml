@@ -1,0 +1,29 @@
+# Beyond the paper: a robot that infers the human's beta_0 (jointly with the reward, on the
+# grid) from a sequence of one human's feedback, against the fixed-beta_0 robots of Figure 6.
+#   python -m pipelines.fig6_adaptive [key=value ...]      (make fig6_adaptive)
+defaults:
+  - base
+  - _self_
+  - experiment: null     # experiment=fig6_adaptive_smoke shrinks every size for CI
+
+reward_space:
+  n: 100                 # D-10: n angles on the unit circle, uniform prior
+
+human:
+  beta0_true: [0.0, 2.5, 5.0, 7.5]   # beta_0*: one column each
+  beta_off: 1.0          # D-12
+  beta_correction: 1.0   # D-12
+
+robot:
+  beta0_grid:            # the fixed robots' beta_0, and the support of the inferring robot's
+    start: 0.0           # uniform prior over beta_0: numpy.linspace(start, stop, num)
+    stop: 10.0
+    num: 41
+
+# The human's feedback events: the scenes in turn, feedback_rounds times (independent events,
+# Eq. 6), so 2 x 4 = 8 events by default.
+scenes: [every_correction_crosses_lava, a_correction_avoids_lava]
+feedback_rounds: 4
+
+n_true_rewards: 50       # the same r* as fig6 (drawn from the seed's root stream)
+n_sequences: 30          # simulated answer sequences per (beta_0*, r*), shared by all robots
