@@ -66,7 +66,8 @@ def kl_divergence(log_p: np.ndarray, log_q: np.ndarray) -> np.ndarray | float:
     return float(divergence) if np.ndim(divergence) == 0 else divergence
 
 
-@dataclass(frozen=True)
+# eq=False: fields are arrays, whose == has no single truth value; compare the arrays.
+@dataclass(frozen=True, eq=False)
 class Belief:
     """A discrete belief over rewards, held as normalized log-weights.
 
@@ -174,7 +175,8 @@ class Belief:
         return float(result) if np.ndim(result) == 0 else result
 
 
-@dataclass(frozen=True)
+# eq=False: fields are arrays, whose == has no single truth value; compare the arrays.
+@dataclass(frozen=True, eq=False)
 class FeasibleSet:
     """The hard-constraint belief: the rewards consistent with every feedback so far.
 

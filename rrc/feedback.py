@@ -93,7 +93,8 @@ def _mean_features(
     return _features(env, trajectories).mean(axis=0)
 
 
-@dataclass(frozen=True)
+# eq=False: fields are arrays, whose == has no single truth value; compare the arrays.
+@dataclass(frozen=True, eq=False)
 class Feedback:
     """One piece of human feedback: a choice set grounded in features, an answer, a beta.
 
