@@ -33,7 +33,6 @@ from pipelines._framework import (
     require_number,
     require_positive,
     require_positive_int,
-    require_range,
     run_tasks,
 )
 from rrc import meta
@@ -330,7 +329,9 @@ def validate(cfg) -> None:
     require_number(cfg, "human.beta_off")
     require_number(cfg, "human.beta_correction")
     require_keys(cfg, "beta0_grid", ["start", "stop", "num"], required=["start", "stop", "num"])
-    require_range(cfg, "beta0_grid.start", 0.0, 0.0)
+    if lookup(cfg, "beta0_grid.start") != 0:
+        raise ConfigError(f"beta0_grid.start: got {lookup(cfg, 'beta0_grid.start')!r}; allowed: "
+                          "0 (the claims compare the two robots at beta_0 = 0)")
     require_positive(cfg, "beta0_grid.stop")
     require_int(cfg, "beta0_grid.num", minimum=2)
     angles = lookup(cfg, "ground_truth_angles_deg")
