@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.colors import to_rgb
+from matplotlib.figure import Figure
 
 from rrc.plotting.style import METAREASONING, NAIVE, NEUTRAL, TRUE, mean_and_band, new_figure
 
@@ -21,8 +22,19 @@ LAVA = "#d62728"
 MODEL_COLORS = {"naive": NAIVE, "metareasoning": METAREASONING}
 
 
-def draw_scene(ax: Axes, cells: pd.DataFrame, title: str = "") -> Axes:
-    """One scene from its rows of the ``scenes`` table (element, index, step, row, col)."""
+def _axes(ax: Axes | None) -> tuple[Figure, Axes]:
+    if ax is None:
+        fig, ax = new_figure()
+        return fig, ax
+    return ax.figure, ax
+
+
+def draw_scene(cells: pd.DataFrame, ax: Axes | None = None, title: str = ""):
+    """One scene from its rows of the ``scenes`` table (element, index, step, row, col).
+
+    Returns ``(fig, ax)``.
+    """
+    fig, ax = _axes(ax)
     corner = cells[cells["element"] == "grid"].iloc[0]
     n_rows, n_cols = int(corner["row"]) + 1, int(corner["col"]) + 1
     image = np.ones((n_rows, n_cols, 3))
@@ -34,23 +46,32 @@ def draw_scene(ax: Axes, cells: pd.DataFrame, title: str = "") -> Axes:
     ax.grid(which="minor", color="#cccccc", linewidth=0.5)
     ax.tick_params(which="both", bottom=False, left=False, labelbottom=False, labelleft=False)
     corrections = cells[cells["element"] == "correction"]
-    for offset, (_, path) in zip(np.linspace(-0.15, 0.15, max(corrections["index"].nunique(), 1)),
-                                 corrections.groupby("index"), strict=False):
+    # Small offsets keep corrections that share cells apart.
+    offsets = np.linspace(-0.15, 0.15, max(corrections["index"].nunique(), 1))
+    for k, (offset, (_, path)) in enumerate(
+        zip(offsets, corrections.groupby("index"), strict=False)
+    ):
         path = path.sort_values("step")
-        ax.plot(path["col"] + offset, path["row"] + offset, color=TRUE, linewidth=1.5, alpha=0.8)
+        ax.plot(path["col"] + offset, path["row"] + offset, color=TRUE, linewidth=1.5, alpha=0.8,
+                label="corrections" if k == 0 else None)
     robot = cells[cells["element"] == "robot"].sort_values("step")
-    ax.plot(robot["col"], robot["row"], color="black", linewidth=2, linestyle="--")
+    ax.plot(robot["col"], robot["row"], color="black", linewidth=2, linestyle="--",
+            label="robot")
     for element, color, size in (("start", LAVA, 160), ("goal", TRUE, 160), ("stop", "black", 40)):
         point = cells[cells["element"] == element]
         ax.scatter(point["col"], point["row"], s=size, color=color, zorder=3,
-                   edgecolors="black" if element != "stop" else None)
+                   edgecolors="black" if element != "stop" else None,
+                   label="off stops here" if element == "stop" else None)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=3, fontsize=7, frameon=False)
     ax.set_title(title, fontsize=9)
-    return ax
+    return fig, ax
 
 
-def draw_belief(ax: Axes, belief: pd.DataFrame, vmax: float, color: str, title: str = "") -> Axes:
+def draw_belief(belief: pd.DataFrame, vmax: float, color: str, ax: Axes | None = None,
+                title: str = ""):
     """A belief over the reward circle: each reward a dot at (w_goal, w_lava), darker when more
-    probable (``probability / vmax``)."""
+    probable (``probability / vmax``). Returns ``(fig, ax)``."""
+    fig, ax = _axes(ax)
     angles = np.radians(belief["angle_deg"].to_numpy())
     shade = np.clip(belief["probability"].to_numpy() / vmax, 0.0, 1.0)
     colors = np.array(to_rgb(color))[None] * shade[:, None] + (1 - shade[:, None]) * 0.95
@@ -66,11 +87,15 @@ def draw_belief(ax: Axes, belief: pd.DataFrame, vmax: float, color: str, title: 
     ax.set_xlabel("goal weight")
     ax.set_ylabel("lava weight")
     ax.set_title(title, fontsize=9)
-    return ax
+    return fig, ax
 
 
-def draw_regret(ax: Axes, summary: pd.DataFrame, title: str = "") -> Axes:
-    """Mean expected regret against beta_0 for both models (rows: model, beta0, mean, stderr)."""
+def draw_regret(summary: pd.DataFrame, ax: Axes | None = None, title: str = ""):
+    """Mean expected regret against beta_0 for both models (rows: model, beta0, mean, stderr).
+
+    Returns ``(fig, ax)``.
+    """
+    fig, ax = _axes(ax)
     for model, color in MODEL_COLORS.items():
         part = summary[summary["model"] == model].sort_values("beta0")
         mean_and_band(ax, part["beta0"].to_numpy(), part["mean"].to_numpy(),
@@ -79,7 +104,7 @@ def draw_regret(ax: Axes, summary: pd.DataFrame, title: str = "") -> Axes:
     ax.set_ylabel("expected regret (held-out)")
     ax.legend(fontsize=8)
     ax.set_title(title, fontsize=9)
-    return ax
+    return fig, ax
 
 
 def plot_figure5(scenes: pd.DataFrame, beliefs: pd.DataFrame, regret_summary: pd.DataFrame):
@@ -99,7 +124,7 @@ def plot_figure5(scenes: pd.DataFrame, beliefs: pd.DataFrame, regret_summary: pd
     names = list(dict.fromkeys(scenes["scene"]))
     fig, axes = new_figure(len(names), 4, panel_size=(3.3, 3.0), squeeze=False)
     for row, name in zip(axes, names, strict=True):
-        draw_scene(row[0], scenes[scenes["scene"] == name], name.replace("_", " "))
+        draw_scene(scenes[scenes["scene"] == name], row[0], name.replace("_", " "))
         scene_beliefs = beliefs[beliefs["scene"] == name]
         vmax = scene_beliefs["probability"].max()
         for ax, model in zip(row[1:3], ("naive", "metareasoning"), strict=True):
@@ -107,6 +132,8 @@ def plot_figure5(scenes: pd.DataFrame, beliefs: pd.DataFrame, regret_summary: pd
             first = belief.iloc[0]
             title = (f"{model} after '{first['feedback_answer']}'\n"
                      rf"$\beta_0$ = {first['beta0']:g}, entropy {first['entropy']:.2f} nats")
-            draw_belief(ax, belief, vmax, NEUTRAL if model == "naive" else METAREASONING, title)
-        draw_regret(row[3], regret_summary[regret_summary["scene"] == name], "regret")
+            color = NEUTRAL if model == "naive" else METAREASONING
+            draw_belief(belief, vmax, color, ax, title)
+        draw_regret(regret_summary[regret_summary["scene"] == name], row[3],
+                    "regret on the held-out layouts")
     return fig, axes
