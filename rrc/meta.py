@@ -120,6 +120,8 @@ def _beta0_array(beta0) -> tuple[np.ndarray, bool]:
     beta0_array = np.asarray(beta0, dtype=float)
     if beta0_array.ndim > 1:
         raise ValueError(f"beta0 must be a float or a 1-D grid; got shape {beta0_array.shape}")
+    if beta0_array.size == 0:
+        raise ValueError("beta0 must be a float or a non-empty 1-D grid; got an empty grid")
     if np.isnan(beta0_array).any():
         raise ValueError("beta0 must not be NaN; allowed: any real value or +-inf")
     return np.atleast_1d(beta0_array), beta0_array.ndim == 1
