@@ -11,6 +11,7 @@
 # column itself. On a cluster add hydra/launcher=slurm_cluster (see conf/hydra/launcher/).
 defaults:
   - base
+  - lava: paper          # Figure 5's scenes and held-out layouts (conf/lava/paper.yaml)
   - _self_
   - experiment: null     # experiment=fig6_smoke shrinks every size for CI
 
@@ -29,8 +30,8 @@ robot:
     stop: 10.0
     num: 41              # step 0.25, so every beta_0* of the paper lies on the grid
 
-# Scenes of Figure 5 (rrc.envs.lava.figure5_scenes) on which the human gives one feedback event;
-# the figure averages over them. Regret is measured on rrc.envs.lava.held_out_layouts().
+# The scenes of lava.scenes on which the human gives one feedback event; the figure averages
+# over them. Regret is measured on the layouts of lava.held_out.
 scenes: [every_correction_crosses_lava, a_correction_avoids_lava]
 
 n_true_rewards: 50       # ground truths r*, drawn without replacement from the reward space

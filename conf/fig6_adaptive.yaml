@@ -3,6 +3,7 @@
 #   python -m pipelines.fig6_adaptive [key=value ...]      (make fig6_adaptive)
 defaults:
   - base
+  - lava: paper          # Figure 5's scenes and held-out layouts (conf/lava/paper.yaml)
   - _self_
   - experiment: null     # experiment=fig6_adaptive_smoke shrinks every size for CI
 
@@ -20,8 +21,8 @@ robot:
     stop: 10.0
     num: 41
 
-# The human's feedback events: the scenes in turn, feedback_rounds times (independent events,
-# Eq. 6), so 2 x 4 = 8 events by default.
+# The human's feedback events: these scenes of lava.scenes in turn, feedback_rounds times
+# (independent events, Eq. 6), so 2 x 4 = 8 events by default. Regret: lava.held_out.
 scenes: [every_correction_crosses_lava, a_correction_avoids_lava]
 feedback_rounds: 4
 

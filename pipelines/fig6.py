@@ -1,14 +1,15 @@
 """Figure 6: what misspecified meta-rationality costs (Appendix D.3).
 
 A simulated human with ground truth r* (drawn from the reward space) and meta-rationality beta_0*
-gives one feedback event in a scene of Figure 5: off or a correction, by Eq. 10-12. Robots that
+gives one feedback event in a scene of Figure 5 (the ``lava`` config group Figure 5 uses; the
+``scenes`` key picks among them): off or a correction, by Eq. 10-12. Robots that
 assume beta_0 on a grid over [0, 10] update their belief on it. For every (beta_0*, scene, r*,
 beta_0) the table holds, exactly over the human's answers (D-13, D-14;
 ``rrc.misspecification.misspecification_curves``):
 
 - ``kl``: E_{a ~ P(. | r*, beta_0*)} KL(P_{beta_0*}(r | a) || Q_{beta_0}(r | a));
 - ``expected_regret``: E_{a ~ P(. | r*, beta_0*)} sum_r regret(r*, r) Q_{beta_0}(r | a), regret
-  on the held-out lava layouts (``rrc.envs.lava.regret_matrix``).
+  on the held-out layouts of ``lava.held_out`` (``rrc.envs.lava.regret_matrix``).
 
 The figure averages over r* and the scenes: top row KL, bottom row expected regret, a column per
 beta_0*. ``make fig6`` runs one Hydra multirun job per beta_0* and merges them with
@@ -35,6 +36,8 @@ from pipelines._framework import (
     require_range,
     run_tasks,
 )
+from pipelines.fig5 import _validate_lava as validate_lava_layouts
+from pipelines.fig5 import build_held_out, build_scenes
 from rrc.envs import lava
 from rrc.misspecification import misspecification_curves
 from rrc.plotting.fig6 import plot_misspecification
@@ -43,7 +46,7 @@ from rrc.reward_space import circle
 FIGURE = "fig6"
 PAPER_BETA0_TRUE = (0.0, 2.5, 5.0, 7.5)
 TOP_KEYS = (
-    "seed", "n_jobs", "progress", "paths", "reward_space", "human", "robot", "scenes",
+    "seed", "n_jobs", "progress", "paths", "lava", "reward_space", "human", "robot", "scenes",
     "n_true_rewards",
 )
 # "The KL stays small" for beta_0* > 0: its largest value over the grid is at most this fraction
@@ -79,6 +82,7 @@ def validate_lava_experiment(cfg) -> None:
             raise ConfigError(f"human.beta0_true: got {value}; allowed: numbers >= 0")
     require_number(cfg, "human.beta_off")
     require_number(cfg, "human.beta_correction")
+    require_keys(cfg, "robot", ["beta0_grid"], required=["beta0_grid"])
     require_keys(cfg, "robot.beta0_grid", ["start", "stop", "num"],
                  required=["start", "stop", "num"])
     start = require_number(cfg, "robot.beta0_grid.start")
@@ -86,12 +90,13 @@ def validate_lava_experiment(cfg) -> None:
     num = require_positive_int(cfg, "robot.beta0_grid.num")
     if num < 2:
         raise ConfigError(f"robot.beta0_grid.num: got {num}; allowed: an integer >= 2")
-    known = lava.figure5_scenes()
+    validate_lava_layouts(cfg)
+    known = list(lookup(cfg, "lava.scenes"))
     scenes = require_non_empty(cfg, "scenes")
     for index, name in enumerate(scenes):
         if name not in known:
             raise ConfigError(
-                f"scenes[{index}]: got {name!r}; allowed: one of {', '.join(known)}"
+                f"scenes[{index}]: got {name!r}; allowed: one of {', '.join(known)} (lava.scenes)"
             )
     n_true = require_positive_int(cfg, "n_true_rewards")
     if n_true > n_rewards:
@@ -123,7 +128,7 @@ def lava_context(cfg) -> dict:
     """Everything the tasks share, derived from the config alone: rewards, each scene's
     feedback types, the held-out regret matrix rows of the ground truths, the beta_0 grid."""
     rewards = circle(int(cfg.reward_space.n))
-    scenes = lava.figure5_scenes()
+    scenes = build_scenes(cfg)
     types = {
         name: lava.feedback_types(
             scenes[name], float(cfg.human.beta_off), float(cfg.human.beta_correction)
@@ -131,7 +136,7 @@ def lava_context(cfg) -> dict:
         for name in cfg.scenes
     }
     indices = true_reward_indices(cfg)
-    regret = lava.regret_matrix(lava.held_out_layouts(), rewards)
+    regret = lava.regret_matrix(build_held_out(cfg), rewards)
     return {
         "rewards": rewards,
         "types": types,

@@ -1,0 +1,261 @@
+"""Figure 6 and fig6_adaptive: configs, validation, smoke runs, claims, launchers and multirun."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+import pytest  # noqa: E402
+from hydra import compose, initialize_config_dir  # noqa: E402
+
+from pipelines import fig6, fig6_adaptive  # noqa: E402
+from pipelines._framework import CONF_DIR, ConfigError  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def compose_config(name, tmp_path, *overrides, hydra_config=False):
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        return compose(
+            name,
+            overrides=[f"paths.outputs={tmp_path}", "n_jobs=1", f"experiment={name}_smoke",
+                       *overrides],
+            return_hydra_config=hydra_config,
+        )
+
+
+@pytest.fixture(scope="module")
+def fig6_tables(tmp_path_factory):
+    cfg = compose_config("fig6", tmp_path_factory.mktemp("fig6"))
+    fig6.validate(cfg)
+    return fig6.run(cfg), cfg
+
+
+@pytest.fixture(scope="module")
+def adaptive_tables(tmp_path_factory):
+    cfg = compose_config("fig6_adaptive", tmp_path_factory.mktemp("fig6_adaptive"))
+    fig6_adaptive.validate(cfg)
+    return fig6_adaptive.run(cfg), cfg
+
+
+# --- configs -----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", ["fig6", "fig6_adaptive"])
+def test_paper_configs_hold_the_papers_sizes(name, tmp_path):
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        cfg = compose(name, overrides=[f"paths.outputs={tmp_path}"])
+    module = fig6 if name == "fig6" else fig6_adaptive
+    module.validate(cfg)
+    assert cfg.n_true_rewards == 50
+    assert fig6.beta0_true_values(cfg) == list(fig6.PAPER_BETA0_TRUE)
+    grid = fig6.beta0_grid(cfg)
+    assert grid[0] == 0.0 and grid[-1] == 10.0
+    # every beta_0* lies on the robots' grid, so the KL can vanish at beta_0 = beta_0*
+    assert all(np.isclose(grid, b).any() for b in fig6.PAPER_BETA0_TRUE)
+
+
+@pytest.mark.parametrize(
+    ("override", "key"),
+    [
+        ("human.beta0_true=-1", "human.beta0_true"),
+        ("human.beta0_true=[]", "human.beta0_true"),
+        ("scenes=[no_such_scene]", "scenes[0]"),
+        ("n_true_rewards=1000", "n_true_rewards"),
+        ("robot.beta0_grid.num=1", "robot.beta0_grid.num"),
+        ("robot.beta0_grid.stop=-1", "robot.beta0_grid.stop"),
+        ("+robot.typo=1", "robot.typo"),
+        ("+n_true_reward=3", "n_true_reward"),
+    ],
+)
+@pytest.mark.parametrize("module", [fig6, fig6_adaptive])
+def test_invalid_configs_name_the_key(module, override, key, tmp_path):
+    cfg = compose_config(module.FIGURE, tmp_path, override)
+    with pytest.raises(ConfigError, match=f"^{re.escape(key)}"):
+        module.validate(cfg)
+
+
+def test_adaptive_specific_keys_are_validated(tmp_path):
+    for override, key in [("n_sequences=0", "n_sequences"), ("feedback_rounds=0",
+                                                              "feedback_rounds")]:
+        cfg = compose_config("fig6_adaptive", tmp_path, override)
+        with pytest.raises(ConfigError, match=f"^{key}"):
+            fig6_adaptive.validate(cfg)
+
+
+def test_ground_truths_are_shared_by_every_job_of_a_sweep(tmp_path):
+    first = compose_config("fig6", tmp_path, "human.beta0_true=0")
+    second = compose_config("fig6", tmp_path, "human.beta0_true=7.5")
+    adaptive = compose_config("fig6_adaptive", tmp_path, "n_true_rewards=10")
+    indices = fig6.true_reward_indices(first)
+    np.testing.assert_array_equal(indices, fig6.true_reward_indices(second))
+    np.testing.assert_array_equal(indices, fig6.true_reward_indices(adaptive))
+    assert len(np.unique(indices)) == first.n_true_rewards
+
+
+def test_slurm_preset_documents_partition_timeout_and_array_parallelism(tmp_path):
+    cfg = compose_config("fig6", tmp_path, "hydra/launcher=slurm_cluster",
+                         "hydra.launcher.partition=cpu", "n_jobs=3", hydra_config=True)
+    launcher = cfg.hydra.launcher
+    assert launcher._target_.endswith("SlurmLauncher")
+    assert launcher.partition == "cpu"
+    assert launcher.timeout_min > 0 and launcher.array_parallelism >= 1
+    assert launcher.cpus_per_task == 3  # follows the job's joblib workers
+
+
+# --- fig6 --------------------------------------------------------------------------------------
+
+
+def test_fig6_table_covers_every_condition(fig6_tables):
+    tables, cfg = fig6_tables
+    results = tables["results"]
+    n_columns, n_scenes = len(fig6.beta0_true_values(cfg)), len(cfg.scenes)
+    assert len(results) == n_columns * n_scenes * cfg.n_true_rewards * cfg.robot.beta0_grid.num
+    assert (results["kl"] >= -1e-12).all()
+    assert (results["expected_regret"] >= 0).all()
+
+
+def test_fig6_kl_vanishes_where_the_robot_knows_beta0(fig6_tables):
+    results = fig6_tables[0]["results"]
+    matched = results[np.isclose(results["beta0"], results["beta0_true"])]
+    assert len(matched) > 0
+    np.testing.assert_allclose(matched["kl"], 0.0, atol=1e-12)
+    # ... and only there, on average: a wrong beta_0 changes the posterior.
+    assert (results.loc[~results.index.isin(matched.index), "kl"] > 0).mean() > 0.9
+
+
+def test_fig6_plot_has_a_column_per_beta0_true(fig6_tables):
+    figures = fig6.plot(fig6_tables[0])
+    axes = figures["fig6"].axes
+    assert len(axes) == 2 * len(fig6.PAPER_BETA0_TRUE)
+
+
+def test_fig6_claims_are_checked_not_assumed(fig6_tables):
+    results = fig6_tables[0]["results"]
+    outcomes = {claim.claim: claim for claim in fig6.claims({"results": results})}
+    assert len(outcomes) == 5
+    argmin_claim = next(c for text, c in outcomes.items() if "not always" in text)
+    for beta0_true in fig6.PAPER_BETA0_TRUE:
+        assert f"beta_0*={beta0_true:g}: argmin" in argmin_claim.evidence
+    # Make every column's regret smallest exactly at beta_0 = beta_0*: the claim must fail.
+    rigged = results.copy()
+    rigged["expected_regret"] = (rigged["beta0"] - rigged["beta0_true"]) ** 2
+    rigged_outcomes = fig6.claims({"results": rigged})
+    assert not next(c for c in rigged_outcomes if "not always" in c.claim).passed
+    # A flat KL in the beta_0* = 0 column fails "grows" and "largest".
+    flat = results.copy()
+    flat.loc[flat["beta0_true"] == 0.0, "kl"] = 0.0
+    failed = {c.claim for c in fig6.claims({"results": flat}) if not c.passed}
+    assert any("grows" in text for text in failed)
+    assert any("largest" in text for text in failed)
+
+
+def test_fig6_claims_need_the_four_columns(fig6_tables):
+    results = fig6_tables[0]["results"]
+    outcomes = fig6.claims({"results": results[results["beta0_true"] != 5.0]})
+    assert len(outcomes) == 1 and not outcomes[0].passed
+
+
+@pytest.mark.slow  # joblib's worker processes start in a few seconds on a loaded machine
+def test_fig6_results_do_not_depend_on_n_jobs(tmp_path):
+    serial = fig6.run(compose_config("fig6", tmp_path / "serial", "n_true_rewards=4"))
+    parallel = fig6.run(compose_config("fig6", tmp_path / "parallel", "n_true_rewards=4",
+                                       "n_jobs=2"))
+    pd.testing.assert_frame_equal(serial["results"], parallel["results"])
+
+
+# --- fig6_adaptive -----------------------------------------------------------------------------
+
+
+def test_adaptive_tables_cover_every_condition(adaptive_tables):
+    tables, cfg = adaptive_tables
+    results, concentration = tables["results"], tables["concentration"]
+    n_columns, n_grid = len(fig6.beta0_true_values(cfg)), cfg.robot.beta0_grid.num
+    n_events = len(cfg.scenes) * cfg.feedback_rounds
+    assert len(results) == n_columns * cfg.n_true_rewards * (n_grid + 1)
+    assert (results.groupby(["beta0_true", "true_index"])["robot"]
+            .apply(lambda robots: (robots == "inferred").sum()) == 1).all()
+    assert (results["n_events"] == n_events).all()
+    assert len(concentration) == n_columns * cfg.n_true_rewards * n_events
+    assert concentration["window_mass"].between(0, 1).all()
+    grid = fig6.beta0_grid(cfg)
+    assert concentration["beta0_posterior_mean"].between(grid[0], grid[-1]).all()
+
+
+def test_adaptive_plot_and_claims(adaptive_tables):
+    tables, _ = adaptive_tables
+    figure = fig6_adaptive.plot(tables)["fig6_adaptive"]
+    assert len(figure.axes) == 2 * len(fig6.PAPER_BETA0_TRUE)
+    outcomes = fig6_adaptive.claims(tables)
+    assert len(outcomes) == 2
+    assert all("beta_0*=7.5" in claim.evidence for claim in outcomes)
+
+
+def test_adaptive_margin_claim_fails_for_a_poor_robot(adaptive_tables):
+    tables, _ = adaptive_tables
+    results = tables["results"].copy()
+    inferred = results["robot"] == "inferred"
+    worst = results[~inferred].groupby(["beta0_true", "true_index"])["expected_regret"].max()
+    keys = pd.MultiIndex.from_frame(results.loc[inferred, ["beta0_true", "true_index"]])
+    results.loc[inferred, "expected_regret"] = worst.loc[keys].to_numpy()
+    outcome = fig6_adaptive.claims({**tables, "results": results})[0]
+    assert not outcome.passed
+
+
+@pytest.mark.slow
+def test_adaptive_results_do_not_depend_on_n_jobs(tmp_path):
+    overrides = ("n_true_rewards=2", "human.beta0_true=[0,5]")
+    serial = fig6_adaptive.run(compose_config("fig6_adaptive", tmp_path / "s", *overrides))
+    parallel = fig6_adaptive.run(
+        compose_config("fig6_adaptive", tmp_path / "p", *overrides, "n_jobs=2")
+    )
+    for name in serial:
+        pd.testing.assert_frame_equal(serial[name], parallel[name])
+
+
+# --- the multirun through two launchers ----------------------------------------------------------
+
+
+def _multirun(outputs: Path, launcher: str) -> Path:
+    sweep = outputs / "sweep"
+    command = [
+        sys.executable, "-m", "pipelines.fig6", "-m", "experiment=fig6_smoke",
+        "human.beta0_true=0,2.5,5,7.5", f"hydra/launcher={launcher}", "n_jobs=1",
+        f"paths.outputs={outputs}", f"hydra.sweep.dir={sweep}",
+    ]
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    subprocess.run(command, cwd=ROOT, env=env, check=True, capture_output=True, timeout=180)
+    aggregate = [sys.executable, "-m", "pipelines.aggregate", str(sweep), "--pipeline", "fig6"]
+    subprocess.run(aggregate, cwd=ROOT, env=env, check=True, capture_output=True, timeout=180)
+    return outputs / "results" / "fig6" / "results.csv"
+
+
+def _comparable(table: pd.DataFrame) -> pd.DataFrame:
+    columns = ["beta0_true", "scene", "true_index", "beta0", "kl", "expected_regret"]
+    return table[columns].sort_values(columns[:4]).reset_index(drop=True)
+
+
+@pytest.mark.slow
+def test_multirun_merged_table_is_the_same_through_submitit_and_joblib(tmp_path):
+    if not (ROOT / "pipelines" / "aggregate.py").exists():
+        pytest.skip("pipelines.aggregate is not there yet")
+    merged = {}
+    for launcher in ("submitit_local", "joblib"):
+        path = _multirun(tmp_path / launcher, launcher)
+        merged[launcher] = pd.read_csv(path)
+    assert set(merged["joblib"]["beta0_true"]) == set(fig6.PAPER_BETA0_TRUE)
+    pd.testing.assert_frame_equal(_comparable(merged["submitit_local"]),
+                                  _comparable(merged["joblib"]))
+    # the merged table of the multirun is the single run's table
+    single = fig6.run(compose_config("fig6", tmp_path / "single"))["results"]
+    pd.testing.assert_frame_equal(_comparable(merged["joblib"]), _comparable(single),
+                                  check_dtype=False)
