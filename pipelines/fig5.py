@@ -302,7 +302,8 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
 
 # --- validation ----------------------------------------------------------------------------------
 
-def _validate_lava(cfg) -> None:
+def validate_lava(cfg) -> None:
+    """The ``lava`` config group (shared with Figure 6): keys, and every map and path builds."""
     require_keys(cfg, "lava", ["horizon", "scenes", "held_out"], required=["horizon", "scenes",
                                                                           "held_out"])
     require_positive_int(cfg, "lava.horizon")
@@ -346,8 +347,10 @@ def validate(cfg) -> None:
     require_number(cfg, "belief.true_angle_deg")
     require_keys(cfg, "claims", ["tolerance"], required=["tolerance"])
     require_positive(cfg, "claims.tolerance")
-    _validate_lava(cfg)
+    validate_lava(cfg)
 
+
+_validate_lava = validate_lava  # the name Figure 6 imported first
 
 main = hydra_entry(__name__, config_name="fig5")
 
