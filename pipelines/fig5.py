@@ -12,9 +12,10 @@ it; the human picks the type by Eq. 10 with meta-rationality beta_0 and the answ
 - Beliefs: after the most probable feedback of the human with ``belief.true_angle_deg`` at
   ``belief.beta0`` (off in the first scene, the lava-free correction in the second).
 
-Tables: ``results`` (scene, model, beta0, true_index, true_angle_deg, expected_regret),
-``beliefs`` (scene, model, reward_index, angle_deg, probability, entropy and the feedback shown)
-and ``scenes`` (the cells of every map and path, for drawing).
+Tables: ``results`` (true_index, true_angle_deg, scene, model, beta0, expected_regret, and the
+claims' tolerance), ``beliefs`` (scene, model, reward_index, angle_deg, probability, entropy,
+beta0, true_angle_deg and the feedback shown) and ``scenes`` (scene, element, index, step, row,
+col: every map cell and path, for drawing; the ``grid`` element is the bottom-right corner).
 """
 
 from __future__ import annotations
