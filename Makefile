@@ -49,8 +49,18 @@ fig4: $(STAMP)  ## Figure 4: active demonstrations vs comparisons vs both (and t
 fig5: $(STAMP)  ## Figure 5: meta-choice in the lava gridworld
 	$(PY) -m pipelines.fig5 n_jobs=$(N_JOBS)
 
+# One Hydra job per beta_0*, N_JOBS of them at once (joblib launcher); inside a job the tasks
+# run in-process (n_jobs=1), as nesting workers under the launcher's only adds start-up time.
+FIG6_SWEEP := outputs/multiruns/fig6/make
 fig6: $(STAMP)  ## Figure 6: misspecified beta_0, a Hydra multirun merged by the aggregator
-	$(PY) -m pipelines.fig6_sweep n_jobs=$(N_JOBS)
+	rm -rf $(FIG6_SWEEP)
+	$(PY) -m pipelines.fig6 -m human.beta0_true=0,2.5,5,7.5 hydra/launcher=joblib \
+	  hydra.launcher.n_jobs=$(N_JOBS) n_jobs=1 hydra.sweep.dir=$(FIG6_SWEEP)
+	$(PY) -m pipelines.aggregate $(FIG6_SWEEP) --pipeline fig6
+
+.PHONY: fig6_adaptive
+fig6_adaptive: $(STAMP)  ## Beyond the paper: a robot that infers beta_0, against fixed beta_0
+	$(PY) -m pipelines.fig6_adaptive n_jobs=$(N_JOBS)
 
 report: $(STAMP)  ## rebuild outputs/report/index.html from the saved figures and claims
 	$(PY) -m pipelines.report
