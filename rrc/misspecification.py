@@ -235,8 +235,8 @@ def sequence_log_likelihood(
     total = np.zeros(shape)
     running = np.zeros((n_sequences, n_beta0, n_rewards))
     for event, log_likelihood in enumerate(event_log_likelihoods):
-        # answer-major, so that picking each sequence's answer is one contiguous gather
-        by_answer = np.moveaxis(np.asarray(log_likelihood, dtype=float), -1, 0)
+        # answer-major and contiguous, so that picking each sequence's answer is one block copy
+        by_answer = np.ascontiguousarray(np.moveaxis(np.asarray(log_likelihood, float), -1, 0))
         running += by_answer[answers[:, event]]
         if cumulative:
             total[:, event] = running
