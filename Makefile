@@ -54,7 +54,7 @@ fig5: $(STAMP)  ## Figure 5: meta-choice in the lava gridworld
 FIG6_SWEEP := outputs/multiruns/fig6/make
 fig6: $(STAMP)  ## Figure 6: misspecified beta_0, a Hydra multirun merged by the aggregator
 	rm -rf $(FIG6_SWEEP)
-	$(PY) -m pipelines.fig6 -m human.beta0_true=0,2.5,5,7.5 hydra/launcher=joblib \
+	$(PY) -m pipelines.fig6 -m human.beta0_star=0,2.5,5,7.5 hydra/launcher=joblib \
 	  hydra.launcher.n_jobs=$(N_JOBS) n_jobs=1 hydra.sweep.dir=$(FIG6_SWEEP)
 	$(PY) -m pipelines.aggregate $(FIG6_SWEEP) --pipeline fig6
 

@@ -3,11 +3,11 @@
 # row) and expected regret on the held-out lava layouts (bottom row), a column per beta_0*.
 #
 #   make fig6   # = a Hydra multirun, one job per beta_0*, merged by the aggregator:
-#   python -m pipelines.fig6 -m human.beta0_true=0,2.5,5,7.5 hydra/launcher=joblib \
+#   python -m pipelines.fig6 -m human.beta0_star=0,2.5,5,7.5 hydra/launcher=joblib \
 #       hydra.sweep.dir=outputs/multiruns/fig6/make
 #   python -m pipelines.aggregate outputs/multiruns/fig6/make --pipeline fig6
 #
-# A single run (`python -m pipelines.fig6`) takes human.beta0_true as a list and draws every
+# A single run (`python -m pipelines.fig6`) takes human.beta0_star as a list and draws every
 # column itself. On a cluster add hydra/launcher=slurm_cluster (see conf/hydra/launcher/).
 defaults:
   - base
@@ -20,7 +20,7 @@ reward_space:
 
 human:
   # beta_0*: a number (one multirun job per value) or a list (every column in one run)
-  beta0_true: [0.0, 2.5, 5.0, 7.5]
+  beta0_star: [0.0, 2.5, 5.0, 7.5]
   beta_off: 1.0          # D-12: within-type rationality of the off channel
   beta_correction: 1.0   # D-12: within-type rationality of the corrections
 

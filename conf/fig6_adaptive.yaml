@@ -11,7 +11,7 @@ reward_space:
   n: 100                 # D-10: n angles on the unit circle, uniform prior
 
 human:
-  beta0_true: [0.0, 2.5, 5.0, 7.5]   # beta_0*: one column each
+  beta0_star: [0.0, 2.5, 5.0, 7.5]   # beta_0*: one column each
   beta_off: 1.0          # D-12
   beta_correction: 1.0   # D-12
 

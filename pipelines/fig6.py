@@ -13,9 +13,9 @@ beta_0) the table holds, exactly over the human's answers (D-13, D-14;
 
 The figure averages over r* and the scenes: top row KL, bottom row expected regret, a column per
 beta_0*. ``make fig6`` runs one Hydra multirun job per beta_0* and merges them with
-``python -m pipelines.aggregate``; a single run takes ``human.beta0_true`` as a list.
+``python -m pipelines.aggregate``; a single run takes ``human.beta0_star`` as a list.
 
-Table ``results``: beta0_true, scene, true_index, beta0, kl, expected_regret.
+Table ``results``: beta0_star, scene, true_index, beta0, kl, expected_regret.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ from rrc.plotting.fig6 import plot_misspecification
 from rrc.reward_space import circle
 
 FIGURE = "fig6"
-PAPER_BETA0_TRUE = (0.0, 2.5, 5.0, 7.5)
+PAPER_BETA0_STAR = (0.0, 2.5, 5.0, 7.5)
 TOP_KEYS = (
     "seed", "n_jobs", "progress", "paths", "lava", "reward_space", "human", "robot", "scenes",
     "n_true_rewards",
@@ -57,12 +57,12 @@ SMALL_KL_FRACTION = 1.0 / 3.0
 # --- config ------------------------------------------------------------------------------------
 
 
-def beta0_true_values(cfg) -> list[float]:
-    """``human.beta0_true`` as a list: a number (one multirun job) or a list (one run)."""
-    value = lookup(cfg, "human.beta0_true")
+def beta0_star_values(cfg) -> list[float]:
+    """``human.beta0_star`` as a list: a number (one multirun job) or a list (one run)."""
+    value = lookup(cfg, "human.beta0_star")
     if isinstance(value, int | float) and not isinstance(value, bool):
-        return [require_number(cfg, "human.beta0_true")]
-    return require_numbers(cfg, "human.beta0_true")
+        return [require_number(cfg, "human.beta0_star")]
+    return require_numbers(cfg, "human.beta0_star")
 
 
 def beta0_grid(cfg) -> np.ndarray:
@@ -75,11 +75,11 @@ def validate_lava_experiment(cfg) -> None:
     """The keys fig6 and fig6_adaptive share: reward space, human, robot grid, scenes, r*."""
     n_rewards = require_positive_int(cfg, "reward_space.n")
     require_keys(cfg, "reward_space", ["n"], required=["n"])
-    require_keys(cfg, "human", ["beta0_true", "beta_off", "beta_correction"],
-                 required=["beta0_true", "beta_off", "beta_correction"])
-    for value in beta0_true_values(cfg):
+    require_keys(cfg, "human", ["beta0_star", "beta_off", "beta_correction"],
+                 required=["beta0_star", "beta_off", "beta_correction"])
+    for value in beta0_star_values(cfg):
         if value < 0:
-            raise ConfigError(f"human.beta0_true: got {value}; allowed: numbers >= 0")
+            raise ConfigError(f"human.beta0_star: got {value}; allowed: numbers >= 0")
     require_number(cfg, "human.beta_off")
     require_number(cfg, "human.beta_correction")
     require_keys(cfg, "robot", ["beta0_grid"], required=["beta0_grid"])
@@ -157,11 +157,11 @@ def misspecification_task(task: dict, rng: np.random.Generator, context: dict) -
     grid = context["beta0_grid"]
     indices = context["true_indices"]
     curves = misspecification_curves(
-        context["rewards"], context["types"][task["scene"]], task["beta0_true"], grid,
+        context["rewards"], context["types"][task["scene"]], task["beta0_star"], grid,
         indices, context["regret"],
     )
     return pd.DataFrame({
-        "beta0_true": task["beta0_true"],
+        "beta0_star": task["beta0_star"],
         "scene": task["scene"],
         "true_index": np.repeat(indices, len(grid)),
         "beta0": np.tile(grid, len(indices)),
@@ -172,8 +172,8 @@ def misspecification_task(task: dict, rng: np.random.Generator, context: dict) -
 
 def run(cfg) -> dict[str, pd.DataFrame]:
     tasks = [
-        {"beta0_true": beta0_true, "scene": str(scene)}
-        for beta0_true in beta0_true_values(cfg)
+        {"beta0_star": beta0_star, "scene": str(scene)}
+        for beta0_star in beta0_star_values(cfg)
         for scene in cfg.scenes
     ]
     results = run_tasks(
@@ -186,15 +186,15 @@ def run(cfg) -> dict[str, pd.DataFrame]:
 
 
 def curves_by_column(results: pd.DataFrame, quantity: str) -> pd.DataFrame:
-    """Mean of ``quantity`` over r* and scenes: rows beta0_true, columns beta0."""
-    per_truth = results.groupby(["beta0_true", "beta0", "true_index"])[quantity].mean()
-    return per_truth.groupby(["beta0_true", "beta0"]).mean().unstack("beta0").sort_index()
+    """Mean of ``quantity`` over r* and scenes: rows beta0_star, columns beta0."""
+    per_truth = results.groupby(["beta0_star", "beta0", "true_index"])[quantity].mean()
+    return per_truth.groupby(["beta0_star", "beta0"]).mean().unstack("beta0").sort_index()
 
 
 def stderr_by_column(results: pd.DataFrame, quantity: str) -> pd.DataFrame:
     """Standard error over r* (after averaging the scenes), same layout as ``curves_by_column``."""
-    per_truth = results.groupby(["beta0_true", "beta0", "true_index"])[quantity].mean()
-    grouped = per_truth.groupby(["beta0_true", "beta0"])
+    per_truth = results.groupby(["beta0_star", "beta0", "true_index"])[quantity].mean()
+    grouped = per_truth.groupby(["beta0_star", "beta0"])
     return (grouped.std(ddof=1) / np.sqrt(grouped.count())).unstack("beta0").sort_index()
 
 
@@ -203,7 +203,7 @@ def plot(tables: dict[str, pd.DataFrame]) -> dict:
     kl, regret = curves_by_column(results, "kl"), curves_by_column(results, "expected_regret")
     fig, _ = plot_misspecification(
         beta0_grid=kl.columns.to_numpy(float),
-        beta0_true=kl.index.to_numpy(float),
+        beta0_star=kl.index.to_numpy(float),
         kl_mean=kl.to_numpy(),
         kl_stderr=stderr_by_column(results, "kl").to_numpy(),
         regret_mean=regret.to_numpy(),
@@ -264,8 +264,8 @@ def _regret_high_for_zero(regret: pd.DataFrame) -> tuple[bool, str]:
 
 def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
     results = tables["results"]
-    columns = set(results["beta0_true"].unique())
-    missing = sorted(set(PAPER_BETA0_TRUE) - columns)
+    columns = set(results["beta0_star"].unique())
+    missing = sorted(set(PAPER_BETA0_STAR) - columns)
     if missing:
         return [Claim(FIGURE, "the four columns beta_0* = 0, 2.5, 5, 7.5 are present", False,
                       f"missing beta_0*: {missing}")]

@@ -12,9 +12,9 @@ sequences is too large to enumerate: |answers|^events) and scores, on the same s
 inferring robot and every fixed-beta_0 robot of the grid by the expected regret of Appendix D.3
 on the held-out lava layouts, ``sum_r regret(r*, r) P(r | a_1..a_K)``.
 
-Tables: ``results`` (beta0_true, true_index, robot = fixed | inferred, beta0 (empty for the
+Tables: ``results`` (beta0_star, true_index, robot = fixed | inferred, beta0 (empty for the
 inferred robot), n_events, expected_regret: means over the sequences) and ``concentration``
-(beta0_true, true_index, n_events, beta0_posterior_mean, beta0_posterior_sd, window_mass: the
+(beta0_star, true_index, n_events, beta0_posterior_mean, beta0_posterior_sd, window_mass: the
 posterior mass within ``WINDOW_HALF_WIDTH`` of beta_0*, means over the sequences, after each
 prefix of the sequence).
 """
@@ -26,9 +26,9 @@ import pandas as pd
 
 from pipelines._framework import Claim, hydra_entry, require_keys, require_positive_int, run_tasks
 from pipelines.fig6 import (
-    PAPER_BETA0_TRUE,
+    PAPER_BETA0_STAR,
     TOP_KEYS,
-    beta0_true_values,
+    beta0_star_values,
     lava_context,
     validate_lava_experiment,
 )
@@ -65,7 +65,7 @@ def adaptive_context(cfg) -> dict:
     return context
 
 
-def _concentration_rows(log_likelihood, grid, log_priors, beta0_true):
+def _concentration_rows(log_likelihood, grid, log_priors, beta0_star):
     """Posterior over beta_0 after each prefix: mean, sd and mass near beta_0* (sequence means).
 
     ``log_likelihood`` has shape (sequence, event, beta0, reward); the result holds arrays of
@@ -74,7 +74,7 @@ def _concentration_rows(log_likelihood, grid, log_priors, beta0_true):
     beta0_posterior = np.exp(mis.beta0_log_posterior(log_likelihood, *log_priors))
     mean = beta0_posterior @ grid
     sd = np.sqrt(np.maximum(beta0_posterior @ grid**2 - mean**2, 0.0))
-    mass = beta0_posterior[..., np.abs(grid - beta0_true) <= WINDOW_HALF_WIDTH].sum(axis=-1)
+    mass = beta0_posterior[..., np.abs(grid - beta0_star) <= WINDOW_HALF_WIDTH].sum(axis=-1)
     return {
         "n_events": np.arange(1, log_likelihood.shape[1] + 1),
         "beta0_posterior_mean": mean.mean(axis=0),
@@ -92,7 +92,7 @@ def adaptive_task(task: dict, rng: np.random.Generator, context: dict) -> pd.Dat
     position = int(np.flatnonzero(context["true_indices"] == task["true_index"])[0])
     regret_row = context["regret"][position]
     frequencies = [
-        meta.answer_probabilities(rewards[task["true_index"]], types, task["beta0_true"])
+        meta.answer_probabilities(rewards[task["true_index"]], types, task["beta0_star"])
         for types in context["event_types"]
     ]
     answers = mis.sample_answer_sequences(frequencies, context["n_sequences"], rng)
@@ -117,7 +117,7 @@ def adaptive_task(task: dict, rng: np.random.Generator, context: dict) -> pd.Dat
     })
     concentration = pd.DataFrame(
         {"table": "concentration",
-         **_concentration_rows(log_likelihood, grid, log_priors, task["beta0_true"])}
+         **_concentration_rows(log_likelihood, grid, log_priors, task["beta0_star"])}
     )
     return pd.concat([regret_rows, concentration], ignore_index=True)
 
@@ -125,17 +125,17 @@ def adaptive_task(task: dict, rng: np.random.Generator, context: dict) -> pd.Dat
 def run(cfg) -> dict[str, pd.DataFrame]:
     context = adaptive_context(cfg)
     tasks = [
-        {"beta0_true": beta0_true, "true_index": int(index)}
-        for beta0_true in beta0_true_values(cfg)
+        {"beta0_star": beta0_star, "true_index": int(index)}
+        for beta0_star in beta0_star_values(cfg)
         for index in context["true_indices"]
     ]
     frame = run_tasks(adaptive_task, tasks, cfg=cfg, context=context, desc=FIGURE)
     results = frame[frame["table"] == "results"]
     concentration = frame[frame["table"] == "concentration"]
     return {
-        "results": results[["beta0_true", "true_index", "robot", "beta0", "n_events",
+        "results": results[["beta0_star", "true_index", "robot", "beta0", "n_events",
                             "expected_regret"]].reset_index(drop=True),
-        "concentration": concentration[["beta0_true", "true_index", "n_events",
+        "concentration": concentration[["beta0_star", "true_index", "n_events",
                                         "beta0_posterior_mean", "beta0_posterior_sd",
                                         "window_mass"]].reset_index(drop=True),
     }
@@ -150,12 +150,12 @@ def _mean_and_stderr(frame: pd.DataFrame, by: list[str], quantity: str):
 
 
 def regret_summary(results: pd.DataFrame):
-    """Fixed robots ``(beta0_true x beta0)`` and the inferred robot ``(beta0_true,)``: mean and
+    """Fixed robots ``(beta0_star x beta0)`` and the inferred robot ``(beta0_star,)``: mean and
     standard error over r*."""
     fixed = results[results["robot"] == "fixed"]
     inferred = results[results["robot"] == "inferred"]
-    fixed_mean, fixed_stderr = _mean_and_stderr(fixed, ["beta0_true", "beta0"], "expected_regret")
-    inferred_mean, inferred_stderr = _mean_and_stderr(inferred, ["beta0_true"], "expected_regret")
+    fixed_mean, fixed_stderr = _mean_and_stderr(fixed, ["beta0_star", "beta0"], "expected_regret")
+    inferred_mean, inferred_stderr = _mean_and_stderr(inferred, ["beta0_star"], "expected_regret")
     return (fixed_mean.unstack("beta0"), fixed_stderr.unstack("beta0"),
             inferred_mean, inferred_stderr)
 
@@ -163,12 +163,12 @@ def regret_summary(results: pd.DataFrame):
 def plot(tables: dict[str, pd.DataFrame]) -> dict:
     fixed_mean, fixed_stderr, inferred_mean, inferred_stderr = regret_summary(tables["results"])
     posterior_mean, posterior_stderr = _mean_and_stderr(
-        tables["concentration"], ["beta0_true", "n_events"], "beta0_posterior_mean"
+        tables["concentration"], ["beta0_star", "n_events"], "beta0_posterior_mean"
     )
     posterior_mean = posterior_mean.unstack("n_events")
     fig, _ = plot_adaptive(
         beta0_grid=fixed_mean.columns.to_numpy(float),
-        beta0_true=fixed_mean.index.to_numpy(float),
+        beta0_star=fixed_mean.index.to_numpy(float),
         fixed_mean=fixed_mean.to_numpy(),
         fixed_stderr=fixed_stderr.to_numpy(),
         adaptive_mean=inferred_mean.loc[fixed_mean.index].to_numpy(),
@@ -183,28 +183,28 @@ def plot(tables: dict[str, pd.DataFrame]) -> dict:
 def _within_margin(results: pd.DataFrame) -> tuple[bool, str]:
     fixed_mean, _, inferred_mean, _ = regret_summary(results)
     verdicts, described = [], []
-    for beta0_true, curve in fixed_mean.iterrows():
+    for beta0_star, curve in fixed_mean.iterrows():
         best, worst = float(curve.min()), float(curve.max())
         allowed = best + MARGIN_FRACTION * (worst - best)
-        inferred = float(inferred_mean.loc[beta0_true])
+        inferred = float(inferred_mean.loc[beta0_star])
         verdicts.append(inferred <= allowed)
         described.append(
-            f"beta_0*={beta0_true:g}: inferred {inferred:.4g}, best fixed {best:.4g} "
+            f"beta_0*={beta0_star:g}: inferred {inferred:.4g}, best fixed {best:.4g} "
             f"(beta_0={curve.idxmin():g}), worst {worst:.4g}, allowed {allowed:.4g}"
         )
     return bool(verdicts) and all(verdicts), "; ".join(described)
 
 
 def _concentrates(concentration: pd.DataFrame) -> tuple[bool, str]:
-    means = concentration.groupby(["beta0_true", "n_events"])[
+    means = concentration.groupby(["beta0_star", "n_events"])[
         ["window_mass", "beta0_posterior_sd"]].mean()
     verdicts, described = [], []
-    for beta0_true, per_column in means.groupby(level="beta0_true"):
+    for beta0_star, per_column in means.groupby(level="beta0_star"):
         first, last = per_column.iloc[0], per_column.iloc[-1]
         verdicts.append(last["window_mass"] > first["window_mass"]
                         and last["beta0_posterior_sd"] < first["beta0_posterior_sd"])
         described.append(
-            f"beta_0*={beta0_true:g}: mass within {WINDOW_HALF_WIDTH:g} of beta_0* "
+            f"beta_0*={beta0_star:g}: mass within {WINDOW_HALF_WIDTH:g} of beta_0* "
             f"{first['window_mass']:.3f} -> {last['window_mass']:.3f}, posterior sd "
             f"{first['beta0_posterior_sd']:.3f} -> {last['beta0_posterior_sd']:.3f}"
         )
@@ -213,7 +213,7 @@ def _concentrates(concentration: pd.DataFrame) -> tuple[bool, str]:
 
 def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
     results = tables["results"]
-    missing = sorted(set(PAPER_BETA0_TRUE) - set(results["beta0_true"].unique()))
+    missing = sorted(set(PAPER_BETA0_STAR) - set(results["beta0_star"].unique()))
     if missing:
         return [Claim(FIGURE, "the four columns beta_0* = 0, 2.5, 5, 7.5 are present", False,
                       f"missing beta_0*: {missing}")]

@@ -57,18 +57,18 @@ def test_paper_configs_hold_the_papers_sizes(name, tmp_path):
     module = fig6 if name == "fig6" else fig6_adaptive
     module.validate(cfg)
     assert cfg.n_true_rewards == 50
-    assert fig6.beta0_true_values(cfg) == list(fig6.PAPER_BETA0_TRUE)
+    assert fig6.beta0_star_values(cfg) == list(fig6.PAPER_BETA0_STAR)
     grid = fig6.beta0_grid(cfg)
     assert grid[0] == 0.0 and grid[-1] == 10.0
     # every beta_0* lies on the robots' grid, so the KL can vanish at beta_0 = beta_0*
-    assert all(np.isclose(grid, b).any() for b in fig6.PAPER_BETA0_TRUE)
+    assert all(np.isclose(grid, b).any() for b in fig6.PAPER_BETA0_STAR)
 
 
 @pytest.mark.parametrize(
     ("override", "key"),
     [
-        ("human.beta0_true=-1", "human.beta0_true"),
-        ("human.beta0_true=[]", "human.beta0_true"),
+        ("human.beta0_star=-1", "human.beta0_star"),
+        ("human.beta0_star=[]", "human.beta0_star"),
         ("scenes=[no_such_scene]", "scenes[0]"),
         ("n_true_rewards=1000", "n_true_rewards"),
         ("robot.beta0_grid.num=1", "robot.beta0_grid.num"),
@@ -93,8 +93,8 @@ def test_adaptive_specific_keys_are_validated(tmp_path):
 
 
 def test_ground_truths_are_shared_by_every_job_of_a_sweep(tmp_path):
-    first = compose_config("fig6", tmp_path, "human.beta0_true=0")
-    second = compose_config("fig6", tmp_path, "human.beta0_true=7.5")
+    first = compose_config("fig6", tmp_path, "human.beta0_star=0")
+    second = compose_config("fig6", tmp_path, "human.beta0_star=7.5")
     adaptive = compose_config("fig6_adaptive", tmp_path, "n_true_rewards=10")
     indices = fig6.true_reward_indices(first)
     np.testing.assert_array_equal(indices, fig6.true_reward_indices(second))
@@ -118,7 +118,7 @@ def test_slurm_preset_documents_partition_timeout_and_array_parallelism(tmp_path
 def test_fig6_table_covers_every_condition(fig6_tables):
     tables, cfg = fig6_tables
     results = tables["results"]
-    n_columns, n_scenes = len(fig6.beta0_true_values(cfg)), len(cfg.scenes)
+    n_columns, n_scenes = len(fig6.beta0_star_values(cfg)), len(cfg.scenes)
     assert len(results) == n_columns * n_scenes * cfg.n_true_rewards * cfg.robot.beta0_grid.num
     assert (results["kl"] >= -1e-12).all()
     assert (results["expected_regret"] >= 0).all()
@@ -126,17 +126,17 @@ def test_fig6_table_covers_every_condition(fig6_tables):
 
 def test_fig6_kl_vanishes_where_the_robot_knows_beta0(fig6_tables):
     results = fig6_tables[0]["results"]
-    matched = results[np.isclose(results["beta0"], results["beta0_true"])]
+    matched = results[np.isclose(results["beta0"], results["beta0_star"])]
     assert len(matched) > 0
     np.testing.assert_allclose(matched["kl"], 0.0, atol=1e-12)
     # ... and only there, on average: a wrong beta_0 changes the posterior.
     assert (results.loc[~results.index.isin(matched.index), "kl"] > 0).mean() > 0.9
 
 
-def test_fig6_plot_has_a_column_per_beta0_true(fig6_tables):
+def test_fig6_plot_has_a_column_per_beta0_star(fig6_tables):
     figures = fig6.plot(fig6_tables[0])
     axes = figures["fig6"].axes
-    assert len(axes) == 2 * len(fig6.PAPER_BETA0_TRUE)
+    assert len(axes) == 2 * len(fig6.PAPER_BETA0_STAR)
 
 
 def test_fig6_claims_are_checked_not_assumed(fig6_tables):
@@ -144,16 +144,16 @@ def test_fig6_claims_are_checked_not_assumed(fig6_tables):
     outcomes = {claim.claim: claim for claim in fig6.claims({"results": results})}
     assert len(outcomes) == 5
     argmin_claim = next(c for text, c in outcomes.items() if "not always" in text)
-    for beta0_true in fig6.PAPER_BETA0_TRUE:
-        assert f"beta_0*={beta0_true:g}: argmin" in argmin_claim.evidence
+    for beta0_star in fig6.PAPER_BETA0_STAR:
+        assert f"beta_0*={beta0_star:g}: argmin" in argmin_claim.evidence
     # Make every column's regret smallest exactly at beta_0 = beta_0*: the claim must fail.
     rigged = results.copy()
-    rigged["expected_regret"] = (rigged["beta0"] - rigged["beta0_true"]) ** 2
+    rigged["expected_regret"] = (rigged["beta0"] - rigged["beta0_star"]) ** 2
     rigged_outcomes = fig6.claims({"results": rigged})
     assert not next(c for c in rigged_outcomes if "not always" in c.claim).passed
     # A flat KL in the beta_0* = 0 column fails "grows" and "largest".
     flat = results.copy()
-    flat.loc[flat["beta0_true"] == 0.0, "kl"] = 0.0
+    flat.loc[flat["beta0_star"] == 0.0, "kl"] = 0.0
     failed = {c.claim for c in fig6.claims({"results": flat}) if not c.passed}
     assert any("grows" in text for text in failed)
     assert any("largest" in text for text in failed)
@@ -161,7 +161,7 @@ def test_fig6_claims_are_checked_not_assumed(fig6_tables):
 
 def test_fig6_claims_need_the_four_columns(fig6_tables):
     results = fig6_tables[0]["results"]
-    outcomes = fig6.claims({"results": results[results["beta0_true"] != 5.0]})
+    outcomes = fig6.claims({"results": results[results["beta0_star"] != 5.0]})
     assert len(outcomes) == 1 and not outcomes[0].passed
 
 
@@ -179,10 +179,10 @@ def test_fig6_results_do_not_depend_on_n_jobs(tmp_path):
 def test_adaptive_tables_cover_every_condition(adaptive_tables):
     tables, cfg = adaptive_tables
     results, concentration = tables["results"], tables["concentration"]
-    n_columns, n_grid = len(fig6.beta0_true_values(cfg)), cfg.robot.beta0_grid.num
+    n_columns, n_grid = len(fig6.beta0_star_values(cfg)), cfg.robot.beta0_grid.num
     n_events = len(cfg.scenes) * cfg.feedback_rounds
     assert len(results) == n_columns * cfg.n_true_rewards * (n_grid + 1)
-    assert (results.groupby(["beta0_true", "true_index"])["robot"]
+    assert (results.groupby(["beta0_star", "true_index"])["robot"]
             .apply(lambda robots: (robots == "inferred").sum()) == 1).all()
     assert (results["n_events"] == n_events).all()
     assert len(concentration) == n_columns * cfg.n_true_rewards * n_events
@@ -194,7 +194,7 @@ def test_adaptive_tables_cover_every_condition(adaptive_tables):
 def test_adaptive_plot_and_claims(adaptive_tables):
     tables, _ = adaptive_tables
     figure = fig6_adaptive.plot(tables)["fig6_adaptive"]
-    assert len(figure.axes) == 2 * len(fig6.PAPER_BETA0_TRUE)
+    assert len(figure.axes) == 2 * len(fig6.PAPER_BETA0_STAR)
     outcomes = fig6_adaptive.claims(tables)
     assert len(outcomes) == 2
     assert all("beta_0*=7.5" in claim.evidence for claim in outcomes)
@@ -204,8 +204,8 @@ def test_adaptive_margin_claim_fails_for_a_poor_robot(adaptive_tables):
     tables, _ = adaptive_tables
     results = tables["results"].copy()
     inferred = results["robot"] == "inferred"
-    worst = results[~inferred].groupby(["beta0_true", "true_index"])["expected_regret"].max()
-    keys = pd.MultiIndex.from_frame(results.loc[inferred, ["beta0_true", "true_index"]])
+    worst = results[~inferred].groupby(["beta0_star", "true_index"])["expected_regret"].max()
+    keys = pd.MultiIndex.from_frame(results.loc[inferred, ["beta0_star", "true_index"]])
     results.loc[inferred, "expected_regret"] = worst.loc[keys].to_numpy()
     outcome = fig6_adaptive.claims({**tables, "results": results})[0]
     assert not outcome.passed
@@ -213,7 +213,7 @@ def test_adaptive_margin_claim_fails_for_a_poor_robot(adaptive_tables):
 
 @pytest.mark.slow
 def test_adaptive_results_do_not_depend_on_n_jobs(tmp_path):
-    overrides = ("n_true_rewards=2", "human.beta0_true=[0,5]")
+    overrides = ("n_true_rewards=2", "human.beta0_star=[0,5]")
     serial = fig6_adaptive.run(compose_config("fig6_adaptive", tmp_path / "s", *overrides))
     parallel = fig6_adaptive.run(
         compose_config("fig6_adaptive", tmp_path / "p", *overrides, "n_jobs=2")
@@ -229,7 +229,7 @@ def _multirun(outputs: Path, launcher: str) -> Path:
     sweep = outputs / "sweep"
     command = [
         sys.executable, "-m", "pipelines.fig6", "-m", "experiment=fig6_smoke",
-        "human.beta0_true=0,2.5,5,7.5", f"hydra/launcher={launcher}", "n_jobs=1",
+        "human.beta0_star=0,2.5,5,7.5", f"hydra/launcher={launcher}", "n_jobs=1",
         f"paths.outputs={outputs}", f"hydra.sweep.dir={sweep}",
     ]
     env = {**os.environ, "MPLBACKEND": "Agg"}
@@ -240,7 +240,7 @@ def _multirun(outputs: Path, launcher: str) -> Path:
 
 
 def _comparable(table: pd.DataFrame) -> pd.DataFrame:
-    columns = ["beta0_true", "scene", "true_index", "beta0", "kl", "expected_regret"]
+    columns = ["beta0_star", "scene", "true_index", "beta0", "kl", "expected_regret"]
     return table[columns].sort_values(columns[:4]).reset_index(drop=True)
 
 
@@ -252,7 +252,7 @@ def test_multirun_merged_table_is_the_same_through_submitit_and_joblib(tmp_path)
     for launcher in ("submitit_local", "joblib"):
         path = _multirun(tmp_path / launcher, launcher)
         merged[launcher] = pd.read_csv(path)
-    assert set(merged["joblib"]["beta0_true"]) == set(fig6.PAPER_BETA0_TRUE)
+    assert set(merged["joblib"]["beta0_star"]) == set(fig6.PAPER_BETA0_STAR)
     pd.testing.assert_frame_equal(_comparable(merged["submitit_local"]),
                                   _comparable(merged["joblib"]))
     # the merged table of the multirun is the single run's table

@@ -1,6 +1,6 @@
 # A SLURM preset for the project's sweeps (hydra-submitit-launcher): every job of a multirun
 # becomes one task of a SLURM job array, e.g.
-#   python -m pipelines.fig6 -m human.beta0_true=0,2.5,5,7.5 hydra/launcher=slurm_cluster \
+#   python -m pipelines.fig6 -m human.beta0_star=0,2.5,5,7.5 hydra/launcher=slurm_cluster \
 #       hydra.launcher.partition=<partition> hydra.sweep.dir=outputs/multiruns/fig6/cluster
 #   python -m pipelines.aggregate outputs/multiruns/fig6/cluster --pipeline fig6
 # The aggregator reads the job folders only, so it runs the same after any launcher.
