@@ -6,6 +6,10 @@ defaults:
   - _self_
   - experiment: null     # experiment=fig5_smoke shrinks every size for CI
 
+# The whole computation is a fraction of a second of numpy: worker processes would only add their
+# start-up time, so Figure 5 runs its tasks in-process unless n_jobs is given.
+n_jobs: 1
+
 reward_space:
   n: 100                 # D-10: rewards are n angles on the unit circle, uniform prior
 
@@ -24,6 +28,7 @@ beta0_grid:
 # Ground truths r* for the regret panel: null averages over every reward of the space (the
 # paper's sum over r* in R), a list of angles in degrees over the nearest rewards.
 ground_truth_angles_deg: null
+ground_truths_per_task: 25   # the ground truths of one run_tasks task (changes speed, not results)
 
 belief:                  # the middle panels: the belief after the feedback the human gives
   beta0: 10.0            # with this beta_0 (the paper's 10), naive and metareasoning

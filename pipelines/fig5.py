@@ -6,9 +6,10 @@ it; the human picks the type by Eq. 10 with meta-rationality beta_0 and the answ
 ``P(i, c | r)`` (Eq. 12), both from a uniform prior over the reward circle (D-10).
 
 - Regret: for every ground truth r*, the expected regret on the held-out layouts of the belief
-  after one feedback event, exact over the human's (type, answer) (D-13): one task per r*,
-  through ``run_tasks``; the answer frequencies and the posteriors after every possible answer
-  are computed once per scene and shared as the tasks' context.
+  after one feedback event, exact over the human's (type, answer) (D-13): one task per block of
+  ``ground_truths_per_task`` r*, through ``run_tasks``; the answer frequencies and the
+  posteriors after every possible answer are computed once per scene and shared as the tasks'
+  context.
 - Beliefs: after the most probable feedback of the human with ``belief.true_angle_deg`` at
   ``belief.beta0`` (off in the first scene, the lava-free correction in the second).
 
@@ -108,24 +109,29 @@ def scene_context(rewards, types, beta0) -> dict[str, np.ndarray]:
     }
 
 
-def regret_of_ground_truth(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
-    """One task: both robots' expected regret for one r*, in every scene, at every beta_0.
+def regret_of_ground_truths(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
+    """One task: both robots' expected regret for a block of r*, in every scene, at every beta_0.
 
     The human answers at the same beta_0 the metareasoning robot assumes; the computation is
     exact (D-13), so ``rng`` is not needed.
     """
-    true_index = task["true_index"]
-    regret_row = context["regret_matrix"][true_index : true_index + 1]  # [1, reward]
-    rows = []
+    true_indices = np.asarray(task["true_indices"], dtype=int)
+    regret_rows = context["regret_matrix"][true_indices]  # [true, reward]
+    beta0 = context["beta0"]
+    frames = []
     for scene, shared in context["scenes"].items():
-        frequencies = shared["frequencies"][:, true_index : true_index + 1]  # [beta0, 1, answer]
+        frequencies = shared["frequencies"][:, true_indices]  # [beta0, true, answer]
         for model in MODELS:
-            regret = meta.expected_regret_over_answers(frequencies, shared[model], regret_row)
-            rows.append(pd.DataFrame({"scene": scene, "model": model, "beta0": context["beta0"],
-                                      "expected_regret": regret[:, 0]}))
-    frame = pd.concat(rows, ignore_index=True)
-    frame.insert(0, "true_angle_deg", context["angles_deg"][true_index])
-    return frame
+            regret = meta.expected_regret_over_answers(frequencies, shared[model], regret_rows)
+            frames.append(pd.DataFrame({
+                "true_index": np.tile(true_indices, len(beta0)),
+                "scene": scene, "model": model, "beta0": np.repeat(beta0, len(true_indices)),
+                "expected_regret": regret.ravel(),
+            }))
+    frame = pd.concat(frames, ignore_index=True)
+    frame.insert(1, "true_angle_deg", context["angles_deg"][frame["true_index"]])
+    order = ["true_index", "scene", "model", "beta0"]
+    return frame.sort_values(order, kind="stable").reset_index(drop=True)
 
 
 def regret_table(cfg, rewards, scenes) -> pd.DataFrame:
@@ -137,8 +143,13 @@ def regret_table(cfg, rewards, scenes) -> pd.DataFrame:
         "scenes": {name: scene_context(rewards, feedback_types(cfg, scene), beta0)
                    for name, scene in scenes.items()},
     }
-    tasks = [{"true_index": index} for index in ground_truth_indices(cfg, rewards)]
-    return run_tasks(regret_of_ground_truth, tasks, cfg=cfg, context=context,
+    # Blocks of ground truths, not one task each: a task is a few milliseconds of numpy, so
+    # shipping the shared context to a worker per ground truth would dominate the run.
+    indices = ground_truth_indices(cfg, rewards)
+    size = lookup(cfg, "ground_truths_per_task")
+    tasks = [{"true_indices": indices[start : start + size]}
+             for start in range(0, len(indices), size)]
+    return run_tasks(regret_of_ground_truths, tasks, cfg=cfg, context=context,
                      desc="fig5 ground truths")
 
 
@@ -323,7 +334,9 @@ def validate_lava(cfg) -> None:
 
 def validate(cfg) -> None:
     require_keys(cfg, "", ["seed", "n_jobs", "progress", "paths", "lava", "reward_space",
-                           "human", "beta0_grid", "ground_truth_angles_deg", "belief", "claims"])
+                           "human", "beta0_grid", "ground_truth_angles_deg",
+                           "ground_truths_per_task", "belief", "claims"])
+    require_positive_int(cfg, "ground_truths_per_task")
     require_keys(cfg, "reward_space", ["n"], required=["n"])
     require_int(cfg, "reward_space.n", minimum=4)
     require_keys(cfg, "human", ["beta_off", "beta_correction"],
