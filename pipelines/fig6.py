@@ -36,8 +36,7 @@ from pipelines._framework import (
     require_range,
     run_tasks,
 )
-from pipelines.fig5 import _validate_lava as validate_lava_layouts
-from pipelines.fig5 import build_held_out, build_scenes
+from pipelines.fig5 import build_held_out, build_scenes, validate_lava
 from rrc.envs import lava
 from rrc.misspecification import misspecification_curves
 from rrc.plotting.fig6 import plot_misspecification
@@ -90,7 +89,7 @@ def validate_lava_experiment(cfg) -> None:
     num = require_positive_int(cfg, "robot.beta0_grid.num")
     if num < 2:
         raise ConfigError(f"robot.beta0_grid.num: got {num}; allowed: an integer >= 2")
-    validate_lava_layouts(cfg)
+    validate_lava(cfg)
     known = list(lookup(cfg, "lava.scenes"))
     scenes = require_non_empty(cfg, "scenes")
     for index, name in enumerate(scenes):
