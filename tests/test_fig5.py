@@ -155,3 +155,9 @@ def test_command_line_bad_config_exits_2_and_writes_nothing(tmp_path):
     assert bad.stderr.strip().splitlines()[-1].startswith("error: reward_space.n")
     assert not bad_outputs.exists() or not any(bad_outputs.rglob("*.csv"))
 
+
+
+def test_results_do_not_depend_on_the_task_blocks(smoke_tables, tmp_path):
+    tables, _ = smoke_tables
+    blocks = fig5.run(compose_fig5(tmp_path, "ground_truths_per_task=5"))
+    pd.testing.assert_frame_equal(tables["results"], blocks["results"])
