@@ -14,6 +14,7 @@ Array conventions: ``thetas[theta, feature]``, ``pool_features[trajectory, featu
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,6 +54,7 @@ def initial_trajectories(
     progress = np.linspace(0.0, 1.0, n_waypoints)[:, None]
     straight = (1 - progress) * environment.start + progress * environment.goal
     bump = np.sin(np.pi * progress)
+    bump[[0, -1]] = 0.0  # sin(pi) is 1e-16, and the endpoints must be exact
     offsets = np.concatenate([np.zeros((1, N_JOINTS)), detours])
     trajectories = straight[None] + bump[None] * offsets[:, None, :]
     return np.clip(trajectories, JOINT_LOWER, JOINT_UPPER)
@@ -122,14 +124,22 @@ class TrajectoryPool:
     features : array (trajectory, 3)
     source_thetas : array (trajectory, 3)
         The theta each trajectory was optimized for (NaN for the unoptimized initializations).
+    families : bool array (initialization, trajectory)
+        ``families[k, t]``: trajectory t is initialization k or was optimized from it (after
+        merging, a trajectory reached from several initializations belongs to each).
     """
 
     trajectories: np.ndarray
     features: np.ndarray
     source_thetas: np.ndarray
+    families: np.ndarray
 
     def __len__(self) -> int:
         return self.features.shape[0]
+
+
+def _one_hot_families(initialization: np.ndarray, n_initializations: int) -> np.ndarray:
+    return np.arange(n_initializations)[:, None] == np.asarray(initialization)[None, :]
 
 
 def optimize_for_thetas(
@@ -139,7 +149,7 @@ def optimize_for_thetas(
     *,
     max_iterations: int = 300,
 ) -> TrajectoryPool:
-    """Optimize from every initialization for every theta (the raw, undeduplicated pool).
+    """Optimize from every initialization for every theta (the raw, unmerged pool).
 
     Returns a pool with ``len(thetas) * len(initials)`` trajectories, theta-major.
     """
@@ -150,42 +160,52 @@ def optimize_for_thetas(
         for initial in initials
     ]
     trajectories = np.stack(results) if results else np.empty((0,) + initials.shape[1:])
+    initialization = np.tile(np.arange(len(initials)), len(thetas))
     return TrajectoryPool(
         trajectories=trajectories,
         features=trajectory_features(trajectories, environment),
         source_thetas=np.repeat(thetas, len(initials), axis=0),
+        families=_one_hot_families(initialization, len(initials)),
+    )
+
+
+def unoptimized_pool(environment: ArmEnvironment, initials: np.ndarray) -> TrajectoryPool:
+    """The initializations themselves as pool members (nominal trajectories to show)."""
+    return TrajectoryPool(
+        trajectories=initials,
+        features=trajectory_features(initials, environment),
+        source_thetas=np.full((len(initials), N_FEATURES), np.nan),
+        families=_one_hot_families(np.arange(len(initials)), len(initials)),
     )
 
 
 def merge_pools(pools: list[TrajectoryPool], feature_tolerance: float = 1e-3) -> TrajectoryPool:
     """Concatenate pools and keep one trajectory per distinct feature vector.
 
-    Trajectories whose features agree within ``feature_tolerance`` (max-norm) count as one, and
-    the first of them is kept: the claims compare features, and optimizations from different
-    initializations that stop a little short of the same local optimum would otherwise split
-    the thetas that prefer it between near-copies.
+    Trajectories whose features agree within ``feature_tolerance`` (max-norm) count as one: the
+    earliest is kept and inherits the family memberships of its copies. The claims compare
+    features, and optimizations from different initializations that stop a little short of the
+    same local optimum would otherwise split the thetas that prefer it between near-copies.
     """
     if not feature_tolerance > 0:
         raise ValueError(f"feature_tolerance: {feature_tolerance}; allowed: > 0")
     trajectories = np.concatenate([pool.trajectories for pool in pools])
     features = np.concatenate([pool.features for pool in pools])
     sources = np.concatenate([pool.source_thetas for pool in pools])
+    families = np.concatenate([pool.families for pool in pools], axis=1)
     gaps = np.max(np.abs(features[:, None, :] - features[None, :, :]), axis=-1)
-    duplicate_of_earlier = np.tril(gaps <= feature_tolerance, k=-1)
-    keep = np.ones(len(features), dtype=bool)
-    for index in np.flatnonzero(duplicate_of_earlier.any(axis=1)):
+    copies_earlier = np.tril(gaps <= feature_tolerance, k=-1)
+    representative = np.arange(len(features))
+    for index in np.flatnonzero(copies_earlier.any(axis=1)):
         # a trajectory goes only when it copies one that is itself kept
-        keep[index] = not np.any(duplicate_of_earlier[index] & keep)
-    return TrajectoryPool(trajectories[keep], features[keep], sources[keep])
-
-
-def unoptimized_pool(environment: ArmEnvironment, initials: np.ndarray) -> TrajectoryPool:
-    """The initializations themselves as pool members (candidates to show, rarely optimal)."""
-    return TrajectoryPool(
-        trajectories=initials,
-        features=trajectory_features(initials, environment),
-        source_thetas=np.full((len(initials), N_FEATURES), np.nan),
-    )
+        kept_before = copies_earlier[index] & (representative == np.arange(len(features)))
+        if kept_before.any():
+            representative[index] = np.argmax(kept_before)
+    keep = np.flatnonzero(representative == np.arange(len(features)))
+    merged_families = np.zeros((families.shape[0], len(keep)), dtype=bool)
+    position = np.searchsorted(keep, representative)
+    np.logical_or.at(merged_families.T, position, families.T)
+    return TrajectoryPool(trajectories[keep], features[keep], sources[keep], merged_families)
 
 
 def plan(thetas: np.ndarray, pool_features: np.ndarray) -> np.ndarray:
@@ -211,6 +231,51 @@ def plan(thetas: np.ndarray, pool_features: np.ndarray) -> np.ndarray:
     return np.argmin(thetas @ pool_features.T, axis=1)
 
 
+def trajectory_distances(trajectories: np.ndarray) -> np.ndarray:
+    """Joint-space distance between trajectories, ``sqrt(sum_i ||a[i] - b[i]||^2)``.
+
+    Parameters
+    ----------
+    trajectories : array (trajectory, waypoint, 7)
+
+    Returns
+    -------
+    distances : array (trajectory, trajectory)
+    """
+    flat = trajectories.reshape(len(trajectories), -1)
+    squared = np.sum(flat**2, axis=1)
+    gram = flat @ flat.T
+    return np.sqrt(np.clip(squared[:, None] + squared[None, :] - 2 * gram, 0.0, None))
+
+
+def minimal_improvements(
+    thetas: np.ndarray, pool_features: np.ndarray, distances: np.ndarray
+) -> np.ndarray:
+    """The smallest change of each pooled trajectory that a human with weights theta prefers.
+
+    The improvement of ``xi_R`` under theta is the pooled trajectory nearest to ``xi_R`` in joint
+    space among those of strictly lower cost ``theta . phi``: the human edits the robot's
+    trajectory only as far as needed to make it better.
+
+    Parameters
+    ----------
+    thetas : array (theta, 3)
+    pool_features : array (trajectory, 3)
+    distances : array (trajectory, trajectory), from :func:`trajectory_distances`
+
+    Returns
+    -------
+    improved : int array (trajectory, theta)
+        Pool index of each trajectory's improvement (the trajectory itself when it is already
+        the best of the pool for theta).
+    """
+    costs = np.atleast_2d(thetas) @ pool_features.T  # [theta, trajectory]
+    better = costs[:, None, :] < costs[:, :, None]  # [theta, nominal, other]
+    improved = np.argmin(np.where(better, distances[None, :, :], np.inf), axis=-1)
+    itself = np.broadcast_to(np.arange(len(pool_features)), improved.shape)
+    return np.where(better.any(axis=-1), improved, itself).T
+
+
 def check_pool(pool: TrajectoryPool, environment: ArmEnvironment) -> None:
     """Raise if a pooled trajectory leaves the joint limits or misses its endpoints."""
     if not np.all(within_joint_limits(pool.trajectories)):
@@ -218,3 +283,25 @@ def check_pool(pool: TrajectoryPool, environment: ArmEnvironment) -> None:
     if not (np.allclose(pool.trajectories[:, 0], environment.start)
             and np.allclose(pool.trajectories[:, -1], environment.goal)):
         raise ValueError(f"{environment.name}: a pooled trajectory misses start or goal")
+
+
+def save_pool(pool: TrajectoryPool, path) -> None:
+    """Write ``pool`` to ``path`` (npz) through a temporary file and a rename."""
+    path = os.fspath(path)
+    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+    temporary = f"{path}.{os.getpid()}.tmp"
+    try:
+        with open(temporary, "wb") as handle:
+            np.savez(handle, trajectories=pool.trajectories, features=pool.features,
+                     source_thetas=pool.source_thetas, families=pool.families)
+        os.replace(temporary, path)
+    finally:
+        if os.path.exists(temporary):
+            os.remove(temporary)
+
+
+def load_pool(path) -> TrajectoryPool:
+    """Read a pool written by :func:`save_pool` (no pickles: loading runs no code)."""
+    with np.load(path, allow_pickle=False) as data:
+        return TrajectoryPool(data["trajectories"], data["features"], data["source_thetas"],
+                              data["families"].astype(bool))

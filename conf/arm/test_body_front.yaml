@@ -1,0 +1,8 @@
+# Test environment: the human stands in front of the robot, in the way of the direct motion,
+# and the table is higher.
+role: test
+table_height: 0.142
+human_position: [0.731, -0.23, 0.0]
+human_axis: [0.0, 0.0, 1.0]
+start: [-1.0, 0.4, 0.0, -2.0, 0.0, 2.4, 0.8]
+goal: [1.0, 0.4, 0.0, -2.0, 0.0, 2.4, 0.8]

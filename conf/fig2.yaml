@@ -1,0 +1,30 @@
+# Figure 2: the robot-arm case study, a proxy reward, an improvement and a comparison combined
+# in the constraint interpretation (Appendix B). `python -m pipelines.fig2 [key=value ...]`,
+# `make fig2`. Swap an environment with e.g. `arm@environments.test_body=<file in conf/arm/>`.
+defaults:
+  - base
+  - arm@environments.train_human_aside: train_human_aside   # the two training environments
+  - arm@environments.train_arm_above: train_arm_above
+  - arm@environments.test_body_front: test_body_front       # the two test environments
+  - arm@environments.test_arm_low: test_arm_low
+  - _self_
+  - experiment: null   # experiment=fig2_smoke shrinks every size for CI
+
+reward_space:
+  count: 1371          # cost weights theta on the non-negative octant of the sphere (the paper's)
+
+proxy: [0.55, 0.55, 0.55]   # the designer's proxy weights; D-4: normalized to unit length
+
+optimizer:             # stands in for TrajOpt (rrc/envs/arm_planning.py)
+  n_waypoints: 12      # including the fixed start and goal
+  pool_thetas: 10      # the pool of an environment holds the local optima of this many thetas
+                       # spread on the octant, from every initialization
+  max_iterations: 300  # L-BFGS-B iterations per optimization
+  feature_tolerance: 1.0e-3   # trajectories whose features agree this closely count as one
+  # Initializations besides the straight line in joint space: each detour displaces the
+  # midpoint by this joint-space offset (radians), with a sine profile from start to goal.
+  detours:
+    - [0.0, -0.5, 0.0, 0.6, 0.0, -0.3, 0.0]   # lifted: shoulder back, elbow opened
+    - [0.0, 0.4, 0.0, -0.6, 0.0, 0.3, 0.0]    # lowered and tucked
+    - [0.0, 0.0, 0.8, 0.0, 0.0, 0.0, 0.0]     # twisted through the upper-arm joint
+

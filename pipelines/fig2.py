@@ -1,0 +1,407 @@
+"""Figure 2: the robot-arm case study combining a proxy reward, an improvement and a comparison.
+
+Appendix B, in the constraint interpretation. Four environments (``conf/arm/``, two for
+training and two for testing) each get a pool of locally optimal trajectories: the optimizer of
+``rrc.envs.arm_planning`` (standing in for TrajOpt) run for ``optimizer.pool_thetas`` thetas on
+the octant from the straight line and every detour. The pools are cached on disk under
+``<paths.outputs>/cache/arm/<hash>.npz``, keyed by the environment and the optimizer settings,
+and built in joblib workers when missing. Every theta of the octant then plans by an argmin over
+the pool (one matrix product), and ``rrc.envs.arm_study`` runs the stages:
+
+- D-4: the proxy [0.55, 0.55, 0.55] is normalized; it gives F_proxy in the training envs.
+- D-1: theta* is searched for (``arm_study.search_true_theta``): its training trajectories are
+  the proxy's, its trajectory differs from the proxy's in a test environment, each stage shrinks
+  the set and after the comparison every feasible theta plans theta*'s trajectory everywhere.
+- D-5: the nominal trajectory to improve and the pair to compare are the queries, in the
+  training environments, that best split the current feasible set; the simulated human answers
+  for theta* (its improvement is the nearest pooled trajectory it prefers to the nominal).
+
+Tables: ``results`` (stage x environment: feasible count, distinct trajectories of the feasible
+thetas, their regret under theta*), ``trajectories`` (stage x environment x distinct
+trajectory), ``queries`` (what each feedback showed and the answer), ``octant`` (the thetas and
+the feasible masks), ``paths`` (end-effector paths of every trajectory drawn), ``environments``
+and ``search`` (the D-1 candidates).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+from pathlib import Path
+
+import joblib
+import numpy as np
+import pandas as pd
+
+from pipelines._framework import (
+    Claim,
+    ConfigError,
+    hydra_entry,
+    lookup,
+    plain_config,
+    require_int,
+    require_keys,
+    require_non_empty,
+    require_number,
+    require_numbers,
+    require_one_of,
+    require_positive,
+    require_positive_int,
+)
+from rrc import metrics
+from rrc.envs import arm_planning as planning
+from rrc.envs.arm_features import FEATURE_NAMES, ArmEnvironment, end_effector_paths
+from rrc.envs.arm_kinematics import within_joint_limits
+from rrc.envs.arm_study import STAGES, Study, planned_choices, run_stages, search_true_theta
+from rrc.reward_space import octant
+
+FIGURE = "fig2"
+ROLES = ("training", "test")
+POOL_FORMAT = 1  # part of the cache key: bump when the optimizer changes what a pool holds
+ENVIRONMENT_KEYS = ("role", "table_height", "human_position", "human_axis", "start", "goal")
+OPTIMIZER_KEYS = ("n_waypoints", "pool_thetas", "max_iterations", "feature_tolerance", "detours")
+
+log = logging.getLogger(__name__)
+
+
+# --- environments and pools ----------------------------------------------------------------------
+
+def environment_specs(cfg) -> dict[str, dict]:
+    """The environments of the config as plain dicts, in config order, keyed by name."""
+    return dict(plain_config(lookup(cfg, "environments")))
+
+
+def build_environments(cfg) -> tuple[list[ArmEnvironment], tuple[int, ...], tuple[int, ...]]:
+    """The environments and the indices of the training and the test ones."""
+    specs = environment_specs(cfg)
+    environments = [
+        ArmEnvironment(name, spec["table_height"], spec["human_position"], spec["human_axis"],
+                       np.array(spec["start"], dtype=float), np.array(spec["goal"], dtype=float))
+        for name, spec in specs.items()
+    ]
+    roles = [spec["role"] for spec in specs.values()]
+    training = tuple(i for i, role in enumerate(roles) if role == "training")
+    test = tuple(i for i, role in enumerate(roles) if role == "test")
+    return environments, training, test
+
+
+def optimizer_settings(cfg) -> dict:
+    return dict(plain_config(lookup(cfg, "optimizer")))
+
+
+def pool_key(spec: dict, settings: dict) -> str:
+    """Hash of what determines a pool: the environment (not its role) and the optimizer."""
+    geometry = {key: spec[key] for key in ENVIRONMENT_KEYS if key != "role"}
+    text = json.dumps({"environment": geometry, "optimizer": settings, "format": POOL_FORMAT},
+                      sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+def _optimize_chunk(environment, thetas, initials, max_iterations) -> planning.TrajectoryPool:
+    return planning.optimize_for_thetas(environment, thetas, initials,
+                                        max_iterations=max_iterations)
+
+
+def _initials(environment: ArmEnvironment, settings: dict) -> np.ndarray:
+    detours = np.array(settings["detours"], dtype=float).reshape(-1, 7)
+    return planning.initial_trajectories(environment, settings["n_waypoints"], detours)
+
+
+def build_pools(cfg, environments: list[ArmEnvironment]) -> list[planning.TrajectoryPool]:
+    """The pool of every environment, from the cache or optimized in joblib workers."""
+    settings = optimizer_settings(cfg)
+    specs = list(environment_specs(cfg).values())
+    cache = Path(lookup(cfg, "paths.outputs")) / "cache" / "arm"
+    paths = [cache / f"{pool_key(spec, settings)}.npz" for spec in specs]
+    missing = [i for i, path in enumerate(paths) if not path.exists()]
+    thetas = octant(settings["pool_thetas"])
+    tasks = [(i, theta) for i in missing for theta in thetas]
+    log.info("arm pools: %d cached, %d to optimize (%d optimizations)", len(paths) - len(missing),
+             len(missing), len(tasks) * (1 + len(settings["detours"])))
+    optimize = joblib.delayed(_optimize_chunk)
+    chunks = joblib.Parallel(n_jobs=lookup(cfg, "n_jobs"))(
+        optimize(environments[i], theta, _initials(environments[i], settings),
+                 settings["max_iterations"])
+        for i, theta in tasks
+    )
+    for i in missing:
+        initials = _initials(environments[i], settings)
+        parts = [chunk for (j, _), chunk in zip(tasks, chunks, strict=True) if j == i]
+        pool = planning.merge_pools([planning.unoptimized_pool(environments[i], initials), *parts],
+                                    settings["feature_tolerance"])
+        planning.check_pool(pool, environments[i])
+        planning.save_pool(pool, paths[i])
+    return [planning.load_pool(path) for path in paths]
+
+
+def build_study(cfg, pools, training, test) -> Study:
+    thetas = octant(lookup(cfg, "reward_space.count"))
+    features = [pool.features for pool in pools]
+    proxy = np.array(lookup(cfg, "proxy"), dtype=float)
+    return Study(
+        thetas=thetas,
+        pool_features=features,
+        choices=planned_choices(thetas, features),
+        distances=[planning.trajectory_distances(pool.trajectories) for pool in pools],
+        training=training,
+        test=test,
+        proxy=proxy / np.linalg.norm(proxy),  # D-4
+    )
+
+
+# --- tables --------------------------------------------------------------------------------------
+
+def stage_tables(study: Study, result, names: list[str]) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Per stage and environment, the distinct trajectories the feasible thetas plan."""
+    true_index = result.true_index
+    true_theta = study.thetas[true_index]
+    roles = {e: "training" for e in study.training} | {e: "test" for e in study.test}
+    summary, detail = [], []
+    for stage in STAGES:
+        mask = result.masks[stage]
+        for e, name in enumerate(names):
+            features = study.pool_features[e]
+            true_trajectory = study.choices[e, true_index]
+            planned, counts = np.unique(study.choices[e, mask], return_counts=True)
+            regrets = metrics.regret(-true_theta, features[planned], features[true_trajectory])
+            summary.append({
+                "stage": stage, "environment": name, "role": roles[e],
+                "feasible_count": int(mask.sum()), "n_distinct_trajectories": len(planned),
+                "true_trajectory_share": float(counts[planned == true_trajectory].sum()
+                                               / max(mask.sum(), 1)),
+                "max_regret": float(regrets.max(initial=0.0)),
+                "mean_regret": float(counts @ regrets / max(counts.sum(), 1)),
+            })
+            for trajectory, count, regret in zip(planned, counts, regrets, strict=True):
+                detail.append({
+                    "stage": stage, "environment": name, "role": roles[e],
+                    "trajectory": int(trajectory), "n_thetas": int(count),
+                    "regret": float(regret), "is_true": bool(trajectory == true_trajectory),
+                    **dict(zip(FEATURE_NAMES, features[trajectory].tolist(), strict=True)),
+                })
+    return pd.DataFrame(summary), pd.DataFrame(detail)
+
+
+def query_table(study: Study, result, names: list[str]) -> pd.DataFrame:
+    """What each feedback showed: the proxy's (and theta*'s) trajectories in the training
+    environments, the nominal and the improvement, the compared pair."""
+    proxy_choices = study.proxy_choices()
+    rows = []
+    for e in study.training:
+        rows.append({"stage": "proxy", "environment": names[e], "trajectory": int(proxy_choices[e]),
+                     "shown_as": "proxy", "score": np.nan})
+        rows.append({"stage": "proxy", "environment": names[e],
+                     "trajectory": int(study.choices[e, result.true_index]), "shown_as": "true",
+                     "score": np.nan})
+    improvement, comparison = result.queries
+    rows.append({"stage": "improvement", "environment": names[improvement.environment],
+                 "trajectory": improvement.shown[0], "shown_as": "nominal",
+                 "score": improvement.score})
+    rows.append({"stage": "improvement", "environment": names[improvement.environment],
+                 "trajectory": improvement.answer, "shown_as": "improved",
+                 "score": improvement.score})
+    for trajectory in comparison.shown:
+        rows.append({"stage": "comparison", "environment": names[comparison.environment],
+                     "trajectory": trajectory,
+                     "shown_as": "preferred" if trajectory == comparison.answer else "rejected",
+                     "score": comparison.score})
+    return pd.DataFrame(rows)
+
+
+def octant_table(study: Study, result) -> pd.DataFrame:
+    table = pd.DataFrame(study.thetas, columns=[f"theta_{name}" for name in FEATURE_NAMES])
+    table.insert(0, "theta", np.arange(len(study.thetas)))
+    for stage in STAGES:
+        table[f"feasible_{stage}"] = result.masks[stage]
+    table["is_true"] = table["theta"] == result.true_index
+    return table
+
+
+def path_table(pools, names: list[str], wanted: pd.DataFrame) -> pd.DataFrame:
+    """End-effector paths of the (environment, trajectory) pairs in ``wanted``."""
+    frames = []
+    for name, group in wanted.groupby("environment", sort=False):
+        e = names.index(name)
+        trajectories = np.unique(group["trajectory"].to_numpy(dtype=int))
+        positions = end_effector_paths(pools[e].trajectories[trajectories])  # [traj, waypoint, 3]
+        n_waypoints = positions.shape[1]
+        frames.append(pd.DataFrame({
+            "environment": name,
+            "trajectory": np.repeat(trajectories, n_waypoints),
+            "waypoint": np.tile(np.arange(n_waypoints), len(trajectories)),
+            "x": positions[..., 0].ravel(), "y": positions[..., 1].ravel(),
+            "z": positions[..., 2].ravel(),
+        }))
+    return pd.concat(frames, ignore_index=True)
+
+
+def environment_table(cfg) -> pd.DataFrame:
+    rows = []
+    for name, spec in environment_specs(cfg).items():
+        axis = np.array(spec["human_axis"], dtype=float)
+        axis = axis / np.linalg.norm(axis)
+        rows.append({"environment": name, "role": spec["role"],
+                     "table_height": float(spec["table_height"]),
+                     **{f"human_{c}": float(v) for c, v in zip("xyz", spec["human_position"],
+                                                               strict=True)},
+                     **{f"axis_{c}": float(v) for c, v in zip("xyz", axis, strict=True)}})
+    return pd.DataFrame(rows)
+
+
+def search_table(search) -> pd.DataFrame:
+    table = pd.DataFrame(search.candidates)
+    table["chosen"] = table["theta_index"] == search.true_index
+    table["search_passed"] = search.passed
+    return table
+
+
+def run(cfg) -> dict[str, pd.DataFrame]:
+    environments, training, test = build_environments(cfg)
+    names = [environment.name for environment in environments]
+    pools = build_pools(cfg, environments)
+    study = build_study(cfg, pools, training, test)
+    search = search_true_theta(study)
+    if search.true_index < 0:
+        raise RuntimeError("fig2: F_proxy is empty; the proxy's trajectories are never optimal")
+    result = run_stages(study, search.true_index)
+    results, trajectories = stage_tables(study, result, names)
+    queries = query_table(study, result, names)
+    wanted = pd.concat([trajectories[["environment", "trajectory"]],
+                        queries[["environment", "trajectory"]]])
+    return {
+        "results": results, "trajectories": trajectories, "queries": queries,
+        "octant": octant_table(study, result), "paths": path_table(pools, names, wanted),
+        "environments": environment_table(cfg), "search": search_table(search),
+    }
+
+
+# --- plot and claims -----------------------------------------------------------------------------
+
+def plot(tables: dict[str, pd.DataFrame]) -> dict:
+    from rrc.plotting.fig2 import plot_figure2
+
+    fig, _ = plot_figure2(tables)
+    return {FIGURE: fig}
+
+
+def _stage_counts(results: pd.DataFrame) -> dict[str, int]:
+    return results.groupby("stage", sort=False)["feasible_count"].first().to_dict()
+
+
+def _shrinks(tables) -> tuple[bool, str]:
+    counts = _stage_counts(tables["results"])
+    total = len(tables["octant"])
+    sizes = [total] + [counts[stage] for stage in STAGES]
+    passed = all(a > b for a, b in zip(sizes, sizes[1:], strict=False)) and sizes[-1] > 0
+    return passed, "feasible thetas: " + " -> ".join(
+        f"{n} ({label})" for n, label in zip(sizes, ("all", *STAGES), strict=True))
+
+
+def _proxy_ambiguous(tables) -> tuple[bool, str]:
+    results = tables["results"]
+    rows = results[(results["stage"] == "proxy") & (results["role"] == "test")]
+    passed = bool((rows["n_distinct_trajectories"] > 1).any())
+    parts = [f"{row.environment}: {row.n_distinct_trajectories} distinct, max regret "
+             f"{row.max_regret:.4f}" for row in rows.itertuples()]
+    return passed, "F_proxy in the test environments: " + "; ".join(parts)
+
+
+def _comparison_exact(tables) -> tuple[bool, str]:
+    results = tables["results"]
+    rows = results[results["stage"] == "comparison"]
+    passed = bool(len(rows)) and bool(
+        ((rows["n_distinct_trajectories"] == 1) & (rows["true_trajectory_share"] == 1.0)).all())
+    parts = [f"{row.environment}: {row.n_distinct_trajectories} distinct, share of theta*'s "
+             f"{row.true_trajectory_share:.2f}" for row in rows.itertuples()]
+    return passed, f"{int(rows['feasible_count'].iloc[0])} feasible thetas; " + "; ".join(parts)
+
+
+def _proxy_fits_training_only(tables) -> tuple[bool, str]:
+    results = tables["results"]
+    proxy = results[results["stage"] == "proxy"]
+    training = proxy[proxy["role"] == "training"]
+    fits = bool((training["true_trajectory_share"] == 1.0).all())
+    queries = tables["queries"]
+    shown = queries[queries["stage"] == "proxy"].pivot(index="environment", columns="shown_as",
+                                                       values="trajectory")
+    same = bool((shown["proxy"] == shown["true"]).all())
+    search = tables["search"]
+    chosen = search[search["chosen"]]
+    evidence = (f"training: every theta of F_proxy plans theta*'s trajectory: {fits}; the "
+                f"proxy's trajectory is theta*'s: {same}; proxy regret under theta* summed over "
+                f"the test environments {float(chosen['proxy_test_regret'].iloc[0]):.4f}")
+    return fits and same and float(chosen["proxy_test_regret"].iloc[0]) > 0, evidence
+
+
+def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
+    checks = [
+        ("D-1: the proxy reproduces theta*'s trajectories in the training environments but not "
+         "in a test environment", _proxy_fits_training_only),
+        ("each feedback (proxy, improvement, comparison) shrinks the feasible set", _shrinks),
+        ("the thetas of F_proxy plan more than one distinct trajectory in some test environment",
+         _proxy_ambiguous),
+        ("after the comparison every feasible theta plans theta*'s trajectory (same features) in "
+         "all four environments", _comparison_exact),
+    ]
+    return [Claim.check(FIGURE, text, lambda check=check: check(tables)) for text, check in checks]
+
+
+# --- validation ----------------------------------------------------------------------------------
+
+def _validate_vector(cfg, key: str, length: int) -> np.ndarray:
+    values = np.array(require_numbers(cfg, key), dtype=float)
+    if values.shape != (length,):
+        raise ConfigError(f"{key}: {len(values)} numbers; allowed: exactly {length}")
+    return values
+
+
+def _validate_environment(cfg, name: str) -> str:
+    key = f"environments.{name}"
+    require_keys(cfg, key, ENVIRONMENT_KEYS, required=ENVIRONMENT_KEYS)
+    role = require_one_of(cfg, f"{key}.role", ROLES)
+    require_number(cfg, f"{key}.table_height")
+    _validate_vector(cfg, f"{key}.human_position", 3)
+    if not np.linalg.norm(_validate_vector(cfg, f"{key}.human_axis", 3)) > 0:
+        raise ConfigError(f"{key}.human_axis: the zero vector; allowed: a direction")
+    for end in ("start", "goal"):
+        if not within_joint_limits(_validate_vector(cfg, f"{key}.{end}", 7)):
+            raise ConfigError(f"{key}.{end}: outside the Franka Panda joint limits; allowed: "
+                              "configurations within rrc.envs.arm_kinematics.JOINT_LOWER/UPPER")
+    return role
+
+
+def _validate_optimizer(cfg) -> None:
+    require_keys(cfg, "optimizer", OPTIMIZER_KEYS, required=OPTIMIZER_KEYS)
+    require_int(cfg, "optimizer.n_waypoints", minimum=3)
+    require_positive_int(cfg, "optimizer.pool_thetas")
+    require_positive_int(cfg, "optimizer.max_iterations")
+    require_positive(cfg, "optimizer.feature_tolerance")
+    detours = lookup(cfg, "optimizer.detours")
+    if detours is None or not hasattr(detours, "__len__") or isinstance(detours, str):
+        raise ConfigError("optimizer.detours: not a list; allowed: a list of 7-number offsets")
+    for index in range(len(detours)):
+        _validate_vector(cfg, f"optimizer.detours[{index}]", 7)
+
+
+def validate(cfg) -> None:
+    require_keys(cfg, "", ["seed", "n_jobs", "progress", "paths", "environments", "reward_space",
+                           "proxy", "optimizer"])
+    require_keys(cfg, "reward_space", ["count"], required=["count"])
+    require_int(cfg, "reward_space.count", minimum=3)
+    proxy = _validate_vector(cfg, "proxy", 3)
+    if (proxy < 0).any() or not proxy.any():
+        raise ConfigError(f"proxy: {proxy.tolist()}; allowed: 3 non-negative weights, not all 0")
+    _validate_optimizer(cfg)
+    names = list(require_non_empty(cfg, "environments"))
+    roles = [_validate_environment(cfg, name) for name in names]
+    for role in ROLES:
+        if role not in roles:
+            raise ConfigError(f"environments: no {role} environment; allowed: at least one "
+                              "training and one test environment")
+
+
+main = hydra_entry(__name__, config_name="fig2")
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,356 @@
+"""The Figure 2 case study: proxy reward, improvement and comparison as hard constraints.
+
+Everything here works on plain arrays, after the pools are built (``rrc.envs.arm_planning``):
+
+- ``thetas[theta, feature]``: the reward space, cost weights on the octant (reward ``-theta``,
+  D-2);
+- ``pool_features[env][trajectory, feature]``: the pooled trajectories of each environment;
+- ``choices[env, theta]``: the pool index of ``xi(theta)`` in each environment;
+- masks ``[theta]``: feasible sets.
+
+The feedback is read in the constraint interpretation (beta = +inf of Eq. 1, Appendix B):
+
+- proxy reward (in every training environment e), the chosen proxy's trajectory must be the
+  best of all proxies' trajectories:
+  ``F_proxy = {theta : theta . phi(xi_proxy^(e)) <= theta . phi(xi_theta'^(e)) for all theta'}``;
+- improvement: ``theta . phi(xi_improved) <= theta . phi(xi_R)``;
+- comparison: ``theta . phi(xi_preferred) <= theta . phi(xi_rejected)``.
+
+D-5: the nominal trajectory ``xi_R`` and the compared pair are picked from the training
+environments' pools as the query that best splits the current feasible set: the nominal
+minimizes the expected number of thetas kept (the expectation over the feasible thetas, each
+answering with its own planned trajectory), the pair minimizes the worst-case number kept.
+
+D-1: theta* is chosen by :func:`search_true_theta` among the thetas whose trajectories in the
+training environments are the proxy's (so the proxy "works" there) but differ from the proxy's in
+some test environment; among them only those for which the three stages end with every feasible
+theta planning theta*'s trajectory in all environments, each stage shrinking the set, qualify.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rrc.belief import FeasibleSet
+from rrc.envs.arm_planning import minimal_improvements, plan
+from rrc.feedback import Feedback
+
+STAGES = ("proxy", "improvement", "comparison")
+
+
+def planned_choices(thetas: np.ndarray, pool_features: list[np.ndarray]) -> np.ndarray:
+    """``choices[env, theta]``: the pool index of ``xi(theta)`` in every environment."""
+    return np.stack([plan(thetas, features) for features in pool_features])
+
+
+class PoolEnvironment:
+    """The ``rrc.feedback.FeedbackEnvironment`` of one pool: trajectories are pool indices.
+
+    ``optimal_trajectory(reward)`` plans for the cost weights ``-reward`` (D-2).
+    """
+
+    def __init__(self, pool_features: np.ndarray):
+        self.pool_features = np.asarray(pool_features, dtype=float)
+
+    def trajectory_features(self, trajectory: int) -> np.ndarray:
+        return self.pool_features[trajectory]
+
+    def optimal_trajectory(self, reward: np.ndarray) -> int:
+        return int(plan(-np.asarray(reward), self.pool_features)[0])
+
+
+def _constrain(mask: np.ndarray, feedback: Feedback, thetas: np.ndarray) -> np.ndarray:
+    """The constraint interpretation: keep the thetas where the answer is a best choice."""
+    log_likelihood = feedback.log_likelihood(-thetas, beta=np.inf)
+    return FeasibleSet(np.asarray(mask, dtype=bool)).constrain(log_likelihood).mask
+
+
+def proxy_mask(
+    thetas: np.ndarray, training_features: list[np.ndarray], proxy: np.ndarray
+) -> np.ndarray:
+    """``F_proxy``: the choice set is every theta of the space plus the proxy itself.
+
+    One proxy-reward feedback per training environment (independent evidence, Eq. 6).
+
+    Parameters
+    ----------
+    training_features : list of arrays (trajectory, feature)
+        The pools of the training environments.
+    proxy : array (feature,)
+        The proxy weights the designer chose (normalized, D-4).
+    """
+    proxies = np.vstack([thetas, proxy])
+    mask = np.ones(len(thetas), dtype=bool)
+    for features in training_features:
+        feedback = Feedback.proxy_reward(
+            PoolEnvironment(features), -proxies, answer=len(proxies) - 1, beta=np.inf
+        )
+        mask = _constrain(mask, feedback, thetas)
+    return mask
+
+
+def kept_counts(thetas: np.ndarray, mask: np.ndarray, features: np.ndarray) -> np.ndarray:
+    """``counts[a, b] = |{theta in mask : theta . phi(a) <= theta . phi(b)}|`` over a pool."""
+    costs = thetas[mask] @ features.T  # [feasible theta, trajectory]
+    return (costs[:, :, None] <= costs[:, None, :]).sum(axis=0)
+
+
+def improvement_scores(
+    thetas: np.ndarray, mask: np.ndarray, features: np.ndarray, distances: np.ndarray
+) -> np.ndarray:
+    """Expected number of thetas kept after an improvement of each nominal, ``scores[nominal]``.
+
+    Each feasible theta, as the human, returns its minimal improvement of the nominal
+    (``arm_planning.minimal_improvements``); the expectation is over the feasible thetas:
+    ``E_theta |{theta' : theta' . phi(improved(theta)) <= theta' . phi(xi_R)}|``.
+    """
+    counts = kept_counts(thetas, mask, features)
+    improved = minimal_improvements(thetas[mask], features, distances)  # [nominal, theta]
+    nominals = np.arange(len(features))[:, None]
+    return counts[improved, nominals].mean(axis=1)
+
+
+def comparison_scores(thetas: np.ndarray, mask: np.ndarray, features: np.ndarray) -> np.ndarray:
+    """Worst-case number of thetas kept after comparing each pair, ``scores[first, second]``.
+
+    The diagonal (a trajectory against itself) keeps every theta and scores ``mask.sum()``.
+    """
+    first_kept = kept_counts(thetas, mask, features)
+    return np.maximum(first_kept, first_kept.T)
+
+
+@dataclass(frozen=True)
+class Query:
+    """One piece of feedback: where it was asked and what was shown and answered.
+
+    ``shown`` are pool indices in ``environment``'s pool; ``answer`` is the pool index the human
+    picked (the improved trajectory for an improvement).
+    """
+
+    stage: str
+    environment: int
+    shown: tuple[int, ...]
+    answer: int
+    score: float
+
+
+def best_improvement_query(thetas, mask, pool_features, distances, training) -> Query:
+    """D-5: the nominal trajectory, over the training environments, that best splits ``mask``.
+
+    ``distances[env]`` are the joint-space distances between the pooled trajectories.
+    """
+    scores = [
+        improvement_scores(thetas, mask, pool_features[e], distances[e]) for e in training
+    ]
+    position, nominal = _argmin_over_environments(scores)
+    score = float(scores[position][nominal])
+    return Query("improvement", training[position], (int(nominal),), -1, score)
+
+
+def best_comparison_query(thetas, mask, pool_features, training) -> Query:
+    """D-5: the pair, over the training environments, with the smallest worst-case remainder."""
+    scores = [comparison_scores(thetas, mask, pool_features[e]).astype(float) for e in training]
+    for table in scores:
+        table[np.tril_indices(len(table))] = np.inf  # each unordered pair once, no self-pairs
+    position, flat = _argmin_over_environments([table.ravel() for table in scores])
+    first, second = np.unravel_index(flat, scores[position].shape)
+    return Query(
+        "comparison", training[position], (int(first), int(second)), -1,
+        float(scores[position][first, second]),
+    )
+
+
+def _argmin_over_environments(scores: list[np.ndarray]) -> tuple[int, int]:
+    """Position of the environment and index of the smallest score (the first on ties)."""
+    best = [float(np.min(s)) if s.size else np.inf for s in scores]
+    position = int(np.argmin(best))
+    return position, int(np.argmin(scores[position]))
+
+
+def answer_improvement(query: Query, study: Study, true_index: int) -> Query:
+    """The simulated human returns theta*'s minimal improvement of ``xi_R``."""
+    e = query.environment
+    improved = minimal_improvements(
+        study.thetas[[true_index]], study.pool_features[e], study.distances[e]
+    )
+    answer = int(improved[query.shown[0], 0])
+    return Query(query.stage, query.environment, query.shown, answer, query.score)
+
+
+def answer_comparison(query: Query, pool_features, true_theta: np.ndarray) -> Query:
+    """The simulated human prefers the shown trajectory of lower cost under theta*."""
+    costs = pool_features[query.environment][list(query.shown)] @ true_theta
+    return Query(query.stage, query.environment, query.shown, query.shown[int(np.argmin(costs))],
+                 query.score)
+
+
+def improvement_mask(thetas, mask, pool_features, query: Query) -> np.ndarray:
+    """``F_improvement``: keep the thetas for which the improved trajectory is no worse."""
+    environment = PoolEnvironment(pool_features[query.environment])
+    feedback = Feedback.improvement(environment, query.answer, query.shown[0], beta=np.inf)
+    return _constrain(mask, feedback, thetas)
+
+
+def comparison_mask(thetas, mask, pool_features, query: Query) -> np.ndarray:
+    """``F_comparison``: keep the thetas that agree with the human's answer."""
+    environment = PoolEnvironment(pool_features[query.environment])
+    feedback = Feedback.comparison(
+        environment, list(query.shown), answer=query.shown.index(query.answer), beta=np.inf
+    )
+    return _constrain(mask, feedback, thetas)
+
+
+@dataclass(frozen=True)
+class Study:
+    """Everything the stages need once the pools are built (see the module docstring).
+
+    Attributes
+    ----------
+    thetas : array (theta, 3)
+    pool_features : list of arrays (trajectory, 3), one per environment
+    choices : int array (env, theta)
+    distances : list of arrays (trajectory, trajectory), joint-space distances per env
+    training, test : tuples of environment indices
+    proxy : array (3,), the normalized proxy (D-4)
+    """
+
+    thetas: np.ndarray
+    pool_features: list
+    choices: np.ndarray
+    distances: list
+    training: tuple
+    test: tuple
+    proxy: np.ndarray
+
+    def proxy_choices(self) -> np.ndarray:
+        """Pool index of the proxy's planned trajectory in every environment, ``[env]``."""
+        return np.array([plan(self.proxy, features)[0] for features in self.pool_features])
+
+
+@dataclass
+class StudyResult:
+    """The stages for one theta*: the feasible masks and the queries with their answers."""
+
+    true_index: int
+    masks: dict[str, np.ndarray] = field(default_factory=dict)
+    queries: list[Query] = field(default_factory=list)
+
+
+def proxy_stage(study: Study) -> np.ndarray:
+    """F_proxy for ``study``'s proxy over its training environments, ``mask[theta]``."""
+    training_features = [study.pool_features[e] for e in study.training]
+    return proxy_mask(study.thetas, training_features, study.proxy)
+
+
+def run_stages(study: Study, true_index: int, proxy_feasible: np.ndarray | None = None,
+               improvement_query: Query | None = None,
+               comparison_queries: dict | None = None) -> StudyResult:
+    """Proxy, then improvement, then comparison, the human answering for ``thetas[true_index]``.
+
+    ``proxy_feasible`` and ``improvement_query`` do not depend on theta*, and
+    ``comparison_queries`` (keyed by the improvement's answer, filled on the way) depend on it
+    only through the improvement: a search over theta* passes them to reuse the selections.
+    """
+    thetas, features = study.thetas, study.pool_features
+    result = StudyResult(true_index)
+    feasible = proxy_stage(study) if proxy_feasible is None else proxy_feasible
+    result.masks["proxy"] = feasible
+    if improvement_query is None:
+        improvement_query = best_improvement_query(
+            thetas, feasible, features, study.distances, study.training
+        )
+    improvement = answer_improvement(improvement_query, study, true_index)
+    result.masks["improvement"] = improvement_mask(thetas, feasible, features, improvement)
+    cache = {} if comparison_queries is None else comparison_queries
+    if improvement.answer not in cache:
+        cache[improvement.answer] = best_comparison_query(
+            thetas, result.masks["improvement"], features, study.training
+        )
+    comparison = answer_comparison(cache[improvement.answer], features, thetas[true_index])
+    result.masks["comparison"] = comparison_mask(
+        thetas, result.masks["improvement"], features, comparison
+    )
+    result.queries = [improvement, comparison]
+    return result
+
+
+def all_plan_like(choices: np.ndarray, mask: np.ndarray, true_index: int) -> bool:
+    """Whether every theta in ``mask`` plans theta*'s trajectory in every environment."""
+    return bool(np.all(choices[:, mask] == choices[:, [true_index]]))
+
+
+def proxy_regrets(study: Study, environments) -> np.ndarray:
+    """``regrets[theta]``: the regret of the proxy's planned trajectory under each theta taken as
+    theta*, summed over ``environments`` (a cost difference, >= 0)."""
+    proxy_choices = study.proxy_choices()
+    total = np.zeros(len(study.thetas))
+    for e in environments:
+        features = study.pool_features[e]
+        gap = features[proxy_choices[e]] - features[study.choices[e]]  # [theta, feature]
+        total += np.sum(gap * study.thetas, axis=1)
+    return total
+
+
+def d1_candidates(study: Study, proxy_feasible: np.ndarray) -> np.ndarray:
+    """D-1: the thetas in F_proxy whose planned trajectories are the proxy's in every training
+    environment and differ from the proxy's in at least one test environment, ``mask[theta]``."""
+    same = study.choices == study.proxy_choices()[:, None]  # [env, theta]
+    training, test = list(study.training), list(study.test)
+    return proxy_feasible & same[training].all(axis=0) & ~same[test].all(axis=0)
+
+
+@dataclass(frozen=True)
+class Search:
+    """The outcome of :func:`search_true_theta`.
+
+    ``candidates`` holds one entry per D-1 candidate (arrays of equal length): the theta index,
+    the stage counts, whether the stages shrink the set, whether the comparison ends with
+    theta*'s trajectories everywhere, and the proxy's summed test regret under it.
+    """
+
+    true_index: int
+    passed: bool
+    candidates: dict
+
+
+def search_true_theta(study: Study) -> Search:
+    """D-1 with the stages: pick theta* so that the whole case study holds for it.
+
+    Among the D-1 candidates, those for which each stage strictly shrinks the set and the
+    comparison leaves only thetas planning theta*'s trajectories in all environments qualify; of
+    these the one with the largest proxy regret in the test environments is taken (the proxy's
+    failure is then the most visible), the lowest index on ties. Without a qualifying candidate
+    the best partial one is returned (ranked by the conditions met, then the regret) with
+    ``passed=False``, so the claims report the failure instead of the run hiding it.
+    """
+    proxy_feasible = proxy_stage(study)
+    candidates = np.flatnonzero(d1_candidates(study, proxy_feasible))
+    if candidates.size == 0:
+        candidates = np.flatnonzero(proxy_feasible)
+    improvement_query = best_improvement_query(
+        study.thetas, proxy_feasible, study.pool_features, study.distances, study.training
+    )
+    comparison_queries: dict = {}
+    counts, finals = [], []
+    for index in candidates:  # the selections are shared through the caches
+        result = run_stages(study, int(index), proxy_feasible, improvement_query,
+                            comparison_queries)
+        counts.append([int(result.masks[s].sum()) for s in STAGES])
+        finals.append(all_plan_like(study.choices, result.masks["comparison"], int(index)))
+    counts = np.array(counts, dtype=int).reshape(-1, len(STAGES))
+    shrinks = np.all(counts[:, :-1] > counts[:, 1:], axis=1)
+    finals = np.array(finals, dtype=bool)
+    regret = proxy_regrets(study, study.test)[candidates]
+    rank = np.lexsort((candidates, -regret, -(shrinks.astype(int) + finals)))
+    best = int(rank[0]) if candidates.size else -1
+    return Search(
+        true_index=int(candidates[best]) if candidates.size else -1,
+        passed=bool(candidates.size and shrinks[best] and finals[best]),
+        candidates={
+            "theta_index": candidates, "proxy_count": counts[:, 0],
+            "improvement_count": counts[:, 1], "comparison_count": counts[:, 2],
+            "shrinks": shrinks, "all_true_trajectories": finals, "proxy_test_regret": regret,
+        },
+    )
