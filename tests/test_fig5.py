@@ -93,7 +93,8 @@ def test_rerun_reads_the_cache_and_gives_the_identical_table(smoke_tables):
 @pytest.mark.slow
 def test_results_do_not_depend_on_n_jobs(smoke_tables, tmp_path):
     tables, _ = smoke_tables
-    parallel = fig5.run(compose_fig5(tmp_path, "n_jobs=2", "reward_space.n=24"))
+    # Five blocks of ground truths, so two workers really share the tasks.
+    parallel = fig5.run(compose_fig5(tmp_path, "n_jobs=2", "ground_truths_per_task=5"))
     pd.testing.assert_frame_equal(tables["results"], parallel["results"])
 
 
