@@ -162,3 +162,34 @@ def test_held_out_layouts_separate_lava_averse_rewards():
 def test_planning_rejects_rewards_of_the_wrong_shape():
     with pytest.raises(ValueError, match=r"shape \(reward, 2\)"):
         lava.plan(lava.held_out_layouts()[0], np.ones((3, 3)))
+
+
+def _posteriors(scene_name, type_index, answer, beta0=10.0):
+    rewards = circle(100)
+    types = lava.feedback_types(SCENES[scene_name])
+    likelihoods = {
+        "naive": meta.naive_log_likelihood(rewards, types, type_index, answer),
+        "metareasoning": meta.metareasoning_log_likelihood(rewards, types, type_index, answer,
+                                                           beta0),
+    }
+    posteriors = {model: np.exp(ll - ll.max()) / np.exp(ll - ll.max()).sum()
+                  for model, ll in likelihoods.items()}
+    return rewards, posteriors
+
+
+def test_turning_off_makes_the_metareasoning_robot_surer_that_lava_is_bad():
+    # Appendix D.2: "where the person turns it off, the robot can be more confident that lava is
+    # bad" -- the posterior mean lava weight after off is lower for the metareasoning robot.
+    rewards, posterior = _posteriors("every_correction_crosses_lava", type_index=0, answer=0)
+    assert posterior["metareasoning"] @ rewards[:, 1] < posterior["naive"] @ rewards[:, 1]
+
+
+def test_not_turning_off_tells_the_metareasoning_robot_the_goal_matters():
+    # "the fact that the person had the off option and did not use it informs the robot about
+    # the importance of reaching the goal": after the lava-free correction, P(w_goal > 0) rises
+    # for the metareasoning robot; the naive robot's corrections all reach the goal and say
+    # nothing about it.
+    rewards, posterior = _posteriors("a_correction_avoids_lava", type_index=1, answer=0)
+    likes_goal = rewards[:, 0] > 0
+    assert posterior["metareasoning"][likes_goal].sum() > 0.8
+    assert posterior["naive"][likes_goal].sum() < 0.6
