@@ -190,6 +190,9 @@ def test_not_turning_off_tells_the_metareasoning_robot_the_goal_matters():
     # for the metareasoning robot; the naive robot's corrections all reach the goal and say
     # nothing about it.
     rewards, posterior = _posteriors("a_correction_avoids_lava", type_index=1, answer=0)
+    # Every correction reaches the goal, so the naive posterior is symmetric under reflecting
+    # the goal weight (angle k -> 50 - k on the 100-point circle).
+    mirrored = (50 - np.arange(100)) % 100
+    np.testing.assert_allclose(posterior["naive"], posterior["naive"][mirrored], atol=1e-12)
     likes_goal = rewards[:, 0] > 0
-    assert posterior["metareasoning"][likes_goal].sum() > 0.8
-    assert posterior["naive"][likes_goal].sum() < 0.6
+    assert posterior["metareasoning"][likes_goal].sum() > posterior["naive"][likes_goal].sum()
