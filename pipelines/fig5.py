@@ -364,8 +364,6 @@ def validate(cfg) -> None:
     validate_lava(cfg)
 
 
-_validate_lava = validate_lava  # the name Figure 6 imported first
-
 main = hydra_entry(__name__, config_name="fig5")
 
 if __name__ == "__main__":
