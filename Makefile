@@ -31,7 +31,7 @@ test-fast: $(STAMP)  ## run the tests not marked slow
 	$(PY) -m pytest -q -m "not slow"
 
 reproduce: $(STAMP)  ## reproduce every figure at the paper's sizes, check every claim, build the report
-	$(MAKE) appendix_a fig2 fig3 fig4 fig5 fig6
+	$(MAKE) appendix_a fig2 fig3 fig4 fig5 fig6 fig6_adaptive
 	$(PY) -m pipelines.verify
 
 appendix_a: $(STAMP)  ## Appendix A: beta(eps) and the maximum-entropy check
@@ -47,7 +47,7 @@ fig4: $(STAMP)  ## Figure 4: active demonstrations vs comparisons vs both (and t
 	$(PY) -m pipelines.fig4 n_jobs=$(N_JOBS)
 
 fig5: $(STAMP)  ## Figure 5: meta-choice in the lava gridworld
-	$(PY) -m pipelines.fig5 n_jobs=$(N_JOBS)
+	$(PY) -m pipelines.fig5
 
 # One Hydra job per beta_0*, N_JOBS of them at once (joblib launcher); inside a job the tasks
 # run in-process (n_jobs=1), as nesting workers under the launcher's only adds start-up time.
