@@ -206,7 +206,10 @@ def query_table(study: Study, result, names: list[str]) -> pd.DataFrame:
                      "trajectory": trajectory,
                      "shown_as": "preferred" if trajectory == comparison.answer else "rejected",
                      "score": comparison.score})
-    return pd.DataFrame(rows)
+    table = pd.DataFrame(rows)
+    features = np.stack([study.pool_features[names.index(row.environment)][row.trajectory]
+                         for row in table.itertuples()])
+    return table.assign(**{name: features[:, i] for i, name in enumerate(FEATURE_NAMES)})
 
 
 def octant_table(study: Study, result) -> pd.DataFrame:

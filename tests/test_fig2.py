@@ -1,0 +1,158 @@
+"""Figure 2's pipeline: config, validation, the smoke run, the pool cache, claims and figure."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+import pytest  # noqa: E402
+from hydra import compose, initialize_config_dir  # noqa: E402
+
+from pipelines import fig2  # noqa: E402
+from pipelines._framework import CONF_DIR, ConfigError  # noqa: E402
+from rrc.envs.arm_study import STAGES  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def compose_fig2(outputs, *overrides):
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        return compose("fig2", overrides=[f"paths.outputs={outputs}", "n_jobs=1",
+                                          "experiment=fig2_smoke", *overrides])
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    outputs = tmp_path_factory.mktemp("fig2")
+    cfg = compose_fig2(outputs)
+    fig2.validate(cfg)
+    return fig2.run(cfg), cfg, outputs
+
+
+def test_paper_config_has_two_training_and_two_test_environments(tmp_path):
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        cfg = compose("fig2", overrides=[f"paths.outputs={tmp_path}"])
+    fig2.validate(cfg)
+    environments, training, test = fig2.build_environments(cfg)
+    assert len(training) == 2 and len(test) == 2 and len(environments) == 4
+    assert cfg.reward_space.count == 1371
+    assert list(cfg.proxy) == [0.55, 0.55, 0.55]
+
+
+@pytest.mark.parametrize("override, key", [
+    ("environments.test_arm_low.role=validation", "environments.test_arm_low.role"),
+    ("environments.test_arm_low.start=[0,0,0,0,0,0,0]", "environments.test_arm_low.start"),
+    ("environments.train_arm_above.human_axis=[0,0,0]", "human_axis"),
+    ("environments.train_arm_above.table_height=high", "table_height"),
+    ("optimizer.n_waypoints=2", "optimizer.n_waypoints"),
+    ("optimizer.detours=[[0,1]]", "optimizer.detours[0]"),
+    ("+optimizer.typo=1", "optimizer.typo"),
+    ("proxy=[0,0,0]", "proxy"),
+    ("proxy=[1,-1,1]", "proxy"),
+    ("reward_space.count=0", "reward_space.count"),
+])
+def test_invalid_configs_name_the_key(tmp_path, override, key):
+    cfg = compose_fig2(tmp_path, override)
+    with pytest.raises(ConfigError, match=key.replace("[", r"\[")):
+        fig2.validate(cfg)
+
+
+def test_a_config_without_test_environments_is_rejected(tmp_path):
+    cfg = compose_fig2(tmp_path, "environments.test_arm_low.role=training",
+                       "environments.test_body_front.role=training")
+    with pytest.raises(ConfigError, match="no test environment"):
+        fig2.validate(cfg)
+
+
+def test_smoke_tables_are_consistent(smoke):
+    tables, cfg, _ = smoke
+    results, octant = tables["results"], tables["octant"]
+    assert len(results) == len(STAGES) * 4
+    counts = [int(octant[f"feasible_{stage}"].sum()) for stage in STAGES]
+    assert counts == results.groupby("stage", sort=False)["feasible_count"].first().tolist()
+    assert len(octant) == cfg.reward_space.count
+    for earlier, later in zip(STAGES, STAGES[1:], strict=False):
+        assert not (octant[f"feasible_{later}"] & ~octant[f"feasible_{earlier}"]).any()
+    true = octant[octant["is_true"]]
+    assert len(true) == 1 and all(true[f"feasible_{stage}"].iloc[0] for stage in STAGES)
+    assert (results["max_regret"] >= 0).all() and (tables["trajectories"]["regret"] >= 0).all()
+    drawn = tables["paths"].groupby(["environment", "trajectory"]).size()
+    for table in ("trajectories", "queries"):
+        for row in tables[table][["environment", "trajectory"]].itertuples(index=False):
+            assert drawn[(row.environment, row.trajectory)] == cfg.optimizer.n_waypoints
+
+
+def test_the_simulated_human_answers_for_the_true_theta(smoke):
+    tables, _, _ = smoke
+    octant = tables["octant"]
+    true_theta = octant.loc[octant["is_true"], ["theta_efficiency", "theta_table",
+                                                "theta_human"]].to_numpy()[0]
+    queries = tables["queries"].set_index(["stage", "shown_as"])
+    cost = {key: float(row[["efficiency", "table", "human"]].to_numpy() @ true_theta)
+            for key, row in queries.iterrows()}
+    assert cost[("improvement", "improved")] < cost[("improvement", "nominal")]
+    assert cost[("comparison", "preferred")] <= cost[("comparison", "rejected")]
+    proxy_rows = tables["queries"][tables["queries"]["stage"] == "proxy"]
+    shown = proxy_rows.pivot(index="environment", columns="shown_as", values="trajectory")
+    assert (shown["proxy"] == shown["true"]).all()  # D-1 in the training environments
+
+
+def test_smoke_claims_all_pass(smoke):
+    tables, _, _ = smoke
+    outcomes = fig2.claims(tables)
+    assert len(outcomes) == 4
+    assert all(claim.passed for claim in outcomes), [c for c in outcomes if not c.passed]
+
+
+def test_claims_fail_when_a_test_environment_keeps_two_trajectories(smoke):
+    tables, _, _ = smoke
+    results = tables["results"].copy()
+    last = (results["stage"] == "comparison") & (results["role"] == "test")
+    results.loc[last, "n_distinct_trajectories"] = 2
+    outcomes = fig2.claims({**tables, "results": results})
+    assert not outcomes[3].passed and outcomes[1].passed
+
+
+def test_a_rerun_reads_the_cached_pools_and_gives_the_same_tables(smoke):
+    tables, cfg, outputs = smoke
+    cached = sorted((outputs / "cache" / "arm").glob("*.npz"))
+    assert len(cached) == 4
+    stamps = [path.stat().st_mtime_ns for path in cached]
+    again = fig2.run(cfg)
+    assert [path.stat().st_mtime_ns for path in cached] == stamps
+    for name, table in tables.items():
+        pd.testing.assert_frame_equal(again[name], table)
+
+
+def test_the_figure_is_drawn_from_tables_read_back_from_csv(smoke, tmp_path):
+    tables, _, _ = smoke
+    for name, table in tables.items():
+        table.to_csv(tmp_path / f"{name}.csv", index=False)
+    read = {name: pd.read_csv(tmp_path / f"{name}.csv") for name in tables}
+    figures = fig2.plot(read)
+    figure = figures["fig2"]
+    assert len(figure.axes) == 3 * 4
+    assert all(np.isfinite(ax.get_position().bounds).all() for ax in figure.axes)
+
+
+@pytest.mark.slow
+def test_command_line_smoke_run_and_a_bad_config(tmp_path):
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    command = [sys.executable, "-m", "pipelines.fig2", "experiment=fig2_smoke", "n_jobs=1",
+               f"paths.outputs={tmp_path}"]
+    done = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert (tmp_path / "figures" / "fig2.png").exists()
+    assert (tmp_path / "results" / "fig2" / "results.csv").exists()
+    bad = subprocess.run([*command, "optimizer.n_waypoints=1"], cwd=ROOT, env=env,
+                         capture_output=True, text=True)
+    assert bad.returncode == 2
+    assert bad.stderr.strip().splitlines()[-1].startswith("error: optimizer.n_waypoints")
