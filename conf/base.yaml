@@ -9,6 +9,7 @@ paths:
 hydra:
   job:
     chdir: false   # pipelines resolve paths against the directory they were started from
+    name: ${.config_name}  # the log file is <pipeline>.log (not the entry module's name)
   run:
     # microseconds, so that quick successive runs never share a folder
     dir: ${paths.outputs}/runs/${hydra:job.config_name}/${now:%Y-%m-%d_%H-%M-%S-%f}

@@ -36,6 +36,8 @@ TaskFunction = Callable[[dict, np.random.Generator, Any], pd.DataFrame]
 _KEYS_OUTSIDE_HASH = ("n_jobs", "paths", "progress", "hydra")
 
 FLOAT_FORMAT = "%.17g"
+# pandas >= 3 parses floats exactly by default (and deprecates the option); older ones need it.
+_ROUND_TRIP = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
 
 
 def write_csv_atomic(frame: pd.DataFrame, path: str | os.PathLike) -> Path:
@@ -57,7 +59,7 @@ def write_csv_atomic(frame: pd.DataFrame, path: str | os.PathLike) -> Path:
 
 def read_csv(path: str | os.PathLike) -> pd.DataFrame:
     """Read a CSV written by :func:`write_csv_atomic`, floats exactly as written."""
-    return pd.read_csv(path, float_precision="round_trip")
+    return pd.read_csv(path, **_ROUND_TRIP)
 
 
 def plain_config(cfg: Any) -> Any:

@@ -1,0 +1,350 @@
+"""Appendix A: beta as a function of the satisficing error eps, and Theorem A.1 checked.
+
+For every configured choice set (values of each choice under one reward): the curve
+beta(eps) = ``rrc.choice.beta_from_epsilon`` over the whole range [0, max - min], with the three
+regimes of Corollary A.1 (eps -> 0: beta -> +inf; eps = max - mean: beta = 0;
+eps -> max - min: beta -> -inf); and, at several eps, a constrained optimizer (scipy SLSQP or
+trust-constr) maximizing the entropy subject to the satisficing constraint (8)
+``sum p = 1, p >= 0, E_p[r] = max - eps``, compared with the Boltzmann distribution at
+beta(eps): Theorem A.1 says no distribution meeting the constraint has more entropy.
+
+Tables: ``curve`` (set, eps, beta), ``maxent`` (set, eps, both entropies, KL), ``choices``
+(set, choice, value) and ``results`` (one row per choice set: the three regimes and the largest
+KL and entropy gap found).
+"""
+
+from __future__ import annotations
+
+from itertools import combinations
+
+import numpy as np
+import pandas as pd
+from scipy.optimize import Bounds, LinearConstraint, minimize
+
+from pipelines._framework import (
+    Claim,
+    ConfigError,
+    hydra_entry,
+    lookup,
+    require_int,
+    require_keys,
+    require_non_empty,
+    require_non_negative_int,
+    require_number,
+    require_one_of,
+    require_positive,
+    require_positive_int,
+    require_range,
+    run_tasks,
+)
+from rrc.choice import beta_from_epsilon, boltzmann_entropy, choice_probabilities
+
+FIGURE = "appendix_a"
+
+
+# --- choice sets -------------------------------------------------------------------------------
+
+def random_values(spec: dict, rng: np.random.Generator) -> np.ndarray:
+    """``spec["count"]`` choice values drawn uniformly from [low, high]; shape (choice,)."""
+    return rng.uniform(spec["low"], spec["high"], size=spec["count"])
+
+
+def lattice_path_values(spec: dict, rng: np.random.Generator) -> np.ndarray:
+    """Returns of every monotone (right/down) path from the top-left to the bottom-right cell
+    of a ``rows x cols`` grid whose cell rewards are uniform in [low, high]: a real trajectory
+    choice set (a demonstration's C). Shape (choice,), C(rows + cols - 2, rows - 1) paths."""
+    rows, cols = spec["rows"], spec["cols"]
+    cell_rewards = rng.uniform(spec["low"], spec["high"], size=(rows, cols))
+    n_steps = rows + cols - 2
+    down_steps = np.array(list(combinations(range(n_steps), rows - 1)), dtype=int)
+    is_down = np.zeros((len(down_steps), n_steps), dtype=int)
+    np.put_along_axis(is_down, down_steps, 1, axis=1)
+    row = np.concatenate([np.zeros((len(is_down), 1), int), np.cumsum(is_down, axis=1)], axis=1)
+    col = np.arange(n_steps + 1)[None, :] - row
+    return cell_rewards[row, col].sum(axis=1)
+
+
+# A further kind (e.g. "gridworld": the returns of a gridworld's trajectories) is one more entry:
+# a builder (spec, rng) -> values[choice] and the keys its spec allows.
+CHOICE_SET_KINDS = {
+    "random": (random_values, {"count", "low", "high"}),
+    "lattice_paths": (lattice_path_values, {"rows", "cols", "low", "high"}),
+}
+METHODS = ("SLSQP", "trust-constr")
+
+
+# --- one choice set ----------------------------------------------------------------------------
+
+def epsilon_grid(span: float, count: int, log_points: int, log_min: float) -> np.ndarray:
+    """eps over [0, span]: ``count`` evenly spaced points (ends included: beta = +/-inf there)
+    plus ``log_points`` geometric points on each side towards the ends, down to
+    ``log_min * span``, where beta grows like log(1/eps)."""
+    fractions = np.linspace(0.0, 1.0, count)
+    if log_points:
+        near = np.geomspace(log_min, 0.5 / count, log_points)
+        fractions = np.concatenate([fractions, near, 1.0 - near])
+    return span * np.unique(fractions)
+
+
+def entropy(probabilities: np.ndarray) -> float:
+    """Shannon entropy in nats with 0 log 0 = 0."""
+    positive = probabilities[probabilities > 0]
+    return float(-(positive * np.log(positive)).sum())
+
+
+def kl_divergence(p: np.ndarray, q: np.ndarray) -> float:
+    """KL(p || q) in nats; q > 0 wherever p > 0 for a finite beta."""
+    positive = p > 0
+    return float((p[positive] * (np.log(p[positive]) - np.log(q[positive]))).sum())
+
+
+# The optimizer keeps every p >= PROBABILITY_FLOOR so that the entropy's gradient, -log p - 1,
+# stays finite; mass below the floor changes the entropy and the KL by less than 1e-10.
+PROBABILITY_FLOOR = 1e-12
+OPTIMIZER_OPTIONS = {
+    "SLSQP": {"ftol": 1e-14, "maxiter": 500},
+    "trust-constr": {"gtol": 1e-10, "xtol": 1e-12, "maxiter": 2000},
+}
+
+
+def _negative_entropy(p: np.ndarray) -> tuple[float, np.ndarray]:
+    safe = np.maximum(p, PROBABILITY_FLOOR)
+    return float((safe * np.log(safe)).sum()), np.log(safe) + 1.0
+
+
+def max_entropy_distribution(
+    unit_values: np.ndarray, target: float, start: np.ndarray, method: str
+) -> tuple[np.ndarray, bool]:
+    """Maximize H(p) subject to ``sum p = 1``, ``p >= 0`` and ``p . unit_values = target``
+    (problem (8) on values scaled to [0, 1]) from ``start``, without using the Boltzmann form.
+
+    Returns the optimizer's p, shape (choice,), renormalized on the simplex, and its success.
+    """
+    constraint = LinearConstraint(
+        np.vstack([np.ones_like(unit_values), unit_values]), [1.0, target], [1.0, target]
+    )
+    solution = minimize(
+        _negative_entropy, start, jac=True, method=method,
+        bounds=Bounds(PROBABILITY_FLOOR, 1.0), constraints=[constraint],
+        options=OPTIMIZER_OPTIONS[method],
+    )
+    p = np.clip(solution.x, 0.0, None)
+    return p / p.sum(), bool(solution.success)
+
+
+def maxent_rows(values: np.ndarray, check: dict, rng: np.random.Generator) -> list[dict]:
+    """Theorem A.1 at ``check["epsilon_count"]`` eps per set, from random starting points."""
+    low, span = values.min(), values.max() - values.min()
+    unit_values = (values - low) / span
+    epsilons = span * np.linspace(check["low"], check["high"], check["epsilon_count"])
+    rows = []
+    for epsilon in epsilons:
+        beta = beta_from_epsilon(values, epsilon)
+        boltzmann = choice_probabilities(values, beta)
+        for start_index in range(check["starts"]):
+            start = rng.dirichlet(np.ones(len(values)))
+            p, success = max_entropy_distribution(unit_values, 1.0 - epsilon / span, start,
+                                                  check["method"])
+            rows.append({
+                "table": "maxent", "epsilon": epsilon, "beta": beta, "start": start_index,
+                "entropy_boltzmann": float(boltzmann_entropy(values, beta)),
+                "entropy_optimizer": entropy(p),
+                "kl_optimizer_boltzmann": kl_divergence(p, boltzmann),
+                "constraint_violation": abs(float(p @ values) - (values.max() - epsilon)) / span,
+                "optimizer_success": float(success),
+            })
+    return rows
+
+
+def analyse_choice_set(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
+    """One task: build the choice set, trace beta(eps), run the maximum-entropy check.
+
+    Returns a long frame whose ``table`` column says which output table a row belongs to.
+    """
+    build, _ = CHOICE_SET_KINDS[task["kind"]]
+    values = build(task, rng)
+    span = values.max() - values.min()
+    grid = context["grid"]
+    epsilons = epsilon_grid(span, grid["count"], grid["log_points"], grid["log_min_fraction"])
+    betas = beta_from_epsilon(values, epsilons)
+    curve = pd.DataFrame({"table": "curve", "epsilon": epsilons, "beta": betas})
+    choices = pd.DataFrame({"table": "choices", "choice": np.arange(len(values)), "value": values})
+    maxent = pd.DataFrame(maxent_rows(values, context["maxent"], rng))
+    return pd.concat([choices, curve, maxent], ignore_index=True)
+
+
+# --- run ---------------------------------------------------------------------------------------
+
+def _tasks(cfg) -> list[dict]:
+    tasks = []
+    for index, spec in enumerate(lookup(cfg, "choice_sets")):
+        name = spec.get("name") or f"{spec['kind']}_{index}"
+        tasks.append({"set": name, **spec})
+    return tasks
+
+
+def _split(frame: pd.DataFrame, table: str) -> pd.DataFrame:
+    part = frame[frame["table"] == table].drop(columns="table")
+    return part.dropna(axis=1, how="all").reset_index(drop=True)
+
+
+def summarize(choices, curve, maxent, tolerances: dict) -> pd.DataFrame:
+    """One row per choice set: Corollary A.1's regimes and Theorem A.1's largest deviations."""
+    rows = []
+    for name, values in choices.groupby("set", sort=False)["value"]:
+        values = values.to_numpy()
+        span = values.max() - values.min()
+        set_curve = curve[curve["set"] == name].sort_values("epsilon")
+        finite = set_curve[np.isfinite(set_curve["beta"])]
+        set_maxent = maxent[maxent["set"] == name]
+        feasible = set_maxent[set_maxent["constraint_violation"] <= tolerances["feasibility"]]
+        rows.append({
+            "set": name, "n_choices": len(values), "max": values.max(), "mean": values.mean(),
+            "min": values.min(), "epsilon_random": values.max() - values.mean(),
+            "beta_at_random": beta_from_epsilon(values, values.max() - values.mean()),
+            "beta_at_zero": set_curve["beta"].iloc[0],
+            "beta_at_max": set_curve["beta"].iloc[-1],
+            "scaled_beta_near_zero": finite["beta"].iloc[0] * span,
+            "scaled_beta_near_max": finite["beta"].iloc[-1] * span,
+            "max_kl": set_maxent["kl_optimizer_boltzmann"].max(),
+            "max_entropy_gap": (feasible["entropy_optimizer"]
+                                - feasible["entropy_boltzmann"]).max(),
+            "max_constraint_violation": set_maxent["constraint_violation"].max(),
+            "n_optimizer_runs": len(set_maxent), "n_feasible_runs": len(feasible),
+            **{f"tolerance_{key}": value for key, value in tolerances.items()},
+        })
+    return pd.DataFrame(rows)
+
+
+def run(cfg) -> dict[str, pd.DataFrame]:
+    context = {"grid": lookup(cfg, "epsilon_grid"), "maxent": lookup(cfg, "maxent_check")}
+    frame = run_tasks(analyse_choice_set, _tasks(cfg), cfg=cfg, context=context,
+                      desc="choice sets")
+    keep = ["set", "kind"]
+    tables = {name: _split(frame, name) for name in ("choices", "curve", "maxent")}
+    tables = {name: table[keep + [c for c in table if c not in keep and c in _COLUMNS[name]]]
+              for name, table in tables.items()}
+    tables["results"] = summarize(tables["choices"], tables["curve"], tables["maxent"],
+                                  lookup(cfg, "tolerances"))
+    return tables
+
+
+_COLUMNS = {
+    "choices": {"choice", "value"},
+    "curve": {"epsilon", "beta"},
+    "maxent": {"epsilon", "beta", "start", "entropy_boltzmann", "entropy_optimizer",
+               "kl_optimizer_boltzmann", "constraint_violation", "optimizer_success"},
+}
+
+
+# --- plot and claims ---------------------------------------------------------------------------
+
+def plot(tables: dict[str, pd.DataFrame]) -> dict:
+    from rrc.plotting.appendix_a import plot_appendix_a
+
+    fig, _ = plot_appendix_a(tables["curve"], tables["results"], tables["maxent"])
+    return {FIGURE: fig}
+
+
+def _monotone(tables) -> tuple[bool, str]:
+    worst, points = -np.inf, 0
+    for _, curve in tables["curve"].groupby("set", sort=False):
+        beta = curve.sort_values("epsilon")["beta"].to_numpy()
+        finite = beta[np.isfinite(beta)]
+        points += len(beta)
+        steps = np.diff(finite)
+        worst = max(worst, steps.max() if len(steps) else -np.inf)
+        if not (beta[0] >= finite.max() and beta[-1] <= finite.min()):
+            return False, "an infinite end of the curve is out of order"
+    evidence = f"largest step of beta between neighbouring eps: {worst:.3g} over {points} points"
+    return worst < 0, evidence
+
+
+def _zero_at_random(tables) -> tuple[bool, str]:
+    results = tables["results"]
+    scaled = (results["beta_at_random"] * (results["max"] - results["min"])).abs().max()
+    tolerance = results["tolerance_zero_beta"].min()
+    return scaled <= tolerance, (f"max |beta (max - min)| at eps = max - mean: {scaled:.3g} "
+                                 f"(tolerance {tolerance:.3g})")
+
+
+def _limits(tables) -> tuple[bool, str]:
+    results = tables["results"]
+    threshold = results["tolerance_limit_threshold"].min()
+    ends = (results["beta_at_zero"] == np.inf).all() and (results["beta_at_max"] == -np.inf).all()
+    near_zero = results["scaled_beta_near_zero"].min()
+    near_max = results["scaled_beta_near_max"].max()
+    passed = ends and near_zero > threshold and near_max < -threshold
+    return passed, (f"beta = +inf at eps = 0 and -inf at eps = max - min: {ends}; beta (max - min) "
+                    f"at the innermost eps: >= {near_zero:.3g} and <= {near_max:.3g} "
+                    f"(threshold {threshold:.3g})")
+
+
+def _maxent(tables) -> tuple[bool, str]:
+    results = tables["results"]
+    kl, gap = results["max_kl"].max(), results["max_entropy_gap"].max()
+    kl_tolerance = results["tolerance_kl"].min()
+    entropy_tolerance = results["tolerance_entropy"].min()
+    feasible, runs = results["n_feasible_runs"].sum(), results["n_optimizer_runs"].sum()
+    passed = kl <= kl_tolerance and gap <= entropy_tolerance and feasible > 0
+    return passed, (f"largest KL(optimizer || Boltzmann) {kl:.3g} (tolerance {kl_tolerance:.3g}); "
+                    f"largest entropy excess over Boltzmann {gap:.3g} nats (tolerance "
+                    f"{entropy_tolerance:.3g}); {feasible} of {runs} optimizer runs feasible")
+
+
+def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
+    checks = [
+        ("beta decreases monotonically in eps (Corollary A.1)", _monotone),
+        ("beta = 0 at eps = max - mean (random chooser)", _zero_at_random),
+        ("beta -> +inf as eps -> 0 and -> -inf as eps -> max - min", _limits),
+        ("the maximum-entropy distribution under the satisficing constraint is Boltzmann "
+         "(Theorem A.1)", _maxent),
+    ]
+    return [Claim.check(FIGURE, text, lambda check=check: check(tables)) for text, check in checks]
+
+
+# --- validation --------------------------------------------------------------------------------
+
+def _validate_choice_set(cfg, index: int) -> None:
+    key = f"choice_sets[{index}]"
+    kind = require_one_of(cfg, f"{key}.kind", CHOICE_SET_KINDS)
+    allowed = {"kind", "name"} | CHOICE_SET_KINDS[kind][1]
+    require_keys(cfg, key, sorted(allowed), required=sorted(allowed - {"name"}))
+    if kind == "random":
+        require_int(cfg, f"{key}.count", minimum=2)
+    else:
+        require_int(cfg, f"{key}.rows", minimum=2)
+        require_int(cfg, f"{key}.cols", minimum=2)
+    low, high = require_number(cfg, f"{key}.low"), require_number(cfg, f"{key}.high")
+    if not low < high:
+        raise ConfigError(f"{key}.high: got {high}; allowed: a number > low ({low})")
+
+
+def validate(cfg) -> None:
+    require_keys(cfg, "", ["seed", "n_jobs", "progress", "paths", "choice_sets", "epsilon_grid",
+                           "maxent_check", "tolerances"])
+    for index in range(len(require_non_empty(cfg, "choice_sets"))):
+        _validate_choice_set(cfg, index)
+    names = [task["set"] for task in _tasks(cfg)]
+    if len(set(names)) != len(names):
+        raise ConfigError(f"choice_sets: names repeat ({names}); allowed: distinct names")
+    require_keys(cfg, "epsilon_grid", ["count", "log_points", "log_min_fraction"])
+    require_int(cfg, "epsilon_grid.count", minimum=3)
+    require_non_negative_int(cfg, "epsilon_grid.log_points")
+    require_range(cfg, "epsilon_grid.log_min_fraction", 0.0, 0.01, inclusive=False)
+    require_keys(cfg, "maxent_check", ["epsilon_count", "low", "high", "starts", "method"])
+    require_positive_int(cfg, "maxent_check.epsilon_count")
+    require_positive_int(cfg, "maxent_check.starts")
+    require_range(cfg, "maxent_check.low", 0.0, 1.0, inclusive=False)
+    require_range(cfg, "maxent_check.high", 0.0, 1.0, inclusive=False)
+    require_one_of(cfg, "maxent_check.method", METHODS)
+    tolerance_keys = ["kl", "entropy", "feasibility", "zero_beta", "limit_threshold"]
+    require_keys(cfg, "tolerances", tolerance_keys, required=tolerance_keys)
+    for name in tolerance_keys:
+        require_positive(cfg, f"tolerances.{name}")
+
+
+main = hydra_entry(__name__, config_name="appendix_a")
+
+if __name__ == "__main__":
+    main()
