@@ -12,7 +12,7 @@ hydra:
     name: ${.config_name}  # the log file is <pipeline>.log (not the entry module's name)
   run:
     # microseconds, so that quick successive runs never share a folder
-    dir: ${paths.outputs}/runs/${hydra:job.config_name}/${now:%Y-%m-%d_%H-%M-%S-%f}
+    dir: ${paths.outputs}/runs/${hydra.job.config_name}/${now:%Y-%m-%d_%H-%M-%S-%f}
   sweep:
-    dir: ${paths.outputs}/multiruns/${hydra:job.config_name}/${now:%Y-%m-%d_%H-%M-%S-%f}
+    dir: ${paths.outputs}/multiruns/${hydra.job.config_name}/${now:%Y-%m-%d_%H-%M-%S-%f}
     subdir: ${hydra.job.num}

@@ -1,0 +1,127 @@
+"""Merge the job folders of a Hydra multirun into one table per name, overrides as columns.
+
+``python -m pipelines.aggregate <sweep_dir> [--pipeline pipelines.fig6] [--outputs DIR]`` reads
+every job folder (``<sweep_dir>/<job number>/`` with ``.hydra/overrides.yaml``), concatenates
+each table name over the jobs with a ``job`` column and one column per override (``beta_0=2.5``
+becomes a column ``beta_0`` holding 2.5), writes the merged tables to ``<sweep_dir>/<name>.csv``
+and ``<outputs>/results/<FIGURE>/``, then draws the figures and checks the claims exactly like a
+single run. The pipeline module is read from the jobs' ``pipeline.json`` unless given.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import logging
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import yaml
+from hydra.core.override_parser.overrides_parser import OverridesParser
+
+from pipelines._outputs import PIPELINE_FILE, publish, write_tables
+from pipelines._tasks import read_csv
+
+log = logging.getLogger(__name__)
+
+
+def job_folders(sweep_dir: str | os.PathLike) -> list[Path]:
+    """The job folders of a multirun (those holding ``.hydra/overrides.yaml``), in job order."""
+    folders = [
+        path for path in Path(sweep_dir).iterdir()
+        if path.is_dir() and (path / ".hydra" / "overrides.yaml").exists()
+    ]
+    return sorted(folders, key=lambda path: (not path.name.isdigit(), _job_number(path), path.name))
+
+
+def _job_number(path: Path) -> int:
+    return int(path.name) if path.name.isdigit() else -1
+
+
+def _column_value(value: Any) -> Any:
+    return value if value is None or isinstance(value, str | int | float | bool) else str(value)
+
+
+def job_overrides(job_dir: str | os.PathLike) -> dict[str, Any]:
+    """A job's command-line overrides as ``{key: value}`` (``+key`` and ``key`` alike; values
+    parsed as Hydra parses them, lists and dicts as their text)."""
+    path = Path(job_dir) / ".hydra" / "overrides.yaml"
+    lines = yaml.safe_load(path.read_text(encoding="utf-8")) or []
+    overrides = OverridesParser.create().parse_overrides(lines)
+    return {
+        override.key_or_group: _column_value(override.value())
+        for override in overrides
+        if not override.is_delete()
+    }
+
+
+def _with_overrides(table: pd.DataFrame, job: str, overrides: dict[str, Any]) -> pd.DataFrame:
+    table = table.copy()
+    columns = {"job": job, **overrides}
+    # A column the table already has (a task key that is also swept) is kept: it is the value
+    # the job actually used.
+    new = [(key, value) for key, value in columns.items() if key not in table.columns]
+    for position, (key, value) in enumerate(new):
+        table.insert(position, key, value)
+    return table
+
+
+def aggregate_multirun(sweep_dir: str | os.PathLike) -> dict[str, pd.DataFrame]:
+    """Merge every job's ``<name>.csv`` into one table per name, with ``job`` and override
+    columns in front. Jobs without a table (a failed job) are skipped for that table."""
+    folders = job_folders(sweep_dir)
+    if not folders:
+        raise FileNotFoundError(f"{sweep_dir}: no job folders with .hydra/overrides.yaml")
+    parts: dict[str, list[pd.DataFrame]] = {}
+    for folder in folders:
+        overrides = job_overrides(folder)
+        for path in sorted(folder.glob("*.csv")):
+            table = _with_overrides(read_csv(path), folder.name, overrides)
+            parts.setdefault(path.stem, []).append(table)
+    return {name: pd.concat(tables, ignore_index=True) for name, tables in parts.items()}
+
+
+def _pipeline_module_name(sweep_dir: Path) -> str:
+    for folder in job_folders(sweep_dir):
+        description = folder / PIPELINE_FILE
+        if description.exists():
+            return json.loads(description.read_text(encoding="utf-8"))["module"]
+    raise FileNotFoundError(f"{sweep_dir}: no job wrote {PIPELINE_FILE}; pass --pipeline")
+
+
+def _outputs_of(sweep_dir: Path) -> str:
+    for folder in job_folders(sweep_dir):
+        config = yaml.safe_load((folder / ".hydra" / "config.yaml").read_text(encoding="utf-8"))
+        outputs = (config or {}).get("paths", {}).get("outputs")
+        if outputs:
+            return str(outputs)
+    return "outputs"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("sweep_dir", type=Path, help="the multirun folder (hydra.sweep.dir)")
+    parser.add_argument("--pipeline", help="pipeline module, e.g. pipelines.fig6 or fig6")
+    parser.add_argument("--outputs", help="outputs folder (default: the jobs' paths.outputs)")
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    try:
+        tables = aggregate_multirun(args.sweep_dir)
+        name = args.pipeline or _pipeline_module_name(args.sweep_dir)
+    except FileNotFoundError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    module = importlib.import_module(name if "." in name else f"pipelines.{name}")
+    write_tables(tables, args.sweep_dir)
+    log.info("merged %d jobs into %s", len(job_folders(args.sweep_dir)), args.sweep_dir)
+    # Like a single run, failed claims do not fail the command: `pipelines.verify` does.
+    publish(module, tables, args.outputs or _outputs_of(args.sweep_dir))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
