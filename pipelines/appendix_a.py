@@ -248,7 +248,9 @@ def plot(tables: dict[str, pd.DataFrame]) -> dict:
 
 def _monotone(tables) -> tuple[bool, str]:
     worst, points = -np.inf, 0
-    for _, curve in tables["curve"].groupby("set", sort=False):
+    curves = tables["curve"]
+    by = [column for column in ("job", "set") if column in curves.columns]
+    for _, curve in curves.groupby(by, sort=False):
         beta = curve.sort_values("epsilon")["beta"].to_numpy()
         finite = beta[np.isfinite(beta)]
         points += len(beta)

@@ -19,25 +19,37 @@ from rrc.plotting.style import COLORS, new_figure
 SET_COLORS = ["#1f77b4", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#bcbd22", "#17becf"]
 
 
+def _labels(table: pd.DataFrame) -> pd.Series:
+    """One label per choice set; a merged multirun table (with a ``job`` column) may hold
+    sets of the same name from several jobs."""
+    if "job" not in table.columns:
+        return table["set"].astype(str)
+    return table["set"].astype(str) + " (job " + table["job"].astype(str) + ")"
+
+
 def _colored_groups(table: pd.DataFrame):
-    """``(color, (set name, rows))`` per choice set, in order of first appearance."""
-    return zip(cycle(SET_COLORS), table.groupby("set", sort=False))
+    """``(color, (label, rows))`` per choice set, in order of first appearance."""
+    return zip(cycle(SET_COLORS), table.groupby(_labels(table), sort=False))
 
 
 def _spans(summary: pd.DataFrame) -> dict[str, float]:
-    return dict(zip(summary["set"], summary["max"] - summary["min"], strict=True))
+    return dict(zip(_labels(summary), summary["max"] - summary["min"], strict=True))
+
+
+def _random_epsilons(summary: pd.DataFrame) -> dict[str, float]:
+    return dict(zip(_labels(summary), summary["epsilon_random"], strict=True))
 
 
 def _draw_beta_curves(ax, curve: pd.DataFrame, summary: pd.DataFrame) -> None:
-    spans = _spans(summary)
-    finite_beta = curve.loc[np.isfinite(curve["beta"]), "beta"]
-    top = float((finite_beta * curve["set"].map(spans)).abs().max()) * 1.5
+    spans, randoms = _spans(summary), _random_epsilons(summary)
+    finite = np.isfinite(curve["beta"])
+    top = float((curve["beta"][finite] * _labels(curve)[finite].map(spans)).abs().max()) * 1.5
     for color, (name, points) in _colored_groups(curve):
         points = points.sort_values("epsilon")
         span = spans[name]
         scaled = np.clip(points["beta"].to_numpy() * span, -top, top)
         ax.plot(points["epsilon"] / span, scaled, color=color, label=name, linewidth=1.6)
-        random = summary.loc[summary["set"] == name, "epsilon_random"].iloc[0] / span
+        random = randoms[name] / span
         ax.plot([random], [0.0], "o", color=color, markersize=5)
         # The ends of the grid are exactly +inf (eps = 0) and -inf (eps = max - min).
         ax.plot([0.0], [top], "^", color=color, markersize=5)
