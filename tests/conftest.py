@@ -1,0 +1,90 @@
+"""Shared test helpers: composing the real Hydra configs, a temporary outputs folder, and
+running a pipeline as a real ``python -m`` subprocess.
+
+Fixtures
+--------
+outputs_dir
+    A fresh, existing ``<tmp_path>/outputs`` folder to pass as ``paths.outputs``.
+compose
+    ``compose(config_name, *overrides)`` returns the composed config of ``conf/<name>.yaml``
+    (through Hydra's compose API, exactly as a command line would see it) with
+    ``paths.outputs`` set to ``outputs_dir``, ``n_jobs=1`` and ``progress=false``; later
+    overrides win, so ``compose("fig4", "experiment=fig4_smoke", "n_jobs=2")`` works. Call
+    ``module.validate(cfg)`` and ``module.run(cfg)`` on it: no Hydra run folder is involved.
+run_module
+    ``run_module("pipelines.appendix_a", "experiment=appendix_a_smoke", ...)`` runs the module
+    in a subprocess from the repository root (``MPLBACKEND=Agg``) with
+    ``paths.outputs=<outputs_dir>`` appended (pass ``outputs=None`` to append nothing) and
+    returns the ``subprocess.CompletedProcess`` (text mode, stdout and stderr captured). For
+    the plain command-line tools (``pipelines.verify --outputs DIR``) pass ``outputs=None``.
+
+Module-level helpers (``from conftest import compose_config, files_under``):
+``compose_config(config_name, overrides)`` composes without any fixture, and
+``files_under(folder)`` lists every file below a folder (to check that nothing was written).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+import pytest
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+matplotlib.use("Agg")
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+CONF_DIR = REPO_ROOT / "conf"
+
+
+def compose_config(config_name: str, overrides: Sequence[str] = (), *, hydra_config=False):
+    """Compose ``conf/<config_name>.yaml`` with ``overrides`` through Hydra's compose API.
+
+    ``hydra_config=True`` keeps the ``hydra`` node (``return_hydra_config``), to inspect the
+    run and sweep folders.
+    """
+    from hydra import compose, initialize_config_dir
+
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        return compose(config_name, overrides=list(overrides), return_hydra_config=hydra_config)
+
+
+def files_under(folder: str | os.PathLike) -> list[Path]:
+    """Every file below ``folder`` (recursively), sorted; empty when the folder is missing."""
+    folder = Path(folder)
+    return sorted(path for path in folder.rglob("*") if path.is_file()) if folder.exists() else []
+
+
+@pytest.fixture
+def outputs_dir(tmp_path: Path) -> Path:
+    folder = tmp_path / "outputs"
+    folder.mkdir()
+    return folder
+
+
+@pytest.fixture
+def compose(outputs_dir: Path):
+    def compose_with_outputs(config_name: str, *overrides: str):
+        defaults = [f"paths.outputs={outputs_dir}", "n_jobs=1", "progress=false"]
+        return compose_config(config_name, [*defaults, *overrides])
+
+    return compose_with_outputs
+
+
+@pytest.fixture
+def run_module(outputs_dir: Path):
+    def run(module: str, *arguments: str, outputs: Path | None = outputs_dir, timeout=120):
+        command = [sys.executable, "-m", module, *arguments]
+        if outputs is not None:
+            command.append(f"paths.outputs={outputs}")
+        environment = {**os.environ, "MPLBACKEND": "Agg"}
+        return subprocess.run(
+            command, cwd=REPO_ROOT, env=environment, capture_output=True, text=True,
+            timeout=timeout, check=False,
+        )
+
+    return run
