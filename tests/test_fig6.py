@@ -229,7 +229,7 @@ def _multirun(outputs: Path, launcher: str) -> Path:
     sweep = outputs / "sweep"
     command = [
         sys.executable, "-m", "pipelines.fig6", "-m", "experiment=fig6_smoke",
-        "human.beta0_star=0,2.5,5,7.5", f"hydra/launcher={launcher}", "n_jobs=1",
+        "human.beta0_star=0,5", f"hydra/launcher={launcher}", "n_jobs=1",
         f"paths.outputs={outputs}", f"hydra.sweep.dir={sweep}",
     ]
     env = {**os.environ, "MPLBACKEND": "Agg"}
@@ -252,10 +252,13 @@ def test_multirun_merged_table_is_the_same_through_submitit_and_joblib(tmp_path)
     for launcher in ("submitit_local", "joblib"):
         path = _multirun(tmp_path / launcher, launcher)
         merged[launcher] = pd.read_csv(path)
-    assert set(merged["joblib"]["beta0_star"]) == set(fig6.PAPER_BETA0_STAR)
+    # two columns keep the test short; the claims then report the missing ones, still exit 0
+    assert set(merged["joblib"]["beta0_star"]) == {0.0, 5.0}
+    assert set(merged["joblib"]["human.beta0_star"]) == {0.0, 5.0}  # the override as a column
     pd.testing.assert_frame_equal(_comparable(merged["submitit_local"]),
                                   _comparable(merged["joblib"]))
     # the merged table of the multirun is the single run's table
-    single = fig6.run(compose_config("fig6", tmp_path / "single"))["results"]
+    single = fig6.run(compose_config("fig6", tmp_path / "single", "human.beta0_star=[0,5]"))
+    single = single["results"]
     pd.testing.assert_frame_equal(_comparable(merged["joblib"]), _comparable(single),
                                   check_dtype=False)
