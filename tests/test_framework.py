@@ -1,0 +1,317 @@
+"""The pipeline framework: seeded parallel tasks, resume, atomic writes, validation, claims."""
+
+from __future__ import annotations
+
+import os
+import uuid
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from conftest import files_under
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from omegaconf import OmegaConf
+
+from pipelines import _tasks
+from pipelines._framework import (
+    Claim,
+    ConfigError,
+    collect_claims,
+    merge_claims,
+    read_csv,
+    require_int,
+    require_keys,
+    require_non_empty,
+    require_numbers,
+    require_one_of,
+    require_positive,
+    require_positive_int,
+    require_range,
+    run_tasks,
+    task_hash,
+    validate_base,
+    write_csv_atomic,
+)
+from pipelines.report import FIGURE_ORDER, figure_order, render_report
+
+FIGURE = "framework_test"
+
+
+def config(outputs: Path, **overrides) -> OmegaConf:
+    values = {"seed": 7, "n_jobs": 1, "progress": False, "paths": {"outputs": str(outputs)},
+              "size": 4}
+    return OmegaConf.create({**values, **overrides})
+
+
+def record_call(folder: str, index: int) -> None:
+    """A file per call: counts calls across processes without shared memory."""
+    Path(folder, f"{index}-{uuid.uuid4().hex}").touch()
+
+
+def calls(folder: Path) -> list[int]:
+    return sorted(int(path.name.split("-")[0]) for path in folder.iterdir())
+
+
+def noisy_task(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
+    """Random floats (to test exact round trips) and a call record; raises on request."""
+    record_call(context["calls"], task["index"])
+    if task["index"] in context.get("fail_on", ()):
+        raise RuntimeError(f"task {task['index']} interrupted")
+    return pd.DataFrame({"draw": rng.normal(size=context["rows"]) * 10.0 ** task["index"],
+                         "row": np.arange(context["rows"])})
+
+
+def make_tasks(n: int) -> list[dict]:
+    return [{"index": i, "label": f"task-{i}", "weights": [i, i + 1]} for i in range(n)]
+
+
+@pytest.fixture
+def call_dir(tmp_path):
+    folder = tmp_path / "calls"
+    folder.mkdir()
+    return folder
+
+
+# --- run_tasks ---------------------------------------------------------------------------------
+
+def test_each_task_gets_its_own_spawned_stream(tmp_path, call_dir):
+    cfg = config(tmp_path / "out")
+    table = run_tasks(noisy_task, make_tasks(3), cfg=cfg, context={"calls": str(call_dir),
+                                                                  "rows": 5})
+    children = np.random.SeedSequence(7).spawn(3)
+    for i, child in enumerate(children):
+        expected = np.random.default_rng(child).normal(size=5) * 10.0 ** i
+        # exact equality: the cache CSV must round-trip every float
+        np.testing.assert_array_equal(table.loc[table["index"] == i, "draw"], expected)
+
+
+def test_results_do_not_depend_on_n_jobs(tmp_path, call_dir):
+    context = {"calls": str(call_dir), "rows": 3}
+    serial = run_tasks(noisy_task, make_tasks(6), cfg=config(tmp_path / "a"), context=context)
+    parallel = run_tasks(noisy_task, make_tasks(6), cfg=config(tmp_path / "b", n_jobs=2),
+                         context=context)
+    pd.testing.assert_frame_equal(serial, parallel)
+    assert list(serial["index"].drop_duplicates()) == list(range(6))
+
+
+def test_scalar_task_items_become_columns_and_never_overwrite(tmp_path, call_dir):
+    table = run_tasks(noisy_task, [{"index": 0, "row": "kept from the frame", "label": "x",
+                                    "weights": [1, 2]}],
+                      cfg=config(tmp_path), context={"calls": str(call_dir), "rows": 2})
+    assert list(table["label"]) == ["x", "x"]
+    assert list(table["row"]) == [0, 1]
+    assert "weights" not in table.columns
+
+
+def test_interrupted_run_is_finished_by_a_rerun_without_recomputing(tmp_path, call_dir):
+    tasks = make_tasks(6)
+    cfg = config(tmp_path / "out")
+    with pytest.raises(RuntimeError, match="task 3 interrupted"):
+        run_tasks(noisy_task, tasks, cfg=cfg,
+                  context={"calls": str(call_dir), "rows": 2, "fail_on": {3}})
+    assert calls(call_dir) == [0, 1, 2, 3]
+    for path in call_dir.iterdir():
+        path.unlink()
+
+    resumed = run_tasks(noisy_task, tasks, cfg=cfg, context={"calls": str(call_dir), "rows": 2})
+    assert calls(call_dir) == [3, 4, 5]
+
+    clean_calls = call_dir.parent / "clean_calls"
+    clean_calls.mkdir()
+    clean = run_tasks(noisy_task, tasks, cfg=config(tmp_path / "clean"),
+                      context={"calls": str(clean_calls), "rows": 2})
+    pd.testing.assert_frame_equal(resumed, clean)
+
+
+def test_parallel_rerun_after_interruption_keeps_finished_tasks(tmp_path, call_dir):
+    tasks = make_tasks(5)
+    cfg = config(tmp_path / "out", n_jobs=2)
+    with pytest.raises(RuntimeError):
+        run_tasks(noisy_task, tasks, cfg=cfg,
+                  context={"calls": str(call_dir), "rows": 2, "fail_on": {0}})
+    finished = set(calls(call_dir)) - {0}
+    for path in call_dir.iterdir():
+        path.unlink()
+    run_tasks(noisy_task, tasks, cfg=cfg, context={"calls": str(call_dir), "rows": 2})
+    assert set(calls(call_dir)) == set(range(5)) - finished
+    assert 0 in calls(call_dir)
+
+
+def test_cache_ignores_n_jobs_but_not_the_config(tmp_path, call_dir):
+    context = {"calls": str(call_dir), "rows": 2}
+    run_tasks(noisy_task, make_tasks(3), cfg=config(tmp_path), context=context)
+    run_tasks(noisy_task, make_tasks(3), cfg=config(tmp_path, n_jobs=2, progress=True),
+              context=context)
+    assert calls(call_dir) == [0, 1, 2]
+    run_tasks(noisy_task, make_tasks(3), cfg=config(tmp_path, size=5), context=context)
+    assert calls(call_dir) == [0, 0, 1, 1, 2, 2]
+
+
+def test_cache_files_live_under_the_figure(tmp_path, call_dir):
+    run_tasks(noisy_task, make_tasks(2), cfg=config(tmp_path), context={"calls": str(call_dir),
+                                                                       "rows": 1})
+    cached = files_under(tmp_path / "cache" / "tasks" / FIGURE)
+    assert len(cached) == 2
+    assert all(len(path.stem) == 64 and path.suffix == ".csv" for path in cached)
+
+
+def test_task_hash_depends_on_task_index_and_config_only():
+    base = {"seed": 1, "n_jobs": 1, "paths": {"outputs": "a"}, "size": 3}
+    key = task_hash(base, {"x": 1}, 0)
+    assert key == task_hash({**base, "n_jobs": 2, "paths": {"outputs": "b"}}, {"x": 1}, 0)
+    assert key != task_hash(base, {"x": 2}, 0)
+    assert key != task_hash(base, {"x": 1}, 1)
+    assert key != task_hash({**base, "seed": 2}, {"x": 1}, 0)
+
+
+def test_a_failing_task_leaves_no_file(tmp_path, call_dir):
+    with pytest.raises(RuntimeError):
+        run_tasks(noisy_task, make_tasks(1), cfg=config(tmp_path),
+                  context={"calls": str(call_dir), "rows": 1, "fail_on": {0}})
+    assert files_under(tmp_path / "cache") == []
+
+
+def test_atomic_write_keeps_the_old_file_when_writing_fails(tmp_path, monkeypatch):
+    path = tmp_path / "table.csv"
+    write_csv_atomic(pd.DataFrame({"a": [1.5]}), path)
+
+    def write_half_then_fail(frame, target, **kwargs):
+        Path(target).write_text("a\n2.")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(pd.DataFrame, "to_csv", write_half_then_fail)
+    with pytest.raises(OSError, match="disk full"):
+        write_csv_atomic(pd.DataFrame({"a": [2.5]}), path)
+    monkeypatch.undo()
+    assert files_under(tmp_path) == [path]
+    assert read_csv(path)["a"].tolist() == [1.5]
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.floats(allow_nan=False, width=64), min_size=1, max_size=20))
+def test_csv_round_trips_every_float(tmp_path_factory, values):
+    path = tmp_path_factory.mktemp("roundtrip") / "t.csv"
+    write_csv_atomic(pd.DataFrame({"v": values}), path)
+    assert read_csv(path)["v"].tolist() == values
+
+
+def test_progress_bar_only_on_a_terminal(tmp_path, monkeypatch):
+    monkeypatch.setattr(_tasks.sys.stderr, "isatty", lambda: False, raising=False)
+    assert not _tasks._show_progress(config(tmp_path, progress=True))
+    monkeypatch.setattr(_tasks.sys.stderr, "isatty", lambda: True, raising=False)
+    assert _tasks._show_progress(config(tmp_path, progress=True))
+    assert not _tasks._show_progress(config(tmp_path, progress=False))
+
+
+# --- validation --------------------------------------------------------------------------------
+
+VALID = OmegaConf.create({
+    "seed": 0, "n_jobs": 2, "paths": {"outputs": "out"},
+    "count": 3, "rate": 0.5, "betas": [0.0, 1.0], "empty": [], "kind": "random",
+    "sets": [{"kind": "random", "count": 2}, {"kind": "grid", "count": -1}],
+})
+
+
+@pytest.mark.parametrize(
+    ("check", "message"),
+    [
+        (lambda c: require_positive_int(c, "sets[1].count"),
+         "sets[1].count: got -1; allowed: an integer >= 1"),
+        (lambda c: require_positive_int(c, "rate"), "rate: got 0.5; allowed: an integer >= 1"),
+        (lambda c: require_int(c, "count", minimum=5), "count: got 3; allowed: an integer >= 5"),
+        (lambda c: require_positive(c, "betas"),
+         "betas: got [0.0, 1.0]; allowed: a finite number > 0"),
+        (lambda c: require_non_empty(c, "empty"), "empty: got []; allowed: a non-empty list"),
+        (lambda c: require_one_of(c, "sets.1.kind", ["random", "lattice"]),
+         "sets.1.kind: got 'grid'; allowed: one of random, lattice"),
+        (lambda c: require_range(c, "rate", 1.0, 2.0),
+         "rate: got 0.5; allowed: a number in [1.0, 2.0]"),
+        (lambda c: require_keys(c, "paths", ["output"]),
+         "paths.outputs: unknown key; allowed: output"),
+        (lambda c: require_keys(c, "sets[0]", ["kind", "count", "name"], required=["name"]),
+         "sets[0].name: missing; allowed: a value must be given"),
+        (lambda c: require_numbers(c, "kind"), "kind: got 'random'; allowed: a non-empty list of"),
+        (lambda c: require_positive_int(c, "missing.key"), "missing.key: missing; allowed:"),
+    ],
+)
+def test_validation_messages_name_key_problem_and_allowed(check, message):
+    with pytest.raises(ConfigError) as raised:
+        check(VALID)
+    text = str(raised.value)
+    assert text.startswith(message)
+    assert "\n" not in text
+
+
+def test_validators_return_valid_values():
+    assert require_positive_int(VALID, "count") == 3
+    assert require_range(VALID, "rate", 0.0, 1.0) == 0.5
+    assert require_one_of(VALID, "sets[0].kind", ["random"]) == "random"
+    assert require_numbers(VALID, "betas") == [0.0, 1.0]
+    assert require_keys(VALID, "paths", ["outputs"]) == {"outputs": "out"}
+    assert require_non_empty({"a": {"b": [1]}}, "a.b") == [1]
+
+
+def test_booleans_are_not_counts():
+    with pytest.raises(ConfigError, match="flag: got True"):
+        require_positive_int({"flag": True}, "flag")
+
+
+@pytest.mark.parametrize(("key", "value"), [("seed", -1), ("n_jobs", 0), ("paths", {"outputs": ""}),
+                                           ("progress", "yes")])
+def test_base_keys_are_validated(key, value):
+    cfg = OmegaConf.merge(VALID, {key: value})
+    with pytest.raises(ConfigError, match=f"^{key}"):
+        validate_base(cfg)
+
+
+# --- claims and the report ---------------------------------------------------------------------
+
+def test_a_check_that_raises_is_a_failed_claim_with_the_error():
+    claim = Claim.check("figX", "holds", lambda: 1 / 0)
+    expected = "check raised ZeroDivisionError: division by zero"
+    assert claim == Claim("figX", "holds", False, expected)
+    assert Claim.check("figX", "holds", lambda: (np.bool_(True), 3)).passed is True
+
+
+class _BrokenClaims:
+    FIGURE = "figX"
+
+    @staticmethod
+    def claims(tables):
+        raise KeyError("results")
+
+
+def test_a_claims_function_that_raises_is_reported_not_lost():
+    (claim,) = collect_claims(_BrokenClaims, {})
+    assert claim.figure == "figX" and not claim.passed and "KeyError" in claim.evidence
+
+
+def test_merging_claims_replaces_only_the_rows_of_the_figure(tmp_path):
+    merge_claims([Claim("a", "one", True, "1"), Claim("b", "two", False, "2")], tmp_path, {"a"})
+    merged = merge_claims([Claim("a", "three, with a comma", False, "3")], tmp_path, {"a"})
+    assert list(merged.columns) == ["figure", "claim", "passed", "evidence"]
+    assert sorted(zip(merged["figure"], merged["claim"], strict=True)) == [
+        ("a", "three, with a comma"), ("b", "two")]
+    assert read_csv(tmp_path / "report" / "claims.csv")["passed"].tolist() == [False, False]
+
+
+def test_report_orders_figures_as_the_paper_and_links_images():
+    names = ["zeta", *reversed(FIGURE_ORDER), "alpha"]
+    assert figure_order(names) == [*FIGURE_ORDER, "alpha", "zeta"]
+    claims = pd.DataFrame({"figure": ["fig2", "fig4"], "claim": ["x < y", "z"],
+                           "passed": [True, False], "evidence": ["<b>", "e"]})
+    page = render_report(["fig4", "appendix_a"], claims)
+    assert page.index("appendix_a") < page.index("fig2") < page.index("fig4")
+    assert 'src="../figures/fig4.png"' in page
+    assert "x &lt; y" in page and "&lt;b&gt;" in page
+    assert "1 of 2 claims passed" in page
+
+
+def test_no_temporary_files_remain(tmp_path, call_dir):
+    run_tasks(noisy_task, make_tasks(3), cfg=config(tmp_path, n_jobs=2),
+              context={"calls": str(call_dir), "rows": 1})
+    leftovers = [path for path in files_under(tmp_path) if path.name.endswith(".tmp")]
+    assert leftovers == []
+    assert os.listdir(tmp_path / "cache" / "tasks")
