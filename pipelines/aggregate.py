@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import json
 import logging
 import os
@@ -102,6 +103,13 @@ def _outputs_of(sweep_dir: Path) -> str:
     return "outputs"
 
 
+def _import_pipeline(name: str):
+    """``pipelines.fig6``, or a short ``fig6`` meaning ``pipelines.fig6``."""
+    if "." not in name and importlib.util.find_spec(f"pipelines.{name}") is not None:
+        name = f"pipelines.{name}"
+    return importlib.import_module(name)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("sweep_dir", type=Path, help="the multirun folder (hydra.sweep.dir)")
@@ -115,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     except FileNotFoundError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    module = importlib.import_module(name if "." in name else f"pipelines.{name}")
+    module = _import_pipeline(name)
     write_tables(tables, args.sweep_dir)
     log.info("merged %d jobs into %s", len(job_folders(args.sweep_dir)), args.sweep_dir)
     # Like a single run, failed claims do not fail the command: `pipelines.verify` does.

@@ -1,0 +1,103 @@
+"""Merging a Hydra multirun: job folders into one table, each job's overrides as columns.
+
+This module doubles as a tiny pipeline (FIGURE, plot, claims) so the command line can be run
+on the fake sweep end to end.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+from conftest import files_under
+
+from pipelines import aggregate
+from pipelines._framework import Claim, read_csv, write_csv_atomic
+from rrc.plotting.style import new_figure
+
+FIGURE = "aggregate_test"
+
+
+def plot(tables):
+    fig, ax = new_figure()
+    ax.plot(tables["results"]["beta"], tables["results"]["value"])
+    return {FIGURE: fig}
+
+
+def claims(tables):
+    results = tables["results"]
+    return [Claim(FIGURE, "one row per job", len(results) == results["job"].nunique(),
+                  f"{len(results)} rows")]
+
+
+def make_job(sweep: Path, number: int, overrides: list[str], tables: dict[str, pd.DataFrame],
+             outputs: Path | None = None):
+    """A job folder as Hydra leaves it: .hydra/{overrides,config}.yaml and the job's tables."""
+    folder = sweep / str(number)
+    (folder / ".hydra").mkdir(parents=True)
+    (folder / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(overrides))
+    config = {"paths": {"outputs": str(outputs or sweep / "outputs")}}
+    (folder / ".hydra" / "config.yaml").write_text(yaml.safe_dump(config))
+    for name, table in tables.items():
+        write_csv_atomic(table, folder / f"{name}.csv")
+    return folder
+
+
+@pytest.fixture
+def sweep(tmp_path) -> Path:
+    sweep = tmp_path / "multiruns" / "x" / "2026-01-01"
+    sweep.mkdir(parents=True)
+    (sweep / "multirun.yaml").write_text("hydra: {}\n")
+    (sweep / "not_a_job").mkdir()
+    for number in range(11):
+        tables = {"results": pd.DataFrame({"value": [number * 0.1]})}
+        if number % 2 == 0:
+            tables["extra"] = pd.DataFrame({"step": [0, 1], "value": [number, number + 1]})
+        make_job(sweep, number, [f"beta={number / 2}", "+tag=run", "experiment=x_smoke",
+                                 "env.sizes=[1,2]"], tables, outputs=tmp_path / "outputs")
+    return sweep
+
+
+def test_jobs_are_read_in_numeric_order(sweep):
+    assert [folder.name for folder in aggregate.job_folders(sweep)] == [str(n) for n in range(11)]
+
+
+def test_overrides_become_columns(sweep):
+    tables = aggregate.aggregate_multirun(sweep)
+    results = tables["results"]
+    assert list(results.columns[:5]) == ["job", "beta", "tag", "experiment", "env.sizes"]
+    assert results["beta"].tolist() == [n / 2 for n in range(11)]
+    assert results["value"].tolist() == [n * 0.1 for n in range(11)]
+    assert set(results["tag"]) == {"run"} and set(results["env.sizes"]) == {"[1, 2]"}
+
+
+def test_a_table_missing_from_some_jobs_merges_the_others(sweep):
+    extra = aggregate.aggregate_multirun(sweep)["extra"]
+    assert extra["job"].drop_duplicates().astype(int).tolist() == list(range(0, 11, 2))
+    assert len(extra) == 2 * 6
+
+
+def test_a_column_the_table_has_is_kept(tmp_path):
+    sweep = tmp_path / "sweep"
+    make_job(sweep, 0, ["beta=1.0"], {"results": pd.DataFrame({"beta": [0.25]})})
+    assert aggregate.aggregate_multirun(sweep)["results"]["beta"].tolist() == [0.25]
+
+
+def test_a_folder_without_jobs_is_an_error(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no job folders"):
+        aggregate.aggregate_multirun(tmp_path)
+
+
+def test_command_line_writes_merged_tables_figure_and_claims(sweep, tmp_path):
+    outputs = tmp_path / "outputs"
+    assert aggregate.main([str(sweep), "--pipeline", __name__]) == 0
+    merged = read_csv(sweep / "results.csv")
+    assert len(merged) == 11
+    pd.testing.assert_frame_equal(read_csv(outputs / "results" / FIGURE / "results.csv"), merged)
+    assert {path.name for path in files_under(outputs / "figures")} == {
+        f"{FIGURE}.png", f"{FIGURE}.pdf"}
+    claims_table = read_csv(outputs / "report" / "claims.csv")
+    assert claims_table[["figure", "passed"]].values.tolist() == [[FIGURE, True]]
+    assert (outputs / "report" / "index.html").exists()
