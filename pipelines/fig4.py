@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from dataclasses import replace
 
 import joblib
 import numpy as np
@@ -39,7 +40,7 @@ from pipelines._framework import (
 )
 from rrc import active, metrics
 from rrc.belief import Belief, FeasibleSet
-from rrc.envs.gridworld import make_gridworlds
+from rrc.envs.gridworld import COLOURINGS, make_gridworlds
 from rrc.envs.planning import trajectory_set
 from rrc.reward_space import fibonacci_sphere
 
@@ -61,6 +62,8 @@ def validate_env(cfg) -> None:
     if min(lookup(cfg, "env.height"), lookup(cfg, "env.width")) < 2:
         raise ConfigError("env.height, env.width: too small; allowed: integers >= 2")
     require_non_negative_int(cfg, "env.min_pair_distance")
+    require_one_of(cfg, "env.colouring", COLOURINGS)
+    require_positive_int(cfg, "env.n_regions")
     require_non_negative_int(cfg, "env.seed")
     require_range(cfg, "env.smoothness", 0.0, np.inf)
 
@@ -75,7 +78,7 @@ def validate(cfg) -> None:
     require_positive_int(cfg, "ground_truth_count")
     require_positive_int(cfg, "iterations")
     methods = require_non_empty(cfg, "methods")
-    for index, method in enumerate(methods):
+    for index in range(len(methods)):
         require_one_of(cfg, f"methods[{index}]", active.METHODS)
     require_range(cfg, "selection.max_candidates", 2, np.inf)
     require_positive_int(cfg, "selection.max_candidates")
@@ -100,9 +103,11 @@ def build_worlds(env: dict):
         height=env["height"],
         width=env["width"],
         n_pairs=env["pairs_per_world"],
-        smoothness=env["smoothness"],
         min_pair_distance=env["min_pair_distance"],
         seed=env["seed"],
+        colouring=env["colouring"],
+        n_regions=env["n_regions"],
+        smoothness=env["smoothness"],
     )
 
 
@@ -123,6 +128,20 @@ def plan_world(world, rewards: np.ndarray, trajectories: dict, seed: np.random.S
     return sets
 
 
+def hard_query_features(features: np.ndarray, rewards: np.ndarray, max_candidates: int):
+    """The rows of Xi the hard selection needs, ``features[trajectory, feature]``.
+
+    A trajectory that is optimal for no reward of the space is never optimal for a feasible
+    one either, so it changes no demonstration's constraint nor its expected volume; keeping
+    the ever-optimal trajectories is exact for demonstrations. Comparisons fill their
+    candidates beyond the optimal ones in index order, so the first ``max_candidates`` other
+    rows are all they can reach.
+    """
+    ever_optimal = active.optimal_indicator(rewards @ features.T).any(axis=0)
+    others = np.flatnonzero(~ever_optimal)[:max_candidates]
+    return features[np.concatenate([np.flatnonzero(ever_optimal), others])]
+
+
 def build_context(cfg) -> dict:
     """Rewards, training trajectory features and held-out optimal features, planned once."""
     config = plain_config(cfg)
@@ -135,6 +154,7 @@ def build_context(cfg) -> dict:
         for world, seed in zip(train + test, seeds, strict=True)
     )
     train_sets = [features for world in planned[: len(train)] for features, _ in world]
+    max_candidates = config["selection"]["max_candidates"]
     test_optimal = np.stack(
         [features[optimal] for world in planned[len(train):] for features, optimal in world]
     )
@@ -144,6 +164,7 @@ def build_context(cfg) -> dict:
         "key": key,
         "rewards": rewards,
         "train_features": train_sets,
+        "query_features": [hard_query_features(f, rewards, max_candidates) for f in train_sets],
         "test_optimal": test_optimal,
         "soft": config["soft"],
         "max_candidates": config["selection"]["max_candidates"],
@@ -178,15 +199,18 @@ def hard_metrics(context: dict, mask: np.ndarray, regret: np.ndarray) -> dict:
     }
 
 
-def feasible_values(context: dict, mask: np.ndarray) -> list[np.ndarray]:
-    """``values[feasible reward, trajectory]`` of every training query set."""
+def feasible_values(context: dict, mask: np.ndarray, sets=None) -> list[np.ndarray]:
+    """``values[feasible reward, trajectory]`` of the training query sets (all, or ``sets``)."""
     kept = context["rewards"][mask]
-    return [kept @ features.T for features in context["train_features"]]
+    features = context["query_features"]
+    return [kept @ features[index].T for index in (range(len(features)) if sets is None else sets)]
 
 
-def cached_selection(context: dict, method: str, mask: np.ndarray, values_sets) -> active.Query:
+def cached_selection(context: dict, method: str, mask: np.ndarray) -> active.Query:
+    """The hard query for a feasible mask, computed once per worker and mask."""
     key = (context["key"], method, np.packbits(mask).tobytes())
     if key not in _SELECTION_CACHE:
+        values_sets = feasible_values(context, mask)
         _SELECTION_CACHE[key] = active.select_query(
             method, values_sets, np.ones(len(values_sets[0]), dtype=bool),
             context["max_candidates"],
@@ -202,11 +226,13 @@ def run_hard(task: dict, context: dict) -> list[dict]:
     rows = [{"iteration": 0, "feedback": "none", "query_set": -1, "score": np.nan,
              **hard_metrics(context, mask, regret)}]
     for iteration in range(1, context["iterations"] + 1):
-        values_sets = feasible_values(context, mask)
-        query = cached_selection(context, task["method"], mask, values_sets)
+        query = cached_selection(context, task["method"], mask)
+        # Only the asked set's values are needed to answer and update: the query, re-indexed.
+        asked = replace(query, query_set=0)
+        values = feasible_values(context, mask, [query.query_set])
         position = int(np.count_nonzero(mask[:true_reward]))  # r* among the feasible rewards
-        answer = active.rational_answer(query, values_sets, position)
-        kept = active.constrain(FeasibleSet.full(len(values_sets[0])), query, answer, values_sets)
+        answer = active.rational_answer(asked, values, position)
+        kept = active.constrain(FeasibleSet.full(len(values[0])), asked, answer, values)
         mask = mask.copy()
         mask[mask] = kept.mask
         rows.append({"iteration": iteration, "feedback": query.kind,
@@ -238,7 +264,7 @@ def run_soft(task: dict, rng: np.random.Generator, context: dict) -> list[dict]:
     soft = context["soft"]
     true_reward = task["true_reward"]
     regret = held_out_regret(context, true_reward)
-    values_sets = feasible_values(context, np.ones(len(context["rewards"]), dtype=bool))
+    values_sets = [context["rewards"] @ features.T for features in context["train_features"]]
     belief = Belief.uniform(len(context["rewards"]))
     rows = [{"iteration": 0, "feedback": "none", "query_set": -1, "score": np.nan,
              **soft_metrics(context, belief, regret)}]
@@ -300,7 +326,8 @@ def plot(tables: dict[str, pd.DataFrame]) -> dict:
     figures = {}
     for variant, name in (("hard", "fig4"), ("soft", "fig4_soft")):
         if (results["variant"] == variant).any():
-            fig, _ = active_learning_curves(*curves_of(summary(results, variant)), soft=variant == "soft")
+            curves = curves_of(summary(results, variant))
+            fig, _ = active_learning_curves(curves, soft=variant == "soft")
             figures[name] = fig
     return figures
 
@@ -315,7 +342,7 @@ def curves_of(table: pd.DataFrame):
             for metric in (*METRICS, "chose_demonstration")
         }
         curves[method]["iteration"] = rows["iteration"].to_numpy()
-    return (curves,)
+    return curves
 
 
 def _mean_curve(table: pd.DataFrame, method: str, metric: str) -> np.ndarray:
@@ -327,7 +354,8 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
     table = summary(tables["results"], "hard")
     present = set(table["method"])
     if not set(active.METHODS) <= present:
-        return [Claim(FIGURE, "all three methods ran", False, f"methods present: {sorted(present)}")]
+        evidence = f"methods present: {sorted(present)}"
+        return [Claim(FIGURE, "all three methods ran", False, evidence)]
     demo, comp, both = (
         {metric: _mean_curve(table, method, metric) for metric in (*METRICS, "chose_demonstration")}
         for method in active.METHODS
@@ -365,7 +393,9 @@ def claim_comparisons_keep_reducing(volume: np.ndarray) -> Claim:
 def claim_both_at_most_demonstrations(demo: dict, both: dict) -> Claim:
     last = {metric: (both[metric][-1], demo[metric][-1]) for metric in METRICS}
     passed = all(b <= d + 1e-12 for b, d in last.values())
-    evidence = "; ".join(f"{m}: both {b:.4g} vs demonstrations {d:.4g}" for m, (b, d) in last.items())
+    evidence = "; ".join(
+        f"{metric}: both {b:.4g} vs demonstrations {d:.4g}" for metric, (b, d) in last.items()
+    )
     return Claim(FIGURE, "both <= demonstrations on all four metrics at the last iteration",
                  passed, f"at the last iteration, {evidence}")
 

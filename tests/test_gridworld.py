@@ -5,7 +5,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rrc.envs.gridworld import GridWorld, colour_field, make_gridworlds, sample_start_goal_pairs
+from rrc.envs.gridworld import (
+    GridWorld,
+    colour_field,
+    colour_regions,
+    make_gridworlds,
+    sample_start_goal_pairs,
+)
 from rrc.envs.planning import manhattan, plan, trajectory_set
 
 
@@ -72,8 +78,8 @@ def test_positive_and_negative_rewards_are_both_covered():
 
 def test_rollout_paths_are_walks_that_end_at_the_goal():
     world = make_gridworlds(
-        n_train=1, n_test=1, height=8, width=9, n_pairs=2, smoothness=1.0,
-        min_pair_distance=4, seed=5,
+        n_train=1, n_test=1, height=8, width=9, n_pairs=2, min_pair_distance=4,
+        seed=5,
     )[0][0]
     rewards = random_rewards(np.random.default_rng(0), 30)
     start, goal = (int(c) for c in world.start_goal_pairs[1])
@@ -96,8 +102,8 @@ def test_rollout_paths_are_walks_that_end_at_the_goal():
 @pytest.fixture(scope="module")
 def small_set():
     train, _ = make_gridworlds(
-        n_train=1, n_test=1, height=10, width=10, n_pairs=3, smoothness=1.5,
-        min_pair_distance=5, seed=11,
+        n_train=1, n_test=1, height=10, width=10, n_pairs=3, min_pair_distance=5,
+        seed=11,
     )
     rewards = random_rewards(np.random.default_rng(2), 200)
     xi = trajectory_set(
@@ -122,8 +128,8 @@ def test_trajectory_set_is_deduplicated_and_holds_noisy_trajectories(small_set):
 def test_planning_is_deterministic_given_the_seed():
     def build():
         train, test = make_gridworlds(
-            n_train=1, n_test=1, height=9, width=9, n_pairs=2, smoothness=1.0,
-            min_pair_distance=4, seed=7,
+            n_train=1, n_test=1, height=9, width=9, n_pairs=2, min_pair_distance=4,
+            seed=7,
         )
         rewards = random_rewards(np.random.default_rng(0), 50)
         xi = trajectory_set(
@@ -138,15 +144,18 @@ def test_planning_is_deterministic_given_the_seed():
     np.testing.assert_array_equal(xi_a.optimal, xi_b.optimal)
 
 
-def test_worlds_differ_and_colours_fill_the_unit_cube():
+@pytest.mark.parametrize("colouring", ["regions", "smooth"])
+def test_worlds_differ_and_colours_stay_in_the_unit_cube(colouring):
     train, test = make_gridworlds(
-        n_train=2, n_test=2, height=12, width=12, n_pairs=3, smoothness=2.0,
-        min_pair_distance=6, seed=0,
+        n_train=2, n_test=2, height=12, width=12, n_pairs=3, min_pair_distance=6, seed=0,
+        colouring=colouring, n_regions=5, smoothness=2.0,
     )
     worlds = train + test
     assert len({w.colours.tobytes() for w in worlds}) == 4
     for world in worlds:
-        assert world.colours.min() == 0.0 and world.colours.max() == 1.0
+        assert world.colours.min() >= 0.0 and world.colours.max() <= 1.0
+        distinct = len(np.unique(world.cell_features, axis=0))
+        assert distinct <= 5 if colouring == "regions" else distinct == 144
         starts, goals = world.start_goal_pairs.T
         assert all(manhattan(world, s, g) >= 6 for s, g in zip(starts, goals, strict=True))
 
@@ -156,6 +165,9 @@ def test_worlds_differ_and_colours_fill_the_unit_cube():
     [
         lambda: colour_field(1, 5, 1.0, np.random.default_rng(0)),
         lambda: colour_field(5, 5, -1.0, np.random.default_rng(0)),
+        lambda: colour_regions(5, 5, 0, np.random.default_rng(0)),
+        lambda: make_gridworlds(n_train=1, n_test=1, height=5, width=5, n_pairs=1,
+                                min_pair_distance=2, seed=0, colouring="stripes"),
         lambda: sample_start_goal_pairs(3, 3, 5, 10, np.random.default_rng(0)),
         lambda: plan(tiny_world(0), np.ones((1, 3)), 0, 8, 1),
     ],

@@ -1,4 +1,4 @@
-# The eight RGB gridworlds of Figure 3 (D-6: colours are smooth random fields from `seed`).
+# The eight RGB gridworlds of Figure 3 (D-6: colours are generated from `seed`).
 name: rgb_worlds
 height: 25
 width: 25
@@ -6,5 +6,7 @@ n_train: 4                # used for queries
 n_test: 4                 # held out: regret is measured here
 pairs_per_world: 10       # start-goal pairs per world
 min_pair_distance: 10     # Manhattan distance between a start and its goal, at least
-smoothness: 2.0           # width (cells) of the Gaussian blur that turns noise into regions
+colouring: regions        # regions (flat Voronoi regions) or smooth (blurred noise)
+n_regions: 12             # regions: random region centres per world
+smoothness: 2.0           # smooth: width (cells) of the Gaussian blur
 seed: 0                   # the worlds depend on this seed only (not on the run's `seed`)

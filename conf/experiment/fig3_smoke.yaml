@@ -6,4 +6,4 @@ env:
   n_test: 2
   pairs_per_world: 3
   min_pair_distance: 4
-  smoothness: 1.0
+  n_regions: 6

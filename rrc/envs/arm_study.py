@@ -319,11 +319,13 @@ def search_true_theta(study: Study) -> Search:
     """D-1 with the stages: pick theta* so that the whole case study holds for it.
 
     Among the D-1 candidates, those for which each stage strictly shrinks the set and the
-    comparison leaves only thetas planning theta*'s trajectories in all environments qualify; of
-    these the one with the largest proxy regret in the test environments is taken (the proxy's
-    failure is then the most visible), the lowest index on ties. Without a qualifying candidate
-    the best partial one is returned (ranked by the conditions met, then the regret) with
-    ``passed=False``, so the claims report the failure instead of the run hiding it.
+    comparison leaves only thetas planning theta*'s trajectories in all environments qualify. Of
+    these, the ones for which the improvement alone still leaves several trajectories in some
+    environment come first (each feedback is then needed, as in the paper's story), then the
+    largest proxy regret in the test environments (the proxy's failure is the most visible),
+    then the lowest index. Without a qualifying candidate the best partial one is returned
+    (ranked by the conditions met first) with ``passed=False``, so the claims report the failure
+    instead of the run hiding it.
     """
     proxy_feasible = proxy_stage(study)
     candidates = np.flatnonzero(d1_candidates(study, proxy_feasible))
@@ -333,17 +335,20 @@ def search_true_theta(study: Study) -> Search:
         study.thetas, proxy_feasible, study.pool_features, study.distances, study.training
     )
     comparison_queries: dict = {}
-    counts, finals = [], []
+    counts, finals, ambiguous = [], [], []
     for index in candidates:  # the selections are shared through the caches
         result = run_stages(study, int(index), proxy_feasible, improvement_query,
                             comparison_queries)
         counts.append([int(result.masks[s].sum()) for s in STAGES])
         finals.append(all_plan_like(study.choices, result.masks["comparison"], int(index)))
+        ambiguous.append(not all_plan_like(study.choices, result.masks["improvement"],
+                                           int(index)))
     counts = np.array(counts, dtype=int).reshape(-1, len(STAGES))
     shrinks = np.all(counts[:, :-1] > counts[:, 1:], axis=1)
     finals = np.array(finals, dtype=bool)
+    ambiguous = np.array(ambiguous, dtype=bool)
     regret = proxy_regrets(study, study.test)[candidates]
-    rank = np.lexsort((candidates, -regret, -(shrinks.astype(int) + finals)))
+    rank = np.lexsort((candidates, -regret, ~ambiguous, -(shrinks.astype(int) + finals)))
     best = int(rank[0]) if candidates.size else -1
     return Search(
         true_index=int(candidates[best]) if candidates.size else -1,
@@ -351,6 +356,7 @@ def search_true_theta(study: Study) -> Search:
         candidates={
             "theta_index": candidates, "proxy_count": counts[:, 0],
             "improvement_count": counts[:, 1], "comparison_count": counts[:, 2],
-            "shrinks": shrinks, "all_true_trajectories": finals, "proxy_test_regret": regret,
+            "shrinks": shrinks, "all_true_trajectories": finals,
+            "improvement_leaves_several": ambiguous, "proxy_test_regret": regret,
         },
     )

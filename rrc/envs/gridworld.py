@@ -3,10 +3,17 @@
 A world is a ``height x width`` grid whose cell features are the cell's RGB colour in [0, 1]^3;
 a reward ``r`` (a point of the unit sphere in R^3) scores a cell by ``r . colour``.
 
-Colours (decision D-6) are smooth random fields: each channel is white noise blurred by a
-Gaussian filter of width ``smoothness`` cells, then rescaled to fill [0, 1]. This gives
-coloured regions of a few cells' size without drawing anything by hand, and the same seed
-always gives the same world.
+Colours (decision D-6) come from a seed, in one of two styles:
+
+* ``"regions"`` (the default): a Voronoi partition of the grid around ``n_regions`` random
+  centres, each region one uniform random RGB colour. Like the paper's Figure 3, a world is a
+  few flat coloured areas, so many rewards share an optimal trajectory and a single
+  demonstration leaves a set of rewards to tell apart.
+* ``"smooth"``: each channel is white noise blurred by a Gaussian of width ``smoothness``
+  cells, rescaled to [0, 1]. Every cell differs, nearly every reward has its own optimal
+  trajectory, and one demonstration almost identifies the reward.
+
+The same seed always gives the same world.
 
 Cells are indexed flat, ``cell = row * width + column``. Array conventions:
 ``colours[row, column, channel]``, ``cell_features[cell, channel]``,
@@ -79,6 +86,33 @@ def colour_field(height: int, width: int, smoothness: float, rng: np.random.Gene
     return (field - low) / np.where(span > 0, span, 1.0)
 
 
+def colour_regions(height: int, width: int, n_regions: int, rng: np.random.Generator):
+    """Voronoi regions of uniform random colours, shape (height, width, 3), in [0, 1].
+
+    Parameters
+    ----------
+    height, width : int
+        Grid size, both >= 2.
+    n_regions : int
+        Number of random region centres, >= 1 (a region may end up with no cell).
+    rng : numpy.random.Generator
+    """
+    if height < 2 or width < 2:
+        raise ValueError(f"grid size must be at least 2x2, got {height}x{width}")
+    if n_regions < 1:
+        raise ValueError(f"n_regions must be >= 1, got {n_regions}")
+    centres = rng.uniform(0.0, [height, width], size=(n_regions, 2))
+    palette = rng.uniform(size=(n_regions, N_FEATURES))
+    rows, columns = np.mgrid[0:height, 0:width]
+    squared_distance = (rows[..., None] - centres[:, 0]) ** 2 + (
+        columns[..., None] - centres[:, 1]
+    ) ** 2
+    return palette[squared_distance.argmin(axis=-1)]
+
+
+COLOURINGS = ("regions", "smooth")
+
+
 def sample_start_goal_pairs(
     height: int, width: int, n_pairs: int, min_distance: int, rng: np.random.Generator
 ) -> np.ndarray:
@@ -109,12 +143,23 @@ def make_gridworld(
     height: int,
     width: int,
     n_pairs: int,
-    smoothness: float,
     min_pair_distance: int,
     rng: np.random.Generator,
+    colouring: str = "regions",
+    n_regions: int = 12,
+    smoothness: float = 2.0,
 ) -> GridWorld:
-    """A seeded RGB gridworld (decision D-6) with ``n_pairs`` start-goal pairs."""
-    colours = colour_field(height, width, smoothness, rng)
+    """A seeded RGB gridworld (decision D-6) with ``n_pairs`` start-goal pairs.
+
+    ``colouring`` is ``"regions"`` (``n_regions`` flat Voronoi regions) or ``"smooth"`` (a
+    blurred noise field of width ``smoothness``); see the module docstring.
+    """
+    if colouring == "regions":
+        colours = colour_regions(height, width, n_regions, rng)
+    elif colouring == "smooth":
+        colours = colour_field(height, width, smoothness, rng)
+    else:
+        raise ValueError(f"colouring must be one of {', '.join(COLOURINGS)}; got {colouring!r}")
     pairs = sample_start_goal_pairs(height, width, n_pairs, min_pair_distance, rng)
     return GridWorld(name=name, colours=colours, start_goal_pairs=pairs)
 
@@ -126,11 +171,14 @@ def make_gridworlds(
     height: int,
     width: int,
     n_pairs: int,
-    smoothness: float,
     min_pair_distance: int,
     seed: int,
+    colouring: str = "regions",
+    n_regions: int = 12,
+    smoothness: float = 2.0,
 ) -> tuple[list[GridWorld], list[GridWorld]]:
-    """The training and held-out worlds of Figure 3, each from its own child of ``seed``.
+    """The training and held-out worlds of Figure 3, each from its own child of ``seed``;
+    the colour arguments as in :func:`make_gridworld`.
 
     Returns
     -------
@@ -147,9 +195,11 @@ def make_gridworlds(
             height=height,
             width=width,
             n_pairs=n_pairs,
-            smoothness=smoothness,
             min_pair_distance=min_pair_distance,
             rng=np.random.default_rng(child),
+            colouring=colouring,
+            n_regions=n_regions,
+            smoothness=smoothness,
         )
         for name, child in zip(names, children, strict=True)
     ]

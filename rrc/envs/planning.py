@@ -44,7 +44,7 @@ import numpy as np
 from rrc.envs.gridworld import GridWorld
 
 MOVE_NAMES = ("up", "down", "left", "right")
-DEFAULT_CHUNK = 256
+DEFAULT_CHUNK = 128
 
 
 @dataclass(frozen=True)
@@ -112,8 +112,9 @@ def value_iteration(
     horizon : int
         Largest number of moves, >= 0.
     out : ndarray, optional
-        A float array of at least ``(horizon + 1) * rewards * padded_cells`` elements to write
-        into; reusing one buffer across calls avoids re-faulting a large fresh allocation.
+        A flat float buffer returned by an earlier call on the same grid (its border cells
+        hold -inf), of at least ``(horizon + 1) * rewards * padded_cells`` elements; reusing
+        it avoids faulting in a large fresh allocation for every chunk of rewards.
 
     Returns
     -------
@@ -123,9 +124,11 @@ def value_iteration(
     """
     height, width = world.shape
     shape = (horizon + 1, cell_rewards.shape[0], height + 2, width + 2)
-    if out is None or out.size < np.prod(shape):
-        out = np.empty(int(np.prod(shape)))
-    values = out[: int(np.prod(shape))].reshape(shape)
+    size = int(np.prod(shape))
+    if out is None or out.size < size:
+        # The border is never written below, so it stays -inf for every later call on `out`.
+        out = np.full(size, -np.inf)
+    values = out[:size].reshape(shape)
     gain = _padded(world, cell_rewards, -np.inf).reshape(shape[1:])
     ahead = np.empty(shape[1:])
     goal_row, goal_column = divmod(int(_to_padded_cell(world, goal)), width + 2)
@@ -133,14 +136,11 @@ def value_iteration(
     values[0, :, goal_row, goal_column] = 0.0
     for steps_left in range(1, horizon + 1):
         np.add(gain, values[steps_left - 1], out=ahead)
-        current = values[steps_left]
-        current[:, [0, -1], :] = -np.inf
-        current[:, :, [0, -1]] = -np.inf
-        inner = current[:, 1:-1, 1:-1]
+        inner = values[steps_left, :, 1:-1, 1:-1]
         np.maximum(ahead[:, :-2, 1:-1], ahead[:, 2:, 1:-1], out=inner)
         np.maximum(inner, ahead[:, 1:-1, :-2], out=inner)
         np.maximum(inner, ahead[:, 1:-1, 2:], out=inner)
-        current[:, goal_row, goal_column] = 0.0
+        values[steps_left, :, goal_row, goal_column] = 0.0
     return values.reshape(shape[0], shape[1], -1)
 
 
@@ -205,6 +205,31 @@ def rollouts(
     return features, paths
 
 
+def reachable_region(world: GridWorld, start: int, goal: int, horizon: int):
+    """The world cropped to the cells a trajectory can visit, with start and goal re-indexed.
+
+    A cell x is on some trajectory only if ``d(s, x) + d(x, g) <= horizon`` (Manhattan), which
+    keeps it within ``(horizon - d(s, g)) // 2`` cells of the bounding box of s and g; the
+    cropped grid has the same trajectories and features and costs less to plan on.
+    """
+    (row_s, col_s), (row_g, col_g) = world.coordinates(np.array([start, goal]))
+    margin = (horizon - manhattan(world, start, goal)) // 2
+    height, width = world.shape
+    top, bottom = max(min(row_s, row_g) - margin, 0), min(max(row_s, row_g) + margin, height - 1)
+    left, right = max(min(col_s, col_g) - margin, 0), min(max(col_s, col_g) + margin, width - 1)
+    cropped = GridWorld(
+        name=world.name,
+        colours=world.colours[top : bottom + 1, left : right + 1],
+        start_goal_pairs=np.zeros((0, 2), dtype=int),
+    )
+    crop_width = right - left + 1
+    return (
+        cropped,
+        int((row_s - top) * crop_width + col_s - left),
+        int((row_g - top) * crop_width + col_g - left),
+    )
+
+
 def plan(
     world: GridWorld,
     rewards: np.ndarray,
@@ -217,7 +242,8 @@ def plan(
     rng: np.random.Generator | None = None,
     chunk_size: int = DEFAULT_CHUNK,
 ):
-    """Optimal (and ``n_noisy`` noisy) rollouts of every reward, in chunks of rewards.
+    """Optimal (and ``n_noisy`` noisy) rollouts of every reward, in chunks of rewards, on the
+    region of the world the trajectories can reach (:func:`reachable_region`).
 
     Returns
     -------
@@ -229,6 +255,7 @@ def plan(
             f"horizon {horizon} is shorter than the distance {manhattan(world, start, goal)} "
             "from start to goal; allowed: horizon >= distance"
         )
+    world, start, goal = reachable_region(world, start, goal, horizon)
     optimal, noisy = [], []
     buffer = None
     for first in range(0, len(rewards), chunk_size):
