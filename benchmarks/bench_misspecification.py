@@ -97,16 +97,17 @@ def main() -> None:
     answers = mis.sample_answer_sequences(frequencies, 30, np.random.default_rng(1))
     priors = (np.full(41, -np.log(41)), np.full(100, -np.log(100)))
 
-    def fast_posterior():
+    def log_domain_posterior():
         log_likelihood = mis.sequence_log_likelihood(events, answers, cumulative=True)
         return np.exp(mis.beta0_log_posterior(log_likelihood, *priors))
 
-    compare(
-        "beta_0 posterior after each of 8 events (30 sequences)",
-        fast_posterior,
-        lambda: beta0_posterior_reference(events, answers),
-        repeats=3,
-    )
+    def by_prefix_posterior():
+        return np.exp(mis.beta0_log_posterior_by_prefix(events, answers, *priors))
+
+    compare("beta_0 posterior after each of 8 events (30 sequences), log domain",
+            log_domain_posterior, lambda: beta0_posterior_reference(events, answers), repeats=3)
+    compare("beta_0 posterior after each of 8 events (30 sequences), by prefix",
+            by_prefix_posterior, lambda: beta0_posterior_reference(events, answers), repeats=3)
 
 
 if __name__ == "__main__":

@@ -65,18 +65,20 @@ def adaptive_context(cfg) -> dict:
     return context
 
 
-def _concentration_rows(log_likelihood, grid, log_priors, beta0_star):
+def _concentration_rows(context, answers, log_priors, beta0_star):
     """Posterior over beta_0 after each prefix: mean, sd and mass near beta_0* (sequence means).
 
-    ``log_likelihood`` has shape (sequence, event, beta0, reward); the result holds arrays of
-    shape (event,).
+    Returns arrays of shape (event,).
     """
-    beta0_posterior = np.exp(mis.beta0_log_posterior(log_likelihood, *log_priors))
+    grid = context["beta0_grid"]
+    beta0_posterior = np.exp(mis.beta0_log_posterior_by_prefix(
+        context["event_log_likelihoods"], answers, *log_priors
+    ))  # (sequence, event, beta0)
     mean = beta0_posterior @ grid
     sd = np.sqrt(np.maximum(beta0_posterior @ grid**2 - mean**2, 0.0))
     mass = beta0_posterior[..., np.abs(grid - beta0_star) <= WINDOW_HALF_WIDTH].sum(axis=-1)
     return {
-        "n_events": np.arange(1, log_likelihood.shape[1] + 1),
+        "n_events": np.arange(1, answers.shape[1] + 1),
         "beta0_posterior_mean": mean.mean(axis=0),
         "beta0_posterior_sd": sd.mean(axis=0),
         "window_mass": mass.mean(axis=0),
@@ -96,18 +98,15 @@ def adaptive_task(task: dict, rng: np.random.Generator, context: dict) -> pd.Dat
         for types in context["event_types"]
     ]
     answers = mis.sample_answer_sequences(frequencies, context["n_sequences"], rng)
-    log_likelihood = mis.sequence_log_likelihood(
-        context["event_log_likelihoods"], answers, cumulative=True
-    )  # (sequence, event, beta0, reward)
+    final = mis.sequence_log_likelihood(context["event_log_likelihoods"], answers)
     log_priors = (np.full(grid.size, -np.log(grid.size)),
                   np.full(len(rewards), -np.log(len(rewards))))  # uniform: beta_0, reward
-    final = log_likelihood[:, -1]
     fixed = mis.posterior_expected_regret(mis.fixed_beta0_log_posteriors(final, log_priors[1]),
                                           regret_row).mean(axis=0)
     inferred = mis.posterior_expected_regret(
         mis.reward_log_marginal(mis.joint_log_posterior(final, *log_priors)), regret_row
     ).mean()
-    n_events = log_likelihood.shape[1]
+    n_events = answers.shape[1]
     regret_rows = pd.DataFrame({
         "table": "results",
         "robot": ["fixed"] * grid.size + ["inferred"],
@@ -117,7 +116,7 @@ def adaptive_task(task: dict, rng: np.random.Generator, context: dict) -> pd.Dat
     })
     concentration = pd.DataFrame(
         {"table": "concentration",
-         **_concentration_rows(log_likelihood, grid, log_priors, task["beta0_star"])}
+         **_concentration_rows(context, answers, log_priors, task["beta0_star"])}
     )
     return pd.concat([regret_rows, concentration], ignore_index=True)
 

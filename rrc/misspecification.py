@@ -34,6 +34,7 @@ __all__ = [
     "MisspecificationCurves",
     "beta0_log_marginal",
     "beta0_log_posterior",
+    "beta0_log_posterior_by_prefix",
     "fixed_beta0_log_posteriors",
     "joint_log_posterior",
     "misspecification_curves",
@@ -313,6 +314,55 @@ def beta0_log_posterior(
     """
     evidence = _logsumexp(np.asarray(log_likelihood, dtype=float) + log_prior_reward, axis=-1)
     return _normalize(evidence + log_prior_beta0, axis=-1)
+
+
+def beta0_log_posterior_by_prefix(
+    event_log_likelihoods: Sequence[np.ndarray],
+    answers: np.ndarray,
+    log_prior_beta0: np.ndarray,
+    log_prior_reward: np.ndarray,
+) -> np.ndarray:
+    """``log P(beta_0 | a_1..a_k)`` after every prefix ``k`` of every answer sequence.
+
+    The same numbers as ``beta0_log_posterior(sequence_log_likelihood(..., cumulative=True),
+    ...)`` without the (sequence, event, beta0, reward) array: the likelihood of the prefix is
+    kept in the linear domain, rescaled after every event so that its largest entry per
+    sequence is 1, and the sum over rewards is a matrix-vector product. Entries more than
+    ~1e-308 below a sequence's largest (beta_0, reward) weight flush to zero; their posterior
+    mass is below that anyway.
+
+    Parameters
+    ----------
+    event_log_likelihoods : sequence of ndarray, each shape (beta0, reward, answer_k)
+    answers : int ndarray, shape (sequence, event)
+    log_prior_beta0 : ndarray, shape (beta0,)
+    log_prior_reward : ndarray, shape (reward,)
+
+    Returns
+    -------
+    ndarray, shape (sequence, event, beta0), normalized over ``beta0``.
+    """
+    answers = np.asarray(answers)
+    if answers.ndim != 2 or answers.shape[1] != len(event_log_likelihoods):
+        raise ValueError(
+            f"answers: expected shape (sequence, event) with {len(event_log_likelihoods)} "
+            f"events, got {answers.shape}"
+        )
+    n_sequences, n_events = answers.shape
+    n_beta0, n_rewards = np.shape(event_log_likelihoods[0])[:2]
+    prior_reward = np.exp(np.asarray(log_prior_reward, dtype=float))
+    weights = np.ones((n_sequences, n_beta0, n_rewards))
+    result = np.empty((n_sequences, n_events, n_beta0))
+    for event, log_likelihood in enumerate(event_log_likelihoods):
+        by_answer = np.moveaxis(np.asarray(log_likelihood, dtype=float), -1, 0)
+        # a per-answer shift keeps exp() in range; it cancels in the normalization over beta_0
+        shift = np.max(by_answer, axis=(1, 2), keepdims=True)
+        weights *= np.exp(by_answer - np.where(np.isfinite(shift), shift, 0.0))[answers[:, event]]
+        weights /= np.maximum(np.max(weights, axis=(1, 2), keepdims=True), np.finfo(float).tiny)
+        with np.errstate(divide="ignore"):
+            log_evidence = np.log(weights @ prior_reward)
+        result[:, event] = _normalize(log_evidence + log_prior_beta0, axis=-1)
+    return result
 
 
 def reward_log_marginal(joint: np.ndarray) -> np.ndarray:

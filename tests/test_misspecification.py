@@ -273,3 +273,24 @@ def test_beta0_posterior_concentrates_for_a_simulated_human_with_unknown_reward(
     # The mean mass grows by far more than its Monte Carlo error (4 standard errors).
     assert difference.mean() > 4 * standard_error
     assert many.mean() > few.mean()
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**16), n_events=st.integers(1, 12))
+def test_beta0_posterior_by_prefix_equals_the_log_domain_one(seed, n_events):
+    rng = np.random.default_rng(seed)
+    rewards, grid = circle(30), np.linspace(0.0, 10.0, 11)
+    events = _event_likelihoods(rewards, grid, n_events)
+    answers = rng.integers(0, 5, size=(6, n_events))
+    log_prior_beta0 = np.log(rng.dirichlet(np.ones(11)))
+    log_prior_reward = np.log(rng.dirichlet(np.ones(30)))
+    expected = mis.beta0_log_posterior(
+        mis.sequence_log_likelihood(events, answers, cumulative=True),
+        log_prior_beta0, log_prior_reward,
+    )
+    got = mis.beta0_log_posterior_by_prefix(events, answers, log_prior_beta0, log_prior_reward)
+    np.testing.assert_allclose(np.exp(got), np.exp(expected), atol=1e-12)
+    joint = mis.joint_log_posterior(mis.sequence_log_likelihood(events, answers),
+                                    log_prior_beta0, log_prior_reward)
+    np.testing.assert_allclose(np.exp(got[:, -1]), np.exp(mis.beta0_log_marginal(joint)),
+                               atol=1e-12)
