@@ -18,9 +18,11 @@ run_module
     returns the ``subprocess.CompletedProcess`` (text mode, stdout and stderr captured). For
     the plain command-line tools (``pipelines.verify --outputs DIR``) pass ``outputs=None``.
 
-Module-level helpers (``from conftest import compose_config, files_under``):
-``compose_config(config_name, overrides)`` composes without any fixture, and
-``files_under(folder)`` lists every file below a folder (to check that nothing was written).
+Module-level helpers (``from conftest import compose_config, files_under, run_python_module``),
+usable in module-scoped fixtures: ``compose_config(config_name, overrides)`` composes without
+any fixture, ``run_python_module(module, *arguments)`` is ``run_module`` without the outputs
+argument, and ``files_under(folder)`` lists every file below a folder (to check that nothing
+was written).
 """
 
 from __future__ import annotations
@@ -75,16 +77,19 @@ def compose(outputs_dir: Path):
     return compose_with_outputs
 
 
+def run_python_module(module: str, *arguments: str, timeout: float = 120):
+    """``python -m <module> <arguments>`` from the repository root with ``MPLBACKEND=Agg``."""
+    environment = {**os.environ, "MPLBACKEND": "Agg"}
+    return subprocess.run(
+        [sys.executable, "-m", module, *arguments], cwd=REPO_ROOT, env=environment,
+        capture_output=True, text=True, timeout=timeout, check=False,
+    )
+
+
 @pytest.fixture
 def run_module(outputs_dir: Path):
     def run(module: str, *arguments: str, outputs: Path | None = outputs_dir, timeout=120):
-        command = [sys.executable, "-m", module, *arguments]
-        if outputs is not None:
-            command.append(f"paths.outputs={outputs}")
-        environment = {**os.environ, "MPLBACKEND": "Agg"}
-        return subprocess.run(
-            command, cwd=REPO_ROOT, env=environment, capture_output=True, text=True,
-            timeout=timeout, check=False,
-        )
+        extra = [] if outputs is None else [f"paths.outputs={outputs}"]
+        return run_python_module(module, *arguments, *extra, timeout=timeout)
 
     return run
