@@ -210,6 +210,17 @@ def _concentrates(concentration: pd.DataFrame) -> tuple[bool, str]:
     return bool(verdicts) and all(verdicts), "; ".join(described)
 
 
+def _zero_column_regret_rises(results: pd.DataFrame) -> tuple[bool, str]:
+    fixed_mean = regret_summary(results)[0]
+    curve = fixed_mean.loc[0.0]
+    at_zero, above = float(curve.iloc[0]), curve.iloc[1:]
+    passed = bool((above >= at_zero).all())
+    return passed, (
+        f"beta_0*=0, fixed robots: regret {at_zero:.4g} at beta_0={curve.index[0]:g}, "
+        f"min {above.min():.4g} / max {above.max():.4g} over beta_0 > 0"
+    )
+
+
 def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
     results = tables["results"]
     missing = sorted(set(PAPER_BETA0_STAR) - set(results["beta0_star"].unique()))
@@ -220,6 +231,9 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
         Claim.check(FIGURE, "inferring beta_0: the expected regret is within "
                     f"{MARGIN_FRACTION:g} x (worst - best fixed) of the best fixed beta_0, "
                     "in every column", lambda: _within_margin(results)),
+        Claim.check(FIGURE, "beta_0* = 0, over the sequence of feedback: assuming metareasoning "
+                    "(a fixed beta_0 > 0) raises the expected regret (Figure 6's claim)",
+                    lambda: _zero_column_regret_rises(results)),
         Claim.check(FIGURE, "the posterior over beta_0 concentrates around beta_0* as feedback "
                     "accumulates (more mass near beta_0*, smaller sd), in every column",
                     lambda: _concentrates(tables["concentration"])),

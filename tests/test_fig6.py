@@ -196,8 +196,8 @@ def test_adaptive_plot_and_claims(adaptive_tables):
     figure = fig6_adaptive.plot(tables)["fig6_adaptive"]
     assert len(figure.axes) == 2 * len(fig6.PAPER_BETA0_STAR)
     outcomes = fig6_adaptive.claims(tables)
-    assert len(outcomes) == 2
-    assert all("beta_0*=7.5" in claim.evidence for claim in outcomes)
+    assert len(outcomes) == 3
+    assert all("beta_0*=0" in claim.evidence for claim in outcomes)
 
 
 def test_adaptive_margin_claim_fails_for_a_poor_robot(adaptive_tables):
