@@ -5,14 +5,18 @@ defaults:
   - _self_
   - experiment: null   # experiment=appendix_a_smoke shrinks every size for CI
 
-# Each choice set is one task. kinds: random (count values uniform in [low, high]) and
+# Each choice set is one task. kinds: random (count values uniform in [low, high]);
 # lattice_paths (the returns of every monotone path through a rows x cols grid with uniform
-# random cell rewards in [low, high]: a trajectory choice set).
+# random cell rewards in [low, high]); gridworld (an RGB gridworld's trajectory set for one
+# start-goal pair, as in Figure 4: the optimal trajectory of each of reward_count sphere rewards
+# plus n_noisy noisy rollouts each, scored by one random reward).
 choice_sets:
   - {name: random_5, kind: random, count: 5, low: 0.0, high: 1.0}
   - {name: random_30, kind: random, count: 30, low: -1.0, high: 1.0}
   - {name: lattice_4x4, kind: lattice_paths, rows: 4, cols: 4, low: -1.0, high: 1.0}
   - {name: lattice_4x5, kind: lattice_paths, rows: 4, cols: 5, low: 0.0, high: 1.0}
+  - {name: gridworld_8x8, kind: gridworld, height: 8, width: 8, n_regions: 6, detour: 4,
+     reward_count: 200, n_noisy: 0, noise_scale: 0.5}
 
 epsilon_grid:
   count: 201               # evenly spaced eps in [0, max - min], both ends included

@@ -8,6 +8,10 @@ trust-constr) maximizing the entropy subject to the satisficing constraint (8)
 ``sum p = 1, p >= 0, E_p[r] = max - eps``, compared with the Boltzmann distribution at
 beta(eps): Theorem A.1 says no distribution meeting the constraint has more entropy.
 
+Choice sets (config ``choice_sets``, one task each): ``random`` values, the returns of every
+monotone path through a small random grid (``lattice_paths``), and a gridworld's trajectory
+returns (``gridworld``, the trajectory sets of Figure 4 scored by one reward).
+
 Tables: ``curve`` (set, eps, beta), ``maxent`` (set, eps, both entropies, KL), ``choices``
 (set, choice, value) and ``results`` (one row per choice set: the three regimes and the largest
 KL and entropy gap found).
@@ -64,11 +68,35 @@ def lattice_path_values(spec: dict, rng: np.random.Generator) -> np.ndarray:
     return cell_rewards[row, col].sum(axis=1)
 
 
-# A further kind (e.g. "gridworld": the returns of a gridworld's trajectories) is one more entry:
-# a builder (spec, rng) -> values[choice] and the keys its spec allows.
+def gridworld_values(spec: dict, rng: np.random.Generator) -> np.ndarray:
+    """Returns, under one random reward on the sphere, of a seeded RGB gridworld's trajectory
+    set for one start-goal pair: the optimal trajectory of each of ``reward_count`` Fibonacci
+    rewards plus ``n_noisy`` noisy rollouts each (as in Figure 4's Xi), deduplicated.
+    Shape (choice,)."""
+    from rrc.envs.gridworld import make_gridworld
+    from rrc.envs.planning import trajectory_set
+    from rrc.reward_space import fibonacci_sphere
+
+    height, width = spec["height"], spec["width"]
+    world = make_gridworld(
+        "appendix_a", height=height, width=width, n_pairs=1,
+        min_pair_distance=(height + width) // 2, rng=rng, n_regions=spec["n_regions"],
+    )
+    trajectories = trajectory_set(
+        world, fibonacci_sphere(spec["reward_count"]), 0, detour=spec["detour"],
+        noise_scale=spec["noise_scale"], n_noisy=spec["n_noisy"], rng=rng,
+    )
+    reward = rng.normal(size=trajectories.features.shape[1])
+    return trajectories.features @ (reward / np.linalg.norm(reward))
+
+
+# A further kind is one more entry: a builder (spec, rng) -> values[choice] and the keys its
+# spec allows (besides kind and name).
 CHOICE_SET_KINDS = {
     "random": (random_values, {"count", "low", "high"}),
     "lattice_paths": (lattice_path_values, {"rows", "cols", "low", "high"}),
+    "gridworld": (gridworld_values, {"height", "width", "n_regions", "detour", "reward_count",
+                                     "n_noisy", "noise_scale"}),
 }
 METHODS = ("SLSQP", "trust-constr")
 
@@ -164,6 +192,9 @@ def analyse_choice_set(task: dict, rng: np.random.Generator, context: dict) -> p
     build, _ = CHOICE_SET_KINDS[task["kind"]]
     values = build(task, rng)
     span = values.max() - values.min()
+    if not span > 0:
+        raise ValueError(f"choice set {task['set']}: all {len(values)} values are equal; "
+                         "allowed: a set with at least two different values")
     grid = context["grid"]
     epsilons = epsilon_grid(span, grid["count"], grid["log_points"], grid["log_min_fraction"])
     betas = beta_from_epsilon(values, epsilons)
@@ -312,6 +343,9 @@ def _validate_choice_set(cfg, index: int) -> None:
     kind = require_one_of(cfg, f"{key}.kind", CHOICE_SET_KINDS)
     allowed = {"kind", "name"} | CHOICE_SET_KINDS[kind][1]
     require_keys(cfg, key, sorted(allowed), required=sorted(allowed - {"name"}))
+    if kind == "gridworld":
+        _validate_gridworld(cfg, key)
+        return
     if kind == "random":
         require_int(cfg, f"{key}.count", minimum=2)
     else:
@@ -320,6 +354,15 @@ def _validate_choice_set(cfg, index: int) -> None:
     low, high = require_number(cfg, f"{key}.low"), require_number(cfg, f"{key}.high")
     if not low < high:
         raise ConfigError(f"{key}.high: got {high}; allowed: a number > low ({low})")
+
+
+def _validate_gridworld(cfg, key: str) -> None:
+    for name in ("height", "width", "reward_count"):
+        require_int(cfg, f"{key}.{name}", minimum=2)
+    require_positive_int(cfg, f"{key}.n_regions")
+    require_non_negative_int(cfg, f"{key}.detour")
+    require_non_negative_int(cfg, f"{key}.n_noisy")
+    require_range(cfg, f"{key}.noise_scale", 0.0, 100.0)
 
 
 def validate(cfg) -> None:

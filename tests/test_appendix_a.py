@@ -54,6 +54,17 @@ def test_random_values_are_seeded_and_in_range():
     np.testing.assert_array_equal(first, appendix_a.random_values(spec, np.random.default_rng(1)))
 
 
+def test_gridworld_values_are_trajectory_returns_of_one_unit_reward():
+    spec = {"height": 5, "width": 5, "n_regions": 4, "detour": 2, "reward_count": 32,
+            "n_noisy": 1, "noise_scale": 0.5}
+    values = appendix_a.gridworld_values(spec, np.random.default_rng(2))
+    again = appendix_a.gridworld_values(spec, np.random.default_rng(2))
+    np.testing.assert_array_equal(values, again)
+    assert values.ndim == 1 and len(values) >= 2
+    # a trajectory enters at most manhattan + detour cells, each scoring within [-sqrt 3, sqrt 3]
+    assert np.abs(values).max() <= np.sqrt(3) * (5 + 5 - 2 + 2)
+
+
 @given(st.floats(0.1, 100.0), st.integers(3, 50), st.integers(0, 6))
 def test_epsilon_grid_covers_the_whole_range(span, count, log_points):
     grid = appendix_a.epsilon_grid(span, count, log_points, 1e-9)
@@ -167,6 +178,8 @@ def test_missing_table_is_a_failed_claim_not_a_crash(smoke_tables):
         ("maxent_check.method=newton", "maxent_check.method"),
         ("+epsilon_grid.cout=3", "epsilon_grid.cout"),
         ("tolerances.kl=-1", "tolerances.kl"),
+        ("choice_sets.2.detour=-1", "choice_sets[2].detour"),
+        ("~choice_sets.2.reward_count", "choice_sets[2].reward_count"),
         ("n_jobs=0", "n_jobs"),
     ],
 )
@@ -229,7 +242,8 @@ def test_verify_passes_then_fails_after_tampering(command_line_run):
     [
         ("choice_sets.0.count=-3", "error: choice_sets[0].count: got -3; allowed: an integer >= 2"),
         ("choice_sets.1.kind=maze",
-         "error: choice_sets[1].kind: got 'maze'; allowed: one of random, lattice_paths"),
+         "error: choice_sets[1].kind: got 'maze'; "
+         "allowed: one of random, lattice_paths, gridworld"),
     ],
 )
 def test_bad_config_on_the_command_line(override, message, tmp_path):
