@@ -11,7 +11,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 import yaml
-from conftest import files_under
+from conftest import files_under, run_python_module
 
 from pipelines import aggregate
 from pipelines._framework import Claim, read_csv, write_csv_atomic
@@ -101,3 +101,24 @@ def test_command_line_writes_merged_tables_figure_and_claims(sweep, tmp_path):
     claims_table = read_csv(outputs / "report" / "claims.csv")
     assert claims_table[["figure", "passed"]].values.tolist() == [[FIGURE, True]]
     assert (outputs / "report" / "index.html").exists()
+
+
+@pytest.mark.slow
+def test_a_real_multirun_is_merged_by_the_command_line(tmp_path):
+    outputs = tmp_path / "outputs"
+    swept = run_python_module("pipelines.appendix_a", "-m", "experiment=appendix_a_smoke",
+                              "seed=0,1", "n_jobs=1", f"paths.outputs={outputs}")
+    assert swept.returncode == 0, swept.stderr
+    # a multirun job writes its tables only; figures and claims wait for the aggregate
+    assert not (outputs / "figures").exists() and not (outputs / "report").exists()
+    (sweep,) = (outputs / "multiruns" / "appendix_a").iterdir()
+
+    merged = run_python_module("pipelines.aggregate", str(sweep))
+    assert merged.returncode == 0, merged.stderr
+    results = read_csv(sweep / "results.csv")
+    assert sorted(set(zip(results["job"], results["seed"], strict=True))) == [(0, 0), (1, 1)]
+    pd.testing.assert_frame_equal(read_csv(outputs / "results" / "appendix_a" / "results.csv"),
+                                  results)
+    claims_table = read_csv(outputs / "report" / "claims.csv")
+    assert len(claims_table) == 4 and claims_table["passed"].all()
+    assert (outputs / "figures" / "appendix_a.png").exists()
