@@ -17,8 +17,11 @@ proxy: [0.55, 0.55, 0.55]   # the designer's proxy weights; D-4: normalized to u
 
 optimizer:             # stands in for TrajOpt (rrc/envs/arm_planning.py)
   n_waypoints: 12      # including the fixed start and goal
-  pool_thetas: 10      # the pool of an environment holds the local optima of this many thetas
-                       # spread on the octant, from every initialization
+  pool_thetas: 6       # the pool of an environment holds the local optima of this many thetas
+                       # spread on the octant, from every initialization. A coarse pool: each
+                       # pooled trajectory is then the plan of a whole region of the octant, as
+                       # the paper's pools, whose few distinct trajectories the figure shows
+                       # (a finer pool splits the octant into many nearly equal plans)
   max_iterations: 300  # L-BFGS-B iterations per optimization
   feature_tolerance: 1.0e-3   # trajectories whose features agree this closely count as one
   # Initializations besides the straight line in joint space: each detour displaces the

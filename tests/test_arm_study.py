@@ -114,6 +114,9 @@ def test_search_reports_the_conditions_of_its_choice():
         final = all_plan_like(study.choices, result.masks["comparison"], search.true_index)
         assert final == table["all_true_trajectories"][row]
         assert search.passed == bool(table["shrinks"][row] and final)
-        if search.passed:  # no qualifying candidate has a larger proxy regret
+        if search.passed:  # the ranking: each stage needed first, then the largest regret
             qualifying = table["shrinks"] & table["all_true_trajectories"]
-            assert table["proxy_test_regret"][row] == table["proxy_test_regret"][qualifying].max()
+            several = table["improvement_leaves_several"]
+            assert several[row] == several[qualifying].any()
+            peers = qualifying & (several == several[row])
+            assert table["proxy_test_regret"][row] == table["proxy_test_regret"][peers].max()

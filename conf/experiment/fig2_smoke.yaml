@@ -1,10 +1,8 @@
 # @package _global_
-# A few seconds: a coarse reward space, short trajectories, a tiny pool and one detour.
+# A few seconds: fewer thetas, short trajectories and shorter optimizations (every claim still
+# holds, on a small feasible set).
 reward_space:
-  count: 200
+  count: 400
 optimizer:
   n_waypoints: 6
-  pool_thetas: 4
   max_iterations: 60
-  detours:
-    - [0.0, -0.5, 0.0, 0.6, 0.0, -0.3, 0.0]

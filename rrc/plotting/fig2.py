@@ -78,22 +78,39 @@ def draw_octant(ax, octant: pd.DataFrame, stage: str):
     return ax
 
 
+def _scene_box(environment: pd.Series) -> tuple[tuple[float, float], tuple[float, float]]:
+    """x and y limits: the workspace in front of the robot, widened to take in the human."""
+    human = environment[["human_x", "human_y"]].to_numpy(dtype=float)
+    axis = environment[["axis_x", "axis_y"]].to_numpy(dtype=float)
+    limits = []
+    for dim, (low, high) in enumerate((WORKSPACE["x"], WORKSPACE["y"])):
+        if abs(axis[dim]) < 0.5:  # the human's line crosses this direction at one place
+            low, high = min(low, human[dim] - 0.15), max(high, human[dim] + 0.15)
+        limits.append((low, high))
+    return limits[0], limits[1]
+
+
 def draw_environment(ax, environment: pd.Series):
     """The table plane, the human's axis (a thick line) and the robot's base."""
-    (x0, x1), (y0, y1) = WORKSPACE["x"], WORKSPACE["y"]
+    (x0, x1), (y0, y1) = _scene_box(environment)
     z = float(environment["table_height"])
     table = Poly3DCollection([[(x0, y0, z), (x1, y0, z), (x1, y1, z), (x0, y1, z)]],
                              facecolor="#c8b496", alpha=0.35, edgecolor="#8c7853")
     ax.add_collection3d(table)
     centre = environment[["human_x", "human_y", "human_z"]].to_numpy(dtype=float)
     axis = environment[["axis_x", "axis_y", "axis_z"]].to_numpy(dtype=float)
-    ends = centre + np.outer([-1.2, 1.2], axis)
     if abs(axis[2]) > 0.5:  # a standing body: from the table up
         ends = np.array([[centre[0], centre[1], z], [centre[0], centre[1], z + 1.2]])
+    else:  # an arm: across the whole scene
+        reach = max(x1 - x0, y1 - y0)
+        ends = np.clip(centre + np.outer([-reach, reach], axis), [x0, y0, -np.inf],
+                       [x1, y1, np.inf])
     ax.plot(*ends.T, color="#1f77b4", linewidth=5, alpha=0.6, solid_capstyle="round")
     ax.scatter([0], [0], [0], marker="s", color="black", s=20)
-    ax.set(xlim=WORKSPACE["x"], ylim=WORKSPACE["y"], zlim=(min(z, 0.0) - 0.1, 1.1))
-    ax.set_xticks([]), ax.set_yticks([]), ax.set_zticks([])
+    z_limits = (min(z, 0.0) - 0.1, 1.1)
+    ax.set(xlim=(x0, x1), ylim=(y0, y1), zlim=z_limits)
+    ax.set_box_aspect((x1 - x0, y1 - y0, z_limits[1] - z_limits[0]))
+    ax.set_axis_off()  # the table plane and the base marker carry the geometry
     ax.view_init(elev=22, azim=-130)
     ax.set_title(environment["environment"], fontsize=8)
     return ax
@@ -136,7 +153,8 @@ def draw_feasible_trajectories(ax, tables, stage: str, name: str):
         draw_path(ax, tables["paths"], name, int(row.trajectory),
                   color=TRUE if row.is_true else OTHER, linewidth=1.0 + 3.0 * fraction,
                   alpha=1.0 if row.is_true else 0.75, zorder=3 if row.is_true else 2)
-    ax.set_title(f"{name}: {len(rows)} trajectories", fontsize=8)
+    count = len(rows)
+    ax.set_title(f"{name}: {count} trajector{'y' if count == 1 else 'ies'}", fontsize=8)
 
 
 def plot_figure2(tables: dict[str, pd.DataFrame]):
@@ -146,8 +164,10 @@ def plot_figure2(tables: dict[str, pd.DataFrame]):
     """
     environments = tables["environments"]
     tests = environments.loc[environments["role"] == "test", "environment"].tolist()[:2]
-    fig = Figure(figsize=(3.2 * (2 + len(tests)), 3.0 * len(STAGES)), layout="constrained")
-    grid = fig.add_gridspec(len(STAGES), 2 + len(tests))
+    # a fixed layout: the constrained engine redraws twelve 3-D panels several times per save
+    fig = Figure(figsize=(3.2 * (2 + len(tests)), 3.0 * len(STAGES)))
+    grid = fig.add_gridspec(len(STAGES), 2 + len(tests), left=0.01, right=0.99, bottom=0.04,
+                            top=0.96, wspace=0.05, hspace=0.22)
     axes = {}
     for row, stage in enumerate(STAGES):
         feedback = fig.add_subplot(grid[row, 0], projection="3d")
