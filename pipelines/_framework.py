@@ -159,16 +159,36 @@ def execute(module: ModuleType, cfg: Any) -> list[Claim] | None:
     return publish(module, tables, cfg.paths.outputs)
 
 
+def _importable_name(name: str) -> str:
+    """``"__main__"`` under ``python -m pipelines.x`` becomes ``"pipelines.x"``: a launcher
+    running jobs in other processes (joblib, submitit) must import the module by that name."""
+    if name == "__main__":
+        spec = getattr(sys.modules.get("__main__"), "__spec__", None)
+        if spec is not None and spec.name:
+            return spec.name
+    return name
+
+
+def _pipeline_module(name: str) -> ModuleType:
+    if name in sys.modules:
+        return sys.modules[name]
+    main_module = sys.modules.get("__main__")
+    if module_name(main_module) == name:  # the module running as python -m, in this process
+        return main_module
+    return importlib.import_module(name)
+
+
 def hydra_entry(module_name: str, config_name: str) -> Callable[[], Any]:
     """The ``main`` of a pipeline: a ``@hydra.main`` function on ``conf/<config_name>.yaml``.
 
     ``module_name`` is the pipeline module's ``__name__`` (``"__main__"`` under ``python -m``
-    works too); the module is looked up when the job starts, after it has been fully defined.
+    works too); the module is looked up when the job starts, after it has been fully defined,
+    by its importable name, so jobs launched in other processes find it.
     """
+    name = _importable_name(module_name)
 
     @hydra.main(config_path=str(CONF_DIR), config_name=config_name, version_base="1.3")
     def main(cfg) -> list[Claim] | None:
-        module = sys.modules.get(module_name) or importlib.import_module(module_name)
-        return execute(module, cfg)
+        return execute(_pipeline_module(name), cfg)
 
     return main

@@ -106,7 +106,9 @@ def test_command_line_writes_merged_tables_figure_and_claims(sweep, tmp_path):
 @pytest.mark.slow
 def test_a_real_multirun_is_merged_by_the_command_line(tmp_path):
     outputs = tmp_path / "outputs"
-    swept = run_python_module("pipelines.appendix_a", "-m", "experiment=appendix_a_smoke",
+    # the joblib launcher runs the jobs in other processes: they must find the pipeline module
+    swept = run_python_module("pipelines.appendix_a", "-m", "hydra/launcher=joblib",
+                              "hydra.launcher.n_jobs=2", "experiment=appendix_a_smoke",
                               "seed=0,1", "n_jobs=1", f"paths.outputs={outputs}")
     assert swept.returncode == 0, swept.stderr
     # a multirun job writes its tables only; figures and claims wait for the aggregate
