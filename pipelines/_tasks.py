@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import inspect
 import json
 import numbers
 import os
@@ -79,7 +80,8 @@ def _json_default(value: Any) -> Any:
 
 def task_hash(cfg: Any, task: Mapping, index: int, function_name: str = "") -> str:
     """The cache key of a task: sha256 over the resolved config (without n_jobs, paths,
-    progress), the task dict, its index and the task function's qualified name."""
+    progress), the task dict, its index and ``function_name`` (the task function's qualified
+    name and source digest)."""
     config = plain_config(cfg)
     if isinstance(config, dict):
         config = {key: value for key, value in config.items() if key not in _KEYS_OUTSIDE_HASH}
@@ -136,10 +138,16 @@ def _figure_of(fn: Callable) -> str:
 
 
 def _function_name(fn: Callable) -> str:
+    """The task function's qualified name and a digest of its module's source: editing the
+    pipeline invalidates its cached tasks (edits to the library do not; `make clean` then)."""
     module = sys.modules.get(fn.__module__)
     spec = getattr(module, "__spec__", None)
     module_name = spec.name if spec is not None else fn.__module__
-    return f"{module_name}.{fn.__qualname__}"
+    try:
+        source = Path(inspect.getsourcefile(fn) or "").read_bytes()
+    except (OSError, TypeError):
+        source = b""
+    return f"{module_name}.{fn.__qualname__}:{hashlib.sha256(source).hexdigest()[:16]}"
 
 
 def _show_progress(cfg: Any) -> bool:
