@@ -214,9 +214,18 @@ def _tasks(cfg) -> list[dict]:
     return tasks
 
 
+TABLE_COLUMNS = {
+    "choices": ["choice", "value"],
+    "curve": ["epsilon", "beta"],
+    "maxent": ["epsilon", "beta", "start", "entropy_boltzmann", "entropy_optimizer",
+               "kl_optimizer_boltzmann", "constraint_violation", "optimizer_success"],
+}
+
+
 def _split(frame: pd.DataFrame, table: str) -> pd.DataFrame:
-    part = frame[frame["table"] == table].drop(columns="table")
-    return part.dropna(axis=1, how="all").reset_index(drop=True)
+    """The rows of one output table from the tasks' long frame, with that table's columns."""
+    rows = frame[frame["table"] == table]
+    return rows[["set", "kind", *TABLE_COLUMNS[table]]].reset_index(drop=True)
 
 
 def summarize(choices, curve, maxent, tolerances: dict) -> pd.DataFrame:
@@ -248,24 +257,15 @@ def summarize(choices, curve, maxent, tolerances: dict) -> pd.DataFrame:
 
 
 def run(cfg) -> dict[str, pd.DataFrame]:
+    """One task per choice set (seeded, cached, in ``n_jobs`` workers); returns the tables
+    results, curve, maxent and choices (see the module docstring)."""
     context = {"grid": lookup(cfg, "epsilon_grid"), "maxent": lookup(cfg, "maxent_check")}
     frame = run_tasks(analyse_choice_set, _tasks(cfg), cfg=cfg, context=context,
                       desc="choice sets")
-    keep = ["set", "kind"]
-    tables = {name: _split(frame, name) for name in ("choices", "curve", "maxent")}
-    tables = {name: table[keep + [c for c in table if c not in keep and c in _COLUMNS[name]]]
-              for name, table in tables.items()}
+    tables = {name: _split(frame, name) for name in TABLE_COLUMNS}
     tables["results"] = summarize(tables["choices"], tables["curve"], tables["maxent"],
                                   lookup(cfg, "tolerances"))
     return tables
-
-
-_COLUMNS = {
-    "choices": {"choice", "value"},
-    "curve": {"epsilon", "beta"},
-    "maxent": {"epsilon", "beta", "start", "entropy_boltzmann", "entropy_optimizer",
-               "kl_optimizer_boltzmann", "constraint_violation", "optimizer_success"},
-}
 
 
 # --- plot and claims ---------------------------------------------------------------------------
