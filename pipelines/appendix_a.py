@@ -225,7 +225,9 @@ TABLE_COLUMNS = {
 def _split(frame: pd.DataFrame, table: str) -> pd.DataFrame:
     """The rows of one output table from the tasks' long frame, with that table's columns."""
     rows = frame[frame["table"] == table]
-    return rows[["set", "kind", *TABLE_COLUMNS[table]]].reset_index(drop=True)
+    part = rows[["set", "kind", *TABLE_COLUMNS[table]]].reset_index(drop=True)
+    # counters became floats in the long frame, where other tables' rows hold nan
+    return part.astype({column: int for column in ("choice", "start") if column in part})
 
 
 def summarize(choices, curve, maxent, tolerances: dict) -> pd.DataFrame:
