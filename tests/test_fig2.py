@@ -144,14 +144,25 @@ def test_the_figure_is_drawn_from_tables_read_back_from_csv(smoke, tmp_path):
 
 
 @pytest.mark.slow
-def test_command_line_smoke_run_and_a_bad_config(tmp_path):
+def test_pools_built_in_two_workers_give_the_same_tables(smoke, tmp_path):
+    tables, _, _ = smoke
+    cfg = compose_fig2(tmp_path, "n_jobs=2")
+    parallel = fig2.run(cfg)
+    for name, table in tables.items():
+        pd.testing.assert_frame_equal(parallel[name], table)
+
+
+@pytest.mark.slow
+def test_command_line_smoke_run_and_a_bad_config(smoke):
+    _, _, outputs = smoke  # its pools are cached: this run exercises the warm path
     env = {**os.environ, "MPLBACKEND": "Agg"}
     command = [sys.executable, "-m", "pipelines.fig2", "experiment=fig2_smoke", "n_jobs=1",
-               f"paths.outputs={tmp_path}"]
+               f"paths.outputs={outputs}"]
     done = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr[-2000:]
-    assert (tmp_path / "figures" / "fig2.png").exists()
-    assert (tmp_path / "results" / "fig2" / "results.csv").exists()
+    assert "4 cached, 0 to optimize" in done.stdout + done.stderr
+    assert (outputs / "figures" / "fig2.png").exists()
+    assert (outputs / "results" / "fig2" / "results.csv").exists()
     bad = subprocess.run([*command, "optimizer.n_waypoints=1"], cwd=ROOT, env=env,
                          capture_output=True, text=True)
     assert bad.returncode == 2

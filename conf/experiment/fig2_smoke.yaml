@@ -5,4 +5,4 @@ reward_space:
   count: 400
 optimizer:
   n_waypoints: 6
-  max_iterations: 60
+  max_iterations: 40
