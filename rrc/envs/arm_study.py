@@ -19,7 +19,13 @@ The feedback is read in the constraint interpretation (beta = +inf of Eq. 1, App
 D-5: the nominal trajectory ``xi_R`` and the compared pair are picked from the training
 environments' pools as the query that best splits the current feasible set: the nominal
 minimizes the expected number of thetas kept (the expectation over the feasible thetas, each
-answering with its own planned trajectory), the pair minimizes the worst-case number kept.
+answering as the human would), the pair minimizes the worst-case number kept.
+
+The simulated human answers for theta*: the comparison by the lower cost; the improvement of
+``xi_R`` is the pooled trajectory nearest to ``xi_R`` in joint space among those theta* prefers
+(``arm_planning.minimal_improvements``). Improving to theta*'s optimal trajectory would teach
+nothing here: after the proxy every feasible theta already plans that trajectory in the training
+environments, so the constraint would keep them all.
 
 D-1: theta* is chosen by :func:`search_true_theta` among the thetas whose trajectories in the
 training environments are the proxy's (so the proxy "works" there) but differ from the proxy's in
@@ -136,7 +142,9 @@ class Query:
     score: float
 
 
-def best_improvement_query(thetas, mask, pool_features, distances, training) -> Query:
+def best_improvement_query(
+    thetas: np.ndarray, mask: np.ndarray, pool_features: list, distances: list, training: tuple
+) -> Query:
     """D-5: the nominal trajectory, over the training environments, that best splits ``mask``.
 
     ``distances[env]`` are the joint-space distances between the pooled trajectories.
@@ -149,7 +157,9 @@ def best_improvement_query(thetas, mask, pool_features, distances, training) -> 
     return Query("improvement", training[position], (int(nominal),), -1, score)
 
 
-def best_comparison_query(thetas, mask, pool_features, training) -> Query:
+def best_comparison_query(
+    thetas: np.ndarray, mask: np.ndarray, pool_features: list, training: tuple
+) -> Query:
     """D-5: the pair, over the training environments, with the smallest worst-case remainder."""
     scores = [comparison_scores(thetas, mask, pool_features[e]).astype(float) for e in training]
     for table in scores:
@@ -179,21 +189,25 @@ def answer_improvement(query: Query, study: Study, true_index: int) -> Query:
     return Query(query.stage, query.environment, query.shown, answer, query.score)
 
 
-def answer_comparison(query: Query, pool_features, true_theta: np.ndarray) -> Query:
+def answer_comparison(query: Query, pool_features: list, true_theta: np.ndarray) -> Query:
     """The simulated human prefers the shown trajectory of lower cost under theta*."""
     costs = pool_features[query.environment][list(query.shown)] @ true_theta
     return Query(query.stage, query.environment, query.shown, query.shown[int(np.argmin(costs))],
                  query.score)
 
 
-def improvement_mask(thetas, mask, pool_features, query: Query) -> np.ndarray:
+def improvement_mask(
+    thetas: np.ndarray, mask: np.ndarray, pool_features: list, query: Query
+) -> np.ndarray:
     """``F_improvement``: keep the thetas for which the improved trajectory is no worse."""
     environment = PoolEnvironment(pool_features[query.environment])
     feedback = Feedback.improvement(environment, query.answer, query.shown[0], beta=np.inf)
     return _constrain(mask, feedback, thetas)
 
 
-def comparison_mask(thetas, mask, pool_features, query: Query) -> np.ndarray:
+def comparison_mask(
+    thetas: np.ndarray, mask: np.ndarray, pool_features: list, query: Query
+) -> np.ndarray:
     """``F_comparison``: keep the thetas that agree with the human's answer."""
     environment = PoolEnvironment(pool_features[query.environment])
     feedback = Feedback.comparison(
