@@ -148,9 +148,10 @@ def execute(module: ModuleType, cfg: Any) -> list[Claim] | None:
     try:
         validate_base(cfg)
         module.validate(cfg)
+        # a pipeline may find a bad value only once it builds its objects
+        tables = check_tables(module.run(cfg), module)
     except ConfigError as error:
         _abort(error, run_dir, cfg)
-    tables = check_tables(module.run(cfg), module)
     write_tables(tables, run_dir)
     log.info("tables: %s", ", ".join(str(run_dir / f"{name}.csv") for name in tables))
     if hydra_config.mode == RunMode.MULTIRUN:

@@ -159,12 +159,20 @@ def publish(
     tables: Mapping[str, pd.DataFrame],
     outputs: str | os.PathLike,
 ) -> list[Claim]:
-    """Results, figures, claims and report for a finished run (single run or aggregate)."""
+    """Results, figures, claims and report for a finished run (single run or aggregate).
+
+    A ``plot`` that raises does not lose the claims: they are checked and saved, the report
+    rebuilt, and then the error is raised again.
+    """
     from pipelines.report import build_report
 
     write_results(tables, outputs, module)
-    figures = module.plot(tables)
-    saved = save_figures(figures, outputs)
+    plot_error, saved = None, []
+    try:
+        saved = save_figures(module.plot(tables), outputs)
+    except Exception as error:  # noqa: BLE001 - re-raised once the claims are saved
+        plot_error = error
+        log.error("plot failed: %s", error)
     claims = collect_claims(module, tables)
     replaced = {claim.figure for claim in claims} | {module.FIGURE}
     merge_claims(claims, outputs, replaced)
@@ -175,4 +183,6 @@ def publish(
     log.info("claims: %d passed, %d failed; report: %s", passed, len(claims) - passed, report)
     for claim in claims:
         log.info("  [%s] %s: %s", "pass" if claim.passed else "FAIL", claim.claim, claim.evidence)
+    if plot_error is not None:
+        raise plot_error
     return claims

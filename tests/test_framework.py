@@ -20,6 +20,7 @@ from pipelines._framework import (
     ConfigError,
     collect_claims,
     merge_claims,
+    publish,
     read_csv,
     require_int,
     require_keys,
@@ -315,3 +316,26 @@ def test_no_temporary_files_remain(tmp_path, call_dir):
     leftovers = [path for path in files_under(tmp_path) if path.name.endswith(".tmp")]
     assert leftovers == []
     assert os.listdir(tmp_path / "cache" / "tasks")
+
+
+class _PlotFails:
+    FIGURE = "figY"
+    __spec__ = None
+    __name__ = "fake_pipeline"
+
+    @staticmethod
+    def plot(tables):
+        raise RuntimeError("no figure today")
+
+    @staticmethod
+    def claims(tables):
+        return [Claim("figY", "rows exist", len(tables["results"]) > 0, "1 row")]
+
+
+def test_a_failing_plot_still_saves_results_and_claims(tmp_path):
+    tables = {"results": pd.DataFrame({"x": [1.0]})}
+    with pytest.raises(RuntimeError, match="no figure today"):
+        publish(_PlotFails, tables, tmp_path)
+    assert read_csv(tmp_path / "results" / "figY" / "results.csv")["x"].tolist() == [1.0]
+    assert read_csv(tmp_path / "report" / "claims.csv")["passed"].tolist() == [True]
+    assert (tmp_path / "report" / "index.html").exists()
