@@ -36,6 +36,7 @@ from pipelines._framework import (
     write_csv_atomic,
 )
 from pipelines.report import FIGURE_ORDER, figure_order, render_report
+from rrc.plotting.style import COLORS, mean_and_band, new_figure, save_figure
 
 FIGURE = "framework_test"
 
@@ -339,3 +340,39 @@ def test_a_failing_plot_still_saves_results_and_claims(tmp_path):
     assert read_csv(tmp_path / "results" / "figY" / "results.csv")["x"].tolist() == [1.0]
     assert read_csv(tmp_path / "report" / "claims.csv")["passed"].tolist() == [True]
     assert (tmp_path / "report" / "index.html").exists()
+
+
+# --- plotting style (the framework saves every figure through it) ------------------------------
+
+def test_new_figure_mirrors_subplots_shapes():
+    fig, ax = new_figure()
+    assert len(fig.axes) == 1 and ax is fig.axes[0]
+    _, axes = new_figure(2, 3)
+    assert axes.shape == (2, 3)
+    _, axes = new_figure(1, 1, squeeze=False)
+    assert axes.shape == (1, 1)
+    with pytest.raises(ValueError, match="nrows, ncols"):
+        new_figure(0, 2)
+
+
+def test_mean_and_band_draws_the_mean_and_a_band_of_one_stderr():
+    _, ax = new_figure()
+    x, mean, stderr = np.arange(4.0), np.array([1.0, 2.0, 3.0, 4.0]), np.full(4, 0.5)
+    mean_and_band(ax, x, mean, stderr, COLORS["both"], "both")
+    (line,) = ax.get_lines()
+    np.testing.assert_array_equal(line.get_ydata(), mean)
+    (band,) = ax.collections
+    vertices = band.get_paths()[0].vertices
+    assert vertices[:, 1].min() == pytest.approx(0.5) and vertices[:, 1].max() == pytest.approx(4.5)
+    with pytest.raises(ValueError, match="equal one-dimensional shapes"):
+        mean_and_band(ax, x, mean[:3], stderr, "k")
+
+
+def test_save_figure_writes_png_and_pdf_only(tmp_path):
+    fig, ax = new_figure()
+    ax.plot([0, 1], [0, 1])
+    written = save_figure(fig, tmp_path / "figures" / "demo")
+    assert [path.name for path in written] == ["demo.png", "demo.pdf"]
+    assert files_under(tmp_path) == sorted(written)
+    assert (tmp_path / "figures" / "demo.png").read_bytes()[:4] == b"\x89PNG"
+    assert (tmp_path / "figures" / "demo.pdf").read_bytes()[:4] == b"%PDF"
