@@ -48,6 +48,7 @@ from pipelines._outputs import (
 )
 from pipelines._tasks import plain_config, read_csv, run_tasks, task_hash, write_csv_atomic
 from pipelines._validation import (
+    BASE_KEYS,
     ConfigError,
     lookup,
     require_int,
@@ -64,6 +65,7 @@ from pipelines._validation import (
 )
 
 __all__ = [
+    "BASE_KEYS",
     "CLAIM_COLUMNS",
     "CONF_DIR",
     "Claim",

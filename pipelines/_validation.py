@@ -17,6 +17,9 @@ from typing import Any
 
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
+BASE_KEYS = ("seed", "n_jobs", "progress", "paths")
+"""The top-level keys of conf/base.yaml, which every primary config has."""
+
 _KEY_PART = re.compile(r"([^.\[\]]+)|\[(\d+)\]")
 _MISSING = object()
 

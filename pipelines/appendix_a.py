@@ -26,6 +26,7 @@ import pandas as pd
 from scipy.optimize import Bounds, LinearConstraint, minimize
 
 from pipelines._framework import (
+    BASE_KEYS,
     Claim,
     ConfigError,
     hydra_entry,
@@ -368,8 +369,8 @@ def _validate_gridworld(cfg, key: str) -> None:
 
 
 def validate(cfg) -> None:
-    require_keys(cfg, "", ["seed", "n_jobs", "progress", "paths", "choice_sets", "epsilon_grid",
-                           "maxent_check", "tolerances"])
+    require_keys(cfg, "", [*BASE_KEYS, "choice_sets", "epsilon_grid", "maxent_check",
+                           "tolerances"])
     for index in range(len(require_non_empty(cfg, "choice_sets"))):
         _validate_choice_set(cfg, index)
     names = [task["set"] for task in _tasks(cfg)]

@@ -144,6 +144,14 @@ def test_rerun_reads_the_cache_and_gives_the_same_tables(smoke_tables):
         pd.testing.assert_frame_equal(table, again[name])
 
 
+def test_two_workers_give_the_same_tables(smoke_tables, tmp_path):
+    cfg, tables = smoke_tables
+    parallel = appendix_a.run(compose_config(
+        "appendix_a", [SMOKE, f"paths.outputs={tmp_path}", "n_jobs=2", "progress=false"]))
+    for name, table in tables.items():
+        pd.testing.assert_frame_equal(table, parallel[name])
+
+
 def test_a_non_monotone_curve_fails_its_claim(smoke_tables):
     _, tables = smoke_tables
     curve = tables["curve"].copy()
