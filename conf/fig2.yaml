@@ -3,7 +3,7 @@
 # `make fig2`. Swap an environment with e.g. `arm@environments.test_body_front=<file in
 # conf/arm/>`. The paper does not give its scenes: the placements of the table and the human in
 # conf/arm/ were picked by a random search over placements, keeping one where the paper's story
-# holds (the claims below) and still holds when every table moves by 5 mm.
+# holds (the claims of pipelines/fig2.py) and still holds when every table moves by 5 mm.
 defaults:
   - base
   - arm@environments.train_human_aside: train_human_aside   # the two training environments

@@ -281,10 +281,21 @@ def run(cfg) -> dict[str, pd.DataFrame]:
 
 # --- plot and claims -----------------------------------------------------------------------------
 
+def split_jobs(tables: dict[str, pd.DataFrame]) -> list[tuple[str, dict[str, pd.DataFrame]]]:
+    """One ``(label, tables)`` per job of a merged multirun (tables with a ``job`` column, see
+    ``pipelines.aggregate``), or the single run as it is."""
+    if "job" not in tables["results"].columns:
+        return [("", tables)]
+    jobs = tables["results"]["job"].drop_duplicates().tolist()
+    return [(f"job {job}: ", {name: table[table["job"] == job].reset_index(drop=True)
+                              for name, table in tables.items()}) for job in jobs]
+
+
 def plot(tables: dict[str, pd.DataFrame]) -> dict:
+    """The figure of the run (of the first job, for a merged multirun)."""
     from rrc.plotting.fig2 import plot_figure2
 
-    fig, _ = plot_figure2(tables)
+    fig, _ = plot_figure2(split_jobs(tables)[0][1])
     return {FIGURE: fig}
 
 
@@ -347,7 +358,15 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
         ("after the comparison every feasible theta plans theta*'s trajectory (same features) in "
          "all four environments", _comparison_exact),
     ]
-    return [Claim.check(FIGURE, text, lambda check=check: check(tables)) for text, check in checks]
+    jobs = split_jobs(tables)
+
+    def every_job(check):
+        outcomes = [(label, *check(job_tables)) for label, job_tables in jobs]
+        return (all(passed for _, passed, _ in outcomes),
+                "; ".join(label + evidence for label, _, evidence in outcomes))
+
+    return [Claim.check(FIGURE, text, lambda check=check: every_job(check))
+            for text, check in checks]
 
 
 # --- validation ----------------------------------------------------------------------------------

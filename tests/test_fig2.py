@@ -121,6 +121,19 @@ def test_claims_fail_when_a_test_environment_keeps_two_trajectories(smoke):
     assert not outcomes[3].passed and outcomes[1].passed
 
 
+def test_claims_of_a_merged_multirun_hold_job_by_job(smoke):
+    tables, _, _ = smoke
+    merged = {name: pd.concat([table.assign(job=0), table.assign(job=1)], ignore_index=True)
+              for name, table in tables.items()}
+    outcomes = fig2.claims(merged)
+    assert all(claim.passed for claim in outcomes)
+    assert all("job 0: " in claim.evidence and "job 1: " in claim.evidence for claim in outcomes)
+    broken = merged["results"].copy()
+    broken.loc[(broken["job"] == 1) & (broken["stage"] == "comparison"), "feasible_count"] = 10**6
+    assert not fig2.claims({**merged, "results": broken})[1].passed
+    assert len(fig2.plot(merged)["fig2"].axes) == 3 * 4
+
+
 def test_a_rerun_reads_the_cached_pools_and_gives_the_same_tables(smoke):
     tables, cfg, outputs = smoke
     cached = sorted((outputs / "cache" / "arm").glob("*.npz"))
