@@ -57,7 +57,7 @@ def _draw_beta_curves(ax, curve: pd.DataFrame, summary: pd.DataFrame) -> None:
     ax.set_yscale("asinh", linear_width=1.0)
     ax.axhline(0.0, color=COLORS["neutral"], linewidth=0.6)
     ax.annotate("perfectly rational\n$\\epsilon \\to 0$: $\\beta \\to +\\infty$", (0.0, top),
-                xytext=(0.04, 0.93), textcoords="axes fraction", va="top", fontsize=8)
+                xytext=(0.07, 0.93), textcoords="axes fraction", va="top", fontsize=8)
     ax.annotate("random: $\\epsilon = \\max - $mean,\n$\\beta = 0$ (dots)", (0.5, 0.0),
                 xytext=(0.36, 0.62), textcoords="axes fraction", fontsize=8)
     ax.annotate("anti-rational\n$\\epsilon \\to \\max - \\min$: $\\beta \\to -\\infty$",
