@@ -13,12 +13,18 @@ import json
 import logging
 import os
 import traceback
+import uuid
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
 import pandas as pd
+
+try:
+    import fcntl
+except ImportError:  # not POSIX: concurrent pipelines may then race on claims.csv
+    fcntl = None
 
 from pipelines._tasks import read_csv, write_csv_atomic
 from rrc.plotting.style import save_figure
@@ -53,7 +59,7 @@ def write_text_atomic(text: str, path: str | os.PathLike) -> Path:
     """Write ``text`` to ``path`` through a temporary file and a rename."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    temporary = path.with_name(f".{path.name}.{os.getpid()}-{uuid.uuid4().hex[:12]}.tmp")
     try:
         temporary.write_text(text, encoding="utf-8")
         os.replace(temporary, path)
@@ -143,15 +149,33 @@ def merge_claims(
     claims: Iterable[Claim], outputs: str | os.PathLike, replace: Iterable[str]
 ) -> pd.DataFrame:
     """Merge ``claims`` into ``<outputs>/report/claims.csv``, replacing the rows of the
-    figures named in ``replace``. Returns the merged table."""
+    figures named in ``replace``. Returns the merged table.
+
+    The read-modify-write holds an exclusive lock, so pipelines finishing at the same time
+    (``make -j``) do not drop each other's rows.
+    """
     path = Path(outputs) / "report" / "claims.csv"
-    existing = read_csv(path) if path.exists() else pd.DataFrame(columns=CLAIM_COLUMNS)
-    existing = existing[~existing["figure"].astype(str).isin(set(replace))]
     new = pd.DataFrame([vars(claim) for claim in claims], columns=CLAIM_COLUMNS)
-    merged = new if existing.empty else pd.concat([existing, new], ignore_index=True)
-    merged = merged.astype({"passed": bool})
-    write_csv_atomic(merged, path)
+    with _exclusive_lock(path.with_name(".claims.lock")):
+        existing = read_csv(path) if path.exists() else pd.DataFrame(columns=CLAIM_COLUMNS)
+        existing = existing[~existing["figure"].astype(str).isin(set(replace))]
+        merged = new if existing.empty else pd.concat([existing, new], ignore_index=True)
+        merged = merged.astype({"passed": bool})
+        write_csv_atomic(merged, path)
     return merged
+
+
+@contextlib.contextmanager
+def _exclusive_lock(path: Path):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a") as handle:
+        if fcntl is not None:
+            fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            if fcntl is not None:
+                fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def publish(

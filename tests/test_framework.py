@@ -376,3 +376,15 @@ def test_save_figure_writes_png_and_pdf_only(tmp_path):
     assert files_under(tmp_path) == sorted(written)
     assert (tmp_path / "figures" / "demo.png").read_bytes()[:4] == b"\x89PNG"
     assert (tmp_path / "figures" / "demo.pdf").read_bytes()[:4] == b"%PDF"
+
+
+def test_concurrent_merges_keep_every_figure(tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    def merge(index):
+        merge_claims([Claim(f"fig{index}", "holds", True, str(index))], tmp_path, {f"fig{index}"})
+
+    with ThreadPoolExecutor(8) as pool:
+        list(pool.map(merge, range(16)))
+    merged = read_csv(tmp_path / "report" / "claims.csv")
+    assert sorted(merged["figure"]) == sorted(f"fig{index}" for index in range(16))

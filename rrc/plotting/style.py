@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import uuid
 from pathlib import Path
 
 import numpy as np
@@ -100,7 +101,7 @@ def save_figure(fig: Figure, stem: str | os.PathLike, *, dpi: int = DPI) -> list
     written = []
     for extension in ("png", "pdf"):
         path = stem.with_name(f"{stem.name}.{extension}")
-        temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        temporary = path.with_name(f".{path.name}.{os.getpid()}-{uuid.uuid4().hex[:12]}.tmp")
         try:
             fig.savefig(temporary, format=extension, dpi=dpi)
             os.replace(temporary, path)
