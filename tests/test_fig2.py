@@ -2,11 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
-from pathlib import Path
-
 import matplotlib
 
 matplotlib.use("Agg")
@@ -14,19 +9,16 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
-from hydra import compose, initialize_config_dir  # noqa: E402
+from conftest import compose_config, files_under, run_python_module  # noqa: E402
 
 from pipelines import fig2  # noqa: E402
-from pipelines._framework import CONF_DIR, ConfigError  # noqa: E402
+from pipelines._framework import ConfigError  # noqa: E402
 from rrc.envs.arm_study import STAGES  # noqa: E402
-
-ROOT = Path(__file__).resolve().parent.parent
 
 
 def compose_fig2(outputs, *overrides):
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        return compose("fig2", overrides=[f"paths.outputs={outputs}", "n_jobs=1",
-                                          "experiment=fig2_smoke", *overrides])
+    return compose_config("fig2", [f"paths.outputs={outputs}", "n_jobs=1", "progress=false",
+                                   "experiment=fig2_smoke", *overrides])
 
 
 @pytest.fixture(scope="module")
@@ -38,8 +30,7 @@ def smoke(tmp_path_factory):
 
 
 def test_paper_config_has_two_training_and_two_test_environments(tmp_path):
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        cfg = compose("fig2", overrides=[f"paths.outputs={tmp_path}"])
+    cfg = compose_config("fig2", [f"paths.outputs={tmp_path}"])
     fig2.validate(cfg)
     environments, training, test = fig2.build_environments(cfg)
     assert len(training) == 2 and len(test) == 2 and len(environments) == 4
@@ -166,17 +157,17 @@ def test_pools_built_in_two_workers_give_the_same_tables(smoke, tmp_path):
 
 
 @pytest.mark.slow
-def test_command_line_smoke_run_and_a_bad_config(smoke):
+def test_command_line_smoke_run_and_a_bad_config(smoke, tmp_path):
     _, _, outputs = smoke  # its pools are cached: this run exercises the warm path
-    env = {**os.environ, "MPLBACKEND": "Agg"}
-    command = [sys.executable, "-m", "pipelines.fig2", "experiment=fig2_smoke", "n_jobs=1",
-               f"paths.outputs={outputs}"]
-    done = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True)
+    arguments = ["experiment=fig2_smoke", "n_jobs=1", "progress=false"]
+    done = run_python_module("pipelines.fig2", *arguments, f"paths.outputs={outputs}")
     assert done.returncode == 0, done.stderr[-2000:]
     assert "4 cached, 0 to optimize" in done.stdout + done.stderr
     assert (outputs / "figures" / "fig2.png").exists()
     assert (outputs / "results" / "fig2" / "results.csv").exists()
-    bad = subprocess.run([*command, "optimizer.n_waypoints=1"], cwd=ROOT, env=env,
-                         capture_output=True, text=True)
+    fresh = tmp_path / "outputs"
+    bad = run_python_module("pipelines.fig2", *arguments, "optimizer.n_waypoints=1",
+                            f"paths.outputs={fresh}")
     assert bad.returncode == 2
     assert bad.stderr.strip().splitlines()[-1].startswith("error: optimizer.n_waypoints")
+    assert files_under(fresh) == []
