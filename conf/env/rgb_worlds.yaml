@@ -7,6 +7,6 @@ n_test: 4                 # held out: regret is measured here
 pairs_per_world: 10       # start-goal pairs per world
 min_pair_distance: 10     # Manhattan distance between a start and its goal, at least
 colouring: regions        # regions (flat Voronoi regions) or smooth (blurred noise)
-n_regions: 12             # regions: random region centres per world
+n_regions: 6              # regions: random region centres per world
 smoothness: 2.0           # smooth: width (cells) of the Gaussian blur
 seed: 0                   # the worlds depend on this seed only (not on the run's `seed`)

@@ -6,4 +6,4 @@ env:
   n_test: 2
   pairs_per_world: 3
   min_pair_distance: 4
-  n_regions: 6
+  n_regions: 4

@@ -146,7 +146,7 @@ def make_gridworld(
     min_pair_distance: int,
     rng: np.random.Generator,
     colouring: str = "regions",
-    n_regions: int = 12,
+    n_regions: int = 6,
     smoothness: float = 2.0,
 ) -> GridWorld:
     """A seeded RGB gridworld (decision D-6) with ``n_pairs`` start-goal pairs.
@@ -174,7 +174,7 @@ def make_gridworlds(
     min_pair_distance: int,
     seed: int,
     colouring: str = "regions",
-    n_regions: int = 12,
+    n_regions: int = 6,
     smoothness: float = 2.0,
 ) -> tuple[list[GridWorld], list[GridWorld]]:
     """The training and held-out worlds of Figure 3, each from its own child of ``seed``;
