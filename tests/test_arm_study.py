@@ -9,10 +9,13 @@ from rrc.choice import TIE_TOLERANCE
 from rrc.envs.arm_planning import plan, trajectory_distances
 from rrc.envs.arm_study import (
     STAGES,
+    Query,
     Study,
     all_plan_like,
+    comparison_mask,
     comparison_scores,
     d1_candidates,
+    improvement_mask,
     improvement_scores,
     planned_choices,
     proxy_mask,
@@ -120,3 +123,23 @@ def test_search_reports_the_conditions_of_its_choice():
             assert several[row] == several[qualifying].any()
             peers = qualifying & (several == several[row])
             assert table["proxy_test_regret"][row] == table["proxy_test_regret"][peers].max()
+
+
+@pytest.mark.parametrize("scale", [0.55, 1.0, 40.0])
+def test_d4_the_proxy_scale_does_not_change_the_proxy_set(scale):
+    study = synthetic_study(5)
+    training = [study.pool_features[e] for e in study.training]
+    np.testing.assert_array_equal(proxy_mask(study.thetas, training, scale * PROXY),
+                                  proxy_mask(study.thetas, training, PROXY))
+
+
+def test_d2_improvement_and_comparison_keep_the_lower_cost_side():
+    study = synthetic_study(6)
+    thetas, features = study.thetas, study.pool_features
+    everything = np.ones(len(thetas), dtype=bool)
+    improvement = Query("improvement", 0, (3,), 5, 0.0)
+    kept = improvement_mask(thetas, everything, features, improvement)
+    np.testing.assert_array_equal(kept, thetas @ features[0][5] <= thetas @ features[0][3])
+    comparison = Query("comparison", 1, (2, 7), 7, 0.0)
+    kept = comparison_mask(thetas, everything, features, comparison)
+    np.testing.assert_array_equal(kept, thetas @ features[1][7] <= thetas @ features[1][2])
