@@ -19,8 +19,8 @@ the pool (one matrix product), and ``rrc.envs.arm_study`` runs the stages:
 Tables: ``results`` (stage x environment: feasible count, distinct trajectories of the feasible
 thetas, their regret under theta*), ``trajectories`` (stage x environment x distinct
 trajectory), ``queries`` (what each feedback showed and the answer), ``octant`` (the thetas and
-the feasible masks), ``paths`` (end-effector paths of every trajectory drawn), ``environments``
-and ``search`` (the D-1 candidates).
+the feasible masks), ``paths`` (end-effector paths of every trajectory drawn), ``environments``,
+``search`` (the D-1 candidates) and ``pools`` (pool sizes).
 """
 
 from __future__ import annotations
@@ -252,6 +252,18 @@ def environment_table(cfg) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def pool_table(study: Study, pools, names: list[str]) -> pd.DataFrame:
+    """Per environment: the pool's size, its distinct optimized trajectories (the rest are the
+    initializations) and how many of its trajectories some theta plans."""
+    optimized = [int((~np.isnan(pool.source_thetas).all(axis=1)).sum()) for pool in pools]
+    return pd.DataFrame({
+        "environment": names,
+        "pool_size": [len(pool) for pool in pools],
+        "optimized_distinct": optimized,
+        "planned_by_some_theta": [len(np.unique(row)) for row in study.choices],
+    })
+
+
 def search_table(search) -> pd.DataFrame:
     table = pd.DataFrame(search.candidates)
     table["chosen"] = table["theta_index"] == search.true_index
@@ -276,6 +288,7 @@ def run(cfg) -> dict[str, pd.DataFrame]:
         "results": results, "trajectories": trajectories, "queries": queries,
         "octant": octant_table(study, result), "paths": path_table(pools, names, wanted),
         "environments": environment_table(cfg), "search": search_table(search),
+        "pools": pool_table(study, pools, names),
     }
 
 
