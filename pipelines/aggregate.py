@@ -90,7 +90,11 @@ def _pipeline_module_name(sweep_dir: Path) -> str:
     for folder in job_folders(sweep_dir):
         description = folder / PIPELINE_FILE
         if description.exists():
-            return json.loads(description.read_text(encoding="utf-8"))["module"]
+            name = json.loads(description.read_text(encoding="utf-8"))["module"]
+            # a saved file names code to import: only a pipeline module, unless --pipeline says
+            if not name.startswith("pipelines."):
+                raise FileNotFoundError(f"{description}: names {name!r}; pass --pipeline")
+            return name
     raise FileNotFoundError(f"{sweep_dir}: no job wrote {PIPELINE_FILE}; pass --pipeline")
 
 

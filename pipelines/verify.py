@@ -21,6 +21,9 @@ from pipelines.report import build_report
 def _check_folder(folder: Path) -> list[Claim]:
     try:
         module_name, tables = load_results(folder)
+        # saved results name the code that checks them: only a pipeline module may be imported
+        if not module_name.startswith("pipelines."):
+            raise ValueError(f"{PIPELINE_FILE} names {module_name!r}; allowed: pipelines.<name>")
         module = importlib.import_module(module_name)
     except Exception as error:  # noqa: BLE001 - an unreadable result is a failed check
         return [Claim(folder.name, "the saved results could be read", False, repr(error))]

@@ -267,3 +267,16 @@ def test_verify_without_results_fails(tmp_path):
     from pipelines import verify
 
     assert verify.main(["--outputs", str(tmp_path)]) == 1
+
+
+def test_verify_imports_only_pipeline_modules(tmp_path):
+    from pipelines import verify
+
+    folder = tmp_path / "results" / "figZ"
+    folder.mkdir(parents=True)
+    write_csv_atomic(pd.DataFrame({"x": [1]}), folder / "results.csv")
+    (folder / "pipeline.json").write_text(json.dumps({"module": "os", "figure": "figZ",
+                                                      "tables": ["results"]}))
+    (claim,) = verify.verify(tmp_path)
+    assert not claim.passed and "allowed: pipelines.<name>" in claim.evidence
+    assert verify.main(["--outputs", str(tmp_path)]) == 1
