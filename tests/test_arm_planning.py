@@ -116,3 +116,8 @@ def test_bad_sizes_are_clear_errors():
         merge_pools([_pool([[1.0, 2.0, 3.0]])], feature_tolerance=0.0)
     with pytest.raises(ValueError, match="non-empty pool"):
         plan(np.ones((2, 3)), np.empty((0, 3)))
+    line = initial_trajectories(ENVIRONMENT, 5, DETOURS)[0]
+    with pytest.raises(ValueError, match="theta"):
+        optimize_trajectory(ENVIRONMENT, np.ones(2), line)
+    with pytest.raises(ValueError, match="initial"):
+        optimize_trajectory(ENVIRONMENT, np.ones(3), line[:2])

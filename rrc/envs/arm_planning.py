@@ -92,7 +92,12 @@ def optimize_trajectory(
         Whether L-BFGS-B reported convergence.
     """
     theta = np.asarray(theta, dtype=float)
-    initial = np.clip(np.asarray(initial, dtype=float), JOINT_LOWER, JOINT_UPPER)
+    initial = np.asarray(initial, dtype=float)
+    if theta.shape != (N_FEATURES,):
+        raise ValueError(f"theta: shape {theta.shape}; allowed: ({N_FEATURES},) cost weights")
+    if initial.ndim != 2 or initial.shape[0] < 3 or initial.shape[1] != N_JOINTS:
+        raise ValueError(f"initial: shape {initial.shape}; allowed: (waypoints >= 3, 7)")
+    initial = np.clip(initial, JOINT_LOWER, JOINT_UPPER)
     n_waypoints = initial.shape[0]
 
     def cost_and_gradient(interior):
