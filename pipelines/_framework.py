@@ -18,6 +18,7 @@ in ``<paths.outputs>/figures/`` -> the claims merged into ``<paths.outputs>/repo
 
 from __future__ import annotations
 
+import functools
 import importlib
 import logging
 import shutil
@@ -117,19 +118,37 @@ def _forget_log_files_under(folder: Path) -> None:
             root.removeHandler(handler)
 
 
+# The folders above which a failed run removes nothing: the outputs folder named on the command
+# line (or the default), if it existed before Hydra started, else its first existing ancestor.
+_EXISTING_BEFORE_RUN: dict[Path, Path] = {}
+
+
+def _remember_existing_folders(arguments: list[str]) -> None:
+    values = [argument.split("=", 1)[1] for argument in arguments
+              if argument.lstrip("+").startswith("paths.outputs=")]
+    outputs = Path(values[-1] if values else "outputs").resolve()
+    existing = outputs
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    _EXISTING_BEFORE_RUN[outputs] = existing
+
+
+def _remove_empty_folders(folder: Path, stop: Path) -> None:
+    while folder != stop and folder.is_relative_to(stop) and not any(folder.iterdir()):
+        folder.rmdir()
+        folder = folder.parent
+
+
 def _remove_run_folder(run_dir: Path, outputs: Path | None) -> None:
-    """Remove the run folder Hydra created for this run, and the parents it left empty,
-    never going above ``outputs`` (or the working directory when it is unknown)."""
-    stop = (outputs or Path.cwd()).resolve()
+    """Remove the run folder Hydra created for this run, and the folders it left empty, never
+    one that existed before the run (``outputs`` when it did, or the working directory)."""
+    outputs = (outputs or Path.cwd()).resolve()
     run_dir = run_dir.resolve()
-    if not run_dir.is_relative_to(stop) or run_dir == stop:
+    if not run_dir.is_relative_to(outputs) or run_dir == outputs:
         return
     _forget_log_files_under(run_dir)
     shutil.rmtree(run_dir, ignore_errors=True)
-    parent = run_dir.parent
-    while parent != stop and parent.is_relative_to(stop) and not any(parent.iterdir()):
-        parent.rmdir()
-        parent = parent.parent
+    _remove_empty_folders(run_dir.parent, _EXISTING_BEFORE_RUN.get(outputs, outputs))
 
 
 def _outputs_or_none(cfg: Any) -> Path | None:
@@ -191,7 +210,14 @@ def hydra_entry(module_name: str, config_name: str) -> Callable[[], Any]:
     name = _importable_name(module_name)
 
     @hydra.main(config_path=str(CONF_DIR), config_name=config_name, version_base="1.3")
-    def main(cfg) -> list[Claim] | None:
+    def hydra_main(cfg) -> list[Claim] | None:
         return execute(_pipeline_module(name), cfg)
+
+    @functools.wraps(hydra_main)
+    def main(*arguments, **keywords):
+        # Hydra creates the outputs folder before the config can be validated: note what
+        # already exists, so a run stopped by a bad config removes exactly what it created.
+        _remember_existing_folders(sys.argv[1:])
+        return hydra_main(*arguments, **keywords)
 
     return main

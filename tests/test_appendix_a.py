@@ -280,3 +280,13 @@ def test_verify_imports_only_pipeline_modules(tmp_path):
     (claim,) = verify.verify(tmp_path)
     assert not claim.passed and "allowed: pipelines.<name>" in claim.evidence
     assert verify.main(["--outputs", str(tmp_path)]) == 1
+
+
+@pytest.mark.slow
+def test_bad_config_removes_the_folders_the_run_created(tmp_path):
+    outputs = tmp_path / "new" / "outputs"
+    result = run_python_module("pipelines.appendix_a", "choice_sets.0.count=0",
+                               f"paths.outputs={outputs}")
+    assert result.returncode == 2
+    assert result.stderr.startswith("error: choice_sets[0].count: got 0;")
+    assert list(tmp_path.iterdir()) == []
