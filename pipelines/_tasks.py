@@ -195,6 +195,8 @@ def run_tasks(
     """
     tasks = [dict(task) for task in tasks]
     n_jobs = int(cfg.get("n_jobs", 1))
+    if n_jobs == 0 or n_jobs < -1:
+        raise ConfigError(f"n_jobs: got {n_jobs}; allowed: an integer >= 1, or -1")
     seeds = np.random.SeedSequence(int(cfg["seed"])).spawn(len(tasks))
     cache_dir = Path(str(cfg["paths"]["outputs"])) / "cache" / "tasks" / (figure or _figure_of(fn))
     name = _function_name(fn)
@@ -220,8 +222,6 @@ def _compute(fn, tasks, seeds, context, paths, pending, n_jobs):
         for i in pending:
             yield i, _run_one(fn, tasks[i], seeds[i], context, paths[i])
         return
-    if n_jobs == 0 or n_jobs < -1:
-        raise ConfigError(f"n_jobs: got {n_jobs}; allowed: an integer >= 1, or -1")
     # One BLAS thread per worker: the parallelism is across tasks, and oversubscribing the
     # cores with nested BLAS threads makes every task slower.
     with joblib.parallel_config(backend="loky", inner_max_num_threads=1):
