@@ -39,9 +39,9 @@ from pipelines._framework import (
     require_range,
     run_tasks,
 )
+from pipelines.fig3 import build_worlds, validate_env
 from rrc import active, metrics
 from rrc.belief import Belief, FeasibleSet
-from rrc.envs.gridworld import COLOURINGS, make_gridworlds
 from rrc.envs.planning import trajectory_set
 from rrc.reward_space import fibonacci_sphere
 
@@ -54,20 +54,6 @@ _SELECTION_CACHE: dict[tuple, active.Query] = {}
 
 
 # --- config -----------------------------------------------------------------------------------
-
-def validate_env(cfg) -> None:
-    """The ``env`` group (conf/env/rgb_worlds.yaml)."""
-    require_one_of(cfg, "env.name", ["rgb_worlds"])
-    for key in ("height", "width", "n_train", "n_test", "pairs_per_world"):
-        require_positive_int(cfg, f"env.{key}")
-    if min(lookup(cfg, "env.height"), lookup(cfg, "env.width")) < 2:
-        raise ConfigError("env.height, env.width: too small; allowed: integers >= 2")
-    require_non_negative_int(cfg, "env.min_pair_distance")
-    require_one_of(cfg, "env.colouring", COLOURINGS)
-    require_positive_int(cfg, "env.n_regions")
-    require_non_negative_int(cfg, "env.seed")
-    require_range(cfg, "env.smoothness", 0.0, np.inf)
-
 
 def validate(cfg) -> None:
     validate_env(cfg)
@@ -95,22 +81,6 @@ def validate(cfg) -> None:
 
 
 # --- shared data: worlds, trajectory sets, held-out optima ------------------------------------
-
-def build_worlds(env: dict):
-    """Training and held-out worlds from the ``env`` config (a plain dict)."""
-    return make_gridworlds(
-        n_train=env["n_train"],
-        n_test=env["n_test"],
-        height=env["height"],
-        width=env["width"],
-        n_pairs=env["pairs_per_world"],
-        min_pair_distance=env["min_pair_distance"],
-        seed=env["seed"],
-        colouring=env["colouring"],
-        n_regions=env["n_regions"],
-        smoothness=env["smoothness"],
-    )
-
 
 def plan_world(world, rewards: np.ndarray, trajectories: dict, seed: np.random.SeedSequence):
     """Trajectory sets of every pair of one world, the rows of each shuffled by its seed (the

@@ -52,6 +52,7 @@ from rrc.belief import Belief, FeasibleSet
 from rrc.choice import TIE_TOLERANCE, log_choice_probabilities
 
 METHODS = ("demonstrations", "comparisons", "both")
+_BLOCK_ELEMENTS = 2**20  # reward x pair entries held at once by comparison_counts
 DEMONSTRATION = "demonstration"
 COMPARISON = "comparison"
 
@@ -117,6 +118,10 @@ def expected_demonstration_volume(values: np.ndarray) -> float:
 def comparison_counts(values: np.ndarray) -> np.ndarray:
     """``counts[i, j] = |{r : values[r, i] >= values[r, j]}|`` (ties counted both ways).
 
+    A tie is a difference within ``TIE_TOLERANCE * max(|values[r, i]|, |values[r, j]|)``,
+    the rule :func:`rrc.choice.log_choice_probabilities` applies to the pair, so the counts
+    are exactly the sizes of the sets that :func:`constrain` leaves.
+
     Parameters
     ----------
     values : ndarray, shape (rewards, candidates)
@@ -125,9 +130,20 @@ def comparison_counts(values: np.ndarray) -> np.ndarray:
     -------
     ndarray of int, shape (candidates, candidates)
     """
-    first, second = values[:, :, None], values[:, None, :]
-    scale = np.maximum(np.abs(first), np.abs(second))
-    return (first >= second - TIE_TOLERANCE * scale).sum(axis=0)
+    n_rewards, n_candidates = values.shape
+    counts = np.zeros((n_candidates, n_candidates), dtype=np.int64)
+    rows_per_block = max(1, _BLOCK_ELEMENTS // max(1, n_candidates * n_candidates))
+    for first in range(0, n_rewards, rows_per_block):
+        block = values[first : first + rows_per_block]
+        magnitude = np.abs(block)
+        # In place: v_j - tol * max(|v_i|, |v_j|) - v_i <= 0 says r prefers i (or ties).
+        margin = np.maximum(magnitude[:, :, None], magnitude[:, None, :])
+        margin *= -TIE_TOLERANCE
+        margin += block[:, None, :]
+        margin -= block[:, :, None]
+        prefers_first = margin <= 0
+        counts += np.add.reduce(prefers_first.view(np.uint8), axis=0, dtype=np.int32)
+    return counts
 
 
 def comparison_candidates(values: np.ndarray, max_candidates: int) -> np.ndarray:

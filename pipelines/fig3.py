@@ -1,0 +1,140 @@
+"""Figure 3: the RGB gridworlds (D-6) with their start-goal pairs, training and held out.
+
+The worlds depend on the ``env`` group alone (conf/env/rgb_worlds.yaml), so Figure 4 uses
+exactly the worlds drawn here. Tables: ``results``, the colour of every cell in tidy form
+(world, split, row, column, red, green, blue), and ``pairs`` (world, split, pair, start and
+goal coordinates, Manhattan distance); the figure is drawn from these tables alone.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from pipelines._framework import (
+    Claim,
+    ConfigError,
+    hydra_entry,
+    lookup,
+    plain_config,
+    require_non_negative_int,
+    require_one_of,
+    require_positive_int,
+    require_range,
+)
+from rrc.envs.gridworld import COLOURINGS, make_gridworlds
+
+FIGURE = "fig3"
+CHANNELS = ("red", "green", "blue")
+
+
+def validate_env(cfg) -> None:
+    """The ``env`` group (conf/env/rgb_worlds.yaml); shared with Figure 4."""
+    require_one_of(cfg, "env.name", ["rgb_worlds"])
+    for key in ("height", "width", "n_train", "n_test", "pairs_per_world", "n_regions"):
+        require_positive_int(cfg, f"env.{key}")
+    if min(lookup(cfg, "env.height"), lookup(cfg, "env.width")) < 2:
+        raise ConfigError("env.height, env.width: below 2; allowed: integers >= 2")
+    distance = require_non_negative_int(cfg, "env.min_pair_distance")
+    if distance > lookup(cfg, "env.height") + lookup(cfg, "env.width") - 2:
+        raise ConfigError(
+            f"env.min_pair_distance: got {distance}; allowed: at most height + width - 2"
+        )
+    require_one_of(cfg, "env.colouring", COLOURINGS)
+    require_range(cfg, "env.smoothness", 0.0, np.inf)
+    require_non_negative_int(cfg, "env.seed")
+
+
+def build_worlds(env: dict):
+    """Training and held-out worlds from the ``env`` config (a plain dict)."""
+    return make_gridworlds(
+        n_train=env["n_train"],
+        n_test=env["n_test"],
+        height=env["height"],
+        width=env["width"],
+        n_pairs=env["pairs_per_world"],
+        min_pair_distance=env["min_pair_distance"],
+        seed=env["seed"],
+        colouring=env["colouring"],
+        n_regions=env["n_regions"],
+        smoothness=env["smoothness"],
+    )
+
+
+def validate(cfg) -> None:
+    validate_env(cfg)
+
+
+def colour_rows(world, split: str) -> pd.DataFrame:
+    rows, columns = np.divmod(np.arange(world.cell_features.shape[0]), world.shape[1])
+    frame = pd.DataFrame(world.cell_features, columns=list(CHANNELS))
+    frame.insert(0, "column", columns)
+    frame.insert(0, "row", rows)
+    frame.insert(0, "split", split)
+    frame.insert(0, "world", world.name)
+    return frame
+
+
+def pair_rows(world, split: str) -> pd.DataFrame:
+    starts = world.coordinates(world.start_goal_pairs[:, 0])
+    goals = world.coordinates(world.start_goal_pairs[:, 1])
+    return pd.DataFrame({
+        "world": world.name, "split": split, "pair": np.arange(len(starts)),
+        "start_row": starts[:, 0], "start_column": starts[:, 1],
+        "goal_row": goals[:, 0], "goal_column": goals[:, 1],
+        "distance": np.abs(starts - goals).sum(axis=1),
+    })
+
+
+def run(cfg) -> dict[str, pd.DataFrame]:
+    train, test = build_worlds(plain_config(cfg)["env"])
+    labelled = [(w, "train") for w in train] + [(w, "test") for w in test]
+    return {
+        "results": pd.concat([colour_rows(w, s) for w, s in labelled], ignore_index=True),
+        "pairs": pd.concat([pair_rows(w, s) for w, s in labelled], ignore_index=True),
+    }
+
+
+def worlds_from_tables(tables: dict[str, pd.DataFrame]) -> list[dict]:
+    """The plotting input of :func:`rrc.plotting.fig3.gridworld_panels`, from the tables."""
+    worlds = []
+    for name, cells in tables["results"].groupby("world", sort=False):
+        height, width = cells["row"].max() + 1, cells["column"].max() + 1
+        colours = np.zeros((height, width, 3))
+        colours[cells["row"], cells["column"]] = cells[list(CHANNELS)].to_numpy()
+        pairs = tables["pairs"][tables["pairs"]["world"] == name].sort_values("pair")
+        worlds.append({
+            "name": name, "split": cells["split"].iloc[0], "colours": colours,
+            "pairs": pairs[["start_row", "start_column", "goal_row", "goal_column"]].to_numpy(),
+        })
+    return worlds
+
+
+def plot(tables: dict[str, pd.DataFrame]) -> dict:
+    from rrc.plotting.fig3 import gridworld_panels
+
+    fig, _ = gridworld_panels(worlds_from_tables(tables))
+    return {"fig3": fig}
+
+
+def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
+    cells, pairs = tables["results"], tables["pairs"]
+    per_split = cells.groupby("split")["world"].nunique().to_dict()
+    pairs_per_world = pairs.groupby("world")["pair"].nunique()
+    layout = per_split.get("train", 0) >= 1 and per_split.get("test", 0) >= 1
+    distinct = cells.groupby("world")[list(CHANNELS)].apply(lambda c: c.to_numpy().tobytes())
+    return [
+        Claim(FIGURE, "training and held-out worlds, each with its start-goal pairs",
+              bool(layout and (pairs_per_world >= 1).all()),
+              f"{per_split.get('train', 0)} training and {per_split.get('test', 0)} held-out "
+              f"worlds; start-goal pairs per world: {sorted(set(pairs_per_world))}"),
+        Claim(FIGURE, "every world has its own colours (generated from the seed)",
+              bool(distinct.nunique() == len(distinct)),
+              f"{distinct.nunique()} distinct colour images among {len(distinct)} worlds"),
+    ]
+
+
+main = hydra_entry(__name__, config_name="fig3")
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,178 @@
+"""Figures 3 and 4 pipelines on their smoke presets: tables, invariants, figures, claims, config."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+from conftest import compose_config
+
+from pipelines import fig3, fig4
+from pipelines._framework import ConfigError
+
+
+def smoke_config(outputs, *overrides):
+    return compose_config(
+        "fig4",
+        ["experiment=fig4_smoke", f"paths.outputs={outputs}", "progress=false", *overrides],
+    )
+
+
+@pytest.fixture(scope="module")
+def smoke_results(tmp_path_factory):
+    cfg = smoke_config(tmp_path_factory.mktemp("fig4"), "n_jobs=1")
+    fig4.validate(cfg)
+    return cfg, fig4.run(cfg)["results"]
+
+
+def test_one_row_per_variant_method_reward_and_iteration(smoke_results):
+    cfg, results = smoke_results
+    runs = len(cfg.methods) * (cfg.ground_truth_count + cfg.soft.ground_truth_count)
+    assert len(results) == runs * (cfg.iterations + 1)
+    keys = ["variant", "method", "true_reward", "iteration"]
+    assert not results.duplicated(keys).any()
+    assert set(results.columns) >= {*keys, *fig4.METRICS, "feedback"}
+
+
+def test_hard_runs_shrink_and_keep_the_true_reward(smoke_results):
+    cfg, results = smoke_results
+    hard = results[results["variant"] == "hard"]
+    for _, run in hard.groupby(["method", "true_reward"]):
+        volume = run.sort_values("iteration")["volume"].to_numpy()
+        assert volume[0] == 1.0
+        assert (np.diff(volume) <= 0).all()
+        # r* is never removed: at least one reward, and a zero-regret one, stays feasible.
+        assert volume[-1] >= 1.0 / cfg.reward_space.count
+    assert (hard["max_regret"] >= hard["avg_regret"] - 1e-12).all()
+    assert (hard["avg_regret"] >= -1e-12).all()
+    chosen = hard[hard["iteration"] > 0].groupby("method")["feedback"].unique()
+    assert set(chosen["demonstrations"]) == {"demonstration"}
+    assert set(chosen["comparisons"]) == {"comparison"}
+
+
+def test_soft_runs_have_a_shrinking_credible_set_on_average(smoke_results):
+    _, results = smoke_results
+    soft = results[results["variant"] == "soft"]
+    mean_entropy = soft.groupby("iteration")["entropy"].mean().to_numpy()
+    assert mean_entropy[-1] < mean_entropy[0]
+    assert soft["volume"].between(0, 1).all()
+
+
+def test_results_do_not_depend_on_n_jobs(smoke_results, tmp_path):
+    cfg, results = smoke_results
+    parallel = fig4.run(smoke_config(tmp_path, "n_jobs=2"))["results"]
+    pd.testing.assert_frame_equal(results, parallel)
+
+
+def test_plot_draws_the_hard_and_soft_figures_with_five_panels(smoke_results):
+    _, results = smoke_results
+    figures = fig4.plot({"results": results})
+    assert set(figures) == {"fig4", "fig4_soft"}
+    assert all(len(figure.axes) == 5 for figure in figures.values())
+    only_hard = fig4.plot({"results": results[results["variant"] == "hard"]})
+    assert set(only_hard) == {"fig4"}
+
+
+def test_claims_are_checked_on_the_data(smoke_results):
+    _, results = smoke_results
+    found = fig4.claims({"results": results})
+    assert len(found) == 5
+    assert all(claim.figure == "fig4" and claim.evidence for claim in found)
+
+
+def synthetic_results(demonstration_volume, comparison_volume, both_volume, both_kinds):
+    rows = []
+    for method, volumes in (
+        ("demonstrations", demonstration_volume),
+        ("comparisons", comparison_volume),
+        ("both", both_volume),
+    ):
+        for iteration, volume in enumerate(volumes):
+            kind = {"demonstrations": "demonstration", "comparisons": "comparison"}.get(method)
+            kind = both_kinds[iteration] if method == "both" else kind
+            rows.append({
+                "variant": "hard", "method": method, "true_reward": 0, "iteration": iteration,
+                "volume": volume, "diameter": volume, "max_regret": volume,
+                "avg_regret": volume, "feedback": kind if iteration else "none",
+            })
+    return pd.DataFrame(rows)
+
+
+def test_claims_fail_when_the_data_contradict_them():
+    paper_like = synthetic_results(
+        [1, 0.1, 0.09, 0.09, 0.09], [1, 0.5, 0.25, 0.12, 0.06], [1, 0.1, 0.05, 0.02, 0.01],
+        ["none", "demonstration", "demonstration", "comparison", "comparison"],
+    )
+    assert all(claim.passed for claim in fig4.claims({"results": paper_like}))
+    contrary = synthetic_results(
+        [1, 0.9, 0.5, 0.2, 0.1], [1, 0.5, 0.6, 0.6, 0.6], [1, 0.9, 0.8, 0.7, 0.6],
+        ["none", "comparison", "comparison", "demonstration", "demonstration"],
+    )
+    assert not any(claim.passed for claim in fig4.claims({"results": contrary}))
+
+
+@pytest.mark.parametrize(
+    ("override", "key"),
+    [
+        ("methods=[demonstrations,queries]", "methods[1]"),
+        ("env.name=lava", "env.name"),
+        ("soft.beta=-1.0", "soft.beta"),
+        ("reward_space.count=0", "reward_space.count"),
+        ("ground_truth_count=500", "ground_truth_count"),
+        ("env.colouring=stripes", "env.colouring"),
+    ],
+)
+def test_invalid_configs_name_the_key(tmp_path, override, key):
+    with pytest.raises(ConfigError, match=key.replace("[", r"\[").replace("]", r"\]")):
+        fig4.validate(smoke_config(tmp_path, override))
+
+
+def test_fig3_tables_redraw_the_worlds_exactly(tmp_path):
+    cfg = compose_config("fig3", ["experiment=fig3_smoke", f"paths.outputs={tmp_path}"])
+    fig3.validate(cfg)
+    tables = fig3.run(cfg)
+    train, test = fig3.build_worlds(dict(cfg.env))
+    redrawn = fig3.worlds_from_tables(tables)
+    assert [w["split"] for w in redrawn] == ["train"] * len(train) + ["test"] * len(test)
+    for world, original in zip(redrawn, train + test, strict=True):
+        np.testing.assert_array_equal(world["colours"], original.colours)
+        starts = original.coordinates(original.start_goal_pairs[:, 0])
+        np.testing.assert_array_equal(world["pairs"][:, :2], starts)
+    assert all(claim.passed for claim in fig3.claims(tables))
+    figure = fig3.plot(tables)["fig3"]
+    assert len([ax for ax in figure.axes if ax.get_images()]) == len(train) + len(test)
+
+
+@pytest.mark.slow
+def test_fig4_smoke_runs_from_the_command_line(run_module, outputs_dir):
+    finished = run_module("pipelines.fig4", "experiment=fig4_smoke", "n_jobs=1")
+    assert finished.returncode == 0, finished.stderr[-2000:]
+    assert (outputs_dir / "figures" / "fig4.png").exists()
+    assert (outputs_dir / "figures" / "fig4_soft.pdf").exists()
+    claims = pd.read_csv(outputs_dir / "report" / "claims.csv")
+    assert (claims["figure"] == "fig4").sum() == 5
+    failed = run_module("pipelines.fig4", "experiment=fig4_smoke", "iterations=-1")
+    assert failed.returncode == 2 and "iterations" in failed.stderr
+
+
+def test_hard_query_rows_give_the_same_demonstrations_as_the_whole_set():
+    from rrc import active
+    from rrc.envs.gridworld import make_gridworlds
+    from rrc.envs.planning import trajectory_set
+    from rrc.reward_space import fibonacci_sphere
+
+    (world, *_), _ = make_gridworlds(
+        n_train=1, n_test=1, height=10, width=10, n_pairs=2, min_pair_distance=5, seed=3
+    )
+    rewards = fibonacci_sphere(150)
+    xi = trajectory_set(
+        world, rewards, 0, detour=4, noise_scale=0.5, n_noisy=2, rng=np.random.default_rng(0)
+    )
+    reduced = fig4.hard_query_features(xi.features, rewards, max_candidates=5)
+    assert len(reduced) < len(xi.features)
+    rng = np.random.default_rng(1)
+    for _ in range(10):
+        mask = rng.uniform(size=150) < rng.uniform(0.05, 1.0)
+        mask[0] = True
+        full = active.expected_demonstration_volume(rewards[mask] @ xi.features.T)
+        assert active.expected_demonstration_volume(rewards[mask] @ reduced.T) == full
