@@ -19,7 +19,8 @@ FIGURE_ORDER = ["appendix_a", "fig2", "fig3", "fig4", "fig4_soft", "fig5", "fig6
 _STYLE = """
 body { font-family: sans-serif; margin: 2em; max-width: 110em; }
 section { display: flex; gap: 2em; align-items: flex-start; margin-bottom: 3em; }
-section img { max-width: 60%; border: 1px solid #ddd; }
+section > a { flex: 0 0 60%; }
+section img { width: 100%; border: 1px solid #ddd; }
 table { border-collapse: collapse; }
 td, th { border: 1px solid #ccc; padding: 0.3em 0.6em; vertical-align: top; text-align: left; }
 .passed { color: #1a7f37; font-weight: bold; }
