@@ -200,14 +200,14 @@ def _pipeline_module(name: str) -> ModuleType:
     return importlib.import_module(name)
 
 
-def hydra_entry(module_name: str, config_name: str) -> Callable[[], Any]:
+def hydra_entry(pipeline: str, config_name: str) -> Callable[[], Any]:
     """The ``main`` of a pipeline: a ``@hydra.main`` function on ``conf/<config_name>.yaml``.
 
-    ``module_name`` is the pipeline module's ``__name__`` (``"__main__"`` under ``python -m``
+    ``pipeline`` is the pipeline module's ``__name__`` (``"__main__"`` under ``python -m``
     works too); the module is looked up when the job starts, after it has been fully defined,
     by its importable name, so jobs launched in other processes find it.
     """
-    name = _importable_name(module_name)
+    name = _importable_name(pipeline)
 
     @hydra.main(config_path=str(CONF_DIR), config_name=config_name, version_base="1.3")
     def hydra_main(cfg) -> list[Claim] | None:
