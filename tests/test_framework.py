@@ -388,3 +388,19 @@ def test_concurrent_merges_keep_every_figure(tmp_path):
         list(pool.map(merge, range(16)))
     merged = read_csv(tmp_path / "report" / "claims.csv")
     assert sorted(merged["figure"]) == sorted(f"fig{index}" for index in range(16))
+
+
+@given(st.integers(-1000, 1000))
+def test_require_positive_int_accepts_exactly_the_counts(value):
+    cfg = {"section": {"count": value}}
+    if value >= 1:
+        assert require_positive_int(cfg, "section.count") == value
+    else:
+        with pytest.raises(ConfigError, match=rf"^section\.count: got {value}; allowed: "):
+            require_positive_int(cfg, "section.count")
+
+
+@given(st.dictionaries(st.text(min_size=1, max_size=5), st.integers(), min_size=1, max_size=6))
+def test_task_hash_ignores_key_order(task):
+    reordered = dict(reversed(list(task.items())))
+    assert task_hash({"seed": 0}, task, 3) == task_hash({"seed": 0}, reordered, 3)
