@@ -12,6 +12,15 @@ held-out worlds (``r*(xi_{r*}) - r*(xi_r)`` over the held-out (world, start, goa
 rewards r; PAPER.md fixes the paper's typo), the type asked and its score. Soft rows take these
 metrics on the smallest set of rewards holding ``soft.credible_mass`` of the belief, the
 average regret as the belief's expectation.
+
+Speed (the whole figure at the paper's sizes fits in a couple of minutes on two cores):
+planning is batched over the sphere (:mod:`rrc.envs.planning`), one job per world; the hard
+selection works on the rows of Xi that can matter to it (:func:`hard_query_features`, exact
+for demonstrations) and is memoized per worker by feasible mask, since the query depends on
+the feasible set alone and many r* share their first sets; the soft selection leaves out
+rewards lighter than ``soft.min_weight`` (the default 1e-9 drops at most n * 1e-9 of the
+mass, changing a gain by about that mass times log |C|; 0 is exact and about three times
+slower) and searches pairs among ``soft.max_candidates`` trajectories per set.
 """
 
 from __future__ import annotations

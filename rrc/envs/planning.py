@@ -25,7 +25,9 @@ With ``W_t(x)`` the best return from ``x`` with at most ``t`` moves left,
 computed for every reward at once on arrays ``values[reward, row, column]`` padded with a
 ``-inf`` border, so the four neighbours are four shifted slices. Rollouts from the start
 follow the greedy move for all rewards at once (a loop over time steps only); ties go to the
-first move in the order up, down, left, right. Noisy rollouts (decision D-9) add Gaussian
+first move in the order up, down, left, right. Planning runs on the part of the grid a
+trajectory can reach (:func:`reachable_region`), which is exact and often half the grid.
+Noisy rollouts (decision D-9) add Gaussian
 noise of standard deviation ``noise_scale`` (in units of one cell's reward, which lies in
 [-sqrt(3), sqrt(3)]) to the four look-ahead values ``r(y) + W_{t-1}(y)`` at every step; a move
 that can no longer reach the goal in time stays excluded.
