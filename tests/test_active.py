@@ -188,3 +188,15 @@ def test_bad_method_and_shapes_raise_value_errors():
         active.select_query("both", values_sets, np.ones(59, dtype=bool), 8)
     with pytest.raises(ValueError, match="max_candidates"):
         active.comparison_candidates(values_sets[0], 1)
+
+
+def test_leaving_out_light_rewards_barely_changes_the_chosen_gain():
+    _, values_sets = random_sets(8)
+    rng = np.random.default_rng(8)
+    log_weights = rng.normal(scale=8.0, size=60)
+    belief = Belief.from_log_weights(log_weights)
+    exact = active.select_query_soft("both", values_sets, belief, 3.0, 8, min_weight=0.0)
+    pruned = active.select_query_soft("both", values_sets, belief, 3.0, 8, min_weight=1e-9)
+    dropped = belief.probabilities <= 1e-9
+    assert dropped.any()  # the pruning really leaves rewards out
+    assert abs(pruned.score - exact.score) <= 1e-6

@@ -40,7 +40,7 @@ def active_learning_curves(curves: dict, *, soft: bool = False):
     # the late gains that a linear one flattens.
     axes[0].set_yscale("log")
     if soft:
-        axes[3].set_title("expected regret (held-out)")
+        axes[3].set_title("expected regret (held-out)", fontsize="medium")
     axes[0].legend(frameon=False, fontsize="small")
     share = axes[4]
     if "both" in curves:
