@@ -17,6 +17,7 @@ from pipelines._framework import (
     hydra_entry,
     lookup,
     plain_config,
+    require_keys,
     require_non_negative_int,
     require_one_of,
     require_positive_int,
@@ -28,8 +29,13 @@ FIGURE = "fig3"
 CHANNELS = ("red", "green", "blue")
 
 
+ENV_KEYS = ["name", "height", "width", "n_train", "n_test", "pairs_per_world",
+            "min_pair_distance", "colouring", "n_regions", "smoothness", "seed"]
+
+
 def validate_env(cfg) -> None:
     """The ``env`` group (conf/env/rgb_worlds.yaml); shared with Figure 4."""
+    require_keys(cfg, "env", ENV_KEYS, required=ENV_KEYS)
     require_one_of(cfg, "env.name", ["rgb_worlds"])
     for key in ("height", "width", "n_train", "n_test", "pairs_per_world", "n_regions"):
         require_positive_int(cfg, f"env.{key}")

@@ -40,6 +40,7 @@ from pipelines._framework import (
     hydra_entry,
     lookup,
     plain_config,
+    require_keys,
     require_non_empty,
     require_non_negative_int,
     require_one_of,
@@ -64,8 +65,19 @@ _SELECTION_CACHE: dict[tuple, active.Query] = {}
 
 # --- config -----------------------------------------------------------------------------------
 
+SECTIONS = {
+    "reward_space": ["count"],
+    "trajectories": ["detour", "noise_scale", "noisy_per_reward"],
+    "selection": ["max_candidates"],
+    "soft": ["enabled", "beta", "ground_truth_count", "max_candidates", "min_weight",
+             "credible_mass"],
+}
+
+
 def validate(cfg) -> None:
     validate_env(cfg)
+    for section, keys in SECTIONS.items():
+        require_keys(cfg, section, keys, required=keys)
     n_rewards = require_positive_int(cfg, "reward_space.count")
     require_non_negative_int(cfg, "trajectories.detour")
     require_range(cfg, "trajectories.noise_scale", 0.0, np.inf)

@@ -120,6 +120,8 @@ def test_claims_fail_when_the_data_contradict_them():
         ("reward_space.count=0", "reward_space.count"),
         ("ground_truth_count=500", "ground_truth_count"),
         ("env.colouring=stripes", "env.colouring"),
+        ("+soft.temperature=2", "soft.temperature"),
+        ("+env.colour=red", "env.colour"),
     ],
 )
 def test_invalid_configs_name_the_key(tmp_path, override, key):
