@@ -13,6 +13,7 @@ interrupted-then-resumed run gives the identical final table.
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import inspect
 import json
@@ -138,9 +139,23 @@ def _figure_of(fn: Callable) -> str:
     return fn.__module__.rsplit(".", 1)[-1]
 
 
+@functools.cache
+def library_digest() -> str:
+    """A digest of the library's source (every ``rrc/**/*.py``): part of every cache key, so a
+    change to the code a task calls invalidates its cached result."""
+    import rrc
+
+    digest = hashlib.sha256()
+    root = Path(rrc.__file__).resolve().parent
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
 def _function_name(fn: Callable) -> str:
-    """The task function's qualified name and a digest of its module's source: editing the
-    pipeline invalidates its cached tasks (edits to the library do not; `make clean` then)."""
+    """The task function's qualified name, a digest of its module's source and of the library's:
+    editing the pipeline or the library invalidates the cached tasks."""
     module = sys.modules.get(fn.__module__)
     spec = getattr(module, "__spec__", None)
     module_name = spec.name if spec is not None else fn.__module__
@@ -148,7 +163,8 @@ def _function_name(fn: Callable) -> str:
         source = Path(inspect.getsourcefile(fn) or "").read_bytes()
     except (OSError, TypeError):
         source = b""
-    return f"{module_name}.{fn.__qualname__}:{hashlib.sha256(source).hexdigest()[:16]}"
+    source_digest = hashlib.sha256(source).hexdigest()[:16]
+    return f"{module_name}.{fn.__qualname__}:{source_digest}:{library_digest()}"
 
 
 def _show_progress(cfg: Any) -> bool:

@@ -151,6 +151,15 @@ def test_cache_ignores_n_jobs_but_not_the_config(tmp_path, call_dir):
     assert calls(call_dir) == [0, 0, 1, 1, 2, 2]
 
 
+def test_a_library_change_invalidates_the_cache(tmp_path, call_dir, monkeypatch):
+    context = {"calls": str(call_dir), "rows": 1}
+    run_tasks(noisy_task, make_tasks(2), cfg=config(tmp_path), context=context)
+    assert len(_tasks.library_digest()) == 16
+    monkeypatch.setattr(_tasks, "library_digest", lambda: "edited-library")
+    run_tasks(noisy_task, make_tasks(2), cfg=config(tmp_path), context=context)
+    assert calls(call_dir) == [0, 0, 1, 1]
+
+
 def test_cache_files_live_under_the_figure(tmp_path, call_dir):
     run_tasks(noisy_task, make_tasks(2), cfg=config(tmp_path), context={"calls": str(call_dir),
                                                                        "rows": 1})
