@@ -165,9 +165,11 @@ def build_context(cfg) -> dict:
 
 
 def ground_truth_indices(cfg) -> np.ndarray:
-    """The r* (indices into the reward space), drawn without replacement from ``seed``."""
+    """The r* (indices into the reward space), drawn without replacement from ``seed``, in
+    the order drawn: the Fibonacci sphere is ordered by height, so the first few of a sorted
+    list (the soft runs' r*) would all lie near one pole."""
     rng = np.random.default_rng(np.random.SeedSequence([int(cfg.seed), 4]))
-    return np.sort(rng.choice(int(cfg.reward_space.count), int(cfg.ground_truth_count), False))
+    return rng.choice(int(cfg.reward_space.count), int(cfg.ground_truth_count), replace=False)
 
 
 # --- one task ----------------------------------------------------------------------------------

@@ -178,3 +178,12 @@ def test_hard_query_rows_give_the_same_demonstrations_as_the_whole_set():
         mask[0] = True
         full = active.expected_demonstration_volume(rewards[mask] @ xi.features.T)
         assert active.expected_demonstration_volume(rewards[mask] @ reduced.T) == full
+
+
+def test_soft_ground_truths_are_spread_over_the_sphere(tmp_path):
+    cfg = compose_config("fig4", [f"paths.outputs={tmp_path}"])
+    truths = fig4.ground_truth_indices(cfg)
+    assert len(np.unique(truths)) == cfg.ground_truth_count
+    soft_truths = truths[: cfg.soft.ground_truth_count]
+    heights = fig4.fibonacci_sphere(cfg.reward_space.count)[soft_truths, 2]
+    assert heights.min() < -0.3 and heights.max() > 0.3
