@@ -47,6 +47,7 @@ from pipelines._outputs import (
     write_tables,
     write_text_atomic,
 )
+from pipelines._overrides import check_overrides
 from pipelines._tasks import plain_config, read_csv, run_tasks, task_hash, write_csv_atomic
 from pipelines._validation import (
     BASE_KEYS,
@@ -218,6 +219,11 @@ def hydra_entry(pipeline: str, config_name: str) -> Callable[[], Any]:
         # Hydra creates the outputs folder before the config can be validated: note what
         # already exists, so a run stopped by a bad config removes exactly what it created.
         _remember_existing_folders(sys.argv[1:])
+        try:
+            check_overrides(CONF_DIR, config_name, sys.argv[1:])
+        except ConfigError as error:
+            print(f"error: {error}", file=sys.stderr, flush=True)
+            raise SystemExit(2) from None
         return hydra_main(*arguments, **keywords)
 
     return main

@@ -146,7 +146,7 @@ def library_digest() -> str:
     import rrc
 
     digest = hashlib.sha256()
-    root = Path(rrc.__file__).resolve().parent
+    root = Path(next(iter(rrc.__path__))).resolve()
     for path in sorted(root.rglob("*.py")):
         digest.update(path.relative_to(root).as_posix().encode())
         digest.update(path.read_bytes())
