@@ -10,8 +10,9 @@ defaults:
 # start-up time, so Figure 5 runs its tasks in-process unless n_jobs is given.
 n_jobs: 1
 
-reward_space:
-  n: 100                 # D-10: rewards are n angles on the unit circle, uniform prior
+reward_space:            # D-10: rewards are n angles on the unit circle, uniform prior
+  _target_: rrc.reward_space.circle
+  n: 100
 
 human:
   beta_off: 1.0          # D-12: within-type rationality of the off channel {off, continue}

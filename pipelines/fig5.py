@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from hydra.utils import instantiate
 
 from pipelines._framework import (
     Claim,
@@ -33,6 +34,7 @@ from pipelines._framework import (
     require_keys,
     require_non_empty,
     require_number,
+    require_one_of,
     require_positive,
     require_positive_int,
     run_tasks,
@@ -40,7 +42,6 @@ from pipelines._framework import (
 from rrc import meta
 from rrc.belief import Belief
 from rrc.envs import lava
-from rrc.reward_space import circle
 
 FIGURE = "fig5"
 MODELS = ("naive", "metareasoning")
@@ -207,7 +208,7 @@ def scene_table(scenes) -> pd.DataFrame:
 
 
 def run(cfg) -> dict[str, pd.DataFrame]:
-    rewards = circle(lookup(cfg, "reward_space.n"))
+    rewards = instantiate(cfg.reward_space)
     scenes = build_scenes(cfg)
     results = regret_table(cfg, rewards, scenes)
     results["tolerance"] = lookup(cfg, "claims.tolerance")
@@ -337,7 +338,8 @@ def validate(cfg) -> None:
                            "human", "beta0_grid", "ground_truth_angles_deg",
                            "ground_truths_per_task", "belief", "claims"])
     require_positive_int(cfg, "ground_truths_per_task")
-    require_keys(cfg, "reward_space", ["n"], required=["n"])
+    require_keys(cfg, "reward_space", ["_target_", "n"], required=["_target_", "n"])
+    require_one_of(cfg, "reward_space._target_", ["rrc.reward_space.circle"])  # D-10
     require_int(cfg, "reward_space.n", minimum=4)
     require_keys(cfg, "human", ["beta_off", "beta_correction"],
                  required=["beta_off", "beta_correction"])
