@@ -193,11 +193,9 @@ def _importable_name(name: str) -> str:
 
 
 def _pipeline_module(name: str) -> ModuleType:
-    if name in sys.modules:
-        return sys.modules[name]
-    main_module = sys.modules.get("__main__")
-    if module_name(main_module) == name:  # the module running as python -m, in this process
-        return main_module
+    """The pipeline module by its importable name, even when it is running as ``__main__``:
+    its task functions then reach joblib workers by reference (``pipelines.x.fn``), not by
+    value, so module-level caches and imports work in the workers as in the parent."""
     return importlib.import_module(name)
 
 

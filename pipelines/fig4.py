@@ -26,7 +26,6 @@ slower) and searches pairs among ``soft.max_candidates`` trajectories per set.
 from __future__ import annotations
 
 import hashlib
-import importlib
 import json
 from dataclasses import replace
 
@@ -297,11 +296,7 @@ def tasks_for(cfg) -> list[dict]:
 
 def run(cfg) -> dict[str, pd.DataFrame]:
     context = build_context(cfg)
-    # Under `python -m pipelines.fig4` this module is __main__, whose functions reach the
-    # workers by value, each call with fresh globals and so an empty selection cache; the
-    # importable module's function is pickled by name and keeps one cache per worker.
-    task_function = importlib.import_module(__spec__.name).run_one
-    results = run_tasks(task_function, tasks_for(cfg), cfg=cfg, context=context, desc="fig4 runs")
+    results = run_tasks(run_one, tasks_for(cfg), cfg=cfg, context=context, desc="fig4 runs")
     return {"results": results}
 
 
