@@ -12,7 +12,6 @@ interrupted-then-resumed run gives the identical final table.
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import hashlib
 import inspect
@@ -20,7 +19,6 @@ import json
 import numbers
 import os
 import sys
-import uuid
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -32,6 +30,7 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 from tqdm.auto import tqdm
 
 from pipelines._validation import ConfigError
+from rrc.io import atomic_path
 
 TaskFunction = Callable[[dict, np.random.Generator, Any], pd.DataFrame]
 
@@ -49,14 +48,8 @@ def write_csv_atomic(frame: pd.DataFrame, path: str | os.PathLike) -> Path:
     A reader never sees a partial file: either the old file or the complete new one.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    temporary = path.with_name(f".{path.name}.{os.getpid()}-{uuid.uuid4().hex[:12]}.tmp")
-    try:
+    with atomic_path(path) as temporary:
         frame.to_csv(temporary, index=False, float_format=FLOAT_FORMAT)
-        os.replace(temporary, path)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            temporary.unlink()
     return path
 
 

@@ -8,14 +8,14 @@ done once, by the pipeline framework, through :func:`save_figure`.
 
 from __future__ import annotations
 
-import contextlib
 import os
-import uuid
 from pathlib import Path
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+
+from rrc.io import atomic_path
 
 DEMONSTRATIONS = "#7b3fa0"
 COMPARISONS = "#17becf"
@@ -101,12 +101,7 @@ def save_figure(fig: Figure, stem: str | os.PathLike, *, dpi: int = DPI) -> list
     written = []
     for extension in ("png", "pdf"):
         path = stem.with_name(f"{stem.name}.{extension}")
-        temporary = path.with_name(f".{path.name}.{os.getpid()}-{uuid.uuid4().hex[:12]}.tmp")
-        try:
+        with atomic_path(path) as temporary:
             fig.savefig(temporary, format=extension, dpi=dpi)
-            os.replace(temporary, path)
-        finally:
-            with contextlib.suppress(FileNotFoundError):
-                temporary.unlink()
         written.append(path)
     return written
