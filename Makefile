@@ -10,11 +10,11 @@ N_JOBS ?= 2
 export MPLBACKEND := Agg
 
 .DEFAULT_GOAL := help
-.PHONY: help venv test test-fast reproduce appendix_a fig2 fig3 fig4 fig5 fig6 report verify bench lint clean
+.PHONY: help venv test test-fast gallery reproduce appendix_a fig2 fig3 fig4 fig5 fig6 report verify bench lint clean
 
 help:  ## list the targets
 	@grep -hE '^[a-zA-Z0-9_-]+:.*## ' $(MAKEFILE_LIST) | \
-	  awk 'BEGIN {FS = ":.*## "}; {printf "  %-12s %s\n", $$1, $$2}'
+	  awk 'BEGIN {FS = ":.*## "}; {printf "  %-14s %s\n", $$1, $$2}'
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -61,6 +61,10 @@ fig6: $(STAMP)  ## Figure 6: misspecified beta_0, a Hydra multirun merged by the
 .PHONY: fig6_adaptive
 fig6_adaptive: $(STAMP)  ## Beyond the paper: a robot that infers beta_0, against fixed beta_0
 	$(PY) -m pipelines.fig6_adaptive n_jobs=$(N_JOBS)
+
+gallery:  ## copy outputs/figures/*.png into docs/figures/ (the README's gallery)
+	mkdir -p docs/figures
+	cp outputs/figures/*.png docs/figures/
 
 report: $(STAMP)  ## rebuild outputs/report/index.html from the saved figures and claims
 	$(PY) -m pipelines.report
