@@ -2,10 +2,10 @@
 
 A simulated human with ground truth r* (drawn from the reward space) and meta-rationality beta_0*
 gives one feedback event in a scene of Figure 5 (the ``lava`` config group Figure 5 uses; the
-``scenes`` key picks among them): off or a correction, by Eq. 10-12. Robots that
+``scenes`` key picks among them; ``events`` below): off or a correction, by Eq. 10-12. Robots that
 assume beta_0 on a grid over [0, 10] update their belief on it. For every (beta_0*, scene, r*,
 beta_0) the table holds, exactly over the human's answers (D-13, D-14;
-``rrc.misspecification.misspecification_curves``):
+``rrc.misspecification.event_sequence_curves``):
 
 - ``kl``: E_{a ~ P(. | r*, beta_0*)} KL(P_{beta_0*}(r | a) || Q_{beta_0}(r | a));
 - ``expected_regret``: E_{a ~ P(. | r*, beta_0*)} sum_r regret(r*, r) Q_{beta_0}(r | a), regret
@@ -15,7 +15,29 @@ The figure averages over r* and the scenes: top row KL, bottom row expected regr
 beta_0*. ``make fig6`` runs one Hydra multirun job per beta_0* and merges them with
 ``python -m pipelines.aggregate``; a single run takes ``human.beta0_star`` as a list.
 
-Table ``results``: beta0_star, scene, true_index, beta0, kl, expected_regret.
+How many feedback events (``events``)
+-------------------------------------
+The paper's regret formula (Appendix D.3) is for one feedback event: one choice of type ``C_i``
+and one answer ``c*``, summed over both with the human's frequencies. ``events: each_scene`` (the
+default) is that reading: each scene is one event, scored on its own. ``events: all_scenes`` is
+the other reading the text allows ("our simulated human provided supervision"): one human gives
+one event in every scene, and the robots update on all of them (Eq. 6); the table's ``scene``
+is then the scenes joined by ``+`` and its types the tuples of the events' types.
+
+What the single-event reading shows: the KL claims hold, but for beta_0* = 0 the expected regret
+is flat in beta_0 (within a few percent either way), not high. The regret is the
+posterior-weighted one, linear in the posterior; at beta_0* = 0 the human picks off or a
+correction by a fair coin, the robot with beta_0 > 0 misreads "off" as lava being bad and a
+correction as the opposite, and the two misreadings cancel in the regret while each moves the
+posterior (the KL). ``rrc.misspecification`` gives the argument; the ``by_type`` table holds
+the regret given each type, which shows the two opposite moves. The regret rises once the
+within-type answers have concentrated the posterior near r*: with two events
+(``all_scenes``) it rises clearly past a dip below the beta_0 = 0 value at the smallest beta_0,
+well inside one standard error; with the eight events of ``fig6_adaptive`` it rises steeply.
+
+Tables: ``results`` (beta0_star, scene, true_index, beta0, kl, expected_regret) and ``by_type``
+(beta0_star, scene, true_index, beta0, type, type_frequency = P(type | r*, beta_0*),
+expected_regret given that type).
 """
 
 from __future__ import annotations
@@ -38,7 +60,7 @@ from pipelines._framework import (
 )
 from pipelines.fig5 import build_held_out, build_scenes, validate_lava
 from rrc.envs import lava
-from rrc.misspecification import misspecification_curves
+from rrc.misspecification import event_sequence_curves, event_type_names
 from rrc.plotting.fig6 import plot_misspecification
 from rrc.reward_space import circle
 
@@ -52,6 +74,12 @@ TOP_KEYS = (
 # of the largest KL of the beta_0* = 0 column. A constant, not a config value, so that
 # ``pipelines.verify`` re-checks the claim from the saved table alone.
 SMALL_KL_FRACTION = 1.0 / 3.0
+# Wording only (the verdict is strict): a failing beta_0* = 0 regret curve is described as flat
+# when no beta_0 > 0 raises it by more than this fraction of its beta_0 = 0 value.
+FLAT_FRACTION = 0.05
+EVENTS = ("each_scene", "all_scenes")
+"""``events``: one feedback event per scene, each its own experiment (the formula of Appendix
+D.3, the default), or one human who gives one event in every scene, combined by Eq. 6."""
 
 # --- config ------------------------------------------------------------------------------------
 
@@ -105,8 +133,11 @@ def validate_lava_experiment(cfg) -> None:
 
 
 def validate(cfg) -> None:
-    require_keys(cfg, "", TOP_KEYS + ("hydra",))
+    require_keys(cfg, "", TOP_KEYS + ("events", "hydra"), required=["events"])
     validate_lava_experiment(cfg)
+    events = lookup(cfg, "events")
+    if events not in EVENTS:
+        raise ConfigError(f"events: got {events!r}; allowed: one of {', '.join(EVENTS)}")
 
 
 # --- shared by fig6 and fig6_adaptive ----------------------------------------------------------
@@ -148,18 +179,27 @@ def lava_context(cfg) -> dict:
 # --- the work ----------------------------------------------------------------------------------
 
 
-def misspecification_task(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
-    """One beta_0* and one scene: KL and expected regret for every r* and every beta_0.
+RESULTS_COLUMNS = ["beta0_star", "scene", "true_index", "beta0", "kl", "expected_regret"]
+BY_TYPE_COLUMNS = ["beta0_star", "scene", "true_index", "beta0", "type", "type_frequency",
+                   "expected_regret"]
 
-    Exact over the human's answers, so ``rng`` is unused.
+
+def misspecification_task(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
+    """One beta_0* and one scene: KL and expected regret for every r* and every beta_0, and the
+    regret split by the type the human chose.
+
+    Exact over the human's answers, so ``rng`` is unused. Returns a long frame whose ``table``
+    column says which output table a row belongs to.
     """
     grid = context["beta0_grid"]
     indices = context["true_indices"]
-    curves = misspecification_curves(
-        context["rewards"], context["types"][task["scene"]], task["beta0_star"], grid,
-        indices, context["regret"],
+    events = [context["types"][scene] for scene in task["event_scenes"]]
+    curves = event_sequence_curves(
+        context["rewards"], events, task["beta0_star"], grid, indices, context["regret"],
     )
-    return pd.DataFrame({
+    names = event_type_names(events)
+    results = pd.DataFrame({
+        "table": "results",
         "beta0_star": task["beta0_star"],
         "scene": task["scene"],
         "true_index": np.repeat(indices, len(grid)),
@@ -167,18 +207,41 @@ def misspecification_task(task: dict, rng: np.random.Generator, context: dict) -
         "kl": curves.kl.ravel(),
         "expected_regret": curves.expected_regret.ravel(),
     })
+    n_true, n_types = len(indices), len(names)
+    by_type = pd.DataFrame({  # (true, beta0, type) in C order
+        "table": "by_type",
+        "beta0_star": task["beta0_star"],
+        "scene": task["scene"],
+        "true_index": np.repeat(indices, len(grid) * n_types),
+        "beta0": np.tile(np.repeat(grid, n_types), n_true),
+        "type": np.tile(names, n_true * len(grid)),
+        "type_frequency": np.repeat(curves.type_frequency[:, None, :], len(grid), axis=1).ravel(),
+        "expected_regret": curves.regret_by_type.ravel(),
+    })
+    return pd.concat([results, by_type], ignore_index=True)
+
+
+def event_groups(cfg) -> list[list[str]]:
+    """The scenes of each simulated human's feedback: ``[[scene], ...]`` for ``each_scene``,
+    ``[scenes]`` for ``all_scenes``."""
+    scenes = [str(scene) for scene in cfg.scenes]
+    return [scenes] if lookup(cfg, "events") == "all_scenes" else [[scene] for scene in scenes]
 
 
 def run(cfg) -> dict[str, pd.DataFrame]:
     tasks = [
-        {"beta0_star": beta0_star, "scene": str(scene)}
+        {"beta0_star": beta0_star, "scene": "+".join(group), "event_scenes": group}
         for beta0_star in beta0_star_values(cfg)
-        for scene in cfg.scenes
+        for group in event_groups(cfg)
     ]
-    results = run_tasks(
+    frame = run_tasks(
         misspecification_task, tasks, cfg=cfg, context=lava_context(cfg), desc="fig6"
     )
-    return {"results": results}
+    split = {name: frame[frame["table"] == name] for name in ("results", "by_type")}
+    return {
+        "results": split["results"][RESULTS_COLUMNS].reset_index(drop=True),
+        "by_type": split["by_type"][BY_TYPE_COLUMNS].reset_index(drop=True),
+    }
 
 
 # --- figure and claims (from the merged table only) --------------------------------------------
@@ -251,13 +314,61 @@ def _regret_argmin_not_always_true(regret: pd.DataFrame) -> tuple[bool, str]:
     return bool(away), f"{described}; columns with argmin != beta_0*: {len(away)}/{len(argmins)}"
 
 
-def _regret_high_for_zero(regret: pd.DataFrame) -> tuple[bool, str]:
+def regret_given_type(by_type: pd.DataFrame, beta0_star: float) -> pd.DataFrame:
+    """Mean over scenes and r* of the regret given the type the human chose, and the type's
+    mean frequency: rows type, columns beta0 plus ``type_frequency``."""
+    column = by_type[np.isclose(by_type["beta0_star"], beta0_star)]
+    regret = column.groupby(["type", "beta0"])["expected_regret"].mean().unstack("beta0")
+    regret["type_frequency"] = column.groupby("type")["type_frequency"].mean()
+    return regret
+
+
+def _paired_t(results: pd.DataFrame, beta0_star: float, beta0: float) -> float:
+    """Mean over r* of regret(beta_0) - regret(grid start), in standard errors of that mean
+    (paired over r*, after averaging the scenes)."""
+    column = results[np.isclose(results["beta0_star"], beta0_star)]
+    per_truth = column.groupby(["beta0", "true_index"])["expected_regret"].mean().unstack("beta0")
+    difference = per_truth[beta0] - per_truth.iloc[:, 0]
+    stderr = difference.std(ddof=1) / np.sqrt(len(difference))
+    return float(difference.mean() / stderr) if stderr > 0 else float("nan")
+
+
+def _regret_high_for_zero(results: pd.DataFrame, regret: pd.DataFrame,
+                          by_type: pd.DataFrame | None) -> tuple[bool, str]:
     curve = regret.loc[0.0]
     at_zero, above = float(curve.iloc[0]), curve.iloc[1:]
     passed = bool((above >= at_zero - 1e-12).all())
+    with np.errstate(divide="ignore", invalid="ignore"):  # a zero regret at beta_0 = 0
+        low, high = np.divide([above.min(), above.max()], at_zero) - 1.0
+    evidence = (
+        f"beta_0*=0: regret {at_zero:.4g} at beta_0={curve.index[0]:g}, min {above.min():.4g} "
+        f"(beta_0={above.idxmin():g}, {low:+.1%}) / max {above.max():.4g} "
+        f"(beta_0={above.idxmax():g}, {high:+.1%}) over beta_0 > 0"
+    )
+    if by_type is None or not np.isclose(by_type["beta0_star"], 0.0).any():
+        return passed, evidence
+    split = regret_given_type(by_type, 0.0)
+    first, last = curve.index[0], curve.index[-1]
+    frequencies = " / ".join(f"{name} {row['type_frequency']:.2g}" for name, row in
+                             split.iterrows())
+    moves = ", ".join(f"given {name} {row[first]:.4g} -> {row[last]:.4g}" for name, row in
+                      split.iterrows())
+    if passed:
+        return passed, f"{evidence}; regret {moves} (beta_0={first:g} -> {last:g})"
+    if high <= FLAT_FRACTION:
+        return passed, (
+            f"{evidence}: flat, not high, because at beta_0*=0 the human picks the type by a "
+            f"fair coin ({frequencies}) and the posterior-weighted regret, linear in the "
+            f"posterior, averages the robot's opposite misreadings of it out ({moves} at "
+            f"beta_0={first:g} -> {last:g}); it rises only once several feedback events have "
+            f"concentrated the posterior (events=all_scenes, fig6_adaptive)"
+        )
+    t_value = _paired_t(results, 0.0, float(above.idxmin()))
     return passed, (
-        f"beta_0*=0: regret {at_zero:.4g} at beta_0=0, min {above.min():.4g} / "
-        f"max {above.max():.4g} over beta_0 > 0"
+        f"{evidence}: it rises, but first dips below its beta_0={first:g} value at "
+        f"beta_0={above.idxmin():g} (paired over r*: {t_value:.2g} standard errors), a "
+        f"first-order effect of the misread type that can take either sign ({moves} at "
+        f"beta_0={first:g} -> {last:g})"
     )
 
 
@@ -280,7 +391,8 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
                     f"(at most {fraction:.3g} of the beta_0* = 0 column's largest KL)",
                     lambda: _kl_small_for_positive(kl, fraction)),
         Claim.check(FIGURE, "beta_0* = 0: assuming metareasoning (beta_0 > 0) does not lower "
-                    "the expected regret", lambda: _regret_high_for_zero(regret)),
+                    "the expected regret",
+                    lambda: _regret_high_for_zero(results, regret, tables.get("by_type"))),
         Claim.check(FIGURE, "the expected regret is not always smallest at beta_0 = beta_0*",
                     lambda: _regret_argmin_not_always_true(regret)),
     ]

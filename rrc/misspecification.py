@@ -8,6 +8,26 @@ cost of that misspecification exactly over the human's answers (D-13), with the 
 frequencies always taken at beta_0* and only the robot's posterior at beta_0 (D-14), and
 vectorized over a grid of beta_0.
 
+Why one event at beta_0* = 0 costs KL but (almost) no regret
+------------------------------------------------------------
+The regret of Appendix D.3 is posterior-weighted, ``sum_r regret(r*, r) Q_{beta_0}(r | a)``:
+linear in the robot's posterior, whereas the KL is convex in it. At beta_0* = 0 the human picks
+each type with probability ``1 / n_types`` whatever r* is. A robot with beta_0 > 0 multiplies its
+posterior by ``P(C_i | r, beta_0)``: after "off" it moves mass to the rewards that prefer off,
+after a correction to the rewards that prefer correcting. Every answer moves the posterior, so
+the expected KL grows with beta_0; but the regret averages the two opposite moves with the
+human's equal type frequencies, and they cancel. The cancellation is exact when the within-type
+answers carry no information and every type's prior-averaged ``P(C_i | r, beta_0)`` is
+``1 / n_types`` (e.g. two types on an antipodally symmetric reward circle, where the value gap
+between the types changes sign with r): then ``sum_i P(C_i) Q_{beta_0}(r | C_i)`` is the prior
+for every beta_0 and the expected regret is constant in beta_0. With informative answers what
+is left is, to first order in beta_0, a covariance between the regret row and the move, of
+either sign. The regret of a
+misspecified robot rises clearly only once the within-type evidence has concentrated the
+posterior near r*, so that a move either way leaves r*: after several events, not one.
+``MisspecificationCurves.regret_by_type`` holds the regret conditional on the type chosen, which
+shows the two moves.
+
 Beyond the paper: a robot that does not assume a beta_0 but infers it, jointly with the reward,
 from a sequence of one human's independent feedback events (Eq. 6), and plans with the reward
 marginal of that joint posterior.
@@ -35,6 +55,8 @@ __all__ = [
     "beta0_log_marginal",
     "beta0_log_posterior",
     "beta0_log_posterior_by_prefix",
+    "event_sequence_curves",
+    "event_type_names",
     "fixed_beta0_log_posteriors",
     "joint_log_posterior",
     "misspecification_curves",
@@ -54,10 +76,19 @@ class MisspecificationCurves(NamedTuple):
         Expected KL(P_{beta_0*} || Q_{beta_0}) of the posteriors over rewards.
     expected_regret : ndarray, shape (true, beta0)
         Expected regret of the robot with beta_0 (Appendix D.3).
+    type_frequency : ndarray, shape (true, type)
+        ``P(C_i | r*, beta_0*)``: how often the human picks each type (Eq. 10).
+    regret_by_type : ndarray, shape (true, beta0, type)
+        Expected regret given that the human picked type ``i``,
+        ``sum_{c in C_i} P(c | r*, C_i) sum_r regret(r*, r) Q_{beta_0}(r | i, c)``; NaN for a type
+        of zero frequency. ``expected_regret = sum_i type_frequency[:, None, i] *
+        regret_by_type[..., i]``.
     """
 
     kl: np.ndarray
     expected_regret: np.ndarray
+    type_frequency: np.ndarray
+    regret_by_type: np.ndarray
 
 
 def _logsumexp(log_values: np.ndarray, axis, keepdims: bool = False) -> np.ndarray:
@@ -140,12 +171,56 @@ def misspecification_curves(
     -------
     MisspecificationCurves
         ``kl`` and ``expected_regret``, each shape (true, beta0); ``kl`` is zero at
-        ``beta0 == beta0_star``.
+        ``beta0 == beta0_star``; ``type_frequency`` (true, type) and ``regret_by_type``
+        (true, beta0, type) split the regret by the type the human chose.
+    """
+    return event_sequence_curves(rewards, [types], beta0_star, beta0_grid, true_indices,
+                                 regret_matrix, log_prior)
+
+
+def event_sequence_curves(
+    rewards: np.ndarray,
+    events: Sequence[Sequence],
+    beta0_star: float,
+    beta0_grid,
+    true_indices,
+    regret_matrix: np.ndarray,
+    log_prior: np.ndarray | None = None,
+) -> MisspecificationCurves:
+    """``misspecification_curves`` for one human's feedback in several independent events.
+
+    Event ``k`` offers its own types ``events[k]``; the human answers every event by Eq. 10-12
+    with r* and beta_0*, independently given r* (Eq. 6), and the robots update on all the answers
+    at once. An observation is the tuple of the events' answers ``a = (a_1, .., a_K)``; the
+    expectations are exact over all ``prod_k |answers_k|`` tuples (D-13), the frequencies at
+    beta_0* and the posteriors at beta_0 (D-14):
+    ``P(a | r, beta) = prod_k P(a_k | r, beta)`` and the KL and regret as in
+    ``misspecification_curves``. A single event (``events = [types]``) is
+    ``misspecification_curves``.
+
+    Parameters
+    ----------
+    rewards : ndarray, shape (reward, feature)
+    events : sequence of sequences of feedback types (see ``rrc.meta``), one per event
+    beta0_star : float
+    beta0_grid : ndarray, shape (beta0,)
+    true_indices : int ndarray, shape (true,)
+    regret_matrix : ndarray, shape (true, reward)
+    log_prior : ndarray, shape (reward,), optional
+
+    Returns
+    -------
+    MisspecificationCurves
+        As ``misspecification_curves``; the ``type`` axis of ``type_frequency`` and
+        ``regret_by_type`` enumerates the tuples of the events' types in C order (the last
+        event's type varying fastest; ``event_type_names`` names them).
     """
     rewards = np.asarray(rewards, dtype=float)
     grid = _check_grid(beta0_grid)
     if not np.isfinite(beta0_star):
         raise ValueError(f"beta0_star: expected a finite float, got {beta0_star!r}")
+    if len(events) == 0:
+        raise ValueError("events: need at least one feedback event, got none")
     indices = _check_indices(true_indices, len(rewards))
     regret_matrix = np.asarray(regret_matrix, dtype=float)
     if regret_matrix.shape != (len(indices), len(rewards)):
@@ -153,16 +228,72 @@ def misspecification_curves(
             f"regret_matrix: expected shape (true, reward) = ({len(indices)}, {len(rewards)}), "
             f"got {regret_matrix.shape}"
         )
-    frequencies = meta.answer_probabilities(rewards[indices], types, float(beta0_star))
-    log_p = meta.posterior_log_weights(
-        meta.metareasoning_log_likelihoods(rewards, types, float(beta0_star)), log_prior
+    star = float(beta0_star)
+    log_star = _product_over_events(
+        [meta.metareasoning_log_likelihoods(rewards, types, star) for types in events]
     )  # (reward, answer)
-    log_q = meta.posterior_log_weights(
-        meta.metareasoning_log_likelihoods(rewards, types, grid), log_prior
+    log_grid = _product_over_events(
+        [meta.metareasoning_log_likelihoods(rewards, types, grid) for types in events]
     )  # (beta0, reward, answer)
+    frequencies = np.exp(log_star[indices])  # (true, answer)
+    log_p = meta.posterior_log_weights(log_star, log_prior)
+    log_q = meta.posterior_log_weights(log_grid, log_prior)
     kl = meta.expected_kl_over_answers(frequencies, log_p, log_q)  # (beta0, true)
     regret = meta.expected_regret_over_answers(frequencies, log_q, regret_matrix)
-    return MisspecificationCurves(kl=kl.T, expected_regret=regret.T)
+    type_of_answer = np.ravel_multi_index(
+        np.meshgrid(*[meta.answer_index(types)[0] for types in events], indexing="ij"),
+        [len(types) for types in events],
+    ).ravel()
+    type_frequency, regret_by_type = _regret_by_type(
+        frequencies, log_q, regret_matrix, type_of_answer, int(np.prod([len(t) for t in events]))
+    )
+    return MisspecificationCurves(kl=kl.T, expected_regret=regret.T,
+                                  type_frequency=type_frequency, regret_by_type=regret_by_type)
+
+
+def event_type_names(events: Sequence[Sequence], separator: str = "+") -> list[str]:
+    """Names of the type tuples of ``event_sequence_curves``' type axis, e.g. ``"off+correction"``.
+
+    Returns
+    -------
+    list of str, length prod_k n_types_k
+    """
+    names = [""]
+    for types in events:
+        names = [f"{head}{separator}{t.name}" if head else t.name for head in names
+                 for t in types]
+    return names
+
+
+def _product_over_events(log_likelihoods: Sequence[np.ndarray]) -> np.ndarray:
+    """``log P(a_1..a_K | ...) = sum_k log P(a_k | ...)`` for every tuple of answers.
+
+    Each input ``[..., reward, answer_k]``; the output ``[..., reward, answer]`` with the tuples
+    in C order (the last event's answer varying fastest).
+    """
+    total = log_likelihoods[0]
+    for log_likelihood in log_likelihoods[1:]:
+        total = total[..., :, None] + log_likelihood[..., None, :]
+        total = total.reshape(*total.shape[:-2], -1)
+    return total
+
+
+def _regret_by_type(frequencies, log_q, regret_matrix, type_of_answer, n_types):
+    """``P(type | r*)`` (true, type) and the regret given the type (true, beta0, type).
+
+    ``frequencies[true, answer]``, ``log_q[beta0, reward, answer]``, ``type_of_answer[answer]``.
+    """
+    after_answer = regret_matrix @ np.exp(log_q)  # (beta0, true, answer)
+    type_frequency = np.stack(
+        [frequencies[:, type_of_answer == i].sum(axis=-1) for i in range(n_types)], axis=-1
+    )
+    weighted = np.stack(
+        [np.einsum("ta,bta->tb", frequencies[:, type_of_answer == i],
+                   after_answer[..., type_of_answer == i]) for i in range(n_types)], axis=-1
+    )  # (true, beta0, type)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        by_type = weighted / type_frequency[:, None, :]
+    return type_frequency, np.where(type_frequency[:, None, :] > 0, by_type, np.nan)
 
 
 def sample_answer_sequences(

@@ -124,6 +124,81 @@ def test_fig6_table_covers_every_condition(fig6_tables):
     assert (results["expected_regret"] >= 0).all()
 
 
+def test_fig6_regret_by_type_recombines_into_the_results(fig6_tables):
+    tables, cfg = fig6_tables
+    results, by_type = tables["results"], tables["by_type"]
+    keys = ["beta0_star", "scene", "true_index", "beta0"]
+    assert len(by_type) == 2 * len(results)  # off and correction in every scene
+    assert set(by_type["type"]) == {"off", "correction"}
+    assert by_type["type_frequency"].between(0, 1).all()
+    weighted = by_type.assign(part=by_type["type_frequency"] * by_type["expected_regret"])
+    per_condition = weighted.groupby(keys).agg(total=("part", "sum"),
+                                               frequency=("type_frequency", "sum"))
+    merged = results.set_index(keys).join(per_condition)
+    np.testing.assert_allclose(merged["frequency"], 1.0)
+    np.testing.assert_allclose(merged["total"], merged["expected_regret"], rtol=1e-12)
+    # a human who does not metareason picks each type equally often, whatever r* is
+    zero = by_type[by_type["beta0_star"] == 0.0]
+    np.testing.assert_allclose(zero["type_frequency"], 0.5)
+
+
+def test_fig6_regret_claim_explains_a_flat_curve(fig6_tables):
+    tables = fig6_tables[0]
+    claim_text = "does not lower the expected regret"
+    results, by_type = tables["results"].copy(), tables["by_type"].copy()
+    # A regret that dips below its beta_0 = 0 value for some beta_0 > 0 fails the claim, and the
+    # evidence gives the per-type regrets that explain it.
+    dipping = results.copy()
+    zero = dipping["beta0_star"] == 0.0
+    dipping.loc[zero, "expected_regret"] = 1.0 + np.cos(dipping.loc[zero, "beta0"])
+    outcome = next(c for c in fig6.claims({"results": dipping, "by_type": by_type})
+                   if claim_text in c.claim)
+    assert not outcome.passed
+    assert "fair coin" in outcome.evidence
+    assert "given off" in outcome.evidence and "given correction" in outcome.evidence
+    # A curve that rises far but first dips fails too, and says so.
+    dip_then_rise = results.copy()
+    dip_then_rise.loc[zero, "expected_regret"] = (
+        1.0 + dip_then_rise.loc[zero, "beta0"] * (dip_then_rise.loc[zero, "beta0"] - 2.0)
+        + 0.01 * dip_then_rise.loc[zero, "true_index"]
+    )
+    outcome = next(c for c in fig6.claims({"results": dip_then_rise, "by_type": by_type})
+                   if claim_text in c.claim)
+    assert not outcome.passed and "first dips" in outcome.evidence
+    # A regret that rises with beta_0 in the beta_0* = 0 column passes.
+    rising = results.copy()
+    rising.loc[zero, "expected_regret"] = rising.loc[zero, "beta0"]
+    outcome = next(c for c in fig6.claims({"results": rising, "by_type": by_type})
+                   if claim_text in c.claim)
+    assert outcome.passed and "fair coin" not in outcome.evidence
+    # Without the by_type table (older saved results) the claim is still checked.
+    outcome = next(c for c in fig6.claims({"results": rising}) if claim_text in c.claim)
+    assert outcome.passed
+
+
+def test_fig6_events_must_be_a_known_reading(tmp_path):
+    cfg = compose_config("fig6", tmp_path, "events=both")
+    with pytest.raises(ConfigError, match="^events"):
+        fig6.validate(cfg)
+
+
+def test_fig6_one_human_in_all_scenes(tmp_path):
+    cfg = compose_config("fig6", tmp_path, "events=all_scenes", "human.beta0_star=[0,5]")
+    fig6.validate(cfg)
+    tables = fig6.run(cfg)
+    results, by_type = tables["results"], tables["by_type"]
+    assert set(results["scene"]) == {"+".join(cfg.scenes)}
+    assert len(results) == 2 * cfg.n_true_rewards * cfg.robot.beta0_grid.num
+    assert set(by_type["type"]) == {"off+off", "off+correction", "correction+off",
+                                    "correction+correction"}
+    keys = ["beta0_star", "true_index", "beta0"]
+    weighted = by_type.assign(part=by_type["type_frequency"] * by_type["expected_regret"])
+    merged = results.set_index(keys).join(weighted.groupby(keys)["part"].sum())
+    np.testing.assert_allclose(merged["part"], merged["expected_regret"], rtol=1e-12)
+    matched = results[np.isclose(results["beta0"], results["beta0_star"])]
+    np.testing.assert_allclose(matched["kl"], 0.0, atol=1e-12)
+
+
 def test_fig6_kl_vanishes_where_the_robot_knows_beta0(fig6_tables):
     results = fig6_tables[0]["results"]
     matched = results[np.isclose(results["beta0"], results["beta0_star"])]

@@ -115,6 +115,98 @@ def test_answer_frequencies_use_the_humans_beta0_not_the_robots():
     np.testing.assert_allclose(curves.expected_regret[:, 0], at_human_beta)
     assert not np.allclose(curves.expected_regret[:, 0], at_robot_beta)
 
+def test_two_events_agree_with_looped_reference():
+    # One human, two independent events with their own types: the answer pairs by loops.
+    other = (meta.FeedbackType("off", np.array([[0.1, 0.0], [1.0, 2.0]]), beta=1.0),
+             meta.FeedbackType("correction", np.array([[1.0, 0.0], [0.9, 1.0]]), beta=1.5))
+    events = (TYPES, other)
+    rewards, grid = circle(10), np.array([0.0, 1.5, 5.0])
+    true_indices = np.array([2, 6])
+    regret_matrix = _random_regret(np.random.default_rng(5), 2, 10)
+    curves = mis.event_sequence_curves(rewards, events, 2.5, grid, true_indices, regret_matrix)
+    kl = np.zeros((2, len(grid)))
+    regret = np.zeros((2, len(grid)))
+    by_type = np.zeros((2, len(grid), 4))
+    type_frequency = np.zeros((2, 4))
+    answer_types = [np.repeat(np.arange(len(e)), [len(t.choice_features) for t in e])
+                    for e in events]
+
+    def pairs(reward, beta0):
+        first = _reference_answer_probabilities(reward, events[0], beta0)
+        second = _reference_answer_probabilities(reward, events[1], beta0)
+        return [f * g for f in first for g in second]
+
+    human = [pairs(r, 2.5) for r in rewards]
+    pair_type = [2 * a + b for a in answer_types[0] for b in answer_types[1]]
+    for t, true in enumerate(true_indices):
+        for answer, frequency in enumerate(human[true]):
+            type_frequency[t, pair_type[answer]] += frequency
+        for b, beta0 in enumerate(grid):
+            robot = [pairs(r, beta0) for r in rewards]
+            for answer, frequency in enumerate(human[true]):
+                p = np.array([h[answer] for h in human])
+                q = np.array([r[answer] for r in robot])
+                p, q = p / p.sum(), q / q.sum()
+                kl[t, b] += frequency * float(np.sum(p * np.log(p / q)))
+                regret[t, b] += frequency * float(q @ regret_matrix[t])
+                by_type[t, b, pair_type[answer]] += frequency * float(q @ regret_matrix[t])
+    by_type /= type_frequency[:, None, :]
+    np.testing.assert_allclose(curves.kl, kl, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(curves.expected_regret, regret, rtol=1e-9)
+    np.testing.assert_allclose(curves.type_frequency, type_frequency, rtol=1e-9)
+    np.testing.assert_allclose(curves.regret_by_type, by_type, rtol=1e-9)
+    assert mis.event_type_names(events) == ["off+off", "off+correction", "correction+off",
+                                            "correction+correction"]
+    # one event is misspecification_curves
+    single = mis.event_sequence_curves(rewards, [TYPES], 2.5, grid, true_indices, regret_matrix)
+    reference = mis.misspecification_curves(rewards, TYPES, 2.5, grid, true_indices,
+                                            regret_matrix)
+    for name in reference._fields:
+        np.testing.assert_allclose(getattr(single, name), getattr(reference, name))
+
+
+@settings(max_examples=20, deadline=None)
+@given(beta0_star=st.sampled_from([0.0, 2.5, 7.5]), seed=st.integers(0, 2**16))
+def test_regret_by_type_recombines_into_the_expected_regret(beta0_star, seed):
+    rng = np.random.default_rng(seed)
+    rewards, grid = circle(20), np.linspace(0.0, 10.0, 6)
+    true_indices = rng.choice(20, size=4, replace=False)
+    regret_matrix = _random_regret(rng, 4, 20)
+    curves = mis.misspecification_curves(rewards, TYPES, beta0_star, grid, true_indices,
+                                         regret_matrix)
+    assert curves.type_frequency.shape == (4, len(TYPES))
+    assert curves.regret_by_type.shape == (4, len(grid), len(TYPES))
+    np.testing.assert_allclose(curves.type_frequency.sum(axis=-1), 1.0)
+    recombined = np.einsum("ti,tbi->tb", curves.type_frequency, curves.regret_by_type)
+    np.testing.assert_allclose(recombined, curves.expected_regret, rtol=1e-12)
+    if beta0_star == 0.0:  # no metareasoning: every type equally often, whatever r* is
+        np.testing.assert_allclose(curves.type_frequency, 1.0 / len(TYPES))
+
+
+@pytest.mark.parametrize("n_rewards", [8, 24, 100])
+def test_a_fair_coin_type_choice_moves_the_kl_but_not_the_regret(n_rewards):
+    # At beta_0* = 0 with answers that carry no information within their type (one choice each)
+    # and an antipodally symmetric circle, the robot's two opposite misreadings of the type
+    # average back to the prior: the posterior-weighted regret is the same for every beta_0,
+    # for any regret matrix, while every single answer's posterior (the KL) moves.
+    types = (meta.FeedbackType("off", np.array([[0.2, 0.0]])),
+             meta.FeedbackType("correction", np.array([[1.0, 1.0]])))
+    rng = np.random.default_rng(n_rewards)
+    true_indices = np.arange(0, n_rewards, 3)
+    regret_matrix = _random_regret(rng, len(true_indices), n_rewards)
+    grid = np.linspace(0.0, 10.0, 11)
+    curves = mis.misspecification_curves(circle(n_rewards), types, 0.0, grid, true_indices,
+                                         regret_matrix)
+    np.testing.assert_allclose(curves.expected_regret,
+                               np.broadcast_to(regret_matrix.mean(axis=1)[:, None],
+                                               curves.expected_regret.shape), rtol=1e-10)
+    assert np.all(np.diff(curves.kl, axis=1) > 0)
+    # ... because the regret given each type moves, in opposite directions.
+    moved = curves.regret_by_type[:, -1] - curves.regret_by_type[:, 0]
+    assert np.all(np.abs(moved).max(axis=1) > 1e-3)
+    np.testing.assert_allclose(moved.sum(axis=1), 0.0, atol=1e-10)
+
+
 
 @pytest.mark.parametrize(
     ("kwargs", "message"),
