@@ -30,9 +30,14 @@ test: $(STAMP)  ## run the whole test suite (unit, property, config, pipeline sm
 test-fast: $(STAMP)  ## run the tests not marked slow
 	$(PY) -m pytest -q -m "not slow"
 
+# A claim of the paper that this implementation checks and finds not to hold (docs/DECISIONS.md,
+# D-15): still checked and reported as FAIL, it does not fail `make reproduce`; `make verify`
+# stays strict.
+KNOWN_FAILURE := fig6: beta_0* = 0: assuming metareasoning
+
 reproduce: $(STAMP)  ## reproduce every figure at the paper's sizes, check every claim, build the report
 	$(MAKE) appendix_a fig2 fig3 fig4 fig5 fig6 fig6_adaptive
-	$(PY) -m pipelines.verify
+	$(PY) -m pipelines.verify --known-failure "$(KNOWN_FAILURE)"
 
 appendix_a: $(STAMP)  ## Appendix A: beta(eps) and the maximum-entropy check
 	$(PY) -m pipelines.appendix_a n_jobs=$(N_JOBS)

@@ -3,7 +3,10 @@
 ``python -m pipelines.verify [--outputs DIR]`` reads each ``<outputs>/results/<FIGURE>/``
 (its tables and the ``pipeline.json`` naming the module that made them), calls that module's
 ``claims(tables)``, rewrites the rows of those figures in ``<outputs>/report/claims.csv``,
-rebuilds the report and prints one line per claim.
+rebuilds the report and prints one line per claim. ``--known-failure 'FIGURE: CLAIM'`` names a
+claim of the paper that this implementation checks and finds not to hold (documented in
+docs/DECISIONS.md): it is still printed as a failure, but only other failures change the exit
+code (``make reproduce`` uses it; ``make verify`` does not).
 """
 
 from __future__ import annotations
@@ -44,9 +47,18 @@ def verify(outputs: str | os.PathLike) -> list[Claim]:
     return claims
 
 
+def _is_known(claim: Claim, known_failures: list[str]) -> bool:
+    return any(f"{claim.figure}: {claim.claim}".startswith(known) for known in known_failures)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--outputs", default="outputs", help="outputs folder (default: outputs)")
+    parser.add_argument(
+        "--known-failure", action="append", default=[], metavar="'FIGURE: CLAIM'",
+        help="a claim known not to reproduce (matched as a prefix of 'figure: claim'): it is "
+             "still checked and printed as FAIL, but does not make the exit code non-zero",
+    )
     args = parser.parse_args(argv)
     claims = verify(args.outputs)
     if not claims:
@@ -54,10 +66,14 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     for claim in claims:
         verdict = "PASS" if claim.passed else "FAIL"
+        if not claim.passed and _is_known(claim, args.known_failure):
+            verdict = "FAIL (known)"
         print(f"{verdict}  {claim.figure}: {claim.claim} -- {claim.evidence}")
-    failed = sum(not claim.passed for claim in claims)
-    print(f"{len(claims) - failed} of {len(claims)} claims passed")
-    return 1 if failed else 0
+    failed = [claim for claim in claims if not claim.passed]
+    unexpected = [claim for claim in failed if not _is_known(claim, args.known_failure)]
+    print(f"{len(claims) - len(failed)} of {len(claims)} claims passed"
+          + (f"; {len(failed) - len(unexpected)} known failure(s)" if failed else ""))
+    return 1 if unexpected else 0
 
 
 if __name__ == "__main__":

@@ -243,6 +243,13 @@ def test_verify_passes_then_fails_after_tampering(command_line_run):
     claims = read_csv(outputs / "report" / "claims.csv")
     assert claims["passed"].tolist().count(False) == 1
 
+    from pipelines import verify
+
+    failing = claims.loc[~claims["passed"], ["figure", "claim"]].iloc[0]
+    known = f"{failing['figure']}: {failing['claim'][:20]}"
+    assert verify.main(["--outputs", str(outputs), "--known-failure", known]) == 0
+    assert verify.main(["--outputs", str(outputs), "--known-failure", "appendix_a: no such"]) == 1
+
 
 @pytest.mark.slow
 @pytest.mark.parametrize(
