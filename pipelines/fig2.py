@@ -2,8 +2,9 @@
 
 Appendix B, in the constraint interpretation. Four environments (``conf/arm/``, two for
 training and two for testing) each get a pool of locally optimal trajectories: the optimizer of
-``rrc.envs.arm_planning`` (standing in for TrajOpt) run for ``optimizer.pool_thetas`` thetas on
-the octant from the straight line and every detour. The pools are cached on disk under
+``rrc.envs.arm_planning`` (standing in for TrajOpt) run for the first ``optimizer.pool_thetas``
+thetas of a fixed nested design on the octant (``arm_planning.pool_design``) from the straight
+line and every detour. The pools are cached on disk under
 ``<paths.outputs>/cache/arm/<hash>.npz``, keyed by the environment and the optimizer settings,
 and built in joblib workers when missing. Every theta of the octant then plans by an argmin over
 the pool (one matrix product), and ``rrc.envs.arm_study`` runs the stages:
@@ -53,12 +54,13 @@ from rrc import metrics
 from rrc.envs import arm_planning as planning
 from rrc.envs.arm_features import FEATURE_NAMES, ArmEnvironment, end_effector_paths
 from rrc.envs.arm_kinematics import within_joint_limits
-from rrc.envs.arm_study import STAGES, Study, planned_choices, run_stages, search_true_theta
+from rrc.envs.arm_scenes import make_study
+from rrc.envs.arm_study import STAGES, Study, run_stages, search_true_theta
 from rrc.reward_space import octant
 
 FIGURE = "fig2"
 ROLES = ("training", "test")
-POOL_FORMAT = 1  # part of the cache key: bump when the optimizer changes what a pool holds
+POOL_FORMAT = 2  # part of the cache key: bump when the optimizer changes what a pool holds
 ENVIRONMENT_KEYS = ("role", "table_height", "human_position", "human_axis", "start", "goal")
 OPTIMIZER_KEYS = ("n_waypoints", "pool_thetas", "max_iterations", "feature_tolerance", "detours")
 
@@ -115,7 +117,7 @@ def build_pools(cfg, environments: list[ArmEnvironment]) -> list[planning.Trajec
     cache = Path(lookup(cfg, "paths.outputs")) / "cache" / "arm"
     paths = [cache / f"{pool_key(spec, settings)}.npz" for spec in specs]
     missing = [i for i, path in enumerate(paths) if not path.exists()]
-    thetas = octant(settings["pool_thetas"])
+    thetas = planning.pool_design(settings["pool_thetas"])
     tasks = [(i, theta) for i in missing for theta in thetas]
     log.info("arm pools: %d cached, %d to optimize (%d optimizations)", len(paths) - len(missing),
              len(missing), len(tasks) * (1 + len(settings["detours"])))
@@ -136,18 +138,9 @@ def build_pools(cfg, environments: list[ArmEnvironment]) -> list[planning.Trajec
 
 
 def build_study(cfg, pools, training, test) -> Study:
+    """The study of the pools; ``make_study`` normalizes the proxy (D-4), as the scene search."""
     thetas = octant(lookup(cfg, "reward_space.count"))
-    features = [pool.features for pool in pools]
-    proxy = np.array(lookup(cfg, "proxy"), dtype=float)
-    return Study(
-        thetas=thetas,
-        pool_features=features,
-        choices=planned_choices(thetas, features),
-        distances=[planning.trajectory_distances(pool.trajectories) for pool in pools],
-        training=training,
-        test=test,
-        proxy=proxy / np.linalg.norm(proxy),  # D-4
-    )
+    return make_study(thetas, pools, training, test, np.array(lookup(cfg, "proxy"), dtype=float))
 
 
 # --- tables --------------------------------------------------------------------------------------

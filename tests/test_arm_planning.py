@@ -16,6 +16,8 @@ from rrc.envs.arm_planning import (
     optimize_for_thetas,
     optimize_trajectory,
     plan,
+    pool_design,
+    pool_from_optima,
     save_pool,
     trajectory_distances,
     unoptimized_pool,
@@ -121,3 +123,29 @@ def test_bad_sizes_are_clear_errors():
         optimize_trajectory(ENVIRONMENT, np.ones(2), line)
     with pytest.raises(ValueError, match="initial"):
         optimize_trajectory(ENVIRONMENT, np.ones(3), line[:2])
+
+
+def test_the_pool_design_is_nested_and_covers_the_octant():
+    large = pool_design(200)
+    for n in (1, 6, 8, 20):
+        np.testing.assert_array_equal(pool_design(n), large[:n])  # a prefix of every larger one
+    np.testing.assert_allclose(np.linalg.norm(large, axis=1), 1.0)
+    assert (large >= 0).all()
+    # every prefix spreads over the octant: each coordinate's largest value is large
+    for n in (6, 10, 20):
+        assert (pool_design(n).max(axis=0) > 0.75).all()
+    with pytest.raises(ValueError, match="n"):
+        pool_design(0)
+
+
+def test_a_pool_from_a_larger_design_equals_optimizing_the_smaller_design():
+    initials = initial_trajectories(ENVIRONMENT, 4, DETOURS[:1])
+    optima = optimize_for_thetas(ENVIRONMENT, pool_design(3), initials, max_iterations=15)
+    direct = merge_pools([unoptimized_pool(ENVIRONMENT, initials),
+                          optimize_for_thetas(ENVIRONMENT, pool_design(2), initials,
+                                              max_iterations=15)])
+    nested = pool_from_optima(ENVIRONMENT, initials, optima, 2)
+    for name in ("trajectories", "features", "source_thetas", "families"):
+        np.testing.assert_array_equal(getattr(nested, name), getattr(direct, name))
+    with pytest.raises(ValueError, match="n_thetas"):
+        pool_from_optima(ENVIRONMENT, initials, optima, 4)

@@ -13,6 +13,7 @@ from conftest import compose_config, files_under, run_python_module  # noqa: E40
 
 from pipelines import fig2  # noqa: E402
 from pipelines._framework import ConfigError  # noqa: E402
+from rrc.envs.arm_scenes import story  # noqa: E402
 from rrc.envs.arm_study import STAGES  # noqa: E402
 
 
@@ -171,3 +172,26 @@ def test_command_line_smoke_run_and_a_bad_config(smoke, tmp_path):
     assert bad.returncode == 2
     assert bad.stderr.strip().splitlines()[-1].startswith("error: optimizer.n_waypoints")
     assert files_under(fresh) == []
+
+
+def test_the_scene_search_criteria_agree_with_the_claims(smoke):
+    tables, cfg, _ = smoke
+    environments, training, test = fig2.build_environments(cfg)
+    study = fig2.build_study(cfg, fig2.build_pools(cfg, environments), training, test)
+    criteria = story(study)
+    outcomes = [claim.passed for claim in fig2.claims(tables)]
+    assert [criteria[name] for name in ("d1", "shrinks", "proxy_ambiguous",
+                                        "comparison_exact")] == outcomes
+    counts = [int(tables["octant"][f"feasible_{stage}"].sum()) for stage in STAGES]
+    assert counts == [criteria[f"{stage}_count"] for stage in STAGES]
+
+
+def test_the_claims_hold_at_another_pool_size(tmp_path):
+    # the scenes were searched for the claims to hold at several pool sizes (conf/fig2.yaml)
+    cfg = compose_fig2(tmp_path, "optimizer.pool_thetas=10")
+    fig2.validate(cfg)
+    tables = fig2.run(cfg)
+    outcomes = fig2.claims(tables)
+    assert all(claim.passed for claim in outcomes), [c for c in outcomes if not c.passed]
+    smoke_pools = compose_fig2(tmp_path)
+    assert smoke_pools.optimizer.pool_thetas != cfg.optimizer.pool_thetas

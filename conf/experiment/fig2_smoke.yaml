@@ -1,8 +1,6 @@
 # @package _global_
-# A few seconds: fewer thetas, short trajectories and shorter optimizations (every claim still
-# holds, on a small feasible set).
-reward_space:
-  count: 400
+# The full figure runs in seconds (about 100 optimizations), so the smoke run keeps the paper's
+# sizes: shorter trajectories or optimizations would give other pools, for which the scenes were
+# not searched (conf/fig2.yaml). It pins the pool to the smallest size of the search's range.
 optimizer:
-  n_waypoints: 6
-  max_iterations: 40
+  pool_thetas: 6

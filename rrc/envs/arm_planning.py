@@ -5,8 +5,14 @@ first and last fixed to the environment's start and goal; the interior waypoints
 cost ``theta . phi(tau)`` (D-2) with the joint limits as bounds, by scipy's L-BFGS-B with the
 analytic gradient of ``rrc.envs.arm_features``, from several initializations (the straight line
 in joint space and detours through a displaced midpoint). The locally optimal trajectories of
-many thetas form the pool T of an environment, and the planned trajectory of every theta is
-``xi(theta) = argmin_{xi in T} theta . phi(xi)``, one matrix product for all thetas.
+thetas of a fixed design (:func:`pool_design`) form the pool T of an environment, and the planned
+trajectory of every theta is ``xi(theta) = argmin_{xi in T} theta . phi(xi)``, one matrix product
+for all thetas.
+
+The design is nested: the pool of ``n`` design thetas is the first part of the pool of any larger
+``n`` (:func:`pool_from_optima` builds both from the same optimizations), so a larger pool only
+adds trajectories to a smaller one. With a design that is redrawn for every size (a lattice of
+exactly ``n`` points) every pooled trajectory would change with ``n``.
 
 Array conventions: ``thetas[theta, feature]``, ``pool_features[trajectory, feature]``,
 ``costs[theta, trajectory]``, trajectories ``[trajectory, waypoint, joint]``.
@@ -27,6 +33,38 @@ from rrc.envs.arm_features import (
     trajectory_features_with_gradient,
 )
 from rrc.envs.arm_kinematics import JOINT_LOWER, JOINT_UPPER, N_JOINTS, within_joint_limits
+
+PLASTIC_NUMBER = 1.324717957244746  # the real root of x^3 = x + 1
+
+
+def pool_design(n: int) -> np.ndarray:
+    """The first ``n`` thetas of the nested design whose local optima make up a pool.
+
+    Roberts' R2 sequence, ``(u_k, v_k) = frac(0.5 + k (1/p, 1/p^2))`` with p the plastic number,
+    is a low-discrepancy sequence in the unit square: every prefix covers it evenly. It is mapped
+    onto the non-negative octant by the equal-area map ``(u, v) -> (sqrt(1 - u^2) cos(phi),
+    sqrt(1 - u^2) sin(phi), u)``, ``phi = v pi / 2`` (as ``rrc.reward_space.octant``), so every
+    prefix covers the octant evenly too, and the design of ``n`` points is the first ``n`` points
+    of the design of any ``m > n``. The first point (k = 0) is at ``u = v = 0.5``, near the
+    balanced weights.
+
+    Parameters
+    ----------
+    n : int, >= 1
+
+    Returns
+    -------
+    thetas : array (n, 3)
+        Unit cost weights (efficiency, table, human), every coordinate >= 0.
+    """
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
+        raise ValueError(f"n: {n!r}; allowed: an integer >= 1")
+    index = np.arange(n)
+    height = np.mod(0.5 + index / PLASTIC_NUMBER, 1.0)
+    azimuth = np.mod(0.5 + index / PLASTIC_NUMBER**2, 1.0) * (np.pi / 2.0)
+    radius = np.sqrt(1.0 - height**2)
+    points = np.stack([radius * np.cos(azimuth), radius * np.sin(azimuth), height], axis=-1)
+    return np.clip(points, 0.0, None)
 
 
 def initial_trajectories(
@@ -211,6 +249,38 @@ def merge_pools(pools: list[TrajectoryPool], feature_tolerance: float = 1e-3) ->
     position = np.searchsorted(keep, representative)
     np.logical_or.at(merged_families.T, position, families.T)
     return TrajectoryPool(trajectories[keep], features[keep], sources[keep], merged_families)
+
+
+def pool_from_optima(
+    environment: ArmEnvironment,
+    initials: np.ndarray,
+    optima: TrajectoryPool,
+    n_thetas: int,
+    feature_tolerance: float = 1e-3,
+) -> TrajectoryPool:
+    """The pool of the first ``n_thetas`` design thetas, from optimizations of a larger design.
+
+    Parameters
+    ----------
+    initials : array (initialization, waypoint, 7)
+        The initializations, pooled themselves (they are the nominal trajectories to show).
+    optima : TrajectoryPool
+        From :func:`optimize_for_thetas` with ``pool_design(m)``, ``m >= n_thetas``, and
+        ``initials`` (theta-major: the first ``n_thetas * len(initials)`` trajectories are the
+        first ``n_thetas`` thetas').
+
+    Returns
+    -------
+    pool : TrajectoryPool
+        ``merge_pools([initials, optima of the first n_thetas thetas])``: the same pool as
+        optimizing the design of ``n_thetas`` alone.
+    """
+    size = n_thetas * len(initials)
+    if not 1 <= n_thetas or size > len(optima):
+        raise ValueError(f"n_thetas: {n_thetas}; allowed: 1 .. {len(optima) // len(initials)}")
+    first = TrajectoryPool(optima.trajectories[:size], optima.features[:size],
+                           optima.source_thetas[:size], optima.families[:, :size])
+    return merge_pools([unoptimized_pool(environment, initials), first], feature_tolerance)
 
 
 def plan(thetas: np.ndarray, pool_features: np.ndarray) -> np.ndarray:

@@ -4,7 +4,7 @@ Three rows (proxy, improvement, comparison) and three columns: the feedback in a
 environment (3-D end-effector paths with the table plane and the human's axis), the feasible set
 on an equal-area map of the octant (feasible thetas orange, theta* green), the trajectories the
 feasible thetas plan in the two test environments (theta*'s green, the others red, wider when
-more thetas plan them).
+more thetas plan them). One key below the grid explains the colours of every panel.
 
 Tables (see ``pipelines/fig2.py``): ``environments`` (environment, role, table_height,
 human_x/y/z, axis_x/y/z), ``paths`` (environment, trajectory, waypoint, x, y, z), ``queries``
@@ -27,6 +27,8 @@ STAGE_TITLES = {"proxy": "proxy reward", "improvement": "improvement", "comparis
 OTHER = "#d62728"  # feasible but not theta*'s trajectory (the paper's red)
 SHOWN_COLORS = {"proxy": FEASIBLE, "true": TRUE, "nominal": "#8c8c8c", "improved": FEASIBLE,
                 "preferred": FEASIBLE, "rejected": "#8c8c8c"}
+HUMAN = "#1f77b4"
+TABLE = "#c8b496"
 WORKSPACE = {"x": (-0.2, 1.0), "y": (-0.8, 0.8)}
 CENTRE = np.ones(3) / np.sqrt(3)
 MAP_BASIS = np.array([[1.0, -1.0, 0.0], [-1.0, -1.0, 2.0]]) / np.array([[2**0.5], [6**0.5]])
@@ -63,7 +65,7 @@ def draw_octant(ax, octant: pd.DataFrame, stage: str):
     ax.plot(outline[:, 0], outline[:, 1], color=NEUTRAL, linewidth=0.8)
     ax.scatter(*xy[~feasible].T, s=3, color=INFEASIBLE, linewidths=0)
     ax.scatter(*xy[feasible].T, s=7, color=FEASIBLE, linewidths=0,
-               label=f"feasible ({feasible.sum()})")
+               label=f"feasible: {feasible.sum()} of {len(feasible)}")
     ax.scatter(*xy[true].T, s=90, marker="*", color=TRUE, edgecolors="black", linewidths=0.5,
                label=r"$\theta^*$", zorder=3)
     for label, corner, offset in (("efficiency", [1, 0, 0], (0.05, -0.08)),
@@ -95,7 +97,7 @@ def draw_environment(ax, environment: pd.Series):
     (x0, x1), (y0, y1) = _scene_box(environment)
     z = float(environment["table_height"])
     table = Poly3DCollection([[(x0, y0, z), (x1, y0, z), (x1, y1, z), (x0, y1, z)]],
-                             facecolor="#c8b496", alpha=0.35, edgecolor="#8c7853")
+                             facecolor=TABLE, alpha=0.35, edgecolor="#8c7853")
     ax.add_collection3d(table)
     centre = environment[["human_x", "human_y", "human_z"]].to_numpy(dtype=float)
     axis = environment[["axis_x", "axis_y", "axis_z"]].to_numpy(dtype=float)
@@ -105,8 +107,10 @@ def draw_environment(ax, environment: pd.Series):
         reach = max(x1 - x0, y1 - y0)
         ends = np.clip(centre + np.outer([-reach, reach], axis), [x0, y0, -np.inf],
                        [x1, y1, np.inf])
-    ax.plot(*ends.T, color="#1f77b4", linewidth=5, alpha=0.6, solid_capstyle="round")
-    ax.scatter([0], [0], [0], marker="s", color="black", s=20)
+    ax.plot(*ends.T, color=HUMAN, linewidth=5, alpha=0.6, solid_capstyle="round")
+    # the robot's base and first link, up to the shoulder (d_1 = 0.333 m)
+    ax.plot([0, 0], [0, 0], [min(z, 0.0), 0.333], color="black", linewidth=3,
+            solid_capstyle="butt")
     z_limits = (min(z, 0.0) - 0.1, 1.1)
     ax.set(xlim=(x0, x1), ylim=(y0, y1), zlim=z_limits)
     ax.set_box_aspect((x1 - x0, y1 - y0, z_limits[1] - z_limits[0]))
@@ -166,7 +170,7 @@ def plot_figure2(tables: dict[str, pd.DataFrame]):
     tests = environments.loc[environments["role"] == "test", "environment"].tolist()[:2]
     # a fixed layout: the constrained engine redraws twelve 3-D panels several times per save
     fig = Figure(figsize=(3.2 * (2 + len(tests)), 3.0 * len(STAGES)))
-    grid = fig.add_gridspec(len(STAGES), 2 + len(tests), left=0.01, right=0.99, bottom=0.04,
+    grid = fig.add_gridspec(len(STAGES), 2 + len(tests), left=0.01, right=0.99, bottom=0.06,
                             top=0.96, wspace=0.05, hspace=0.22)
     axes = {}
     for row, stage in enumerate(STAGES):
@@ -181,4 +185,25 @@ def plot_figure2(tables: dict[str, pd.DataFrame]):
             draw_feasible_trajectories(ax, tables, stage, name)
             test_axes.append(ax)
         axes[stage] = {"feedback": feedback, "octant": octant_ax, "test": test_axes}
+    _legend(fig)
     return fig, axes
+
+
+def _legend(fig: Figure) -> None:
+    """One key for the colours of every panel, below the grid."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles = [
+        Line2D([], [], color=TRUE, linewidth=2.5, label=r"$\theta^*$'s trajectory"),
+        Line2D([], [], color=OTHER, linewidth=2.5,
+               label=r"another trajectory of a feasible $\theta$ (wider: more $\theta$)"),
+        Line2D([], [], color=FEASIBLE, linewidth=2.5, label="proxy's / improved / preferred"),
+        Line2D([], [], color=SHOWN_COLORS["nominal"], linewidth=2.5,
+               label="nominal / rejected"),
+        Line2D([], [], color=HUMAN, linewidth=5, alpha=0.6, label="human (body or arm axis)"),
+        Patch(facecolor=TABLE, alpha=0.35, edgecolor="#8c7853", label="table plane"),
+        Line2D([], [], color="black", linewidth=3, label="robot base"),
+    ]
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=7,
+               frameon=False, bbox_to_anchor=(0.5, 0.0))
