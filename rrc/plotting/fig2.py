@@ -27,6 +27,9 @@ STAGE_TITLES = {"proxy": "proxy reward", "improvement": "improvement", "comparis
 OTHER = "#d62728"  # feasible but not theta*'s trajectory (the paper's red)
 SHOWN_COLORS = {"proxy": FEASIBLE, "true": TRUE, "nominal": "#8c8c8c", "improved": FEASIBLE,
                 "preferred": FEASIBLE, "rejected": "#8c8c8c"}
+SHOWN_LABELS = {"proxy": "proxy's plan", "true": r"$\theta^*$'s plan",
+                "nominal": r"nominal $\xi_R$", "improved": "human's improvement",
+                "preferred": "preferred", "rejected": "rejected"}
 HUMAN = "#1f77b4"
 TABLE = "#c8b496"
 WORKSPACE = {"x": (-0.2, 1.0), "y": (-0.8, 0.8)}
@@ -142,7 +145,8 @@ def draw_feedback(ax, tables, stage: str):
         draw_path(ax, tables["paths"], name, int(row.trajectory),
                   color=SHOWN_COLORS[row.shown_as],
                   linewidth=1.2 if row.shown_as == "true" else 2.5,
-                  linestyle="--" if row.shown_as == "true" else "-", label=row.shown_as)
+                  linestyle="--" if row.shown_as == "true" else "-",
+                  label=SHOWN_LABELS[row.shown_as])
     ax.legend(loc="upper left", fontsize=6, frameon=False)
     ax.set_title(f"{STAGE_TITLES[stage]}: {name}", fontsize=8)
 
