@@ -1,7 +1,9 @@
-"""Arm kernels against per-waypoint and per-theta loops: FK + features, gradients, planning.
+"""Arm kernels against per-waypoint and per-theta loops: FK + features, gradients, planning,
+and the scene search's screen against the story of one scene set at a time.
 
 ``python -m benchmarks arm``. Inputs are the sizes of Figure 2: a pool of a few hundred
-trajectories with 12 waypoints, and the 1371 thetas of the octant.
+trajectories with 12 waypoints, and the 1371 thetas of the octant; the screen uses the pools
+of 6 design thetas of 2 placements per environment (16 scene sets).
 """
 
 from __future__ import annotations
@@ -16,6 +18,14 @@ from rrc.envs.arm_features import (
 )
 from rrc.envs.arm_kinematics import DH_A, DH_ALPHA, DH_D, FLANGE_D, JOINT_LOWER, JOINT_UPPER
 from rrc.envs.arm_planning import plan
+from rrc.envs.arm_scenes import (
+    OptimizerSettings,
+    PlacementBox,
+    evaluate_scene_set,
+    nested_pools,
+    optimize_design,
+    screen_training_combination,
+)
 from rrc.reward_space import octant
 
 START = np.array([-1.0, 0.4, 0.0, -2.0, 0.0, 2.4, 0.8])
@@ -81,6 +91,40 @@ def reference_plan(thetas: np.ndarray, features: np.ndarray) -> np.ndarray:
     return choices
 
 
+SCENE_BOXES = [  # the boxes of pipelines/fig2_scene_search.py
+    (PlacementBox((-0.3, 0.15), (0.2, -1.3, 0.0), (1.0, -0.6, 0.0)), [0.0, 0.0, 1.0]),
+    (PlacementBox((-0.3, 0.15), (0.3, 0.0, 0.5), (1.6, 0.0, 1.0)), [0.0, 1.0, 0.0]),
+    (PlacementBox((-0.3, 0.15), (0.5, -0.35, 0.0), (1.0, 0.35, 0.0)), [0.0, 0.0, 1.0]),
+    (PlacementBox((-0.3, 0.15), (0.3, 0.0, 0.05), (0.9, 0.0, 0.45)), [0.0, 1.0, 0.0]),
+]
+
+
+def scene_benchmark(rng: np.random.Generator):
+    """The screen of 2 x 2 x 2 x 2 scene sets (one training combination at a time) against
+    :func:`evaluate_scene_set` for each, at one pool size; both give ``passed`` per set."""
+    optimizer = OptimizerSettings(12, 300, 1e-3, np.array([
+        [0.0, -0.5, 0.0, 0.6, 0.0, -0.3, 0.0], [0.0, 0.4, 0.0, -0.6, 0.0, 0.3, 0.0],
+        [0.0, 0.0, 0.8, 0.0, 0.0, 0.0, 0.0]]))
+    sizes, thetas, proxy = (6,), octant(1371), np.ones(3)
+    pools = []
+    for box, axis in SCENE_BOXES:
+        base = ArmEnvironment("scene", 0.0, [0.6, 0.0, 0.0], axis, START, GOAL)
+        pools.append([nested_pools(env, optimizer, optimize_design(env, optimizer, 6), sizes)
+                      for env in box.sample(base, 2, rng)])
+
+    def screen():
+        return [row["passed"] for a in range(2) for b in range(2)
+                for row in screen_training_combination(thetas, [pools[0][a], pools[1][b]],
+                                                       pools[2:], proxy, sizes, 0.02)]
+
+    def one_at_a_time():
+        return [evaluate_scene_set(thetas, [pools[0][a], pools[1][b], pools[2][c], pools[3][d]],
+                                   (0, 1), (2, 3), proxy, sizes, 0.02)[0]["passed"]
+                for a in range(2) for b in range(2) for c in range(2) for d in range(2)]
+
+    return screen, one_at_a_time
+
+
 def main() -> list[dict]:
     rng = np.random.default_rng(0)
     trajectories = rng.uniform(JOINT_LOWER, JOINT_UPPER, size=(200, 12, 7))
@@ -98,6 +142,8 @@ def main() -> list[dict]:
         compare("arm planning argmin (1371 thetas x 200 pooled trajectories)",
                 lambda: plan(thetas, pool_features),
                 lambda: reference_plan(thetas, pool_features)),
+        compare("arm scene screen vs the story of each scene set (16 sets, 1371 thetas)",
+                *scene_benchmark(rng)),
     ]
 
 

@@ -13,6 +13,11 @@ placement boxes below and writes into ``--out`` (default ``<paths.outputs>/scene
   every pool size), ``finalists.csv``;
 - ``summary.md``: the robustness table of the chosen scene set, also printed.
 
+The scenes of the config are candidate 0 of every environment, so a run on the committed
+scenes checks them against fresh samples: it returns them again as long as none does better
+(the seed-0 run on the previous, hand-picked scenes chose the committed ones, and a seed-0 run
+on the committed ones returns them).
+
 The criteria are the claims of ``pipelines/fig2.py`` plus a large enough F_proxy, at every pool
 size of ``--pool-sizes`` and under ``--perturbations`` random moves of up to ``--perturbation``
 metres of every placement (``rrc/envs/arm_scenes.py`` documents them). A few minutes on two

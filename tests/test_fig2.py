@@ -195,3 +195,25 @@ def test_the_claims_hold_at_another_pool_size(tmp_path):
     assert all(claim.passed for claim in outcomes), [c for c in outcomes if not c.passed]
     smoke_pools = compose_fig2(tmp_path)
     assert smoke_pools.optimizer.pool_thetas != cfg.optimizer.pool_thetas
+
+
+@pytest.mark.slow
+def test_the_scene_search_command_writes_scenes_in_the_format_of_conf_arm(tmp_path):
+    import yaml
+
+    done = run_python_module(
+        "pipelines.fig2_scene_search", "--candidates", "1", "--pool-sizes", "2", "3",
+        "--finalists", "1", "--screen-perturbations", "0", "--perturbations", "1",
+        "--n-jobs", "1", "--out", str(tmp_path), "optimizer.n_waypoints=4",
+        "optimizer.max_iterations=5", "reward_space.count=50")
+    assert done.returncode in (0, 1), done.stderr[-2000:]  # 1: the tiny scenes do not pass
+    cfg = compose_config("fig2")
+    for name, spec in cfg.environments.items():
+        written = yaml.safe_load((tmp_path / "arm" / f"{name}.yaml").read_text())
+        assert set(written) == set(fig2.ENVIRONMENT_KEYS)
+        assert written["role"] == spec.role  # one candidate: the incumbent itself
+        assert written["table_height"] == pytest.approx(spec.table_height)
+        assert written["human_position"] == pytest.approx(list(spec.human_position))
+    for table in ("candidates", "screen", "robustness", "finalists"):
+        assert len(pd.read_csv(tmp_path / f"{table}.csv")) > 0
+    assert "| perturbation | pool_size |" in (tmp_path / "summary.md").read_text()
