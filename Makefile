@@ -8,9 +8,14 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 N_JOBS ?= 2
 export MPLBACKEND := Agg
+# Parallelism is across tasks (joblib workers) and sweep jobs (the Hydra launcher), never nested
+# BLAS threads: on small matrices extra BLAS threads only contend for the same cores.
+export OMP_NUM_THREADS ?= 1
+export OPENBLAS_NUM_THREADS ?= 1
+export MKL_NUM_THREADS ?= 1
 
 .DEFAULT_GOAL := help
-.PHONY: help venv test test-fast gallery reproduce appendix_a fig2 fig3 fig4 fig5 fig6 report verify bench lint clean
+.PHONY: help venv test test-fast gallery fig2_scene_search reproduce appendix_a fig2 fig3 fig4 fig5 fig6 report verify bench lint clean
 
 help:  ## list the targets
 	@grep -hE '^[a-zA-Z0-9_-]+:.*## ' $(MAKEFILE_LIST) | \
@@ -70,6 +75,9 @@ fig6_adaptive: $(STAMP)  ## Beyond the paper: a robot that infers beta_0, agains
 gallery:  ## copy outputs/figures/*.png into docs/figures/ (the README's gallery)
 	mkdir -p docs/figures
 	cp outputs/figures/*.png docs/figures/
+
+fig2_scene_search: $(STAMP)  ## re-run the seeded search that placed Figure 2's tables and humans (D-17; minutes)
+	$(PY) -m pipelines.fig2_scene_search --seed 0
 
 report: $(STAMP)  ## rebuild outputs/report/index.html from the saved figures and claims
 	$(PY) -m pipelines.report
