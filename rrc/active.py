@@ -159,11 +159,13 @@ def best_comparison(values: np.ndarray, max_candidates: int) -> tuple[float, tup
     """The pair of one query set with the smallest worst-case remaining count.
 
     Returns ``(worst_case_count, (i, j))`` with trajectory indices into ``values``' columns;
-    ``(count, (-1, -1))`` when the set has fewer than two trajectories.
+    ``(inf, (-1, -1))`` when the set has fewer than two trajectories: it offers no comparison,
+    so it must lose to every set that does (a finite count would tie with an uninformative
+    pair of another set and could be chosen).
     """
     n_feasible = values.shape[0]
     if values.shape[1] < 2:
-        return float(n_feasible), (-1, -1)
+        return np.inf, (-1, -1)
     candidates = comparison_candidates(values, max_candidates)
     counts = comparison_counts(values[:, candidates])
     worst = np.maximum(counts, counts.T)
@@ -184,7 +186,11 @@ def select_demonstration(values_sets: Sequence[np.ndarray], mask: np.ndarray) ->
 def select_comparison(
     values_sets: Sequence[np.ndarray], mask: np.ndarray, max_candidates: int
 ) -> Query:
-    """The query set and pair minimizing the worst-case remaining count (V_comp)."""
+    """The query set and pair minimizing the worst-case remaining count (V_comp).
+
+    Sets with fewer than two trajectories are never chosen; when no set offers a comparison
+    the query has ``shown == (-1, -1)`` and score ``inf`` (so "both" asks a demonstration).
+    """
     _check_sets(values_sets, len(mask))
     scored = [best_comparison(values[mask], max_candidates) for values in values_sets]
     best = int(np.argmin([score for score, _ in scored]))
@@ -206,6 +212,11 @@ def select_query(
         return select_demonstration(values_sets, mask)
     comparison = select_comparison(values_sets, mask, max_candidates)
     if method == "comparisons":
+        if not np.isfinite(comparison.score):
+            raise ValueError(
+                "comparisons: no query set has two trajectories to compare; allowed: at least "
+                "one set with >= 2 trajectories"
+            )
         return comparison
     return choose_type(select_demonstration(values_sets, mask), comparison)
 

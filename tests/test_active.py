@@ -200,3 +200,34 @@ def test_leaving_out_light_rewards_barely_changes_the_chosen_gain():
     dropped = belief.probabilities <= 1e-9
     assert dropped.any()  # the pruning really leaves rewards out
     assert abs(pruned.score - exact.score) <= 1e-6
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=seeds, n_kept=st.integers(1, 60), position=st.integers(0, 3))
+def test_a_set_with_one_trajectory_is_never_chosen_for_a_comparison(seed, n_kept, position):
+    # A set with a single trajectory offers no comparison. When the other sets' best pairs
+    # are uninformative (few rewards left), its count must not tie with theirs and win.
+    rewards, values_sets = random_sets(seed)
+    single = rewards @ np.random.default_rng(seed).uniform(0, 4, (1, 3)).T
+    values_sets.insert(position, single)
+    mask = np.zeros(60, dtype=bool)
+    mask[np.random.default_rng(seed).permutation(60)[:n_kept]] = True
+    for method in ("comparisons", "both"):
+        query = active.select_query(method, values_sets, mask, max_candidates=8)
+        if query.kind == "comparison":
+            assert query.query_set != position and min(query.shown) >= 0
+            # The update that follows is well defined and keeps the answering reward.
+            r = int(np.flatnonzero(mask)[0])
+            answer = active.rational_answer(query, values_sets, r)
+            assert active.constrain(FeasibleSet(mask), query, answer, values_sets).mask[r]
+        else:
+            assert query.kind == "demonstration"
+
+
+def test_only_single_trajectory_sets_give_no_comparison():
+    rewards = fibonacci_sphere(10)
+    values_sets = [rewards @ np.ones((1, 3)).T, rewards @ np.full((1, 3), 2.0).T]
+    mask = np.ones(10, dtype=bool)
+    with pytest.raises(ValueError, match="two trajectories"):
+        active.select_query("comparisons", values_sets, mask, max_candidates=8)
+    assert active.select_query("both", values_sets, mask, max_candidates=8).kind == "demonstration"
