@@ -280,9 +280,18 @@ def information_gain(log_probabilities: np.ndarray, weights: np.ndarray) -> np.n
 
 
 def _support(belief: Belief, min_weight: float) -> tuple[np.ndarray, np.ndarray]:
-    """Rewards carrying weight above ``min_weight`` and their renormalized weights."""
+    """Rewards carrying weight above ``min_weight`` and their renormalized weights.
+
+    Raises when no reward is above it: the gains over an empty support are all 0, and the
+    "selection" would silently be the first query.
+    """
     probabilities = belief.probabilities
     kept = probabilities > min_weight
+    if not kept.any():
+        raise ValueError(
+            f"min_weight={min_weight} leaves out every reward of the belief (largest weight "
+            f"{probabilities.max():.3g}); allowed: below the largest weight, e.g. 0 (exact)"
+        )
     weights = probabilities[kept]
     return kept, weights / weights.sum()
 
@@ -319,7 +328,9 @@ def select_query_soft(
     """Greedy information gain (Appendix C) for ``method``; "both" takes the larger gain.
 
     ``min_weight`` > 0 leaves out rewards lighter than it (the gain then changes by at most
-    about their total weight times log of the choice count); 0 is exact.
+    about their total weight times log of the choice count); 0 is exact. A ``min_weight`` at or
+    above every reward's weight (e.g. 1e-3 on a uniform belief over more than 1000 rewards) is
+    a ValueError.
     """
     _check_method(method)
     _check_sets(values_sets, len(belief))

@@ -231,3 +231,16 @@ def test_only_single_trajectory_sets_give_no_comparison():
     with pytest.raises(ValueError, match="two trajectories"):
         active.select_query("comparisons", values_sets, mask, max_candidates=8)
     assert active.select_query("both", values_sets, mask, max_candidates=8).kind == "demonstration"
+
+
+def test_a_min_weight_that_leaves_out_every_reward_is_an_error():
+    # Uniform over 2000 rewards: every weight is 5e-4 < 1e-3, so the support would be empty
+    # and every gain 0; the first query would be "chosen" on no information.
+    rewards = fibonacci_sphere(2000)
+    rng = np.random.default_rng(0)
+    values_sets = [rewards @ rng.uniform(0, 4, (6, 3)).T for _ in range(2)]
+    belief = Belief.uniform(2000)
+    with pytest.raises(ValueError, match="min_weight"):
+        active.select_query_soft("both", values_sets, belief, 2.0, 6, min_weight=1e-3)
+    exact = active.select_query_soft("both", values_sets, belief, 2.0, 6, min_weight=0.0)
+    assert exact.score > 0
