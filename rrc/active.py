@@ -353,6 +353,11 @@ def select_query_soft(
     if method == "demonstrations":
         return best_demonstration
     if method == "comparisons":
+        if not best_pair.shown:
+            raise ValueError(
+                "comparisons: no query set has two trajectories to compare; allowed: at least "
+                "one set with >= 2 trajectories"
+            )
         return best_pair
     return best_demonstration if best_demonstration.score > best_pair.score else best_pair
 

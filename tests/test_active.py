@@ -231,6 +231,11 @@ def test_only_single_trajectory_sets_give_no_comparison():
     with pytest.raises(ValueError, match="two trajectories"):
         active.select_query("comparisons", values_sets, mask, max_candidates=8)
     assert active.select_query("both", values_sets, mask, max_candidates=8).kind == "demonstration"
+    belief = Belief.uniform(10)
+    with pytest.raises(ValueError, match="two trajectories"):
+        active.select_query_soft("comparisons", values_sets, belief, 2.0, 8)
+    soft_both = active.select_query_soft("both", values_sets, belief, 2.0, 8)
+    assert soft_both.kind == "demonstration"
 
 
 def test_a_min_weight_that_leaves_out_every_reward_is_an_error():
