@@ -47,7 +47,7 @@ from pipelines._outputs import (
     write_tables,
     write_text_atomic,
 )
-from pipelines._overrides import check_overrides
+from pipelines._overrides import job_configs
 from pipelines._tasks import plain_config, read_csv, run_tasks, task_hash, write_csv_atomic
 from pipelines._validation import (
     BASE_KEYS,
@@ -218,7 +218,13 @@ def hydra_entry(pipeline: str, config_name: str) -> Callable[[], Any]:
         # already exists, so a run stopped by a bad config removes exactly what it created.
         _remember_existing_folders(sys.argv[1:])
         try:
-            check_overrides(CONF_DIR, config_name, sys.argv[1:])
+            # every job of a multirun is checked before the first one starts, so a bad value
+            # in the sweep leaves no sweep folder and no half-finished sweep behind
+            module = None
+            for cfg in job_configs(CONF_DIR, config_name, sys.argv[1:]):
+                module = module or _pipeline_module(name)
+                validate_base(cfg)
+                module.validate(cfg)
         except ConfigError as error:
             print(f"error: {error}", file=sys.stderr, flush=True)
             raise SystemExit(2) from None

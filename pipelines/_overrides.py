@@ -1,11 +1,11 @@
 """Command-line overrides checked before Hydra starts a run.
 
 Hydra reports a mistyped key or an unknown config option in several lines and exits with code 1,
-after it has created the run folder. :func:`check_overrides` composes the config with the
-command line's overrides first and turns such a mistake into the project's one-line form
-``error: <key>: <what is wrong>; allowed: <what is allowed>`` with exit code 2, before anything
-is written. Multirun sweeps (``-m``) and Hydra's own flags (``--help``, ``--cfg``) are left to
-Hydra, which checks them itself.
+after it has created the run folder. :func:`job_configs` composes the config with the command
+line's overrides first, for a multirun (``-m``) once per job of the sweep, and turns such a
+mistake into the project's one-line form ``error: <key>: <what is wrong>; allowed: <what is
+allowed>`` with exit code 2, before anything is written. Hydra's own flags (``--help``,
+``--cfg``, ``--config-name`` ...) are left to Hydra, which checks them itself.
 """
 
 from __future__ import annotations
@@ -14,36 +14,60 @@ import re
 from pathlib import Path
 
 from hydra import compose, initialize_config_dir
+from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+from hydra.core.hydra_config import HydraConfig
+from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import HydraException
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf, open_dict
 from omegaconf.errors import OmegaConfBaseException
 
 from pipelines._validation import ConfigError
 
-_HYDRA_FLAGS = ("-m", "--multirun", "-h", "--help", "--hydra-help", "-c", "--cfg", "-i", "--info",
+_MULTIRUN_FLAGS = ("-m", "--multirun")
+_HYDRA_FLAGS = ("-h", "--help", "--hydra-help", "-c", "--cfg", "-i", "--info",
                 "-p", "--package", "--run", "-r", "--shell-completion", "-sc", "--config-dir",
                 "-cd", "--config-path", "-cp", "--config-name", "-cn", "--experimental-rerun")
+_GRAMMAR = "key=value in Hydra's override grammar (quote a value with special characters)"
+
+
+def _compose(config_dir: Path, config_name: str, overrides: list[str] = (),
+             with_hydra: bool = False) -> DictConfig:
+    with initialize_config_dir(str(config_dir), version_base="1.3"):
+        return compose(config_name, overrides=list(overrides), return_hydra_config=with_hydra)
 
 
 def _allowed_keys(config: DictConfig, dotted_key: str) -> str:
-    """The keys next to ``dotted_key`` in ``config`` (its parent's keys), as a readable list."""
-    parent_key = dotted_key.rsplit(".", 1)[0] if "." in dotted_key else ""
+    """The keys next to ``dotted_key`` in ``config`` (its deepest existing parent's), readable."""
+    parts = dotted_key.split(".")[:-1]
+    while parts and not isinstance(OmegaConf.select(config, ".".join(parts)),
+                                   DictConfig | ListConfig):
+        parts.pop()
+    parent_key = ".".join(parts)
     parent = OmegaConf.select(config, parent_key) if parent_key else config
-    if not isinstance(parent, DictConfig):
-        return f"'{parent_key}' has no sub-keys"
+    if isinstance(parent, ListConfig):
+        return f"indices 0..{len(parent) - 1} of '{parent_key}' (it has {len(parent)} items)"
     keys = ", ".join(sorted(str(key) for key in parent.keys()))
     where = f"under '{parent_key}'" if parent_key else "at the top level"
     return f"one of the keys {where}: {keys} (prefix a new key with +)"
 
 
-def _one_line(error: Exception, config_dir: Path, config_name: str) -> str:
+def _allowed_groups(config_dir: Path, config_name: str) -> str:
+    config = _compose(config_dir, config_name, with_hydra=True)
+    groups = sorted(key for key in config.hydra.runtime.choices if not key.startswith("hydra/"))
+    return f"one of the config groups {', '.join(groups)}"
+
+
+def _one_line(error: Exception, config_dir: Path, config_name: str, overrides: list[str]) -> str:
     message = str(error).strip()
+    cause = str(error.__cause__ or "").strip().splitlines()
     unknown = re.match(r"Could not override '([^']+)'", message)
     if unknown:
         key = unknown.group(1)
-        with initialize_config_dir(str(config_dir), version_base="1.3"):
-            config = compose(config_name)
-        allowed = _allowed_keys(config, key)
+        if "@" in key or "/" in key:
+            allowed = _allowed_groups(config_dir, config_name)
+        else:
+            config = _compose(config_dir, config_name, with_hydra=key.startswith("hydra."))
+            allowed = _allowed_keys(config, key)
         return f"{key}: not a key of the {config_name} config; allowed: {allowed}"
     missing = re.search(r"Could not find '([^'/]+)/([^']+)'", message)
     if missing:
@@ -51,11 +75,67 @@ def _one_line(error: Exception, config_dir: Path, config_name: str) -> str:
         options = re.findall(r"^\t(\S+)$", message.split("Config search path")[0], re.MULTILINE)
         allowed = ", ".join(options) if options else f"the files of conf/{group}/"
         return f"{group}: no option '{option}'; allowed: {allowed}"
-    return " ".join(line.strip() for line in message.splitlines() if line.strip())
+    merging = re.match(r"Error merging override (\S+?)=", message)
+    if merging:
+        key = merging.group(1).lstrip("+~")
+        reason = cause[0] if cause else "cannot be set"
+        # the keys as the other overrides left them (an experiment preset may shorten a list)
+        others = [override for override in overrides
+                  if override.lstrip("+~").split("=", 1)[0] != key]
+        try:
+            config = _compose(config_dir, config_name, others)
+        except (HydraException, OmegaConfBaseException, ValueError):
+            config = _compose(config_dir, config_name)
+        allowed = _allowed_keys(config, key)
+        return f"{key}: {reason}; allowed: {allowed}"
+    deleting = re.search(r"Could not delete from config. '([^']+)' does not exist", message)
+    if deleting:
+        key = deleting.group(1)
+        allowed = _allowed_keys(_compose(config_dir, config_name), key)
+        return f"~{key}: not a key of the {config_name} config; allowed: {allowed}"
+    repeated = re.match(r"(\S+) appears more than once in the final defaults list", message)
+    if repeated:
+        group = repeated.group(1)
+        return (f"+{group}: the defaults list has {group} already; allowed: "
+                f"{group}=<option> (without +) to replace it")
+    text = " ".join(line.strip() for line in message.splitlines() if line.strip())
+    return f"overrides: {text}; allowed: overrides that compose with conf/{config_name}.yaml"
 
 
-def check_overrides(config_dir: Path, config_name: str, arguments: list[str]) -> None:
-    """Raise :class:`ConfigError` (one line) when the overrides do not compose with the config.
+def _parse(arguments: list[str]):
+    """The overrides parsed one by one, so that a malformed one is named."""
+    parser = OverridesParser.create()
+    parsed = []
+    for argument in arguments:
+        try:
+            parsed += parser.parse_overrides([argument])
+        except HydraException as error:
+            text = " ".join(line.strip() for line in str(error).splitlines() if line.strip())
+            reason = text.split(" See https://")[0]
+            reason = reason.replace(f"Error parsing override '{argument}' ", "")
+            raise ConfigError(f"{argument}: not an override ({reason}); allowed: {_GRAMMAR}"
+                              ) from None
+    return parsed
+
+
+def _resolved(config: DictConfig) -> DictConfig:
+    """``config`` with every interpolation resolved, or a ConfigError naming the key."""
+    try:
+        OmegaConf.to_container(config, resolve=True)  # names the key, unlike OmegaConf.resolve
+        OmegaConf.resolve(config)
+    except OmegaConfBaseException as error:
+        key = getattr(error, "full_key", None) or "config"
+        reason = str(error).splitlines()[0]
+        raise ConfigError(f"{key}: {reason}; allowed: a value, or an interpolation of an "
+                          "existing key") from None
+    return config
+
+
+def job_configs(config_dir: Path, config_name: str, arguments: list[str]) -> list[DictConfig]:
+    """The resolved config of every job the command line launches (one for a run, one per sweep
+    point for ``-m``); raises :class:`ConfigError` (one line) when the overrides do not compose.
+
+    Returns an empty list for Hydra's own flags, which Hydra checks itself.
 
     Parameters
     ----------
@@ -67,9 +147,32 @@ def check_overrides(config_dir: Path, config_name: str, arguments: list[str]) ->
         The command line after the program name (``sys.argv[1:]``).
     """
     if any(argument.split("=", 1)[0] in _HYDRA_FLAGS for argument in arguments):
-        return
-    try:
-        with initialize_config_dir(str(config_dir), version_base="1.3"):
-            compose(config_name, overrides=list(arguments))
-    except (HydraException, OmegaConfBaseException, ValueError) as error:
-        raise ConfigError(_one_line(error, config_dir, config_name)) from None
+        return []
+    multirun = any(argument in _MULTIRUN_FLAGS for argument in arguments)
+    overrides = [argument for argument in arguments if argument not in _MULTIRUN_FLAGS]
+    parsed = _parse(overrides)
+    if multirun:
+        try:
+            jobs = [job for batch in BasicSweeper.split_arguments(parsed, None) for job in batch]
+        except Exception:  # noqa: BLE001 - a sweep this cannot expand (glob) is Hydra's to check
+            return []
+    else:
+        jobs = [overrides]
+    configs = []
+    for job in jobs:
+        try:
+            config = _compose(config_dir, config_name, job, with_hydra=True)
+        except (HydraException, OmegaConfBaseException, ValueError) as error:
+            raise ConfigError(_one_line(error, config_dir, config_name, job)) from None
+        # as in a Hydra job: ${hydra:...} resolves, and the config has no hydra node
+        HydraConfig.instance().set_config(config)
+        with open_dict(config):
+            del config["hydra"]
+        configs.append(_resolved(config))
+    return configs
+
+
+def check_overrides(config_dir: Path, config_name: str, arguments: list[str]) -> None:
+    """Raise :class:`ConfigError` (one line) when the overrides do not compose with the config
+    (:func:`job_configs` without its result)."""
+    job_configs(config_dir, config_name, arguments)
