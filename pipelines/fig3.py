@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 
 from pipelines._framework import (
+    BASE_KEYS,
     Claim,
     ConfigError,
     hydra_entry,
@@ -46,9 +47,22 @@ def validate_env(cfg) -> None:
         raise ConfigError(
             f"env.min_pair_distance: got {distance}; allowed: at most height + width - 2"
         )
+    pairs = _pair_count(lookup(cfg, "env.height"), lookup(cfg, "env.width"), distance)
+    if lookup(cfg, "env.pairs_per_world") > pairs:
+        raise ConfigError(
+            f"env.pairs_per_world: got {lookup(cfg, 'env.pairs_per_world')}; allowed: at most "
+            f"{pairs}, the start-goal pairs at distance >= env.min_pair_distance on the grid"
+        )
     require_one_of(cfg, "env.colouring", COLOURINGS)
     require_range(cfg, "env.smoothness", 0.0, np.inf)
     require_non_negative_int(cfg, "env.seed")
+
+
+def _pair_count(height: int, width: int, min_distance: int) -> int:
+    """Ordered (start, goal) cell pairs at Manhattan distance >= ``min_distance``."""
+    row_gaps = np.abs(np.arange(height)[:, None] - np.arange(height)[None, :]).ravel()
+    column_gaps = np.abs(np.arange(width)[:, None] - np.arange(width)[None, :]).ravel()
+    return int(np.count_nonzero(row_gaps[:, None] + column_gaps[None, :] >= min_distance))
 
 
 def build_worlds(env: dict):
@@ -68,6 +82,7 @@ def build_worlds(env: dict):
 
 
 def validate(cfg) -> None:
+    require_keys(cfg, "", [*BASE_KEYS, "env"], required=["env"])
     validate_env(cfg)
 
 

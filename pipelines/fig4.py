@@ -34,6 +34,7 @@ import numpy as np
 import pandas as pd
 
 from pipelines._framework import (
+    BASE_KEYS,
     Claim,
     ConfigError,
     hydra_entry,
@@ -74,6 +75,8 @@ SECTIONS = {
 
 
 def validate(cfg) -> None:
+    require_keys(cfg, "", [*BASE_KEYS, "env", *SECTIONS, "ground_truth_count", "iterations",
+                           "methods"])
     validate_env(cfg)
     for section, keys in SECTIONS.items():
         require_keys(cfg, section, keys, required=keys)

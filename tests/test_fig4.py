@@ -122,11 +122,23 @@ def test_claims_fail_when_the_data_contradict_them():
         ("env.colouring=stripes", "env.colouring"),
         ("+soft.temperature=2", "soft.temperature"),
         ("+env.colour=red", "env.colour"),
+        ("+iteration=3", "iteration"),
+        ("env.pairs_per_world=100000", "env.pairs_per_world"),
     ],
 )
 def test_invalid_configs_name_the_key(tmp_path, override, key):
     with pytest.raises(ConfigError, match=key.replace("[", r"\[").replace("]", r"\]")):
         fig4.validate(smoke_config(tmp_path, override))
+
+
+@pytest.mark.parametrize(
+    ("override", "key"),
+    [("+worlds=8", "worlds"), ("env.pairs_per_world=100000", "env.pairs_per_world")],
+)
+def test_invalid_fig3_configs_name_the_key(tmp_path, override, key):
+    cfg = compose_config("fig3", ["experiment=fig3_smoke", f"paths.outputs={tmp_path}", override])
+    with pytest.raises(ConfigError, match=rf"^{key}: .*; allowed: "):
+        fig3.validate(cfg)
 
 
 def test_fig3_tables_redraw_the_worlds_exactly(tmp_path):
