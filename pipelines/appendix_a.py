@@ -384,7 +384,10 @@ def validate(cfg) -> None:
     require_positive_int(cfg, "maxent_check.epsilon_count")
     require_positive_int(cfg, "maxent_check.starts")
     require_range(cfg, "maxent_check.low", 0.0, 1.0, inclusive=False)
-    require_range(cfg, "maxent_check.high", 0.0, 1.0, inclusive=False)
+    high = require_range(cfg, "maxent_check.high", 0.0, 1.0, inclusive=False)
+    if high <= lookup(cfg, "maxent_check.low"):
+        raise ConfigError(f"maxent_check.high: got {high}; allowed: a number > maxent_check.low "
+                          f"({lookup(cfg, 'maxent_check.low')})")
     require_one_of(cfg, "maxent_check.method", METHODS)
     tolerance_keys = ["kl", "entropy", "feasibility", "zero_beta", "limit_threshold"]
     require_keys(cfg, "tolerances", tolerance_keys, required=tolerance_keys)

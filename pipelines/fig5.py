@@ -330,7 +330,11 @@ def validate_lava(cfg) -> None:
         build_scenes(cfg)
         build_held_out(cfg)
     except ValueError as error:
-        raise ConfigError(f"lava: {error}") from None
+        message = str(error)
+        if "; allowed:" not in message:
+            message += ("; allowed: maps, paths and corrections that fit the grid and the "
+                        "horizon (conf/lava/paper.yaml)")
+        raise ConfigError(f"lava: {message}") from None
 
 
 def validate(cfg) -> None:

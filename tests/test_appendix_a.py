@@ -152,6 +152,24 @@ def test_two_workers_give_the_same_tables(smoke_tables, tmp_path):
         pd.testing.assert_frame_equal(table, parallel[name])
 
 
+@pytest.mark.slow
+def test_the_command_line_gives_bit_identical_tables_for_one_and_two_workers(tmp_path,
+                                                                            monkeypatch):
+    # without a BLAS thread limit in the environment, the in-process run of n_jobs=1 would use a
+    # multi-threaded BLAS and differ from the single-threaded workers in the last bits
+    for variable in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        monkeypatch.delenv(variable, raising=False)
+    folders = {}
+    for n_jobs in (1, 2):
+        folders[n_jobs] = tmp_path / f"jobs_{n_jobs}"
+        finished = run_python_module("pipelines.appendix_a", SMOKE, f"n_jobs={n_jobs}",
+                                     f"paths.outputs={folders[n_jobs]}")
+        assert finished.returncode == 0, finished.stderr
+    for path in sorted((folders[1] / "results" / "appendix_a").glob("*.csv")):
+        other = folders[2] / "results" / "appendix_a" / path.name
+        assert path.read_bytes() == other.read_bytes(), path.name
+
+
 def test_a_non_monotone_curve_fails_its_claim(smoke_tables):
     _, tables = smoke_tables
     curve = tables["curve"].copy()
@@ -189,6 +207,7 @@ def test_missing_table_is_a_failed_claim_not_a_crash(smoke_tables):
         ("choice_sets.2.detour=-1", "choice_sets[2].detour"),
         ("~choice_sets.2.reward_count", "choice_sets[2].reward_count"),
         ("n_jobs=0", "n_jobs"),
+        ("maxent_check.low=0.96", "maxent_check.high"),
     ],
 )
 def test_bad_configs_name_the_key(override, key, tmp_path):

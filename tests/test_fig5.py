@@ -120,7 +120,7 @@ def test_plot_draws_every_panel(smoke_tables):
 )
 def test_invalid_config_names_the_key(tmp_path, override, key):
     cfg = compose_fig5(tmp_path, override)
-    with pytest.raises(ConfigError, match=rf"^{key}"):
+    with pytest.raises(ConfigError, match=rf"^{key}.*; allowed: "):
         fig5.validate(cfg)
 
 
