@@ -98,6 +98,17 @@ def _pipeline_module_name(sweep_dir: Path) -> str:
     raise FileNotFoundError(f"{sweep_dir}: no job wrote {PIPELINE_FILE}; pass --pipeline")
 
 
+def _check_jobs_made_by(sweep_dir: Path, module) -> None:
+    """A ``--pipeline`` other than the one the jobs ran would plot and check foreign tables."""
+    for folder in job_folders(sweep_dir):
+        description = folder / PIPELINE_FILE
+        if description.exists():
+            made_by = json.loads(description.read_text(encoding="utf-8"))["module"]
+            if made_by != module.__name__:
+                raise FileNotFoundError(f"--pipeline: got {module.__name__!r}, but job "
+                                        f"{folder.name} ran {made_by!r}; allowed: {made_by}")
+
+
 def _outputs_of(sweep_dir: Path) -> str:
     for folder in job_folders(sweep_dir):
         config = yaml.safe_load((folder / ".hydra" / "config.yaml").read_text(encoding="utf-8"))
@@ -107,11 +118,37 @@ def _outputs_of(sweep_dir: Path) -> str:
     return "outputs"
 
 
+def _pipeline_names() -> list[str]:
+    import pipelines
+
+    return sorted(path.stem for path in Path(next(iter(pipelines.__path__))).glob("*.py")
+                  if not path.stem.startswith("_") and path.stem not in _NOT_PIPELINES)
+
+
+_NOT_PIPELINES = {"aggregate", "report", "verify", "fig2_scene_search"}
+_SWEEP_HINT = "a multirun folder (hydra.sweep.dir, e.g. outputs/multiruns/<pipeline>/<time>)"
+
+
 def _import_pipeline(name: str):
-    """``pipelines.fig6``, or a short ``fig6`` meaning ``pipelines.fig6``."""
+    """``pipelines.fig6``, a short ``fig6`` meaning ``pipelines.fig6``, or any module."""
     if "." not in name and importlib.util.find_spec(f"pipelines.{name}") is not None:
         name = f"pipelines.{name}"
-    return importlib.import_module(name)
+    try:
+        return importlib.import_module(name)
+    except ModuleNotFoundError as error:
+        if error.name is None or not name.startswith(error.name):
+            raise  # the module exists but one of its imports is missing
+        raise FileNotFoundError(f"--pipeline: no module {name!r}; allowed: one of "
+                                f"{', '.join(_pipeline_names())}, or an importable module"
+                                ) from None
+
+
+def _check_sweep_dir(sweep_dir: Path) -> None:
+    if not sweep_dir.is_dir():
+        raise FileNotFoundError(f"{sweep_dir}: no such folder; allowed: {_SWEEP_HINT}")
+    if not (sweep_dir / "multirun.yaml").exists():
+        raise FileNotFoundError(
+            f"{sweep_dir}: not a multirun folder (no multirun.yaml); allowed: {_SWEEP_HINT}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -122,12 +159,13 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     try:
+        _check_sweep_dir(args.sweep_dir)
         tables = aggregate_multirun(args.sweep_dir)
-        name = args.pipeline or _pipeline_module_name(args.sweep_dir)
+        module = _import_pipeline(args.pipeline or _pipeline_module_name(args.sweep_dir))
+        _check_jobs_made_by(args.sweep_dir, module)
     except FileNotFoundError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    module = _import_pipeline(name)
     write_tables(tables, args.sweep_dir)
     log.info("merged %d jobs into %s", len(job_folders(args.sweep_dir)), args.sweep_dir)
     # Like a single run, failed claims do not fail the command: `pipelines.verify` does.

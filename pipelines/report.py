@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import html
 import os
+import sys
 from pathlib import Path
 
 import pandas as pd
@@ -96,6 +97,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--outputs", default="outputs", help="outputs folder (default: outputs)")
     args = parser.parse_args(argv)
+    if not Path(args.outputs).is_dir():
+        print(f"error: --outputs: {args.outputs}: no such folder; allowed: the paths.outputs "
+              "folder of earlier runs", file=sys.stderr)
+        return 2
     print(build_report(args.outputs))
     return 0
 

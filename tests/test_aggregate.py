@@ -90,6 +90,23 @@ def test_a_folder_without_jobs_is_an_error(tmp_path):
         aggregate.aggregate_multirun(tmp_path)
 
 
+def test_wrong_folders_and_pipelines_are_one_line_errors(sweep, tmp_path, capsys):
+    run_folder = tmp_path / "runs" / "x" / "2026-01-01"
+    make_job(run_folder.parent, 0, [], {"results": pd.DataFrame({"value": [0.0]})})
+    (sweep / "0" / "pipeline.json").write_text('{"module": "pipelines.fig6", "figure": "fig6"}')
+    cases = [
+        ([str(tmp_path / "missing")], "no such folder; allowed: a multirun folder"),
+        ([str(run_folder.parent)], "not a multirun folder (no multirun.yaml); allowed: "),
+        ([str(sweep), "--pipeline", "no_such_pipeline"], "--pipeline: no module"),
+        ([str(sweep), "--pipeline", "fig5"], "job 0 ran 'pipelines.fig6'; allowed: "),
+    ]
+    for arguments, message in cases:
+        assert aggregate.main(arguments) == 2
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0]
+    assert not (tmp_path / "outputs").exists() and not (sweep / "results.csv").exists()
+
+
 def test_command_line_writes_merged_tables_figure_and_claims(sweep, tmp_path):
     outputs = tmp_path / "outputs"
     assert aggregate.main([str(sweep), "--pipeline", __name__]) == 0

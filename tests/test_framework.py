@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from omegaconf import OmegaConf
 
-from pipelines import _tasks
+from pipelines import _tasks, report
 from pipelines._framework import (
     Claim,
     ConfigError,
@@ -413,3 +413,9 @@ def test_require_positive_int_accepts_exactly_the_counts(value):
 def test_task_hash_ignores_key_order(task):
     reordered = dict(reversed(list(task.items())))
     assert task_hash({"seed": 0}, task, 3) == task_hash({"seed": 0}, reordered, 3)
+
+
+def test_report_of_a_missing_outputs_folder_is_an_error_and_creates_nothing(tmp_path, capsys):
+    assert report.main(["--outputs", str(tmp_path / "missing")]) == 2
+    assert "error: --outputs: " in capsys.readouterr().err
+    assert not (tmp_path / "missing").exists()
