@@ -13,6 +13,7 @@ import math
 import numbers
 import re
 from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 from omegaconf import DictConfig, ListConfig, OmegaConf
@@ -204,6 +205,12 @@ def validate_base(cfg: Any) -> None:
     outputs = lookup(cfg, "paths.outputs")
     if not isinstance(outputs, str) or not outputs.strip():
         raise ConfigError(f"paths.outputs: got {_describe(outputs)}; allowed: a directory path")
+    existing = Path(outputs).absolute()
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise ConfigError(f"paths.outputs: got {_describe(outputs)}, but {existing} is a file; "
+                          "allowed: a directory path")
     progress = lookup(cfg, "progress", default=True)
     if not isinstance(progress, bool):
         raise ConfigError(f"progress: got {_describe(progress)}; allowed: true or false")

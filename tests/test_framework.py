@@ -277,6 +277,14 @@ def test_base_keys_are_validated(key, value):
         validate_base(cfg)
 
 
+def test_an_outputs_path_at_or_below_a_file_is_a_config_error(tmp_path):
+    (tmp_path / "a_file").write_text("")
+    for outputs in (tmp_path / "a_file", tmp_path / "a_file" / "below"):
+        cfg = OmegaConf.merge(VALID, {"paths": {"outputs": str(outputs)}})
+        with pytest.raises(ConfigError, match="^paths.outputs: .*; allowed: a directory path"):
+            validate_base(cfg)
+
+
 # --- claims and the report ---------------------------------------------------------------------
 
 def test_a_check_that_raises_is_a_failed_claim_with_the_error():
