@@ -271,7 +271,11 @@ def run(cfg) -> dict[str, pd.DataFrame]:
     study = build_study(cfg, pools, training, test)
     search = search_true_theta(study)
     if search.true_index < 0:
-        raise RuntimeError("fig2: F_proxy is empty; the proxy's trajectories are never optimal")
+        # found only once the pools are planned: the octant is too coarse for the proxy
+        count = lookup(cfg, "reward_space.count")
+        raise ConfigError(f"reward_space.count: got {count}, and no theta of it plans the "
+                          "proxy's trajectories (F_proxy is empty); allowed: a finer octant "
+                          "(the paper's 1371)")
     result = run_stages(study, search.true_index)
     results, trajectories = stage_tables(study, result, names)
     queries = query_table(study, result, names)

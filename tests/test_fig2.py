@@ -57,6 +57,14 @@ def test_invalid_configs_name_the_key(tmp_path, override, key):
         fig2.validate(cfg)
 
 
+def test_an_octant_too_coarse_for_the_proxy_is_a_config_error(smoke):
+    _, _, outputs = smoke  # its pools are cached
+    cfg = compose_fig2(outputs, "reward_space.count=5")
+    fig2.validate(cfg)
+    with pytest.raises(ConfigError, match=r"^reward_space.count: got 5, .*; allowed: "):
+        fig2.run(cfg)
+
+
 def test_a_config_without_test_environments_is_rejected(tmp_path):
     cfg = compose_fig2(tmp_path, "environments.test_arm_low.role=training",
                        "environments.test_body_front.role=training")
