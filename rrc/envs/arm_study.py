@@ -342,6 +342,12 @@ def search_true_theta(study: Study) -> Search:
     instead of the run hiding it.
     """
     proxy_feasible = proxy_stage(study)
+    if not proxy_feasible.any():  # no theta plans the proxy's trajectories: nothing to search
+        empty = np.zeros(0, dtype=int)
+        keys = ("theta_index", "proxy_count", "improvement_count", "comparison_count",
+                "shrinks", "all_true_trajectories", "improvement_leaves_several",
+                "proxy_test_regret")
+        return Search(true_index=-1, passed=False, candidates={key: empty for key in keys})
     candidates = np.flatnonzero(d1_candidates(study, proxy_feasible))
     if candidates.size == 0:
         candidates = np.flatnonzero(proxy_feasible)
