@@ -333,6 +333,19 @@ def sample_answer_sequences(
     return answers
 
 
+def _sequence_shape(answers, event_log_likelihoods) -> tuple[np.ndarray, tuple[int, ...]]:
+    """``answers`` as an array checked to be ``(sequence, event)``, and the sizes
+    ``(sequence, event, beta0, reward)`` of the per-event log-likelihoods."""
+    answers = np.asarray(answers)
+    if answers.ndim != 2 or answers.shape[1] != len(event_log_likelihoods):
+        raise ValueError(
+            f"answers: expected shape (sequence, event) with {len(event_log_likelihoods)} "
+            f"events, got {answers.shape}"
+        )
+    n_beta0, n_rewards = np.shape(event_log_likelihoods[0])[:2]
+    return answers, (*answers.shape, n_beta0, n_rewards)
+
+
 def sequence_log_likelihood(
     event_log_likelihoods: Sequence[np.ndarray], answers: np.ndarray, cumulative: bool = False
 ) -> np.ndarray:
@@ -354,14 +367,8 @@ def sequence_log_likelihood(
     ndarray, shape (sequence, beta0, reward), or (sequence, event, beta0, reward) if cumulative
         Entry ``[s, k]`` of the cumulative form uses events ``0..k``.
     """
-    answers = np.asarray(answers)
-    if answers.ndim != 2 or answers.shape[1] != len(event_log_likelihoods):
-        raise ValueError(
-            f"answers: expected shape (sequence, event) with {len(event_log_likelihoods)} "
-            f"events, got {answers.shape}"
-        )
-    n_sequences, n_events = answers.shape
-    n_beta0, n_rewards = np.shape(event_log_likelihoods[0])[:2]
+    answers, (n_sequences, n_events, n_beta0, n_rewards) = _sequence_shape(
+        answers, event_log_likelihoods)
     shape = (n_sequences, n_events, n_beta0, n_rewards) if cumulative else (
         n_sequences, n_beta0, n_rewards)
     total = np.zeros(shape)
@@ -473,14 +480,8 @@ def beta0_log_posterior_by_prefix(
     -------
     ndarray, shape (sequence, event, beta0), normalized over ``beta0``.
     """
-    answers = np.asarray(answers)
-    if answers.ndim != 2 or answers.shape[1] != len(event_log_likelihoods):
-        raise ValueError(
-            f"answers: expected shape (sequence, event) with {len(event_log_likelihoods)} "
-            f"events, got {answers.shape}"
-        )
-    n_sequences, n_events = answers.shape
-    n_beta0, n_rewards = np.shape(event_log_likelihoods[0])[:2]
+    answers, (n_sequences, n_events, n_beta0, n_rewards) = _sequence_shape(
+        answers, event_log_likelihoods)
     prior_reward = np.exp(np.asarray(log_prior_reward, dtype=float))
     weights = np.ones((n_sequences, n_beta0, n_rewards))
     result = np.empty((n_sequences, n_events, n_beta0))

@@ -39,12 +39,18 @@ def test_comparison_counts_match_a_loop_over_pairs(seed):
         assert counts[i, j] == sum(values[r, i] >= values[r, j] for r in range(len(values)))
 
 
+def random_mask(seed: int, n_kept: int, n_rewards: int = 60) -> np.ndarray:
+    """A feasible mask keeping ``n_kept`` of the ``n_rewards`` rewards, chosen by ``seed``."""
+    mask = np.zeros(n_rewards, dtype=bool)
+    mask[np.random.default_rng(seed).permutation(n_rewards)[:n_kept]] = True
+    return mask
+
+
 @settings(max_examples=30, deadline=None)
 @given(seed=seeds, n_kept=st.integers(1, 60))
 def test_expected_demonstration_volume_is_the_mean_realized_volume(seed, n_kept):
     _, values_sets = random_sets(seed)
-    mask = np.zeros(60, dtype=bool)
-    mask[np.random.default_rng(seed).permutation(60)[:n_kept]] = True
+    mask = random_mask(seed, n_kept)
     query = active.select_demonstration(values_sets, mask)
     feasible = FeasibleSet(mask)
     realized = [
@@ -60,8 +66,7 @@ def test_expected_demonstration_volume_is_the_mean_realized_volume(seed, n_kept)
 @given(seed=seeds, n_kept=st.integers(2, 60))
 def test_best_comparison_is_the_minimax_pair_of_an_exhaustive_search(seed, n_kept):
     _, values_sets = random_sets(seed)
-    mask = np.zeros(60, dtype=bool)
-    mask[np.random.default_rng(seed).permutation(60)[:n_kept]] = True
+    mask = random_mask(seed, n_kept)
     query = active.select_comparison(values_sets, mask, max_candidates=8)
     best = np.inf
     for values in values_sets:
@@ -105,8 +110,7 @@ def test_hard_runs_keep_the_true_reward_and_never_grow(seed, method):
 @given(seed=seeds, n_kept=st.integers(1, 60))
 def test_both_is_never_worse_than_the_better_single_type(seed, n_kept):
     _, values_sets = random_sets(seed)
-    mask = np.zeros(60, dtype=bool)
-    mask[np.random.default_rng(seed).permutation(60)[:n_kept]] = True
+    mask = random_mask(seed, n_kept)
     both = active.select_query("both", values_sets, mask, max_candidates=8)
     demonstration = active.select_demonstration(values_sets, mask)
     comparison = active.select_comparison(values_sets, mask, max_candidates=8)
@@ -210,8 +214,7 @@ def test_a_set_with_one_trajectory_is_never_chosen_for_a_comparison(seed, n_kept
     rewards, values_sets = random_sets(seed)
     single = rewards @ np.random.default_rng(seed).uniform(0, 4, (1, 3)).T
     values_sets.insert(position, single)
-    mask = np.zeros(60, dtype=bool)
-    mask[np.random.default_rng(seed).permutation(60)[:n_kept]] = True
+    mask = random_mask(seed, n_kept)
     for method in ("comparisons", "both"):
         query = active.select_query(method, values_sets, mask, max_candidates=8)
         if query.kind == "comparison":
