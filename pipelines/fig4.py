@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import replace
 
 import joblib
 import numpy as np
@@ -53,6 +52,7 @@ from pipelines.fig3 import build_worlds, validate_env
 from rrc import active, metrics
 from rrc.belief import Belief, FeasibleSet
 from rrc.envs.planning import trajectory_set
+from rrc.learning import BoltzmannHuman, RationalHuman, active_learning
 from rrc.reward_space import fibonacci_sphere
 
 FIGURE = "fig4"
@@ -216,25 +216,19 @@ def cached_selection(context: dict, method: str, mask: np.ndarray) -> active.Que
 
 def run_hard(task: dict, context: dict) -> list[dict]:
     """Greedy volume removal with a perfectly rational human for r* (Figure 4)."""
-    true_reward = task["true_reward"]
-    regret = held_out_regret(context, true_reward)
-    mask = np.ones(len(context["rewards"]), dtype=bool)
-    rows = [{"iteration": 0, "feedback": "none", "query_set": -1, "score": np.nan,
-             **hard_metrics(context, mask, regret)}]
-    for iteration in range(1, context["iterations"] + 1):
-        query = cached_selection(context, task["method"], mask)
-        # Only the asked set's values are needed to answer and update: the query, re-indexed.
-        asked = replace(query, query_set=0)
-        values = feasible_values(context, mask, [query.query_set])
-        position = int(np.count_nonzero(mask[:true_reward]))  # r* among the feasible rewards
-        answer = active.rational_answer(asked, values, position)
-        kept = active.constrain(FeasibleSet.full(len(values[0])), asked, answer, values)
-        mask = mask.copy()
-        mask[mask] = kept.mask
-        rows.append({"iteration": iteration, "feedback": query.kind,
-                     "query_set": query.query_set, "score": query.score,
-                     **hard_metrics(context, mask, regret)})
-    return rows
+    rewards = context["rewards"]
+    regret = held_out_regret(context, task["true_reward"])
+
+    def select(feasible: FeasibleSet) -> active.Query:
+        query = cached_selection(context, task["method"], feasible.mask)
+        return active.query_feedback(query, context["query_features"], beta=np.inf)
+
+    run = active_learning(
+        FeasibleSet.full(len(rewards)), rewards, select,
+        RationalHuman(rewards[task["true_reward"]]), context["iterations"],
+        measure=lambda feasible: hard_metrics(context, feasible.mask, regret),
+    )
+    return run.records
 
 
 def credible_set(belief: Belief, mass: float) -> np.ndarray:
@@ -258,23 +252,23 @@ def soft_metrics(context: dict, belief: Belief, regret: np.ndarray) -> dict:
 def run_soft(task: dict, rng: np.random.Generator, context: dict) -> list[dict]:
     """Greedy information gain, Boltzmann belief and Boltzmann human (Appendix C)."""
     soft = context["soft"]
-    true_reward = task["true_reward"]
-    regret = held_out_regret(context, true_reward)
-    values_sets = [context["rewards"] @ features.T for features in context["train_features"]]
-    belief = Belief.uniform(len(context["rewards"]))
-    rows = [{"iteration": 0, "feedback": "none", "query_set": -1, "score": np.nan,
-             **soft_metrics(context, belief, regret)}]
-    for iteration in range(1, context["iterations"] + 1):
+    rewards = context["rewards"]
+    regret = held_out_regret(context, task["true_reward"])
+    values_sets = [rewards @ features.T for features in context["train_features"]]
+
+    def select(belief: Belief) -> active.Query:
         query = active.select_query_soft(
             task["method"], values_sets, belief, soft["beta"], soft["max_candidates"],
             soft["min_weight"],
         )
-        answer = active.boltzmann_answer(query, values_sets, true_reward, soft["beta"], rng)
-        belief = active.update_soft(belief, query, answer, values_sets, soft["beta"])
-        rows.append({"iteration": iteration, "feedback": query.kind,
-                     "query_set": query.query_set, "score": query.score,
-                     **soft_metrics(context, belief, regret)})
-    return rows
+        return active.query_feedback(query, context["train_features"], beta=soft["beta"])
+
+    run = active_learning(
+        Belief.uniform(len(rewards)), rewards, select,
+        BoltzmannHuman(rewards[task["true_reward"]], soft["beta"], rng), context["iterations"],
+        measure=lambda belief: soft_metrics(context, belief, regret),
+    )
+    return run.records
 
 
 def run_one(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:

@@ -44,12 +44,13 @@ comparison). Greedy selection maximizes it over the same query sets and candidat
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from rrc.belief import Belief, FeasibleSet
 from rrc.choice import TIE_TOLERANCE, log_choice_probabilities
+from rrc.feedback import Feedback
 
 METHODS = ("demonstrations", "comparisons", "both")
 _BLOCK_ELEMENTS = 2**20  # reward x pair entries held at once by comparison_counts
@@ -72,12 +73,16 @@ class Query:
     score : float
         Expected (demonstration) or worst-case (comparison) remaining reward count for hard
         selection; information gain in nats for soft selection.
+    feedback : Feedback or None
+        The unanswered feedback the human is asked for (its choice set and beta), when the
+        selection built it (see :func:`query_feedback`); the learning loop answers it.
     """
 
     kind: str
     query_set: int
     shown: tuple[int, ...] = ()
     score: float = np.nan
+    feedback: Feedback | None = None
 
 
 def _check_method(method: str) -> None:
@@ -229,6 +234,34 @@ def choice_values(query: Query, values_sets: Sequence[np.ndarray]) -> np.ndarray
             raise ValueError("a comparison query needs two shown trajectories")
         return values[:, list(query.shown)]
     return values
+
+
+def query_feedback(
+    query: Query, features_sets: Sequence[np.ndarray], beta: float = np.inf
+) -> Query:
+    """The query with its unanswered :class:`rrc.feedback.Feedback` attached.
+
+    Parameters
+    ----------
+    query : Query
+        A demonstration (choice set: every trajectory of its query set) or a comparison (the
+        trajectories ``shown``).
+    features_sets : sequence of ndarray, each shape (trajectory, feature)
+        The trajectory features of every query set, in the order the query indexes them.
+    beta : float
+        The rationality the feedback is read with (+inf: the constraint).
+
+    Returns
+    -------
+    Query
+        ``query`` with ``feedback`` set; its choices are in the order of ``shown``.
+    """
+    features = np.asarray(features_sets[query.query_set], dtype=float)
+    if query.kind == COMPARISON:
+        if min(query.shown, default=-1) < 0:
+            raise ValueError("a comparison query needs two shown trajectories")
+        features = features[list(query.shown)]
+    return replace(query, feedback=Feedback(query.kind, features, beta=beta))
 
 
 def rational_answer(query: Query, values_sets: Sequence[np.ndarray], true_reward: int) -> int:

@@ -9,13 +9,10 @@ from rrc.choice import TIE_TOLERANCE
 from rrc.envs.arm_planning import plan, trajectory_distances
 from rrc.envs.arm_study import (
     STAGES,
-    Query,
     Study,
     all_plan_like,
-    comparison_mask,
     comparison_scores,
     d1_candidates,
-    improvement_mask,
     improvement_scores,
     planned_choices,
     proxy_mask,
@@ -136,10 +133,19 @@ def test_d4_the_proxy_scale_does_not_change_the_proxy_set(scale):
 def test_d2_improvement_and_comparison_keep_the_lower_cost_side():
     study = synthetic_study(6)
     thetas, features = study.thetas, study.pool_features
-    everything = np.ones(len(thetas), dtype=bool)
-    improvement = Query("improvement", 0, (3,), 5, 0.0)
-    kept = improvement_mask(thetas, everything, features, improvement)
-    np.testing.assert_array_equal(kept, thetas @ features[0][5] <= thetas @ features[0][3])
-    comparison = Query("comparison", 1, (2, 7), 7, 0.0)
-    kept = comparison_mask(thetas, everything, features, comparison)
-    np.testing.assert_array_equal(kept, thetas @ features[1][7] <= thetas @ features[1][2])
+    true_index = int(np.flatnonzero(proxy_stage(study))[0])
+    result = run_stages(study, true_index)
+    improvement, comparison = result.queries
+    improved = features[improvement.environment][improvement.answer]
+    nominal = features[improvement.environment][improvement.shown[0]]
+    np.testing.assert_array_equal(
+        result.masks["improvement"], result.masks["proxy"] & (thetas @ improved <= thetas @ nominal)
+    )
+    preferred = features[comparison.environment][comparison.answer]
+    rejected = [t for t in comparison.shown if t != comparison.answer][0]
+    rejected = features[comparison.environment][rejected]
+    np.testing.assert_array_equal(
+        result.masks["comparison"],
+        result.masks["improvement"] & (thetas @ preferred <= thetas @ rejected),
+    )
+    assert thetas[true_index] @ preferred <= thetas[true_index] @ rejected

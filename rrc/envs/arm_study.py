@@ -35,13 +35,16 @@ theta planning theta*'s trajectory in all environments, each stage shrinking the
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from rrc.active import Query as ActiveQuery
+from rrc.active import comparison_counts
 from rrc.belief import FeasibleSet
 from rrc.envs.arm_planning import minimal_improvements, plan
 from rrc.feedback import Feedback
+from rrc.learning import RationalHuman, active_learning
 
 STAGES = ("proxy", "improvement", "comparison")
 
@@ -98,9 +101,12 @@ def proxy_mask(
 
 
 def kept_counts(thetas: np.ndarray, mask: np.ndarray, features: np.ndarray) -> np.ndarray:
-    """``counts[a, b] = |{theta in mask : theta . phi(a) <= theta . phi(b)}|`` over a pool."""
-    costs = thetas[mask] @ features.T  # [feasible theta, trajectory]
-    return (costs[:, :, None] <= costs[:, None, :]).sum(axis=0)
+    """``counts[a, b] = |{theta in mask : theta . phi(a) <= theta . phi(b)}|`` over a pool.
+
+    The library's comparison counts (:func:`rrc.active.comparison_counts`) on the rewards
+    ``-theta`` (D-2), so ties follow the one tie rule of :mod:`rrc.choice`.
+    """
+    return comparison_counts(-(thetas[mask] @ features.T))
 
 
 def improvement_scores(
@@ -189,33 +195,6 @@ def answer_improvement(query: Query, study: Study, true_index: int) -> Query:
     return Query(query.stage, query.environment, query.shown, answer, query.score)
 
 
-def answer_comparison(query: Query, pool_features: list, true_theta: np.ndarray) -> Query:
-    """The simulated human prefers the shown trajectory of lower cost under theta*."""
-    costs = pool_features[query.environment][list(query.shown)] @ true_theta
-    return Query(query.stage, query.environment, query.shown, query.shown[int(np.argmin(costs))],
-                 query.score)
-
-
-def improvement_mask(
-    thetas: np.ndarray, mask: np.ndarray, pool_features: list, query: Query
-) -> np.ndarray:
-    """``F_improvement``: keep the thetas for which the improved trajectory is no worse."""
-    environment = PoolEnvironment(pool_features[query.environment])
-    feedback = Feedback.improvement(environment, query.answer, query.shown[0], beta=np.inf)
-    return _constrain(mask, feedback, thetas)
-
-
-def comparison_mask(
-    thetas: np.ndarray, mask: np.ndarray, pool_features: list, query: Query
-) -> np.ndarray:
-    """``F_comparison``: keep the thetas that agree with the human's answer."""
-    environment = PoolEnvironment(pool_features[query.environment])
-    feedback = Feedback.comparison(
-        environment, list(query.shown), answer=query.shown.index(query.answer), beta=np.inf
-    )
-    return _constrain(mask, feedback, thetas)
-
-
 @dataclass(frozen=True)
 class Study:
     """Everything the stages need once the pools are built (see the module docstring).
@@ -263,6 +242,8 @@ def run_stages(study: Study, true_index: int, proxy_feasible: np.ndarray | None 
                comparison_queries: dict | None = None) -> StudyResult:
     """Proxy, then improvement, then comparison, the human answering for ``thetas[true_index]``.
 
+    The improvement and the comparison are two iterations of the library's active learning
+    loop (:func:`rrc.learning.active_learning`) on the feasible set, starting from F_proxy.
     ``proxy_feasible`` and ``improvement_query`` do not depend on theta*, and
     ``comparison_queries`` (keyed by the improvement's answer, filled on the way) depend on it
     only through the improvement: a search over theta* passes them to reuse the selections.
@@ -275,19 +256,48 @@ def run_stages(study: Study, true_index: int, proxy_feasible: np.ndarray | None 
         improvement_query = best_improvement_query(
             thetas, feasible, features, study.distances, study.training
         )
-    improvement = answer_improvement(improvement_query, study, true_index)
-    result.masks["improvement"] = improvement_mask(thetas, feasible, features, improvement)
     cache = {} if comparison_queries is None else comparison_queries
-    if improvement.answer not in cache:
-        cache[improvement.answer] = best_comparison_query(
-            thetas, result.masks["improvement"], features, study.training
-        )
-    comparison = answer_comparison(cache[improvement.answer], features, thetas[true_index])
-    result.masks["comparison"] = comparison_mask(
-        thetas, result.masks["improvement"], features, comparison
-    )
-    result.queries = [improvement, comparison]
+
+    def select(current: FeasibleSet) -> ActiveQuery:
+        if not result.queries:
+            return _as_active(improvement_query)
+        improvement = result.queries[0]
+        if improvement.answer not in cache:
+            cache[improvement.answer] = best_comparison_query(
+                thetas, current.mask, features, study.training
+            )
+        return _as_active(cache[improvement.answer], features)
+
+    def respond(query: ActiveQuery) -> Feedback:
+        stage = _stage_query(query)
+        environment = PoolEnvironment(features[stage.environment])
+        if stage.stage == "improvement":
+            answered = answer_improvement(stage, study, true_index)
+            result.queries.append(answered)
+            return Feedback.improvement(environment, answered.answer, stage.shown[0], beta=np.inf)
+        feedback = RationalHuman(-thetas[true_index])(query)
+        result.queries.append(replace(stage, answer=stage.shown[feedback.answer]))
+        return feedback
+
+    run = active_learning(FeasibleSet(np.asarray(feasible, dtype=bool)), -thetas, select,
+                          respond, iterations=2)
+    result.masks["improvement"] = run.beliefs[1].mask
+    result.masks["comparison"] = run.beliefs[2].mask
     return result
+
+
+def _as_active(query: Query, pool_features: list | None = None) -> ActiveQuery:
+    """A stage's query as the loop's :class:`rrc.active.Query`; a comparison carries its
+    unanswered feedback (an improvement's choice set is known only once the human answers)."""
+    active_query = ActiveQuery(query.stage, query.environment, query.shown, query.score)
+    if pool_features is None:
+        return replace(active_query, feedback=None)
+    shown = pool_features[query.environment][list(query.shown)]
+    return replace(active_query, feedback=Feedback("comparison", shown, beta=np.inf))
+
+
+def _stage_query(query: ActiveQuery) -> Query:
+    return Query(query.kind, query.query_set, query.shown, -1, query.score)
 
 
 def all_plan_like(choices: np.ndarray, mask: np.ndarray, true_index: int) -> bool:
