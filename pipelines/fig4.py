@@ -48,7 +48,8 @@ from pipelines._framework import (
     require_range,
     run_tasks,
 )
-from pipelines.fig3 import build_worlds, validate_env
+from pipelines._groups import build_worlds, validate_env
+from pipelines._summary import summarize
 from rrc import active, metrics
 from rrc.belief import Belief, FeasibleSet
 from rrc.envs.planning import trajectory_set
@@ -303,10 +304,7 @@ def summary(results: pd.DataFrame, variant: str = "hard") -> pd.DataFrame:
     """Mean and standard error over r* of every metric, per (method, iteration)."""
     frame = results[results["variant"] == variant].copy()
     frame["chose_demonstration"] = (frame["feedback"] == active.DEMONSTRATION).astype(float)
-    grouped = frame.groupby(["method", "iteration"])[[*METRICS, "chose_demonstration"]]
-    table = grouped.agg(["mean", "sem"])
-    table.columns = [f"{metric}_{statistic}" for metric, statistic in table.columns]
-    return table.reset_index()
+    return summarize(frame, ["method", "iteration"], [*METRICS, "chose_demonstration"])
 
 
 def plot(tables: dict[str, pd.DataFrame]) -> dict:
@@ -328,7 +326,7 @@ def curves_of(table: pd.DataFrame):
     for method, rows in table.groupby("method", sort=False):
         rows = rows.sort_values("iteration")
         curves[method] = {
-            metric: (rows[f"{metric}_mean"].to_numpy(), rows[f"{metric}_sem"].fillna(0).to_numpy())
+            metric: (rows[f"{metric}_mean"].to_numpy(), rows[f"{metric}_stderr"].fillna(0).to_numpy())
             for metric in (*METRICS, "chose_demonstration")
         }
         curves[method]["iteration"] = rows["iteration"].to_numpy()

@@ -1,3 +1,98 @@
-"""rrc: reward-rational (implicit) choice (Jeon, Milli & Dragan, NeurIPS 2020)."""
+"""rrc: reward-rational (implicit) choice (Jeon, Milli & Dragan, NeurIPS 2020).
+
+Every kind of human feedback is a choice ``c*`` from a choice set ``C`` whose choices are grounded
+in trajectories; with linear rewards ``r(xi) = w . phi(xi)`` a choice set is the matrix of its
+choices' features, and the human's choice is Boltzmann-rational in the reward (Eq. 1). The core
+names are importable from ``rrc`` directly:
+
+- feedback: :class:`Feedback` (one record for every kind of the paper's Table 1, answered or
+  not), :class:`FeedbackEnvironment` (what an environment provides to ground it), :data:`KINDS`;
+- Eq. 1: :func:`log_choice_probabilities`, :func:`choice_probabilities`, :func:`expected_value`,
+  :func:`boltzmann_entropy`; Appendix A: :func:`beta_from_epsilon`, :func:`epsilon_from_beta`;
+- beliefs: :class:`Belief` (soft, Eq. 6), :class:`FeasibleSet` (hard constraints),
+  :func:`kl_divergence`;
+- reward spaces: :func:`fibonacci_sphere`, :func:`octant`, :func:`circle`;
+- meta-choice (Eq. 9-12): :func:`type_values`, :func:`type_log_probabilities`,
+  :func:`joint_log_probabilities`, :func:`metareasoning_log_likelihood`,
+  :func:`naive_log_likelihood`, :func:`answer_probabilities`;
+- query selection (Appendix C): :class:`Query`, :func:`select_query` (volume removal),
+  :func:`select_query_soft` (information gain), :func:`information_gain`,
+  :func:`query_feedback`;
+- the active learning loop: :func:`active_learning`, :class:`RationalHuman`,
+  :class:`BoltzmannHuman`, :class:`LearningRun`;
+- metrics and statistics: :func:`regret`, :func:`volume`, :func:`diameter`, :mod:`rrc.stats`.
+
+Examples
+--------
+>>> import numpy as np
+>>> import rrc
+>>> rewards = rrc.fibonacci_sphere(500)                     # rewards[reward, feature]
+>>> shown = np.array([[0.2, 0.9, 0.1], [0.7, 0.1, 0.3]])    # two trajectories' features
+>>> answer = rrc.Feedback("comparison", shown, answer=0, beta=5.0)
+>>> belief = rrc.Belief.uniform(len(rewards)).update(answer.log_likelihood(rewards))
+>>> bool(belief.entropy() < np.log(len(rewards)))           # the answer was informative
+True
+"""
+
+from rrc import stats
+from rrc.active import Query, information_gain, query_feedback, select_query, select_query_soft
+from rrc.belief import Belief, FeasibleSet, kl_divergence
+from rrc.choice import (
+    beta_from_epsilon,
+    boltzmann_entropy,
+    choice_probabilities,
+    epsilon_from_beta,
+    expected_value,
+    log_choice_probabilities,
+)
+from rrc.feedback import KINDS, Feedback, FeedbackEnvironment
+from rrc.learning import BoltzmannHuman, LearningRun, RationalHuman, active_learning
+from rrc.meta import (
+    answer_probabilities,
+    joint_log_probabilities,
+    metareasoning_log_likelihood,
+    naive_log_likelihood,
+    type_log_probabilities,
+    type_values,
+)
+from rrc.metrics import diameter, regret, volume
+from rrc.reward_space import circle, fibonacci_sphere, octant
 
 __version__ = "0.1.0"
+
+__all__ = [
+    "KINDS",
+    "Belief",
+    "BoltzmannHuman",
+    "FeasibleSet",
+    "Feedback",
+    "FeedbackEnvironment",
+    "LearningRun",
+    "Query",
+    "RationalHuman",
+    "active_learning",
+    "answer_probabilities",
+    "beta_from_epsilon",
+    "boltzmann_entropy",
+    "choice_probabilities",
+    "circle",
+    "diameter",
+    "epsilon_from_beta",
+    "expected_value",
+    "fibonacci_sphere",
+    "information_gain",
+    "joint_log_probabilities",
+    "kl_divergence",
+    "log_choice_probabilities",
+    "metareasoning_log_likelihood",
+    "naive_log_likelihood",
+    "octant",
+    "query_feedback",
+    "regret",
+    "select_query",
+    "select_query_soft",
+    "stats",
+    "type_log_probabilities",
+    "type_values",
+    "volume",
+]

@@ -210,7 +210,22 @@ def choose_type(demonstration: Query, comparison: Query) -> Query:
 def select_query(
     method: str, values_sets: Sequence[np.ndarray], mask: np.ndarray, max_candidates: int
 ) -> Query:
-    """Greedy volume removal for ``method`` in demonstrations, comparisons, both."""
+    """Greedy volume removal for ``method`` in demonstrations, comparisons, both.
+
+    Examples
+    --------
+    Two query sets of three trajectories each, over eight rewards on the circle:
+
+    >>> import numpy as np
+    >>> from rrc import circle, select_query
+    >>> rewards = circle(8)
+    >>> features = [np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]),
+    ...             np.array([[1.0, 1.0], [1.0, -1.0], [0.0, 0.0]])]
+    >>> values_sets = [rewards @ f.T for f in features]         # values[reward, trajectory]
+    >>> query = select_query("both", values_sets, np.ones(8, dtype=bool), max_candidates=3)
+    >>> query.kind in ("demonstration", "comparison"), query.score <= 8
+    (True, True)
+    """
     _check_method(method)
     mask = np.asarray(mask, dtype=bool)
     if method == "demonstrations":
@@ -255,6 +270,15 @@ def query_feedback(
     -------
     Query
         ``query`` with ``feedback`` set; its choices are in the order of ``shown``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Query, query_feedback
+    >>> features = [np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])]
+    >>> query = query_feedback(Query("comparison", 0, (2, 0)), features, beta=5.0)
+    >>> query.feedback.choice_features.tolist(), query.feedback.beta
+    ([[-1.0, 0.0], [1.0, 0.0]], 5.0)
     """
     features = np.asarray(features_sets[query.query_set], dtype=float)
     if query.kind == COMPARISON:
@@ -295,6 +319,17 @@ def information_gain(log_probabilities: np.ndarray, weights: np.ndarray) -> np.n
     -------
     ndarray, shape (...)
         ``H(sum_r b(r) p(. | r)) - sum_r b(r) H(p(. | r))``, >= 0.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import information_gain, log_choice_probabilities
+    >>> values = np.array([[1.0, 0.0], [0.0, 1.0]])             # values[reward, choice]
+    >>> weights = np.array([0.5, 0.5])
+    >>> round(float(information_gain(log_choice_probabilities(values, np.inf), weights)), 6)
+    0.693147
+    >>> float(information_gain(log_choice_probabilities(values, 0.0), weights))   # random answer
+    0.0
     """
     weights = np.asarray(weights, dtype=float)
     if log_probabilities.shape[:1] != weights.shape:
@@ -364,6 +399,17 @@ def select_query_soft(
     about their total weight times log of the choice count); 0 is exact. A ``min_weight`` at or
     above every reward's weight (e.g. 1e-3 on a uniform belief over more than 1000 rewards) is
     a ValueError.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Belief, circle, select_query_soft
+    >>> rewards = circle(8)
+    >>> values_sets = [rewards @ np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]).T]
+    >>> query = select_query_soft("comparisons", values_sets, Belief.uniform(8), beta=5.0,
+    ...                           max_candidates=3)
+    >>> query.kind, len(query.shown), bool(query.score > 0)
+    ('comparison', 2, True)
     """
     _check_method(method)
     _check_sets(values_sets, len(belief))

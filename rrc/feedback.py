@@ -110,6 +110,22 @@ class Feedback:
         Rationality of Eq. 1 (+inf: the hard constraint).
     labels : tuple of str or None
         A name per choice (e.g. ``("off", "continue")``).
+
+    Examples
+    --------
+    A comparison of two trajectories by their features, read softly and as a constraint:
+
+    >>> import numpy as np
+    >>> from rrc import Feedback, circle
+    >>> rewards = circle(4)                                      # rewards[reward, feature]
+    >>> shown = Feedback("comparison", np.eye(2), answer=0, beta=1.0)
+    >>> np.exp(shown.log_likelihood(rewards)).round(3).tolist()  # P(answer 0 | r)
+    [0.731, 0.269, 0.269, 0.731]
+    >>> kept = shown.log_likelihood(rewards, beta=np.inf) > -np.inf   # r(xi_0) >= r(xi_1)
+    >>> kept.tolist()
+    [True, False, False, True]
+    >>> shown.answered(1).answer
+    1
     """
 
     kind: str

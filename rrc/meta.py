@@ -177,6 +177,15 @@ def type_values(rewards: np.ndarray, types: Sequence) -> np.ndarray:
     Returns
     -------
     ndarray, shape (reward, type)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Feedback, circle, type_values
+    >>> off = Feedback("off", np.array([[0.0, 0.0], [1.0, -1.0]]), labels=("off", "continue"))
+    >>> correction = Feedback("correction", np.array([[1.0, 0.0], [0.5, 0.5]]))
+    >>> type_values(circle(4), [off, correction]).shape          # [reward, type]
+    (4, 2)
     """
     return _type_values(*_within_types(rewards, types))
 
@@ -198,6 +207,16 @@ def type_log_probabilities(rewards: np.ndarray, types: Sequence, beta0) -> np.nd
     Returns
     -------
     ndarray, shape (beta0, reward, type) for a grid of ``beta0``, else (reward, type)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Feedback, circle, type_log_probabilities
+    >>> types = [Feedback("off", np.array([[0.0, 0.0], [1.0, -1.0]])),
+    ...          Feedback("correction", np.array([[1.0, 0.0], [0.5, 0.5]]))]
+    >>> p = np.exp(type_log_probabilities(circle(4), types, beta0=np.array([0.0, 10.0])))
+    >>> p.shape, bool(np.allclose(p.sum(axis=-1), 1.0)), bool(np.allclose(p[0], 0.5))
+    ((2, 4, 2), True, True)
     """
     return _type_log_probabilities(type_values(rewards, types), beta0)
 
@@ -211,6 +230,17 @@ def joint_log_probabilities(rewards: np.ndarray, types: Sequence, beta0) -> list
     -------
     list of ndarray, each shape (beta0, reward, choice_i) for a grid of ``beta0``,
     else (reward, choice_i)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Feedback, circle, joint_log_probabilities
+    >>> types = [Feedback("off", np.array([[0.0, 0.0], [1.0, -1.0]])),
+    ...          Feedback("correction", np.array([[1.0, 0.0], [0.5, 0.5], [0.0, 1.0]]))]
+    >>> joint = joint_log_probabilities(circle(8), types, beta0=2.0)
+    >>> total = sum(np.exp(per_type).sum(axis=-1) for per_type in joint)
+    >>> bool(np.allclose(total, 1.0))                            # over every (type, answer) pair
+    True
     """
     values, within = _within_types(rewards, types)
     log_type = _type_log_probabilities(_type_values(values, within), beta0)
@@ -268,6 +298,18 @@ def metareasoning_log_likelihood(
     Returns
     -------
     ndarray, shape (beta0, reward) for a grid of ``beta0``, else (reward,)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Feedback, circle, metareasoning_log_likelihood, naive_log_likelihood
+    >>> types = [Feedback("off", np.array([[0.0, 0.0], [1.0, -1.0]])),
+    ...          Feedback("correction", np.array([[1.0, 0.0], [0.5, 0.5]]))]
+    >>> rewards = circle(8)
+    >>> meta = metareasoning_log_likelihood(rewards, types, type_index=0, answer=0, beta0=5.0)
+    >>> naive = naive_log_likelihood(rewards, types, type_index=0, answer=0)
+    >>> bool((meta <= naive).all())    # the type's probability, at most 1, multiplies the answer's
+    True
     """
     _check_answer(types, type_index, answer)
     values, within = _within_types(rewards, types)
@@ -301,6 +343,16 @@ def answer_probabilities(true_rewards: np.ndarray, types: Sequence, beta0_star) 
     -------
     ndarray, shape ([beta0,] [true_reward,] answer)
         Sums to one over ``answer``; axes present as in the inputs.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Feedback, answer_probabilities
+    >>> types = [Feedback("off", np.array([[0.0, 0.0], [1.0, -1.0]])),
+    ...          Feedback("correction", np.array([[1.0, 0.0], [0.5, 0.5]]))]
+    >>> frequencies = answer_probabilities(np.array([1.0, 0.0]), types, beta0_star=2.5)
+    >>> frequencies.shape, round(float(frequencies.sum()), 12)   # [answer]: 2 off + 2 correction
+    ((4,), 1.0)
     """
     true_rewards = np.asarray(true_rewards, dtype=float)
     single = true_rewards.ndim == 1

@@ -36,6 +36,14 @@ def regret(
     Returns
     -------
     array, shape (...)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc.metrics import regret
+    >>> planned = np.array([[1.0, 0.0], [0.0, 1.0]])     # two planned trajectories' features
+    >>> regret(np.array([1.0, 0.0]), planned, np.array([1.0, 0.0])).tolist()
+    [0.0, 1.0]
     """
     true_reward = np.asarray(true_reward, dtype=float)
     planned_features = np.asarray(planned_features, dtype=float)
@@ -74,6 +82,15 @@ def expected_regret(
     Returns
     -------
     array, shape (...)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc.metrics import expected_regret
+    >>> planned = np.array([[1.0, 0.0], [0.0, 1.0]])     # planned[reward, feature]
+    >>> float(expected_regret(np.array([0.75, 0.25]), np.array([1.0, 0.0]), planned,
+    ...                       np.array([1.0, 0.0])))
+    0.25
     """
     probabilities = np.asarray(probabilities, dtype=float)
     planned_features = np.asarray(planned_features, dtype=float)
@@ -96,6 +113,13 @@ def volume(mask: np.ndarray) -> np.ndarray | float:
     Returns
     -------
     float or array of shape (...), in [0, 1]
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc.metrics import volume
+    >>> volume(np.array([True, False, False, True]))
+    0.5
     """
     mask = np.asarray(mask)
     if mask.dtype != bool or mask.ndim < 1 or mask.shape[-1] == 0:
@@ -118,6 +142,14 @@ def diameter(points: np.ndarray, mask: np.ndarray) -> float:
     Returns
     -------
     float
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import circle
+    >>> from rrc.metrics import diameter
+    >>> round(diameter(circle(4), np.array([True, True, False, False])), 6)   # 90 degrees apart
+    1.414214
     """
     points = np.asarray(points, dtype=float)
     mask = np.asarray(mask)

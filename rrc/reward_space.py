@@ -40,6 +40,16 @@ def fibonacci_sphere(n: int) -> np.ndarray:
     Returns
     -------
     points : array, shape (n, 3), unit norm
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import fibonacci_sphere
+    >>> points = fibonacci_sphere(1000)
+    >>> points.shape, bool(np.allclose(np.linalg.norm(points, axis=1), 1.0))
+    ((1000, 3), True)
+    >>> int((points[:, 2] > 0).sum())         # half of the points in each hemisphere
+    500
     """
     n = _check_count(n)
     index = np.arange(n)
@@ -63,6 +73,13 @@ def octant(n: int) -> np.ndarray:
     Returns
     -------
     points : array, shape (n, 3), unit norm, all coordinates >= 0
+
+    Examples
+    --------
+    >>> from rrc import octant
+    >>> thetas = octant(1371)                 # the robot arm study's cost weights
+    >>> thetas.shape, bool((thetas >= 0).all())
+    ((1371, 3), True)
     """
     n = _check_count(n)
     index = np.arange(n)
@@ -79,6 +96,12 @@ def circle(n: int) -> np.ndarray:
     Returns
     -------
     points : array, shape (n, 2)
+
+    Examples
+    --------
+    >>> from rrc import circle
+    >>> circle(4).round(12).tolist()
+    [[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [-0.0, -1.0]]
     """
     angle = circle_angles(n)
     return np.stack([np.cos(angle), np.sin(angle)], axis=-1)

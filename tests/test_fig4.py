@@ -9,6 +9,7 @@ from conftest import compose_config
 
 from pipelines import fig3, fig4
 from pipelines._framework import ConfigError
+from pipelines._groups import build_worlds
 
 
 def smoke_config(outputs, *overrides):
@@ -145,7 +146,7 @@ def test_fig3_tables_redraw_the_worlds_exactly(tmp_path):
     cfg = compose_config("fig3", ["experiment=fig3_smoke", f"paths.outputs={tmp_path}"])
     fig3.validate(cfg)
     tables = fig3.run(cfg)
-    train, test = fig3.build_worlds(dict(cfg.env))
+    train, test = build_worlds(dict(cfg.env))
     redrawn = fig3.worlds_from_tables(tables)
     assert [w["split"] for w in redrawn] == ["train"] * len(train) + ["test"] * len(test)
     for world, original in zip(redrawn, train + test, strict=True):
