@@ -37,7 +37,8 @@ class Corridor:
         for step, shift in itertools.product(range(1, HORIZON), (-1, 1)):
             cells = list(trajectory)
             cells[step] += shift
-            if 0 <= cells[step] < CELLS and all(abs(a - b) <= 1 for a, b in zip(cells, cells[1:])):
+            steps = np.abs(np.diff(cells))
+            if 0 <= cells[step] < CELLS and steps.max() <= 1:
                 out.append(tuple(cells))
         return out
 

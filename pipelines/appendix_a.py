@@ -42,7 +42,12 @@ from pipelines._framework import (
     require_range,
     run_tasks,
 )
-from rrc.choice import beta_from_epsilon, boltzmann_entropy, choice_probabilities
+from rrc.belief import Belief, kl_divergence
+from rrc.choice import (
+    beta_from_epsilon,
+    boltzmann_entropy,
+    log_choice_probabilities,
+)
 
 FIGURE = "appendix_a"
 
@@ -115,18 +120,6 @@ def epsilon_grid(span: float, count: int, log_points: int, log_min: float) -> np
     return span * np.unique(fractions)
 
 
-def entropy(probabilities: np.ndarray) -> float:
-    """Shannon entropy in nats with 0 log 0 = 0."""
-    positive = probabilities[probabilities > 0]
-    return float(-(positive * np.log(positive)).sum())
-
-
-def kl_divergence(p: np.ndarray, q: np.ndarray) -> float:
-    """KL(p || q) in nats; q > 0 wherever p > 0 for a finite beta."""
-    positive = p > 0
-    return float((p[positive] * (np.log(p[positive]) - np.log(q[positive]))).sum())
-
-
 # The optimizer keeps every p >= PROBABILITY_FLOOR so that the entropy's gradient, -log p - 1,
 # stays finite; mass below the floor changes the entropy and the KL by less than 1e-10.
 PROBABILITY_FLOOR = 1e-12
@@ -169,7 +162,7 @@ def maxent_rows(values: np.ndarray, check: dict, rng: np.random.Generator) -> li
     rows = []
     for epsilon in epsilons:
         beta = beta_from_epsilon(values, epsilon)
-        boltzmann = choice_probabilities(values, beta)
+        log_boltzmann = log_choice_probabilities(values, beta)
         for start_index in range(check["starts"]):
             start = rng.dirichlet(np.ones(len(values)))
             p, success = max_entropy_distribution(unit_values, 1.0 - epsilon / span, start,
@@ -177,8 +170,8 @@ def maxent_rows(values: np.ndarray, check: dict, rng: np.random.Generator) -> li
             rows.append({
                 "table": "maxent", "epsilon": epsilon, "beta": beta, "start": start_index,
                 "entropy_boltzmann": float(boltzmann_entropy(values, beta)),
-                "entropy_optimizer": entropy(p),
-                "kl_optimizer_boltzmann": kl_divergence(p, boltzmann),
+                "entropy_optimizer": Belief(np.log(p)).entropy(),
+                "kl_optimizer_boltzmann": kl_divergence(np.log(p), log_boltzmann),
                 "constraint_violation": abs(float(p @ values) - (values.max() - epsilon)) / span,
                 "optimizer_success": float(success),
             })

@@ -326,7 +326,8 @@ def curves_of(table: pd.DataFrame):
     for method, rows in table.groupby("method", sort=False):
         rows = rows.sort_values("iteration")
         curves[method] = {
-            metric: (rows[f"{metric}_mean"].to_numpy(), rows[f"{metric}_stderr"].fillna(0).to_numpy())
+            metric: (rows[f"{metric}_mean"].to_numpy(),
+                     rows[f"{metric}_stderr"].fillna(0).to_numpy())
             for metric in (*METRICS, "chose_demonstration")
         }
         curves[method]["iteration"] = rows["iteration"].to_numpy()

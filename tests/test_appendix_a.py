@@ -17,7 +17,8 @@ from matplotlib.figure import Figure
 
 from pipelines import appendix_a
 from pipelines._framework import ConfigError, read_csv, validate_base, write_csv_atomic
-from rrc.choice import beta_from_epsilon, choice_probabilities
+from rrc.belief import Belief, kl_divergence
+from rrc.choice import beta_from_epsilon, boltzmann_entropy, log_choice_probabilities
 
 SMOKE = "experiment=appendix_a_smoke"
 
@@ -82,18 +83,11 @@ def test_the_optimizer_finds_boltzmann(seed, n_choices, fraction):
     unit_values = (values - values.min()) / span
     p, _ = appendix_a.max_entropy_distribution(unit_values, 1.0 - fraction,
                                                rng.dirichlet(np.ones(n_choices)), "SLSQP")
-    boltzmann = choice_probabilities(values, beta_from_epsilon(values, fraction * span))
+    beta = beta_from_epsilon(values, fraction * span)
+    log_boltzmann = log_choice_probabilities(values, beta)
     assert abs(p @ values - (values.max() - fraction * span)) < 1e-7 * span
-    assert appendix_a.kl_divergence(p, boltzmann) < 1e-6
-    assert appendix_a.entropy(p) <= appendix_a.entropy(boltzmann) + 1e-9
-
-
-def test_entropy_and_kl_of_known_distributions():
-    assert appendix_a.entropy(np.full(4, 0.25)) == pytest.approx(np.log(4))
-    assert appendix_a.entropy(np.array([1.0, 0.0])) == 0.0
-    assert appendix_a.kl_divergence(np.array([0.5, 0.5]), np.array([0.5, 0.5])) == 0.0
-    assert appendix_a.kl_divergence(np.array([1.0, 0.0]), np.array([0.5, 0.5])) == pytest.approx(
-        np.log(2))
+    assert kl_divergence(np.log(p), log_boltzmann) < 1e-6
+    assert Belief(np.log(p)).entropy() <= boltzmann_entropy(values, beta) + 1e-9
 
 
 # --- the smoke run through the compose API -----------------------------------------------------
