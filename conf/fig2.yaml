@@ -2,12 +2,7 @@
 # in the constraint interpretation (Appendix B). `python -m pipelines.fig2 [key=value ...]`,
 # `make fig2`. Swap an environment with e.g. `arm@environments.test_body_front=<file in
 # conf/arm/>`. The paper does not give its scenes: the placements of the table and the human in
-# conf/arm/ are the output of `python -m pipelines.fig2_scene_search` (seed 0, its defaults), a
-# seeded search whose criteria are the claims of pipelines/fig2.py plus an F_proxy of at least 2%
-# of the thetas, required at every pool_thetas in {6, 8, 10, 12, 20} and under 2 cm moves of
-# every placement (rrc/envs/arm_scenes.py). On these scenes they hold at pool_thetas 6, 10, 12
-# and 20, as placed and in each of the 5 perturbed copies the search tried; at 8 the last claim
-# fails (after the comparison some thetas still plan another trajectory in a test environment).
+# conf/arm/ come from `python -m pipelines.fig2_scene_search` (D-17 in docs/DECISIONS.md).
 defaults:
   - base
   - arm@environments.train_human_aside: train_human_aside   # the two training environments
@@ -26,12 +21,8 @@ optimizer:             # stands in for TrajOpt (rrc/envs/arm_planning.py)
   n_waypoints: 12      # including the fixed start and goal
   pool_thetas: 6       # the pool of an environment holds the local optima, from every
                        # initialization, of the first pool_thetas thetas of a fixed nested design
-                       # on the octant (rrc/envs/arm_planning.py:pool_design): a larger pool only
-                       # adds trajectories. It is the planner's resolution: each pooled optimum is
-                       # the plan of the region of the octant around its theta, so F_proxy shrinks
-                       # roughly as 1/pool_thetas (D-15): 118 thetas at 6, 42 at 10, 33 at 20.
-                       # 6 tells the paper's story best (a large F_proxy, several trajectories
-                       # per test environment); tests/test_fig2.py checks 10 as well
+                       # on the octant: the planner's resolution (D-16); a larger pool only adds
+                       # trajectories and shrinks F_proxy
   max_iterations: 300  # L-BFGS-B iterations per optimization
   feature_tolerance: 1.0e-3   # trajectories whose features agree this closely count as one
   # Initializations besides the straight line in joint space: each detour displaces the
