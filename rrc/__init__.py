@@ -11,7 +11,9 @@ names are importable from ``rrc`` directly:
   :func:`boltzmann_entropy`; Appendix A: :func:`beta_from_epsilon`, :func:`epsilon_from_beta`;
 - beliefs: :class:`Belief` (soft, Eq. 6), :class:`FeasibleSet` (hard constraints),
   :func:`kl_divergence`;
-- reward spaces: :func:`fibonacci_sphere`, :func:`octant`, :func:`circle`;
+- reward spaces: :func:`fibonacci_sphere`, :func:`octant`, :func:`circle`,
+  :func:`sphere_samples` (any number of features); :class:`ParticleBelief` (a belief whose
+  particles move as it concentrates);
 - meta-choice (Eq. 9-12): :func:`type_values`, :func:`type_log_probabilities`,
   :func:`joint_log_probabilities`, :func:`metareasoning_log_likelihood`,
   :func:`naive_log_likelihood`, :func:`answer_probabilities`;
@@ -56,7 +58,8 @@ from rrc.meta import (
     type_values,
 )
 from rrc.metrics import diameter, regret, volume
-from rrc.reward_space import circle, fibonacci_sphere, octant
+from rrc.particles import ParticleBelief
+from rrc.reward_space import circle, fibonacci_sphere, octant, sphere_samples
 
 __version__ = "0.1.0"
 
@@ -68,6 +71,7 @@ __all__ = [
     "Feedback",
     "FeedbackEnvironment",
     "LearningRun",
+    "ParticleBelief",
     "Query",
     "RationalHuman",
     "active_learning",
@@ -91,6 +95,7 @@ __all__ = [
     "regret",
     "select_query",
     "select_query_soft",
+    "sphere_samples",
     "stats",
     "type_log_probabilities",
     "type_values",

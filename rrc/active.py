@@ -207,38 +207,68 @@ def choose_type(demonstration: Query, comparison: Query) -> Query:
     return demonstration if demonstration.score < comparison.score else comparison
 
 
+METHOD_KINDS = {
+    "demonstrations": ("demonstration",),
+    "comparisons": ("comparison",),
+    "both": ("comparison", "demonstration"),  # comparisons first: a tie goes to them
+}
+"""Figure 4's methods as lists of kinds for :func:`rrc.selection.best_query`."""
+
+
+def candidate_queries(
+    kinds: Sequence[str],
+    values_sets: Sequence[np.ndarray],
+    kept: np.ndarray,
+    max_candidates: int,
+    beta: float = np.inf,
+) -> list:
+    """Figure 4's candidates as :class:`rrc.selection.QueryBatch` es, over ``values_sets``.
+
+    Every pair of the :func:`comparison_candidates` of each set with >= 2 trajectories (chosen
+    on the rewards ``kept``), then one demonstration per set, for the kinds asked.
+    """
+    from rrc.selection import QueryBatch
+
+    unknown = [kind for kind in kinds if kind not in (DEMONSTRATION, COMPARISON)]
+    if unknown:
+        raise ValueError(f"kinds: {unknown} not grounded by query sets; allowed: "
+                         f"{DEMONSTRATION}, {COMPARISON}")
+    batches = []
+    if COMPARISON in kinds:
+        for index, values in enumerate(values_sets):
+            if values.shape[1] >= 2:
+                candidates = comparison_candidates(values[kept], max_candidates)
+                batches.append(QueryBatch.comparisons(
+                    values=values, candidates=candidates, beta=beta, query_set=index))
+        if not batches and DEMONSTRATION not in kinds:
+            raise ValueError(
+                "comparisons: no query set has two trajectories to compare; allowed: at least "
+                "one set with >= 2 trajectories"
+            )
+    if DEMONSTRATION in kinds:
+        batches += [QueryBatch.demonstration(values=values, beta=beta, query_set=index)
+                    for index, values in enumerate(values_sets)]
+    return batches
+
+
 def select_query(
     method: str, values_sets: Sequence[np.ndarray], mask: np.ndarray, max_candidates: int
 ) -> Query:
     """Greedy volume removal for ``method`` in demonstrations, comparisons, both.
 
-    Examples
-    --------
-    Two query sets of three trajectories each, over eight rewards on the circle:
-
-    >>> import numpy as np
-    >>> from rrc import circle, select_query
-    >>> rewards = circle(8)
-    >>> features = [np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]),
-    ...             np.array([[1.0, 1.0], [1.0, -1.0], [0.0, 0.0]])]
-    >>> values_sets = [rewards @ f.T for f in features]         # values[reward, trajectory]
-    >>> query = select_query("both", values_sets, np.ones(8, dtype=bool), max_candidates=3)
-    >>> query.kind in ("demonstration", "comparison"), query.score <= 8
-    (True, True)
+    :func:`rrc.selection.best_query` with :class:`rrc.selection.HardVolumeRemoval` over
+    :func:`candidate_queries`; the query's score is the remaining reward count (expected for a
+    demonstration, worst case for a comparison).
     """
+    from rrc.selection import HardVolumeRemoval, best_query
+
     _check_method(method)
     mask = np.asarray(mask, dtype=bool)
-    if method == "demonstrations":
-        return select_demonstration(values_sets, mask)
-    comparison = select_comparison(values_sets, mask, max_candidates)
-    if method == "comparisons":
-        if not np.isfinite(comparison.score):
-            raise ValueError(
-                "comparisons: no query set has two trajectories to compare; allowed: at least "
-                "one set with >= 2 trajectories"
-            )
-        return comparison
-    return choose_type(select_demonstration(values_sets, mask), comparison)
+    _check_sets(values_sets, len(mask))
+    candidates = candidate_queries(METHOD_KINDS[method], values_sets, mask, max_candidates)
+    selection = best_query(candidates, FeasibleSet(mask), None, HardVolumeRemoval())
+    query = selection.as_query()
+    return replace(query, score=-query.score)
 
 
 def choice_values(query: Query, values_sets: Sequence[np.ndarray]) -> np.ndarray:
@@ -395,50 +425,20 @@ def select_query_soft(
 ) -> Query:
     """Greedy information gain (Appendix C) for ``method``; "both" takes the larger gain.
 
-    ``min_weight`` > 0 leaves out rewards lighter than it (the gain then changes by at most
-    about their total weight times log of the choice count); 0 is exact. A ``min_weight`` at or
-    above every reward's weight (e.g. 1e-3 on a uniform belief over more than 1000 rewards) is
-    a ValueError.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from rrc import Belief, circle, select_query_soft
-    >>> rewards = circle(8)
-    >>> values_sets = [rewards @ np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]).T]
-    >>> query = select_query_soft("comparisons", values_sets, Belief.uniform(8), beta=5.0,
-    ...                           max_candidates=3)
-    >>> query.kind, len(query.shown), bool(query.score > 0)
-    ('comparison', 2, True)
+    :func:`rrc.selection.best_query` with :class:`rrc.selection.InformationGain` over
+    :func:`candidate_queries`. ``min_weight`` > 0 leaves out rewards lighter than it (the gain
+    then changes by at most about their total weight times log of the choice count); 0 is
+    exact. A ``min_weight`` at or above every reward's weight (e.g. 1e-3 on a uniform belief
+    over more than 1000 rewards) is a ValueError.
     """
+    from rrc.selection import InformationGain, best_query
+
     _check_method(method)
     _check_sets(values_sets, len(belief))
-    kept, weights = _support(belief, min_weight)
-    best_demonstration = Query(DEMONSTRATION, 0, (), -np.inf)
-    best_pair = Query(COMPARISON, 0, (), -np.inf)
-    if method in ("demonstrations", "both"):
-        gains = [demonstration_gain(values[kept], weights, beta) for values in values_sets]
-        best = int(np.argmax(gains))
-        best_demonstration = Query(DEMONSTRATION, best, (), gains[best])
-    if method in ("comparisons", "both"):
-        for index, values in enumerate(values_sets):
-            if values.shape[1] < 2:
-                continue
-            candidates = comparison_candidates(values[kept], max_candidates)
-            gains, pairs = comparison_gains(values[kept], weights, beta, candidates)
-            top = int(np.argmax(gains))
-            if gains[top] > best_pair.score:
-                best_pair = Query(COMPARISON, index, tuple(int(t) for t in pairs[top]), gains[top])
-    if method == "demonstrations":
-        return best_demonstration
-    if method == "comparisons":
-        if not best_pair.shown:
-            raise ValueError(
-                "comparisons: no query set has two trajectories to compare; allowed: at least "
-                "one set with >= 2 trajectories"
-            )
-        return best_pair
-    return best_demonstration if best_demonstration.score > best_pair.score else best_pair
+    scorer = InformationGain(min_weight)
+    kept, _ = scorer.support(belief)
+    candidates = candidate_queries(METHOD_KINDS[method], values_sets, kept, max_candidates, beta)
+    return best_query(candidates, belief, None, scorer).as_query()
 
 
 def boltzmann_answer(

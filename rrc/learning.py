@@ -12,7 +12,8 @@ own: its parts are plain callables, so an experiment supplies only what is speci
 - The update is Eq. 6 with the answered feedback's likelihood over ``rewards[reward, feature]``:
   :meth:`rrc.belief.Belief.update` with the feedback's own beta for a soft belief, and
   :meth:`rrc.belief.FeasibleSet.constrain` with the constraint (beta = +inf, the constraint
-  interpretation) for a feasible set.
+  interpretation) for a feasible set; :meth:`rrc.particles.ParticleBelief.update` (which may
+  move its particles) for a particle belief.
 - ``measure(belief) -> dict``: the metrics recorded after every update (and for the prior).
 
 :func:`active_learning` returns plain records, one dict per iteration, iteration 0 being the
@@ -30,6 +31,7 @@ import numpy as np
 from rrc.active import Query
 from rrc.belief import Belief, FeasibleSet
 from rrc.feedback import Feedback
+from rrc.particles import ParticleBelief
 
 __all__ = ["RationalHuman", "BoltzmannHuman", "LearningRun", "active_learning"]
 
@@ -119,7 +121,9 @@ class LearningRun:
         return self.beliefs[-1]
 
 
-def _updated(belief: Belief | FeasibleSet, feedback: Feedback, rewards: np.ndarray):
+def _updated(belief, feedback: Feedback, rewards: np.ndarray | None):
+    if isinstance(belief, ParticleBelief):
+        return belief.update(feedback)
     if isinstance(belief, FeasibleSet):
         return belief.constrain(feedback.log_likelihood(rewards, beta=np.inf))
     return belief.update(feedback.log_likelihood(rewards))
@@ -137,9 +141,9 @@ def active_learning(
 
     Parameters
     ----------
-    belief : Belief or FeasibleSet
-        The prior over the rows of ``rewards``.
-    rewards : ndarray, shape (reward, feature)
+    belief : Belief, FeasibleSet or ParticleBelief
+        The prior over the rows of ``rewards`` (a particle belief carries its own points).
+    rewards : ndarray, shape (reward, feature), or None for a ParticleBelief
         The reward space the belief is over (linear rewards ``r(xi) = w . phi(xi)``).
     select : callable
         ``select(belief) -> Query``, the next query given the current belief.
@@ -173,8 +177,11 @@ def active_learning(
         iterations < 0
     ):
         raise ValueError(f"iterations must be an integer >= 0; got {iterations!r}")
-    rewards = np.asarray(rewards, dtype=float)
-    if rewards.ndim != 2 or rewards.shape[0] != len(belief):
+    if isinstance(belief, ParticleBelief):
+        rewards = None  # the particles are the rewards, and they move
+    else:
+        rewards = np.asarray(rewards, dtype=float)
+    if rewards is not None and (rewards.ndim != 2 or rewards.shape[0] != len(belief)):
         raise ValueError(
             f"rewards must be (reward, feature) with one row per belief entry ({len(belief)}); "
             f"got shape {rewards.shape}"

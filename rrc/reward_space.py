@@ -111,3 +111,44 @@ def circle_angles(n: int) -> np.ndarray:
     """The angles ``2 pi k / n`` of :func:`circle`, shape (n,)."""
     n = _check_count(n)
     return 2.0 * np.pi * np.arange(n) / n
+
+
+def sphere_samples(n: int, dimension: int, rng: np.random.Generator) -> np.ndarray:
+    """n independent uniform samples on the unit sphere of ``dimension`` features, S^(d-1).
+
+    Normalized standard Gaussian vectors (the Gaussian is rotation invariant, so its direction
+    is uniform). For any number of features, where a lattice like :func:`fibonacci_sphere`
+    exists only in 3-D; the samples are seeded by ``rng``.
+
+    Parameters
+    ----------
+    n : int, n >= 1
+    dimension : int, dimension >= 1
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    points : array, shape (n, dimension), unit norm
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import sphere_samples
+    >>> points = sphere_samples(5000, 8, np.random.default_rng(0))
+    >>> points.shape, bool(np.allclose(np.linalg.norm(points, axis=1), 1.0))
+    ((5000, 8), True)
+    >>> bool(np.abs(points.mean(axis=0)).max() < 0.05)          # no preferred direction
+    True
+    """
+    n = _check_count(n)
+    if isinstance(dimension, bool) or not isinstance(dimension, int | np.integer) or (
+        dimension < 1
+    ):
+        raise ValueError(f"dimension must be an integer >= 1; got {dimension!r}")
+    points = rng.standard_normal((n, int(dimension)))
+    norms = np.linalg.norm(points, axis=1, keepdims=True)
+    while (norms == 0).any():  # probability zero; redraw rather than divide by it
+        redraw = norms[:, 0] == 0
+        points[redraw] = rng.standard_normal((int(redraw.sum()), int(dimension)))
+        norms = np.linalg.norm(points, axis=1, keepdims=True)
+    return points / norms

@@ -233,12 +233,18 @@ def test_only_single_trajectory_sets_give_no_comparison():
     mask = np.ones(10, dtype=bool)
     with pytest.raises(ValueError, match="two trajectories"):
         active.select_query("comparisons", values_sets, mask, max_candidates=8)
-    assert active.select_query("both", values_sets, mask, max_candidates=8).kind == "demonstration"
+    # A demonstration with one trajectory teaches nothing either: it is never chosen.
+    with pytest.raises(ValueError, match="no informative candidate"):
+        active.select_query("both", values_sets, mask, max_candidates=8)
     belief = Belief.uniform(10)
     with pytest.raises(ValueError, match="two trajectories"):
         active.select_query_soft("comparisons", values_sets, belief, 2.0, 8)
-    soft_both = active.select_query_soft("both", values_sets, belief, 2.0, 8)
-    assert soft_both.kind == "demonstration"
+    with pytest.raises(ValueError, match="no informative candidate"):
+        active.select_query_soft("both", values_sets, belief, 2.0, 8)
+    # Beside a set that offers a choice, the one-trajectory set is never asked.
+    values_sets.append(rewards @ np.eye(3).T)
+    assert active.select_query("both", values_sets, mask, max_candidates=8).query_set == 2
+    assert active.select_query_soft("both", values_sets, belief, 2.0, 8).query_set == 2
 
 
 def test_a_min_weight_that_leaves_out_every_reward_is_an_error():

@@ -1,0 +1,204 @@
+"""A particle belief over rewards on the unit sphere, for any number of features.
+
+A fixed grid of n rewards (:func:`rrc.reward_space.fibonacci_sphere`, or n samples from
+:func:`rrc.reward_space.sphere_samples`) loses its resolution as the posterior concentrates:
+after enough feedback only a few grid points carry weight, and the belief cannot say more than
+which of them is closest. A particle belief keeps its resolution by moving its points.
+
+It holds n particles (unit vectors) with normalized log-weights and the feedback observed so
+far. Each update (Eq. 6) multiplies the weights by the new feedback's likelihood; when the
+effective sample size ``ESS = 1 / sum_i w_i^2`` falls below ``ess_threshold * n``, the
+particles are resampled (systematic resampling) and then moved by Metropolis-Hastings steps on
+the sphere whose target is the posterior under *all* the feedback so far (a uniform prior on the
+sphere times the product of the likelihoods). The proposal is ``normalize(x + s * z)`` with a
+standard Gaussian ``z``; its density depends only on the angle between the two points, so it is
+symmetric and the acceptance ratio is the likelihood ratio. The step ``s`` follows the
+particles' spread (half their weighted standard deviation, at least ``min_step``), so moves stay
+local as the posterior narrows.
+
+Array convention: ``particles[particle, feature]``; ``log_weights[particle]``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy.special import logsumexp
+
+from rrc.feedback import Feedback
+from rrc.reward_space import sphere_samples
+
+__all__ = ["ParticleBelief"]
+
+
+def _systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Indices of n draws from ``weights`` with one uniform offset (low variance)."""
+    n = len(weights)
+    positions = (rng.random() + np.arange(n)) / n
+    cumulative = np.cumsum(weights)
+    cumulative[-1] = 1.0
+    return np.searchsorted(cumulative, positions, side="right")
+
+
+@dataclass(frozen=True, eq=False)
+class ParticleBelief:
+    """A weighted particle approximation of the belief over unit reward vectors.
+
+    Attributes
+    ----------
+    particles : ndarray, shape (particle, feature), unit norm
+    log_weights : ndarray, shape (particle,), normalized (logsumexp = 0)
+    feedback : tuple of Feedback
+        The answered feedback observed so far (the target of the moves).
+    rng : numpy.random.Generator
+        Drives resampling and moves (explicit, so a seeded run is reproducible).
+    ess_threshold : float
+        Resample and move when the effective sample size falls below this fraction of n.
+    mh_steps : int
+        Metropolis-Hastings steps per particle after each resampling.
+    min_step : float
+        The smallest proposal step.
+    moves : int
+        How many times the particles have been resampled and moved.
+    acceptance : float
+        The acceptance rate of the last moves (nan before any).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Feedback, ParticleBelief
+    >>> belief = ParticleBelief.uniform(500, 4, np.random.default_rng(0))
+    >>> prefer_first = Feedback("comparison", np.eye(4)[:2], answer=0, beta=20.0)
+    >>> for _ in range(10):
+    ...     belief = belief.update(prefer_first)
+    >>> mean = belief.mean()
+    >>> bool(mean[0] > mean[1])                  # the first feature is preferred
+    True
+    >>> belief.moves > 0, len(belief)             # the particles moved, n is kept
+    (True, 500)
+    """
+
+    particles: np.ndarray
+    log_weights: np.ndarray
+    rng: np.random.Generator
+    feedback: tuple[Feedback, ...] = ()
+    ess_threshold: float = 0.5
+    mh_steps: int = 10
+    min_step: float = 0.01
+    moves: int = 0
+    acceptance: float = field(default=float("nan"))
+
+    def __post_init__(self) -> None:
+        particles = np.asarray(self.particles, dtype=float)
+        if particles.ndim != 2 or len(particles) == 0:
+            raise ValueError(f"particles must be (particle, feature); got {particles.shape}")
+        log_weights = np.asarray(self.log_weights, dtype=float)
+        if log_weights.shape != (len(particles),):
+            raise ValueError(
+                f"log_weights must have one entry per particle ({len(particles)}); got "
+                f"{log_weights.shape}"
+            )
+        if not 0.0 < self.ess_threshold <= 1.0:
+            raise ValueError(f"ess_threshold must be in (0, 1]; got {self.ess_threshold!r}")
+        if self.mh_steps < 0 or self.min_step <= 0:
+            raise ValueError("mh_steps must be >= 0 and min_step > 0")
+        object.__setattr__(self, "particles", particles)
+        object.__setattr__(self, "log_weights", log_weights - logsumexp(log_weights))
+
+    @classmethod
+    def uniform(cls, n: int, dimension: int, rng: np.random.Generator, **options):
+        """n particles drawn uniformly on the sphere of ``dimension`` features, equal weights."""
+        particles = sphere_samples(n, dimension, rng)
+        return cls(particles, np.full(len(particles), -np.log(len(particles))), rng, **options)
+
+    def __len__(self) -> int:
+        return len(self.particles)
+
+    @property
+    def points(self) -> np.ndarray:
+        """The particles, ``points[particle, feature]``: the rewards the belief is over."""
+        return self.particles
+
+    @property
+    def probabilities(self) -> np.ndarray:
+        """The particle weights, shape (particle,), summing to one."""
+        return np.exp(self.log_weights)
+
+    def effective_sample_size(self) -> float:
+        """``1 / sum_i w_i^2``: n for equal weights, 1 when one particle holds all."""
+        return float(1.0 / np.square(self.probabilities).sum())
+
+    def entropy(self) -> float:
+        """Entropy of the weights (nats); not of the continuous posterior."""
+        weights = self.log_weights[self.log_weights > -np.inf]
+        return float(-(np.exp(weights) * weights).sum())
+
+    def expectation(self, quantity: np.ndarray) -> np.ndarray | float:
+        """``sum_i w_i quantity[i]`` for ``quantity[particle, ...]``."""
+        result = np.tensordot(self.probabilities, np.asarray(quantity, dtype=float), axes=1)
+        return float(result) if np.ndim(result) == 0 else result
+
+    def mean(self) -> np.ndarray:
+        """The posterior mean direction (the weighted mean, normalized), shape (feature,)."""
+        mean = self.expectation(self.particles)
+        norm = np.linalg.norm(mean)
+        return mean / norm if norm > 0 else mean
+
+    def as_belief(self):
+        """The weights as an :class:`rrc.belief.Belief` over the current particles."""
+        from rrc.belief import Belief
+
+        return Belief(self.log_weights)
+
+    def log_likelihood(self, points: np.ndarray) -> np.ndarray:
+        """``sum_k log P(c*_k | r)`` of all feedback so far at ``points[point, feature]``."""
+        total = np.zeros(len(points))
+        for observed in self.feedback:
+            total += observed.log_likelihood(points)
+        return total
+
+    def update(self, feedback: Feedback | Sequence[Feedback]) -> ParticleBelief:
+        """Eq. 6 with answered feedback; resample and move when the ESS falls too low."""
+        observed = (feedback,) if isinstance(feedback, Feedback) else tuple(feedback)
+        for item in observed:
+            if item.answer is None:
+                raise ValueError(f"{item.kind}: the feedback has no answer to update with")
+        log_weights = self.log_weights.copy()
+        for item in observed:
+            log_weights += item.log_likelihood(self.particles)
+        if not np.isfinite(logsumexp(log_weights)):
+            raise ValueError(
+                "the feedback rules out every particle (likelihood 0 everywhere); allowed: "
+                "feedback with positive likelihood at some particle (a finite beta)"
+            )
+        belief = replace(self, log_weights=log_weights, feedback=self.feedback + observed)
+        if belief.effective_sample_size() < self.ess_threshold * len(self):
+            belief = belief._resample_and_move()
+        return belief
+
+    def _step(self) -> float:
+        spread = np.sqrt(self.expectation(np.square(self.particles - self.mean())).sum())
+        return max(self.min_step, 0.5 * float(spread))
+
+    def _resample_and_move(self) -> ParticleBelief:
+        rng = self.rng
+        particles = self.particles[_systematic_resample(self.probabilities, rng)]
+        step = self._step()
+        current = self.log_likelihood(particles)
+        accepted = 0
+        for _ in range(self.mh_steps):
+            proposal = particles + step * rng.standard_normal(particles.shape)
+            proposal /= np.linalg.norm(proposal, axis=1, keepdims=True)
+            proposed = self.log_likelihood(proposal)
+            with np.errstate(invalid="ignore"):  # -inf - -inf: neither is possible, reject
+                log_ratio = proposed - current
+            accept = np.log(rng.random(len(particles))) < np.nan_to_num(log_ratio, nan=-np.inf)
+            particles = np.where(accept[:, None], proposal, particles)
+            current = np.where(accept, proposed, current)
+            accepted += int(accept.sum())
+        rate = accepted / max(1, self.mh_steps * len(particles))
+        return replace(self, particles=particles,
+                       log_weights=np.full(len(particles), -np.log(len(particles))),
+                       moves=self.moves + 1, acceptance=rate)
