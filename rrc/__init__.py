@@ -17,9 +17,11 @@ names are importable from ``rrc`` directly:
 - meta-choice (Eq. 9-12): :func:`type_values`, :func:`type_log_probabilities`,
   :func:`joint_log_probabilities`, :func:`metareasoning_log_likelihood`,
   :func:`naive_log_likelihood`, :func:`answer_probabilities`;
-- query selection (Appendix C): :class:`Query`, :func:`select_query` (volume removal),
-  :func:`select_query_soft` (information gain), :func:`information_gain`,
-  :func:`query_feedback`;
+- query selection (Appendix C) over candidates of any kind: :func:`best_query` with a scorer
+  (:class:`HardVolumeRemoval`, :class:`InformationGain`, :class:`SoftVolumeRemoval`,
+  :class:`RandomScorer`), :class:`QueryBatch`, :class:`Selection`; Figure 4's
+  :func:`select_query` (volume removal) and :func:`select_query_soft` (information gain) over
+  trajectory sets, :class:`Query`, :func:`information_gain`, :func:`query_feedback`;
 - the active learning loop: :func:`active_learning`, :class:`RationalHuman`,
   :class:`BoltzmannHuman`, :class:`LearningRun`;
 - metrics and statistics: :func:`regret`, :func:`volume`, :func:`diameter`, :mod:`rrc.stats`.
@@ -36,7 +38,7 @@ Examples
 True
 """
 
-from rrc import stats
+from rrc import selection, stats
 from rrc.active import Query, information_gain, query_feedback, select_query, select_query_soft
 from rrc.belief import Belief, FeasibleSet, kl_divergence
 from rrc.choice import (
@@ -60,11 +62,28 @@ from rrc.meta import (
 from rrc.metrics import diameter, regret, volume
 from rrc.particles import ParticleBelief
 from rrc.reward_space import circle, fibonacci_sphere, octant, sphere_samples
+from rrc.selection import (
+    HardVolumeRemoval,
+    InformationGain,
+    QueryBatch,
+    RandomScorer,
+    Selection,
+    SoftVolumeRemoval,
+    best_query,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
     "KINDS",
+    "HardVolumeRemoval",
+    "InformationGain",
+    "QueryBatch",
+    "RandomScorer",
+    "Selection",
+    "SoftVolumeRemoval",
+    "best_query",
+    "selection",
     "Belief",
     "BoltzmannHuman",
     "FeasibleSet",

@@ -23,7 +23,7 @@ def run_example(path: Path) -> str:
 
 def test_the_examples_folder_holds_the_documented_examples():
     names = {path.name for path in EXAMPLES}
-    assert {"quickstart.py", "custom_environment.py"} <= names
+    assert {"quickstart.py", "custom_environment.py", "high_dimensional.py"} <= names
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[path.name for path in EXAMPLES])
@@ -58,3 +58,10 @@ def test_readme_shows_the_quickstart_verbatim():
 def test_every_readme_python_block_runs(index, monkeypatch):
     monkeypatch.chdir(ROOT)
     exec(compile(README_BLOCKS[index], f"README.md block {index}", "exec"), {})
+
+
+def test_high_dimensional_particles_end_closer_than_the_fixed_grid():
+    lines = run_example(ROOT / "examples" / "high_dimensional.py").strip().splitlines()
+    last_row = [line for line in lines if line.strip() and line.split()[0].isdigit()][-1]
+    _, grid_angle, particle_angle = (float(value) for value in last_row.split())
+    assert particle_angle < grid_angle and particle_angle < 30.0

@@ -1,0 +1,102 @@
+"""The particle belief: Eq. 6 weights, resampling and moves that keep the posterior."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import rrc
+from rrc import Feedback, ParticleBelief
+
+
+def angle_degrees(a: np.ndarray, b: np.ndarray) -> float:
+    cosine = a @ b / (np.linalg.norm(a) * np.linalg.norm(b))
+    return float(np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0))))
+
+
+def comparisons_answered(true_reward, n, features, rng, beta):
+    human = rrc.BoltzmannHuman(true_reward, beta, rng)
+    queries = []
+    for _ in range(n):
+        shown = Feedback("comparison", rng.normal(size=(2, features)), beta=beta)
+        queries.append(human(rrc.Query("comparison", 0, feedback=shown)))
+    return queries
+
+
+def test_weights_follow_eq_6_until_the_ess_drops():
+    rng = np.random.default_rng(0)
+    belief = ParticleBelief.uniform(400, 3, rng, ess_threshold=1e-6)  # never move
+    feedback = Feedback("comparison", np.eye(3)[:2], answer=0, beta=2.0)
+    updated = belief.update(feedback)
+    expected = feedback.log_likelihood(belief.particles)
+    expected -= np.log(np.exp(expected).sum())
+    np.testing.assert_allclose(updated.log_weights, expected, atol=1e-12)
+    assert updated.moves == 0 and np.array_equal(updated.particles, belief.particles)
+    assert np.isclose(updated.probabilities.sum(), 1.0)
+
+
+def test_moves_target_the_posterior_on_the_circle():
+    """On the circle the exact posterior is a fine grid away: the moved particles match it."""
+    rng = np.random.default_rng(1)
+    true_reward = np.array([np.cos(0.7), np.sin(0.7)])
+    feedback = comparisons_answered(true_reward, 25, 2, rng, beta=3.0)
+    grid = rrc.circle(20_000)
+    log_posterior = sum(item.log_likelihood(grid) for item in feedback)
+    weights = np.exp(log_posterior - log_posterior.max())
+    exact_mean = weights @ grid / weights.sum()
+    belief = ParticleBelief.uniform(2000, 2, np.random.default_rng(2))
+    for item in feedback:
+        belief = belief.update(item)
+    assert belief.moves >= 1 and 0.05 < belief.acceptance < 1.0
+    estimate = belief.expectation(belief.particles)
+    assert angle_degrees(estimate, exact_mean) < 2.0
+    assert abs(np.linalg.norm(estimate) - np.linalg.norm(exact_mean)) < 0.03  # the spread too
+
+
+def test_particles_keep_the_true_rewards_neighbourhood_in_8_features():
+    rng = np.random.default_rng(3)
+    true_reward = rrc.sphere_samples(1, 8, rng)[0]
+    feedback = comparisons_answered(true_reward, 60, 8, rng, beta=10.0)
+    particles = ParticleBelief.uniform(1000, 8, np.random.default_rng(4))
+    grid_points = rrc.sphere_samples(1000, 8, np.random.default_rng(4))
+    grid = rrc.Belief.uniform(1000)
+    for item in feedback:
+        particles = particles.update(item)
+        grid = grid.update(item.log_likelihood(grid_points))
+    particle_angle = angle_degrees(particles.mean(), true_reward)
+    grid_angle = angle_degrees(grid.expectation(grid_points), true_reward)
+    assert particles.moves > 0
+    assert particle_angle < 20.0
+    assert particle_angle < grid_angle  # the fixed grid has run out of resolution
+
+
+def test_feedback_that_rules_out_every_particle_is_an_error():
+    points = np.abs(rrc.sphere_samples(50, 2, np.random.default_rng(0))) + [1e-3, 0.0]
+    belief = ParticleBelief(points / np.linalg.norm(points, axis=1, keepdims=True),
+                            np.zeros(50), np.random.default_rng(1))
+    # Every particle has a positive first weight, so it prefers trajectory 1: answer 0 is
+    # impossible for a perfectly rational human.
+    impossible = Feedback("comparison", np.array([[0.0, 0.0], [1.0, 0.0]]), answer=0,
+                          beta=np.inf)
+    with pytest.raises(ValueError, match="rules out every particle"):
+        belief.update(impossible)
+    with pytest.raises(ValueError, match="no answer"):
+        belief.update(Feedback("comparison", np.eye(2)))
+
+
+def test_the_loop_learns_with_a_particle_belief():
+    rng = np.random.default_rng(5)
+    true_reward = rrc.sphere_samples(1, 4, rng)[0]
+    trajectories = rng.normal(size=(12, 4))
+    batch = rrc.selection.QueryBatch.comparisons(trajectories, beta=8.0)
+
+    def select(belief):
+        choice = rrc.selection.best_query([batch], belief, belief.points,
+                                          rrc.selection.InformationGain())
+        return choice.as_query()
+
+    run = rrc.active_learning(ParticleBelief.uniform(600, 4, np.random.default_rng(6)), None,
+                              select, rrc.BoltzmannHuman(true_reward, 8.0, rng), iterations=15,
+                              measure=lambda b: {"angle": angle_degrees(b.mean(), true_reward)})
+    angles = [record["angle"] for record in run.records]
+    assert len(run.feedback) == 15 and angles[-1] < 35.0 and angles[-1] < angles[1]
