@@ -30,7 +30,9 @@ top = np.argsort(-belief.probabilities)[:3]
 for index in top:
     print(f"reward {np.round(rewards[index], 2)}: posterior {belief.probabilities[index]:.4f}")
 
-# The next query: the demonstration or comparison with the largest information gain.
-query = rrc.select_query_soft("both", [rewards @ trajectories.T], belief, beta=5.0,
-                              max_candidates=30)
-print(f"next: a {query.kind} of {query.shown or 'all trajectories'}, gain {query.score:.3f} nats")
+# The next query, of any kind: the candidate with the largest information gain.
+candidates = [rrc.QueryBatch.comparisons(trajectories, beta=5.0),
+              rrc.QueryBatch.demonstration(trajectories, beta=5.0),
+              rrc.Feedback("off", np.stack([0.5 * robot, robot]), beta=5.0)]
+query = rrc.best_query(candidates, belief, rewards, rrc.InformationGain())
+print(f"next: a {query.kind} over choices {query.shown[:8]}, gain {query.score:.3f} nats")
