@@ -35,5 +35,10 @@ belief:                  # the middle panels: the belief after the feedback the 
   beta0: 10.0            # with this beta_0 (the paper's 10), naive and metareasoning
   true_angle_deg: -60.0  # r*: likes the goal, dislikes lava more (-w_lava > 5/6 w_goal)
 
+# How the robots act on their belief when regret is measured: posterior (the regret weighted by
+# the posterior, Appendix D.3's formula), map (plan with the most probable reward) or mean (with
+# the reward nearest the posterior-mean reward); rrc.misspecification.decision_weights.
+decision_rule: posterior
+
 claims:
   tolerance: 1.0e-9      # slack of "equal", "<=" and "non-decreasing" on the mean regrets

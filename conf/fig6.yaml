@@ -29,6 +29,9 @@ robot:
     start: 0.0
     stop: 10.0
     num: 41              # step 0.25, so every beta_0* of the paper lies on the grid
+  # How a robot acts on its belief: posterior (the posterior-weighted regret of Appendix D.3),
+  # map (plans with its most probable reward) or mean (the reward nearest its posterior mean).
+  decision_rule: posterior
 
 # The scenes of lava.scenes on which the human gives feedback; the figure averages over them.
 # Regret is measured on the layouts of lava.held_out.
@@ -36,8 +39,7 @@ scenes: [every_correction_crosses_lava, a_correction_avoids_lava]
 # each_scene: one feedback event per scene, each scored on its own, exactly the single-event
 #   formula of Appendix D.3 (the paper's reading, the default).
 # all_scenes: one human gives one event in every scene, combined by Eq. 6 (exact over the pairs
-#   of answers). Not the paper's formula; it shows that Figure 6's "regret high for beta_0* = 0"
-#   needs more than one event (see the pipeline's docstring and fig6_adaptive).
+#   of answers). Not the paper's formula; see D-15 in docs/DECISIONS.md.
 events: each_scene
 
 n_true_rewards: 50       # ground truths r*, drawn without replacement from the reward space

@@ -25,6 +25,10 @@ robot:
 # (independent events, Eq. 6), so 2 x 4 = 8 events by default. Regret: lava.held_out.
 scenes: [every_correction_crosses_lava, a_correction_avoids_lava]
 feedback_rounds: 4
+# The concentration table (the posterior over beta_0) follows a longer sequence of the same
+# human: these many rounds (2 x 16 = 32 events); its first feedback_rounds are the answers the
+# robots' regret uses.
+concentration_rounds: 16
 
 n_true_rewards: 50       # the same r* as fig6 (drawn from the seed's root stream)
 n_sequences: 30          # simulated answer sequences per (beta_0*, r*), shared by all robots

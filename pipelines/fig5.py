@@ -32,38 +32,23 @@ from pipelines._framework import (
     lookup,
     require_int,
     require_keys,
-    require_non_empty,
     require_number,
     require_one_of,
     require_positive,
     require_positive_int,
     run_tasks,
 )
-from rrc import meta
+from pipelines._lava import build_held_out, build_scenes, validate_decision_rule, validate_lava
+from rrc import meta, stats
 from rrc.belief import Belief
 from rrc.envs import lava
+from rrc.misspecification import expected_regret_under_rule
 
 FIGURE = "fig5"
 MODELS = ("naive", "metareasoning")
 
 
 # --- building the world from config -------------------------------------------------------------
-
-def build_scenes(cfg) -> dict[str, lava.Scene]:
-    """The scenes of ``lava.scenes``, keyed by name."""
-    horizon = lookup(cfg, "lava.horizon")
-    return {
-        name: lava.scene_from_spec(name, spec["map"], horizon, spec["robot"], spec["stop_step"],
-                                   spec["corrections"])
-        for name, spec in lookup(cfg, "lava.scenes").items()
-    }
-
-
-def build_held_out(cfg) -> list[lava.LavaLayout]:
-    horizon = lookup(cfg, "lava.horizon")
-    return [lava.layout_from_rows(name, rows, horizon)
-            for name, rows in lookup(cfg, "lava.held_out").items()]
-
 
 def beta0_grid(cfg) -> np.ndarray:
     grid = lookup(cfg, "beta0_grid")
@@ -114,7 +99,8 @@ def regret_of_ground_truths(task: dict, rng: np.random.Generator, context: dict)
     """One task: both robots' expected regret for a block of r*, in every scene, at every beta_0.
 
     The human answers at the same beta_0 the metareasoning robot assumes; the computation is
-    exact (D-13), so ``rng`` is not needed.
+    exact (D-13), so ``rng`` is not needed. The robots act on their belief by the config's
+    ``decision_rule`` (``rrc.misspecification.decision_weights``).
     """
     true_indices = np.asarray(task["true_indices"], dtype=int)
     regret_rows = context["regret_matrix"][true_indices]  # [true, reward]
@@ -123,7 +109,8 @@ def regret_of_ground_truths(task: dict, rng: np.random.Generator, context: dict)
     for scene, shared in context["scenes"].items():
         frequencies = shared["frequencies"][:, true_indices]  # [beta0, true, answer]
         for model in MODELS:
-            regret = meta.expected_regret_over_answers(frequencies, shared[model], regret_rows)
+            regret = expected_regret_under_rule(frequencies, shared[model], regret_rows,
+                                                context["decision_rule"], context["rewards"])
             frames.append(pd.DataFrame({
                 "true_index": np.tile(true_indices, len(beta0)),
                 "scene": scene, "model": model, "beta0": np.repeat(beta0, len(true_indices)),
@@ -139,6 +126,8 @@ def regret_table(cfg, rewards, scenes) -> pd.DataFrame:
     beta0 = beta0_grid(cfg)
     context = {
         "beta0": beta0,
+        "rewards": rewards,
+        "decision_rule": lookup(cfg, "decision_rule"),
         "angles_deg": reward_angles_deg(rewards),
         "regret_matrix": lava.regret_matrix(build_held_out(cfg), rewards),
         "scenes": {name: scene_context(rewards, feedback_types(cfg, scene), beta0)
@@ -226,56 +215,75 @@ def plot(tables: dict[str, pd.DataFrame]) -> dict:
 
 
 def mean_regret(results: pd.DataFrame) -> pd.DataFrame:
-    """Regret averaged over ground truths: scene, model, beta0, mean, stderr."""
-    grouped = results.groupby(["scene", "model", "beta0"], sort=False)["expected_regret"]
-    summary = grouped.agg(["mean", "sem", "count"]).reset_index()
-    return summary.rename(columns={"sem": "stderr"})
+    """Regret averaged over ground truths: scene, model, beta0, mean, stderr (``rrc.stats``)."""
+    rows = []
+    for (scene, model, beta0), part in results.groupby(["scene", "model", "beta0"], sort=False):
+        estimate = stats.mean_and_stderr(part["expected_regret"].to_numpy())
+        rows.append({"scene": scene, "model": model, "beta0": beta0,
+                     "mean": float(estimate.mean), "stderr": float(estimate.stderr),
+                     "count": len(part)})
+    return pd.DataFrame(rows)
 
 
-def _curves(tables):
-    """Per scene: (beta0 grid, naive mean, metareasoning mean), and the tolerance."""
-    summary = mean_regret(tables["results"])
+def _per_truth(tables):
+    """Per scene: (beta0 grid, naive, metareasoning) with curves ``[true, beta0]``, and the
+    tolerance of "equal"."""
+    results = tables["results"]
     curves = {}
-    for scene, part in summary.groupby("scene", sort=False):
-        wide = part.pivot(index="beta0", columns="model", values="mean").sort_index()
-        curves[scene] = (wide.index.to_numpy(), wide["naive"].to_numpy(),
-                         wide["metareasoning"].to_numpy())
-    return curves, float(tables["results"]["tolerance"].iloc[0])
+    for scene, part in results.groupby("scene", sort=False):
+        wide = {model: part[part["model"] == model].pivot(
+            index="true_index", columns="beta0", values="expected_regret").sort_index()
+            for model in MODELS}
+        curves[scene] = (wide["naive"].columns.to_numpy(float), wide["naive"].to_numpy(),
+                         wide["metareasoning"].loc[wide["naive"].index].to_numpy())
+    return curves, float(results["tolerance"].iloc[0])
 
 
 def _equal_at_zero(tables) -> tuple[bool, str]:
-    curves, tolerance = _curves(tables)
+    curves, tolerance = _per_truth(tables)
     parts, passed = [], True
     for scene, (beta0, naive, metareasoning) in curves.items():
         if beta0[0] != 0:
             return False, f"{scene}: the beta_0 grid does not start at 0"
-        difference = abs(naive[0] - metareasoning[0])
-        passed &= difference <= tolerance * max(1.0, abs(naive[0]))
-        parts.append(f"{scene}: naive {naive[0]:.4f}, metareasoning {metareasoning[0]:.4f}")
+        naive_zero, meta_zero = stats.mean(naive[:, 0]), stats.mean(metareasoning[:, 0])
+        difference = abs(naive_zero - meta_zero)
+        passed &= difference <= tolerance * max(1.0, abs(naive_zero))
+        parts.append(f"{scene}: naive {naive_zero:.4f}, metareasoning {meta_zero:.4f}")
     return passed, "; ".join(parts) + f" at beta_0 = 0 (tolerance {tolerance:g})"
 
 
 def _never_worse(tables) -> tuple[bool, str]:
-    curves, tolerance = _curves(tables)
+    curves, _ = _per_truth(tables)
     parts, passed = [], True
     for scene, (beta0, naive, metareasoning) in curves.items():
-        gap = naive[beta0 > 0] - metareasoning[beta0 > 0]
-        passed &= bool((gap >= -tolerance).all())
-        parts.append(f"{scene}: smallest naive - metareasoning over beta_0 > 0 is {gap.min():.4f}")
-    return passed, "; ".join(parts)
+        above = beta0 > 0
+        ok, gap = stats.no_dip_beyond(naive[:, above], metareasoning[:, above])
+        passed &= ok
+        worst = int(np.argmin(gap.mean))
+        parts.append(f"{scene}: smallest naive - metareasoning over beta_0 > 0 is "
+                     f"{gap.mean[worst]:.4f} +/- {gap.stderr[worst]:.4f} (beta_0 = "
+                     f"{beta0[above][worst]:g})")
+    return passed, (f"paired over r*, failing only on a gap below 0 by more than "
+                    f"{stats.NOISE_STDERRS:g} SE: " + "; ".join(parts))
 
 
 def _gap_grows(tables) -> tuple[bool, str]:
-    curves, tolerance = _curves(tables)
+    curves, _ = _per_truth(tables)
     parts, passed = [], True
     for scene, (beta0, naive, metareasoning) in curves.items():
-        gap = naive - metareasoning
-        steps = np.diff(gap)
-        monotone = bool((steps >= -tolerance).all()) and gap[-1] > gap[0] + tolerance
-        passed &= monotone
-        parts.append(f"{scene}: gap {gap[0]:.4f} at beta_0 = {beta0[0]:g} -> {gap[-1]:.4f} at "
-                     f"{beta0[-1]:g}, smallest step {steps.min():.2e}")
-    return passed, "checked monotone non-decreasing over the grid: " + "; ".join(parts)
+        gap = naive - metareasoning  # [true, beta0]
+        no_step_down, steps = stats.no_dip_beyond(gap[:, 1:], gap[:, :-1])
+        rises, total = stats.rise_beyond(gap[:, -1], gap[:, 0])
+        passed &= no_step_down and rises
+        worst = int(np.argmin(steps.mean))
+        parts.append(
+            f"{scene}: gap {stats.mean(gap[:, 0]):.4f} at beta_0 = {beta0[0]:g} -> "
+            f"{stats.mean(gap[:, -1]):.4f} at {beta0[-1]:g} (rise {float(total.mean):.4f} +/- "
+            f"{float(total.stderr):.4f}), smallest step {steps.mean[worst]:.2e} +/- "
+            f"{steps.stderr[worst]:.2e}"
+        )
+    return passed, (f"paired over r*: a rise beyond {stats.NOISE_STDERRS:g} SE from the first "
+                    "to the last beta_0 and no step down beyond it: " + "; ".join(parts))
 
 
 def _lower_entropy(tables) -> tuple[bool, str]:
@@ -315,32 +323,11 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
 
 # --- validation ----------------------------------------------------------------------------------
 
-def validate_lava(cfg) -> None:
-    """The ``lava`` config group (shared with Figure 6): keys, and every map and path builds."""
-    require_keys(cfg, "lava", ["horizon", "scenes", "held_out"], required=["horizon", "scenes",
-                                                                          "held_out"])
-    require_positive_int(cfg, "lava.horizon")
-    for name in require_non_empty(cfg, "lava.scenes"):
-        key = f"lava.scenes.{name}"
-        fields = ["map", "robot", "stop_step", "corrections"]
-        require_keys(cfg, key, fields, required=fields)
-        require_non_empty(cfg, f"{key}.corrections")
-    require_non_empty(cfg, "lava.held_out")
-    try:
-        build_scenes(cfg)
-        build_held_out(cfg)
-    except ValueError as error:
-        message = str(error)
-        if "; allowed:" not in message:
-            message += ("; allowed: maps, paths and corrections that fit the grid and the "
-                        "horizon (conf/lava/paper.yaml)")
-        raise ConfigError(f"lava: {message}") from None
-
-
 def validate(cfg) -> None:
     require_keys(cfg, "", ["seed", "n_jobs", "progress", "paths", "lava", "reward_space",
                            "human", "beta0_grid", "ground_truth_angles_deg",
-                           "ground_truths_per_task", "belief", "claims"])
+                           "ground_truths_per_task", "belief", "claims", "decision_rule"])
+    validate_decision_rule(cfg)
     require_positive_int(cfg, "ground_truths_per_task")
     require_keys(cfg, "reward_space", ["_target_", "n"], required=["_target_", "n"])
     require_one_of(cfg, "reward_space._target_", ["rrc.reward_space.circle"])  # D-10

@@ -24,16 +24,10 @@ the other reading the text allows ("our simulated human provided supervision"): 
 one event in every scene, and the robots update on all of them (Eq. 6); the table's ``scene``
 is then the scenes joined by ``+`` and its types the tuples of the events' types.
 
-What the single-event reading shows: the KL claims hold, but for beta_0* = 0 the expected regret
-is flat in beta_0 (within a few percent either way), not high. The regret is the
-posterior-weighted one, linear in the posterior; at beta_0* = 0 the human picks off or a
-correction by a fair coin, the robot with beta_0 > 0 misreads "off" as lava being bad and a
-correction as the opposite, and the two misreadings cancel in the regret while each moves the
-posterior (the KL). ``rrc.misspecification`` gives the argument; the ``by_type`` table holds
-the regret given each type, which shows the two opposite moves. The regret rises once the
-within-type answers have concentrated the posterior near r*: with two events
-(``all_scenes``) it rises clearly past a dip below the beta_0 = 0 value at the smallest beta_0,
-well inside one standard error; with the eight events of ``fig6_adaptive`` it rises steeply.
+How the robots act on their belief (``robot.decision_rule``): ``posterior`` (Appendix D.3's
+posterior-weighted regret, the default), ``map`` or ``mean`` (``rrc.misspecification``). What
+the single-event reading shows for beta_0* = 0, on which scenes and under which rule: D-15 in
+docs/DECISIONS.md.
 
 Tables: ``results`` (beta0_star, scene, true_index, beta0, kl, expected_regret) and ``by_type``
 (beta0_star, scene, true_index, beta0, type, type_frequency = P(type | r*, beta_0*),
@@ -45,38 +39,24 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from pipelines._framework import (
-    Claim,
-    ConfigError,
-    hydra_entry,
-    lookup,
-    require_keys,
-    require_non_empty,
-    require_number,
-    require_numbers,
-    require_positive_int,
-    require_range,
-    run_tasks,
+from pipelines._framework import Claim, ConfigError, hydra_entry, lookup, require_keys, run_tasks
+from pipelines._lava import (
+    PAPER_BETA0_STAR,
+    TOP_KEYS,
+    beta0_star_values,
+    lava_context,
+    validate_decision_rule,
+    validate_lava_experiment,
 )
-from pipelines.fig5 import build_held_out, build_scenes, validate_lava
-from rrc.envs import lava
+from rrc import stats
 from rrc.misspecification import event_sequence_curves, event_type_names
 from rrc.plotting.fig6 import plot_misspecification
-from rrc.reward_space import circle
 
 FIGURE = "fig6"
-PAPER_BETA0_STAR = (0.0, 2.5, 5.0, 7.5)
-TOP_KEYS = (
-    "seed", "n_jobs", "progress", "paths", "lava", "reward_space", "human", "robot", "scenes",
-    "n_true_rewards",
-)
 # "The KL stays small" for beta_0* > 0: its largest value over the grid is at most this fraction
 # of the largest KL of the beta_0* = 0 column. A constant, not a config value, so that
 # ``pipelines.verify`` re-checks the claim from the saved table alone.
 SMALL_KL_FRACTION = 1.0 / 3.0
-# Wording only (the verdict is strict): a failing beta_0* = 0 regret curve is described as flat
-# when no beta_0 > 0 raises it by more than this fraction of its beta_0 = 0 value.
-FLAT_FRACTION = 0.05
 EVENTS = ("each_scene", "all_scenes")
 """``events``: one feedback event per scene, each its own experiment (the formula of Appendix
 D.3, the default), or one human who gives one event in every scene, combined by Eq. 6."""
@@ -84,96 +64,13 @@ D.3, the default), or one human who gives one event in every scene, combined by 
 # --- config ------------------------------------------------------------------------------------
 
 
-def beta0_star_values(cfg) -> list[float]:
-    """``human.beta0_star`` as a list: a number (one multirun job) or a list (one run)."""
-    value = lookup(cfg, "human.beta0_star")
-    if isinstance(value, int | float) and not isinstance(value, bool):
-        return [require_number(cfg, "human.beta0_star")]
-    return require_numbers(cfg, "human.beta0_star")
-
-
-def beta0_grid(cfg) -> np.ndarray:
-    """The robots' beta_0: ``numpy.linspace(start, stop, num)`` of ``robot.beta0_grid``."""
-    spec = lookup(cfg, "robot.beta0_grid")
-    return np.linspace(float(spec["start"]), float(spec["stop"]), int(spec["num"]))
-
-
-def validate_lava_experiment(cfg) -> None:
-    """The keys fig6 and fig6_adaptive share: reward space, human, robot grid, scenes, r*."""
-    n_rewards = require_positive_int(cfg, "reward_space.n")
-    require_keys(cfg, "reward_space", ["n"], required=["n"])
-    require_keys(cfg, "human", ["beta0_star", "beta_off", "beta_correction"],
-                 required=["beta0_star", "beta_off", "beta_correction"])
-    for value in beta0_star_values(cfg):
-        if value < 0:
-            raise ConfigError(f"human.beta0_star: got {value}; allowed: numbers >= 0")
-    require_number(cfg, "human.beta_off")
-    require_number(cfg, "human.beta_correction")
-    require_keys(cfg, "robot", ["beta0_grid"], required=["beta0_grid"])
-    require_keys(cfg, "robot.beta0_grid", ["start", "stop", "num"],
-                 required=["start", "stop", "num"])
-    start = require_number(cfg, "robot.beta0_grid.start")
-    require_range(cfg, "robot.beta0_grid.stop", start, float("inf"))
-    num = require_positive_int(cfg, "robot.beta0_grid.num")
-    if num < 2:
-        raise ConfigError(f"robot.beta0_grid.num: got {num}; allowed: an integer >= 2")
-    validate_lava(cfg)
-    known = list(lookup(cfg, "lava.scenes"))
-    scenes = require_non_empty(cfg, "scenes")
-    for index, name in enumerate(scenes):
-        if name not in known:
-            raise ConfigError(
-                f"scenes[{index}]: got {name!r}; allowed: one of {', '.join(known)} (lava.scenes)"
-            )
-    n_true = require_positive_int(cfg, "n_true_rewards")
-    if n_true > n_rewards:
-        raise ConfigError(
-            f"n_true_rewards: got {n_true}; allowed: at most reward_space.n = {n_rewards}"
-        )
-
-
 def validate(cfg) -> None:
     require_keys(cfg, "", TOP_KEYS + ("events", "hydra"), required=["events"])
     validate_lava_experiment(cfg)
+    validate_decision_rule(cfg, "robot.decision_rule")
     events = lookup(cfg, "events")
     if events not in EVENTS:
         raise ConfigError(f"events: got {events!r}; allowed: one of {', '.join(EVENTS)}")
-
-
-# --- shared by fig6 and fig6_adaptive ----------------------------------------------------------
-
-
-def true_reward_indices(cfg) -> np.ndarray:
-    """Indices of the ground truths r*: the same for every job of a sweep over beta_0*.
-
-    Drawn from the root ``SeedSequence(seed)`` (the tasks use its spawned children), so a
-    multirun's jobs share the r* and each column of the figure averages over the same rewards.
-    """
-    rng = np.random.default_rng(np.random.SeedSequence(int(cfg.seed)))
-    indices = rng.choice(int(cfg.reward_space.n), size=int(cfg.n_true_rewards), replace=False)
-    return np.sort(indices)
-
-
-def lava_context(cfg) -> dict:
-    """Everything the tasks share, derived from the config alone: rewards, each scene's
-    feedback types, the held-out regret matrix rows of the ground truths, the beta_0 grid."""
-    rewards = circle(int(cfg.reward_space.n))
-    scenes = build_scenes(cfg)
-    types = {
-        name: lava.feedback_types(
-            scenes[name], float(cfg.human.beta_off), float(cfg.human.beta_correction)
-        )
-        for name in cfg.scenes
-    }
-    indices = true_reward_indices(cfg)
-    regret = lava.regret_matrix(build_held_out(cfg), rewards)
-    return {
-        "rewards": rewards,
-        "types": types,
-        "true_indices": indices,
-        "regret": regret[indices],
-        "beta0_grid": beta0_grid(cfg),
-    }
 
 
 # --- the work ----------------------------------------------------------------------------------
@@ -196,6 +93,7 @@ def misspecification_task(task: dict, rng: np.random.Generator, context: dict) -
     events = [context["types"][scene] for scene in task["event_scenes"]]
     curves = event_sequence_curves(
         context["rewards"], events, task["beta0_star"], grid, indices, context["regret"],
+        rule=context["decision_rule"],
     )
     names = event_type_names(events)
     results = pd.DataFrame({
@@ -234,9 +132,8 @@ def run(cfg) -> dict[str, pd.DataFrame]:
         for beta0_star in beta0_star_values(cfg)
         for group in event_groups(cfg)
     ]
-    frame = run_tasks(
-        misspecification_task, tasks, cfg=cfg, context=lava_context(cfg), desc="fig6"
-    )
+    context = {**lava_context(cfg), "decision_rule": lookup(cfg, "robot.decision_rule")}
+    frame = run_tasks(misspecification_task, tasks, cfg=cfg, context=context, desc="fig6")
     split = {name: frame[frame["table"] == name] for name in ("results", "by_type")}
     return {
         "results": split["results"][RESULTS_COLUMNS].reset_index(drop=True),
@@ -247,17 +144,32 @@ def run(cfg) -> dict[str, pd.DataFrame]:
 # --- figure and claims (from the merged table only) --------------------------------------------
 
 
+def per_truth(results: pd.DataFrame, quantity: str, beta0_star: float) -> pd.DataFrame:
+    """``quantity`` of one column, averaged over the scenes: rows true_index, columns beta0."""
+    column = results[np.isclose(results["beta0_star"], beta0_star)]
+    return column.groupby(["true_index", "beta0"])[quantity].mean().unstack("beta0").sort_index()
+
+
+def _by_column(results: pd.DataFrame, quantity: str, statistic) -> pd.DataFrame:
+    columns = sorted(results["beta0_star"].unique())
+    rows = {}
+    for beta0_star in columns:
+        wide = per_truth(results, quantity, beta0_star)
+        rows[beta0_star] = pd.Series(statistic(wide.to_numpy()), index=wide.columns)
+    frame = pd.DataFrame(rows).T
+    frame.index.name, frame.columns.name = "beta0_star", "beta0"
+    return frame
+
+
 def curves_by_column(results: pd.DataFrame, quantity: str) -> pd.DataFrame:
-    """Mean of ``quantity`` over r* and scenes: rows beta0_star, columns beta0."""
-    per_truth = results.groupby(["beta0_star", "beta0", "true_index"])[quantity].mean()
-    return per_truth.groupby(["beta0_star", "beta0"]).mean().unstack("beta0").sort_index()
+    """Mean of ``quantity`` over r* (after averaging the scenes): rows beta0_star, columns
+    beta0."""
+    return _by_column(results, quantity, stats.mean)
 
 
 def stderr_by_column(results: pd.DataFrame, quantity: str) -> pd.DataFrame:
     """Standard error over r* (after averaging the scenes), same layout as ``curves_by_column``."""
-    per_truth = results.groupby(["beta0_star", "beta0", "true_index"])[quantity].mean()
-    grouped = per_truth.groupby(["beta0_star", "beta0"])
-    return (grouped.std(ddof=1) / np.sqrt(grouped.count())).unstack("beta0").sort_index()
+    return _by_column(results, quantity, stats.stderr)
 
 
 def plot(tables: dict[str, pd.DataFrame]) -> dict:
@@ -274,22 +186,36 @@ def plot(tables: dict[str, pd.DataFrame]) -> dict:
     return {FIGURE: fig}
 
 
-def _kl_grows_for_zero(kl: pd.DataFrame) -> tuple[bool, str]:
-    curve = kl.loc[0.0]
-    steps = np.diff(curve.to_numpy())
-    passed = bool(np.all(steps >= -1e-12) and curve.iloc[-1] > curve.iloc[0])
-    return passed, (
-        f"beta_0*=0: KL {curve.iloc[0]:.4g} at beta_0={curve.index[0]:g} -> "
-        f"{curve.iloc[-1]:.4g} at beta_0={curve.index[-1]:g}; smallest step {steps.min():.3g}"
+def _kl_grows_for_zero(results: pd.DataFrame) -> tuple[bool, str]:
+    kl = per_truth(results, "kl", 0.0)
+    values, grid = kl.to_numpy(), kl.columns.to_numpy(float)
+    no_step_down, steps = stats.no_dip_beyond(values[:, 1:], values[:, :-1])
+    rises, total = stats.rise_beyond(values[:, -1], values[:, 0])
+    curve = stats.mean(values)
+    return no_step_down and rises, (
+        f"beta_0*=0: KL {curve[0]:.4g} at beta_0={grid[0]:g} -> {curve[-1]:.4g} at "
+        f"beta_0={grid[-1]:g} (paired rise {float(total.mean):.4g} +/- {float(total.stderr):.2g}); "
+        f"smallest step {steps.mean.min():.3g}; passes on a rise beyond {stats.NOISE_STDERRS:g} SE "
+        "and no step down beyond it"
     )
 
 
-def _kl_largest_for_zero(kl: pd.DataFrame) -> tuple[bool, str]:
-    peaks = kl.max(axis=1)
-    others = peaks.drop(0.0)
-    passed = bool(len(others) > 0 and (peaks.loc[0.0] > others).all())
-    described = ", ".join(f"beta_0*={b:g}: {v:.4g}" for b, v in peaks.items())
-    return passed, f"largest KL over the grid per column: {described}"
+def _kl_largest_for_zero(results: pd.DataFrame) -> tuple[bool, str]:
+    """Column 0's largest KL against each other column's, paired over r* at each peak."""
+    zero = per_truth(results, "kl", 0.0)
+    peak_zero = int(np.argmax(stats.mean(zero.to_numpy())))
+    verdicts, described = [], [f"beta_0*=0: {stats.mean(zero.to_numpy())[peak_zero]:.4g}"]
+    for beta0_star in sorted(set(results["beta0_star"].unique()) - {0.0}):
+        other = per_truth(results, "kl", beta0_star).loc[zero.index]
+        peak = int(np.argmax(stats.mean(other.to_numpy())))
+        above, difference = stats.rise_beyond(zero.to_numpy()[:, peak_zero],
+                                              other.to_numpy()[:, peak])
+        verdicts.append(above)
+        described.append(f"beta_0*={beta0_star:g}: {stats.mean(other.to_numpy())[peak]:.4g} "
+                         f"(difference {float(difference.mean):.4g} +/- "
+                         f"{float(difference.stderr):.2g})")
+    return bool(verdicts) and all(verdicts), (
+        "largest KL over the grid per column, paired over r*: " + ", ".join(described))
 
 
 def _kl_small_for_positive(kl: pd.DataFrame, fraction: float) -> tuple[bool, str]:
@@ -323,52 +249,37 @@ def regret_given_type(by_type: pd.DataFrame, beta0_star: float) -> pd.DataFrame:
     return regret
 
 
-def _paired_t(results: pd.DataFrame, beta0_star: float, beta0: float) -> float:
-    """Mean over r* of regret(beta_0) - regret(grid start), in standard errors of that mean
-    (paired over r*, after averaging the scenes)."""
-    column = results[np.isclose(results["beta0_star"], beta0_star)]
-    per_truth = column.groupby(["beta0", "true_index"])["expected_regret"].mean().unstack("beta0")
-    difference = per_truth[beta0] - per_truth.iloc[:, 0]
-    stderr = difference.std(ddof=1) / np.sqrt(len(difference))
-    return float(difference.mean() / stderr) if stderr > 0 else float("nan")
+def _zero_column(results: pd.DataFrame):
+    regret = per_truth(results, "expected_regret", 0.0)
+    return regret.columns.to_numpy(float), regret.to_numpy()
 
 
-def _regret_high_for_zero(results: pd.DataFrame, regret: pd.DataFrame,
-                          by_type: pd.DataFrame | None) -> tuple[bool, str]:
-    curve = regret.loc[0.0]
-    at_zero, above = float(curve.iloc[0]), curve.iloc[1:]
-    passed = bool((above >= at_zero - 1e-12).all())
+def _regret_not_lowered_for_zero(results: pd.DataFrame) -> tuple[bool, str]:
+    grid, regret = _zero_column(results)
+    passed, difference = stats.no_dip_beyond(regret[:, 1:], regret[:, 0])
+    at_zero = stats.mean(regret[:, 0])
+    low, high = int(np.argmin(difference.mean)), int(np.argmax(difference.mean))
     with np.errstate(divide="ignore", invalid="ignore"):  # a zero regret at beta_0 = 0
-        low, high = np.divide([above.min(), above.max()], at_zero) - 1.0
-    evidence = (
-        f"beta_0*=0: regret {at_zero:.4g} at beta_0={curve.index[0]:g}, min {above.min():.4g} "
-        f"(beta_0={above.idxmin():g}, {low:+.1%}) / max {above.max():.4g} "
-        f"(beta_0={above.idxmax():g}, {high:+.1%}) over beta_0 > 0"
-    )
-    if by_type is None or not np.isclose(by_type["beta0_star"], 0.0).any():
-        return passed, evidence
-    split = regret_given_type(by_type, 0.0)
-    first, last = curve.index[0], curve.index[-1]
-    frequencies = " / ".join(f"{name} {row['type_frequency']:.2g}" for name, row in
-                             split.iterrows())
-    moves = ", ".join(f"given {name} {row[first]:.4g} -> {row[last]:.4g}" for name, row in
-                      split.iterrows())
-    if passed:
-        return passed, f"{evidence}; regret {moves} (beta_0={first:g} -> {last:g})"
-    if high <= FLAT_FRACTION:
-        return passed, (
-            f"{evidence}: flat, not high, because at beta_0*=0 the human picks the type by a "
-            f"fair coin ({frequencies}) and the posterior-weighted regret, linear in the "
-            f"posterior, averages the robot's opposite misreadings of it out ({moves} at "
-            f"beta_0={first:g} -> {last:g}); it rises only once several feedback events have "
-            f"concentrated the posterior (events=all_scenes, fig6_adaptive)"
-        )
-    t_value = _paired_t(results, 0.0, float(above.idxmin()))
+        relative = difference.mean / at_zero
     return passed, (
-        f"{evidence}: it rises, but first dips below its beta_0={first:g} value at "
-        f"beta_0={above.idxmin():g} (paired over r*: {t_value:.2g} standard errors), a "
-        f"first-order effect of the misread type that can take either sign ({moves} at "
-        f"beta_0={first:g} -> {last:g})"
+        f"beta_0*=0: regret {at_zero:.4g} at beta_0={grid[0]:g}; paired over r*, the change "
+        f"ranges from {difference.mean[low]:+.4g} +/- {difference.stderr[low]:.2g} "
+        f"({relative[low]:+.1%}, beta_0={grid[1:][low]:g}) to {difference.mean[high]:+.4g} +/- "
+        f"{difference.stderr[high]:.2g} ({relative[high]:+.1%}, beta_0={grid[1:][high]:g}); "
+        f"fails only on a dip beyond {stats.NOISE_STDERRS:g} SE (D-15)"
+    )
+
+
+def _regret_raised_for_zero(results: pd.DataFrame) -> tuple[bool, str]:
+    grid, regret = _zero_column(results)
+    passed, difference = stats.rise_beyond(regret[:, -1], regret[:, 0])
+    at_zero = stats.mean(regret[:, 0])
+    return passed, (
+        f"beta_0*=0: regret {at_zero:.4g} at beta_0={grid[0]:g} -> "
+        f"{stats.mean(regret[:, -1]):.4g} at beta_0={grid[-1]:g}, paired change "
+        f"{float(difference.mean):+.4g} +/- {float(difference.stderr):.2g} "
+        f"({float(difference.mean) / at_zero:+.1%}); passes on a rise beyond "
+        f"{stats.NOISE_STDERRS:g} SE (D-15)"
     )
 
 
@@ -384,15 +295,18 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
     fraction = SMALL_KL_FRACTION
     return [
         Claim.check(FIGURE, "beta_0* = 0: the KL grows with beta_0",
-                    lambda: _kl_grows_for_zero(kl)),
+                    lambda: _kl_grows_for_zero(results)),
         Claim.check(FIGURE, "beta_0* = 0: the KL is the largest of the four columns",
-                    lambda: _kl_largest_for_zero(kl)),
+                    lambda: _kl_largest_for_zero(results)),
         Claim.check(FIGURE, f"beta_0* in {{2.5, 5, 7.5}}: the KL stays small over the grid "
                     f"(at most {fraction:.3g} of the beta_0* = 0 column's largest KL)",
                     lambda: _kl_small_for_positive(kl, fraction)),
         Claim.check(FIGURE, "beta_0* = 0: assuming metareasoning (beta_0 > 0) does not lower "
                     "the expected regret",
-                    lambda: _regret_high_for_zero(results, regret, tables.get("by_type"))),
+                    lambda: _regret_not_lowered_for_zero(results)),
+        Claim.check(FIGURE, "beta_0* = 0: assuming metareasoning raises the expected regret "
+                    "(beta_0 = 10 against beta_0 = 0, the paper's 'high')",
+                    lambda: _regret_raised_for_zero(results)),
         Claim.check(FIGURE, "the expected regret is not always smallest at beta_0 = beta_0*",
                     lambda: _regret_argmin_not_always_true(regret)),
     ]

@@ -24,43 +24,63 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from pipelines._framework import Claim, hydra_entry, require_keys, require_positive_int, run_tasks
-from pipelines.fig6 import (
+from pipelines._framework import (
+    Claim,
+    hydra_entry,
+    lookup,
+    require_keys,
+    require_positive_int,
+    run_tasks,
+)
+from pipelines._lava import (
     PAPER_BETA0_STAR,
     TOP_KEYS,
     beta0_star_values,
     lava_context,
     validate_lava_experiment,
 )
-from rrc import meta
+from rrc import meta, stats
 from rrc import misspecification as mis
 from rrc.plotting.fig6 import plot_adaptive
 
 FIGURE = "fig6_adaptive"
-# The claim's margin: the inferred-beta_0 robot's regret may exceed the best fixed robot's by at
-# most this fraction of the spread between the worst and the best fixed robot of the column.
+# The claim's margin: the inferred-beta_0 robot's regret may exceed that of the fixed robot
+# chosen without hindsight (the best fixed beta_0 on the other half of the r*) by at most this
+# fraction of the spread between the worst and the best fixed robot of the column.
 MARGIN_FRACTION = 0.1
 WINDOW_HALF_WIDTH = 1.0
 """Half width of the window around beta_0* whose posterior mass the concentration table holds."""
+# "Concentrates": from the first event to the last of the concentration sequence, the
+# posterior's expected error |beta_0 - beta_0*| falls to at most ERROR_FACTOR of its first value
+# and its sd to at most SD_FACTOR, each beyond 2 standard errors over r* (decided before the
+# numbers were seen; constants so that ``pipelines.verify`` re-checks from the tables alone).
+ERROR_FACTOR = 0.5
+SD_FACTOR = 2.0 / 3.0
 
 
 def validate(cfg) -> None:
-    require_keys(cfg, "", TOP_KEYS + ("feedback_rounds", "n_sequences", "hydra"))
+    require_keys(cfg, "", TOP_KEYS + ("feedback_rounds", "concentration_rounds", "n_sequences",
+                                      "hydra"))
     validate_lava_experiment(cfg)
     require_positive_int(cfg, "feedback_rounds")
+    require_positive_int(cfg, "concentration_rounds")
     require_positive_int(cfg, "n_sequences")
 
 
 def adaptive_context(cfg) -> dict:
-    """``lava_context`` plus the event sequence: the scenes in turn, ``feedback_rounds`` times,
-    and each event's likelihood on the beta_0 grid (``rrc.meta``, Eq. 12)."""
+    """``lava_context`` plus the event sequence: the scenes in turn, ``max(feedback_rounds,
+    concentration_rounds)`` times, and each event's likelihood on the beta_0 grid (``rrc.meta``,
+    Eq. 12). The robots' regret uses the first ``feedback_rounds`` rounds; the concentration
+    table follows the whole sequence (its first rounds are the same answers)."""
     context = lava_context(cfg)
-    event_types = [context["types"][name] for name in cfg.scenes] * int(cfg.feedback_rounds)
-    context["event_types"] = event_types
-    context["event_log_likelihoods"] = [
-        meta.metareasoning_log_likelihoods(context["rewards"], types, context["beta0_grid"])
-        for types in event_types
-    ]
+    rounds = max(int(cfg.feedback_rounds), int(lookup(cfg, "concentration_rounds")))
+    scene_likelihoods = {
+        name: meta.metareasoning_log_likelihoods(context["rewards"], types, context["beta0_grid"])
+        for name, types in context["types"].items()
+    }
+    context["event_types"] = [context["types"][name] for name in cfg.scenes] * rounds
+    context["event_log_likelihoods"] = [scene_likelihoods[name] for name in cfg.scenes] * rounds
+    context["n_regret_events"] = len(cfg.scenes) * int(cfg.feedback_rounds)
     context["n_sequences"] = int(cfg.n_sequences)
     return context
 
@@ -77,11 +97,13 @@ def _concentration_rows(context, answers, log_priors, beta0_star):
     mean = beta0_posterior @ grid
     sd = np.sqrt(np.maximum(beta0_posterior @ grid**2 - mean**2, 0.0))
     mass = beta0_posterior[..., np.abs(grid - beta0_star) <= WINDOW_HALF_WIDTH].sum(axis=-1)
+    error = beta0_posterior @ np.abs(grid - beta0_star)
     return {
         "n_events": np.arange(1, answers.shape[1] + 1),
         "beta0_posterior_mean": mean.mean(axis=0),
         "beta0_posterior_sd": sd.mean(axis=0),
         "window_mass": mass.mean(axis=0),
+        "beta0_posterior_error": error.mean(axis=0),
     }
 
 
@@ -98,7 +120,9 @@ def adaptive_task(task: dict, rng: np.random.Generator, context: dict) -> pd.Dat
         for types in context["event_types"]
     ]
     answers = mis.sample_answer_sequences(frequencies, context["n_sequences"], rng)
-    final = mis.sequence_log_likelihood(context["event_log_likelihoods"], answers)
+    n_regret = context["n_regret_events"]
+    final = mis.sequence_log_likelihood(context["event_log_likelihoods"][:n_regret],
+                                        answers[:, :n_regret])
     log_priors = (np.full(grid.size, -np.log(grid.size)),
                   np.full(len(rewards), -np.log(len(rewards))))  # uniform: beta_0, reward
     fixed = mis.posterior_expected_regret(mis.fixed_beta0_log_posteriors(final, log_priors[1]),
@@ -106,7 +130,7 @@ def adaptive_task(task: dict, rng: np.random.Generator, context: dict) -> pd.Dat
     inferred = mis.posterior_expected_regret(
         mis.reward_log_marginal(mis.joint_log_posterior(final, *log_priors)), regret_row
     ).mean()
-    n_events = answers.shape[1]
+    n_events = n_regret
     regret_rows = pd.DataFrame({
         "table": "results",
         "robot": ["fixed"] * grid.size + ["inferred"],
@@ -136,7 +160,8 @@ def run(cfg) -> dict[str, pd.DataFrame]:
                             "expected_regret"]].reset_index(drop=True),
         "concentration": concentration[["beta0_star", "true_index", "n_events",
                                         "beta0_posterior_mean", "beta0_posterior_sd",
-                                        "window_mass"]].reset_index(drop=True),
+                                        "window_mass", "beta0_posterior_error"]
+                                       ].reset_index(drop=True),
     }
 
 
@@ -144,8 +169,11 @@ def run(cfg) -> dict[str, pd.DataFrame]:
 
 
 def _mean_and_stderr(frame: pd.DataFrame, by: list[str], quantity: str):
+    """Mean and standard error over r* (``rrc.stats``) of ``quantity`` in each group ``by``."""
     grouped = frame.groupby(by)[quantity]
-    return grouped.mean(), grouped.std(ddof=1) / np.sqrt(grouped.count())
+    means = grouped.agg(lambda values: float(stats.mean(values.to_numpy())))
+    errors = grouped.agg(lambda values: float(stats.stderr(values.to_numpy())))
+    return means, errors
 
 
 def regret_summary(results: pd.DataFrame):
@@ -157,6 +185,15 @@ def regret_summary(results: pd.DataFrame):
     inferred_mean, inferred_stderr = _mean_and_stderr(inferred, ["beta0_star"], "expected_regret")
     return (fixed_mean.unstack("beta0"), fixed_stderr.unstack("beta0"),
             inferred_mean, inferred_stderr)
+
+
+def _wide(results: pd.DataFrame, beta0_star: float):
+    """One column: fixed robots ``[true, beta0]`` and the inferred robot ``[true]``."""
+    column = results[np.isclose(results["beta0_star"], beta0_star)]
+    fixed = column[column["robot"] == "fixed"].pivot(
+        index="true_index", columns="beta0", values="expected_regret").sort_index()
+    inferred = column[column["robot"] == "inferred"].set_index("true_index")["expected_regret"]
+    return fixed, inferred.loc[fixed.index].to_numpy()
 
 
 def plot(tables: dict[str, pd.DataFrame]) -> dict:
@@ -180,44 +217,61 @@ def plot(tables: dict[str, pd.DataFrame]) -> dict:
 
 
 def _within_margin(results: pd.DataFrame) -> tuple[bool, str]:
-    fixed_mean, _, inferred_mean, _ = regret_summary(results)
+    """Against the fixed beta_0 chosen without hindsight: the best one on the even-numbered r*
+    (in index order), scored with the inferred robot on the odd-numbered ones, paired."""
     verdicts, described = [], []
-    for beta0_star, curve in fixed_mean.iterrows():
-        best, worst = float(curve.min()), float(curve.max())
-        allowed = best + MARGIN_FRACTION * (worst - best)
-        inferred = float(inferred_mean.loc[beta0_star])
-        verdicts.append(inferred <= allowed)
+    for beta0_star in sorted(results["beta0_star"].unique()):
+        fixed, inferred = _wide(results, beta0_star)
+        select, score = np.arange(len(fixed)) % 2 == 0, np.arange(len(fixed)) % 2 == 1
+        chosen = int(np.argmin(stats.mean(fixed.to_numpy()[select])))
+        held_out = fixed.to_numpy()[score]
+        curve = stats.mean(held_out)
+        margin = MARGIN_FRACTION * float(curve.max() - curve.min())
+        excess = stats.paired_difference(inferred[score], held_out[:, chosen])
+        over = stats.Estimate(excess.mean - margin, excess.stderr)
+        verdicts.append(not bool(stats.beyond_noise(over)))
         described.append(
-            f"beta_0*={beta0_star:g}: inferred {inferred:.4g}, best fixed {best:.4g} "
-            f"(beta_0={curve.idxmin():g}), worst {worst:.4g}, allowed {allowed:.4g}"
+            f"beta_0*={beta0_star:g}: inferred - fixed beta_0={fixed.columns[chosen]:g} "
+            f"(chosen on the other r*) {float(excess.mean):+.4g} +/- {float(excess.stderr):.2g}, "
+            f"margin {margin:.4g}"
         )
-    return bool(verdicts) and all(verdicts), "; ".join(described)
+    return bool(verdicts) and all(verdicts), (
+        f"fails only when the excess over the margin is beyond {stats.NOISE_STDERRS:g} SE: "
+        + "; ".join(described))
 
 
 def _concentrates(concentration: pd.DataFrame) -> tuple[bool, str]:
-    means = concentration.groupby(["beta0_star", "n_events"])[
-        ["window_mass", "beta0_posterior_sd"]].mean()
     verdicts, described = [], []
-    for beta0_star, per_column in means.groupby(level="beta0_star"):
-        first, last = per_column.iloc[0], per_column.iloc[-1]
-        verdicts.append(last["window_mass"] > first["window_mass"]
-                        and last["beta0_posterior_sd"] < first["beta0_posterior_sd"])
-        described.append(
-            f"beta_0*={beta0_star:g}: mass within {WINDOW_HALF_WIDTH:g} of beta_0* "
-            f"{first['window_mass']:.3f} -> {last['window_mass']:.3f}, posterior sd "
-            f"{first['beta0_posterior_sd']:.3f} -> {last['beta0_posterior_sd']:.3f}"
-        )
-    return bool(verdicts) and all(verdicts), "; ".join(described)
+    for beta0_star, column in concentration.groupby("beta0_star"):
+        first_events, last_events = column["n_events"].min(), column["n_events"].max()
+        first = column[column["n_events"] == first_events].set_index("true_index").sort_index()
+        last = column[column["n_events"] == last_events].set_index("true_index").loc[first.index]
+        parts = []
+        for quantity, factor, name in (("beta0_posterior_error", ERROR_FACTOR, "error"),
+                                       ("beta0_posterior_sd", SD_FACTOR, "sd")):
+            before, after = first[quantity].to_numpy(), last[quantity].to_numpy()
+            falls, _ = stats.rise_beyond(factor * before, after)
+            verdicts.append(falls)
+            parts.append(f"{name} {stats.mean(before):.3f} -> {stats.mean(after):.3f} "
+                         f"(x{stats.mean(after) / stats.mean(before):.2f}, asked <= x{factor:.2g})")
+        described.append(f"beta_0*={beta0_star:g}: " + ", ".join(parts))
+    return bool(verdicts) and all(verdicts), (
+        f"posterior over beta_0 after 1 and after {int(concentration['n_events'].max())} events, "
+        f"each fall beyond {stats.NOISE_STDERRS:g} SE over r*: " + "; ".join(described))
 
 
 def _zero_column_regret_rises(results: pd.DataFrame) -> tuple[bool, str]:
-    fixed_mean = regret_summary(results)[0]
-    curve = fixed_mean.loc[0.0]
-    at_zero, above = float(curve.iloc[0]), curve.iloc[1:]
-    passed = bool((above >= at_zero).all())
-    return passed, (
-        f"beta_0*=0, fixed robots: regret {at_zero:.4g} at beta_0={curve.index[0]:g}, "
-        f"min {above.min():.4g} / max {above.max():.4g} over beta_0 > 0"
+    fixed, _ = _wide(results, 0.0)
+    values, grid = fixed.to_numpy(), fixed.columns.to_numpy(float)
+    no_dip, change = stats.no_dip_beyond(values[:, 1:], values[:, 0])
+    rises, total = stats.rise_beyond(values[:, -1], values[:, 0])
+    low = int(np.argmin(change.mean))
+    return no_dip and rises, (
+        f"beta_0*=0, fixed robots, paired over r*: regret {stats.mean(values[:, 0]):.4g} at "
+        f"beta_0={grid[0]:g}; smallest change {change.mean[low]:+.4g} +/- "
+        f"{change.stderr[low]:.2g} (beta_0={grid[1:][low]:g}); at beta_0={grid[-1]:g} "
+        f"{float(total.mean):+.4g} +/- {float(total.stderr):.2g}; passes on a rise beyond "
+        f"{stats.NOISE_STDERRS:g} SE and no dip beyond it"
     )
 
 
@@ -229,13 +283,14 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
                       f"missing beta_0*: {missing}")]
     return [
         Claim.check(FIGURE, "inferring beta_0: the expected regret is within "
-                    f"{MARGIN_FRACTION:g} x (worst - best fixed) of the best fixed beta_0, "
-                    "in every column", lambda: _within_margin(results)),
+                    f"{MARGIN_FRACTION:g} x (worst - best fixed) of the fixed beta_0 chosen "
+                    "without hindsight, in every column", lambda: _within_margin(results)),
         Claim.check(FIGURE, "beta_0* = 0, over the sequence of feedback: assuming metareasoning "
                     "(a fixed beta_0 > 0) raises the expected regret (Figure 6's claim)",
                     lambda: _zero_column_regret_rises(results)),
         Claim.check(FIGURE, "the posterior over beta_0 concentrates around beta_0* as feedback "
-                    "accumulates (more mass near beta_0*, smaller sd), in every column",
+                    f"accumulates: its expected error falls to x{ERROR_FACTOR:g} and its sd to "
+                    f"x{SD_FACTOR:.2g}, in every column",
                     lambda: _concentrates(tables["concentration"])),
     ]
 

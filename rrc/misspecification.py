@@ -51,12 +51,15 @@ import numpy as np
 from rrc import meta
 
 __all__ = [
+    "DECISION_RULES",
     "MisspecificationCurves",
     "beta0_log_marginal",
     "beta0_log_posterior",
     "beta0_log_posterior_by_prefix",
+    "decision_weights",
     "event_sequence_curves",
     "event_type_names",
+    "expected_regret_under_rule",
     "fixed_beta0_log_posteriors",
     "joint_log_posterior",
     "misspecification_curves",
@@ -89,6 +92,113 @@ class MisspecificationCurves(NamedTuple):
     expected_regret: np.ndarray
     type_frequency: np.ndarray
     regret_by_type: np.ndarray
+
+
+DECISION_RULES = ("posterior", "map", "mean")
+"""How the robot acts on its belief (``decision_weights``): ``posterior``, the regret weighted by
+the posterior (Appendix D.3's formula, the default); ``map``, it plans with its most probable
+reward; ``mean``, with the reward of the space nearest its posterior-mean reward."""
+
+# Rewards whose log posterior (map) or cosine with the posterior mean (mean) lie this close to
+# the best share the robot's choice equally: exact ties (a symmetric posterior) are common.
+_RULE_TIE_TOLERANCE = 1e-12
+
+
+def decision_weights(
+    log_posterior: np.ndarray, rule: str, rewards: np.ndarray | None = None, axis: int = -1
+) -> np.ndarray:
+    """Weights over rewards of the reward the robot acts on, under a decision ``rule``.
+
+    ``sum_r regret(r*, r) weights[r]`` is then the robot's regret: for ``posterior`` the
+    weights are the posterior itself (Appendix D.3); for ``map`` they are one on the most
+    probable reward; for ``mean`` one on the reward of the space with the largest cosine to
+    the posterior-mean reward ``sum_r P(r) w_r`` (planning is scale-free, so the direction is
+    what matters). Ties (within 1e-12) share the weight equally; a posterior mean of length
+    ~0 (a posterior symmetric about the origin) ties every reward.
+
+    Parameters
+    ----------
+    log_posterior : ndarray, shape (..., reward, ...)
+        Normalized over ``axis``.
+    rule : str
+        One of ``DECISION_RULES``.
+    rewards : ndarray, shape (reward, feature)
+        Needed by ``mean`` only.
+    axis : int
+        The reward axis of ``log_posterior``.
+
+    Returns
+    -------
+    ndarray, same shape as ``log_posterior``, summing to 1 over ``axis``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc.misspecification import decision_weights
+    >>> log_p = np.log([0.5, 0.3, 0.2])
+    >>> decision_weights(log_p, "map").tolist()
+    [1.0, 0.0, 0.0]
+    >>> rewards = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])
+    >>> decision_weights(np.log([0.2, 0.5, 0.3]), "mean", rewards).tolist()   # mean (-0.1, 0.5)
+    [0.0, 1.0, 0.0]
+    """
+    if rule not in DECISION_RULES:
+        raise ValueError(f"rule: got {rule!r}; allowed: one of {', '.join(DECISION_RULES)}")
+    log_posterior = np.asarray(log_posterior, dtype=float)
+    if rule == "posterior":
+        return np.exp(log_posterior)
+    moved = np.moveaxis(log_posterior, axis, -1)
+    if rule == "map":
+        score = moved
+        best = np.max(score, axis=-1, keepdims=True)
+        chosen = score >= best - _RULE_TIE_TOLERANCE
+    else:
+        if rewards is None:
+            raise ValueError("rule 'mean' needs the rewards (shape (reward, feature))")
+        rewards = np.asarray(rewards, dtype=float)
+        if rewards.ndim != 2 or rewards.shape[0] != moved.shape[-1]:
+            raise ValueError(f"rewards: expected shape (reward, feature) with "
+                             f"{moved.shape[-1]} rewards, got {rewards.shape}")
+        mean_reward = np.exp(moved) @ rewards  # (..., feature)
+        score = mean_reward @ rewards.T  # (..., reward)
+        length = np.linalg.norm(mean_reward, axis=-1, keepdims=True)
+        best = np.max(score, axis=-1, keepdims=True)
+        chosen = score >= best - _RULE_TIE_TOLERANCE * (1.0 + length)
+    weights = chosen / chosen.sum(axis=-1, keepdims=True)
+    return np.moveaxis(weights, -1, axis)
+
+
+def expected_regret_under_rule(
+    answer_frequencies: np.ndarray,
+    log_posteriors: np.ndarray,
+    regret_matrix: np.ndarray,
+    rule: str = "posterior",
+    rewards: np.ndarray | None = None,
+) -> np.ndarray:
+    """``E[Regret | r*] = sum_a P(a | r*) sum_r regret(r*, r) weights_a(r)`` with the weights of
+    ``decision_weights`` after each answer ``a`` (D-13; ``posterior`` is Appendix D.3's
+    ``rrc.meta.expected_regret_over_answers``).
+
+    Parameters
+    ----------
+    answer_frequencies : ndarray, shape (..., true_reward, answer)
+    log_posteriors : ndarray, shape (..., reward, answer)
+    regret_matrix : ndarray, shape (true_reward, reward)
+    rule : str
+        One of ``DECISION_RULES``.
+    rewards : ndarray, shape (reward, feature)
+        Needed by ``mean`` only.
+
+    Returns
+    -------
+    ndarray, shape (..., true_reward)
+    """
+    if rule == "posterior":
+        return meta.expected_regret_over_answers(answer_frequencies, log_posteriors,
+                                                 regret_matrix)
+    weights = decision_weights(log_posteriors, rule, rewards, axis=-2)
+    regret_after_answer = np.asarray(regret_matrix, dtype=float) @ weights
+    return np.einsum("...ta,...ta->...t", answer_frequencies, regret_after_answer)
 
 
 def _logsumexp(log_values: np.ndarray, axis, keepdims: bool = False) -> np.ndarray:
@@ -137,6 +247,7 @@ def misspecification_curves(
     true_indices,
     regret_matrix: np.ndarray,
     log_prior: np.ndarray | None = None,
+    rule: str = "posterior",
 ) -> MisspecificationCurves:
     """KL and expected regret of robots with beta_0 on a grid, facing a human with beta_0*.
 
@@ -166,6 +277,8 @@ def misspecification_curves(
         ``regret(r*, r) = r*(xi_{r*}) - r*(xi_r)``, e.g. averaged over held-out environments.
     log_prior : ndarray, shape (reward,), optional
         Uniform when omitted.
+    rule : str
+        How the robot acts on its posterior (``DECISION_RULES``; ``decision_weights``).
 
     Returns
     -------
@@ -175,7 +288,7 @@ def misspecification_curves(
         (true, beta0, type) split the regret by the type the human chose.
     """
     return event_sequence_curves(rewards, [types], beta0_star, beta0_grid, true_indices,
-                                 regret_matrix, log_prior)
+                                 regret_matrix, log_prior, rule)
 
 
 def event_sequence_curves(
@@ -186,6 +299,7 @@ def event_sequence_curves(
     true_indices,
     regret_matrix: np.ndarray,
     log_prior: np.ndarray | None = None,
+    rule: str = "posterior",
 ) -> MisspecificationCurves:
     """``misspecification_curves`` for one human's feedback in several independent events.
 
@@ -207,6 +321,8 @@ def event_sequence_curves(
     true_indices : int ndarray, shape (true,)
     regret_matrix : ndarray, shape (true, reward)
     log_prior : ndarray, shape (reward,), optional
+    rule : str
+        One of ``DECISION_RULES`` (default ``posterior``, Appendix D.3).
 
     Returns
     -------
@@ -217,6 +333,8 @@ def event_sequence_curves(
     """
     rewards = np.asarray(rewards, dtype=float)
     grid = _check_grid(beta0_grid)
+    if rule not in DECISION_RULES:
+        raise ValueError(f"rule: got {rule!r}; allowed: one of {', '.join(DECISION_RULES)}")
     if not np.isfinite(beta0_star):
         raise ValueError(f"beta0_star: expected a finite float, got {beta0_star!r}")
     if len(events) == 0:
@@ -239,13 +357,14 @@ def event_sequence_curves(
     log_p = meta.posterior_log_weights(log_star, log_prior)
     log_q = meta.posterior_log_weights(log_grid, log_prior)
     kl = meta.expected_kl_over_answers(frequencies, log_p, log_q)  # (beta0, true)
-    regret = meta.expected_regret_over_answers(frequencies, log_q, regret_matrix)
+    acted = decision_weights(log_q, rule, rewards, axis=-2)  # (beta0, reward, answer)
+    regret = expected_regret_under_rule(frequencies, log_q, regret_matrix, rule, rewards)
     type_of_answer = np.ravel_multi_index(
         np.meshgrid(*[meta.answer_index(types)[0] for types in events], indexing="ij"),
         [len(types) for types in events],
     ).ravel()
     type_frequency, regret_by_type = _regret_by_type(
-        frequencies, log_q, regret_matrix, type_of_answer, int(np.prod([len(t) for t in events]))
+        frequencies, acted, regret_matrix, type_of_answer, int(np.prod([len(t) for t in events]))
     )
     return MisspecificationCurves(kl=kl.T, expected_regret=regret.T,
                                   type_frequency=type_frequency, regret_by_type=regret_by_type)
@@ -278,12 +397,13 @@ def _product_over_events(log_likelihoods: Sequence[np.ndarray]) -> np.ndarray:
     return total
 
 
-def _regret_by_type(frequencies, log_q, regret_matrix, type_of_answer, n_types):
+def _regret_by_type(frequencies, acted, regret_matrix, type_of_answer, n_types):
     """``P(type | r*)`` (true, type) and the regret given the type (true, beta0, type).
 
-    ``frequencies[true, answer]``, ``log_q[beta0, reward, answer]``, ``type_of_answer[answer]``.
+    ``frequencies[true, answer]``, ``acted[beta0, reward, answer]`` (``decision_weights``),
+    ``type_of_answer[answer]``.
     """
-    after_answer = regret_matrix @ np.exp(log_q)  # (beta0, true, answer)
+    after_answer = regret_matrix @ acted  # (beta0, true, answer)
     type_frequency = np.stack(
         [frequencies[:, type_of_answer == i].sum(axis=-1) for i in range(n_types)], axis=-1
     )

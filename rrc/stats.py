@@ -9,6 +9,11 @@ report agree on what "mean" and "standard error" are.
 Array convention: ``samples[true_reward, ...]``, the statistic taken over axis 0 (or ``axis``).
 The standard error is ``std(ddof=1) / sqrt(n)``; with fewer than two samples it is undefined and
 returned as nan (a plot draws no band, a claim treats it as no evidence of noise).
+
+Noise-aware verdicts (``beyond_noise``, ``no_dip_beyond``, ``rise_beyond``): an effect counts
+when its mean exceeds ``NOISE_STDERRS`` (2) standard errors. "Does not lower" fails only on a
+dip beyond that; "raises" passes only on a rise beyond it. A nan standard error (one sample)
+counts as zero noise, so the verdict is then on the mean alone.
 """
 
 from __future__ import annotations
@@ -17,7 +22,20 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["Estimate", "mean", "stderr", "mean_and_stderr", "paired_difference"]
+__all__ = [
+    "Estimate",
+    "NOISE_STDERRS",
+    "beyond_noise",
+    "mean",
+    "mean_and_stderr",
+    "no_dip_beyond",
+    "paired_difference",
+    "rise_beyond",
+    "stderr",
+]
+
+NOISE_STDERRS = 2.0
+"""How many standard errors an effect must exceed to count as beyond noise."""
 
 
 class Estimate(NamedTuple):
@@ -123,3 +141,97 @@ def paired_difference(first, second, axis: int = 0) -> Estimate:
             f"paired samples must have one shape; got {first.shape} and {second.shape}"
         )
     return mean_and_stderr(first - second, axis)
+
+
+def beyond_noise(estimate: Estimate, n_stderr: float = NOISE_STDERRS) -> np.ndarray:
+    """Where an estimate is above zero by more than ``n_stderr`` standard errors.
+
+    Parameters
+    ----------
+    estimate : Estimate
+        E.g. a ``paired_difference``, arrays of shape (...).
+    n_stderr : float
+
+    Returns
+    -------
+    ndarray of bool, shape (...)
+
+    Examples
+    --------
+    >>> from rrc.stats import Estimate, beyond_noise
+    >>> beyond_noise(Estimate(mean=[0.5, 0.1, -0.5], stderr=[0.1, 0.1, 0.1])).tolist()
+    [True, False, False]
+    """
+    mean_, error = np.asarray(estimate.mean, float), np.asarray(estimate.stderr, float)
+    return mean_ > n_stderr * np.nan_to_num(error, nan=0.0)
+
+
+def no_dip_beyond(curves, reference, n_stderr: float = NOISE_STDERRS) -> tuple[bool, Estimate]:
+    """"Does not lower": no point of the curves lies below the reference beyond noise.
+
+    Parameters
+    ----------
+    curves : array_like, shape (true_reward, point)
+        The curve of each ground truth at each point (e.g. each beta_0 > 0).
+    reference : array_like, shape (true_reward,) or (true_reward, point)
+        The value it is compared with, paired over the same ground truths (e.g. the curve at
+        beta_0 = 0).
+
+    Returns
+    -------
+    passed : bool
+        False when ``mean(curves - reference)`` is below zero by more than ``n_stderr``
+        standard errors at some point.
+    difference : Estimate
+        ``paired_difference(curves, reference)``, shape (point,).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc.stats import no_dip_beyond
+    >>> truth = np.array([1.0, 2.0, 3.0, 4.0])
+    >>> noisy = truth[:, None] + np.array([[0.1], [-0.2], [0.1], [-0.1]])   # a dip of -0.025
+    >>> no_dip_beyond(noisy, truth)[0]
+    True
+    >>> no_dip_beyond(truth[:, None] - 0.5, truth)[0]   # a real fall
+    False
+    """
+    curves = _samples(curves, 0)
+    reference = _samples(reference, 0)
+    if curves.ndim == 1:
+        curves = curves[:, None]
+    if reference.ndim == 1:
+        reference = np.broadcast_to(reference[:, None], curves.shape)
+    difference = paired_difference(curves, reference)
+    dip = Estimate(-difference.mean, difference.stderr)
+    return not bool(beyond_noise(dip, n_stderr).any()), difference
+
+
+def rise_beyond(curve, reference, n_stderr: float = NOISE_STDERRS) -> tuple[bool, Estimate]:
+    """"Raises": the curve lies above the reference beyond noise, paired over ground truths.
+
+    Parameters
+    ----------
+    curve : array_like, shape (true_reward, ...)
+    reference : array_like, shape (true_reward,) or that of ``curve``
+
+    Returns
+    -------
+    passed : bool
+        True when ``mean(curve - reference)`` exceeds ``n_stderr`` standard errors everywhere.
+    difference : Estimate
+
+    Examples
+    --------
+    >>> from rrc.stats import rise_beyond
+    >>> rise_beyond([2.0, 3.1, 4.0], [1.0, 2.0, 3.0])[0]
+    True
+    >>> rise_beyond([1.1, 1.9, 3.0], [1.0, 2.0, 3.0])[0]   # a mean rise of 0 within noise
+    False
+    """
+    curve, reference = _samples(curve, 0), _samples(reference, 0)
+    if reference.ndim < curve.ndim or reference.shape[1:] != curve.shape[1:]:
+        reference = np.broadcast_to(reference.reshape(len(reference), *[1] * (curve.ndim - 1))
+                                    if reference.ndim == 1 else reference, curve.shape)
+    difference = paired_difference(curve, reference)
+    return bool(np.all(beyond_noise(difference, n_stderr))), difference

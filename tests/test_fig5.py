@@ -16,7 +16,7 @@ import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 from hydra import compose, initialize_config_dir  # noqa: E402
 
-from pipelines import fig5  # noqa: E402
+from pipelines import _lava, fig5  # noqa: E402
 from pipelines._framework import CONF_DIR, ConfigError  # noqa: E402
 from rrc.envs import lava  # noqa: E402
 from rrc.reward_space import circle  # noqa: E402
@@ -39,7 +39,7 @@ def smoke_tables(tmp_path_factory):
 
 def test_config_layouts_are_the_library_defaults(tmp_path):
     cfg = compose_fig5(tmp_path)
-    configured, defaults = fig5.build_scenes(cfg), lava.figure5_scenes()
+    configured, defaults = _lava.build_scenes(cfg), lava.figure5_scenes()
     assert configured.keys() == defaults.keys()
     for name, scene in configured.items():
         expected = defaults[name]
@@ -48,7 +48,7 @@ def test_config_layouts_are_the_library_defaults(tmp_path):
         assert scene.stop_step == expected.stop_step
         for got, want in zip(scene.corrections, expected.corrections, strict=True):
             np.testing.assert_array_equal(got, want)
-    held_out = {layout.name: layout for layout in fig5.build_held_out(cfg)}
+    held_out = {layout.name: layout for layout in _lava.build_held_out(cfg)}
     for layout in lava.held_out_layouts():
         np.testing.assert_array_equal(held_out[layout.name].lava, layout.lava)
         assert held_out[layout.name].start == layout.start

@@ -17,7 +17,7 @@ import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 from hydra import compose, initialize_config_dir  # noqa: E402
 
-from pipelines import fig6, fig6_adaptive  # noqa: E402
+from pipelines import _lava, fig6, fig6_adaptive  # noqa: E402
 from pipelines._framework import CONF_DIR, ConfigError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -58,7 +58,7 @@ def test_paper_configs_hold_the_papers_sizes(name, tmp_path):
     module.validate(cfg)
     assert cfg.n_true_rewards == 50
     assert fig6.beta0_star_values(cfg) == list(fig6.PAPER_BETA0_STAR)
-    grid = fig6.beta0_grid(cfg)
+    grid = _lava.beta0_grid(cfg)
     assert grid[0] == 0.0 and grid[-1] == 10.0
     # every beta_0* lies on the robots' grid, so the KL can vanish at beta_0 = beta_0*
     assert all(np.isclose(grid, b).any() for b in fig6.PAPER_BETA0_STAR)
@@ -96,9 +96,9 @@ def test_ground_truths_are_shared_by_every_job_of_a_sweep(tmp_path):
     first = compose_config("fig6", tmp_path, "human.beta0_star=0")
     second = compose_config("fig6", tmp_path, "human.beta0_star=7.5")
     adaptive = compose_config("fig6_adaptive", tmp_path, "n_true_rewards=10")
-    indices = fig6.true_reward_indices(first)
-    np.testing.assert_array_equal(indices, fig6.true_reward_indices(second))
-    np.testing.assert_array_equal(indices, fig6.true_reward_indices(adaptive))
+    indices = _lava.true_reward_indices(first)
+    np.testing.assert_array_equal(indices, _lava.true_reward_indices(second))
+    np.testing.assert_array_equal(indices, _lava.true_reward_indices(adaptive))
     assert len(np.unique(indices)) == first.n_true_rewards
 
 
@@ -142,38 +142,34 @@ def test_fig6_regret_by_type_recombines_into_the_results(fig6_tables):
     np.testing.assert_allclose(zero["type_frequency"], 0.5)
 
 
-def test_fig6_regret_claim_explains_a_flat_curve(fig6_tables):
-    tables = fig6_tables[0]
-    claim_text = "does not lower the expected regret"
-    results, by_type = tables["results"].copy(), tables["by_type"].copy()
-    # A regret that dips below its beta_0 = 0 value for some beta_0 > 0 fails the claim, and the
-    # evidence gives the per-type regrets that explain it.
-    dipping = results.copy()
-    zero = dipping["beta0_star"] == 0.0
-    dipping.loc[zero, "expected_regret"] = 1.0 + np.cos(dipping.loc[zero, "beta0"])
-    outcome = next(c for c in fig6.claims({"results": dipping, "by_type": by_type})
-                   if claim_text in c.claim)
-    assert not outcome.passed
-    assert "fair coin" in outcome.evidence
-    assert "given off" in outcome.evidence and "given correction" in outcome.evidence
-    # A curve that rises far but first dips fails too, and says so.
-    dip_then_rise = results.copy()
-    dip_then_rise.loc[zero, "expected_regret"] = (
-        1.0 + dip_then_rise.loc[zero, "beta0"] * (dip_then_rise.loc[zero, "beta0"] - 2.0)
-        + 0.01 * dip_then_rise.loc[zero, "true_index"]
-    )
-    outcome = next(c for c in fig6.claims({"results": dip_then_rise, "by_type": by_type})
-                   if claim_text in c.claim)
-    assert not outcome.passed and "first dips" in outcome.evidence
-    # A regret that rises with beta_0 in the beta_0* = 0 column passes.
-    rising = results.copy()
-    rising.loc[zero, "expected_regret"] = rising.loc[zero, "beta0"]
-    outcome = next(c for c in fig6.claims({"results": rising, "by_type": by_type})
-                   if claim_text in c.claim)
-    assert outcome.passed and "fair coin" not in outcome.evidence
-    # Without the by_type table (older saved results) the claim is still checked.
-    outcome = next(c for c in fig6.claims({"results": rising}) if claim_text in c.claim)
-    assert outcome.passed
+def _zero_column_claims(results, regret):
+    rigged = results.copy()
+    zero = rigged["beta0_star"] == 0.0
+    rigged.loc[zero, "expected_regret"] = regret(rigged.loc[zero, "beta0"].to_numpy(),
+                                                 rigged.loc[zero, "true_index"].to_numpy())
+    outcomes = fig6.claims({"results": rigged})
+    return (next(c for c in outcomes if "does not lower" in c.claim),
+            next(c for c in outcomes if "raises the expected regret" in c.claim))
+
+
+def test_fig6_regret_claims_are_noise_aware(fig6_tables):
+    results = fig6_tables[0]["results"]
+    # r*-specific levels, a dip of 0.001 and noise of 0.1 of either sign across the r*: the
+    # dip is noise, so "does not lower" passes
+
+    def dip_within_noise(beta0, true_index):
+        wiggle = 0.1 * (-1.0) ** true_index * np.sin(beta0 + true_index)
+        return 1.0 + 0.1 * true_index + (beta0 > 0) * (wiggle - 0.001)
+
+    not_lowered, _ = _zero_column_claims(results, dip_within_noise)
+    assert not_lowered.passed
+    # a real fall, the same for every r*: "does not lower" fails
+    not_lowered, raised = _zero_column_claims(results, lambda b, t: 1.0 + 0.1 * t - 0.01 * b)
+    assert not not_lowered.passed and not raised.passed
+    # a real rise: both pass
+    not_lowered, raised = _zero_column_claims(results, lambda b, t: 1.0 + 0.1 * t + 0.01 * b)
+    assert not_lowered.passed and raised.passed
+    assert "+/-" in raised.evidence
 
 
 def test_fig6_events_must_be_a_known_reading(tmp_path):
@@ -217,7 +213,7 @@ def test_fig6_plot_has_a_column_per_beta0_star(fig6_tables):
 def test_fig6_claims_are_checked_not_assumed(fig6_tables):
     results = fig6_tables[0]["results"]
     outcomes = {claim.claim: claim for claim in fig6.claims({"results": results})}
-    assert len(outcomes) == 5
+    assert len(outcomes) == 6
     argmin_claim = next(c for text, c in outcomes.items() if "not always" in text)
     for beta0_star in fig6.PAPER_BETA0_STAR:
         assert f"beta_0*={beta0_star:g}: argmin" in argmin_claim.evidence
@@ -256,13 +252,14 @@ def test_adaptive_tables_cover_every_condition(adaptive_tables):
     results, concentration = tables["results"], tables["concentration"]
     n_columns, n_grid = len(fig6.beta0_star_values(cfg)), cfg.robot.beta0_grid.num
     n_events = len(cfg.scenes) * cfg.feedback_rounds
+    n_concentration = len(cfg.scenes) * max(cfg.feedback_rounds, cfg.concentration_rounds)
     assert len(results) == n_columns * cfg.n_true_rewards * (n_grid + 1)
     assert (results.groupby(["beta0_star", "true_index"])["robot"]
             .apply(lambda robots: (robots == "inferred").sum()) == 1).all()
     assert (results["n_events"] == n_events).all()
-    assert len(concentration) == n_columns * cfg.n_true_rewards * n_events
+    assert len(concentration) == n_columns * cfg.n_true_rewards * n_concentration
     assert concentration["window_mass"].between(0, 1).all()
-    grid = fig6.beta0_grid(cfg)
+    grid = _lava.beta0_grid(cfg)
     assert concentration["beta0_posterior_mean"].between(grid[0], grid[-1]).all()
 
 
@@ -284,6 +281,22 @@ def test_adaptive_margin_claim_fails_for_a_poor_robot(adaptive_tables):
     results.loc[inferred, "expected_regret"] = worst.loc[keys].to_numpy()
     outcome = fig6_adaptive.claims({**tables, "results": results})[0]
     assert not outcome.passed
+
+
+def test_adaptive_concentration_claim_can_fail(adaptive_tables):
+    tables, _ = adaptive_tables
+    concentration = tables["concentration"].copy()
+    first = concentration["n_events"] == concentration["n_events"].min()
+    # error and sd fall to a tenth, with r*-specific noise: the claim passes
+    shrinking = concentration.copy()
+    noise = np.random.default_rng(1).normal(0, 0.01, len(shrinking))
+    for column in ("beta0_posterior_error", "beta0_posterior_sd"):
+        shrinking[column] = np.where(first, 3.0, 0.3) + noise
+    assert fig6_adaptive._concentrates(shrinking)[0]
+    # a drift that leaves the sd where it was (the posterior moves, it does not concentrate)
+    drifting = shrinking.copy()
+    drifting["beta0_posterior_sd"] = 3.0 + noise
+    assert not fig6_adaptive._concentrates(drifting)[0]
 
 
 @pytest.mark.slow

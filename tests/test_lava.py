@@ -196,3 +196,78 @@ def test_not_turning_off_tells_the_metareasoning_robot_the_goal_matters():
     np.testing.assert_allclose(posterior["naive"], posterior["naive"][mirrored], atol=1e-12)
     likes_goal = rewards[:, 0] > 0
     assert posterior["metareasoning"][likes_goal].sum() > posterior["naive"][likes_goal].sum()
+
+
+# --- the random scene generator ----------------------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(25))
+@pytest.mark.parametrize("k", [1, 2, 3, 5])
+def test_random_scenes_are_valid_and_have_k_corrections(seed, k):
+    scene = lava.random_scene(np.random.default_rng(seed), k)
+    layout = scene.layout
+    n_rows, n_cols = layout.shape
+    # start and goal on opposite sides, on one row that is neither the top nor the bottom
+    assert layout.start[1] == 0 and layout.goal[1] == n_cols - 1
+    assert layout.start[0] == layout.goal[0] and 0 < layout.start[0] < n_rows - 1
+    # the robot drives straight along that row, through lava
+    assert (scene.robot_path[:, 0] == layout.start[0]).all()
+    assert lava.trajectory_features(layout, scene.robot_path)[1] > 0
+    # off stops it near the start, off the lava and short of the goal
+    assert not layout.lava[scene.stop_cell] and scene.stop_step >= 1
+    off_goal = lava.trajectory_features(layout, scene.off_path)
+    assert off_goal[1] == 0 and off_goal[0] < 1
+    # k distinct corrections, each a deformation that reaches the goal within the horizon
+    assert len(scene.corrections) == k
+    assert len({path.tobytes() for path in scene.corrections}) == k
+    for path in scene.corrections:
+        assert tuple(path[-1]) == layout.goal and len(path) - 1 <= layout.horizon
+        assert not np.array_equal(path, scene.robot_path)
+    types = lava.feedback_types(scene)
+    assert types[1].choice_features.shape == (k, 2)
+
+
+def test_random_scenes_are_seeded():
+    first = lava.random_scene(np.random.default_rng(7), 3)
+    again = lava.random_scene(np.random.default_rng(7), 3)
+    other = lava.random_scene(np.random.default_rng(8), 3)
+    same = [np.array_equal(a, b) for a, b in zip(first.corrections, again.corrections,
+                                                  strict=True)]
+    assert all(same) and np.array_equal(first.layout.lava, again.layout.lava)
+    assert not (np.array_equal(first.layout.lava, other.layout.lava)
+                and all(np.array_equal(a, b) for a, b in zip(first.corrections,
+                                                             other.corrections, strict=True)))
+
+
+def test_random_scenes_vary_around_and_through():
+    # over many scenes, some corrections avoid lava and some cross it
+    lava_steps = np.concatenate([
+        lava.feedback_types(lava.random_scene(np.random.default_rng(seed), 3))[1]
+        .choice_features[:, 1]
+        for seed in range(30)
+    ])
+    assert (lava_steps == 0).any() and (lava_steps > 0).any()
+
+
+def test_random_scene_goal_scale_scales_the_goal_feature():
+    plain = lava.random_scene(np.random.default_rng(3), 2)
+    scaled = lava.random_scene(np.random.default_rng(3), 2, goal_scale=2.5)
+    np.testing.assert_allclose(scaled.layout.progress(), 2.5 * plain.layout.progress())
+
+
+@pytest.mark.parametrize(("arguments", "match"), [
+    ({"n_corrections": 0}, "n_corrections"),
+    ({"n_corrections": 500}, "at most"),
+    ({"n_corrections": 2, "rows": (2, 2)}, "at least 3 rows"),
+    ({"n_corrections": 2, "spur_probability": 1.5}, "spur_probability"),
+    ({"n_corrections": 2, "goal_scale": 0.0}, "goal_scale"),
+])
+def test_random_scene_rejects_bad_arguments(arguments, match):
+    with pytest.raises(ValueError, match=match):
+        lava.random_scene(np.random.default_rng(0), **arguments)
+
+
+def test_scenes_from_specs_name_a_missing_field():
+    with pytest.raises(ValueError, match="scene 'x': missing corrections"):
+        lava.scenes_from_specs({"x": {"map": ["S.G"], "robot": [[0, 0], [0, 2]],
+                                      "stop_step": 1}}, horizon=4)

@@ -386,3 +386,59 @@ def test_beta0_posterior_by_prefix_equals_the_log_domain_one(seed, n_events):
                                     log_prior_beta0, log_prior_reward)
     np.testing.assert_allclose(np.exp(got[:, -1]), np.exp(mis.beta0_log_marginal(joint)),
                                atol=1e-12)
+
+
+# --- decision rules ----------------------------------------------------------------------------
+
+
+def _random_log_posterior(rng, shape):
+    logits = rng.normal(size=shape)
+    return logits - np.log(np.exp(logits).sum(axis=-2, keepdims=True))
+
+
+def test_decision_weights_sum_to_one_and_pick_the_rule():
+    rng = np.random.default_rng(0)
+    rewards = circle(24)
+    log_posterior = _random_log_posterior(rng, (3, 24, 5))  # (beta0, reward, answer)
+    for rule in mis.DECISION_RULES:
+        weights = mis.decision_weights(log_posterior, rule, rewards, axis=-2)
+        np.testing.assert_allclose(weights.sum(axis=-2), 1.0)
+    posterior = np.exp(log_posterior)
+    chosen = mis.decision_weights(log_posterior, "map", rewards, axis=-2).argmax(axis=-2)
+    np.testing.assert_array_equal(chosen, posterior.argmax(axis=-2))
+    mean_direction = np.einsum("bra,rf->baf", posterior, rewards)
+    nearest = np.einsum("baf,rf->bar", mean_direction, rewards).argmax(axis=-1)
+    chosen = mis.decision_weights(log_posterior, "mean", rewards, axis=-2).argmax(axis=-2)
+    np.testing.assert_array_equal(chosen, nearest)
+
+
+def test_decision_rules_agree_on_a_certain_posterior_and_split_ties():
+    rewards = circle(8)
+    certain = np.full(8, -np.inf)
+    certain[3] = 0.0
+    for rule in mis.DECISION_RULES:
+        with np.errstate(invalid="ignore"):
+            weights = mis.decision_weights(certain, rule, rewards)
+        assert weights.argmax() == 3 and weights[3] == 1.0
+    uniform = np.full(8, -np.log(8))
+    for rule in ("map", "mean"):  # every reward ties: the weight is shared
+        np.testing.assert_allclose(mis.decision_weights(uniform, rule, rewards), 1 / 8)
+
+
+def test_decision_rule_regret_is_the_regret_of_the_reward_acted_on():
+    rng = np.random.default_rng(1)
+    regret = rng.random((4, 12))
+    log_posterior = _random_log_posterior(rng, (12, 3))
+    frequencies = rng.dirichlet(np.ones(3), size=4)
+    by_map = mis.expected_regret_under_rule(frequencies, log_posterior, regret, "map")
+    picked = log_posterior.argmax(axis=0)  # (answer,)
+    np.testing.assert_allclose(by_map, (frequencies * regret[:, picked]).sum(axis=-1))
+    posterior = mis.expected_regret_under_rule(frequencies, log_posterior, regret)
+    np.testing.assert_allclose(posterior, (frequencies * (regret @ np.exp(log_posterior))).sum(-1))
+
+
+def test_unknown_decision_rule_is_refused():
+    with pytest.raises(ValueError, match="allowed: one of posterior, map, mean"):
+        mis.decision_weights(np.zeros(3), "median")
+    with pytest.raises(ValueError, match="needs the rewards"):
+        mis.decision_weights(np.zeros(3), "mean")

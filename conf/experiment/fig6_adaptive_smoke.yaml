@@ -8,3 +8,4 @@ robot:
 n_true_rewards: 6
 feedback_rounds: 2
 n_sequences: 20
+concentration_rounds: 4

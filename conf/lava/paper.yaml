@@ -3,6 +3,7 @@
 # Paths are waypoints joined by straight row or column segments. These are the library's
 # defaults (rrc.envs.lava.figure5_scenes and held_out_layouts); edit a copy to try other layouts.
 horizon: 12                  # every trajectory lasts this many steps (shorter ones are held)
+goal_scale: 1.0              # factor on the goal-progress feature (1: progress 1 on the goal)
 
 scenes:
   # The lava block has spurs to the edges: every correction crosses lava, off is rational.

@@ -58,7 +58,7 @@ iteration, vectorized over rewards (the only Python loop runs over the ``horizon
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -83,28 +83,37 @@ class LavaLayout:
     start: tuple[int, int]
     goal: tuple[int, int]
     horizon: int
+    goal_scale: float = 1.0
 
     @property
     def shape(self) -> tuple[int, int]:
         return self.lava.shape
 
     def progress(self) -> np.ndarray:
-        """The goal feature of ending in each cell: ``progress[row, col]``."""
+        """The goal feature of ending in each cell: ``progress[row, col]``,
+        ``goal_scale * (1 - d(cell, goal) / d(start, goal))``."""
         rows, cols = np.indices(self.shape)
         distance = np.abs(rows - self.goal[0]) + np.abs(cols - self.goal[1])
         start_distance = abs(self.start[0] - self.goal[0]) + abs(self.start[1] - self.goal[1])
-        return 1.0 - distance / start_distance
+        progress = 1.0 - distance / start_distance
+        return progress if self.goal_scale == 1.0 else self.goal_scale * progress
 
 
-def layout_from_rows(name: str, rows: Sequence[str], horizon: int) -> LavaLayout:
+def layout_from_rows(
+    name: str, rows: Sequence[str], horizon: int, goal_scale: float = 1.0
+) -> LavaLayout:
     """Parse a text map: ``.`` free, ``L`` lava, ``S`` start, ``G`` goal (one each), one string
-    per grid row.
+    per grid row. ``goal_scale`` multiplies the goal feature (1: progress 1 on the goal).
 
     Raises
     ------
     ValueError
-        On ragged rows, unknown symbols, not exactly one start and one goal, or a horizon < 1.
+        On ragged rows, unknown symbols, not exactly one start and one goal, a horizon < 1 or
+        a goal_scale that is not a positive number.
     """
+    if isinstance(goal_scale, bool) or not np.isfinite(goal_scale) or goal_scale <= 0:
+        raise ValueError(f"layout {name!r}: goal_scale must be a positive number; got "
+                         f"{goal_scale!r}")
     if len(rows) == 0 or len({len(row) for row in rows}) != 1 or len(rows[0]) == 0:
         raise ValueError(f"layout {name!r}: rows must be non-empty strings of equal length")
     grid = np.array([list(row) for row in rows])
@@ -125,7 +134,8 @@ def layout_from_rows(name: str, rows: Sequence[str], horizon: int) -> LavaLayout
         raise ValueError(f"layout {name!r}: start and goal must differ")
     lava = grid == "L"
     lava.setflags(write=False)
-    return LavaLayout(name=name, lava=lava, start=start, goal=goal, horizon=int(horizon))
+    return LavaLayout(name=name, lava=lava, start=start, goal=goal, horizon=int(horizon),
+                      goal_scale=float(goal_scale))
 
 
 def path_from_waypoints(waypoints: Sequence[Sequence[int]]) -> np.ndarray:
@@ -231,15 +241,134 @@ class Scene:
 
 def scene_from_spec(
     name: str, rows: Sequence[str], horizon: int, robot: Sequence, stop_step: int,
-    corrections: Sequence[Sequence],
+    corrections: Sequence[Sequence], goal_scale: float = 1.0,
 ) -> Scene:
     """Build a ``Scene`` from plain values (a text map and waypoint lists), e.g. from a config."""
-    layout = layout_from_rows(name, rows, horizon)
+    layout = layout_from_rows(name, rows, horizon, goal_scale)
     return Scene(
         layout=layout,
         robot_path=path_from_waypoints(robot),
         stop_step=int(stop_step),
         corrections=tuple(path_from_waypoints(waypoints) for waypoints in corrections),
+    )
+
+
+SCENE_FIELDS = ("map", "robot", "stop_step", "corrections")
+"""The keys of one scene's plain description (``scenes_from_specs``)."""
+
+
+def scenes_from_specs(
+    specs: Mapping[str, Mapping], horizon: int, goal_scale: float = 1.0
+) -> dict[str, Scene]:
+    """The scenes of a plain description, keyed by name (Figures 5 and 6 build theirs here).
+
+    Parameters
+    ----------
+    specs : mapping of name -> mapping with keys ``SCENE_FIELDS``
+        ``map`` a list of text rows, ``robot`` the robot's waypoints, ``stop_step`` off's stop
+        cell on the robot's path, ``corrections`` a list of waypoint lists.
+    horizon : int
+    goal_scale : float
+
+    Raises
+    ------
+    ValueError
+        When a scene lacks a field or a map or path does not fit (the message names the scene).
+    """
+    scenes = {}
+    for name, spec in specs.items():
+        missing = [field for field in SCENE_FIELDS if field not in spec]
+        if missing:
+            raise ValueError(f"scene {name!r}: missing {', '.join(missing)}; allowed: a mapping "
+                             f"with the keys {', '.join(SCENE_FIELDS)}")
+        scenes[str(name)] = scene_from_spec(
+            str(name), list(spec["map"]), horizon, spec["robot"], spec["stop_step"],
+            spec["corrections"], goal_scale,
+        )
+    return scenes
+
+
+def layouts_from_maps(
+    maps: Mapping[str, Sequence[str]], horizon: int, goal_scale: float = 1.0
+) -> list[LavaLayout]:
+    """Layouts from ``name -> text rows`` (the held-out layouts on which regret is measured)."""
+    return [layout_from_rows(str(name), list(rows), horizon, goal_scale)
+            for name, rows in maps.items()]
+
+
+def random_scene(
+    rng: np.random.Generator,
+    n_corrections: int,
+    name: str = "random",
+    rows: tuple[int, int] = (5, 7),
+    cols: tuple[int, int] = (7, 9),
+    spur_probability: float = 0.3,
+    goal_scale: float = 1.0,
+) -> Scene:
+    """A random scene in the spirit of Figure 5's, drawn from ``rng``.
+
+    The grid has ``rows[0]..rows[1]`` rows and ``cols[0]..cols[1]`` columns (inclusive). The
+    start is on the left edge, the goal on the right edge of the same row ``r0`` (never the top
+    or bottom row); a rectangle of lava covering row ``r0`` lies between them, at least two
+    columns from the start and from the goal, and each of its columns extends as a spur to the
+    top edge, and independently to the bottom edge, with ``spur_probability``. The robot drives
+    straight along row ``r0``, through the lava; off stops it on a free cell before the lava
+    (``stop_step`` drawn from 1 .. the last cell before it). The ``n_corrections`` corrections
+    are distinct deformations of the robot's path: leave row ``r0`` at a column before the
+    lava, follow another row past it, and come back to the goal; a detour row that meets lava
+    goes through it, one that does not goes around. The horizon is the longest path's length.
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    ValueError
+        On sizes too small for the construction or more corrections than the grid offers.
+    """
+    if isinstance(n_corrections, bool) or int(n_corrections) != n_corrections or n_corrections < 1:
+        raise ValueError(f"n_corrections must be an integer >= 1; got {n_corrections!r}")
+    if rows[0] < 3 or rows[1] < rows[0] or cols[0] < 6 or cols[1] < cols[0]:
+        raise ValueError(f"random_scene: rows {rows} and cols {cols} must be (low, high) with "
+                         "at least 3 rows and 6 columns; allowed: e.g. rows=(5, 7), cols=(7, 9)")
+    if not 0.0 <= spur_probability <= 1.0:
+        raise ValueError(f"spur_probability must lie in [0, 1]; got {spur_probability!r}")
+    n_rows = int(rng.integers(rows[0], rows[1] + 1))
+    n_cols = int(rng.integers(cols[0], cols[1] + 1))
+    r0 = int(rng.integers(1, n_rows - 1))
+    first, last = sorted(int(c) for c in rng.integers(2, n_cols - 2, size=2))
+    top = int(rng.integers(0, r0 + 1))
+    bottom = int(rng.integers(r0, n_rows))
+    lava = np.zeros((n_rows, n_cols), dtype=bool)
+    lava[top : bottom + 1, first : last + 1] = True
+    for col in range(first, last + 1):
+        if rng.random() < spur_probability:
+            lava[:top, col] = True
+        if rng.random() < spur_probability:
+            lava[bottom + 1 :, col] = True
+    grid = np.where(lava, "L", ".")
+    grid[r0, 0], grid[r0, n_cols - 1] = "S", "G"
+    candidates = [
+        (leave, row, back)
+        for leave in range(0, first)
+        for row in range(n_rows) if row != r0
+        for back in range(last + 1, n_cols)
+    ]
+    if n_corrections > len(candidates):
+        raise ValueError(f"random_scene: {n_corrections} corrections asked, the grid offers "
+                         f"{len(candidates)}; allowed: at most {len(candidates)}")
+    chosen = rng.choice(len(candidates), size=int(n_corrections), replace=False)
+    end = n_cols - 1
+    corrections = [
+        [(r0, 0), (r0, leave), (row, leave), (row, back), (r0, back), (r0, end)]
+        for leave, row, back in (candidates[i] for i in sorted(chosen))
+    ]
+    paths = [path_from_waypoints(waypoints) for waypoints in corrections]
+    horizon = max(len(path) - 1 for path in paths)
+    return scene_from_spec(
+        name, ["".join(row) for row in grid], horizon, [(r0, 0), (r0, end)],
+        int(rng.integers(1, first)), corrections, goal_scale,
     )
 
 
