@@ -35,14 +35,16 @@ test: $(STAMP)  ## run the whole test suite (unit, property, config, pipeline sm
 test-fast: $(STAMP)  ## run the tests not marked slow
 	$(PY) -m pytest -q -m "not slow"
 
-# A claim of the paper that this implementation checks and finds not to hold (docs/DECISIONS.md,
-# D-15): still checked and reported as FAIL, it does not fail `make reproduce`; `make verify`
-# stays strict.
-KNOWN_FAILURE := fig6: beta_0* = 0: assuming metareasoning
+# Claims this implementation checks and finds not to hold (docs/DECISIONS.md, D-15 and D-19):
+# still checked and reported as FAIL, they do not fail `make reproduce`; `make verify` stays
+# strict. Each is matched as a prefix of "figure: claim".
+KNOWN_FAILURES := \
+  --known-failure "fig6: beta_0* = 0: assuming metareasoning" \
+  --known-failure "fig6_adaptive: the posterior over beta_0 concentrates"
 
 reproduce: $(STAMP)  ## reproduce every figure at the paper's sizes, check every claim, build the report
-	$(MAKE) appendix_a fig2 fig3 fig4 fig5 fig6 fig6_adaptive
-	$(PY) -m pipelines.verify --known-failure "$(KNOWN_FAILURE)"
+	$(MAKE) appendix_a fig2 fig3 fig4 fig5 fig6 fig6_adaptive fig6_scenes
+	$(PY) -m pipelines.verify $(KNOWN_FAILURES)
 
 appendix_a: $(STAMP)  ## Appendix A: beta(eps) and the maximum-entropy check
 	$(PY) -m pipelines.appendix_a n_jobs=$(N_JOBS)
@@ -71,6 +73,52 @@ fig6: $(STAMP)  ## Figure 6: misspecified beta_0, a Hydra multirun merged by the
 .PHONY: fig6_adaptive
 fig6_adaptive: $(STAMP)  ## Beyond the paper: a robot that infers beta_0, against fixed beta_0
 	$(PY) -m pipelines.fig6_adaptive n_jobs=$(N_JOBS)
+
+# One Hydra job per number of corrections k, the random scenes as the tasks of each job.
+FIG6_SCENES_SWEEP := outputs/multiruns/fig6_scenes/make
+.PHONY: fig6_scenes
+fig6_scenes: $(STAMP)  ## Figure 6 across 40 random lava scenes x k in {2, 3, 5} (D-15)
+	rm -rf $(FIG6_SCENES_SWEEP)
+	$(PY) -m pipelines.fig6_scenes -m generator.corrections=2,3,5 hydra/launcher=joblib \
+	  hydra.launcher.n_jobs=$(N_JOBS) n_jobs=1 hydra.sweep.dir=$(FIG6_SCENES_SWEEP)
+	$(PY) -m pipelines.aggregate $(FIG6_SCENES_SWEEP) --pipeline fig6_scenes
+
+# Every claim under other seeds and settings (D-19): one Hydra multirun per figure and setting,
+# N_JOBS jobs at once, each job's claims checked by pipelines.robustness into
+# outputs/report/robustness.csv and the report's pass rates.
+ROBUSTNESS := outputs/multiruns/robustness
+SWEEP_INTO = -m hydra/launcher=joblib hydra.launcher.n_jobs=$(N_JOBS) n_jobs=1 progress=false \
+  hydra.sweep.dir
+.PHONY: robustness
+robustness: $(STAMP)  ## every claim at seeds 1-3 and other settings: pass rates (about 15 min)
+	rm -rf $(ROBUSTNESS)
+	$(PY) -m pipelines.fig2 $(SWEEP_INTO)=$(ROBUSTNESS)/fig2-pool \
+	  optimizer.pool_thetas=4,6,8,10,12,14,20
+	$(PY) -m pipelines.fig4 $(SWEEP_INTO)=$(ROBUSTNESS)/fig4-count \
+	  seed=1,2,3 reward_space.count=500,2000 soft.enabled=false
+	$(PY) -m pipelines.fig4 $(SWEEP_INTO)=$(ROBUSTNESS)/fig4-noise \
+	  seed=1,2,3 trajectories.noise_scale=0.25,0.5,1.0 soft.enabled=false
+	$(PY) -m pipelines.fig5 $(SWEEP_INTO)=$(ROBUSTNESS)/fig5-count \
+	  reward_space.n=50,100,200
+	$(PY) -m pipelines.fig5 $(SWEEP_INTO)=$(ROBUSTNESS)/fig5-beta \
+	  human.beta_correction=0.5,3 human.beta_off=1,3
+	$(PY) -m pipelines.fig5 $(SWEEP_INTO)=$(ROBUSTNESS)/fig5-rule \
+	  decision_rule=posterior,map,mean
+	$(PY) -m pipelines.fig6 $(SWEEP_INTO)=$(ROBUSTNESS)/fig6-rule \
+	  robot.decision_rule=posterior,map,mean
+	$(PY) -m pipelines.fig6 $(SWEEP_INTO)=$(ROBUSTNESS)/fig6-count \
+	  seed=1,2,3 reward_space.n=50,100,200
+	$(PY) -m pipelines.fig6 $(SWEEP_INTO)=$(ROBUSTNESS)/fig6-beta \
+	  seed=1,2,3 human.beta_correction=0.5,3
+	$(PY) -m pipelines.fig6_adaptive $(SWEEP_INTO)=$(ROBUSTNESS)/fig6_adaptive-count \
+	  seed=1,2,3 reward_space.n=50,100
+	$(PY) -m pipelines.fig6_adaptive $(SWEEP_INTO)=$(ROBUSTNESS)/fig6_adaptive-beta \
+	  seed=1,2,3 human.beta_correction=0.5,3
+	$(PY) -m pipelines.fig6_scenes $(SWEEP_INTO)=$(ROBUSTNESS)/fig6_scenes-seed \
+	  seed=1,2,3 generator.rows.high=5,7
+	$(PY) -m pipelines.fig6_scenes $(SWEEP_INTO)=$(ROBUSTNESS)/fig6_scenes-beta \
+	  seed=1,2,3 human.beta_correction=0.5,3
+	$(PY) -m pipelines.robustness $(ROBUSTNESS)
 
 gallery:  ## copy outputs/figures/*.png into docs/figures/ (the README's gallery)
 	mkdir -p docs/figures

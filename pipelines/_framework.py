@@ -23,6 +23,7 @@ import importlib
 import logging
 import shutil
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
@@ -108,6 +109,11 @@ CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 
 log = logging.getLogger(__name__)
 
+# When this process imported the framework: the first job of a process counts its wall time from
+# here (Python's imports included), a later job of the same launcher worker from its own start.
+_IMPORTED = time.time()
+_FIRST_JOB = [True]
+
 
 def _forget_log_files_under(folder: Path) -> None:
     """Close Hydra's job log file when it lives in a folder about to be removed."""
@@ -165,6 +171,8 @@ def _abort(error: ConfigError, run_dir: Path, cfg: Any) -> None:
 
 def execute(module: ModuleType, cfg: Any) -> list[Claim] | None:
     """One Hydra job of a pipeline ``module`` (called by the entry ``hydra_entry`` returns)."""
+    started = _IMPORTED if _FIRST_JOB[0] else time.time()
+    _FIRST_JOB[0] = False
     hydra_config = HydraConfig.get()
     run_dir = Path(hydra_config.runtime.output_dir)
     try:
@@ -176,10 +184,17 @@ def execute(module: ModuleType, cfg: Any) -> list[Claim] | None:
         _abort(error, run_dir, cfg)
     write_tables(tables, run_dir)
     log.info("tables: %s", ", ".join(str(run_dir / f"{name}.csv") for name in tables))
+    from pipelines.report import build_report, record_provenance
+
+    config = run_dir / ".hydra" / "config.yaml"
     if hydra_config.mode == RunMode.MULTIRUN:
         write_job_description(run_dir, module)
+        record_provenance(run_dir, [config], started)
         return None
-    return publish(module, tables, cfg.paths.outputs)
+    claims = publish(module, tables, cfg.paths.outputs)
+    record_provenance(Path(cfg.paths.outputs) / "results" / module.FIGURE, [config], started)
+    build_report(cfg.paths.outputs)  # again, now with this run's provenance
+    return claims
 
 
 def _importable_name(name: str) -> str:

@@ -125,7 +125,7 @@ def _pipeline_names() -> list[str]:
                   if not path.stem.startswith("_") and path.stem not in _NOT_PIPELINES)
 
 
-_NOT_PIPELINES = {"aggregate", "report", "verify", "fig2_scene_search"}
+_NOT_PIPELINES = {"aggregate", "report", "verify", "fig2_scene_search", "robustness"}
 _SWEEP_HINT = "a multirun folder (hydra.sweep.dir, e.g. outputs/multiruns/<pipeline>/<time>)"
 
 
@@ -169,7 +169,12 @@ def main(argv: list[str] | None = None) -> int:
     write_tables(tables, args.sweep_dir)
     log.info("merged %d jobs into %s", len(job_folders(args.sweep_dir)), args.sweep_dir)
     # Like a single run, failed claims do not fail the command: `pipelines.verify` does.
-    publish(module, tables, args.outputs or _outputs_of(args.sweep_dir))
+    outputs = args.outputs or _outputs_of(args.sweep_dir)
+    publish(module, tables, outputs)
+    from pipelines.report import build_report, sweep_provenance
+
+    sweep_provenance(args.sweep_dir, Path(outputs) / "results" / module.FIGURE)
+    build_report(outputs)
     return 0
 
 

@@ -1,0 +1,111 @@
+"""Every claim under other seeds and settings: pass rates from the jobs of Hydra multiruns.
+
+``python -m pipelines.robustness <root> [--outputs DIR]`` reads every multirun folder under
+``<root>`` (``make robustness`` writes one per figure and setting, e.g.
+``outputs/multiruns/robustness/fig6-count/``), checks each job's claims on that job's own tables
+with the module named in its ``pipeline.json`` (exactly as ``pipelines.verify`` checks the saved
+results), and writes ``<outputs>/report/robustness.csv`` (figure, claim, variant, passed,
+evidence; the variant is the job's overrides) and rebuilds the report, whose claims tables then
+give each claim's pass rate over the variants. Prints one line per claim: passed / variants.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+from pipelines._outputs import PIPELINE_FILE, collect_claims, write_csv_atomic
+from pipelines._tasks import read_csv
+from pipelines.aggregate import job_folders, job_overrides
+
+ROBUSTNESS_COLUMNS = ["figure", "claim", "variant", "passed", "evidence"]
+# Overrides that change where or how a job runs, not what it computes.
+_NOT_A_SETTING = ("hydra", "n_jobs", "paths", "progress")
+
+
+def variant_name(overrides: dict) -> str:
+    """``"seed=2 reward_space.n=50"``: the job's overrides that change what it computes."""
+    kept = {key: value for key, value in overrides.items()
+            if not any(key == name or key.startswith(f"{name}.") or key.startswith(f"{name}/")
+                       for name in _NOT_A_SETTING)}
+    return " ".join(f"{key}={value}" for key, value in sorted(kept.items())) or "defaults"
+
+
+def job_claims(folder: Path) -> pd.DataFrame:
+    """The claims of one multirun job, checked on its own tables."""
+    import json
+
+    description = json.loads((folder / PIPELINE_FILE).read_text(encoding="utf-8"))
+    name = description["module"]
+    if not name.startswith("pipelines."):
+        raise ValueError(f"{folder / PIPELINE_FILE} names {name!r}; allowed: pipelines.<name>")
+    module = importlib.import_module(name)
+    tables = {path.stem: read_csv(path) for path in sorted(folder.glob("*.csv"))}
+    variant = f"{folder.parent.name}: {variant_name(job_overrides(folder))}"
+    rows = [{"figure": claim.figure, "claim": claim.claim, "variant": variant,
+             "passed": bool(claim.passed), "evidence": claim.evidence}
+            for claim in collect_claims(module, tables)]
+    return pd.DataFrame(rows, columns=ROBUSTNESS_COLUMNS)
+
+
+def sweep_folders(root: str | os.PathLike) -> list[Path]:
+    """The multirun folders under ``root`` (those holding ``multirun.yaml``), sorted."""
+    root = Path(root)
+    candidates = [root, *sorted(path for path in root.iterdir() if path.is_dir())]
+    return [path for path in candidates if (path / "multirun.yaml").exists()]
+
+
+def collect(root: str | os.PathLike) -> pd.DataFrame:
+    """Every job's claims under ``root``, one row per (claim, variant)."""
+    frames = []
+    for sweep in sweep_folders(root):
+        for folder in job_folders(sweep):
+            if (folder / PIPELINE_FILE).exists():  # a job that failed wrote no description
+                frames.append(job_claims(folder))
+    if not frames:
+        raise FileNotFoundError(f"{root}: no multirun jobs with {PIPELINE_FILE}; allowed: the "
+                                "folder `make robustness` writes (outputs/multiruns/robustness)")
+    return pd.concat(frames, ignore_index=True)
+
+
+def pass_rates(robustness: pd.DataFrame) -> pd.DataFrame:
+    """Per (figure, claim): variants passed, variants checked, and the failing variants."""
+    rows = []
+    for (figure, claim), part in robustness.groupby(["figure", "claim"], sort=False):
+        passed = part["passed"].astype(str).str.lower() == "true"
+        rows.append({"figure": figure, "claim": claim, "passed": int(passed.sum()),
+                     "variants": len(part),
+                     "failing": "; ".join(part.loc[~passed, "variant"].astype(str))})
+    return pd.DataFrame(rows, columns=["figure", "claim", "passed", "variants", "failing"])
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("root", type=Path, help="folder of the multiruns (make robustness)")
+    parser.add_argument("--outputs", default="outputs", help="outputs folder (default: outputs)")
+    args = parser.parse_args(argv)
+    from pipelines.report import build_report
+
+    try:
+        if not args.root.is_dir():
+            raise FileNotFoundError(f"{args.root}: no such folder; allowed: the folder `make "
+                                    "robustness` writes (outputs/multiruns/robustness)")
+        robustness = collect(args.root)
+    except FileNotFoundError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    path = Path(args.outputs) / "report" / "robustness.csv"
+    write_csv_atomic(robustness, path)
+    for row in pass_rates(robustness).itertuples(index=False):
+        print(f"{row.passed}/{row.variants}  {row.figure}: {row.claim}")
+    print(f"{path}; report: {build_report(args.outputs)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,144 @@
+"""fig6_scenes: config, a smoke run, the claims over the scene distribution, and the report's
+robustness rates and provenance."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+import pytest  # noqa: E402
+from hydra import compose, initialize_config_dir  # noqa: E402
+
+from pipelines import fig6_scenes, report, robustness  # noqa: E402
+from pipelines._framework import CONF_DIR, ConfigError  # noqa: E402
+
+
+def compose_config(tmp_path, *overrides):
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        return compose("fig6_scenes", overrides=[f"paths.outputs={tmp_path}", "n_jobs=1",
+                                                 "experiment=fig6_scenes_smoke", *overrides])
+
+
+@pytest.fixture(scope="module")
+def tables(tmp_path_factory):
+    cfg = compose_config(tmp_path_factory.mktemp("fig6_scenes"))
+    fig6_scenes.validate(cfg)
+    return fig6_scenes.run(cfg), cfg
+
+
+def test_paper_config_has_forty_scenes_and_three_k(tmp_path):
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        cfg = compose("fig6_scenes", overrides=[f"paths.outputs={tmp_path}"])
+    fig6_scenes.validate(cfg)
+    assert cfg.generator.n_scenes >= 40
+    assert fig6_scenes.correction_counts(cfg) == [2, 3, 5]
+
+
+@pytest.mark.parametrize(("override", "key"), [
+    ("generator.corrections=0", "generator.corrections"),
+    ("generator.corrections=[2,500]", "generator.corrections"),
+    ("robot.decision_rules=[median]", "robot.decision_rules[0]"),
+    ("generator.rows.high=2", "generator.rows"),
+    ("generator.spur_probability=2", "generator.spur_probability"),
+    ("human.beta0_star=[0,1]", "human.beta0_star"),
+    ("+generator.typo=1", "generator.typo"),
+])
+def test_bad_values_name_their_key(tmp_path, override, key):
+    with pytest.raises(ConfigError, match="^" + re.escape(key)):
+        fig6_scenes.validate(compose_config(tmp_path, override))
+
+
+def test_tables_hold_every_scene_rule_and_k(tables):
+    (results, scenes), cfg = (tables[0]["results"], tables[0]["scenes"]), tables[1]
+    random = results[results["kind"] == "random"]
+    ks = fig6_scenes.correction_counts(cfg)
+    assert sorted(random["k"].unique()) == ks
+    assert random.groupby("k")["scene"].nunique().eq(cfg.generator.n_scenes).all()
+    assert set(results["rule"]) == set(cfg.robot.decision_rules)
+    assert set(results.loc[results["kind"] == "committed", "scene"]) == set(cfg.lava.scenes)
+    # every scene's map is saved, with its corrections
+    for (_, _, k), part in scenes.groupby(["kind", "scene", "k"]):
+        assert len(json.loads(part["corrections"].iloc[0])) == k
+    # the KL is zero at beta_0 = beta_0* = 0 and the regret is non-negative
+    assert np.allclose(results.loc[results["beta0"] == 0, "kl"], 0.0)
+    assert (results["expected_regret"] >= -1e-12).all()
+
+
+def test_scene_i_shares_its_layout_across_k(tables):
+    scenes = tables[0]["scenes"]
+    random = scenes[scenes["kind"] == "random"]
+    maps = random.groupby(["scene", "k"])["map"].apply(tuple).unstack("k")
+    assert (maps.nunique(axis=1) == 1).all()  # the same map at every k
+
+
+def test_plot_and_claims_run(tables):
+    figure = fig6_scenes.plot(tables[0])["fig6_scenes"]
+    assert len(figure.axes) == 2
+    outcomes = fig6_scenes.claims(tables[0])
+    assert len(outcomes) == 6
+    assert all("raised" not in claim.evidence for claim in outcomes)  # no check crashed
+
+
+def _summary_with_changes(changes, stderr=0.01, rule="posterior", k=3):
+    return pd.DataFrame({
+        "kind": "random", "scene": [f"s{i}" for i in range(len(changes))], "k": k, "rule": rule,
+        "regret_first": 1.0, "regret_last": 1.0 + np.asarray(changes),
+        "change": changes, "change_stderr": stderr, "relative_change": changes,
+        "kl_last": 1.0, "kl_last_stderr": 0.1,
+    })
+
+
+def test_both_signs_needs_a_rise_and_a_fall_beyond_noise():
+    assert fig6_scenes._both_signs(_summary_with_changes([0.1, -0.1, 0.0]))[0]
+    # a dip within noise is not a fall
+    assert not fig6_scenes._both_signs(_summary_with_changes([0.1, -0.015, 0.0]))[0]
+
+
+def test_more_corrections_fails_on_a_real_effect():
+    low = _summary_with_changes(np.linspace(0, 0.1, 10), k=2)
+    same = _summary_with_changes(np.linspace(0, 0.1, 10) + 0.001 * (-1) ** np.arange(10), k=5)
+    higher = _summary_with_changes(np.linspace(0, 0.1, 10) + 0.05, k=5)
+    assert fig6_scenes._more_corrections(pd.concat([low, same]))[0]
+    assert not fig6_scenes._more_corrections(pd.concat([low, higher]))[0]
+
+
+# --- robustness rates and provenance in the report ---------------------------------------------
+
+
+def test_report_shows_pass_rates_and_provenance(tmp_path):
+    claims = pd.DataFrame({"figure": ["fig5", "fig5"], "claim": ["a", "b"],
+                           "passed": [True, False], "evidence": ["x", "y"]})
+    rates = pd.DataFrame({"figure": ["fig5"] * 3, "claim": ["a", "a", "a"],
+                          "variant": ["v1", "v2", "v3"], "passed": [True, False, True],
+                          "evidence": ["", "", ""]})
+    config = tmp_path / "run" / ".hydra" / "config.yaml"
+    config.parent.mkdir(parents=True)
+    config.write_text("seed: 0\n")
+    folder = tmp_path / "results" / "fig5"
+    report.record_provenance(folder, [config], started=0.0, commit="abc123")
+    provenance = report.load_provenance(tmp_path)
+    page = report.render_report([], claims, rates, provenance)
+    assert "2/3" in page and "failing: v2" in page and "not run" in page
+    assert "abc123" in page and 'href="configs/fig5.yaml"' in page
+    assert (tmp_path / "report" / "configs" / "fig5.yaml").read_text() == "seed: 0\n"
+
+
+def test_variant_names_keep_only_settings():
+    name = robustness.variant_name({"seed": 2, "n_jobs": 1, "hydra/launcher": "joblib",
+                                    "reward_space.n": 50, "paths.outputs": "x"})
+    assert name == "reward_space.n=50 seed=2"
+    assert robustness.variant_name({"n_jobs": 1}) == "defaults"
+
+
+def test_pass_rates_count_and_name_the_failures():
+    rows = pd.DataFrame({"figure": "f", "claim": ["c", "c", "d"], "variant": ["v1", "v2", "v1"],
+                         "passed": [True, False, True], "evidence": ""})
+    rates = robustness.pass_rates(rows).set_index("claim")
+    assert rates.loc["c", "passed"] == 1 and rates.loc["c", "variants"] == 2
+    assert rates.loc["c", "failing"] == "v2" and rates.loc["d", "failing"] == ""
