@@ -15,8 +15,14 @@ on the held-out lava layouts, ``sum_r regret(r*, r) P(r | a_1..a_K)``.
 Tables: ``results`` (beta0_star, true_index, robot = fixed | inferred, beta0 (empty for the
 inferred robot), n_events, expected_regret: means over the sequences) and ``concentration``
 (beta0_star, true_index, n_events, beta0_posterior_mean, beta0_posterior_sd, window_mass: the
-posterior mass within ``WINDOW_HALF_WIDTH`` of beta_0*, means over the sequences, after each
-prefix of the sequence).
+posterior mass within ``WINDOW_HALF_WIDTH`` of beta_0*, beta0_posterior_error: the posterior's
+expected |beta_0 - beta_0*|; means over the sequences, after each prefix of a longer sequence of
+the same human, ``concentration_rounds`` rounds, whose first ``feedback_rounds`` rounds are the
+answers the robots' regret uses).
+
+The claims compare curves paired over r*, beyond 2 standard errors (``rrc.stats``; D-19): the
+margin claim against the fixed beta_0 chosen on the other half of the r*, the concentration
+claim by stated factors from the first to the last event.
 """
 
 from __future__ import annotations

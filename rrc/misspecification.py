@@ -8,25 +8,21 @@ cost of that misspecification exactly over the human's answers (D-13), with the 
 frequencies always taken at beta_0* and only the robot's posterior at beta_0 (D-14), and
 vectorized over a grid of beta_0.
 
-Why one event at beta_0* = 0 costs KL but (almost) no regret
-------------------------------------------------------------
+What one event at beta_0* = 0 does to the regret
+------------------------------------------------
 The regret of Appendix D.3 is posterior-weighted, ``sum_r regret(r*, r) Q_{beta_0}(r | a)``:
 linear in the robot's posterior, whereas the KL is convex in it. At beta_0* = 0 the human picks
-each type with probability ``1 / n_types`` whatever r* is. A robot with beta_0 > 0 multiplies its
-posterior by ``P(C_i | r, beta_0)``: after "off" it moves mass to the rewards that prefer off,
-after a correction to the rewards that prefer correcting. Every answer moves the posterior, so
-the expected KL grows with beta_0; but the regret averages the two opposite moves with the
-human's equal type frequencies, and they cancel. The cancellation is exact when the within-type
-answers carry no information and every type's prior-averaged ``P(C_i | r, beta_0)`` is
-``1 / n_types`` (e.g. two types on an antipodally symmetric reward circle, where the value gap
-between the types changes sign with r): then ``sum_i P(C_i) Q_{beta_0}(r | C_i)`` is the prior
-for every beta_0 and the expected regret is constant in beta_0. With informative answers what
-is left is, to first order in beta_0, a covariance between the regret row and the move, of
-either sign. The regret of a
-misspecified robot rises clearly only once the within-type evidence has concentrated the
-posterior near r*, so that a move either way leaves r*: after several events, not one.
-``MisspecificationCurves.regret_by_type`` holds the regret conditional on the type chosen, which
-shows the two moves.
+each type with probability ``1 / n_types`` whatever r* is; a robot with beta_0 > 0 multiplies its
+posterior by ``P(C_i | r, beta_0)``, moving mass towards the rewards that prefer the type the
+human used. Every answer moves the posterior, so the expected KL grows with beta_0; the regret's
+first-order change in beta_0 at beta_0 = 0 is, for each answer, the covariance under the naive
+posterior between a reward's regret and how strongly it prefers the type used, averaged over the
+answers. It vanishes exactly when the within-type answers carry no information and every type's
+prior-averaged ``P(C_i | r, beta_0)`` is ``1 / n_types`` (e.g. two types on an antipodally
+symmetric reward circle); otherwise it can take either sign, and its size and sign depend on the
+scene and on how the robot acts on its belief (``decision_weights``; D-15 in docs/DECISIONS.md
+gives what the figures measure). ``MisspecificationCurves.regret_by_type`` holds the regret
+conditional on the type chosen.
 
 Beyond the paper: a robot that does not assume a beta_0 but infers it, jointly with the reward,
 from a sequence of one human's independent feedback events (Eq. 6), and plans with the reward
