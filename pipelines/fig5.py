@@ -10,6 +10,10 @@ it; the human picks the type by Eq. 10 with meta-rationality beta_0 and the answ
   ``ground_truths_per_task`` r*, through ``run_tasks``; the answer frequencies and the
   posteriors after every possible answer are computed once per scene and shared as the tasks'
   context.
+- How the robots act on their belief when regret is measured: ``decision_rule`` (``posterior``,
+  Appendix D.3's posterior-weighted regret, the default; ``map``; ``mean``; D-18).
+- Claims that compare the two robots' regret curves do so paired over r*, counting an effect
+  only beyond 2 standard errors (``rrc.stats``; D-19).
 - Beliefs: after the most probable feedback of the human with ``belief.true_angle_deg`` at
   ``belief.beta0`` (off in the first scene, the lava-free correction in the second).
 
