@@ -6,6 +6,7 @@ on the fake sweep end to end.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pandas as pd
@@ -118,6 +119,9 @@ def test_command_line_writes_merged_tables_figure_and_claims(sweep, tmp_path):
     claims_table = read_csv(outputs / "report" / "claims.csv")
     assert claims_table[["figure", "passed"]].values.tolist() == [[FIGURE, True]]
     assert (outputs / "report" / "index.html").exists()
+    # the merged result's provenance names every job's config
+    provenance = json.loads((outputs / "results" / FIGURE / "provenance.json").read_text())
+    assert len(provenance["configs"]) == len(aggregate.job_folders(sweep))
 
 
 @pytest.mark.slow

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -146,6 +147,13 @@ def test_command_line_smoke_run(tmp_path):
     assert claims[claims["figure"] == "fig5"]["passed"].all()
     assert (tmp_path / "figures" / "fig5.png").exists()
     assert (tmp_path / "results" / "fig5" / "results.csv").exists()
+    # provenance: the commit, the run's own config (copied beside the report), a wall time
+    provenance = json.loads((tmp_path / "results" / "fig5" / "provenance.json").read_text())
+    assert provenance["commit"] and provenance["wall_seconds"] > 0
+    assert provenance["configs"][0].endswith(".hydra/config.yaml")
+    copied = tmp_path / "report" / "configs" / "fig5.yaml"
+    assert "decision_rule: posterior" in copied.read_text()
+    assert 'href="configs/fig5.yaml"' in (tmp_path / "report" / "index.html").read_text()
 
 
 @pytest.mark.slow
