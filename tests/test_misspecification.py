@@ -442,3 +442,21 @@ def test_unknown_decision_rule_is_refused():
         mis.decision_weights(np.zeros(3), "median")
     with pytest.raises(ValueError, match="needs the rewards"):
         mis.decision_weights(np.zeros(3), "mean")
+
+
+@pytest.mark.parametrize("rule", ["map", "mean"])
+def test_curves_under_a_rule_split_by_type_consistently(rule):
+    rewards = circle(16)
+    types = [meta.FeedbackType("a", np.array([[1.0, 0.0], [0.0, 1.0]]), 1.0),
+             meta.FeedbackType("b", np.array([[0.5, -0.5], [-1.0, 0.2], [0.3, 0.3]]), 2.0)]
+    regret = np.random.default_rng(2).random((5, 16))
+    curves = mis.misspecification_curves(rewards, types, 0.0, np.array([0.0, 2.0, 8.0]),
+                                         np.arange(5), regret, rule=rule)
+    recombined = np.einsum("ti,tbi->tb", curves.type_frequency, curves.regret_by_type)
+    np.testing.assert_allclose(curves.expected_regret, recombined)
+    # the KL does not depend on how the robot acts; the regret lies within the regret row's range
+    posterior = mis.misspecification_curves(rewards, types, 0.0, np.array([0.0, 2.0, 8.0]),
+                                            np.arange(5), regret)
+    np.testing.assert_allclose(curves.kl, posterior.kl)
+    assert (curves.expected_regret >= regret.min(axis=1, keepdims=True) - 1e-12).all()
+    assert (curves.expected_regret <= regret.max(axis=1, keepdims=True) + 1e-12).all()
