@@ -46,6 +46,7 @@ from pipelines._lava import build_held_out, build_scenes, validate_decision_rule
 from rrc import meta, stats
 from rrc.belief import Belief
 from rrc.envs import lava
+from rrc.feedback import Feedback
 from rrc.misspecification import expected_regret_under_rule
 
 FIGURE = "fig5"
@@ -76,7 +77,7 @@ def ground_truth_indices(cfg, rewards: np.ndarray) -> list[int]:
     return sorted({nearest_reward(rewards, angle) for angle in angles})
 
 
-def feedback_types(cfg, scene: lava.Scene) -> list[meta.FeedbackType]:
+def feedback_types(cfg, scene: lava.Scene) -> list[Feedback]:
     return lava.feedback_types(scene, lookup(cfg, "human.beta_off"),
                                lookup(cfg, "human.beta_correction"))
 
@@ -171,7 +172,7 @@ def belief_table(cfg, rewards, scenes) -> pd.DataFrame:
                 "angle_deg": reward_angles_deg(rewards), "probability": belief.probabilities,
                 "entropy": belief.entropy(), "beta0": beta0,
                 "true_angle_deg": reward_angles_deg(rewards)[true_index],
-                "feedback_type": types[type_index].name,
+                "feedback_type": types[type_index].kind,
                 "feedback_answer": types[type_index].labels[answer],
             }))
     return pd.concat(frames, ignore_index=True)

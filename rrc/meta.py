@@ -18,9 +18,9 @@ A *naive* robot uses ``P(c | r, C_i)`` alone; a *metareasoning* robot uses ``P(i
 Array conventions (one for the whole module)
 --------------------------------------------
 - ``rewards[reward, feature]``: the reward space (e.g. ``rrc.reward_space.circle(n)``).
-- A feedback type is any object with ``choice_features[choice, feature]`` (the feature vector of
-  each answer's grounding) and a float ``beta`` (``FeedbackType`` here, or an
-  ``rrc.feedback.Feedback``); ``types`` is a sequence of them.
+- A feedback type is an :class:`rrc.feedback.Feedback` (unanswered): its ``choice_features
+  [choice, feature]`` (the feature vector of each answer's grounding), its ``beta`` (the
+  within-type rationality, D-12) and its ``kind``; ``types`` is a sequence of them.
 - ``beta0`` is a float, giving results without a leading axis, or a 1-D array (a grid of
   meta-rationalities), giving results with a leading ``[beta0, ...]`` axis.
 - Per-type results are lists with one array per type, ``[..., reward, choice_i]``; results over all
@@ -35,7 +35,6 @@ Array conventions (one for the whole module)
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.special import logsumexp
@@ -43,7 +42,6 @@ from scipy.special import logsumexp
 from rrc.choice import log_choice_probabilities
 
 __all__ = [
-    "FeedbackType",
     "within_type_values",
     "within_type_log_probabilities",
     "type_values",
@@ -59,44 +57,6 @@ __all__ = [
     "expected_regret_over_answers",
     "expected_kl_over_answers",
 ]
-
-
-@dataclass(frozen=True)
-class FeedbackType:
-    """One feedback channel of the meta-choice: its answers' groundings and rationality.
-
-    Parameters
-    ----------
-    name : str
-        A label (e.g. ``"off"``, ``"correction"``).
-    choice_features : ndarray, shape (choice, feature)
-        Feature vector of each answer's (deterministic) grounding.
-    beta : float
-        Within-type Boltzmann rationality ``beta_i`` of Eq. 1 (D-12: fixed, default 1).
-    labels : tuple of str, optional
-        A name per answer (e.g. ``("off", "continue")``).
-    """
-
-    name: str
-    choice_features: np.ndarray
-    beta: float = 1.0
-    labels: tuple[str, ...] = field(default=())
-
-    def __post_init__(self):
-        features = np.asarray(self.choice_features, dtype=float)
-        if features.ndim != 2 or features.shape[0] < 1:
-            raise ValueError(
-                f"FeedbackType {self.name!r}: choice_features must be a (choice, feature) matrix "
-                f"with at least one choice; got shape {features.shape}"
-            )
-        if self.labels and len(self.labels) != features.shape[0]:
-            raise ValueError(
-                f"FeedbackType {self.name!r}: {len(self.labels)} labels for "
-                f"{features.shape[0]} choices; give one label per choice or none"
-            )
-        features.setflags(write=False)
-        object.__setattr__(self, "choice_features", features)
-        object.__setattr__(self, "beta", float(self.beta))
 
 
 def _check_types(rewards: np.ndarray, types: Sequence) -> np.ndarray:

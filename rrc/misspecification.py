@@ -375,7 +375,7 @@ def event_type_names(events: Sequence[Sequence], separator: str = "+") -> list[s
     """
     names = [""]
     for types in events:
-        names = [f"{head}{separator}{t.name}" if head else t.name for head in names
+        names = [f"{head}{separator}{t.kind}" if head else t.kind for head in names
                  for t in types]
     return names
 

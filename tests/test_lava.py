@@ -95,7 +95,7 @@ def test_rational_meta_choice_for_a_lava_averse_human(scene_name, rational_type)
     # A human who values the goal but dislikes lava more (-w_lava > 5/6 w_goal).
     types = lava.feedback_types(SCENES[scene_name])
     values = meta.type_values(reward_at(-60.0)[None], types)[0]
-    assert types[int(values.argmax())].name == rational_type
+    assert types[int(values.argmax())].kind == rational_type
 
 
 def enumerate_best_returns(layout, rewards):

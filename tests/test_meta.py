@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rrc import meta
+from rrc.feedback import Feedback
 from rrc.reward_space import circle
 
 REWARDS = circle(36)
@@ -17,8 +18,9 @@ REWARDS = circle(36)
 
 def random_types(rng: np.random.Generator, counts=(2, 3), features=2, scale=3.0):
     return [
-        meta.FeedbackType(f"type{i}", rng.uniform(-scale, scale, (count, features)),
-                          beta=float(rng.uniform(0.2, 3.0)))
+        Feedback("custom", rng.uniform(-scale, scale, (count, features)),
+                 beta=float(rng.uniform(0.2, 3.0)),
+                 labels=tuple(f"type{i}.{c}" for c in range(count)))
         for i, count in enumerate(counts)
     ]
 
@@ -110,7 +112,7 @@ def test_type_value_handles_answers_grounding_to_the_same_trajectory():
     # Eq. 9: psi_0(C_i) sums P(c | r, C_i) over the answers grounding to each trajectory.
     shared = np.array([1.0, -2.0])
     features = np.array([shared, [0.5, 0.5], shared, [-1.0, 0.0]])
-    feedback_type = meta.FeedbackType("t", features, beta=1.5)
+    feedback_type = Feedback("custom", features, beta=1.5)
     probabilities = np.exp(meta.within_type_log_probabilities(REWARDS, [feedback_type])[0])
     trajectories, grounding = np.unique(features, axis=0, return_inverse=True)
     trajectory_probabilities = np.stack(
@@ -192,7 +194,7 @@ def test_expected_kl_is_zero_for_equal_posteriors_and_positive_otherwise():
 
 def test_constraint_limit_within_a_type():
     features = np.array([[1.0, 0.0], [0.0, 1.0]])
-    types = [meta.FeedbackType("hard", features, beta=np.inf), meta.FeedbackType("soft", features)]
+    types = [Feedback("comparison", features, beta=np.inf), Feedback("comparison", features)]
     values = meta.type_values(REWARDS, types)
     np.testing.assert_allclose(values[:, 0], (REWARDS @ features.T).max(axis=1))
     assert np.isfinite(values).all()
@@ -210,25 +212,14 @@ def test_constraint_limit_within_a_type():
         (lambda t: meta.naive_log_likelihood(REWARDS, t, 2, 0), "type_index 2"),
         (lambda t: meta.metareasoning_log_likelihood(REWARDS, t, 0, 5, 1.0), "answer 5"),
         (lambda t: meta.posterior_log_weights(np.zeros((36, 2)), np.zeros(3)), "log_prior"),
-        (lambda t: meta.FeedbackType("x", np.zeros(3)), "choice_features must be"),
-        (lambda t: meta.FeedbackType("x", np.zeros((2, 2)), labels=("a",)), "labels"),
+        (lambda t: Feedback("off", np.zeros(3)), "choice_features must be"),
+        (lambda t: Feedback("off", np.zeros((2, 2)), labels=("a",)), "labels"),
     ],
 )
 def test_bad_input_raises_a_clear_error(call, message):
     types = random_types(np.random.default_rng(0))
     with pytest.raises(ValueError, match=message):
         call(types)
-
-
-def test_feedback_objects_work_as_types():
-    from rrc.feedback import Feedback
-
-    types = random_types(np.random.default_rng(10))
-    as_feedback = [Feedback("comparison", t.choice_features, beta=t.beta) for t in types]
-    np.testing.assert_allclose(
-        meta.metareasoning_log_likelihoods(REWARDS, as_feedback, np.array([0.0, 4.0])),
-        meta.metareasoning_log_likelihoods(REWARDS, types, np.array([0.0, 4.0])),
-    )
 
 
 def test_expectations_broadcast_a_human_at_one_beta0_against_a_robot_grid():

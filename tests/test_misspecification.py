@@ -13,12 +13,13 @@ from scipy.stats import binom
 
 from rrc import meta
 from rrc import misspecification as mis
+from rrc.feedback import Feedback
 from rrc.reward_space import circle
 
 # Two features (goal reached, lava cells crossed). "off" stops short of the goal; "continue" and
 # the corrections reach it through different amounts of lava, so the better type depends on r.
-OFF = meta.FeedbackType("off", np.array([[0.0, 0.0], [1.0, 1.0]]), beta=1.0)
-CORRECTION = meta.FeedbackType(
+OFF = Feedback("off", np.array([[0.0, 0.0], [1.0, 1.0]]), beta=1.0)
+CORRECTION = Feedback(
     "correction", np.array([[1.0, 1.5], [0.8, 1.0], [0.5, 2.0]]), beta=2.0
 )
 TYPES = (OFF, CORRECTION)
@@ -117,8 +118,8 @@ def test_answer_frequencies_use_the_humans_beta0_not_the_robots():
 
 def test_two_events_agree_with_looped_reference():
     # One human, two independent events with their own types: the answer pairs by loops.
-    other = (meta.FeedbackType("off", np.array([[0.1, 0.0], [1.0, 2.0]]), beta=1.0),
-             meta.FeedbackType("correction", np.array([[1.0, 0.0], [0.9, 1.0]]), beta=1.5))
+    other = (Feedback("off", np.array([[0.1, 0.0], [1.0, 2.0]]), beta=1.0),
+             Feedback("correction", np.array([[1.0, 0.0], [0.9, 1.0]]), beta=1.5))
     events = (TYPES, other)
     rewards, grid = circle(10), np.array([0.0, 1.5, 5.0])
     true_indices = np.array([2, 6])
@@ -189,8 +190,8 @@ def test_a_fair_coin_type_choice_moves_the_kl_but_not_the_regret(n_rewards):
     # and an antipodally symmetric circle, the robot's two opposite misreadings of the type
     # average back to the prior: the posterior-weighted regret is the same for every beta_0,
     # for any regret matrix, while every single answer's posterior (the KL) moves.
-    types = (meta.FeedbackType("off", np.array([[0.2, 0.0]])),
-             meta.FeedbackType("correction", np.array([[1.0, 1.0]])))
+    types = (Feedback("off", np.array([[0.2, 0.0]])),
+             Feedback("correction", np.array([[1.0, 1.0]])))
     rng = np.random.default_rng(n_rewards)
     true_indices = np.arange(0, n_rewards, 3)
     regret_matrix = _random_regret(rng, len(true_indices), n_rewards)
@@ -447,8 +448,8 @@ def test_unknown_decision_rule_is_refused():
 @pytest.mark.parametrize("rule", ["map", "mean"])
 def test_curves_under_a_rule_split_by_type_consistently(rule):
     rewards = circle(16)
-    types = [meta.FeedbackType("a", np.array([[1.0, 0.0], [0.0, 1.0]]), 1.0),
-             meta.FeedbackType("b", np.array([[0.5, -0.5], [-1.0, 0.2], [0.3, 0.3]]), 2.0)]
+    types = [Feedback("off", np.array([[1.0, 0.0], [0.0, 1.0]]), beta=1.0),
+             Feedback("correction", np.array([[0.5, -0.5], [-1.0, 0.2], [0.3, 0.3]]), beta=2.0)]
     regret = np.random.default_rng(2).random((5, 16))
     curves = mis.misspecification_curves(rewards, types, 0.0, np.array([0.0, 2.0, 8.0]),
                                          np.arange(5), regret, rule=rule)

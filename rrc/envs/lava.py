@@ -63,7 +63,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rrc.meta import FeedbackType
+from rrc.feedback import Feedback
 
 FEATURES = ("goal", "lava")
 """Names of the feature axis, in order."""
@@ -381,11 +381,11 @@ def feedback_types(scene: Scene, beta_off: float = 1.0, beta_correction: float =
     off_features = [trajectory_features(layout, p) for p in (scene.off_path, scene.robot_path)]
     correction_features = [trajectory_features(layout, p) for p in scene.corrections]
     return [
-        FeedbackType("off", np.array(off_features), beta_off, labels=("off", "continue")),
-        FeedbackType(
+        Feedback("off", np.array(off_features), beta=beta_off, labels=("off", "continue")),
+        Feedback(
             "correction",
             np.array(correction_features),
-            beta_correction,
+            beta=beta_correction,
             labels=tuple(f"correction {k + 1}" for k in range(len(scene.corrections))),
         ),
     ]
