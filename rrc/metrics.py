@@ -168,3 +168,35 @@ def diameter(points: np.ndarray, mask: np.ndarray) -> float:
         differences = kept[start : start + block_rows, None, :] - kept[None, :, :]
         largest = max(largest, float(np.einsum("ijk,ijk->ij", differences, differences).max()))
     return float(np.sqrt(largest))
+
+
+def credible_set(probabilities: np.ndarray, mass: float) -> np.ndarray:
+    """Mask of the smallest set of rewards whose probabilities add up to at least ``mass``.
+
+    Parameters
+    ----------
+    probabilities : array, shape (reward,)
+        A belief over the reward space (summing to one).
+    mass : float
+        In (0, 1).
+
+    Returns
+    -------
+    ndarray of bool, shape (reward,)
+        The heaviest rewards first (ties: the earlier reward).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc.metrics import credible_set
+    >>> credible_set(np.array([0.1, 0.6, 0.3]), 0.8).tolist()
+    [False, True, True]
+    """
+    if not 0.0 < mass < 1.0:
+        raise ValueError(f"mass must be in (0, 1); got {mass!r}")
+    probabilities = np.asarray(probabilities, dtype=float)
+    order = np.argsort(-probabilities, kind="stable")
+    needed = int(np.searchsorted(np.cumsum(probabilities[order]), mass)) + 1
+    mask = np.zeros(len(probabilities), dtype=bool)
+    mask[order[: min(needed, len(order))]] = True
+    return mask

@@ -1,0 +1,22 @@
+# @package _global_
+# A few seconds: small worlds, a coarse sphere, few rewards and iterations.
+env:
+  height: 9
+  width: 9
+  n_train: 2
+  n_test: 2
+  pairs_per_world: 3
+  min_pair_distance: 4
+  n_regions: 4
+reward_space:
+  count: 120
+trajectories:
+  detour: 4
+query_sets_per_world: 2
+held_out_sets_per_world: 2
+ground_truth_count: 4
+iterations: 3
+selection:
+  max_candidates: 6
+grounding:
+  proxy_count: 10

@@ -1,0 +1,337 @@
+"""Beyond the paper: active selection among every feedback kind the RGB gridworlds ground.
+
+Figure 4's soft setting (a Boltzmann belief over the Fibonacci sphere, a Boltzmann human,
+greedy information gain, Appendix C), with candidate queries of every kind of Table 1 that a
+query set grounds (:mod:`rrc.envs.grid_feedback`, D-18): "all_kinds" chooses among the kinds
+of ``all_kinds``, against Figure 4's demonstrations, comparisons and both, all four on the same
+trajectory libraries and through the same :func:`rrc.selection.best_query` (``costs`` per kind
+subtracted from the gain, for every method).
+
+``run`` plans one trajectory library per training (world, start, goal) of the first
+``query_sets_per_world`` pairs of each training world, and the optimal trajectory of every
+reward in the first ``held_out_sets_per_world`` pairs of each held-out world; then one task per
+(method, r*) asks ``iterations`` queries.
+
+The table ``results`` has one row per (method, true reward, iteration), iteration 0 being the
+prior: the kind asked, its query set and gain, the volume of the credible set (the smallest
+set of rewards holding ``selection.credible_mass`` of the belief, as a fraction of the sphere),
+the max held-out regret over it, the average held-out regret (the belief's expectation) and
+the belief's entropy. Regret is ``r*(xi_{r*}) - r*(xi_r)`` on the held-out (world, start, goal).
+
+The claims (D-19) were written down before the numbers were seen; they compare all_kinds with
+both, paired over the same r*.
+"""
+
+from __future__ import annotations
+
+import joblib
+import numpy as np
+import pandas as pd
+
+from pipelines._framework import (
+    BASE_KEYS,
+    Claim,
+    ConfigError,
+    hydra_entry,
+    lookup,
+    plain_config,
+    require_keys,
+    require_non_empty,
+    require_non_negative_int,
+    require_one_of,
+    require_positive,
+    require_positive_int,
+    require_range,
+    run_tasks,
+)
+from pipelines._groups import build_worlds, validate_env
+from pipelines._summary import summarize
+from rrc import metrics
+from rrc.active import METHOD_KINDS
+from rrc.belief import Belief
+from rrc.envs.grid_feedback import (
+    GROUNDED_KINDS,
+    GridFeedbackEnvironment,
+    candidate_queries,
+    trajectory_library,
+)
+from rrc.envs.planning import manhattan, plan
+from rrc.learning import BoltzmannHuman, active_learning
+from rrc.reward_space import fibonacci_sphere
+from rrc.selection import InformationGain, best_query
+from rrc.stats import paired_difference
+
+FIGURE = "fig4_kinds"
+METHODS = ("demonstrations", "comparisons", "both", "all_kinds")
+METRICS = ("volume", "max_regret", "avg_regret", "entropy")
+
+# --- config -----------------------------------------------------------------------------------
+
+SECTIONS = {
+    "reward_space": ["count"],
+    "trajectories": ["detour", "noise_scale", "noisy_per_reward"],
+    "selection": ["max_candidates", "min_weight", "credible_mass"],
+    "grounding": ["n_corrections", "segment_length", "proxy_count"],
+}
+
+
+def _require_distinct(cfg, key: str, allowed) -> list:
+    values = require_non_empty(cfg, key)
+    for index in range(len(values)):
+        require_one_of(cfg, f"{key}[{index}]", allowed)
+    if len(set(values)) < len(values):
+        raise ConfigError(f"{key}: {values} repeats an entry; allowed: each at most once")
+    return values
+
+
+def validate(cfg) -> None:
+    require_keys(cfg, "", [*BASE_KEYS, "env", *SECTIONS, "query_sets_per_world",
+                           "held_out_sets_per_world", "ground_truth_count", "iterations", "beta",
+                           "methods", "all_kinds", "costs"])
+    validate_env(cfg)
+    for section, keys in SECTIONS.items():
+        require_keys(cfg, section, keys, required=keys)
+    n_rewards = require_positive_int(cfg, "reward_space.count")
+    require_non_negative_int(cfg, "trajectories.detour")
+    require_range(cfg, "trajectories.noise_scale", 0.0, np.inf)
+    require_non_negative_int(cfg, "trajectories.noisy_per_reward")
+    for key in ("query_sets_per_world", "held_out_sets_per_world"):
+        require_positive_int(cfg, key)
+        require_range(cfg, key, 1, lookup(cfg, "env.pairs_per_world"))
+    require_positive_int(cfg, "ground_truth_count")
+    require_range(cfg, "ground_truth_count", 1, n_rewards)
+    require_positive_int(cfg, "iterations")
+    require_positive(cfg, "beta")
+    _require_distinct(cfg, "methods", METHODS)
+    kinds = _require_distinct(cfg, "all_kinds", GROUNDED_KINDS)
+    require_keys(cfg, "costs", kinds)
+    for kind in lookup(cfg, "costs"):
+        require_range(cfg, f"costs.{kind}", 0.0, np.inf)
+    require_positive_int(cfg, "selection.max_candidates")
+    require_range(cfg, "selection.max_candidates", 2, np.inf)
+    require_range(cfg, "selection.min_weight", 0.0, 1e-3)
+    require_range(cfg, "selection.credible_mass", 0.0, 1.0, inclusive=False)
+    require_positive_int(cfg, "grounding.n_corrections")
+    require_range(cfg, "grounding.n_corrections", 2, np.inf)
+    require_positive_int(cfg, "grounding.segment_length")
+    require_positive_int(cfg, "grounding.proxy_count")
+    require_range(cfg, "grounding.proxy_count", 1, n_rewards)
+
+
+# --- shared data: libraries, held-out optima ---------------------------------------------------
+
+def plan_world(world, rewards: np.ndarray, config: dict, seed: np.random.SeedSequence,
+               train: bool) -> list:
+    """The libraries (training world) or the held-out optimal features of the first pairs."""
+    if not train:
+        count, detour = config["held_out_sets_per_world"], config["trajectories"]["detour"]
+        return [plan(world, rewards, int(start), int(goal),
+                     manhattan(world, start, goal) + detour)[0]
+                for start, goal in world.start_goal_pairs[:count]]
+    trajectories, grounding = config["trajectories"], config["grounding"]
+    count = config["query_sets_per_world"]
+    return [
+        GridFeedbackEnvironment(
+            trajectory_library(
+                world, pair, rewards, detour=trajectories["detour"],
+                noise_scale=trajectories["noise_scale"],
+                n_noisy=trajectories["noisy_per_reward"], rng=np.random.default_rng(child),
+            ),
+            n_corrections=grounding["n_corrections"], segment_length=grounding["segment_length"],
+        )
+        for pair, child in enumerate(seed.spawn(count))
+    ]
+
+
+def ground_truth_indices(cfg) -> np.ndarray:
+    """The r* (indices into the reward space), drawn without replacement from ``seed``."""
+    rng = np.random.default_rng(np.random.SeedSequence([int(cfg.seed), 4]))
+    return rng.choice(int(cfg.reward_space.count), int(cfg.ground_truth_count), replace=False)
+
+
+def build_context(cfg) -> dict:
+    config = plain_config(cfg)
+    rewards = fibonacci_sphere(config["reward_space"]["count"])
+    train, test = build_worlds(config["env"])
+    seeds = np.random.SeedSequence(config["env"]["seed"]).spawn(len(train) + len(test))
+    planned = joblib.Parallel(n_jobs=int(config.get("n_jobs", 1)))(
+        joblib.delayed(plan_world)(world, rewards, config, seed, index < len(train))
+        for index, (world, seed) in enumerate(zip(train + test, seeds, strict=True))
+    )
+    proxy_rng = np.random.default_rng(np.random.SeedSequence([int(config["seed"]), 5]))
+    proxies = proxy_rng.choice(len(rewards), config["grounding"]["proxy_count"], replace=False)
+    return {
+        "rewards": rewards,
+        "environments": [env for world in planned[: len(train)] for env in world],
+        "test_optimal": np.stack([f for world in planned[len(train):] for f in world]),
+        "proxies": rewards[np.sort(proxies)],
+        "config": config,
+    }
+
+
+# --- one task ----------------------------------------------------------------------------------
+
+def held_out_regret(context: dict, true_reward: int) -> np.ndarray:
+    """``regret[reward, held-out set]`` of planning with each reward, under r*."""
+    optimal = context["test_optimal"]  # [set, reward, feature]
+    best = optimal[:, true_reward][:, None, :]
+    return metrics.regret(context["rewards"][true_reward], optimal, best).T
+
+
+def measure(belief: Belief, regret: np.ndarray, mass: float) -> dict:
+    mask = metrics.credible_set(belief.probabilities, mass)
+    return {
+        "volume": metrics.volume(mask),
+        "max_regret": float(regret[mask].max()),
+        "avg_regret": float(belief.expectation(regret.mean(axis=1))),
+        "entropy": belief.entropy(),
+    }
+
+
+def method_kinds(config: dict, method: str) -> tuple[str, ...]:
+    return tuple(config["all_kinds"]) if method == "all_kinds" else METHOD_KINDS[method]
+
+
+def run_one(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
+    """One (method, r*) run: greedy information gain among the method's kinds."""
+    config, rewards = context["config"], context["rewards"]
+    selection, beta = config["selection"], float(config["beta"])
+    kinds = method_kinds(config, task["method"])
+    scorer = InformationGain(selection["min_weight"])
+    regret = held_out_regret(context, task["true_reward"])
+
+    def select(belief: Belief):
+        kept, _ = scorer.support(belief)
+        candidates = candidate_queries(
+            context["environments"], kinds, rewards, belief, beta=beta,
+            max_candidates=selection["max_candidates"], kept=kept, proxies=context["proxies"],
+        )
+        return best_query(candidates, belief, rewards, scorer, costs=config["costs"]).as_query()
+
+    run = active_learning(
+        Belief.uniform(len(rewards)), rewards, select,
+        BoltzmannHuman(rewards[task["true_reward"]], beta, rng), config["iterations"],
+        measure=lambda belief: measure(belief, regret, selection["credible_mass"]),
+    )
+    return pd.DataFrame(run.records)
+
+
+def tasks_for(cfg) -> list[dict]:
+    return [{"method": method, "true_reward": int(r)}
+            for method in cfg.methods for r in ground_truth_indices(cfg)]
+
+
+def run(cfg) -> dict[str, pd.DataFrame]:
+    context = build_context(cfg)
+    results = run_tasks(run_one, tasks_for(cfg), cfg=cfg, context=context, desc="fig4_kinds runs")
+    return {"results": results}
+
+
+# --- figures and claims ------------------------------------------------------------------------
+
+def curves_of(results: pd.DataFrame) -> dict:
+    """``curves[method][metric] = (mean, stderr)`` over r* and ``curves[method]["iteration"]``."""
+    table = summarize(results, ["method", "iteration"], METRICS)
+    curves = {}
+    for method in [m for m in METHODS if m in set(table["method"])]:
+        rows = table[table["method"] == method].sort_values("iteration")
+        curves[method] = {metric: (rows[f"{metric}_mean"].to_numpy(),
+                                   rows[f"{metric}_stderr"].fillna(0).to_numpy())
+                          for metric in METRICS}
+        curves[method]["iteration"] = rows["iteration"].to_numpy()
+    return curves
+
+
+def kind_shares(results: pd.DataFrame, method: str = "all_kinds") -> pd.DataFrame:
+    """Share of the runs of ``method`` asking each kind, a row per iteration >= 1."""
+    asked = results[(results["method"] == method) & (results["iteration"] > 0)]
+    shares = pd.crosstab(asked["iteration"], asked["feedback"], normalize="index")
+    order = [kind for kind in GROUNDED_KINDS if kind in shares.columns]
+    return shares[order + [kind for kind in shares.columns if kind not in order]]
+
+
+def plot(tables: dict[str, pd.DataFrame]) -> dict:
+    from rrc.plotting.fig4_kinds import kinds_curves
+
+    results = tables["results"]
+    shares = kind_shares(results)
+    fig, _ = kinds_curves(
+        curves_of(results), shares.index.to_numpy(),
+        {kind: shares[kind].to_numpy() for kind in shares.columns},
+    )
+    return {"fig4_kinds": fig}
+
+
+def paired_at(results: pd.DataFrame, metric: str, iteration: int) -> dict[str, np.ndarray]:
+    """``metric`` at ``iteration`` per method, as arrays in the order of the sorted r*."""
+    rows = results[results["iteration"] == iteration]
+    table = rows.pivot(index="true_reward", columns="method", values=metric).sort_index()
+    return {method: table[method].to_numpy(float) for method in table.columns}
+
+
+def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
+    results = tables["results"]
+    present = set(results["method"])
+    if not {"both", "all_kinds"} <= present:
+        return [Claim(FIGURE, "both and all_kinds ran", False,
+                      f"methods present: {sorted(present)}")]
+    curves = curves_of(results)
+    last = int(results["iteration"].max())
+    return [
+        Claim.check(FIGURE, "every method's average regret falls from the prior to the last "
+                    "iteration", lambda: claim_regret_falls(curves)),
+        Claim.check(FIGURE, "all kinds reaches both's final average regret in no more "
+                    "iterations than both", lambda: claim_reaches_as_fast(curves)),
+        *(Claim.check(FIGURE, f"at the last iteration all kinds' {label} is not above both's "
+                      "beyond 2 standard errors of the paired difference over r*",
+                      lambda metric=metric: claim_not_worse(results, metric, last))
+          for metric, label in (("avg_regret", "average regret"), ("max_regret", "max regret"),
+                                ("volume", "credible-set volume"))),
+        Claim.check(FIGURE, "all kinds asks kinds other than demonstrations and comparisons in "
+                    "at least 10% of its queries", lambda: claim_other_kinds(results)),
+    ]
+
+
+def claim_regret_falls(curves: dict) -> tuple[bool, str]:
+    falls = {method: (curve["avg_regret"][0][0], curve["avg_regret"][0][-1])
+             for method, curve in curves.items()}
+    passed = all(final < prior for prior, final in falls.values())
+    return passed, "; ".join(f"{method}: {prior:.4g} -> {final:.4g}"
+                             for method, (prior, final) in falls.items())
+
+
+def claim_reaches_as_fast(curves: dict) -> tuple[bool, str]:
+    both = curves["both"]["avg_regret"][0]
+    kinds = curves["all_kinds"]["avg_regret"][0]
+    target = both[-1]
+    both_first = int(np.flatnonzero(both <= target + 1e-12)[0])
+    reached = np.flatnonzero(kinds <= target + 1e-12)
+    kinds_first = int(reached[0]) if reached.size else None
+    passed = kinds_first is not None and kinds_first <= both_first
+    return passed, (f"both's average regret at the last iteration: {target:.4g}, first reached "
+                    f"by both at iteration {both_first}, by all kinds at iteration {kinds_first}")
+
+
+def claim_not_worse(results: pd.DataFrame, metric: str, iteration: int) -> tuple[bool, str]:
+    paired = paired_at(results, metric, iteration)
+    difference = paired_difference(paired["all_kinds"], paired["both"])
+    mean, stderr = float(difference.mean), float(difference.stderr)
+    margin = 2 * stderr if np.isfinite(stderr) else 0.0
+    passed = mean <= margin + 1e-12
+    return passed, (f"iteration {iteration}: all kinds {paired['all_kinds'].mean():.4g}, both "
+                    f"{paired['both'].mean():.4g}; paired difference {mean:.4g} +/- {stderr:.2g} "
+                    f"(standard error, {len(paired['both'])} r*)")
+
+
+def claim_other_kinds(results: pd.DataFrame) -> tuple[bool, str]:
+    asked = results[(results["method"] == "all_kinds") & (results["iteration"] > 0)]["feedback"]
+    counts = asked.value_counts()
+    other = float((~asked.isin(["demonstration", "comparison"])).mean())
+    listing = ", ".join(f"{kind} {count}" for kind, count in counts.items())
+    return other >= 0.1, f"share of other kinds {other:.2f} of {len(asked)} queries ({listing})"
+
+
+main = hydra_entry(__name__, config_name="fig4_kinds")
+
+if __name__ == "__main__":
+    main()
