@@ -15,7 +15,7 @@ export OPENBLAS_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 
 .DEFAULT_GOAL := help
-.PHONY: help venv test test-fast gallery fig2_scene_search reproduce appendix_a fig2 fig3 fig4 fig5 fig6 report verify bench lint clean
+.PHONY: help venv test test-fast gallery fig2_scene_search reproduce appendix_a fig2 fig3 fig4 fig4_kinds fig5 fig6 report verify bench lint clean
 
 help:  ## list the targets
 	@grep -hE '^[a-zA-Z0-9_-]+:.*## ' $(MAKEFILE_LIST) | \
@@ -36,13 +36,15 @@ test-fast: $(STAMP)  ## run the tests not marked slow
 	$(PY) -m pytest -q -m "not slow"
 
 # A claim of the paper that this implementation checks and finds not to hold (docs/DECISIONS.md,
-# D-15): still checked and reported as FAIL, it does not fail `make reproduce`; `make verify`
-# stays strict.
+# D-15), and one of fig4_kinds that the data refute (D-19): still checked and reported as FAIL,
+# they do not fail `make reproduce`; `make verify` stays strict.
 KNOWN_FAILURE := fig6: beta_0* = 0: assuming metareasoning
+KNOWN_FAILURE_KINDS := fig4_kinds: all kinds reaches both's final average regret
 
 reproduce: $(STAMP)  ## reproduce every figure at the paper's sizes, check every claim, build the report
-	$(MAKE) appendix_a fig2 fig3 fig4 fig5 fig6 fig6_adaptive
-	$(PY) -m pipelines.verify --known-failure "$(KNOWN_FAILURE)"
+	$(MAKE) appendix_a fig2 fig3 fig4 fig4_kinds fig5 fig6 fig6_adaptive
+	$(PY) -m pipelines.verify --known-failure "$(KNOWN_FAILURE)" \
+	  --known-failure "$(KNOWN_FAILURE_KINDS)"
 
 appendix_a: $(STAMP)  ## Appendix A: beta(eps) and the maximum-entropy check
 	$(PY) -m pipelines.appendix_a n_jobs=$(N_JOBS)
@@ -55,6 +57,9 @@ fig3: $(STAMP)  ## Figure 3: the eight RGB gridworlds
 
 fig4: $(STAMP)  ## Figure 4: active demonstrations vs comparisons vs both (and the soft variant)
 	$(PY) -m pipelines.fig4 n_jobs=$(N_JOBS)
+
+fig4_kinds: $(STAMP)  ## Beyond the paper: information gain among every feedback kind vs Figure 4's methods
+	$(PY) -m pipelines.fig4_kinds n_jobs=$(N_JOBS)
 
 fig5: $(STAMP)  ## Figure 5: meta-choice in the lava gridworld
 	$(PY) -m pipelines.fig5

@@ -183,7 +183,8 @@ def credible_set(probabilities: np.ndarray, mass: float) -> np.ndarray:
     Returns
     -------
     ndarray of bool, shape (reward,)
-        The heaviest rewards first (ties: the earlier reward).
+        The heaviest rewards first (ties: the earlier reward). A running sum within 1e-12 of
+        ``mass`` counts as reaching it, so rounding in the sum never adds a reward.
 
     Examples
     --------
@@ -191,12 +192,14 @@ def credible_set(probabilities: np.ndarray, mass: float) -> np.ndarray:
     >>> from rrc.metrics import credible_set
     >>> credible_set(np.array([0.1, 0.6, 0.3]), 0.8).tolist()
     [False, True, True]
+    >>> int(credible_set(np.full(120, 1 / 120), 0.95).sum())   # 114 / 120 = 0.95 exactly
+    114
     """
     if not 0.0 < mass < 1.0:
         raise ValueError(f"mass must be in (0, 1); got {mass!r}")
     probabilities = np.asarray(probabilities, dtype=float)
     order = np.argsort(-probabilities, kind="stable")
-    needed = int(np.searchsorted(np.cumsum(probabilities[order]), mass)) + 1
+    needed = int(np.searchsorted(np.cumsum(probabilities[order]), mass - 1e-12)) + 1
     mask = np.zeros(len(probabilities), dtype=bool)
     mask[order[: min(needed, len(order))]] = True
     return mask

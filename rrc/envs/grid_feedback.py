@@ -38,7 +38,7 @@ goal is reached), ``features[path, feature]``, ``rewards[reward, feature]``.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
@@ -284,24 +284,41 @@ class GridFeedbackEnvironment:
 
 
 def _kind_queries(kind: str, env: GridFeedbackEnvironment, robot: Walk, beta: float,
-                  proxies: np.ndarray | None) -> list[Feedback]:
-    """The candidate queries of one kind besides comparisons and demonstrations."""
+                  proxies: np.ndarray | None) -> list:
+    """The candidate queries of one kind besides comparisons and demonstrations.
+
+    Off, reward/punishment and credit assignment are built from the robot's cumulative
+    colours at once; they equal :meth:`rrc.feedback.Feedback.off`, ``.reward_punishment`` and
+    ``.credit_assignment`` on ``env`` (tests check it).
+    """
     if kind == "correction":
         return [Feedback.correction(env, robot, beta=beta)]
-    if kind == "off":
-        return [Feedback.off(env, robot, time, beta=beta) for time in range(1, len(robot))]
-    if kind == "reward_punishment":
-        return [Feedback.reward_punishment(env, robot, env.all_trajectories(), beta=beta)]
-    if kind == "credit_assignment":
-        return [Feedback.credit_assignment(env, robot, min(env.segment_length, len(robot)),
-                                           beta=beta)]
     if kind == "language":
         query = env.language_query
         return [] if query is None else [Feedback(kind, query.choice_features, beta=beta,
                                                   labels=query.labels)]
-    if proxies is None:
-        raise ValueError("proxy_reward candidates need proxies (proxy, feature)")
-    return [Feedback.proxy_reward(env, proxies, beta=beta)]
+    if kind == "proxy_reward":
+        if proxies is None:
+            raise ValueError("proxy_reward candidates need proxies (proxy, feature)")
+        return [Feedback.proxy_reward(env, proxies, beta=beta)]
+    colours = env.library.world.cell_features[list(robot.cells)]  # [step, feature]
+    colours[0] = 0.0  # the start is not entered
+    so_far = np.cumsum(colours, axis=0)  # [moves made, feature]
+    moves = len(robot)
+    if kind == "reward_punishment":
+        expected = env.library.features.mean(axis=0)
+        return [Feedback(kind, np.stack([so_far[-1], expected]), beta=beta, labels=("+1", "-1"))]
+    if kind == "credit_assignment":
+        length = min(env.segment_length, moves)
+        segments = so_far[length:] - so_far[: moves - length + 1]
+        return [Feedback(kind, segments, beta=beta)]
+    # off: choice 0 stops after `time` moves and holds, choice 1 continues (table row 0)
+    times = np.arange(1, moves)
+    if times.size == 0:
+        return []
+    held = so_far[times] + (moves - times)[:, None] * colours[times]
+    choices = np.stack([times, np.zeros_like(times)], axis=1)
+    return [QueryBatch(kind, choices, groundings=np.concatenate([so_far[-1:], held]), beta=beta)]
 
 
 def candidate_queries(
@@ -362,6 +379,7 @@ def candidate_queries(
             elif kind == "demonstration":
                 batches.append(QueryBatch.demonstration(features, beta=beta, query_set=index))
             else:
-                queries = _kind_queries(kind, env, robots[index], beta, proxies)
-                batches += QueryBatch.from_feedback(queries, query_set=index) if queries else []
+                for query in _kind_queries(kind, env, robots[index], beta, proxies):
+                    batches += ([replace(query, query_set=index)] if isinstance(query, QueryBatch)
+                                else QueryBatch.from_feedback([query], query_set=index))
     return batches

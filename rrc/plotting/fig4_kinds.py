@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib import colormaps
 
+from rrc.feedback import KINDS
 from rrc.plotting.style import COLORS, mean_and_band, new_figure
 
 ALL_KINDS = "#d62728"
@@ -49,8 +50,10 @@ def kinds_curves(curves: dict, iterations: np.ndarray, shares: dict):
     stacked = axes[3]
     palette = colormaps["tab10"]
     bottom = np.zeros(iterations.shape)
-    for index, (kind, share) in enumerate(shares.items()):
+    for kind, share in shares.items():
         share = np.asarray(share, dtype=float)
+        # a kind keeps its colour from figure to figure: its place in Table 1's order
+        index = KINDS.index(kind) if kind in KINDS else len(KINDS)
         stacked.bar(iterations, share, bottom=bottom, color=palette(index % 10),
                     label=kind.replace("_", " "), width=0.8)
         bottom += share
