@@ -103,8 +103,8 @@ def validate(cfg) -> None:
     require_positive_int(cfg, "iterations")
     require_positive(cfg, "beta")
     _require_distinct(cfg, "methods", METHODS)
-    kinds = _require_distinct(cfg, "all_kinds", GROUNDED_KINDS)
-    require_keys(cfg, "costs", kinds)
+    _require_distinct(cfg, "all_kinds", GROUNDED_KINDS)
+    require_keys(cfg, "costs", GROUNDED_KINDS)
     for kind in lookup(cfg, "costs"):
         require_range(cfg, f"costs.{kind}", 0.0, np.inf)
     require_positive_int(cfg, "selection.max_candidates")

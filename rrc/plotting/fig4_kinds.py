@@ -46,6 +46,10 @@ def kinds_curves(curves: dict, iterations: np.ndarray, shares: dict):
         ax.set_title(title, fontsize="medium")
         ax.set_xlabel("iteration")
     axes[0].set_yscale("log")
+    # regret ends three decades below its start, and exactly 0 for some methods: a symmetric log
+    # axis (linear below 1e-3) shows the late differences that a linear one flattens
+    for ax in axes[1:3]:
+        ax.set_yscale("symlog", linthresh=1e-3)
     axes[0].legend(frameon=False, fontsize="small")
     stacked = axes[3]
     palette = colormaps["tab10"]
