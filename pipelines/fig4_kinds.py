@@ -24,6 +24,9 @@ both, paired over the same r*.
 
 from __future__ import annotations
 
+import hashlib
+import json
+
 import joblib
 import numpy as np
 import pandas as pd
@@ -64,6 +67,10 @@ from rrc.stats import paired_difference
 FIGURE = "fig4_kinds"
 METHODS = ("demonstrations", "comparisons", "both", "all_kinds")
 METRICS = ("volume", "max_regret", "avg_regret", "entropy")
+
+# Per worker process: the query chosen depends on the belief alone (not on r*), and every run of
+# a method starts from the same prior, so selections are memoized by (context, method, belief).
+_SELECTION_CACHE: dict[tuple, object] = {}
 
 # --- config -----------------------------------------------------------------------------------
 
@@ -160,7 +167,9 @@ def build_context(cfg) -> dict:
     )
     proxy_rng = np.random.default_rng(np.random.SeedSequence([int(config["seed"]), 5]))
     proxies = proxy_rng.choice(len(rewards), config["grounding"]["proxy_count"], replace=False)
+    key_source = {k: v for k, v in config.items() if k not in ("n_jobs", "progress", "paths")}
     return {
+        "key": hashlib.sha256(json.dumps(key_source, sort_keys=True).encode()).hexdigest()[:16],
         "rewards": rewards,
         "environments": [env for world in planned[: len(train)] for env in world],
         "test_optimal": np.stack([f for world in planned[len(train):] for f in world]),
@@ -201,12 +210,17 @@ def run_one(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame
     regret = held_out_regret(context, task["true_reward"])
 
     def select(belief: Belief):
-        kept, _ = scorer.support(belief)
-        candidates = candidate_queries(
-            context["environments"], kinds, rewards, belief, beta=beta,
-            max_candidates=selection["max_candidates"], kept=kept, proxies=context["proxies"],
-        )
-        return best_query(candidates, belief, rewards, scorer, costs=config["costs"]).as_query()
+        key = (context["key"], task["method"],
+               hashlib.sha256(belief.log_weights.tobytes()).digest())
+        if key not in _SELECTION_CACHE:
+            kept, _ = scorer.support(belief)
+            candidates = candidate_queries(
+                context["environments"], kinds, rewards, belief, beta=beta,
+                max_candidates=selection["max_candidates"], kept=kept, proxies=context["proxies"],
+            )
+            _SELECTION_CACHE[key] = best_query(
+                candidates, belief, rewards, scorer, costs=config["costs"]).as_query()
+        return _SELECTION_CACHE[key]
 
     run = active_learning(
         Belief.uniform(len(rewards)), rewards, select,
