@@ -84,6 +84,8 @@ def test_plot_draws_the_three_curves_and_the_kind_shares(smoke_results):
     # the stacked bars of one iteration reach 1
     heights = [patch.get_y() + patch.get_height() for patch in axes[3].patches]
     assert max(heights) == pytest.approx(1.0)
+    without = fig4_kinds.plot({"results": results[results["method"] != "all_kinds"]})
+    assert len(without["fig4_kinds"].axes) == 4 and not without["fig4_kinds"].axes[3].patches
 
 
 def test_every_claim_is_checked_with_evidence(smoke_results):
