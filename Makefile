@@ -36,7 +36,7 @@ test-fast: $(STAMP)  ## run the tests not marked slow
 	$(PY) -m pytest -q -m "not slow"
 
 # A claim of the paper that this implementation checks and finds not to hold (docs/DECISIONS.md,
-# D-15), and one of fig4_kinds that the data refute (D-19): still checked and reported as FAIL,
+# D-15), and one of fig4_kinds that the data refute (D-22): still checked and reported as FAIL,
 # they do not fail `make reproduce`; `make verify` stays strict.
 KNOWN_FAILURE := fig6: beta_0* = 0: assuming metareasoning
 KNOWN_FAILURE_KINDS := fig4_kinds: all kinds reaches both's final average regret

@@ -1,5 +1,5 @@
 # Beyond the paper: active selection among every feedback kind the RGB gridworlds of Figure 3
-# ground (D-18), against Figure 4's demonstrations, comparisons and both, in Figure 4's soft
+# ground (D-21), against Figure 4's demonstrations, comparisons and both, in Figure 4's soft
 # setting (Boltzmann belief and human, greedy information gain; Appendix C).
 #   python -m pipelines.fig4_kinds [key=value ...]    python -m pipelines.fig4_kinds experiment=fig4_kinds_smoke
 defaults:
@@ -22,7 +22,7 @@ ground_truth_count: 20      # r* drawn without replacement from the reward space
 iterations: 10              # queries per run
 beta: 5.0                   # the human's (and the robot's model of the human's) rationality
 methods: [demonstrations, comparisons, both, all_kinds]
-# the kinds "all_kinds" chooses among (D-18); a tie goes to the earlier ("off" quoted: YAML reads
+# the kinds "all_kinds" chooses among (D-21); a tie goes to the earlier ("off" quoted: YAML reads
 # a bare off as false)
 all_kinds: [comparison, demonstration, correction, "off", reward_punishment, credit_assignment,
             language, proxy_reward]
@@ -33,7 +33,7 @@ selection:
   min_weight: 1.0e-9        # rewards lighter than this leave the gain's sums (0 is exact)
   credible_mass: 0.95       # volume and max regret are taken on the smallest set holding this
 
-grounding:                  # D-18
+grounding:                  # D-21
   n_corrections: 8          # a correction's choice set: the robot's path and its nearest paths
   segment_length: 4         # credit assignment: moves per stretch of the robot's path
   proxy_count: 30           # proxy reward: proxies drawn from the reward space (seeded)

@@ -2,7 +2,7 @@
 
 Figure 4's soft setting (a Boltzmann belief over the Fibonacci sphere, a Boltzmann human,
 greedy information gain, Appendix C), with candidate queries of every kind of Table 1 that a
-query set grounds (:mod:`rrc.envs.grid_feedback`, D-18): "all_kinds" chooses among the kinds
+query set grounds (:mod:`rrc.envs.grid_feedback`, D-21): "all_kinds" chooses among the kinds
 of ``all_kinds``, against Figure 4's demonstrations, comparisons and both, all four on the same
 trajectory libraries and through the same :func:`rrc.selection.best_query` (``costs`` per kind
 subtracted from the gain, for every method).
@@ -18,7 +18,7 @@ set of rewards holding ``selection.credible_mass`` of the belief, as a fraction 
 the max held-out regret over it, the average held-out regret (the belief's expectation) and
 the belief's entropy. Regret is ``r*(xi_{r*}) - r*(xi_r)`` on the held-out (world, start, goal).
 
-The claims (D-19) were written down before the numbers were seen; they compare all_kinds with
+The claims (D-22) were written down before the numbers were seen; they compare all_kinds with
 both, paired over the same r*.
 """
 

@@ -1,4 +1,4 @@
-"""rrc.envs.grid_feedback: each grounding (D-18) against a hand computation on a tiny world, the
+"""rrc.envs.grid_feedback: each grounding (D-21) against a hand computation on a tiny world, the
 libraries against the planner, and candidates of every kind scored finite."""
 
 from __future__ import annotations

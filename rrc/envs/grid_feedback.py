@@ -5,7 +5,7 @@ the optimal and noisy rollouts of a set of rewards (:mod:`rrc.envs.planning`, D-
 deduplicated by features (the first path of each feature vector is kept), so that feedback
 that looks inside a trajectory (a correction, turning the robot off, a segment) has cells to
 work on. :class:`GridFeedbackEnvironment` is a :class:`rrc.feedback.FeedbackEnvironment` over
-one library; the groundings are decision D-18 (docs/DECISIONS.md):
+one library; the groundings are decision D-21 (docs/DECISIONS.md):
 
 - comparison: two library paths, psi = identity;
 - demonstration: C = the whole library, psi = identity;
@@ -69,7 +69,7 @@ GROUNDED_KINDS = (
     "language",
     "proxy_reward",
 )
-"""The kinds of Table 1 a query set grounds (D-18), in the order candidates are built."""
+"""The kinds of Table 1 a query set grounds (D-21), in the order candidates are built."""
 
 
 @dataclass(frozen=True)
@@ -181,7 +181,7 @@ def trajectory_library(
 
 
 class GridFeedbackEnvironment:
-    """A :class:`rrc.feedback.FeedbackEnvironment` over one :class:`TrajectoryLibrary` (D-18).
+    """A :class:`rrc.feedback.FeedbackEnvironment` over one :class:`TrajectoryLibrary` (D-21).
 
     Parameters
     ----------
