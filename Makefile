@@ -15,7 +15,7 @@ export OPENBLAS_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 
 .DEFAULT_GOAL := help
-.PHONY: help venv test test-fast gallery fig2_scene_search reproduce appendix_a fig2 fig3 fig4 fig5 fig6 report verify bench lint clean
+.PHONY: help venv test test-fast gallery fig2_scene_search reproduce appendix_a fig2 fig3 fig4 fig4_kinds fig5 fig6 report verify bench lint clean
 
 help:  ## list the targets
 	@grep -hE '^[a-zA-Z0-9_-]+:.*## ' $(MAKEFILE_LIST) | \
@@ -35,15 +35,16 @@ test: $(STAMP)  ## run the whole test suite (unit, property, config, pipeline sm
 test-fast: $(STAMP)  ## run the tests not marked slow
 	$(PY) -m pytest -q -m "not slow"
 
-# Claims this implementation checks and finds not to hold (docs/DECISIONS.md, D-15 and D-19):
-# still checked and reported as FAIL, they do not fail `make reproduce`; `make verify` stays
-# strict. Each is matched as a prefix of "figure: claim".
+# Claims this implementation checks and finds not to hold (docs/DECISIONS.md, D-15, D-19 and
+# D-22): still checked and reported as FAIL, they do not fail `make reproduce`; `make verify`
+# stays strict. Each is matched as a prefix of "figure: claim".
 KNOWN_FAILURES := \
   --known-failure "fig6: beta_0* = 0: assuming metareasoning" \
-  --known-failure "fig6_adaptive: the posterior over beta_0 concentrates"
+  --known-failure "fig6_adaptive: the posterior over beta_0 concentrates" \
+  --known-failure "fig4_kinds: all kinds reaches both's final average regret"
 
 reproduce: $(STAMP)  ## reproduce every figure at the paper's sizes, check every claim, build the report
-	$(MAKE) appendix_a fig2 fig3 fig4 fig5 fig6 fig6_adaptive fig6_scenes
+	$(MAKE) appendix_a fig2 fig3 fig4 fig4_kinds fig5 fig6 fig6_adaptive fig6_scenes
 	$(PY) -m pipelines.verify $(KNOWN_FAILURES)
 
 appendix_a: $(STAMP)  ## Appendix A: beta(eps) and the maximum-entropy check
@@ -57,6 +58,9 @@ fig3: $(STAMP)  ## Figure 3: the eight RGB gridworlds
 
 fig4: $(STAMP)  ## Figure 4: active demonstrations vs comparisons vs both (and the soft variant)
 	$(PY) -m pipelines.fig4 n_jobs=$(N_JOBS)
+
+fig4_kinds: $(STAMP)  ## Beyond the paper: information gain among every feedback kind vs Figure 4's methods
+	$(PY) -m pipelines.fig4_kinds n_jobs=$(N_JOBS)
 
 fig5: $(STAMP)  ## Figure 5: meta-choice in the lava gridworld
 	$(PY) -m pipelines.fig5
