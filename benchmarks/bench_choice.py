@@ -39,7 +39,8 @@ def reference_hard(values: np.ndarray) -> np.ndarray:
     result = np.full_like(values, -np.inf)
     for reward in range(values.shape[0]):
         row = values[reward]
-        best = row >= row.max() - TIE_TOLERANCE * np.abs(row).max()
+        top = row.max()
+        best = top - row <= TIE_TOLERANCE * np.maximum(abs(top), np.abs(row))
         result[reward, best] = -np.log(best.sum())
     return result
 

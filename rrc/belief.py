@@ -42,7 +42,8 @@ def kl_divergence(log_p: np.ndarray, log_q: np.ndarray) -> np.ndarray | float:
 
     Batched over leading axes; the last axis is the distribution's support. ``0 log 0 = 0``
     (entries where p has no mass contribute nothing) and the result is ``+inf`` when p has mass
-    where q has none.
+    where q has none, however small that mass (a finite ``log p`` below about -745, whose
+    ``exp`` underflows to 0, still counts as mass).
 
     Parameters
     ----------
@@ -50,7 +51,7 @@ def kl_divergence(log_p: np.ndarray, log_q: np.ndarray) -> np.ndarray | float:
 
     Returns
     -------
-    float or array of shape (...), >= 0
+    float or array of shape (...), in ``[0, +inf]``, never nan
     """
     log_p = np.asarray(log_p, dtype=float)
     log_q = np.asarray(log_q, dtype=float)
@@ -58,8 +59,11 @@ def kl_divergence(log_p: np.ndarray, log_q: np.ndarray) -> np.ndarray | float:
         raise ValueError("log_p and log_q must not contain nan")
     log_p, log_q = np.broadcast_arrays(log_p, log_q)
     has_mass = log_p > -np.inf
-    with np.errstate(invalid="ignore"):
-        terms = np.where(has_mass, np.exp(log_p) * (log_p - log_q), 0.0)
+    # Mass where q has none gives +inf, also when p's mass underflows exp (log p < -745), where
+    # exp(log_p) * (log_p - log_q) would be 0 * inf = nan.
+    ruled_out = has_mass & (log_q == -np.inf)
+    log_ratio = np.where(has_mass, log_p, 0.0) - np.where(has_mass & ~ruled_out, log_q, 0.0)
+    terms = np.where(ruled_out, np.inf, np.exp(log_p) * log_ratio)
     divergence = terms.sum(axis=-1)
     # Rounding can leave a tiny negative sum for p == q; KL is non-negative by Gibbs' inequality.
     divergence = np.maximum(divergence, 0.0)

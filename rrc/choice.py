@@ -31,9 +31,19 @@ from scipy.optimize import brentq
 TIE_TOLERANCE = 1e-9
 """Relative tolerance deciding ties in the beta = +/-inf limit.
 
-Two values of a row are tied when they differ by at most ``TIE_TOLERANCE * max_c |values[c]|``.
-Identical trajectories reached through different floating-point paths (summed in another order,
-say) must count as one best answer, or a hard constraint would wrongly rule out rewards."""
+The tie rule, at each option's own scale: in the beta = +inf limit a reachable option c is tied
+with the row's best value ``top`` when ``top - values[c] <= TIE_TOLERANCE * max(|top|,
+|values[c]|)`` (at -inf the same with the row's least value). Whether c is tied depends on c and
+the best value only, so no other option changes it, and for two options it is the pairwise rule
+of :func:`rrc.active.comparison_counts`. Identical trajectories reached through different
+floating-point paths (summed in another order, say) must count as one best answer, or a hard
+constraint would wrongly rule out rewards.
+
+Outside the tie band (``top - values[c]`` above the tolerance) the limit equals the limit of
+large finite beta: option c gets probability 0 at +inf and ``exp(-beta (top - values[c]))``
+relative to the best at finite beta. Inside the band the limit treats c as tied with the best,
+which a finite beta does not do once ``beta (top - values[c])`` is large: for ``[1, 1 + 1e-10]``
+beta = +inf gives [0.5, 0.5] by this rule and beta = 1e13 gives [0, 1]."""
 
 _BETA_SEARCH_LIMIT = 1e12
 """Largest |beta| * (max - min) tried by ``beta_from_epsilon`` before answering +/-inf: beyond it
@@ -81,20 +91,21 @@ def _check_block(values: np.ndarray) -> bool:
 
 
 def _limit_log_probabilities(values: np.ndarray, sign: float) -> np.ndarray:
-    """Log-probabilities of the beta = sign * inf limit: uniform over the argmax (argmin) set."""
+    """Log-probabilities of the beta = sign * inf limit: uniform over the argmax (argmin) set.
+
+    Ties by the rule of :data:`TIE_TOLERANCE`: ``best - v <= TIE_TOLERANCE * max(|best|, |v|)``
+    (oriented by ``sign``), written as ``(best - tolerance) - v <= 0`` like
+    :func:`rrc.active.comparison_counts`, so the two agree to the last bit.
+    """
     reachable = values > -np.inf
     if reachable.all():
-        top, low = values.max(axis=-1, keepdims=True), values.min(axis=-1, keepdims=True)
-        scale = np.maximum(np.abs(top), np.abs(low))
-        if sign > 0:
-            tied = values >= top - TIE_TOLERANCE * scale
-        else:
-            tied = values <= low + TIE_TOLERANCE * scale
-        return np.where(tied, -np.log(tied.sum(axis=-1, keepdims=True)), -np.inf)
-    oriented = np.where(reachable, sign * values, -np.inf)
+        oriented, magnitude = sign * values, np.abs(values)
+    else:
+        oriented = np.where(reachable, sign * values, -np.inf)
+        magnitude = np.where(reachable, np.abs(values), 0.0)
     best = oriented.max(axis=-1, keepdims=True)
-    scale = np.where(reachable, np.abs(values), 0.0).max(axis=-1, keepdims=True)
-    tied = reachable & (oriented >= best - TIE_TOLERANCE * scale)
+    scale = np.maximum(np.abs(best), magnitude)
+    tied = (best - TIE_TOLERANCE * scale) - oriented <= 0
     count = tied.sum(axis=-1, keepdims=True)
     return np.where(tied, -np.log(count), -np.inf)
 
@@ -261,10 +272,17 @@ def epsilon_from_beta(values: np.ndarray, beta: float | np.ndarray) -> np.ndarra
     -------
     float or array of beta's shape
         In ``[0, max - min]``; 0 at beta = +inf, ``max - mean`` at beta = 0, ``max - min`` at
-        beta = -inf. Non-increasing in beta.
+        beta = -inf. Non-increasing in beta. Computed as ``E_beta[max v - v]``, a sum of
+        non-negative terms, so it keeps its relative precision when ``|values|`` is large
+        against ``max - min``; :func:`beta_from_epsilon` inverts it (see there for the
+        round trip's tolerance).
     """
     values = _as_choice_values(values)
-    epsilon = values.max() - expected_value(values, beta)
+    # E[max - v] on the shifted values, not max - E[v]: the difference of two nearly equal
+    # numbers loses every digit when |values| is large against max - min (or beta is large).
+    gaps = values.max() - values
+    epsilon = choice_probabilities(values, beta) @ gaps
+    epsilon = np.clip(epsilon, 0.0, gaps.max())
     return float(epsilon) if np.ndim(epsilon) == 0 else epsilon
 
 

@@ -379,10 +379,15 @@ def expected_kl_over_answers(
     ndarray, shape (..., true_reward)
         ``inf`` where ``Q`` rules out a reward ``P`` keeps after an answer of positive frequency.
     """
-    p = np.exp(log_posteriors_p)
-    with np.errstate(invalid="ignore"):
-        log_ratio = log_posteriors_p - log_posteriors_q
-    kl_terms = np.where(p > 0, p * log_ratio, 0.0)
+    # P keeps a reward when log P > -inf, even where exp(log P) underflows to 0: if Q rules that
+    # reward out the KL is +inf (not 0 * inf = nan, nor 0).
+    log_p, log_q = np.broadcast_arrays(log_posteriors_p, log_posteriors_q)
+    has_mass = log_p > -np.inf
+    ruled_out = has_mass & (log_q == -np.inf)
+    log_ratio = np.where(has_mass, log_p, 0.0) - np.where(has_mass & ~ruled_out, log_q, 0.0)
+    kl_terms = np.where(ruled_out, np.inf, np.exp(log_p) * log_ratio)
     kl_per_answer = kl_terms.sum(axis=-2)
-    weighted = np.where(answer_frequencies > 0, answer_frequencies * kl_per_answer[..., None, :], 0)
+    # An answer of frequency 0 adds 0 even where its KL is inf (not 0 * inf = nan).
+    kl_where_seen = np.where(answer_frequencies > 0, kl_per_answer[..., None, :], 0.0)
+    weighted = answer_frequencies * kl_where_seen
     return weighted.sum(axis=-1)

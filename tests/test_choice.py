@@ -60,11 +60,10 @@ def test_beta_zero_is_uniform(values):
 def test_infinite_beta_is_uniform_on_the_argmax_or_argmin_set(values, sign):
     probabilities = choice_probabilities(values, sign * np.inf)
     for row, row_probabilities in zip(values, probabilities, strict=True):
-        tolerance = TIE_TOLERANCE * np.abs(row).max()
-        if sign > 0:
-            best = row >= row.max() - tolerance
-        else:
-            best = row <= row.min() + tolerance
+        # The tie rule at each option's own scale (TIE_TOLERANCE's docstring).
+        top = row.max() if sign > 0 else row.min()
+        tolerance = TIE_TOLERANCE * np.maximum(abs(top), np.abs(row))
+        best = sign * (top - row) <= tolerance
         assert np.allclose(row_probabilities[best], 1.0 / best.sum())
         assert np.all(row_probabilities[~best] == 0.0)
 
@@ -152,8 +151,9 @@ def test_expected_value_is_non_decreasing_in_beta(values, betas):
 @given(value_rows)
 def test_entropy_limits(values):
     assert np.allclose(boltzmann_entropy(values, 0.0), np.log(values.shape[-1]))
-    tolerance = TIE_TOLERANCE * np.abs(values).max(axis=-1, keepdims=True)
-    ties = (values >= values.max(axis=-1, keepdims=True) - tolerance).sum(axis=-1)
+    top = values.max(axis=-1, keepdims=True)
+    tolerance = TIE_TOLERANCE * np.maximum(np.abs(top), np.abs(values))
+    ties = (top - values <= tolerance).sum(axis=-1)
     assert np.allclose(boltzmann_entropy(values, np.inf), np.log(ties))
 
 
