@@ -8,6 +8,12 @@ random stream whatever ``n_jobs`` is. Every finished task is cached as a CSV und
 ``<paths.outputs>/cache/tasks/<FIGURE>/<sha256>.csv``; a rerun reads the finished tasks back
 instead of recomputing them, and, because both paths return the frame as read back from CSV, an
 interrupted-then-resumed run gives the identical final table.
+
+Every cache entry is verified on read: its first line is a marker written with it, holding the
+content hash (sha256) of the CSV below it, its row count and its columns. An entry without the
+marker, or whose content does not hash to the marker's, or whose table does not have the
+marker's rows and columns (corrupt, truncated, empty, wrong schema) is logged as one line naming
+the file, discarded and recomputed.
 """
 
 from __future__ import annotations
@@ -15,7 +21,9 @@ from __future__ import annotations
 import functools
 import hashlib
 import inspect
+import io
 import json
+import logging
 import numbers
 import os
 import sys
@@ -33,6 +41,10 @@ from pipelines._validation import ConfigError
 from rrc.io import atomic_path
 
 TaskFunction = Callable[[dict, np.random.Generator, Any], pd.DataFrame]
+
+log = logging.getLogger(__name__)
+
+_MARKER_FORMAT = 1  # bump when the marker's content changes
 
 # These keys change where or how fast a run goes, never what it computes.
 _KEYS_OUTSIDE_HASH = ("n_jobs", "paths", "progress", "hydra")
@@ -56,6 +68,73 @@ def write_csv_atomic(frame: pd.DataFrame, path: str | os.PathLike) -> Path:
 def read_csv(path: str | os.PathLike) -> pd.DataFrame:
     """Read a CSV written by :func:`write_csv_atomic`, floats exactly as written."""
     return pd.read_csv(path, **_ROUND_TRIP)
+
+
+_MARKER_PREFIX = b"# rrc task cache "
+
+
+def _content_hash(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def write_cache_entry(frame: pd.DataFrame, path: str | os.PathLike) -> Path:
+    """Cache ``frame`` at ``path``: a marker line (content hash, rows, columns), then the CSV.
+
+    Written atomically (a temporary file and a rename); :func:`read_cache_entry` checks the
+    marker, so a file cut short or altered later is never trusted.
+    """
+    path = Path(path)
+    body = frame.to_csv(index=False, float_format=FLOAT_FORMAT).encode("utf-8")
+    marker = {"format": _MARKER_FORMAT, "sha256": _content_hash(body), "rows": len(frame),
+              "columns": [str(column) for column in frame.columns]}
+    with atomic_path(path) as temporary:
+        temporary.write_bytes(_MARKER_PREFIX + json.dumps(marker).encode() + b"\n" + body)
+    return path
+
+
+def _verified(data: bytes) -> tuple[pd.DataFrame | None, str]:
+    """The entry's frame and "" when its content matches its marker, else None and why not."""
+    first_line, _, body = data.partition(b"\n")
+    if not first_line.startswith(_MARKER_PREFIX):
+        kind = "empty" if not data else "no marker line: truncated, or not written by this code"
+        return None, kind
+    try:
+        marker = json.loads(first_line[len(_MARKER_PREFIX):])
+    except ValueError as error:
+        return None, f"unreadable marker ({error})"
+    if not (isinstance(marker, dict) and marker.get("format") == _MARKER_FORMAT
+            and isinstance(marker.get("sha256"), str) and isinstance(marker.get("rows"), int)
+            and isinstance(marker.get("columns"), list)):
+        return None, "a marker of the wrong schema"
+    if _content_hash(body) != marker["sha256"]:
+        return None, f"content hash mismatch ({len(data)} bytes: corrupt or truncated)"
+    try:
+        frame = read_csv(io.BytesIO(body))
+    except ValueError as error:  # pandas' EmptyDataError and ParserError are ValueErrors
+        return None, f"unparsable table ({error})"
+    columns = [str(column) for column in frame.columns]
+    if len(frame) != marker["rows"] or columns != marker["columns"]:
+        return None, (f"wrong schema: {len(frame)} rows, columns {columns}; its marker says "
+                      f"{marker['rows']} rows, columns {marker['columns']}")
+    return frame, ""
+
+
+def read_cache_entry(path: str | os.PathLike) -> pd.DataFrame | None:
+    """The cached frame at ``path``, verified against its marker; None when there is none.
+
+    A corrupt, truncated, empty or wrong-schema entry is logged (one line naming the file) and
+    deleted, and None is returned so that the task is computed again.
+    """
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        return None
+    frame, reason = _verified(data)
+    if frame is None:
+        log.warning("discarding cache entry %s: %s; recomputing it", path, reason)
+        path.unlink(missing_ok=True)
+    return frame
 
 
 def plain_config(cfg: Any) -> Any:
@@ -110,7 +189,8 @@ def _run_one(
     context: Any,
     cache_path: Path,
 ) -> pd.DataFrame:
-    """Compute one task, cache it atomically, and return it as read back from the cache."""
+    """Compute one task, cache it atomically, and return it as read back (and verified) from
+    the cache, exactly as a rerun reads it."""
     frame = fn(task, np.random.default_rng(seed), context)
     if not isinstance(frame, pd.DataFrame):
         raise TypeError(
@@ -120,8 +200,11 @@ def _run_one(
     frame = _with_task_columns(frame, task)
     if frame.columns.empty:
         raise ValueError(f"task function {fn.__qualname__} returned a frame without columns")
-    write_csv_atomic(frame, cache_path)
-    return read_csv(cache_path)
+    write_cache_entry(frame, cache_path)
+    cached = read_cache_entry(cache_path)
+    if cached is None:
+        raise OSError(f"the cache entry {cache_path} just written does not read back")
+    return cached
 
 
 def _figure_of(fn: Callable) -> str:
@@ -211,7 +294,8 @@ def run_tasks(
     name = _function_name(fn)
     paths = [cache_dir / f"{task_hash(cfg, task, i, name)}.csv" for i, task in enumerate(tasks)]
 
-    frames: dict[int, pd.DataFrame] = {i: read_csv(p) for i, p in enumerate(paths) if p.exists()}
+    cached = {i: read_cache_entry(p) for i, p in enumerate(paths)}
+    frames: dict[int, pd.DataFrame] = {i: f for i, f in cached.items() if f is not None}
     pending = [i for i in range(len(tasks)) if i not in frames]
     bar = tqdm(total=len(tasks), initial=len(frames), desc=desc, disable=not _show_progress(cfg))
     try:

@@ -110,13 +110,26 @@ def _initials(environment: ArmEnvironment, settings: dict) -> np.ndarray:
     return planning.initial_trajectories(environment, settings["n_waypoints"], detours)
 
 
+def cached_pool(path: Path) -> planning.TrajectoryPool | None:
+    """The verified pool cached at ``path``; None when there is none or it is corrupt (then it
+    is logged as one line naming the file, and deleted, so that it is optimized again)."""
+    if not path.exists():
+        return None
+    try:
+        return planning.load_pool(path)
+    except planning.CorruptPoolError as error:
+        log.warning("discarding cache entry %s; recomputing it", error)
+        path.unlink(missing_ok=True)
+        return None
+
+
 def build_pools(cfg, environments: list[ArmEnvironment]) -> list[planning.TrajectoryPool]:
     """The pool of every environment, from the cache or optimized in joblib workers."""
     settings = optimizer_settings(cfg)
     specs = list(environment_specs(cfg).values())
     cache = Path(lookup(cfg, "paths.outputs")) / "cache" / "arm"
     paths = [cache / f"{pool_key(spec, settings)}.npz" for spec in specs]
-    missing = [i for i, path in enumerate(paths) if not path.exists()]
+    missing = [i for i, path in enumerate(paths) if cached_pool(path) is None]
     thetas = planning.pool_design(settings["pool_thetas"])
     tasks = [(i, theta) for i in missing for theta in thetas]
     log.info("arm pools: %d cached, %d to optimize (%d optimizations)", len(paths) - len(missing),

@@ -20,7 +20,8 @@ Array conventions: ``thetas[theta, feature]``, ``pool_features[trajectory, featu
 
 from __future__ import annotations
 
-import os
+import hashlib
+import zipfile
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +34,7 @@ from rrc.envs.arm_features import (
     trajectory_features_with_gradient,
 )
 from rrc.envs.arm_kinematics import JOINT_LOWER, JOINT_UPPER, N_JOINTS, within_joint_limits
+from rrc.io import atomic_path
 
 PLASTIC_NUMBER = 1.324717957244746  # the real root of x^3 = x + 1
 
@@ -360,23 +362,75 @@ def check_pool(pool: TrajectoryPool, environment: ArmEnvironment) -> None:
         raise ValueError(f"{environment.name}: a pooled trajectory misses start or goal")
 
 
+_POOL_ARRAYS = ("trajectories", "features", "source_thetas", "families")
+
+
+class CorruptPoolError(ValueError):
+    """A pool file that is not a complete pool as :func:`save_pool` wrote it."""
+
+
+def _pool_digest(arrays: dict[str, np.ndarray]) -> str:
+    """sha256 over every array's name, dtype, shape and bytes."""
+    digest = hashlib.sha256()
+    for name in _POOL_ARRAYS:
+        array = np.ascontiguousarray(arrays[name])
+        digest.update(f"{name}:{array.dtype.str}:{array.shape}".encode())
+        digest.update(array.tobytes())
+    return digest.hexdigest()
+
+
 def save_pool(pool: TrajectoryPool, path) -> None:
-    """Write ``pool`` to ``path`` (npz) through a temporary file and a rename."""
-    path = os.fspath(path)
-    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
-    temporary = f"{path}.{os.getpid()}.tmp"
-    try:
-        with open(temporary, "wb") as handle:
-            np.savez(handle, trajectories=pool.trajectories, features=pool.features,
-                     source_thetas=pool.source_thetas, families=pool.families)
-        os.replace(temporary, path)
-    finally:
-        if os.path.exists(temporary):
-            os.remove(temporary)
+    """Write ``pool`` to ``path`` (npz) through a temporary file and a rename, with a content
+    digest that :func:`load_pool` checks."""
+    arrays = {"trajectories": pool.trajectories, "features": pool.features,
+              "source_thetas": pool.source_thetas, "families": np.asarray(pool.families, bool)}
+    with atomic_path(path) as temporary, open(temporary, "wb") as handle:
+        np.savez(handle, digest=np.array(_pool_digest(arrays)), **arrays)
+
+
+def _check_pool_shapes(arrays: dict[str, np.ndarray]) -> str:
+    """What is wrong with the shapes of a pool's arrays ("" when nothing)."""
+    trajectories, features = arrays["trajectories"], arrays["features"]
+    n = trajectories.shape[0] if trajectories.ndim == 3 else -1
+    if n < 1 or trajectories.shape[2] != N_JOINTS:
+        return f"trajectories of shape {trajectories.shape}; allowed (trajectory >= 1, waypoint, 7)"
+    for name, shape in (("features", (n, 3)), ("source_thetas", (n, 3))):
+        if arrays[name].shape != shape:
+            return f"{name} of shape {arrays[name].shape}; allowed {shape}"
+    families = arrays["families"]
+    if families.ndim != 2 or families.shape[1] != n or families.dtype != bool:
+        return f"families of shape {families.shape}, dtype {families.dtype}; allowed bool (k, {n})"
+    if not (np.isfinite(trajectories).all() and np.isfinite(features).all()):
+        return "non-finite trajectories or features"
+    return ""
 
 
 def load_pool(path) -> TrajectoryPool:
-    """Read a pool written by :func:`save_pool` (no pickles: loading runs no code)."""
-    with np.load(path, allow_pickle=False) as data:
-        return TrajectoryPool(data["trajectories"], data["features"], data["source_thetas"],
-                              data["families"].astype(bool))
+    """Read and verify a pool written by :func:`save_pool` (no pickles: loading runs no code).
+
+    Raises
+    ------
+    CorruptPoolError
+        If the file is unreadable (empty, truncated, not an npz), lacks an array or the
+        digest, does not match its digest, or holds arrays of the wrong shapes; the message
+        starts with the path.
+    """
+    wanted = (*_POOL_ARRAYS, "digest")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            missing = [name for name in wanted if name not in data.files]
+            if missing:
+                raise CorruptPoolError(f"{path}: not a pool file (no {', '.join(missing)})")
+            arrays = {name: data[name] for name in _POOL_ARRAYS}
+            stored_digest = str(data["digest"])
+    except CorruptPoolError:
+        raise
+    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile) as error:
+        raise CorruptPoolError(f"{path}: unreadable ({type(error).__name__}: {error})") from None
+    if _pool_digest(arrays) != stored_digest:
+        raise CorruptPoolError(f"{path}: content does not match its digest (corrupt)")
+    problem = _check_pool_shapes(arrays)
+    if problem:
+        raise CorruptPoolError(f"{path}: wrong schema: {problem}")
+    return TrajectoryPool(arrays["trajectories"], arrays["features"], arrays["source_thetas"],
+                          arrays["families"])
