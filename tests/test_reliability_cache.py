@@ -1,0 +1,257 @@
+"""Every cache entry is verified on read: task CSVs and Figure 2's arm pools.
+
+A corrupt, truncated, empty or wrong-schema entry is logged as one line naming the file,
+discarded and recomputed, and the run's results equal a clean run's.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import shutil
+import uuid
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from conftest import compose_config
+from omegaconf import OmegaConf
+
+from pipelines import _tasks, fig2, fig5
+from pipelines._tasks import run_tasks
+from rrc.envs import arm_planning as planning
+from rrc.envs.arm_features import ArmEnvironment
+from rrc.envs.arm_kinematics import N_JOINTS
+
+FIGURE = "reliability_cache_test"
+
+# --- the task cache ---------------------------------------------------------------------------
+
+
+def config(outputs: Path) -> OmegaConf:
+    return OmegaConf.create({"seed": 3, "n_jobs": 1, "progress": False,
+                             "paths": {"outputs": str(outputs)}})
+
+
+def draws_task(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
+    """40 random floats per task (more than 300 bytes of CSV), and a file per call."""
+    Path(context["calls"], f"{task['index']}-{uuid.uuid4().hex}").touch()
+    return pd.DataFrame({"draw": rng.normal(size=40), "row": np.arange(40)})
+
+
+def calls(folder: Path) -> list[int]:
+    return sorted(int(path.name.split("-")[0]) for path in folder.iterdir())
+
+
+def _truncate(path: Path) -> None:
+    path.write_bytes(path.read_bytes()[:300])
+
+
+def _flip_a_digit(path: Path) -> None:
+    data = bytearray(path.read_bytes())
+    position = data.rindex(b"5")  # a digit of the last rows' floats or row numbers
+    data[position] = ord("6")
+    path.write_bytes(bytes(data))
+
+
+def _empty(path: Path) -> None:
+    path.write_bytes(b"")
+
+
+def _rename_a_column(path: Path) -> None:
+    """Another schema with an intact marker hash: only the rows/columns check can catch it."""
+    marker, _, body = path.read_bytes().partition(b"\n")
+    body = body.replace(b"draw,row", b"value,row", 1)
+    header = json.loads(marker[len(_tasks._MARKER_PREFIX):])
+    header["sha256"] = _tasks._content_hash(body)
+    path.write_bytes(_tasks._MARKER_PREFIX + json.dumps(header).encode() + b"\n" + body)
+
+
+def _plain_csv(path: Path) -> None:
+    """The right table but without its marker (as an unverifiable older cache would be)."""
+    _, _, body = path.read_bytes().partition(b"\n")
+    path.write_bytes(body)
+
+
+DAMAGES = {"truncated": _truncate, "corrupt": _flip_a_digit, "empty": _empty,
+           "wrong_schema": _rename_a_column, "no_marker": _plain_csv}
+
+
+@pytest.fixture
+def call_dir(tmp_path):
+    folder = tmp_path / "calls"
+    folder.mkdir()
+    return folder
+
+
+def _run(outputs: Path, call_dir: Path) -> pd.DataFrame:
+    tasks = [{"index": i} for i in range(3)]
+    return run_tasks(draws_task, tasks, cfg=config(outputs), context={"calls": str(call_dir)},
+                     figure=FIGURE)
+
+
+def _discard_records(caplog) -> list[logging.LogRecord]:
+    return [record for record in caplog.records if "discarding cache entry" in record.message]
+
+
+@pytest.mark.parametrize("damage", DAMAGES)
+def test_a_damaged_task_entry_is_logged_discarded_and_recomputed(tmp_path, call_dir, caplog,
+                                                                damage):
+    clean = _run(tmp_path / "out", call_dir)
+    entries = sorted((tmp_path / "out" / "cache" / "tasks" / FIGURE).glob("*.csv"))
+    assert len(entries) == 3
+    damaged = entries[1]
+    DAMAGES[damage](damaged)
+    with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
+        again = _run(tmp_path / "out", call_dir)
+    pd.testing.assert_frame_equal(again, clean)
+    records = _discard_records(caplog)
+    assert len(records) == 1 and str(damaged) in records[0].message
+    # Only the damaged task ran again; its entry is whole now.
+    assert len(calls(call_dir)) == 4 and len(calls(call_dir)) - len(set(calls(call_dir))) == 1
+    assert _tasks.read_cache_entry(damaged) is not None
+
+
+def test_an_intact_entry_is_read_without_a_log_line_or_a_call(tmp_path, call_dir, caplog):
+    clean = _run(tmp_path / "out", call_dir)
+    with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
+        again = _run(tmp_path / "out", call_dir)
+    pd.testing.assert_frame_equal(again, clean)
+    assert _discard_records(caplog) == []
+    assert calls(call_dir) == [0, 1, 2]
+
+
+def test_a_fig5_cache_file_cut_to_300_bytes_is_recomputed_to_the_clean_table(tmp_path, caplog):
+    """The user whose disk filled up: one fig5 task entry cut to its first 300 bytes."""
+    cfg = compose_config("fig5", [f"paths.outputs={tmp_path}", "n_jobs=1", "progress=false",
+                                  "experiment=fig5_smoke"])
+    fig5.validate(cfg)
+    clean = fig5.run(cfg)["results"]
+    entries = sorted((tmp_path / "cache" / "tasks" / fig5.FIGURE).glob("*.csv"))
+    assert entries
+    _truncate(entries[0])
+    with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
+        again = fig5.run(cfg)["results"]
+    pd.testing.assert_frame_equal(again, clean)
+    records = _discard_records(caplog)
+    assert len(records) == 1 and str(entries[0]) in records[0].message
+
+
+# --- the arm pools (Figure 2) -----------------------------------------------------------------
+
+
+START = np.array([-1.0, 0.4, 0.0, -2.0, 0.0, 2.4, 0.8])
+GOAL = np.array([1.0, 0.4, 0.0, -2.0, 0.0, 2.4, 0.8])
+
+
+@pytest.fixture(scope="module")
+def pool():
+    environment = ArmEnvironment("reliability", 0.05, [0.6, 0.1, 0.0], [0.0, 0.0, 1.0],
+                                 START, GOAL)
+    initials = planning.initial_trajectories(environment, 5, np.zeros((1, N_JOINTS)))
+    return planning.merge_pools([
+        planning.unoptimized_pool(environment, initials),
+        planning.optimize_for_thetas(environment, np.eye(3)[:1], initials, max_iterations=10)])
+
+
+def _truncate_pool(path: Path) -> None:
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+
+
+def _flip_a_pool_byte(path: Path) -> None:
+    """One bit of the stored features changed (a bad sector, say)."""
+    data = bytearray(path.read_bytes())
+    features = np.load(path)["features"].tobytes()
+    data[data.index(features) + 5] ^= 0x01
+    path.write_bytes(bytes(data))
+
+
+def _save_raw(path: Path, **arrays) -> None:
+    with open(path, "wb") as handle:
+        np.savez(handle, **arrays)
+
+
+def _pool_arrays(pool) -> dict:
+    return {"trajectories": pool.trajectories, "features": pool.features,
+            "source_thetas": pool.source_thetas, "families": np.asarray(pool.families, bool)}
+
+
+def _wrong_shapes(path: Path, pool) -> None:
+    """A digest that matches, but features without their third column."""
+    arrays = {**_pool_arrays(pool), "features": pool.features[:, :2]}
+    _save_raw(path, digest=np.array(planning._pool_digest(arrays)), **arrays)
+
+
+def _no_digest(path: Path, pool) -> None:
+    _save_raw(path, **_pool_arrays(pool))
+
+
+POOL_DAMAGES = {"truncated": _truncate_pool, "corrupt": _flip_a_pool_byte, "empty": _empty,
+                "wrong_schema": _wrong_shapes, "no_digest": _no_digest}
+
+
+def _damage_pool(name: str, path: Path, pool) -> None:
+    damage = POOL_DAMAGES[name]
+    if name in ("wrong_schema", "no_digest"):
+        damage(path, pool)
+    else:
+        damage(path)
+
+
+@pytest.mark.parametrize("damage", POOL_DAMAGES)
+def test_a_damaged_pool_is_a_clear_error_naming_the_file(tmp_path, pool, damage):
+    path = tmp_path / "pool.npz"
+    planning.save_pool(pool, path)
+    _damage_pool(damage, path, pool)
+    with pytest.raises(planning.CorruptPoolError, match=str(path)):
+        planning.load_pool(path)
+
+
+@pytest.mark.parametrize("damage", POOL_DAMAGES)
+def test_fig2_discards_a_damaged_pool_with_one_log_line(tmp_path, pool, caplog, damage):
+    path = tmp_path / "pool.npz"
+    planning.save_pool(pool, path)
+    _damage_pool(damage, path, pool)
+    with caplog.at_level(logging.WARNING, logger="pipelines.fig2"):
+        assert fig2.cached_pool(path) is None
+    records = _discard_records(caplog)
+    assert len(records) == 1 and str(path) in records[0].message
+    assert not path.exists()
+
+
+def test_an_intact_pool_round_trips_exactly(tmp_path, pool):
+    path = tmp_path / "pool.npz"
+    planning.save_pool(pool, path)
+    loaded = fig2.cached_pool(path)
+    for name, array in _pool_arrays(pool).items():
+        np.testing.assert_array_equal(getattr(loaded, name), array)
+
+
+@pytest.fixture(scope="module")
+def fig2_smoke(tmp_path_factory):
+    outputs = tmp_path_factory.mktemp("fig2_reliability")
+    cfg = compose_config("fig2", [f"paths.outputs={outputs}", "n_jobs=1", "progress=false",
+                                  "experiment=fig2_smoke"])
+    fig2.validate(cfg)
+    return fig2.run(cfg), cfg, outputs
+
+
+@pytest.mark.parametrize("damage", ["truncated", "empty"])
+def test_fig2_recomputes_a_damaged_pool_to_the_clean_tables(fig2_smoke, tmp_path, caplog,
+                                                             damage):
+    clean, cfg, outputs = fig2_smoke
+    copy = tmp_path / "outputs"
+    shutil.copytree(outputs / "cache", copy / "cache")
+    pools = sorted((copy / "cache" / "arm").glob("*.npz"))
+    assert len(pools) == 4
+    _damage_pool(damage, pools[0], None)
+    cfg = OmegaConf.merge(cfg, {"paths": {"outputs": str(copy)}})
+    with caplog.at_level(logging.INFO, logger="pipelines.fig2"):
+        again = fig2.run(cfg)
+    assert set(again) == set(clean)
+    for name in clean:
+        pd.testing.assert_frame_equal(again[name], clean[name])
+    records = _discard_records(caplog)
+    assert len(records) == 1 and str(pools[0]) in records[0].message
+    assert any("3 cached, 1 to optimize" in record.message for record in caplog.records)
