@@ -141,14 +141,22 @@ def collect_claims(module: ModuleType, tables: Mapping[str, pd.DataFrame]) -> li
 
 
 def merge_claims(
-    claims: Iterable[Claim], outputs: str | os.PathLike, replace: Iterable[str]
+    claims: Iterable[Claim],
+    outputs: str | os.PathLike,
+    replace: Iterable[str],
+    *,
+    rebuild_report: bool = False,
 ) -> pd.DataFrame:
     """Merge ``claims`` into ``<outputs>/report/claims.csv``, replacing the rows of the
     figures named in ``replace``. Returns the merged table.
 
     The read-modify-write holds an exclusive lock, so pipelines finishing at the same time
-    (``make -j``) do not drop each other's rows.
+    (``make -j``, or a multirun's aggregation while other figures run) do not drop each
+    other's rows. With ``rebuild_report`` the report is rebuilt under the same lock, so a
+    report built from an older claims.csv never overwrites a newer one.
     """
+    from pipelines.report import build_report
+
     path = Path(outputs) / "report" / "claims.csv"
     new = pd.DataFrame([vars(claim) for claim in claims], columns=CLAIM_COLUMNS)
     with _exclusive_lock(path.with_name(".claims.lock")):
@@ -157,6 +165,8 @@ def merge_claims(
         merged = new if existing.empty else pd.concat([existing, new], ignore_index=True)
         merged = merged.astype({"passed": bool})
         write_csv_atomic(merged, path)
+        if rebuild_report:
+            build_report(outputs)
     return merged
 
 
@@ -183,8 +193,6 @@ def publish(
     A ``plot`` that raises does not lose the claims: they are checked and saved, the report
     rebuilt, and then the error is raised again.
     """
-    from pipelines.report import build_report
-
     write_results(tables, outputs, module)
     plot_error, saved = None, []
     try:
@@ -194,8 +202,8 @@ def publish(
         log.error("plot failed: %s", error)
     claims = collect_claims(module, tables)
     replaced = {claim.figure for claim in claims} | {module.FIGURE}
-    merge_claims(claims, outputs, replaced)
-    report = build_report(outputs)
+    merge_claims(claims, outputs, replaced, rebuild_report=True)
+    report = Path(outputs) / "report" / "index.html"
     passed = sum(claim.passed for claim in claims)
     log.info("results: %s", Path(outputs) / "results" / module.FIGURE)
     log.info("figures: %s", ", ".join(str(path) for path in saved))
