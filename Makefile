@@ -35,6 +35,15 @@ test: $(STAMP)  ## run the whole test suite (unit, property, config, pipeline sm
 test-fast: $(STAMP)  ## run the tests not marked slow
 	$(PY) -m pytest -q -m "not slow"
 
+# A real single-node SLURM cluster on this machine (root; installs slurm-wlm and munge when
+# missing): Figure 6's sweep through hydra/launcher=slurm_cluster, checked against joblib, and an
+# array task cancelled mid-run then resumed. The cluster goes down at the end, also on failure.
+.PHONY: test-slurm
+test-slurm: $(STAMP)  ## run Figure 6's sweep on a local SLURM cluster (tests/test_slurm.py)
+	@trap 'scripts/slurm-local.sh down' EXIT; \
+	  scripts/slurm-local.sh up && eval "$$(scripts/slurm-local.sh env)" && \
+	  RRC_SLURM_TEST=1 $(PY) -m pytest -q tests/test_slurm.py
+
 # A claim of the paper that this implementation checks and finds not to hold (docs/DECISIONS.md,
 # D-15): still checked and reported as FAIL, it does not fail `make reproduce`; `make verify`
 # stays strict.
