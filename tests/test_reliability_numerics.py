@@ -88,7 +88,9 @@ def test_expected_kl_over_answers_is_the_frequency_weighted_kl(pairs, weights):
     if expected == np.inf:
         assert kl[0] == np.inf
     else:
-        assert kl[0] == pytest.approx(expected, rel=1e-12, abs=1e-300)
+        # kl_divergence clips a rounding residue below 0 (p == q up to an ulp) to 0; the
+        # expected KL keeps it, within 1e-12.
+        assert kl[0] == pytest.approx(expected, rel=1e-12, abs=1e-12)
 
 
 # --- epsilon(beta): no cancellation, in [0, max - min], a round trip --------------------------
@@ -200,7 +202,9 @@ def test_infinite_beta_agrees_with_large_finite_beta_outside_the_tie_band(row, s
     # Rows with no option inside the band (or at its edge) other than the best value itself.
     assume(np.all((gaps == 0) | (gaps > 2 * band)))
     beta = sign * np.inf
-    large = sign * 50.0 / gaps[gaps > 0].min() if (gaps > 0).any() else sign * 1e300
+    smallest_gap = gaps[gaps > 0].min() if (gaps > 0).any() else 1.0
+    assume(smallest_gap > 1e-280)  # so that a finite beta makes beta * gap large
+    large = sign * 50.0 / smallest_gap
     np.testing.assert_allclose(
         choice_probabilities(row, large), choice_probabilities(row, beta), rtol=0, atol=1e-20)
 
