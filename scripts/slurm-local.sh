@@ -120,12 +120,13 @@ wait_until_idle() {
     die "node $NODE not idle after 60 s (state '${state}'); see $STATE_DIR/log"
 }
 
-alive() { kill -0 "$1" 2>/dev/null; }
+# A recorded pid counts only while it is still that daemon (a pid reused since is not ours).
+alive() { [ "$(cat "/proc/$2/comm" 2>/dev/null)" = "$1" ]; }
 
 all_alive() {
     [ -s "$PIDS" ] || return 1
     local name pid
-    while read -r name pid; do alive "$pid" || return 1; done <"$PIDS"
+    while read -r name pid; do alive "$name" "$pid" || return 1; done <"$PIDS"
 }
 
 cmd_up() {
@@ -157,9 +158,13 @@ cmd_down() {
     fi
     # slurmd first, munged last: every daemon that still talks to munge stops before it.
     for ((i = ${#pids[@]} - 1; i >= 0; i--)); do
-        alive "${pids[i]}" && kill "${pids[i]}" 2>/dev/null || true
-        for _ in $(seq 50); do alive "${pids[i]}" || break; sleep 0.1; done
-        if alive "${pids[i]}"; then
+        if ! alive "${names[i]}" "${pids[i]}"; then
+            say "${names[i]} (pid ${pids[i]}) was not running"
+            continue
+        fi
+        kill "${pids[i]}" 2>/dev/null || true
+        for _ in $(seq 50); do alive "${names[i]}" "${pids[i]}" || break; sleep 0.1; done
+        if alive "${names[i]}" "${pids[i]}"; then
             kill -9 "${pids[i]}" 2>/dev/null || true
         fi
         say "stopped ${names[i]} (pid ${pids[i]})"
@@ -174,7 +179,12 @@ cmd_status() {
     fi
     local down=0
     while read -r name pid; do
-        if alive "$pid"; then echo "$name $pid running"; else echo "$name $pid not running"; down=1; fi
+        if alive "$name" "$pid"; then
+            echo "$name $pid running"
+        else
+            echo "$name $pid not running"
+            down=1
+        fi
     done <"$PIDS"
     SLURM_CONF=$CONF sinfo 2>/dev/null || down=1
     return $((down * 3))
