@@ -44,6 +44,7 @@ TaskFunction = Callable[[dict, np.random.Generator, Any], pd.DataFrame]
 
 log = logging.getLogger(__name__)
 
+_MARKER_PREFIX = b"# rrc task cache "  # the first line of every cache entry, then its JSON
 _MARKER_FORMAT = 1  # bump when the marker's content changes
 
 # These keys change where or how fast a run goes, never what it computes.
@@ -68,9 +69,6 @@ def write_csv_atomic(frame: pd.DataFrame, path: str | os.PathLike) -> Path:
 def read_csv(path: str | os.PathLike) -> pd.DataFrame:
     """Read a CSV written by :func:`write_csv_atomic`, floats exactly as written."""
     return pd.read_csv(path, **_ROUND_TRIP)
-
-
-_MARKER_PREFIX = b"# rrc task cache "
 
 
 def _content_hash(data: bytes) -> str:
