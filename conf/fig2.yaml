@@ -1,19 +1,23 @@
 # Figure 2: the robot-arm case study, a proxy reward, an improvement and a comparison combined
 # in the constraint interpretation (Appendix B). `python -m pipelines.fig2 [key=value ...]`,
-# `make fig2`. Swap an environment with e.g. `arm@environments.test_body_front=<file in
-# conf/arm/>`. The paper does not give its scenes: the placements of the table and the human in
-# conf/arm/ come from `python -m pipelines.fig2_scene_search` (D-17 in docs/DECISIONS.md).
+# `make fig2`. An environment's role is where it sits (environments.training or
+# environments.test); swap one with e.g.
+# `env/arm@environments.test.test_body_front=<file in conf/env/arm/>`, drop one with
+# `~env/arm@environments.test.test_arm_low`. The paper does not give its scenes: the placements
+# of the table and the human in conf/env/arm/ come from `python -m pipelines.fig2_scene_search`
+# (D-17 in docs/DECISIONS.md).
 defaults:
   - base
-  - arm@environments.train_human_aside: train_human_aside   # the two training environments
-  - arm@environments.train_arm_above: train_arm_above
-  - arm@environments.test_body_front: test_body_front       # the two test environments
-  - arm@environments.test_arm_low: test_arm_low
+  - reward_space: octant   # cost weights theta on the non-negative octant of the sphere
+  - env/arm@environments.training.train_human_aside: train_human_aside
+  - env/arm@environments.training.train_arm_above: train_arm_above
+  - env/arm@environments.test.test_body_front: test_body_front
+  - env/arm@environments.test.test_arm_low: test_arm_low
   - _self_
   - experiment: null   # experiment=fig2_smoke shrinks every size for CI
 
 reward_space:
-  count: 1371          # cost weights theta on the non-negative octant of the sphere (the paper's)
+  n: 1371              # the paper's
 
 proxy: [0.55, 0.55, 0.55]   # the designer's proxy weights; D-4: normalized to unit length
 
@@ -31,4 +35,3 @@ optimizer:             # stands in for TrajOpt (rrc/envs/arm_planning.py)
     - [0.0, -0.5, 0.0, 0.6, 0.0, -0.3, 0.0]   # lifted: shoulder back, elbow opened
     - [0.0, 0.4, 0.0, -0.6, 0.0, 0.3, 0.0]    # lowered and tucked
     - [0.0, 0.0, 0.8, 0.0, 0.0, 0.0, 0.0]     # twisted through the upper-arm joint
-

@@ -10,18 +10,19 @@ allowed>`` with exit code 2, before anything is written. Hydra's own flags (``--
 
 from __future__ import annotations
 
+import itertools
 import re
 from pathlib import Path
 
 from hydra import compose, initialize_config_dir
-from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.hydra_config import HydraConfig
 from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.core.override_parser.types import ValueType
 from hydra.errors import HydraException
 from omegaconf import DictConfig, ListConfig, OmegaConf, open_dict
 from omegaconf.errors import OmegaConfBaseException
 
-from pipelines._validation import ConfigError
+from pipelines._validation import RENAMED, ConfigError
 
 _MULTIRUN_FLAGS = ("-m", "--multirun")
 _HYDRA_FLAGS = ("-h", "--help", "--hydra-help", "-c", "--cfg", "-i", "--info",
@@ -61,6 +62,9 @@ def _one_line(error: Exception, config_dir: Path, config_name: str, overrides: l
     message = str(error).strip()
     cause = str(error.__cause__ or "").strip().splitlines()
     unknown = re.match(r"Could not override '([^']+)'", message)
+    if unknown and unknown.group(1) in RENAMED:
+        key = unknown.group(1)
+        return f"{key}: renamed; allowed: {RENAMED[key]} (docs/CONFIG.md)"
     if unknown:
         key = unknown.group(1)
         if "@" in key or "/" in key:
@@ -73,6 +77,8 @@ def _one_line(error: Exception, config_dir: Path, config_name: str, overrides: l
     if missing:
         group, option = missing.groups()
         options = re.findall(r"^\t(\S+)$", message.split("Config search path")[0], re.MULTILINE)
+        if group == "experiment":
+            options = [name for name in options if _owner(config_dir, name) == config_name]
         allowed = ", ".join(options) if options else f"the files of conf/{group}/"
         return f"{group}: no option '{option}'; allowed: {allowed}"
     merging = re.match(r"Error merging override (\S+?)=", message)
@@ -100,6 +106,30 @@ def _one_line(error: Exception, config_dir: Path, config_name: str, overrides: l
                 f"{group}=<option> (without +) to replace it")
     text = " ".join(line.strip() for line in message.splitlines() if line.strip())
     return f"overrides: {text}; allowed: overrides that compose with conf/{config_name}.yaml"
+
+
+def _owner(config_dir: Path, preset: str) -> str | None:
+    """The pipeline a preset of ``experiment/`` belongs to: the longest primary config name
+    that prefixes it (``fig4_kinds_smoke`` is fig4_kinds', not fig4's)."""
+    names = [path.stem for path in config_dir.glob("*.yaml")]
+    owners = [name for name in names if preset.startswith(f"{name}_")]
+    return max(owners, key=len, default=None)
+
+
+def sweep_jobs(parsed) -> list[list[str]]:
+    """The jobs of a multirun: the cartesian product of every sweep override's values (Hydra's
+    basic sweeper does the same), each job a list of ``key=value`` overrides. Raises
+    ValueError for a sweep that needs the config to expand (a glob)."""
+    choices: dict[str, list[str]] = {}  # a key given twice: the last one wins, as in Hydra
+    for override in parsed:
+        key = override.get_key_element()
+        if not override.is_sweep_override():
+            choices[key] = [f"{key}={override.get_value_element_as_str()}"]
+        elif override.is_discrete_sweep() and override.value_type != ValueType.GLOB_CHOICE_SWEEP:
+            choices[key] = [f"{key}={value}" for value in override.sweep_string_iterator()]
+        else:
+            raise ValueError(f"{key}: a sweep of type {override.value_type.name}")
+    return [list(job) for job in itertools.product(*choices.values())]
 
 
 def _parse(arguments: list[str]):
@@ -153,8 +183,8 @@ def job_configs(config_dir: Path, config_name: str, arguments: list[str]) -> lis
     parsed = _parse(overrides)
     if multirun:
         try:
-            jobs = [job for batch in BasicSweeper.split_arguments(parsed, None) for job in batch]
-        except Exception:  # noqa: BLE001 - a sweep this cannot expand (glob) is Hydra's to check
+            jobs = sweep_jobs(parsed)
+        except ValueError:  # a sweep this cannot expand (glob) is Hydra's to check
             return []
     else:
         jobs = [overrides]

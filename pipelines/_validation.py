@@ -1,27 +1,46 @@
-"""Config validation: every pipeline checks its config before doing any work.
+"""Config schemas: typed dataclasses, checked in one place, with one-line errors.
 
-Each helper takes the config (an OmegaConf ``DictConfig`` or any nested mapping) and a dotted
-key such as ``"reward_space.count"`` or ``"choice_sets[1].kind"``; it returns the value when it
-is valid and otherwise raises :class:`ConfigError` with a one-line message of the form
-``"<key>: <what is wrong>; allowed: <what is allowed>"``. The pipeline entry turns that into
-``error: <message>`` on stderr and exit code 2, with nothing written.
+A pipeline declares its config as a dataclass ``Config`` (an OmegaConf structured config,
+registered in Hydra's ConfigStore by :func:`register`); :func:`check` merges the composed
+config into it, so OmegaConf rejects an unknown key, a value of the wrong type or a missing
+one, and then checks the ranges declared next to each field with :func:`at_least`, :func:`number`,
+:func:`one_of` and :func:`numbers`. Only what a field cannot say (one key against another)
+is written by hand, in the pipeline's ``validate``, after ``check``.
+
+Every error is a :class:`ConfigError` with a one-line message of the form
+``"<key>: <what is wrong>; allowed: <what is allowed>"``; the pipeline entry turns it into
+``error: <message>`` on stderr and exit code 2, with nothing written. A key renamed when the
+figures were given one vocabulary (:data:`RENAMED`, docs/CONFIG.md) is named with its new name.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import enum
 import math
-import numbers
 import re
-from collections.abc import Iterable, Mapping, Sequence
+import typing
 from pathlib import Path
 from typing import Any
 
-from omegaconf import DictConfig, ListConfig, OmegaConf
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
+from omegaconf.errors import ConfigKeyError, OmegaConfBaseException
 
-BASE_KEYS = ("seed", "n_jobs", "progress", "paths")
-"""The top-level keys of conf/base.yaml, which every primary config has."""
+RENAMED = {
+    "reward_space.count": "reward_space.n",
+    "ground_truth_count": "n_ground_truths",
+    "soft.ground_truth_count": "soft.n_ground_truths",
+    "n_true_rewards": "n_ground_truths",
+    "beta0_grid": "robot.beta0_grid",
+    "selection.max_candidates": "max_candidates",
+    "soft.enabled": "soft=none (leaves out the soft runs) or soft=appendix_c",
+    "soft.min_weight": "soft.selection.min_weight",
+    "env.name": "env=<option> (the option's name; conf/env/)",
+    "env.pairs_per_world": "env.n_pairs",
+}
+"""Old key -> its new name: one name for one idea across the figures (docs/CONFIG.md)."""
 
-_KEY_PART = re.compile(r"([^.\[\]]+)|\[(\d+)\]")
 _MISSING = object()
 
 
@@ -29,188 +48,306 @@ class ConfigError(ValueError):
     """An invalid config value: the message names the key, what is wrong, and what is allowed."""
 
 
-def _split_key(key: str) -> list[str | int]:
-    parts: list[str | int] = []
-    for name, index in _KEY_PART.findall(key):
-        if index:
-            parts.append(int(index))
-        elif name.isdigit():
-            parts.append(int(name))
+# --- fields with a declared range ----------------------------------------------------------------
+
+def at_least(minimum: int = 1, default: Any = MISSING) -> Any:
+    """An integer field >= ``minimum``."""
+    return dataclasses.field(default=default, metadata={"min": minimum})
+
+
+def number(low: float = -math.inf, high: float = math.inf, *, open: bool = False,
+           default: Any = MISSING) -> Any:
+    """A finite number field in ``[low, high]`` (``(low, high)`` when ``open``)."""
+    return dataclasses.field(default=default, metadata={"range": (low, high, open)})
+
+
+def one_of(*options: str, default: Any = MISSING) -> Any:
+    """A string field, one of ``options``."""
+    return dataclasses.field(default=default, metadata={"options": options})
+
+
+def numbers(length: int | None = None, default: Any = MISSING) -> Any:
+    """A non-empty list of finite numbers (of ``length`` when given)."""
+    if isinstance(default, list):
+        return dataclasses.field(default_factory=lambda: list(default),
+                                 metadata={"length": length})
+    return dataclasses.field(default=default, metadata={"length": length})
+
+
+def _range_text(low: float, high: float, open_: bool) -> str:
+    if math.isinf(high) and math.isinf(low):
+        return "a finite number"
+    if math.isinf(high):
+        return f"a finite number {'>' if open_ else '>='} {low:g}"
+    brackets = "()" if open_ else "[]"
+    return f"a number in {brackets[0]}{low:g}, {high:g}{brackets[1]}"
+
+
+def _field_problem(metadata, value) -> str | None:
+    """What is allowed, when ``value`` breaks the field's declared range; else None."""
+    if value is None:
+        return None
+    if "min" in metadata and value < metadata["min"]:
+        return f"an integer >= {metadata['min']}"
+    if "range" in metadata:
+        low, high, open_ = metadata["range"]
+        inside = low < value < high if open_ else low <= value <= high
+        if not (inside and math.isfinite(value)):
+            return _range_text(low, high, open_)
+    if "options" in metadata and value not in metadata["options"]:
+        return f"one of {', '.join(metadata['options'])}"
+    if "length" in metadata:
+        length = metadata["length"]
+        if not value or not all(math.isfinite(item) for item in value):
+            return "a non-empty list of finite numbers"
+        if length is not None and len(value) != length:
+            return f"exactly {length} numbers"
+    return None
+
+
+def options(targets: dict[str, type], *, by: str = "_target_", each: bool = False,
+            default: Any = MISSING) -> Any:
+    """A field holding an option of a config group (a list or mapping of them when ``each``):
+    its ``by``
+    key (``_target_``, or e.g. ``kind``) picks its schema among ``targets``."""
+    return dataclasses.field(default=default,
+                             metadata={"targets": targets, "by": by, "each": each})
+
+
+def check_options(node: Any, targets: dict[str, type], key: str, by: str = "_target_") -> None:
+    """``node`` against the schema its ``by`` key picks among ``targets``."""
+    chosen = node.get(by) if isinstance(node, DictConfig | dict) else None
+    if chosen not in targets:
+        raise ConfigError(f"{_join(key, by)}: got {describe(chosen)}; allowed: one of "
+                          f"{', '.join(targets)}")
+    _check_node(node, targets[chosen], key)
+
+
+def _check_field_options(value: Any, metadata: dict, key: str) -> None:
+    if not metadata["each"]:
+        check_options(value, metadata["targets"], key, metadata["by"])
+        return
+    if isinstance(value, DictConfig | dict) and value:
+        for name, item in value.items():
+            check_options(item, metadata["targets"], _join(key, name), metadata["by"])
+        return
+    if not isinstance(value, ListConfig | list) or len(value) == 0:
+        raise ConfigError(f"{key}: got {describe(value)}; allowed: a non-empty list")
+    for index, item in enumerate(value):
+        check_options(item, metadata["targets"], _join(key, index), metadata["by"])
+
+
+# --- checking ------------------------------------------------------------------------------------
+
+def describe(value: Any) -> str:
+    if isinstance(value, DictConfig | ListConfig):
+        value = OmegaConf.to_container(value, resolve=True)
+    return f"'{value}'" if isinstance(value, str) else repr(value)
+
+
+def _join(prefix: str, key: Any) -> str:
+    if isinstance(key, int):
+        return f"{prefix}[{key}]"
+    return f"{prefix}.{key}" if prefix else str(key)
+
+
+def _kind(annotation: Any) -> str:
+    annotation = _unwrap_optional(annotation)
+    origin = typing.get_origin(annotation) or annotation
+    if isinstance(origin, type) and issubclass(origin, enum.Enum):
+        return f"one of {', '.join(member.name for member in origin)}"
+    return {int: "an integer", float: "a number", bool: "true or false", str: "a string",
+            list: "a list", dict: "a mapping"}.get(origin, "a mapping")
+
+
+def _unwrap_optional(annotation: Any) -> Any:
+    arguments = [a for a in typing.get_args(annotation) if a is not type(None)]
+    if typing.get_origin(annotation) in (typing.Union, __import__("types").UnionType):
+        return arguments[0]
+    return annotation
+
+
+def _renamed(key: str) -> str | None:
+    plain = re.sub(r"\[\d+\]", "", key)
+    return RENAMED.get(plain)
+
+
+def unknown_key(key: str, allowed: str) -> str:
+    """The message for a key the config does not have (naming the new name of an old one)."""
+    new = _renamed(key)
+    if new is not None:
+        return f"{key}: renamed; allowed: {new} (docs/CONFIG.md)"
+    return f"{key}: unknown key; allowed: {allowed}"
+
+
+def _schema_at(schema: type, path: list[Any]) -> Any:
+    """The annotation found by following ``path`` (keys and indices) down from ``schema``."""
+    annotation: Any = schema
+    for part in path:
+        annotation = _unwrap_optional(annotation)
+        if dataclasses.is_dataclass(annotation):
+            annotation = typing.get_type_hints(annotation).get(part, Any)
+        elif typing.get_args(annotation):
+            annotation = typing.get_args(annotation)[-1]
         else:
-            parts.append(name)
-    return parts
+            return Any
+    return annotation
 
 
-def _is_mapping(node: Any) -> bool:
-    return isinstance(node, DictConfig | Mapping)
+def _path(full_key: str) -> list[Any]:
+    return [int(index) if index else name
+            for name, index in re.findall(r"([^.\[\]]+)|\[(\d+)\]", full_key)]
 
 
-def _is_sequence(node: Any) -> bool:
-    return isinstance(node, ListConfig) or (
-        isinstance(node, Sequence) and not isinstance(node, str | bytes)
-    )
+def _message(error: OmegaConfBaseException, schema: type, prefix: str, node: Any) -> str:
+    full_key = str(getattr(error, "full_key", "") or "")
+    key = _join(prefix, full_key) if full_key else (prefix or "config")
+    if full_key.startswith("["):
+        key = prefix + full_key
+    path = _path(full_key)
+    if isinstance(error, ConfigKeyError) or "not in" in str(error):
+        parent = getattr(error, "object_type", None)
+        parent = parent if dataclasses.is_dataclass(parent) else _schema_at(schema, path[:-1])
+        parent = _unwrap_optional(parent)
+        names = [f.name for f in dataclasses.fields(parent)] if dataclasses.is_dataclass(
+            parent) else []
+        return unknown_key(key, ", ".join(names))
+    value = OmegaConf.select(node, full_key, default=None) if full_key else node
+    value = getattr(error, "value", None) if value is None else value
+    return f"{key}: got {describe(value)}; allowed: {_kind(_schema_at(schema, path))}"
 
 
-def lookup(cfg: Any, key: str, default: Any = _MISSING) -> Any:
-    """Return the value at a dotted ``key`` (``"a.b"``, ``"a[0].b"`` or ``"a.0.b"``).
+def _walk(node: Any, schema: Any, key: str) -> None:
+    """Missing values and declared ranges, field by field, in declaration order."""
+    schema = _unwrap_optional(schema)
+    if node is None:
+        return
+    if dataclasses.is_dataclass(schema):
+        hints = typing.get_type_hints(schema)
+        for spec in dataclasses.fields(schema):
+            here = _join(key, spec.name)
+            if OmegaConf.is_missing(node, spec.name):
+                raise ConfigError(f"{here}: missing; allowed: a value must be given")
+            value = node[spec.name]
+            if "targets" in spec.metadata:
+                if value is not None:
+                    _check_field_options(value, spec.metadata, here)
+                continue
+            plain = OmegaConf.to_container(value) if isinstance(value, DictConfig | ListConfig) \
+                else value
+            if "options" in spec.metadata and isinstance(plain, list):  # a list of options
+                if not plain:
+                    raise ConfigError(f"{here}: got []; allowed: a non-empty list")
+                items = [(_join(here, index), item) for index, item in enumerate(plain)]
+            else:
+                items = [(here, plain)]
+            for where, item in items:
+                allowed = _field_problem(spec.metadata, item)
+                if allowed:
+                    raise ConfigError(f"{where}: got {describe(item)}; allowed: {allowed}")
+            _walk(value, hints[spec.name], here)
+    elif isinstance(node, ListConfig) and typing.get_args(schema):
+        for index in range(len(node)):
+            _walk(node[index], typing.get_args(schema)[-1], _join(key, index))
+    elif isinstance(node, DictConfig) and typing.get_args(schema):
+        for name in node:
+            _walk(node[name], typing.get_args(schema)[-1], _join(key, name))
 
-    Raises ConfigError naming the key when it is missing and no ``default`` is given.
+
+def _check_list_items(node: Any, schema: Any, key: str) -> None:
+    """Items of a list of dataclasses, one by one, so that an error names the item's index
+    (OmegaConf merges a list's items without their place in the config)."""
+    if not (dataclasses.is_dataclass(schema) and isinstance(node, DictConfig | dict)):
+        return
+    for name, annotation in typing.get_type_hints(schema).items():
+        item = _unwrap_optional(annotation)
+        arguments = typing.get_args(item)
+        value = node.get(name) if name in node else None
+        if typing.get_origin(item) is list and arguments and dataclasses.is_dataclass(
+                arguments[0]) and isinstance(value, ListConfig | list):
+            for index, element in enumerate(value):
+                _check_node(element, arguments[0], _join(_join(key, name), index))
+
+
+def check(cfg: Any, schema: type, key: str = "") -> DictConfig:
+    """The config (or its node at ``key``) merged into ``schema``, every field checked.
+
+    Raises ConfigError (one line) on an unknown key, a wrong type, a missing value or a value
+    outside its field's declared range. Returns the typed config (checking only: pipelines
+    read the composed config).
     """
+    return _check_node(lookup(cfg, key), schema, key)  # resolved: a node checks on its own
+
+
+def _check_node(node: Any, schema: type, key: str) -> DictConfig:
+    if isinstance(node, DictConfig) and "hydra" in node:
+        node = OmegaConf.masked_copy(node, [name for name in node if name != "hydra"])
+    _check_list_items(node, schema, key)
+    try:
+        typed = OmegaConf.merge(OmegaConf.structured(schema), node)
+    except OmegaConfBaseException as error:
+        raise ConfigError(_message(error, schema, key, node)) from None
+    _walk(typed, schema, key)
+    return typed
+
+
+def register(name: str, schema: type) -> type:
+    """Store ``schema`` in Hydra's ConfigStore as ``schema/<name>`` (``python -m
+    pipelines.<name> --info searchpath`` lists it) and return it."""
+    ConfigStore.instance().store(group="schema", name=name, node=schema)
+    return schema
+
+
+# --- reading -------------------------------------------------------------------------------------
+
+def lookup(cfg: Any, key: str, default: Any = _MISSING, *, plain: bool = True) -> Any:
+    """The value at a dotted ``key`` (``"a.b"``, ``"a[0].b"``), a plain container unless
+    ``plain=False``; ConfigError naming the key when it is missing and no ``default`` given."""
     node = cfg
-    for part in _split_key(key):
-        if isinstance(part, int) and _is_sequence(node) and part < len(node):
+    for part in _path(key):
+        if isinstance(node, ListConfig | list) and isinstance(part, int) and part < len(node):
             node = node[part]
-        elif isinstance(part, str) and _is_mapping(node) and part in node:
-            node = node[part]
+        elif isinstance(node, DictConfig | dict) and str(part) in node:
+            node = node[str(part)]
         elif default is not _MISSING:
             return default
         else:
             raise ConfigError(f"{key}: missing; allowed: a value must be given")
-    return _plain(node)
-
-
-def _plain(node: Any) -> Any:
-    if isinstance(node, DictConfig | ListConfig):
+    if plain and isinstance(node, DictConfig | ListConfig):
         return OmegaConf.to_container(node, resolve=True)
     return node
 
 
-def _describe(value: Any) -> str:
-    return repr(value) if not isinstance(value, str) else f"'{value}'"
+# --- the keys every pipeline shares (conf/base.yaml) ----------------------------------------------
+
+@dataclasses.dataclass
+class Paths:
+    outputs: str = MISSING
 
 
-def _is_int(value: Any) -> bool:
-    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+@dataclasses.dataclass
+class Base:
+    """conf/base.yaml: every pipeline's schema extends it."""
+
+    seed: int = at_least(0)
+    n_jobs: int = MISSING
+    progress: bool = True
+    paths: Paths = dataclasses.field(default_factory=Paths)
 
 
-def _is_real(value: Any) -> bool:
-    return isinstance(value, numbers.Real) and not isinstance(value, bool)
-
-
-def require_int(cfg: Any, key: str, *, minimum: int | None = None) -> int:
-    """An integer, optionally at least ``minimum``."""
-    value = lookup(cfg, key)
-    allowed = "an integer" if minimum is None else f"an integer >= {minimum}"
-    if not _is_int(value) or (minimum is not None and value < minimum):
-        raise ConfigError(f"{key}: got {_describe(value)}; allowed: {allowed}")
-    return int(value)
-
-
-def require_positive_int(cfg: Any, key: str) -> int:
-    """An integer >= 1 (a count or a size)."""
-    return require_int(cfg, key, minimum=1)
-
-
-def require_non_negative_int(cfg: Any, key: str) -> int:
-    """An integer >= 0."""
-    return require_int(cfg, key, minimum=0)
-
-
-def require_number(cfg: Any, key: str) -> float:
-    """A finite real number."""
-    value = lookup(cfg, key)
-    if not _is_real(value) or not math.isfinite(value):
-        raise ConfigError(f"{key}: got {_describe(value)}; allowed: a finite number")
-    return float(value)
-
-
-def require_positive(cfg: Any, key: str) -> float:
-    """A finite real number > 0."""
-    value = lookup(cfg, key)
-    if not _is_real(value) or not math.isfinite(value) or value <= 0:
-        raise ConfigError(f"{key}: got {_describe(value)}; allowed: a finite number > 0")
-    return float(value)
-
-
-def require_range(
-    cfg: Any, key: str, low: float, high: float, *, inclusive: bool = True
-) -> float:
-    """A real number in ``[low, high]`` (or ``(low, high)`` when ``inclusive`` is False)."""
-    value = lookup(cfg, key)
-    inside = _is_real(value) and (
-        low <= value <= high if inclusive else low < value < high
-    )
-    if not inside:
-        interval = f"[{low}, {high}]" if inclusive else f"({low}, {high})"
-        raise ConfigError(f"{key}: got {_describe(value)}; allowed: a number in {interval}")
-    return float(value)
-
-
-def require_non_empty(cfg: Any, key: str) -> list | dict | str:
-    """A non-empty list, mapping or string."""
-    value = lookup(cfg, key)
-    if not isinstance(value, list | tuple | dict | str) or len(value) == 0:
-        raise ConfigError(f"{key}: got {_describe(value)}; allowed: a non-empty list")
-    return value
-
-
-def require_one_of(cfg: Any, key: str, allowed: Iterable[Any]) -> Any:
-    """One of the ``allowed`` values (an environment name, a feedback type, ...)."""
-    allowed = list(allowed)
-    value = lookup(cfg, key)
-    if value not in allowed:
-        options = ", ".join(str(option) for option in allowed)
-        raise ConfigError(f"{key}: got {_describe(value)}; allowed: one of {options}")
-    return value
-
-
-def require_keys(
-    cfg: Any,
-    section: str,
-    allowed_keys: Iterable[str],
-    *,
-    required: Iterable[str] = (),
-) -> dict:
-    """A mapping whose keys are all in ``allowed_keys`` (catches typos) and include ``required``.
-
-    ``section`` is the dotted key of the mapping; ``""`` means the top level of ``cfg``.
-    """
-    allowed_keys = list(allowed_keys)
-    value = _plain(cfg) if section == "" else lookup(cfg, section)
-    label = section or "config"
-    if not isinstance(value, dict):
-        raise ConfigError(f"{label}: got {_describe(value)}; allowed: a mapping")
-    options = ", ".join(allowed_keys)
-    for name in value:
-        if name not in allowed_keys:
-            key = f"{section}.{name}" if section else str(name)
-            raise ConfigError(f"{key}: unknown key; allowed: {options}")
-    for name in required:
-        if name not in value:
-            key = f"{section}.{name}" if section else name
-            raise ConfigError(f"{key}: missing; allowed: a value must be given")
-    return value
-
-
-def require_numbers(cfg: Any, key: str, *, non_empty: bool = True) -> list[float]:
-    """A list of finite numbers (a beta grid, an eps list, ...)."""
-    value = lookup(cfg, key)
-    if (
-        not isinstance(value, list | tuple)
-        or (non_empty and len(value) == 0)
-        or not all(_is_real(item) and math.isfinite(item) for item in value)
-    ):
-        raise ConfigError(
-            f"{key}: got {_describe(value)}; allowed: a non-empty list of finite numbers"
-        )
-    return [float(item) for item in value]
+BASE_KEYS = ("seed", "n_jobs", "progress", "paths")
 
 
 def validate_base(cfg: Any) -> None:
-    """The keys every pipeline shares (conf/base.yaml): seed, n_jobs, paths.outputs."""
-    require_non_negative_int(cfg, "seed")
+    """The keys every pipeline shares (conf/base.yaml): seed, n_jobs, progress, paths.outputs."""
+    check(OmegaConf.masked_copy(OmegaConf.create(lookup(cfg, "")), [
+        name for name in BASE_KEYS if name in cfg]), Base)
     n_jobs = lookup(cfg, "n_jobs")
-    if not _is_int(n_jobs) or (n_jobs < 1 and n_jobs != -1):
-        raise ConfigError(f"n_jobs: got {_describe(n_jobs)}; allowed: an integer >= 1, or -1")
+    if n_jobs < 1 and n_jobs != -1:
+        raise ConfigError(f"n_jobs: got {n_jobs}; allowed: an integer >= 1, or -1")
     outputs = lookup(cfg, "paths.outputs")
-    if not isinstance(outputs, str) or not outputs.strip():
-        raise ConfigError(f"paths.outputs: got {_describe(outputs)}; allowed: a directory path")
     existing = Path(outputs).absolute()
     while not existing.exists() and existing != existing.parent:
         existing = existing.parent
-    if not existing.is_dir():
-        raise ConfigError(f"paths.outputs: got {_describe(outputs)}, but {existing} is a file; "
-                          "allowed: a directory path")
-    progress = lookup(cfg, "progress", default=True)
-    if not isinstance(progress, bool):
-        raise ConfigError(f"progress: got {_describe(progress)}; allowed: true or false")
+    if not outputs.strip() or not existing.is_dir():
+        raise ConfigError(f"paths.outputs: got {describe(outputs)}; allowed: a directory path")

@@ -19,6 +19,7 @@ KL and entropy gap found).
 
 from __future__ import annotations
 
+import dataclasses
 from itertools import combinations
 
 import numpy as np
@@ -26,20 +27,17 @@ import pandas as pd
 from scipy.optimize import Bounds, LinearConstraint, minimize
 
 from pipelines._framework import (
-    BASE_KEYS,
+    Base,
     Claim,
     ConfigError,
+    at_least,
+    check,
     hydra_entry,
     lookup,
-    require_int,
-    require_keys,
-    require_non_empty,
-    require_non_negative_int,
-    require_number,
-    require_one_of,
-    require_positive,
-    require_positive_int,
-    require_range,
+    number,
+    one_of,
+    options,
+    register,
     run_tasks,
 )
 from rrc.belief import Belief, kl_divergence
@@ -96,15 +94,99 @@ def gridworld_values(spec: dict, rng: np.random.Generator) -> np.ndarray:
     return trajectories.features @ (reward / np.linalg.norm(reward))
 
 
-# A further kind is one more entry: a builder (spec, rng) -> values[choice] and the keys its
-# spec allows (besides kind and name).
+# --- config schema -----------------------------------------------------------------------------
+
+@dataclasses.dataclass
+class RandomSet:
+    kind: str = "random"
+    name: str | None = None
+    count: int = at_least(2)
+    low: float = number()
+    high: float = number()
+
+
+@dataclasses.dataclass
+class LatticeSet:
+    kind: str = "lattice_paths"
+    name: str | None = None
+    rows: int = at_least(2)
+    cols: int = at_least(2)
+    low: float = number()
+    high: float = number()
+
+
+@dataclasses.dataclass
+class GridworldSet:
+    kind: str = "gridworld"
+    name: str | None = None
+    height: int = at_least(2)
+    width: int = at_least(2)
+    n_regions: int = at_least(1)
+    detour: int = at_least(0)
+    reward_count: int = at_least(2)
+    n_noisy: int = at_least(0)
+    noise_scale: float = number(0.0, 100.0)
+
+
+@dataclasses.dataclass
+class EpsilonGrid:
+    count: int = at_least(3)
+    log_points: int = at_least(0)
+    log_min_fraction: float = number(0.0, 0.01, open=True)
+
+
+@dataclasses.dataclass
+class MaxentCheck:
+    epsilon_count: int = at_least(1)
+    low: float = number(0.0, 1.0, open=True)
+    high: float = number(0.0, 1.0, open=True)
+    starts: int = at_least(1)
+    method: str = one_of("SLSQP", "trust-constr")
+
+
+@dataclasses.dataclass
+class Tolerances:
+    kl: float = number(0.0, open=True)
+    entropy: float = number(0.0, open=True)
+    feasibility: float = number(0.0, open=True)
+    zero_beta: float = number(0.0, open=True)
+    limit_threshold: float = number(0.0, open=True)
+
+
+# A further kind is one more entry: a builder (spec, rng) -> values[choice] and its schema.
 CHOICE_SET_KINDS = {
-    "random": (random_values, {"count", "low", "high"}),
-    "lattice_paths": (lattice_path_values, {"rows", "cols", "low", "high"}),
-    "gridworld": (gridworld_values, {"height", "width", "n_regions", "detour", "reward_count",
-                                     "n_noisy", "noise_scale"}),
+    "random": (random_values, RandomSet),
+    "lattice_paths": (lattice_path_values, LatticeSet),
+    "gridworld": (gridworld_values, GridworldSet),
 }
-METHODS = ("SLSQP", "trust-constr")
+
+
+@dataclasses.dataclass
+class Config(Base):
+    choice_sets: list = options({kind: schema for kind, (_, schema) in CHOICE_SET_KINDS.items()},
+                                by="kind", each=True)
+    epsilon_grid: EpsilonGrid = dataclasses.field(default_factory=EpsilonGrid)
+    maxent_check: MaxentCheck = dataclasses.field(default_factory=MaxentCheck)
+    tolerances: Tolerances = dataclasses.field(default_factory=Tolerances)
+
+
+register(FIGURE, Config)
+
+
+def validate(cfg) -> None:
+    """The schema, then what it cannot say: low < high, distinct names."""
+    check(cfg, Config)
+    for index, spec in enumerate(lookup(cfg, "choice_sets")):
+        if "low" in spec and not spec["low"] < spec["high"]:
+            raise ConfigError(f"choice_sets[{index}].high: got {spec['high']}; allowed: a "
+                              f"number > low ({spec['low']})")
+    names = [task["set"] for task in _tasks(cfg)]
+    if len(set(names)) != len(names):
+        raise ConfigError(f"choice_sets: names repeat ({names}); allowed: distinct names")
+    low, high = lookup(cfg, "maxent_check.low"), lookup(cfg, "maxent_check.high")
+    if high <= low:
+        raise ConfigError(f"maxent_check.high: got {high}; allowed: a number > "
+                          f"maxent_check.low ({low})")
 
 
 # --- one choice set ----------------------------------------------------------------------------
@@ -330,62 +412,6 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
          "(Theorem A.1)", _maxent),
     ]
     return [Claim.check(FIGURE, text, lambda check=check: check(tables)) for text, check in checks]
-
-
-# --- validation --------------------------------------------------------------------------------
-
-def _validate_choice_set(cfg, index: int) -> None:
-    key = f"choice_sets[{index}]"
-    kind = require_one_of(cfg, f"{key}.kind", CHOICE_SET_KINDS)
-    allowed = {"kind", "name"} | CHOICE_SET_KINDS[kind][1]
-    require_keys(cfg, key, sorted(allowed), required=sorted(allowed - {"name"}))
-    if kind == "gridworld":
-        _validate_gridworld(cfg, key)
-        return
-    if kind == "random":
-        require_int(cfg, f"{key}.count", minimum=2)
-    else:
-        require_int(cfg, f"{key}.rows", minimum=2)
-        require_int(cfg, f"{key}.cols", minimum=2)
-    low, high = require_number(cfg, f"{key}.low"), require_number(cfg, f"{key}.high")
-    if not low < high:
-        raise ConfigError(f"{key}.high: got {high}; allowed: a number > low ({low})")
-
-
-def _validate_gridworld(cfg, key: str) -> None:
-    for name in ("height", "width", "reward_count"):
-        require_int(cfg, f"{key}.{name}", minimum=2)
-    require_positive_int(cfg, f"{key}.n_regions")
-    require_non_negative_int(cfg, f"{key}.detour")
-    require_non_negative_int(cfg, f"{key}.n_noisy")
-    require_range(cfg, f"{key}.noise_scale", 0.0, 100.0)
-
-
-def validate(cfg) -> None:
-    require_keys(cfg, "", [*BASE_KEYS, "choice_sets", "epsilon_grid", "maxent_check",
-                           "tolerances"])
-    for index in range(len(require_non_empty(cfg, "choice_sets"))):
-        _validate_choice_set(cfg, index)
-    names = [task["set"] for task in _tasks(cfg)]
-    if len(set(names)) != len(names):
-        raise ConfigError(f"choice_sets: names repeat ({names}); allowed: distinct names")
-    require_keys(cfg, "epsilon_grid", ["count", "log_points", "log_min_fraction"])
-    require_int(cfg, "epsilon_grid.count", minimum=3)
-    require_non_negative_int(cfg, "epsilon_grid.log_points")
-    require_range(cfg, "epsilon_grid.log_min_fraction", 0.0, 0.01, inclusive=False)
-    require_keys(cfg, "maxent_check", ["epsilon_count", "low", "high", "starts", "method"])
-    require_positive_int(cfg, "maxent_check.epsilon_count")
-    require_positive_int(cfg, "maxent_check.starts")
-    require_range(cfg, "maxent_check.low", 0.0, 1.0, inclusive=False)
-    high = require_range(cfg, "maxent_check.high", 0.0, 1.0, inclusive=False)
-    if high <= lookup(cfg, "maxent_check.low"):
-        raise ConfigError(f"maxent_check.high: got {high}; allowed: a number > maxent_check.low "
-                          f"({lookup(cfg, 'maxent_check.low')})")
-    require_one_of(cfg, "maxent_check.method", METHODS)
-    tolerance_keys = ["kl", "entropy", "feasibility", "zero_beta", "limit_threshold"]
-    require_keys(cfg, "tolerances", tolerance_keys, required=tolerance_keys)
-    for name in tolerance_keys:
-        require_positive(cfg, f"tolerances.{name}")
 
 
 main = hydra_entry(__name__, config_name="appendix_a")

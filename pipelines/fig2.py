@@ -1,6 +1,6 @@
 """Figure 2: the robot-arm case study combining a proxy reward, an improvement and a comparison.
 
-Appendix B, in the constraint interpretation. Four environments (``conf/arm/``, two for
+Appendix B, in the constraint interpretation. Four environments (``conf/env/arm/``, two for
 training and two for testing) each get a pool of locally optimal trajectories: the optimizer of
 ``rrc.envs.arm_planning`` (standing in for TrajOpt) run for the first ``optimizer.pool_thetas``
 thetas of a fixed nested design on the octant (``arm_planning.pool_design``) from the straight
@@ -26,43 +26,44 @@ the feasible masks), ``paths`` (end-effector paths of every trajectory drawn), `
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import logging
 from pathlib import Path
+from typing import Any
 
 import joblib
 import numpy as np
 import pandas as pd
+from hydra.utils import instantiate
 
 from pipelines._framework import (
+    Base,
     Claim,
     ConfigError,
+    at_least,
+    check,
     hydra_entry,
     lookup,
+    number,
+    numbers,
+    options,
     plain_config,
-    require_int,
-    require_keys,
-    require_non_empty,
-    require_number,
-    require_numbers,
-    require_one_of,
-    require_positive,
-    require_positive_int,
+    register,
 )
+from pipelines._groups import ARM_SCENES, REWARD_SPACES, build_reward_space, reward_dimension
 from rrc import metrics
 from rrc.envs import arm_planning as planning
 from rrc.envs.arm_features import FEATURE_NAMES, ArmEnvironment, end_effector_paths
 from rrc.envs.arm_kinematics import within_joint_limits
 from rrc.envs.arm_scenes import make_study
 from rrc.envs.arm_study import STAGES, Study, run_stages, search_true_theta
-from rrc.reward_space import octant
 
 FIGURE = "fig2"
 ROLES = ("training", "test")
 POOL_FORMAT = 2  # part of the cache key: bump when the optimizer changes what a pool holds
-ENVIRONMENT_KEYS = ("role", "table_height", "human_position", "human_axis", "start", "goal")
-OPTIMIZER_KEYS = ("n_waypoints", "pool_thetas", "max_iterations", "feature_tolerance", "detours")
+GEOMETRY_KEYS = ("table_height", "human_position", "human_axis", "start", "goal")
 
 log = logging.getLogger(__name__)
 
@@ -70,16 +71,19 @@ log = logging.getLogger(__name__)
 # --- environments and pools ----------------------------------------------------------------------
 
 def environment_specs(cfg) -> dict[str, dict]:
-    """The environments of the config as plain dicts, in config order, keyed by name."""
-    return dict(plain_config(lookup(cfg, "environments")))
+    """The environments of the config as plain dicts (with their ``role``, the section of
+    ``environments`` they sit in), training then test, in config order, keyed by name."""
+    sections = lookup(cfg, "environments")
+    return {name: {**spec, "role": role} for role in ROLES
+            for name, spec in (sections.get(role) or {}).items()}
 
 
 def build_environments(cfg) -> tuple[list[ArmEnvironment], tuple[int, ...], tuple[int, ...]]:
-    """The environments and the indices of the training and the test ones."""
+    """The environments (``instantiate`` of each scene, named by its key) and the indices of
+    the training and the test ones."""
     specs = environment_specs(cfg)
     environments = [
-        ArmEnvironment(name, spec["table_height"], spec["human_position"], spec["human_axis"],
-                       np.array(spec["start"], dtype=float), np.array(spec["goal"], dtype=float))
+        instantiate({key: spec[key] for key in ("_target_", *GEOMETRY_KEYS)}, name=name)
         for name, spec in specs.items()
     ]
     roles = [spec["role"] for spec in specs.values()]
@@ -94,7 +98,7 @@ def optimizer_settings(cfg) -> dict:
 
 def pool_key(spec: dict, settings: dict) -> str:
     """Hash of what determines a pool: the environment (not its role) and the optimizer."""
-    geometry = {key: spec[key] for key in ENVIRONMENT_KEYS if key != "role"}
+    geometry = {key: spec[key] for key in GEOMETRY_KEYS}
     text = json.dumps({"environment": geometry, "optimizer": settings, "format": POOL_FORMAT},
                       sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:24]
@@ -139,7 +143,7 @@ def build_pools(cfg, environments: list[ArmEnvironment]) -> list[planning.Trajec
 
 def build_study(cfg, pools, training, test) -> Study:
     """The study of the pools; ``make_study`` normalizes the proxy (D-4), as the scene search."""
-    thetas = octant(lookup(cfg, "reward_space.count"))
+    thetas = build_reward_space(cfg)
     return make_study(thetas, pools, training, test, np.array(lookup(cfg, "proxy"), dtype=float))
 
 
@@ -272,8 +276,8 @@ def run(cfg) -> dict[str, pd.DataFrame]:
     search = search_true_theta(study)
     if search.true_index < 0:
         # found only once the pools are planned: the octant is too coarse for the proxy
-        count = lookup(cfg, "reward_space.count")
-        raise ConfigError(f"reward_space.count: got {count}, and no theta of it plans the "
+        count = lookup(cfg, "reward_space.n")
+        raise ConfigError(f"reward_space.n: got {count}, and no theta of it plans the "
                           "proxy's trajectories (F_proxy is empty); allowed: a finer octant "
                           "(the paper's 1371)")
     result = run_stages(study, search.true_index)
@@ -379,60 +383,60 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
             for text, check in checks]
 
 
-# --- validation ----------------------------------------------------------------------------------
+# --- config schema -----------------------------------------------------------------------------
 
-def _validate_vector(cfg, key: str, length: int) -> np.ndarray:
-    values = np.array(require_numbers(cfg, key), dtype=float)
-    if values.shape != (length,):
-        raise ConfigError(f"{key}: {len(values)} numbers; allowed: exactly {length}")
-    return values
-
-
-def _validate_environment(cfg, name: str) -> str:
-    key = f"environments.{name}"
-    require_keys(cfg, key, ENVIRONMENT_KEYS, required=ENVIRONMENT_KEYS)
-    role = require_one_of(cfg, f"{key}.role", ROLES)
-    require_number(cfg, f"{key}.table_height")
-    _validate_vector(cfg, f"{key}.human_position", 3)
-    if not np.linalg.norm(_validate_vector(cfg, f"{key}.human_axis", 3)) > 0:
-        raise ConfigError(f"{key}.human_axis: the zero vector; allowed: a direction")
-    for end in ("start", "goal"):
-        if not within_joint_limits(_validate_vector(cfg, f"{key}.{end}", 7)):
-            raise ConfigError(f"{key}.{end}: outside the Franka Panda joint limits; allowed: "
-                              "configurations within rrc.envs.arm_kinematics.JOINT_LOWER/UPPER")
-    return role
+@dataclasses.dataclass
+class Optimizer:
+    n_waypoints: int = at_least(3)
+    pool_thetas: int = at_least(1)
+    max_iterations: int = at_least(1)
+    feature_tolerance: float = number(0.0, open=True)
+    detours: list[Any] = dataclasses.field(default_factory=list)
 
 
-def _validate_optimizer(cfg) -> None:
-    require_keys(cfg, "optimizer", OPTIMIZER_KEYS, required=OPTIMIZER_KEYS)
-    require_int(cfg, "optimizer.n_waypoints", minimum=3)
-    require_positive_int(cfg, "optimizer.pool_thetas")
-    require_positive_int(cfg, "optimizer.max_iterations")
-    require_positive(cfg, "optimizer.feature_tolerance")
-    detours = lookup(cfg, "optimizer.detours")
-    if detours is None or not hasattr(detours, "__len__") or isinstance(detours, str):
-        raise ConfigError("optimizer.detours: not a list; allowed: a list of 7-number offsets")
-    for index in range(len(detours)):
-        _validate_vector(cfg, f"optimizer.detours[{index}]", 7)
+@dataclasses.dataclass
+class Environments:
+    training: Any = options(ARM_SCENES, each=True, default=None)
+    test: Any = options(ARM_SCENES, each=True, default=None)
+
+
+@dataclasses.dataclass
+class Config(Base):
+    reward_space: Any = options(REWARD_SPACES)
+    environments: Environments = dataclasses.field(default_factory=Environments)
+    proxy: list[float] = numbers(3)
+    optimizer: Optimizer = dataclasses.field(default_factory=Optimizer)
+
+
+register(FIGURE, Config)
 
 
 def validate(cfg) -> None:
-    require_keys(cfg, "", ["seed", "n_jobs", "progress", "paths", "environments", "reward_space",
-                           "proxy", "optimizer"])
-    require_keys(cfg, "reward_space", ["count"], required=["count"])
-    require_int(cfg, "reward_space.count", minimum=3)
-    proxy = _validate_vector(cfg, "proxy", 3)
+    """The schema, then what it cannot say: the proxy's signs, joint limits, detour lengths."""
+    check(cfg, Config)
+    if reward_dimension(cfg) != 3:
+        raise ConfigError(f"reward_space: {reward_dimension(cfg)}-D; allowed: a 3-D space (the "
+                          "arm's three cost features), e.g. octant")
+    proxy = np.array(lookup(cfg, "proxy"))
     if (proxy < 0).any() or not proxy.any():
         raise ConfigError(f"proxy: {proxy.tolist()}; allowed: 3 non-negative weights, not all 0")
-    _validate_optimizer(cfg)
-    names = list(require_non_empty(cfg, "environments"))
-    roles = [_validate_environment(cfg, name) for name in names]
+    for index, detour in enumerate(lookup(cfg, "optimizer.detours")):
+        if not isinstance(detour, list) or len(detour) != 7 or not all(
+                isinstance(x, int | float) and np.isfinite(x) for x in detour):
+            raise ConfigError(f"optimizer.detours[{index}]: got {detour!r}; allowed: 7 finite "
+                              "numbers (joint offsets in radians)")
     for role in ROLES:
-        if role not in roles:
+        if not lookup(cfg, f"environments.{role}", default=None):
             raise ConfigError(f"environments: no {role} environment; allowed: at least one "
-                              "training and one test environment")
-
-
+                              "training and one test environment (conf/env/arm/)")
+    for name, spec in environment_specs(cfg).items():
+        key = f"environments.{spec['role']}.{name}"
+        if not np.linalg.norm(spec["human_axis"]) > 0:
+            raise ConfigError(f"{key}.human_axis: the zero vector; allowed: a direction")
+        for end in ("start", "goal"):
+            if not within_joint_limits(np.array(spec[end])):
+                raise ConfigError(f"{key}.{end}: outside the Franka Panda joint limits; allowed: "
+                                  "configurations within rrc.envs.arm_kinematics.JOINT_LOWER/UPPER")
 main = hydra_entry(__name__, config_name="fig2")
 
 if __name__ == "__main__":

@@ -1,12 +1,12 @@
 """Search the placements of Figure 2's table and human: ``python -m pipelines.fig2_scene_search``.
 
-Not part of ``make reproduce``: it is how the scenes in ``conf/arm/`` were chosen, and reruns
+Not part of ``make reproduce``: it is how the scenes in ``conf/env/arm/`` were chosen, and reruns
 with the same arguments give the same scenes. It reads the Figure 2 config (``conf/fig2.yaml``
 with any ``key=value`` overrides given after the options: the environments' roles, axes, start
 and goal, the optimizer, the proxy), runs ``rrc.envs.arm_scenes.search_scenes`` with the
 placement boxes below and writes into ``--out`` (default ``<paths.outputs>/scene_search``):
 
-- ``arm/<environment>.yaml``: the chosen scenes, in the format of ``conf/arm/`` (copy them there
+- ``arm/<environment>.yaml``: the chosen scenes, in the format of ``conf/env/arm/`` (copy them there
   to adopt them);
 - ``candidates.csv`` (the sampled placements), ``screen.csv`` (every scene set and pool size
   screened, with the criteria), ``robustness.csv`` (the finalists unperturbed and perturbed, at
@@ -125,14 +125,15 @@ def joblib_map(n_jobs: int):
     return parallel_map
 
 
-def scene_yaml(environment, role: str, seed: int) -> str:
-    """One environment in the format of ``conf/arm/``."""
+def scene_yaml(environment, seed: int) -> str:
+    """One environment in the format of ``conf/env/arm/`` (its role is where fig2.yaml puts it)."""
     def vector(values):
         return "[" + ", ".join(f"{float(v):.10g}" for v in values) + "]"
 
     return (f"# {environment.name}: chosen by `python -m pipelines.fig2_scene_search --seed "
             f"{seed}`.\n"
-            f"role: {role}\n"
+            f"_target_: rrc.envs.arm_features.ArmEnvironment\n"
+            f"name: {environment.name}\n"
             f"table_height: {float(environment.table_height):.10g}\n"
             f"human_position: {vector(np.round(environment.human_position, 6))}\n"
             f"human_axis: {vector(environment.human_axis)}\n"
@@ -175,7 +176,7 @@ def main(argv=None) -> int:
             n_screen_perturbations=arguments.screen_perturbations,
             n_perturbations=arguments.perturbations, perturbation=arguments.perturbation,
             min_proxy_fraction=arguments.min_proxy_fraction,
-            n_thetas=int(lookup(cfg, "reward_space.count")))
+            n_thetas=int(lookup(cfg, "reward_space.n")))
         environments, training, test = fig2.build_environments(cfg)
         missing = [env.name for env in environments if env.name not in PLACEMENT_BOXES]
         if missing:
@@ -192,10 +193,9 @@ def main(argv=None) -> int:
         np.random.default_rng(arguments.seed), parallel_map=joblib_map(arguments.n_jobs))
     elapsed = time.perf_counter() - started
     (out / "arm").mkdir(parents=True, exist_ok=True)
-    roles = {e: "training" for e in training} | {e: "test" for e in test}
-    for e, environment in enumerate(search.environments):
+    for environment in search.environments:
         (out / "arm" / f"{environment.name}.yaml").write_text(
-            scene_yaml(environment, roles[e], arguments.seed))
+            scene_yaml(environment, arguments.seed))
     tables = {name: pd.DataFrame(getattr(search, name))
               for name in ("candidates", "screen", "robustness", "finalists")}
     for name, table in tables.items():

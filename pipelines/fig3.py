@@ -8,25 +8,30 @@ goal coordinates, Manhattan distance); the figure is drawn from these tables alo
 
 from __future__ import annotations
 
+import dataclasses
+from typing import Any
+
 import numpy as np
 import pandas as pd
 
-from pipelines._framework import (
-    BASE_KEYS,
-    Claim,
-    hydra_entry,
-    plain_config,
-    require_keys,
-)
-from pipelines._groups import build_worlds, validate_env
+from pipelines._framework import Base, Claim, check, hydra_entry, options, register
+from pipelines._groups import ENVS, build_worlds, validate_worlds
 
 FIGURE = "fig3"
 CHANNELS = ("red", "green", "blue")
 
 
+@dataclasses.dataclass
+class Config(Base):
+    env: Any = options(ENVS)
+
+
+register(FIGURE, Config)
+
+
 def validate(cfg) -> None:
-    require_keys(cfg, "", [*BASE_KEYS, "env"], required=["env"])
-    validate_env(cfg)
+    check(cfg, Config)
+    validate_worlds(cfg)
 
 
 def colour_rows(world, split: str) -> pd.DataFrame:
@@ -51,7 +56,7 @@ def pair_rows(world, split: str) -> pd.DataFrame:
 
 
 def run(cfg) -> dict[str, pd.DataFrame]:
-    train, test = build_worlds(plain_config(cfg)["env"])
+    train, test = build_worlds(cfg.env)
     labelled = [(w, "train") for w in train] + [(w, "test") for w in test]
     return {
         "results": pd.concat([colour_rows(w, s) for w, s in labelled], ignore_index=True),

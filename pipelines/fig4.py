@@ -18,43 +18,56 @@ planning is batched over the sphere (:mod:`rrc.envs.planning`), one job per worl
 selection works on the rows of Xi that can matter to it (:func:`hard_query_features`, exact
 for demonstrations) and is memoized per worker by feasible mask, since the query depends on
 the feasible set alone and many r* share their first sets; the soft selection leaves out
-rewards lighter than ``soft.min_weight`` (the default 1e-9 drops at most n * 1e-9 of the
+rewards lighter than ``soft.selection.min_weight`` (the default 1e-9 drops at most n * 1e-9 of the
 mass, changing a gain by about that mass times log |C|; 0 is exact and about three times
 slower) and searches pairs among ``soft.max_candidates`` trajectories per set.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
+from dataclasses import replace
+from typing import Any
 
 import joblib
 import numpy as np
 import pandas as pd
 
 from pipelines._framework import (
-    BASE_KEYS,
+    Base,
     Claim,
     ConfigError,
+    at_least,
+    check,
     hydra_entry,
     lookup,
+    number,
+    one_of,
+    options,
     plain_config,
-    require_keys,
-    require_non_empty,
-    require_non_negative_int,
-    require_one_of,
-    require_positive,
-    require_positive_int,
-    require_range,
+    register,
     run_tasks,
 )
-from pipelines._groups import build_worlds, validate_env
+from pipelines._groups import (
+    ENVS,
+    HUMANS,
+    REWARD_SPACES,
+    SCORERS,
+    build_human,
+    build_reward_space,
+    build_scorer,
+    build_worlds,
+    reward_dimension,
+    validate_worlds,
+)
 from pipelines._summary import summarize
 from rrc import active, metrics
 from rrc.belief import Belief, FeasibleSet
 from rrc.envs.planning import trajectory_set
-from rrc.learning import BoltzmannHuman, RationalHuman, active_learning
-from rrc.reward_space import fibonacci_sphere
+from rrc.learning import active_learning
+from rrc.selection import HardVolumeRemoval, RandomScorer, best_query
 
 FIGURE = "fig4"
 METRICS = ("volume", "diameter", "max_regret", "avg_regret")
@@ -66,42 +79,61 @@ _SELECTION_CACHE: dict[tuple, active.Query] = {}
 
 # --- config -----------------------------------------------------------------------------------
 
-SECTIONS = {
-    "reward_space": ["count"],
-    "trajectories": ["detour", "noise_scale", "noisy_per_reward"],
-    "selection": ["max_candidates"],
-    "soft": ["enabled", "beta", "ground_truth_count", "max_candidates", "min_weight",
-             "credible_mass"],
-}
+@dataclasses.dataclass
+class Trajectories:
+    detour: int = at_least(0)
+    noise_scale: float = number(0.0)
+    noisy_per_reward: int = at_least(0)
+
+
+@dataclasses.dataclass
+class Soft:
+    """conf/soft/appendix_c.yaml (``soft=none`` leaves ``soft`` empty: no soft runs)."""
+
+    beta: float = number(0.0, open=True)
+    selection: Any = options(SCORERS)
+    human: Any = options(HUMANS)
+    n_ground_truths: int = at_least(1)
+    max_candidates: int = at_least(2)
+    credible_mass: float = number(0.0, 1.0, open=True)
+
+
+@dataclasses.dataclass
+class Config(Base):
+    env: Any = options(ENVS)
+    reward_space: Any = options(REWARD_SPACES)
+    selection: Any = options(SCORERS)
+    human: Any = options(HUMANS)
+    soft: Any = None
+    trajectories: Trajectories = dataclasses.field(default_factory=Trajectories)
+    n_ground_truths: int = at_least(1)
+    iterations: int = at_least(1)
+    methods: list[str] = one_of(*active.METHODS)
+    max_candidates: int = at_least(2)
+
+
+register(FIGURE, Config)
 
 
 def validate(cfg) -> None:
-    require_keys(cfg, "", [*BASE_KEYS, "env", *SECTIONS, "ground_truth_count", "iterations",
-                           "methods"])
-    validate_env(cfg)
-    for section, keys in SECTIONS.items():
-        require_keys(cfg, section, keys, required=keys)
-    n_rewards = require_positive_int(cfg, "reward_space.count")
-    require_non_negative_int(cfg, "trajectories.detour")
-    require_range(cfg, "trajectories.noise_scale", 0.0, np.inf)
-    require_non_negative_int(cfg, "trajectories.noisy_per_reward")
-    require_range(cfg, "ground_truth_count", 1, n_rewards)
-    require_positive_int(cfg, "ground_truth_count")
-    require_positive_int(cfg, "iterations")
-    methods = require_non_empty(cfg, "methods")
-    for index in range(len(methods)):
-        require_one_of(cfg, f"methods[{index}]", active.METHODS)
-    require_range(cfg, "selection.max_candidates", 2, np.inf)
-    require_positive_int(cfg, "selection.max_candidates")
-    if lookup(cfg, "soft.enabled") not in (True, False):
-        raise ConfigError("soft.enabled: not a boolean; allowed: true or false")
-    require_positive(cfg, "soft.beta")
-    require_range(cfg, "soft.ground_truth_count", 1, lookup(cfg, "ground_truth_count"))
-    require_positive_int(cfg, "soft.ground_truth_count")
-    require_range(cfg, "soft.max_candidates", 2, np.inf)
-    require_positive_int(cfg, "soft.max_candidates")
-    require_range(cfg, "soft.min_weight", 0.0, 1e-3)
-    require_range(cfg, "soft.credible_mass", 0.0, 1.0, inclusive=False)
+    """The schema, then what it cannot say: sizes against sizes, the humans, the dimension."""
+    check(cfg, Config)
+    if lookup(cfg, "soft"):
+        check(cfg, Soft, "soft")
+    validate_worlds(cfg)
+    n_rewards, n_true = lookup(cfg, "reward_space.n"), lookup(cfg, "n_ground_truths")
+    if n_true > n_rewards:
+        raise ConfigError(f"n_ground_truths: got {n_true}; allowed: at most reward_space.n = "
+                          f"{n_rewards}")
+    if lookup(cfg, "soft") and lookup(cfg, "soft.n_ground_truths") > n_true:
+        raise ConfigError(f"soft.n_ground_truths: got {lookup(cfg, 'soft.n_ground_truths')}; "
+                          f"allowed: at most n_ground_truths = {n_true}")
+    if lookup(cfg, "human._target_") != "rrc.learning.RationalHuman":
+        raise ConfigError(f"human: got {lookup(cfg, 'human._target_')}; allowed: human=rational "
+                          "(the hard runs' constraint update assumes a perfectly rational human)")
+    if reward_dimension(cfg) != 3:
+        raise ConfigError(f"reward_space: {reward_dimension(cfg)}-D; allowed: a 3-D space (the "
+                          "gridworld's RGB features): sphere, octant, or sampled with dimension=3")
 
 
 # --- shared data: worlds, trajectory sets, held-out optima ------------------------------------
@@ -140,8 +172,8 @@ def hard_query_features(features: np.ndarray, rewards: np.ndarray, max_candidate
 def build_context(cfg) -> dict:
     """Rewards, training trajectory features and held-out optimal features, planned once."""
     config = plain_config(cfg)
-    rewards = fibonacci_sphere(config["reward_space"]["count"])
-    train, test = build_worlds(config["env"])
+    rewards = build_reward_space(cfg)
+    train, test = build_worlds(cfg.env)
     seeds = np.random.SeedSequence(config["env"]["seed"]).spawn(len(train) + len(test))
     n_jobs = int(config.get("n_jobs", 1))
     planned = joblib.Parallel(n_jobs=n_jobs)(
@@ -149,11 +181,12 @@ def build_context(cfg) -> dict:
         for world, seed in zip(train + test, seeds, strict=True)
     )
     train_sets = [features for world in planned[: len(train)] for features, _ in world]
-    max_candidates = config["selection"]["max_candidates"]
+    max_candidates = config["max_candidates"]
     test_optimal = np.stack(
         [features[optimal] for world in planned[len(train):] for features, optimal in world]
     )
-    key_source = {k: config[k] for k in ("env", "reward_space", "trajectories", "selection")}
+    key_source = {k: config[k] for k in ("env", "reward_space", "trajectories", "selection",
+                                         "max_candidates", "seed")}
     key = hashlib.sha256(json.dumps(key_source, sort_keys=True).encode()).hexdigest()[:16]
     return {
         "key": key,
@@ -162,7 +195,9 @@ def build_context(cfg) -> dict:
         "query_features": [hard_query_features(f, rewards, max_candidates) for f in train_sets],
         "test_optimal": test_optimal,
         "soft": config["soft"],
-        "max_candidates": config["selection"]["max_candidates"],
+        "selection": config["selection"],
+        "human": config["human"],
+        "max_candidates": config["max_candidates"],
         "iterations": config["iterations"],
     }
 
@@ -172,7 +207,7 @@ def ground_truth_indices(cfg) -> np.ndarray:
     the order drawn: the Fibonacci sphere is ordered by height, so the first few of a sorted
     list (the soft runs' r*) would all lie near one pole."""
     rng = np.random.default_rng(np.random.SeedSequence([int(cfg.seed), 4]))
-    return rng.choice(int(cfg.reward_space.count), int(cfg.ground_truth_count), replace=False)
+    return rng.choice(int(cfg.reward_space.n), int(cfg.n_ground_truths), replace=False)
 
 
 # --- one task ----------------------------------------------------------------------------------
@@ -203,30 +238,44 @@ def feasible_values(context: dict, mask: np.ndarray, sets=None) -> list[np.ndarr
     return [kept @ features[index].T for index in (range(len(features)) if sets is None else sets)]
 
 
-def cached_selection(context: dict, method: str, mask: np.ndarray) -> active.Query:
-    """The hard query for a feasible mask, computed once per worker and mask."""
+def select(scorer, method: str, values_sets, belief, max_candidates: int,
+           beta: float = np.inf) -> active.Query:
+    """The best query of ``method``'s kinds by ``scorer`` (:func:`rrc.selection.best_query`
+    over :func:`rrc.active.candidate_queries`); volume removal's score is the remaining count,
+    as in :func:`rrc.active.select_query`."""
+    kept, _ = scorer.support(belief)
+    candidates = active.candidate_queries(active.METHOD_KINDS[method], values_sets, kept,
+                                          max_candidates, beta)
+    query = best_query(candidates, belief, None, scorer).as_query()
+    return replace(query, score=-query.score) if isinstance(scorer, HardVolumeRemoval) else query
+
+
+def cached_selection(context: dict, method: str, mask: np.ndarray, scorer) -> active.Query:
+    """The hard query for a feasible mask, computed once per worker and mask (a random
+    scorer's every time)."""
     key = (context["key"], method, np.packbits(mask).tobytes())
-    if key not in _SELECTION_CACHE:
+    if key not in _SELECTION_CACHE or isinstance(scorer, RandomScorer):
         values_sets = feasible_values(context, mask)
-        _SELECTION_CACHE[key] = active.select_query(
-            method, values_sets, np.ones(len(values_sets[0]), dtype=bool),
-            context["max_candidates"],
-        )
+        _SELECTION_CACHE[key] = select(scorer, method, values_sets,
+                                       FeasibleSet.full(len(values_sets[0])),
+                                       context["max_candidates"])
     return _SELECTION_CACHE[key]
 
 
-def run_hard(task: dict, context: dict) -> list[dict]:
-    """Greedy volume removal with a perfectly rational human for r* (Figure 4)."""
+def run_hard(task: dict, rng: np.random.Generator, context: dict) -> list[dict]:
+    """Greedy selection (volume removal by default) with a perfectly rational human for r*
+    (Figure 4)."""
     rewards = context["rewards"]
     regret = held_out_regret(context, task["true_reward"])
+    scorer = build_scorer(context["selection"], rng)
 
-    def select(feasible: FeasibleSet) -> active.Query:
-        query = cached_selection(context, task["method"], feasible.mask)
+    def choose(feasible: FeasibleSet) -> active.Query:
+        query = cached_selection(context, task["method"], feasible.mask, scorer)
         return active.query_feedback(query, context["query_features"], beta=np.inf)
 
     run = active_learning(
-        FeasibleSet.full(len(rewards)), rewards, select,
-        RationalHuman(rewards[task["true_reward"]]), context["iterations"],
+        FeasibleSet.full(len(rewards)), rewards, choose,
+        build_human(context["human"], rewards[task["true_reward"]], rng), context["iterations"],
         measure=lambda feasible: hard_metrics(context, feasible.mask, regret),
     )
     return run.records
@@ -251,22 +300,22 @@ def soft_metrics(context: dict, belief: Belief, regret: np.ndarray) -> dict:
 
 
 def run_soft(task: dict, rng: np.random.Generator, context: dict) -> list[dict]:
-    """Greedy information gain, Boltzmann belief and Boltzmann human (Appendix C)."""
+    """Greedy information gain (by default), Boltzmann belief and Boltzmann human
+    (Appendix C)."""
     soft = context["soft"]
     rewards = context["rewards"]
     regret = held_out_regret(context, task["true_reward"])
     values_sets = [rewards @ features.T for features in context["train_features"]]
+    scorer = build_scorer(soft["selection"], rng)
 
-    def select(belief: Belief) -> active.Query:
-        query = active.select_query_soft(
-            task["method"], values_sets, belief, soft["beta"], soft["max_candidates"],
-            soft["min_weight"],
-        )
+    def choose(belief: Belief) -> active.Query:
+        query = select(scorer, task["method"], values_sets, belief, soft["max_candidates"],
+                       soft["beta"])
         return active.query_feedback(query, context["train_features"], beta=soft["beta"])
 
     run = active_learning(
-        Belief.uniform(len(rewards)), rewards, select,
-        BoltzmannHuman(rewards[task["true_reward"]], soft["beta"], rng), context["iterations"],
+        Belief.uniform(len(rewards)), rewards, choose,
+        build_human(soft["human"], rewards[task["true_reward"]], rng), context["iterations"],
         measure=lambda belief: soft_metrics(context, belief, regret),
     )
     return run.records
@@ -275,7 +324,7 @@ def run_soft(task: dict, rng: np.random.Generator, context: dict) -> list[dict]:
 def run_one(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
     """One (variant, method, r*) run: a row per iteration."""
     if task["variant"] == "hard":
-        rows = run_hard(task, context)
+        rows = run_hard(task, rng, context)
     else:
         rows = run_soft(task, rng, context)
     return pd.DataFrame(rows)
@@ -286,9 +335,9 @@ def tasks_for(cfg) -> list[dict]:
     methods = list(cfg.methods)
     tasks = [{"variant": "hard", "method": m, "true_reward": int(r)}
              for m in methods for r in truths]
-    if cfg.soft.enabled:
+    if cfg.soft:
         tasks += [{"variant": "soft", "method": m, "true_reward": int(r)}
-                  for m in methods for r in truths[: int(cfg.soft.ground_truth_count)]]
+                  for m in methods for r in truths[: int(cfg.soft.n_ground_truths)]]
     return tasks
 
 

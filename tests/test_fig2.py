@@ -35,21 +35,26 @@ def test_paper_config_has_two_training_and_two_test_environments(tmp_path):
     fig2.validate(cfg)
     environments, training, test = fig2.build_environments(cfg)
     assert len(training) == 2 and len(test) == 2 and len(environments) == 4
-    assert cfg.reward_space.count == 1371
+    assert cfg.reward_space.n == 1371
     assert list(cfg.proxy) == [0.55, 0.55, 0.55]
 
 
 @pytest.mark.parametrize("override, key", [
-    ("environments.test_arm_low.role=validation", "environments.test_arm_low.role"),
-    ("environments.test_arm_low.start=[0,0,0,0,0,0,0]", "environments.test_arm_low.start"),
-    ("environments.train_arm_above.human_axis=[0,0,0]", "human_axis"),
-    ("environments.train_arm_above.table_height=high", "table_height"),
+    ("environments.test.test_arm_low.start=[0,0,0,0,0,0,0]",
+     "environments.test.test_arm_low.start"),
+    ("environments.test.test_arm_low.start=[0,0,0]",
+     "environments.test.test_arm_low.start: got [0.0, 0.0, 0.0]; allowed: exactly 7 numbers"),
+    ("environments.training.train_arm_above.human_axis=[0,0,0]", "human_axis"),
+    ("environments.training.train_arm_above.table_height=high", "table_height"),
+    ("+environments.training.train_arm_above.role=test", "train_arm_above.role: unknown key"),
+    ("reward_space=circle", "reward_space: 2-D"),
+    ("+reward_space.count=5", "reward_space.count: renamed; allowed: reward_space.n"),
     ("optimizer.n_waypoints=2", "optimizer.n_waypoints"),
     ("optimizer.detours=[[0,1]]", "optimizer.detours[0]"),
     ("+optimizer.typo=1", "optimizer.typo"),
     ("proxy=[0,0,0]", "proxy"),
     ("proxy=[1,-1,1]", "proxy"),
-    ("reward_space.count=0", "reward_space.count"),
+    ("reward_space.n=0", "reward_space.n"),
 ])
 def test_invalid_configs_name_the_key(tmp_path, override, key):
     cfg = compose_fig2(tmp_path, override)
@@ -59,15 +64,15 @@ def test_invalid_configs_name_the_key(tmp_path, override, key):
 
 def test_an_octant_too_coarse_for_the_proxy_is_a_config_error(smoke):
     _, _, outputs = smoke  # its pools are cached
-    cfg = compose_fig2(outputs, "reward_space.count=5")
+    cfg = compose_fig2(outputs, "reward_space.n=5")
     fig2.validate(cfg)
-    with pytest.raises(ConfigError, match=r"^reward_space.count: got 5, .*; allowed: "):
+    with pytest.raises(ConfigError, match=r"^reward_space.n: got 5, .*; allowed: "):
         fig2.run(cfg)
 
 
 def test_a_config_without_test_environments_is_rejected(tmp_path):
-    cfg = compose_fig2(tmp_path, "environments.test_arm_low.role=training",
-                       "environments.test_body_front.role=training")
+    cfg = compose_fig2(tmp_path, "~env/arm@environments.test.test_arm_low",
+                       "~env/arm@environments.test.test_body_front")
     with pytest.raises(ConfigError, match="no test environment"):
         fig2.validate(cfg)
 
@@ -78,7 +83,7 @@ def test_smoke_tables_are_consistent(smoke):
     assert len(results) == len(STAGES) * 4
     counts = [int(octant[f"feasible_{stage}"].sum()) for stage in STAGES]
     assert counts == results.groupby("stage", sort=False)["feasible_count"].first().tolist()
-    assert len(octant) == cfg.reward_space.count
+    assert len(octant) == cfg.reward_space.n
     for earlier, later in zip(STAGES, STAGES[1:], strict=False):
         assert not (octant[f"feasible_{later}"] & ~octant[f"feasible_{earlier}"]).any()
     true = octant[octant["is_true"]]
@@ -206,22 +211,22 @@ def test_the_claims_hold_at_another_pool_size(tmp_path):
 
 
 @pytest.mark.slow
-def test_the_scene_search_command_writes_scenes_in_the_format_of_conf_arm(tmp_path):
+def test_the_scene_search_command_writes_scenes_in_the_format_of_conf_env_arm(tmp_path):
     import yaml
 
     done = run_python_module(
         "pipelines.fig2_scene_search", "--candidates", "1", "--pool-sizes", "2", "3",
         "--finalists", "1", "--screen-perturbations", "0", "--perturbations", "1",
         "--n-jobs", "1", "--out", str(tmp_path), "optimizer.n_waypoints=4",
-        "optimizer.max_iterations=5", "reward_space.count=50")
+        "optimizer.max_iterations=5", "reward_space.n=50")
     assert done.returncode in (0, 1), done.stderr[-2000:]  # 1: the tiny scenes do not pass
     cfg = compose_config("fig2")
-    for name, spec in cfg.environments.items():
+    for name, spec in fig2.environment_specs(cfg).items():
         written = yaml.safe_load((tmp_path / "arm" / f"{name}.yaml").read_text())
-        assert set(written) == set(fig2.ENVIRONMENT_KEYS)
-        assert written["role"] == spec.role  # one candidate: the incumbent itself
-        assert written["table_height"] == pytest.approx(spec.table_height)
-        assert written["human_position"] == pytest.approx(list(spec.human_position))
+        assert set(written) == {"_target_", "name", *fig2.GEOMETRY_KEYS}
+        assert written["name"] == name  # one candidate: the incumbent itself
+        assert written["table_height"] == pytest.approx(spec["table_height"])
+        assert written["human_position"] == pytest.approx(spec["human_position"])
     for table in ("candidates", "screen", "robustness", "finalists"):
         assert len(pd.read_csv(tmp_path / f"{table}.csv")) > 0
     assert "| perturbation | pool_size |" in (tmp_path / "summary.md").read_text()

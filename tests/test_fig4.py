@@ -10,6 +10,7 @@ from conftest import compose_config
 from pipelines import fig3, fig4
 from pipelines._framework import ConfigError
 from pipelines._groups import build_worlds
+from rrc.reward_space import fibonacci_sphere
 
 
 def smoke_config(outputs, *overrides):
@@ -28,7 +29,7 @@ def smoke_results(tmp_path_factory):
 
 def test_one_row_per_variant_method_reward_and_iteration(smoke_results):
     cfg, results = smoke_results
-    runs = len(cfg.methods) * (cfg.ground_truth_count + cfg.soft.ground_truth_count)
+    runs = len(cfg.methods) * (cfg.n_ground_truths + cfg.soft.n_ground_truths)
     assert len(results) == runs * (cfg.iterations + 1)
     keys = ["variant", "method", "true_reward", "iteration"]
     assert not results.duplicated(keys).any()
@@ -43,7 +44,7 @@ def test_hard_runs_shrink_and_keep_the_true_reward(smoke_results):
         assert volume[0] == 1.0
         assert (np.diff(volume) <= 0).all()
         # r* is never removed: at least one reward, and a zero-regret one, stays feasible.
-        assert volume[-1] >= 1.0 / cfg.reward_space.count
+        assert volume[-1] >= 1.0 / cfg.reward_space.n
     assert (hard["max_regret"] >= hard["avg_regret"] - 1e-12).all()
     assert (hard["avg_regret"] >= -1e-12).all()
     chosen = hard[hard["iteration"] > 0].groupby("method")["feedback"].unique()
@@ -116,15 +117,23 @@ def test_claims_fail_when_the_data_contradict_them():
     ("override", "key"),
     [
         ("methods=[demonstrations,queries]", "methods[1]"),
-        ("env.name=lava", "env.name"),
+        ("+env.name=lava", "env.name: renamed; allowed: env=<option>"),
         ("soft.beta=-1.0", "soft.beta"),
-        ("reward_space.count=0", "reward_space.count"),
-        ("ground_truth_count=500", "ground_truth_count"),
+        ("reward_space.n=0", "reward_space.n"),
+        ("n_ground_truths=500", "n_ground_truths"),
+        ("soft.n_ground_truths=7", "soft.n_ground_truths: got 7; allowed: at most"),
+        ("+ground_truth_count=5", "ground_truth_count: renamed; allowed: n_ground_truths"),
+        ("+soft.enabled=false", "soft.enabled: renamed; allowed: soft=none"),
+        ("+selection.max_candidates=3", "selection.max_candidates: renamed; allowed: max_cand"),
+        ("human=boltzmann", "human: got rrc.learning.BoltzmannHuman; allowed: human=rational"),
+        ("reward_space=circle", "reward_space: 2-D; allowed: a 3-D space"),
+        ("soft.selection.min_weight=0.5", "soft.selection.min_weight: got 0.5; allowed: a num"),
         ("env.colouring=stripes", "env.colouring"),
         ("+soft.temperature=2", "soft.temperature"),
         ("+env.colour=red", "env.colour"),
         ("+iteration=3", "iteration"),
-        ("env.pairs_per_world=100000", "env.pairs_per_world"),
+        ("env.n_pairs=100000", "env.n_pairs"),
+        ("+env.pairs_per_world=3", "env.pairs_per_world: renamed; allowed: env.n_pairs"),
     ],
 )
 def test_invalid_configs_name_the_key(tmp_path, override, key):
@@ -134,7 +143,8 @@ def test_invalid_configs_name_the_key(tmp_path, override, key):
 
 @pytest.mark.parametrize(
     ("override", "key"),
-    [("+worlds=8", "worlds"), ("env.pairs_per_world=100000", "env.pairs_per_world")],
+    [("+worlds=8", "worlds"), ("env.n_pairs=100000", "env.n_pairs"),
+     ("env._target_=rrc.envs.gridworld.make_gridworld", "env._target_")],
 )
 def test_invalid_fig3_configs_name_the_key(tmp_path, override, key):
     cfg = compose_config("fig3", ["experiment=fig3_smoke", f"paths.outputs={tmp_path}", override])
@@ -196,7 +206,7 @@ def test_hard_query_rows_give_the_same_demonstrations_as_the_whole_set():
 def test_soft_ground_truths_are_spread_over_the_sphere(tmp_path):
     cfg = compose_config("fig4", [f"paths.outputs={tmp_path}"])
     truths = fig4.ground_truth_indices(cfg)
-    assert len(np.unique(truths)) == cfg.ground_truth_count
-    soft_truths = truths[: cfg.soft.ground_truth_count]
-    heights = fig4.fibonacci_sphere(cfg.reward_space.count)[soft_truths, 2]
+    assert len(np.unique(truths)) == cfg.n_ground_truths
+    soft_truths = truths[: cfg.soft.n_ground_truths]
+    heights = fibonacci_sphere(cfg.reward_space.n)[soft_truths, 2]
     assert heights.min() < -0.3 and heights.max() > 0.3

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from conftest import CONF_DIR, files_under
 
-from pipelines._overrides import check_overrides, job_configs
+from pipelines._overrides import _owner, check_overrides, job_configs, sweep_jobs
 from pipelines._validation import ConfigError
 
 
@@ -26,11 +26,15 @@ def test_a_bad_override_is_one_line_naming_the_key(overrides, named):
     assert "\n" not in message
 
 
-def test_the_allowed_part_lists_the_real_alternatives():
+@pytest.mark.parametrize("pipeline", ["appendix_a", "fig4", "fig6"])
+def test_the_allowed_part_lists_the_real_alternatives(pipeline):
     with pytest.raises(ConfigError) as caught:
-        check_overrides(CONF_DIR, "appendix_a", ["experiment=no_such_preset"])
+        check_overrides(CONF_DIR, pipeline, ["experiment=no_such_preset"])
+    allowed = str(caught.value).split("; allowed: ")[1].split(", ")
     presets = sorted(path.stem for path in (CONF_DIR / "experiment").glob("*.yaml"))
-    assert presets and all(name in str(caught.value) for name in presets)
+    own = [name for name in presets if _owner(CONF_DIR, name) == pipeline]
+    assert own and sorted(allowed) == own  # the pipeline's presets only (not fig6_adaptive's)
+    assert f"{pipeline}_smoke" in allowed
     with pytest.raises(ConfigError) as caught:
         check_overrides(CONF_DIR, "appendix_a", ["epsilon_grid.cout=3"])
     assert "count" in str(caught.value)
@@ -80,6 +84,25 @@ def test_a_multirun_gives_the_config_of_every_job():
         (seed, n_jobs) for seed in (1, 2) for n_jobs in (1, 2, 3)]
     assert all("hydra" not in cfg for cfg in configs)
     assert job_configs(CONF_DIR, "appendix_a", ["--cfg", "job"]) == []  # Hydra's to check
+
+
+def test_sweep_jobs_are_the_cartesian_product_in_hydra_order():
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parsed = OverridesParser.create().parse_overrides(
+        ["seed=1,2", "+a=range(0,3)", "n_jobs=1", "seed=3,4"])
+    jobs = sweep_jobs(parsed)
+    assert jobs == [[f"seed={s}", f"+a={a}", "n_jobs=1"] for s in (3, 4) for a in (0, 1, 2)]
+    glob = OverridesParser.create().parse_overrides(["experiment=glob(*)"])
+    with pytest.raises(ValueError):
+        sweep_jobs(glob)
+
+
+def test_an_old_name_on_the_command_line_names_the_new_one():
+    with pytest.raises(ConfigError) as caught:
+        check_overrides(CONF_DIR, "fig4", ["reward_space.count=5"])
+    assert str(caught.value) == ("reward_space.count: renamed; allowed: reward_space.n "
+                                 "(docs/CONFIG.md)")
 
 
 @pytest.mark.slow

@@ -4,6 +4,6 @@ env:
   width: 9
   n_train: 2
   n_test: 2
-  pairs_per_world: 3
+  n_pairs: 3
   min_pair_distance: 4
   n_regions: 4

@@ -1,6 +1,7 @@
 # Test environment: the human stands in front of the robot, in the way of the direct motion.
 # Placement chosen by `python -m pipelines.fig2_scene_search` (seed 0).
-role: test
+_target_: rrc.envs.arm_features.ArmEnvironment
+name: test_body_front
 table_height: -0.1
 human_position: [0.75, 0.02, 0.0]
 human_axis: [0.0, 0.0, 1.0]

@@ -2,7 +2,8 @@
 # right), the table low. Positions in metres in the robot's base frame (x forward, z up),
 # configurations in radians (Franka Panda joint order). Placement chosen by
 # `python -m pipelines.fig2_scene_search` (seed 0, its defaults; see conf/fig2.yaml).
-role: training
+_target_: rrc.envs.arm_features.ArmEnvironment
+name: train_human_aside
 table_height: -0.18
 human_position: [0.89, -1.28, 0.0]
 human_axis: [0.0, 0.0, 1.0]      # body: the human is a vertical line

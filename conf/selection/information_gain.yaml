@@ -1,0 +1,4 @@
+# The mutual information between the reward and the answer (Appendix C), in nats; rewards
+# lighter than min_weight leave its sums (0 is exact)
+_target_: rrc.selection.InformationGain
+min_weight: 0.0

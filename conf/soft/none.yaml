@@ -1,0 +1,1 @@
+# No soft runs: Figure 4 without its Appendix C variant.
