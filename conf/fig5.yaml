@@ -2,6 +2,7 @@
 # (Appendix D.2). `python -m pipelines.fig5 [key=value ...]`, `make fig5`.
 defaults:
   - base
+  - reward_space: circle # D-10: rewards are n angles on the unit circle, uniform prior
   - lava: paper          # the two scenes and the held-out layouts (conf/lava/paper.yaml)
   - _self_
   - experiment: null     # experiment=fig5_smoke shrinks every size for CI
@@ -10,21 +11,21 @@ defaults:
 # start-up time, so Figure 5 runs its tasks in-process unless n_jobs is given.
 n_jobs: 1
 
-reward_space:            # D-10: rewards are n angles on the unit circle, uniform prior
-  _target_: rrc.reward_space.circle
+reward_space:
   n: 100
 
 human:
   beta_off: 1.0          # D-12: within-type rationality of the off channel {off, continue}
   beta_correction: 1.0   # D-12: within-type rationality of the corrections
 
-# The x-axis of the regret panel: the human's meta-rationality beta_0, which the metareasoning
-# robot knows (Figure 6 lifts that). numpy.linspace(start, stop, num); start must be 0, where
-# the two robots must agree.
-beta0_grid:
-  start: 0.0
-  stop: 10.0
-  num: 21
+# The x-axis of the regret panel: the robots' beta_0, at which the human answers too (the
+# metareasoning robot knows it; Figure 6 lifts that). numpy.linspace(start, stop, num); start
+# must be 0, where the two robots must agree.
+robot:
+  beta0_grid:
+    start: 0.0
+    stop: 10.0
+    num: 21
 
 # Ground truths r* for the regret panel: null averages over every reward of the space (the
 # paper's sum over r* in R), a list of angles in degrees over the nearest rewards.

@@ -11,12 +11,13 @@
 # column itself. On a cluster add hydra/launcher=slurm_cluster (see conf/hydra/launcher/).
 defaults:
   - base
+  - reward_space: circle # D-10: n angles on the unit circle, uniform prior
   - lava: paper          # Figure 5's scenes and held-out layouts (conf/lava/paper.yaml)
   - _self_
   - experiment: null     # experiment=fig6_smoke shrinks every size for CI
 
 reward_space:
-  n: 100                 # D-10: rewards are n angles on the unit circle, uniform prior
+  n: 100
 
 human:
   # beta_0*: a number (one multirun job per value) or a list (every column in one run)
@@ -40,5 +41,5 @@ scenes: [every_correction_crosses_lava, a_correction_avoids_lava]
 #   needs more than one event (see the pipeline's docstring and fig6_adaptive).
 events: each_scene
 
-n_true_rewards: 50       # ground truths r*, drawn without replacement from the reward space
+n_ground_truths: 50       # ground truths r*, drawn without replacement from the reward space
 

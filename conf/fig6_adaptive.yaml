@@ -3,12 +3,13 @@
 #   python -m pipelines.fig6_adaptive [key=value ...]      (make fig6_adaptive)
 defaults:
   - base
+  - reward_space: circle # D-10: n angles on the unit circle, uniform prior
   - lava: paper          # Figure 5's scenes and held-out layouts (conf/lava/paper.yaml)
   - _self_
   - experiment: null     # experiment=fig6_adaptive_smoke shrinks every size for CI
 
 reward_space:
-  n: 100                 # D-10: n angles on the unit circle, uniform prior
+  n: 100
 
 human:
   beta0_star: [0.0, 2.5, 5.0, 7.5]   # beta_0*: one column each
@@ -26,5 +27,5 @@ robot:
 scenes: [every_correction_crosses_lava, a_correction_avoids_lava]
 feedback_rounds: 4
 
-n_true_rewards: 50       # the same r* as fig6 (drawn from the seed's root stream)
+n_ground_truths: 50       # the same r* as fig6 (drawn from the seed's root stream)
 n_sequences: 30          # simulated answer sequences per (beta_0*, r*), shared by all robots

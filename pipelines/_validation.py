@@ -254,19 +254,26 @@ def _walk(node: Any, schema: Any, key: str) -> None:
             _walk(node[name], typing.get_args(schema)[-1], _join(key, name))
 
 
-def _check_list_items(node: Any, schema: Any, key: str) -> None:
-    """Items of a list of dataclasses, one by one, so that an error names the item's index
-    (OmegaConf merges a list's items without their place in the config)."""
+def _check_raw(node: Any, schema: Any, key: str) -> None:
+    """What OmegaConf's merge would let through or misplace: a string for a boolean (it reads
+    "yes" as true), and the items of a list of dataclasses, checked one by one so that an error
+    names the item's index (OmegaConf merges a list's items without their place)."""
     if not (dataclasses.is_dataclass(schema) and isinstance(node, DictConfig | dict)):
         return
     for name, annotation in typing.get_type_hints(schema).items():
-        item = _unwrap_optional(annotation)
+        if name not in node:
+            continue
+        item, value = _unwrap_optional(annotation), node[name]
         arguments = typing.get_args(item)
-        value = node.get(name) if name in node else None
-        if typing.get_origin(item) is list and arguments and dataclasses.is_dataclass(
+        here = _join(key, name)
+        if item is bool and value is not None and not isinstance(value, bool):
+            raise ConfigError(f"{here}: got {describe(value)}; allowed: true or false")
+        if dataclasses.is_dataclass(item):
+            _check_raw(value, item, here)
+        elif typing.get_origin(item) is list and arguments and dataclasses.is_dataclass(
                 arguments[0]) and isinstance(value, ListConfig | list):
             for index, element in enumerate(value):
-                _check_node(element, arguments[0], _join(_join(key, name), index))
+                _check_node(element, arguments[0], _join(here, index))
 
 
 def check(cfg: Any, schema: type, key: str = "") -> DictConfig:
@@ -282,7 +289,9 @@ def check(cfg: Any, schema: type, key: str = "") -> DictConfig:
 def _check_node(node: Any, schema: type, key: str) -> DictConfig:
     if isinstance(node, DictConfig) and "hydra" in node:
         node = OmegaConf.masked_copy(node, [name for name in node if name != "hydra"])
-    _check_list_items(node, schema, key)
+    _check_raw(node, schema, key)
+    if isinstance(node, dict | list):
+        node = OmegaConf.create(node)  # OmegaConf reports errors of its own nodes only
     try:
         typed = OmegaConf.merge(OmegaConf.structured(schema), node)
     except OmegaConfBaseException as error:

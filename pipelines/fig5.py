@@ -21,24 +21,26 @@ col: every map cell and path, for drawing; the ``grid`` element is the bottom-ri
 
 from __future__ import annotations
 
+import dataclasses
+from typing import Any
+
 import numpy as np
 import pandas as pd
-from hydra.utils import instantiate
 
 from pipelines._framework import (
+    Base,
     Claim,
     ConfigError,
+    at_least,
+    check,
     hydra_entry,
     lookup,
-    require_int,
-    require_keys,
-    require_non_empty,
-    require_number,
-    require_one_of,
-    require_positive,
-    require_positive_int,
+    number,
+    options,
+    register,
     run_tasks,
 )
+from pipelines._groups import REWARD_SPACES, build_reward_space, reward_dimension
 from rrc import meta
 from rrc.belief import Belief
 from rrc.envs import lava
@@ -66,7 +68,7 @@ def build_held_out(cfg) -> list[lava.LavaLayout]:
 
 
 def beta0_grid(cfg) -> np.ndarray:
-    grid = lookup(cfg, "beta0_grid")
+    grid = lookup(cfg, "robot.beta0_grid")
     return np.linspace(grid["start"], grid["stop"], grid["num"])
 
 
@@ -208,7 +210,7 @@ def scene_table(scenes) -> pd.DataFrame:
 
 
 def run(cfg) -> dict[str, pd.DataFrame]:
-    rewards = instantiate(cfg.reward_space)
+    rewards = build_reward_space(cfg)
     scenes = build_scenes(cfg)
     results = regret_table(cfg, rewards, scenes)
     results["tolerance"] = lookup(cfg, "claims.tolerance")
@@ -313,19 +315,83 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
     return [Claim.check(FIGURE, text, lambda check=check: check(tables)) for text, check in checks]
 
 
-# --- validation ----------------------------------------------------------------------------------
+# --- config schema -----------------------------------------------------------------------------
+
+@dataclasses.dataclass
+class LavaScene:
+    map: list[str] = dataclasses.field(default_factory=list)
+    robot: list[Any] = dataclasses.field(default_factory=list)
+    stop_step: int = at_least(0)
+    corrections: list[Any] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
+class Lava:
+    """The ``lava`` group (conf/lava/), shared with Figure 6."""
+
+    horizon: int = at_least(1)
+    scenes: dict[str, LavaScene] = dataclasses.field(default_factory=dict)
+    held_out: dict[str, list[str]] = dataclasses.field(default_factory=dict)
+
+
+@dataclasses.dataclass
+class LavaHuman:
+    beta_off: float = number()           # D-12
+    beta_correction: float = number()    # D-12
+
+
+@dataclasses.dataclass
+class Beta0Grid:
+    start: float = number()
+    stop: float = number(0.0, open=True)
+    num: int = at_least(2)
+
+
+@dataclasses.dataclass
+class Robot:
+    beta0_grid: Beta0Grid = dataclasses.field(default_factory=Beta0Grid)
+
+
+@dataclasses.dataclass
+class BeliefPanel:
+    beta0: float = number()
+    true_angle_deg: float = number()
+
+
+@dataclasses.dataclass
+class Claims:
+    tolerance: float = number(0.0, open=True)
+
+
+@dataclasses.dataclass
+class Config(Base):
+    lava: Lava = dataclasses.field(default_factory=Lava)
+    reward_space: Any = options(REWARD_SPACES)
+    human: LavaHuman = dataclasses.field(default_factory=LavaHuman)
+    robot: Robot = dataclasses.field(default_factory=Robot)
+    ground_truth_angles_deg: list[float] | None = None
+    ground_truths_per_task: int = at_least(1)
+    belief: BeliefPanel = dataclasses.field(default_factory=BeliefPanel)
+    claims: Claims = dataclasses.field(default_factory=Claims)
+
+
+register(FIGURE, Config)
+
 
 def validate_lava(cfg) -> None:
-    """The ``lava`` config group (shared with Figure 6): keys, and every map and path builds."""
-    require_keys(cfg, "lava", ["horizon", "scenes", "held_out"], required=["horizon", "scenes",
-                                                                          "held_out"])
-    require_positive_int(cfg, "lava.horizon")
-    for name in require_non_empty(cfg, "lava.scenes"):
-        key = f"lava.scenes.{name}"
-        fields = ["map", "robot", "stop_step", "corrections"]
-        require_keys(cfg, key, fields, required=fields)
-        require_non_empty(cfg, f"{key}.corrections")
-    require_non_empty(cfg, "lava.held_out")
+    """What the schemas cannot say about the lava world (shared with Figure 6): a 2-D reward
+    space, scenes and corrections present, every map and path builds."""
+    if reward_dimension(cfg) != 2:
+        raise ConfigError(f"reward_space: {reward_dimension(cfg)}-D; allowed: a 2-D space (the "
+                          "lava world's goal and lava features): circle, or sampled with "
+                          "dimension=2 (D-10)")
+    for key in ("lava.scenes", "lava.held_out"):
+        if not lookup(cfg, key):
+            raise ConfigError(f"{key}: got {{}}; allowed: at least one (conf/lava/paper.yaml)")
+    for name, spec in lookup(cfg, "lava.scenes").items():
+        if not spec["corrections"]:
+            raise ConfigError(f"lava.scenes.{name}.corrections: got []; allowed: a non-empty "
+                              "list")
     try:
         build_scenes(cfg)
         build_held_out(cfg)
@@ -338,35 +404,13 @@ def validate_lava(cfg) -> None:
 
 
 def validate(cfg) -> None:
-    require_keys(cfg, "", ["seed", "n_jobs", "progress", "paths", "lava", "reward_space",
-                           "human", "beta0_grid", "ground_truth_angles_deg",
-                           "ground_truths_per_task", "belief", "claims"])
-    require_positive_int(cfg, "ground_truths_per_task")
-    require_keys(cfg, "reward_space", ["_target_", "n"], required=["_target_", "n"])
-    require_one_of(cfg, "reward_space._target_", ["rrc.reward_space.circle"])  # D-10
-    require_int(cfg, "reward_space.n", minimum=4)
-    require_keys(cfg, "human", ["beta_off", "beta_correction"],
-                 required=["beta_off", "beta_correction"])
-    require_number(cfg, "human.beta_off")
-    require_number(cfg, "human.beta_correction")
-    require_keys(cfg, "beta0_grid", ["start", "stop", "num"], required=["start", "stop", "num"])
-    if lookup(cfg, "beta0_grid.start") != 0:
-        raise ConfigError(f"beta0_grid.start: got {lookup(cfg, 'beta0_grid.start')!r}; allowed: "
-                          "0 (the claims compare the two robots at beta_0 = 0)")
-    require_positive(cfg, "beta0_grid.stop")
-    require_int(cfg, "beta0_grid.num", minimum=2)
-    angles = lookup(cfg, "ground_truth_angles_deg")
-    if angles is not None:
-        if not isinstance(angles, list) or not angles or not all(
-            isinstance(a, int | float) and not isinstance(a, bool) for a in angles
-        ):
-            raise ConfigError(f"ground_truth_angles_deg: got {angles!r}; allowed: null (every "
-                              "reward of the space) or a non-empty list of angles in degrees")
-    require_keys(cfg, "belief", ["beta0", "true_angle_deg"], required=["beta0", "true_angle_deg"])
-    require_number(cfg, "belief.beta0")
-    require_number(cfg, "belief.true_angle_deg")
-    require_keys(cfg, "claims", ["tolerance"], required=["tolerance"])
-    require_positive(cfg, "claims.tolerance")
+    check(cfg, Config)
+    if lookup(cfg, "robot.beta0_grid.start") != 0:
+        raise ConfigError(f"robot.beta0_grid.start: got {lookup(cfg, 'robot.beta0_grid.start')!r}"
+                          "; allowed: 0 (the claims compare the two robots at beta_0 = 0)")
+    if lookup(cfg, "ground_truth_angles_deg") == []:
+        raise ConfigError("ground_truth_angles_deg: got []; allowed: null (every reward of the "
+                          "space) or a non-empty list of angles in degrees")
     validate_lava(cfg)
 
 

@@ -42,34 +42,35 @@ expected_regret given that type).
 
 from __future__ import annotations
 
+import dataclasses
+from typing import Any
+
 import numpy as np
 import pandas as pd
+from omegaconf import MISSING
 
 from pipelines._framework import (
+    Base,
     Claim,
     ConfigError,
+    at_least,
+    check,
     hydra_entry,
     lookup,
-    require_keys,
-    require_non_empty,
-    require_number,
-    require_numbers,
-    require_positive_int,
-    require_range,
+    number,
+    one_of,
+    options,
+    register,
     run_tasks,
 )
-from pipelines.fig5 import build_held_out, build_scenes, validate_lava
+from pipelines._groups import REWARD_SPACES, build_reward_space
+from pipelines.fig5 import Lava, Robot, build_held_out, build_scenes, validate_lava
 from rrc.envs import lava
 from rrc.misspecification import event_sequence_curves, event_type_names
 from rrc.plotting.fig6 import plot_misspecification
-from rrc.reward_space import circle
 
 FIGURE = "fig6"
 PAPER_BETA0_STAR = (0.0, 2.5, 5.0, 7.5)
-TOP_KEYS = (
-    "seed", "n_jobs", "progress", "paths", "lava", "reward_space", "human", "robot", "scenes",
-    "n_true_rewards",
-)
 # "The KL stays small" for beta_0* > 0: its largest value over the grid is at most this fraction
 # of the largest KL of the beta_0* = 0 column. A constant, not a config value, so that
 # ``pipelines.verify`` re-checks the claim from the saved table alone.
@@ -87,9 +88,12 @@ D.3, the default), or one human who gives one event in every scene, combined by 
 def beta0_star_values(cfg) -> list[float]:
     """``human.beta0_star`` as a list: a number (one multirun job) or a list (one run)."""
     value = lookup(cfg, "human.beta0_star")
-    if isinstance(value, int | float) and not isinstance(value, bool):
-        return [require_number(cfg, "human.beta0_star")]
-    return require_numbers(cfg, "human.beta0_star")
+    values = value if isinstance(value, list) else [value]
+    if not values or not all(isinstance(v, int | float) and not isinstance(v, bool)
+                             and 0 <= v < np.inf for v in values):
+        raise ConfigError(f"human.beta0_star: got {value!r}; allowed: a number >= 0 or a "
+                          "non-empty list of them")
+    return [float(v) for v in values]
 
 
 def beta0_grid(cfg) -> np.ndarray:
@@ -98,46 +102,59 @@ def beta0_grid(cfg) -> np.ndarray:
     return np.linspace(float(spec["start"]), float(spec["stop"]), int(spec["num"]))
 
 
-def validate_lava_experiment(cfg) -> None:
+@dataclasses.dataclass
+class MisspecifiedHuman:
+    beta0_star: Any = MISSING               # a number or a list (beta0_star_values)
+    beta_off: float = number()               # D-12
+    beta_correction: float = number()        # D-12
+
+
+@dataclasses.dataclass
+class LavaExperiment(Base):
     """The keys fig6 and fig6_adaptive share: reward space, human, robot grid, scenes, r*."""
-    n_rewards = require_positive_int(cfg, "reward_space.n")
-    require_keys(cfg, "reward_space", ["n"], required=["n"])
-    require_keys(cfg, "human", ["beta0_star", "beta_off", "beta_correction"],
-                 required=["beta0_star", "beta_off", "beta_correction"])
-    for value in beta0_star_values(cfg):
-        if value < 0:
-            raise ConfigError(f"human.beta0_star: got {value}; allowed: numbers >= 0")
-    require_number(cfg, "human.beta_off")
-    require_number(cfg, "human.beta_correction")
-    require_keys(cfg, "robot", ["beta0_grid"], required=["beta0_grid"])
-    require_keys(cfg, "robot.beta0_grid", ["start", "stop", "num"],
-                 required=["start", "stop", "num"])
-    start = require_number(cfg, "robot.beta0_grid.start")
-    require_range(cfg, "robot.beta0_grid.stop", start, float("inf"))
-    num = require_positive_int(cfg, "robot.beta0_grid.num")
-    if num < 2:
-        raise ConfigError(f"robot.beta0_grid.num: got {num}; allowed: an integer >= 2")
+
+    lava: Lava = dataclasses.field(default_factory=Lava)
+    reward_space: Any = options(REWARD_SPACES)
+    human: MisspecifiedHuman = dataclasses.field(default_factory=MisspecifiedHuman)
+    robot: Robot = dataclasses.field(default_factory=Robot)
+    scenes: list[str] = dataclasses.field(default_factory=list)
+    n_ground_truths: int = at_least(1)
+
+
+@dataclasses.dataclass
+class Config(LavaExperiment):
+    events: str = one_of(*EVENTS)
+
+
+register(FIGURE, Config)
+
+
+def validate_lava_experiment(cfg) -> None:
+    """What the schema cannot say: beta_0* values, the grid's ends, scenes, r* against the space."""
+    beta0_star_values(cfg)
+    start, stop = lookup(cfg, "robot.beta0_grid.start"), lookup(cfg, "robot.beta0_grid.stop")
+    if stop < start:
+        raise ConfigError(f"robot.beta0_grid.stop: got {stop}; allowed: >= start ({start})")
     validate_lava(cfg)
     known = list(lookup(cfg, "lava.scenes"))
-    scenes = require_non_empty(cfg, "scenes")
+    scenes = lookup(cfg, "scenes")
+    if not scenes:
+        raise ConfigError("scenes: got []; allowed: a non-empty list of lava.scenes")
     for index, name in enumerate(scenes):
         if name not in known:
             raise ConfigError(
                 f"scenes[{index}]: got {name!r}; allowed: one of {', '.join(known)} (lava.scenes)"
             )
-    n_true = require_positive_int(cfg, "n_true_rewards")
+    n_rewards, n_true = lookup(cfg, "reward_space.n"), lookup(cfg, "n_ground_truths")
     if n_true > n_rewards:
         raise ConfigError(
-            f"n_true_rewards: got {n_true}; allowed: at most reward_space.n = {n_rewards}"
+            f"n_ground_truths: got {n_true}; allowed: at most reward_space.n = {n_rewards}"
         )
 
 
 def validate(cfg) -> None:
-    require_keys(cfg, "", TOP_KEYS + ("events", "hydra"), required=["events"])
+    check(cfg, Config)
     validate_lava_experiment(cfg)
-    events = lookup(cfg, "events")
-    if events not in EVENTS:
-        raise ConfigError(f"events: got {events!r}; allowed: one of {', '.join(EVENTS)}")
 
 
 # --- shared by fig6 and fig6_adaptive ----------------------------------------------------------
@@ -150,14 +167,14 @@ def true_reward_indices(cfg) -> np.ndarray:
     multirun's jobs share the r* and each column of the figure averages over the same rewards.
     """
     rng = np.random.default_rng(np.random.SeedSequence(int(cfg.seed)))
-    indices = rng.choice(int(cfg.reward_space.n), size=int(cfg.n_true_rewards), replace=False)
+    indices = rng.choice(int(cfg.reward_space.n), size=int(cfg.n_ground_truths), replace=False)
     return np.sort(indices)
 
 
 def lava_context(cfg) -> dict:
     """Everything the tasks share, derived from the config alone: rewards, each scene's
     feedback types, the held-out regret matrix rows of the ground truths, the beta_0 grid."""
-    rewards = circle(int(cfg.reward_space.n))
+    rewards = build_reward_space(cfg)
     scenes = build_scenes(cfg)
     types = {
         name: lava.feedback_types(

@@ -21,13 +21,15 @@ prefix of the sequence).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pandas as pd
 
-from pipelines._framework import Claim, hydra_entry, require_keys, require_positive_int, run_tasks
+from pipelines._framework import Claim, at_least, check, hydra_entry, register, run_tasks
 from pipelines.fig6 import (
     PAPER_BETA0_STAR,
-    TOP_KEYS,
+    LavaExperiment,
     beta0_star_values,
     lava_context,
     validate_lava_experiment,
@@ -44,11 +46,18 @@ WINDOW_HALF_WIDTH = 1.0
 """Half width of the window around beta_0* whose posterior mass the concentration table holds."""
 
 
+@dataclasses.dataclass
+class Config(LavaExperiment):
+    feedback_rounds: int = at_least(1)
+    n_sequences: int = at_least(1)
+
+
+register(FIGURE, Config)
+
+
 def validate(cfg) -> None:
-    require_keys(cfg, "", TOP_KEYS + ("feedback_rounds", "n_sequences", "hydra"))
+    check(cfg, Config)
     validate_lava_experiment(cfg)
-    require_positive_int(cfg, "feedback_rounds")
-    require_positive_int(cfg, "n_sequences")
 
 
 def adaptive_context(cfg) -> dict:

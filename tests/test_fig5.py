@@ -57,7 +57,7 @@ def test_config_layouts_are_the_library_defaults(tmp_path):
 def test_smoke_run_tables_cover_every_condition(smoke_tables):
     tables, cfg = smoke_tables
     results = tables["results"]
-    n_rewards, n_beta0 = cfg.reward_space.n, cfg.beta0_grid.num
+    n_rewards, n_beta0 = cfg.reward_space.n, cfg.robot.beta0_grid.num
     assert len(results) == n_rewards * 2 * len(fig5.MODELS) * n_beta0
     assert (results["expected_regret"] >= 0).all()
     beliefs = tables["beliefs"]
@@ -109,9 +109,11 @@ def test_plot_draws_every_panel(smoke_tables):
     ("override", "key"),
     [
         ("reward_space.n=2", "reward_space.n"),
-        ("beta0_grid.start=1.0", "beta0_grid.start"),
-        ("beta0_grid.num=1", "beta0_grid.num"),
-        ("+reward_space.count=5", "reward_space.count"),
+        ("robot.beta0_grid.start=1.0", "robot.beta0_grid.start"),
+        ("robot.beta0_grid.num=1", "robot.beta0_grid.num"),
+        ("+beta0_grid.num=3", "beta0_grid: renamed"),
+        ("reward_space=sphere", "reward_space: 3-D"),
+        ("+reward_space.count=5", "reward_space.count: renamed"),
         ("human.beta_off=fast", "human.beta_off"),
         ("ground_truth_angles_deg=[]", "ground_truth_angles_deg"),
         ("lava.horizon=3", "lava"),

@@ -56,7 +56,7 @@ def test_paper_configs_hold_the_papers_sizes(name, tmp_path):
         cfg = compose(name, overrides=[f"paths.outputs={tmp_path}"])
     module = fig6 if name == "fig6" else fig6_adaptive
     module.validate(cfg)
-    assert cfg.n_true_rewards == 50
+    assert cfg.n_ground_truths == 50
     assert fig6.beta0_star_values(cfg) == list(fig6.PAPER_BETA0_STAR)
     grid = fig6.beta0_grid(cfg)
     assert grid[0] == 0.0 and grid[-1] == 10.0
@@ -70,7 +70,9 @@ def test_paper_configs_hold_the_papers_sizes(name, tmp_path):
         ("human.beta0_star=-1", "human.beta0_star"),
         ("human.beta0_star=[]", "human.beta0_star"),
         ("scenes=[no_such_scene]", "scenes[0]"),
-        ("n_true_rewards=1000", "n_true_rewards"),
+        ("n_ground_truths=1000", "n_ground_truths"),
+        ("+n_true_rewards=3", "n_true_rewards: renamed; allowed: n_ground_truths"),
+        ("reward_space=octant", "reward_space: 3-D"),
         ("robot.beta0_grid.num=1", "robot.beta0_grid.num"),
         ("robot.beta0_grid.stop=-1", "robot.beta0_grid.stop"),
         ("+robot.typo=1", "robot.typo"),
@@ -95,11 +97,11 @@ def test_adaptive_specific_keys_are_validated(tmp_path):
 def test_ground_truths_are_shared_by_every_job_of_a_sweep(tmp_path):
     first = compose_config("fig6", tmp_path, "human.beta0_star=0")
     second = compose_config("fig6", tmp_path, "human.beta0_star=7.5")
-    adaptive = compose_config("fig6_adaptive", tmp_path, "n_true_rewards=10")
+    adaptive = compose_config("fig6_adaptive", tmp_path, "n_ground_truths=10")
     indices = fig6.true_reward_indices(first)
     np.testing.assert_array_equal(indices, fig6.true_reward_indices(second))
     np.testing.assert_array_equal(indices, fig6.true_reward_indices(adaptive))
-    assert len(np.unique(indices)) == first.n_true_rewards
+    assert len(np.unique(indices)) == first.n_ground_truths
 
 
 def test_slurm_preset_documents_partition_timeout_and_array_parallelism(tmp_path):
@@ -119,7 +121,7 @@ def test_fig6_table_covers_every_condition(fig6_tables):
     tables, cfg = fig6_tables
     results = tables["results"]
     n_columns, n_scenes = len(fig6.beta0_star_values(cfg)), len(cfg.scenes)
-    assert len(results) == n_columns * n_scenes * cfg.n_true_rewards * cfg.robot.beta0_grid.num
+    assert len(results) == n_columns * n_scenes * cfg.n_ground_truths * cfg.robot.beta0_grid.num
     assert (results["kl"] >= -1e-12).all()
     assert (results["expected_regret"] >= 0).all()
 
@@ -188,7 +190,7 @@ def test_fig6_one_human_in_all_scenes(tmp_path):
     tables = fig6.run(cfg)
     results, by_type = tables["results"], tables["by_type"]
     assert set(results["scene"]) == {"+".join(cfg.scenes)}
-    assert len(results) == 2 * cfg.n_true_rewards * cfg.robot.beta0_grid.num
+    assert len(results) == 2 * cfg.n_ground_truths * cfg.robot.beta0_grid.num
     assert set(by_type["type"]) == {"off+off", "off+correction", "correction+off",
                                     "correction+correction"}
     keys = ["beta0_star", "true_index", "beta0"]
@@ -242,8 +244,8 @@ def test_fig6_claims_need_the_four_columns(fig6_tables):
 
 @pytest.mark.slow  # joblib's worker processes start in a few seconds on a loaded machine
 def test_fig6_results_do_not_depend_on_n_jobs(tmp_path):
-    serial = fig6.run(compose_config("fig6", tmp_path / "serial", "n_true_rewards=4"))
-    parallel = fig6.run(compose_config("fig6", tmp_path / "parallel", "n_true_rewards=4",
+    serial = fig6.run(compose_config("fig6", tmp_path / "serial", "n_ground_truths=4"))
+    parallel = fig6.run(compose_config("fig6", tmp_path / "parallel", "n_ground_truths=4",
                                        "n_jobs=2"))
     pd.testing.assert_frame_equal(serial["results"], parallel["results"])
 
@@ -256,11 +258,11 @@ def test_adaptive_tables_cover_every_condition(adaptive_tables):
     results, concentration = tables["results"], tables["concentration"]
     n_columns, n_grid = len(fig6.beta0_star_values(cfg)), cfg.robot.beta0_grid.num
     n_events = len(cfg.scenes) * cfg.feedback_rounds
-    assert len(results) == n_columns * cfg.n_true_rewards * (n_grid + 1)
+    assert len(results) == n_columns * cfg.n_ground_truths * (n_grid + 1)
     assert (results.groupby(["beta0_star", "true_index"])["robot"]
             .apply(lambda robots: (robots == "inferred").sum()) == 1).all()
     assert (results["n_events"] == n_events).all()
-    assert len(concentration) == n_columns * cfg.n_true_rewards * n_events
+    assert len(concentration) == n_columns * cfg.n_ground_truths * n_events
     assert concentration["window_mass"].between(0, 1).all()
     grid = fig6.beta0_grid(cfg)
     assert concentration["beta0_posterior_mean"].between(grid[0], grid[-1]).all()
@@ -288,7 +290,7 @@ def test_adaptive_margin_claim_fails_for_a_poor_robot(adaptive_tables):
 
 @pytest.mark.slow
 def test_adaptive_results_do_not_depend_on_n_jobs(tmp_path):
-    overrides = ("n_true_rewards=2", "human.beta0_star=[0,5]")
+    overrides = ("n_ground_truths=2", "human.beta0_star=[0,5]")
     serial = fig6_adaptive.run(compose_config("fig6_adaptive", tmp_path / "s", *overrides))
     parallel = fig6_adaptive.run(
         compose_config("fig6_adaptive", tmp_path / "p", *overrides, "n_jobs=2")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import uuid
 from pathlib import Path
@@ -16,20 +17,19 @@ from omegaconf import OmegaConf
 
 from pipelines import _tasks, report
 from pipelines._framework import (
+    Base,
     Claim,
     ConfigError,
+    at_least,
+    check,
     collect_claims,
     merge_claims,
+    number,
+    numbers,
+    one_of,
+    options,
     publish,
     read_csv,
-    require_int,
-    require_keys,
-    require_non_empty,
-    require_numbers,
-    require_one_of,
-    require_positive,
-    require_positive_int,
-    require_range,
     run_tasks,
     task_hash,
     validate_base,
@@ -218,61 +218,90 @@ def test_progress_bar_only_on_a_terminal(tmp_path, monkeypatch):
 
 # --- validation --------------------------------------------------------------------------------
 
-VALID = OmegaConf.create({
+@dataclasses.dataclass
+class Grid:
+    kind: str = "grid"
+    rows: int = at_least(2)
+
+
+@dataclasses.dataclass
+class Lattice:
+    kind: str = "lattice"
+    count: int = at_least(1)
+    name: str | None = None
+
+
+@dataclasses.dataclass
+class Section:
+    output: str = "out"
+
+
+@dataclasses.dataclass
+class Schema(Base):
+    count: int = at_least(5)
+    rate: float = number(1.0, 2.0)
+    betas: list[float] = numbers()
+    kind: str = one_of("random", "lattice")
+    sets: list = options({"lattice": Lattice, "grid": Grid}, by="kind", each=True)
+    section: Section = dataclasses.field(default_factory=Section)
+    flag: bool = False
+
+
+VALID = {
     "seed": 0, "n_jobs": 2, "paths": {"outputs": "out"},
-    "count": 3, "rate": 0.5, "betas": [0.0, 1.0], "empty": [], "kind": "random",
-    "sets": [{"kind": "random", "count": 2}, {"kind": "grid", "count": -1}],
-})
+    "count": 6, "rate": 1.5, "betas": [0.0, 1.0], "kind": "random",
+    "sets": [{"kind": "lattice", "count": 2}, {"kind": "grid", "rows": 3}],
+}
 
 
 @pytest.mark.parametrize(
-    ("check", "message"),
+    ("change", "message"),
     [
-        (lambda c: require_positive_int(c, "sets[1].count"),
-         "sets[1].count: got -1; allowed: an integer >= 1"),
-        (lambda c: require_positive_int(c, "rate"), "rate: got 0.5; allowed: an integer >= 1"),
-        (lambda c: require_int(c, "count", minimum=5), "count: got 3; allowed: an integer >= 5"),
-        (lambda c: require_positive(c, "betas"),
-         "betas: got [0.0, 1.0]; allowed: a finite number > 0"),
-        (lambda c: require_non_empty(c, "empty"), "empty: got []; allowed: a non-empty list"),
-        (lambda c: require_one_of(c, "sets.1.kind", ["random", "lattice"]),
-         "sets.1.kind: got 'grid'; allowed: one of random, lattice"),
-        (lambda c: require_range(c, "rate", 1.0, 2.0),
-         "rate: got 0.5; allowed: a number in [1.0, 2.0]"),
-        (lambda c: require_keys(c, "paths", ["output"]),
-         "paths.outputs: unknown key; allowed: output"),
-        (lambda c: require_keys(c, "sets[0]", ["kind", "count", "name"], required=["name"]),
-         "sets[0].name: missing; allowed: a value must be given"),
-        (lambda c: require_numbers(c, "kind"), "kind: got 'random'; allowed: a non-empty list of"),
-        (lambda c: require_positive_int(c, "missing.key"), "missing.key: missing; allowed:"),
+        ({"sets": [{"kind": "lattice", "count": -1}]},
+         "sets[0].count: got -1; allowed: an integer >= 1"),
+        ({"count": 0.5}, "count: got 0.5; allowed: an integer"),
+        ({"count": 3}, "count: got 3; allowed: an integer >= 5"),
+        ({"rate": [0.0, 1.0]}, "rate: got [0.0, 1.0]; allowed: a number"),
+        ({"betas": []}, "betas: got []; allowed: a non-empty list of finite numbers"),
+        ({"kind": "grid"}, "kind: got 'grid'; allowed: one of random, lattice"),
+        ({"sets": [{"kind": "maze"}]}, "sets[0].kind: got 'maze'; allowed: one of lattice, grid"),
+        ({"rate": 0.5}, "rate: got 0.5; allowed: a number in [1, 2]"),
+        ({"section": {"outputs": "x"}}, "section.outputs: unknown key; allowed: output"),
+        ({"sets": [{"kind": "grid"}]}, "sets[0].rows: missing; allowed: a value must be given"),
+        ({"betas": "random"}, "betas: got 'random'; allowed: a list"),
+        ({"sets": [{"kind": "lattice", "count": 1, "size": 2}]},
+         "sets[0].size: unknown key; allowed: kind, count, name"),
+        ({"flag": "maybe"}, "flag: got 'maybe'; allowed: true or false"),
+        ({"betas": [1.0, float("nan")]}, "betas: got [1.0, nan]; allowed: a non-empty list of"),
+        ({"ground_truth_count": 3}, "ground_truth_count: renamed; allowed: n_ground_truths"),
     ],
 )
-def test_validation_messages_name_key_problem_and_allowed(check, message):
+def test_validation_messages_name_key_problem_and_allowed(change, message):
+    cfg = OmegaConf.merge(OmegaConf.create(VALID), change)
+    if "sets" in change:  # lists are replaced, not merged
+        cfg.sets = change["sets"]
     with pytest.raises(ConfigError) as raised:
-        check(VALID)
+        check(cfg, Schema)
     text = str(raised.value)
     assert text.startswith(message)
     assert "\n" not in text
 
 
-def test_validators_return_valid_values():
-    assert require_positive_int(VALID, "count") == 3
-    assert require_range(VALID, "rate", 0.0, 1.0) == 0.5
-    assert require_one_of(VALID, "sets[0].kind", ["random"]) == "random"
-    assert require_numbers(VALID, "betas") == [0.0, 1.0]
-    assert require_keys(VALID, "paths", ["outputs"]) == {"outputs": "out"}
-    assert require_non_empty({"a": {"b": [1]}}, "a.b") == [1]
+def test_a_valid_config_passes_and_comes_back_typed():
+    typed = check(OmegaConf.create(VALID), Schema)
+    assert typed.rate == 1.5 and typed.sets[1].rows == 3 and typed.section.output == "out"
+    assert check({"a": {"kind": "grid", "rows": 2}}, Grid, "a").rows == 2
 
 
 def test_booleans_are_not_counts():
-    with pytest.raises(ConfigError, match="flag: got True"):
-        require_positive_int({"flag": True}, "flag")
+    with pytest.raises(ConfigError, match="count: got True"):
+        check(OmegaConf.merge(OmegaConf.create(VALID), {"count": True}), Schema)
 
 
 @pytest.mark.parametrize(("key", "value"), [("seed", -1), ("n_jobs", 0), ("paths", {"outputs": ""}),
                                            ("progress", "yes")])
 def test_base_keys_are_validated(key, value):
-    cfg = OmegaConf.merge(VALID, {key: value})
+    cfg = OmegaConf.merge(OmegaConf.create(VALID), {key: value})
     with pytest.raises(ConfigError, match=f"^{key}"):
         validate_base(cfg)
 
@@ -280,7 +309,7 @@ def test_base_keys_are_validated(key, value):
 def test_an_outputs_path_at_or_below_a_file_is_a_config_error(tmp_path):
     (tmp_path / "a_file").write_text("")
     for outputs in (tmp_path / "a_file", tmp_path / "a_file" / "below"):
-        cfg = OmegaConf.merge(VALID, {"paths": {"outputs": str(outputs)}})
+        cfg = OmegaConf.merge(OmegaConf.create(VALID), {"paths": {"outputs": str(outputs)}})
         with pytest.raises(ConfigError, match="^paths.outputs: .*; allowed: a directory path"):
             validate_base(cfg)
 
@@ -408,13 +437,13 @@ def test_concurrent_merges_keep_every_figure(tmp_path):
 
 
 @given(st.integers(-1000, 1000))
-def test_require_positive_int_accepts_exactly_the_counts(value):
-    cfg = {"section": {"count": value}}
+def test_an_at_least_field_accepts_exactly_the_counts(value):
+    cfg = {"section": {"kind": "lattice", "count": value}}
     if value >= 1:
-        assert require_positive_int(cfg, "section.count") == value
+        assert check(cfg, Lattice, "section").count == value
     else:
         with pytest.raises(ConfigError, match=rf"^section\.count: got {value}; allowed: "):
-            require_positive_int(cfg, "section.count")
+            check(cfg, Lattice, "section")
 
 
 @given(st.dictionaries(st.text(min_size=1, max_size=5), st.integers(), min_size=1, max_size=6))

@@ -2,5 +2,6 @@
 # About a second: a coarse reward space and beta_0 grid.
 reward_space:
   n: 24
-beta0_grid:
-  num: 5
+robot:
+  beta0_grid:
+    num: 5

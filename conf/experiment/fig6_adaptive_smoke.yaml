@@ -5,6 +5,6 @@ reward_space:
 robot:
   beta0_grid:
     num: 9
-n_true_rewards: 6
+n_ground_truths: 6
 feedback_rounds: 2
 n_sequences: 20

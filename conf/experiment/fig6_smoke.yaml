@@ -5,4 +5,4 @@ reward_space:
 robot:
   beta0_grid:
     num: 9               # step 1.25: 0, 2.5, 5 and 7.5 stay on the grid
-n_true_rewards: 10
+n_ground_truths: 10
