@@ -1,6 +1,8 @@
 # rrc: reward-rational (implicit) choice. `make help` lists the targets.
 # `make reproduce` and `make test` create the virtual environment (.venv) when it is missing or
-# older than pyproject.toml, so a fresh machine with Python 3.11 and make needs nothing else.
+# older than pyproject.toml or requirements.lock, so a fresh machine with Python 3.11 and make
+# needs nothing else. The venv gets the exact versions of requirements.lock (the versions the
+# figures were verified with; `make lock` refreshes it from pyproject.toml's ranges).
 
 PYTHON ?= python3
 VENV   := .venv
@@ -15,19 +17,26 @@ export OPENBLAS_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 
 .DEFAULT_GOAL := help
-.PHONY: help venv test test-fast gallery fig2_scene_search reproduce appendix_a fig2 fig3 fig4 fig5 fig6 report verify bench lint clean
+.PHONY: help venv lock test test-fast gallery fig2_scene_search reproduce appendix_a fig2 fig3 fig4 fig5 fig6 report verify bench lint clean
 
 help:  ## list the targets
 	@grep -hE '^[a-zA-Z0-9_-]+:.*## ' $(MAKEFILE_LIST) | \
 	  awk 'BEGIN {FS = ":.*## "}; {printf "  %-18s %s\n", $$1, $$2}'
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml requirements.lock
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev,slurm]'
+	$(PY) -m pip install --quiet -r requirements.lock
+	$(PY) -m pip install --quiet --no-deps -e .
 	@touch $(STAMP)
 
-venv: $(STAMP)  ## create or update the virtual environment in .venv
+venv: $(STAMP)  ## create or update the virtual environment in .venv (exact versions: requirements.lock)
+
+lock: $(STAMP)  ## refresh requirements.lock (pip-compile) from pyproject.toml's ranges and extras
+	$(PY) -m pip install --quiet pip-tools
+	$(VENV)/bin/pip-compile --quiet --upgrade --extra dev --extra slurm --strip-extras \
+	  --no-emit-index-url --no-emit-trusted-host --no-emit-find-links \
+	  --output-file requirements.lock pyproject.toml
 
 test: $(STAMP)  ## run the whole test suite (unit, property, config, pipeline smoke)
 	$(PY) -m pytest -q

@@ -22,7 +22,7 @@ from hydra.errors import HydraException
 from omegaconf import DictConfig, ListConfig, OmegaConf, open_dict
 from omegaconf.errors import OmegaConfBaseException
 
-from pipelines._validation import RENAMED, ConfigError
+from pipelines._validation import ConfigError, renamed
 
 _MULTIRUN_FLAGS = ("-m", "--multirun")
 _HYDRA_FLAGS = ("-h", "--help", "--hydra-help", "-c", "--cfg", "-i", "--info",
@@ -62,9 +62,8 @@ def _one_line(error: Exception, config_dir: Path, config_name: str, overrides: l
     message = str(error).strip()
     cause = str(error.__cause__ or "").strip().splitlines()
     unknown = re.match(r"Could not override '([^']+)'", message)
-    if unknown and unknown.group(1) in RENAMED:
-        key = unknown.group(1)
-        return f"{key}: renamed; allowed: {RENAMED[key]} (docs/CONFIG.md)"
+    if unknown and renamed(unknown.group(1)):
+        return renamed(unknown.group(1))
     if unknown:
         key = unknown.group(1)
         if "@" in key or "/" in key:

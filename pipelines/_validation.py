@@ -167,17 +167,19 @@ def _unwrap_optional(annotation: Any) -> Any:
     return annotation
 
 
-def _renamed(key: str) -> str | None:
-    plain = re.sub(r"\[\d+\]", "", key)
-    return RENAMED.get(plain)
+def renamed(key: str) -> str | None:
+    """The one-line error for an old name (``key`` or a key below one), else None."""
+    parts = re.sub(r"\[\d+\]", "", key).split(".")
+    for end in range(len(parts), 0, -1):
+        old = ".".join(parts[:end])
+        if old in RENAMED:
+            return f"{old}: renamed; allowed: {RENAMED[old]} (docs/CONFIG.md)"
+    return None
 
 
 def unknown_key(key: str, allowed: str) -> str:
     """The message for a key the config does not have (naming the new name of an old one)."""
-    new = _renamed(key)
-    if new is not None:
-        return f"{key}: renamed; allowed: {new} (docs/CONFIG.md)"
-    return f"{key}: unknown key; allowed: {allowed}"
+    return renamed(key) or f"{key}: unknown key; allowed: {allowed}"
 
 
 def _schema_at(schema: type, path: list[Any]) -> Any:

@@ -2,7 +2,9 @@
 
 ``python -m pipelines.report [--outputs DIR]`` rebuilds ``<outputs>/report/index.html`` from
 ``<outputs>/figures/*.png`` and ``<outputs>/report/claims.csv``. Figures appear in the paper's
-order (appendix_a, fig2, fig3, fig4, fig4_soft, fig5, fig6, fig6_adaptive), others after.
+order (appendix_a, fig2, fig3, fig4, fig4_soft, fig5, fig6, fig6_adaptive), others after, and
+the versions of the libraries that drew them (the environment the report is built in: ``make
+reproduce`` draws and reports in the venv of ``requirements.lock``).
 """
 
 from __future__ import annotations
@@ -14,6 +16,8 @@ import sys
 from pathlib import Path
 
 import pandas as pd
+
+VERSIONED = ("numpy", "scipy", "pandas", "matplotlib", "joblib", "hydra-core")
 
 FIGURE_ORDER = ["appendix_a", "fig2", "fig3", "fig4", "fig4_soft", "fig5", "fig6", "fig6_adaptive"]
 
@@ -63,6 +67,25 @@ def _section(name: str, claims: pd.DataFrame, has_image: bool) -> str:
     return f"<h2>{quoted}</h2>\n<section>{image}<div>{_claims_table(claims)}</div></section>"
 
 
+def package_versions(packages=VERSIONED) -> dict[str, str]:
+    """The installed version of each of ``packages`` ("not installed" when missing)."""
+    from importlib import metadata
+
+    versions = {}
+    for package in packages:
+        try:
+            versions[package] = metadata.version(package)
+        except metadata.PackageNotFoundError:
+            versions[package] = "not installed"
+    return versions
+
+
+def _versions_html(versions: dict[str, str]) -> str:
+    listed = ", ".join(f"{html.escape(name)} {html.escape(version)}"
+                       for name, version in versions.items())
+    return f'<p class="versions">Drawn with {listed}.</p>\n'
+
+
 def render_report(figures: list[str], claims: pd.DataFrame) -> str:
     """The HTML of the report for figure images ``figures`` (names) and the claims table."""
     names = figure_order(set(figures) | set(claims["figure"].astype(str)))
@@ -77,7 +100,8 @@ def render_report(figures: list[str], claims: pd.DataFrame) -> str:
         "<title>rrc: reproduced figures and checked claims</title>"
         f"<style>{_STYLE}</style></head><body>\n"
         "<h1>Reward-rational (implicit) choice: reproduced figures and checked claims</h1>\n"
-        f"{summary}\n" + "\n".join(sections) + "\n</body></html>\n"
+        f"{summary}\n" + _versions_html(package_versions()) + "\n".join(sections)
+        + "\n</body></html>\n"
     )
 
 

@@ -7,6 +7,7 @@ import importlib
 from functools import cache
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import CONF_DIR, REPO_ROOT, compose_config
 from hydra.utils import instantiate
@@ -105,3 +106,116 @@ def test_target_nodes_finds_nested_targets():
          "c": [{"_target_": "builtins.set"}], "d": 1}
     )
     assert [path for path, _ in target_nodes(cfg)] == ["a", "a.b", "c[0]"]
+
+
+# --- groups, swaps and the vocabulary ----------------------------------------------------------
+
+README_SWAPS = [line.split("python -m ", 1)[1].split("#")[0].split()
+                for line in (REPO_ROOT / "README.md").read_text().split("## Configuring")[1]
+                .split("```bash")[1].split("```")[0].strip().splitlines()]
+
+
+@pytest.mark.parametrize("command", README_SWAPS, ids=[" ".join(c) for c in README_SWAPS])
+def test_the_readme_swaps_compose_and_validate(command):
+    from pipelines._overrides import job_configs
+    from pipelines._validation import validate_base
+
+    module_name, *arguments = command
+    module = importlib.import_module(module_name)
+    configs = job_configs(CONF_DIR, module_name.split(".")[1],
+                          [*arguments, f"paths.outputs={OUTPUTS}"])
+    assert configs
+    for cfg in configs:
+        validate_base(cfg)
+        module.validate(cfg)
+
+
+def test_a_swap_replaces_the_target_and_keeps_the_figure_size():
+    octant = compose_config("fig4", ["reward_space=octant"])
+    assert octant.reward_space._target_ == "rrc.reward_space.octant"
+    assert octant.reward_space.n == 1000  # the figure's size, not the option's default
+    from pipelines import fig4
+    from pipelines._groups import build_reward_space
+
+    rewards = build_reward_space(compose_config("fig4", ["reward_space=octant",
+                                                         "reward_space.n=50"]))
+    assert rewards.shape == (50, 3) and (rewards >= 0).all()
+    sampled = compose_config("fig4", ["reward_space=sampled", "reward_space.n=60"])
+    fig4.validate(sampled)
+    first, again = build_reward_space(sampled), build_reward_space(sampled)
+    np.testing.assert_array_equal(first, again)  # drawn from the run's seed
+    other = build_reward_space(compose_config("fig4", ["reward_space=sampled",
+                                                       "reward_space.n=60", "seed=1"]))
+    assert not np.allclose(first, other)
+    np.testing.assert_allclose(np.linalg.norm(first, axis=1), 1.0)
+
+
+def test_a_multirun_over_a_group_gives_one_job_per_option():
+    from pipelines._overrides import job_configs
+
+    configs = job_configs(CONF_DIR, "fig4", ["-m", "selection=hard_volume_removal,random,"
+                                             "information_gain", "soft=none,appendix_c"])
+    targets = sorted({cfg.selection._target_ for cfg in configs})
+    assert len(configs) == 6 and targets == ["rrc.selection.HardVolumeRemoval",
+                                            "rrc.selection.InformationGain",
+                                            "rrc.selection.RandomScorer"]
+    assert sum(1 for cfg in configs if not cfg.soft) == 3
+
+
+@pytest.mark.parametrize("group", ["reward_space", "selection", "human"])
+def test_every_option_of_a_group_builds_its_rrc_object(group):
+    import functools
+
+    from pipelines._groups import build_human, build_scorer
+
+    for path in sorted((CONF_DIR / group).glob("*.yaml")):
+        node = OmegaConf.load(path)
+        assert node._target_.startswith("rrc."), path
+        rng = np.random.default_rng(0)
+        if group == "selection":
+            scorer = build_scorer(node, rng)
+            assert type(scorer).__name__ == node._target_.rsplit(".", 1)[1]
+        elif group == "human":
+            human = build_human(node, np.array([1.0, 0.0]), rng)
+            assert np.array_equal(human.reward, [1.0, 0.0])
+        else:
+            built = instantiate(node)
+            if isinstance(built, functools.partial):
+                built = built(rng=rng)
+            assert built.shape[0] == node.n
+
+
+@pytest.mark.parametrize(("name", "old", "new"), [
+    ("fig2", "+reward_space.count=5", "reward_space.n"),
+    ("fig4", "+ground_truth_count=5", "n_ground_truths"),
+    ("fig4", "+soft.ground_truth_count=5", "soft.n_ground_truths"),
+    ("fig6", "+n_true_rewards=5", "n_ground_truths"),
+    ("fig6_adaptive", "+n_true_rewards=5", "n_ground_truths"),
+    ("fig5", "+beta0_grid.num=5", "robot.beta0_grid"),
+    ("fig4", "+selection.max_candidates=5", "max_candidates"),
+    ("fig4", "+soft.min_weight=0", "soft.selection.min_weight"),
+    ("fig3", "+env.pairs_per_world=5", "env.n_pairs"),
+])
+def test_an_old_name_is_one_line_naming_the_new_one(name, old, new):
+    from pipelines._validation import ConfigError
+
+    module = importlib.import_module(f"pipelines.{name}")
+    cfg = compose_config(name, [old, f"paths.outputs={OUTPUTS}"])
+    with pytest.raises(ConfigError) as caught:
+        module.validate(cfg)
+    key = old.lstrip("+").split("=")[0]
+    key = "beta0_grid" if key.startswith("beta0_grid") else key
+    assert str(caught.value) == f"{key}: renamed; allowed: {new} (docs/CONFIG.md)"
+    with pytest.raises(ConfigError, match=f"^{key}: renamed; allowed: {new}"):
+        from pipelines._overrides import check_overrides
+
+        check_overrides(CONF_DIR, name, [old.lstrip("+")])
+
+
+def test_every_schema_is_in_the_config_store():
+    from hydra.core.config_store import ConfigStore
+
+    for name in PRIMARY_CONFIGS:
+        importlib.import_module(f"pipelines.{name}")
+    stored = ConfigStore.instance().list("schema")
+    assert {f"{name}.yaml" for name in PRIMARY_CONFIGS} <= set(stored)

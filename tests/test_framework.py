@@ -357,6 +357,32 @@ def test_report_orders_figures_as_the_paper_and_links_images():
     assert "1 of 2 claims passed" in page
 
 
+def test_report_records_the_versions_that_drew_the_figures():
+    from importlib import metadata
+
+    import numpy
+
+    versions = report.package_versions()
+    assert list(versions) == ["numpy", "scipy", "pandas", "matplotlib", "joblib", "hydra-core"]
+    assert versions["numpy"] == numpy.__version__
+    assert versions["hydra-core"] == metadata.version("hydra-core")
+    assert report.package_versions(["no-such-package-here"]) == {
+        "no-such-package-here": "not installed"}
+    page = render_report([], pd.DataFrame(columns=["figure", "claim", "passed", "evidence"]))
+    assert f"numpy {numpy.__version__}" in page and "hydra-core " in page
+
+
+def test_the_lock_pins_every_dependency_without_machine_paths():
+    from conftest import REPO_ROOT
+
+    lock = (REPO_ROOT / "requirements.lock").read_text()
+    pinned = {line.split("==")[0].lower() for line in lock.splitlines() if "==" in line}
+    assert {"numpy", "scipy", "pandas", "matplotlib", "joblib", "hydra-core", "omegaconf",
+            "pytest", "hydra-submitit-launcher"} <= pinned
+    assert "://" not in lock and "file:" not in lock and "/home" not in lock
+    assert "-e " not in lock  # the package itself is installed from the tree (--no-deps)
+
+
 def test_no_temporary_files_remain(tmp_path, call_dir):
     run_tasks(noisy_task, make_tasks(3), cfg=config(tmp_path, n_jobs=2),
               context={"calls": str(call_dir), "rows": 1})
