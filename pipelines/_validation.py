@@ -16,9 +16,9 @@ figures were given one vocabulary (:data:`RENAMED`, docs/CONFIG.md) is named wit
 from __future__ import annotations
 
 import dataclasses
-import enum
 import math
 import re
+import types
 import typing
 from pathlib import Path
 from typing import Any
@@ -35,7 +35,6 @@ RENAMED = {
     "beta0_grid": "robot.beta0_grid",
     "selection.max_candidates": "max_candidates",
     "soft.enabled": "soft=none (leaves out the soft runs) or soft=appendix_c",
-    "soft.min_weight": "soft.selection.min_weight",
     "env.name": "env=<option> (the option's name; conf/env/)",
     "env.pairs_per_world": "env.n_pairs",
 }
@@ -108,8 +107,7 @@ def _field_problem(metadata, value) -> str | None:
 def options(targets: dict[str, type], *, by: str = "_target_", each: bool = False,
             default: Any = MISSING) -> Any:
     """A field holding an option of a config group (a list or mapping of them when ``each``):
-    its ``by``
-    key (``_target_``, or e.g. ``kind``) picks its schema among ``targets``."""
+    its ``by`` key (``_target_``, or e.g. ``kind``) picks its schema among ``targets``."""
     return dataclasses.field(default=default,
                              metadata={"targets": targets, "by": by, "each": each})
 
@@ -152,18 +150,15 @@ def _join(prefix: str, key: Any) -> str:
 
 
 def _kind(annotation: Any) -> str:
-    annotation = _unwrap_optional(annotation)
-    origin = typing.get_origin(annotation) or annotation
-    if isinstance(origin, type) and issubclass(origin, enum.Enum):
-        return f"one of {', '.join(member.name for member in origin)}"
+    origin = typing.get_origin(_unwrap_optional(annotation)) or _unwrap_optional(annotation)
     return {int: "an integer", float: "a number", bool: "true or false", str: "a string",
             list: "a list", dict: "a mapping"}.get(origin, "a mapping")
 
 
 def _unwrap_optional(annotation: Any) -> Any:
-    arguments = [a for a in typing.get_args(annotation) if a is not type(None)]
-    if typing.get_origin(annotation) in (typing.Union, __import__("types").UnionType):
-        return arguments[0]
+    """``X`` of ``X | None``."""
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
+        return next(a for a in typing.get_args(annotation) if a is not type(None))
     return annotation
 
 

@@ -18,7 +18,7 @@ planning is batched over the sphere (:mod:`rrc.envs.planning`), one job per worl
 selection works on the rows of Xi that can matter to it (:func:`hard_query_features`, exact
 for demonstrations) and is memoized per worker by feasible mask, since the query depends on
 the feasible set alone and many r* share their first sets; the soft selection leaves out
-rewards lighter than ``soft.selection.min_weight`` (the default 1e-9 drops at most n * 1e-9 of the
+rewards lighter than ``soft.min_weight`` (the default 1e-9 drops at most n * 1e-9 of the
 mass, changing a gain by about that mass times log |C|; 0 is exact and about three times
 slower) and searches pairs among ``soft.max_candidates`` trajectories per set.
 """
@@ -90,7 +90,8 @@ class Trajectories:
 class Soft:
     """conf/soft/appendix_c.yaml (``soft=none`` leaves ``soft`` empty: no soft runs)."""
 
-    beta: float = number(0.0, open=True)
+    beta: float = number(0.0, open=True)           # before the human and the scorer that
+    min_weight: float = number(0.0, 1e-3)          # take them: their errors name these keys
     selection: Any = options(SCORERS)
     human: Any = options(HUMANS)
     n_ground_truths: int = at_least(1)

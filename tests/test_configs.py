@@ -193,7 +193,6 @@ def test_every_option_of_a_group_builds_its_rrc_object(group):
     ("fig6_adaptive", "+n_true_rewards=5", "n_ground_truths"),
     ("fig5", "+beta0_grid.num=5", "robot.beta0_grid"),
     ("fig4", "+selection.max_candidates=5", "max_candidates"),
-    ("fig4", "+soft.min_weight=0", "soft.selection.min_weight"),
     ("fig3", "+env.pairs_per_world=5", "env.n_pairs"),
 ])
 def test_an_old_name_is_one_line_naming_the_new_one(name, old, new):

@@ -127,7 +127,7 @@ def test_claims_fail_when_the_data_contradict_them():
         ("+selection.max_candidates=3", "selection.max_candidates: renamed; allowed: max_cand"),
         ("human=boltzmann", "human: got rrc.learning.BoltzmannHuman; allowed: human=rational"),
         ("reward_space=circle", "reward_space: 2-D; allowed: a 3-D space"),
-        ("soft.selection.min_weight=0.5", "soft.selection.min_weight: got 0.5; allowed: a num"),
+        ("soft.min_weight=0.5", "soft.min_weight: got 0.5; allowed: a num"),
         ("env.colouring=stripes", "env.colouring"),
         ("+soft.temperature=2", "soft.temperature"),
         ("+env.colour=red", "env.colour"),
@@ -210,3 +210,23 @@ def test_soft_ground_truths_are_spread_over_the_sphere(tmp_path):
     soft_truths = truths[: cfg.soft.n_ground_truths]
     heights = fibonacci_sphere(cfg.reward_space.n)[soft_truths, 2]
     assert heights.min() < -0.3 and heights.max() > 0.3
+
+
+@pytest.mark.parametrize("swap", [
+    ("selection=random", "soft=none"),
+    ("selection=information_gain", "selection@soft.selection=soft_volume_removal",
+     "human@soft.human=rational"),
+])
+def test_swapped_scorers_and_humans_run(tmp_path, swap):
+    cfg = smoke_config(tmp_path, "n_jobs=1", "iterations=2", *swap)
+    fig4.validate(cfg)
+    results = fig4.run(cfg)["results"]
+    hard = results[results["variant"] == "hard"]
+    assert len(hard) == len(cfg.methods) * cfg.n_ground_truths * 3
+    for _, run in hard.groupby(["method", "true_reward"]):
+        assert (np.diff(run.sort_values("iteration")["volume"]) <= 0).all()
+        assert run["volume"].min() >= 1.0 / cfg.reward_space.n  # r* is never ruled out
+    assert (results["variant"] == "soft").any() == bool(cfg.soft)
+    if cfg.soft:
+        assert cfg.soft.human._target_ == "rrc.learning.RationalHuman"
+        assert cfg.soft.selection.min_weight == cfg.soft.min_weight
