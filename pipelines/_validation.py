@@ -298,8 +298,9 @@ def _check_node(node: Any, schema: type, key: str) -> DictConfig:
 
 
 def register(name: str, schema: type) -> type:
-    """Store ``schema`` in Hydra's ConfigStore as ``schema/<name>`` (``python -m
-    pipelines.<name> --info searchpath`` lists it) and return it."""
+    """Store ``schema`` in Hydra's ConfigStore as ``schema/<name>`` and return it (checking
+    happens in :func:`check`, after composition, so that an error in a file, a preset or an
+    override has the same one-line form)."""
     ConfigStore.instance().store(group="schema", name=name, node=schema)
     return schema
 
