@@ -169,7 +169,7 @@ def test_every_option_of_a_group_builds_its_rrc_object(group):
     from pipelines._groups import build_human, build_scorer
 
     for path in sorted((CONF_DIR / group).glob("*.yaml")):
-        node = OmegaConf.load(path)
+        node = OmegaConf.create({"option": OmegaConf.load(path)}).option  # placed, as composed
         assert node._target_.startswith("rrc."), path
         rng = np.random.default_rng(0)
         if group == "selection":
