@@ -26,6 +26,10 @@ robot:
     start: 0.0
     stop: 10.0
     num: 21
+  # How the robots act on their belief when regret is measured: posterior (the regret weighted
+  # by the posterior, Appendix D.3's formula), map (plan with the most probable reward) or mean
+  # (with the reward nearest the posterior-mean reward); rrc.misspecification.decision_weights.
+  decision_rule: posterior
 
 # Ground truths r* for the regret panel: null averages over every reward of the space (the
 # paper's sum over r* in R), a list of angles in degrees over the nearest rewards.

@@ -125,6 +125,15 @@ def build_human(node, reward: np.ndarray, rng: np.random.Generator):
     return _with_rng(instantiate(node), rng, reward=reward)
 
 
+@dataclasses.dataclass
+class Trajectories:
+    """The trajectory sets of the RGB worlds (Figure 4 and fig4_kinds; D-7, D-9)."""
+
+    detour: int = at_least(0)
+    noise_scale: float = number(0.0)
+    noisy_per_reward: int = at_least(0)
+
+
 # --- env: the RGB worlds (Figures 3 and 4) and the arm scenes (Figure 2) ------------------------
 
 

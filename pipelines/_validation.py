@@ -33,6 +33,7 @@ RENAMED = {
     "soft.ground_truth_count": "soft.n_ground_truths",
     "n_true_rewards": "n_ground_truths",
     "beta0_grid": "robot.beta0_grid",
+    "decision_rule": "robot.decision_rule",
     "selection.max_candidates": "max_candidates",
     "soft.enabled": "soft=none (leaves out the soft runs) or soft=appendix_c",
     "env.name": "env=<option> (the option's name; conf/env/)",

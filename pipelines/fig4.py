@@ -55,6 +55,7 @@ from pipelines._groups import (
     HUMANS,
     REWARD_SPACES,
     SCORERS,
+    Trajectories,
     build_human,
     build_reward_space,
     build_scorer,
@@ -78,13 +79,6 @@ _SELECTION_CACHE: dict[tuple, active.Query] = {}
 
 
 # --- config -----------------------------------------------------------------------------------
-
-@dataclasses.dataclass
-class Trajectories:
-    detour: int = at_least(0)
-    noise_scale: float = number(0.0)
-    noisy_per_reward: int = at_least(0)
-
 
 @dataclasses.dataclass
 class Soft:

@@ -194,6 +194,9 @@ def test_every_option_of_a_group_builds_its_rrc_object(group):
     ("fig5", "+beta0_grid.num=5", "robot.beta0_grid"),
     ("fig4", "+selection.max_candidates=5", "max_candidates"),
     ("fig3", "+env.pairs_per_world=5", "env.n_pairs"),
+    ("fig5", "+decision_rule=map", "robot.decision_rule"),
+    ("fig6_scenes", "+n_true_rewards=5", "n_ground_truths"),
+    ("fig4_kinds", "+ground_truth_count=5", "n_ground_truths"),
 ])
 def test_an_old_name_is_one_line_naming_the_new_one(name, old, new):
     from pipelines._validation import ConfigError
