@@ -281,12 +281,13 @@ def check(cfg: Any, schema: type, key: str = "") -> DictConfig:
     outside its field's declared range. Returns the typed config (checking only: pipelines
     read the composed config).
     """
+    if key == "" and "hydra" in cfg:  # a config composed with its hydra node
+        return _check_node({name: lookup(cfg, name) for name in cfg if name != "hydra"},
+                           schema, key)
     return _check_node(lookup(cfg, key), schema, key)  # resolved: a node checks on its own
 
 
 def _check_node(node: Any, schema: type, key: str) -> DictConfig:
-    if isinstance(node, DictConfig) and "hydra" in node:
-        node = OmegaConf.masked_copy(node, [name for name in node if name != "hydra"])
     _check_raw(node, schema, key)
     if isinstance(node, dict | list):
         node = OmegaConf.create(node)  # OmegaConf reports errors of its own nodes only
@@ -348,8 +349,7 @@ BASE_KEYS = ("seed", "n_jobs", "progress", "paths")
 
 def validate_base(cfg: Any) -> None:
     """The keys every pipeline shares (conf/base.yaml): seed, n_jobs, progress, paths.outputs."""
-    check(OmegaConf.masked_copy(OmegaConf.create(lookup(cfg, "")), [
-        name for name in BASE_KEYS if name in cfg]), Base)
+    check({name: lookup(cfg, name) for name in BASE_KEYS if name in cfg}, Base)
     n_jobs = lookup(cfg, "n_jobs")
     if n_jobs < 1 and n_jobs != -1:
         raise ConfigError(f"n_jobs: got {n_jobs}; allowed: an integer >= 1, or -1")
