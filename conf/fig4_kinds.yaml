@@ -5,11 +5,12 @@
 defaults:
   - base
   - env: rgb_worlds
+  - reward_space: sphere    # D-8: points of the Fibonacci sphere
   - _self_
   - experiment: null        # experiment=fig4_kinds_smoke shrinks every size for CI
 
 reward_space:
-  count: 500                # D-8: points of the Fibonacci sphere
+  n: 500
 
 trajectories:               # the library of every query set: its rewards' optimal and noisy paths
   detour: 8                 # moves allowed beyond the Manhattan distance (D-7)
@@ -18,7 +19,7 @@ trajectories:               # the library of every query set: its rewards' optim
 
 query_sets_per_world: 3     # the first start-goal pairs of each training world ask the queries
 held_out_sets_per_world: 3  # the first pairs of each held-out world measure the regret
-ground_truth_count: 20      # r* drawn without replacement from the reward space (seeded)
+n_ground_truths: 20         # r* drawn without replacement from the reward space (seeded)
 iterations: 10              # queries per run
 beta: 5.0                   # the human's (and the robot's model of the human's) rationality
 methods: [demonstrations, comparisons, both, all_kinds]

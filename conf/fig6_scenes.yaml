@@ -6,6 +6,7 @@
 #   python -m pipelines.aggregate outputs/multiruns/fig6_scenes/make --pipeline fig6_scenes
 defaults:
   - base
+  - reward_space: circle # D-10: n angles on the unit circle, uniform prior
   - lava: paper          # the committed scenes (marked) and the held-out layouts (regret)
   - _self_
   - experiment: null     # experiment=fig6_scenes_smoke shrinks every size for CI
@@ -14,7 +15,7 @@ defaults:
 n_jobs: 1
 
 reward_space:
-  n: 100                 # D-10: n angles on the unit circle, uniform prior
+  n: 100
 
 human:
   beta0_star: 0.0        # the column of Figure 6 whose regret claim is in question
@@ -35,4 +36,4 @@ generator:               # rrc.envs.lava.random_scene; scene i draws from the i-
   cols: {low: 7, high: 9}
   spur_probability: 0.3  # each lava column extends to the top (bottom) edge with this chance
 
-n_true_rewards: 50       # the same r* as Figure 6 (drawn from the seed's root stream)
+n_ground_truths: 50      # the same r* as Figure 6 (drawn from the seed's root stream)

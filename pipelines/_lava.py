@@ -8,31 +8,80 @@ themselves are built by the library (``rrc.envs.lava.scenes_from_specs``,
 
 from __future__ import annotations
 
+import dataclasses
+from typing import Any
+
 import numpy as np
+from omegaconf import MISSING
 
 from pipelines._framework import (
+    Base,
     ConfigError,
+    at_least,
     lookup,
-    require_keys,
-    require_non_empty,
-    require_number,
-    require_numbers,
-    require_one_of,
-    require_positive,
-    require_positive_int,
-    require_range,
+    number,
+    one_of,
+    options,
 )
+from pipelines._groups import REWARD_SPACES, build_reward_space, reward_dimension
 from rrc.envs import lava
 from rrc.misspecification import DECISION_RULES
-from rrc.reward_space import circle
 
 PAPER_BETA0_STAR = (0.0, 2.5, 5.0, 7.5)
 """The four columns beta_0* of Figure 6."""
-TOP_KEYS = (
-    "seed", "n_jobs", "progress", "paths", "lava", "reward_space", "human", "robot", "scenes",
-    "n_true_rewards",
-)
-"""The top-level keys fig6 and fig6_adaptive share."""
+
+
+# --- schemas ----------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass
+class LavaScene:
+    map: list[str] = dataclasses.field(default_factory=list)
+    robot: list[Any] = dataclasses.field(default_factory=list)
+    stop_step: int = at_least(0)
+    corrections: list[Any] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
+class Lava:
+    """The ``lava`` group (conf/lava/)."""
+
+    horizon: int = at_least(1)
+    goal_scale: float = number(0.0, open=True)
+    scenes: dict[str, LavaScene] = dataclasses.field(default_factory=dict)
+    held_out: dict[str, list[str]] = dataclasses.field(default_factory=dict)
+
+
+@dataclasses.dataclass
+class Beta0Grid:
+    start: float = number()
+    stop: float = number(0.0, open=True)
+    num: int = at_least(2)
+
+
+@dataclasses.dataclass
+class Robot:
+    beta0_grid: Beta0Grid = dataclasses.field(default_factory=Beta0Grid)
+    decision_rule: str = one_of(*DECISION_RULES, default="posterior")
+
+
+@dataclasses.dataclass
+class Human:
+    beta0_star: Any = MISSING               # a number or a list (beta0_star_values)
+    beta_off: float = number()               # D-12
+    beta_correction: float = number()        # D-12
+
+
+@dataclasses.dataclass
+class LavaExperiment(Base):
+    """The keys fig6 and fig6_adaptive share: reward space, human, robot grid, scenes, r*."""
+
+    lava: Lava = dataclasses.field(default_factory=Lava)
+    reward_space: Any = options(REWARD_SPACES)
+    human: Human = dataclasses.field(default_factory=Human)
+    robot: Robot = dataclasses.field(default_factory=Robot)
+    scenes: list[str] = dataclasses.field(default_factory=list)
+    n_ground_truths: int = at_least(1)
 
 
 # --- the lava config group ---------------------------------------------------------------------
@@ -56,16 +105,19 @@ def build_held_out(cfg) -> list[lava.LavaLayout]:
 
 
 def validate_lava(cfg) -> None:
-    """The ``lava`` config group: keys, and every map and path builds."""
-    fields = ["horizon", "goal_scale", "scenes", "held_out"]
-    require_keys(cfg, "lava", fields, required=fields)
-    require_positive_int(cfg, "lava.horizon")
-    require_positive(cfg, "lava.goal_scale")
-    for name in require_non_empty(cfg, "lava.scenes"):
-        key = f"lava.scenes.{name}"
-        require_keys(cfg, key, list(lava.SCENE_FIELDS), required=list(lava.SCENE_FIELDS))
-        require_non_empty(cfg, f"{key}.corrections")
-    require_non_empty(cfg, "lava.held_out")
+    """What the schemas cannot say about the lava world: a 2-D reward space, scenes and
+    corrections present, every map and path builds."""
+    if reward_dimension(cfg) != 2:
+        raise ConfigError(f"reward_space: {reward_dimension(cfg)}-D; allowed: a 2-D space (the "
+                          "lava world's goal and lava features): circle, or sampled with "
+                          "dimension=2 (D-10)")
+    for key in ("lava.scenes", "lava.held_out"):
+        if not lookup(cfg, key):
+            raise ConfigError(f"{key}: got {{}}; allowed: at least one (conf/lava/paper.yaml)")
+    for name, spec in lookup(cfg, "lava.scenes").items():
+        if not spec["corrections"]:
+            raise ConfigError(f"lava.scenes.{name}.corrections: got []; allowed: a non-empty "
+                              "list")
     try:
         build_scenes(cfg)
         build_held_out(cfg)
@@ -77,20 +129,18 @@ def validate_lava(cfg) -> None:
         raise ConfigError(f"lava: {message}") from None
 
 
-def validate_decision_rule(cfg, key: str = "decision_rule") -> str:
-    """How the robots act on their belief: one of ``rrc.misspecification.DECISION_RULES``."""
-    return require_one_of(cfg, key, list(DECISION_RULES))
-
-
 # --- Figure 6's experiment ---------------------------------------------------------------------
 
 
 def beta0_star_values(cfg) -> list[float]:
     """``human.beta0_star`` as a list: a number (one multirun job) or a list (one run)."""
     value = lookup(cfg, "human.beta0_star")
-    if isinstance(value, int | float) and not isinstance(value, bool):
-        return [require_number(cfg, "human.beta0_star")]
-    return require_numbers(cfg, "human.beta0_star")
+    values = value if isinstance(value, list) else [value]
+    if not values or not all(isinstance(v, int | float) and not isinstance(v, bool)
+                             and 0 <= v < np.inf for v in values):
+        raise ConfigError(f"human.beta0_star: got {value!r}; allowed: a number >= 0 or a "
+                          "non-empty list of them")
+    return [float(v) for v in values]
 
 
 def beta0_grid(cfg) -> np.ndarray:
@@ -100,45 +150,34 @@ def beta0_grid(cfg) -> np.ndarray:
 
 
 def validate_beta0_grid(cfg) -> None:
-    require_keys(cfg, "robot.beta0_grid", ["start", "stop", "num"],
-                 required=["start", "stop", "num"])
-    start = require_number(cfg, "robot.beta0_grid.start")
-    require_range(cfg, "robot.beta0_grid.stop", start, float("inf"))
-    num = require_positive_int(cfg, "robot.beta0_grid.num")
-    if num < 2:
-        raise ConfigError(f"robot.beta0_grid.num: got {num}; allowed: an integer >= 2")
+    start, stop = lookup(cfg, "robot.beta0_grid.start"), lookup(cfg, "robot.beta0_grid.stop")
+    if stop < start:
+        raise ConfigError(f"robot.beta0_grid.stop: got {stop}; allowed: >= start ({start})")
 
 
-def validate_human(cfg) -> None:
-    require_keys(cfg, "human", ["beta0_star", "beta_off", "beta_correction"],
-                 required=["beta0_star", "beta_off", "beta_correction"])
-    for value in beta0_star_values(cfg):
-        if value < 0:
-            raise ConfigError(f"human.beta0_star: got {value}; allowed: numbers >= 0")
-    require_number(cfg, "human.beta_off")
-    require_number(cfg, "human.beta_correction")
+def validate_ground_truths(cfg) -> None:
+    n_rewards, n_true = lookup(cfg, "reward_space.n"), lookup(cfg, "n_ground_truths")
+    if n_true > n_rewards:
+        raise ConfigError(
+            f"n_ground_truths: got {n_true}; allowed: at most reward_space.n = {n_rewards}"
+        )
 
 
 def validate_lava_experiment(cfg) -> None:
-    """The keys fig6 and fig6_adaptive share: reward space, human, robot grid, scenes, r*."""
-    n_rewards = require_positive_int(cfg, "reward_space.n")
-    require_keys(cfg, "reward_space", ["n"], required=["n"])
-    validate_human(cfg)
-    require_keys(cfg, "robot", ["beta0_grid", "decision_rule"], required=["beta0_grid"])
+    """What the schema cannot say: beta_0* values, the grid's ends, scenes, r* against the space."""
+    beta0_star_values(cfg)
     validate_beta0_grid(cfg)
     validate_lava(cfg)
     known = list(lookup(cfg, "lava.scenes"))
-    scenes = require_non_empty(cfg, "scenes")
+    scenes = lookup(cfg, "scenes")
+    if not scenes:
+        raise ConfigError("scenes: got []; allowed: a non-empty list of lava.scenes")
     for index, name in enumerate(scenes):
         if name not in known:
             raise ConfigError(
                 f"scenes[{index}]: got {name!r}; allowed: one of {', '.join(known)} (lava.scenes)"
             )
-    n_true = require_positive_int(cfg, "n_true_rewards")
-    if n_true > n_rewards:
-        raise ConfigError(
-            f"n_true_rewards: got {n_true}; allowed: at most reward_space.n = {n_rewards}"
-        )
+    validate_ground_truths(cfg)
 
 
 def true_reward_indices(cfg) -> np.ndarray:
@@ -148,14 +187,14 @@ def true_reward_indices(cfg) -> np.ndarray:
     multirun's jobs share the r* and each column of the figure averages over the same rewards.
     """
     rng = np.random.default_rng(np.random.SeedSequence(int(cfg.seed)))
-    indices = rng.choice(int(cfg.reward_space.n), size=int(cfg.n_true_rewards), replace=False)
+    indices = rng.choice(int(cfg.reward_space.n), size=int(cfg.n_ground_truths), replace=False)
     return np.sort(indices)
 
 
 def lava_context(cfg) -> dict:
     """Everything the tasks share, derived from the config alone: rewards, each scene's
     feedback types, the held-out regret matrix rows of the ground truths, the beta_0 grid."""
-    rewards = circle(int(cfg.reward_space.n))
+    rewards = build_reward_space(cfg)
     scenes = build_scenes(cfg)
     types = {
         name: lava.feedback_types(

@@ -24,30 +24,39 @@ both, paired over the same r*.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
+from typing import Any
 
 import joblib
 import numpy as np
 import pandas as pd
 
 from pipelines._framework import (
-    BASE_KEYS,
+    Base,
     Claim,
     ConfigError,
+    at_least,
+    check,
     hydra_entry,
     lookup,
+    number,
+    one_of,
+    options,
     plain_config,
-    require_keys,
-    require_non_empty,
-    require_non_negative_int,
-    require_one_of,
-    require_positive,
-    require_positive_int,
-    require_range,
+    register,
     run_tasks,
 )
-from pipelines._groups import build_worlds, validate_env
+from pipelines._groups import (
+    ENVS,
+    REWARD_SPACES,
+    Trajectories,
+    build_reward_space,
+    build_worlds,
+    reward_dimension,
+    validate_worlds,
+)
 from pipelines._summary import summarize
 from rrc import metrics
 from rrc.active import METHOD_KINDS
@@ -60,7 +69,6 @@ from rrc.envs.grid_feedback import (
 )
 from rrc.envs.planning import manhattan, plan
 from rrc.learning import BoltzmannHuman, active_learning
-from rrc.reward_space import fibonacci_sphere
 from rrc.selection import InformationGain, best_query
 from rrc.stats import paired_difference
 
@@ -74,58 +82,63 @@ _SELECTION_CACHE: dict[tuple, object] = {}
 
 # --- config -----------------------------------------------------------------------------------
 
-SECTIONS = {
-    "reward_space": ["count"],
-    "trajectories": ["detour", "noise_scale", "noisy_per_reward"],
-    "selection": ["max_candidates", "min_weight", "credible_mass"],
-    "grounding": ["n_corrections", "segment_length", "proxy_count"],
-}
+@dataclasses.dataclass
+class Selection:
+    max_candidates: int = at_least(2)
+    min_weight: float = number(0.0, 1e-3)
+    credible_mass: float = number(0.0, 1.0, open=True)
 
 
-def _require_distinct(cfg, key: str, allowed) -> list:
-    values = require_non_empty(cfg, key)
-    for index in range(len(values)):
-        require_one_of(cfg, f"{key}[{index}]", allowed)
-    if len(set(values)) < len(values):
-        raise ConfigError(f"{key}: {values} repeats an entry; allowed: each at most once")
-    return values
+@dataclasses.dataclass
+class Grounding:
+    n_corrections: int = at_least(2)
+    segment_length: int = at_least(1)
+    proxy_count: int = at_least(1)
+
+
+@dataclasses.dataclass
+class Config(Base):
+    env: Any = options(ENVS)
+    reward_space: Any = options(REWARD_SPACES)
+    trajectories: Trajectories = dataclasses.field(default_factory=Trajectories)
+    query_sets_per_world: int = at_least(1)
+    held_out_sets_per_world: int = at_least(1)
+    n_ground_truths: int = at_least(1)
+    iterations: int = at_least(1)
+    beta: float = number(0.0, open=True)
+    methods: list[str] = one_of(*METHODS)
+    all_kinds: list[str] = one_of(*GROUNDED_KINDS)
+    costs: dict[str, float] = dataclasses.field(default_factory=dict)
+    selection: Selection = dataclasses.field(default_factory=Selection)
+    grounding: Grounding = dataclasses.field(default_factory=Grounding)
+
+
+register(FIGURE, Config)
 
 
 def validate(cfg) -> None:
-    require_keys(cfg, "", [*BASE_KEYS, "env", *SECTIONS, "query_sets_per_world",
-                           "held_out_sets_per_world", "ground_truth_count", "iterations", "beta",
-                           "methods", "all_kinds", "costs"])
-    validate_env(cfg)
-    for section, keys in SECTIONS.items():
-        require_keys(cfg, section, keys, required=keys)
-    n_rewards = require_positive_int(cfg, "reward_space.count")
-    require_non_negative_int(cfg, "trajectories.detour")
-    require_range(cfg, "trajectories.noise_scale", 0.0, np.inf)
-    require_non_negative_int(cfg, "trajectories.noisy_per_reward")
-    for key in ("query_sets_per_world", "held_out_sets_per_world"):
-        require_positive_int(cfg, key)
-        require_range(cfg, key, 1, lookup(cfg, "env.pairs_per_world"))
-    require_positive_int(cfg, "ground_truth_count")
-    require_range(cfg, "ground_truth_count", 1, n_rewards)
-    require_positive_int(cfg, "iterations")
-    require_positive(cfg, "beta")
-    _require_distinct(cfg, "methods", METHODS)
-    _require_distinct(cfg, "all_kinds", GROUNDED_KINDS)
-    require_keys(cfg, "costs", GROUNDED_KINDS)
-    for kind in lookup(cfg, "costs"):
-        require_range(cfg, f"costs.{kind}", 0.0, np.inf)
-    require_positive_int(cfg, "selection.max_candidates")
-    require_range(cfg, "selection.max_candidates", 2, np.inf)
-    require_range(cfg, "selection.min_weight", 0.0, 1e-3)
-    require_range(cfg, "selection.credible_mass", 0.0, 1.0, inclusive=False)
-    require_positive_int(cfg, "grounding.n_corrections")
-    require_range(cfg, "grounding.n_corrections", 2, np.inf)
-    require_positive_int(cfg, "grounding.segment_length")
-    require_positive_int(cfg, "grounding.proxy_count")
-    require_range(cfg, "grounding.proxy_count", 1, n_rewards)
+    """The schema, then what it cannot say: sizes against sizes, distinct lists, the costs."""
+    check(cfg, Config)
+    validate_worlds(cfg)
+    if reward_dimension(cfg) != 3:
+        raise ConfigError(f"reward_space: {reward_dimension(cfg)}-D; allowed: a 3-D space (the "
+                          "gridworld's RGB features)")
+    limits = {"query_sets_per_world": "env.n_pairs", "held_out_sets_per_world": "env.n_pairs",
+              "n_ground_truths": "reward_space.n", "grounding.proxy_count": "reward_space.n"}
+    for key, limit in limits.items():
+        if lookup(cfg, key) > lookup(cfg, limit):
+            raise ConfigError(f"{key}: got {lookup(cfg, key)}; allowed: at most {limit} = "
+                              f"{lookup(cfg, limit)}")
+    for key in ("methods", "all_kinds"):
+        if len(set(lookup(cfg, key))) < len(lookup(cfg, key)):
+            raise ConfigError(f"{key}: {lookup(cfg, key)} repeats an entry; allowed: each at "
+                              "most once")
+    for kind, cost in lookup(cfg, "costs").items():
+        if kind not in GROUNDED_KINDS:
+            raise ConfigError(f"costs.{kind}: unknown key; allowed: {', '.join(GROUNDED_KINDS)}")
+        if not 0 <= cost < np.inf:
+            raise ConfigError(f"costs.{kind}: got {cost}; allowed: a finite number >= 0")
 
-
-# --- shared data: libraries, held-out optima ---------------------------------------------------
 
 def plan_world(world, rewards: np.ndarray, config: dict, seed: np.random.SeedSequence,
                train: bool) -> list:
@@ -153,13 +166,13 @@ def plan_world(world, rewards: np.ndarray, config: dict, seed: np.random.SeedSeq
 def ground_truth_indices(cfg) -> np.ndarray:
     """The r* (indices into the reward space), drawn without replacement from ``seed``."""
     rng = np.random.default_rng(np.random.SeedSequence([int(cfg.seed), 4]))
-    return rng.choice(int(cfg.reward_space.count), int(cfg.ground_truth_count), replace=False)
+    return rng.choice(int(cfg.reward_space.n), int(cfg.n_ground_truths), replace=False)
 
 
 def build_context(cfg) -> dict:
     config = plain_config(cfg)
-    rewards = fibonacci_sphere(config["reward_space"]["count"])
-    train, test = build_worlds(config["env"])
+    rewards = build_reward_space(cfg)
+    train, test = build_worlds(cfg.env)
     seeds = np.random.SeedSequence(config["env"]["seed"]).spawn(len(train) + len(test))
     planned = joblib.Parallel(n_jobs=int(config.get("n_jobs", 1)))(
         joblib.delayed(plan_world)(world, rewards, config, seed, index < len(train))

@@ -10,8 +10,8 @@ it; the human picks the type by Eq. 10 with meta-rationality beta_0 and the answ
   ``ground_truths_per_task`` r*, through ``run_tasks``; the answer frequencies and the
   posteriors after every possible answer are computed once per scene and shared as the tasks'
   context.
-- How the robots act on their belief when regret is measured: ``decision_rule`` (``posterior``,
-  Appendix D.3's posterior-weighted regret, the default; ``map``; ``mean``; D-18).
+- How the robots act on their belief when regret is measured: ``robot.decision_rule``
+  (``posterior``, Appendix D.3's posterior-weighted regret, the default; ``map``; ``mean``; D-18).
 - Claims that compare the two robots' regret curves do so paired over r*, counting an effect
   only beyond 2 standard errors (``rrc.stats``; D-19).
 - Beliefs: after the most probable feedback of the human with ``belief.true_angle_deg`` at
@@ -25,24 +25,27 @@ col: every map cell and path, for drawing; the ``grid`` element is the bottom-ri
 
 from __future__ import annotations
 
+import dataclasses
+from typing import Any
+
 import numpy as np
 import pandas as pd
-from hydra.utils import instantiate
 
 from pipelines._framework import (
+    Base,
     Claim,
     ConfigError,
+    at_least,
+    check,
     hydra_entry,
     lookup,
-    require_int,
-    require_keys,
-    require_number,
-    require_one_of,
-    require_positive,
-    require_positive_int,
+    number,
+    options,
+    register,
     run_tasks,
 )
-from pipelines._lava import build_held_out, build_scenes, validate_decision_rule, validate_lava
+from pipelines._groups import REWARD_SPACES, build_reward_space
+from pipelines._lava import Lava, Robot, build_held_out, build_scenes, validate_lava
 from rrc import meta, stats
 from rrc.belief import Belief
 from rrc.envs import lava
@@ -56,7 +59,7 @@ MODELS = ("naive", "metareasoning")
 # --- building the world from config -------------------------------------------------------------
 
 def beta0_grid(cfg) -> np.ndarray:
-    grid = lookup(cfg, "beta0_grid")
+    grid = lookup(cfg, "robot.beta0_grid")
     return np.linspace(grid["start"], grid["stop"], grid["num"])
 
 
@@ -132,7 +135,7 @@ def regret_table(cfg, rewards, scenes) -> pd.DataFrame:
     context = {
         "beta0": beta0,
         "rewards": rewards,
-        "decision_rule": lookup(cfg, "decision_rule"),
+        "decision_rule": lookup(cfg, "robot.decision_rule"),
         "angles_deg": reward_angles_deg(rewards),
         "regret_matrix": lava.regret_matrix(build_held_out(cfg), rewards),
         "scenes": {name: scene_context(rewards, feedback_types(cfg, scene), beta0)
@@ -202,7 +205,7 @@ def scene_table(scenes) -> pd.DataFrame:
 
 
 def run(cfg) -> dict[str, pd.DataFrame]:
-    rewards = instantiate(cfg.reward_space)
+    rewards = build_reward_space(cfg)
     scenes = build_scenes(cfg)
     results = regret_table(cfg, rewards, scenes)
     results["tolerance"] = lookup(cfg, "claims.tolerance")
@@ -326,39 +329,48 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
     return [Claim.check(FIGURE, text, lambda check=check: check(tables)) for text, check in checks]
 
 
-# --- validation ----------------------------------------------------------------------------------
+# --- config schema -----------------------------------------------------------------------------
+
+@dataclasses.dataclass
+class LavaHuman:
+    beta_off: float = number()           # D-12
+    beta_correction: float = number()    # D-12
+
+
+@dataclasses.dataclass
+class BeliefPanel:
+    beta0: float = number()
+    true_angle_deg: float = number()
+
+
+@dataclasses.dataclass
+class Claims:
+    tolerance: float = number(0.0, open=True)
+
+
+@dataclasses.dataclass
+class Config(Base):
+    lava: Lava = dataclasses.field(default_factory=Lava)
+    reward_space: Any = options(REWARD_SPACES)
+    human: LavaHuman = dataclasses.field(default_factory=LavaHuman)
+    robot: Robot = dataclasses.field(default_factory=Robot)
+    ground_truth_angles_deg: list[float] | None = None
+    ground_truths_per_task: int = at_least(1)
+    belief: BeliefPanel = dataclasses.field(default_factory=BeliefPanel)
+    claims: Claims = dataclasses.field(default_factory=Claims)
+
+
+register(FIGURE, Config)
+
 
 def validate(cfg) -> None:
-    require_keys(cfg, "", ["seed", "n_jobs", "progress", "paths", "lava", "reward_space",
-                           "human", "beta0_grid", "ground_truth_angles_deg",
-                           "ground_truths_per_task", "belief", "claims", "decision_rule"])
-    validate_decision_rule(cfg)
-    require_positive_int(cfg, "ground_truths_per_task")
-    require_keys(cfg, "reward_space", ["_target_", "n"], required=["_target_", "n"])
-    require_one_of(cfg, "reward_space._target_", ["rrc.reward_space.circle"])  # D-10
-    require_int(cfg, "reward_space.n", minimum=4)
-    require_keys(cfg, "human", ["beta_off", "beta_correction"],
-                 required=["beta_off", "beta_correction"])
-    require_number(cfg, "human.beta_off")
-    require_number(cfg, "human.beta_correction")
-    require_keys(cfg, "beta0_grid", ["start", "stop", "num"], required=["start", "stop", "num"])
-    if lookup(cfg, "beta0_grid.start") != 0:
-        raise ConfigError(f"beta0_grid.start: got {lookup(cfg, 'beta0_grid.start')!r}; allowed: "
-                          "0 (the claims compare the two robots at beta_0 = 0)")
-    require_positive(cfg, "beta0_grid.stop")
-    require_int(cfg, "beta0_grid.num", minimum=2)
-    angles = lookup(cfg, "ground_truth_angles_deg")
-    if angles is not None:
-        if not isinstance(angles, list) or not angles or not all(
-            isinstance(a, int | float) and not isinstance(a, bool) for a in angles
-        ):
-            raise ConfigError(f"ground_truth_angles_deg: got {angles!r}; allowed: null (every "
-                              "reward of the space) or a non-empty list of angles in degrees")
-    require_keys(cfg, "belief", ["beta0", "true_angle_deg"], required=["beta0", "true_angle_deg"])
-    require_number(cfg, "belief.beta0")
-    require_number(cfg, "belief.true_angle_deg")
-    require_keys(cfg, "claims", ["tolerance"], required=["tolerance"])
-    require_positive(cfg, "claims.tolerance")
+    check(cfg, Config)
+    if lookup(cfg, "robot.beta0_grid.start") != 0:
+        raise ConfigError(f"robot.beta0_grid.start: got {lookup(cfg, 'robot.beta0_grid.start')!r}"
+                          "; allowed: 0 (the claims compare the two robots at beta_0 = 0)")
+    if lookup(cfg, "ground_truth_angles_deg") == []:
+        raise ConfigError("ground_truth_angles_deg: got []; allowed: null (every reward of the "
+                          "space) or a non-empty list of angles in degrees")
     validate_lava(cfg)
 
 

@@ -36,16 +36,17 @@ expected_regret given that type).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pandas as pd
 
-from pipelines._framework import Claim, ConfigError, hydra_entry, lookup, require_keys, run_tasks
+from pipelines._framework import Claim, check, hydra_entry, lookup, one_of, register, run_tasks
 from pipelines._lava import (
     PAPER_BETA0_STAR,
-    TOP_KEYS,
+    LavaExperiment,
     beta0_star_values,
     lava_context,
-    validate_decision_rule,
     validate_lava_experiment,
 )
 from rrc import stats
@@ -64,13 +65,17 @@ D.3, the default), or one human who gives one event in every scene, combined by 
 # --- config ------------------------------------------------------------------------------------
 
 
+@dataclasses.dataclass
+class Config(LavaExperiment):
+    events: str = one_of(*EVENTS)
+
+
+register(FIGURE, Config)
+
+
 def validate(cfg) -> None:
-    require_keys(cfg, "", TOP_KEYS + ("events", "hydra"), required=["events"])
+    check(cfg, Config)
     validate_lava_experiment(cfg)
-    validate_decision_rule(cfg, "robot.decision_rule")
-    events = lookup(cfg, "events")
-    if events not in EVENTS:
-        raise ConfigError(f"events: got {events!r}; allowed: one of {', '.join(EVENTS)}")
 
 
 # --- the work ----------------------------------------------------------------------------------

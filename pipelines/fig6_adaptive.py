@@ -27,20 +27,15 @@ claim by stated factors from the first to the last event.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pandas as pd
 
-from pipelines._framework import (
-    Claim,
-    hydra_entry,
-    lookup,
-    require_keys,
-    require_positive_int,
-    run_tasks,
-)
+from pipelines._framework import Claim, at_least, check, hydra_entry, lookup, register, run_tasks
 from pipelines._lava import (
     PAPER_BETA0_STAR,
-    TOP_KEYS,
+    LavaExperiment,
     beta0_star_values,
     lava_context,
     validate_lava_experiment,
@@ -64,13 +59,19 @@ ERROR_FACTOR = 0.5
 SD_FACTOR = 2.0 / 3.0
 
 
+@dataclasses.dataclass
+class Config(LavaExperiment):
+    feedback_rounds: int = at_least(1)
+    concentration_rounds: int = at_least(1)
+    n_sequences: int = at_least(1)
+
+
+register(FIGURE, Config)
+
+
 def validate(cfg) -> None:
-    require_keys(cfg, "", TOP_KEYS + ("feedback_rounds", "concentration_rounds", "n_sequences",
-                                      "hydra"))
+    check(cfg, Config)
     validate_lava_experiment(cfg)
-    require_positive_int(cfg, "feedback_rounds")
-    require_positive_int(cfg, "concentration_rounds")
-    require_positive_int(cfg, "n_sequences")
 
 
 def adaptive_context(cfg) -> dict:

@@ -6,7 +6,7 @@ Figure 5. This pipeline asks how its beta_0* = 0 column depends on the scene: it
 sides, lava between them, the robot's straight path through it, off stopping before the lava,
 ``generator.corrections`` corrections around or through it, goal progress scaled by
 ``lava.goal_scale``), and for each scene, each decision rule of ``robot.decision_rules`` and
-each of the ``n_true_rewards`` r* (the same as Figure 6's) computes, exactly over the human's
+each of the ``n_ground_truths`` r* (the same as Figure 6's) computes, exactly over the human's
 answers at beta_0* (``human.beta0_star``, 0), the expected regret on the held-out layouts and
 the KL of robots with beta_0 on ``robot.beta0_grid`` (``rrc.misspecification``). The committed
 scenes (``lava.scenes``) are scored the same way and marked.
@@ -23,37 +23,45 @@ expected_regret) and ``scenes`` (kind, scene, k, row, map: the text map of every
 
 from __future__ import annotations
 
+import dataclasses
 import json
+from typing import Any
 
 import numpy as np
 import pandas as pd
+from omegaconf import MISSING
 
 from pipelines._framework import (
+    Base,
     Claim,
     ConfigError,
+    at_least,
+    check,
     hydra_entry,
     lookup,
-    require_int,
-    require_keys,
-    require_non_empty,
-    require_positive_int,
-    require_range,
+    number,
+    one_of,
+    options,
+    register,
     run_tasks,
 )
+from pipelines._groups import REWARD_SPACES, build_reward_space
 from pipelines._lava import (
+    Beta0Grid,
+    Human,
+    Lava,
     beta0_grid,
     build_held_out,
     build_scenes,
     goal_scale,
     true_reward_indices,
     validate_beta0_grid,
-    validate_human,
+    validate_ground_truths,
     validate_lava,
 )
 from rrc import stats
 from rrc.envs import lava
 from rrc.misspecification import DECISION_RULES, event_sequence_curves
-from rrc.reward_space import circle
 
 FIGURE = "fig6_scenes"
 RESULTS_COLUMNS = ["kind", "scene", "k", "rule", "true_index", "beta0", "kl", "expected_regret"]
@@ -75,40 +83,53 @@ this range)."""
 # --- config ------------------------------------------------------------------------------------
 
 
+@dataclasses.dataclass
+class Robot:
+    beta0_grid: Beta0Grid = dataclasses.field(default_factory=Beta0Grid)
+    decision_rules: list[str] = one_of(*DECISION_RULES)
+
+
+@dataclasses.dataclass
+class Bounds:
+    low: int = MISSING
+    high: int = MISSING
+
+
+@dataclasses.dataclass
+class Generator:
+    n_scenes: int = at_least(1)
+    corrections: Any = MISSING             # a number or a list (correction_counts)
+    rows: Bounds = dataclasses.field(default_factory=Bounds)
+    cols: Bounds = dataclasses.field(default_factory=Bounds)
+    spur_probability: float = number(0.0, 1.0)
+
+
+@dataclasses.dataclass
+class Config(Base):
+    lava: Lava = dataclasses.field(default_factory=Lava)
+    reward_space: Any = options(REWARD_SPACES)
+    human: Human = dataclasses.field(default_factory=Human)
+    robot: Robot = dataclasses.field(default_factory=Robot)
+    generator: Generator = dataclasses.field(default_factory=Generator)
+    n_ground_truths: int = at_least(1)
+
+
+register(FIGURE, Config)
+
+
 def validate(cfg) -> None:
-    require_keys(cfg, "", ["seed", "n_jobs", "progress", "paths", "lava", "reward_space",
-                           "human", "robot", "generator", "n_true_rewards", "hydra"],
-                 required=["generator", "robot", "human", "n_true_rewards"])
-    n_rewards = require_positive_int(cfg, "reward_space.n")
-    require_keys(cfg, "reward_space", ["n"], required=["n"])
-    validate_human(cfg)
+    check(cfg, Config)
     if not isinstance(lookup(cfg, "human.beta0_star"), int | float):
         raise ConfigError(f"human.beta0_star: got {lookup(cfg, 'human.beta0_star')!r}; "
                           "allowed: one number (the column this figure studies, 0)")
-    require_keys(cfg, "robot", ["beta0_grid", "decision_rules"],
-                 required=["beta0_grid", "decision_rules"])
     validate_beta0_grid(cfg)
-    rules = require_non_empty(cfg, "robot.decision_rules")
-    for index, rule in enumerate(rules):
-        if rule not in DECISION_RULES:
-            raise ConfigError(f"robot.decision_rules[{index}]: got {rule!r}; allowed: one of "
-                              f"{', '.join(DECISION_RULES)}")
-    fields = ["n_scenes", "corrections", "rows", "cols", "spur_probability"]
-    require_keys(cfg, "generator", fields, required=fields)
-    require_positive_int(cfg, "generator.n_scenes")
     corrections = correction_counts(cfg)
     for key, low in (("generator.rows", 3), ("generator.cols", 6)):
-        for bound in ("low", "high"):
-            require_int(cfg, f"{key}.{bound}", minimum=low)
-        if lookup(cfg, f"{key}.high") < lookup(cfg, f"{key}.low"):
-            raise ConfigError(f"{key}.high: got {lookup(cfg, f'{key}.high')}; allowed: an "
-                              f"integer >= {key}.low = {lookup(cfg, f'{key}.low')}")
-    require_range(cfg, "generator.spur_probability", 0.0, 1.0)
+        bounds = lookup(cfg, key)
+        if bounds["low"] < low or bounds["high"] < bounds["low"]:
+            raise ConfigError(f"{key}: got {bounds}; allowed: integers low >= {low}, high >= low")
     validate_lava(cfg)
-    n_true = require_positive_int(cfg, "n_true_rewards")
-    if n_true > n_rewards:
-        raise ConfigError(
-            f"n_true_rewards: got {n_true}; allowed: at most reward_space.n = {n_rewards}")
+    validate_ground_truths(cfg)
     try:  # the largest number of corrections the smallest grid offers
         lava.random_scene(np.random.default_rng(0), max(corrections),
                           rows=(cfg.generator.rows.low, cfg.generator.rows.low),
@@ -177,7 +198,7 @@ def scene_task(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFr
 
 
 def run(cfg) -> dict[str, pd.DataFrame]:
-    rewards = circle(int(cfg.reward_space.n))
+    rewards = build_reward_space(cfg)
     indices = true_reward_indices(cfg)
     context = {
         "rewards": rewards,

@@ -7,7 +7,9 @@ after. Beside each claim: its pass rate over the variants of ``make robustness``
 (``<outputs>/report/robustness.csv``, when present). Under each figure: its provenance, from
 ``<outputs>/results/<FIGURE>/provenance.json`` (``record_provenance``, written by every run and
 by the aggregator): the git commit, the config it ran with (copied to
-``<outputs>/report/configs/``) and its wall time.
+``<outputs>/report/configs/``) and its wall time. At the top: the versions of the libraries that
+drew the figures (the environment the report is built in: ``make reproduce`` draws and
+reports in the venv of ``requirements.lock``).
 """
 
 from __future__ import annotations
@@ -23,6 +25,8 @@ import time
 from pathlib import Path
 
 import pandas as pd
+
+VERSIONED = ("numpy", "scipy", "pandas", "matplotlib", "joblib", "hydra-core")
 
 FIGURE_ORDER = ["appendix_a", "fig2", "fig3", "fig4", "fig4_soft", "fig5", "fig6", "fig6_adaptive",
                 "fig6_scenes"]
@@ -171,6 +175,25 @@ def _section(name: str, claims: pd.DataFrame, has_image: bool,
             "</section>")
 
 
+def package_versions(packages=VERSIONED) -> dict[str, str]:
+    """The installed version of each of ``packages`` ("not installed" when missing)."""
+    from importlib import metadata
+
+    versions = {}
+    for package in packages:
+        try:
+            versions[package] = metadata.version(package)
+        except metadata.PackageNotFoundError:
+            versions[package] = "not installed"
+    return versions
+
+
+def _versions_html(versions: dict[str, str]) -> str:
+    listed = ", ".join(f"{html.escape(name)} {html.escape(version)}"
+                       for name, version in versions.items())
+    return f'<p class="versions">Drawn with {listed}.</p>\n'
+
+
 def render_report(figures: list[str], claims: pd.DataFrame,
                   robustness: pd.DataFrame | None = None,
                   provenance: dict[str, dict] | None = None) -> str:
@@ -195,7 +218,8 @@ def render_report(figures: list[str], claims: pd.DataFrame,
         "<title>rrc: reproduced figures and checked claims</title>"
         f"<style>{_STYLE}</style></head><body>\n"
         "<h1>Reward-rational (implicit) choice: reproduced figures and checked claims</h1>\n"
-        f"{summary}\n" + "\n".join(sections) + "\n</body></html>\n"
+        f"{summary}\n" + _versions_html(package_versions()) + "\n".join(sections)
+        + "\n</body></html>\n"
     )
 
 

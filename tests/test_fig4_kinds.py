@@ -28,7 +28,7 @@ def smoke_results(tmp_path_factory):
 
 def test_one_row_per_method_reward_and_iteration(smoke_results):
     cfg, results = smoke_results
-    assert len(results) == len(cfg.methods) * cfg.ground_truth_count * (cfg.iterations + 1)
+    assert len(results) == len(cfg.methods) * cfg.n_ground_truths * (cfg.iterations + 1)
     keys = ["method", "true_reward", "iteration"]
     assert not results.duplicated(keys).any()
     assert set(results.columns) >= {*keys, *fig4_kinds.METRICS, "feedback", "query_set"}
@@ -48,9 +48,9 @@ def test_metrics_are_credible_set_measurements(smoke_results):
     cfg, results = smoke_results
     prior = results[results["iteration"] == 0]
     # a uniform belief: the credible set is the smallest count of rewards holding the mass
-    expected = np.ceil(cfg.selection.credible_mass * cfg.reward_space.count - 1e-9)
-    np.testing.assert_allclose(prior["volume"], expected / cfg.reward_space.count)
-    np.testing.assert_allclose(prior["entropy"], np.log(cfg.reward_space.count))
+    expected = np.ceil(cfg.selection.credible_mass * cfg.reward_space.n - 1e-9)
+    np.testing.assert_allclose(prior["volume"], expected / cfg.reward_space.n)
+    np.testing.assert_allclose(prior["entropy"], np.log(cfg.reward_space.n))
     assert (results["max_regret"] >= -1e-12).all() and (results["avg_regret"] >= -1e-12).all()
     assert results["volume"].between(0, 1).all()
     mean_entropy = results.groupby("iteration")["entropy"].mean().to_numpy()
@@ -138,7 +138,8 @@ def test_claims_pass_and_fail_with_the_data():
         ("grounding.n_corrections=1", "grounding.n_corrections"),
         ("beta=0", "beta"),
         ("+selection.pairs=3", "selection.pairs"),
-        ("env.name=lava", "env.name"),
+        ("+env.name=lava", "env.name: renamed"),
+        ("n_ground_truths=500", "n_ground_truths"),
     ],
 )
 def test_invalid_configs_name_the_key(tmp_path, override, key):

@@ -7,4 +7,4 @@ robot:
     num: 3
 generator:
   n_scenes: 6
-n_true_rewards: 8
+n_ground_truths: 8
