@@ -58,9 +58,11 @@ from rrc.reward_space import fibonacci_sphere
 FIGURE = "fig4"
 METRICS = ("volume", "diameter", "max_regret", "avg_regret")
 
-# Per worker process: the query chosen for a feasible set does not depend on r*, and many r*
-# share their early feasible sets, so selections are memoized by (context, method, mask).
+# Per worker process: the query chosen for a feasible set (a belief) does not depend on r*, and
+# many r* share their early feasible sets (beliefs), so selections are memoized by (context,
+# method, mask or belief); so is the diameter of a kept set, quadratic in its size.
 _SELECTION_CACHE: dict[tuple, active.Query] = {}
+_DIAMETER_CACHE: dict[tuple, float] = {}
 
 
 # --- config -----------------------------------------------------------------------------------
@@ -105,16 +107,21 @@ def validate(cfg) -> None:
 
 # --- shared data: worlds, trajectory sets, held-out optima ------------------------------------
 
-def plan_world(world, rewards: np.ndarray, trajectories: dict, seed: np.random.SeedSequence):
+def plan_world(world, rewards: np.ndarray, trajectories: dict, seed: np.random.SeedSequence,
+               noisy: bool = True):
     """Trajectory sets of every pair of one world, the rows of each shuffled by its seed (the
-    order in which comparison candidates are filled, see :mod:`rrc.active`)."""
+    order in which comparison candidates are filled, see :mod:`rrc.active`).
+
+    ``noisy=False`` (the held-out worlds, which need each reward's optimal trajectory only)
+    skips the noisy rollouts: the optimal features are the same either way.
+    """
     sets = []
+    n_noisy = trajectories["noisy_per_reward"] if noisy else 0
     for pair, child in enumerate(seed.spawn(len(world.start_goal_pairs))):
         rng = np.random.default_rng(child)
         xi = trajectory_set(
             world, rewards, pair, detour=trajectories["detour"],
-            noise_scale=trajectories["noise_scale"], n_noisy=trajectories["noisy_per_reward"],
-            rng=rng,
+            noise_scale=trajectories["noise_scale"], n_noisy=n_noisy, rng=rng,
         )
         order = rng.permutation(len(xi.features))
         position = np.argsort(order)
@@ -144,8 +151,9 @@ def build_context(cfg) -> dict:
     seeds = np.random.SeedSequence(config["env"]["seed"]).spawn(len(train) + len(test))
     n_jobs = int(config.get("n_jobs", 1))
     planned = joblib.Parallel(n_jobs=n_jobs)(
-        joblib.delayed(plan_world)(world, rewards, config["trajectories"], seed)
-        for world, seed in zip(train + test, seeds, strict=True)
+        joblib.delayed(plan_world)(world, rewards, config["trajectories"], seed, noisy=index <
+                                   len(train))
+        for index, (world, seed) in enumerate(zip(train + test, seeds, strict=True))
     )
     train_sets = [features for world in planned[: len(train)] for features, _ in world]
     max_candidates = config["selection"]["max_candidates"]
@@ -189,7 +197,7 @@ def hard_metrics(context: dict, mask: np.ndarray, regret: np.ndarray) -> dict:
     kept = regret[mask]
     return {
         "volume": metrics.volume(mask),
-        "diameter": metrics.diameter(context["rewards"], mask),
+        "diameter": cached_diameter(context, mask),
         "max_regret": float(kept.max()),
         "avg_regret": float(kept.mean()),
     }
@@ -200,6 +208,14 @@ def feasible_values(context: dict, mask: np.ndarray, sets=None) -> list[np.ndarr
     kept = context["rewards"][mask]
     features = context["query_features"]
     return [kept @ features[index].T for index in (range(len(features)) if sets is None else sets)]
+
+
+def cached_diameter(context: dict, mask: np.ndarray) -> float:
+    """:func:`rrc.metrics.diameter` of the kept rewards, computed once per worker and mask."""
+    key = (context["key"], np.packbits(mask).tobytes())
+    if key not in _DIAMETER_CACHE:
+        _DIAMETER_CACHE[key] = metrics.diameter(context["rewards"], mask)
+    return _DIAMETER_CACHE[key]
 
 
 def cached_selection(context: dict, method: str, mask: np.ndarray) -> active.Query:
@@ -249,18 +265,29 @@ def soft_metrics(context: dict, belief: Belief, regret: np.ndarray) -> dict:
     return row
 
 
+def cached_soft_selection(context: dict, method: str, belief: Belief) -> active.Query:
+    """The soft query for a belief, computed once per worker and belief (every r* starts from
+    the uniform prior). The values of one query set at a time are computed over the belief's
+    support, never the whole ``values[reward, trajectory]`` of every set."""
+    soft = context["soft"]
+    digest = hashlib.sha256(belief.log_weights.tobytes()).digest()
+    key = (context["key"], soft["beta"], soft["max_candidates"], soft["min_weight"], method, digest)
+    if key not in _SELECTION_CACHE:
+        _SELECTION_CACHE[key] = active.select_query_soft_features(
+            method, context["train_features"], context["rewards"], belief, soft["beta"],
+            soft["max_candidates"], soft["min_weight"],
+        )
+    return _SELECTION_CACHE[key]
+
+
 def run_soft(task: dict, rng: np.random.Generator, context: dict) -> list[dict]:
     """Greedy information gain, Boltzmann belief and Boltzmann human (Appendix C)."""
     soft = context["soft"]
     rewards = context["rewards"]
     regret = held_out_regret(context, task["true_reward"])
-    values_sets = [rewards @ features.T for features in context["train_features"]]
 
     def select(belief: Belief) -> active.Query:
-        query = active.select_query_soft(
-            task["method"], values_sets, belief, soft["beta"], soft["max_candidates"],
-            soft["min_weight"],
-        )
+        query = cached_soft_selection(context, task["method"], belief)
         return active.query_feedback(query, context["train_features"], beta=soft["beta"])
 
     run = active_learning(

@@ -43,7 +43,7 @@ comparison). Greedy selection maximizes it over the same query sets and candidat
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -54,6 +54,8 @@ from rrc.feedback import Feedback
 
 METHODS = ("demonstrations", "comparisons", "both")
 _BLOCK_ELEMENTS = 2**20  # reward x pair entries held at once by comparison_counts
+_GAIN_BLOCK_ELEMENTS = 2**15  # reward x query (x choice) entries per block of the gain kernels
+_EXPONENT_FLOOR = -800.0  # exp() of anything below is 0: exponents are clipped here, never -inf
 DEMONSTRATION = "demonstration"
 COMPARISON = "comparison"
 
@@ -281,6 +283,11 @@ def constrain(
 # --- soft beliefs: information gain -----------------------------------------------------------
 
 
+def _entropy_terms(probabilities: np.ndarray) -> np.ndarray:
+    """``p log p`` elementwise, 0 where ``p <= 0`` (no warning, no nan)."""
+    return probabilities * np.log(np.maximum(probabilities, np.finfo(float).tiny))
+
+
 def information_gain(log_probabilities: np.ndarray, weights: np.ndarray) -> np.ndarray:
     """Mutual information ``I(r; c)`` (Appendix C) for a batch of queries, in nats.
 
@@ -296,20 +303,155 @@ def information_gain(log_probabilities: np.ndarray, weights: np.ndarray) -> np.n
     ndarray, shape (...)
         ``H(sum_r b(r) p(. | r)) - sum_r b(r) H(p(. | r))``, >= 0.
     """
-    weights = np.asarray(weights, dtype=float)
-    if log_probabilities.shape[:1] != weights.shape:
-        raise ValueError(
-            f"weights {weights.shape} must match the reward axis of log_probabilities "
-            f"{log_probabilities.shape}"
-        )
+    weights = _check_weights(weights, log_probabilities)
     probabilities = np.exp(log_probabilities)
     marginal = np.tensordot(weights, probabilities, axes=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        joint_terms = np.where(probabilities > 0, probabilities * log_probabilities, 0.0)
-        marginal_terms = np.where(marginal > 0, marginal * np.log(marginal), 0.0)
+    # -inf log-probabilities (impossible choices) have p = 0 and add 0, not 0 * -inf = nan.
+    joint_terms = probabilities * np.maximum(log_probabilities, np.finfo(float).min)
     conditional_entropy = -np.tensordot(weights, joint_terms.sum(axis=-1), axes=1)
-    gain = -marginal_terms.sum(axis=-1) - conditional_entropy
+    gain = -_entropy_terms(marginal).sum(axis=-1) - conditional_entropy
     return np.maximum(gain, 0.0)
+
+
+def _check_weights(weights: np.ndarray, values: np.ndarray) -> np.ndarray:
+    weights = np.asarray(weights, dtype=float)
+    if values.shape[:1] != weights.shape:
+        raise ValueError(
+            f"weights {weights.shape} must match the reward axis of log_probabilities "
+            f"{values.shape}"
+        )
+    return weights
+
+
+def _fast_gain_applies(values: np.ndarray, beta) -> bool:
+    """The fused kernels need one finite beta and finite values; the rest (beta = +/-inf,
+    unreachable choices, a beta per reward) goes through Eq. 1's general path."""
+    return np.ndim(beta) == 0 and bool(np.isfinite(beta)) and bool(np.isfinite(values).all())
+
+
+def _rows_per_block(row_elements: int) -> int:
+    return max(1, _GAIN_BLOCK_ELEMENTS // max(1, row_elements))
+
+
+def _binary_gain_sums(
+    differences: np.ndarray, weights: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Weighted sums over the rows of ``differences[reward, pair] = beta (v_first - v_second)``.
+
+    Returns ``(sum_r w_r H(p_r), sum_r w_r (p_r - 1/2))`` with ``p_r`` the probability of the
+    first option (a sigmoid of the difference) and ``H`` the binary entropy, both computed from
+    ``e = exp(-|d|)`` alone: ``p_worse = e / (1 + e)`` and ``H = log(1 + e) + |d| p_worse``,
+    finite for every difference (``|d|`` is clipped where ``e`` is already 0).
+    """
+    magnitude = np.abs(differences)
+    np.minimum(magnitude, -_EXPONENT_FLOOR, out=magnitude)
+    worse = np.negative(magnitude)
+    np.exp(worse, out=worse)
+    log_normalizer = worse + 1.0
+    np.divide(worse, log_normalizer, out=worse)
+    np.log(log_normalizer, out=log_normalizer)
+    magnitude *= worse
+    magnitude += log_normalizer
+    # p_first - 1/2 = sign(d) (1/2 - p_worse); at d = 0 both are 0.
+    np.subtract(0.5, worse, out=worse)
+    np.copysign(worse, differences, out=worse)
+    return weights @ magnitude, weights @ worse
+
+
+def _binary_gains(
+    conditional_entropy: np.ndarray, first_excess: np.ndarray, total_weight: float
+) -> np.ndarray:
+    """``H(marginal) - E_r H(p_r)`` from the sums of :func:`_binary_gain_sums`."""
+    half = 0.5 * total_weight
+    marginal_entropy = -(
+        _entropy_terms(half + first_excess) + _entropy_terms(half - first_excess)
+    )
+    return np.maximum(marginal_entropy - conditional_entropy, 0.0)
+
+
+def _pair_query_gains(values: np.ndarray, weights: np.ndarray, beta: float) -> np.ndarray:
+    """Gains of 2-option queries, ``values[reward, query, 2]`` flattened to (reward, query)."""
+    n_rewards = values.shape[0]
+    flat = values.reshape(n_rewards, -1, 2)
+    entropy = np.zeros(flat.shape[1])
+    excess = np.zeros(flat.shape[1])
+    rows = _rows_per_block(flat.shape[1])
+    for start in range(0, n_rewards, rows):
+        block = flat[start : start + rows]
+        differences = np.subtract(block[..., 0], block[..., 1])
+        differences *= beta
+        block_entropy, block_excess = _binary_gain_sums(differences, weights[start : start + rows])
+        entropy += block_entropy
+        excess += block_excess
+    return _binary_gains(entropy, excess, weights.sum()).reshape(values.shape[1:-1])
+
+
+def _softmax_query_gains(values: np.ndarray, weights: np.ndarray, beta: float) -> np.ndarray:
+    """Gains of k-option queries, ``values[reward, ..., choice]``, Eq. 1 fused with the gain.
+
+    Per row: ``z = beta (v - v_ref) <= 0`` (``v_ref`` the max for beta >= 0, the min else),
+    ``p = e^z / Z`` and ``H = log Z - sum_c p_c z_c``; the marginal is ``sum_r w_r p_r``.
+    """
+    n_rewards, n_choices = values.shape[0], values.shape[-1]
+    flat = values.reshape(n_rewards, -1, n_choices)
+    conditional_entropy = np.zeros(flat.shape[1])
+    marginal = np.zeros(flat.shape[1:])
+    rows = _rows_per_block(flat.shape[1] * n_choices)
+    for start in range(0, n_rewards, rows):
+        block = flat[start : start + rows]
+        reference = block.max(axis=-1, keepdims=True) if beta >= 0 else block.min(
+            axis=-1, keepdims=True
+        )
+        exponents = np.subtract(block, reference)
+        exponents *= beta
+        np.maximum(exponents, _EXPONENT_FLOOR, out=exponents)
+        probabilities = np.exp(exponents)
+        normalizer = probabilities.sum(axis=-1, keepdims=True)
+        probabilities /= normalizer
+        exponents *= probabilities
+        row_entropy = np.log(normalizer[..., 0]) - exponents.sum(axis=-1)
+        block_weights = weights[start : start + rows]
+        conditional_entropy += block_weights @ row_entropy
+        marginal += np.tensordot(block_weights, probabilities, axes=1)
+    gain = -_entropy_terms(marginal).sum(axis=-1) - conditional_entropy
+    return np.maximum(gain, 0.0).reshape(values.shape[1:-1])
+
+
+def query_gains(values: np.ndarray, weights: np.ndarray, beta: float) -> np.ndarray:
+    """Information gain ``I(r; c)`` of Boltzmann queries, from the values of their choices.
+
+    The same quantity as ``information_gain(log_choice_probabilities(values, beta), weights)``
+    (to rounding), computed without materializing the log-probabilities: 2-option queries
+    (comparisons) through the log-sigmoid of the value difference, larger choice sets through
+    Eq. 1 fused with the gain, in blocks of rewards. Finite for every finite beta and finite
+    values (no overflow, no warning); beta = +/-inf and ``-inf`` values (unreachable choices)
+    go through :func:`rrc.choice.log_choice_probabilities`.
+
+    Parameters
+    ----------
+    values : ndarray, shape (rewards, ..., choices)
+        ``values[r, ..., c]``: the return of choice c of each query under reward r.
+    weights : ndarray, shape (rewards,)
+        The belief ``b(r)``, summing to one.
+    beta : float
+        The rationality of the human's answers.
+
+    Returns
+    -------
+    ndarray, shape values.shape[1:-1]
+    """
+    values = np.asarray(values, dtype=float)
+    if values.ndim < 2 or values.shape[-1] == 0:
+        raise ValueError(
+            f"values must be (rewards, ..., choices) with at least one choice; got shape "
+            f"{values.shape}"
+        )
+    weights = _check_weights(weights, values)
+    if not _fast_gain_applies(values, beta):
+        return information_gain(log_choice_probabilities(values, beta), weights)
+    if values.shape[-1] == 2:
+        return _pair_query_gains(values, weights, float(beta))
+    return _softmax_query_gains(values, weights, float(beta))
 
 
 def _support(belief: Belief, min_weight: float) -> tuple[np.ndarray, np.ndarray]:
@@ -331,7 +473,7 @@ def _support(belief: Belief, min_weight: float) -> tuple[np.ndarray, np.ndarray]
 
 def demonstration_gain(values: np.ndarray, weights: np.ndarray, beta: float) -> float:
     """Information gain of a Boltzmann demonstration over ``values[reward, trajectory]``."""
-    return float(information_gain(log_choice_probabilities(values, beta), weights))
+    return float(query_gains(values, weights, beta))
 
 
 def comparison_gains(
@@ -339,15 +481,76 @@ def comparison_gains(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Information gains of every pair ``i < j`` of ``candidates``.
 
+    The pairs are taken a candidate at a time (``i`` against every later ``j``) from the
+    candidates' columns, in blocks of rewards; see :func:`query_gains`.
+
     Returns
     -------
     gains : ndarray, shape (pairs,)
     pairs : ndarray of int, shape (pairs, 2), trajectory indices into ``values``' columns
     """
+    candidates = np.asarray(candidates)
     first, second = np.triu_indices(len(candidates), k=1)
     pairs = np.stack([candidates[first], candidates[second]], axis=1)
-    pair_values = values[:, pairs]
-    return information_gain(log_choice_probabilities(pair_values, beta), weights), pairs
+    chosen = np.asarray(values, dtype=float)[:, candidates]
+    weights = _check_weights(weights, chosen)
+    if not _fast_gain_applies(chosen, beta):
+        pair_values = chosen[:, np.stack([first, second], axis=1)]
+        return information_gain(log_choice_probabilities(pair_values, beta), weights), pairs
+    n_rewards, n_candidates = chosen.shape
+    entropy = np.zeros(len(pairs))
+    excess = np.zeros(len(pairs))
+    rows = _rows_per_block(max(1, n_candidates - 1))
+    for start in range(0, n_rewards, rows):
+        block = chosen[start : start + rows]
+        block_weights = weights[start : start + rows]
+        offset = 0
+        for i in range(n_candidates - 1):
+            differences = np.subtract(block[:, i : i + 1], block[:, i + 1 :])
+            differences *= beta
+            stop = offset + n_candidates - 1 - i
+            block_entropy, block_excess = _binary_gain_sums(differences, block_weights)
+            entropy[offset:stop] += block_entropy
+            excess[offset:stop] += block_excess
+            offset = stop
+    return _binary_gains(entropy, excess, weights.sum()), pairs
+
+
+def _select_soft(
+    method: str,
+    n_sets: int,
+    support_values: Callable[[int], np.ndarray],
+    weights: np.ndarray,
+    beta: float,
+    max_candidates: int,
+) -> Query:
+    """Greedy information gain over ``support_values(index) -> values[support reward, xi]``."""
+    best_demonstration = Query(DEMONSTRATION, 0, (), -np.inf)
+    best_pair = Query(COMPARISON, 0, (), -np.inf)
+    demonstration_gains = []
+    for index in range(n_sets):
+        values = support_values(index)
+        if method in ("demonstrations", "both"):
+            demonstration_gains.append(demonstration_gain(values, weights, beta))
+        if method in ("comparisons", "both") and values.shape[1] >= 2:
+            candidates = comparison_candidates(values, max_candidates)
+            gains, pairs = comparison_gains(values, weights, beta, candidates)
+            top = int(np.argmax(gains))
+            if gains[top] > best_pair.score:
+                best_pair = Query(COMPARISON, index, tuple(int(t) for t in pairs[top]), gains[top])
+    if demonstration_gains:
+        best = int(np.argmax(demonstration_gains))
+        best_demonstration = Query(DEMONSTRATION, best, (), demonstration_gains[best])
+    if method == "demonstrations":
+        return best_demonstration
+    if method == "comparisons":
+        if not best_pair.shown:
+            raise ValueError(
+                "comparisons: no query set has two trajectories to compare; allowed: at least "
+                "one set with >= 2 trajectories"
+            )
+        return best_pair
+    return best_demonstration if best_demonstration.score > best_pair.score else best_pair
 
 
 def select_query_soft(
@@ -368,31 +571,54 @@ def select_query_soft(
     _check_method(method)
     _check_sets(values_sets, len(belief))
     kept, weights = _support(belief, min_weight)
-    best_demonstration = Query(DEMONSTRATION, 0, (), -np.inf)
-    best_pair = Query(COMPARISON, 0, (), -np.inf)
-    if method in ("demonstrations", "both"):
-        gains = [demonstration_gain(values[kept], weights, beta) for values in values_sets]
-        best = int(np.argmax(gains))
-        best_demonstration = Query(DEMONSTRATION, best, (), gains[best])
-    if method in ("comparisons", "both"):
-        for index, values in enumerate(values_sets):
-            if values.shape[1] < 2:
-                continue
-            candidates = comparison_candidates(values[kept], max_candidates)
-            gains, pairs = comparison_gains(values[kept], weights, beta, candidates)
-            top = int(np.argmax(gains))
-            if gains[top] > best_pair.score:
-                best_pair = Query(COMPARISON, index, tuple(int(t) for t in pairs[top]), gains[top])
-    if method == "demonstrations":
-        return best_demonstration
-    if method == "comparisons":
-        if not best_pair.shown:
+    return _select_soft(
+        method, len(values_sets), lambda index: values_sets[index][kept], weights, beta,
+        max_candidates,
+    )
+
+
+def select_query_soft_features(
+    method: str,
+    features_sets: Sequence[np.ndarray],
+    rewards: np.ndarray,
+    belief: Belief,
+    beta: float,
+    max_candidates: int,
+    min_weight: float = 0.0,
+) -> Query:
+    """:func:`select_query_soft` for linear rewards, from trajectory features.
+
+    The values ``rewards[kept] @ features.T`` of one query set at a time are computed for the
+    rewards the belief keeps (see ``min_weight``), so no ``values[reward, trajectory]`` matrix
+    of the whole space is ever held: memory is one set's values over the support.
+
+    Parameters
+    ----------
+    features_sets : sequence of ndarray, each shape (trajectory, feature)
+    rewards : ndarray, shape (reward, feature)
+        The reward space of ``belief``.
+    """
+    _check_method(method)
+    rewards = np.asarray(rewards, dtype=float)
+    if rewards.ndim != 2 or rewards.shape[0] != len(belief):
+        raise ValueError(
+            f"rewards must be (reward, feature) with one row per belief entry ({len(belief)}); "
+            f"got shape {rewards.shape}"
+        )
+    if len(features_sets) == 0:
+        raise ValueError("features_sets must hold at least one query set")
+    for index, features in enumerate(features_sets):
+        if features.ndim != 2 or features.shape[1] != rewards.shape[1] or len(features) == 0:
             raise ValueError(
-                "comparisons: no query set has two trajectories to compare; allowed: at least "
-                "one set with >= 2 trajectories"
+                f"features_sets[{index}] has shape {features.shape}; allowed: (trajectories "
+                f">= 1, features={rewards.shape[1]})"
             )
-        return best_pair
-    return best_demonstration if best_demonstration.score > best_pair.score else best_pair
+    kept, weights = _support(belief, min_weight)
+    support = rewards[kept]
+    return _select_soft(
+        method, len(features_sets), lambda index: support @ features_sets[index].T, weights,
+        beta, max_candidates,
+    )
 
 
 def boltzmann_answer(

@@ -22,10 +22,10 @@ With ``W_t(x)`` the best return from ``x`` with at most ``t`` moves left,
 
     W_t(g) = 0,   W_0(x) = -inf (x != g),   W_t(x) = max_{y in N(x)} r(y) + W_{t-1}(y),
 
-computed for every reward at once on arrays ``values[reward, row, column]`` padded with a
-``-inf`` border, so the four neighbours are four shifted slices. Rollouts from the start
-follow the greedy move for all rewards at once (a loop over time steps only); ties go to the
-first move in the order up, down, left, right. Planning runs on the part of the grid a
+computed for every reward at once on arrays ``values[row, column, reward]`` padded with a
+``-inf`` border, so the four neighbours are four shifted slices of whole rows. Rollouts from
+the start follow the greedy move for all rewards at once (a loop over time steps only); ties
+go to the first move in the order up, down, left, right. Planning runs on the part of the grid a
 trajectory can reach (:func:`reachable_region`), which is exact and often half the grid.
 Noisy rollouts (decision D-9) add Gaussian
 noise of standard deviation ``noise_scale`` (in units of one cell's reward, which lies in
@@ -106,6 +106,10 @@ def value_iteration(
 ):
     """``W_t`` for ``t = 0..horizon`` and every reward (module docstring), padded layout.
 
+    The reward axis is the last one, so each of the four shifted neighbour slices is a run of
+    whole padded rows (``width * rewards`` contiguous numbers) and every step is a handful of
+    long vectorized operations.
+
     Parameters
     ----------
     cell_rewards : ndarray, shape (rewards, cells)
@@ -114,36 +118,42 @@ def value_iteration(
     horizon : int
         Largest number of moves, >= 0.
     out : ndarray, optional
-        A flat float buffer returned by an earlier call on the same grid (its border cells
-        hold -inf), of at least ``(horizon + 1) * rewards * padded_cells`` elements; reusing
-        it avoids faulting in a large fresh allocation for every chunk of rewards.
+        A flat float buffer of at least ``(horizon + 1) * padded_cells * rewards`` elements
+        (e.g. returned by an earlier call, reshaped to 1-D); reusing it avoids faulting in a
+        large fresh allocation for every chunk of rewards. Its content is overwritten.
 
     Returns
     -------
-    values : ndarray, shape (horizon + 1, rewards, (height + 2) * (width + 2))
-        ``values[t, reward, padded_cell]``; ``-inf`` on the border and where the goal cannot
+    values : ndarray, shape (horizon + 1, (height + 2) * (width + 2), rewards)
+        ``values[t, padded_cell, reward]``; ``-inf`` on the border and where the goal cannot
         be reached in ``t`` moves.
     """
     height, width = world.shape
-    shape = (horizon + 1, cell_rewards.shape[0], height + 2, width + 2)
+    n_rewards = cell_rewards.shape[0]
+    shape = (horizon + 1, height + 2, width + 2, n_rewards)
     size = int(np.prod(shape))
     if out is None or out.size < size:
-        # The border is never written below, so it stays -inf for every later call on `out`.
-        out = np.full(size, -np.inf)
+        out = np.empty(size)
     values = out[:size].reshape(shape)
-    gain = _padded(world, cell_rewards, -np.inf).reshape(shape[1:])
+    # The border is never written by the steps: it is -inf once here (whatever `out` held).
+    values[:, 0] = values[:, -1] = -np.inf
+    values[:, :, 0] = values[:, :, -1] = -np.inf
+    gain = np.ascontiguousarray(
+        _padded(world, cell_rewards, -np.inf).reshape(n_rewards, height + 2, width + 2)
+        .transpose(1, 2, 0)
+    )
     ahead = np.empty(shape[1:])
     goal_row, goal_column = divmod(int(_to_padded_cell(world, goal)), width + 2)
     values[0] = -np.inf
-    values[0, :, goal_row, goal_column] = 0.0
+    values[0, goal_row, goal_column] = 0.0
     for steps_left in range(1, horizon + 1):
         np.add(gain, values[steps_left - 1], out=ahead)
-        inner = values[steps_left, :, 1:-1, 1:-1]
-        np.maximum(ahead[:, :-2, 1:-1], ahead[:, 2:, 1:-1], out=inner)
-        np.maximum(inner, ahead[:, 1:-1, :-2], out=inner)
-        np.maximum(inner, ahead[:, 1:-1, 2:], out=inner)
-        values[steps_left, :, goal_row, goal_column] = 0.0
-    return values.reshape(shape[0], shape[1], -1)
+        inner = values[steps_left, 1:-1, 1:-1]
+        np.maximum(ahead[:-2, 1:-1], ahead[2:, 1:-1], out=inner)
+        np.maximum(inner, ahead[1:-1, :-2], out=inner)
+        np.maximum(inner, ahead[1:-1, 2:], out=inner)
+        values[steps_left, goal_row, goal_column] = 0.0
+    return values.reshape(shape[0], -1, n_rewards)
 
 
 def rollouts(
@@ -161,7 +171,7 @@ def rollouts(
     Parameters
     ----------
     cell_rewards : ndarray, shape (rewards, cells)
-    values : ndarray, shape (horizon + 1, rewards, padded_cells)
+    values : ndarray, shape (horizon + 1, padded_cells, rewards)
         From :func:`value_iteration`.
     noise_scale : float
         Standard deviation of the noise added to the look-ahead values (D-9); 0 is optimal.
@@ -178,8 +188,8 @@ def rollouts(
         raise ValueError(f"noise_scale must be >= 0, got {noise_scale}")
     if noise_scale > 0 and rng is None:
         raise ValueError("rng is required when noise_scale > 0")
-    horizon, n_rewards = values.shape[0] - 1, values.shape[1]
-    if not np.all(np.isfinite(values[horizon, :, _to_padded_cell(world, start)])):
+    horizon, n_rewards = values.shape[0] - 1, values.shape[2]
+    if not np.all(np.isfinite(values[horizon, _to_padded_cell(world, start)])):
         raise ValueError(f"goal {goal} is not reachable from start {start} within {horizon} moves")
     padded_width = world.shape[1] + 2
     offsets = np.array([-padded_width, padded_width, -1, 1])
@@ -195,7 +205,7 @@ def rollouts(
     for step in range(horizon):
         candidates = position[:, None] + offsets
         look_ahead = gain[reward_index, candidates] + values[horizon - step - 1][
-            reward_index, candidates
+            candidates, reward_index
         ]
         if noise_scale > 0:
             look_ahead = look_ahead + noise_scale * rng.standard_normal(look_ahead.shape)
