@@ -40,37 +40,52 @@ test-fast: $(STAMP)  ## run the tests not marked slow
 # stays strict.
 KNOWN_FAILURE := fig6: beta_0* = 0: assuming metareasoning
 
-reproduce: $(STAMP)  ## reproduce every figure at the paper's sizes, check every claim, build the report
-	$(MAKE) appendix_a fig2 fig3 fig4 fig5 fig6 fig6_adaptive
-	$(PY) -m pipelines.verify --known-failure "$(KNOWN_FAILURE)"
-
-appendix_a: $(STAMP)  ## Appendix A: beta(eps) and the maximum-entropy check
-	$(PY) -m pipelines.appendix_a n_jobs=$(N_JOBS)
-
-fig2: $(STAMP)  ## Figure 2: robot arm, proxy + improvement + comparison
-	$(PY) -m pipelines.fig2 n_jobs=$(N_JOBS)
-
-fig3: $(STAMP)  ## Figure 3: the eight RGB gridworlds
-	$(PY) -m pipelines.fig3
-
-fig4: $(STAMP)  ## Figure 4: active demonstrations vs comparisons vs both (and the soft variant)
-	$(PY) -m pipelines.fig4 n_jobs=$(N_JOBS)
-
-fig5: $(STAMP)  ## Figure 5: meta-choice in the lava gridworld
-	$(PY) -m pipelines.fig5
-
+# Every step of `make reproduce`, one line per figure: a pipelines module and its arguments, as
+# `python -m pipelines.<module> <arguments>` takes them (the single-figure targets below run
+# the same lines). They run in one Python process (pipelines/run_steps.py), so the imports and
+# joblib's workers start once.
+FIG6_SWEEP := outputs/multiruns/fig6/make
+STEP_appendix_a    := appendix_a n_jobs=$(N_JOBS)
+STEP_fig2          := fig2 n_jobs=$(N_JOBS)
+STEP_fig3          := fig3
+STEP_fig4          := fig4 n_jobs=$(N_JOBS)
+STEP_fig5          := fig5
 # One Hydra job per beta_0*, N_JOBS of them at once (joblib launcher); inside a job the tasks
 # run in-process (n_jobs=1), as nesting workers under the launcher's only adds start-up time.
-FIG6_SWEEP := outputs/multiruns/fig6/make
+STEP_fig6          := fig6 -m human.beta0_star=0,2.5,5,7.5 hydra/launcher=joblib \
+                      hydra.launcher.n_jobs=$(N_JOBS) n_jobs=1 hydra.sweep.dir=$(FIG6_SWEEP)
+STEP_fig6_merge    := aggregate $(FIG6_SWEEP) --pipeline fig6
+STEP_fig6_adaptive := fig6_adaptive n_jobs=$(N_JOBS)
+REPRODUCE_STEPS := appendix_a fig2 fig3 fig4 fig5 fig6 fig6_merge fig6_adaptive
+steps = $(foreach step,$(1),"$(STEP_$(step))")
+
+reproduce: $(STAMP)  ## reproduce every figure at the paper's sizes, check every claim, build the report
+	rm -rf $(FIG6_SWEEP)
+	$(PY) -m pipelines.run_steps $(call steps,$(REPRODUCE_STEPS)) \
+	  "verify --known-failure '$(KNOWN_FAILURE)'"
+
+appendix_a: $(STAMP)  ## Appendix A: beta(eps) and the maximum-entropy check
+	$(PY) -m pipelines.$(STEP_appendix_a)
+
+fig2: $(STAMP)  ## Figure 2: robot arm, proxy + improvement + comparison
+	$(PY) -m pipelines.$(STEP_fig2)
+
+fig3: $(STAMP)  ## Figure 3: the eight RGB gridworlds
+	$(PY) -m pipelines.$(STEP_fig3)
+
+fig4: $(STAMP)  ## Figure 4: active demonstrations vs comparisons vs both (and the soft variant)
+	$(PY) -m pipelines.$(STEP_fig4)
+
+fig5: $(STAMP)  ## Figure 5: meta-choice in the lava gridworld
+	$(PY) -m pipelines.$(STEP_fig5)
+
 fig6: $(STAMP)  ## Figure 6: misspecified beta_0, a Hydra multirun merged by the aggregator
 	rm -rf $(FIG6_SWEEP)
-	$(PY) -m pipelines.fig6 -m human.beta0_star=0,2.5,5,7.5 hydra/launcher=joblib \
-	  hydra.launcher.n_jobs=$(N_JOBS) n_jobs=1 hydra.sweep.dir=$(FIG6_SWEEP)
-	$(PY) -m pipelines.aggregate $(FIG6_SWEEP) --pipeline fig6
+	$(PY) -m pipelines.run_steps $(call steps,fig6 fig6_merge)
 
 .PHONY: fig6_adaptive
 fig6_adaptive: $(STAMP)  ## Beyond the paper: a robot that infers beta_0, against fixed beta_0
-	$(PY) -m pipelines.fig6_adaptive n_jobs=$(N_JOBS)
+	$(PY) -m pipelines.$(STEP_fig6_adaptive)
 
 gallery:  ## copy outputs/figures/*.png into docs/figures/ (the README's gallery)
 	mkdir -p docs/figures

@@ -20,7 +20,8 @@ def results_agree(
     return bool(np.allclose(fast_array, reference_array, rtol=rtol, atol=atol, equal_nan=False))
 
 
-def _best_time(function: Callable[[], Any], repeats: int) -> tuple[float, Any]:
+def best_time(function: Callable[[], Any], repeats: int = 1) -> tuple[float, Any]:
+    """The shortest of ``repeats`` timed calls of ``function()`` and its (last) result."""
     best, result = np.inf, None
     for _ in range(repeats):
         start = time.perf_counter()
@@ -53,10 +54,10 @@ def compare(
     """
     if repeats < 1:
         raise ValueError(f"repeats must be >= 1; got {repeats}")
-    fast_seconds, fast_result = _best_time(fast, repeats)
-    reference_seconds, reference_result = _best_time(reference, 1)
+    fast_seconds, fast_result = best_time(fast, repeats)
+    reference_seconds, reference_result = best_time(reference, 1)
     if reference_seconds < 10.0 and repeats > 1:
-        more_seconds, reference_result = _best_time(reference, repeats - 1)
+        more_seconds, reference_result = best_time(reference, repeats - 1)
         reference_seconds = min(reference_seconds, more_seconds)
     agree = bool(check(fast_result, reference_result))
     ratio = reference_seconds / fast_seconds if fast_seconds > 0 else np.inf

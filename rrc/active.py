@@ -379,7 +379,8 @@ def _pair_query_gains(values: np.ndarray, weights: np.ndarray, beta: float) -> n
     for start in range(0, n_rewards, rows):
         block = flat[start : start + rows]
         differences = np.subtract(block[..., 0], block[..., 1])
-        differences *= beta
+        with np.errstate(over="ignore"):  # an infinite difference is clipped below
+            differences *= beta
         block_entropy, block_excess = _binary_gain_sums(differences, weights[start : start + rows])
         entropy += block_entropy
         excess += block_excess
@@ -403,7 +404,8 @@ def _softmax_query_gains(values: np.ndarray, weights: np.ndarray, beta: float) -
             axis=-1, keepdims=True
         )
         exponents = np.subtract(block, reference)
-        exponents *= beta
+        with np.errstate(over="ignore"):  # -inf exponents are clipped at once
+            exponents *= beta
         np.maximum(exponents, _EXPONENT_FLOOR, out=exponents)
         probabilities = np.exp(exponents)
         normalizer = probabilities.sum(axis=-1, keepdims=True)
@@ -501,18 +503,19 @@ def comparison_gains(
     entropy = np.zeros(len(pairs))
     excess = np.zeros(len(pairs))
     rows = _rows_per_block(max(1, n_candidates - 1))
-    for start in range(0, n_rewards, rows):
-        block = chosen[start : start + rows]
-        block_weights = weights[start : start + rows]
-        offset = 0
-        for i in range(n_candidates - 1):
-            differences = np.subtract(block[:, i : i + 1], block[:, i + 1 :])
-            differences *= beta
-            stop = offset + n_candidates - 1 - i
-            block_entropy, block_excess = _binary_gain_sums(differences, block_weights)
-            entropy[offset:stop] += block_entropy
-            excess[offset:stop] += block_excess
-            offset = stop
+    with np.errstate(over="ignore"):  # an infinite beta * difference is clipped in the sums
+        for start in range(0, n_rewards, rows):
+            block = chosen[start : start + rows]
+            block_weights = weights[start : start + rows]
+            offset = 0
+            for i in range(n_candidates - 1):
+                differences = np.subtract(block[:, i : i + 1], block[:, i + 1 :])
+                differences *= beta
+                stop = offset + n_candidates - 1 - i
+                block_entropy, block_excess = _binary_gain_sums(differences, block_weights)
+                entropy[offset:stop] += block_entropy
+                excess[offset:stop] += block_excess
+                offset = stop
     return _binary_gains(entropy, excess, weights.sum()), pairs
 
 

@@ -1,0 +1,185 @@
+"""The fused information-gain kernels of rrc.active against Eq. 1's general path.
+
+The reference is ``information_gain(log_choice_probabilities(values, beta), weights)``: the
+log-probabilities of every choice materialized, then the mutual information (itself checked
+against a looped formula in test_active.py). The fast kernels (a log-sigmoid of the value
+difference for 2 options, Eq. 1 fused with the gain for more) must agree to 1e-12 on random
+inputs, stay finite for large beta and large value gaps, and raise no RuntimeWarning (pytest
+turns those into errors).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from rrc import active
+from rrc.belief import Belief
+from rrc.choice import log_choice_probabilities
+from rrc.envs.gridworld import make_gridworlds
+from rrc.envs.planning import _padded, manhattan, value_iteration
+from rrc.reward_space import fibonacci_sphere
+
+seeds = st.integers(0, 2**32 - 1)
+betas = st.one_of(
+    st.floats(-20.0, 20.0), st.sampled_from([0.0, 1e2, 1e3, 1e4, -1e4])
+)
+scales = st.sampled_from([1e-3, 1.0, 30.0, 1e3, 1e6])
+
+
+def reference_gains(values, weights, beta):
+    return active.information_gain(log_choice_probabilities(values, beta), weights)
+
+
+def random_problem(seed, shape, scale):
+    rng = np.random.default_rng(seed)
+    values = scale * rng.normal(size=shape)
+    # a few exact ties and near-ties, where the sigmoid is 1/2 or saturates
+    values[:, ..., -1] = values[:, ..., 0] if rng.random() < 0.3 else values[:, ..., -1]
+    weights = rng.dirichlet(np.full(shape[0], 0.3))
+    return values, weights
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=seeds, beta=betas, scale=scales, n_choices=st.sampled_from([2, 3, 5, 40]))
+def test_query_gains_equal_the_general_path(seed, beta, scale, n_choices):
+    values, weights = random_problem(seed, (50, 3, n_choices), scale)
+    gains = active.query_gains(values, weights, beta)
+    assert gains.shape == (3,)
+    assert np.isfinite(gains).all() and (gains >= 0).all()
+    assert (gains <= np.log(n_choices) + 1e-12).all()
+    np.testing.assert_allclose(gains, reference_gains(values, weights, beta), rtol=0, atol=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=seeds, beta=betas, scale=scales, n_candidates=st.integers(2, 33))
+def test_comparison_gains_equal_the_general_path_on_every_pair(seed, beta, scale, n_candidates):
+    # enough rewards for several blocks of rewards
+    values, weights = random_problem(seed, (2500, 40), scale)
+    candidates = np.sort(np.random.default_rng(seed).permutation(40)[:n_candidates])
+    gains, pairs = active.comparison_gains(values, weights, beta, candidates)
+    assert len(pairs) == n_candidates * (n_candidates - 1) // 2
+    assert np.isfinite(gains).all() and (gains >= 0).all() and (gains <= np.log(2) + 1e-12).all()
+    np.testing.assert_allclose(
+        gains, reference_gains(values[:, pairs], weights, beta), rtol=0, atol=1e-12
+    )
+
+
+@pytest.mark.parametrize("beta", [1e2, 1e3, 1e4])
+@pytest.mark.parametrize("gap", [1.0, 1e3, 1e6])
+def test_large_beta_and_large_gaps_stay_finite_and_exact(beta, gap):
+    rng = np.random.default_rng(int(beta + gap))
+    base = rng.normal(size=(300, 1))
+    # every pair's difference spans 0, tiny and up to `gap`
+    values = base + gap * np.concatenate(
+        [np.zeros((300, 1)), rng.uniform(-1, 1, (300, 5)), 1e-9 * rng.normal(size=(300, 2))],
+        axis=1,
+    )
+    weights = rng.dirichlet(np.ones(300))
+    gains, pairs = active.comparison_gains(values, weights, beta, np.arange(8))
+    demonstration = active.demonstration_gain(values, weights, beta)
+    assert np.isfinite(gains).all() and np.isfinite(demonstration)
+    np.testing.assert_allclose(
+        gains, reference_gains(values[:, pairs], weights, beta), rtol=0, atol=1e-12
+    )
+    assert demonstration == pytest.approx(
+        float(reference_gains(values, weights, beta)), abs=1e-12
+    )
+
+
+def test_beta_overflowing_the_difference_still_gives_finite_gains():
+    values = np.array([[0.0, 1e300, -1e300], [1e300, 0.0, 5.0]])
+    weights = np.array([0.5, 0.5])
+    gains, _ = active.comparison_gains(values, weights, 1e10, np.arange(3))
+    assert np.isfinite(gains).all()
+    assert np.isfinite(active.demonstration_gain(values, weights, 1e10))
+
+
+@pytest.mark.parametrize("beta", [np.inf, -np.inf, 3.0])
+def test_unreachable_choices_and_infinite_beta_take_the_general_path(beta):
+    rng = np.random.default_rng(4)
+    values = rng.normal(size=(30, 4))
+    values[::3, 1] = -np.inf
+    weights = rng.dirichlet(np.ones(30))
+    np.testing.assert_allclose(
+        active.query_gains(values, weights, beta), reference_gains(values, weights, beta),
+        atol=1e-12,
+    )
+    gains, pairs = active.comparison_gains(values, weights, beta, np.arange(4))
+    np.testing.assert_allclose(gains, reference_gains(values[:, pairs], weights, beta),
+                               atol=1e-12)
+
+
+def test_query_gains_reject_mismatched_weights_and_empty_choice_sets():
+    with pytest.raises(ValueError, match="weights"):
+        active.query_gains(np.zeros((4, 2)), np.ones(3) / 3, 1.0)
+    with pytest.raises(ValueError, match="choice"):
+        active.query_gains(np.zeros((4, 0)), np.ones(4) / 4, 1.0)
+
+
+@pytest.mark.parametrize("method", active.METHODS)
+@pytest.mark.parametrize("min_weight", [0.0, 1e-4])
+def test_selection_from_features_equals_selection_from_values(method, min_weight):
+    rng = np.random.default_rng(7)
+    rewards = fibonacci_sphere(300)
+    features_sets = [rng.uniform(0, 4, (n, 3)) for n in (1, 9, 14, 6)]
+    values_sets = [rewards @ features.T for features in features_sets]
+    belief = Belief.from_log_weights(rng.normal(scale=4.0, size=300))
+    expected = active.select_query_soft(method, values_sets, belief, 3.0, 6, min_weight)
+    query = active.select_query_soft_features(
+        method, features_sets, rewards, belief, 3.0, 6, min_weight
+    )
+    assert (query.kind, query.query_set, query.shown) == (
+        expected.kind, expected.query_set, expected.shown)
+    assert query.score == pytest.approx(expected.score, abs=1e-12)
+
+
+def test_selection_from_features_rejects_mismatched_shapes():
+    rewards = fibonacci_sphere(10)
+    belief = Belief.uniform(10)
+    with pytest.raises(ValueError, match="rewards"):
+        active.select_query_soft_features("both", [np.ones((3, 3))], rewards[:5], belief, 1.0, 4)
+    with pytest.raises(ValueError, match=r"features_sets\[0\]"):
+        active.select_query_soft_features("both", [np.ones((3, 2))], rewards, belief, 1.0, 4)
+    with pytest.raises(ValueError, match="at least one"):
+        active.select_query_soft_features("both", [], rewards, belief, 1.0, 4)
+
+
+def looped_value_iteration(world, cell_reward, goal, horizon):
+    """W_t for one reward, cell by cell (the recursion of rrc.envs.planning)."""
+    height, width = world.shape
+    values = np.full((horizon + 1, height * width), -np.inf)
+    values[0, goal] = 0.0
+    for t in range(1, horizon + 1):
+        for cell in range(height * width):
+            row, column = divmod(cell, width)
+            best = -np.inf
+            for d_row, d_column in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+                r, c = row + d_row, column + d_column
+                if 0 <= r < height and 0 <= c < width:
+                    best = max(best, cell_reward[r * width + c] + values[t - 1, r * width + c])
+            values[t, cell] = 0.0 if cell == goal else best
+    return values
+
+
+def test_value_iteration_matches_a_cell_loop_and_ignores_what_a_reused_buffer_held():
+    (world, *_), _ = make_gridworlds(
+        n_train=1, n_test=1, height=6, width=7, n_pairs=2, min_pair_distance=4, seed=3
+    )
+    rewards = fibonacci_sphere(5)
+    start, goal = (int(c) for c in world.start_goal_pairs[0])
+    horizon = manhattan(world, start, goal) + 3
+    cell_rewards = rewards @ world.cell_features.T
+    # a buffer left by a call with another reward count and goal, then filled with garbage
+    other = value_iteration(world, cell_rewards[:3], (goal + 5) % 42, horizon + 2).reshape(-1)
+    other[:] = 7.0
+    values = value_iteration(world, cell_rewards, goal, horizon, out=other)
+    fresh = value_iteration(world, cell_rewards, goal, horizon)
+    np.testing.assert_array_equal(values, fresh)
+    inner = _padded(world, np.arange(42.0), -1.0) >= 0
+    for reward in range(5):
+        expected = looped_value_iteration(world, cell_rewards[reward], goal, horizon)
+        np.testing.assert_array_equal(values[:, inner, reward], expected)
+        assert (values[:, ~inner, reward] == -np.inf).all()
