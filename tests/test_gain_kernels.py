@@ -19,7 +19,14 @@ from rrc import active
 from rrc.belief import Belief
 from rrc.choice import log_choice_probabilities
 from rrc.envs.gridworld import make_gridworlds
-from rrc.envs.planning import _padded, manhattan, value_iteration
+from rrc.envs.planning import (
+    _padded,
+    manhattan,
+    plan,
+    reachable_region,
+    rollouts,
+    value_iteration,
+)
 from rrc.reward_space import fibonacci_sphere
 
 seeds = st.integers(0, 2**32 - 1)
@@ -183,3 +190,28 @@ def test_value_iteration_matches_a_cell_loop_and_ignores_what_a_reused_buffer_he
         expected = looped_value_iteration(world, cell_rewards[reward], goal, horizon)
         np.testing.assert_array_equal(values[:, inner, reward], expected)
         assert (values[:, ~inner, reward] == -np.inf).all()
+
+
+@pytest.mark.parametrize("detour", [0, 3, 8])
+def test_plan_on_walk_boxes_equals_full_value_iteration(detour):
+    (world, *_), _ = make_gridworlds(
+        n_train=1, n_test=1, height=12, width=11, n_pairs=4, min_pair_distance=5, seed=8
+    )
+    rewards = fibonacci_sphere(300)
+    for start, goal in world.start_goal_pairs:
+        start, goal = int(start), int(goal)
+        horizon = manhattan(world, start, goal) + detour
+        optimal, noisy = plan(world, rewards, start, goal, horizon, noise_scale=0.5, n_noisy=1,
+                              rng=np.random.default_rng(1), chunk_size=128)
+        cropped, cropped_start, cropped_goal = reachable_region(world, start, goal, horizon)
+        rng = np.random.default_rng(1)
+        expected_optimal, expected_noisy = [], []
+        for first in range(0, 300, 128):
+            cell_rewards = rewards[first : first + 128] @ cropped.cell_features.T
+            values = value_iteration(cropped, cell_rewards, cropped_goal, horizon)
+            expected_optimal.append(rollouts(cropped, cell_rewards, values, cropped_start,
+                                             cropped_goal)[0])
+            expected_noisy.append(rollouts(cropped, cell_rewards, values, cropped_start,
+                                           cropped_goal, noise_scale=0.5, rng=rng)[0])
+        np.testing.assert_array_equal(optimal, np.concatenate(expected_optimal))
+        np.testing.assert_array_equal(noisy, np.concatenate(expected_noisy))

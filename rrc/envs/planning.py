@@ -26,7 +26,9 @@ computed for every reward at once on arrays ``values[row, column, reward]`` padd
 ``-inf`` border, so the four neighbours are four shifted slices of whole rows. Rollouts from
 the start follow the greedy move for all rewards at once (a loop over time steps only); ties
 go to the first move in the order up, down, left, right. Planning runs on the part of the grid a
-trajectory can reach (:func:`reachable_region`), which is exact and often half the grid.
+trajectory can reach (:func:`reachable_region`), which is exact and often half the grid, and
+each step of :func:`plan` on the cells a walk from the start can still read
+(:func:`walk_boxes`), about half of those.
 Noisy rollouts (decision D-9) add Gaussian
 noise of standard deviation ``noise_scale`` (in units of one cell's reward, which lies in
 [-sqrt(3), sqrt(3)]) to the four look-ahead values ``r(y) + W_{t-1}(y)`` at every step; a move
@@ -135,24 +137,78 @@ def value_iteration(
     if out is None or out.size < size:
         out = np.empty(size)
     values = out[:size].reshape(shape)
-    # The border is never written by the steps: it is -inf once here (whatever `out` held).
-    values[:, 0] = values[:, -1] = -np.inf
-    values[:, :, 0] = values[:, :, -1] = -np.inf
-    gain = np.ascontiguousarray(
-        _padded(world, cell_rewards, -np.inf).reshape(n_rewards, height + 2, width + 2)
+    values[...] = -np.inf
+    goal_row, goal_column = divmod(int(_to_padded_cell(world, goal)), width + 2)
+    # every inner cell at every step: W_t exact everywhere
+    boxes = [(1, height, 1, width)] * horizon
+    _iterate(values, _padded_gain(world, cell_rewards), goal_row, goal_column, boxes)
+    return values.reshape(shape[0], -1, n_rewards)
+
+
+def _padded_gain(world: GridWorld, cell_rewards: np.ndarray) -> np.ndarray:
+    """``gain[padded row, padded column, reward]``, -inf on the border."""
+    height, width = world.shape
+    return np.ascontiguousarray(
+        _padded(world, cell_rewards, -np.inf)
+        .reshape(cell_rewards.shape[0], height + 2, width + 2)
         .transpose(1, 2, 0)
     )
-    ahead = np.empty(shape[1:])
-    goal_row, goal_column = divmod(int(_to_padded_cell(world, goal)), width + 2)
-    values[0] = -np.inf
+
+
+def _iterate(values, gain, goal_row: int, goal_column: int, boxes) -> None:
+    """The recursion of the module docstring on ``values[t, row, column, reward]`` (padded,
+    -inf wherever not yet written), step ``t`` on the padded rows and columns
+    ``boxes[t - 1] = (top, bottom, left, right)`` (inclusive) only."""
     values[0, goal_row, goal_column] = 0.0
-    for steps_left in range(1, horizon + 1):
-        np.add(gain, values[steps_left - 1], out=ahead)
-        inner = values[steps_left, 1:-1, 1:-1]
+    for steps_left, (top, bottom, left, right) in enumerate(boxes, start=1):
+        if top > bottom or left > right:
+            continue
+        ahead = gain[top - 1 : bottom + 2, left - 1 : right + 2]
+        ahead = ahead + values[steps_left - 1, top - 1 : bottom + 2, left - 1 : right + 2]
+        inner = values[steps_left, top : bottom + 1, left : right + 1]
         np.maximum(ahead[:-2, 1:-1], ahead[2:, 1:-1], out=inner)
         np.maximum(inner, ahead[1:-1, :-2], out=inner)
         np.maximum(inner, ahead[1:-1, 2:], out=inner)
-        values[steps_left, goal_row, goal_column] = 0.0
+        if top <= goal_row <= bottom and left <= goal_column <= right:
+            values[steps_left, goal_row, goal_column] = 0.0
+
+
+def walk_boxes(world: GridWorld, start: int, goal: int, horizon: int) -> list[tuple]:
+    """For each ``t = 1..horizon``, the padded bounding box of the cells ``x`` a walk from
+    ``start`` can read ``W_t`` at: ``d(x, goal) <= t`` (else ``W_t(x) = -inf``) and
+    ``d(start, x) <= horizon - t`` (the walk is at most ``horizon - t`` moves from the start
+    when it looks ``t`` moves ahead)."""
+    height, width = world.shape
+    (start_row, start_column), (goal_row, goal_column) = world.coordinates(
+        np.array([start, goal])
+    )
+    boxes = []
+    for t in range(1, horizon + 1):
+        near_start = horizon - t
+        top = max(0, goal_row - t, start_row - near_start)
+        bottom = min(height - 1, goal_row + t, start_row + near_start)
+        left = max(0, goal_column - t, start_column - near_start)
+        right = min(width - 1, goal_column + t, start_column + near_start)
+        boxes.append((int(top) + 1, int(bottom) + 1, int(left) + 1, int(right) + 1))
+    return boxes
+
+
+def _walk_values(world, cell_rewards, start, goal, horizon, buffers: dict) -> np.ndarray:
+    """:func:`value_iteration` restricted to :func:`walk_boxes`: exact on every cell a walk
+    from ``start`` reads (the other cells' values are unspecified), at about half the work.
+
+    Cells outside the boxes are never written, so a buffer (kept in ``buffers`` per reward
+    count) stays valid for every chunk of the same (world, start, goal, horizon).
+    """
+    height, width = world.shape
+    n_rewards = cell_rewards.shape[0]
+    shape = (horizon + 1, height + 2, width + 2, n_rewards)
+    if n_rewards not in buffers:
+        buffers[n_rewards] = np.full(shape, -np.inf)
+    values = buffers[n_rewards]
+    goal_row, goal_column = divmod(int(_to_padded_cell(world, goal)), width + 2)
+    _iterate(values, _padded_gain(world, cell_rewards), goal_row, goal_column,
+             walk_boxes(world, start, goal, horizon))
     return values.reshape(shape[0], -1, n_rewards)
 
 
@@ -269,11 +325,10 @@ def plan(
         )
     world, start, goal = reachable_region(world, start, goal, horizon)
     optimal, noisy = [], []
-    buffer = None
+    buffers: dict = {}
     for first in range(0, len(rewards), chunk_size):
         cell_rewards = rewards[first : first + chunk_size] @ world.cell_features.T
-        values = value_iteration(world, cell_rewards, goal, horizon, out=buffer)
-        buffer = values.reshape(-1)
+        values = _walk_values(world, cell_rewards, start, goal, horizon, buffers)
         optimal.append(rollouts(world, cell_rewards, values, start, goal)[0])
         noisy.extend(
             rollouts(world, cell_rewards, values, start, goal, noise_scale=noise_scale, rng=rng)[0]
