@@ -95,6 +95,7 @@ def task_context(rewards, features_sets, optimal) -> dict:
         "rewards": rewards,
         "train_features": features_sets,
         "query_features": features_sets,
+        "candidate_pools": [active.candidate_pool(rewards @ f.T) for f in features_sets],
         "test_optimal": optimal,
         "soft": {**SOFT, "enabled": True},
         "max_candidates": MAX_CANDIDATES,

@@ -167,6 +167,7 @@ def build_context(cfg) -> dict:
         "rewards": rewards,
         "train_features": train_sets,
         "query_features": [hard_query_features(f, rewards, max_candidates) for f in train_sets],
+        "candidate_pools": [active.candidate_pool(rewards @ f.T) for f in train_sets],
         "test_optimal": test_optimal,
         "soft": config["soft"],
         "max_candidates": config["selection"]["max_candidates"],
@@ -275,7 +276,7 @@ def cached_soft_selection(context: dict, method: str, belief: Belief) -> active.
     if key not in _SELECTION_CACHE:
         _SELECTION_CACHE[key] = active.select_query_soft_features(
             method, context["train_features"], context["rewards"], belief, soft["beta"],
-            soft["max_candidates"], soft["min_weight"],
+            soft["max_candidates"], soft["min_weight"], pools=context["candidate_pools"],
         )
     return _SELECTION_CACHE[key]
 

@@ -117,7 +117,10 @@ def expected_demonstration_volume(values: np.ndarray) -> float:
     Each feasible reward (equally likely) demonstrates its first best trajectory; the count left
     is the number of feasible rewards for which that trajectory is among the best.
     """
-    optimal = optimal_indicator(values)
+    return _demonstration_volume(optimal_indicator(values))
+
+
+def _demonstration_volume(optimal: np.ndarray) -> float:
     kept = optimal.sum(axis=0)
     return float(kept[optimal.argmax(axis=1)].mean())
 
@@ -153,13 +156,39 @@ def comparison_counts(values: np.ndarray) -> np.ndarray:
     return counts
 
 
-def comparison_candidates(values: np.ndarray, max_candidates: int) -> np.ndarray:
+def candidate_pool(values: np.ndarray) -> np.ndarray:
+    """The columns of ``values[reward, trajectory]`` that decide :func:`comparison_candidates`
+    for every subset of its rows: those among the best for some reward, and each reward's
+    worst (the tie band of :func:`optimal_indicator` is set by a row's best and worst values).
+
+    Every other column is among the best for no row of any subset, so its count is 0 there.
+
+    Returns
+    -------
+    ndarray of int, sorted column indices
+    """
+    pool = optimal_indicator(values).any(axis=0)
+    pool[np.asarray(values).argmin(axis=1)] = True
+    return np.flatnonzero(pool)
+
+
+def comparison_candidates(
+    values: np.ndarray, max_candidates: int, pool: np.ndarray | None = None
+) -> np.ndarray:
     """Indices of at most ``max_candidates`` trajectories of ``values[feasible, trajectory]``:
-    the most often optimal first, then the rest in index order (stable)."""
+    the most often optimal first, then the rest in index order (stable).
+
+    ``pool``, from :func:`candidate_pool` on a superset of the rows (e.g. the whole reward
+    space), restricts the counting to those columns with the same result, at a fraction of
+    the work when few trajectories are ever optimal.
+    """
     if max_candidates < 2:
         raise ValueError(f"max_candidates must be >= 2; got {max_candidates}")
-    popularity = optimal_indicator(values).sum(axis=0)
-    return np.sort(np.argsort(-popularity, kind="stable")[:max_candidates])
+    if pool is None:
+        return _popular_first(optimal_indicator(values).sum(axis=0), max_candidates)
+    popularity = np.zeros(values.shape[1], dtype=np.int64)
+    popularity[pool] = optimal_indicator(values[:, pool]).sum(axis=0)
+    return _popular_first(popularity, max_candidates)
 
 
 def best_comparison(values: np.ndarray, max_candidates: int) -> tuple[float, tuple[int, int]]:
@@ -170,10 +199,20 @@ def best_comparison(values: np.ndarray, max_candidates: int) -> tuple[float, tup
     so it must lose to every set that does (a finite count would tie with an uninformative
     pair of another set and could be chosen).
     """
-    n_feasible = values.shape[0]
     if values.shape[1] < 2:
         return np.inf, (-1, -1)
-    candidates = comparison_candidates(values, max_candidates)
+    return _best_comparison(values, comparison_candidates(values, max_candidates))
+
+
+def _popular_first(popularity: np.ndarray, max_candidates: int) -> np.ndarray:
+    """:func:`comparison_candidates` from each column's count of rewards it is optimal for."""
+    if max_candidates < 2:
+        raise ValueError(f"max_candidates must be >= 2; got {max_candidates}")
+    return np.sort(np.argsort(-popularity, kind="stable")[:max_candidates])
+
+
+def _best_comparison(values: np.ndarray, candidates: np.ndarray) -> tuple[float, tuple[int, int]]:
+    n_feasible = values.shape[0]
     counts = comparison_counts(values[:, candidates])
     worst = np.maximum(counts, counts.T)
     np.fill_diagonal(worst, n_feasible + 1)
@@ -204,6 +243,28 @@ def select_comparison(
     return Query(COMPARISON, best, scored[best][1], scored[best][0])
 
 
+def _select_both(
+    values_sets: Sequence[np.ndarray], mask: np.ndarray, max_candidates: int
+) -> Query:
+    """:func:`select_demonstration` and :func:`select_comparison` from one optimal indicator
+    per set, then :func:`choose_type`."""
+    _check_sets(values_sets, len(mask))
+    volumes, scored = [], []
+    for values in values_sets:
+        values = values if mask.all() else values[mask]
+        optimal = optimal_indicator(values)
+        volumes.append(_demonstration_volume(optimal))
+        if values.shape[1] < 2:
+            scored.append((np.inf, (-1, -1)))
+        else:
+            candidates = _popular_first(optimal.sum(axis=0), max_candidates)
+            scored.append(_best_comparison(values, candidates))
+    best_set = int(np.argmin(volumes))
+    demonstration = Query(DEMONSTRATION, best_set, (), volumes[best_set])
+    best = int(np.argmin([score for score, _ in scored]))
+    return choose_type(demonstration, Query(COMPARISON, best, scored[best][1], scored[best][0]))
+
+
 def choose_type(demonstration: Query, comparison: Query) -> Query:
     """"Both": the type with the smaller score; a tie goes to the comparison."""
     return demonstration if demonstration.score < comparison.score else comparison
@@ -217,6 +278,8 @@ def select_query(
     mask = np.asarray(mask, dtype=bool)
     if method == "demonstrations":
         return select_demonstration(values_sets, mask)
+    if method == "both":
+        return _select_both(values_sets, mask, max_candidates)
     comparison = select_comparison(values_sets, mask, max_candidates)
     if method == "comparisons":
         if not np.isfinite(comparison.score):
@@ -526,6 +589,7 @@ def _select_soft(
     weights: np.ndarray,
     beta: float,
     max_candidates: int,
+    pools: Sequence[np.ndarray] | None = None,
 ) -> Query:
     """Greedy information gain over ``support_values(index) -> values[support reward, xi]``."""
     best_demonstration = Query(DEMONSTRATION, 0, (), -np.inf)
@@ -536,7 +600,8 @@ def _select_soft(
         if method in ("demonstrations", "both"):
             demonstration_gains.append(demonstration_gain(values, weights, beta))
         if method in ("comparisons", "both") and values.shape[1] >= 2:
-            candidates = comparison_candidates(values, max_candidates)
+            pool = None if pools is None else pools[index]
+            candidates = comparison_candidates(values, max_candidates, pool)
             gains, pairs = comparison_gains(values, weights, beta, candidates)
             top = int(np.argmax(gains))
             if gains[top] > best_pair.score:
@@ -588,6 +653,7 @@ def select_query_soft_features(
     beta: float,
     max_candidates: int,
     min_weight: float = 0.0,
+    pools: Sequence[np.ndarray] | None = None,
 ) -> Query:
     """:func:`select_query_soft` for linear rewards, from trajectory features.
 
@@ -600,6 +666,9 @@ def select_query_soft_features(
     features_sets : sequence of ndarray, each shape (trajectory, feature)
     rewards : ndarray, shape (reward, feature)
         The reward space of ``belief``.
+    pools : sequence of ndarray of int, optional
+        :func:`candidate_pool` of each set over ``rewards``, computed once for a run: the same
+        query, with the comparison candidates counted on those columns only.
     """
     _check_method(method)
     rewards = np.asarray(rewards, dtype=float)
@@ -610,6 +679,10 @@ def select_query_soft_features(
         )
     if len(features_sets) == 0:
         raise ValueError("features_sets must hold at least one query set")
+    if pools is not None and len(pools) != len(features_sets):
+        raise ValueError(
+            f"pools has {len(pools)} entries; allowed: one per query set ({len(features_sets)})"
+        )
     for index, features in enumerate(features_sets):
         if features.ndim != 2 or features.shape[1] != rewards.shape[1] or len(features) == 0:
             raise ValueError(
@@ -620,7 +693,7 @@ def select_query_soft_features(
     support = rewards[kept]
     return _select_soft(
         method, len(features_sets), lambda index: support @ features_sets[index].T, weights,
-        beta, max_candidates,
+        beta, max_candidates, pools,
     )
 
 

@@ -215,3 +215,40 @@ def test_plan_on_walk_boxes_equals_full_value_iteration(detour):
                                            cropped_goal, noise_scale=0.5, rng=rng)[0])
         np.testing.assert_array_equal(optimal, np.concatenate(expected_optimal))
         np.testing.assert_array_equal(noisy, np.concatenate(expected_noisy))
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=seeds, max_candidates=st.integers(2, 12), kept_fraction=st.floats(0.05, 1.0))
+def test_candidates_from_the_pool_equal_candidates_from_every_column(
+    seed, max_candidates, kept_fraction
+):
+    rng = np.random.default_rng(seed)
+    rewards = fibonacci_sphere(200)
+    features = np.round(rng.uniform(0, 4, (30, 3)), 1)
+    features[5] = features[3]  # an exact tie under every reward
+    values = rewards @ features.T
+    pool = active.candidate_pool(values)
+    kept = rng.random(200) < kept_fraction
+    kept[rng.integers(200)] = True
+    np.testing.assert_array_equal(
+        active.comparison_candidates(values[kept], max_candidates, pool),
+        active.comparison_candidates(values[kept], max_candidates),
+    )
+
+
+def test_selection_with_pools_equals_selection_without():
+    rng = np.random.default_rng(9)
+    rewards = fibonacci_sphere(400)
+    features_sets = [rng.uniform(0, 4, (n, 3)) for n in (40, 25, 60)]
+    pools = [active.candidate_pool(rewards @ features.T) for features in features_sets]
+    assert all(len(pool) < len(features) for pool, features in zip(pools, features_sets,
+                                                                    strict=True))
+    belief = Belief.from_log_weights(rng.normal(scale=3.0, size=400))
+    for method in active.METHODS:
+        plain = active.select_query_soft_features(method, features_sets, rewards, belief, 2.0, 8)
+        pooled = active.select_query_soft_features(method, features_sets, rewards, belief, 2.0, 8,
+                                                   pools=pools)
+        assert plain == pooled
+    with pytest.raises(ValueError, match="pools"):
+        active.select_query_soft_features("both", features_sets, rewards, belief, 2.0, 8,
+                                          pools=pools[:1])
