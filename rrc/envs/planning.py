@@ -49,6 +49,7 @@ from rrc.envs.gridworld import GridWorld
 
 MOVE_NAMES = ("up", "down", "left", "right")
 DEFAULT_CHUNK = 128
+_CHUNKS_PER_BLOCK = 2  # plan() computes this many chunks at once (the noise stays per chunk)
 
 
 @dataclass(frozen=True)
@@ -221,6 +222,7 @@ def rollouts(
     *,
     noise_scale: float = 0.0,
     rng: np.random.Generator | None = None,
+    noise: np.ndarray | None = None,
 ):
     """Greedy (or noisy-greedy) walks from ``start`` for every reward at once.
 
@@ -231,7 +233,10 @@ def rollouts(
         From :func:`value_iteration`.
     noise_scale : float
         Standard deviation of the noise added to the look-ahead values (D-9); 0 is optimal.
-    rng : numpy.random.Generator, required when ``noise_scale > 0``.
+    rng : numpy.random.Generator, required when ``noise_scale > 0`` and ``noise`` is None.
+        Each step draws ``standard_normal((rewards, 4))`` from it.
+    noise : ndarray, shape (horizon, rewards, 4), optional
+        The standard normal draws of every step, given instead of ``rng``.
 
     Returns
     -------
@@ -242,8 +247,8 @@ def rollouts(
     """
     if noise_scale < 0:
         raise ValueError(f"noise_scale must be >= 0, got {noise_scale}")
-    if noise_scale > 0 and rng is None:
-        raise ValueError("rng is required when noise_scale > 0")
+    if noise_scale > 0 and rng is None and noise is None:
+        raise ValueError("rng (or noise) is required when noise_scale > 0")
     horizon, n_rewards = values.shape[0] - 1, values.shape[2]
     if not np.all(np.isfinite(values[horizon, _to_padded_cell(world, start)])):
         raise ValueError(f"goal {goal} is not reachable from start {start} within {horizon} moves")
@@ -264,7 +269,8 @@ def rollouts(
             candidates, reward_index
         ]
         if noise_scale > 0:
-            look_ahead = look_ahead + noise_scale * rng.standard_normal(look_ahead.shape)
+            draws = rng.standard_normal(look_ahead.shape) if noise is None else noise[step]
+            look_ahead = look_ahead + noise_scale * draws
         chosen = candidates[np.arange(n_rewards), np.argmax(look_ahead, axis=1)]
         position = np.where(arrived, position, chosen)
         features += np.where(arrived[:, None], 0.0, colours[position])
@@ -326,14 +332,28 @@ def plan(
     world, start, goal = reachable_region(world, start, goal, horizon)
     optimal, noisy = [], []
     buffers: dict = {}
-    for first in range(0, len(rewards), chunk_size):
-        cell_rewards = rewards[first : first + chunk_size] @ world.cell_features.T
+    block = chunk_size * _CHUNKS_PER_BLOCK
+    for first in range(0, len(rewards), block):
+        cell_rewards = rewards[first : first + block] @ world.cell_features.T
         values = _walk_values(world, cell_rewards, start, goal, horizon, buffers)
         optimal.append(rollouts(world, cell_rewards, values, start, goal)[0])
-        noisy.extend(
-            rollouts(world, cell_rewards, values, start, goal, noise_scale=noise_scale, rng=rng)[0]
-            for _ in range(n_noisy)
-        )
+        if n_noisy == 0:
+            continue
+        # The noise is drawn as if each chunk of `chunk_size` rewards were planned on its own:
+        # chunk after chunk, rollout after rollout, step after step.
+        sizes = [len(cell_rewards[i : i + chunk_size]) for i in range(0, len(cell_rewards),
+                                                                     chunk_size)]
+        draws = [[rng.standard_normal((horizon, size, 4)) if noise_scale > 0 else None
+                  for _ in range(n_noisy)] for size in sizes]
+        walks = [
+            rollouts(world, cell_rewards, values, start, goal, noise_scale=noise_scale, rng=rng,
+                     noise=None if noise_scale == 0 else np.concatenate(
+                         [chunk[index] for chunk in draws], axis=1))[0]
+            for index in range(n_noisy)
+        ]
+        bounds = np.cumsum([0, *sizes])
+        noisy.extend(walk[bounds[chunk] : bounds[chunk + 1]]
+                     for chunk in range(len(sizes)) for walk in walks)
     noisy_features = np.concatenate(noisy) if noisy else np.zeros((0, rewards.shape[1]))
     return np.concatenate(optimal), noisy_features
 
