@@ -454,8 +454,17 @@ def _softmax_query_gains(values: np.ndarray, weights: np.ndarray, beta: float) -
     """Gains of k-option queries, ``values[reward, ..., choice]``, Eq. 1 fused with the gain.
 
     Per row: ``z = beta (v - v_ref) <= 0`` (``v_ref`` the max for beta >= 0, the min else),
-    ``p = e^z / Z`` and ``H = log Z - sum_c p_c z_c``; the marginal is ``sum_r w_r p_r``.
+    ``e = exp(z)``, ``Z = sum_c e_c`` and ``H = log Z - (sum_c e_c z_c) / Z``; the marginal is
+    ``sum_r (w_r / Z_r) e_r``, so the probabilities are never normalized element by element.
     """
+    gains = _softmax_gains_unclipped(values, weights, beta, clip=False)
+    if not np.isfinite(gains).all():
+        # beta * (v - v_ref) overflowed to -inf somewhere (0 * -inf = nan): clip the exponents
+        gains = _softmax_gains_unclipped(values, weights, beta, clip=True)
+    return gains
+
+
+def _softmax_gains_unclipped(values, weights, beta: float, clip: bool) -> np.ndarray:
     n_rewards, n_choices = values.shape[0], values.shape[-1]
     flat = values.reshape(n_rewards, -1, n_choices)
     conditional_entropy = np.zeros(flat.shape[1])
@@ -467,17 +476,17 @@ def _softmax_query_gains(values: np.ndarray, weights: np.ndarray, beta: float) -
             axis=-1, keepdims=True
         )
         exponents = np.subtract(block, reference)
-        with np.errstate(over="ignore"):  # -inf exponents are clipped at once
+        with np.errstate(over="ignore", invalid="ignore"):
             exponents *= beta
-        np.maximum(exponents, _EXPONENT_FLOOR, out=exponents)
-        probabilities = np.exp(exponents)
-        normalizer = probabilities.sum(axis=-1, keepdims=True)
-        probabilities /= normalizer
-        exponents *= probabilities
-        row_entropy = np.log(normalizer[..., 0]) - exponents.sum(axis=-1)
+            if clip:
+                np.maximum(exponents, _EXPONENT_FLOOR, out=exponents)
+            exponentials = np.exp(exponents)
+            normalizer = exponentials.sum(axis=-1)
+            weighted_exponents = np.einsum("rqc,rqc->rq", exponentials, exponents)
+        row_entropy = np.log(normalizer) - weighted_exponents / normalizer
         block_weights = weights[start : start + rows]
         conditional_entropy += block_weights @ row_entropy
-        marginal += np.tensordot(block_weights, probabilities, axes=1)
+        marginal += np.einsum("rq,rqc->qc", block_weights[:, None] / normalizer, exponentials)
     gain = -_entropy_terms(marginal).sum(axis=-1) - conditional_entropy
     return np.maximum(gain, 0.0).reshape(values.shape[1:-1])
 
