@@ -35,16 +35,20 @@ test: $(STAMP)  ## run the whole test suite (unit, property, config, pipeline sm
 test-fast: $(STAMP)  ## run the tests not marked slow
 	$(PY) -m pytest -q -m "not slow"
 
-# A claim of the paper that this implementation checks and finds not to hold (docs/DECISIONS.md,
-# D-15): still checked and reported as FAIL, it does not fail `make reproduce`; `make verify`
-# stays strict.
-KNOWN_FAILURE := fig6: beta_0* = 0: assuming metareasoning
+# Claims this implementation checks and finds not to hold (docs/DECISIONS.md, D-15 and D-19):
+# still checked and reported as FAIL, they do not fail `make reproduce`; `make verify` stays
+# strict. Each is matched as a prefix of "figure: claim".
+KNOWN_FAILURES := \
+  --known-failure 'fig6: beta_0* = 0: assuming metareasoning' \
+  --known-failure 'fig6_adaptive: the posterior over beta_0 concentrates'
 
 # Every step of `make reproduce`, one line per figure: a pipelines module and its arguments, as
 # `python -m pipelines.<module> <arguments>` takes them (the single-figure targets below run
 # the same lines). They run in one Python process (pipelines/run_steps.py), so the imports and
-# joblib's workers start once.
+# joblib's workers start once. A new figure: one STEP_<name> line, and <name> in
+# REPRODUCE_STEPS.
 FIG6_SWEEP := outputs/multiruns/fig6/make
+FIG6_SCENES_SWEEP := outputs/multiruns/fig6_scenes/make
 STEP_appendix_a    := appendix_a n_jobs=$(N_JOBS)
 STEP_fig2          := fig2 n_jobs=$(N_JOBS)
 STEP_fig3          := fig3
@@ -56,13 +60,18 @@ STEP_fig6          := fig6 -m human.beta0_star=0,2.5,5,7.5 hydra/launcher=joblib
                       hydra.launcher.n_jobs=$(N_JOBS) n_jobs=1 hydra.sweep.dir=$(FIG6_SWEEP)
 STEP_fig6_merge    := aggregate $(FIG6_SWEEP) --pipeline fig6
 STEP_fig6_adaptive := fig6_adaptive n_jobs=$(N_JOBS)
-REPRODUCE_STEPS := appendix_a fig2 fig3 fig4 fig5 fig6 fig6_merge fig6_adaptive
+# One Hydra job per number of corrections k, the random scenes as the tasks of each job.
+STEP_fig6_scenes   := fig6_scenes -m generator.corrections=2,3,5 hydra/launcher=joblib \
+                      hydra.launcher.n_jobs=$(N_JOBS) n_jobs=1 hydra.sweep.dir=$(FIG6_SCENES_SWEEP)
+STEP_fig6_scenes_merge := aggregate $(FIG6_SCENES_SWEEP) --pipeline fig6_scenes
+STEP_verify        := verify $(KNOWN_FAILURES)
+REPRODUCE_STEPS := appendix_a fig2 fig3 fig4 fig5 fig6 fig6_merge fig6_adaptive \
+                   fig6_scenes fig6_scenes_merge verify
 steps = $(foreach step,$(1),"$(STEP_$(step))")
 
 reproduce: $(STAMP)  ## reproduce every figure at the paper's sizes, check every claim, build the report
-	rm -rf $(FIG6_SWEEP)
-	$(PY) -m pipelines.run_steps $(call steps,$(REPRODUCE_STEPS)) \
-	  "verify --known-failure '$(KNOWN_FAILURE)'"
+	rm -rf $(FIG6_SWEEP) $(FIG6_SCENES_SWEEP)
+	$(PY) -m pipelines.run_steps $(call steps,$(REPRODUCE_STEPS))
 
 appendix_a: $(STAMP)  ## Appendix A: beta(eps) and the maximum-entropy check
 	$(PY) -m pipelines.$(STEP_appendix_a)
@@ -86,6 +95,48 @@ fig6: $(STAMP)  ## Figure 6: misspecified beta_0, a Hydra multirun merged by the
 .PHONY: fig6_adaptive
 fig6_adaptive: $(STAMP)  ## Beyond the paper: a robot that infers beta_0, against fixed beta_0
 	$(PY) -m pipelines.$(STEP_fig6_adaptive)
+
+.PHONY: fig6_scenes
+fig6_scenes: $(STAMP)  ## Figure 6 across 40 random lava scenes x k in {2, 3, 5} (D-15)
+	rm -rf $(FIG6_SCENES_SWEEP)
+	$(PY) -m pipelines.run_steps $(call steps,fig6_scenes fig6_scenes_merge)
+
+# Every claim under other seeds and settings (D-19): one Hydra multirun per figure and setting,
+# N_JOBS jobs at once, each job's claims checked by pipelines.robustness into
+# outputs/report/robustness.csv and the report's pass rates.
+ROBUSTNESS := outputs/multiruns/robustness
+SWEEP_INTO = -m hydra/launcher=joblib hydra.launcher.n_jobs=$(N_JOBS) n_jobs=1 progress=false \
+  hydra.sweep.dir
+.PHONY: robustness
+robustness: $(STAMP)  ## every claim at seeds 1-3 and other settings: pass rates (about 17 min)
+	rm -rf $(ROBUSTNESS)
+	$(PY) -m pipelines.fig2 $(SWEEP_INTO)=$(ROBUSTNESS)/fig2-pool \
+	  optimizer.pool_thetas=4,6,8,10,12,14,20
+	$(PY) -m pipelines.fig4 $(SWEEP_INTO)=$(ROBUSTNESS)/fig4-count \
+	  seed=1,2,3 reward_space.count=500,2000 soft.enabled=false
+	$(PY) -m pipelines.fig4 $(SWEEP_INTO)=$(ROBUSTNESS)/fig4-noise \
+	  seed=1,2,3 trajectories.noise_scale=0.25,0.5,1.0 soft.enabled=false
+	$(PY) -m pipelines.fig5 $(SWEEP_INTO)=$(ROBUSTNESS)/fig5-count \
+	  reward_space.n=50,100,200
+	$(PY) -m pipelines.fig5 $(SWEEP_INTO)=$(ROBUSTNESS)/fig5-beta \
+	  human.beta_correction=0.5,3 human.beta_off=1,3
+	$(PY) -m pipelines.fig5 $(SWEEP_INTO)=$(ROBUSTNESS)/fig5-rule \
+	  decision_rule=posterior,map,mean
+	$(PY) -m pipelines.fig6 $(SWEEP_INTO)=$(ROBUSTNESS)/fig6-rule \
+	  robot.decision_rule=posterior,map,mean
+	$(PY) -m pipelines.fig6 $(SWEEP_INTO)=$(ROBUSTNESS)/fig6-count \
+	  seed=1,2,3 reward_space.n=50,100,200
+	$(PY) -m pipelines.fig6 $(SWEEP_INTO)=$(ROBUSTNESS)/fig6-beta \
+	  seed=1,2,3 human.beta_correction=0.5,3
+	$(PY) -m pipelines.fig6_adaptive $(SWEEP_INTO)=$(ROBUSTNESS)/fig6_adaptive-count \
+	  seed=1,2,3 reward_space.n=50,100
+	$(PY) -m pipelines.fig6_adaptive $(SWEEP_INTO)=$(ROBUSTNESS)/fig6_adaptive-beta \
+	  seed=1,2,3 human.beta_correction=0.5,3
+	$(PY) -m pipelines.fig6_scenes $(SWEEP_INTO)=$(ROBUSTNESS)/fig6_scenes-seed \
+	  seed=1,2,3 generator.rows.high=5,7
+	$(PY) -m pipelines.fig6_scenes $(SWEEP_INTO)=$(ROBUSTNESS)/fig6_scenes-beta \
+	  seed=1,2,3 human.beta_correction=0.5,3
+	$(PY) -m pipelines.robustness $(ROBUSTNESS)
 
 gallery:  ## copy outputs/figures/*.png into docs/figures/ (the README's gallery)
 	mkdir -p docs/figures

@@ -43,7 +43,7 @@ comparison). Greedy selection maximizes it over the same query sets and candidat
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -243,52 +243,82 @@ def select_comparison(
     return Query(COMPARISON, best, scored[best][1], scored[best][0])
 
 
-def _select_both(
-    values_sets: Sequence[np.ndarray], mask: np.ndarray, max_candidates: int
-) -> Query:
-    """:func:`select_demonstration` and :func:`select_comparison` from one optimal indicator
-    per set, then :func:`choose_type`."""
-    _check_sets(values_sets, len(mask))
-    volumes, scored = [], []
-    for values in values_sets:
-        values = values if mask.all() else values[mask]
-        optimal = optimal_indicator(values)
-        volumes.append(_demonstration_volume(optimal))
-        if values.shape[1] < 2:
-            scored.append((np.inf, (-1, -1)))
-        else:
-            candidates = _popular_first(optimal.sum(axis=0), max_candidates)
-            scored.append(_best_comparison(values, candidates))
-    best_set = int(np.argmin(volumes))
-    demonstration = Query(DEMONSTRATION, best_set, (), volumes[best_set])
-    best = int(np.argmin([score for score, _ in scored]))
-    return choose_type(demonstration, Query(COMPARISON, best, scored[best][1], scored[best][0]))
-
-
 def choose_type(demonstration: Query, comparison: Query) -> Query:
     """"Both": the type with the smaller score; a tie goes to the comparison."""
     return demonstration if demonstration.score < comparison.score else comparison
 
 
-def select_query(
-    method: str, values_sets: Sequence[np.ndarray], mask: np.ndarray, max_candidates: int
-) -> Query:
-    """Greedy volume removal for ``method`` in demonstrations, comparisons, both."""
-    _check_method(method)
-    mask = np.asarray(mask, dtype=bool)
-    if method == "demonstrations":
-        return select_demonstration(values_sets, mask)
-    if method == "both":
-        return _select_both(values_sets, mask, max_candidates)
-    comparison = select_comparison(values_sets, mask, max_candidates)
-    if method == "comparisons":
-        if not np.isfinite(comparison.score):
+METHOD_KINDS = {
+    "demonstrations": ("demonstration",),
+    "comparisons": ("comparison",),
+    "both": ("comparison", "demonstration"),  # comparisons first: a tie goes to them
+}
+"""Figure 4's methods as lists of kinds for :func:`rrc.selection.best_query`."""
+
+
+def candidate_queries(
+    kinds: Sequence[str],
+    values_sets: Sequence[np.ndarray],
+    kept: np.ndarray,
+    max_candidates: int,
+    beta: float = np.inf,
+) -> list:
+    """Figure 4's candidates as :class:`rrc.selection.QueryBatch` es, over ``values_sets``.
+
+    Every pair of the :func:`comparison_candidates` of each set with >= 2 trajectories (chosen
+    on the rewards ``kept``), then one demonstration per set, for the kinds asked.
+    """
+    return _candidate_batches(kinds, values_sets, lambda index: values_sets[index][kept],
+                              "values", max_candidates, beta)
+
+
+def _candidate_batches(kinds, tables, kept_values, table_key, max_candidates, beta, pools=None):
+    """:func:`candidate_queries` over ``tables`` (``values_sets``, or the features of each
+    set when ``table_key`` is ``"groundings"``); ``kept_values(index)`` gives set ``index``'s
+    ``values[kept reward, trajectory]``, computed only where comparisons need it."""
+    from rrc.selection import QueryBatch
+
+    unknown = [kind for kind in kinds if kind not in (DEMONSTRATION, COMPARISON)]
+    if unknown:
+        raise ValueError(f"kinds: {unknown} not grounded by query sets; allowed: "
+                         f"{DEMONSTRATION}, {COMPARISON}")
+    batches = []
+    if COMPARISON in kinds:
+        for index, table in enumerate(tables):
+            if (table.shape[1] if table_key == "values" else len(table)) >= 2:
+                pool = None if pools is None else pools[index]
+                candidates = comparison_candidates(kept_values(index), max_candidates, pool)
+                batches.append(QueryBatch.comparisons(
+                    candidates=candidates, beta=beta, query_set=index, **{table_key: table}))
+        if not batches and DEMONSTRATION not in kinds:
             raise ValueError(
                 "comparisons: no query set has two trajectories to compare; allowed: at least "
                 "one set with >= 2 trajectories"
             )
-        return comparison
-    return choose_type(select_demonstration(values_sets, mask), comparison)
+    if DEMONSTRATION in kinds:
+        batches += [QueryBatch.demonstration(beta=beta, query_set=index, **{table_key: table})
+                    for index, table in enumerate(tables)]
+    return batches
+
+
+def select_query(
+    method: str, values_sets: Sequence[np.ndarray], mask: np.ndarray, max_candidates: int
+) -> Query:
+    """Greedy volume removal for ``method`` in demonstrations, comparisons, both.
+
+    :func:`rrc.selection.best_query` with :class:`rrc.selection.HardVolumeRemoval` over
+    :func:`candidate_queries`; the query's score is the remaining reward count (expected for a
+    demonstration, worst case for a comparison).
+    """
+    from rrc.selection import HardVolumeRemoval, best_query
+
+    _check_method(method)
+    mask = np.asarray(mask, dtype=bool)
+    _check_sets(values_sets, len(mask))
+    candidates = candidate_queries(METHOD_KINDS[method], values_sets, mask, max_candidates)
+    selection = best_query(candidates, FeasibleSet(mask), None, HardVolumeRemoval())
+    query = selection.as_query()
+    return replace(query, score=-query.score)
 
 
 def choice_values(query: Query, values_sets: Sequence[np.ndarray]) -> np.ndarray:
@@ -320,6 +350,15 @@ def query_feedback(
     -------
     Query
         ``query`` with ``feedback`` set; its choices are in the order of ``shown``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Query, query_feedback
+    >>> features = [np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])]
+    >>> query = query_feedback(Query("comparison", 0, (2, 0)), features, beta=5.0)
+    >>> query.feedback.choice_features.tolist(), query.feedback.beta
+    ([[-1.0, 0.0], [1.0, 0.0]], 5.0)
     """
     features = np.asarray(features_sets[query.query_set], dtype=float)
     if query.kind == COMPARISON:
@@ -365,6 +404,17 @@ def information_gain(log_probabilities: np.ndarray, weights: np.ndarray) -> np.n
     -------
     ndarray, shape (...)
         ``H(sum_r b(r) p(. | r)) - sum_r b(r) H(p(. | r))``, >= 0.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import information_gain, log_choice_probabilities
+    >>> values = np.array([[1.0, 0.0], [0.0, 1.0]])             # values[reward, choice]
+    >>> weights = np.array([0.5, 0.5])
+    >>> round(float(information_gain(log_choice_probabilities(values, np.inf), weights)), 6)
+    0.693147
+    >>> float(information_gain(log_choice_probabilities(values, 0.0), weights))   # random answer
+    0.0
     """
     weights = _check_weights(weights, log_probabilities)
     probabilities = np.exp(log_probabilities)
@@ -591,45 +641,6 @@ def comparison_gains(
     return _binary_gains(entropy, excess, weights.sum()), pairs
 
 
-def _select_soft(
-    method: str,
-    n_sets: int,
-    support_values: Callable[[int], np.ndarray],
-    weights: np.ndarray,
-    beta: float,
-    max_candidates: int,
-    pools: Sequence[np.ndarray] | None = None,
-) -> Query:
-    """Greedy information gain over ``support_values(index) -> values[support reward, xi]``."""
-    best_demonstration = Query(DEMONSTRATION, 0, (), -np.inf)
-    best_pair = Query(COMPARISON, 0, (), -np.inf)
-    demonstration_gains = []
-    for index in range(n_sets):
-        values = support_values(index)
-        if method in ("demonstrations", "both"):
-            demonstration_gains.append(demonstration_gain(values, weights, beta))
-        if method in ("comparisons", "both") and values.shape[1] >= 2:
-            pool = None if pools is None else pools[index]
-            candidates = comparison_candidates(values, max_candidates, pool)
-            gains, pairs = comparison_gains(values, weights, beta, candidates)
-            top = int(np.argmax(gains))
-            if gains[top] > best_pair.score:
-                best_pair = Query(COMPARISON, index, tuple(int(t) for t in pairs[top]), gains[top])
-    if demonstration_gains:
-        best = int(np.argmax(demonstration_gains))
-        best_demonstration = Query(DEMONSTRATION, best, (), demonstration_gains[best])
-    if method == "demonstrations":
-        return best_demonstration
-    if method == "comparisons":
-        if not best_pair.shown:
-            raise ValueError(
-                "comparisons: no query set has two trajectories to compare; allowed: at least "
-                "one set with >= 2 trajectories"
-            )
-        return best_pair
-    return best_demonstration if best_demonstration.score > best_pair.score else best_pair
-
-
 def select_query_soft(
     method: str,
     values_sets: Sequence[np.ndarray],
@@ -640,18 +651,20 @@ def select_query_soft(
 ) -> Query:
     """Greedy information gain (Appendix C) for ``method``; "both" takes the larger gain.
 
-    ``min_weight`` > 0 leaves out rewards lighter than it (the gain then changes by at most
-    about their total weight times log of the choice count); 0 is exact. A ``min_weight`` at or
-    above every reward's weight (e.g. 1e-3 on a uniform belief over more than 1000 rewards) is
-    a ValueError.
+    :func:`rrc.selection.best_query` with :class:`rrc.selection.InformationGain` over
+    :func:`candidate_queries`. ``min_weight`` > 0 leaves out rewards lighter than it (the gain
+    then changes by at most about their total weight times log of the choice count); 0 is
+    exact. A ``min_weight`` at or above every reward's weight (e.g. 1e-3 on a uniform belief
+    over more than 1000 rewards) is a ValueError.
     """
+    from rrc.selection import InformationGain, best_query
+
     _check_method(method)
     _check_sets(values_sets, len(belief))
-    kept, weights = _support(belief, min_weight)
-    return _select_soft(
-        method, len(values_sets), lambda index: values_sets[index][kept], weights, beta,
-        max_candidates,
-    )
+    scorer = InformationGain(min_weight)
+    kept, _ = scorer.support(belief)
+    candidates = candidate_queries(METHOD_KINDS[method], values_sets, kept, max_candidates, beta)
+    return best_query(candidates, belief, None, scorer).as_query()
 
 
 def select_query_soft_features(
@@ -666,9 +679,9 @@ def select_query_soft_features(
 ) -> Query:
     """:func:`select_query_soft` for linear rewards, from trajectory features.
 
-    The values ``rewards[kept] @ features.T`` of one query set at a time are computed for the
-    rewards the belief keeps (see ``min_weight``), so no ``values[reward, trajectory]`` matrix
-    of the whole space is ever held: memory is one set's values over the support.
+    The candidates are batches over each set's features (groundings), scored by
+    :func:`rrc.selection.best_query` one query set at a time, so no ``values[reward,
+    trajectory]`` matrix of every set is ever held: memory is one set's values.
 
     Parameters
     ----------
@@ -679,6 +692,8 @@ def select_query_soft_features(
         :func:`candidate_pool` of each set over ``rewards``, computed once for a run: the same
         query, with the comparison candidates counted on those columns only.
     """
+    from rrc.selection import InformationGain, best_query
+
     _check_method(method)
     rewards = np.asarray(rewards, dtype=float)
     if rewards.ndim != 2 or rewards.shape[0] != len(belief):
@@ -698,12 +713,14 @@ def select_query_soft_features(
                 f"features_sets[{index}] has shape {features.shape}; allowed: (trajectories "
                 f">= 1, features={rewards.shape[1]})"
             )
-    kept, weights = _support(belief, min_weight)
+    scorer = InformationGain(min_weight)
+    kept, _ = scorer.support(belief)
     support = rewards[kept]
-    return _select_soft(
-        method, len(features_sets), lambda index: support @ features_sets[index].T, weights,
-        beta, max_candidates, pools,
+    candidates = _candidate_batches(
+        METHOD_KINDS[method], features_sets, lambda index: support @ features_sets[index].T,
+        "groundings", max_candidates, beta, pools,
     )
+    return best_query(candidates, belief, rewards, scorer).as_query()
 
 
 def boltzmann_answer(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -16,7 +17,7 @@ import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 from hydra import compose, initialize_config_dir  # noqa: E402
 
-from pipelines import fig5  # noqa: E402
+from pipelines import _lava, fig5  # noqa: E402
 from pipelines._framework import CONF_DIR, ConfigError  # noqa: E402
 from rrc.envs import lava  # noqa: E402
 from rrc.reward_space import circle  # noqa: E402
@@ -39,7 +40,7 @@ def smoke_tables(tmp_path_factory):
 
 def test_config_layouts_are_the_library_defaults(tmp_path):
     cfg = compose_fig5(tmp_path)
-    configured, defaults = fig5.build_scenes(cfg), lava.figure5_scenes()
+    configured, defaults = _lava.build_scenes(cfg), lava.figure5_scenes()
     assert configured.keys() == defaults.keys()
     for name, scene in configured.items():
         expected = defaults[name]
@@ -48,7 +49,7 @@ def test_config_layouts_are_the_library_defaults(tmp_path):
         assert scene.stop_step == expected.stop_step
         for got, want in zip(scene.corrections, expected.corrections, strict=True):
             np.testing.assert_array_equal(got, want)
-    held_out = {layout.name: layout for layout in fig5.build_held_out(cfg)}
+    held_out = {layout.name: layout for layout in _lava.build_held_out(cfg)}
     for layout in lava.held_out_layouts():
         np.testing.assert_array_equal(held_out[layout.name].lava, layout.lava)
         assert held_out[layout.name].start == layout.start
@@ -146,6 +147,13 @@ def test_command_line_smoke_run(tmp_path):
     assert claims[claims["figure"] == "fig5"]["passed"].all()
     assert (tmp_path / "figures" / "fig5.png").exists()
     assert (tmp_path / "results" / "fig5" / "results.csv").exists()
+    # provenance: the commit, the run's own config (copied beside the report), a wall time
+    provenance = json.loads((tmp_path / "results" / "fig5" / "provenance.json").read_text())
+    assert provenance["commit"] and provenance["wall_seconds"] > 0
+    assert provenance["configs"][0].endswith(".hydra/config.yaml")
+    copied = tmp_path / "report" / "configs" / "fig5.yaml"
+    assert "decision_rule: posterior" in copied.read_text()
+    assert 'href="configs/fig5.yaml"' in (tmp_path / "report" / "index.html").read_text()
 
 
 @pytest.mark.slow

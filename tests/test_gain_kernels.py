@@ -248,7 +248,8 @@ def test_selection_with_pools_equals_selection_without():
         plain = active.select_query_soft_features(method, features_sets, rewards, belief, 2.0, 8)
         pooled = active.select_query_soft_features(method, features_sets, rewards, belief, 2.0, 8,
                                                    pools=pools)
-        assert plain == pooled
+        assert (plain.kind, plain.query_set, plain.shown, plain.score) == (
+            pooled.kind, pooled.query_set, pooled.shown, pooled.score)
     with pytest.raises(ValueError, match="pools"):
         active.select_query_soft_features("both", features_sets, rewards, belief, 2.0, 8,
                                           pools=pools[:1])
