@@ -43,6 +43,7 @@ comparison). Greedy selection maximizes it over the same query sets and candidat
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
@@ -85,6 +86,16 @@ class Query:
     shown: tuple[int, ...] = ()
     score: float = np.nan
     feedback: Feedback | None = None
+
+
+@functools.lru_cache(maxsize=256)
+def pair_indices(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``numpy.triu_indices(n, k=1)``, every pair ``i < j`` of n items, computed once per n
+    (read-only arrays)."""
+    first, second = np.triu_indices(n, k=1)
+    first.flags.writeable = False
+    second.flags.writeable = False
+    return first, second
 
 
 def _check_method(method: str) -> None:
@@ -614,7 +625,7 @@ def comparison_gains(
     pairs : ndarray of int, shape (pairs, 2), trajectory indices into ``values``' columns
     """
     candidates = np.asarray(candidates)
-    first, second = np.triu_indices(len(candidates), k=1)
+    first, second = pair_indices(len(candidates))
     pairs = np.stack([candidates[first], candidates[second]], axis=1)
     chosen = np.asarray(values, dtype=float)[:, candidates]
     weights = _check_weights(weights, chosen)
@@ -713,14 +724,16 @@ def select_query_soft_features(
                 f"features_sets[{index}] has shape {features.shape}; allowed: (trajectories "
                 f">= 1, features={rewards.shape[1]})"
             )
-    scorer = InformationGain(min_weight)
-    kept, _ = scorer.support(belief)
+    kept, weights = _support(belief, min_weight)
     support = rewards[kept]
     candidates = _candidate_batches(
         METHOD_KINDS[method], features_sets, lambda index: support @ features_sets[index].T,
         "groundings", max_candidates, beta, pools,
     )
-    return best_query(candidates, belief, rewards, scorer).as_query()
+    # Scored over the support alone: best_query then computes each batch's values for the
+    # kept rewards only (the belief over them keeps every one: its weights only grew).
+    support_belief = Belief.from_log_weights(np.log(weights))
+    return best_query(candidates, support_belief, support, InformationGain(min_weight)).as_query()
 
 
 def boltzmann_answer(

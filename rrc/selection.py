@@ -42,7 +42,14 @@ from itertools import combinations
 
 import numpy as np
 
-from rrc.active import Query, _support, comparison_counts, comparison_gains, query_gains
+from rrc.active import (
+    Query,
+    _support,
+    comparison_counts,
+    comparison_gains,
+    pair_indices,
+    query_gains,
+)
 from rrc.belief import Belief, FeasibleSet
 from rrc.choice import log_choice_probabilities
 from rrc.feedback import KINDS, Feedback
@@ -161,7 +168,7 @@ class QueryBatch:
         if isinstance(size, bool) or not isinstance(size, int | np.integer) or size < 2:
             raise ValueError(f"comparison: size must be an integer >= 2; got {size!r}")
         if size == 2:
-            first, second = np.triu_indices(len(candidates), k=1)
+            first, second = pair_indices(len(candidates))
             choices = np.stack([candidates[first], candidates[second]], axis=1)
             pairs = candidates
         else:
@@ -308,7 +315,7 @@ def _pair_remaining(values: np.ndarray, candidates: np.ndarray, worst: bool) -> 
     """:func:`_remaining` for every pair ``i < j`` of ``candidates``, through the pairwise
     counts of :func:`rrc.active.comparison_counts` (ties: kept either way, answered first)."""
     counts = comparison_counts(values[:, candidates])
-    first, second = np.triu_indices(len(candidates), k=1)
+    first, second = pair_indices(len(candidates))
     keep_first, keep_second = counts[first, second], counts[second, first]
     if worst:
         return np.maximum(keep_first, keep_second).astype(float)
