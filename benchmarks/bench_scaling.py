@@ -7,12 +7,17 @@ reward, as in Figure 4), each fast path against its reference in the same run:
 * planning: :func:`rrc.envs.planning.plan` on one pair against the per-reward loop of
   ``bench_planning`` (timed on 500 evenly spaced rewards and scaled by N / 500: the loop is
   linear in N by construction; the two agree on those 500 rewards);
-* hard selection: :func:`rrc.active.select_query` ("both", every reward feasible) against the
-  loops of ``bench_selection``;
+* hard selection: :func:`rrc.active.select_comparison` and
+  :func:`rrc.active.select_demonstration` (what "both" computes; every reward feasible)
+  against the loops of ``bench_selection``;
 * soft selection: :func:`rrc.active.select_query_soft_features` ("both", uniform belief,
   beta = 5, 12 candidates per set) against plain NumPy over the materialized
   ``values[reward, trajectory]`` of every set (a softmax for the demonstrations, a sigmoid for
-  the pairs);
+  the pairs).
+
+Both selections score the same query sets at every N (Xi planned once, at 1000 rewards), so
+they measure the cost per reward; Xi itself grows with N (one noisy rollout per reward, about
+N^0.5 distinct trajectories), which the whole task below includes;
 * comparison gains alone: :func:`rrc.active.comparison_gains` on 32 candidates (496 pairs)
   against the plain NumPy version of ``bench_gains``, in ns per (pair, reward);
 * one whole Figure 4 task: :func:`pipelines.fig4.run_soft` (method "both", 10 queries; the
@@ -124,7 +129,7 @@ def _clear_caches() -> None:
     fig4._DIAMETER_CACHE.clear()
 
 
-def measure(n_rewards: int, grid) -> list[dict]:
+def measure(n_rewards: int, grid, fixed_features) -> list[dict]:
     rewards = fibonacci_sphere(n_rewards)
     rows = []
 
@@ -149,9 +154,8 @@ def measure(n_rewards: int, grid) -> list[dict]:
     row("planning", fast_seconds, sample_seconds * n_rewards / PLANNING_SAMPLE, fast_returns,
         sample_returns, f" (timed on {PLANNING_SAMPLE} rewards, scaled)")
 
-    features_sets, optimal_sets = planned_sets(grid, rewards)
     hard_sets = [rewards @ fig4.hard_query_features(f, rewards, MAX_CANDIDATES).T
-                 for f in features_sets]
+                 for f in fixed_features]
     mask = np.ones(n_rewards, dtype=bool)
 
     def fast_hard():  # what select_query("both", ...) computes
@@ -165,14 +169,17 @@ def measure(n_rewards: int, grid) -> list[dict]:
 
     belief = Belief.uniform(n_rewards)
     fast_seconds, query = best_time(lambda: active.select_query_soft_features(
-        "both", features_sets, rewards, belief, SOFT["beta"], SOFT["max_candidates"],
+        "both", fixed_features, rewards, belief, SOFT["beta"], SOFT["max_candidates"],
         SOFT["min_weight"]), 2)
-    values_sets = [rewards @ features.T for features in features_sets]
+    values_sets = [rewards @ features.T for features in fixed_features]
     reference_seconds, reference = best_time(
-        lambda: reference_query([rewards @ f.T for f in features_sets], belief))
+        lambda: reference_query([rewards @ f.T for f in fixed_features], belief))
     row("soft selection", fast_seconds, reference_seconds, query.score, reference.score)
+    entries = n_rewards * sum(len(features) for features in fixed_features)
+    print(f"  ns per (trajectory, reward): fast {fast_seconds * 1e9 / entries:.1f}, plain NumPy "
+          f"{reference_seconds * 1e9 / entries:.1f}")
 
-    values = values_sets[int(np.argmax([f.shape[0] for f in features_sets]))]
+    values = values_sets[int(np.argmax([f.shape[0] for f in fixed_features]))]
     candidates = np.arange(min(32, values.shape[1]))
     weights = np.full(n_rewards, 1.0 / n_rewards)
     fast_seconds, gains = best_time(
@@ -187,6 +194,7 @@ def measure(n_rewards: int, grid) -> list[dict]:
     rows[-1]["reference_ns_per_pair"] = reference_seconds * 1e9 / pairs
     del values_sets
 
+    features_sets, optimal_sets = planned_sets(grid, rewards)
     context = task_context(rewards, features_sets, optimal_sets)
     task = {"variant": "soft", "method": "both", "true_reward": n_rewards // 3}
     _clear_caches()
@@ -234,7 +242,8 @@ def plot(rows: list[dict], path: Path) -> None:
 
 def main(sizes=SIZES, output: Path = OUTPUT) -> list[dict]:
     grid = world()
-    rows = [row for n_rewards in sizes for row in measure(n_rewards, grid)]
+    fixed_features, _ = planned_sets(grid, fibonacci_sphere(SIZES[0]))
+    rows = [row for n_rewards in sizes for row in measure(n_rewards, grid, fixed_features)]
     import csv
 
     output.mkdir(parents=True, exist_ok=True)
