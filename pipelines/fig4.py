@@ -13,14 +13,19 @@ rewards r; PAPER.md fixes the paper's typo), the type asked and its score. Soft 
 metrics on the smallest set of rewards holding ``soft.credible_mass`` of the belief, the
 average regret as the belief's expectation.
 
-Speed (the whole figure at the paper's sizes fits in a couple of minutes on two cores):
+Speed (the whole figure at the paper's sizes takes about 20-30 s on two cores):
 planning is batched over the sphere (:mod:`rrc.envs.planning`), one job per world; the hard
 selection works on the rows of Xi that can matter to it (:func:`hard_query_features`, exact
 for demonstrations) and is memoized per worker by feasible mask, since the query depends on
-the feasible set alone and many r* share their first sets; the soft selection leaves out
-rewards lighter than ``soft.min_weight`` (the default 1e-9 drops at most n * 1e-9 of the
-mass, changing a gain by about that mass times log |C|; 0 is exact and about three times
-slower) and searches pairs among ``soft.max_candidates`` trajectories per set.
+the feasible set alone and many r* share their first sets; the soft selection is memoized
+the same way by belief (every r* starts from the uniform prior), computes one query set's
+values at a time over the belief's support from the trajectory features
+(:func:`rrc.active.select_query_soft_features`: no ``values[reward, trajectory]`` of every
+set is held, which at 10^4 rewards would be gigabytes), counts comparison candidates on each
+set's :func:`rrc.active.candidate_pool`, leaves out rewards lighter than ``soft.min_weight``
+(the default 1e-9 drops at most n * 1e-9 of the mass, changing a gain by about that mass
+times log |C|; 0 is exact and slower) and searches pairs among ``soft.max_candidates``
+trajectories per set. Diameters (quadratic in the kept set) are memoized by mask.
 """
 
 from __future__ import annotations
