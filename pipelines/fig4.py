@@ -13,14 +13,19 @@ rewards r; PAPER.md fixes the paper's typo), the type asked and its score. Soft 
 metrics on the smallest set of rewards holding ``soft.credible_mass`` of the belief, the
 average regret as the belief's expectation.
 
-Speed (the whole figure at the paper's sizes fits in a couple of minutes on two cores):
+Speed (the whole figure at the paper's sizes takes about 20-30 s on two cores):
 planning is batched over the sphere (:mod:`rrc.envs.planning`), one job per world; the hard
 selection works on the rows of Xi that can matter to it (:func:`hard_query_features`, exact
 for demonstrations) and is memoized per worker by feasible mask, since the query depends on
-the feasible set alone and many r* share their first sets; the soft selection leaves out
-rewards lighter than ``soft.min_weight`` (the default 1e-9 drops at most n * 1e-9 of the
-mass, changing a gain by about that mass times log |C|; 0 is exact and about three times
-slower) and searches pairs among ``soft.max_candidates`` trajectories per set.
+the feasible set alone and many r* share their first sets; the soft selection is memoized
+the same way by belief (every r* starts from the uniform prior), computes one query set's
+values at a time over the belief's support from the trajectory features
+(:func:`rrc.active.select_query_soft_features`: no ``values[reward, trajectory]`` of every
+set is held, which at 10^4 rewards would be gigabytes), counts comparison candidates on each
+set's :func:`rrc.active.candidate_pool`, leaves out rewards lighter than ``soft.min_weight``
+(the default 1e-9 drops at most n * 1e-9 of the mass, changing a gain by about that mass
+times log |C|; 0 is exact and slower) and searches pairs among ``soft.max_candidates``
+trajectories per set. Diameters (quadratic in the kept set) are memoized by mask.
 """
 
 from __future__ import annotations
@@ -73,9 +78,11 @@ from rrc.selection import HardVolumeRemoval, RandomScorer, best_query
 FIGURE = "fig4"
 METRICS = ("volume", "diameter", "max_regret", "avg_regret")
 
-# Per worker process: the query chosen for a feasible set does not depend on r*, and many r*
-# share their early feasible sets, so selections are memoized by (context, method, mask).
+# Per worker process: the query chosen for a feasible set (a belief) does not depend on r*, and
+# many r* share their early feasible sets (beliefs), so selections are memoized by (context,
+# method, mask or belief); so is the diameter of a kept set, quadratic in its size.
 _SELECTION_CACHE: dict[tuple, active.Query] = {}
+_DIAMETER_CACHE: dict[tuple, float] = {}
 
 
 # --- config -----------------------------------------------------------------------------------
@@ -133,16 +140,21 @@ def validate(cfg) -> None:
 
 # --- shared data: worlds, trajectory sets, held-out optima ------------------------------------
 
-def plan_world(world, rewards: np.ndarray, trajectories: dict, seed: np.random.SeedSequence):
+def plan_world(world, rewards: np.ndarray, trajectories: dict, seed: np.random.SeedSequence,
+               noisy: bool = True):
     """Trajectory sets of every pair of one world, the rows of each shuffled by its seed (the
-    order in which comparison candidates are filled, see :mod:`rrc.active`)."""
+    order in which comparison candidates are filled, see :mod:`rrc.active`).
+
+    ``noisy=False`` (the held-out worlds, which need each reward's optimal trajectory only)
+    skips the noisy rollouts: the optimal features are the same either way.
+    """
     sets = []
+    n_noisy = trajectories["noisy_per_reward"] if noisy else 0
     for pair, child in enumerate(seed.spawn(len(world.start_goal_pairs))):
         rng = np.random.default_rng(child)
         xi = trajectory_set(
             world, rewards, pair, detour=trajectories["detour"],
-            noise_scale=trajectories["noise_scale"], n_noisy=trajectories["noisy_per_reward"],
-            rng=rng,
+            noise_scale=trajectories["noise_scale"], n_noisy=n_noisy, rng=rng,
         )
         order = rng.permutation(len(xi.features))
         position = np.argsort(order)
@@ -172,8 +184,9 @@ def build_context(cfg) -> dict:
     seeds = np.random.SeedSequence(config["env"]["seed"]).spawn(len(train) + len(test))
     n_jobs = int(config.get("n_jobs", 1))
     planned = joblib.Parallel(n_jobs=n_jobs)(
-        joblib.delayed(plan_world)(world, rewards, config["trajectories"], seed)
-        for world, seed in zip(train + test, seeds, strict=True)
+        joblib.delayed(plan_world)(world, rewards, config["trajectories"], seed, noisy=index <
+                                   len(train))
+        for index, (world, seed) in enumerate(zip(train + test, seeds, strict=True))
     )
     train_sets = [features for world in planned[: len(train)] for features, _ in world]
     max_candidates = config["max_candidates"]
@@ -188,6 +201,7 @@ def build_context(cfg) -> dict:
         "rewards": rewards,
         "train_features": train_sets,
         "query_features": [hard_query_features(f, rewards, max_candidates) for f in train_sets],
+        "candidate_pools": [active.candidate_pool(rewards @ f.T) for f in train_sets],
         "test_optimal": test_optimal,
         "soft": config["soft"],
         "selection": config["selection"],
@@ -220,7 +234,7 @@ def hard_metrics(context: dict, mask: np.ndarray, regret: np.ndarray) -> dict:
     kept = regret[mask]
     return {
         "volume": metrics.volume(mask),
-        "diameter": metrics.diameter(context["rewards"], mask),
+        "diameter": cached_diameter(context, mask),
         "max_regret": float(kept.max()),
         "avg_regret": float(kept.mean()),
     }
@@ -241,8 +255,20 @@ def select(scorer, method: str, values_sets, belief, max_candidates: int,
     kept, _ = scorer.support(belief)
     candidates = active.candidate_queries(active.METHOD_KINDS[method], values_sets, kept,
                                           max_candidates, beta)
-    query = best_query(candidates, belief, None, scorer).as_query()
+    return _reported(best_query(candidates, belief, None, scorer).as_query(), scorer)
+
+
+def _reported(query: active.Query, scorer) -> active.Query:
+    """Volume removal's score as the remaining count (minus the scorer's), as Figure 4 plots."""
     return replace(query, score=-query.score) if isinstance(scorer, HardVolumeRemoval) else query
+
+
+def cached_diameter(context: dict, mask: np.ndarray) -> float:
+    """:func:`rrc.metrics.diameter` of the kept rewards, computed once per worker and mask."""
+    key = (context["key"], np.packbits(mask).tobytes())
+    if key not in _DIAMETER_CACHE:
+        _DIAMETER_CACHE[key] = metrics.diameter(context["rewards"], mask)
+    return _DIAMETER_CACHE[key]
 
 
 def cached_selection(context: dict, method: str, mask: np.ndarray, scorer) -> active.Query:
@@ -294,18 +320,35 @@ def soft_metrics(context: dict, belief: Belief, regret: np.ndarray) -> dict:
     return row
 
 
+def cached_soft_selection(context: dict, method: str, belief: Belief, scorer) -> active.Query:
+    """The soft query for a belief, computed once per worker and belief (every r* starts from
+    the uniform prior; a random scorer's every time). The values of one query set at a time are
+    computed over the belief's support, never the whole ``values[reward, trajectory]`` of every
+    set."""
+    soft = context["soft"]
+    digest = hashlib.sha256(belief.log_weights.tobytes()).digest()
+    key = (context["key"], soft["beta"], soft["max_candidates"], soft["min_weight"],
+           json.dumps(soft["selection"], sort_keys=True), method, digest)
+    if key not in _SELECTION_CACHE or isinstance(scorer, RandomScorer):
+        query = active.select_query_soft_features(
+            method, context["train_features"], context["rewards"], belief, soft["beta"],
+            soft["max_candidates"], soft["min_weight"], pools=context["candidate_pools"],
+            scorer=scorer,
+        )
+        _SELECTION_CACHE[key] = _reported(query, scorer)
+    return _SELECTION_CACHE[key]
+
+
 def run_soft(task: dict, rng: np.random.Generator, context: dict) -> list[dict]:
     """Greedy information gain (by default), Boltzmann belief and Boltzmann human
     (Appendix C)."""
     soft = context["soft"]
     rewards = context["rewards"]
     regret = held_out_regret(context, task["true_reward"])
-    values_sets = [rewards @ features.T for features in context["train_features"]]
     scorer = build_scorer(soft["selection"], rng)
 
     def choose(belief: Belief) -> active.Query:
-        query = select(scorer, task["method"], values_sets, belief, soft["max_candidates"],
-                       soft["beta"])
+        query = cached_soft_selection(context, task["method"], belief, scorer)
         return active.query_feedback(query, context["train_features"], beta=soft["beta"])
 
     run = active_learning(

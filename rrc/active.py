@@ -43,6 +43,7 @@ comparison). Greedy selection maximizes it over the same query sets and candidat
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
@@ -54,6 +55,8 @@ from rrc.feedback import Feedback
 
 METHODS = ("demonstrations", "comparisons", "both")
 _BLOCK_ELEMENTS = 2**20  # reward x pair entries held at once by comparison_counts
+_GAIN_BLOCK_ELEMENTS = 2**15  # reward x query (x choice) entries per block of the gain kernels
+_EXPONENT_FLOOR = -800.0  # exp() of anything below is 0: exponents are clipped here, never -inf
 DEMONSTRATION = "demonstration"
 COMPARISON = "comparison"
 
@@ -83,6 +86,16 @@ class Query:
     shown: tuple[int, ...] = ()
     score: float = np.nan
     feedback: Feedback | None = None
+
+
+@functools.lru_cache(maxsize=256)
+def pair_indices(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``numpy.triu_indices(n, k=1)``, every pair ``i < j`` of n items, computed once per n
+    (read-only arrays)."""
+    first, second = np.triu_indices(n, k=1)
+    first.flags.writeable = False
+    second.flags.writeable = False
+    return first, second
 
 
 def _check_method(method: str) -> None:
@@ -115,7 +128,10 @@ def expected_demonstration_volume(values: np.ndarray) -> float:
     Each feasible reward (equally likely) demonstrates its first best trajectory; the count left
     is the number of feasible rewards for which that trajectory is among the best.
     """
-    optimal = optimal_indicator(values)
+    return _demonstration_volume(optimal_indicator(values))
+
+
+def _demonstration_volume(optimal: np.ndarray) -> float:
     kept = optimal.sum(axis=0)
     return float(kept[optimal.argmax(axis=1)].mean())
 
@@ -151,13 +167,39 @@ def comparison_counts(values: np.ndarray) -> np.ndarray:
     return counts
 
 
-def comparison_candidates(values: np.ndarray, max_candidates: int) -> np.ndarray:
+def candidate_pool(values: np.ndarray) -> np.ndarray:
+    """The columns of ``values[reward, trajectory]`` that decide :func:`comparison_candidates`
+    for every subset of its rows: those among the best for some reward, and each reward's
+    worst (the tie band of :func:`optimal_indicator` is set by a row's best and worst values).
+
+    Every other column is among the best for no row of any subset, so its count is 0 there.
+
+    Returns
+    -------
+    ndarray of int, sorted column indices
+    """
+    pool = optimal_indicator(values).any(axis=0)
+    pool[np.asarray(values).argmin(axis=1)] = True
+    return np.flatnonzero(pool)
+
+
+def comparison_candidates(
+    values: np.ndarray, max_candidates: int, pool: np.ndarray | None = None
+) -> np.ndarray:
     """Indices of at most ``max_candidates`` trajectories of ``values[feasible, trajectory]``:
-    the most often optimal first, then the rest in index order (stable)."""
+    the most often optimal first, then the rest in index order (stable).
+
+    ``pool``, from :func:`candidate_pool` on a superset of the rows (e.g. the whole reward
+    space), restricts the counting to those columns with the same result, at a fraction of
+    the work when few trajectories are ever optimal.
+    """
     if max_candidates < 2:
         raise ValueError(f"max_candidates must be >= 2; got {max_candidates}")
-    popularity = optimal_indicator(values).sum(axis=0)
-    return np.sort(np.argsort(-popularity, kind="stable")[:max_candidates])
+    if pool is None:
+        return _popular_first(optimal_indicator(values).sum(axis=0), max_candidates)
+    popularity = np.zeros(values.shape[1], dtype=np.int64)
+    popularity[pool] = optimal_indicator(values[:, pool]).sum(axis=0)
+    return _popular_first(popularity, max_candidates)
 
 
 def best_comparison(values: np.ndarray, max_candidates: int) -> tuple[float, tuple[int, int]]:
@@ -168,10 +210,20 @@ def best_comparison(values: np.ndarray, max_candidates: int) -> tuple[float, tup
     so it must lose to every set that does (a finite count would tie with an uninformative
     pair of another set and could be chosen).
     """
-    n_feasible = values.shape[0]
     if values.shape[1] < 2:
         return np.inf, (-1, -1)
-    candidates = comparison_candidates(values, max_candidates)
+    return _best_comparison(values, comparison_candidates(values, max_candidates))
+
+
+def _popular_first(popularity: np.ndarray, max_candidates: int) -> np.ndarray:
+    """:func:`comparison_candidates` from each column's count of rewards it is optimal for."""
+    if max_candidates < 2:
+        raise ValueError(f"max_candidates must be >= 2; got {max_candidates}")
+    return np.sort(np.argsort(-popularity, kind="stable")[:max_candidates])
+
+
+def _best_comparison(values: np.ndarray, candidates: np.ndarray) -> tuple[float, tuple[int, int]]:
+    n_feasible = values.shape[0]
     counts = comparison_counts(values[:, candidates])
     worst = np.maximum(counts, counts.T)
     np.fill_diagonal(worst, n_feasible + 1)
@@ -227,6 +279,14 @@ def candidate_queries(
     Every pair of the :func:`comparison_candidates` of each set with >= 2 trajectories (chosen
     on the rewards ``kept``), then one demonstration per set, for the kinds asked.
     """
+    return _candidate_batches(kinds, values_sets, lambda index: values_sets[index][kept],
+                              "values", max_candidates, beta)
+
+
+def _candidate_batches(kinds, tables, kept_values, table_key, max_candidates, beta, pools=None):
+    """:func:`candidate_queries` over ``tables`` (``values_sets``, or the features of each
+    set when ``table_key`` is ``"groundings"``); ``kept_values(index)`` gives set ``index``'s
+    ``values[kept reward, trajectory]``, computed only where comparisons need it."""
     from rrc.selection import QueryBatch
 
     unknown = [kind for kind in kinds if kind not in (DEMONSTRATION, COMPARISON)]
@@ -235,19 +295,20 @@ def candidate_queries(
                          f"{DEMONSTRATION}, {COMPARISON}")
     batches = []
     if COMPARISON in kinds:
-        for index, values in enumerate(values_sets):
-            if values.shape[1] >= 2:
-                candidates = comparison_candidates(values[kept], max_candidates)
+        for index, table in enumerate(tables):
+            if (table.shape[1] if table_key == "values" else len(table)) >= 2:
+                pool = None if pools is None else pools[index]
+                candidates = comparison_candidates(kept_values(index), max_candidates, pool)
                 batches.append(QueryBatch.comparisons(
-                    values=values, candidates=candidates, beta=beta, query_set=index))
+                    candidates=candidates, beta=beta, query_set=index, **{table_key: table}))
         if not batches and DEMONSTRATION not in kinds:
             raise ValueError(
                 "comparisons: no query set has two trajectories to compare; allowed: at least "
                 "one set with >= 2 trajectories"
             )
     if DEMONSTRATION in kinds:
-        batches += [QueryBatch.demonstration(values=values, beta=beta, query_set=index)
-                    for index, values in enumerate(values_sets)]
+        batches += [QueryBatch.demonstration(beta=beta, query_set=index, **{table_key: table})
+                    for index, table in enumerate(tables)]
     return batches
 
 
@@ -335,6 +396,11 @@ def constrain(
 # --- soft beliefs: information gain -----------------------------------------------------------
 
 
+def _entropy_terms(probabilities: np.ndarray) -> np.ndarray:
+    """``p log p`` elementwise, 0 where ``p <= 0`` (no warning, no nan)."""
+    return probabilities * np.log(np.maximum(probabilities, np.finfo(float).tiny))
+
+
 def information_gain(log_probabilities: np.ndarray, weights: np.ndarray) -> np.ndarray:
     """Mutual information ``I(r; c)`` (Appendix C) for a batch of queries, in nats.
 
@@ -361,20 +427,166 @@ def information_gain(log_probabilities: np.ndarray, weights: np.ndarray) -> np.n
     >>> float(information_gain(log_choice_probabilities(values, 0.0), weights))   # random answer
     0.0
     """
-    weights = np.asarray(weights, dtype=float)
-    if log_probabilities.shape[:1] != weights.shape:
-        raise ValueError(
-            f"weights {weights.shape} must match the reward axis of log_probabilities "
-            f"{log_probabilities.shape}"
-        )
+    weights = _check_weights(weights, log_probabilities)
     probabilities = np.exp(log_probabilities)
     marginal = np.tensordot(weights, probabilities, axes=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        joint_terms = np.where(probabilities > 0, probabilities * log_probabilities, 0.0)
-        marginal_terms = np.where(marginal > 0, marginal * np.log(marginal), 0.0)
+    # -inf log-probabilities (impossible choices) have p = 0 and add 0, not 0 * -inf = nan.
+    joint_terms = probabilities * np.maximum(log_probabilities, np.finfo(float).min)
     conditional_entropy = -np.tensordot(weights, joint_terms.sum(axis=-1), axes=1)
-    gain = -marginal_terms.sum(axis=-1) - conditional_entropy
+    gain = -_entropy_terms(marginal).sum(axis=-1) - conditional_entropy
     return np.maximum(gain, 0.0)
+
+
+def _check_weights(weights: np.ndarray, values: np.ndarray) -> np.ndarray:
+    weights = np.asarray(weights, dtype=float)
+    if values.shape[:1] != weights.shape:
+        raise ValueError(
+            f"weights {weights.shape} must match the reward axis of log_probabilities "
+            f"{values.shape}"
+        )
+    return weights
+
+
+def _fast_gain_applies(values: np.ndarray, beta) -> bool:
+    """The fused kernels need one finite beta and finite values; the rest (beta = +/-inf,
+    unreachable choices, a beta per reward) goes through Eq. 1's general path."""
+    return np.ndim(beta) == 0 and bool(np.isfinite(beta)) and bool(np.isfinite(values).all())
+
+
+def _rows_per_block(row_elements: int) -> int:
+    return max(1, _GAIN_BLOCK_ELEMENTS // max(1, row_elements))
+
+
+def _binary_gain_sums(
+    differences: np.ndarray, weights: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Weighted sums over the rows of ``differences[reward, pair] = beta (v_first - v_second)``.
+
+    Returns ``(sum_r w_r H(p_r), sum_r w_r (p_r - 1/2))`` with ``p_r`` the probability of the
+    first option (a sigmoid of the difference) and ``H`` the binary entropy, both computed from
+    ``e = exp(-|d|)`` alone: ``p_worse = e / (1 + e)`` and ``H = log(1 + e) + |d| p_worse``,
+    finite for every difference (``|d|`` is clipped where ``e`` is already 0).
+    """
+    magnitude = np.abs(differences)
+    np.minimum(magnitude, -_EXPONENT_FLOOR, out=magnitude)
+    worse = np.negative(magnitude)
+    np.exp(worse, out=worse)
+    log_normalizer = worse + 1.0
+    np.divide(worse, log_normalizer, out=worse)
+    np.log(log_normalizer, out=log_normalizer)
+    magnitude *= worse
+    magnitude += log_normalizer
+    # p_first - 1/2 = sign(d) (1/2 - p_worse); at d = 0 both are 0.
+    np.subtract(0.5, worse, out=worse)
+    np.copysign(worse, differences, out=worse)
+    return weights @ magnitude, weights @ worse
+
+
+def _binary_gains(
+    conditional_entropy: np.ndarray, first_excess: np.ndarray, total_weight: float
+) -> np.ndarray:
+    """``H(marginal) - E_r H(p_r)`` from the sums of :func:`_binary_gain_sums`."""
+    half = 0.5 * total_weight
+    marginal_entropy = -(
+        _entropy_terms(half + first_excess) + _entropy_terms(half - first_excess)
+    )
+    return np.maximum(marginal_entropy - conditional_entropy, 0.0)
+
+
+def _pair_query_gains(values: np.ndarray, weights: np.ndarray, beta: float) -> np.ndarray:
+    """Gains of 2-option queries, ``values[reward, query, 2]`` flattened to (reward, query)."""
+    n_rewards = values.shape[0]
+    flat = values.reshape(n_rewards, -1, 2)
+    entropy = np.zeros(flat.shape[1])
+    excess = np.zeros(flat.shape[1])
+    rows = _rows_per_block(flat.shape[1])
+    for start in range(0, n_rewards, rows):
+        block = flat[start : start + rows]
+        differences = np.subtract(block[..., 0], block[..., 1])
+        with np.errstate(over="ignore"):  # an infinite difference is clipped below
+            differences *= beta
+        block_entropy, block_excess = _binary_gain_sums(differences, weights[start : start + rows])
+        entropy += block_entropy
+        excess += block_excess
+    return _binary_gains(entropy, excess, weights.sum()).reshape(values.shape[1:-1])
+
+
+def _softmax_query_gains(values: np.ndarray, weights: np.ndarray, beta: float) -> np.ndarray:
+    """Gains of k-option queries, ``values[reward, ..., choice]``, Eq. 1 fused with the gain.
+
+    Per row: ``z = beta (v - v_ref) <= 0`` (``v_ref`` the max for beta >= 0, the min else),
+    ``e = exp(z)``, ``Z = sum_c e_c`` and ``H = log Z - (sum_c e_c z_c) / Z``; the marginal is
+    ``sum_r (w_r / Z_r) e_r``, so the probabilities are never normalized element by element.
+    """
+    gains = _softmax_gains_unclipped(values, weights, beta, clip=False)
+    if not np.isfinite(gains).all():
+        # beta * (v - v_ref) overflowed to -inf somewhere (0 * -inf = nan): clip the exponents
+        gains = _softmax_gains_unclipped(values, weights, beta, clip=True)
+    return gains
+
+
+def _softmax_gains_unclipped(values, weights, beta: float, clip: bool) -> np.ndarray:
+    n_rewards, n_choices = values.shape[0], values.shape[-1]
+    flat = values.reshape(n_rewards, -1, n_choices)
+    conditional_entropy = np.zeros(flat.shape[1])
+    marginal = np.zeros(flat.shape[1:])
+    rows = _rows_per_block(flat.shape[1] * n_choices)
+    for start in range(0, n_rewards, rows):
+        block = flat[start : start + rows]
+        reference = block.max(axis=-1, keepdims=True) if beta >= 0 else block.min(
+            axis=-1, keepdims=True
+        )
+        exponents = np.subtract(block, reference)
+        with np.errstate(over="ignore", invalid="ignore"):
+            exponents *= beta
+            if clip:
+                np.maximum(exponents, _EXPONENT_FLOOR, out=exponents)
+            exponentials = np.exp(exponents)
+            normalizer = exponentials.sum(axis=-1)
+            weighted_exponents = np.einsum("rqc,rqc->rq", exponentials, exponents)
+        row_entropy = np.log(normalizer) - weighted_exponents / normalizer
+        block_weights = weights[start : start + rows]
+        conditional_entropy += block_weights @ row_entropy
+        marginal += np.einsum("rq,rqc->qc", block_weights[:, None] / normalizer, exponentials)
+    gain = -_entropy_terms(marginal).sum(axis=-1) - conditional_entropy
+    return np.maximum(gain, 0.0).reshape(values.shape[1:-1])
+
+
+def query_gains(values: np.ndarray, weights: np.ndarray, beta: float) -> np.ndarray:
+    """Information gain ``I(r; c)`` of Boltzmann queries, from the values of their choices.
+
+    The same quantity as ``information_gain(log_choice_probabilities(values, beta), weights)``
+    (to rounding), computed without materializing the log-probabilities: 2-option queries
+    (comparisons) through the log-sigmoid of the value difference, larger choice sets through
+    Eq. 1 fused with the gain, in blocks of rewards. Finite for every finite beta and finite
+    values (no overflow, no warning); beta = +/-inf and ``-inf`` values (unreachable choices)
+    go through :func:`rrc.choice.log_choice_probabilities`.
+
+    Parameters
+    ----------
+    values : ndarray, shape (rewards, ..., choices)
+        ``values[r, ..., c]``: the return of choice c of each query under reward r.
+    weights : ndarray, shape (rewards,)
+        The belief ``b(r)``, summing to one.
+    beta : float
+        The rationality of the human's answers.
+
+    Returns
+    -------
+    ndarray, shape values.shape[1:-1]
+    """
+    values = np.asarray(values, dtype=float)
+    if values.ndim < 2 or values.shape[-1] == 0:
+        raise ValueError(
+            f"values must be (rewards, ..., choices) with at least one choice; got shape "
+            f"{values.shape}"
+        )
+    weights = _check_weights(weights, values)
+    if not _fast_gain_applies(values, beta):
+        return information_gain(log_choice_probabilities(values, beta), weights)
+    if values.shape[-1] == 2:
+        return _pair_query_gains(values, weights, float(beta))
+    return _softmax_query_gains(values, weights, float(beta))
 
 
 def _support(belief: Belief, min_weight: float) -> tuple[np.ndarray, np.ndarray]:
@@ -396,7 +608,7 @@ def _support(belief: Belief, min_weight: float) -> tuple[np.ndarray, np.ndarray]
 
 def demonstration_gain(values: np.ndarray, weights: np.ndarray, beta: float) -> float:
     """Information gain of a Boltzmann demonstration over ``values[reward, trajectory]``."""
-    return float(information_gain(log_choice_probabilities(values, beta), weights))
+    return float(query_gains(values, weights, beta))
 
 
 def comparison_gains(
@@ -404,15 +616,40 @@ def comparison_gains(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Information gains of every pair ``i < j`` of ``candidates``.
 
+    The pairs are taken a candidate at a time (``i`` against every later ``j``) from the
+    candidates' columns, in blocks of rewards; see :func:`query_gains`.
+
     Returns
     -------
     gains : ndarray, shape (pairs,)
     pairs : ndarray of int, shape (pairs, 2), trajectory indices into ``values``' columns
     """
-    first, second = np.triu_indices(len(candidates), k=1)
+    candidates = np.asarray(candidates)
+    first, second = pair_indices(len(candidates))
     pairs = np.stack([candidates[first], candidates[second]], axis=1)
-    pair_values = values[:, pairs]
-    return information_gain(log_choice_probabilities(pair_values, beta), weights), pairs
+    chosen = np.asarray(values, dtype=float)[:, candidates]
+    weights = _check_weights(weights, chosen)
+    if not _fast_gain_applies(chosen, beta):
+        pair_values = chosen[:, np.stack([first, second], axis=1)]
+        return information_gain(log_choice_probabilities(pair_values, beta), weights), pairs
+    n_rewards, n_candidates = chosen.shape
+    entropy = np.zeros(len(pairs))
+    excess = np.zeros(len(pairs))
+    rows = _rows_per_block(max(1, n_candidates - 1))
+    with np.errstate(over="ignore"):  # an infinite beta * difference is clipped in the sums
+        for start in range(0, n_rewards, rows):
+            block = chosen[start : start + rows]
+            block_weights = weights[start : start + rows]
+            offset = 0
+            for i in range(n_candidates - 1):
+                differences = np.subtract(block[:, i : i + 1], block[:, i + 1 :])
+                differences *= beta
+                stop = offset + n_candidates - 1 - i
+                block_entropy, block_excess = _binary_gain_sums(differences, block_weights)
+                entropy[offset:stop] += block_entropy
+                excess[offset:stop] += block_excess
+                offset = stop
+    return _binary_gains(entropy, excess, weights.sum()), pairs
 
 
 def select_query_soft(
@@ -439,6 +676,68 @@ def select_query_soft(
     kept, _ = scorer.support(belief)
     candidates = candidate_queries(METHOD_KINDS[method], values_sets, kept, max_candidates, beta)
     return best_query(candidates, belief, None, scorer).as_query()
+
+
+def select_query_soft_features(
+    method: str,
+    features_sets: Sequence[np.ndarray],
+    rewards: np.ndarray,
+    belief: Belief,
+    beta: float,
+    max_candidates: int,
+    min_weight: float = 0.0,
+    pools: Sequence[np.ndarray] | None = None,
+    scorer=None,
+) -> Query:
+    """:func:`select_query_soft` for linear rewards, from trajectory features.
+
+    The candidates are batches over each set's features (groundings), scored by
+    :func:`rrc.selection.best_query` one query set at a time, so no ``values[reward,
+    trajectory]`` matrix of every set is ever held: memory is one set's values.
+
+    Parameters
+    ----------
+    features_sets : sequence of ndarray, each shape (trajectory, feature)
+    rewards : ndarray, shape (reward, feature)
+        The reward space of ``belief``.
+    pools : sequence of ndarray of int, optional
+        :func:`candidate_pool` of each set over ``rewards``, computed once for a run: the same
+        query, with the comparison candidates counted on those columns only.
+    scorer : a scorer of :mod:`rrc.selection`, optional
+        Default: ``InformationGain(min_weight)``, as :func:`select_query_soft`.
+    """
+    from rrc.selection import InformationGain, best_query
+
+    _check_method(method)
+    rewards = np.asarray(rewards, dtype=float)
+    if rewards.ndim != 2 or rewards.shape[0] != len(belief):
+        raise ValueError(
+            f"rewards must be (reward, feature) with one row per belief entry ({len(belief)}); "
+            f"got shape {rewards.shape}"
+        )
+    if len(features_sets) == 0:
+        raise ValueError("features_sets must hold at least one query set")
+    if pools is not None and len(pools) != len(features_sets):
+        raise ValueError(
+            f"pools has {len(pools)} entries; allowed: one per query set ({len(features_sets)})"
+        )
+    for index, features in enumerate(features_sets):
+        if features.ndim != 2 or features.shape[1] != rewards.shape[1] or len(features) == 0:
+            raise ValueError(
+                f"features_sets[{index}] has shape {features.shape}; allowed: (trajectories "
+                f">= 1, features={rewards.shape[1]})"
+            )
+    kept, weights = _support(belief, min_weight)
+    support = rewards[kept]
+    candidates = _candidate_batches(
+        METHOD_KINDS[method], features_sets, lambda index: support @ features_sets[index].T,
+        "groundings", max_candidates, beta, pools,
+    )
+    # Scored over the support alone: best_query then computes each batch's values for the
+    # kept rewards only (the belief over them keeps every one: its weights only grew).
+    support_belief = Belief.from_log_weights(np.log(weights))
+    scorer = InformationGain(min_weight) if scorer is None else scorer
+    return best_query(candidates, support_belief, support, scorer).as_query()
 
 
 def boltzmann_answer(

@@ -22,11 +22,13 @@ With ``W_t(x)`` the best return from ``x`` with at most ``t`` moves left,
 
     W_t(g) = 0,   W_0(x) = -inf (x != g),   W_t(x) = max_{y in N(x)} r(y) + W_{t-1}(y),
 
-computed for every reward at once on arrays ``values[reward, row, column]`` padded with a
-``-inf`` border, so the four neighbours are four shifted slices. Rollouts from the start
-follow the greedy move for all rewards at once (a loop over time steps only); ties go to the
-first move in the order up, down, left, right. Planning runs on the part of the grid a
-trajectory can reach (:func:`reachable_region`), which is exact and often half the grid.
+computed for every reward at once on arrays ``values[row, column, reward]`` padded with a
+``-inf`` border, so the four neighbours are four shifted slices of whole rows. Rollouts from
+the start follow the greedy move for all rewards at once (a loop over time steps only); ties
+go to the first move in the order up, down, left, right. Planning runs on the part of the grid a
+trajectory can reach (:func:`reachable_region`), which is exact and often half the grid, and
+each step of :func:`plan` on the cells a walk from the start can still read
+(:func:`walk_boxes`), about half of those.
 Noisy rollouts (decision D-9) add Gaussian
 noise of standard deviation ``noise_scale`` (in units of one cell's reward, which lies in
 [-sqrt(3), sqrt(3)]) to the four look-ahead values ``r(y) + W_{t-1}(y)`` at every step; a move
@@ -47,6 +49,7 @@ from rrc.envs.gridworld import GridWorld
 
 MOVE_NAMES = ("up", "down", "left", "right")
 DEFAULT_CHUNK = 128
+_CHUNKS_PER_BLOCK = 2  # plan() computes this many chunks at once (the noise stays per chunk)
 
 
 @dataclass(frozen=True)
@@ -106,6 +109,10 @@ def value_iteration(
 ):
     """``W_t`` for ``t = 0..horizon`` and every reward (module docstring), padded layout.
 
+    The reward axis is the last one, so each of the four shifted neighbour slices is a run of
+    whole padded rows (``width * rewards`` contiguous numbers) and every step is a handful of
+    long vectorized operations.
+
     Parameters
     ----------
     cell_rewards : ndarray, shape (rewards, cells)
@@ -114,36 +121,96 @@ def value_iteration(
     horizon : int
         Largest number of moves, >= 0.
     out : ndarray, optional
-        A flat float buffer returned by an earlier call on the same grid (its border cells
-        hold -inf), of at least ``(horizon + 1) * rewards * padded_cells`` elements; reusing
-        it avoids faulting in a large fresh allocation for every chunk of rewards.
+        A flat float buffer of at least ``(horizon + 1) * padded_cells * rewards`` elements
+        (e.g. returned by an earlier call, reshaped to 1-D); reusing it avoids faulting in a
+        large fresh allocation for every chunk of rewards. Its content is overwritten.
 
     Returns
     -------
-    values : ndarray, shape (horizon + 1, rewards, (height + 2) * (width + 2))
-        ``values[t, reward, padded_cell]``; ``-inf`` on the border and where the goal cannot
+    values : ndarray, shape (horizon + 1, (height + 2) * (width + 2), rewards)
+        ``values[t, padded_cell, reward]``; ``-inf`` on the border and where the goal cannot
         be reached in ``t`` moves.
     """
     height, width = world.shape
-    shape = (horizon + 1, cell_rewards.shape[0], height + 2, width + 2)
+    n_rewards = cell_rewards.shape[0]
+    shape = (horizon + 1, height + 2, width + 2, n_rewards)
     size = int(np.prod(shape))
     if out is None or out.size < size:
-        # The border is never written below, so it stays -inf for every later call on `out`.
-        out = np.full(size, -np.inf)
+        out = np.empty(size)
     values = out[:size].reshape(shape)
-    gain = _padded(world, cell_rewards, -np.inf).reshape(shape[1:])
-    ahead = np.empty(shape[1:])
+    values[...] = -np.inf
     goal_row, goal_column = divmod(int(_to_padded_cell(world, goal)), width + 2)
-    values[0] = -np.inf
-    values[0, :, goal_row, goal_column] = 0.0
-    for steps_left in range(1, horizon + 1):
-        np.add(gain, values[steps_left - 1], out=ahead)
-        inner = values[steps_left, :, 1:-1, 1:-1]
-        np.maximum(ahead[:, :-2, 1:-1], ahead[:, 2:, 1:-1], out=inner)
-        np.maximum(inner, ahead[:, 1:-1, :-2], out=inner)
-        np.maximum(inner, ahead[:, 1:-1, 2:], out=inner)
-        values[steps_left, :, goal_row, goal_column] = 0.0
-    return values.reshape(shape[0], shape[1], -1)
+    # every inner cell at every step: W_t exact everywhere
+    boxes = [(1, height, 1, width)] * horizon
+    _iterate(values, _padded_gain(world, cell_rewards), goal_row, goal_column, boxes)
+    return values.reshape(shape[0], -1, n_rewards)
+
+
+def _padded_gain(world: GridWorld, cell_rewards: np.ndarray) -> np.ndarray:
+    """``gain[padded row, padded column, reward]``, -inf on the border."""
+    height, width = world.shape
+    return np.ascontiguousarray(
+        _padded(world, cell_rewards, -np.inf)
+        .reshape(cell_rewards.shape[0], height + 2, width + 2)
+        .transpose(1, 2, 0)
+    )
+
+
+def _iterate(values, gain, goal_row: int, goal_column: int, boxes) -> None:
+    """The recursion of the module docstring on ``values[t, row, column, reward]`` (padded,
+    -inf wherever not yet written), step ``t`` on the padded rows and columns
+    ``boxes[t - 1] = (top, bottom, left, right)`` (inclusive) only."""
+    values[0, goal_row, goal_column] = 0.0
+    for steps_left, (top, bottom, left, right) in enumerate(boxes, start=1):
+        if top > bottom or left > right:
+            continue
+        ahead = gain[top - 1 : bottom + 2, left - 1 : right + 2]
+        ahead = ahead + values[steps_left - 1, top - 1 : bottom + 2, left - 1 : right + 2]
+        inner = values[steps_left, top : bottom + 1, left : right + 1]
+        np.maximum(ahead[:-2, 1:-1], ahead[2:, 1:-1], out=inner)
+        np.maximum(inner, ahead[1:-1, :-2], out=inner)
+        np.maximum(inner, ahead[1:-1, 2:], out=inner)
+        if top <= goal_row <= bottom and left <= goal_column <= right:
+            values[steps_left, goal_row, goal_column] = 0.0
+
+
+def walk_boxes(world: GridWorld, start: int, goal: int, horizon: int) -> list[tuple]:
+    """For each ``t = 1..horizon``, the padded bounding box of the cells ``x`` a walk from
+    ``start`` can read ``W_t`` at: ``d(x, goal) <= t`` (else ``W_t(x) = -inf``) and
+    ``d(start, x) <= horizon - t`` (the walk is at most ``horizon - t`` moves from the start
+    when it looks ``t`` moves ahead)."""
+    height, width = world.shape
+    (start_row, start_column), (goal_row, goal_column) = world.coordinates(
+        np.array([start, goal])
+    )
+    boxes = []
+    for t in range(1, horizon + 1):
+        near_start = horizon - t
+        top = max(0, goal_row - t, start_row - near_start)
+        bottom = min(height - 1, goal_row + t, start_row + near_start)
+        left = max(0, goal_column - t, start_column - near_start)
+        right = min(width - 1, goal_column + t, start_column + near_start)
+        boxes.append((int(top) + 1, int(bottom) + 1, int(left) + 1, int(right) + 1))
+    return boxes
+
+
+def _walk_values(world, cell_rewards, start, goal, horizon, buffers: dict) -> np.ndarray:
+    """:func:`value_iteration` restricted to :func:`walk_boxes`: exact on every cell a walk
+    from ``start`` reads (the other cells' values are unspecified), at about half the work.
+
+    Cells outside the boxes are never written, so a buffer (kept in ``buffers`` per reward
+    count) stays valid for every chunk of the same (world, start, goal, horizon).
+    """
+    height, width = world.shape
+    n_rewards = cell_rewards.shape[0]
+    shape = (horizon + 1, height + 2, width + 2, n_rewards)
+    if n_rewards not in buffers:
+        buffers[n_rewards] = np.full(shape, -np.inf)
+    values = buffers[n_rewards]
+    goal_row, goal_column = divmod(int(_to_padded_cell(world, goal)), width + 2)
+    _iterate(values, _padded_gain(world, cell_rewards), goal_row, goal_column,
+             walk_boxes(world, start, goal, horizon))
+    return values.reshape(shape[0], -1, n_rewards)
 
 
 def rollouts(
@@ -155,17 +222,21 @@ def rollouts(
     *,
     noise_scale: float = 0.0,
     rng: np.random.Generator | None = None,
+    noise: np.ndarray | None = None,
 ):
     """Greedy (or noisy-greedy) walks from ``start`` for every reward at once.
 
     Parameters
     ----------
     cell_rewards : ndarray, shape (rewards, cells)
-    values : ndarray, shape (horizon + 1, rewards, padded_cells)
+    values : ndarray, shape (horizon + 1, padded_cells, rewards)
         From :func:`value_iteration`.
     noise_scale : float
         Standard deviation of the noise added to the look-ahead values (D-9); 0 is optimal.
-    rng : numpy.random.Generator, required when ``noise_scale > 0``.
+    rng : numpy.random.Generator, required when ``noise_scale > 0`` and ``noise`` is None.
+        Each step draws ``standard_normal((rewards, 4))`` from it.
+    noise : ndarray, shape (horizon, rewards, 4), optional
+        The standard normal draws of every step, given instead of ``rng``.
 
     Returns
     -------
@@ -176,10 +247,10 @@ def rollouts(
     """
     if noise_scale < 0:
         raise ValueError(f"noise_scale must be >= 0, got {noise_scale}")
-    if noise_scale > 0 and rng is None:
-        raise ValueError("rng is required when noise_scale > 0")
-    horizon, n_rewards = values.shape[0] - 1, values.shape[1]
-    if not np.all(np.isfinite(values[horizon, :, _to_padded_cell(world, start)])):
+    if noise_scale > 0 and rng is None and noise is None:
+        raise ValueError("rng (or noise) is required when noise_scale > 0")
+    horizon, n_rewards = values.shape[0] - 1, values.shape[2]
+    if not np.all(np.isfinite(values[horizon, _to_padded_cell(world, start)])):
         raise ValueError(f"goal {goal} is not reachable from start {start} within {horizon} moves")
     padded_width = world.shape[1] + 2
     offsets = np.array([-padded_width, padded_width, -1, 1])
@@ -195,10 +266,11 @@ def rollouts(
     for step in range(horizon):
         candidates = position[:, None] + offsets
         look_ahead = gain[reward_index, candidates] + values[horizon - step - 1][
-            reward_index, candidates
+            candidates, reward_index
         ]
         if noise_scale > 0:
-            look_ahead = look_ahead + noise_scale * rng.standard_normal(look_ahead.shape)
+            draws = rng.standard_normal(look_ahead.shape) if noise is None else noise[step]
+            look_ahead = look_ahead + noise_scale * draws
         chosen = candidates[np.arange(n_rewards), np.argmax(look_ahead, axis=1)]
         position = np.where(arrived, position, chosen)
         features += np.where(arrived[:, None], 0.0, colours[position])
@@ -259,16 +331,29 @@ def plan(
         )
     world, start, goal = reachable_region(world, start, goal, horizon)
     optimal, noisy = [], []
-    buffer = None
-    for first in range(0, len(rewards), chunk_size):
-        cell_rewards = rewards[first : first + chunk_size] @ world.cell_features.T
-        values = value_iteration(world, cell_rewards, goal, horizon, out=buffer)
-        buffer = values.reshape(-1)
+    buffers: dict = {}
+    block = chunk_size * _CHUNKS_PER_BLOCK
+    for first in range(0, len(rewards), block):
+        cell_rewards = rewards[first : first + block] @ world.cell_features.T
+        values = _walk_values(world, cell_rewards, start, goal, horizon, buffers)
         optimal.append(rollouts(world, cell_rewards, values, start, goal)[0])
-        noisy.extend(
-            rollouts(world, cell_rewards, values, start, goal, noise_scale=noise_scale, rng=rng)[0]
-            for _ in range(n_noisy)
-        )
+        if n_noisy == 0:
+            continue
+        # The noise is drawn as if each chunk of `chunk_size` rewards were planned on its own:
+        # chunk after chunk, rollout after rollout, step after step.
+        sizes = [len(cell_rewards[i : i + chunk_size]) for i in range(0, len(cell_rewards),
+                                                                     chunk_size)]
+        draws = [[rng.standard_normal((horizon, size, 4)) if noise_scale > 0 else None
+                  for _ in range(n_noisy)] for size in sizes]
+        walks = [
+            rollouts(world, cell_rewards, values, start, goal, noise_scale=noise_scale, rng=rng,
+                     noise=None if noise_scale == 0 else np.concatenate(
+                         [chunk[index] for chunk in draws], axis=1))[0]
+            for index in range(n_noisy)
+        ]
+        bounds = np.cumsum([0, *sizes])
+        noisy.extend(walk[bounds[chunk] : bounds[chunk + 1]]
+                     for chunk in range(len(sizes)) for walk in walks)
     noisy_features = np.concatenate(noisy) if noisy else np.zeros((0, rewards.shape[1]))
     return np.concatenate(optimal), noisy_features
 
