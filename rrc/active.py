@@ -79,6 +79,14 @@ class Query:
     feedback : Feedback or None
         The unanswered feedback the human is asked for (its choice set and beta), when the
         selection built it (see :func:`query_feedback`); the learning loop answers it.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Query, query_feedback
+    >>> query = Query("comparison", query_set=0, shown=(0, 2), score=0.4)
+    >>> query_feedback(query, [np.eye(3)]).feedback.choice_features.tolist()
+    [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
     """
 
     kind: str
@@ -320,6 +328,18 @@ def select_query(
     :func:`rrc.selection.best_query` with :class:`rrc.selection.HardVolumeRemoval` over
     :func:`candidate_queries`; the query's score is the remaining reward count (expected for a
     demonstration, worst case for a comparison).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import circle, select_query
+    >>> rewards = circle(8)
+    >>> features = [np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]),
+    ...             np.array([[1.0, 1.0], [1.0, -1.0], [0.0, 0.0]])]
+    >>> values_sets = [rewards @ f.T for f in features]         # values[reward, trajectory]
+    >>> query = select_query("both", values_sets, np.ones(8, dtype=bool), max_candidates=3)
+    >>> query.kind in ("demonstration", "comparison"), 1 <= query.score <= 8
+    (True, True)
     """
     from rrc.selection import HardVolumeRemoval, best_query
 
@@ -667,6 +687,17 @@ def select_query_soft(
     then changes by at most about their total weight times log of the choice count); 0 is
     exact. A ``min_weight`` at or above every reward's weight (e.g. 1e-3 on a uniform belief
     over more than 1000 rewards) is a ValueError.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Belief, circle, select_query_soft
+    >>> rewards = circle(8)
+    >>> values_sets = [rewards @ np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]).T]
+    >>> query = select_query_soft("comparisons", values_sets, Belief.uniform(8), beta=5.0,
+    ...                           max_candidates=3)
+    >>> query.kind, len(query.shown), bool(query.score > 0)
+    ('comparison', 2, True)
     """
     from rrc.selection import InformationGain, best_query
 

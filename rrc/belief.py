@@ -52,6 +52,17 @@ def kl_divergence(log_p: np.ndarray, log_q: np.ndarray) -> np.ndarray | float:
     Returns
     -------
     float or array of shape (...), in ``[0, +inf]``, never nan
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import kl_divergence
+    >>> kl_divergence(np.log([0.5, 0.5]), np.log([0.5, 0.5]))
+    0.0
+    >>> round(kl_divergence(np.log([1.0, 1e-300]), np.log([0.5, 0.5])), 6)   # ~ log 2
+    0.693147
+    >>> kl_divergence(np.array([0.0, -800.0]), np.array([0.0, -np.inf]))  # mass where q has none
+    inf
     """
     log_p = np.asarray(log_p, dtype=float)
     log_q = np.asarray(log_q, dtype=float)
@@ -79,6 +90,18 @@ class Belief:
     ----------
     log_weights : array, shape (reward,)
         ``log b(r)``; ``logsumexp(log_weights) == 0``; ``-inf`` for rewards ruled out.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Belief, Feedback, circle
+    >>> rewards = circle(4)
+    >>> belief = Belief.uniform(4).update(Feedback("comparison", np.eye(2), answer=0,
+    ...                                            beta=np.inf).log_likelihood(rewards))
+    >>> belief.probabilities.round(3).tolist()           # rewards preferring trajectory 0 remain
+    [0.5, 0.0, 0.0, 0.5]
+    >>> round(belief.entropy(), 6) == round(float(np.log(2)), 6)
+    True
     """
 
     log_weights: np.ndarray
@@ -188,6 +211,16 @@ class FeasibleSet:
     ----------
     mask : bool array, shape (reward,)
         True for the rewards kept.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import FeasibleSet, Feedback, circle
+    >>> rewards = circle(8)
+    >>> constraint = Feedback("comparison", np.eye(2), answer=1, beta=np.inf)
+    >>> feasible = FeasibleSet.full(8).constrain(constraint.log_likelihood(rewards))
+    >>> feasible.count, feasible.volume                  # ties (45 and 225 degrees) are kept
+    (5, 0.625)
     """
 
     mask: np.ndarray

@@ -198,6 +198,18 @@ def log_choice_probabilities(values: np.ndarray, beta: float | np.ndarray) -> np
         choice whenever ``|beta| * (max - min)`` stays below about 1e300; in the +/-inf limit,
         ``-log k`` on the k tied best (worst) choices (ties within ``TIE_TOLERANCE``) and
         ``-inf`` elsewhere. Never nan.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import log_choice_probabilities
+    >>> values = np.array([[1.0, 0.0, 0.0], [2.0, 2.0, 0.0]])    # values[reward, choice]
+    >>> np.exp(log_choice_probabilities(values, 0.0)).round(3).tolist()    # beta = 0: uniform
+    [[0.333, 0.333, 0.333], [0.333, 0.333, 0.333]]
+    >>> np.exp(log_choice_probabilities(values, np.inf)).tolist()           # the best, ties shared
+    [[1.0, 0.0, 0.0], [0.5, 0.5, 0.0]]
+    >>> bool(np.isfinite(log_choice_probabilities(values * 1e6, 1e4)[:, :2]).all())
+    True
     """
     values = _as_values(values)
     beta = _as_beta(beta, values.shape[:-1])
@@ -213,7 +225,15 @@ def log_choice_probabilities(values: np.ndarray, beta: float | np.ndarray) -> np
 
 
 def choice_probabilities(values: np.ndarray, beta: float | np.ndarray) -> np.ndarray:
-    """Eq. 1, ``P(c | r, C)``; shapes as in :func:`log_choice_probabilities`."""
+    """Eq. 1, ``P(c | r, C)``; shapes as in :func:`log_choice_probabilities`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import choice_probabilities
+    >>> choice_probabilities(np.array([0.0, np.log(3.0)]), 1.0).round(6).tolist()
+    [0.25, 0.75]
+    """
     return np.exp(log_choice_probabilities(values, beta))
 
 
@@ -229,6 +249,13 @@ def expected_value(values: np.ndarray, beta: float | np.ndarray) -> np.ndarray:
     -------
     array, shape broadcast(beta.shape, values.shape[:-1])
         Non-decreasing in beta (strictly increasing unless all reachable values are equal).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import expected_value
+    >>> bool(np.isclose(expected_value(np.array([0.0, np.log(3.0)]), 1.0), 0.75 * np.log(3.0)))
+    True
     """
     probabilities = choice_probabilities(values, beta)
     values = np.broadcast_to(np.asarray(values, dtype=float), probabilities.shape)
@@ -242,6 +269,15 @@ def boltzmann_entropy(values: np.ndarray, beta: float | np.ndarray) -> np.ndarra
 
     Returns an array of shape broadcast(beta.shape, values.shape[:-1]); ``log |C|`` at beta = 0,
     ``log k`` in the +/-inf limit with k tied choices.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import boltzmann_entropy
+    >>> bool(np.isclose(boltzmann_entropy(np.array([1.0, 2.0, 3.0]), 0.0), np.log(3)))
+    True
+    >>> float(boltzmann_entropy(np.array([1.0, 2.0, 3.0]), np.inf)) == 0.0    # one answer
+    True
     """
     log_probabilities = log_choice_probabilities(values, beta)
     probabilities = np.exp(log_probabilities)
@@ -276,6 +312,16 @@ def epsilon_from_beta(values: np.ndarray, beta: float | np.ndarray) -> np.ndarra
         non-negative terms, so it keeps its relative precision when ``|values|`` is large
         against ``max - min``; :func:`beta_from_epsilon` inverts it (see there for the
         round trip's tolerance).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import epsilon_from_beta
+    >>> values = np.array([0.0, 1.0, 5.0])
+    >>> float(epsilon_from_beta(values, 0.0))          # beta = 0: max - mean
+    3.0
+    >>> float(epsilon_from_beta(values, np.inf))       # perfectly rational: no error
+    0.0
     """
     values = _as_choice_values(values)
     # E[max - v] on the shifted values, not max - E[v]: the difference of two nearly equal
@@ -379,6 +425,16 @@ def beta_from_epsilon(values: np.ndarray, epsilon: float | np.ndarray) -> np.nda
     epsilon to ``1e-12 (max - min)`` for every b, including +/-inf, and equals b to
     ``1e-6 (1 + |b| (max - min)) / (max - min)`` where ``|b| (max - min) <= 20`` (beyond, eps
     is so close to 0 or to ``max - min`` that many betas give the same eps in double precision).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import beta_from_epsilon, epsilon_from_beta
+    >>> values = np.array([0.0, 1.0, 5.0])
+    >>> float(beta_from_epsilon(values, 3.0))          # eps = max - mean: beta = 0
+    0.0
+    >>> round(float(beta_from_epsilon(values, epsilon_from_beta(values, 0.7))), 9)   # round trip
+    0.7
     """
     values = _as_choice_values(values)
     epsilon = np.asarray(epsilon, dtype=float)

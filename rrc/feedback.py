@@ -53,6 +53,18 @@ class FeedbackEnvironment(Protocol):
     - ``all_trajectories``: demonstration (when no explicit set is given);
     - ``deformations``: correction; ``stopped``: off; ``trajectories_for``: language;
     - ``optimal_trajectory``: proxy reward; ``trajectories_ending_in``: initial state.
+
+    Examples
+    --------
+    An environment needs only the methods of the kinds it grounds (here: comparisons):
+
+    >>> import numpy as np
+    >>> from rrc import Feedback
+    >>> class Line:
+    ...     def trajectory_features(self, trajectory):
+    ...         return np.array([float(trajectory), 1.0])
+    >>> Feedback.comparison(Line(), [3, 1], answer=0).choice_features.tolist()
+    [[3.0, 1.0], [1.0, 1.0]]
     """
 
     def trajectory_features(self, trajectory: Trajectory) -> np.ndarray:

@@ -109,6 +109,17 @@ class LearningRun:
         The belief (or feasible set) after each iteration, ``beliefs[0]`` the prior.
     feedback : list of Feedback
         The answered feedback of iterations 1, 2, ...
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Belief, Feedback, RationalHuman, active_learning, circle
+    >>> from rrc.active import Query
+    >>> ask = lambda belief: Query("comparison", 0, (0, 1),
+    ...                            feedback=Feedback("comparison", np.eye(2), beta=2.0))
+    >>> run = active_learning(Belief.uniform(8), circle(8), ask, RationalHuman(circle(8)[0]), 3)
+    >>> len(run.records), len(run.beliefs), [f.answer for f in run.feedback]
+    (4, 4, [0, 0, 0])
     """
 
     records: list[dict] = field(default_factory=list)

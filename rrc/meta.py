@@ -285,6 +285,16 @@ def naive_log_likelihood(
     Returns
     -------
     ndarray, shape (reward,)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Feedback, circle, naive_log_likelihood
+    >>> types = [Feedback("off", np.array([[0.0, 0.0], [1.0, -1.0]])),
+    ...          Feedback("correction", np.array([[1.0, 0.0], [0.5, 0.5]]))]
+    >>> naive = naive_log_likelihood(circle(8), types, type_index=1, answer=0)
+    >>> bool(np.allclose(naive, types[1].log_likelihood(circle(8), answer=0)))   # Eq. 1 alone
+    True
     """
     _check_answer(types, type_index, answer)
     return within_type_log_probabilities(rewards, [types[type_index]])[0][:, answer]

@@ -89,6 +89,14 @@ class QueryBatch:
     pair_candidates : ndarray of int, shape (candidate,), optional
         Set when ``choices`` are every pair ``i < j`` of these candidates (in the order of
         ``numpy.triu_indices``), so the scorers can use the pairwise kernels.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import QueryBatch
+    >>> batch = QueryBatch.comparisons(np.eye(3), beta=2.0)          # every pair of 3 trajectories
+    >>> len(batch), batch.feedback(0).choice_features.tolist()
+    (3, [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
     """
 
     kind: str
@@ -224,6 +232,16 @@ class Selection:
         The query's choices (indices into its batch's groundings).
     feedback : Feedback or None
         The query as an unanswered Feedback (None when the batch had values only).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Belief, InformationGain, QueryBatch, best_query, circle
+    >>> batch = QueryBatch.comparisons(np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]), beta=3.0)
+    >>> selection = best_query([batch], Belief.uniform(8), circle(8), InformationGain())
+    >>> query = selection.as_query()                     # for the learning loop
+    >>> query.kind, query.shown == selection.shown, query.feedback.n_choices
+    ('comparison', True, 2)
     """
 
     kind: str
@@ -383,7 +401,18 @@ class SoftVolumeRemoval(_SoftScorer):
 
 
 class RandomScorer:
-    """A uniform random score in [0, 1) per candidate: the baseline (seeded by ``rng``)."""
+    """A uniform random score in [0, 1) per candidate: the baseline (seeded by ``rng``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Belief, QueryBatch, RandomScorer, best_query, circle
+    >>> batch = QueryBatch.comparisons(np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]))
+    >>> scorer = RandomScorer(np.random.default_rng(0))
+    >>> choice = best_query([batch], Belief.uniform(8), circle(8), scorer)
+    >>> 0.0 <= choice.score < 1.0
+    True
+    """
 
     name = "random"
     non_negative = True
