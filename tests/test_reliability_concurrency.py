@@ -107,4 +107,4 @@ def test_fig4_and_fig5_during_a_fig6_multirun_leave_complete_claims_and_report(t
     figures = sorted(path.stem for path in (outputs / "figures").glob("*.png"))
     assert {"fig4", "fig5", "fig6"} <= set(figures)
     page = (outputs / "report" / "index.html").read_text()
-    assert page == report.render_report(figures, claims)
+    assert page == report.render_report(figures, claims, None, report.load_provenance(outputs))
