@@ -134,14 +134,12 @@ def expected_demonstration_volume(values: np.ndarray) -> float:
     """Expected remaining count after a demonstration, over ``values[feasible, trajectory]``.
 
     Each feasible reward (equally likely) demonstrates its first best trajectory; the count left
-    is the number of feasible rewards for which that trajectory is among the best.
+    is the number of feasible rewards for which that trajectory is among the best (the score of
+    :class:`rrc.selection.HardVolumeRemoval`, negated).
     """
-    return _demonstration_volume(optimal_indicator(values))
+    from rrc.selection import _remaining
 
-
-def _demonstration_volume(optimal: np.ndarray) -> float:
-    kept = optimal.sum(axis=0)
-    return float(kept[optimal.argmax(axis=1)].mean())
+    return float(_remaining(values, np.arange(values.shape[1])[None], worst=False)[0])
 
 
 def comparison_counts(values: np.ndarray) -> np.ndarray:
@@ -210,19 +208,6 @@ def comparison_candidates(
     return _popular_first(popularity, max_candidates)
 
 
-def best_comparison(values: np.ndarray, max_candidates: int) -> tuple[float, tuple[int, int]]:
-    """The pair of one query set with the smallest worst-case remaining count.
-
-    Returns ``(worst_case_count, (i, j))`` with trajectory indices into ``values``' columns;
-    ``(inf, (-1, -1))`` when the set has fewer than two trajectories: it offers no comparison,
-    so it must lose to every set that does (a finite count would tie with an uninformative
-    pair of another set and could be chosen).
-    """
-    if values.shape[1] < 2:
-        return np.inf, (-1, -1)
-    return _best_comparison(values, comparison_candidates(values, max_candidates))
-
-
 def _popular_first(popularity: np.ndarray, max_candidates: int) -> np.ndarray:
     """:func:`comparison_candidates` from each column's count of rewards it is optimal for."""
     if max_candidates < 2:
@@ -230,41 +215,25 @@ def _popular_first(popularity: np.ndarray, max_candidates: int) -> np.ndarray:
     return np.sort(np.argsort(-popularity, kind="stable")[:max_candidates])
 
 
-def _best_comparison(values: np.ndarray, candidates: np.ndarray) -> tuple[float, tuple[int, int]]:
-    n_feasible = values.shape[0]
-    counts = comparison_counts(values[:, candidates])
-    worst = np.maximum(counts, counts.T)
-    np.fill_diagonal(worst, n_feasible + 1)
-    flat = int(np.argmin(worst))
-    i, j = np.unravel_index(flat, worst.shape)
-    return float(worst[i, j]), (int(candidates[i]), int(candidates[j]))
-
-
 def select_demonstration(values_sets: Sequence[np.ndarray], mask: np.ndarray) -> Query:
-    """The query set minimizing the expected remaining count of a demonstration (V_demo)."""
-    _check_sets(values_sets, len(mask))
-    volumes = [expected_demonstration_volume(values[mask]) for values in values_sets]
-    best = int(np.argmin(volumes))
-    return Query(DEMONSTRATION, best, (), volumes[best])
+    """The query set minimizing the expected remaining count of a demonstration (V_demo):
+    :func:`select_query` with ``"demonstrations"``."""
+    return select_query("demonstrations", values_sets, mask, 2)
 
 
 def select_comparison(
     values_sets: Sequence[np.ndarray], mask: np.ndarray, max_candidates: int
 ) -> Query:
-    """The query set and pair minimizing the worst-case remaining count (V_comp).
+    """The query set and pair minimizing the worst-case remaining count (V_comp):
+    :func:`select_query` with ``"comparisons"``.
 
     Sets with fewer than two trajectories are never chosen; when no set offers a comparison
-    the query has ``shown == (-1, -1)`` and score ``inf`` (so "both" asks a demonstration).
+    the query has ``shown == (-1, -1)`` and score ``inf``.
     """
     _check_sets(values_sets, len(mask))
-    scored = [best_comparison(values[mask], max_candidates) for values in values_sets]
-    best = int(np.argmin([score for score, _ in scored]))
-    return Query(COMPARISON, best, scored[best][1], scored[best][0])
-
-
-def choose_type(demonstration: Query, comparison: Query) -> Query:
-    """"Both": the type with the smaller score; a tie goes to the comparison."""
-    return demonstration if demonstration.score < comparison.score else comparison
+    if all(values.shape[1] < 2 for values in values_sets):
+        return Query(COMPARISON, 0, (-1, -1), np.inf)
+    return select_query("comparisons", values_sets, mask, max_candidates)
 
 
 METHOD_KINDS = {
