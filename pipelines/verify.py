@@ -18,7 +18,6 @@ import sys
 from pathlib import Path
 
 from pipelines._outputs import PIPELINE_FILE, Claim, collect_claims, load_results, merge_claims
-from pipelines.report import build_report
 
 
 def _check_folder(folder: Path) -> list[Claim]:
@@ -40,10 +39,10 @@ def verify(outputs: str | os.PathLike) -> list[Claim]:
     for description in sorted((outputs / "results").glob(f"*/{PIPELINE_FILE}")):
         folder_claims = _check_folder(description.parent)
         replaced = {claim.figure for claim in folder_claims} | {description.parent.name}
-        merge_claims(folder_claims, outputs, replaced)
+        # The report is rebuilt under the claims lock, so a pipeline finishing meanwhile never
+        # has its newer report overwritten by one built from older claims.
+        merge_claims(folder_claims, outputs, replaced, rebuild_report=True)
         claims += folder_claims
-    if claims:
-        build_report(outputs)
     return claims
 
 
