@@ -39,6 +39,11 @@ beta. The score of a query is the mutual information between the reward and the 
 with ``p(c | r)`` from Eq. 1 (:func:`rrc.choice.log_choice_probabilities`), computed exactly
 over the choice set (every trajectory of Xi for a demonstration, the two shown for a
 comparison). Greedy selection maximizes it over the same query sets and candidates.
+
+Both selections are :func:`rrc.selection.best_query` over :func:`candidate_queries` (the
+general selection over any kind of feedback); this module holds Figure 4's candidates and the
+kernels the scorers use. The simulated humans and the update are those of the learning loop,
+:mod:`rrc.learning`.
 """
 
 from __future__ import annotations
@@ -321,16 +326,6 @@ def select_query(
     return replace(query, score=-query.score)
 
 
-def choice_values(query: Query, values_sets: Sequence[np.ndarray]) -> np.ndarray:
-    """``values[reward, choice]`` of the query's choice set (Xi, or the two shown)."""
-    values = values_sets[query.query_set]
-    if query.kind == COMPARISON:
-        if min(query.shown, default=-1) < 0:
-            raise ValueError("a comparison query needs two shown trajectories")
-        return values[:, list(query.shown)]
-    return values
-
-
 def query_feedback(
     query: Query, features_sets: Sequence[np.ndarray], beta: float = np.inf
 ) -> Query:
@@ -366,20 +361,6 @@ def query_feedback(
             raise ValueError("a comparison query needs two shown trajectories")
         features = features[list(query.shown)]
     return replace(query, feedback=Feedback(query.kind, features, beta=beta))
-
-
-def rational_answer(query: Query, values_sets: Sequence[np.ndarray], true_reward: int) -> int:
-    """The perfectly rational human's answer for reward index ``true_reward``: the first best
-    choice (an index into the choice set)."""
-    return int(np.argmax(optimal_indicator(choice_values(query, values_sets)[true_reward])))
-
-
-def constrain(
-    feasible: FeasibleSet, query: Query, answer: int, values_sets: Sequence[np.ndarray]
-) -> FeasibleSet:
-    """The hard update: keep the rewards under which ``answer`` is among the best choices."""
-    log_probabilities = log_choice_probabilities(choice_values(query, values_sets), np.inf)
-    return feasible.constrain(log_probabilities[:, answer])
 
 
 # --- soft beliefs: information gain -----------------------------------------------------------
@@ -738,24 +719,3 @@ def select_query_soft_features(
     support_belief = Belief.from_log_weights(np.log(weights))
     scorer = InformationGain(min_weight) if scorer is None else scorer
     return best_query(candidates, support_belief, support, scorer).as_query()
-
-
-def boltzmann_answer(
-    query: Query,
-    values_sets: Sequence[np.ndarray],
-    true_reward: int,
-    beta: float,
-    rng: np.random.Generator,
-) -> int:
-    """A Boltzmann-rational human's answer (Eq. 1) for reward index ``true_reward``."""
-    values = choice_values(query, values_sets)[true_reward]
-    probabilities = np.exp(log_choice_probabilities(values, beta))
-    return int(rng.choice(probabilities.size, p=probabilities / probabilities.sum()))
-
-
-def update_soft(
-    belief: Belief, query: Query, answer: int, values_sets: Sequence[np.ndarray], beta: float
-) -> Belief:
-    """Bayes' rule (Eq. 6) with the Boltzmann likelihood of ``answer``."""
-    log_probabilities = log_choice_probabilities(choice_values(query, values_sets), beta)
-    return belief.update(log_probabilities[:, answer])

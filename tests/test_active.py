@@ -9,10 +9,41 @@ from hypothesis import strategies as st
 
 from rrc import active
 from rrc.belief import Belief, FeasibleSet
-from rrc.choice import choice_probabilities
+from rrc.choice import choice_probabilities, log_choice_probabilities
 from rrc.reward_space import fibonacci_sphere
 
 seeds = st.integers(0, 2**32 - 1)
+
+# The step functions of a hand-written loop over values_sets: the references the selections'
+# volumes and gains are checked against.
+
+def choice_values(query, values_sets):
+    """``values[reward, choice]`` of the query's choice set (Xi, or the trajectories shown)."""
+    values = values_sets[query.query_set]
+    return values[:, list(query.shown)] if query.kind == "comparison" else values
+
+
+def rational_answer(query, values_sets, true_reward):
+    """The first best choice of the perfectly rational human with reward ``true_reward``."""
+    return int(np.argmax(active.optimal_indicator(choice_values(query, values_sets)[true_reward])))
+
+
+def constrain(feasible, query, answer, values_sets):
+    """Keep the rewards under which ``answer`` is among the best choices."""
+    log_probabilities = log_choice_probabilities(choice_values(query, values_sets), np.inf)
+    return feasible.constrain(log_probabilities[:, answer])
+
+
+def boltzmann_answer(query, values_sets, true_reward, beta, rng):
+    probabilities = np.exp(log_choice_probabilities(choice_values(query, values_sets)[true_reward],
+                                                    beta))
+    return int(rng.choice(probabilities.size, p=probabilities / probabilities.sum()))
+
+
+def update_soft(belief, query, answer, values_sets, beta):
+    log_probabilities = log_choice_probabilities(choice_values(query, values_sets), beta)
+    return belief.update(log_probabilities[:, answer])
+
 
 
 def random_sets(seed, n_rewards=60, n_sets=3, n_trajectories=8):
@@ -54,8 +85,8 @@ def test_expected_demonstration_volume_is_the_mean_realized_volume(seed, n_kept)
     query = active.select_demonstration(values_sets, mask)
     feasible = FeasibleSet(mask)
     realized = [
-        active.constrain(
-            feasible, query, active.rational_answer(query, values_sets, r), values_sets
+        constrain(
+            feasible, query, rational_answer(query, values_sets, r), values_sets
         ).count
         for r in np.flatnonzero(mask)
     ]
@@ -78,8 +109,8 @@ def test_best_comparison_is_the_minimax_pair_of_an_exhaustive_search(seed, n_kep
     assert query.score == best
     # The realized count never exceeds the worst case, whichever reward answers.
     for r in np.flatnonzero(mask):
-        answer = active.rational_answer(query, values_sets, r)
-        assert active.constrain(FeasibleSet(mask), query, answer, values_sets).count <= best
+        answer = rational_answer(query, values_sets, r)
+        assert constrain(FeasibleSet(mask), query, answer, values_sets).count <= best
 
 
 def test_candidates_put_the_most_often_optimal_trajectories_first():
@@ -98,8 +129,8 @@ def test_hard_runs_keep_the_true_reward_and_never_grow(seed, method):
         query = active.select_query(method, values_sets, feasible.mask, max_candidates=6)
         if method != "both":
             assert query.kind == ("demonstration" if method == "demonstrations" else "comparison")
-        answer = active.rational_answer(query, values_sets, true_reward)
-        updated = active.constrain(feasible, query, answer, values_sets)
+        answer = rational_answer(query, values_sets, true_reward)
+        updated = constrain(feasible, query, answer, values_sets)
         assert updated.mask[true_reward]
         assert updated.count <= feasible.count
         assert not (updated.mask & ~feasible.mask).any()
@@ -177,8 +208,8 @@ def test_soft_both_takes_the_larger_gain_and_updates_normalize():
     rng = np.random.default_rng(0)
     for _ in range(5):
         query = active.select_query_soft("both", values_sets, belief, 2.0, 8)
-        answer = active.boltzmann_answer(query, values_sets, 11, 2.0, rng)
-        updated = active.update_soft(belief, query, answer, values_sets, 2.0)
+        answer = boltzmann_answer(query, values_sets, 11, 2.0, rng)
+        updated = update_soft(belief, query, answer, values_sets, 2.0)
         assert updated.probabilities.sum() == pytest.approx(1.0)
         assert updated.entropy() <= np.log(60) + 1e-12
         belief = updated
@@ -221,8 +252,8 @@ def test_a_set_with_one_trajectory_is_never_chosen_for_a_comparison(seed, n_kept
             assert query.query_set != position and min(query.shown) >= 0
             # The update that follows is well defined and keeps the answering reward.
             r = int(np.flatnonzero(mask)[0])
-            answer = active.rational_answer(query, values_sets, r)
-            assert active.constrain(FeasibleSet(mask), query, answer, values_sets).mask[r]
+            answer = rational_answer(query, values_sets, r)
+            assert constrain(FeasibleSet(mask), query, answer, values_sets).mask[r]
         else:
             assert query.kind == "demonstration"
 
