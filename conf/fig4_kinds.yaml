@@ -29,10 +29,9 @@ all_kinds: [comparison, demonstration, correction, "off", reward_punishment, cre
             language, proxy_reward]
 costs: {}                   # kind: cost in nats, subtracted from its gain for every method (0 if absent), e.g. +costs.demonstration=0.2
 
-selection:
-  max_candidates: 12        # comparisons: pairs among this many paths per query set
-  min_weight: 1.0e-9        # rewards lighter than this leave the gain's sums (0 is exact)
-  credible_mass: 0.95       # volume and max regret are taken on the smallest set holding this
+max_candidates: 12          # comparisons: pairs among this many paths per query set
+min_weight: 1.0e-9          # rewards lighter than this leave the gain's sums (0 is exact)
+credible_mass: 0.95         # volume and max regret are taken on the smallest set holding this
 
 grounding:                  # D-21
   n_corrections: 8          # a correction's choice set: the robot's path and its nearest paths

@@ -14,7 +14,7 @@ reward in the first ``held_out_sets_per_world`` pairs of each held-out world; th
 
 The table ``results`` has one row per (method, true reward, iteration), iteration 0 being the
 prior: the kind asked, its query set and gain, the volume of the credible set (the smallest
-set of rewards holding ``selection.credible_mass`` of the belief, as a fraction of the sphere),
+set of rewards holding ``credible_mass`` of the belief, as a fraction of the sphere),
 the max held-out regret over it, the average held-out regret (the belief's expectation) and
 the belief's entropy. Regret is ``r*(xi_{r*}) - r*(xi_r)`` on the held-out (world, start, goal).
 
@@ -83,13 +83,6 @@ _SELECTION_CACHE: dict[tuple, object] = {}
 # --- config -----------------------------------------------------------------------------------
 
 @dataclasses.dataclass
-class Selection:
-    max_candidates: int = at_least(2)
-    min_weight: float = number(0.0, 1e-3)
-    credible_mass: float = number(0.0, 1.0, open=True)
-
-
-@dataclasses.dataclass
 class Grounding:
     n_corrections: int = at_least(2)
     segment_length: int = at_least(1)
@@ -109,7 +102,9 @@ class Config(Base):
     methods: list[str] = one_of(*METHODS)
     all_kinds: list[str] = one_of(*GROUNDED_KINDS)
     costs: dict[str, float] = dataclasses.field(default_factory=dict)
-    selection: Selection = dataclasses.field(default_factory=Selection)
+    max_candidates: int = at_least(2)
+    min_weight: float = number(0.0, 1e-3)
+    credible_mass: float = number(0.0, 1.0, open=True)
     grounding: Grounding = dataclasses.field(default_factory=Grounding)
 
 
@@ -217,9 +212,9 @@ def method_kinds(config: dict, method: str) -> tuple[str, ...]:
 def run_one(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
     """One (method, r*) run: greedy information gain among the method's kinds."""
     config, rewards = context["config"], context["rewards"]
-    selection, beta = config["selection"], float(config["beta"])
+    beta = float(config["beta"])
     kinds = method_kinds(config, task["method"])
-    scorer = InformationGain(selection["min_weight"])
+    scorer = InformationGain(config["min_weight"])
     regret = held_out_regret(context, task["true_reward"])
 
     def select(belief: Belief):
@@ -229,7 +224,7 @@ def run_one(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame
             kept, _ = scorer.support(belief)
             candidates = candidate_queries(
                 context["environments"], kinds, rewards, belief, beta=beta,
-                max_candidates=selection["max_candidates"], kept=kept, proxies=context["proxies"],
+                max_candidates=config["max_candidates"], kept=kept, proxies=context["proxies"],
             )
             _SELECTION_CACHE[key] = best_query(
                 candidates, belief, rewards, scorer, costs=config["costs"]).as_query()
@@ -238,7 +233,7 @@ def run_one(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame
     run = active_learning(
         Belief.uniform(len(rewards)), rewards, select,
         BoltzmannHuman(rewards[task["true_reward"]], beta, rng), config["iterations"],
-        measure=lambda belief: measure(belief, regret, selection["credible_mass"]),
+        measure=lambda belief: measure(belief, regret, config["credible_mass"]),
     )
     return pd.DataFrame(run.records)
 

@@ -48,7 +48,7 @@ def test_metrics_are_credible_set_measurements(smoke_results):
     cfg, results = smoke_results
     prior = results[results["iteration"] == 0]
     # a uniform belief: the credible set is the smallest count of rewards holding the mass
-    expected = np.ceil(cfg.selection.credible_mass * cfg.reward_space.n - 1e-9)
+    expected = np.ceil(cfg.credible_mass * cfg.reward_space.n - 1e-9)
     np.testing.assert_allclose(prior["volume"], expected / cfg.reward_space.n)
     np.testing.assert_allclose(prior["entropy"], np.log(cfg.reward_space.n))
     assert (results["max_regret"] >= -1e-12).all() and (results["avg_regret"] >= -1e-12).all()
@@ -137,7 +137,7 @@ def test_claims_pass_and_fail_with_the_data():
         ("query_sets_per_world=4", "query_sets_per_world"),
         ("grounding.n_corrections=1", "grounding.n_corrections"),
         ("beta=0", "beta"),
-        ("+selection.pairs=3", "selection.pairs"),
+        ("+grounding.pairs=3", "grounding.pairs"),
         ("+env.name=lava", "env.name: renamed"),
         ("n_ground_truths=500", "n_ground_truths"),
     ],

@@ -16,7 +16,6 @@ query_sets_per_world: 2
 held_out_sets_per_world: 2
 n_ground_truths: 4
 iterations: 3
-selection:
-  max_candidates: 6
+max_candidates: 6
 grounding:
   proxy_count: 10
