@@ -302,18 +302,8 @@ def run_hard(task: dict, rng: np.random.Generator, context: dict) -> list[dict]:
     return run.records
 
 
-def credible_set(belief: Belief, mass: float) -> np.ndarray:
-    """Mask of the smallest set of rewards whose belief adds up to at least ``mass``."""
-    probabilities = belief.probabilities
-    order = np.argsort(-probabilities, kind="stable")
-    needed = int(np.searchsorted(np.cumsum(probabilities[order]), mass)) + 1
-    mask = np.zeros(len(probabilities), dtype=bool)
-    mask[order[: min(needed, len(order))]] = True
-    return mask
-
-
 def soft_metrics(context: dict, belief: Belief, regret: np.ndarray) -> dict:
-    mask = credible_set(belief, context["soft"]["credible_mass"])
+    mask = metrics.credible_set(belief.probabilities, context["soft"]["credible_mass"])
     row = hard_metrics(context, mask, regret)
     row["avg_regret"] = float(belief.expectation(regret.mean(axis=1)))
     row["entropy"] = belief.entropy()

@@ -45,7 +45,14 @@ from pipelines._framework import (
     run_tasks,
 )
 from pipelines._groups import REWARD_SPACES, build_reward_space
-from pipelines._lava import Lava, Robot, build_held_out, build_scenes, validate_lava
+from pipelines._lava import (
+    Lava,
+    Robot,
+    beta0_grid,
+    build_held_out,
+    build_scenes,
+    validate_lava,
+)
 from rrc import meta, stats
 from rrc.belief import Belief
 from rrc.envs import lava
@@ -57,11 +64,6 @@ MODELS = ("naive", "metareasoning")
 
 
 # --- building the world from config -------------------------------------------------------------
-
-def beta0_grid(cfg) -> np.ndarray:
-    grid = lookup(cfg, "robot.beta0_grid")
-    return np.linspace(grid["start"], grid["stop"], grid["num"])
-
 
 def reward_angles_deg(rewards: np.ndarray) -> np.ndarray:
     """Angle of each reward in degrees, in (-180, 180]."""

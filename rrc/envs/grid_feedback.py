@@ -46,7 +46,7 @@ import numpy as np
 from rrc.active import comparison_candidates
 from rrc.belief import Belief
 from rrc.envs.gridworld import GridWorld
-from rrc.envs.planning import DEFAULT_CHUNK, manhattan, reachable_region, rollouts, value_iteration
+from rrc.envs.planning import DEFAULT_CHUNK, manhattan, plan, reachable_region
 from rrc.feedback import Feedback
 from rrc.selection import QueryBatch
 
@@ -163,18 +163,13 @@ def trajectory_library(
         raise ValueError(f"detour and n_noisy must be >= 0; got {detour} and {n_noisy}")
     start, goal = (int(cell) for cell in world.start_goal_pairs[pair])
     horizon = manhattan(world, start, goal) + detour
-    region, start, goal = reachable_region(world, start, goal, horizon)
-    optimal, noisy = [], []
-    buffer = None
-    for first in range(0, len(rewards), chunk_size):
-        cell_rewards = np.asarray(rewards[first : first + chunk_size]) @ region.cell_features.T
-        values = value_iteration(region, cell_rewards, goal, horizon, out=buffer)
-        buffer = values.reshape(-1)
-        optimal.append(rollouts(region, cell_rewards, values, start, goal))
-        noisy += [rollouts(region, cell_rewards, values, start, goal, noise_scale=noise_scale,
-                           rng=rng) for _ in range(n_noisy)]
-    features = np.concatenate([f for f, _ in optimal + noisy])
-    paths = np.concatenate([p for _, p in optimal + noisy])
+    region, region_start, region_goal = reachable_region(world, start, goal, horizon)
+    optimal, noisy, optimal_paths, noisy_paths = plan(
+        world, np.asarray(rewards, dtype=float), start, goal, horizon, noise_scale=noise_scale,
+        n_noisy=n_noisy, rng=rng, chunk_size=chunk_size, paths=True)
+    start, goal = region_start, region_goal
+    features = np.concatenate([optimal, noisy])
+    paths = np.concatenate([optimal_paths, noisy_paths])
     _, first = np.unique(np.round(features, decimals), axis=0, return_index=True)
     kept = np.sort(first)
     return TrajectoryLibrary(region, start, goal, horizon, paths[kept], features[kept])

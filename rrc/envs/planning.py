@@ -315,6 +315,7 @@ def plan(
     n_noisy: int = 0,
     rng: np.random.Generator | None = None,
     chunk_size: int = DEFAULT_CHUNK,
+    paths: bool = False,
 ):
     """Optimal (and ``n_noisy`` noisy) rollouts of every reward, in chunks of rewards, on the
     region of the world the trajectories can reach (:func:`reachable_region`).
@@ -323,6 +324,9 @@ def plan(
     -------
     optimal_features : ndarray, shape (rewards, 3)
     noisy_features : ndarray, shape (n_noisy * rewards, 3)
+    optimal_paths, noisy_paths : ndarray of int, shape (rewards | n_noisy * rewards, horizon + 1)
+        Only with ``paths=True``: the cells visited, in the cells of the reachable region
+        (``reachable_region(world, start, goal, horizon)``), ``-1`` after arrival.
     """
     if horizon < manhattan(world, start, goal):
         raise ValueError(
@@ -330,13 +334,15 @@ def plan(
             "from start to goal; allowed: horizon >= distance"
         )
     world, start, goal = reachable_region(world, start, goal, horizon)
-    optimal, noisy = [], []
+    optimal, noisy, optimal_paths, noisy_paths = [], [], [], []
     buffers: dict = {}
     block = chunk_size * _CHUNKS_PER_BLOCK
     for first in range(0, len(rewards), block):
         cell_rewards = rewards[first : first + block] @ world.cell_features.T
         values = _walk_values(world, cell_rewards, start, goal, horizon, buffers)
-        optimal.append(rollouts(world, cell_rewards, values, start, goal)[0])
+        walk_features, walk_paths = rollouts(world, cell_rewards, values, start, goal)
+        optimal.append(walk_features)
+        optimal_paths.append(walk_paths)
         if n_noisy == 0:
             continue
         # The noise is drawn as if each chunk of `chunk_size` rewards were planned on its own:
@@ -348,14 +354,19 @@ def plan(
         walks = [
             rollouts(world, cell_rewards, values, start, goal, noise_scale=noise_scale, rng=rng,
                      noise=None if noise_scale == 0 else np.concatenate(
-                         [chunk[index] for chunk in draws], axis=1))[0]
+                         [chunk[index] for chunk in draws], axis=1))
             for index in range(n_noisy)
         ]
         bounds = np.cumsum([0, *sizes])
-        noisy.extend(walk[bounds[chunk] : bounds[chunk + 1]]
-                     for chunk in range(len(sizes)) for walk in walks)
+        for chunk in range(len(sizes)):
+            for walk_features, walk_paths in walks:
+                noisy.append(walk_features[bounds[chunk] : bounds[chunk + 1]])
+                noisy_paths.append(walk_paths[bounds[chunk] : bounds[chunk + 1]])
     noisy_features = np.concatenate(noisy) if noisy else np.zeros((0, rewards.shape[1]))
-    return np.concatenate(optimal), noisy_features
+    if not paths:
+        return np.concatenate(optimal), noisy_features
+    noisy_cells = np.concatenate(noisy_paths) if noisy_paths else np.zeros((0, horizon + 1), int)
+    return np.concatenate(optimal), noisy_features, np.concatenate(optimal_paths), noisy_cells
 
 
 def trajectory_set(
