@@ -3,54 +3,63 @@
 Each option of ``conf/reward_space/``, ``conf/env/``, ``conf/selection/`` and ``conf/human/``
 has a ``_target_`` (an ``rrc`` function or class) built by ``hydra.utils.instantiate``; what
 the library needs at run time and a config cannot hold (a seeded generator, the reward r*)
-the pipeline passes in, the option being ``_partial_``. A pipeline's schema names the options it
-accepts with ``pipelines._validation.options``, which checks the chosen option against the
-schema of its ``_target_``. A pipeline never imports another pipeline: what two of them
-share lives here.
+the pipeline passes in, the option being ``_partial_``. Each option has a schema here (a
+:class:`~pipelines._validation.Schema`) whose ``_target_`` field names the targets it accepts; a
+pipeline's schema names the options it takes as a union of them (``RewardSpace3D``,
+``Scorer``, ``Human``, ...), told apart by ``_target_``. A pipeline never imports another
+pipeline: what two of them share lives here.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import inspect
+from typing import Annotated, Literal
 
 import numpy as np
 from hydra.utils import instantiate
-from omegaconf import MISSING
+from pydantic import AfterValidator, Field, model_validator
 
-from pipelines._validation import ConfigError, at_least, lookup, number, numbers, one_of
+from pipelines._tasks import lookup
+from pipelines._validation import ConfigError, Schema, exactly
 from rrc.envs.gridworld import COLOURINGS
 
 # --- reward_space ------------------------------------------------------------------------------
 
 
-@dataclasses.dataclass
-class RewardSpace:
-    _target_: str = MISSING
-    n: int = at_least(3)
+class Sphere(Schema):
+    """A fixed 3-D space: conf/reward_space/sphere.yaml or octant.yaml."""
+
+    target: Literal["rrc.reward_space.fibonacci_sphere", "rrc.reward_space.octant"] = Field(
+        alias="_target_")
+    n: int = Field(ge=3)
 
 
-@dataclasses.dataclass
-class SampledSpace(RewardSpace):
-    _partial_: bool = True
-    dimension: int = at_least(2)
+class Circle(Sphere):
+    """conf/reward_space/circle.yaml (2-D)."""
+
+    target: Literal["rrc.reward_space.circle"] = Field(alias="_target_")
 
 
-REWARD_SPACES = {
-    "rrc.reward_space.fibonacci_sphere": RewardSpace,
-    "rrc.reward_space.octant": RewardSpace,
-    "rrc.reward_space.circle": RewardSpace,
-    "rrc.reward_space.sphere_samples": SampledSpace,
-}
-_DIMENSION = {"rrc.reward_space.fibonacci_sphere": 3, "rrc.reward_space.octant": 3,
-              "rrc.reward_space.circle": 2}
+class Sampled3(Schema):
+    """conf/reward_space/sampled.yaml with ``dimension=3``."""
+
+    target: Literal["rrc.reward_space.sphere_samples"] = Field(alias="_target_")
+    partial: bool = Field(True, alias="_partial_")
+    n: int = Field(ge=3)
+    dimension: Literal[3] = 3
 
 
-def reward_dimension(cfg) -> int:
-    """The dimension of the configured reward space (its feature count)."""
-    node = lookup(cfg, "reward_space")
-    return _DIMENSION.get(node["_target_"]) or node["dimension"]
+class Sampled2(Sampled3):
+    """conf/reward_space/sampled.yaml with ``dimension=2``."""
+
+    dimension: Literal[2] = 2
+
+
+RewardSpace3D = Annotated[Sphere | Sampled3, Field(discriminator="target")]
+"""A ``reward_space`` option of three features (sphere, octant, sampled with dimension=3)."""
+RewardSpace2D = Annotated[Circle | Sampled2, Field(discriminator="target")]
+"""A ``reward_space`` option of two features (circle, sampled with dimension=2)."""
 
 
 def build_reward_space(cfg) -> np.ndarray:
@@ -65,45 +74,38 @@ def build_reward_space(cfg) -> np.ndarray:
 # --- selection and human -------------------------------------------------------------------------
 
 
-@dataclasses.dataclass
-class HardVolumeRemoval:
-    _target_: str = MISSING
-    worst_case_kinds: list[str] = dataclasses.field(default_factory=lambda: ["comparison"])
+class HardVolumeRemoval(Schema):
+    target: Literal["rrc.selection.HardVolumeRemoval"] = Field(alias="_target_")
+    worst_case_kinds: list[str] = ["comparison"]
 
 
-@dataclasses.dataclass
-class SoftScorer:
-    _target_: str = MISSING
-    min_weight: float = number(0.0, 1e-3, default=0.0)
+class SoftScorer(Schema):
+    target: Literal["rrc.selection.InformationGain", "rrc.selection.SoftVolumeRemoval"] = Field(
+        alias="_target_")
+    min_weight: float = Field(0.0, ge=0.0, le=1e-3)
 
 
-@dataclasses.dataclass
-class RandomScorer:
-    _target_: str = MISSING
-    _partial_: bool = True
+class RandomScorer(Schema):
+    target: Literal["rrc.selection.RandomScorer"] = Field(alias="_target_")
+    partial: bool = Field(True, alias="_partial_")
 
 
-SCORERS = {
-    "rrc.selection.HardVolumeRemoval": HardVolumeRemoval,
-    "rrc.selection.InformationGain": SoftScorer,
-    "rrc.selection.SoftVolumeRemoval": SoftScorer,
-    "rrc.selection.RandomScorer": RandomScorer,
-}
+Scorer = Annotated[HardVolumeRemoval | SoftScorer | RandomScorer, Field(discriminator="target")]
+"""A ``selection`` option (conf/selection/)."""
 
 
-@dataclasses.dataclass
-class RationalHuman:
-    _target_: str = MISSING
-    _partial_: bool = True
+class RationalHuman(Schema):
+    target: Literal["rrc.learning.RationalHuman"] = Field(alias="_target_")
+    partial: bool = Field(True, alias="_partial_")
 
 
-@dataclasses.dataclass
 class BoltzmannHuman(RationalHuman):
-    beta: float = number(0.0, open=True)
+    target: Literal["rrc.learning.BoltzmannHuman"] = Field(alias="_target_")
+    beta: float = Field(gt=0.0)
 
 
-HUMANS = {"rrc.learning.RationalHuman": RationalHuman,
-          "rrc.learning.BoltzmannHuman": BoltzmannHuman}
+Human = Annotated[RationalHuman | BoltzmannHuman, Field(discriminator="target")]
+"""A ``human`` option (conf/human/)."""
 
 
 def _with_rng(built, rng: np.random.Generator, **keywords):
@@ -125,61 +127,59 @@ def build_human(node, reward: np.ndarray, rng: np.random.Generator):
     return _with_rng(instantiate(node), rng, reward=reward)
 
 
-@dataclasses.dataclass
-class Trajectories:
+class Trajectories(Schema):
     """The trajectory sets of the RGB worlds (Figure 4 and fig4_kinds; D-7, D-9)."""
 
-    detour: int = at_least(0)
-    noise_scale: float = number(0.0)
-    noisy_per_reward: int = at_least(0)
+    detour: int = Field(ge=0)
+    noise_scale: float = Field(ge=0.0)
+    noisy_per_reward: int = Field(ge=0)
 
 
 # --- env: the RGB worlds (Figures 3 and 4) and the arm scenes (Figure 2) ------------------------
 
 
-@dataclasses.dataclass
-class RGBWorlds:
-    _target_: str = MISSING
-    height: int = at_least(2)
-    width: int = at_least(2)
-    n_train: int = at_least(1)
-    n_test: int = at_least(1)
-    n_pairs: int = at_least(1)
-    min_pair_distance: int = at_least(0)
-    colouring: str = one_of(*COLOURINGS)
-    n_regions: int = at_least(1)
-    smoothness: float = number(0.0)
-    seed: int = at_least(0)
+class RGBWorlds(Schema):
+    """conf/env/rgb_worlds.yaml."""
+
+    target: Literal["rrc.envs.gridworld.make_gridworlds"] = Field(alias="_target_")
+    height: int = Field(ge=2)
+    width: int = Field(ge=2)
+    n_train: int = Field(ge=1)
+    n_test: int = Field(ge=1)
+    n_pairs: int = Field(ge=1)
+    min_pair_distance: int = Field(ge=0)
+    colouring: Literal[COLOURINGS]
+    n_regions: int = Field(ge=1)
+    smoothness: float = Field(ge=0.0)
+    seed: int = Field(ge=0)
+
+    @model_validator(mode="after")
+    def _pairs_fit(self):
+        if self.min_pair_distance > self.height + self.width - 2:
+            raise ConfigError(f"min_pair_distance: got {self.min_pair_distance}; allowed: at "
+                              "most height + width - 2")
+        pairs = _pair_at_least(self.height, self.width, self.min_pair_distance)
+        if self.n_pairs > pairs:
+            raise ConfigError(f"n_pairs: got {self.n_pairs}; allowed: at most {pairs}, the "
+                              "start-goal pairs at distance >= min_pair_distance on the grid")
+        return self
 
 
-ENVS = {"rrc.envs.gridworld.make_gridworlds": RGBWorlds}
+Vector3 = Annotated[list[float], AfterValidator(exactly(3))]
+Joints = Annotated[list[float], AfterValidator(exactly(7))]
+"""Seven joint angles of the Franka Panda, in radians."""
 
 
-@dataclasses.dataclass
-class ArmScene:
-    _target_: str = MISSING
-    name: str = MISSING
-    table_height: float = number()
-    human_position: list[float] = numbers(3)
-    human_axis: list[float] = numbers(3)
-    start: list[float] = numbers(7)
-    goal: list[float] = numbers(7)
+class ArmScene(Schema):
+    """An option of conf/env/arm/."""
 
-
-ARM_SCENES = {"rrc.envs.arm_features.ArmEnvironment": ArmScene}
-
-
-def validate_worlds(cfg) -> None:
-    """What the ``env`` schema cannot say: the start-goal pairs fit the grid."""
-    env = lookup(cfg, "env")
-    distance = env["min_pair_distance"]
-    if distance > env["height"] + env["width"] - 2:
-        raise ConfigError(f"env.min_pair_distance: got {distance}; allowed: at most "
-                          "height + width - 2")
-    pairs = _pair_at_least(env["height"], env["width"], distance)
-    if env["n_pairs"] > pairs:
-        raise ConfigError(f"env.n_pairs: got {env['n_pairs']}; allowed: at most {pairs}, the "
-                          "start-goal pairs at distance >= env.min_pair_distance on the grid")
+    target: Literal["rrc.envs.arm_features.ArmEnvironment"] = Field(alias="_target_")
+    name: str
+    table_height: float
+    human_position: Vector3
+    human_axis: Vector3
+    start: Joints
+    goal: Joints
 
 
 def _pair_at_least(height: int, width: int, min_distance: int) -> int:

@@ -8,22 +8,13 @@ themselves are built by the library (``rrc.envs.lava.scenes_from_specs``,
 
 from __future__ import annotations
 
-import dataclasses
-from typing import Any
+from typing import Annotated, Literal
 
 import numpy as np
-from omegaconf import MISSING
+from pydantic import Field, model_validator
 
-from pipelines._framework import (
-    Base,
-    ConfigError,
-    at_least,
-    lookup,
-    number,
-    one_of,
-    options,
-)
-from pipelines._groups import REWARD_SPACES, build_reward_space, reward_dimension
+from pipelines._framework import Base, ConfigError, Schema, at_most, lookup, ordered
+from pipelines._groups import RewardSpace2D, build_reward_space
 from rrc.envs import lava
 from rrc.misspecification import DECISION_RULES
 
@@ -34,54 +25,82 @@ PAPER_BETA0_STAR = (0.0, 2.5, 5.0, 7.5)
 # --- schemas ----------------------------------------------------------------------------------
 
 
-@dataclasses.dataclass
-class LavaScene:
-    map: list[str] = dataclasses.field(default_factory=list)
-    robot: list[Any] = dataclasses.field(default_factory=list)
-    stop_step: int = at_least(0)
-    corrections: list[Any] = dataclasses.field(default_factory=list)
+Waypoints = list[Annotated[list[int], Field(min_length=2, max_length=2)]]
+"""(row, col) cells joined by straight row or column segments."""
 
 
-@dataclasses.dataclass
-class Lava:
-    """The ``lava`` group (conf/lava/)."""
-
-    horizon: int = at_least(1)
-    goal_scale: float = number(0.0, open=True)
-    scenes: dict[str, LavaScene] = dataclasses.field(default_factory=dict)
-    held_out: dict[str, list[str]] = dataclasses.field(default_factory=dict)
+class LavaScene(Schema):
+    map: list[str] = Field(min_length=1)
+    robot: Waypoints
+    stop_step: int = Field(ge=0)
+    corrections: list[Waypoints] = Field(min_length=1)
 
 
-@dataclasses.dataclass
-class Beta0Grid:
-    start: float = number()
-    stop: float = number(0.0, open=True)
-    num: int = at_least(2)
+class Lava(Schema):
+    """The ``lava`` group (conf/lava/): every map and path must build."""
+
+    horizon: int = Field(ge=1)
+    goal_scale: float = Field(gt=0.0)
+    scenes: dict[str, LavaScene] = Field(min_length=1)
+    held_out: dict[str, list[str]] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _builds(self):
+        try:
+            build_scenes({"lava": self.model_dump()})
+            build_held_out({"lava": self.model_dump()})
+        except ValueError as error:
+            message = str(error)
+            if "; allowed:" not in message:
+                message += ("; allowed: maps, paths and corrections that fit the grid and the "
+                            "horizon (conf/lava/paper.yaml)")
+            raise ConfigError(message) from None
+        return self
 
 
-@dataclasses.dataclass
-class Robot:
-    beta0_grid: Beta0Grid = dataclasses.field(default_factory=Beta0Grid)
-    decision_rule: str = one_of(*DECISION_RULES, default="posterior")
+class Beta0Grid(Schema):
+    """``numpy.linspace(start, stop, num)``."""
+
+    start: float
+    stop: float = Field(gt=0.0)
+    num: int = Field(ge=2)
+
+    order = ordered("start", "stop")
 
 
-@dataclasses.dataclass
-class Human:
-    beta0_star: Any = MISSING               # a number or a list (beta0_star_values)
-    beta_off: float = number()               # D-12
-    beta_correction: float = number()        # D-12
+class Robot(Schema):
+    beta0_grid: Beta0Grid
+    decision_rule: Literal[DECISION_RULES] = "posterior"
 
 
-@dataclasses.dataclass
+Beta0Star = Annotated[float, Field(ge=0.0)]
+
+
+class Human(Schema):
+    beta0_star: Beta0Star | Annotated[list[Beta0Star], Field(min_length=1)]  # one job, or all
+    beta_off: float                # D-12
+    beta_correction: float         # D-12
+
+
 class LavaExperiment(Base):
     """The keys fig6 and fig6_adaptive share: reward space, human, robot grid, scenes, r*."""
 
-    lava: Lava = dataclasses.field(default_factory=Lava)
-    reward_space: Any = options(REWARD_SPACES)
-    human: Human = dataclasses.field(default_factory=Human)
-    robot: Robot = dataclasses.field(default_factory=Robot)
-    scenes: list[str] = dataclasses.field(default_factory=list)
-    n_ground_truths: int = at_least(1)
+    lava: Lava
+    reward_space: RewardSpace2D  # the lava world's goal and lava features (D-10)
+    human: Human
+    robot: Robot
+    scenes: list[str] = Field(min_length=1)
+    n_ground_truths: int = Field(ge=1)
+
+    sizes = at_most(("n_ground_truths", "reward_space.n"))
+
+    @model_validator(mode="after")
+    def _known_scenes(self):
+        for index, name in enumerate(self.scenes):
+            if name not in self.lava.scenes:
+                raise ConfigError(f"scenes[{index}]: got {name!r}; allowed: one of "
+                                  f"{', '.join(self.lava.scenes)} (lava.scenes)")
+        return self
 
 
 # --- the lava config group ---------------------------------------------------------------------
@@ -104,80 +123,19 @@ def build_held_out(cfg) -> list[lava.LavaLayout]:
                                   goal_scale(cfg))
 
 
-def validate_lava(cfg) -> None:
-    """What the schemas cannot say about the lava world: a 2-D reward space, scenes and
-    corrections present, every map and path builds."""
-    if reward_dimension(cfg) != 2:
-        raise ConfigError(f"reward_space: {reward_dimension(cfg)}-D; allowed: a 2-D space (the "
-                          "lava world's goal and lava features): circle, or sampled with "
-                          "dimension=2 (D-10)")
-    for key in ("lava.scenes", "lava.held_out"):
-        if not lookup(cfg, key):
-            raise ConfigError(f"{key}: got {{}}; allowed: at least one (conf/lava/paper.yaml)")
-    for name, spec in lookup(cfg, "lava.scenes").items():
-        if not spec["corrections"]:
-            raise ConfigError(f"lava.scenes.{name}.corrections: got []; allowed: a non-empty "
-                              "list")
-    try:
-        build_scenes(cfg)
-        build_held_out(cfg)
-    except ValueError as error:
-        message = str(error)
-        if "; allowed:" not in message:
-            message += ("; allowed: maps, paths and corrections that fit the grid and the "
-                        "horizon (conf/lava/paper.yaml)")
-        raise ConfigError(f"lava: {message}") from None
-
-
 # --- Figure 6's experiment ---------------------------------------------------------------------
 
 
 def beta0_star_values(cfg) -> list[float]:
     """``human.beta0_star`` as a list: a number (one multirun job) or a list (one run)."""
     value = lookup(cfg, "human.beta0_star")
-    values = value if isinstance(value, list) else [value]
-    if not values or not all(isinstance(v, int | float) and not isinstance(v, bool)
-                             and 0 <= v < np.inf for v in values):
-        raise ConfigError(f"human.beta0_star: got {value!r}; allowed: a number >= 0 or a "
-                          "non-empty list of them")
-    return [float(v) for v in values]
+    return [float(v) for v in (value if isinstance(value, list) else [value])]
 
 
 def beta0_grid(cfg) -> np.ndarray:
     """The robots' beta_0: ``numpy.linspace(start, stop, num)`` of ``robot.beta0_grid``."""
     spec = lookup(cfg, "robot.beta0_grid")
     return np.linspace(float(spec["start"]), float(spec["stop"]), int(spec["num"]))
-
-
-def validate_beta0_grid(cfg) -> None:
-    start, stop = lookup(cfg, "robot.beta0_grid.start"), lookup(cfg, "robot.beta0_grid.stop")
-    if stop < start:
-        raise ConfigError(f"robot.beta0_grid.stop: got {stop}; allowed: >= start ({start})")
-
-
-def validate_ground_truths(cfg) -> None:
-    n_rewards, n_true = lookup(cfg, "reward_space.n"), lookup(cfg, "n_ground_truths")
-    if n_true > n_rewards:
-        raise ConfigError(
-            f"n_ground_truths: got {n_true}; allowed: at most reward_space.n = {n_rewards}"
-        )
-
-
-def validate_lava_experiment(cfg) -> None:
-    """What the schema cannot say: beta_0* values, the grid's ends, scenes, r* against the space."""
-    beta0_star_values(cfg)
-    validate_beta0_grid(cfg)
-    validate_lava(cfg)
-    known = list(lookup(cfg, "lava.scenes"))
-    scenes = lookup(cfg, "scenes")
-    if not scenes:
-        raise ConfigError("scenes: got []; allowed: a non-empty list of lava.scenes")
-    for index, name in enumerate(scenes):
-        if name not in known:
-            raise ConfigError(
-                f"scenes[{index}]: got {name!r}; allowed: one of {', '.join(known)} (lava.scenes)"
-            )
-    validate_ground_truths(cfg)
 
 
 def true_reward_indices(cfg) -> np.ndarray:

@@ -26,6 +26,7 @@ import json
 import logging
 import numbers
 import os
+import re
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -133,6 +134,25 @@ def read_cache_entry(path: str | os.PathLike) -> pd.DataFrame | None:
         log.warning("discarding cache entry %s: %s; recomputing it", path, reason)
         path.unlink(missing_ok=True)
     return frame
+
+
+_MISSING = object()
+
+
+def lookup(cfg: Any, key: str, default: Any = _MISSING, *, plain: bool = True) -> Any:
+    """The value at a dotted ``key`` (``"a.b"``, ``"a[0].b"``), a plain container unless
+    ``plain=False``; ConfigError naming the key when it is missing and no ``default`` given."""
+    node = cfg
+    for name, index in re.findall(r"([^.\[\]]+)|\[(\d+)\]", key):
+        if isinstance(node, ListConfig | list) and index and int(index) < len(node):
+            node = node[int(index)]
+        elif isinstance(node, DictConfig | dict) and name and name in node:
+            node = node[name]
+        elif default is not _MISSING:
+            return default
+        else:
+            raise ConfigError(f"{key}: missing; allowed: a value must be given")
+    return plain_config(node) if plain else node
 
 
 def plain_config(cfg: Any) -> Any:

@@ -1,31 +1,28 @@
-"""Config schemas: typed dataclasses, checked in one place, with one-line errors.
+"""Config schemas (pydantic models) and their errors as one line.
 
-A pipeline declares its config as a dataclass ``Config`` (an OmegaConf structured config,
-registered in Hydra's ConfigStore by :func:`register`); :func:`check` merges the composed
-config into it, so OmegaConf rejects an unknown key, a value of the wrong type or a missing
-one, and then checks the ranges declared next to each field with :func:`at_least`, :func:`number`,
-:func:`one_of` and :func:`numbers`. Only what a field cannot say (one key against another)
-is written by hand, in the pipeline's ``validate``, after ``check``.
+A pipeline declares its config as a model ``Config`` extending :class:`Base`; :func:`check`
+validates the composed config against it. Types, unknown keys, missing values, ranges
+(``Field(ge=...)``), options (``Literal``) and config-group options (a union of the options'
+schemas told apart by ``_target_``) are pydantic's. Only a check of one key against another is
+written by hand: a ``model_validator`` of the model it belongs to, raising :class:`ConfigError`
+with a message that starts with the key relative to that model. Why pydantic and not OmegaConf's
+structured configs: D-23 in docs/DECISIONS.md.
 
-Every error is a :class:`ConfigError` with a one-line message of the form
-``"<key>: <what is wrong>; allowed: <what is allowed>"``; the pipeline entry turns it into
-``error: <message>`` on stderr and exit code 2, with nothing written. A key renamed when the
-figures were given one vocabulary (:data:`RENAMED`, docs/CONFIG.md) is named with its new name.
+Every error reads ``"<key>: <what is wrong>; allowed: <what is allowed>"``; the pipeline entry
+prints ``error: <message>`` and exits 2, with nothing written. A key renamed when the figures
+were given one vocabulary (:data:`RENAMED`, docs/CONFIG.md) is named with its new name.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import math
+import functools
 import re
-import types
 import typing
 from pathlib import Path
 from typing import Any
 
-from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
-from omegaconf.errors import ConfigKeyError, OmegaConfBaseException
+from omegaconf import DictConfig, ListConfig, OmegaConf
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 RENAMED = {
     "reward_space.count": "reward_space.n",
@@ -38,129 +35,38 @@ RENAMED = {
     "soft.enabled": "soft=none (leaves out the soft runs) or soft=appendix_c",
     "env.name": "env=<option> (the option's name; conf/env/)",
     "env.pairs_per_world": "env.n_pairs",
+    "lava": "env (the lava scenes are the env option lava_paper; conf/env/)",
 }
 """Old key -> its new name: one name for one idea across the figures (docs/CONFIG.md)."""
-
-_MISSING = object()
 
 
 class ConfigError(ValueError):
     """An invalid config value: the message names the key, what is wrong, and what is allowed."""
 
 
-# --- fields with a declared range ----------------------------------------------------------------
+class Schema(BaseModel):
+    """A config node: strict types, finite numbers, no unknown key."""
 
-def at_least(minimum: int = 1, default: Any = MISSING) -> Any:
-    """An integer field >= ``minimum``."""
-    return dataclasses.field(default=default, metadata={"min": minimum})
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 
+    @model_validator(mode="before")
+    @classmethod
+    def _known_keys(cls, data: Any) -> Any:
+        if not isinstance(data, dict):
+            return data
+        targets = typing.get_args(getattr(cls.model_fields.get("target"), "annotation", None))
+        if targets and data.get("_target_") not in targets:  # the option's class, before its keys
+            raise ConfigError(f"_target_: got {describe(data.get('_target_'))}; allowed: one of "
+                              f"{', '.join(targets)}")
+        allowed = [field.alias or name for name, field in cls.model_fields.items()]
+        for key in data:
+            if key not in allowed:
+                raise ConfigError(f"{key}: unknown key; allowed: {', '.join(allowed)}")
+        return data
 
-def number(low: float = -math.inf, high: float = math.inf, *, open: bool = False,
-           default: Any = MISSING) -> Any:
-    """A finite number field in ``[low, high]`` (``(low, high)`` when ``open``)."""
-    return dataclasses.field(default=default, metadata={"range": (low, high, open)})
-
-
-def one_of(*options: str, default: Any = MISSING) -> Any:
-    """A string field, one of ``options``."""
-    return dataclasses.field(default=default, metadata={"options": options})
-
-
-def numbers(length: int | None = None, default: Any = MISSING) -> Any:
-    """A non-empty list of finite numbers (of ``length`` when given)."""
-    if isinstance(default, list):
-        return dataclasses.field(default_factory=lambda: list(default),
-                                 metadata={"length": length})
-    return dataclasses.field(default=default, metadata={"length": length})
-
-
-def _range_text(low: float, high: float, open_: bool) -> str:
-    if math.isinf(high) and math.isinf(low):
-        return "a finite number"
-    if math.isinf(high):
-        return f"a finite number {'>' if open_ else '>='} {low:g}"
-    brackets = "()" if open_ else "[]"
-    return f"a number in {brackets[0]}{low:g}, {high:g}{brackets[1]}"
-
-
-def _field_problem(metadata, value) -> str | None:
-    """What is allowed, when ``value`` breaks the field's declared range; else None."""
-    if value is None:
-        return None
-    if "min" in metadata and value < metadata["min"]:
-        return f"an integer >= {metadata['min']}"
-    if "range" in metadata:
-        low, high, open_ = metadata["range"]
-        inside = low < value < high if open_ else low <= value <= high
-        if not (inside and math.isfinite(value)):
-            return _range_text(low, high, open_)
-    if "options" in metadata and value not in metadata["options"]:
-        return f"one of {', '.join(metadata['options'])}"
-    if "length" in metadata:
-        length = metadata["length"]
-        if not value or not all(math.isfinite(item) for item in value):
-            return "a non-empty list of finite numbers"
-        if length is not None and len(value) != length:
-            return f"exactly {length} numbers"
-    return None
-
-
-def options(targets: dict[str, type], *, by: str = "_target_", each: bool = False,
-            default: Any = MISSING) -> Any:
-    """A field holding an option of a config group (a list or mapping of them when ``each``):
-    its ``by`` key (``_target_``, or e.g. ``kind``) picks its schema among ``targets``."""
-    return dataclasses.field(default=default,
-                             metadata={"targets": targets, "by": by, "each": each})
-
-
-def check_options(node: Any, targets: dict[str, type], key: str, by: str = "_target_") -> None:
-    """``node`` against the schema its ``by`` key picks among ``targets``."""
-    chosen = node.get(by) if isinstance(node, DictConfig | dict) else None
-    if chosen not in targets:
-        raise ConfigError(f"{_join(key, by)}: got {describe(chosen)}; allowed: one of "
-                          f"{', '.join(targets)}")
-    _check_node(node, targets[chosen], key)
-
-
-def _check_field_options(value: Any, metadata: dict, key: str) -> None:
-    if not metadata["each"]:
-        check_options(value, metadata["targets"], key, metadata["by"])
-        return
-    if isinstance(value, DictConfig | dict) and value:
-        for name, item in value.items():
-            check_options(item, metadata["targets"], _join(key, name), metadata["by"])
-        return
-    if not isinstance(value, ListConfig | list) or len(value) == 0:
-        raise ConfigError(f"{key}: got {describe(value)}; allowed: a non-empty list")
-    for index, item in enumerate(value):
-        check_options(item, metadata["targets"], _join(key, index), metadata["by"])
-
-
-# --- checking ------------------------------------------------------------------------------------
 
 def describe(value: Any) -> str:
-    if isinstance(value, DictConfig | ListConfig):
-        value = OmegaConf.to_container(value, resolve=True)
     return f"'{value}'" if isinstance(value, str) else repr(value)
-
-
-def _join(prefix: str, key: Any) -> str:
-    if isinstance(key, int):
-        return f"{prefix}[{key}]"
-    return f"{prefix}.{key}" if prefix else str(key)
-
-
-def _kind(annotation: Any) -> str:
-    origin = typing.get_origin(_unwrap_optional(annotation)) or _unwrap_optional(annotation)
-    return {int: "an integer", float: "a number", bool: "true or false", str: "a string",
-            list: "a list", dict: "a mapping"}.get(origin, "a mapping")
-
-
-def _unwrap_optional(annotation: Any) -> Any:
-    """``X`` of ``X | None``."""
-    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
-        return next(a for a in typing.get_args(annotation) if a is not type(None))
-    return annotation
 
 
 def renamed(key: str) -> str | None:
@@ -173,175 +79,151 @@ def renamed(key: str) -> str | None:
     return None
 
 
-def unknown_key(key: str, allowed: str) -> str:
-    """The message for a key the config does not have (naming the new name of an old one)."""
-    return renamed(key) or f"{key}: unknown key; allowed: {allowed}"
+def _join(prefix: str, key: Any) -> str:
+    if isinstance(key, int):
+        return f"{prefix}[{key}]"
+    return f"{prefix}.{key}" if prefix else str(key)
 
 
-def _schema_at(schema: type, path: list[Any]) -> Any:
-    """The annotation found by following ``path`` (keys and indices) down from ``schema``."""
-    annotation: Any = schema
-    for part in path:
-        annotation = _unwrap_optional(annotation)
-        if dataclasses.is_dataclass(annotation):
-            annotation = typing.get_type_hints(annotation).get(part, Any)
-        elif typing.get_args(annotation):
-            annotation = typing.get_args(annotation)[-1]
-        else:
-            return Any
-    return annotation
-
-
-def _path(full_key: str) -> list[Any]:
-    return [int(index) if index else name
-            for name, index in re.findall(r"([^.\[\]]+)|\[(\d+)\]", full_key)]
-
-
-def _message(error: OmegaConfBaseException, schema: type, prefix: str, node: Any) -> str:
-    full_key = str(getattr(error, "full_key", "") or "")
-    key = _join(prefix, full_key) if full_key else (prefix or "config")
-    if full_key.startswith("["):
-        key = prefix + full_key
-    path = _path(full_key)
-    if isinstance(error, ConfigKeyError) or "not in" in str(error):
-        parent = getattr(error, "object_type", None)
-        parent = parent if dataclasses.is_dataclass(parent) else _schema_at(schema, path[:-1])
-        parent = _unwrap_optional(parent)
-        names = [f.name for f in dataclasses.fields(parent)] if dataclasses.is_dataclass(
-            parent) else []
-        return unknown_key(key, ", ".join(names))
-    value = OmegaConf.select(node, full_key, default=None) if full_key else node
-    value = getattr(error, "value", None) if value is None else value
-    return f"{key}: got {describe(value)}; allowed: {_kind(_schema_at(schema, path))}"
-
-
-def _walk(node: Any, schema: Any, key: str) -> None:
-    """Missing values and declared ranges, field by field, in declaration order."""
-    schema = _unwrap_optional(schema)
-    if node is None:
-        return
-    if dataclasses.is_dataclass(schema):
-        hints = typing.get_type_hints(schema)
-        for spec in dataclasses.fields(schema):
-            here = _join(key, spec.name)
-            if OmegaConf.is_missing(node, spec.name):
-                raise ConfigError(f"{here}: missing; allowed: a value must be given")
-            value = node[spec.name]
-            if "targets" in spec.metadata:
-                if value is not None:
-                    _check_field_options(value, spec.metadata, here)
-                continue
-            plain = OmegaConf.to_container(value) if isinstance(value, DictConfig | ListConfig) \
-                else value
-            if "options" in spec.metadata and isinstance(plain, list):  # a list of options
-                if not plain:
-                    raise ConfigError(f"{here}: got []; allowed: a non-empty list")
-                items = [(_join(here, index), item) for index, item in enumerate(plain)]
-            else:
-                items = [(here, plain)]
-            for where, item in items:
-                allowed = _field_problem(spec.metadata, item)
-                if allowed:
-                    raise ConfigError(f"{where}: got {describe(item)}; allowed: {allowed}")
-            _walk(value, hints[spec.name], here)
-    elif isinstance(node, ListConfig) and typing.get_args(schema):
-        for index in range(len(node)):
-            _walk(node[index], typing.get_args(schema)[-1], _join(key, index))
-    elif isinstance(node, DictConfig) and typing.get_args(schema):
-        for name in node:
-            _walk(node[name], typing.get_args(schema)[-1], _join(key, name))
-
-
-def _check_raw(node: Any, schema: Any, key: str) -> None:
-    """What OmegaConf's merge would let through or misplace: a string for a boolean (it reads
-    "yes" as true), and the items of a list of dataclasses, checked one by one so that an error
-    names the item's index (OmegaConf merges a list's items without their place)."""
-    if not (dataclasses.is_dataclass(schema) and isinstance(node, DictConfig | dict)):
-        return
-    for name, annotation in typing.get_type_hints(schema).items():
-        if name not in node:
-            continue
-        item, value = _unwrap_optional(annotation), node[name]
-        arguments = typing.get_args(item)
-        here = _join(key, name)
-        if item is bool and value is not None and not isinstance(value, bool):
-            raise ConfigError(f"{here}: got {describe(value)}; allowed: true or false")
-        if dataclasses.is_dataclass(item):
-            _check_raw(value, item, here)
-        elif typing.get_origin(item) is list and arguments and dataclasses.is_dataclass(
-                arguments[0]) and isinstance(value, ListConfig | list):
-            for index, element in enumerate(value):
-                _check_node(element, arguments[0], _join(here, index))
-
-
-def check(cfg: Any, schema: type, key: str = "") -> DictConfig:
-    """The config (or its node at ``key``) merged into ``schema``, every field checked.
-
-    Raises ConfigError (one line) on an unknown key, a wrong type, a missing value or a value
-    outside its field's declared range. Returns the typed config (checking only: pipelines
-    read the composed config).
-    """
-    if key == "" and "hydra" in cfg:  # a config composed with its hydra node
-        return _check_node({name: lookup(cfg, name) for name in cfg if name != "hydra"},
-                           schema, key)
-    return _check_node(lookup(cfg, key), schema, key)  # resolved: a node checks on its own
-
-
-def _check_node(node: Any, schema: type, key: str) -> DictConfig:
-    _check_raw(node, schema, key)
-    if isinstance(node, dict | list):
-        node = OmegaConf.create(node)  # OmegaConf reports errors of its own nodes only
-    try:
-        typed = OmegaConf.merge(OmegaConf.structured(schema), node)
-    except OmegaConfBaseException as error:
-        raise ConfigError(_message(error, schema, key, node)) from None
-    _walk(typed, schema, key)
-    return typed
-
-
-def register(name: str, schema: type) -> type:
-    """Store ``schema`` in Hydra's ConfigStore as ``schema/<name>`` and return it (checking
-    happens in :func:`check`, after composition, so that an error in a file, a preset or an
-    override has the same one-line form)."""
-    ConfigStore.instance().store(group="schema", name=name, node=schema)
-    return schema
-
-
-# --- reading -------------------------------------------------------------------------------------
-
-def lookup(cfg: Any, key: str, default: Any = _MISSING, *, plain: bool = True) -> Any:
-    """The value at a dotted ``key`` (``"a.b"``, ``"a[0].b"``), a plain container unless
-    ``plain=False``; ConfigError naming the key when it is missing and no ``default`` given."""
-    node = cfg
-    for part in _path(key):
-        if isinstance(node, ListConfig | list) and isinstance(part, int) and part < len(node):
+def _key(error: dict, data: Any) -> str:
+    """The dotted key of an error's location, without the branch names pydantic puts there."""
+    key, node, loc = "", data, error["loc"]
+    for index, part in enumerate(loc):
+        if isinstance(node, dict) and part in node or isinstance(node, list) and isinstance(
+                part, int):
             node = node[part]
-        elif isinstance(node, DictConfig | dict) and str(part) in node:
-            node = node[str(part)]
-        elif default is not _MISSING:
-            return default
-        else:
-            raise ConfigError(f"{key}: missing; allowed: a value must be given")
-    if plain and isinstance(node, DictConfig | ListConfig):
-        return OmegaConf.to_container(node, resolve=True)
-    return node
+        elif not (index == len(loc) - 1 and error["type"] == "missing"):
+            continue  # a union's branch (a type or a _target_), not a key
+        key = _join(key, part)
+    return key
+
+
+_KINDS = {"int": "an integer", "float": "a number", "bool": "true or false", "string": "a string",
+          "list": "a list", "dict": "a mapping", "model": "a mapping", "finite": "a finite number"}
+_SIGNS = {"ge": ">=", "gt": ">", "le": "<=", "lt": "<"}
+
+
+def _allowed(error: dict) -> str:
+    context = error.get("ctx") or {}
+    for name, sign in _SIGNS.items():
+        if name in context:
+            kind = "an integer" if isinstance(context[name], int) else "a number"
+            return f"{kind} {sign} {context[name]:g}"
+    if "expected" in context or "expected_tags" in context:
+        names = context.get("expected", context.get("expected_tags"))
+        return "one of " + names.replace("'", "").replace(" or ", ", ")
+    for name, bound in (("min_length", "at least"), ("max_length", "at most")):
+        if name in context:
+            return f"{bound} {context[name]} {'entry' if context[name] == 1 else 'entries'}"
+    return _KINDS.get(error["type"].split("_")[0], error["msg"].removeprefix("Input should be "))
+
+
+def _one_line(error: ValidationError, data: Any) -> str:
+    errors, stem = error.errors(), _key(error.errors()[0], data)
+    first = max((e for e in errors if _key(e, data).startswith(stem)),  # of a union's branches,
+                key=lambda e: len(_key(e, data)))                       # the one that got furthest
+    key = _key(first, data)
+    allowed = dict.fromkeys(_allowed(e) for e in errors if _key(e, data) == key)
+    if first["type"] == "value_error":  # a model's check (from a key relative to the model)
+        text = str(first["ctx"]["error"])  # or a field's ("got ...") or the library's
+        message = _join(key, text) if " " not in text.split(":")[0] else f"{key}: {text}"
+        return renamed(message.split(":")[0]) if "unknown key" in message and renamed(
+            message.split(":")[0]) else message
+    if first["type"] == "missing":
+        return f"{key}: missing; allowed: a value must be given"
+    got = first["input"]
+    if first["type"] == "union_tag_invalid":
+        key, got = _join(key, re.findall(r"'([^']+)'", first["ctx"]["discriminator"])[-1]), \
+            first["ctx"]["tag"]
+    return f"{key}: got {describe(got)}; allowed: {' or '.join(allowed)}"
+
+
+def check(cfg: Any, schema: type[BaseModel]) -> BaseModel:
+    """The composed config (its ``hydra`` node aside) validated by ``schema``; a ConfigError
+    (one line) on an unknown key, a wrong type, a missing value or a value out of range."""
+    data = {name: OmegaConf.to_container(cfg[name], resolve=True)
+            if isinstance(cfg[name], DictConfig | ListConfig) else cfg[name]
+            for name in cfg if name != "hydra"}
+    try:
+        return schema.model_validate(data)
+    except ValidationError as error:
+        raise ConfigError(_one_line(error, data)) from None
+
+
+# --- checks of one key against another, declared in the model's body (``name = check(...)``) --
+
+
+def at_most(*pairs: tuple[str, str]) -> Any:
+    """Each dotted ``key`` of a pair at most its ``limit``; a pair naming a node the config
+    leaves out (``soft=none``) is skipped."""
+    def check_sizes(model):
+        for key, limit in pairs:
+            value, bound = (functools.reduce(lambda node, name: getattr(node, name, None),
+                                             dotted.split("."), model) for dotted in (key, limit))
+            if value is not None and bound is not None and value > bound:
+                raise ConfigError(f"{key}: got {value}; allowed: at most {limit} = {bound}")
+        return model
+    return model_validator(mode="after")(check_sizes)
+
+
+def ordered(low: str, high: str, *, strict: bool = False) -> Any:
+    """``high >= low`` (``>`` when ``strict``), two keys of the model."""
+    def check_order(model):
+        first, second = getattr(model, low), getattr(model, high)
+        if second < first or strict and second == first:
+            raise ConfigError(f"{high}: got {second}; allowed: a number {'>' if strict else '>='} "
+                              f"{low} ({first})")
+        return model
+    return model_validator(mode="after")(check_order)
+
+
+def distinct(values: list) -> list:
+    """A list's check (``Annotated[list[...], AfterValidator(distinct)]``): no entry twice."""
+    if len(set(values)) < len(values):
+        raise ConfigError(f"got {values}; allowed: each entry at most once")
+    return values
+
+
+def exactly(length: int):
+    """A list's check (``Annotated[list[float], AfterValidator(exactly(3))]``): its length."""
+    def check_length(values: list) -> list:
+        if len(values) != length:
+            raise ConfigError(f"got {values}; allowed: exactly {length} numbers")
+        return values
+    return check_length
+
+
+def validator(schema: type[BaseModel]):
+    """A pipeline's ``validate(cfg)``: :func:`check` with its ``Config``."""
+    return lambda cfg: check(cfg, schema)
 
 
 # --- the keys every pipeline shares (conf/base.yaml) ----------------------------------------------
 
-@dataclasses.dataclass
-class Paths:
-    outputs: str = MISSING
+
+class Paths(Schema):
+    outputs: str
 
 
-@dataclasses.dataclass
-class Base:
+class Base(Schema):
     """conf/base.yaml: every pipeline's schema extends it."""
 
-    seed: int = at_least(0)
-    n_jobs: int = MISSING
+    seed: int = Field(ge=0)
+    n_jobs: int
     progress: bool = True
-    paths: Paths = dataclasses.field(default_factory=Paths)
+    paths: Paths
+
+    @model_validator(mode="after")
+    def _jobs_and_outputs(self):
+        if self.n_jobs < 1 and self.n_jobs != -1:
+            raise ConfigError(f"n_jobs: got {self.n_jobs}; allowed: an integer >= 1, or -1")
+        existing = Path(self.paths.outputs).absolute()
+        while not existing.exists() and existing != existing.parent:
+            existing = existing.parent
+        if not self.paths.outputs.strip() or not existing.is_dir():
+            raise ConfigError(f"paths.outputs: got {describe(self.paths.outputs)}; allowed: a "
+                              "directory path")
+        return self
 
 
 BASE_KEYS = ("seed", "n_jobs", "progress", "paths")
@@ -349,13 +231,4 @@ BASE_KEYS = ("seed", "n_jobs", "progress", "paths")
 
 def validate_base(cfg: Any) -> None:
     """The keys every pipeline shares (conf/base.yaml): seed, n_jobs, progress, paths.outputs."""
-    check({name: lookup(cfg, name) for name in BASE_KEYS if name in cfg}, Base)
-    n_jobs = lookup(cfg, "n_jobs")
-    if n_jobs < 1 and n_jobs != -1:
-        raise ConfigError(f"n_jobs: got {n_jobs}; allowed: an integer >= 1, or -1")
-    outputs = lookup(cfg, "paths.outputs")
-    existing = Path(outputs).absolute()
-    while not existing.exists() and existing != existing.parent:
-        existing = existing.parent
-    if not outputs.strip() or not existing.is_dir():
-        raise ConfigError(f"paths.outputs: got {describe(outputs)}; allowed: a directory path")
+    check({name: cfg[name] for name in BASE_KEYS if name in cfg}, Base)

@@ -19,26 +19,24 @@ KL and entropy gap found).
 
 from __future__ import annotations
 
-import dataclasses
 from itertools import combinations
+from typing import Annotated, Literal
 
 import numpy as np
 import pandas as pd
+from pydantic import Field, model_validator
 from scipy.optimize import Bounds, LinearConstraint, minimize
 
 from pipelines._framework import (
     Base,
     Claim,
     ConfigError,
-    at_least,
-    check,
+    Schema,
     hydra_entry,
     lookup,
-    number,
-    one_of,
-    options,
-    register,
+    ordered,
     run_tasks,
+    validator,
 )
 from rrc.belief import Belief, kl_divergence
 from rrc.choice import (
@@ -96,97 +94,90 @@ def gridworld_values(spec: dict, rng: np.random.Generator) -> np.ndarray:
 
 # --- config schema -----------------------------------------------------------------------------
 
-@dataclasses.dataclass
-class RandomSet:
-    kind: str = "random"
+class ValueRange(Schema):
+    """A choice set whose values lie in [low, high]."""
+
+    low: float
+    high: float
+
+    order = ordered("low", "high", strict=True)
+
+
+class RandomSet(ValueRange):
+    kind: Literal["random"]
     name: str | None = None
-    count: int = at_least(2)
-    low: float = number()
-    high: float = number()
+    count: int = Field(ge=2)
 
 
-@dataclasses.dataclass
-class LatticeSet:
-    kind: str = "lattice_paths"
+class LatticeSet(ValueRange):
+    kind: Literal["lattice_paths"]
     name: str | None = None
-    rows: int = at_least(2)
-    cols: int = at_least(2)
-    low: float = number()
-    high: float = number()
+    rows: int = Field(ge=2)
+    cols: int = Field(ge=2)
 
 
-@dataclasses.dataclass
-class GridworldSet:
-    kind: str = "gridworld"
+class GridworldSet(Schema):
+    kind: Literal["gridworld"]
     name: str | None = None
-    height: int = at_least(2)
-    width: int = at_least(2)
-    n_regions: int = at_least(1)
-    detour: int = at_least(0)
-    reward_count: int = at_least(2)
-    n_noisy: int = at_least(0)
-    noise_scale: float = number(0.0, 100.0)
+    height: int = Field(ge=2)
+    width: int = Field(ge=2)
+    n_regions: int = Field(ge=1)
+    detour: int = Field(ge=0)
+    reward_count: int = Field(ge=2)
+    n_noisy: int = Field(ge=0)
+    noise_scale: float = Field(ge=0.0, le=100.0)
 
 
-@dataclasses.dataclass
-class EpsilonGrid:
-    count: int = at_least(3)
-    log_points: int = at_least(0)
-    log_min_fraction: float = number(0.0, 0.01, open=True)
+class EpsilonGrid(Schema):
+    count: int = Field(ge=3)
+    log_points: int = Field(ge=0)
+    log_min_fraction: float = Field(gt=0.0, lt=0.01)
 
 
-@dataclasses.dataclass
-class MaxentCheck:
-    epsilon_count: int = at_least(1)
-    low: float = number(0.0, 1.0, open=True)
-    high: float = number(0.0, 1.0, open=True)
-    starts: int = at_least(1)
-    method: str = one_of("SLSQP", "trust-constr")
+class MaxentCheck(Schema):
+    epsilon_count: int = Field(ge=1)
+    low: float = Field(gt=0.0, lt=1.0)
+    high: float = Field(gt=0.0, lt=1.0)
+    starts: int = Field(ge=1)
+    method: Literal["SLSQP", "trust-constr"]
+
+    order = ordered("low", "high", strict=True)
 
 
-@dataclasses.dataclass
-class Tolerances:
-    kl: float = number(0.0, open=True)
-    entropy: float = number(0.0, open=True)
-    feasibility: float = number(0.0, open=True)
-    zero_beta: float = number(0.0, open=True)
-    limit_threshold: float = number(0.0, open=True)
+class Tolerances(Schema):
+    kl: float = Field(gt=0.0)
+    entropy: float = Field(gt=0.0)
+    feasibility: float = Field(gt=0.0)
+    zero_beta: float = Field(gt=0.0)
+    limit_threshold: float = Field(gt=0.0)
 
 
-# A further kind is one more entry: a builder (spec, rng) -> values[choice] and its schema.
+# A further kind is one more entry: a builder (spec, rng) -> values[choice], and its schema in
+# the union ChoiceSet.
 CHOICE_SET_KINDS = {
-    "random": (random_values, RandomSet),
-    "lattice_paths": (lattice_path_values, LatticeSet),
-    "gridworld": (gridworld_values, GridworldSet),
+    "random": random_values,
+    "lattice_paths": lattice_path_values,
+    "gridworld": gridworld_values,
 }
+ChoiceSet = Annotated[RandomSet | LatticeSet | GridworldSet, Field(discriminator="kind")]
 
 
-@dataclasses.dataclass
 class Config(Base):
-    choice_sets: list = options({kind: schema for kind, (_, schema) in CHOICE_SET_KINDS.items()},
-                                by="kind", each=True)
-    epsilon_grid: EpsilonGrid = dataclasses.field(default_factory=EpsilonGrid)
-    maxent_check: MaxentCheck = dataclasses.field(default_factory=MaxentCheck)
-    tolerances: Tolerances = dataclasses.field(default_factory=Tolerances)
+    choice_sets: list[ChoiceSet] = Field(min_length=1)
+    epsilon_grid: EpsilonGrid
+    maxent_check: MaxentCheck
+    tolerances: Tolerances
+
+    @model_validator(mode="after")
+    def _distinct_names(self):
+        names = [spec.name or f"{spec.kind}_{index}"
+                 for index, spec in enumerate(self.choice_sets)]
+        if len(set(names)) != len(names):
+            raise ConfigError(f"choice_sets: names repeat ({names}); allowed: distinct names")
+        return self
 
 
-register(FIGURE, Config)
-
-
-def validate(cfg) -> None:
-    """The schema, then what it cannot say: low < high, distinct names."""
-    check(cfg, Config)
-    for index, spec in enumerate(lookup(cfg, "choice_sets")):
-        if "low" in spec and not spec["low"] < spec["high"]:
-            raise ConfigError(f"choice_sets[{index}].high: got {spec['high']}; allowed: a "
-                              f"number > low ({spec['low']})")
-    names = [task["set"] for task in _tasks(cfg)]
-    if len(set(names)) != len(names):
-        raise ConfigError(f"choice_sets: names repeat ({names}); allowed: distinct names")
-    low, high = lookup(cfg, "maxent_check.low"), lookup(cfg, "maxent_check.high")
-    if high <= low:
-        raise ConfigError(f"maxent_check.high: got {high}; allowed: a number > "
-                          f"maxent_check.low ({low})")
+validate = validator(Config)
 
 
 # --- one choice set ----------------------------------------------------------------------------
@@ -265,7 +256,7 @@ def analyse_choice_set(task: dict, rng: np.random.Generator, context: dict) -> p
 
     Returns a long frame whose ``table`` column says which output table a row belongs to.
     """
-    build, _ = CHOICE_SET_KINDS[task["kind"]]
+    build = CHOICE_SET_KINDS[task["kind"]]
     values = build(task, rng)
     span = values.max() - values.min()
     if not span > 0:

@@ -26,33 +26,28 @@ the feasible masks), ``paths`` (end-effector paths of every trajectory drawn), `
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
 import logging
 from pathlib import Path
-from typing import Any
 
 import joblib
 import numpy as np
 import pandas as pd
 from hydra.utils import instantiate
+from pydantic import Field, model_validator
 
 from pipelines._framework import (
     Base,
     Claim,
     ConfigError,
-    at_least,
-    check,
+    Schema,
     hydra_entry,
     lookup,
-    number,
-    numbers,
-    options,
     plain_config,
-    register,
+    validator,
 )
-from pipelines._groups import ARM_SCENES, REWARD_SPACES, build_reward_space, reward_dimension
+from pipelines._groups import ArmScene, Joints, RewardSpace3D, Vector3, build_reward_space
 from rrc import metrics
 from rrc.envs import arm_planning as planning
 from rrc.envs.arm_features import FEATURE_NAMES, ArmEnvironment, end_effector_paths
@@ -398,58 +393,53 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
 
 # --- config schema -----------------------------------------------------------------------------
 
-@dataclasses.dataclass
-class Optimizer:
-    n_waypoints: int = at_least(3)
-    pool_thetas: int = at_least(1)
-    max_iterations: int = at_least(1)
-    feature_tolerance: float = number(0.0, open=True)
-    detours: list[Any] = dataclasses.field(default_factory=list)
+class Optimizer(Schema):
+    n_waypoints: int = Field(ge=3)
+    pool_thetas: int = Field(ge=1)
+    max_iterations: int = Field(ge=1)
+    feature_tolerance: float = Field(gt=0.0)
+    detours: list[Joints] = []  # joint offsets in radians
 
 
-@dataclasses.dataclass
-class Environments:
-    training: Any = options(ARM_SCENES, each=True, default=None)
-    test: Any = options(ARM_SCENES, each=True, default=None)
+class Environments(Schema):
+    """conf/env/arm/: at least one training and one test scene."""
+
+    training: dict[str, ArmScene] = Field(min_length=1)
+    test: dict[str, ArmScene] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _reachable(self):
+        for role in ROLES:
+            for name, scene in getattr(self, role).items():
+                if not np.linalg.norm(scene.human_axis) > 0:
+                    raise ConfigError(f"{role}.{name}.human_axis: the zero vector; allowed: a "
+                                      "direction")
+                for end in ("start", "goal"):
+                    if not within_joint_limits(np.array(getattr(scene, end))):
+                        raise ConfigError(
+                            f"{role}.{name}.{end}: outside the Franka Panda joint limits; "
+                            "allowed: configurations within rrc.envs.arm_kinematics.JOINT_LOWER/"
+                            "UPPER")
+        return self
 
 
-@dataclasses.dataclass
 class Config(Base):
-    reward_space: Any = options(REWARD_SPACES)
-    environments: Environments = dataclasses.field(default_factory=Environments)
-    proxy: list[float] = numbers(3)
-    optimizer: Optimizer = dataclasses.field(default_factory=Optimizer)
+    reward_space: RewardSpace3D  # the arm's three cost features
+    environments: Environments
+    proxy: Vector3
+    optimizer: Optimizer
+
+    @model_validator(mode="after")
+    def _proxy(self):
+        if min(self.proxy) < 0 or not any(self.proxy):
+            raise ConfigError(f"proxy: got {self.proxy}; allowed: 3 non-negative weights, not "
+                              "all 0")
+        return self
 
 
-register(FIGURE, Config)
+validate = validator(Config)
 
 
-def validate(cfg) -> None:
-    """The schema, then what it cannot say: the proxy's signs, joint limits, detour lengths."""
-    check(cfg, Config)
-    if reward_dimension(cfg) != 3:
-        raise ConfigError(f"reward_space: {reward_dimension(cfg)}-D; allowed: a 3-D space (the "
-                          "arm's three cost features), e.g. octant")
-    proxy = np.array(lookup(cfg, "proxy"))
-    if (proxy < 0).any() or not proxy.any():
-        raise ConfigError(f"proxy: {proxy.tolist()}; allowed: 3 non-negative weights, not all 0")
-    for index, detour in enumerate(lookup(cfg, "optimizer.detours")):
-        if not isinstance(detour, list) or len(detour) != 7 or not all(
-                isinstance(x, int | float) and np.isfinite(x) for x in detour):
-            raise ConfigError(f"optimizer.detours[{index}]: got {detour!r}; allowed: 7 finite "
-                              "numbers (joint offsets in radians)")
-    for role in ROLES:
-        if not lookup(cfg, f"environments.{role}", default=None):
-            raise ConfigError(f"environments: no {role} environment; allowed: at least one "
-                              "training and one test environment (conf/env/arm/)")
-    for name, spec in environment_specs(cfg).items():
-        key = f"environments.{spec['role']}.{name}"
-        if not np.linalg.norm(spec["human_axis"]) > 0:
-            raise ConfigError(f"{key}.human_axis: the zero vector; allowed: a direction")
-        for end in ("start", "goal"):
-            if not within_joint_limits(np.array(spec[end])):
-                raise ConfigError(f"{key}.{end}: outside the Franka Panda joint limits; allowed: "
-                                  "configurations within rrc.envs.arm_kinematics.JOINT_LOWER/UPPER")
 main = hydra_entry(__name__, config_name="fig2")
 
 if __name__ == "__main__":

@@ -8,30 +8,21 @@ goal coordinates, Manhattan distance); the figure is drawn from these tables alo
 
 from __future__ import annotations
 
-import dataclasses
-from typing import Any
-
 import numpy as np
 import pandas as pd
 
-from pipelines._framework import Base, Claim, check, hydra_entry, options, register
-from pipelines._groups import ENVS, build_worlds, validate_worlds
+from pipelines._framework import Base, Claim, hydra_entry, validator
+from pipelines._groups import RGBWorlds, build_worlds
 
 FIGURE = "fig3"
 CHANNELS = ("red", "green", "blue")
 
 
-@dataclasses.dataclass
 class Config(Base):
-    env: Any = options(ENVS)
+    env: RGBWorlds
 
 
-register(FIGURE, Config)
-
-
-def validate(cfg) -> None:
-    check(cfg, Config)
-    validate_worlds(cfg)
+validate = validator(Config)
 
 
 def colour_rows(world, split: str) -> pd.DataFrame:

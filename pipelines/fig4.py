@@ -30,43 +30,38 @@ trajectories per set. Diameters (quadratic in the kept set) are memoized by mask
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
 from dataclasses import replace
-from typing import Any
+from typing import Annotated, Literal
 
 import joblib
 import numpy as np
 import pandas as pd
+from pydantic import AfterValidator, Field
 
 from pipelines._framework import (
     Base,
     Claim,
-    ConfigError,
-    at_least,
-    check,
+    Schema,
+    at_most,
+    distinct,
     hydra_entry,
-    lookup,
-    number,
-    one_of,
-    options,
     plain_config,
-    register,
     run_tasks,
+    validator,
 )
 from pipelines._groups import (
-    ENVS,
-    HUMANS,
-    REWARD_SPACES,
-    SCORERS,
+    Human,
+    RationalHuman,
+    RewardSpace3D,
+    RGBWorlds,
+    Scorer,
     Trajectories,
     build_human,
     build_reward_space,
     build_scorer,
     build_worlds,
-    reward_dimension,
-    validate_worlds,
 )
 from pipelines._summary import summarize
 from rrc import active, metrics
@@ -87,55 +82,36 @@ _DIAMETER_CACHE: dict[tuple, float] = {}
 
 # --- config -----------------------------------------------------------------------------------
 
-@dataclasses.dataclass
-class Soft:
+class Soft(Schema):
     """conf/soft/appendix_c.yaml (``soft=none`` leaves ``soft`` empty: no soft runs)."""
 
-    beta: float = number(0.0, open=True)           # before the human and the scorer that
-    min_weight: float = number(0.0, 1e-3)          # take them: their errors name these keys
-    selection: Any = options(SCORERS)
-    human: Any = options(HUMANS)
-    n_ground_truths: int = at_least(1)
-    max_candidates: int = at_least(2)
-    credible_mass: float = number(0.0, 1.0, open=True)
+    beta: float = Field(gt=0.0)
+    min_weight: float = Field(ge=0.0, le=1e-3)
+    selection: Scorer
+    human: Human
+    n_ground_truths: int = Field(ge=1)
+    max_candidates: int = Field(ge=2)
+    credible_mass: float = Field(gt=0.0, lt=1.0)
 
 
-@dataclasses.dataclass
 class Config(Base):
-    env: Any = options(ENVS)
-    reward_space: Any = options(REWARD_SPACES)
-    selection: Any = options(SCORERS)
-    human: Any = options(HUMANS)
-    soft: Any = None
-    trajectories: Trajectories = dataclasses.field(default_factory=Trajectories)
-    n_ground_truths: int = at_least(1)
-    iterations: int = at_least(1)
-    methods: list[str] = one_of(*active.METHODS)
-    max_candidates: int = at_least(2)
+    env: RGBWorlds
+    reward_space: RewardSpace3D  # the gridworld's RGB features
+    selection: Scorer
+    human: RationalHuman  # the hard runs' constraint update assumes a perfectly rational human
+    soft: Soft | Annotated[dict, Field(max_length=0)] | None = None  # soft=none: an empty node
+    trajectories: Trajectories
+    n_ground_truths: int = Field(ge=1)
+    iterations: int = Field(ge=1)
+    methods: Annotated[list[Literal[active.METHODS]], Field(min_length=1),
+                       AfterValidator(distinct)]
+    max_candidates: int = Field(ge=2)
+
+    sizes = at_most(("n_ground_truths", "reward_space.n"),
+                    ("soft.n_ground_truths", "n_ground_truths"))
 
 
-register(FIGURE, Config)
-
-
-def validate(cfg) -> None:
-    """The schema, then what it cannot say: sizes against sizes, the humans, the dimension."""
-    check(cfg, Config)
-    if lookup(cfg, "soft"):
-        check(cfg, Soft, "soft")
-    validate_worlds(cfg)
-    n_rewards, n_true = lookup(cfg, "reward_space.n"), lookup(cfg, "n_ground_truths")
-    if n_true > n_rewards:
-        raise ConfigError(f"n_ground_truths: got {n_true}; allowed: at most reward_space.n = "
-                          f"{n_rewards}")
-    if lookup(cfg, "soft") and lookup(cfg, "soft.n_ground_truths") > n_true:
-        raise ConfigError(f"soft.n_ground_truths: got {lookup(cfg, 'soft.n_ground_truths')}; "
-                          f"allowed: at most n_ground_truths = {n_true}")
-    if lookup(cfg, "human._target_") != "rrc.learning.RationalHuman":
-        raise ConfigError(f"human: got {lookup(cfg, 'human._target_')}; allowed: human=rational "
-                          "(the hard runs' constraint update assumes a perfectly rational human)")
-    if reward_dimension(cfg) != 3:
-        raise ConfigError(f"reward_space: {reward_dimension(cfg)}-D; allowed: a 3-D space (the "
-                          "gridworld's RGB features): sphere, octant, or sampled with dimension=3")
+validate = validator(Config)
 
 
 # --- shared data: worlds, trajectory sets, held-out optima ------------------------------------

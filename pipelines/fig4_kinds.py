@@ -24,38 +24,32 @@ both, paired over the same r*.
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
-from typing import Any
+from typing import Annotated, Literal
 
 import joblib
 import numpy as np
 import pandas as pd
+from pydantic import AfterValidator, Field
 
 from pipelines._framework import (
     Base,
     Claim,
-    ConfigError,
-    at_least,
-    check,
+    Schema,
+    at_most,
+    distinct,
     hydra_entry,
-    lookup,
-    number,
-    one_of,
-    options,
     plain_config,
-    register,
     run_tasks,
+    validator,
 )
 from pipelines._groups import (
-    ENVS,
-    REWARD_SPACES,
+    RewardSpace3D,
+    RGBWorlds,
     Trajectories,
     build_reward_space,
     build_worlds,
-    reward_dimension,
-    validate_worlds,
 )
 from pipelines._summary import summarize
 from rrc import metrics
@@ -82,57 +76,40 @@ _SELECTION_CACHE: dict[tuple, object] = {}
 
 # --- config -----------------------------------------------------------------------------------
 
-@dataclasses.dataclass
-class Grounding:
-    n_corrections: int = at_least(2)
-    segment_length: int = at_least(1)
-    proxy_count: int = at_least(1)
+class Grounding(Schema):
+    n_corrections: int = Field(ge=2)
+    segment_length: int = Field(ge=1)
+    proxy_count: int = Field(ge=1)
 
 
-@dataclasses.dataclass
+Methods = Annotated[list[Literal[METHODS]], Field(min_length=1), AfterValidator(distinct)]
+Kinds = Annotated[list[Literal[GROUNDED_KINDS]], Field(min_length=1), AfterValidator(distinct)]
+
+
 class Config(Base):
-    env: Any = options(ENVS)
-    reward_space: Any = options(REWARD_SPACES)
-    trajectories: Trajectories = dataclasses.field(default_factory=Trajectories)
-    query_sets_per_world: int = at_least(1)
-    held_out_sets_per_world: int = at_least(1)
-    n_ground_truths: int = at_least(1)
-    iterations: int = at_least(1)
-    beta: float = number(0.0, open=True)
-    methods: list[str] = one_of(*METHODS)
-    all_kinds: list[str] = one_of(*GROUNDED_KINDS)
-    costs: dict[str, float] = dataclasses.field(default_factory=dict)
-    max_candidates: int = at_least(2)
-    min_weight: float = number(0.0, 1e-3)
-    credible_mass: float = number(0.0, 1.0, open=True)
-    grounding: Grounding = dataclasses.field(default_factory=Grounding)
+    env: RGBWorlds
+    reward_space: RewardSpace3D  # the gridworld's RGB features
+    trajectories: Trajectories
+    query_sets_per_world: int = Field(ge=1)
+    held_out_sets_per_world: int = Field(ge=1)
+    n_ground_truths: int = Field(ge=1)
+    iterations: int = Field(ge=1)
+    beta: float = Field(gt=0.0)
+    methods: Methods
+    all_kinds: Kinds
+    costs: dict[Literal[GROUNDED_KINDS], Annotated[float, Field(ge=0.0)]] = {}
+    max_candidates: int = Field(ge=2)
+    min_weight: float = Field(ge=0.0, le=1e-3)
+    credible_mass: float = Field(gt=0.0, lt=1.0)
+    grounding: Grounding
+
+    sizes = at_most(("query_sets_per_world", "env.n_pairs"),
+                    ("held_out_sets_per_world", "env.n_pairs"),
+                    ("n_ground_truths", "reward_space.n"),
+                    ("grounding.proxy_count", "reward_space.n"))
 
 
-register(FIGURE, Config)
-
-
-def validate(cfg) -> None:
-    """The schema, then what it cannot say: sizes against sizes, distinct lists, the costs."""
-    check(cfg, Config)
-    validate_worlds(cfg)
-    if reward_dimension(cfg) != 3:
-        raise ConfigError(f"reward_space: {reward_dimension(cfg)}-D; allowed: a 3-D space (the "
-                          "gridworld's RGB features)")
-    limits = {"query_sets_per_world": "env.n_pairs", "held_out_sets_per_world": "env.n_pairs",
-              "n_ground_truths": "reward_space.n", "grounding.proxy_count": "reward_space.n"}
-    for key, limit in limits.items():
-        if lookup(cfg, key) > lookup(cfg, limit):
-            raise ConfigError(f"{key}: got {lookup(cfg, key)}; allowed: at most {limit} = "
-                              f"{lookup(cfg, limit)}")
-    for key in ("methods", "all_kinds"):
-        if len(set(lookup(cfg, key))) < len(lookup(cfg, key)):
-            raise ConfigError(f"{key}: {lookup(cfg, key)} repeats an entry; allowed: each at "
-                              "most once")
-    for kind, cost in lookup(cfg, "costs").items():
-        if kind not in GROUNDED_KINDS:
-            raise ConfigError(f"costs.{kind}: unknown key; allowed: {', '.join(GROUNDED_KINDS)}")
-        if not 0 <= cost < np.inf:
-            raise ConfigError(f"costs.{kind}: got {cost}; allowed: a finite number >= 0")
+validate = validator(Config)
 
 
 def plan_world(world, rewards: np.ndarray, config: dict, seed: np.random.SeedSequence,

@@ -25,34 +25,14 @@ col: every map cell and path, for drawing; the ``grid`` element is the bottom-ri
 
 from __future__ import annotations
 
-import dataclasses
-from typing import Any
-
 import numpy as np
 import pandas as pd
+from pydantic import Field, model_validator
 
-from pipelines._framework import (
-    Base,
-    Claim,
-    ConfigError,
-    at_least,
-    check,
-    hydra_entry,
-    lookup,
-    number,
-    options,
-    register,
-    run_tasks,
-)
-from pipelines._groups import REWARD_SPACES, build_reward_space
-from pipelines._lava import (
-    Lava,
-    Robot,
-    beta0_grid,
-    build_held_out,
-    build_scenes,
-    validate_lava,
-)
+from pipelines._framework import Base, Claim, ConfigError, Schema, hydra_entry, lookup, run_tasks
+from pipelines._framework import validator as schema_validator
+from pipelines._groups import RewardSpace2D, build_reward_space
+from pipelines._lava import Lava, Robot, beta0_grid, build_held_out, build_scenes
 from rrc import meta, stats
 from rrc.belief import Belief
 from rrc.envs import lava
@@ -333,47 +313,39 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
 
 # --- config schema -----------------------------------------------------------------------------
 
-@dataclasses.dataclass
-class LavaHuman:
-    beta_off: float = number()           # D-12
-    beta_correction: float = number()    # D-12
+class LavaHuman(Schema):
+    beta_off: float           # D-12
+    beta_correction: float    # D-12
 
 
-@dataclasses.dataclass
-class BeliefPanel:
-    beta0: float = number()
-    true_angle_deg: float = number()
+class BeliefPanel(Schema):
+    beta0: float
+    true_angle_deg: float
 
 
-@dataclasses.dataclass
-class Claims:
-    tolerance: float = number(0.0, open=True)
+class Claims(Schema):
+    tolerance: float = Field(gt=0.0)
 
 
-@dataclasses.dataclass
 class Config(Base):
-    lava: Lava = dataclasses.field(default_factory=Lava)
-    reward_space: Any = options(REWARD_SPACES)
-    human: LavaHuman = dataclasses.field(default_factory=LavaHuman)
-    robot: Robot = dataclasses.field(default_factory=Robot)
-    ground_truth_angles_deg: list[float] | None = None
-    ground_truths_per_task: int = at_least(1)
-    belief: BeliefPanel = dataclasses.field(default_factory=BeliefPanel)
-    claims: Claims = dataclasses.field(default_factory=Claims)
+    lava: Lava
+    reward_space: RewardSpace2D  # the lava world's goal and lava features (D-10)
+    human: LavaHuman
+    robot: Robot
+    ground_truth_angles_deg: list[float] | None = Field(None, min_length=1)  # null: every r
+    ground_truths_per_task: int = Field(ge=1)
+    belief: BeliefPanel
+    claims: Claims
+
+    @model_validator(mode="after")
+    def _grid_from_zero(self):
+        if self.robot.beta0_grid.start != 0:
+            raise ConfigError(f"robot.beta0_grid.start: got {self.robot.beta0_grid.start!r}; "
+                              "allowed: 0 (the claims compare the two robots at beta_0 = 0)")
+        return self
 
 
-register(FIGURE, Config)
-
-
-def validate(cfg) -> None:
-    check(cfg, Config)
-    if lookup(cfg, "robot.beta0_grid.start") != 0:
-        raise ConfigError(f"robot.beta0_grid.start: got {lookup(cfg, 'robot.beta0_grid.start')!r}"
-                          "; allowed: 0 (the claims compare the two robots at beta_0 = 0)")
-    if lookup(cfg, "ground_truth_angles_deg") == []:
-        raise ConfigError("ground_truth_angles_deg: got []; allowed: null (every reward of the "
-                          "space) or a non-empty list of angles in degrees")
-    validate_lava(cfg)
+validate = schema_validator(Config)
 
 
 main = hydra_entry(__name__, config_name="fig5")

@@ -36,19 +36,13 @@ expected_regret given that type).
 
 from __future__ import annotations
 
-import dataclasses
+from typing import Literal
 
 import numpy as np
 import pandas as pd
 
-from pipelines._framework import Claim, check, hydra_entry, lookup, one_of, register, run_tasks
-from pipelines._lava import (
-    PAPER_BETA0_STAR,
-    LavaExperiment,
-    beta0_star_values,
-    lava_context,
-    validate_lava_experiment,
-)
+from pipelines._framework import Claim, hydra_entry, lookup, run_tasks, validator
+from pipelines._lava import PAPER_BETA0_STAR, LavaExperiment, beta0_star_values, lava_context
 from rrc import stats
 from rrc.misspecification import event_sequence_curves, event_type_names
 from rrc.plotting.fig6 import plot_misspecification
@@ -65,17 +59,11 @@ D.3, the default), or one human who gives one event in every scene, combined by 
 # --- config ------------------------------------------------------------------------------------
 
 
-@dataclasses.dataclass
 class Config(LavaExperiment):
-    events: str = one_of(*EVENTS)
+    events: Literal[EVENTS]
 
 
-register(FIGURE, Config)
-
-
-def validate(cfg) -> None:
-    check(cfg, Config)
-    validate_lava_experiment(cfg)
+validate = validator(Config)
 
 
 # --- the work ----------------------------------------------------------------------------------

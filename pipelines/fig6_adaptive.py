@@ -27,18 +27,16 @@ claim by stated factors from the first to the last event.
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pandas as pd
+from pydantic import Field
 
-from pipelines._framework import Claim, at_least, check, hydra_entry, lookup, register, run_tasks
+from pipelines._framework import Claim, hydra_entry, lookup, run_tasks, validator
 from pipelines._lava import (
     PAPER_BETA0_STAR,
     LavaExperiment,
     beta0_star_values,
     lava_context,
-    validate_lava_experiment,
 )
 from rrc import meta, stats
 from rrc import misspecification as mis
@@ -59,19 +57,13 @@ ERROR_FACTOR = 0.5
 SD_FACTOR = 2.0 / 3.0
 
 
-@dataclasses.dataclass
 class Config(LavaExperiment):
-    feedback_rounds: int = at_least(1)
-    concentration_rounds: int = at_least(1)
-    n_sequences: int = at_least(1)
+    feedback_rounds: int = Field(ge=1)
+    concentration_rounds: int = Field(ge=1)
+    n_sequences: int = Field(ge=1)
 
 
-register(FIGURE, Config)
-
-
-def validate(cfg) -> None:
-    check(cfg, Config)
-    validate_lava_experiment(cfg)
+validate = validator(Config)
 
 
 def adaptive_context(cfg) -> dict:

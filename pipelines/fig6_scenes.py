@@ -23,41 +23,36 @@ expected_regret) and ``scenes`` (kind, scene, k, row, map: the text map of every
 
 from __future__ import annotations
 
-import dataclasses
 import json
-from typing import Any
+from typing import Annotated, Literal
 
 import numpy as np
 import pandas as pd
-from omegaconf import MISSING
+from pydantic import AfterValidator, Field, model_validator
 
 from pipelines._framework import (
     Base,
     Claim,
     ConfigError,
-    at_least,
-    check,
+    Schema,
+    at_most,
+    distinct,
     hydra_entry,
     lookup,
-    number,
-    one_of,
-    options,
-    register,
+    ordered,
     run_tasks,
+    validator,
 )
-from pipelines._groups import REWARD_SPACES, build_reward_space
+from pipelines._groups import RewardSpace2D, build_reward_space
 from pipelines._lava import (
     Beta0Grid,
-    Human,
+    Beta0Star,
     Lava,
     beta0_grid,
     build_held_out,
     build_scenes,
     goal_scale,
     true_reward_indices,
-    validate_beta0_grid,
-    validate_ground_truths,
-    validate_lava,
 )
 from rrc import stats
 from rrc.envs import lava
@@ -83,70 +78,68 @@ this range)."""
 # --- config ------------------------------------------------------------------------------------
 
 
-@dataclasses.dataclass
-class Robot:
-    beta0_grid: Beta0Grid = dataclasses.field(default_factory=Beta0Grid)
-    decision_rules: list[str] = one_of(*DECISION_RULES)
+class Robot(Schema):
+    beta0_grid: Beta0Grid
+    decision_rules: Annotated[list[Literal[DECISION_RULES]], Field(min_length=1),
+                              AfterValidator(distinct)]
 
 
-@dataclasses.dataclass
-class Bounds:
-    low: int = MISSING
-    high: int = MISSING
+class Human(Schema):
+    beta0_star: Beta0Star  # the column this figure studies (0)
+    beta_off: float
+    beta_correction: float
 
 
-@dataclasses.dataclass
-class Generator:
-    n_scenes: int = at_least(1)
-    corrections: Any = MISSING             # a number or a list (correction_counts)
-    rows: Bounds = dataclasses.field(default_factory=Bounds)
-    cols: Bounds = dataclasses.field(default_factory=Bounds)
-    spur_probability: float = number(0.0, 1.0)
+class Rows(Schema):
+    low: int = Field(ge=3)
+    high: int
+
+    order = ordered("low", "high")
 
 
-@dataclasses.dataclass
+class Cols(Rows):
+    low: int = Field(ge=6)
+
+
+Count = Annotated[int, Field(ge=1)]
+
+
+class Generator(Schema):
+    n_scenes: int = Field(ge=1)
+    corrections: Count | Annotated[list[Count], Field(min_length=1)]  # one job, or all
+    rows: Rows
+    cols: Cols
+    spur_probability: float = Field(ge=0.0, le=1.0)
+
+    @model_validator(mode="after")
+    def _fits(self):
+        most = max(self.corrections) if isinstance(self.corrections, list) else self.corrections
+        try:  # the largest number of corrections the smallest grid offers
+            lava.random_scene(np.random.default_rng(0), most, rows=(self.rows.low,) * 2,
+                              cols=(self.cols.low,) * 2)
+        except ValueError as error:
+            raise ConfigError(f"corrections: {error}") from None
+        return self
+
+
 class Config(Base):
-    lava: Lava = dataclasses.field(default_factory=Lava)
-    reward_space: Any = options(REWARD_SPACES)
-    human: Human = dataclasses.field(default_factory=Human)
-    robot: Robot = dataclasses.field(default_factory=Robot)
-    generator: Generator = dataclasses.field(default_factory=Generator)
-    n_ground_truths: int = at_least(1)
+    lava: Lava
+    reward_space: RewardSpace2D  # the lava world's goal and lava features (D-10)
+    human: Human
+    robot: Robot
+    generator: Generator
+    n_ground_truths: int = Field(ge=1)
+
+    sizes = at_most(("n_ground_truths", "reward_space.n"))
 
 
-register(FIGURE, Config)
-
-
-def validate(cfg) -> None:
-    check(cfg, Config)
-    if not isinstance(lookup(cfg, "human.beta0_star"), int | float):
-        raise ConfigError(f"human.beta0_star: got {lookup(cfg, 'human.beta0_star')!r}; "
-                          "allowed: one number (the column this figure studies, 0)")
-    validate_beta0_grid(cfg)
-    corrections = correction_counts(cfg)
-    for key, low in (("generator.rows", 3), ("generator.cols", 6)):
-        bounds = lookup(cfg, key)
-        if bounds["low"] < low or bounds["high"] < bounds["low"]:
-            raise ConfigError(f"{key}: got {bounds}; allowed: integers low >= {low}, high >= low")
-    validate_lava(cfg)
-    validate_ground_truths(cfg)
-    try:  # the largest number of corrections the smallest grid offers
-        lava.random_scene(np.random.default_rng(0), max(corrections),
-                          rows=(cfg.generator.rows.low, cfg.generator.rows.low),
-                          cols=(cfg.generator.cols.low, cfg.generator.cols.low))
-    except ValueError as error:
-        raise ConfigError(f"generator.corrections: {error}") from None
+validate = validator(Config)
 
 
 def correction_counts(cfg) -> list[int]:
     """``generator.corrections`` as a list: a number (one multirun job) or a list (one run)."""
     value = lookup(cfg, "generator.corrections")
-    values = value if isinstance(value, list) else [value]
-    if not values or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1
-                             for v in values):
-        raise ConfigError(f"generator.corrections: got {value!r}; allowed: an integer >= 1 or "
-                          "a non-empty list of them")
-    return [int(v) for v in values]
+    return [int(v) for v in (value if isinstance(value, list) else [value])]
 
 
 def _generator_arguments(cfg) -> dict:

@@ -214,10 +214,16 @@ def test_an_old_name_is_one_line_naming_the_new_one(name, old, new):
         check_overrides(CONF_DIR, name, [old.lstrip("+")])
 
 
-def test_every_schema_is_in_the_config_store():
-    from hydra.core.config_store import ConfigStore
+@pytest.mark.parametrize("name", PRIMARY_CONFIGS)
+def test_every_pipeline_schema_mirrors_its_config(name):
+    """Each pipeline's ``Config`` (a pydantic model extending Base) has exactly the keys of its
+    composed YAML: every composed key is declared, every required field is composed."""
+    from pipelines._validation import Base
 
-    for name in PRIMARY_CONFIGS:
-        importlib.import_module(f"pipelines.{name}")
-    stored = ConfigStore.instance().list("schema")
-    assert {f"{name}.yaml" for name in PRIMARY_CONFIGS} <= set(stored)
+    schema = importlib.import_module(f"pipelines.{name}").Config
+    assert issubclass(schema, Base)
+    keys = set(composed(name, ())) - {"hydra"}
+    fields = {field.alias or field_name: field for field_name, field in
+              schema.model_fields.items()}
+    assert keys <= set(fields), keys - set(fields)
+    assert {key for key, field in fields.items() if field.is_required()} <= keys

@@ -47,7 +47,7 @@ def test_paper_config_has_two_training_and_two_test_environments(tmp_path):
     ("environments.training.train_arm_above.human_axis=[0,0,0]", "human_axis"),
     ("environments.training.train_arm_above.table_height=high", "table_height"),
     ("+environments.training.train_arm_above.role=test", "train_arm_above.role: unknown key"),
-    ("reward_space=circle", "reward_space: 2-D"),
+    ("reward_space=circle", "reward_space._target_: got 'rrc.reward_space.circle'"),
     ("+reward_space.count=5", "reward_space.count: renamed; allowed: reward_space.n"),
     ("optimizer.n_waypoints=2", "optimizer.n_waypoints"),
     ("optimizer.detours=[[0,1]]", "optimizer.detours[0]"),
@@ -73,7 +73,7 @@ def test_an_octant_too_coarse_for_the_proxy_is_a_config_error(smoke):
 def test_a_config_without_test_environments_is_rejected(tmp_path):
     cfg = compose_fig2(tmp_path, "~env/arm@environments.test.test_arm_low",
                        "~env/arm@environments.test.test_body_front")
-    with pytest.raises(ConfigError, match="no test environment"):
+    with pytest.raises(ConfigError, match="^environments.test: missing; allowed: "):
         fig2.validate(cfg)
 
 

@@ -125,8 +125,9 @@ def test_claims_fail_when_the_data_contradict_them():
         ("+ground_truth_count=5", "ground_truth_count: renamed; allowed: n_ground_truths"),
         ("+soft.enabled=false", "soft.enabled: renamed; allowed: soft=none"),
         ("+selection.max_candidates=3", "selection.max_candidates: renamed; allowed: max_cand"),
-        ("human=boltzmann", "human: got rrc.learning.BoltzmannHuman; allowed: human=rational"),
-        ("reward_space=circle", "reward_space: 2-D; allowed: a 3-D space"),
+        ("human=boltzmann", "human._target_: got 'rrc.learning.BoltzmannHuman'; allowed: one of "
+                            "rrc.learning.RationalHuman"),
+        ("reward_space=circle", "reward_space._target_: got 'rrc.reward_space.circle'; allowed: "),
         ("soft.min_weight=0.5", "soft.min_weight: got 0.5; allowed: a num"),
         ("env.colouring=stripes", "env.colouring"),
         ("+soft.temperature=2", "soft.temperature"),

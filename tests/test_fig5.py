@@ -113,7 +113,7 @@ def test_plot_draws_every_panel(smoke_tables):
         ("robot.beta0_grid.start=1.0", "robot.beta0_grid.start"),
         ("robot.beta0_grid.num=1", "robot.beta0_grid.num"),
         ("+beta0_grid.num=3", "beta0_grid: renamed"),
-        ("reward_space=sphere", "reward_space: 3-D"),
+        ("reward_space=sphere", "reward_space._target_: got 'rrc.reward_space.fibonacci_sphere'"),
         ("+reward_space.count=5", "reward_space.count: renamed"),
         ("human.beta_off=fast", "human.beta_off"),
         ("ground_truth_angles_deg=[]", "ground_truth_angles_deg"),

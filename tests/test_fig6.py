@@ -72,7 +72,7 @@ def test_paper_configs_hold_the_papers_sizes(name, tmp_path):
         ("scenes=[no_such_scene]", "scenes[0]"),
         ("n_ground_truths=1000", "n_ground_truths"),
         ("+n_true_rewards=3", "n_true_rewards: renamed; allowed: n_ground_truths"),
-        ("reward_space=octant", "reward_space: 3-D"),
+        ("reward_space=octant", "reward_space._target_: got 'rrc.reward_space.octant'"),
         ("robot.beta0_grid.num=1", "robot.beta0_grid.num"),
         ("robot.beta0_grid.stop=-1", "robot.beta0_grid.stop"),
         ("+robot.typo=1", "robot.typo"),

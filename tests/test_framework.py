@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import uuid
 from pathlib import Path
+from typing import Annotated, Literal
 
 import numpy as np
 import pandas as pd
@@ -14,20 +14,20 @@ from conftest import files_under
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from omegaconf import OmegaConf
+from pydantic import AfterValidator, Field
 
 from pipelines import _tasks, report
 from pipelines._framework import (
     Base,
     Claim,
     ConfigError,
-    at_least,
+    Schema,
+    at_most,
     check,
     collect_claims,
+    distinct,
     merge_claims,
-    number,
-    numbers,
-    one_of,
-    options,
+    ordered,
     publish,
     read_csv,
     run_tasks,
@@ -218,33 +218,41 @@ def test_progress_bar_only_on_a_terminal(tmp_path, monkeypatch):
 
 # --- validation --------------------------------------------------------------------------------
 
-@dataclasses.dataclass
-class Grid:
-    kind: str = "grid"
-    rows: int = at_least(2)
+class Grid(Schema):
+    kind: Literal["grid"]
+    rows: int = Field(ge=2)
 
 
-@dataclasses.dataclass
-class Lattice:
-    kind: str = "lattice"
-    count: int = at_least(1)
+class Lattice(Schema):
+    kind: Literal["lattice"]
+    count: int = Field(ge=1)
     name: str | None = None
 
 
-@dataclasses.dataclass
-class Section:
+class Section(Schema):
     output: str = "out"
 
 
-@dataclasses.dataclass
-class Schema(Base):
-    count: int = at_least(5)
-    rate: float = number(1.0, 2.0)
-    betas: list[float] = numbers()
-    kind: str = one_of("random", "lattice")
-    sets: list = options({"lattice": Lattice, "grid": Grid}, by="kind", each=True)
-    section: Section = dataclasses.field(default_factory=Section)
+class Option(Schema):
+    target: Literal["a.b", "a.c"] = Field(alias="_target_")
+
+
+class Example(Base):
+    count: int = Field(ge=5)
+    rate: float = Field(ge=1.0, le=2.0)
+    betas: list[float] = Field(min_length=1)
+    kind: Literal["random", "lattice"]
+    sets: list[Annotated[Lattice | Grid, Field(discriminator="kind")]]
+    section: Section = Section()
     flag: bool = False
+    names: Annotated[list[str], AfterValidator(distinct)] = []
+    option: Option | None = None
+    limit: int = 10
+    low: float = 0.0
+    high: float = 1.0
+
+    sizes = at_most(("count", "limit"), ("option.size", "limit"))  # no option.size: skipped
+    order = ordered("low", "high", strict=True)
 
 
 VALID = {
@@ -262,18 +270,29 @@ VALID = {
         ({"count": 0.5}, "count: got 0.5; allowed: an integer"),
         ({"count": 3}, "count: got 3; allowed: an integer >= 5"),
         ({"rate": [0.0, 1.0]}, "rate: got [0.0, 1.0]; allowed: a number"),
-        ({"betas": []}, "betas: got []; allowed: a non-empty list of finite numbers"),
+        ({"betas": []}, "betas: got []; allowed: at least 1 entry"),
         ({"kind": "grid"}, "kind: got 'grid'; allowed: one of random, lattice"),
         ({"sets": [{"kind": "maze"}]}, "sets[0].kind: got 'maze'; allowed: one of lattice, grid"),
-        ({"rate": 0.5}, "rate: got 0.5; allowed: a number in [1, 2]"),
+        ({"rate": 0.5}, "rate: got 0.5; allowed: a number >= 1"),
+        ({"rate": 2.5}, "rate: got 2.5; allowed: a number <= 2"),
         ({"section": {"outputs": "x"}}, "section.outputs: unknown key; allowed: output"),
         ({"sets": [{"kind": "grid"}]}, "sets[0].rows: missing; allowed: a value must be given"),
         ({"betas": "random"}, "betas: got 'random'; allowed: a list"),
         ({"sets": [{"kind": "lattice", "count": 1, "size": 2}]},
          "sets[0].size: unknown key; allowed: kind, count, name"),
         ({"flag": "maybe"}, "flag: got 'maybe'; allowed: true or false"),
-        ({"betas": [1.0, float("nan")]}, "betas: got [1.0, nan]; allowed: a non-empty list of"),
+        ({"flag": "yes"}, "flag: got 'yes'; allowed: true or false"),
+        ({"betas": [1.0, float("nan")]}, "betas[1]: got nan; allowed: a finite number"),
         ({"ground_truth_count": 3}, "ground_truth_count: renamed; allowed: n_ground_truths"),
+        ({"section": "out"}, "section: got 'out'; allowed: a mapping"),
+        ({"names": ["a", "b", "a"]}, "names: got ['a', 'b', 'a']; allowed: each entry at most"),
+        ({"option": {"_target_": "a.d"}}, "option._target_: got 'a.d'; allowed: one of a.b, a.c"),
+        ({"option": {"_target_": "a.b", "x": 1}}, "option.x: unknown key; allowed: _target_"),
+        ({"limit": 5}, "count: got 6; allowed: at most limit = 5"),
+        ({"n_jobs": -2}, "n_jobs: got -2; allowed: an integer >= 1, or -1"),
+        ({"high": 0.0}, "high: got 0.0; allowed: a number > low (0.0)"),
+        ({"sets": [{"kind": "lattice", "count": 1}, {"kind": "grid", "rows": 1.0}]},
+         "sets[1].rows: got 1.0; allowed: an integer"),
     ],
 )
 def test_validation_messages_name_key_problem_and_allowed(change, message):
@@ -281,21 +300,21 @@ def test_validation_messages_name_key_problem_and_allowed(change, message):
     if "sets" in change:  # lists are replaced, not merged
         cfg.sets = change["sets"]
     with pytest.raises(ConfigError) as raised:
-        check(cfg, Schema)
+        check(cfg, Example)
     text = str(raised.value)
     assert text.startswith(message)
     assert "\n" not in text
 
 
 def test_a_valid_config_passes_and_comes_back_typed():
-    typed = check(OmegaConf.create(VALID), Schema)
+    typed = check(OmegaConf.create(VALID), Example)
     assert typed.rate == 1.5 and typed.sets[1].rows == 3 and typed.section.output == "out"
-    assert check({"a": {"kind": "grid", "rows": 2}}, Grid, "a").rows == 2
+    assert check({"section": {"kind": "grid", "rows": 2}}, Wrapped).section.rows == 2
 
 
 def test_booleans_are_not_counts():
     with pytest.raises(ConfigError, match="count: got True"):
-        check(OmegaConf.merge(OmegaConf.create(VALID), {"count": True}), Schema)
+        check(OmegaConf.merge(OmegaConf.create(VALID), {"count": True}), Example)
 
 
 @pytest.mark.parametrize(("key", "value"), [("seed", -1), ("n_jobs", 0), ("paths", {"outputs": ""}),
@@ -462,14 +481,18 @@ def test_concurrent_merges_keep_every_figure(tmp_path):
     assert sorted(merged["figure"]) == sorted(f"fig{index}" for index in range(16))
 
 
+class Wrapped(Schema):
+    section: Lattice | Grid = Field(discriminator="kind")
+
+
 @given(st.integers(-1000, 1000))
-def test_an_at_least_field_accepts_exactly_the_counts(value):
+def test_a_lower_bound_accepts_exactly_the_counts(value):
     cfg = {"section": {"kind": "lattice", "count": value}}
     if value >= 1:
-        assert check(cfg, Lattice, "section").count == value
+        assert check(cfg, Wrapped).section.count == value
     else:
         with pytest.raises(ConfigError, match=rf"^section\.count: got {value}; allowed: "):
-            check(cfg, Lattice, "section")
+            check(cfg, Wrapped)
 
 
 @given(st.dictionaries(st.text(min_size=1, max_size=5), st.integers(), min_size=1, max_size=6))
