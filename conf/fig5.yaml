@@ -3,7 +3,7 @@
 defaults:
   - base
   - reward_space: circle # D-10: rewards are n angles on the unit circle, uniform prior
-  - lava: paper          # the two scenes and the held-out layouts (conf/lava/paper.yaml)
+  - env: lava_paper     # the lava scenes and held-out layouts (conf/env/lava_paper.yaml)
   - _self_
   - experiment: null     # experiment=fig5_smoke shrinks every size for CI
 

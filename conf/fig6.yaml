@@ -12,7 +12,7 @@
 defaults:
   - base
   - reward_space: circle # D-10: n angles on the unit circle, uniform prior
-  - lava: paper          # Figure 5's scenes and held-out layouts (conf/lava/paper.yaml)
+  - env: lava_paper     # the lava scenes and held-out layouts (conf/env/lava_paper.yaml)
   - _self_
   - experiment: null     # experiment=fig6_smoke shrinks every size for CI
 
@@ -34,8 +34,8 @@ robot:
   # map (plans with its most probable reward) or mean (the reward nearest its posterior mean).
   decision_rule: posterior
 
-# The scenes of lava.scenes on which the human gives feedback; the figure averages over them.
-# Regret is measured on the layouts of lava.held_out.
+# The scenes of env.scenes on which the human gives feedback; the figure averages over them.
+# Regret is measured on the layouts of env.held_out.
 scenes: [every_correction_crosses_lava, a_correction_avoids_lava]
 # each_scene: one feedback event per scene, each scored on its own, exactly the single-event
 #   formula of Appendix D.3 (the paper's reading, the default).

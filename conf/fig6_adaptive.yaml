@@ -4,7 +4,7 @@
 defaults:
   - base
   - reward_space: circle # D-10: n angles on the unit circle, uniform prior
-  - lava: paper          # Figure 5's scenes and held-out layouts (conf/lava/paper.yaml)
+  - env: lava_paper     # the lava scenes and held-out layouts (conf/env/lava_paper.yaml)
   - _self_
   - experiment: null     # experiment=fig6_adaptive_smoke shrinks every size for CI
 
@@ -22,8 +22,8 @@ robot:
     stop: 10.0
     num: 41
 
-# The human's feedback events: these scenes of lava.scenes in turn, feedback_rounds times
-# (independent events, Eq. 6), so 2 x 4 = 8 events by default. Regret: lava.held_out.
+# The human's feedback events: these scenes of env.scenes in turn, feedback_rounds times
+# (independent events, Eq. 6), so 2 x 4 = 8 events by default. Regret: env.held_out.
 scenes: [every_correction_crosses_lava, a_correction_avoids_lava]
 feedback_rounds: 4
 # The concentration table (the posterior over beta_0) follows a longer sequence of the same

@@ -1,5 +1,5 @@
 # Figure 6 across lava scenes: the beta_0* = 0 regret change and the KL of one feedback event on
-# random scenes (rrc.envs.lava.random_scene), the committed scenes of lava.scenes marked.
+# random scenes (rrc.envs.lava.random_scene), the committed scenes of env.scenes marked.
 #   make fig6_scenes   # = a Hydra multirun over generator.corrections, merged by the aggregator:
 #   python -m pipelines.fig6_scenes -m generator.corrections=2,3,5 hydra/launcher=joblib \
 #       n_jobs=1 hydra.sweep.dir=outputs/multiruns/fig6_scenes/make
@@ -7,7 +7,7 @@
 defaults:
   - base
   - reward_space: circle # D-10: n angles on the unit circle, uniform prior
-  - lava: paper          # the committed scenes (marked) and the held-out layouts (regret)
+  - env: lava_paper     # the lava scenes and held-out layouts (conf/env/lava_paper.yaml)
   - _self_
   - experiment: null     # experiment=fig6_scenes_smoke shrinks every size for CI
 

@@ -22,6 +22,7 @@ from pydantic import AfterValidator, Field, model_validator
 
 from pipelines._tasks import lookup
 from pipelines._validation import ConfigError, Schema, exactly
+from rrc.envs.arm_kinematics import within_joint_limits
 from rrc.envs.gridworld import COLOURINGS
 
 # --- reward_space ------------------------------------------------------------------------------
@@ -167,7 +168,20 @@ class RGBWorlds(Schema):
 
 Vector3 = Annotated[list[float], AfterValidator(exactly(3))]
 Joints = Annotated[list[float], AfterValidator(exactly(7))]
-"""Seven joint angles of the Franka Panda, in radians."""
+"""Seven joint angles (or offsets) of the Franka Panda, in radians."""
+
+
+def _direction(axis: list[float]) -> list[float]:
+    if not np.linalg.norm(axis) > 0:
+        raise ConfigError(f"got {axis}; allowed: a direction (not the zero vector)")
+    return axis
+
+
+def _within_limits(joints: list[float]) -> list[float]:
+    if not within_joint_limits(np.array(joints)):
+        raise ConfigError(f"got {joints}; allowed: a configuration within the Franka Panda joint "
+                          "limits (rrc.envs.arm_kinematics.JOINT_LOWER/UPPER)")
+    return joints
 
 
 class ArmScene(Schema):
@@ -177,9 +191,9 @@ class ArmScene(Schema):
     name: str
     table_height: float
     human_position: Vector3
-    human_axis: Vector3
-    start: Joints
-    goal: Joints
+    human_axis: Annotated[Vector3, AfterValidator(_direction)]
+    start: Annotated[Joints, AfterValidator(_within_limits)]
+    goal: Annotated[Joints, AfterValidator(_within_limits)]
 
 
 def _pair_at_least(height: int, width: int, min_distance: int) -> int:

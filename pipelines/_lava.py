@@ -1,9 +1,10 @@
-"""What the lava figures (fig5, fig6, fig6_adaptive, fig6_scenes) share: the ``lava`` config
-group, the robots' beta_0 grid, the ground truths r* and the tasks' shared context.
+"""What the lava figures (fig5, fig6, fig6_adaptive, fig6_scenes) share: the schema of their
+``env`` option (conf/env/lava_paper.yaml), the robots' beta_0 grid, the ground truths r* and the
+tasks' shared context.
 
 Not a pipeline: the pipelines import it, so that none imports another. The scenes and layouts
-themselves are built by the library (``rrc.envs.lava.scenes_from_specs``,
-``layouts_from_maps``) from the config's plain values.
+themselves are built by the library: ``instantiate`` of the ``env`` node calls
+``rrc.envs.lava.make_lava`` on the config's plain values.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 from typing import Annotated, Literal
 
 import numpy as np
+from hydra.utils import instantiate
 from pydantic import Field, model_validator
 
 from pipelines._framework import Base, ConfigError, Schema, at_most, lookup, ordered
@@ -37,8 +39,9 @@ class LavaScene(Schema):
 
 
 class Lava(Schema):
-    """The ``lava`` group (conf/lava/): every map and path must build."""
+    """The lava world, an ``env`` option (conf/env/lava_paper.yaml): every map and path builds."""
 
+    target: Literal["rrc.envs.lava.make_lava"] = Field(alias="_target_")
     horizon: int = Field(ge=1)
     goal_scale: float = Field(gt=0.0)
     scenes: dict[str, LavaScene] = Field(min_length=1)
@@ -47,13 +50,12 @@ class Lava(Schema):
     @model_validator(mode="after")
     def _builds(self):
         try:
-            build_scenes({"lava": self.model_dump()})
-            build_held_out({"lava": self.model_dump()})
+            lava.make_lava(**self.model_dump(exclude={"target"}))
         except ValueError as error:
             message = str(error)
             if "; allowed:" not in message:
                 message += ("; allowed: maps, paths and corrections that fit the grid and the "
-                            "horizon (conf/lava/paper.yaml)")
+                            "horizon (conf/env/lava_paper.yaml)")
             raise ConfigError(message) from None
         return self
 
@@ -85,7 +87,7 @@ class Human(Schema):
 class LavaExperiment(Base):
     """The keys fig6 and fig6_adaptive share: reward space, human, robot grid, scenes, r*."""
 
-    lava: Lava
+    env: Lava
     reward_space: RewardSpace2D  # the lava world's goal and lava features (D-10)
     human: Human
     robot: Robot
@@ -97,9 +99,9 @@ class LavaExperiment(Base):
     @model_validator(mode="after")
     def _known_scenes(self):
         for index, name in enumerate(self.scenes):
-            if name not in self.lava.scenes:
+            if name not in self.env.scenes:
                 raise ConfigError(f"scenes[{index}]: got {name!r}; allowed: one of "
-                                  f"{', '.join(self.lava.scenes)} (lava.scenes)")
+                                  f"{', '.join(self.env.scenes)} (env.scenes)")
         return self
 
 
@@ -107,20 +109,24 @@ class LavaExperiment(Base):
 
 
 def goal_scale(cfg) -> float:
-    """``lava.goal_scale``: the factor on the goal-progress feature (1 in the paper's scenes)."""
-    return float(lookup(cfg, "lava.goal_scale"))
+    """``env.goal_scale``: the factor on the goal-progress feature (1 in the paper's scenes)."""
+    return float(lookup(cfg, "env.goal_scale"))
+
+
+def build_lava(cfg) -> tuple[dict[str, lava.Scene], list[lava.LavaLayout]]:
+    """The scenes of ``env.scenes`` (keyed by name) and the layouts of ``env.held_out``, on
+    which regret is measured: ``instantiate`` of the ``env`` option."""
+    return instantiate(lookup(cfg, "env"), _convert_="all")
 
 
 def build_scenes(cfg) -> dict[str, lava.Scene]:
-    """The scenes of ``lava.scenes``, keyed by name."""
-    return lava.scenes_from_specs(lookup(cfg, "lava.scenes"), lookup(cfg, "lava.horizon"),
-                                  goal_scale(cfg))
+    """The scenes of ``env.scenes``, keyed by name."""
+    return build_lava(cfg)[0]
 
 
 def build_held_out(cfg) -> list[lava.LavaLayout]:
-    """The layouts of ``lava.held_out``, on which regret is measured."""
-    return lava.layouts_from_maps(lookup(cfg, "lava.held_out"), lookup(cfg, "lava.horizon"),
-                                  goal_scale(cfg))
+    """The layouts of ``env.held_out``, on which regret is measured."""
+    return build_lava(cfg)[1]
 
 
 # --- Figure 6's experiment ---------------------------------------------------------------------

@@ -35,7 +35,7 @@ RENAMED = {
     "soft.enabled": "soft=none (leaves out the soft runs) or soft=appendix_c",
     "env.name": "env=<option> (the option's name; conf/env/)",
     "env.pairs_per_world": "env.n_pairs",
-    "lava": "env (the lava scenes are the env option lava_paper; conf/env/)",
+    "lava": "env=lava_paper (env.scenes, env.held_out, env.horizon, env.goal_scale)",
 }
 """Old key -> its new name: one name for one idea across the figures (docs/CONFIG.md)."""
 

@@ -51,7 +51,6 @@ from pipelines._groups import ArmScene, Joints, RewardSpace3D, Vector3, build_re
 from rrc import metrics
 from rrc.envs import arm_planning as planning
 from rrc.envs.arm_features import FEATURE_NAMES, ArmEnvironment, end_effector_paths
-from rrc.envs.arm_kinematics import within_joint_limits
 from rrc.envs.arm_scenes import make_study
 from rrc.envs.arm_study import STAGES, Study, run_stages, search_true_theta
 
@@ -406,21 +405,6 @@ class Environments(Schema):
 
     training: dict[str, ArmScene] = Field(min_length=1)
     test: dict[str, ArmScene] = Field(min_length=1)
-
-    @model_validator(mode="after")
-    def _reachable(self):
-        for role in ROLES:
-            for name, scene in getattr(self, role).items():
-                if not np.linalg.norm(scene.human_axis) > 0:
-                    raise ConfigError(f"{role}.{name}.human_axis: the zero vector; allowed: a "
-                                      "direction")
-                for end in ("start", "goal"):
-                    if not within_joint_limits(np.array(getattr(scene, end))):
-                        raise ConfigError(
-                            f"{role}.{name}.{end}: outside the Franka Panda joint limits; "
-                            "allowed: configurations within rrc.envs.arm_kinematics.JOINT_LOWER/"
-                            "UPPER")
-        return self
 
 
 class Config(Base):

@@ -1,9 +1,10 @@
 """Figure 5: meta-choice in the lava gridworld, the naive robot against the metareasoning robot.
 
-Appendix D.2. In each of two scenes (``conf/lava/``) the human can turn the robot off or correct
-it; the human picks the type by Eq. 10 with meta-rationality beta_0 and the answer by Eq. 1
-(``rrc.meta``). The naive robot updates with ``P(c | r, C_i)``, the metareasoning robot with
-``P(i, c | r)`` (Eq. 12), both from a uniform prior over the reward circle (D-10).
+Appendix D.2. In each of two scenes (``conf/env/lava_paper.yaml``) the human can turn the robot
+off or correct it; the human picks the type by Eq. 10 with meta-rationality beta_0 and the
+answer by Eq. 1 (``rrc.meta``). The naive robot updates with ``P(c | r, C_i)``, the
+metareasoning robot with ``P(i, c | r)`` (Eq. 12), both from a uniform prior over the reward
+circle (D-10).
 
 - Regret: for every ground truth r*, the expected regret on the held-out layouts of the belief
   after one feedback event, exact over the human's (type, answer) (D-13): one task per block of
@@ -328,7 +329,7 @@ class Claims(Schema):
 
 
 class Config(Base):
-    lava: Lava
+    env: Lava
     reward_space: RewardSpace2D  # the lava world's goal and lava features (D-10)
     human: LavaHuman
     robot: Robot

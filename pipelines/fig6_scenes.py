@@ -5,11 +5,11 @@ Figure 5. This pipeline asks how its beta_0* = 0 column depends on the scene: it
 ``generator.n_scenes`` random scenes (``rrc.envs.lava.random_scene``: start and goal on opposite
 sides, lava between them, the robot's straight path through it, off stopping before the lava,
 ``generator.corrections`` corrections around or through it, goal progress scaled by
-``lava.goal_scale``), and for each scene, each decision rule of ``robot.decision_rules`` and
+``env.goal_scale``), and for each scene, each decision rule of ``robot.decision_rules`` and
 each of the ``n_ground_truths`` r* (the same as Figure 6's) computes, exactly over the human's
 answers at beta_0* (``human.beta0_star``, 0), the expected regret on the held-out layouts and
 the KL of robots with beta_0 on ``robot.beta0_grid`` (``rrc.misspecification``). The committed
-scenes (``lava.scenes``) are scored the same way and marked.
+scenes (``env.scenes``) are scored the same way and marked.
 
 ``make fig6_scenes`` runs a Hydra multirun over ``generator.corrections=2,3,5``, one job each
 with the scenes as its tasks, and merges the jobs with ``python -m pipelines.aggregate``; a single
@@ -123,7 +123,7 @@ class Generator(Schema):
 
 
 class Config(Base):
-    lava: Lava
+    env: Lava
     reward_space: RewardSpace2D  # the lava world's goal and lava features (D-10)
     human: Human
     robot: Robot
@@ -336,7 +336,7 @@ def _committed_typical(summary, rule="posterior") -> tuple[bool, str]:
     random = random[random["k"] == 3] if (random["k"] == 3).any() else random
     committed = summary[(summary["kind"] == "committed") & (summary["rule"] == rule)]
     if committed.empty:
-        return False, "no committed scenes in this run (lava.scenes)"
+        return False, "no committed scenes in this run (env.scenes)"
     low, high = np.quantile(random["relative_change"], TYPICAL_QUANTILES)
     inside = committed["relative_change"].between(low, high)
     described = ", ".join(f"{row.scene} {row.relative_change:+.1%}"

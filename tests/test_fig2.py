@@ -44,7 +44,11 @@ def test_paper_config_has_two_training_and_two_test_environments(tmp_path):
      "environments.test.test_arm_low.start"),
     ("environments.test.test_arm_low.start=[0,0,0]",
      "environments.test.test_arm_low.start: got [0.0, 0.0, 0.0]; allowed: exactly 7 numbers"),
-    ("environments.training.train_arm_above.human_axis=[0,0,0]", "human_axis"),
+    ("environments.training.train_arm_above.human_axis=[0,0,0]",
+     "train_arm_above.human_axis: got [0.0, 0.0, 0.0]; allowed: a direction"),
+    ("environments.test.test_arm_low.goal=[9,0,0,0,0,0,0]",
+     "test_arm_low.goal: got [9.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]; allowed: a configuration "
+     "within the Franka Panda joint limits"),
     ("environments.training.train_arm_above.table_height=high", "table_height"),
     ("+environments.training.train_arm_above.role=test", "train_arm_above.role: unknown key"),
     ("reward_space=circle", "reward_space._target_: got 'rrc.reward_space.circle'"),

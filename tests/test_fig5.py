@@ -117,8 +117,9 @@ def test_plot_draws_every_panel(smoke_tables):
         ("+reward_space.count=5", "reward_space.count: renamed"),
         ("human.beta_off=fast", "human.beta_off"),
         ("ground_truth_angles_deg=[]", "ground_truth_angles_deg"),
-        ("lava.horizon=3", "lava"),
-        ("lava.scenes.a_correction_avoids_lava.stop_step=40", "lava"),
+        ("env.horizon=3", "env: layout 'every_correction_crosses_lava': a path of 6 steps"),
+        ("env.scenes.a_correction_avoids_lava.stop_step=40", "env"),
+        ("+lava.horizon=3", "lava: renamed"),
     ],
 )
 def test_invalid_config_names_the_key(tmp_path, override, key):

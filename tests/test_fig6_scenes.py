@@ -61,7 +61,7 @@ def test_tables_hold_every_scene_rule_and_k(tables):
     assert sorted(random["k"].unique()) == ks
     assert random.groupby("k")["scene"].nunique().eq(cfg.generator.n_scenes).all()
     assert set(results["rule"]) == set(cfg.robot.decision_rules)
-    assert set(results.loc[results["kind"] == "committed", "scene"]) == set(cfg.lava.scenes)
+    assert set(results.loc[results["kind"] == "committed", "scene"]) == set(cfg.env.scenes)
     # every scene's map is saved, with its corrections
     for (_, _, k), part in scenes.groupby(["kind", "scene", "k"]):
         assert len(json.loads(part["corrections"].iloc[0])) == k

@@ -296,6 +296,34 @@ def layouts_from_maps(
             for name, rows in maps.items()]
 
 
+def make_lava(
+    *, horizon: int, scenes: Mapping[str, Mapping], held_out: Mapping[str, Sequence[str]],
+    goal_scale: float = 1.0,
+) -> tuple[dict[str, Scene], list[LavaLayout]]:
+    """The lava world of one plain description (``conf/env/lava_paper.yaml``): its feedback
+    scenes (:func:`scenes_from_specs`) and its held-out layouts (:func:`layouts_from_maps`).
+
+    Returns
+    -------
+    scenes : dict of name -> Scene
+    held_out : list of LavaLayout
+        The layouts on which regret is measured.
+
+    Examples
+    --------
+    >>> from rrc.envs.lava import make_lava
+    >>> scenes, held_out = make_lava(
+    ...     horizon=6,
+    ...     scenes={"tiny": {"map": ["S.LG", "...."], "robot": [[0, 0], [0, 3]], "stop_step": 1,
+    ...                      "corrections": [[[0, 0], [1, 0], [1, 3], [0, 3]]]}},
+    ...     held_out={"wall": ["S.LG"]})
+    >>> list(scenes), [layout.name for layout in held_out]
+    (['tiny'], ['wall'])
+    """
+    return (scenes_from_specs(scenes, horizon, goal_scale),
+            layouts_from_maps(held_out, horizon, goal_scale))
+
+
 def random_scene(
     rng: np.random.Generator,
     n_corrections: int,
