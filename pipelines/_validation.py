@@ -19,7 +19,7 @@ import functools
 import re
 import typing
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
 from omegaconf import DictConfig, ListConfig, OmegaConf
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -209,14 +209,12 @@ class Base(Schema):
     """conf/base.yaml: every pipeline's schema extends it."""
 
     seed: int = Field(ge=0)
-    n_jobs: int
+    n_jobs: Literal[-1] | Annotated[int, Field(ge=1)]  # -1: every core
     progress: bool = True
     paths: Paths
 
     @model_validator(mode="after")
-    def _jobs_and_outputs(self):
-        if self.n_jobs < 1 and self.n_jobs != -1:
-            raise ConfigError(f"n_jobs: got {self.n_jobs}; allowed: an integer >= 1, or -1")
+    def _outputs_is_a_directory(self):
         existing = Path(self.paths.outputs).absolute()
         while not existing.exists() and existing != existing.parent:
             existing = existing.parent

@@ -197,6 +197,7 @@ def test_every_option_of_a_group_builds_its_rrc_object(group):
     ("fig5", "+decision_rule=map", "robot.decision_rule"),
     ("fig6_scenes", "+n_true_rewards=5", "n_ground_truths"),
     ("fig4_kinds", "+ground_truth_count=5", "n_ground_truths"),
+    ("fig6", "+lava.horizon=12", "env=lava_paper"),
 ])
 def test_an_old_name_is_one_line_naming_the_new_one(name, old, new):
     from pipelines._validation import ConfigError
@@ -205,9 +206,13 @@ def test_an_old_name_is_one_line_naming_the_new_one(name, old, new):
     cfg = compose_config(name, [old, f"paths.outputs={OUTPUTS}"])
     with pytest.raises(ConfigError) as caught:
         module.validate(cfg)
+    from pipelines._validation import RENAMED
+
     key = old.lstrip("+").split("=")[0]
-    key = "beta0_grid" if key.startswith("beta0_grid") else key
-    assert str(caught.value) == f"{key}: renamed; allowed: {new} (docs/CONFIG.md)"
+    key = next(name for name in RENAMED if key == name or key.startswith(f"{name}."))
+    message = str(caught.value)
+    assert message.startswith(f"{key}: renamed; allowed: {new}")
+    assert message.endswith("(docs/CONFIG.md)") and "\n" not in message
     with pytest.raises(ConfigError, match=f"^{key}: renamed; allowed: {new}"):
         from pipelines._overrides import check_overrides
 
@@ -227,3 +232,26 @@ def test_every_pipeline_schema_mirrors_its_config(name):
               schema.model_fields.items()}
     assert keys <= set(fields), keys - set(fields)
     assert {key for key, field in fields.items() if field.is_required()} <= keys
+
+
+@pytest.mark.parametrize("name", ["fig5", "fig6", "fig6_adaptive", "fig6_scenes"])
+def test_the_old_lava_group_names_the_env_option(name):
+    from pipelines._overrides import check_overrides
+    from pipelines._validation import ConfigError
+
+    with pytest.raises(ConfigError, match="^lava: renamed; allowed: env=lava_paper"):
+        check_overrides(CONF_DIR, name, ["lava=paper"])
+    assert composed(name, ()).env._target_ == "rrc.envs.lava.make_lava"
+
+
+def test_the_lava_option_builds_the_library_scenes():
+    from pipelines._lava import build_lava
+    from rrc.envs import lava
+
+    scenes, held_out = build_lava(composed("fig5", ()))
+    paper = lava.figure5_scenes()
+    assert list(scenes) == list(paper)
+    for name, scene in scenes.items():
+        assert np.array_equal(scene.robot_path, paper[name].robot_path)
+    assert [layout.name for layout in held_out] == [layout.name
+                                                    for layout in lava.held_out_layouts()]
