@@ -56,13 +56,28 @@ class Schema(BaseModel):
             return data
         targets = typing.get_args(getattr(cls.model_fields.get("target"), "annotation", None))
         if targets and data.get("_target_") not in targets:  # the option's class, before its keys
-            raise ConfigError(f"_target_: got {describe(data.get('_target_'))}; allowed: one of "
-                              f"{', '.join(targets)}")
+            raise ConfigError(f"_target_: got {describe(data.get('_target_'))}; allowed: "
+                              f"{_targets(targets)}")
         allowed = [field.alias or name for name, field in cls.model_fields.items()]
         for key in data:
             if key not in allowed:
                 raise ConfigError(f"{key}: unknown key; allowed: {', '.join(allowed)}")
         return data
+
+
+CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
+
+
+@functools.cache
+def _targets(targets: tuple[str, ...]) -> str:
+    """``one of <targets> (<group>=<option>,...)``: the targets and the options that have them."""
+    options: dict[str, list[str]] = {}
+    for path in sorted(CONF_DIR.rglob("*.yaml")):
+        found = re.search(r"^_target_: *(\S+)", path.read_text(), re.MULTILINE)
+        if found and found.group(1) in targets:
+            options.setdefault(path.parent.relative_to(CONF_DIR).as_posix(), []).append(path.stem)
+    named = "; ".join(f"{group}={','.join(stems)}" for group, stems in options.items())
+    return f"one of {', '.join(targets)}" + (f" (the options {named})" if named else "")
 
 
 def describe(value: Any) -> str:
@@ -109,6 +124,8 @@ def _allowed(error: dict) -> str:
         if name in context:
             kind = "an integer" if isinstance(context[name], int) else "a number"
             return f"{kind} {sign} {context[name]:g}"
+    if "expected_tags" in context and "_target_" in context["discriminator"]:
+        return _targets(tuple(re.findall(r"'([^']+)'", context["expected_tags"])))
     if "expected" in context or "expected_tags" in context:
         names = context.get("expected", context.get("expected_tags"))
         return "one of " + names.replace("'", "").replace(" or ", ", ")

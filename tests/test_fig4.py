@@ -126,8 +126,9 @@ def test_claims_fail_when_the_data_contradict_them():
         ("+soft.enabled=false", "soft.enabled: renamed; allowed: soft=none"),
         ("+selection.max_candidates=3", "selection.max_candidates: renamed; allowed: max_cand"),
         ("human=boltzmann", "human._target_: got 'rrc.learning.BoltzmannHuman'; allowed: one of "
-                            "rrc.learning.RationalHuman"),
-        ("reward_space=circle", "reward_space._target_: got 'rrc.reward_space.circle'; allowed: "),
+                            r"rrc.learning.RationalHuman \(the options human=rational\)"),
+        ("reward_space=circle", "reward_space._target_: got 'rrc.reward_space.circle'; allowed: "
+                                 r".*\(the options reward_space=octant,sampled,sphere\)"),
         ("soft.min_weight=0.5", "soft.min_weight: got 0.5; allowed: a num"),
         ("env.colouring=stripes", "env.colouring"),
         ("+soft.temperature=2", "soft.temperature"),
