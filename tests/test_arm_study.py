@@ -44,8 +44,8 @@ def test_proxy_set_is_the_brute_force_constraint(seed):
         for e in study.training:
             features = study.pool_features[e]
             costs = np.array([theta @ features[plan(p, features)[0]] for p in proxies])
-            scale = np.abs(costs).max()
-            keep &= costs[-1] <= costs.min() + TIE_TOLERANCE * scale
+            scale = max(abs(costs.min()), abs(costs[-1]))  # TIE_TOLERANCE's rule: own scale
+            keep &= costs[-1] - costs.min() <= TIE_TOLERANCE * scale
         expected.append(keep)
     mask = proxy_mask(study.thetas, [study.pool_features[e] for e in study.training], PROXY)
     np.testing.assert_array_equal(mask, expected)

@@ -172,12 +172,15 @@ def test_hard_likelihood_is_the_constraint_set(feedback, reference):
     for reward, log_likelihood in zip(REWARDS, hard, strict=True):
         returns = [sum(w * f for w, f in zip(reward, features, strict=True))
                    for features in reference]
-        tolerance = TIE_TOLERANCE * max(abs(value) for value in returns)
-        satisfied = all(returns[feedback.answer] >= value - tolerance for value in returns)
+        best = max(returns)
+
+        def tied(value, best=best):  # TIE_TOLERANCE's rule, at the option's own scale
+            return best - value <= TIE_TOLERANCE * max(abs(best), abs(value))
+
+        satisfied = tied(returns[feedback.answer])
         assert (log_likelihood > -np.inf) == satisfied
         if satisfied:
-            ties = sum(1 for value in returns if value >= max(returns) - tolerance)
-            assert np.isclose(log_likelihood, -np.log(ties))
+            assert np.isclose(log_likelihood, -np.log(sum(map(tied, returns))))
 
 
 @pytest.mark.parametrize(("feedback", "reference"), CASES, ids=IDS)
