@@ -65,3 +65,20 @@ def test_high_dimensional_particles_end_closer_than_the_fixed_grid():
     last_row = [line for line in lines if line.strip() and line.split()[0].isdigit()][-1]
     _, grid_angle, particle_angle = (float(value) for value in last_row.split())
     assert particle_angle < grid_angle and particle_angle < 30.0
+
+
+README_ERRORS = re.findall(r"^\$ \.venv/bin/python (-m \S+ .*)\n(error: .*)$",
+                           (ROOT / "README.md").read_text(), re.M)
+
+
+def test_the_readme_shows_bad_config_errors():
+    assert len(README_ERRORS) >= 4
+
+
+@pytest.mark.parametrize(("command", "error"), README_ERRORS, ids=[c for c, _ in README_ERRORS])
+def test_every_readme_error_is_what_the_command_prints(command, error, tmp_path):
+    result = subprocess.run([sys.executable, *command.split(), f"paths.outputs={tmp_path}"],
+                            capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines()[-1] == error
+    assert not any(tmp_path.iterdir())  # nothing written
