@@ -120,6 +120,8 @@ def test_plot_draws_every_panel(smoke_tables):
         ("env.horizon=3", "env: layout 'every_correction_crosses_lava': a path of 6 steps"),
         ("env.scenes.a_correction_avoids_lava.stop_step=40", "env"),
         ("+lava.horizon=3", "lava: renamed"),
+        ("env=rgb_worlds", "env._target_: got 'rrc.envs.gridworld.make_gridworlds'"),
+        ("~env.held_out", "env.held_out: missing"),
     ],
 )
 def test_invalid_config_names_the_key(tmp_path, override, key):
