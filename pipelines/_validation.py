@@ -4,9 +4,9 @@ A pipeline declares its config as a model ``Config`` extending :class:`Base`; :f
 validates the composed config against it. Types, unknown keys, missing values, ranges
 (``Field(ge=...)``), options (``Literal``) and config-group options (a union of the options'
 schemas told apart by ``_target_``) are pydantic's. Only a check of one key against another is
-written by hand: a ``model_validator`` of the model it belongs to, raising :class:`ConfigError`
-with a message that starts with the key relative to that model. Why pydantic and not OmegaConf's
-structured configs: D-23 in docs/DECISIONS.md.
+written by hand, in the body of the model it belongs to: :func:`at_most`, :func:`ordered`, or a
+``model_validator`` raising :class:`ConfigError` with a message that starts with the key relative
+to that model. Why pydantic and not OmegaConf's structured configs: D-23 in docs/DECISIONS.md.
 
 Every error reads ``"<key>: <what is wrong>; allowed: <what is allowed>"``; the pipeline entry
 prints ``error: <message>`` and exits 2, with nothing written. A key renamed when the figures
