@@ -58,7 +58,6 @@ from pipelines._tasks import (
     write_csv_atomic,
 )
 from pipelines._validation import (
-    BASE_KEYS,
     Base,
     ConfigError,
     Schema,
@@ -66,12 +65,10 @@ from pipelines._validation import (
     check,
     distinct,
     ordered,
-    validate_base,
     validator,
 )
 
 __all__ = [
-    "BASE_KEYS",
     "Base",
     "CLAIM_COLUMNS",
     "CONF_DIR",
@@ -96,7 +93,6 @@ __all__ = [
     "Schema",
     "save_figures",
     "task_hash",
-    "validate_base",
     "validator",
     "write_csv_atomic",
     "write_job_description",
@@ -176,7 +172,6 @@ def execute(module: ModuleType, cfg: Any) -> list[Claim] | None:
     hydra_config = HydraConfig.get()
     run_dir = Path(hydra_config.runtime.output_dir)
     try:
-        validate_base(cfg)
         module.validate(cfg)
         # a pipeline may find a bad value only once it builds its objects
         tables = check_tables(module.run(cfg), module)
@@ -238,7 +233,6 @@ def hydra_entry(pipeline: str, config_name: str) -> Callable[[], Any]:
             module = None
             for cfg in job_configs(CONF_DIR, config_name, sys.argv[1:]):
                 module = module or _pipeline_module(name)
-                validate_base(cfg)
                 module.validate(cfg)
         except ConfigError as error:
             print(f"error: {error}", file=sys.stderr, flush=True)

@@ -119,16 +119,6 @@ def build_lava(cfg) -> tuple[dict[str, lava.Scene], list[lava.LavaLayout]]:
     return instantiate(lookup(cfg, "env"), _convert_="all")
 
 
-def build_scenes(cfg) -> dict[str, lava.Scene]:
-    """The scenes of ``env.scenes``, keyed by name."""
-    return build_lava(cfg)[0]
-
-
-def build_held_out(cfg) -> list[lava.LavaLayout]:
-    """The layouts of ``env.held_out``, on which regret is measured."""
-    return build_lava(cfg)[1]
-
-
 # --- Figure 6's experiment ---------------------------------------------------------------------
 
 
@@ -159,7 +149,7 @@ def lava_context(cfg) -> dict:
     """Everything the tasks share, derived from the config alone: rewards, each scene's
     feedback types, the held-out regret matrix rows of the ground truths, the beta_0 grid."""
     rewards = build_reward_space(cfg)
-    scenes = build_scenes(cfg)
+    scenes, held_out = build_lava(cfg)
     types = {
         name: lava.feedback_types(
             scenes[name], float(cfg.human.beta_off), float(cfg.human.beta_correction)
@@ -167,7 +157,7 @@ def lava_context(cfg) -> dict:
         for name in cfg.scenes
     }
     indices = true_reward_indices(cfg)
-    regret = lava.regret_matrix(build_held_out(cfg), rewards)
+    regret = lava.regret_matrix(held_out, rewards)
     return {
         "rewards": rewards,
         "types": types,

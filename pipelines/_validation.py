@@ -239,11 +239,3 @@ class Base(Schema):
             raise ConfigError(f"paths.outputs: got {describe(self.paths.outputs)}; allowed: a "
                               "directory path")
         return self
-
-
-BASE_KEYS = ("seed", "n_jobs", "progress", "paths")
-
-
-def validate_base(cfg: Any) -> None:
-    """The keys every pipeline shares (conf/base.yaml): seed, n_jobs, progress, paths.outputs."""
-    check({name: cfg[name] for name in BASE_KEYS if name in cfg}, Base)

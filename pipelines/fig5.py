@@ -33,7 +33,7 @@ from pydantic import Field, model_validator
 from pipelines._framework import Base, Claim, ConfigError, Schema, hydra_entry, lookup, run_tasks
 from pipelines._framework import validator as schema_validator
 from pipelines._groups import RewardSpace2D, build_reward_space
-from pipelines._lava import Lava, Robot, beta0_grid, build_held_out, build_scenes
+from pipelines._lava import Lava, Robot, beta0_grid, build_lava
 from rrc import meta, stats
 from rrc.belief import Belief
 from rrc.envs import lava
@@ -113,14 +113,14 @@ def regret_of_ground_truths(task: dict, rng: np.random.Generator, context: dict)
     return frame.sort_values(order, kind="stable").reset_index(drop=True)
 
 
-def regret_table(cfg, rewards, scenes) -> pd.DataFrame:
+def regret_table(cfg, rewards, scenes, held_out) -> pd.DataFrame:
     beta0 = beta0_grid(cfg)
     context = {
         "beta0": beta0,
         "rewards": rewards,
         "decision_rule": lookup(cfg, "robot.decision_rule"),
         "angles_deg": reward_angles_deg(rewards),
-        "regret_matrix": lava.regret_matrix(build_held_out(cfg), rewards),
+        "regret_matrix": lava.regret_matrix(held_out, rewards),
         "scenes": {name: scene_context(rewards, feedback_types(cfg, scene), beta0)
                    for name, scene in scenes.items()},
     }
@@ -189,8 +189,8 @@ def scene_table(scenes) -> pd.DataFrame:
 
 def run(cfg) -> dict[str, pd.DataFrame]:
     rewards = build_reward_space(cfg)
-    scenes = build_scenes(cfg)
-    results = regret_table(cfg, rewards, scenes)
+    scenes, held_out = build_lava(cfg)
+    results = regret_table(cfg, rewards, scenes, held_out)
     results["tolerance"] = lookup(cfg, "claims.tolerance")
     return {"results": results, "beliefs": belief_table(cfg, rewards, scenes),
             "scenes": scene_table(scenes)}

@@ -49,8 +49,7 @@ from pipelines._lava import (
     Beta0Star,
     Lava,
     beta0_grid,
-    build_held_out,
-    build_scenes,
+    build_lava,
     goal_scale,
     true_reward_indices,
 )
@@ -193,17 +192,18 @@ def scene_task(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFr
 def run(cfg) -> dict[str, pd.DataFrame]:
     rewards = build_reward_space(cfg)
     indices = true_reward_indices(cfg)
+    committed, held_out = build_lava(cfg)
     context = {
         "rewards": rewards,
         "true_indices": indices,
-        "regret": lava.regret_matrix(build_held_out(cfg), rewards)[indices],
+        "regret": lava.regret_matrix(held_out, rewards)[indices],
         "beta0_grid": beta0_grid(cfg),
         "beta0_star": float(lookup(cfg, "human.beta0_star")),
         "beta_off": float(cfg.human.beta_off),
         "beta_correction": float(cfg.human.beta_correction),
         "rules": [str(rule) for rule in cfg.robot.decision_rules],
         "generator": _generator_arguments(cfg),
-        "committed": build_scenes(cfg),
+        "committed": committed,
     }
     tasks = [{"kind": "random", "scene": f"random_{i:03d}", "k": k,
               "scene_seed": [int(cfg.seed), i]}

@@ -55,6 +55,15 @@ def compose_config(config_name: str, overrides: Sequence[str] = (), *, hydra_con
         return compose(config_name, overrides=list(overrides), return_hydra_config=hydra_config)
 
 
+def smoke_config(config_name: str, outputs: str | os.PathLike, *overrides: str,
+                 hydra_config=False):
+    """``conf/<config_name>.yaml`` with its smoke preset, outputs under ``outputs``, in-process
+    (``n_jobs=1``) and without progress bars; ``overrides`` come last and win."""
+    return compose_config(config_name, [f"experiment={config_name}_smoke",
+                                        f"paths.outputs={outputs}", "n_jobs=1", "progress=false",
+                                        *overrides], hydra_config=hydra_config)
+
+
 def files_under(folder: str | os.PathLike) -> list[Path]:
     """Every file below ``folder`` (recursively), sorted; empty when the folder is missing."""
     folder = Path(folder)

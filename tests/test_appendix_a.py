@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from matplotlib.figure import Figure
 
 from pipelines import appendix_a
-from pipelines._framework import ConfigError, read_csv, validate_base, write_csv_atomic
+from pipelines._framework import ConfigError, read_csv, write_csv_atomic
 from rrc.belief import Belief, kl_divergence
 from rrc.choice import beta_from_epsilon, boltzmann_entropy, log_choice_probabilities
 
@@ -207,7 +207,6 @@ def test_missing_table_is_a_failed_claim_not_a_crash(smoke_tables):
 def test_bad_configs_name_the_key(override, key, tmp_path):
     cfg = compose_config("appendix_a", [SMOKE, f"paths.outputs={tmp_path}", override])
     with pytest.raises(ConfigError) as raised:
-        validate_base(cfg)  # what the entry checks first
         appendix_a.validate(cfg)
     assert str(raised.value).startswith(f"{key}: ")
     assert "allowed: " in str(raised.value)

@@ -118,15 +118,12 @@ README_SWAPS = [line.split("python -m ", 1)[1].split("#")[0].split()
 @pytest.mark.parametrize("command", README_SWAPS, ids=[" ".join(c) for c in README_SWAPS])
 def test_the_readme_swaps_compose_and_validate(command):
     from pipelines._overrides import job_configs
-    from pipelines._validation import validate_base
-
     module_name, *arguments = command
     module = importlib.import_module(module_name)
     configs = job_configs(CONF_DIR, module_name.split(".")[1],
                           [*arguments, f"paths.outputs={OUTPUTS}"])
     assert configs
     for cfg in configs:
-        validate_base(cfg)
         module.validate(cfg)
 
 
@@ -243,15 +240,3 @@ def test_the_old_lava_group_names_the_env_option(name):
         check_overrides(CONF_DIR, name, ["lava=paper"])
     assert composed(name, ()).env._target_ == "rrc.envs.lava.make_lava"
 
-
-def test_the_lava_option_builds_the_library_scenes():
-    from pipelines._lava import build_lava
-    from rrc.envs import lava
-
-    scenes, held_out = build_lava(composed("fig5", ()))
-    paper = lava.figure5_scenes()
-    assert list(scenes) == list(paper)
-    for name, scene in scenes.items():
-        assert np.array_equal(scene.robot_path, paper[name].robot_path)
-    assert [layout.name for layout in held_out] == [layout.name
-                                                    for layout in lava.held_out_layouts()]

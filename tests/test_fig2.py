@@ -9,7 +9,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
-from conftest import compose_config, files_under, run_python_module  # noqa: E402
+from conftest import compose_config, files_under, run_python_module, smoke_config  # noqa: E402
 
 from pipelines import fig2  # noqa: E402
 from pipelines._framework import ConfigError  # noqa: E402
@@ -18,8 +18,7 @@ from rrc.envs.arm_study import STAGES  # noqa: E402
 
 
 def compose_fig2(outputs, *overrides):
-    return compose_config("fig2", [f"paths.outputs={outputs}", "n_jobs=1", "progress=false",
-                                   "experiment=fig2_smoke", *overrides])
+    return smoke_config("fig2", outputs, *overrides)
 
 
 @pytest.fixture(scope="module")

@@ -6,6 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from conftest import compose_config
+from conftest import smoke_config as shared_smoke_config
 
 from pipelines import fig3, fig4
 from pipelines._framework import ConfigError
@@ -14,10 +15,7 @@ from rrc.reward_space import fibonacci_sphere
 
 
 def smoke_config(outputs, *overrides):
-    return compose_config(
-        "fig4",
-        ["experiment=fig4_smoke", f"paths.outputs={outputs}", "progress=false", *overrides],
-    )
+    return shared_smoke_config("fig4", outputs, *overrides)
 
 
 @pytest.fixture(scope="module")

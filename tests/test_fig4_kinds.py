@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import compose_config
+from conftest import smoke_config as shared_smoke_config
 
 from pipelines import fig4_kinds
 from pipelines._framework import ConfigError
@@ -13,10 +13,7 @@ from rrc.active import METHOD_KINDS
 
 
 def smoke_config(outputs, *overrides):
-    return compose_config(
-        "fig4_kinds",
-        ["experiment=fig4_kinds_smoke", f"paths.outputs={outputs}", "progress=false", *overrides],
-    )
+    return shared_smoke_config("fig4_kinds", outputs, *overrides)
 
 
 @pytest.fixture(scope="module")

@@ -15,10 +15,10 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
-from hydra import compose, initialize_config_dir  # noqa: E402
+from conftest import smoke_config  # noqa: E402
 
 from pipelines import _lava, fig5  # noqa: E402
-from pipelines._framework import CONF_DIR, ConfigError  # noqa: E402
+from pipelines._framework import ConfigError  # noqa: E402
 from rrc.envs import lava  # noqa: E402
 from rrc.reward_space import circle  # noqa: E402
 
@@ -26,9 +26,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def compose_fig5(tmp_path, *overrides):
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        return compose("fig5", overrides=[f"paths.outputs={tmp_path}", "n_jobs=1",
-                                          "experiment=fig5_smoke", *overrides])
+    return smoke_config("fig5", tmp_path, *overrides)
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +38,7 @@ def smoke_tables(tmp_path_factory):
 
 def test_config_layouts_are_the_library_defaults(tmp_path):
     cfg = compose_fig5(tmp_path)
-    configured, defaults = _lava.build_scenes(cfg), lava.figure5_scenes()
+    configured, defaults = _lava.build_lava(cfg)[0], lava.figure5_scenes()
     assert configured.keys() == defaults.keys()
     for name, scene in configured.items():
         expected = defaults[name]
@@ -49,7 +47,7 @@ def test_config_layouts_are_the_library_defaults(tmp_path):
         assert scene.stop_step == expected.stop_step
         for got, want in zip(scene.corrections, expected.corrections, strict=True):
             np.testing.assert_array_equal(got, want)
-    held_out = {layout.name: layout for layout in _lava.build_held_out(cfg)}
+    held_out = {layout.name: layout for layout in _lava.build_lava(cfg)[1]}
     for layout in lava.held_out_layouts():
         np.testing.assert_array_equal(held_out[layout.name].lava, layout.lava)
         assert held_out[layout.name].start == layout.start

@@ -15,22 +15,17 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
-from hydra import compose, initialize_config_dir  # noqa: E402
+from conftest import compose_config as paper_config  # noqa: E402
+from conftest import smoke_config  # noqa: E402
 
 from pipelines import _lava, fig6, fig6_adaptive  # noqa: E402
-from pipelines._framework import CONF_DIR, ConfigError  # noqa: E402
+from pipelines._framework import ConfigError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
 def compose_config(name, tmp_path, *overrides, hydra_config=False):
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        return compose(
-            name,
-            overrides=[f"paths.outputs={tmp_path}", "n_jobs=1", f"experiment={name}_smoke",
-                       *overrides],
-            return_hydra_config=hydra_config,
-        )
+    return smoke_config(name, tmp_path, *overrides, hydra_config=hydra_config)
 
 
 @pytest.fixture(scope="module")
@@ -52,8 +47,7 @@ def adaptive_tables(tmp_path_factory):
 
 @pytest.mark.parametrize("name", ["fig6", "fig6_adaptive"])
 def test_paper_configs_hold_the_papers_sizes(name, tmp_path):
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        cfg = compose(name, overrides=[f"paths.outputs={tmp_path}"])
+    cfg = paper_config(name, [f"paths.outputs={tmp_path}"])
     module = fig6 if name == "fig6" else fig6_adaptive
     module.validate(cfg)
     assert cfg.n_ground_truths == 50

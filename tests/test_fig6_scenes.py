@@ -13,16 +13,15 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
-from hydra import compose, initialize_config_dir  # noqa: E402
+from conftest import compose_config as paper_config  # noqa: E402
+from conftest import smoke_config  # noqa: E402
 
 from pipelines import fig6_scenes, report, robustness  # noqa: E402
-from pipelines._framework import CONF_DIR, ConfigError  # noqa: E402
+from pipelines._framework import ConfigError  # noqa: E402
 
 
 def compose_config(tmp_path, *overrides):
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        return compose("fig6_scenes", overrides=[f"paths.outputs={tmp_path}", "n_jobs=1",
-                                                 "experiment=fig6_scenes_smoke", *overrides])
+    return smoke_config("fig6_scenes", tmp_path, *overrides)
 
 
 @pytest.fixture(scope="module")
@@ -33,8 +32,7 @@ def tables(tmp_path_factory):
 
 
 def test_paper_config_has_forty_scenes_and_three_k(tmp_path):
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        cfg = compose("fig6_scenes", overrides=[f"paths.outputs={tmp_path}"])
+    cfg = paper_config("fig6_scenes", [f"paths.outputs={tmp_path}"])
     fig6_scenes.validate(cfg)
     assert cfg.generator.n_scenes >= 40
     assert fig6_scenes.correction_counts(cfg) == [2, 3, 5]

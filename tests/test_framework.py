@@ -32,7 +32,6 @@ from pipelines._framework import (
     read_csv,
     run_tasks,
     task_hash,
-    validate_base,
     write_csv_atomic,
 )
 from pipelines.report import FIGURE_ORDER, figure_order, render_report
@@ -323,7 +322,7 @@ def test_booleans_are_not_counts():
 def test_base_keys_are_validated(key, value):
     cfg = OmegaConf.merge(OmegaConf.create(VALID), {key: value})
     with pytest.raises(ConfigError, match=f"^{key}"):
-        validate_base(cfg)
+        check(cfg, Example)
 
 
 def test_an_outputs_path_at_or_below_a_file_is_a_config_error(tmp_path):
@@ -331,7 +330,7 @@ def test_an_outputs_path_at_or_below_a_file_is_a_config_error(tmp_path):
     for outputs in (tmp_path / "a_file", tmp_path / "a_file" / "below"):
         cfg = OmegaConf.merge(OmegaConf.create(VALID), {"paths": {"outputs": str(outputs)}})
         with pytest.raises(ConfigError, match="^paths.outputs: .*; allowed: a directory path"):
-            validate_base(cfg)
+            check(cfg, Example)
 
 
 # --- claims and the report ---------------------------------------------------------------------
