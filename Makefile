@@ -166,7 +166,7 @@ gallery:  ## copy outputs/figures/*.png into docs/figures/ (the README's gallery
 	cp outputs/figures/*.png docs/figures/
 
 fig2_scene_search: $(STAMP)  ## re-run the seeded search that placed Figure 2's tables and humans (D-17; minutes)
-	$(PY) -m pipelines.fig2_scene_search --seed 0
+	$(PY) -m pipelines.fig2.scene_search --seed 0
 
 report: $(STAMP)  ## rebuild outputs/report/index.html from the saved figures and claims
 	$(PY) -m pipelines.report

@@ -4,7 +4,7 @@
 # environments.test); swap one with e.g.
 # `env/arm@environments.test.test_body_front=<file in conf/env/arm/>`, drop one with
 # `~env/arm@environments.test.test_arm_low`. The paper does not give its scenes: the placements
-# of the table and the human in conf/env/arm/ come from `python -m pipelines.fig2_scene_search`
+# of the table and the human in conf/env/arm/ come from `python -m pipelines.fig2.scene_search`
 # (D-17 in docs/DECISIONS.md).
 defaults:
   - base

@@ -72,6 +72,25 @@ def build_reward_space(cfg) -> np.ndarray:
     return np.asarray(space, dtype=float)
 
 
+def draw_ground_truths(n_rewards: int, count: int, seed: int, *, stream: int | None = None,
+                       sort: bool = False) -> np.ndarray:
+    """The ground-truth rewards r*: ``count`` distinct indices of a space of ``n_rewards``.
+
+    The one way every figure draws them: without replacement from
+    ``default_rng(SeedSequence(seed))``, or from the child stream ``SeedSequence([seed,
+    stream])`` when ``stream`` is given; in the order drawn, or sorted. The RGB-gridworld
+    figures use stream 4 in the order drawn (the Fibonacci sphere is ordered by height, so the
+    first few of a sorted list, the soft runs' r*, would all lie near one pole); the lava
+    figures use the root stream, sorted (the tasks use the root's spawned children, and every
+    job of a sweep over beta_0* shares the r*). Both are kept so that every published table
+    stays the same.
+    """
+    entropy = int(seed) if stream is None else [int(seed), int(stream)]
+    rng = np.random.default_rng(np.random.SeedSequence(entropy))
+    indices = rng.choice(int(n_rewards), size=int(count), replace=False)
+    return np.sort(indices) if sort else indices
+
+
 # --- selection and human -------------------------------------------------------------------------
 
 

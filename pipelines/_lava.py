@@ -16,7 +16,7 @@ from hydra.utils import instantiate
 from pydantic import Field, model_validator
 
 from pipelines._framework import Base, ConfigError, Schema, at_most, lookup, ordered
-from pipelines._groups import RewardSpace2D, build_reward_space
+from pipelines._groups import RewardSpace2D, build_reward_space, draw_ground_truths
 from rrc.envs import lava
 from rrc.misspecification import DECISION_RULES
 
@@ -140,9 +140,8 @@ def true_reward_indices(cfg) -> np.ndarray:
     Drawn from the root ``SeedSequence(seed)`` (the tasks use its spawned children), so a
     multirun's jobs share the r* and each column of the figure averages over the same rewards.
     """
-    rng = np.random.default_rng(np.random.SeedSequence(int(cfg.seed)))
-    indices = rng.choice(int(cfg.reward_space.n), size=int(cfg.n_ground_truths), replace=False)
-    return np.sort(indices)
+    return draw_ground_truths(int(cfg.reward_space.n), int(cfg.n_ground_truths), int(cfg.seed),
+                              sort=True)
 
 
 def lava_context(cfg) -> dict:

@@ -76,7 +76,7 @@ def gridworld_values(spec: dict, rng: np.random.Generator) -> np.ndarray:
     rewards plus ``n_noisy`` noisy rollouts each (as in Figure 4's Xi), deduplicated.
     Shape (choice,)."""
     from rrc.envs.gridworld import make_gridworld
-    from rrc.envs.planning import trajectory_set
+    from rrc.envs.planning import trajectory_library
     from rrc.reward_space import fibonacci_sphere
 
     height, width = spec["height"], spec["width"]
@@ -84,10 +84,10 @@ def gridworld_values(spec: dict, rng: np.random.Generator) -> np.ndarray:
         "appendix_a", height=height, width=width, n_pairs=1,
         min_pair_distance=(height + width) // 2, rng=rng, n_regions=spec["n_regions"],
     )
-    trajectories = trajectory_set(
-        world, fibonacci_sphere(spec["reward_count"]), 0, detour=spec["detour"],
+    trajectories = trajectory_library(
+        world, 0, fibonacci_sphere(spec["reward_count"]), detour=spec["detour"],
         noise_scale=spec["noise_scale"], n_noisy=spec["n_noisy"], rng=rng,
-    )
+    ).ordered_by_features()
     reward = rng.normal(size=trajectories.features.shape[1])
     return trajectories.features @ (reward / np.linalg.norm(reward))
 
@@ -340,7 +340,7 @@ def run(cfg) -> dict[str, pd.DataFrame]:
 # --- plot and claims ---------------------------------------------------------------------------
 
 def plot(tables: dict[str, pd.DataFrame]) -> dict:
-    from rrc.plotting.appendix_a import plot_appendix_a
+    from pipelines.plots.appendix_a import plot_appendix_a
 
     fig, _ = plot_appendix_a(tables["curve"], tables["results"], tables["maxent"])
     return {FIGURE: fig}

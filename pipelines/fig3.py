@@ -56,7 +56,7 @@ def run(cfg) -> dict[str, pd.DataFrame]:
 
 
 def worlds_from_tables(tables: dict[str, pd.DataFrame]) -> list[dict]:
-    """The plotting input of :func:`rrc.plotting.fig3.gridworld_panels`, from the tables."""
+    """The plotting input of :func:`pipelines.plots.fig3.gridworld_panels`, from the tables."""
     worlds = []
     for name, cells in tables["results"].groupby("world", sort=False):
         height, width = cells["row"].max() + 1, cells["column"].max() + 1
@@ -71,7 +71,7 @@ def worlds_from_tables(tables: dict[str, pd.DataFrame]) -> list[dict]:
 
 
 def plot(tables: dict[str, pd.DataFrame]) -> dict:
-    from rrc.plotting.fig3 import gridworld_panels
+    from pipelines.plots.fig3 import gridworld_panels
 
     fig, _ = gridworld_panels(worlds_from_tables(tables))
     return {"fig3": fig}

@@ -44,26 +44,22 @@ from pipelines._framework import (
     run_tasks,
     validator,
 )
+from pipelines._gridworlds import METHOD_KINDS, held_out_regret
 from pipelines._groups import (
     RewardSpace3D,
     RGBWorlds,
     Trajectories,
     build_reward_space,
     build_worlds,
+    draw_ground_truths,
 )
 from pipelines._summary import summarize
 from rrc import metrics
-from rrc.active import METHOD_KINDS
 from rrc.belief import Belief
-from rrc.envs.grid_feedback import (
-    GROUNDED_KINDS,
-    GridFeedbackEnvironment,
-    candidate_queries,
-    trajectory_library,
-)
-from rrc.envs.planning import manhattan, plan
+from rrc.envs.grid_feedback import GROUNDED_KINDS, GridFeedbackEnvironment
+from rrc.envs.planning import manhattan, plan, trajectory_library
 from rrc.learning import BoltzmannHuman, active_learning
-from rrc.selection import InformationGain, best_query
+from rrc.selection import InformationGain, best_query, candidate_queries
 from rrc.stats import paired_difference
 
 FIGURE = "fig4_kinds"
@@ -113,7 +109,7 @@ validate = validator(Config)
 
 
 def plan_world(world, rewards: np.ndarray, config: dict, seed: np.random.SeedSequence,
-               train: bool) -> list:
+               train: bool, proxies: np.ndarray) -> list:
     """The libraries (training world) or the held-out optimal features of the first pairs."""
     if not train:
         count, detour = config["held_out_sets_per_world"], config["trajectories"]["detour"]
@@ -130,15 +126,17 @@ def plan_world(world, rewards: np.ndarray, config: dict, seed: np.random.SeedSeq
                 n_noisy=trajectories["noisy_per_reward"], rng=np.random.default_rng(child),
             ),
             n_corrections=grounding["n_corrections"], segment_length=grounding["segment_length"],
+            proxies=proxies,
         )
         for pair, child in enumerate(seed.spawn(count))
     ]
 
 
 def ground_truth_indices(cfg) -> np.ndarray:
-    """The r* (indices into the reward space), drawn without replacement from ``seed``."""
-    rng = np.random.default_rng(np.random.SeedSequence([int(cfg.seed), 4]))
-    return rng.choice(int(cfg.reward_space.n), int(cfg.n_ground_truths), replace=False)
+    """The r* (indices into the reward space): :func:`pipelines._groups.draw_ground_truths`,
+    stream 4, in the order drawn, as Figure 4's."""
+    return draw_ground_truths(int(cfg.reward_space.n), int(cfg.n_ground_truths), int(cfg.seed),
+                              stream=4)
 
 
 def build_context(cfg) -> dict:
@@ -146,31 +144,23 @@ def build_context(cfg) -> dict:
     rewards = build_reward_space(cfg)
     train, test = build_worlds(cfg.env)
     seeds = np.random.SeedSequence(config["env"]["seed"]).spawn(len(train) + len(test))
+    proxies = rewards[draw_ground_truths(len(rewards), config["grounding"]["proxy_count"],
+                                         int(config["seed"]), stream=5, sort=True)]
     planned = joblib.Parallel(n_jobs=int(config.get("n_jobs", 1)))(
-        joblib.delayed(plan_world)(world, rewards, config, seed, index < len(train))
+        joblib.delayed(plan_world)(world, rewards, config, seed, index < len(train), proxies)
         for index, (world, seed) in enumerate(zip(train + test, seeds, strict=True))
     )
-    proxy_rng = np.random.default_rng(np.random.SeedSequence([int(config["seed"]), 5]))
-    proxies = proxy_rng.choice(len(rewards), config["grounding"]["proxy_count"], replace=False)
     key_source = {k: v for k, v in config.items() if k not in ("n_jobs", "progress", "paths")}
     return {
         "key": hashlib.sha256(json.dumps(key_source, sort_keys=True).encode()).hexdigest()[:16],
         "rewards": rewards,
         "environments": [env for world in planned[: len(train)] for env in world],
         "test_optimal": np.stack([f for world in planned[len(train):] for f in world]),
-        "proxies": rewards[np.sort(proxies)],
         "config": config,
     }
 
 
 # --- one task ----------------------------------------------------------------------------------
-
-def held_out_regret(context: dict, true_reward: int) -> np.ndarray:
-    """``regret[reward, held-out set]`` of planning with each reward, under r*."""
-    optimal = context["test_optimal"]  # [set, reward, feature]
-    best = optimal[:, true_reward][:, None, :]
-    return metrics.regret(context["rewards"][true_reward], optimal, best).T
-
 
 def measure(belief: Belief, regret: np.ndarray, mass: float) -> dict:
     mask = metrics.credible_set(belief.probabilities, mass)
@@ -192,27 +182,27 @@ def run_one(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame
     beta = float(config["beta"])
     kinds = method_kinds(config, task["method"])
     scorer = InformationGain(config["min_weight"])
-    regret = held_out_regret(context, task["true_reward"])
+    regret = held_out_regret(context["test_optimal"], rewards, task["true_reward"])
 
     def select(belief: Belief):
         key = (context["key"], task["method"],
                hashlib.sha256(belief.log_weights.tobytes()).digest())
         if key not in _SELECTION_CACHE:
-            kept, _ = scorer.support(belief)
             candidates = candidate_queries(
-                context["environments"], kinds, rewards, belief, beta=beta,
-                max_candidates=config["max_candidates"], kept=kept, proxies=context["proxies"],
+                context["environments"], kinds, belief, beta=beta,
+                max_candidates=config["max_candidates"], min_weight=config["min_weight"],
             )
-            _SELECTION_CACHE[key] = best_query(
-                candidates, belief, rewards, scorer, costs=config["costs"]).as_query()
+            _SELECTION_CACHE[key] = best_query(candidates, belief, scorer, costs=config["costs"])
         return _SELECTION_CACHE[key]
 
     run = active_learning(
-        Belief.uniform(len(rewards)), rewards, select,
+        Belief.uniform(rewards), select,
         BoltzmannHuman(rewards[task["true_reward"]], beta, rng), config["iterations"],
         measure=lambda belief: measure(belief, regret, config["credible_mass"]),
     )
-    return pd.DataFrame(run.records)
+    frame = pd.DataFrame(run.records).rename(columns={"source": "query_set"})
+    frame["query_set"] = frame["query_set"].fillna(-1).astype(int)
+    return frame
 
 
 def tasks_for(cfg) -> list[dict]:
@@ -250,7 +240,7 @@ def kind_shares(results: pd.DataFrame, method: str = "all_kinds") -> pd.DataFram
 
 
 def plot(tables: dict[str, pd.DataFrame]) -> dict:
-    from rrc.plotting.fig4_kinds import kinds_curves
+    from pipelines.plots.fig4_kinds import kinds_curves
 
     results = tables["results"]
     shares = kind_shares(results)

@@ -152,7 +152,7 @@ def belief_table(cfg, rewards, scenes) -> pd.DataFrame:
                                                                answer, beta0),
         }
         for model in MODELS:
-            belief = Belief.uniform(len(rewards)).update(likelihoods[model])
+            belief = Belief.uniform(len(rewards)).condition(likelihoods[model])
             frames.append(pd.DataFrame({
                 "scene": name, "model": model, "reward_index": np.arange(len(rewards)),
                 "angle_deg": reward_angles_deg(rewards), "probability": belief.probabilities,
@@ -199,7 +199,7 @@ def run(cfg) -> dict[str, pd.DataFrame]:
 # --- plot and claims -----------------------------------------------------------------------------
 
 def plot(tables: dict[str, pd.DataFrame]) -> dict:
-    from rrc.plotting.fig5 import plot_figure5
+    from pipelines.plots.fig5 import plot_figure5
 
     fig, _ = plot_figure5(tables["scenes"], tables["beliefs"], mean_regret(tables["results"]))
     return {FIGURE: fig}

@@ -40,7 +40,7 @@ from pipelines._lava import (
 )
 from rrc import meta, stats
 from rrc import misspecification as mis
-from rrc.plotting.fig6 import plot_adaptive
+from pipelines.plots.fig6 import plot_adaptive
 
 FIGURE = "fig6_adaptive"
 # The claim's margin: the inferred-beta_0 robot's regret may exceed that of the fixed robot

@@ -249,7 +249,7 @@ def _random(summary: pd.DataFrame, rule: str) -> pd.DataFrame:
 
 
 def plot(tables: dict[str, pd.DataFrame]) -> dict:
-    from rrc.plotting.fig6_scenes import plot_scene_dependence
+    from pipelines.plots.fig6_scenes import plot_scene_dependence
 
     summary = scene_summary(tables["results"])
     rules = [rule for rule in DECISION_RULES if rule in set(summary["rule"])]

@@ -5,23 +5,24 @@ in trajectories; with linear rewards ``r(xi) = w . phi(xi)`` a choice set is the
 choices' features, and the human's choice is Boltzmann-rational in the reward (Eq. 1). The core
 names are importable from ``rrc`` directly:
 
-- feedback: :class:`Feedback` (one record for every kind of the paper's Table 1, answered or
-  not), :class:`FeedbackEnvironment` (what an environment provides to ground it), :data:`KINDS`;
+- feedback: :class:`Feedback` (one record for every kind of the paper's Table 1; unanswered, it
+  is a query), :class:`FeedbackEnvironment` (what an environment provides to ground it),
+  :data:`KINDS`;
 - Eq. 1: :func:`log_choice_probabilities`, :func:`choice_probabilities`, :func:`expected_value`,
   :func:`boltzmann_entropy`; Appendix A: :func:`beta_from_epsilon`, :func:`epsilon_from_beta`;
-- beliefs: :class:`Belief` (soft, Eq. 6), :class:`FeasibleSet` (hard constraints),
-  :func:`kl_divergence`;
+- beliefs, one protocol (:class:`BeliefProtocol`: ``update(feedback)``, ``probabilities``,
+  ``support()``, ``mean()``, ``map()``, ``entropy()``): :class:`Belief` (soft, Eq. 6),
+  :class:`FeasibleSet` (hard constraints), :class:`ParticleBelief` (particles that move as the
+  belief concentrates); :func:`kl_divergence`;
 - reward spaces: :func:`fibonacci_sphere`, :func:`octant`, :func:`circle`,
-  :func:`sphere_samples` (any number of features); :class:`ParticleBelief` (a belief whose
-  particles move as it concentrates);
+  :func:`sphere_samples` (any number of features);
 - meta-choice (Eq. 9-12): :func:`type_values`, :func:`type_log_probabilities`,
   :func:`joint_log_probabilities`, :func:`metareasoning_log_likelihood`,
   :func:`naive_log_likelihood`, :func:`answer_probabilities`;
-- query selection (Appendix C) over candidates of any kind: :func:`best_query` with a scorer
-  (:class:`HardVolumeRemoval`, :class:`InformationGain`, :class:`SoftVolumeRemoval`,
-  :class:`RandomScorer`), :class:`QueryBatch`, :class:`Selection`; Figure 4's
-  :func:`select_query` (volume removal) and :func:`select_query_soft` (information gain) over
-  trajectory sets, :class:`Query`, :func:`information_gain`, :func:`query_feedback`;
+- query selection (Appendix C) over candidates of any kind: :func:`best_query` with a
+  :class:`Scorer` (:class:`HardVolumeRemoval`, :class:`InformationGain`,
+  :class:`SoftVolumeRemoval`, :class:`RandomScorer`), :class:`QueryBatch`,
+  :func:`candidate_queries`, :func:`information_gain`;
 - the active learning loop: :func:`active_learning`, :class:`RationalHuman`,
   :class:`BoltzmannHuman`, :class:`LearningRun`;
 - metrics and statistics: :func:`regret`, :func:`volume`, :func:`diameter`, :mod:`rrc.stats`.
@@ -33,14 +34,13 @@ Examples
 >>> rewards = rrc.fibonacci_sphere(500)                     # rewards[reward, feature]
 >>> shown = np.array([[0.2, 0.9, 0.1], [0.7, 0.1, 0.3]])    # two trajectories' features
 >>> answer = rrc.Feedback("comparison", shown, answer=0, beta=5.0)
->>> belief = rrc.Belief.uniform(len(rewards)).update(answer.log_likelihood(rewards))
+>>> belief = rrc.Belief.uniform(rewards).update(answer)
 >>> bool(belief.entropy() < np.log(len(rewards)))           # the answer was informative
 True
 """
 
 from rrc import selection, stats
-from rrc.active import Query, information_gain, query_feedback, select_query, select_query_soft
-from rrc.belief import Belief, FeasibleSet, kl_divergence
+from rrc.belief import Belief, BeliefProtocol, FeasibleSet, kl_divergence
 from rrc.choice import (
     beta_from_epsilon,
     boltzmann_entropy,
@@ -67,36 +67,40 @@ from rrc.selection import (
     InformationGain,
     QueryBatch,
     RandomScorer,
-    Selection,
+    ScoredQuery,
+    Scorer,
     SoftVolumeRemoval,
     best_query,
+    candidate_queries,
+    information_gain,
 )
 
 __version__ = "0.1.0"
 
 __all__ = [
     "KINDS",
-    "HardVolumeRemoval",
-    "InformationGain",
-    "QueryBatch",
-    "RandomScorer",
-    "Selection",
-    "SoftVolumeRemoval",
-    "best_query",
-    "selection",
     "Belief",
+    "BeliefProtocol",
     "BoltzmannHuman",
     "FeasibleSet",
     "Feedback",
     "FeedbackEnvironment",
+    "HardVolumeRemoval",
+    "InformationGain",
     "LearningRun",
     "ParticleBelief",
-    "Query",
+    "QueryBatch",
+    "RandomScorer",
     "RationalHuman",
+    "ScoredQuery",
+    "Scorer",
+    "SoftVolumeRemoval",
     "active_learning",
     "answer_probabilities",
+    "best_query",
     "beta_from_epsilon",
     "boltzmann_entropy",
+    "candidate_queries",
     "choice_probabilities",
     "circle",
     "diameter",
@@ -110,10 +114,8 @@ __all__ = [
     "metareasoning_log_likelihood",
     "naive_log_likelihood",
     "octant",
-    "query_feedback",
     "regret",
-    "select_query",
-    "select_query_soft",
+    "selection",
     "sphere_samples",
     "stats",
     "type_log_probabilities",

@@ -1,7 +1,24 @@
-"""Beliefs over a discretized reward space: soft (log-weights) and hard (feasible-set masks).
+"""Beliefs over rewards: one protocol, a soft grid belief, a feasible set (and, in
+:mod:`rrc.particles`, a particle belief).
+
+Every belief follows :class:`BeliefProtocol`: it holds its rewards ``rewards[reward, feature]``,
+takes answered feedback with ``update(feedback)`` (Eq. 6) and returns a new belief, and says how
+much weight each reward has (``probabilities``, ``weights``, ``support()``) and what it believes
+(``mean()``, ``map()``, ``entropy()``). Whatever reads a belief (the scorers, the learning loop,
+a user's metric) uses only the protocol, so the three implementations are interchangeable:
+
+- :class:`Belief`: normalized log-weights over a fixed grid of rewards (soft; each feedback read
+  with its own beta);
+- :class:`FeasibleSet`: the rewards consistent with every feedback (hard; each feedback read in
+  the constraint interpretation, beta = +inf);
+- :class:`rrc.particles.ParticleBelief`: weighted particles on the sphere that move as the
+  belief concentrates.
+
+The lower-level forms take a log-likelihood or a mask instead of feedback:
+:meth:`Belief.condition` and :meth:`FeasibleSet.constrain`.
 
 Array convention: ``[..., reward]``, the last axis enumerates the points of the reward space
-(the rows of a ``points[reward, dim]`` array from :mod:`rrc.reward_space`).
+(the rows of a ``rewards[reward, feature]`` array from :mod:`rrc.reward_space`).
 
 Eq. 6, combining feedback: independent choices multiply,
 ``b_{t+1}(r) ∝ P(c*_{t+1} | r, C_{t+1}) b_t(r)``; in log space
@@ -13,11 +30,13 @@ the constraint, so the hard belief is a feasible set: a boolean mask.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from scipy.special import logsumexp
 
 from rrc import metrics
+from rrc.feedback import Feedback
 
 _NORMALIZATION_TOLERANCE = 1e-9
 
@@ -66,8 +85,10 @@ def kl_divergence(log_p: np.ndarray, log_q: np.ndarray) -> np.ndarray | float:
     """
     log_p = np.asarray(log_p, dtype=float)
     log_q = np.asarray(log_q, dtype=float)
-    if np.isnan(log_p).any() or np.isnan(log_q).any():
-        raise ValueError("log_p and log_q must not contain nan")
+    for name, array in (("log_p", log_p), ("log_q", log_q)):
+        if np.isnan(array).any() or (array == np.inf).any():
+            raise ValueError(f"{name}: got nan or +inf; allowed: log-probabilities, each finite "
+                             "or -inf (no mass)")
     log_p, log_q = np.broadcast_arrays(log_p, log_q)
     has_mass = log_p > -np.inf
     # Mass where q has none gives +inf, also when p's mass underflows exp (log p < -745), where
@@ -81,6 +102,124 @@ def kl_divergence(log_p: np.ndarray, log_q: np.ndarray) -> np.ndarray | float:
     return float(divergence) if np.ndim(divergence) == 0 else divergence
 
 
+def _read_only_rewards(rewards: Any, n: int, owner: str) -> np.ndarray | None:
+    if rewards is None:
+        return None
+    if isinstance(rewards, np.ndarray) and rewards.dtype == float and not rewards.flags.writeable:
+        if rewards.ndim == 2 and len(rewards) == n:
+            return rewards  # already a frozen copy (a belief's own): share it
+    rewards = np.asarray(rewards, dtype=float)
+    if rewards.ndim != 2 or len(rewards) != n:
+        raise ValueError(f"rewards: got shape {rewards.shape}; allowed: (reward={n}, feature), "
+                         f"one row per entry of the {owner}")
+    return _read_only(rewards)
+
+
+def _space(rewards: Any) -> tuple[int, np.ndarray | None]:
+    """``(n, rewards)`` from a rewards array (reward, feature) or a count n (no vectors)."""
+    if isinstance(rewards, int | np.integer) and not isinstance(rewards, bool):
+        if rewards < 1:
+            raise ValueError(f"rewards: got {rewards!r}; allowed: an integer >= 1 or a "
+                             "(reward, feature) array")
+        return int(rewards), None
+    array = np.asarray(rewards, dtype=float) if not isinstance(rewards, bool) else None
+    if array is None or array.ndim != 2 or len(array) == 0:
+        raise ValueError(f"rewards: got {rewards!r:.60}; allowed: a (reward, feature) array "
+                         "with at least one row, or a count of rewards")
+    return len(array), array
+
+
+def _require_rewards(belief, feedback, lower_level: str) -> np.ndarray:
+    """The rewards ``belief`` reads ``feedback`` with (clear errors for the wrong input)."""
+    owner = type(belief).__name__
+    if not isinstance(feedback, Feedback):
+        raise TypeError(f"feedback: got {type(feedback).__name__}; allowed: an answered "
+                        f"rrc.Feedback (for an array, use {owner}.{lower_level})")
+    if feedback.answer is None:
+        raise ValueError(f"feedback: the {feedback.kind} query has no answer to update with; "
+                         "allowed: an answered Feedback (query.answered(index))")
+    if belief.rewards is None:
+        raise ValueError(f"belief: this {owner} holds no rewards to read feedback with; allowed: "
+                         f"one built over rewards (a (reward, feature) array), or {owner}."
+                         f"{lower_level} with an array")
+    return belief.rewards
+
+
+@runtime_checkable
+class BeliefProtocol(Protocol):
+    """What every belief provides (:class:`Belief`, :class:`FeasibleSet`,
+    :class:`rrc.particles.ParticleBelief`).
+
+    Attributes
+    ----------
+    rewards : ndarray, shape (reward, feature), or None
+        The rewards the belief is over (None for a belief over a bare count of rewards, which
+        takes log-likelihoods only).
+    hard : bool
+        True for a feasible set (every feedback read as a constraint), False for a soft belief.
+    """
+
+    rewards: np.ndarray | None
+    hard: bool
+
+    def __len__(self) -> int:
+        """The number of rewards."""
+
+    @property
+    def probabilities(self) -> np.ndarray:
+        """``b(r)``, shape (reward,), summing to one."""
+
+    @property
+    def weights(self) -> np.ndarray:
+        """The same as ``probabilities``."""
+
+    def update(self, feedback) -> BeliefProtocol:
+        """Eq. 6 with an answered :class:`rrc.feedback.Feedback`: a new belief."""
+
+    def support(self, min_weight: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """``(kept[reward], weights[kept])``: rewards above ``min_weight``, renormalized."""
+
+    def mean(self) -> np.ndarray:
+        """The posterior mean reward ``sum_r b(r) r``, shape (feature,) (not normalized)."""
+
+    def map(self) -> np.ndarray:
+        """The most probable reward (the first of ties), shape (feature,)."""
+
+    def entropy(self) -> float:
+        """The Shannon entropy of the weights, in nats."""
+
+    def expectation(self, quantity: np.ndarray) -> np.ndarray | float:
+        """``sum_r b(r) quantity[r, ...]``."""
+
+
+def weights_above(probabilities: np.ndarray, min_weight: float) -> tuple[np.ndarray, np.ndarray]:
+    """The ``support()`` of a belief with weights ``probabilities[reward]``: the rewards
+    carrying weight above ``min_weight``, and their renormalized weights.
+
+    Raises when no reward is above it: the gains over an empty support are all 0, and the
+    "selection" would silently be the first query.
+    """
+    if isinstance(min_weight, bool) or not isinstance(min_weight, int | float | np.floating) or (
+        not 0.0 <= min_weight < 1.0
+    ):
+        raise ValueError(f"min_weight: got {min_weight!r}; allowed: a number in [0, 1)")
+    kept = probabilities > min_weight
+    if not kept.any():
+        raise ValueError(
+            f"min_weight: {min_weight} leaves out every reward of the belief (largest weight "
+            f"{probabilities.max():.3g}); allowed: below the largest weight, e.g. 0 (exact)"
+        )
+    weights = probabilities[kept]
+    return kept, weights / weights.sum()
+
+
+def _rewards_of(belief) -> np.ndarray:
+    if belief.rewards is None:
+        raise ValueError(f"belief: this {type(belief).__name__} holds no rewards; allowed: one "
+                         "built over rewards (a (reward, feature) array)")
+    return belief.rewards
+
+
 # eq=False: fields are arrays, whose == has no single truth value; compare the arrays.
 @dataclass(frozen=True, eq=False)
 class Belief:
@@ -90,21 +229,28 @@ class Belief:
     ----------
     log_weights : array, shape (reward,)
         ``log b(r)``; ``logsumexp(log_weights) == 0``; ``-inf`` for rewards ruled out.
+    rewards : array, shape (reward, feature), optional
+        The rewards the weights are over; needed by :meth:`update` (feedback) and
+        :meth:`mean`, not by :meth:`condition` (a log-likelihood).
 
     Examples
     --------
     >>> import numpy as np
     >>> from rrc import Belief, Feedback, circle
-    >>> rewards = circle(4)
-    >>> belief = Belief.uniform(4).update(Feedback("comparison", np.eye(2), answer=0,
-    ...                                            beta=np.inf).log_likelihood(rewards))
+    >>> belief = Belief.uniform(circle(4))
+    >>> belief = belief.update(Feedback("comparison", np.eye(2), answer=0, beta=np.inf))
     >>> belief.probabilities.round(3).tolist()           # rewards preferring trajectory 0 remain
     [0.5, 0.0, 0.0, 0.5]
     >>> round(belief.entropy(), 6) == round(float(np.log(2)), 6)
     True
+    >>> belief.map().round(3).tolist()
+    [1.0, 0.0]
     """
 
     log_weights: np.ndarray
+    rewards: np.ndarray | None = None
+
+    hard = False
 
     def __post_init__(self) -> None:
         log_weights = _as_log_vector(self.log_weights, "log_weights")
@@ -115,26 +261,34 @@ class Belief:
                 "use Belief.from_log_weights to normalize"
             )
         object.__setattr__(self, "log_weights", _read_only(log_weights))
+        object.__setattr__(self, "rewards",
+                           _read_only_rewards(self.rewards, len(log_weights), "belief"))
 
     @classmethod
-    def uniform(cls, n: int) -> Belief:
-        """The uniform belief over n rewards."""
-        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
-            raise ValueError(f"the number of rewards must be an integer >= 1; got {n!r}")
-        return cls(np.full(int(n), -np.log(n)))
+    def uniform(cls, rewards) -> Belief:
+        """The uniform belief over ``rewards[reward, feature]`` (or over a count of rewards,
+        for log-likelihood updates only)."""
+        n, points = _space(rewards)
+        return cls(np.full(n, -np.log(n)), points)
 
     @classmethod
-    def from_log_weights(cls, log_weights: np.ndarray) -> Belief:
+    def from_log_weights(cls, log_weights: np.ndarray, rewards=None) -> Belief:
         """Normalize unnormalized log-weights ``(reward,)`` into a belief."""
         log_weights = _as_log_vector(log_weights, "log_weights")
         if not (log_weights > -np.inf).any():
-            raise ValueError("log_weights put no mass on any reward (all -inf)")
-        return cls(log_weights - logsumexp(log_weights))
+            raise ValueError("log_weights must put mass on some reward; got all -inf")
+        return cls(log_weights - logsumexp(log_weights), rewards)
 
     def __len__(self) -> int:
         return self.log_weights.size
 
-    def update(self, log_likelihood: np.ndarray) -> Belief:
+    def update(self, feedback) -> Belief:
+        """Eq. 6 with answered feedback, read with its own beta: :meth:`condition` on
+        ``feedback.log_likelihood(self.rewards)``."""
+        rewards = _require_rewards(self, feedback, "condition(log_likelihood)")
+        return self.condition(feedback.log_likelihood(rewards))
+
+    def condition(self, log_likelihood: np.ndarray) -> Belief:
         """Bayes' rule (Eq. 6): ``b'(r) ∝ P(c* | r) b(r)``, normalized in log space.
 
         Parameters
@@ -160,12 +314,27 @@ class Belief:
                 "the update leaves no mass: the observed answer is impossible under every reward "
                 "the belief allows"
             )
-        return Belief(posterior - logsumexp(posterior))
+        return Belief(posterior - logsumexp(posterior), self.rewards)
 
     @property
     def probabilities(self) -> np.ndarray:
         """``b(r)``, shape (reward,), summing to one."""
         return np.exp(self.log_weights)
+
+    weights = probabilities
+
+    def support(self, min_weight: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """``(kept[reward], weights[kept])``: the rewards heavier than ``min_weight`` and their
+        renormalized weights (a ValueError when none is)."""
+        return weights_above(self.probabilities, min_weight)
+
+    def mean(self) -> np.ndarray:
+        """``sum_r b(r) rewards[r]``, shape (feature,) (not normalized)."""
+        return self.probabilities @ _rewards_of(self)
+
+    def map(self) -> np.ndarray:
+        """The reward of largest weight (the first of ties), shape (feature,)."""
+        return _rewards_of(self)[int(np.argmax(self.log_weights))].copy()
 
     def entropy(self) -> float:
         """Shannon entropy (nats), ``-sum_r b(r) log b(r)`` with ``0 log 0 = 0``."""
@@ -207,23 +376,32 @@ class Belief:
 class FeasibleSet:
     """The hard-constraint belief: the rewards consistent with every feedback so far.
 
+    Every feedback is read in the constraint interpretation (Eq. 1 at beta = +inf, whatever
+    the feedback's own beta): the rewards under which the answer is among the best choices
+    (ties within :data:`rrc.choice.TIE_TOLERANCE`) are kept. As a belief it is uniform over
+    the kept rewards.
+
     Attributes
     ----------
     mask : bool array, shape (reward,)
-        True for the rewards kept.
+        True for the rewards kept (at least one).
+    rewards : array, shape (reward, feature), optional
+        The rewards the mask is over (needed by :meth:`update`).
 
     Examples
     --------
     >>> import numpy as np
     >>> from rrc import FeasibleSet, Feedback, circle
-    >>> rewards = circle(8)
-    >>> constraint = Feedback("comparison", np.eye(2), answer=1, beta=np.inf)
-    >>> feasible = FeasibleSet.full(8).constrain(constraint.log_likelihood(rewards))
+    >>> feasible = FeasibleSet.full(circle(8))
+    >>> feasible = feasible.update(Feedback("comparison", np.eye(2), answer=1, beta=5.0))
     >>> feasible.count, feasible.volume                  # ties (45 and 225 degrees) are kept
     (5, 0.625)
     """
 
     mask: np.ndarray
+    rewards: np.ndarray | None = None
+
+    hard = True
 
     def __post_init__(self) -> None:
         mask = np.asarray(self.mask)
@@ -232,41 +410,52 @@ class FeasibleSet:
                 f"mask must be a non-empty 1-D boolean array (reward,); got dtype {mask.dtype}, "
                 f"shape {mask.shape}"
             )
+        if not mask.any():
+            raise ValueError("mask: keeps no reward; allowed: a mask with at least one True "
+                             "(an empty feasible set believes nothing)")
         object.__setattr__(self, "mask", _read_only(mask))
+        object.__setattr__(self, "rewards",
+                           _read_only_rewards(self.rewards, mask.size, "feasible set"))
 
     @classmethod
-    def full(cls, n: int) -> FeasibleSet:
-        """Every one of n rewards feasible."""
-        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
-            raise ValueError(f"the number of rewards must be an integer >= 1; got {n!r}")
-        return cls(np.ones(int(n), dtype=bool))
+    def full(cls, rewards) -> FeasibleSet:
+        """Every reward of ``rewards[reward, feature]`` (or of a count) feasible."""
+        n, points = _space(rewards)
+        return cls(np.ones(n, dtype=bool), points)
 
     def __len__(self) -> int:
         return self.mask.size
 
-    def constrain(self, log_likelihood: np.ndarray) -> FeasibleSet:
-        """Keep the rewards under which the observed answer has positive likelihood.
+    def update(self, feedback) -> FeasibleSet:
+        """Keep the rewards under which the answer is among the best (beta = +inf)."""
+        rewards = _require_rewards(self, feedback, "constrain(keep)")
+        return self.constrain(feedback.log_likelihood(rewards, beta=np.inf) > -np.inf)
 
-        Parameters
-        ----------
-        log_likelihood : array, shape (reward,)
-            Typically the beta = +inf log-likelihood: 0 where the answer is among the best,
-            ``-inf`` elsewhere. Any log-likelihood works: its support (``> -inf``) is kept.
+    def constrain(self, keep: np.ndarray) -> FeasibleSet:
+        """Keep the rewards of this set where ``keep[reward]`` is True.
 
-        Returns
-        -------
-        FeasibleSet
-            May be empty (count 0) when the constraint contradicts every kept reward.
+        Raises
+        ------
+        TypeError
+            When ``keep`` is not boolean (a log-likelihood, say: use :meth:`update` with the
+            feedback, or ``log_likelihood > -inf`` for a constraint's own array).
+        ValueError
+            When nothing would be left: the constraint contradicts every kept reward.
         """
-        log_likelihood = np.asarray(log_likelihood, dtype=float)
-        if log_likelihood.shape != self.mask.shape:
-            raise ValueError(
-                f"log_likelihood has shape {log_likelihood.shape}; the feasible set is over "
-                f"{self.mask.shape} rewards"
+        keep = np.asarray(keep)
+        if keep.dtype != bool:
+            raise TypeError(
+                f"keep: got a {keep.dtype} array; allowed: a boolean mask of the rewards to keep "
+                "(to read feedback as a constraint, use update(feedback))"
             )
-        if np.isnan(log_likelihood).any():
-            raise ValueError("log_likelihood must not contain nan")
-        return FeasibleSet(self.mask & (log_likelihood > -np.inf))
+        if keep.shape != self.mask.shape:
+            raise ValueError(f"keep: got shape {keep.shape}; allowed: {self.mask.shape}, one "
+                             "entry per reward of the set")
+        kept = self.mask & keep
+        if not kept.any():
+            raise ValueError("the constraint keeps no reward: the answer is impossible under "
+                             "every reward of the feasible set")
+        return FeasibleSet(kept, self.rewards)
 
     @property
     def count(self) -> int:
@@ -275,13 +464,42 @@ class FeasibleSet:
 
     @property
     def volume(self) -> float:
-        """Fraction of the reward points kept, in [0, 1]."""
+        """Fraction of the reward points kept, in (0, 1]."""
         return metrics.volume(self.mask)
 
-    def diameter(self, points: np.ndarray) -> float:
-        """Largest distance between two kept points; ``points[reward, dim]``."""
-        return metrics.diameter(points, self.mask)
+    def diameter(self, points: np.ndarray | None = None) -> float:
+        """Largest distance between two kept points (``points[reward, dim]``, default the
+        rewards)."""
+        return metrics.diameter(self.rewards if points is None else points, self.mask)
+
+    @property
+    def probabilities(self) -> np.ndarray:
+        """Uniform over the kept rewards, shape (reward,)."""
+        return self.mask / self.count
+
+    weights = probabilities
+
+    def support(self, min_weight: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """``(mask, uniform weights)`` (through :meth:`as_belief`, so a soft scorer sees the
+        same weights as on the equivalent :class:`Belief`)."""
+        return self.as_belief().support(min_weight)
+
+    def mean(self) -> np.ndarray:
+        """The mean of the kept rewards, shape (feature,)."""
+        return self.probabilities @ _rewards_of(self)
+
+    def map(self) -> np.ndarray:
+        """The first kept reward (every kept reward is equally probable), shape (feature,)."""
+        return _rewards_of(self)[int(np.argmax(self.mask))].copy()
+
+    def entropy(self) -> float:
+        """``log count``, the entropy of the uniform belief over the kept rewards."""
+        return float(np.log(self.count))
+
+    def expectation(self, quantity: np.ndarray) -> np.ndarray | float:
+        """The mean of ``quantity[reward, ...]`` over the kept rewards."""
+        return self.as_belief().expectation(quantity)
 
     def as_belief(self) -> Belief:
-        """The uniform belief over the kept rewards (raises if the set is empty)."""
-        return Belief.from_log_weights(np.where(self.mask, 0.0, -np.inf))
+        """The uniform :class:`Belief` over the kept rewards."""
+        return Belief.from_log_weights(np.where(self.mask, 0.0, -np.inf), self.rewards)

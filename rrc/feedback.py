@@ -20,6 +20,7 @@ types it supports. Trajectories are whatever the environment uses (arrays, tuple
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Hashable, Sequence
 from dataclasses import dataclass, replace
 from typing import Any, Protocol
@@ -89,6 +90,30 @@ class FeedbackEnvironment(Protocol):
         """The human's trajectories that leave the world in ``state``."""
 
 
+def check_beta(beta: Any, name: str = "beta") -> float:
+    """``beta`` as a float: a real number in ``[-inf, +inf]`` (a one-line error otherwise).
+
+    ``+inf`` is the constraint interpretation and ``-inf`` the anti-rational limit of Eq. 1.
+
+    Examples
+    --------
+    >>> from rrc.feedback import check_beta
+    >>> check_beta(2)
+    2.0
+    >>> check_beta("abc")
+    Traceback (most recent call last):
+    ...
+    TypeError: beta: got 'abc' (str); allowed: a real number in [-inf, +inf]
+    """
+    if isinstance(beta, bool) or not isinstance(beta, numbers.Real):
+        raise TypeError(f"{name}: got {beta!r} ({type(beta).__name__}); allowed: a real number "
+                        "in [-inf, +inf]")
+    beta = float(beta)
+    if np.isnan(beta):
+        raise ValueError(f"{name}: got nan; allowed: a real number in [-inf, +inf]")
+    return beta
+
+
 def _features(env: FeedbackEnvironment, trajectories: Sequence[Trajectory]) -> np.ndarray:
     features = [np.asarray(env.trajectory_features(trajectory), dtype=float)
                 for trajectory in trajectories]
@@ -122,6 +147,15 @@ class Feedback:
         Rationality of Eq. 1 (+inf: the hard constraint).
     labels : tuple of str or None
         A name per choice (e.g. ``("off", "continue")``).
+    source : hashable or None
+        Where the query comes from (a query set, an environment): kept when it is answered and
+        reported by :func:`rrc.learning.active_learning`; rrc does not read it otherwise.
+    shown : tuple of int or None
+        The rows of the table the choices were taken from, when the query came from a
+        :class:`rrc.selection.QueryBatch` (which trajectories a comparison shows, say).
+
+    An unanswered Feedback is a query: :func:`rrc.selection.best_query` returns one, a human
+    answers it (:meth:`answered`), and a belief updates with the answered one.
 
     Examples
     --------
@@ -145,6 +179,8 @@ class Feedback:
     answer: int | None = None
     beta: float = 1.0
     labels: tuple[str, ...] | None = None
+    source: Hashable | None = None
+    shown: tuple[int, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -157,8 +193,7 @@ class Feedback:
             )
         features.flags.writeable = False
         object.__setattr__(self, "choice_features", features)
-        if np.isnan(self.beta):
-            raise ValueError(f"{self.kind}: beta must be a number in [-inf, +inf]; got nan")
+        object.__setattr__(self, "beta", check_beta(self.beta, f"{self.kind}: beta"))
         if self.answer is not None:
             object.__setattr__(self, "answer", self._checked_answer(self.answer))
         if self.labels is not None and len(self.labels) != self.n_choices:
@@ -211,8 +246,19 @@ class Feedback:
         return self.log_probabilities(rewards, beta)[..., answer]
 
     def answered(self, answer: int) -> Feedback:
-        """The same query with the human's answer set."""
-        return replace(self, answer=self._checked_answer(answer))
+        """The same query with the human's answer set.
+
+        An improvement query of more than two choices (every candidate improvement, then the
+        robot's trajectory last: :meth:`rrc.selection.QueryBatch.improvements`) becomes the
+        feedback of Table 1, ``C = {xi_improved, xi_R}`` with answer 0.
+        """
+        answer = self._checked_answer(answer)
+        if self.kind == "improvement" and self.n_choices > 2:
+            pair = [answer, self.n_choices - 1]
+            shown = None if self.shown is None else tuple(self.shown[i] for i in pair)
+            return replace(self, choice_features=self.choice_features[pair], answer=0,
+                           labels=("improved", "robot"), shown=shown)
+        return replace(self, answer=answer)
 
     def sample_answer(
         self, reward: np.ndarray, rng: np.random.Generator, beta: float | None = None

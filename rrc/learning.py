@@ -4,21 +4,20 @@ One loop serves every experiment that learns from a sequence of feedback (Figure
 constraints and its soft variant, Figure 2's improvement and comparison stages) and any user's
 own: its parts are plain callables, so an experiment supplies only what is specific to it.
 
-- ``select(belief) -> Query``: which query to ask next (:mod:`rrc.active`); the query's
-  ``feedback`` is the unanswered :class:`rrc.feedback.Feedback` (its choice set and beta).
-- ``respond(query) -> Feedback``: the simulated human's answered feedback. :class:`RationalHuman`
-  and :class:`BoltzmannHuman` answer the query's own choice set; a human whose answer changes the
-  choice set (an improvement: ``C = {xi_improved, xi_R}``) returns a new ``Feedback``.
-- The update is Eq. 6 with the answered feedback's likelihood over ``rewards[reward, feature]``:
-  :meth:`rrc.belief.Belief.update` with the feedback's own beta for a soft belief, and
-  :meth:`rrc.belief.FeasibleSet.constrain` with the constraint (beta = +inf, the constraint
-  interpretation) for a feasible set; :meth:`rrc.particles.ParticleBelief.update` (which may
-  move its particles) for a particle belief.
+- ``select(belief)``: the next query, an unanswered :class:`rrc.feedback.Feedback`, or the
+  :class:`rrc.selection.ScoredQuery` ``(query, score)`` that :func:`rrc.selection.best_query`
+  returns.
+- ``respond(query) -> Feedback``: the human's answered feedback, as APReL's
+  ``user.respond(query)``. :class:`RationalHuman` and :class:`BoltzmannHuman` answer the query's
+  own choice set (:meth:`rrc.feedback.Feedback.answered`).
+- The update is the belief's own (Eq. 6, :class:`rrc.belief.BeliefProtocol`): a soft belief
+  reads the feedback with its beta, a feasible set as a constraint, a particle belief may move
+  its particles.
 - ``measure(belief) -> dict``: the metrics recorded after every update (and for the prior).
 
 :func:`active_learning` returns plain records, one dict per iteration, iteration 0 being the
-prior: ``iteration``, ``feedback`` (the kind asked, ``"none"`` for the prior), ``query_set``,
-``score`` and the metrics.
+prior: ``iteration``, ``feedback`` (the kind asked, ``"none"`` for the prior), ``source`` (the
+query's, None for the prior), ``score`` (nan when ``select`` gave no score) and the metrics.
 """
 
 from __future__ import annotations
@@ -28,46 +27,46 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rrc.active import Query
-from rrc.belief import Belief, FeasibleSet
-from rrc.feedback import Feedback
-from rrc.particles import ParticleBelief
+from rrc.feedback import Feedback, check_beta
+from rrc.selection.batch import check_query
+from rrc.selection.best import ScoredQuery
 
 __all__ = ["RationalHuman", "BoltzmannHuman", "LearningRun", "active_learning"]
 
 
-def _query_feedback(query: Query) -> Feedback:
-    if query.feedback is None:
-        raise ValueError(
-            f"the {query.kind} query carries no feedback to answer; allowed: a Query whose "
-            "feedback is the unanswered Feedback (or a respond function that builds one)"
-        )
-    return query.feedback
+def _reward(reward: np.ndarray) -> np.ndarray:
+    reward = np.asarray(reward, dtype=float)
+    if reward.ndim != 1 or not np.isfinite(reward).all():
+        raise ValueError(f"reward: got shape {reward.shape}; allowed: finite weights (feature,)")
+    return reward
 
 
 @dataclass(frozen=True, eq=False)
 class RationalHuman:
     """A perfectly rational human (Eq. 1 at beta = +inf) with reward weights ``reward``.
 
-    Answers the first of the best choices (ties within :data:`rrc.choice.TIE_TOLERANCE`), the
-    answered feedback keeping the query's beta.
+    Called with an unanswered Feedback, returns it answered with the first of the best choices
+    (ties within :data:`rrc.choice.TIE_TOLERANCE`); the answered feedback keeps the query's
+    beta.
 
     Examples
     --------
     >>> import numpy as np
     >>> from rrc import Feedback, RationalHuman
-    >>> from rrc.active import Query
-    >>> shown = Feedback("comparison", np.array([[0.0, 1.0], [1.0, 0.0]]), beta=np.inf)
-    >>> RationalHuman(np.array([1.0, 0.0]))(Query("comparison", 0, (0, 1), feedback=shown)).answer
+    >>> query = Feedback("comparison", np.array([[0.0, 1.0], [1.0, 0.0]]), beta=np.inf)
+    >>> RationalHuman(np.array([1.0, 0.0]))(query).answer
     1
     """
 
     reward: np.ndarray
 
-    def __call__(self, query: Query) -> Feedback:
-        feedback = _query_feedback(query)
-        best = feedback.log_probabilities(self.reward, np.inf) > -np.inf
-        return feedback.answered(int(np.argmax(best)))
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "reward", _reward(self.reward))
+
+    def __call__(self, query: Feedback) -> Feedback:
+        query = check_query(query, "query")
+        best = query.log_probabilities(self.reward, np.inf) > -np.inf
+        return query.answered(int(np.argmax(best)))
 
 
 @dataclass(eq=False)
@@ -80,10 +79,9 @@ class BoltzmannHuman:
     --------
     >>> import numpy as np
     >>> from rrc import BoltzmannHuman, Feedback
-    >>> from rrc.active import Query
-    >>> shown = Feedback("comparison", np.array([[0.0, 1.0], [1.0, 0.0]]), beta=2.0)
+    >>> query = Feedback("comparison", np.array([[0.0, 1.0], [1.0, 0.0]]), beta=2.0)
     >>> human = BoltzmannHuman(np.array([1.0, 0.0]), beta=2.0, rng=np.random.default_rng(0))
-    >>> human(Query("comparison", 0, (0, 1), feedback=shown)).answer in (0, 1)
+    >>> human(query).answer in (0, 1)
     True
     """
 
@@ -91,9 +89,16 @@ class BoltzmannHuman:
     beta: float
     rng: np.random.Generator
 
-    def __call__(self, query: Query) -> Feedback:
-        feedback = _query_feedback(query)
-        return feedback.answered(feedback.sample_answer(self.reward, self.rng, self.beta))
+    def __post_init__(self) -> None:
+        self.reward = _reward(self.reward)
+        self.beta = check_beta(self.beta)
+        if not isinstance(self.rng, np.random.Generator):
+            raise TypeError(f"rng: got {type(self.rng).__name__}; allowed: a "
+                            "numpy.random.Generator (numpy.random.default_rng(seed))")
+
+    def __call__(self, query: Feedback) -> Feedback:
+        query = check_query(query, "query")
+        return query.answered(query.sample_answer(self.reward, self.rng, self.beta))
 
 
 @dataclass
@@ -103,10 +108,10 @@ class LearningRun:
     Attributes
     ----------
     records : list of dict
-        One per iteration (0: the prior): ``iteration``, ``feedback`` (kind), ``query_set``,
+        One per iteration (0: the prior): ``iteration``, ``feedback`` (kind), ``source``,
         ``score`` and the metrics of ``measure``.
     beliefs : list
-        The belief (or feasible set) after each iteration, ``beliefs[0]`` the prior.
+        The belief after each iteration, ``beliefs[0]`` the prior.
     feedback : list of Feedback
         The answered feedback of iterations 1, 2, ...
 
@@ -114,10 +119,8 @@ class LearningRun:
     --------
     >>> import numpy as np
     >>> from rrc import Belief, Feedback, RationalHuman, active_learning, circle
-    >>> from rrc.active import Query
-    >>> ask = lambda belief: Query("comparison", 0, (0, 1),
-    ...                            feedback=Feedback("comparison", np.eye(2), beta=2.0))
-    >>> run = active_learning(Belief.uniform(8), circle(8), ask, RationalHuman(circle(8)[0]), 3)
+    >>> ask = lambda belief: Feedback("comparison", np.eye(2), beta=2.0)
+    >>> run = active_learning(Belief.uniform(circle(8)), ask, RationalHuman(circle(8)[0]), 3)
     >>> len(run.records), len(run.beliefs), [f.answer for f in run.feedback]
     (4, 4, [0, 0, 0])
     """
@@ -128,36 +131,31 @@ class LearningRun:
 
     @property
     def belief(self):
-        """The final belief (or feasible set)."""
+        """The final belief."""
         return self.beliefs[-1]
 
 
-def _updated(belief, feedback: Feedback, rewards: np.ndarray | None):
-    if isinstance(belief, ParticleBelief):
-        return belief.update(feedback)
-    if isinstance(belief, FeasibleSet):
-        return belief.constrain(feedback.log_likelihood(rewards, beta=np.inf))
-    return belief.update(feedback.log_likelihood(rewards))
+def _selected(selection) -> tuple[Feedback, float]:
+    if isinstance(selection, ScoredQuery):
+        return check_query(selection.query, "select(belief).query"), selection.score
+    return check_query(selection, "select(belief)"), float("nan")
 
 
 def active_learning(
-    belief: Belief | FeasibleSet,
-    rewards: np.ndarray,
-    select: Callable[[Belief | FeasibleSet], Query],
-    respond: Callable[[Query], Feedback],
+    belief,
+    select: Callable,
+    respond: Callable[[Feedback], Feedback],
     iterations: int,
-    measure: Callable[[Belief | FeasibleSet], dict] | None = None,
+    measure: Callable[..., dict] | None = None,
 ) -> LearningRun:
     """Ask ``iterations`` queries greedily, updating the belief after every answer (Eq. 6).
 
     Parameters
     ----------
-    belief : Belief, FeasibleSet or ParticleBelief
-        The prior over the rows of ``rewards`` (a particle belief carries its own points).
-    rewards : ndarray, shape (reward, feature), or None for a ParticleBelief
-        The reward space the belief is over (linear rewards ``r(xi) = w . phi(xi)``).
+    belief : a belief (:class:`rrc.belief.BeliefProtocol`)
+        The prior, over its own rewards.
     select : callable
-        ``select(belief) -> Query``, the next query given the current belief.
+        ``select(belief)`` -> the next query (an unanswered Feedback, or a ScoredQuery).
     respond : callable
         ``respond(query) -> Feedback``, the human's answered feedback.
     iterations : int
@@ -171,44 +169,40 @@ def active_learning(
 
     Examples
     --------
-    Learn a 2-D reward from comparisons of the two unit trajectories, hard constraints:
+    Learn a 2-D reward from comparisons chosen by information gain, hard constraints:
 
     >>> import numpy as np
-    >>> from rrc import FeasibleSet, Feedback, RationalHuman, active_learning, circle
-    >>> from rrc.active import Query
-    >>> rewards = circle(8)                                # rewards[reward, feature]
-    >>> ask = lambda belief: Query("comparison", 0, (0, 1), feedback=Feedback(
-    ...     "comparison", np.eye(2), beta=np.inf))
-    >>> run = active_learning(FeasibleSet.full(8), rewards, ask, RationalHuman(rewards[2]),
-    ...                       iterations=1, measure=lambda feasible: {"kept": feasible.count})
-    >>> [record["kept"] for record in run.records]
-    [8, 5]
+    >>> import rrc
+    >>> rewards = rrc.circle(8)                              # rewards[reward, feature]
+    >>> batch = rrc.QueryBatch.comparisons(np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]))
+    >>> select = lambda feasible: rrc.best_query([batch], feasible, rrc.HardVolumeRemoval())
+    >>> run = rrc.active_learning(rrc.FeasibleSet.full(rewards), select,
+    ...                           rrc.RationalHuman(rewards[2]), iterations=2,
+    ...                           measure=lambda feasible: {"kept": feasible.count})
+    >>> [record["kept"] for record in run.records], run.records[1]["score"]
+    ([8, 5, 4], -5.0)
     """
     if isinstance(iterations, bool) or not isinstance(iterations, int | np.integer) or (
         iterations < 0
     ):
-        raise ValueError(f"iterations must be an integer >= 0; got {iterations!r}")
-    if isinstance(belief, ParticleBelief):
-        rewards = None  # the particles are the rewards, and they move
-    else:
-        rewards = np.asarray(rewards, dtype=float)
-    if rewards is not None and (rewards.ndim != 2 or rewards.shape[0] != len(belief)):
-        raise ValueError(
-            f"rewards must be (reward, feature) with one row per belief entry ({len(belief)}); "
-            f"got shape {rewards.shape}"
-        )
+        raise ValueError(f"iterations: got {iterations!r}; allowed: an integer >= 0")
+    for name, part in (("select", select), ("respond", respond)):
+        if not callable(part):
+            raise TypeError(f"{name}: got {type(part).__name__}; allowed: a callable")
     measure = measure if measure is not None else (lambda _: {})
     run = LearningRun()
     run.beliefs.append(belief)
-    run.records.append({"iteration": 0, "feedback": "none", "query_set": -1, "score": np.nan,
+    run.records.append({"iteration": 0, "feedback": "none", "source": None, "score": np.nan,
                         **measure(belief)})
     for iteration in range(1, int(iterations) + 1):
-        query = select(belief)
+        query, score = _selected(select(belief))
         answered = respond(query)
-        belief = _updated(belief, answered, rewards)
+        if not isinstance(answered, Feedback) or answered.answer is None:
+            raise ValueError(f"respond: returned {answered!r:.80} for the {query.kind} query; "
+                             "allowed: the answered Feedback (query.answered(index))")
+        belief = belief.update(answered)
         run.beliefs.append(belief)
         run.feedback.append(answered)
         run.records.append({"iteration": iteration, "feedback": query.kind,
-                            "query_set": query.query_set, "score": query.score,
-                            **measure(belief)})
+                            "source": query.source, "score": score, **measure(belief)})
     return run

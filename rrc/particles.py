@@ -27,6 +27,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.special import logsumexp
 
+from rrc.belief import weights_above
 from rrc.feedback import Feedback
 from rrc.reward_space import sphere_samples
 
@@ -76,6 +77,8 @@ class ParticleBelief:
     >>> mean = belief.mean()
     >>> bool(mean[0] > mean[1])                  # the first feature is preferred
     True
+    >>> belief.map().shape, belief.hard           # a point estimate; a soft belief
+    ((4,), False)
     >>> belief.moves > 0, len(belief)             # the particles moved, n is kept
     (True, 500)
     """
@@ -89,6 +92,8 @@ class ParticleBelief:
     min_step: float = 0.01
     moves: int = 0
     acceptance: float = field(default=float("nan"))
+
+    hard = False
 
     def __post_init__(self) -> None:
         particles = np.asarray(self.particles, dtype=float)
@@ -117,14 +122,22 @@ class ParticleBelief:
         return len(self.particles)
 
     @property
-    def points(self) -> np.ndarray:
-        """The particles, ``points[particle, feature]``: the rewards the belief is over."""
+    def rewards(self) -> np.ndarray:
+        """The particles, ``rewards[particle, feature]``: the rewards the belief is over now
+        (they move when the belief resamples)."""
         return self.particles
 
     @property
     def probabilities(self) -> np.ndarray:
         """The particle weights, shape (particle,), summing to one."""
         return np.exp(self.log_weights)
+
+    weights = probabilities
+
+    def support(self, min_weight: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """``(kept[particle], weights[kept])``: particles heavier than ``min_weight``,
+        renormalized."""
+        return weights_above(self.probabilities, min_weight)
 
     def effective_sample_size(self) -> float:
         """``1 / sum_i w_i^2``: n for equal weights, 1 when one particle holds all."""
@@ -141,16 +154,18 @@ class ParticleBelief:
         return float(result) if np.ndim(result) == 0 else result
 
     def mean(self) -> np.ndarray:
-        """The posterior mean direction (the weighted mean, normalized), shape (feature,)."""
-        mean = self.expectation(self.particles)
+        """The posterior mean reward ``sum_i w_i particles[i]``, shape (feature,) (inside the
+        unit ball: normalize it for a direction)."""
+        return self.expectation(self.particles)
+
+    def map(self) -> np.ndarray:
+        """The heaviest particle (the first of ties), shape (feature,)."""
+        return self.particles[int(np.argmax(self.log_weights))].copy()
+
+    def _mean_direction(self) -> np.ndarray:
+        mean = self.mean()
         norm = np.linalg.norm(mean)
         return mean / norm if norm > 0 else mean
-
-    def as_belief(self):
-        """The weights as an :class:`rrc.belief.Belief` over the current particles."""
-        from rrc.belief import Belief
-
-        return Belief(self.log_weights)
 
     def log_likelihood(self, points: np.ndarray) -> np.ndarray:
         """``sum_k log P(c*_k | r)`` of all feedback so far at ``points[point, feature]``."""
@@ -163,8 +178,12 @@ class ParticleBelief:
         """Eq. 6 with answered feedback; resample and move when the ESS falls too low."""
         observed = (feedback,) if isinstance(feedback, Feedback) else tuple(feedback)
         for item in observed:
+            if not isinstance(item, Feedback):
+                raise TypeError(f"feedback: got {type(item).__name__}; allowed: an answered "
+                                "rrc.Feedback (or a sequence of them)")
             if item.answer is None:
-                raise ValueError(f"{item.kind}: the feedback has no answer to update with")
+                raise ValueError(f"feedback: the {item.kind} query has no answer to update "
+                                 "with; allowed: an answered Feedback")
         log_weights = self.log_weights.copy()
         for item in observed:
             log_weights += item.log_likelihood(self.particles)
@@ -179,7 +198,7 @@ class ParticleBelief:
         return belief
 
     def _step(self) -> float:
-        spread = np.sqrt(self.expectation(np.square(self.particles - self.mean())).sum())
+        spread = np.sqrt(self.expectation(np.square(self.particles - self._mean_direction())).sum())
         return max(self.min_step, 0.5 * float(spread))
 
     def _resample_and_move(self) -> ParticleBelief:

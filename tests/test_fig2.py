@@ -218,7 +218,7 @@ def test_the_scene_search_command_writes_scenes_in_the_format_of_conf_env_arm(tm
     import yaml
 
     done = run_python_module(
-        "pipelines.fig2_scene_search", "--candidates", "1", "--pool-sizes", "2", "3",
+        "pipelines.fig2.scene_search", "--candidates", "1", "--pool-sizes", "2", "3",
         "--finalists", "1", "--screen-perturbations", "0", "--perturbations", "1",
         "--n-jobs", "1", "--out", str(tmp_path), "optimizer.n_waypoints=4",
         "optimizer.max_iterations=5", "reward_space.n=50")

@@ -6,11 +6,10 @@
   efficiency, table and human proximity (D-2, D-3) with their gradients;
 - ``rrc.envs.arm_planning``: the trajectory optimizer standing in for TrajOpt, the nested
   design of pool thetas, trajectory pools and the batched planner
-  ``xi(theta) = argmin_{xi in T} theta . phi(xi)``;
-- ``rrc.envs.arm_study``: the case study, proxy reward, improvement and comparison as hard
-  constraints, the active queries (D-5) and the search for theta* (D-1);
-- ``rrc.envs.arm_scenes``: the seeded search of the placements of the table and the human, by
-  the figure's claims at several pool sizes and under small moves.
+  ``xi(theta) = argmin_{xi in T} theta . phi(xi)``.
+
+Figure 2's case study (the stages, the search for theta*, the search of the scenes) is an
+experiment, not library code: it lives with its pipeline, ``pipelines/fig2/``.
 """
 
 from rrc.envs.arm_features import (
@@ -31,6 +30,7 @@ from rrc.envs.arm_planning import (
     TrajectoryPool,
     initial_trajectories,
     merge_pools,
+    improvements_from_costs,
     minimal_improvements,
     optimize_for_thetas,
     optimize_trajectory,
@@ -38,22 +38,18 @@ from rrc.envs.arm_planning import (
     pool_design,
     pool_from_optima,
 )
-from rrc.envs.arm_scenes import PlacementBox, SearchSettings, search_scenes, story
-from rrc.envs.arm_study import Study, run_stages, search_true_theta
 
 __all__ = [
     "FEATURE_NAMES",
     "JOINT_LOWER",
     "JOINT_UPPER",
     "ArmEnvironment",
-    "PlacementBox",
-    "SearchSettings",
-    "Study",
     "TrajectoryPool",
     "end_effector_paths",
     "forward_kinematics",
     "forward_kinematics_with_jacobian",
     "initial_trajectories",
+    "improvements_from_costs",
     "merge_pools",
     "minimal_improvements",
     "optimize_for_thetas",
@@ -61,10 +57,6 @@ __all__ = [
     "plan",
     "pool_design",
     "pool_from_optima",
-    "run_stages",
-    "search_scenes",
-    "search_true_theta",
-    "story",
     "trajectory_features",
     "trajectory_features_with_gradient",
     "within_joint_limits",

@@ -346,10 +346,15 @@ def minimal_improvements(
         Pool index of each trajectory's improvement (the trajectory itself when it is already
         the best of the pool for theta).
     """
-    costs = np.atleast_2d(thetas) @ pool_features.T  # [theta, trajectory]
+    return improvements_from_costs(np.atleast_2d(thetas) @ pool_features.T, distances)
+
+
+def improvements_from_costs(costs: np.ndarray, distances: np.ndarray) -> np.ndarray:
+    """:func:`minimal_improvements` from ``costs[theta, trajectory] = theta . phi``, shape
+    (trajectory, theta)."""
     better = costs[:, None, :] < costs[:, :, None]  # [theta, nominal, other]
     improved = np.argmin(np.where(better, distances[None, :, :], np.inf), axis=-1)
-    itself = np.broadcast_to(np.arange(len(pool_features)), improved.shape)
+    itself = np.broadcast_to(np.arange(costs.shape[1]), improved.shape)
     return np.where(better.any(axis=-1), improved, itself).T
 
 

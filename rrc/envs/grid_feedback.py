@@ -1,11 +1,12 @@
 """Every kind of feedback of Table 1 that an RGB gridworld query set grounds (Figure 3's worlds).
 
-A query set is one (world, start, goal). Its :class:`TrajectoryLibrary` keeps the *paths* of
-the optimal and noisy rollouts of a set of rewards (:mod:`rrc.envs.planning`, D-7 and D-9),
-deduplicated by features (the first path of each feature vector is kept), so that feedback
-that looks inside a trajectory (a correction, turning the robot off, a segment) has cells to
-work on. :class:`GridFeedbackEnvironment` is a :class:`rrc.feedback.FeedbackEnvironment` over
-one library; the groundings are decision D-21 (docs/DECISIONS.md):
+A query set is one (world, start, goal). Its :class:`rrc.envs.planning.TrajectoryLibrary`
+keeps the *paths* of the optimal and noisy rollouts of a set of rewards (D-7 and D-9),
+deduplicated by features, so that feedback that looks inside a trajectory (a correction,
+turning the robot off, a segment) has cells to work on. :class:`GridFeedbackEnvironment` is a
+:class:`rrc.feedback.FeedbackEnvironment` over one library, and a
+:class:`rrc.selection.QuerySet`: :func:`rrc.selection.candidate_queries` builds every candidate
+of the asked kinds from it. The groundings are decision D-21 (docs/DECISIONS.md):
 
 - comparison: two library paths, psi = identity;
 - demonstration: C = the whole library, psi = identity;
@@ -28,8 +29,6 @@ Initial state is not grounded: every path of a query set starts in the same cell
 
 The robot's path in a query set is its plan under the current belief: the library path that
 is best under the posterior-mean reward (:meth:`GridFeedbackEnvironment.robot_trajectory`).
-:func:`candidate_queries` builds every candidate query of the asked kinds over several query
-sets for :func:`rrc.selection.best_query`.
 
 Array conventions: ``paths[path, step]`` (flat cells of the library's world, ``-1`` after the
 goal is reached), ``features[path, feature]``, ``rewards[reward, feature]``.
@@ -38,26 +37,15 @@ goal is reached), ``features[path, feature]``, ``rewards[reward, feature]``.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
 
-from rrc.active import comparison_candidates
-from rrc.belief import Belief
-from rrc.envs.gridworld import GridWorld
-from rrc.envs.planning import DEFAULT_CHUNK, manhattan, plan, reachable_region
+from rrc.envs.planning import TrajectoryLibrary, Walk
 from rrc.feedback import Feedback
 from rrc.selection import QueryBatch
 
-__all__ = [
-    "GROUNDED_KINDS",
-    "Walk",
-    "TrajectoryLibrary",
-    "trajectory_library",
-    "GridFeedbackEnvironment",
-    "candidate_queries",
-]
+__all__ = ["GROUNDED_KINDS", "GridFeedbackEnvironment"]
 
 GROUNDED_KINDS = (
     "comparison",
@@ -72,109 +60,6 @@ GROUNDED_KINDS = (
 """The kinds of Table 1 a query set grounds (D-21), in the order candidates are built."""
 
 
-@dataclass(frozen=True)
-class Walk:
-    """A walk ``x_0, x_1, ..., x_T`` on the grid (flat cells of the library's world).
-
-    ``len(walk)`` is its number of moves T; ``walk[i:j]`` is the stretch of moves ``i .. j-1``,
-    the walk ``x_i, ..., x_j``. Its features are the summed colours of the entered cells
-    ``x_1 .. x_T`` (D-7).
-    """
-
-    cells: tuple[int, ...]
-
-    def __len__(self) -> int:
-        return len(self.cells) - 1
-
-    def __getitem__(self, index: slice) -> Walk:
-        if not isinstance(index, slice) or index.step not in (None, 1):
-            raise ValueError(f"a walk is sliced by moves (walk[i:j]); got {index!r}")
-        start, stop, _ = index.indices(len(self))
-        return Walk(self.cells[start : max(start, stop) + 1])
-
-
-@dataclass(frozen=True, eq=False)
-class TrajectoryLibrary:
-    """The paths of one query set, deduplicated by features.
-
-    Attributes
-    ----------
-    world : GridWorld
-        The region of the world the paths can reach (:func:`rrc.envs.planning.reachable_region`).
-    start, goal : int
-        Flat cells of ``world``.
-    horizon : int
-    paths : ndarray of int, shape (path, horizon + 1)
-        ``-1`` after the goal is reached.
-    features : ndarray, shape (path, 3)
-    """
-
-    world: GridWorld
-    start: int
-    goal: int
-    horizon: int
-    paths: np.ndarray
-    features: np.ndarray
-
-    def __len__(self) -> int:
-        return len(self.features)
-
-    def walk(self, index: int) -> Walk:
-        row = self.paths[index]
-        return Walk(tuple(int(cell) for cell in row[row >= 0]))
-
-
-def trajectory_library(
-    world: GridWorld,
-    pair: int,
-    rewards: np.ndarray,
-    *,
-    detour: int,
-    noise_scale: float = 0.0,
-    n_noisy: int = 0,
-    rng: np.random.Generator | None = None,
-    decimals: int = 9,
-    chunk_size: int = DEFAULT_CHUNK,
-) -> TrajectoryLibrary:
-    """The library of ``world.start_goal_pairs[pair]``: every reward's optimal path, then
-    ``n_noisy`` noisy rollouts per reward (D-9), the first path of each feature vector (rounded
-    to ``decimals``) kept, in that order.
-
-    Parameters
-    ----------
-    rewards : ndarray, shape (reward, 3)
-    detour : int
-        Moves allowed beyond the Manhattan distance, >= 0.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from rrc.envs.gridworld import make_gridworlds
-    >>> from rrc.envs.grid_feedback import trajectory_library
-    >>> from rrc.reward_space import fibonacci_sphere
-    >>> (world, *_), _ = make_gridworlds(n_train=1, n_test=1, height=8, width=8, n_pairs=1,
-    ...                                  min_pair_distance=5, seed=0)
-    >>> library = trajectory_library(world, 0, fibonacci_sphere(50), detour=2)
-    >>> walk = library.walk(0)
-    >>> (walk.cells[0], walk.cells[-1]) == (library.start, library.goal)
-    True
-    """
-    if detour < 0 or n_noisy < 0:
-        raise ValueError(f"detour and n_noisy must be >= 0; got {detour} and {n_noisy}")
-    start, goal = (int(cell) for cell in world.start_goal_pairs[pair])
-    horizon = manhattan(world, start, goal) + detour
-    region, region_start, region_goal = reachable_region(world, start, goal, horizon)
-    optimal, noisy, optimal_paths, noisy_paths = plan(
-        world, np.asarray(rewards, dtype=float), start, goal, horizon, noise_scale=noise_scale,
-        n_noisy=n_noisy, rng=rng, chunk_size=chunk_size, paths=True)
-    start, goal = region_start, region_goal
-    features = np.concatenate([optimal, noisy])
-    paths = np.concatenate([optimal_paths, noisy_paths])
-    _, first = np.unique(np.round(features, decimals), axis=0, return_index=True)
-    kept = np.sort(first)
-    return TrajectoryLibrary(region, start, goal, horizon, paths[kept], features[kept])
-
-
 class GridFeedbackEnvironment:
     """A :class:`rrc.feedback.FeedbackEnvironment` over one :class:`TrajectoryLibrary` (D-21).
 
@@ -185,18 +70,39 @@ class GridFeedbackEnvironment:
         Size of a correction's choice set (the robot's path included), >= 2.
     segment_length : int
         Moves per stretch of a credit assignment, >= 1 (shortened to the robot's path).
+    proxies : ndarray, shape (proxy, feature), optional
+        The proxy rewards of a proxy-reward query (needed for that kind only).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import rrc
+    >>> from rrc.envs.gridworld import make_gridworlds
+    >>> from rrc.envs.grid_feedback import GridFeedbackEnvironment
+    >>> from rrc.envs.planning import trajectory_library
+    >>> (world, *_), _ = make_gridworlds(n_train=1, n_test=1, height=8, width=8, n_pairs=1,
+    ...                                  min_pair_distance=5, seed=0)
+    >>> rewards = rrc.fibonacci_sphere(100)
+    >>> env = GridFeedbackEnvironment(trajectory_library(world, 0, rewards, detour=2))
+    >>> candidates = rrc.candidate_queries([env], ["comparison", "correction", "off"],
+    ...                                    rrc.Belief.uniform(rewards), beta=5.0,
+    ...                                    max_candidates=6)
+    >>> query, gain = rrc.best_query(candidates, rrc.Belief.uniform(rewards),
+    ...                              rrc.InformationGain())
+    >>> query.kind in ("comparison", "correction", "off"), query.source, gain > 0
+    (True, 0, True)
     """
 
     def __init__(self, library: TrajectoryLibrary, n_corrections: int = 8,
-                 segment_length: int = 4):
-        if n_corrections < 2 or segment_length < 1:
-            raise ValueError(
-                f"n_corrections must be >= 2 and segment_length >= 1; got {n_corrections} and "
-                f"{segment_length}"
-            )
+                 segment_length: int = 4, proxies: np.ndarray | None = None):
+        for name, value, least in (("n_corrections", n_corrections, 2),
+                                   ("segment_length", segment_length, 1)):
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < least:
+                raise ValueError(f"{name}: got {value!r}; allowed: an integer >= {least}")
         self.library = library
         self.n_corrections = int(n_corrections)
         self.segment_length = int(segment_length)
+        self.proxies = None if proxies is None else np.asarray(proxies, dtype=float)
         self._walks = tuple(library.walk(index) for index in range(len(library)))
         self._known = {walk.cells: index for index, walk in enumerate(self._walks)}
 
@@ -233,11 +139,26 @@ class GridFeedbackEnvironment:
         """The library path best under ``reward`` (the first of ties)."""
         return self._walks[int(np.argmax(self.library.features @ np.asarray(reward, float)))]
 
+    # -- the QuerySet protocol --
+
+    @property
+    def features(self) -> np.ndarray:
+        """The library's trajectory features (comparisons and demonstrations)."""
+        return self.library.features
+
+    def queries(self, kind: str, belief, beta: float) -> list:
+        """The candidate queries of ``kind`` (besides comparisons and demonstrations) under
+        ``belief`` (whose posterior-mean reward plans the robot's path)."""
+        if kind not in GROUNDED_KINDS:
+            raise ValueError(f"kinds: {kind!r} is not grounded by a gridworld query set; "
+                             f"allowed: {', '.join(GROUNDED_KINDS)}")
+        return _kind_queries(kind, self, self.robot_trajectory(belief), beta, self.proxies)
+
     # -- what the queries need besides --
 
-    def robot_trajectory(self, rewards: np.ndarray, belief: Belief) -> Walk:
+    def robot_trajectory(self, belief) -> Walk:
         """The robot's plan: the library path best under the posterior-mean reward."""
-        return self.optimal_trajectory(belief.probabilities @ rewards)
+        return self.optimal_trajectory(belief.mean())
 
     def utterances(self) -> list[str]:
         """The utterances of the language kind (see the module docstring), in a fixed order."""
@@ -294,7 +215,8 @@ def _kind_queries(kind: str, env: GridFeedbackEnvironment, robot: Walk, beta: fl
                                                   labels=query.labels)]
     if kind == "proxy_reward":
         if proxies is None:
-            raise ValueError("proxy_reward candidates need proxies (proxy, feature)")
+            raise ValueError("proxies: proxy_reward candidates need proxy rewards; allowed: "
+                             "GridFeedbackEnvironment(..., proxies=array (proxy, feature))")
         return [Feedback.proxy_reward(env, proxies, beta=beta)]
     colours = env.library.world.cell_features[list(robot.cells)]  # [step, feature]
     colours[0] = 0.0  # the start is not entered
@@ -314,67 +236,3 @@ def _kind_queries(kind: str, env: GridFeedbackEnvironment, robot: Walk, beta: fl
     held = so_far[times] + (moves - times)[:, None] * colours[times]
     choices = np.stack([times, np.zeros_like(times)], axis=1)
     return [QueryBatch(kind, choices, groundings=np.concatenate([so_far[-1:], held]), beta=beta)]
-
-
-def candidate_queries(
-    environments: Sequence[GridFeedbackEnvironment],
-    kinds: Sequence[str],
-    rewards: np.ndarray,
-    belief: Belief,
-    *,
-    beta: float,
-    max_candidates: int = 12,
-    kept: np.ndarray | None = None,
-    proxies: np.ndarray | None = None,
-) -> list[QueryBatch]:
-    """The candidate queries of ``kinds`` over every query set, as batches for
-    :func:`rrc.selection.best_query` (``query_set`` = the set's index in ``environments``).
-
-    Parameters
-    ----------
-    environments : sequence of GridFeedbackEnvironment
-        One per query set.
-    kinds : sequence of str
-        Among :data:`GROUNDED_KINDS`; candidates come kind by kind in this order (a tie in
-        :func:`rrc.selection.best_query` goes to the earlier).
-    rewards : ndarray, shape (reward, feature)
-        The reward space ``belief`` is over.
-    belief : Belief
-        Gives the robot's path (the plan of the posterior-mean reward).
-    beta : float
-        The rationality the answers are read with.
-    max_candidates : int
-        Comparisons: every pair of the ``max_candidates`` paths of a set optimal for the most
-        rewards of ``kept`` (:func:`rrc.active.comparison_candidates`).
-    kept : ndarray of bool, shape (reward,), optional
-        The rewards the comparison candidates are chosen on (default: every reward).
-    proxies : ndarray, shape (proxy, feature), optional
-        The proxy rewards of a proxy-reward query (required for that kind).
-
-    Returns
-    -------
-    list of QueryBatch
-    """
-    unknown = [kind for kind in kinds if kind not in GROUNDED_KINDS]
-    if unknown:
-        raise ValueError(f"kinds {unknown} are not grounded by a query set; allowed: "
-                         f"{', '.join(GROUNDED_KINDS)}")
-    rewards = np.asarray(rewards, dtype=float)
-    kept = np.ones(len(rewards), dtype=bool) if kept is None else np.asarray(kept, dtype=bool)
-    robots = [env.robot_trajectory(rewards, belief) for env in environments]
-    batches = []
-    for kind in kinds:
-        for index, env in enumerate(environments):
-            features = env.library.features
-            if kind == "comparison":
-                if len(features) >= 2:
-                    candidates = comparison_candidates(rewards[kept] @ features.T, max_candidates)
-                    batches.append(QueryBatch.comparisons(
-                        features, candidates, beta=beta, query_set=index))
-            elif kind == "demonstration":
-                batches.append(QueryBatch.demonstration(features, beta=beta, query_set=index))
-            else:
-                for query in _kind_queries(kind, env, robots[index], beta, proxies):
-                    batches += ([replace(query, query_set=index)] if isinstance(query, QueryBatch)
-                                else QueryBatch.from_feedback([query], query_set=index))
-    return batches

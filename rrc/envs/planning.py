@@ -41,7 +41,7 @@ trajectory sets, ``paths[reward, step]`` (flat cells, ``-1`` after the goal is r
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -50,31 +50,6 @@ from rrc.envs.gridworld import GridWorld
 MOVE_NAMES = ("up", "down", "left", "right")
 DEFAULT_CHUNK = 128
 _CHUNKS_PER_BLOCK = 2  # plan() computes this many chunks at once (the noise stays per chunk)
-
-
-@dataclass(frozen=True)
-class TrajectorySet:
-    """The trajectory set Xi of one (world, start, goal), deduplicated by features.
-
-    Attributes
-    ----------
-    features : ndarray, shape (trajectories, 3)
-        ``features[trajectory, feature]``, summed colours of each distinct trajectory.
-    optimal : ndarray of int, shape (rewards,)
-        Index into ``features`` of each planned reward's optimal trajectory.
-    start, goal, horizon : int
-    """
-
-    features: np.ndarray
-    optimal: np.ndarray
-    start: int
-    goal: int
-    horizon: int
-
-    @property
-    def optimal_features(self) -> np.ndarray:
-        """``[reward, feature]``: the features of each reward's optimal trajectory."""
-        return self.features[self.optimal]
 
 
 def manhattan(world: GridWorld, start: int, goal: int) -> int:
@@ -369,44 +344,131 @@ def plan(
     return np.concatenate(optimal), noisy_features, np.concatenate(optimal_paths), noisy_cells
 
 
-def trajectory_set(
+@dataclass(frozen=True)
+class Walk:
+    """A walk ``x_0, x_1, ..., x_T`` on the grid (flat cells of the library's world).
+
+    ``len(walk)`` is its number of moves T; ``walk[i:j]`` is the stretch of moves ``i .. j-1``,
+    the walk ``x_i, ..., x_j``. Its features are the summed colours of the entered cells
+    ``x_1 .. x_T`` (D-7).
+    """
+
+    cells: tuple[int, ...]
+
+    def __len__(self) -> int:
+        return len(self.cells) - 1
+
+    def __getitem__(self, index: slice) -> Walk:
+        if not isinstance(index, slice) or index.step not in (None, 1):
+            raise ValueError(f"a walk is sliced by moves (walk[i:j]); got {index!r}")
+        start, stop, _ = index.indices(len(self))
+        return Walk(self.cells[start : max(start, stop) + 1])
+
+
+@dataclass(frozen=True, eq=False)
+class TrajectoryLibrary:
+    """The paths of one query set, deduplicated by features.
+
+    Attributes
+    ----------
+    world : GridWorld
+        The region of the world the paths can reach (:func:`rrc.envs.planning.reachable_region`).
+    start, goal : int
+        Flat cells of ``world``.
+    horizon : int
+    paths : ndarray of int, shape (path, horizon + 1)
+        ``-1`` after the goal is reached.
+    features : ndarray, shape (path, 3)
+    optimal : ndarray of int, shape (reward,), optional
+        The row of each planned reward's optimal path (the rewards ``trajectory_library``
+        planned).
+    """
+
+    world: GridWorld
+    start: int
+    goal: int
+    horizon: int
+    paths: np.ndarray
+    features: np.ndarray
+    optimal: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return len(self.features)
+
+    @property
+    def optimal_features(self) -> np.ndarray:
+        """``[reward, feature]``: the features of each planned reward's optimal path."""
+        return self.features[self.optimal]
+
+    def ordered_by_features(self, decimals: int = 9) -> TrajectoryLibrary:
+        """The same paths, rows sorted lexicographically by their features rounded to
+        ``decimals`` (a canonical order, independent of the order they were planned in)."""
+        rounded = np.round(self.features, decimals)
+        order = np.lexsort(rounded.T[::-1])
+        position = np.argsort(order)
+        optimal = None if self.optimal is None else position[self.optimal]
+        return replace(self, paths=self.paths[order], features=self.features[order],
+                       optimal=optimal)
+
+    def walk(self, index: int) -> Walk:
+        row = self.paths[index]
+        return Walk(tuple(int(cell) for cell in row[row >= 0]))
+
+
+def trajectory_library(
     world: GridWorld,
-    rewards: np.ndarray,
     pair: int,
+    rewards: np.ndarray,
     *,
     detour: int,
-    noise_scale: float,
-    n_noisy: int,
-    rng: np.random.Generator,
+    noise_scale: float = 0.0,
+    n_noisy: int = 0,
+    rng: np.random.Generator | None = None,
     decimals: int = 9,
-) -> TrajectorySet:
-    """Xi for ``world.start_goal_pairs[pair]``: every reward's optimal trajectory plus
-    ``n_noisy`` noisy rollouts per reward (D-9), deduplicated by features rounded to
-    ``decimals`` (trajectories with equal features are equal under every linear reward).
+    chunk_size: int = DEFAULT_CHUNK,
+) -> TrajectoryLibrary:
+    """The trajectory set Xi of ``world.start_goal_pairs[pair]``: every reward's optimal path,
+    then ``n_noisy`` noisy rollouts per reward (D-9), the first path of each feature vector
+    (rounded to ``decimals``: paths with equal features are equal under every linear reward)
+    kept, in that order.
 
     Parameters
     ----------
-    rewards : ndarray, shape (rewards, 3)
+    rewards : ndarray, shape (reward, 3)
     detour : int
         Moves allowed beyond the Manhattan distance, >= 0.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc.envs.gridworld import make_gridworlds
+    >>> from rrc.envs.planning import trajectory_library
+    >>> from rrc.reward_space import fibonacci_sphere
+    >>> (world, *_), _ = make_gridworlds(n_train=1, n_test=1, height=8, width=8, n_pairs=1,
+    ...                                  min_pair_distance=5, seed=0)
+    >>> library = trajectory_library(world, 0, fibonacci_sphere(50), detour=2)
+    >>> walk = library.walk(0)
+    >>> (walk.cells[0], walk.cells[-1]) == (library.start, library.goal)
+    True
     """
-    if detour < 0:
-        raise ValueError(f"detour must be >= 0, got {detour}")
-    if n_noisy < 0:
-        raise ValueError(f"n_noisy must be >= 0, got {n_noisy}")
-    start, goal = (int(c) for c in world.start_goal_pairs[pair])
+    if detour < 0 or n_noisy < 0:
+        raise ValueError(f"detour and n_noisy must be >= 0; got {detour} and {n_noisy}")
+    start, goal = (int(cell) for cell in world.start_goal_pairs[pair])
     horizon = manhattan(world, start, goal) + detour
-    optimal, noisy = plan(
-        world, rewards, start, goal, horizon, noise_scale=noise_scale, n_noisy=n_noisy, rng=rng
-    )
-    pooled = np.concatenate([optimal, noisy])
-    _, first, inverse = np.unique(
-        np.round(pooled, decimals), axis=0, return_index=True, return_inverse=True
-    )
-    return TrajectorySet(
-        features=pooled[first],
-        optimal=inverse.reshape(-1)[: len(rewards)],
-        start=start,
-        goal=goal,
-        horizon=horizon,
-    )
+    region, region_start, region_goal = reachable_region(world, start, goal, horizon)
+    optimal, noisy, optimal_paths, noisy_paths = plan(
+        world, np.asarray(rewards, dtype=float), start, goal, horizon, noise_scale=noise_scale,
+        n_noisy=n_noisy, rng=rng, chunk_size=chunk_size, paths=True)
+    start, goal = region_start, region_goal
+    features = np.concatenate([optimal, noisy])
+    paths = np.concatenate([optimal_paths, noisy_paths])
+    _, first, inverse = np.unique(np.round(features, decimals), axis=0, return_index=True,
+                                  return_inverse=True)
+    kept = np.sort(first)
+    row_of_unique = np.empty(len(first), dtype=np.intp)
+    row_of_unique[np.argsort(first)] = np.arange(len(first))
+    optimal_rows = row_of_unique[inverse.reshape(-1)[: len(rewards)]]
+    return TrajectoryLibrary(region, start, goal, horizon, paths[kept], features[kept],
+                             optimal_rows)
+
+

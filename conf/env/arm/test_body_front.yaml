@@ -1,5 +1,5 @@
 # Test environment: the human stands in front of the robot, in the way of the direct motion.
-# Placement chosen by `python -m pipelines.fig2_scene_search` (seed 0).
+# Placement chosen by `python -m pipelines.fig2.scene_search` (seed 0).
 _target_: rrc.envs.arm_features.ArmEnvironment
 name: test_body_front
 table_height: -0.1

@@ -1,6 +1,6 @@
 # Training environment: the human's arm reaches across close in front of the robot, well above
 # the motion (arm axis along y); the table just below the sweep of the end effector. Placement
-# chosen by `python -m pipelines.fig2_scene_search` (seed 0).
+# chosen by `python -m pipelines.fig2.scene_search` (seed 0).
 _target_: rrc.envs.arm_features.ArmEnvironment
 name: train_arm_above
 table_height: 0.1

@@ -1,7 +1,7 @@
 # Training environment: the human stands off to the side (body axis, 1.3 m to the robot's
 # right), the table low. Positions in metres in the robot's base frame (x forward, z up),
 # configurations in radians (Franka Panda joint order). Placement chosen by
-# `python -m pipelines.fig2_scene_search` (seed 0, its defaults; see conf/fig2.yaml).
+# `python -m pipelines.fig2.scene_search` (seed 0, its defaults; see conf/fig2.yaml).
 _target_: rrc.envs.arm_features.ArmEnvironment
 name: train_human_aside
 table_height: -0.18

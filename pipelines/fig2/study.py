@@ -35,16 +35,15 @@ theta planning theta*'s trajectory in all environments, each stage shrinking the
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from rrc.active import Query as ActiveQuery
-from rrc.active import comparison_counts
 from rrc.belief import FeasibleSet
-from rrc.envs.arm_planning import minimal_improvements, plan
+from rrc.envs.arm_planning import improvements_from_costs, minimal_improvements, plan
 from rrc.feedback import Feedback
 from rrc.learning import RationalHuman, active_learning
+from rrc.selection import HardVolumeRemoval, QueryBatch, ScoredQuery, best_query
 
 STAGES = ("proxy", "improvement", "comparison")
 
@@ -70,12 +69,6 @@ class PoolEnvironment:
         return int(plan(-np.asarray(reward), self.pool_features)[0])
 
 
-def _constrain(mask: np.ndarray, feedback: Feedback, thetas: np.ndarray) -> np.ndarray:
-    """The constraint interpretation: keep the thetas where the answer is a best choice."""
-    log_likelihood = feedback.log_likelihood(-thetas, beta=np.inf)
-    return FeasibleSet(np.asarray(mask, dtype=bool)).constrain(log_likelihood).mask
-
-
 def proxy_mask(
     thetas: np.ndarray, training_features: list[np.ndarray], proxy: np.ndarray
 ) -> np.ndarray:
@@ -96,103 +89,53 @@ def proxy_mask(
         feedback = Feedback.proxy_reward(
             PoolEnvironment(features), -proxies, answer=len(proxies) - 1, beta=np.inf
         )
-        mask = _constrain(mask, feedback, thetas)
+        # the constraint as a mask: F_proxy may be empty, which the search reports
+        mask &= feedback.log_likelihood(-thetas, beta=np.inf) > -np.inf
     return mask
 
 
-def kept_counts(thetas: np.ndarray, mask: np.ndarray, features: np.ndarray) -> np.ndarray:
-    """``counts[a, b] = |{theta in mask : theta . phi(a) <= theta . phi(b)}|`` over a pool.
+class MinimalEdit:
+    """The human's improvement (the answer model of the improvement queries): the pooled
+    trajectory nearest to ``xi_R`` in joint space among those of strictly lower cost
+    (``arm_planning.improvements_from_costs``), in each environment's pool.
 
-    The library's comparison counts (:func:`rrc.active.comparison_counts`) on the rewards
-    ``-theta`` (D-2), so ties follow the one tie rule of :mod:`rrc.choice`.
-    """
-    return comparison_counts(-(thetas[mask] @ features.T))
-
-
-def improvement_scores(
-    thetas: np.ndarray, mask: np.ndarray, features: np.ndarray, distances: np.ndarray
-) -> np.ndarray:
-    """Expected number of thetas kept after an improvement of each nominal, ``scores[nominal]``.
-
-    Each feasible theta, as the human, returns its minimal improvement of the nominal
-    (``arm_planning.minimal_improvements``); the expectation is over the feasible thetas:
-    ``E_theta |{theta' : theta' . phi(improved(theta)) <= theta' . phi(xi_R)}|``.
-    """
-    counts = kept_counts(thetas, mask, features)
-    improved = minimal_improvements(thetas[mask], features, distances)  # [nominal, theta]
-    nominals = np.arange(len(features))[:, None]
-    return counts[improved, nominals].mean(axis=1)
-
-
-def comparison_scores(thetas: np.ndarray, mask: np.ndarray, features: np.ndarray) -> np.ndarray:
-    """Worst-case number of thetas kept after comparing each pair, ``scores[first, second]``.
-
-    The diagonal (a trajectory against itself) keeps every theta and scores ``mask.sum()``.
-    """
-    first_kept = kept_counts(thetas, mask, features)
-    return np.maximum(first_kept, first_kept.T)
-
-
-@dataclass(frozen=True)
-class Query:
-    """One piece of feedback: where it was asked and what was shown and answered.
-
-    ``shown`` are pool indices in ``environment``'s pool; ``answer`` is the pool index the human
-    picked (the improved trajectory for an improvement).
+    A :class:`rrc.selection.HardVolumeRemoval` ``improvement`` model: called with an
+    improvement batch (whose ``source`` is its environment) and ``values[theta, trajectory]``
+    (rewards ``-theta``, D-2), it gives ``improved[theta, trajectory]``.
     """
 
-    stage: str
-    environment: int
-    shown: tuple[int, ...]
-    answer: int
-    score: float
+    def __init__(self, distances: list[np.ndarray]):
+        self.distances = distances
+
+    def __call__(self, batch: QueryBatch, values: np.ndarray) -> np.ndarray:
+        return improvements_from_costs(-values, self.distances[batch.source]).T
 
 
-def best_improvement_query(
-    thetas: np.ndarray, mask: np.ndarray, pool_features: list, distances: list, training: tuple
-) -> Query:
-    """D-5: the nominal trajectory, over the training environments, that best splits ``mask``.
-
-    ``distances[env]`` are the joint-space distances between the pooled trajectories.
-    """
-    scores = [
-        improvement_scores(thetas, mask, pool_features[e], distances[e]) for e in training
-    ]
-    position, nominal = _argmin_over_environments(scores)
-    score = float(scores[position][nominal])
-    return Query("improvement", training[position], (int(nominal),), -1, score)
+def improvement_query(study: Study, feasible: np.ndarray) -> ScoredQuery:
+    """D-5: the nominal trajectory, over the training environments, whose improvement is
+    expected to keep the fewest thetas of ``feasible`` (volume removal, each feasible theta
+    answering as the human would, :class:`MinimalEdit`)."""
+    batches = [QueryBatch.improvements(study.pool_features[e], beta=np.inf, source=e)
+               for e in study.training]
+    scorer = HardVolumeRemoval(improvement=MinimalEdit(study.distances))
+    return best_query(batches, study.feasible_set(feasible), scorer)
 
 
-def best_comparison_query(
-    thetas: np.ndarray, mask: np.ndarray, pool_features: list, training: tuple
-) -> Query:
-    """D-5: the pair, over the training environments, with the smallest worst-case remainder."""
-    scores = [comparison_scores(thetas, mask, pool_features[e]).astype(float) for e in training]
-    for table in scores:
-        table[np.tril_indices(len(table))] = np.inf  # each unordered pair once, no self-pairs
-    position, flat = _argmin_over_environments([table.ravel() for table in scores])
-    first, second = np.unravel_index(flat, scores[position].shape)
-    return Query(
-        "comparison", training[position], (int(first), int(second)), -1,
-        float(scores[position][first, second]),
-    )
+def comparison_query(study: Study, feasible: np.ndarray) -> ScoredQuery:
+    """D-5: the pair, over the training environments, with the smallest worst-case number of
+    thetas of ``feasible`` kept (volume removal)."""
+    batches = [QueryBatch.comparisons(study.pool_features[e], beta=np.inf, source=e)
+               for e in study.training]
+    return best_query(batches, study.feasible_set(feasible), HardVolumeRemoval())
 
 
-def _argmin_over_environments(scores: list[np.ndarray]) -> tuple[int, int]:
-    """Position of the environment and index of the smallest score (the first on ties)."""
-    best = [float(np.min(s)) if s.size else np.inf for s in scores]
-    position = int(np.argmin(best))
-    return position, int(np.argmin(scores[position]))
-
-
-def answer_improvement(query: Query, study: Study, true_index: int) -> Query:
-    """The simulated human returns theta*'s minimal improvement of ``xi_R``."""
-    e = query.environment
-    improved = minimal_improvements(
-        study.thetas[[true_index]], study.pool_features[e], study.distances[e]
-    )
-    answer = int(improved[query.shown[0], 0])
-    return Query(query.stage, query.environment, query.shown, answer, query.score)
+def answer_improvement(query: Feedback, study: Study, true_index: int) -> Feedback:
+    """The simulated human returns theta*'s minimal improvement of ``xi_R`` (the query's last
+    choice): the improvement feedback ``C = {xi_improved, xi_R}``."""
+    robot = query.shown[-1]
+    improved = minimal_improvements(study.thetas[[true_index]], study.pool_features[query.source],
+                                    study.distances[query.source])
+    return query.answered(int(improved[robot, 0]))
 
 
 @dataclass(frozen=True)
@@ -221,14 +164,22 @@ class Study:
         """Pool index of the proxy's planned trajectory in every environment, ``[env]``."""
         return np.array([plan(self.proxy, features)[0] for features in self.pool_features])
 
+    def feasible_set(self, mask: np.ndarray) -> FeasibleSet:
+        """The feasible set of ``mask[theta]`` over the rewards ``-theta`` (D-2)."""
+        return FeasibleSet(np.asarray(mask, dtype=bool), -self.thetas)
+
 
 @dataclass
 class StudyResult:
-    """The stages for one theta*: the feasible masks and the queries with their answers."""
+    """The stages for one theta*: the feasible masks, and the improvement and the comparison
+    as answered feedback (``source``: the environment, ``shown``: pool indices) with the
+    volume-removal score each was chosen by (minus the number of thetas it was expected to
+    keep)."""
 
     true_index: int
     masks: dict[str, np.ndarray] = field(default_factory=dict)
-    queries: list[Query] = field(default_factory=list)
+    feedback: list[Feedback] = field(default_factory=list)
+    scores: list[float] = field(default_factory=list)
 
 
 def proxy_stage(study: Study) -> np.ndarray:
@@ -238,66 +189,47 @@ def proxy_stage(study: Study) -> np.ndarray:
 
 
 def run_stages(study: Study, true_index: int, proxy_feasible: np.ndarray | None = None,
-               improvement_query: Query | None = None,
-               comparison_queries: dict | None = None) -> StudyResult:
+               improvement: ScoredQuery | None = None,
+               comparisons: dict | None = None) -> StudyResult:
     """Proxy, then improvement, then comparison, the human answering for ``thetas[true_index]``.
 
     The improvement and the comparison are two iterations of the library's active learning
     loop (:func:`rrc.learning.active_learning`) on the feasible set, starting from F_proxy.
-    ``proxy_feasible`` and ``improvement_query`` do not depend on theta*, and
-    ``comparison_queries`` (keyed by the improvement's answer, filled on the way) depend on it
-    only through the improvement: a search over theta* passes them to reuse the selections.
+    ``proxy_feasible`` and ``improvement`` (the improvement query) do not depend on theta*, and
+    ``comparisons`` (the comparison queries keyed by the improvement's answer, filled on the
+    way) depend on it only through the improvement: a search over theta* passes them to reuse
+    the selections.
     """
-    thetas, features = study.thetas, study.pool_features
     result = StudyResult(true_index)
     feasible = proxy_stage(study) if proxy_feasible is None else proxy_feasible
     result.masks["proxy"] = feasible
-    if improvement_query is None:
-        improvement_query = best_improvement_query(
-            thetas, feasible, features, study.distances, study.training
-        )
-    cache = {} if comparison_queries is None else comparison_queries
+    if improvement is None:
+        improvement = improvement_query(study, feasible)
+    cache = {} if comparisons is None else comparisons
 
-    def select(current: FeasibleSet) -> ActiveQuery:
-        if not result.queries:
-            return _as_active(improvement_query)
-        improvement = result.queries[0]
-        if improvement.answer not in cache:
-            cache[improvement.answer] = best_comparison_query(
-                thetas, current.mask, features, study.training
-            )
-        return _as_active(cache[improvement.answer], features)
+    def select(current: FeasibleSet) -> ScoredQuery:
+        if not run_feedback:
+            return improvement
+        improved = run_feedback[0].shown[0]
+        if improved not in cache:
+            cache[improved] = comparison_query(study, current.mask)
+        return cache[improved]
 
-    def respond(query: ActiveQuery) -> Feedback:
-        stage = _stage_query(query)
-        environment = PoolEnvironment(features[stage.environment])
-        if stage.stage == "improvement":
-            answered = answer_improvement(stage, study, true_index)
-            result.queries.append(answered)
-            return Feedback.improvement(environment, answered.answer, stage.shown[0], beta=np.inf)
-        feedback = RationalHuman(-thetas[true_index])(query)
-        result.queries.append(replace(stage, answer=stage.shown[feedback.answer]))
-        return feedback
+    def respond(query: Feedback) -> Feedback:
+        if query.kind == "improvement":
+            answered = answer_improvement(query, study, true_index)
+        else:
+            answered = RationalHuman(-study.thetas[true_index])(query)
+        run_feedback.append(answered)
+        return answered
 
-    run = active_learning(FeasibleSet(np.asarray(feasible, dtype=bool)), -thetas, select,
-                          respond, iterations=2)
+    run_feedback: list[Feedback] = []
+    run = active_learning(study.feasible_set(feasible), select, respond, iterations=2)
     result.masks["improvement"] = run.beliefs[1].mask
     result.masks["comparison"] = run.beliefs[2].mask
+    result.feedback = run.feedback
+    result.scores = [record["score"] for record in run.records[1:]]
     return result
-
-
-def _as_active(query: Query, pool_features: list | None = None) -> ActiveQuery:
-    """A stage's query as the loop's :class:`rrc.active.Query`; a comparison carries its
-    unanswered feedback (an improvement's choice set is known only once the human answers)."""
-    active_query = ActiveQuery(query.stage, query.environment, query.shown, query.score)
-    if pool_features is None:
-        return replace(active_query, feedback=None)
-    shown = pool_features[query.environment][list(query.shown)]
-    return replace(active_query, feedback=Feedback("comparison", shown, beta=np.inf))
-
-
-def _stage_query(query: ActiveQuery) -> Query:
-    return Query(query.kind, query.query_set, query.shown, -1, query.score)
 
 
 def all_plan_like(choices: np.ndarray, mask: np.ndarray, true_index: int) -> bool:
@@ -361,14 +293,11 @@ def search_true_theta(study: Study) -> Search:
     candidates = np.flatnonzero(d1_candidates(study, proxy_feasible))
     if candidates.size == 0:
         candidates = np.flatnonzero(proxy_feasible)
-    improvement_query = best_improvement_query(
-        study.thetas, proxy_feasible, study.pool_features, study.distances, study.training
-    )
-    comparison_queries: dict = {}
+    improvement = improvement_query(study, proxy_feasible)
+    comparisons: dict = {}
     counts, finals, ambiguous = [], [], []
     for index in candidates:  # the selections are shared through the caches
-        result = run_stages(study, int(index), proxy_feasible, improvement_query,
-                            comparison_queries)
+        result = run_stages(study, int(index), proxy_feasible, improvement, comparisons)
         counts.append([int(result.masks[s].sum()) for s in STAGES])
         finals.append(all_plan_like(study.choices, result.masks["comparison"], int(index)))
         ambiguous.append(not all_plan_like(study.choices, result.masks["improvement"],

@@ -1,9 +1,9 @@
-"""Search the placements of Figure 2's table and human: ``python -m pipelines.fig2_scene_search``.
+"""Search the placements of Figure 2's table and human: ``python -m pipelines.fig2.scene_search``.
 
 Not part of ``make reproduce``: it is how the scenes in ``conf/env/arm/`` were chosen, and reruns
 with the same arguments give the same scenes. It reads the Figure 2 config (``conf/fig2.yaml``
 with any ``key=value`` overrides given after the options: the environments' roles, axes, start
-and goal, the optimizer, the proxy), runs ``rrc.envs.arm_scenes.search_scenes`` with the
+and goal, the optimizer, the proxy), runs ``pipelines.fig2.scenes.search_scenes`` with the
 placement boxes below and writes into ``--out`` (default ``<paths.outputs>/scene_search``):
 
 - ``arm/<environment>.yaml``: the chosen scenes, in the format of ``conf/env/arm/`` (copy them there
@@ -18,12 +18,12 @@ scenes checks them against fresh samples: it returns them again as long as none 
 (the seed-0 run on the previous, hand-picked scenes chose the committed ones, and a seed-0 run
 on the committed ones returns them).
 
-The criteria are the claims of ``pipelines/fig2.py`` plus a large enough F_proxy, at every pool
+The criteria are the claims of ``pipelines/fig2`` plus a large enough F_proxy, at every pool
 size of ``--pool-sizes`` and under ``--perturbations`` random moves of up to ``--perturbation``
-metres of every placement (``rrc/envs/arm_scenes.py`` documents them). A few minutes on two
+metres of every placement (``pipelines/fig2/scenes.py`` documents them). A few minutes on two
 cores at the defaults.
 
-Example: ``python -m pipelines.fig2_scene_search --seed 0 --n-jobs 2``.
+Example: ``python -m pipelines.fig2.scene_search --seed 0 --n-jobs 2``.
 """
 
 from __future__ import annotations
@@ -45,16 +45,14 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from pipelines import fig2  # noqa: E402
-from pipelines._framework import ConfigError, lookup  # noqa: E402
-from rrc.envs.arm_scenes import (  # noqa: E402
+from pipelines._framework import CONF_DIR, ConfigError, lookup  # noqa: E402
+from pipelines.fig2.scenes import (  # noqa: E402
     CRITERIA,
     OptimizerSettings,
     PlacementBox,
     SearchSettings,
     search_scenes,
 )
-
-CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
 
 # Where each environment's table and human may be placed, in metres in the robot's base frame
 # (x forward, z up; the end effector sweeps from (0.33, -0.51, 0.26) to (0.33, 0.51, 0.26)).
@@ -76,7 +74,7 @@ PLACEMENT_BOXES = {
 def parse_arguments(argv=None) -> argparse.Namespace:
     defaults = SearchSettings()
     parser = argparse.ArgumentParser(
-        prog="python -m pipelines.fig2_scene_search",
+        prog="python -m pipelines.fig2.scene_search",
         description="Seeded search of Figure 2's scenes (see the module docstring).")
     parser.add_argument("--seed", type=int, default=0, help="root of every random draw")
     parser.add_argument("--candidates", type=int, default=defaults.n_candidates,
@@ -130,7 +128,7 @@ def scene_yaml(environment, seed: int) -> str:
     def vector(values):
         return "[" + ", ".join(f"{float(v):.10g}" for v in values) + "]"
 
-    return (f"# {environment.name}: chosen by `python -m pipelines.fig2_scene_search --seed "
+    return (f"# {environment.name}: chosen by `python -m pipelines.fig2.scene_search --seed "
             f"{seed}`.\n"
             f"_target_: rrc.envs.arm_features.ArmEnvironment\n"
             f"name: {environment.name}\n"

@@ -7,10 +7,10 @@ thetas of a fixed nested design on the octant (``arm_planning.pool_design``) fro
 line and every detour. The pools are cached on disk under
 ``<paths.outputs>/cache/arm/<hash>.npz``, keyed by the environment and the optimizer settings,
 and built in joblib workers when missing. Every theta of the octant then plans by an argmin over
-the pool (one matrix product), and ``rrc.envs.arm_study`` runs the stages:
+the pool (one matrix product), and ``pipelines.fig2.study`` runs the stages:
 
 - D-4: the proxy [0.55, 0.55, 0.55] is normalized; it gives F_proxy in the training envs.
-- D-1: theta* is searched for (``arm_study.search_true_theta``): its training trajectories are
+- D-1: theta* is searched for (``study.search_true_theta``): its training trajectories are
   the proxy's, its trajectory differs from the proxy's in a test environment, each stage shrinks
   the set and after the comparison every feasible theta plans theta*'s trajectory everywhere.
 - D-5: the nominal trajectory to improve and the pair to compare are the queries, in the
@@ -51,8 +51,8 @@ from pipelines._groups import ArmScene, Joints, RewardSpace3D, Vector3, build_re
 from rrc import metrics
 from rrc.envs import arm_planning as planning
 from rrc.envs.arm_features import FEATURE_NAMES, ArmEnvironment, end_effector_paths
-from rrc.envs.arm_scenes import make_study
-from rrc.envs.arm_study import STAGES, Study, run_stages, search_true_theta
+from pipelines.fig2.scenes import make_study
+from pipelines.fig2.study import STAGES, Study, run_stages, search_true_theta
 
 FIGURE = "fig2"
 ROLES = ("training", "test")
@@ -198,18 +198,20 @@ def query_table(study: Study, result, names: list[str]) -> pd.DataFrame:
         rows.append({"stage": "proxy", "environment": names[e],
                      "trajectory": int(study.choices[e, result.true_index]), "shown_as": "true",
                      "score": np.nan})
-    improvement, comparison = result.queries
-    rows.append({"stage": "improvement", "environment": names[improvement.environment],
-                 "trajectory": improvement.shown[0], "shown_as": "nominal",
-                 "score": improvement.score})
-    rows.append({"stage": "improvement", "environment": names[improvement.environment],
-                 "trajectory": improvement.answer, "shown_as": "improved",
-                 "score": improvement.score})
+    # each query's score column: the number of thetas it was expected (improvement) or, at
+    # worst, (comparison) to keep, minus its volume-removal score
+    (improvement, comparison), (improvement_score, comparison_score) = (result.feedback,
+                                                                        result.scores)
+    improved, nominal = improvement.shown
+    for trajectory, shown_as in ((nominal, "nominal"), (improved, "improved")):
+        rows.append({"stage": "improvement", "environment": names[improvement.source],
+                     "trajectory": trajectory, "shown_as": shown_as, "score": -improvement_score})
+    preferred = comparison.shown[comparison.answer]
     for trajectory in comparison.shown:
-        rows.append({"stage": "comparison", "environment": names[comparison.environment],
+        rows.append({"stage": "comparison", "environment": names[comparison.source],
                      "trajectory": trajectory,
-                     "shown_as": "preferred" if trajectory == comparison.answer else "rejected",
-                     "score": comparison.score})
+                     "shown_as": "preferred" if trajectory == preferred else "rejected",
+                     "score": -comparison_score})
     table = pd.DataFrame(rows)
     features = np.stack([study.pool_features[names.index(row.environment)][row.trajectory]
                          for row in table.itertuples()])
@@ -314,7 +316,7 @@ def split_jobs(tables: dict[str, pd.DataFrame]) -> list[tuple[str, dict[str, pd.
 
 def plot(tables: dict[str, pd.DataFrame]) -> dict:
     """The figure of the run (of the first job, for a merged multirun)."""
-    from rrc.plotting.fig2 import plot_figure2
+    from pipelines.plots.fig2 import plot_figure2
 
     fig, _ = plot_figure2(split_jobs(tables)[0][1])
     return {FIGURE: fig}

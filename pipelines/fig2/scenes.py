@@ -2,10 +2,10 @@
 
 The paper does not give its four environments (Appendix B names only the human's body and arm as
 obstacles and a table). They are chosen by a reproducible search whose criteria are the
-figure's story, the claims of ``pipelines/fig2.py``, checked by :func:`story` on a
-:class:`rrc.envs.arm_study.Study`:
+figure's story, the claims of ``pipelines/fig2``, checked by :func:`story` on a
+:class:`pipelines.fig2.study.Study`:
 
-- ``d1``: theta* (D-1, ``arm_study.search_true_theta``) plans the proxy's trajectory in the
+- ``d1``: theta* (D-1, ``study.search_true_theta``) plans the proxy's trajectory in the
   training environments, every theta of F_proxy plans theta*'s trajectory there, and the proxy's
   trajectories cost theta* more in the test environments (positive regret);
 - ``shrinks``: all thetas > F_proxy > F_improvement > F_comparison > 0;
@@ -66,11 +66,11 @@ from rrc.envs.arm_planning import (
     pool_from_optima,
     trajectory_distances,
 )
-from rrc.envs.arm_study import (
+from pipelines.fig2.study import (
     STAGES,
     Study,
     all_plan_like,
-    best_improvement_query,
+    improvement_query,
     planned_choices,
     proxy_regrets,
     proxy_stage,
@@ -334,8 +334,7 @@ def training_outcome(thetas: np.ndarray, pools: Sequence[TrajectoryPool],
     masks = np.zeros((len(candidates), len(thetas)), dtype=bool)
     shrinks = np.zeros(len(candidates), dtype=bool)
     if candidates.size:
-        query = best_improvement_query(thetas, feasible, study.pool_features, study.distances,
-                                       study.training)
+        query = improvement_query(study, feasible)
         cache: dict = {}
         for row, index in enumerate(candidates):
             result = run_stages(study, int(index), feasible, query, cache)

@@ -15,14 +15,15 @@ average regret as the belief's expectation.
 
 Speed (the whole figure at the paper's sizes takes about 20-30 s on two cores):
 planning is batched over the sphere (:mod:`rrc.envs.planning`), one job per world; the hard
-selection works on the rows of Xi that can matter to it (:func:`hard_query_features`, exact
-for demonstrations) and is memoized per worker by feasible mask, since the query depends on
-the feasible set alone and many r* share their first sets; the soft selection is memoized
-the same way by belief (every r* starts from the uniform prior), computes one query set's
-values at a time over the belief's support from the trajectory features
-(:func:`rrc.active.select_query_soft_features`: no ``values[reward, trajectory]`` of every
-set is held, which at 10^4 rewards would be gigabytes), counts comparison candidates on each
-set's :func:`rrc.active.candidate_pool`, leaves out rewards lighter than ``soft.min_weight``
+selection works on the rows of Xi that can matter to it
+(:func:`pipelines.fig4.methods.hard_query_features`, exact for demonstrations) and is
+memoized per worker by feasible mask, since the query depends on the feasible set alone and
+many r* share their first sets; the soft selection is memoized the same way by belief (every
+r* starts from the uniform prior), computes one query set's values at a time over the
+belief's support from the trajectory features (:func:`pipelines.fig4.methods.select_soft`: no
+``values[reward, trajectory]`` of every set is held, which at 10^4 rewards would be
+gigabytes), counts comparison candidates on each set's
+:func:`rrc.selection.candidate_pool`, leaves out rewards lighter than ``soft.min_weight``
 (the default 1e-9 drops at most n * 1e-9 of the mass, changing a gain by about that mass
 times log |C|; 0 is exact and slower) and searches pairs among ``soft.max_candidates``
 trajectories per set. Diameters (quadratic in the kept set) are memoized by mask.
@@ -32,7 +33,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import replace
 from typing import Annotated, Literal
 
 import joblib
@@ -51,6 +51,7 @@ from pipelines._framework import (
     run_tasks,
     validator,
 )
+from pipelines._gridworlds import METHODS, held_out_regret
 from pipelines._groups import (
     Human,
     RationalHuman,
@@ -62,13 +63,15 @@ from pipelines._groups import (
     build_reward_space,
     build_scorer,
     build_worlds,
+    draw_ground_truths,
 )
 from pipelines._summary import summarize
-from rrc import active, metrics
+from pipelines.fig4.methods import hard_query_features, reported_score, select_hard, select_soft
+from rrc import metrics
 from rrc.belief import Belief, FeasibleSet
-from rrc.envs.planning import trajectory_set
+from rrc.envs.planning import trajectory_library
 from rrc.learning import active_learning
-from rrc.selection import HardVolumeRemoval, RandomScorer, best_query
+from rrc.selection import RandomScorer, ScoredQuery, candidate_pool
 
 FIGURE = "fig4"
 METRICS = ("volume", "diameter", "max_regret", "avg_regret")
@@ -76,7 +79,7 @@ METRICS = ("volume", "diameter", "max_regret", "avg_regret")
 # Per worker process: the query chosen for a feasible set (a belief) does not depend on r*, and
 # many r* share their early feasible sets (beliefs), so selections are memoized by (context,
 # method, mask or belief); so is the diameter of a kept set, quadratic in its size.
-_SELECTION_CACHE: dict[tuple, active.Query] = {}
+_SELECTION_CACHE: dict[tuple, ScoredQuery] = {}
 _DIAMETER_CACHE: dict[tuple, float] = {}
 
 
@@ -103,7 +106,7 @@ class Config(Base):
     trajectories: Trajectories
     n_ground_truths: int = Field(ge=1)
     iterations: int = Field(ge=1)
-    methods: Annotated[list[Literal[active.METHODS]], Field(min_length=1),
+    methods: Annotated[list[Literal[METHODS]], Field(min_length=1),
                        AfterValidator(distinct)]
     max_candidates: int = Field(ge=2)
 
@@ -119,7 +122,9 @@ validate = validator(Config)
 def plan_world(world, rewards: np.ndarray, trajectories: dict, seed: np.random.SeedSequence,
                noisy: bool = True):
     """Trajectory sets of every pair of one world, the rows of each shuffled by its seed (the
-    order in which comparison candidates are filled, see :mod:`rrc.active`).
+    order in which comparison candidates are filled, see :mod:`rrc.selection.candidates`):
+    the library's rows in their canonical order (:meth:`~rrc.envs.planning.TrajectoryLibrary.
+    ordered_by_features`), then permuted.
 
     ``noisy=False`` (the held-out worlds, which need each reward's optimal trajectory only)
     skips the noisy rollouts: the optimal features are the same either way.
@@ -128,28 +133,14 @@ def plan_world(world, rewards: np.ndarray, trajectories: dict, seed: np.random.S
     n_noisy = trajectories["noisy_per_reward"] if noisy else 0
     for pair, child in enumerate(seed.spawn(len(world.start_goal_pairs))):
         rng = np.random.default_rng(child)
-        xi = trajectory_set(
-            world, rewards, pair, detour=trajectories["detour"],
+        xi = trajectory_library(
+            world, pair, rewards, detour=trajectories["detour"],
             noise_scale=trajectories["noise_scale"], n_noisy=n_noisy, rng=rng,
-        )
+        ).ordered_by_features()
         order = rng.permutation(len(xi.features))
         position = np.argsort(order)
         sets.append((xi.features[order], position[xi.optimal]))
     return sets
-
-
-def hard_query_features(features: np.ndarray, rewards: np.ndarray, max_candidates: int):
-    """The rows of Xi the hard selection needs, ``features[trajectory, feature]``.
-
-    A trajectory that is optimal for no reward of the space is never optimal for a feasible
-    one either, so it changes no demonstration's constraint nor its expected volume; keeping
-    the ever-optimal trajectories is exact for demonstrations. Comparisons fill their
-    candidates beyond the optimal ones in index order, so the first ``max_candidates`` other
-    rows are all they can reach.
-    """
-    ever_optimal = active.optimal_indicator(rewards @ features.T).any(axis=0)
-    others = np.flatnonzero(~ever_optimal)[:max_candidates]
-    return features[np.concatenate([np.flatnonzero(ever_optimal), others])]
 
 
 def build_context(cfg) -> dict:
@@ -177,7 +168,7 @@ def build_context(cfg) -> dict:
         "rewards": rewards,
         "train_features": train_sets,
         "query_features": [hard_query_features(f, rewards, max_candidates) for f in train_sets],
-        "candidate_pools": [active.candidate_pool(rewards @ f.T) for f in train_sets],
+        "candidate_pools": [candidate_pool(rewards @ f.T) for f in train_sets],
         "test_optimal": test_optimal,
         "soft": config["soft"],
         "selection": config["selection"],
@@ -188,22 +179,17 @@ def build_context(cfg) -> dict:
 
 
 def ground_truth_indices(cfg) -> np.ndarray:
-    """The r* (indices into the reward space), drawn without replacement from ``seed``, in
-    the order drawn: the Fibonacci sphere is ordered by height, so the first few of a sorted
-    list (the soft runs' r*) would all lie near one pole."""
-    rng = np.random.default_rng(np.random.SeedSequence([int(cfg.seed), 4]))
-    return rng.choice(int(cfg.reward_space.n), int(cfg.n_ground_truths), replace=False)
+    """The r* (indices into the reward space): :func:`pipelines._groups.draw_ground_truths`,
+    stream 4, in the order drawn (the soft runs take the first ones)."""
+    return draw_ground_truths(int(cfg.reward_space.n), int(cfg.n_ground_truths), int(cfg.seed),
+                              stream=4)
 
 
 # --- one task ----------------------------------------------------------------------------------
 
-def held_out_regret(context: dict, true_reward: int) -> np.ndarray:
+def regret_of(context: dict, true_reward: int) -> np.ndarray:
     """``regret[reward, held-out set]`` of planning with each reward, under r*."""
-    optimal = context["test_optimal"]  # [set, reward, feature]
-    per_set = metrics.regret(
-        context["rewards"][true_reward], optimal, optimal[:, true_reward][:, None, :]
-    )
-    return per_set.T
+    return held_out_regret(context["test_optimal"], context["rewards"], true_reward)
 
 
 def hard_metrics(context: dict, mask: np.ndarray, regret: np.ndarray) -> dict:
@@ -216,29 +202,6 @@ def hard_metrics(context: dict, mask: np.ndarray, regret: np.ndarray) -> dict:
     }
 
 
-def feasible_values(context: dict, mask: np.ndarray, sets=None) -> list[np.ndarray]:
-    """``values[feasible reward, trajectory]`` of the training query sets (all, or ``sets``)."""
-    kept = context["rewards"][mask]
-    features = context["query_features"]
-    return [kept @ features[index].T for index in (range(len(features)) if sets is None else sets)]
-
-
-def select(scorer, method: str, values_sets, belief, max_candidates: int,
-           beta: float = np.inf) -> active.Query:
-    """The best query of ``method``'s kinds by ``scorer`` (:func:`rrc.selection.best_query`
-    over :func:`rrc.active.candidate_queries`); volume removal's score is the remaining count,
-    as in :func:`rrc.active.select_query`."""
-    kept, _ = scorer.support(belief)
-    candidates = active.candidate_queries(active.METHOD_KINDS[method], values_sets, kept,
-                                          max_candidates, beta)
-    return _reported(best_query(candidates, belief, None, scorer).as_query(), scorer)
-
-
-def _reported(query: active.Query, scorer) -> active.Query:
-    """Volume removal's score as the remaining count (minus the scorer's), as Figure 4 plots."""
-    return replace(query, score=-query.score) if isinstance(scorer, HardVolumeRemoval) else query
-
-
 def cached_diameter(context: dict, mask: np.ndarray) -> float:
     """:func:`rrc.metrics.diameter` of the kept rewards, computed once per worker and mask."""
     key = (context["key"], np.packbits(mask).tobytes())
@@ -247,35 +210,42 @@ def cached_diameter(context: dict, mask: np.ndarray) -> float:
     return _DIAMETER_CACHE[key]
 
 
-def cached_selection(context: dict, method: str, mask: np.ndarray, scorer) -> active.Query:
-    """The hard query for a feasible mask, computed once per worker and mask (a random
-    scorer's every time)."""
-    key = (context["key"], method, np.packbits(mask).tobytes())
+def cached_selection(context: dict, method: str, feasible: FeasibleSet, scorer) -> ScoredQuery:
+    """The hard query for a feasible set, computed once per worker and mask (a random
+    scorer's every time). The query sets are :func:`hard_query_features`' rows of Xi."""
+    key = (context["key"], method, np.packbits(feasible.mask).tobytes())
     if key not in _SELECTION_CACHE or isinstance(scorer, RandomScorer):
-        values_sets = feasible_values(context, mask)
-        _SELECTION_CACHE[key] = select(scorer, method, values_sets,
-                                       FeasibleSet.full(len(values_sets[0])),
-                                       context["max_candidates"])
+        _SELECTION_CACHE[key] = select_hard(method, context["query_features"], feasible,
+                                            context["max_candidates"], scorer)
     return _SELECTION_CACHE[key]
+
+
+def as_record(records: list[dict], scorer) -> list[dict]:
+    """The learning loop's records as Figure 4's rows: the query's source is its query set
+    (-1 for the prior), the score the one Figure 4 records (:func:`reported_score`)."""
+    def row(record: dict) -> dict:
+        renamed = {("query_set" if key == "source" else key): value
+                   for key, value in record.items()}
+        renamed["query_set"] = -1 if record["source"] is None else record["source"]
+        renamed["score"] = reported_score(record["score"], scorer)
+        return renamed
+
+    return [row(record) for record in records]
 
 
 def run_hard(task: dict, rng: np.random.Generator, context: dict) -> list[dict]:
     """Greedy selection (volume removal by default) with a perfectly rational human for r*
     (Figure 4)."""
     rewards = context["rewards"]
-    regret = held_out_regret(context, task["true_reward"])
+    regret = regret_of(context, task["true_reward"])
     scorer = build_scorer(context["selection"], rng)
-
-    def choose(feasible: FeasibleSet) -> active.Query:
-        query = cached_selection(context, task["method"], feasible.mask, scorer)
-        return active.query_feedback(query, context["query_features"], beta=np.inf)
-
     run = active_learning(
-        FeasibleSet.full(len(rewards)), rewards, choose,
+        FeasibleSet.full(rewards),
+        lambda feasible: cached_selection(context, task["method"], feasible, scorer),
         build_human(context["human"], rewards[task["true_reward"]], rng), context["iterations"],
         measure=lambda feasible: hard_metrics(context, feasible.mask, regret),
     )
-    return run.records
+    return as_record(run.records, scorer)
 
 
 def soft_metrics(context: dict, belief: Belief, regret: np.ndarray) -> dict:
@@ -286,7 +256,7 @@ def soft_metrics(context: dict, belief: Belief, regret: np.ndarray) -> dict:
     return row
 
 
-def cached_soft_selection(context: dict, method: str, belief: Belief, scorer) -> active.Query:
+def cached_soft_selection(context: dict, method: str, belief: Belief, scorer) -> ScoredQuery:
     """The soft query for a belief, computed once per worker and belief (every r* starts from
     the uniform prior; a random scorer's every time). The values of one query set at a time are
     computed over the belief's support, never the whole ``values[reward, trajectory]`` of every
@@ -296,12 +266,10 @@ def cached_soft_selection(context: dict, method: str, belief: Belief, scorer) ->
     key = (context["key"], soft["beta"], soft["max_candidates"], soft["min_weight"],
            json.dumps(soft["selection"], sort_keys=True), method, digest)
     if key not in _SELECTION_CACHE or isinstance(scorer, RandomScorer):
-        query = active.select_query_soft_features(
-            method, context["train_features"], context["rewards"], belief, soft["beta"],
-            soft["max_candidates"], soft["min_weight"], pools=context["candidate_pools"],
-            scorer=scorer,
+        _SELECTION_CACHE[key] = select_soft(
+            method, context["train_features"], belief, soft["beta"], soft["max_candidates"],
+            soft["min_weight"], pools=context["candidate_pools"], scorer=scorer,
         )
-        _SELECTION_CACHE[key] = _reported(query, scorer)
     return _SELECTION_CACHE[key]
 
 
@@ -310,19 +278,15 @@ def run_soft(task: dict, rng: np.random.Generator, context: dict) -> list[dict]:
     (Appendix C)."""
     soft = context["soft"]
     rewards = context["rewards"]
-    regret = held_out_regret(context, task["true_reward"])
+    regret = regret_of(context, task["true_reward"])
     scorer = build_scorer(soft["selection"], rng)
-
-    def choose(belief: Belief) -> active.Query:
-        query = cached_soft_selection(context, task["method"], belief, scorer)
-        return active.query_feedback(query, context["train_features"], beta=soft["beta"])
-
     run = active_learning(
-        Belief.uniform(len(rewards)), rewards, choose,
+        Belief.uniform(rewards),
+        lambda belief: cached_soft_selection(context, task["method"], belief, scorer),
         build_human(soft["human"], rewards[task["true_reward"]], rng), context["iterations"],
         measure=lambda belief: soft_metrics(context, belief, regret),
     )
-    return run.records
+    return as_record(run.records, scorer)
 
 
 def run_one(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
@@ -356,12 +320,12 @@ def run(cfg) -> dict[str, pd.DataFrame]:
 def summary(results: pd.DataFrame, variant: str = "hard") -> pd.DataFrame:
     """Mean and standard error over r* of every metric, per (method, iteration)."""
     frame = results[results["variant"] == variant].copy()
-    frame["chose_demonstration"] = (frame["feedback"] == active.DEMONSTRATION).astype(float)
+    frame["chose_demonstration"] = (frame["feedback"] == "demonstration").astype(float)
     return summarize(frame, ["method", "iteration"], [*METRICS, "chose_demonstration"])
 
 
 def plot(tables: dict[str, pd.DataFrame]) -> dict:
-    from rrc.plotting.fig4 import active_learning_curves
+    from pipelines.plots.fig4 import active_learning_curves
 
     results = tables["results"]
     figures = {}
@@ -374,7 +338,7 @@ def plot(tables: dict[str, pd.DataFrame]) -> dict:
 
 
 def curves_of(table: pd.DataFrame):
-    """Arrays for :func:`rrc.plotting.fig4.active_learning_curves`."""
+    """Arrays for :func:`pipelines.plots.fig4.active_learning_curves`."""
     curves = {}
     for method, rows in table.groupby("method", sort=False):
         rows = rows.sort_values("iteration")
@@ -395,12 +359,12 @@ def _mean_curve(table: pd.DataFrame, method: str, metric: str) -> np.ndarray:
 def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
     table = summary(tables["results"], "hard")
     present = set(table["method"])
-    if not set(active.METHODS) <= present:
+    if not set(METHODS) <= present:
         evidence = f"methods present: {sorted(present)}"
         return [Claim(FIGURE, "all three methods ran", False, evidence)]
     demo, comp, both = (
         {metric: _mean_curve(table, method, metric) for metric in (*METRICS, "chose_demonstration")}
-        for method in active.METHODS
+        for method in METHODS
     )
     return [
         claim_demonstrations_flatten(demo["volume"]),

@@ -1,0 +1,87 @@
+"""Choosing the next query among candidates of any feedback kind (Appendix C).
+
+A query is an unanswered :class:`rrc.feedback.Feedback`. The package is layered, each module
+importing only the ones above it in this list:
+
+1. :mod:`rrc.selection.kernels`: Eq. 1 turned into remaining counts (hard constraints) and
+   information gains (soft beliefs), on ``values[reward, ..., choice]`` arrays;
+2. :mod:`rrc.selection.batch`: :class:`QueryBatch`, many queries of one kind over one table of
+   groundings (a compact container of unanswered Feedback);
+3. :mod:`rrc.selection.scorers`: the :class:`Scorer` protocol and :class:`HardVolumeRemoval`,
+   :class:`InformationGain`, :class:`SoftVolumeRemoval`, :class:`RandomScorer` (higher is
+   better for every one);
+4. :mod:`rrc.selection.candidates`: where candidates come from, :func:`candidate_queries` over
+   trajectory sets and environments that ground more kinds;
+5. :mod:`rrc.selection.best`: :func:`best_query`, the best candidate and its score, with an
+   optional cost per kind.
+
+Examples
+--------
+>>> import numpy as np
+>>> import rrc
+>>> rewards = rrc.fibonacci_sphere(300)
+>>> trajectories = np.random.default_rng(0).uniform(size=(10, 3))
+>>> candidates = [rrc.QueryBatch.comparisons(trajectories, beta=5.0),
+...               rrc.QueryBatch.demonstration(trajectories, beta=5.0)]
+>>> query, gain = rrc.best_query(candidates, rrc.Belief.uniform(rewards), rrc.InformationGain())
+>>> query.kind, query.answer is None, gain > 0
+('demonstration', True, True)
+"""
+
+from rrc.selection.batch import QueryBatch
+from rrc.selection.best import COST_MODES, ScoredQuery, best_query
+from rrc.selection.candidates import (
+    TRAJECTORY_KINDS,
+    QuerySet,
+    candidate_pool,
+    candidate_queries,
+    comparison_candidates,
+)
+from rrc.selection.kernels import (
+    comparison_counts,
+    comparison_gains,
+    improvement_remaining_counts,
+    information_gain,
+    optimal_indicator,
+    pair_indices,
+    pair_remaining_counts,
+    query_gains,
+    remaining_counts,
+)
+from rrc.selection.scorers import (
+    HardVolumeRemoval,
+    InformationGain,
+    RandomScorer,
+    Scorer,
+    ScorerBase,
+    SoftVolumeRemoval,
+    first_best_improvements,
+)
+
+__all__ = [
+    "COST_MODES",
+    "TRAJECTORY_KINDS",
+    "HardVolumeRemoval",
+    "InformationGain",
+    "QueryBatch",
+    "QuerySet",
+    "RandomScorer",
+    "ScoredQuery",
+    "Scorer",
+    "ScorerBase",
+    "SoftVolumeRemoval",
+    "best_query",
+    "candidate_pool",
+    "candidate_queries",
+    "comparison_candidates",
+    "comparison_counts",
+    "comparison_gains",
+    "first_best_improvements",
+    "improvement_remaining_counts",
+    "information_gain",
+    "optimal_indicator",
+    "pair_indices",
+    "pair_remaining_counts",
+    "query_gains",
+    "remaining_counts",
+]

@@ -1,0 +1,212 @@
+"""Which query to ask: :func:`best_query`, the best of candidates of any kinds (Appendix C)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import NamedTuple
+
+import numpy as np
+
+from rrc.feedback import Feedback
+from rrc.selection.batch import QueryBatch, check_query
+from rrc.selection.scorers import Scorer
+
+__all__ = ["ScoredQuery", "best_query", "COST_MODES"]
+
+COST_MODES = ("subtract", "per_cost")
+
+
+class ScoredQuery(NamedTuple):
+    """What :func:`best_query` returns: ``query, score = best_query(...)``.
+
+    Attributes
+    ----------
+    query : Feedback
+        The chosen query, unanswered (the candidate itself when it was given as a Feedback).
+    score : float
+        Its score by the scorer, higher is better (before any cost).
+    """
+
+    query: Feedback
+    score: float
+
+
+def _batches(candidates) -> list[tuple[QueryBatch, list[Feedback] | None]]:
+    """The candidates as batches, each with the Feedback it was grouped from (None for a
+    batch given as such), in the order given."""
+    if isinstance(candidates, QueryBatch | Feedback):
+        candidates = [candidates]
+    if isinstance(candidates, str | bytes) or not isinstance(candidates, Sequence):
+        raise TypeError(f"candidates: got {type(candidates).__name__} {candidates!r:.60}; "
+                        "allowed: a list of unanswered Feedback and QueryBatch")
+    batches, loose = [], []
+
+    def flush() -> None:
+        for batch in QueryBatch.from_feedback(loose):
+            members = [query for query in loose if _same_group(query, batch)]
+            batches.append((batch, members))
+        loose.clear()
+
+    for index, candidate in enumerate(candidates):
+        if isinstance(candidate, QueryBatch):
+            flush()
+            batches.append((candidate, None))
+        else:
+            loose.append(check_query(candidate, f"candidates[{index}]"))
+    flush()
+    return batches
+
+
+def _same_group(query: Feedback, batch: QueryBatch) -> bool:
+    return (query.kind, query.n_choices, query.choice_features.shape[1], query.beta,
+            query.source) == (batch.kind, batch.choices.shape[1], batch.n_features, batch.beta,
+                              batch.source)
+
+
+def _check_scorer(scorer) -> None:
+    if isinstance(scorer, type):
+        raise TypeError(f"scorer: got the class {scorer.__name__}; allowed: an instance, e.g. "
+                        f"{scorer.__name__}()")
+    if not isinstance(scorer, Scorer):
+        raise TypeError(f"scorer: got {type(scorer).__name__}; allowed: a Scorer (support, start, "
+                        "__call__), e.g. rrc.InformationGain()")
+
+
+def _cost(costs: Mapping[str, float] | None, kind: str) -> float:
+    if costs is None:
+        return 0.0
+    cost = float(costs.get(kind, 0.0))
+    if not np.isfinite(cost):
+        raise ValueError(f"costs[{kind!r}]: got {cost}; allowed: a finite number")
+    return cost
+
+
+def _objective(scores: np.ndarray, cost: float, mode: str, scorer, kind: str) -> np.ndarray:
+    if mode == "subtract":
+        return scores - cost
+    if not getattr(scorer, "non_negative", False):
+        raise ValueError(
+            f"cost_mode: 'per_cost' needs non-negative scores; {scorer.name} scores are not; "
+            "allowed: 'subtract'"
+        )
+    if not cost > 0:
+        raise ValueError(f"costs[{kind!r}]: got {cost} with cost_mode='per_cost'; allowed: > 0")
+    return scores / cost
+
+
+def _degenerate(values: np.ndarray, choices: np.ndarray) -> np.ndarray:
+    """``[query]``: a single choice, or every choice with the same value under every reward."""
+    if choices.shape[1] < 2:
+        return np.ones(len(choices), dtype=bool)
+    # One reward's values tell most queries apart; only the rest need every reward.
+    first_row = values[0, choices]
+    degenerate = np.all(first_row == first_row[:, :1], axis=1)
+    if degenerate.any():
+        rest = choices[degenerate]
+        degenerate[degenerate] = np.all(values[:, rest] == values[:, rest[:, :1]], axis=(0, 2))
+    return degenerate
+
+
+def _first_informative(objective: np.ndarray, values: np.ndarray, choices: np.ndarray):
+    """Index of the first query with the largest objective that is not degenerate, or None.
+
+    Only the queries tied at the top are checked (degenerate ones score lowest anyway), so the
+    check costs little even on large batches.
+    """
+    objective = objective.copy()
+    while objective.size and objective.max() > -np.inf:
+        tied = np.flatnonzero(objective == objective.max())
+        informative = tied[~_degenerate(values, choices[tied])]
+        if informative.size:
+            return int(informative[0])
+        objective[tied] = -np.inf
+    return None
+
+
+def best_query(
+    candidates,
+    belief,
+    scorer: Scorer,
+    *,
+    costs: Mapping[str, float] | None = None,
+    cost_mode: str = "subtract",
+) -> ScoredQuery:
+    """The candidate query with the best (largest) objective under ``belief``.
+
+    Parameters
+    ----------
+    candidates : sequence of Feedback or QueryBatch
+        Unanswered queries of any kinds, one by one or in batches (the order breaks ties: the
+        earlier wins).
+    belief : a belief (:class:`rrc.belief.BeliefProtocol`)
+        Holds its rewards ``belief.rewards[reward, feature]``; every candidate's groundings
+        must have that many features.
+    scorer : a :class:`rrc.selection.Scorer` instance
+    costs : mapping kind -> float, optional
+        The cost of asking each kind (0 when absent): the objective is ``score - cost``
+        (``cost_mode="subtract"``, any scorer) or ``score / cost`` (``"per_cost"``, for
+        scorers whose scores are non-negative: information gain, soft volume removal, random).
+    cost_mode : {"subtract", "per_cost"}
+
+    Returns
+    -------
+    ScoredQuery
+        ``(query, score)``: the chosen unanswered Feedback and its score. A candidate with a
+        single choice, or whose choices all have the same value under every reward of the
+        belief's support, can teach nothing and is never chosen.
+
+    Examples
+    --------
+    Choose between a comparison and a demonstration of three trajectories, at a cost:
+
+    >>> import numpy as np
+    >>> from rrc import Belief, fibonacci_sphere
+    >>> from rrc.selection import InformationGain, QueryBatch, best_query
+    >>> trajectories = np.eye(3)
+    >>> candidates = [QueryBatch.comparisons(trajectories, beta=5.0),
+    ...               QueryBatch.demonstration(trajectories, beta=5.0)]
+    >>> belief = Belief.uniform(fibonacci_sphere(200))
+    >>> query, gain = best_query(candidates, belief, InformationGain())
+    >>> query.kind, query.answer, bool(0 < gain <= np.log(3))
+    ('demonstration', None, True)
+    >>> best_query(candidates, belief, InformationGain(), costs={"demonstration": 1.0}).query.kind
+    'comparison'
+    """
+    if cost_mode not in COST_MODES:
+        raise ValueError(f"cost_mode: got {cost_mode!r}; allowed: {', '.join(COST_MODES)}")
+    _check_scorer(scorer)
+    rewards = getattr(belief, "rewards", None)
+    if rewards is None:
+        raise ValueError(
+            f"belief: the {type(belief).__name__} holds no rewards to score queries on; "
+            "allowed: a belief built over rewards, e.g. Belief.uniform(rewards)"
+        )
+    batches = _batches(candidates)
+    if not batches:
+        raise ValueError("candidates: got none; allowed: at least one Feedback or QueryBatch")
+    for index, (batch, _) in enumerate(batches):
+        if batch.n_features != rewards.shape[1]:
+            raise ValueError(
+                f"candidates: the {batch.kind} candidates (batch {index}) have "
+                f"{batch.n_features} features; allowed: {rewards.shape[1]}, the belief's rewards'"
+            )
+    kept, weights = scorer.support(belief)
+    support = rewards[kept]
+    scorer.start([batch for batch, _ in batches])
+    best = None  # (objective, score, batch, members, query)
+    for batch, members in batches:
+        if len(batch) == 0:
+            continue
+        values = batch.values(support)
+        scores = np.asarray(scorer(batch, values, weights), dtype=float)
+        objective = _objective(scores, _cost(costs, batch.kind), cost_mode, scorer, batch.kind)
+        top = _first_informative(objective, values, batch.choices)
+        if top is not None and (best is None or objective[top] > best[0]):
+            best = (float(objective[top]), float(scores[top]), batch, members, top)
+    if best is None:
+        raise ValueError(
+            "candidates: none is informative (each has a single choice or choices of the same "
+            "value under every reward); allowed: at least one query with two different choices"
+        )
+    _, score, batch, members, top = best
+    return ScoredQuery(batch[top] if members is None else members[top], score)

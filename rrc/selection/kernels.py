@@ -1,0 +1,410 @@
+"""The kernels of query selection: Eq. 1 turned into counts and gains, on ``values`` arrays.
+
+Everything here works on ``values[reward, ..., choice]`` (the return of each choice's grounding
+under each reward of the belief's support) and, for the soft kernels, the belief's weights
+``weights[reward]``. Nothing here knows about feedback kinds, beliefs or candidates: the
+scorers (:mod:`rrc.selection.scorers`) call these kernels on the batches they are given.
+
+Hard constraints (beta = +inf, the constraint interpretation)
+--------------------------------------------------------------
+A perfectly rational human with reward r answers its first best choice (ties within
+:data:`rrc.choice.TIE_TOLERANCE` shared, the rule of :func:`rrc.choice.log_choice_probabilities`).
+After answer c the rewards for which c is among the best are kept, so a query's remaining count
+is ``remaining(c) = |{r : c among r's best}|``:
+
+- :func:`remaining_counts`: the expected remaining count over the rewards answering, or the
+  worst case over the answers, ``[query]``;
+- :func:`comparison_counts`: ``counts[i, j] = |{r : r(xi_i) >= r(xi_j)}|``, from which every
+  pair's remaining counts follow (:func:`pair_remaining_counts`), without a ``[reward, pair]``
+  array;
+- :func:`improvement_remaining_counts`: the same for improvements of each trajectory, given
+  each reward's improvement.
+
+Soft beliefs (Appendix C)
+-------------------------
+The information gain of a query is the mutual information between the reward and the answer,
+
+    I(r; c) = sum_r b(r) sum_c p(c | r) log( p(c | r) / sum_r' b(r') p(c | r') ),
+
+with ``p(c | r)`` from Eq. 1: :func:`information_gain` from log-probabilities, and the fused
+kernels :func:`query_gains` (any choice count) and :func:`comparison_gains` (every pair of a
+candidate set) from the values, finite for every finite beta.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from rrc.choice import TIE_TOLERANCE, log_choice_probabilities
+
+__all__ = [
+    "pair_indices",
+    "optimal_indicator",
+    "comparison_counts",
+    "remaining_counts",
+    "pair_remaining_counts",
+    "improvement_remaining_counts",
+    "information_gain",
+    "query_gains",
+    "comparison_gains",
+]
+
+_BLOCK_ELEMENTS = 2**20  # reward x pair entries held at once by comparison_counts
+_GAIN_BLOCK_ELEMENTS = 2**15  # reward x query (x choice) entries per block of the gain kernels
+_EXPONENT_FLOOR = -800.0  # exp() of anything below is 0: exponents are clipped here, never -inf
+
+
+@functools.lru_cache(maxsize=256)
+def pair_indices(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``numpy.triu_indices(n, k=1)``, every pair ``i < j`` of n items, computed once per n
+    (read-only arrays)."""
+    first, second = np.triu_indices(n, k=1)
+    first.flags.writeable = False
+    second.flags.writeable = False
+    return first, second
+
+
+
+def optimal_indicator(values: np.ndarray) -> np.ndarray:
+    """``optimal[reward, trajectory]``: the trajectory is among the reward's best (ties shared)."""
+    return log_choice_probabilities(values, np.inf) > -np.inf
+
+
+
+def comparison_counts(values: np.ndarray) -> np.ndarray:
+    """``counts[i, j] = |{r : values[r, i] >= values[r, j]}|`` (ties counted both ways).
+
+    A tie is a difference within ``TIE_TOLERANCE * max(|values[r, i]|, |values[r, j]|)``,
+    the rule :func:`rrc.choice.log_choice_probabilities` applies to the pair, so the counts
+    are exactly the sizes of the sets that :meth:`rrc.belief.FeasibleSet.update` leaves.
+
+    Parameters
+    ----------
+    values : ndarray, shape (rewards, candidates)
+
+    Returns
+    -------
+    ndarray of int, shape (candidates, candidates)
+    """
+    n_rewards, n_candidates = values.shape
+    counts = np.zeros((n_candidates, n_candidates), dtype=np.int64)
+    rows_per_block = max(1, _BLOCK_ELEMENTS // max(1, n_candidates * n_candidates))
+    for first in range(0, n_rewards, rows_per_block):
+        block = values[first : first + rows_per_block]
+        magnitude = np.abs(block)
+        # In place: v_j - tol * max(|v_i|, |v_j|) - v_i <= 0 says r prefers i (or ties).
+        margin = np.maximum(magnitude[:, :, None], magnitude[:, None, :])
+        margin *= -TIE_TOLERANCE
+        margin += block[:, None, :]
+        margin -= block[:, :, None]
+        prefers_first = margin <= 0
+        counts += np.add.reduce(prefers_first.view(np.uint8), axis=0, dtype=np.int32)
+    return counts
+
+
+
+def _entropy_terms(probabilities: np.ndarray) -> np.ndarray:
+    """``p log p`` elementwise, 0 where ``p <= 0`` (no warning, no nan)."""
+    return probabilities * np.log(np.maximum(probabilities, np.finfo(float).tiny))
+
+
+def information_gain(log_probabilities: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Mutual information ``I(r; c)`` (Appendix C) for a batch of queries, in nats.
+
+    Parameters
+    ----------
+    log_probabilities : ndarray, shape (rewards, ..., choices)
+        ``log p(c | r)`` of each query (leading query axes after the reward axis).
+    weights : ndarray, shape (rewards,)
+        The belief ``b(r)``, summing to one.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        ``H(sum_r b(r) p(. | r)) - sum_r b(r) H(p(. | r))``, >= 0.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import log_choice_probabilities
+    >>> from rrc.selection import information_gain
+    >>> values = np.array([[1.0, 0.0], [0.0, 1.0]])             # values[reward, choice]
+    >>> weights = np.array([0.5, 0.5])
+    >>> round(float(information_gain(log_choice_probabilities(values, np.inf), weights)), 6)
+    0.693147
+    >>> float(information_gain(log_choice_probabilities(values, 0.0), weights))   # random answer
+    0.0
+    """
+    weights = _check_weights(weights, log_probabilities)
+    probabilities = np.exp(log_probabilities)
+    marginal = np.tensordot(weights, probabilities, axes=1)
+    # -inf log-probabilities (impossible choices) have p = 0 and add 0, not 0 * -inf = nan.
+    joint_terms = probabilities * np.maximum(log_probabilities, np.finfo(float).min)
+    conditional_entropy = -np.tensordot(weights, joint_terms.sum(axis=-1), axes=1)
+    gain = -_entropy_terms(marginal).sum(axis=-1) - conditional_entropy
+    return np.maximum(gain, 0.0)
+
+
+def _check_weights(weights: np.ndarray, values: np.ndarray) -> np.ndarray:
+    weights = np.asarray(weights, dtype=float)
+    if values.shape[:1] != weights.shape:
+        raise ValueError(
+            f"weights {weights.shape} must match the reward axis of log_probabilities "
+            f"{values.shape}"
+        )
+    return weights
+
+
+def _fast_gain_applies(values: np.ndarray, beta) -> bool:
+    """The fused kernels need one finite beta and finite values; the rest (beta = +/-inf,
+    unreachable choices, a beta per reward) goes through Eq. 1's general path."""
+    return np.ndim(beta) == 0 and bool(np.isfinite(beta)) and bool(np.isfinite(values).all())
+
+
+def _rows_per_block(row_elements: int) -> int:
+    return max(1, _GAIN_BLOCK_ELEMENTS // max(1, row_elements))
+
+
+def _binary_gain_sums(
+    differences: np.ndarray, weights: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Weighted sums over the rows of ``differences[reward, pair] = beta (v_first - v_second)``.
+
+    Returns ``(sum_r w_r H(p_r), sum_r w_r (p_r - 1/2))`` with ``p_r`` the probability of the
+    first option (a sigmoid of the difference) and ``H`` the binary entropy, both computed from
+    ``e = exp(-|d|)`` alone: ``p_worse = e / (1 + e)`` and ``H = log(1 + e) + |d| p_worse``,
+    finite for every difference (``|d|`` is clipped where ``e`` is already 0).
+    """
+    magnitude = np.abs(differences)
+    np.minimum(magnitude, -_EXPONENT_FLOOR, out=magnitude)
+    worse = np.negative(magnitude)
+    np.exp(worse, out=worse)
+    log_normalizer = worse + 1.0
+    np.divide(worse, log_normalizer, out=worse)
+    np.log(log_normalizer, out=log_normalizer)
+    magnitude *= worse
+    magnitude += log_normalizer
+    # p_first - 1/2 = sign(d) (1/2 - p_worse); at d = 0 both are 0.
+    np.subtract(0.5, worse, out=worse)
+    np.copysign(worse, differences, out=worse)
+    return weights @ magnitude, weights @ worse
+
+
+def _binary_gains(
+    conditional_entropy: np.ndarray, first_excess: np.ndarray, total_weight: float
+) -> np.ndarray:
+    """``H(marginal) - E_r H(p_r)`` from the sums of :func:`_binary_gain_sums`."""
+    half = 0.5 * total_weight
+    marginal_entropy = -(
+        _entropy_terms(half + first_excess) + _entropy_terms(half - first_excess)
+    )
+    return np.maximum(marginal_entropy - conditional_entropy, 0.0)
+
+
+def _pair_query_gains(values: np.ndarray, weights: np.ndarray, beta: float) -> np.ndarray:
+    """Gains of 2-option queries, ``values[reward, query, 2]`` flattened to (reward, query)."""
+    n_rewards = values.shape[0]
+    flat = values.reshape(n_rewards, -1, 2)
+    entropy = np.zeros(flat.shape[1])
+    excess = np.zeros(flat.shape[1])
+    rows = _rows_per_block(flat.shape[1])
+    for start in range(0, n_rewards, rows):
+        block = flat[start : start + rows]
+        differences = np.subtract(block[..., 0], block[..., 1])
+        with np.errstate(over="ignore"):  # an infinite difference is clipped below
+            differences *= beta
+        block_entropy, block_excess = _binary_gain_sums(differences, weights[start : start + rows])
+        entropy += block_entropy
+        excess += block_excess
+    return _binary_gains(entropy, excess, weights.sum()).reshape(values.shape[1:-1])
+
+
+def _softmax_query_gains(values: np.ndarray, weights: np.ndarray, beta: float) -> np.ndarray:
+    """Gains of k-option queries, ``values[reward, ..., choice]``, Eq. 1 fused with the gain.
+
+    Per row: ``z = beta (v - v_ref) <= 0`` (``v_ref`` the max for beta >= 0, the min else),
+    ``e = exp(z)``, ``Z = sum_c e_c`` and ``H = log Z - (sum_c e_c z_c) / Z``; the marginal is
+    ``sum_r (w_r / Z_r) e_r``, so the probabilities are never normalized element by element.
+    """
+    gains = _softmax_gains_unclipped(values, weights, beta, clip=False)
+    if not np.isfinite(gains).all():
+        # beta * (v - v_ref) overflowed to -inf somewhere (0 * -inf = nan): clip the exponents
+        gains = _softmax_gains_unclipped(values, weights, beta, clip=True)
+    return gains
+
+
+def _softmax_gains_unclipped(values, weights, beta: float, clip: bool) -> np.ndarray:
+    n_rewards, n_choices = values.shape[0], values.shape[-1]
+    flat = values.reshape(n_rewards, -1, n_choices)
+    conditional_entropy = np.zeros(flat.shape[1])
+    marginal = np.zeros(flat.shape[1:])
+    rows = _rows_per_block(flat.shape[1] * n_choices)
+    for start in range(0, n_rewards, rows):
+        block = flat[start : start + rows]
+        reference = block.max(axis=-1, keepdims=True) if beta >= 0 else block.min(
+            axis=-1, keepdims=True
+        )
+        exponents = np.subtract(block, reference)
+        with np.errstate(over="ignore", invalid="ignore"):
+            exponents *= beta
+            if clip:
+                np.maximum(exponents, _EXPONENT_FLOOR, out=exponents)
+            exponentials = np.exp(exponents)
+            normalizer = exponentials.sum(axis=-1)
+            weighted_exponents = np.einsum("rqc,rqc->rq", exponentials, exponents)
+        row_entropy = np.log(normalizer) - weighted_exponents / normalizer
+        block_weights = weights[start : start + rows]
+        conditional_entropy += block_weights @ row_entropy
+        marginal += np.einsum("rq,rqc->qc", block_weights[:, None] / normalizer, exponentials)
+    gain = -_entropy_terms(marginal).sum(axis=-1) - conditional_entropy
+    return np.maximum(gain, 0.0).reshape(values.shape[1:-1])
+
+
+def query_gains(values: np.ndarray, weights: np.ndarray, beta: float) -> np.ndarray:
+    """Information gain ``I(r; c)`` of Boltzmann queries, from the values of their choices.
+
+    The same quantity as ``information_gain(log_choice_probabilities(values, beta), weights)``
+    (to rounding), computed without materializing the log-probabilities: 2-option queries
+    (comparisons) through the log-sigmoid of the value difference, larger choice sets through
+    Eq. 1 fused with the gain, in blocks of rewards. Finite for every finite beta and finite
+    values (no overflow, no warning); beta = +/-inf and ``-inf`` values (unreachable choices)
+    go through :func:`rrc.choice.log_choice_probabilities`.
+
+    Parameters
+    ----------
+    values : ndarray, shape (rewards, ..., choices)
+        ``values[r, ..., c]``: the return of choice c of each query under reward r.
+    weights : ndarray, shape (rewards,)
+        The belief ``b(r)``, summing to one.
+    beta : float
+        The rationality of the human's answers.
+
+    Returns
+    -------
+    ndarray, shape values.shape[1:-1]
+    """
+    values = np.asarray(values, dtype=float)
+    if values.ndim < 2 or values.shape[-1] == 0:
+        raise ValueError(
+            f"values must be (rewards, ..., choices) with at least one choice; got shape "
+            f"{values.shape}"
+        )
+    weights = _check_weights(weights, values)
+    if not _fast_gain_applies(values, beta):
+        return information_gain(log_choice_probabilities(values, beta), weights)
+    if values.shape[-1] == 2:
+        return _pair_query_gains(values, weights, float(beta))
+    return _softmax_query_gains(values, weights, float(beta))
+
+
+
+def comparison_gains(
+    values: np.ndarray, weights: np.ndarray, beta: float, candidates: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Information gains of every pair ``i < j`` of ``candidates``.
+
+    The pairs are taken a candidate at a time (``i`` against every later ``j``) from the
+    candidates' columns, in blocks of rewards; see :func:`query_gains`.
+
+    Returns
+    -------
+    gains : ndarray, shape (pairs,)
+    pairs : ndarray of int, shape (pairs, 2), trajectory indices into ``values``' columns
+    """
+    candidates = np.asarray(candidates)
+    first, second = pair_indices(len(candidates))
+    pairs = np.stack([candidates[first], candidates[second]], axis=1)
+    chosen = np.asarray(values, dtype=float)[:, candidates]
+    weights = _check_weights(weights, chosen)
+    if not _fast_gain_applies(chosen, beta):
+        pair_values = chosen[:, np.stack([first, second], axis=1)]
+        return information_gain(log_choice_probabilities(pair_values, beta), weights), pairs
+    n_rewards, n_candidates = chosen.shape
+    entropy = np.zeros(len(pairs))
+    excess = np.zeros(len(pairs))
+    rows = _rows_per_block(max(1, n_candidates - 1))
+    with np.errstate(over="ignore"):  # an infinite beta * difference is clipped in the sums
+        for start in range(0, n_rewards, rows):
+            block = chosen[start : start + rows]
+            block_weights = weights[start : start + rows]
+            offset = 0
+            for i in range(n_candidates - 1):
+                differences = np.subtract(block[:, i : i + 1], block[:, i + 1 :])
+                differences *= beta
+                stop = offset + n_candidates - 1 - i
+                block_entropy, block_excess = _binary_gain_sums(differences, block_weights)
+                entropy[offset:stop] += block_entropy
+                excess[offset:stop] += block_excess
+                offset = stop
+    return _binary_gains(entropy, excess, weights.sum()), pairs
+
+
+def remaining_counts(values: np.ndarray, choices: np.ndarray, worst: bool) -> np.ndarray:
+    """Expected (or worst-case) count of rewards left after each query, ``[query]``.
+
+    Parameters
+    ----------
+    values : ndarray, shape (reward, grounding)
+        The rewards of the support (a feasible set), every grounding of a table.
+    choices : ndarray of int, shape (query, choice)
+        The groundings each query offers.
+    worst : bool
+        The worst case over the answers (``max_c remaining(c)``), else the expectation over
+        the rewards, each answering its first best choice.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc.selection import remaining_counts
+    >>> values = np.array([[1.0, 0.0], [0.0, 1.0], [2.0, 0.0]])     # 3 rewards, 2 trajectories
+    >>> remaining_counts(values, np.array([[0, 1]]), worst=True).tolist()      # answer 0 keeps 2
+    [2.0]
+    >>> round(float(remaining_counts(values, np.array([[0, 1]]), worst=False)[0]), 4)  # (2+1+2)/3
+    1.6667
+    """
+    optimal = log_choice_probabilities(values[:, choices], np.inf) > -np.inf  # [r, q, c]
+    kept = optimal.sum(axis=0)  # [q, c]
+    if worst:
+        return kept.max(axis=1).astype(float)
+    answers = optimal.argmax(axis=2)  # [r, q]: each reward's first best choice
+    return kept[np.arange(kept.shape[0]), answers].mean(axis=0)
+
+
+def pair_remaining_counts(values: np.ndarray, candidates: np.ndarray, worst: bool) -> np.ndarray:
+    """:func:`remaining_counts` for every pair ``i < j`` of ``candidates`` (in the order of
+    :func:`pair_indices`), through :func:`comparison_counts` (ties: kept either way, answered
+    first)."""
+    counts = comparison_counts(values[:, candidates])
+    first, second = pair_indices(len(candidates))
+    keep_first, keep_second = counts[first, second], counts[second, first]
+    if worst:
+        return np.maximum(keep_first, keep_second).astype(float)
+    n = values.shape[0]
+    return (keep_first * keep_first + (n - keep_first) * keep_second) / n
+
+
+def improvement_remaining_counts(values: np.ndarray, robots: np.ndarray,
+                                 improved: np.ndarray) -> np.ndarray:
+    """Expected count of rewards left after an improvement of each robot trajectory.
+
+    The human with reward r returns ``improved[r, query]``, a grounding it prefers to the
+    robot's ``robots[query]`` (or the robot's own when none is better); the answer keeps the
+    rewards that prefer it to the robot's (Table 1: ``C = {xi_improved, xi_R}``), so the
+    expected count is ``mean_r counts[improved[r, q], robots[q]]`` with
+    :func:`comparison_counts`.
+
+    Parameters
+    ----------
+    values : ndarray, shape (reward, grounding)
+    robots : ndarray of int, shape (query,)
+    improved : ndarray of int, shape (reward, query)
+
+    Returns
+    -------
+    ndarray, shape (query,)
+    """
+    counts = comparison_counts(values)
+    return counts[improved.T, np.asarray(robots)[:, None]].mean(axis=1)
+

@@ -1,0 +1,315 @@
+"""How good a candidate query is: the :class:`Scorer` protocol and its four implementations.
+
+A scorer rates every query of a :class:`rrc.selection.QueryBatch` under the current belief;
+**higher is always better**. :func:`rrc.selection.best_query` calls, for each call:
+
+1. ``scorer.support(belief) -> (kept, weights)``: the rewards it scores on (a boolean mask over
+   the belief's rewards) and their weights (summing to one);
+2. ``scorer.start(batches)``: once, with every candidate batch, before any is scored (most
+   scorers do nothing; the random scorer draws its kind order here);
+3. ``scorer(batch, values, weights) -> scores[query]`` for each batch, with
+   ``values[kept reward, grounding]`` of the batch's table.
+
+The scorers:
+
+- :class:`HardVolumeRemoval`, the constraint interpretation (Figure 4), on a feasible set: the
+  feasible rewards, each answering as a perfectly rational human would, leave
+  ``remaining(c) = |{r feasible : c among r's best}|`` after answer c. The score is *minus* the
+  expected remaining count (or minus the worst case over the answers for the kinds in
+  ``worst_case_kinds``, by default the comparisons, as in the paper's Figure 4).
+- :class:`InformationGain`, the mutual information ``I(r; c)`` between the reward under the
+  belief and the Boltzmann answer (Appendix C), in nats.
+- :class:`SoftVolumeRemoval`, the expected volume removed by a soft update,
+  ``1 - sum_c P(c)^2`` with ``P(c) = sum_r b(r) p(c | r)``: 0 for a query whose answer is
+  certain, at most ``1 - 1/|C|``. (Some implementations maximize ``sum_c P(c)^2``, the expected
+  volume *kept*, and so choose the most predictable query: the sign matters.)
+- :class:`RandomScorer`, the baseline: a kind drawn uniformly among the candidates' kinds, then
+  a query uniformly within it (or, ``per="query"``, a query uniformly among all).
+
+To add a scorer, implement the protocol (subclassing :class:`ScorerBase` gives the default
+``support`` and ``start``); see docs/howto/add-a-scorer.md.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from rrc.choice import log_choice_probabilities
+from rrc.feedback import KINDS
+from rrc.selection.batch import QueryBatch
+from rrc.selection.kernels import (
+    comparison_gains,
+    improvement_remaining_counts,
+    optimal_indicator,
+    pair_remaining_counts,
+    query_gains,
+    remaining_counts,
+)
+
+__all__ = [
+    "Scorer",
+    "ScorerBase",
+    "HardVolumeRemoval",
+    "InformationGain",
+    "SoftVolumeRemoval",
+    "RandomScorer",
+]
+
+
+@runtime_checkable
+class Scorer(Protocol):
+    """What :func:`rrc.selection.best_query` needs of a scorer (see the module docstring).
+
+    Attributes
+    ----------
+    name : str
+        A short name (reported in errors).
+    non_negative : bool
+        Whether every score is >= 0 (``cost_mode="per_cost"`` needs it).
+    """
+
+    name: str
+    non_negative: bool
+
+    def support(self, belief) -> tuple[np.ndarray, np.ndarray]:
+        """``(kept[reward], weights[kept reward])`` of ``belief``."""
+
+    def start(self, batches: Sequence[QueryBatch]) -> None:
+        """Called once per selection with every candidate batch, before any is scored."""
+
+    def __call__(self, batch: QueryBatch, values: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        """``scores[query]`` of ``batch`` from ``values[kept reward, grounding]``."""
+
+
+class ScorerBase:
+    """Defaults for a scorer: the belief's whole support, exact (``min_weight = 0``), and no
+    preparation before scoring."""
+
+    name = "scorer"
+    non_negative = False
+    min_weight = 0.0
+
+    def support(self, belief) -> tuple[np.ndarray, np.ndarray]:
+        return belief.support(self.min_weight)
+
+    def start(self, batches: Sequence[QueryBatch]) -> None:
+        return None
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}()"
+
+
+def first_best_improvements(batch: QueryBatch, values: np.ndarray) -> np.ndarray:
+    """A perfectly rational human's improvement of every trajectory of a table: its first best
+    trajectory, ``improved[reward, trajectory]`` (the same for every robot trajectory)."""
+    best = optimal_indicator(values).argmax(axis=1)
+    return np.broadcast_to(best[:, None], values.shape)
+
+
+class HardVolumeRemoval(ScorerBase):
+    """Volume removal in the constraint interpretation (see the module docstring).
+
+    Parameters
+    ----------
+    worst_case_kinds : sequence of str
+        Kinds scored by minus the worst case over answers; the others by minus the expectation
+        over the feasible rewards answering. Default: comparisons (Figure 4).
+    improvement : callable, optional
+        The human's improvements, ``improvement(batch, values[reward, trajectory]) ->
+        improved[reward, trajectory]``: the trajectory each reward returns as the improvement of
+        each robot trajectory of an improvement batch (``batch.groundings``' rows). Default: a
+        perfectly rational human returns its first best trajectory
+        (:func:`first_best_improvements`); Figure 2's human makes the smallest edit instead.
+
+    Raises
+    ------
+    ValueError
+        From ``support``, when the belief is not a feasible set (``belief.hard`` is False): on
+        a soft belief every reward keeps some weight, the counts never fall and the same query
+        would be asked forever. Use :class:`InformationGain` or :class:`SoftVolumeRemoval`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import FeasibleSet, circle
+    >>> from rrc.selection import HardVolumeRemoval, QueryBatch, best_query
+    >>> rewards = circle(8)
+    >>> batch = QueryBatch.comparisons(np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]))
+    >>> query, score = best_query([batch], FeasibleSet.full(rewards), HardVolumeRemoval())
+    >>> query.kind, query.shown, score        # keeps at most 5 of the 8 rewards
+    ('comparison', (0, 1), -5.0)
+    """
+
+    name = "hard_volume_removal"
+
+    def __init__(self, worst_case_kinds: Sequence[str] = ("comparison",),
+                 improvement: Callable[[np.ndarray], np.ndarray] | None = None):
+        if isinstance(worst_case_kinds, str):
+            raise TypeError(f"worst_case_kinds: got the string {worst_case_kinds!r}; allowed: a "
+                            f"list of kinds, e.g. [{worst_case_kinds!r}]")
+        unknown = [kind for kind in worst_case_kinds if kind not in KINDS]
+        if unknown:
+            raise ValueError(f"worst_case_kinds: unknown kinds {unknown}; allowed: "
+                             f"{', '.join(KINDS)}")
+        self.worst_case_kinds = tuple(worst_case_kinds)
+        if improvement is not None and not callable(improvement):
+            raise TypeError(f"improvement: got {type(improvement).__name__}; allowed: a callable "
+                            "(batch, values) -> improved[reward, trajectory]")
+        self.improvement = first_best_improvements if improvement is None else improvement
+
+    def support(self, belief) -> tuple[np.ndarray, np.ndarray]:
+        if not getattr(belief, "hard", False):
+            raise ValueError(
+                f"belief: HardVolumeRemoval scores a feasible set (hard constraints); got a "
+                f"{type(belief).__name__}, whose rewards all keep some weight, so the counts "
+                "never fall; allowed: a FeasibleSet, or InformationGain / SoftVolumeRemoval for "
+                "a soft belief"
+            )
+        return belief.support(0.0)
+
+    def __call__(self, batch: QueryBatch, values: np.ndarray, weights) -> np.ndarray:
+        worst = batch.kind in self.worst_case_kinds
+        if batch.kind == "improvement":
+            improved = np.asarray(self.improvement(batch, values))[:, batch.robots]
+            remaining = improvement_remaining_counts(values, batch.robots, improved)
+        elif batch.pair_candidates is not None:
+            remaining = pair_remaining_counts(values, batch.pair_candidates, worst)
+        else:
+            remaining = remaining_counts(values, batch.choices, worst)
+        return -remaining
+
+    def __repr__(self) -> str:
+        return f"HardVolumeRemoval(worst_case_kinds={list(self.worst_case_kinds)})"
+
+
+class _SoftScorer(ScorerBase):
+    non_negative = True
+
+    def __init__(self, min_weight: float = 0.0):
+        if isinstance(min_weight, bool) or not isinstance(min_weight, int | float | np.floating):
+            raise TypeError(f"min_weight: got {min_weight!r}; allowed: a number in [0, 1)")
+        if not 0.0 <= min_weight < 1.0:
+            raise ValueError(f"min_weight: got {min_weight!r}; allowed: a number in [0, 1)")
+        self.min_weight = float(min_weight)
+
+    def _check(self, batch: QueryBatch) -> None:
+        if batch.kind == "improvement":
+            raise ValueError(
+                f"{self.name}: improvement queries are not scored softly (their answer's "
+                "choice set {xi_improved, xi_R} exists only once answered); allowed: "
+                "HardVolumeRemoval, or improvements given as answered Feedback"
+            )
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(min_weight={self.min_weight})"
+
+
+class InformationGain(_SoftScorer):
+    """Mutual information between the reward and the answer (Appendix C), in nats.
+
+    ``min_weight`` > 0 leaves out rewards lighter than it (faster; the gain changes by at most
+    about their total weight times the log of the choice count); 0 is exact. On a feasible set
+    the weights are uniform over the feasible rewards.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Belief, Feedback, circle
+    >>> from rrc.selection import InformationGain, best_query
+    >>> candidates = [Feedback("comparison", np.array([[1.0, 0.0], [0.0, 1.0]]), beta=5.0),
+    ...               Feedback("off", np.array([[0.0, 0.0], [0.0, 0.0]]), beta=5.0)]
+    >>> query, gain = best_query(candidates, Belief.uniform(circle(8)), InformationGain())
+    >>> query.kind, bool(0 < gain <= np.log(2))                 # at most one bit
+    ('comparison', True)
+    """
+
+    name = "information_gain"
+
+    def __call__(self, batch: QueryBatch, values: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        self._check(batch)
+        if batch.pair_candidates is not None:
+            return comparison_gains(values, weights, batch.beta, batch.pair_candidates)[0]
+        return query_gains(values[:, batch.choices], weights, batch.beta)
+
+
+class SoftVolumeRemoval(_SoftScorer):
+    """Expected volume removed by a soft update, ``1 - sum_c P(c)^2`` (higher is better).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Belief, circle
+    >>> from rrc.selection import QueryBatch, SoftVolumeRemoval, best_query
+    >>> batch = QueryBatch.comparisons(np.array([[1.0, 0.0], [0.0, 1.0]]), beta=np.inf)
+    >>> best_query([batch], Belief.uniform(circle(8)), SoftVolumeRemoval()).score   # P = 1/2
+    0.5
+    """
+
+    name = "soft_volume_removal"
+
+    def __call__(self, batch: QueryBatch, values: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        self._check(batch)
+        probabilities = np.exp(log_choice_probabilities(values[:, batch.choices], batch.beta))
+        marginal = np.tensordot(weights, probabilities, axes=1)  # [query, choice]
+        return 1.0 - np.square(marginal).sum(axis=-1)
+
+
+RANDOM_MODES = ("kind", "query")
+
+
+class RandomScorer(ScorerBase):
+    """The baseline: a random query, seeded by ``rng``.
+
+    ``per="kind"`` (the default) draws a kind uniformly among the kinds of the candidates, then
+    a query uniformly among that kind's: the score is the kind's random rank (0 .. kinds - 1)
+    plus a uniform draw in [0, 1), so the largest is a uniform query of a uniform kind (a
+    candidate that can teach nothing is passed over for the next). ``per="query"`` scores every
+    query with a uniform draw in [0, 1): then a kind with many candidates (every pair of a
+    large set) is asked almost always, a biased baseline among kinds.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Belief, Feedback, QueryBatch, RandomScorer, best_query, circle
+    >>> pairs = QueryBatch.comparisons(np.random.default_rng(0).normal(size=(50, 2)))  # 1225
+    >>> off = Feedback("off", np.array([[0.0, 0.0], [1.0, 0.0]]))
+    >>> scorer = RandomScorer(np.random.default_rng(0))
+    >>> kinds = [best_query([pairs, off], Belief.uniform(circle(8)), scorer).query.kind
+    ...          for _ in range(200)]
+    >>> 0.35 < kinds.count("off") / 200 < 0.65                  # about half, not 1 in 1226
+    True
+    """
+
+    name = "random"
+    non_negative = True
+
+    def __init__(self, rng: np.random.Generator, per: str = "kind"):
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError(f"rng: got {type(rng).__name__}; allowed: a numpy.random.Generator "
+                            "(numpy.random.default_rng(seed))")
+        if per not in RANDOM_MODES:
+            raise ValueError(f"per: got {per!r}; allowed: {', '.join(RANDOM_MODES)}")
+        self.rng = rng
+        self.per = per
+        self._ranks: Mapping[str, int] = {}
+
+    def support(self, belief) -> tuple[np.ndarray, np.ndarray]:
+        return belief.support(0.0)
+
+    def start(self, batches: Sequence[QueryBatch]) -> None:
+        if self.per == "kind":
+            kinds = list(dict.fromkeys(batch.kind for batch in batches if len(batch)))
+            self._ranks = dict(zip(kinds, self.rng.permutation(len(kinds)).tolist(),
+                                   strict=True))
+
+    def __call__(self, batch: QueryBatch, values: np.ndarray, weights) -> np.ndarray:
+        draws = self.rng.random(len(batch))
+        if self.per == "kind":
+            draws += self._ranks[batch.kind]
+        return draws
+
+    def __repr__(self) -> str:
+        return f"RandomScorer(per={self.per!r})"
