@@ -58,6 +58,7 @@ from pipelines._tasks import (
     write_csv_atomic,
 )
 from pipelines._validation import (
+    CONF_DIR,
     Base,
     ConfigError,
     Schema,
@@ -100,8 +101,6 @@ __all__ = [
     "write_tables",
     "write_text_atomic",
 ]
-
-CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 
 log = logging.getLogger(__name__)
 

@@ -1,0 +1,45 @@
+"""The library's shape: what `import rrc` loads, and one place for each concept."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_importing_rrc_loads_neither_pandas_nor_matplotlib_nor_config_tools():
+    modules = ("rrc", "rrc.envs.gridworld", "rrc.envs.planning", "rrc.envs.grid_feedback",
+               "rrc.envs.lava", "rrc.envs.arm", "rrc.meta", "rrc.misspecification", "rrc.stats")
+    code = (f"import sys\nfor name in {modules!r}: __import__(name)\n"
+            "print(sorted(m for m in ('pandas', 'matplotlib', 'hydra', 'omegaconf', 'pydantic', "
+            "'joblib') if m in sys.modules))")
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True, cwd=ROOT).stdout.strip()
+    assert loaded == "[]"
+
+
+def test_no_isinstance_dispatch_on_beliefs_outside_the_belief_modules():
+    pattern = re.compile(r"isinstance\([^)]*\b(Belief|FeasibleSet|ParticleBelief)\b")
+    allowed = {ROOT / "rrc" / "belief.py", ROOT / "rrc" / "particles.py"}
+    offenders = [f"{path.relative_to(ROOT)}:{number}"
+                 for folder in ("rrc", "pipelines") for path in (ROOT / folder).rglob("*.py")
+                 if path not in allowed
+                 for number, line in enumerate(path.read_text().splitlines(), 1)
+                 if pattern.search(line)]
+    assert offenders == []
+
+
+def test_experiments_are_not_in_the_library():
+    """Figure code lives with its pipeline: no module of rrc names a figure's methods or study."""
+    library = {path.relative_to(ROOT / "rrc").as_posix() for path in (ROOT / "rrc").rglob("*.py")}
+    assert not {name for name in library if re.match(r"plotting/(fig|appendix)", name)}
+    assert not {"active.py", "envs/arm_study.py", "envs/arm_scenes.py"} & library
+
+
+def test_one_definition_of_the_config_folder():
+    definitions = [f"{path.relative_to(ROOT)}" for path in (ROOT / "pipelines").rglob("*.py")
+                   if re.search(r"^CONF_DIR\s*=", path.read_text(), re.M)]
+    assert len(definitions) == 1, definitions
