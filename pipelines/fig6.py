@@ -43,9 +43,9 @@ import pandas as pd
 
 from pipelines._framework import Claim, hydra_entry, lookup, run_tasks, validator
 from pipelines._lava import PAPER_BETA0_STAR, LavaExperiment, beta0_star_values, lava_context
+from pipelines.plots.fig6 import plot_misspecification
 from rrc import stats
 from rrc.misspecification import event_sequence_curves, event_type_names
-from pipelines.plots.fig6 import plot_misspecification
 
 FIGURE = "fig6"
 # "The KL stays small" for beta_0* > 0: its largest value over the grid is at most this fraction

@@ -38,9 +38,9 @@ from pipelines._lava import (
     beta0_star_values,
     lava_context,
 )
+from pipelines.plots.fig6 import plot_adaptive
 from rrc import meta, stats
 from rrc import misspecification as mis
-from pipelines.plots.fig6 import plot_adaptive
 
 FIGURE = "fig6_adaptive"
 # The claim's margin: the inferred-beta_0 robot's regret may exceed that of the fixed robot

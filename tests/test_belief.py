@@ -1,4 +1,5 @@
-"""Beliefs (log-weights) and feasible sets (masks) against Bayes' rule and brute force."""
+"""Beliefs (log-weights), feasible sets (masks) and the belief protocol they share with the
+particle belief, against Bayes' rule and brute force; misuse is a clear error."""
 
 import itertools
 
@@ -8,7 +9,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from rrc.belief import Belief, FeasibleSet, kl_divergence
+from rrc import ParticleBelief
+from rrc.belief import Belief, BeliefProtocol, FeasibleSet, kl_divergence
+from rrc.feedback import Feedback
+from rrc.reward_space import fibonacci_sphere
+from rrc.selection import InformationGain, QueryBatch, best_query
 
 
 def with_zeros(draw_vector, zero_mask):
@@ -33,7 +38,7 @@ def test_belief_is_normalized(belief):
 
 @settings(deadline=None)
 @given(st.data())
-def test_update_is_bayes_rule(data):
+def test_condition_is_bayes_rule(data):
     belief = data.draw(beliefs())
     n = len(belief)
     log_likelihood = data.draw(arrays(float, n, elements=st.floats(-30.0, 0.0)))
@@ -42,20 +47,27 @@ def test_update_is_bayes_rule(data):
     posterior_unnormalized = belief.probabilities * np.exp(log_likelihood)
     if posterior_unnormalized.sum() == 0:
         with pytest.raises(ValueError, match="no mass"):
-            belief.update(log_likelihood)
+            belief.condition(log_likelihood)
         return
-    posterior = belief.update(log_likelihood)
+    posterior = belief.condition(log_likelihood)
     expected = posterior_unnormalized / posterior_unnormalized.sum()
     assert np.allclose(posterior.probabilities, expected, atol=1e-12)
     assert np.all(posterior.probabilities[impossible] == 0.0)
 
 
-def test_update_that_leaves_no_mass_is_a_clear_error():
-    belief = Belief.from_log_weights(np.array([0.0, -np.inf, 0.0]))
-    with pytest.raises(ValueError, match="no mass"):
-        belief.update(np.array([-np.inf, 0.0, -np.inf]))
-    with pytest.raises(ValueError, match="shape"):
-        belief.update(np.zeros(4))
+@settings(deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([0.0, 0.5, 4.0, np.inf, -2.0]))
+def test_update_is_bayes_rule_with_the_feedbacks_own_beta(seed, beta):
+    rng = np.random.default_rng(seed)
+    rewards = fibonacci_sphere(40)
+    prior = Belief.from_log_weights(rng.normal(size=40), rewards)
+    feedback = Feedback("comparison", rng.normal(size=(3, 3)), answer=int(rng.integers(3)),
+                        beta=beta)
+    likelihood = np.exp(feedback.log_likelihood(rewards))
+    expected = prior.probabilities * likelihood / (prior.probabilities @ likelihood)
+    posterior = prior.update(feedback)
+    np.testing.assert_allclose(posterior.probabilities, expected, rtol=0, atol=1e-12)
+    assert posterior.rewards is prior.rewards  # the same rewards, shared
 
 
 @settings(deadline=None)
@@ -127,11 +139,19 @@ def test_belief_is_immutable_and_validated():
     belief = Belief.uniform(3)
     with pytest.raises(ValueError):
         belief.log_weights[0] = 0.0
+    rewards = fibonacci_sphere(3)
+    over_rewards = Belief.uniform(rewards)
+    with pytest.raises(ValueError):
+        over_rewards.rewards[0, 0] = 5.0
+    rewards[0, 0] = 5.0  # the belief holds its own copy
+    assert over_rewards.rewards[0, 0] != 5.0
+    with pytest.raises(ValueError, match="rewards"):
+        Belief(np.full(3, -np.log(3)), np.ones((4, 3)))
     with pytest.raises(ValueError, match="normalized"):
         Belief(np.zeros(3))
     with pytest.raises(ValueError, match="nan"):
         Belief.from_log_weights(np.array([0.0, np.nan]))
-    with pytest.raises(ValueError, match="no mass"):
+    with pytest.raises(ValueError, match="mass"):
         Belief.from_log_weights(np.array([-np.inf, -np.inf]))
     with pytest.raises(ValueError, match="integer >= 1"):
         Belief.uniform(0)
@@ -142,10 +162,14 @@ def test_belief_is_immutable_and_validated():
 def test_feasible_set_constrain_count_volume(data):
     n = data.draw(st.integers(1, 40))
     start = data.draw(arrays(bool, n))
-    kept_by_likelihood = data.draw(arrays(bool, n))
-    log_likelihood = np.where(kept_by_likelihood, data.draw(st.floats(-5, 0)), -np.inf)
-    constrained = FeasibleSet(start).constrain(log_likelihood)
-    expected = [start[i] and kept_by_likelihood[i] for i in range(n)]
+    start[data.draw(st.integers(0, n - 1))] = True  # a feasible set keeps some reward
+    keep = data.draw(arrays(bool, n))
+    expected = [bool(start[i] and keep[i]) for i in range(n)]
+    if not any(expected):
+        with pytest.raises(ValueError, match="keeps no reward"):
+            FeasibleSet(start).constrain(keep)
+        return
+    constrained = FeasibleSet(start).constrain(keep)
     assert constrained.mask.tolist() == expected
     assert constrained.count == sum(expected)
     assert constrained.volume == pytest.approx(sum(expected) / n)
@@ -157,19 +181,156 @@ def test_feasible_set_diameter_against_all_pairs(data):
     n = data.draw(st.integers(1, 25))
     points = data.draw(arrays(float, (n, 3), elements=st.floats(-3, 3)))
     mask = data.draw(arrays(bool, n))
+    mask[data.draw(st.integers(0, n - 1))] = True
     kept = [points[i] for i in range(n) if mask[i]]
     brute_force = max(
         (float(np.linalg.norm(a - b)) for a, b in itertools.combinations(kept, 2)), default=0.0
     )
     assert FeasibleSet(mask).diameter(points) == pytest.approx(brute_force, abs=1e-12)
+    assert FeasibleSet(mask, points).diameter() == pytest.approx(brute_force, abs=1e-12)
 
 
 def test_full_feasible_set_and_its_belief():
     feasible = FeasibleSet.full(4)
     assert feasible.count == 4 and feasible.volume == 1.0
-    narrowed = feasible.constrain(np.array([0.0, -np.inf, -1.0, -np.inf]))
+    narrowed = feasible.constrain(np.array([True, False, True, False]))
     assert np.allclose(narrowed.as_belief().probabilities, [0.5, 0.0, 0.5, 0.0])
     with pytest.raises(ValueError, match="boolean"):
         FeasibleSet(np.array([1, 0]))
     with pytest.raises(ValueError, match="shape"):
-        feasible.constrain(np.zeros(3))
+        feasible.constrain(np.zeros(3, dtype=bool))
+    with pytest.raises(ValueError, match="keeps no reward"):
+        FeasibleSet(np.zeros(4, dtype=bool))
+
+
+def test_feasible_set_update_is_the_constraint_whatever_the_beta():
+    rewards = fibonacci_sphere(50)
+    soft = Feedback("comparison", np.eye(3)[:2], answer=1, beta=0.5)
+    feasible = FeasibleSet.full(rewards).update(soft)
+    kept = soft.log_likelihood(rewards, beta=np.inf) > -np.inf
+    np.testing.assert_array_equal(feasible.mask, kept)
+    np.testing.assert_array_equal(feasible.mask, rewards[:, 1] >= rewards[:, 0])
+
+
+# --- misuse is a clear error ----------------------------------------------------------------
+
+ANSWERED = Feedback("comparison", np.eye(3)[:2], answer=0, beta=2.0)
+
+
+def test_constrain_takes_a_boolean_mask_not_a_log_likelihood():
+    feasible = FeasibleSet.full(fibonacci_sphere(4))
+    with pytest.raises(TypeError, match=r"^keep:.*boolean mask") as error:
+        feasible.constrain(np.array([0.0, -np.inf, -1.0, -np.inf]))
+    assert "update(feedback)" in str(error.value)
+    with pytest.raises(ValueError, match="keeps no reward"):
+        feasible.constrain(np.zeros(4, dtype=bool))
+    narrowed = feasible.constrain(np.array([True, False, False, False]))
+    with pytest.raises(ValueError, match="keeps no reward"):
+        narrowed.constrain(np.array([False, True, True, True]))  # nothing kept in common
+
+
+@pytest.mark.parametrize(("build", "lower_level"), [
+    (lambda rewards: Belief.uniform(rewards), "condition"),
+    (lambda rewards: FeasibleSet.full(rewards), "constrain"),
+])
+def test_update_takes_answered_feedback(build, lower_level):
+    rewards = fibonacci_sphere(20)
+    belief = build(rewards)
+    with pytest.raises(TypeError, match=r"^feedback:") as error:
+        belief.update(ANSWERED.log_likelihood(rewards))
+    assert lower_level in str(error.value)  # points at the lower-level form for an array
+    with pytest.raises(ValueError, match=r"^feedback:.*no answer"):
+        belief.update(Feedback("comparison", np.eye(3)[:2], beta=2.0))
+    with pytest.raises(ValueError, match=r"^belief:.*no rewards"):
+        build(20).update(ANSWERED)  # built over a count: no rewards to read feedback with
+    assert type(belief.update(ANSWERED)) is type(belief)
+
+
+def test_particle_update_takes_answered_feedback():
+    belief = ParticleBelief.uniform(50, 3, np.random.default_rng(0))
+    with pytest.raises(TypeError, match=r"^feedback:"):
+        belief.update(ANSWERED.log_likelihood(belief.particles))
+    with pytest.raises(ValueError, match=r"^feedback:.*no answer"):
+        belief.update(Feedback("comparison", np.eye(3)[:2], beta=2.0))
+
+
+def test_kl_divergence_rejects_plus_infinity():
+    # +inf is no log-probability; KL(+inf, +inf) used to be nan.
+    with pytest.raises(ValueError, match="log_p"):
+        kl_divergence(np.array([np.inf, 0.0]), np.array([np.inf, 0.0]))
+    with pytest.raises(ValueError, match="log_q"):
+        kl_divergence(np.array([0.0, -np.inf]), np.array([np.inf, 0.0]))
+    with pytest.raises(ValueError, match="log_p"):
+        kl_divergence(np.array([np.nan, 0.0]), np.array([0.0, 0.0]))
+
+
+# --- one belief protocol ----------------------------------------------------------------------
+
+PROTOCOL_REWARDS = fibonacci_sphere(200)
+BELIEFS = {
+    "grid": lambda: Belief.uniform(PROTOCOL_REWARDS),
+    "feasible": lambda: FeasibleSet.full(PROTOCOL_REWARDS),
+    "particles": lambda: ParticleBelief.uniform(200, 3, np.random.default_rng(1)),
+}
+
+
+def protocol_feedback():
+    rng = np.random.default_rng(2)
+    return [
+        Feedback("comparison", rng.normal(size=(2, 3)), answer=0, beta=3.0),
+        Feedback("comparison", rng.normal(size=(2, 3)), answer=1, beta=np.inf),
+        Feedback("demonstration", rng.normal(size=(4, 3)), answer=2, beta=5.0),
+    ]
+
+
+def check_protocol(belief):
+    assert isinstance(belief, BeliefProtocol)
+    probabilities = belief.probabilities
+    rewards = belief.rewards
+    assert probabilities.shape == (len(belief),) == (len(rewards),)
+    assert probabilities.sum() == pytest.approx(1.0, abs=1e-12)
+    np.testing.assert_array_equal(belief.weights, probabilities)
+    kept, weights = belief.support()
+    np.testing.assert_array_equal(kept, probabilities > 0)
+    assert weights.sum() == pytest.approx(1.0, abs=1e-12)
+    np.testing.assert_allclose(weights, probabilities[kept], rtol=1e-12, atol=0)
+    np.testing.assert_allclose(belief.mean(), probabilities @ rewards, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(belief.map(), rewards[np.argmax(probabilities)])
+    has_mass = probabilities[probabilities > 0]
+    assert belief.entropy() == pytest.approx(-np.sum(has_mass * np.log(has_mass)), abs=1e-12)
+
+
+@pytest.mark.parametrize("name", BELIEFS)
+def test_every_belief_follows_the_protocol(name):
+    belief = BELIEFS[name]()
+    check_protocol(belief)
+    feedback = protocol_feedback()
+    for item in feedback:
+        updated = belief.update(item)
+        assert type(updated) is type(belief)
+        assert updated.hard == belief.hard == (name == "feasible")
+        check_protocol(updated)
+        if name != "particles":  # particles move, so their weights' entropy may grow back
+            assert updated.entropy() < belief.entropy() + 1e-12
+        belief = updated
+    # The beta = +inf comparison ruled rewards out: the ones with weight all satisfy it.
+    constraint = feedback[1].log_likelihood(belief.rewards, beta=np.inf) > -np.inf
+    assert constraint[belief.probabilities > 0].all()
+    if name != "particles":  # (the particles were resampled among those that satisfy it)
+        assert not constraint.all()
+
+
+def test_a_feasible_set_and_its_belief_choose_the_same_query():
+    feasible = FeasibleSet.full(PROTOCOL_REWARDS)
+    for feedback in protocol_feedback()[:2]:
+        feasible = feasible.update(feedback)
+    as_belief = feasible.as_belief()
+    np.testing.assert_array_equal(as_belief.probabilities, feasible.probabilities)
+    trajectories = np.random.default_rng(3).normal(size=(12, 3))
+    candidates = [QueryBatch.comparisons(trajectories, beta=3.0),
+                  QueryBatch.demonstration(trajectories, beta=3.0)]
+    on_set = best_query(candidates, feasible, InformationGain())
+    on_belief = best_query(candidates, as_belief, InformationGain())
+    assert (on_set.query.kind, on_set.query.shown) == (on_belief.query.kind,
+                                                        on_belief.query.shown)
+    assert on_set.score == on_belief.score > 0

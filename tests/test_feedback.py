@@ -266,3 +266,18 @@ def test_sample_answer_is_rational_at_infinite_beta_and_seeded():
 def test_bad_input_is_a_clear_error(build, message):
     with pytest.raises(ValueError, match=message):
         build()
+
+
+@pytest.mark.parametrize("beta", ["abc", [1, 2], np.array([1.0, 2.0]), None, True])
+def test_a_beta_that_is_not_a_real_number_is_a_type_error(beta):
+    with pytest.raises(TypeError, match=r"^custom: beta: got .*allowed: a real number") as error:
+        Feedback("custom", np.ones((2, 3)), beta=beta)
+    assert "\n" not in str(error.value)
+
+
+def test_beta_nan_is_a_value_error_and_numbers_become_floats():
+    with pytest.raises(ValueError, match=r"^custom: beta: got nan"):
+        Feedback("custom", np.ones((2, 3)), beta=np.nan)
+    for beta, expected in ((2, 2.0), (np.float32(0.5), 0.5), (-np.inf, -np.inf)):
+        feedback = Feedback("custom", np.ones((2, 3)), beta=beta)
+        assert type(feedback.beta) is float and feedback.beta == expected

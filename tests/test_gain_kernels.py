@@ -1,8 +1,8 @@
-"""The fused information-gain kernels of rrc.active against Eq. 1's general path.
+"""The fused information-gain kernels of rrc.selection.kernels against Eq. 1's general path.
 
 The reference is ``information_gain(log_choice_probabilities(values, beta), weights)``: the
 log-probabilities of every choice materialized, then the mutual information (itself checked
-against a looped formula in test_active.py). The fast kernels (a log-sigmoid of the value
+against a looped formula in test_selection_kernels.py). The fast kernels (a log-sigmoid of the value
 difference for 2 options, Eq. 1 fused with the gain for more) must agree to 1e-12 on random
 inputs, stay finite for large beta and large value gaps, and raise no RuntimeWarning (pytest
 turns those into errors).
@@ -15,8 +15,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rrc import active
-from rrc.belief import Belief
 from rrc.choice import log_choice_probabilities
 from rrc.envs.gridworld import make_gridworlds
 from rrc.envs.planning import (
@@ -28,6 +26,8 @@ from rrc.envs.planning import (
     value_iteration,
 )
 from rrc.reward_space import fibonacci_sphere
+from rrc.selection import candidate_pool, comparison_candidates
+from rrc.selection.kernels import comparison_gains, information_gain, query_gains
 
 seeds = st.integers(0, 2**32 - 1)
 betas = st.one_of(
@@ -37,7 +37,7 @@ scales = st.sampled_from([1e-3, 1.0, 30.0, 1e3, 1e6])
 
 
 def reference_gains(values, weights, beta):
-    return active.information_gain(log_choice_probabilities(values, beta), weights)
+    return information_gain(log_choice_probabilities(values, beta), weights)
 
 
 def random_problem(seed, shape, scale):
@@ -53,7 +53,7 @@ def random_problem(seed, shape, scale):
 @given(seed=seeds, beta=betas, scale=scales, n_choices=st.sampled_from([2, 3, 5, 40]))
 def test_query_gains_equal_the_general_path(seed, beta, scale, n_choices):
     values, weights = random_problem(seed, (50, 3, n_choices), scale)
-    gains = active.query_gains(values, weights, beta)
+    gains = query_gains(values, weights, beta)
     assert gains.shape == (3,)
     assert np.isfinite(gains).all() and (gains >= 0).all()
     assert (gains <= np.log(n_choices) + 1e-12).all()
@@ -66,7 +66,7 @@ def test_comparison_gains_equal_the_general_path_on_every_pair(seed, beta, scale
     # enough rewards for several blocks of rewards
     values, weights = random_problem(seed, (2500, 40), scale)
     candidates = np.sort(np.random.default_rng(seed).permutation(40)[:n_candidates])
-    gains, pairs = active.comparison_gains(values, weights, beta, candidates)
+    gains, pairs = comparison_gains(values, weights, beta, candidates)
     assert len(pairs) == n_candidates * (n_candidates - 1) // 2
     assert np.isfinite(gains).all() and (gains >= 0).all() and (gains <= np.log(2) + 1e-12).all()
     np.testing.assert_allclose(
@@ -85,8 +85,8 @@ def test_large_beta_and_large_gaps_stay_finite_and_exact(beta, gap):
         axis=1,
     )
     weights = rng.dirichlet(np.ones(300))
-    gains, pairs = active.comparison_gains(values, weights, beta, np.arange(8))
-    demonstration = active.demonstration_gain(values, weights, beta)
+    gains, pairs = comparison_gains(values, weights, beta, np.arange(8))
+    demonstration = float(query_gains(values, weights, beta))
     assert np.isfinite(gains).all() and np.isfinite(demonstration)
     np.testing.assert_allclose(
         gains, reference_gains(values[:, pairs], weights, beta), rtol=0, atol=1e-12
@@ -99,9 +99,9 @@ def test_large_beta_and_large_gaps_stay_finite_and_exact(beta, gap):
 def test_beta_overflowing_the_difference_still_gives_finite_gains():
     values = np.array([[0.0, 1e300, -1e300], [1e300, 0.0, 5.0]])
     weights = np.array([0.5, 0.5])
-    gains, _ = active.comparison_gains(values, weights, 1e10, np.arange(3))
+    gains, _ = comparison_gains(values, weights, 1e10, np.arange(3))
     assert np.isfinite(gains).all()
-    assert np.isfinite(active.demonstration_gain(values, weights, 1e10))
+    assert np.isfinite(query_gains(values, weights, 1e10))
 
 
 @pytest.mark.parametrize("beta", [np.inf, -np.inf, 3.0])
@@ -111,47 +111,19 @@ def test_unreachable_choices_and_infinite_beta_take_the_general_path(beta):
     values[::3, 1] = -np.inf
     weights = rng.dirichlet(np.ones(30))
     np.testing.assert_allclose(
-        active.query_gains(values, weights, beta), reference_gains(values, weights, beta),
+        query_gains(values, weights, beta), reference_gains(values, weights, beta),
         atol=1e-12,
     )
-    gains, pairs = active.comparison_gains(values, weights, beta, np.arange(4))
+    gains, pairs = comparison_gains(values, weights, beta, np.arange(4))
     np.testing.assert_allclose(gains, reference_gains(values[:, pairs], weights, beta),
                                atol=1e-12)
 
 
 def test_query_gains_reject_mismatched_weights_and_empty_choice_sets():
     with pytest.raises(ValueError, match="weights"):
-        active.query_gains(np.zeros((4, 2)), np.ones(3) / 3, 1.0)
+        query_gains(np.zeros((4, 2)), np.ones(3) / 3, 1.0)
     with pytest.raises(ValueError, match="choice"):
-        active.query_gains(np.zeros((4, 0)), np.ones(4) / 4, 1.0)
-
-
-@pytest.mark.parametrize("method", active.METHODS)
-@pytest.mark.parametrize("min_weight", [0.0, 1e-4])
-def test_selection_from_features_equals_selection_from_values(method, min_weight):
-    rng = np.random.default_rng(7)
-    rewards = fibonacci_sphere(300)
-    features_sets = [rng.uniform(0, 4, (n, 3)) for n in (1, 9, 14, 6)]
-    values_sets = [rewards @ features.T for features in features_sets]
-    belief = Belief.from_log_weights(rng.normal(scale=4.0, size=300))
-    expected = active.select_query_soft(method, values_sets, belief, 3.0, 6, min_weight)
-    query = active.select_query_soft_features(
-        method, features_sets, rewards, belief, 3.0, 6, min_weight
-    )
-    assert (query.kind, query.query_set, query.shown) == (
-        expected.kind, expected.query_set, expected.shown)
-    assert query.score == pytest.approx(expected.score, abs=1e-12)
-
-
-def test_selection_from_features_rejects_mismatched_shapes():
-    rewards = fibonacci_sphere(10)
-    belief = Belief.uniform(10)
-    with pytest.raises(ValueError, match="rewards"):
-        active.select_query_soft_features("both", [np.ones((3, 3))], rewards[:5], belief, 1.0, 4)
-    with pytest.raises(ValueError, match=r"features_sets\[0\]"):
-        active.select_query_soft_features("both", [np.ones((3, 2))], rewards, belief, 1.0, 4)
-    with pytest.raises(ValueError, match="at least one"):
-        active.select_query_soft_features("both", [], rewards, belief, 1.0, 4)
+        query_gains(np.zeros((4, 0)), np.ones(4) / 4, 1.0)
 
 
 def looped_value_iteration(world, cell_reward, goal, horizon):
@@ -227,29 +199,10 @@ def test_candidates_from_the_pool_equal_candidates_from_every_column(
     features = np.round(rng.uniform(0, 4, (30, 3)), 1)
     features[5] = features[3]  # an exact tie under every reward
     values = rewards @ features.T
-    pool = active.candidate_pool(values)
+    pool = candidate_pool(values)
     kept = rng.random(200) < kept_fraction
     kept[rng.integers(200)] = True
     np.testing.assert_array_equal(
-        active.comparison_candidates(values[kept], max_candidates, pool),
-        active.comparison_candidates(values[kept], max_candidates),
+        comparison_candidates(values[kept], max_candidates, pool),
+        comparison_candidates(values[kept], max_candidates),
     )
-
-
-def test_selection_with_pools_equals_selection_without():
-    rng = np.random.default_rng(9)
-    rewards = fibonacci_sphere(400)
-    features_sets = [rng.uniform(0, 4, (n, 3)) for n in (40, 25, 60)]
-    pools = [active.candidate_pool(rewards @ features.T) for features in features_sets]
-    assert all(len(pool) < len(features) for pool, features in zip(pools, features_sets,
-                                                                    strict=True))
-    belief = Belief.from_log_weights(rng.normal(scale=3.0, size=400))
-    for method in active.METHODS:
-        plain = active.select_query_soft_features(method, features_sets, rewards, belief, 2.0, 8)
-        pooled = active.select_query_soft_features(method, features_sets, rewards, belief, 2.0, 8,
-                                                   pools=pools)
-        assert (plain.kind, plain.query_set, plain.shown, plain.score) == (
-            pooled.kind, pooled.query_set, pooled.shown, pooled.score)
-    with pytest.raises(ValueError, match="pools"):
-        active.select_query_soft_features("both", features_sets, rewards, belief, 2.0, 8,
-                                          pools=pools[:1])

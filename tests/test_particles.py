@@ -18,8 +18,8 @@ def comparisons_answered(true_reward, n, features, rng, beta):
     human = rrc.BoltzmannHuman(true_reward, beta, rng)
     queries = []
     for _ in range(n):
-        shown = Feedback("comparison", rng.normal(size=(2, features)), beta=beta)
-        queries.append(human(rrc.Query("comparison", 0, feedback=shown)))
+        query = Feedback("comparison", rng.normal(size=(2, features)), beta=beta)
+        queries.append(human(query))
     return queries
 
 
@@ -59,12 +59,12 @@ def test_particles_keep_the_true_rewards_neighbourhood_in_8_features():
     feedback = comparisons_answered(true_reward, 60, 8, rng, beta=10.0)
     particles = ParticleBelief.uniform(1000, 8, np.random.default_rng(4))
     grid_points = rrc.sphere_samples(1000, 8, np.random.default_rng(4))
-    grid = rrc.Belief.uniform(1000)
+    grid = rrc.Belief.uniform(grid_points)
     for item in feedback:
         particles = particles.update(item)
-        grid = grid.update(item.log_likelihood(grid_points))
+        grid = grid.update(item)
     particle_angle = angle_degrees(particles.mean(), true_reward)
-    grid_angle = angle_degrees(grid.expectation(grid_points), true_reward)
+    grid_angle = angle_degrees(grid.mean(), true_reward)
     assert particles.moves > 0
     assert particle_angle < 20.0
     assert particle_angle < grid_angle  # the fixed grid has run out of resolution
@@ -91,12 +91,12 @@ def test_the_loop_learns_with_a_particle_belief():
     batch = rrc.selection.QueryBatch.comparisons(trajectories, beta=8.0)
 
     def select(belief):
-        choice = rrc.selection.best_query([batch], belief, belief.points,
-                                          rrc.selection.InformationGain())
-        return choice.as_query()
+        return rrc.selection.best_query([batch], belief, rrc.selection.InformationGain())
 
-    run = rrc.active_learning(ParticleBelief.uniform(600, 4, np.random.default_rng(6)), None,
-                              select, rrc.BoltzmannHuman(true_reward, 8.0, rng), iterations=15,
+    run = rrc.active_learning(ParticleBelief.uniform(600, 4, np.random.default_rng(6)), select,
+                              rrc.BoltzmannHuman(true_reward, 8.0, rng), iterations=15,
                               measure=lambda b: {"angle": angle_degrees(b.mean(), true_reward)})
     angles = [record["angle"] for record in run.records]
     assert len(run.feedback) == 15 and angles[-1] < 35.0 and angles[-1] < angles[1]
+    assert all(isinstance(belief, ParticleBelief) for belief in run.beliefs)
+    assert all(record["score"] > 0 for record in run.records[1:])  # information gains

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.special import logsumexp
 
-from rrc import active, meta
+from rrc import meta
 from rrc.belief import Belief, kl_divergence
 from rrc.choice import (
     TIE_TOLERANCE,
@@ -20,6 +20,7 @@ from rrc.choice import (
     log_choice_probabilities,
 )
 from rrc.feedback import Feedback
+from rrc.selection.kernels import comparison_counts, optimal_indicator
 
 # --- KL: mass below exp's underflow where q has none ------------------------------------------
 
@@ -226,14 +227,14 @@ def scaled_choice_sets(draw):
 
 @settings(deadline=None, max_examples=200)
 @given(scaled_choice_sets())
-def test_active_tie_rule_equals_the_constraint_likelihoods_sets(problem):
+def test_selection_tie_rule_equals_the_constraint_likelihoods_sets(problem):
     rewards, features = problem
     values = rewards @ features.T  # (reward, trajectory)
     demonstration = Feedback("demonstration", features, beta=np.inf)
     for trajectory in range(features.shape[0]):
         kept = demonstration.log_likelihood(rewards, answer=trajectory) > -np.inf
-        np.testing.assert_array_equal(active.optimal_indicator(values)[:, trajectory], kept)
-    counts = active.comparison_counts(values)
+        np.testing.assert_array_equal(optimal_indicator(values)[:, trajectory], kept)
+    counts = comparison_counts(values)
     for i in range(features.shape[0]):
         for j in range(features.shape[0]):
             comparison = Feedback("comparison", features[[i, j]], beta=np.inf)

@@ -1,14 +1,16 @@
-"""Query selection over any feedback kind: scorers against loop references, edge cases, costs."""
+"""Query selection over any feedback kind: scorers against loop references, edge cases, costs,
+the random baseline's draws, and misuse as a clear error."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.stats
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import rrc
-from rrc import Belief, FeasibleSet, Feedback
+from rrc import Belief, FeasibleSet, Feedback, ParticleBelief
 from rrc.selection import (
     HardVolumeRemoval,
     InformationGain,
@@ -72,7 +74,7 @@ def random_problem(seed, n_rewards=40, n_groundings=9, features=4):
 @given(st.integers(0, 10_000), st.sampled_from([0.5, 2.0, 7.0]), st.integers(2, 4))
 def test_information_gain_and_soft_volume_match_loops(seed, beta, size):
     rng, rewards, groundings, weights = random_problem(seed)
-    belief = Belief.from_log_weights(np.log(weights))
+    belief = Belief.from_log_weights(np.log(weights), rewards)
     batch = QueryBatch.comparisons(groundings, size=size, beta=beta)
     values = rewards @ groundings.T
     gains = InformationGain()(batch, values, weights)
@@ -81,8 +83,9 @@ def test_information_gain_and_soft_volume_match_loops(seed, beta, size):
     volumes = SoftVolumeRemoval()(batch, values, weights)
     np.testing.assert_allclose(volumes, loop_soft_volume(values, batch.choices, weights, beta),
                                rtol=0, atol=1e-12)
-    choice = best_query([batch], belief, rewards, InformationGain())
-    assert choice.score == pytest.approx(gains.max(), abs=1e-15)
+    query, score = best_query([batch], belief, InformationGain())
+    assert score == pytest.approx(gains.max(), abs=1e-15)
+    assert query.shown == tuple(batch.choices[np.argmax(gains)])
 
 
 def test_pair_kernel_and_general_path_agree():
@@ -136,79 +139,221 @@ def test_one_choice_and_identical_choices_are_never_chosen():
     real = Feedback("comparison", np.eye(3)[:2], beta=2.0)
     for scorer in (InformationGain(), SoftVolumeRemoval(), HardVolumeRemoval(),
                    RandomScorer(np.random.default_rng(0))):
-        belief = FeasibleSet.full(50) if isinstance(scorer, HardVolumeRemoval) else Belief.uniform(
-            50)
-        choice = best_query([lonely, twins, real], belief, rewards, scorer)
-        assert choice.kind == "comparison"
-        np.testing.assert_array_equal(choice.feedback.choice_features, real.choice_features)
-        with pytest.raises(ValueError, match="no informative candidate"):
-            best_query([lonely, twins], belief, rewards, scorer)
+        belief = (FeasibleSet.full(rewards) if isinstance(scorer, HardVolumeRemoval)
+                  else Belief.uniform(rewards))
+        query, _ = best_query([lonely, twins, real], belief, scorer)
+        assert query is real  # a candidate given as a Feedback comes back as itself
+        with pytest.raises(ValueError, match="none is informative"):
+            best_query([lonely, twins], belief, scorer)
 
 
 def test_every_kind_of_table_1_can_be_a_candidate():
     rng = np.random.default_rng(2)
     rewards = rrc.sphere_samples(300, 3, rng)
+    belief = Belief.uniform(rewards)
+    # Improvements are scored by HardVolumeRemoval only: their answer's choice set
+    # {xi_improved, xi_R} exists only once answered.
     candidates = [Feedback(kind, rng.normal(size=(3, 3)), beta=4.0)
-                  for kind in rrc.KINDS if kind != "custom"]
+                  for kind in rrc.KINDS if kind not in ("custom", "improvement")]
     scores = {}
     for candidate in candidates:
-        scores[candidate.kind] = best_query([candidate], Belief.uniform(300), rewards,
-                                            InformationGain()).score
-    choice = best_query(candidates, Belief.uniform(300), rewards, InformationGain())
-    assert choice.kind == max(scores, key=scores.get)
-    assert choice.score == pytest.approx(max(scores.values()))
+        scores[candidate.kind] = best_query([candidate], belief, InformationGain()).score
+    query, score = best_query(candidates, belief, InformationGain())
+    assert query.kind == max(scores, key=scores.get)
+    assert score == pytest.approx(max(scores.values()))
+    improvement = Feedback("improvement", rng.normal(size=(3, 3)), beta=4.0)
+    for scorer in (InformationGain(), SoftVolumeRemoval()):
+        with pytest.raises(ValueError, match="improvement"):
+            best_query(candidates + [improvement], belief, scorer)
+    hard = best_query([improvement], FeasibleSet.full(rewards), HardVolumeRemoval())
+    assert hard.query is improvement and -300 <= hard.score < 0
 
 
 def test_costs_subtract_or_divide():
     rewards = rrc.fibonacci_sphere(200)
     trajectories = np.eye(3)
-    candidates = [QueryBatch.comparisons(trajectories, beta=5.0),
-                  QueryBatch.demonstration(trajectories, beta=5.0)]
-    belief = Belief.uniform(200)
-    free = best_query(candidates, belief, rewards, InformationGain())
-    assert free.kind == "demonstration" and free.objective == free.score
-    costly = best_query(candidates, belief, rewards, InformationGain(),
-                        costs={"demonstration": 1.0})
-    assert costly.kind == "comparison"
-    per_cost = best_query(candidates, belief, rewards, InformationGain(),
-                          costs={"demonstration": 100.0, "comparison": 1.0}, cost_mode="per_cost")
-    assert per_cost.kind == "comparison" and per_cost.objective == per_cost.score
+    comparisons = QueryBatch.comparisons(trajectories, beta=5.0)
+    demonstration = QueryBatch.demonstration(trajectories, beta=5.0)
+    candidates = [comparisons, demonstration]
+    belief = Belief.uniform(rewards)
+    best_comparison = best_query([comparisons], belief, InformationGain())
+    best_demonstration = best_query([demonstration], belief, InformationGain())
+    free = best_query(candidates, belief, InformationGain())
+    assert free.query.kind == "demonstration" and free.score == best_demonstration.score
+    # The cost decides; the score reported is the scorer's, before the cost.
+    costly = best_query(candidates, belief, InformationGain(), costs={"demonstration": 1.0})
+    assert costly.query.kind == "comparison" and costly.score == best_comparison.score
+    assert best_demonstration.score - 1.0 < best_comparison.score < best_demonstration.score
+    per_cost = best_query(candidates, belief, InformationGain(),
+                          costs={"demonstration": 100.0, "comparison": 2.0},
+                          cost_mode="per_cost")
+    assert per_cost.query.kind == "comparison" and per_cost.score == best_comparison.score
     with pytest.raises(ValueError, match="non-negative scores"):
-        best_query(candidates, FeasibleSet.full(200), rewards, HardVolumeRemoval(),
+        best_query(candidates, FeasibleSet.full(rewards), HardVolumeRemoval(),
                    costs={"demonstration": 1.0}, cost_mode="per_cost")
     with pytest.raises(ValueError, match="cost_mode"):
-        best_query(candidates, belief, rewards, InformationGain(), cost_mode="ratio")
+        best_query(candidates, belief, InformationGain(), cost_mode="ratio")
 
 
 def test_random_scorer_is_seeded_and_picks_informative_queries():
     rewards = rrc.fibonacci_sphere(100)
     batch = QueryBatch.comparisons(np.random.default_rng(0).normal(size=(8, 3)))
-    picks = [best_query([batch], Belief.uniform(100), rewards,
-                        RandomScorer(np.random.default_rng(seed))).shown for seed in range(20)]
+    picks = [best_query([batch], Belief.uniform(rewards),
+                        RandomScorer(np.random.default_rng(seed))).query.shown
+             for seed in range(20)]
     assert len(set(picks)) > 3  # spread over the pairs
-    again = best_query([batch], Belief.uniform(100), rewards,
-                       RandomScorer(np.random.default_rng(0))).shown
+    again = best_query([batch], Belief.uniform(rewards),
+                       RandomScorer(np.random.default_rng(0))).query.shown
     assert again == picks[0]
 
 
 def test_a_batch_rejects_choices_outside_its_groundings():
     with pytest.raises(ValueError, match="choices must be"):
         QueryBatch("comparison", np.array([[0, 5]]), groundings=np.eye(3))
-    with pytest.raises(ValueError, match="exactly one of"):
-        QueryBatch("comparison", np.array([[0, 1]]))
+    with pytest.raises(ValueError, match="groundings must be"):
+        QueryBatch("comparison", np.array([[0, 1]]), groundings=np.ones(3))
     with pytest.raises(ValueError, match="unknown feedback kind"):
         QueryBatch("nod", np.array([[0, 1]]), groundings=np.eye(3))
+    with pytest.raises(ValueError, match="robots"):
+        QueryBatch.improvements(np.eye(3), robots=[3])
 
 
-def test_fig4_methods_pick_what_the_old_rules_pick():
-    """'both' is a list of kinds: a tie goes to the comparison, the smaller volume wins."""
-    rewards = rrc.fibonacci_sphere(300)
-    rng = np.random.default_rng(4)
-    values_sets = [rewards @ rng.uniform(0, 4, (25, 3)).T for _ in range(3)]
-    mask = np.ones(300, dtype=bool)
-    demo = rrc.select_query("demonstrations", values_sets, mask, 10)
-    comp = rrc.select_query("comparisons", values_sets, mask, 10)
-    both = rrc.select_query("both", values_sets, mask, 10)
-    expected = demo if demo.score < comp.score else comp
-    assert (both.kind, both.query_set, both.shown) == (expected.kind, expected.query_set,
-                                                       expected.shown)
+# --- misuse is a clear error ------------------------------------------------------------------
+
+REWARDS = rrc.fibonacci_sphere(100)
+TRAJECTORIES = np.random.default_rng(11).normal(size=(6, 3))
+
+
+def one_line(error) -> str:
+    message = str(error.value)
+    assert "\n" not in message
+    return message
+
+
+@pytest.mark.parametrize("belief", [
+    Belief.uniform(REWARDS),
+    FeasibleSet.full(REWARDS).as_belief(),
+    ParticleBelief.uniform(100, 3, np.random.default_rng(0)),
+], ids=["belief", "feasible_as_belief", "particles"])
+def test_hard_volume_removal_needs_a_feasible_set(belief):
+    batch = QueryBatch.comparisons(TRAJECTORIES)
+    with pytest.raises(ValueError, match=r"^belief:") as error:
+        best_query([batch], belief, HardVolumeRemoval())
+    assert type(belief).__name__ in one_line(error)
+    assert "FeasibleSet" in one_line(error)
+    query, score = best_query([batch], FeasibleSet.full(REWARDS), HardVolumeRemoval())
+    assert query.kind == "comparison" and -100 <= score < 0
+
+
+def random_kind_shares(per: str, draws: int, seed: int = 0):
+    """The kind of each of ``draws`` random queries among every pair of 50 trajectories
+    (1225 comparisons) and one off query."""
+    pairs = QueryBatch.comparisons(np.random.default_rng(seed).normal(size=(50, 3)))
+    assert len(pairs) == 1225
+    off = Feedback("off", np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]))
+    scorer = RandomScorer(np.random.default_rng(seed), per=per)
+    belief = Belief.uniform(REWARDS)
+    return [best_query([pairs, off], belief, scorer).query.kind for _ in range(draws)]
+
+
+def within_sds(count: int, draws: int, probability: float, sds: float = 4.0) -> bool:
+    """``count`` of ``draws`` Bernoulli(probability) trials within ``sds`` binomial sds."""
+    sd = np.sqrt(draws * probability * (1.0 - probability))
+    return abs(count - draws * probability) <= sds * sd
+
+
+def test_random_scorer_draws_a_kind_uniformly_then_a_query():
+    draws = 400
+    kinds = random_kind_shares("kind", draws)
+    assert within_sds(kinds.count("off"), draws, 0.5)
+    # per="query": uniform over the 1226 queries, so "off" about once in 1226.
+    kinds = random_kind_shares("query", 2452)
+    assert within_sds(kinds.count("off"), 2452, 1 / 1226)
+
+
+def test_random_scorer_per_query_is_uniform_over_every_query():
+    pairs = QueryBatch.comparisons(TRAJECTORIES[:3])  # 3 comparisons
+    off = Feedback("off", np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]))
+    scorer = RandomScorer(np.random.default_rng(1), per="query")
+    belief = Belief.uniform(REWARDS)
+    draws = 400
+    kinds = [best_query([pairs, off], belief, scorer).query.kind for _ in range(draws)]
+    assert within_sds(kinds.count("off"), draws, 1 / 4)
+
+
+def test_random_scorer_is_uniform_within_a_kind_across_batches():
+    # Two comparison batches of 3 and 10 queries, and an off query: a kind with probability
+    # 1/2, then each of the 13 comparisons with probability 1/13 whichever batch holds it.
+    small = QueryBatch.comparisons(TRAJECTORIES[:3], source="small")
+    large = QueryBatch.comparisons(TRAJECTORIES[1:], source="large")
+    off = Feedback("off", np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]))
+    scorer = RandomScorer(np.random.default_rng(2))
+    belief = Belief.uniform(REWARDS)
+    draws = 1300
+    picks = [best_query([small, off, large], belief, scorer).query for _ in range(draws)]
+    comparisons = [(query.source, query.shown) for query in picks if query.kind == "comparison"]
+    assert within_sds(len(comparisons), draws, 0.5)
+    cells = [(batch.source, query.shown) for batch in (small, large) for query in batch]
+    assert len(cells) == 13
+    counts = np.array([comparisons.count(cell) for cell in cells])
+    assert counts.sum() == len(comparisons)  # every comparison drawn is one of the 13
+    expected = len(comparisons) / 13
+    chi_square = float(((counts - expected) ** 2 / expected).sum())
+    assert chi_square < scipy.stats.chi2.ppf(1 - 1e-4, df=12)
+    assert within_sds(int(counts[:3].sum()), len(comparisons), 3 / 13)
+
+
+def test_an_answered_feedback_is_not_a_candidate():
+    query = Feedback("comparison", TRAJECTORIES[:2], beta=2.0)
+    with pytest.raises(ValueError, match=r"^candidates\[2\]:") as error:
+        best_query([QueryBatch.comparisons(TRAJECTORIES), query, query.answered(0)],
+                   Belief.uniform(REWARDS), InformationGain())
+    assert "answered" in one_line(error)
+    with pytest.raises(TypeError, match=r"^candidates\[1\]:"):
+        best_query([query, TRAJECTORIES], Belief.uniform(REWARDS), InformationGain())
+
+
+def test_a_scorer_class_is_not_a_scorer():
+    candidates = [QueryBatch.comparisons(TRAJECTORIES)]
+    with pytest.raises(TypeError, match=r"^scorer:.*InformationGain\(\)"):
+        best_query(candidates, Belief.uniform(REWARDS), rrc.InformationGain)
+    with pytest.raises(TypeError, match=r"^scorer:"):
+        best_query(candidates, Belief.uniform(REWARDS), "information_gain")
+
+
+def test_a_positional_beta_is_not_the_candidates():
+    with pytest.raises(TypeError, match=r"^candidates:.*beta="):
+        rrc.QueryBatch.comparisons(TRAJECTORIES, 5.0)
+    with pytest.raises(TypeError, match=r"^candidates:"):
+        rrc.best_query(5.0, Belief.uniform(REWARDS), InformationGain())
+    # By keyword, beta is the batch's (and checked as a Feedback's is).
+    assert rrc.QueryBatch.comparisons(TRAJECTORIES, beta=5.0).beta == 5.0
+    with pytest.raises(TypeError, match=r"^comparison batch: beta:"):
+        rrc.QueryBatch.comparisons(TRAJECTORIES, beta="5")
+
+
+def test_candidates_need_the_beliefs_number_of_features():
+    candidates = [QueryBatch.comparisons(np.random.default_rng(0).normal(size=(5, 4)))]
+    for belief, scorer in ((Belief.uniform(REWARDS), InformationGain()),
+                           (FeasibleSet.full(REWARDS), HardVolumeRemoval())):
+        with pytest.raises(ValueError, match=r"^candidates:.*4 features.*allowed: 3") as error:
+            best_query(candidates, belief, scorer)
+        one_line(error)
+
+
+def test_a_belief_without_rewards_cannot_score_queries():
+    with pytest.raises(ValueError, match=r"^belief:.*no rewards"):
+        best_query([QueryBatch.comparisons(TRAJECTORIES)], Belief.uniform(100),
+                   InformationGain())
+
+
+def test_a_tie_goes_to_the_earlier_candidate_across_kinds():
+    weak = Feedback("comparison", np.array([[1.0, 0.0], [1.0, 0.01]]), beta=5.0)
+    off = Feedback("off", np.array([[1.0, 0.0], [0.0, 1.0]]), beta=5.0)
+    comparison = Feedback("comparison", np.array([[1.0, 0.0], [0.0, 1.0]]), beta=5.0)
+    belief = Belief.uniform(rrc.circle(8))
+    # off and the second comparison offer the same choices: the same gain, a tie.
+    assert best_query([off], belief, InformationGain()).score == best_query(
+        [comparison], belief, InformationGain()).score
+    assert best_query([off, comparison], belief, InformationGain()).query is off
+    assert best_query([weak, off, comparison], belief, InformationGain()).query is off

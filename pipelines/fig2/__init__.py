@@ -48,11 +48,11 @@ from pipelines._framework import (
     validator,
 )
 from pipelines._groups import ArmScene, Joints, RewardSpace3D, Vector3, build_reward_space
+from pipelines.fig2.scenes import make_study
+from pipelines.fig2.study import STAGES, Study, run_stages, search_true_theta
 from rrc import metrics
 from rrc.envs import arm_planning as planning
 from rrc.envs.arm_features import FEATURE_NAMES, ArmEnvironment, end_effector_paths
-from pipelines.fig2.scenes import make_study
-from pipelines.fig2.study import STAGES, Study, run_stages, search_true_theta
 
 FIGURE = "fig2"
 ROLES = ("training", "test")

@@ -56,16 +56,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rrc.envs.arm_features import ArmEnvironment
-from rrc.envs.arm_planning import (
-    TrajectoryPool,
-    initial_trajectories,
-    optimize_for_thetas,
-    plan,
-    pool_design,
-    pool_from_optima,
-    trajectory_distances,
-)
 from pipelines.fig2.study import (
     STAGES,
     Study,
@@ -76,6 +66,16 @@ from pipelines.fig2.study import (
     proxy_stage,
     run_stages,
     search_true_theta,
+)
+from rrc.envs.arm_features import ArmEnvironment
+from rrc.envs.arm_planning import (
+    TrajectoryPool,
+    initial_trajectories,
+    optimize_for_thetas,
+    plan,
+    pool_design,
+    pool_from_optima,
+    trajectory_distances,
 )
 from rrc.reward_space import octant
 

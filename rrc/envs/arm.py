@@ -28,9 +28,9 @@ from rrc.envs.arm_kinematics import (
 )
 from rrc.envs.arm_planning import (
     TrajectoryPool,
+    improvements_from_costs,
     initial_trajectories,
     merge_pools,
-    improvements_from_costs,
     minimal_improvements,
     optimize_for_thetas,
     optimize_trajectory,

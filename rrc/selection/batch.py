@@ -109,7 +109,7 @@ class QueryBatch:
         return self.groundings.shape[1]
 
     def values(self, rewards: np.ndarray) -> np.ndarray:
-        """``values[reward, grounding] = rewards @ groundings.T`` over ``rewards[reward, feature]``."""
+        """``values[reward, grounding] = rewards @ groundings.T``, ``rewards[reward, feature]``."""
         rewards = np.asarray(rewards, dtype=float)
         if rewards.ndim != 2 or rewards.shape[1] != self.n_features:
             raise ValueError(
@@ -145,10 +145,10 @@ class QueryBatch:
         >>> from rrc.selection import QueryBatch
         >>> QueryBatch.comparisons(np.eye(3)).choices.tolist()
         [[0, 1], [0, 2], [1, 2]]
-        >>> QueryBatch.comparisons(np.eye(3), 5.0)
+        >>> QueryBatch.comparisons(np.eye(3), 5.0)  # doctest: +ELLIPSIS
         Traceback (most recent call last):
         ...
-        TypeError: candidates: got 5.0, a number; allowed: integer indices of the groundings (give beta=... by keyword)
+        TypeError: candidates: got 5.0, a number; allowed: integer indices of the groundings ...
         """
         groundings = np.asarray(groundings, dtype=float)
         candidates = np.arange(len(groundings)) if candidates is None else _check_indices(

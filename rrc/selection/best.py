@@ -32,35 +32,38 @@ class ScoredQuery(NamedTuple):
 
 
 def _batches(candidates) -> list[tuple[QueryBatch, list[Feedback] | None]]:
-    """The candidates as batches, each with the Feedback it was grouped from (None for a
-    batch given as such), in the order given."""
+    """The candidates as batches, in the order given: each QueryBatch as it is (with None),
+    and each run of consecutive Feedback of the same kind, size, beta and source as one batch
+    (with those Feedback), so a tie still goes to the earlier candidate."""
     if isinstance(candidates, QueryBatch | Feedback):
         candidates = [candidates]
     if isinstance(candidates, str | bytes) or not isinstance(candidates, Sequence):
         raise TypeError(f"candidates: got {type(candidates).__name__} {candidates!r:.60}; "
                         "allowed: a list of unanswered Feedback and QueryBatch")
-    batches, loose = [], []
+    batches: list[tuple[QueryBatch, list[Feedback] | None]] = []
+    run: list[Feedback] = []
 
     def flush() -> None:
-        for batch in QueryBatch.from_feedback(loose):
-            members = [query for query in loose if _same_group(query, batch)]
-            batches.append((batch, members))
-        loose.clear()
+        if run:
+            (batch,) = QueryBatch.from_feedback(run)
+            batches.append((batch, list(run)))
+            run.clear()
 
     for index, candidate in enumerate(candidates):
         if isinstance(candidate, QueryBatch):
             flush()
             batches.append((candidate, None))
-        else:
-            loose.append(check_query(candidate, f"candidates[{index}]"))
+            continue
+        query = check_query(candidate, f"candidates[{index}]")
+        if run and _group(query) != _group(run[0]):
+            flush()
+        run.append(query)
     flush()
     return batches
 
 
-def _same_group(query: Feedback, batch: QueryBatch) -> bool:
-    return (query.kind, query.n_choices, query.choice_features.shape[1], query.beta,
-            query.source) == (batch.kind, batch.choices.shape[1], batch.n_features, batch.beta,
-                              batch.source)
+def _group(query: Feedback) -> tuple:
+    return (query.kind, query.n_choices, query.choice_features.shape[1], query.beta, query.source)
 
 
 def _check_scorer(scorer) -> None:
