@@ -17,7 +17,7 @@ export OPENBLAS_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 
 .DEFAULT_GOAL := help
-.PHONY: help venv lock test test-fast gallery fig2_scene_search reproduce appendix_a fig2 fig3 fig4 fig4_kinds fig5 fig6 report verify bench lint clean
+.PHONY: help venv lock test test-fast docs gallery fig2_scene_search reproduce appendix_a fig2 fig3 fig4 fig4_kinds fig5 fig6 report verify bench lint clean
 
 help:  ## list the targets
 	@grep -hE '^[a-zA-Z0-9_-]+:.*## ' $(MAKEFILE_LIST) | \
@@ -34,7 +34,7 @@ venv: $(STAMP)  ## create or update the virtual environment in .venv (exact vers
 
 lock: $(STAMP)  ## refresh requirements.lock (pip-compile) from pyproject.toml's ranges and extras
 	$(PY) -m pip install --quiet pip-tools
-	$(VENV)/bin/pip-compile --quiet --upgrade --extra dev --extra slurm --strip-extras \
+	$(VENV)/bin/pip-compile --quiet --upgrade --extra dev --extra slurm --extra docs --strip-extras \
 	  --no-emit-index-url --no-emit-trusted-host --no-emit-find-links \
 	  --output-file requirements.lock pyproject.toml
 
@@ -161,9 +161,17 @@ robustness: $(STAMP)  ## every claim at seeds 1-3 and other settings: pass rates
 	  seed=1,2,3 human.beta_correction=0.5,3
 	$(PY) -m pipelines.robustness $(ROBUSTNESS)
 
-gallery:  ## copy outputs/figures/*.png into docs/figures/ (the README's gallery)
+# The site's reproduction report is committed (docs/figures/, docs/report-claims.md), so
+# `make docs` needs no outputs/; refresh it with `make gallery` after `make reproduce`.
+gallery: $(STAMP)  ## copy outputs/figures/*.png into docs/figures/, the claims into docs/report-claims.md
 	mkdir -p docs/figures
 	cp outputs/figures/*.png docs/figures/
+	$(PY) scripts/docs_report.py outputs/report/claims.csv docs/report-claims.md
+
+# The reference site (mkdocs.yml): strict, so a broken link or reference, a missing page or a
+# docstring warning fails the build. NO_MKDOCS_2_WARNING silences the theme's release banner.
+docs: $(STAMP)  ## build the documentation site into site/ (mkdocs build --strict)
+	NO_MKDOCS_2_WARNING=1 $(PY) -m mkdocs build --strict
 
 fig2_scene_search: $(STAMP)  ## re-run the seeded search that placed Figure 2's tables and humans (D-17; minutes)
 	$(PY) -m pipelines.fig2.scene_search --seed 0
@@ -183,4 +191,4 @@ lint: $(STAMP)  ## ruff check
 clean:  ## remove generated outputs and caches (keeps .venv)
 	rm -rf outputs/runs outputs/multiruns outputs/cache outputs/figures outputs/report outputs/results
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +
-	rm -rf .pytest_cache .ruff_cache .hypothesis
+	rm -rf .pytest_cache .ruff_cache .hypothesis site

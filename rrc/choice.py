@@ -35,7 +35,7 @@ The tie rule, at each option's own scale: in the beta = +inf limit a reachable o
 with the row's best value ``top`` when ``top - values[c] <= TIE_TOLERANCE * max(|top|,
 |values[c]|)`` (at -inf the same with the row's least value). Whether c is tied depends on c and
 the best value only, so no other option changes it, and for two options it is the pairwise rule
-of :func:`rrc.active.comparison_counts`. Identical trajectories reached through different
+of :func:`rrc.selection.kernels.comparison_counts`. Identical trajectories reached through different
 floating-point paths (summed in another order, say) must count as one best answer, or a hard
 constraint would wrongly rule out rewards.
 
@@ -95,7 +95,7 @@ def _limit_log_probabilities(values: np.ndarray, sign: float) -> np.ndarray:
 
     Ties by the rule of :data:`TIE_TOLERANCE`: ``best - v <= TIE_TOLERANCE * max(|best|, |v|)``
     (oriented by ``sign``), written as ``(best - tolerance) - v <= 0`` like
-    :func:`rrc.active.comparison_counts`, so the two agree to the last bit.
+    :func:`rrc.selection.kernels.comparison_counts`, so the two agree to the last bit.
     """
     reachable = values > -np.inf
     if reachable.all():

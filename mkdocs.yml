@@ -1,0 +1,101 @@
+# The reference site: `make docs` builds it into site/ with `mkdocs build --strict`, so a broken
+# link, a missing page or a docstring warning fails the build.
+site_name: rrc
+site_description: Reward-rational (implicit) choice, a reference implementation and the pipelines that reproduce the paper's figures
+docs_dir: docs
+site_dir: site
+strict: true
+exclude_docs: |
+  /_ext/
+  /snippets/
+  /report-claims.md
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+    - search.highlight
+
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.highlight
+  - pymdownx.superfences
+  - pymdownx.snippets:
+      base_path: ["."]
+      check_paths: true
+      dedent_subsections: true
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: ["."]
+          options:
+            docstring_style: numpy
+            show_source: false
+            show_root_heading: true
+            heading_level: 1
+            show_root_full_path: true
+            show_signature_annotations: true
+            members_order: source
+            merge_init_into_class: true
+            show_submodules: false
+            filters: ["!^_"]
+            extensions:
+              - docs/_ext/sphinx_roles.py:SphinxRoles
+
+nav:
+  - Home: index.md
+  - Concepts: concepts.md
+  - "Tutorial: your own problem": tutorial.md
+  - How-to:
+      - Add a feedback kind: howto/add-a-feedback-kind.md
+      - Add a scorer: howto/add-a-scorer.md
+      - Add an environment: howto/add-an-environment.md
+      - Add a figure: howto/add-a-figure.md
+  - Configuration: CONFIG.md
+  - Reproduction report: report.md
+  - Decisions: DECISIONS.md
+  - Architecture: ARCHITECTURE.md
+  - API reference:
+      - rrc: reference/rrc.md
+      - rrc.feedback: reference/rrc.feedback.md
+      - rrc.choice: reference/rrc.choice.md
+      - rrc.answers: reference/rrc.answers.md
+      - rrc.belief: reference/rrc.belief.md
+      - rrc.particles: reference/rrc.particles.md
+      - rrc.reward_space: reference/rrc.reward_space.md
+      - rrc.selection: reference/rrc.selection.md
+      - rrc.selection.kernels: reference/rrc.selection.kernels.md
+      - rrc.selection.batch: reference/rrc.selection.batch.md
+      - rrc.selection.scorers: reference/rrc.selection.scorers.md
+      - rrc.selection.candidates: reference/rrc.selection.candidates.md
+      - rrc.selection.best: reference/rrc.selection.best.md
+      - rrc.learning: reference/rrc.learning.md
+      - rrc.meta: reference/rrc.meta.md
+      - rrc.misspecification: reference/rrc.misspecification.md
+      - rrc.metrics: reference/rrc.metrics.md
+      - rrc.stats: reference/rrc.stats.md
+      - rrc.io: reference/rrc.io.md
+      - rrc.envs.gridworld: reference/rrc.envs.gridworld.md
+      - rrc.envs.planning: reference/rrc.envs.planning.md
+      - rrc.envs.grid_feedback: reference/rrc.envs.grid_feedback.md
+      - rrc.envs.lava: reference/rrc.envs.lava.md
+      - rrc.envs.arm_kinematics: reference/rrc.envs.arm_kinematics.md
+      - rrc.envs.arm_features: reference/rrc.envs.arm_features.md
+      - rrc.envs.arm_planning: reference/rrc.envs.arm_planning.md
+      - rrc.plotting.style: reference/rrc.plotting.style.md

@@ -1,0 +1,418 @@
+"""Answer models: how a human's answer depends on the values of a query's choices.
+
+Eq. 1 is one answer model: the human picks one choice, ``P(c | r) ∝ exp(beta r(psi(c)))``.
+Other kinds of feedback answer differently (a ranking is a sequence of picks, a rating places one
+trajectory on a scale, a "no" means "one of the others"), but each is still a reward-rational
+reading of the same values ``values[..., choice] = r(psi(c))``. An answer model maps those
+values to the log-probability of every possible answer,
+
+    log_probabilities(values[..., choice], beta) -> [..., answer],
+
+so that a belief's update (the answer's column) and a scorer's expectation over answers use the
+same model. The answer of a :class:`rrc.feedback.Feedback` is an index into its model's answers.
+
+- :class:`Choice`: Eq. 1; the answers are the choices (the default of every kind of Table 1).
+- :class:`Ranking`: Plackett-Luce, a ranking as a sequence of Eq. 1 choices among the choices
+  not yet ranked (D-24); the answers are the orderings of ``depth`` choices.
+- :class:`Ordinal`: a rating of the first choice on a scale of levels whose thresholds are
+  quantiles of the other choices' values (a binary good/bad label is two levels); the
+  cumulative logit of D-25.
+- :class:`Indifferent`: a comparison of two choices with an "about equal" answer: a three-level
+  ordinal scale of their value difference (D-26).
+- :class:`Grouped`: a set-valued answer: the human picks one choice, but says only which group
+  of choices it is in (a binary "no" meaning "one of the others"), ``P(g) = sum_{c in g}
+  P(c)`` (D-27).
+
+Every model is finite for every finite beta, and its beta = +inf limit is a constraint (the
+answers a perfectly rational human could give share the mass; the others have probability 0).
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+import math
+from collections.abc import Sequence
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from scipy.special import log_expit
+
+from rrc.choice import TIE_TOLERANCE, log_choice_probabilities
+
+__all__ = ["AnswerModel", "Choice", "Ranking", "Ordinal", "Indifferent", "Grouped", "CHOICE"]
+
+MAX_ANSWERS = 5040
+"""The largest answer space a model enumerates (7! orderings): selection and exact expectations
+sum over every answer."""
+
+
+@runtime_checkable
+class AnswerModel(Protocol):
+    """What a feedback's answer model provides (see the module docstring)."""
+
+    name: str
+
+    def n_answers(self, n_choices: int) -> int:
+        """How many answers a query of ``n_choices`` choices has."""
+
+    def log_probabilities(self, values: np.ndarray, beta) -> np.ndarray:
+        """``log P(answer | r)``, shape ``values.shape[:-1] + (n_answers,)``."""
+
+    def labels(self, n_choices: int) -> tuple[str, ...]:
+        """A name per answer."""
+
+
+class Choice:
+    """Eq. 1: the human picks one choice (:func:`rrc.choice.log_choice_probabilities`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc.answers import Choice
+    >>> np.exp(Choice().log_probabilities(np.array([1.0, 0.0]), 1.0)).round(3).tolist()
+    [0.731, 0.269]
+    """
+
+    name = "choice"
+
+    def n_answers(self, n_choices: int) -> int:
+        return n_choices
+
+    def log_probabilities(self, values: np.ndarray, beta) -> np.ndarray:
+        return log_choice_probabilities(values, beta)
+
+    def labels(self, n_choices: int) -> tuple[str, ...]:
+        return tuple(str(choice) for choice in range(n_choices))
+
+    def __eq__(self, other) -> bool:
+        return type(other) is type(self)
+
+    def __hash__(self) -> int:
+        return hash(type(self))
+
+    def __repr__(self) -> str:
+        return "Choice()"
+
+
+CHOICE = Choice()
+"""Eq. 1, the answer model of every kind of Table 1."""
+
+
+def _positive_int(value, name: str, least: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < least:
+        raise ValueError(f"{name}: got {value!r}; allowed: an integer >= {least}")
+    return int(value)
+
+
+@functools.lru_cache(maxsize=64)
+def _orderings(n_choices: int, depth: int) -> np.ndarray:
+    count = math.perm(n_choices, depth)
+    if count > MAX_ANSWERS:
+        raise ValueError(f"depth: {depth} of {n_choices} choices gives {count} orderings; "
+                         f"allowed: at most {MAX_ANSWERS} (rank fewer choices, or fewer places)")
+    orderings = np.array(list(itertools.permutations(range(n_choices), depth)), dtype=np.intp)
+    orderings.flags.writeable = False
+    return orderings.reshape(count, depth)
+
+
+class Ranking:
+    """Plackett-Luce: the human ranks the choices, best first, one Eq. 1 choice at a time.
+
+    ``P(c_1, ..., c_d | r) = prod_i exp(beta r(c_i)) / sum_{c not in c_1..c_{i-1}} exp(beta r(c))``
+    (D-24). ``depth`` places are ranked (default: every choice but the last, which a full
+    ranking of K choices then determines); the answers are the orderings of ``depth`` distinct
+    choices, in :func:`itertools.permutations` order (:meth:`orderings`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc.answers import Ranking
+    >>> model = Ranking()
+    >>> model.orderings(3)[:2].tolist()
+    [[0, 1], [0, 2]]
+    >>> probabilities = np.exp(model.log_probabilities(np.array([2.0, 1.0, 0.0]), 1.0))
+    >>> bool(np.isclose(probabilities.sum(), 1.0)), int(probabilities.argmax())   # 0 > 1 > 2
+    (True, 0)
+    """
+
+    name = "ranking"
+
+    def __init__(self, depth: int | None = None):
+        self.depth = None if depth is None else _positive_int(depth, "depth")
+
+    def places(self, n_choices: int) -> int:
+        depth = max(1, n_choices - 1) if self.depth is None else self.depth
+        if depth > n_choices:
+            raise ValueError(f"depth: got {depth}; allowed: at most the {n_choices} choices")
+        return depth
+
+    def orderings(self, n_choices: int) -> np.ndarray:
+        """``orderings[answer, place]``: the choice ranked at each place by each answer."""
+        return _orderings(n_choices, self.places(n_choices))
+
+    def n_answers(self, n_choices: int) -> int:
+        return len(self.orderings(n_choices))
+
+    def log_probabilities(self, values: np.ndarray, beta) -> np.ndarray:
+        values = np.asarray(values, dtype=float)
+        orderings = self.orderings(values.shape[-1])  # [answer, place]
+        stage_values = np.broadcast_to(values[..., None, :],
+                                       values.shape[:-1] + (len(orderings), values.shape[-1]))
+        beta = np.asarray(beta, dtype=float)[..., None]
+        total = np.zeros(stage_values.shape[:-1])
+        ranked = np.zeros((len(orderings), values.shape[-1]), dtype=bool)
+        for place in range(orderings.shape[1]):
+            remaining = np.where(ranked, -np.inf, stage_values)
+            stage = log_choice_probabilities(remaining, beta)  # [..., answer, choice]
+            total = total + stage[..., np.arange(len(orderings)), orderings[:, place]]
+            ranked[np.arange(len(orderings)), orderings[:, place]] = True
+        return total
+
+    def labels(self, n_choices: int) -> tuple[str, ...]:
+        return tuple(" > ".join(str(c) for c in ordering) for ordering in self.orderings(n_choices))
+
+    def __eq__(self, other) -> bool:
+        return type(other) is type(self) and other.depth == self.depth
+
+    def __hash__(self) -> int:
+        return hash((type(self), self.depth))
+
+    def __repr__(self) -> str:
+        return f"Ranking(depth={self.depth})"
+
+
+def _log1mexp(x: np.ndarray) -> np.ndarray:
+    """``log(1 - exp(x))`` for ``x <= 0``, accurate on the whole range (-inf at x = 0)."""
+    x = np.minimum(x, 0.0)
+    with np.errstate(divide="ignore"):
+        return np.where(x > -math.log(2.0), np.log(-np.expm1(x)), np.log1p(-np.exp(x)))
+
+
+def _interval_log_probabilities(z: np.ndarray, thresholds: np.ndarray, beta) -> np.ndarray:
+    """Cumulative logit: ``P(level k) = s(beta (z - t_k)) - s(beta (z - t_{k+1}))`` with the
+    logistic ``s``, ``t_0 = -inf`` and ``t_K = +inf``; ``z[...]``, ``thresholds[..., K - 1]``
+    (non-decreasing). Returns ``[..., K]``, in log space, finite for finite beta."""
+    beta = np.asarray(beta, dtype=float)
+    if np.isinf(beta).any():
+        if not np.isinf(beta).all() or (beta < 0).any():
+            raise ValueError("beta: a rating's beta must be >= 0, all finite or all +inf")
+        return _interval_limit(z, thresholds)
+    gaps = beta[..., None] * (z[..., None] - thresholds)  # [..., K - 1], non-increasing in k
+    above = log_expit(gaps)  # log P(z beyond threshold k)
+    below = log_expit(-gaps)  # log P(z short of threshold k)
+    lower = np.concatenate([np.zeros(gaps.shape[:-1] + (1,)), above], axis=-1)
+    upper = np.concatenate([above, np.full(gaps.shape[:-1] + (1,), -np.inf)], axis=-1)
+    lower_c = np.concatenate([np.full(gaps.shape[:-1] + (1,), -np.inf), below], axis=-1)
+    upper_c = np.concatenate([below, np.zeros(gaps.shape[:-1] + (1,))], axis=-1)
+    # P = s(a) - s(b) = s(-b) - s(-a): each in the form whose terms are not both near 1
+    with np.errstate(invalid="ignore"):
+        direct = lower + _log1mexp(upper - lower)
+        complement = upper_c + _log1mexp(lower_c - upper_c)
+    use_direct = (lower + upper) < (lower_c + upper_c)
+    return np.where(use_direct, direct, complement)
+
+
+def _interval_limit(z: np.ndarray, thresholds: np.ndarray) -> np.ndarray:
+    """beta = +inf: the level whose interval holds z; at a threshold (within TIE_TOLERANCE of
+    its own scale) the two levels it separates share the mass."""
+    scale = np.maximum(np.abs(z[..., None]), np.abs(thresholds))
+    tie = np.abs(z[..., None] - thresholds) <= TIE_TOLERANCE * scale  # [..., K - 1]
+    beyond = (z[..., None] > thresholds) & ~tie
+    level = beyond.sum(axis=-1)  # the level z falls in, below any tied threshold
+    n_levels = thresholds.shape[-1] + 1
+    mass = np.zeros(z.shape + (n_levels,))
+    np.put_along_axis(mass, level[..., None], 1.0, axis=-1)
+    tied_any = tie.any(axis=-1)
+    if tied_any.any():  # z on a threshold: it and the next level share (first tie only)
+        first = np.argmax(tie, axis=-1)
+        shared = np.zeros_like(mass)
+        np.put_along_axis(shared, first[..., None], 0.5, axis=-1)
+        np.put_along_axis(shared, first[..., None] + 1, 0.5, axis=-1)
+        mass = np.where(tied_any[..., None], shared, mass)
+    with np.errstate(divide="ignore"):
+        return np.log(mass)
+
+
+def _quantiles(values: np.ndarray, levels: np.ndarray) -> np.ndarray:
+    """``quantile_q(values[..., reference])`` for every q of ``levels``: ``[..., len(levels)]``."""
+    return np.moveaxis(np.quantile(values, levels, axis=-1), 0, -1)
+
+
+class Ordinal:
+    """A rating of the first choice on a scale of ``len(quantiles) + 1`` levels (D-25).
+
+    The other choices are the reference: the thresholds between levels are the ``quantiles`` of
+    their values under r, so a level says "better than that share of the references" (INQUIRE's
+    binary label is one threshold at the 0.75 quantile). With ``z = r(c_0)`` and thresholds
+    ``t_1 <= ... <= t_{K-1}``, the cumulative logit ``P(level >= k | r) = s(beta (z - t_k))``
+    (``s`` the logistic function) gives ``P(k) = s(beta (z - t_k)) - s(beta (z - t_{k+1}))``.
+    At beta = +inf the level is the interval holding z (the constraint); at beta -> 0 every
+    threshold is passed with probability 1/2, so the mass goes to the two extreme levels.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc.answers import Ordinal
+    >>> binary = Ordinal([0.75])                      # bad, good
+    >>> values = np.array([3.0, 0.0, 1.0, 2.0, 4.0])  # the rated trajectory, then the references
+    >>> np.exp(binary.log_probabilities(values, np.inf)).tolist()   # 3 is above the 0.75 quantile
+    [0.0, 1.0]
+    """
+
+    name = "ordinal"
+
+    def __init__(self, quantiles: Sequence[float]):
+        quantiles = np.asarray(quantiles, dtype=float)
+        if quantiles.ndim != 1 or quantiles.size == 0 or not (
+            np.all((quantiles > 0) & (quantiles < 1)) and np.all(np.diff(quantiles) > 0)
+        ):
+            raise ValueError(f"quantiles: got {quantiles.tolist()}; allowed: increasing numbers "
+                             "in (0, 1), at least one")
+        self.quantiles = tuple(float(q) for q in quantiles)
+
+    def n_answers(self, n_choices: int) -> int:
+        if n_choices < 2:
+            raise ValueError(f"a rating needs the rated choice and at least one reference; got "
+                             f"{n_choices} choices")
+        return len(self.quantiles) + 1
+
+    def log_probabilities(self, values: np.ndarray, beta) -> np.ndarray:
+        values = np.asarray(values, dtype=float)
+        self.n_answers(values.shape[-1])
+        thresholds = _quantiles(values[..., 1:], np.array(self.quantiles))
+        return _interval_log_probabilities(values[..., 0], thresholds, beta)
+
+    def labels(self, n_choices: int) -> tuple[str, ...]:
+        if len(self.quantiles) == 1:
+            return ("bad", "good")
+        return tuple(f"level {k}" for k in range(len(self.quantiles) + 1))
+
+    def __eq__(self, other) -> bool:
+        return type(other) is type(self) and other.quantiles == self.quantiles
+
+    def __hash__(self) -> int:
+        return hash((type(self), self.quantiles))
+
+    def __repr__(self) -> str:
+        return f"Ordinal(quantiles={list(self.quantiles)})"
+
+
+class Indifferent:
+    """A comparison of two choices that may be answered "about equal" (D-26).
+
+    The answers are first, second and about equal: a three-level scale of the value difference
+    ``d = r(c_0) - r(c_1)`` with thresholds ``-margin`` and ``+margin``, ``P(first) =
+    s(beta (d - margin))``, ``P(second) = s(beta (-d - margin))`` and about equal the rest. With
+    ``margin = 0`` it is Eq. 1 on the pair (never "equal"); at beta = +inf "about equal" is the
+    constraint ``|d| <= margin``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc.answers import Indifferent
+    >>> model = Indifferent(margin=0.5)
+    >>> np.exp(model.log_probabilities(np.array([1.0, 0.8]), np.inf)).tolist()
+    [0.0, 0.0, 1.0]
+    """
+
+    name = "indifferent"
+
+    def __init__(self, margin: float):
+        margin = float(margin)
+        if not (np.isfinite(margin) and margin >= 0):
+            raise ValueError(f"margin: got {margin!r}; allowed: a finite number >= 0")
+        self.margin = margin
+
+    def n_answers(self, n_choices: int) -> int:
+        if n_choices != 2:
+            raise ValueError(f"an 'about equal' comparison has 2 choices; got {n_choices}")
+        return 3
+
+    def log_probabilities(self, values: np.ndarray, beta) -> np.ndarray:
+        values = np.asarray(values, dtype=float)
+        self.n_answers(values.shape[-1])
+        difference = values[..., 0] - values[..., 1]
+        thresholds = np.broadcast_to(np.array([-self.margin, self.margin]),
+                                     difference.shape + (2,))
+        second, equal, first = np.moveaxis(
+            _interval_log_probabilities(difference, thresholds, beta), -1, 0)
+        return np.stack([first, second, equal], axis=-1)
+
+    def labels(self, n_choices: int) -> tuple[str, ...]:
+        return ("first", "second", "about equal")
+
+    def __eq__(self, other) -> bool:
+        return type(other) is type(self) and other.margin == self.margin
+
+    def __hash__(self) -> int:
+        return hash((type(self), self.margin))
+
+    def __repr__(self) -> str:
+        return f"Indifferent(margin={self.margin})"
+
+
+class Grouped:
+    """A set-valued answer: the human picks a choice by Eq. 1 and says which group it is in.
+
+    ``groups`` partition the choices (each choice in exactly one group); ``P(g | r) = sum_{c in
+    g} P(c | r)`` (D-27). A binary "yes / no, one of the others" answer to "is it this one?" is
+    ``Grouped.first_or_rest(n)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc.answers import Grouped
+    >>> model = Grouped.first_or_rest(3)
+    >>> np.exp(model.log_probabilities(np.zeros(3), 1.0)).round(3).tolist()    # 1/3, 2/3
+    [0.333, 0.667]
+    """
+
+    name = "grouped"
+
+    def __init__(self, groups: Sequence[Sequence[int]]):
+        groups = tuple(tuple(int(c) for c in group) for group in groups)
+        members = sorted(c for group in groups for c in group)
+        if not groups or any(len(group) == 0 for group in groups) or (
+            members != list(range(len(members)))
+        ):
+            raise ValueError(f"groups: got {groups}; allowed: non-empty groups that partition "
+                             "the choices 0 .. n-1")
+        self.groups = groups
+        self._membership = np.zeros((len(members), len(groups)), dtype=bool)
+        for index, group in enumerate(groups):
+            self._membership[list(group), index] = True
+
+    @classmethod
+    def first_or_rest(cls, n_choices: int) -> Grouped:
+        """Two answers: the first choice, or one of the others."""
+        n_choices = _positive_int(n_choices, "n_choices", least=2)
+        return cls([[0], list(range(1, n_choices))])
+
+    def n_answers(self, n_choices: int) -> int:
+        if n_choices != len(self._membership):
+            raise ValueError(f"the groups partition {len(self._membership)} choices; got "
+                             f"{n_choices}")
+        return len(self.groups)
+
+    def log_probabilities(self, values: np.ndarray, beta) -> np.ndarray:
+        values = np.asarray(values, dtype=float)
+        self.n_answers(values.shape[-1])
+        log_p = log_choice_probabilities(values, beta)[..., None]  # [..., choice, 1]
+        masked = np.where(self._membership, log_p, -np.inf)  # [..., choice, group]
+        top = masked.max(axis=-2)
+        safe = np.where(np.isfinite(top), top, 0.0)
+        with np.errstate(divide="ignore"):
+            return safe + np.log(np.exp(masked - safe[..., None, :]).sum(axis=-2))
+
+    def labels(self, n_choices: int) -> tuple[str, ...]:
+        return tuple("{" + ", ".join(str(c) for c in group) + "}" for group in self.groups)
+
+    def __eq__(self, other) -> bool:
+        return type(other) is type(self) and other.groups == self.groups
+
+    def __hash__(self) -> int:
+        return hash((type(self), self.groups))
+
+    def __repr__(self) -> str:
+        return f"Grouped({[list(group) for group in self.groups]})"
