@@ -23,6 +23,9 @@ def available() -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     names = list(sys.argv[1:] if argv is None else argv)
     known = available()
+    if {"-h", "--help"} & set(names):
+        print(f"{__doc__.strip()}\n\nbenchmarks: {', '.join(known)}")
+        return 0
     unknown = [name for name in names if name not in known]
     if unknown:
         print(f"error: unknown benchmark {', '.join(unknown)}; allowed: {', '.join(known)}",

@@ -11,14 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from benchmarks._timing import compare
-from rrc.envs.arm_features import (
-    ArmEnvironment,
-    trajectory_features,
-    trajectory_features_with_gradient,
-)
-from rrc.envs.arm_kinematics import DH_A, DH_ALPHA, DH_D, FLANGE_D, JOINT_LOWER, JOINT_UPPER
-from rrc.envs.arm_planning import plan
-from rrc.envs.arm_scenes import (
+from pipelines.fig2.scenes import (
     OptimizerSettings,
     PlacementBox,
     evaluate_scene_set,
@@ -26,6 +19,13 @@ from rrc.envs.arm_scenes import (
     optimize_design,
     screen_training_combination,
 )
+from rrc.envs.arm_features import (
+    ArmEnvironment,
+    trajectory_features,
+    trajectory_features_with_gradient,
+)
+from rrc.envs.arm_kinematics import DH_A, DH_ALPHA, DH_D, FLANGE_D, JOINT_LOWER, JOINT_UPPER
+from rrc.envs.arm_planning import plan
 from rrc.reward_space import octant
 
 START = np.array([-1.0, 0.4, 0.0, -2.0, 0.0, 2.4, 0.8])
@@ -91,7 +91,7 @@ def reference_plan(thetas: np.ndarray, features: np.ndarray) -> np.ndarray:
     return choices
 
 
-SCENE_BOXES = [  # the boxes of pipelines/fig2_scene_search.py
+SCENE_BOXES = [  # the boxes of pipelines/fig2/scene_search.py
     (PlacementBox((-0.3, 0.15), (0.2, -1.3, 0.0), (1.0, -0.6, 0.0)), [0.0, 0.0, 1.0]),
     (PlacementBox((-0.3, 0.15), (0.3, 0.0, 0.5), (1.6, 0.0, 1.0)), [0.0, 1.0, 0.0]),
     (PlacementBox((-0.3, 0.15), (0.5, -0.35, 0.0), (1.0, 0.35, 0.0)), [0.0, 0.0, 1.0]),

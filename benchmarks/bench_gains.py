@@ -3,12 +3,12 @@
 ``python -m benchmarks gains``. Inputs: 1000 rewards of the sphere with a random belief, the
 values of M = 32 trajectories (random features in [0, 4]^3), beta = 1.
 
-* Comparisons, every pair of the 32 (496 queries): :func:`rrc.active.comparison_gains`
+* Comparisons, every pair of the 32 (496 queries): :func:`rrc.selection.comparison_gains`
   against (a) the plain vectorized NumPy version one writes first (the pairs' value
   differences, a sigmoid, the marginal's entropy minus the expected conditional entropy, two
   matrix-vector products) and (b) a plain Python loop over (query, reward) pairs.
 * A demonstration (the 32 trajectories as one choice set) and 200 queries of 4 options:
-  :func:`rrc.active.query_gains` against the plain vectorized softmax version.
+  :func:`rrc.selection.query_gains` against the plain vectorized softmax version.
 
 Each prints ns per (query, reward) pair. At beta = 1e4 the plain vectorized versions overflow
 (``exp`` of a large difference): the library's gains stay finite, which is checked here too.
@@ -21,8 +21,8 @@ import math
 import numpy as np
 
 from benchmarks._timing import compare
-from rrc import active
 from rrc.reward_space import fibonacci_sphere
+from rrc.selection import comparison_gains, query_gains
 
 N_REWARDS = 1_000
 N_TRAJECTORIES = 32
@@ -103,7 +103,7 @@ def main() -> dict:
     results = {}
 
     def library_pairs():
-        return active.comparison_gains(values, weights, BETA, candidates)[0]
+        return comparison_gains(values, weights, BETA, candidates)[0]
 
     results["pairs_vs_numpy"] = _ns_per_pair(compare(
         f"comparison gains vs plain NumPy, {size}", library_pairs,
@@ -115,21 +115,21 @@ def main() -> dict:
     ), n_pairs * N_REWARDS)
     results["demonstration"] = _ns_per_pair(compare(
         f"demonstration gain vs plain NumPy, {N_TRAJECTORIES} choices, {N_REWARDS} rewards",
-        lambda: active.demonstration_gain(values, weights, BETA),
+        lambda: float(query_gains(values, weights, BETA)),  # one query: all 32 choices
         lambda: float(plain_softmax_gains(values, weights, BETA)), repeats=15,
     ), N_REWARDS)
     rng = np.random.default_rng(1)
     small_sets = values[:, rng.integers(0, N_TRAJECTORIES, (200, 4))]
     results["four_options"] = _ns_per_pair(compare(
         f"gains of 200 queries of 4 options vs plain NumPy, {N_REWARDS} rewards",
-        lambda: active.query_gains(small_sets, weights, BETA),
+        lambda: query_gains(small_sets, weights, BETA),
         lambda: plain_softmax_gains(small_sets, weights, BETA), repeats=7,
     ), 200 * N_REWARDS)
 
     large = 1e4
-    library = active.comparison_gains(values, weights, large, candidates)[0]
+    library = comparison_gains(values, weights, large, candidates)[0]
     plain = plain_pair_gains(values, weights, large)
-    demonstration = active.demonstration_gain(values, weights, large)
+    demonstration = float(query_gains(values, weights, large))
     plain_demonstration = float(plain_softmax_gains(values, weights, large))
     finite = bool(np.isfinite(library).all() and np.isfinite(demonstration))
     print(f"beta = {large:g}: library gains finite: {finite}; plain NumPy: pairs finite "

@@ -7,10 +7,10 @@ reward, as in Figure 4), each fast path against its reference in the same run:
 * planning: :func:`rrc.envs.planning.plan` on one pair against the per-reward loop of
   ``bench_planning`` (timed on 500 evenly spaced rewards and scaled by N / 500: the loop is
   linear in N by construction; the two agree on those 500 rewards);
-* hard selection: :func:`rrc.active.select_comparison` and
-  :func:`rrc.active.select_demonstration` (what "both" computes; every reward feasible)
-  against the loops of ``bench_selection``;
-* soft selection: :func:`rrc.active.select_query_soft_features` ("both", uniform belief,
+* hard selection: :func:`pipelines.fig4.methods.select_hard` for comparisons and for
+  demonstrations (what "both" computes; every reward feasible) against the loops of
+  ``bench_selection``;
+* soft selection: :func:`pipelines.fig4.methods.select_soft` ("both", uniform belief,
   beta = 5, 12 candidates per set) against plain NumPy over the materialized
   ``values[reward, trajectory]`` of every set (a softmax for the demonstrations, a sigmoid for
   the pairs).
@@ -18,7 +18,7 @@ reward, as in Figure 4), each fast path against its reference in the same run:
 Both selections score the same query sets at every N (Xi planned once, at 1000 rewards), so
 they measure the cost per reward; Xi itself grows with N (one noisy rollout per reward, about
 N^0.5 distinct trajectories), which the whole task below includes;
-* comparison gains alone: :func:`rrc.active.comparison_gains` on 32 candidates (496 pairs)
+* comparison gains alone: :func:`rrc.selection.comparison_gains` on 32 candidates (496 pairs)
   against the plain NumPy version of ``bench_gains``, in ns per (pair, reward);
 * one whole Figure 4 task: :func:`pipelines.fig4.run_soft` (method "both", 10 queries; the
   world's own optimal trajectories stand in for the held-out worlds) against the same loop
@@ -42,12 +42,14 @@ from benchmarks.bench_gains import plain_pair_gains, plain_softmax_gains
 from benchmarks.bench_planning import reference as reference_planning
 from benchmarks.bench_selection import MAX_CANDIDATES, reference_comparison, reference_demonstration
 from pipelines import fig4
-from rrc import active
-from rrc.belief import Belief
+from pipelines.fig4.methods import hard_query_features, select_hard, select_soft
+from rrc.belief import Belief, FeasibleSet
 from rrc.envs.gridworld import make_gridworlds
-from rrc.envs.planning import manhattan, plan, trajectory_set
+from rrc.envs.planning import manhattan, plan, trajectory_library
+from rrc.feedback import Feedback
 from rrc.learning import BoltzmannHuman, active_learning
 from rrc.reward_space import fibonacci_sphere
+from rrc.selection import ScoredQuery, candidate_pool, comparison_candidates, comparison_gains
 
 SIZES = (1_000, 2_000, 4_000, 8_000, 16_000)
 PLANNING_SAMPLE = 500
@@ -66,32 +68,48 @@ def world():
 def planned_sets(grid, rewards):
     """Xi of each pair (features) and each reward's optimal features, per pair."""
     rng = np.random.default_rng(0)
-    sets = [trajectory_set(grid, rewards, pair, detour=8, noise_scale=0.5, n_noisy=1, rng=rng)
+    sets = [trajectory_library(grid, pair, rewards, detour=8, noise_scale=0.5, n_noisy=1,
+                               rng=rng).ordered_by_features()
             for pair in range(len(grid.start_goal_pairs))]
     return [xi.features for xi in sets], np.stack([xi.optimal_features for xi in sets])
 
 
-def reference_query(values_sets, belief: Belief) -> active.Query:
-    """The soft "both" query from materialized values and plain NumPy gains."""
+def reference_query(values_sets, features_sets, belief: Belief) -> ScoredQuery:
+    """The soft "both" query from materialized values and plain NumPy gains: the query over
+    the rows of ``features_sets`` (``values_sets[i] = rewards @ features_sets[i].T``) and its
+    gain, a tie going to the comparison."""
     weights = belief.probabilities
     kept = weights > SOFT["min_weight"]
     weights = weights[kept] / weights[kept].sum()
     beta = SOFT["beta"]
     demonstrations = [float(plain_softmax_gains(v[kept], weights, beta)) for v in values_sets]
-    demonstration = active.Query("demonstration", int(np.argmax(demonstrations)), (),
-                                 max(demonstrations))
-    pair = active.Query("comparison", 0, (), -np.inf)
+    index = int(np.argmax(demonstrations))
+    demonstration = ScoredQuery(
+        Feedback("demonstration", features_sets[index], beta=beta, source=index),
+        max(demonstrations))
+    pair = None
     for index, values in enumerate(values_sets):
         values = values[kept]
-        candidates = active.comparison_candidates(values, SOFT["max_candidates"])
+        candidates = comparison_candidates(values, SOFT["max_candidates"])
         gains = plain_pair_gains(values[:, candidates], weights, beta)
         first, second = np.triu_indices(len(candidates), k=1)
         top = int(np.argmax(gains))
-        if gains[top] > pair.score:
-            pair = active.Query("comparison", index,
-                                (int(candidates[first[top]]), int(candidates[second[top]])),
-                                float(gains[top]))
+        if pair is None or gains[top] > pair.score:
+            shown = (int(candidates[first[top]]), int(candidates[second[top]]))
+            query = Feedback("comparison", features_sets[index][list(shown)], beta=beta,
+                             source=index, shown=shown)
+            pair = ScoredQuery(query, float(gains[top]))
     return demonstration if demonstration.score > pair.score else pair
+
+
+def check_same_queries(name: str, fast: list[Feedback], reference: list[Feedback]) -> None:
+    """Raise unless the queries agree in kind, query set and (comparisons) trajectories."""
+    def key(query: Feedback) -> tuple:
+        return query.kind, query.source, query.shown if query.kind == "comparison" else None
+
+    if [key(query) for query in fast] != [key(query) for query in reference]:
+        raise AssertionError(f"{name}: the fast and the reference selection chose different "
+                             f"queries: {[key(q) for q in fast]} and {[key(q) for q in reference]}")
 
 
 def task_context(rewards, features_sets, optimal) -> dict:
@@ -100,9 +118,13 @@ def task_context(rewards, features_sets, optimal) -> dict:
         "rewards": rewards,
         "train_features": features_sets,
         "query_features": features_sets,
-        "candidate_pools": [active.candidate_pool(rewards @ f.T) for f in features_sets],
+        "candidate_pools": [candidate_pool(rewards @ f.T) for f in features_sets],
         "test_optimal": optimal,
-        "soft": {**SOFT, "enabled": True},
+        "soft": {**SOFT, "enabled": True,
+                 "selection": {"_target_": "rrc.selection.InformationGain",
+                               "min_weight": SOFT["min_weight"]},
+                 "human": {"_target_": "rrc.learning.BoltzmannHuman", "_partial_": True,
+                           "beta": SOFT["beta"]}},
         "max_candidates": MAX_CANDIDATES,
         "iterations": ITERATIONS,
     }
@@ -111,15 +133,14 @@ def task_context(rewards, features_sets, optimal) -> dict:
 def reference_task(task: dict, context: dict) -> list[dict]:
     """``fig4.run_soft`` with the selection over materialized values and plain NumPy gains."""
     rewards = context["rewards"]
-    regret = fig4.held_out_regret(context, task["true_reward"])
+    regret = fig4.regret_of(context, task["true_reward"])
     values_sets = [rewards @ features.T for features in context["train_features"]]
 
     def select(belief):
-        query = reference_query(values_sets, belief)
-        return active.query_feedback(query, context["train_features"], beta=SOFT["beta"])
+        return reference_query(values_sets, context["train_features"], belief)
 
     human = BoltzmannHuman(rewards[task["true_reward"]], SOFT["beta"], np.random.default_rng(0))
-    run = active_learning(Belief.uniform(len(rewards)), rewards, select, human, ITERATIONS,
+    run = active_learning(Belief.uniform(rewards), select, human, ITERATIONS,
                           measure=lambda belief: fig4.soft_metrics(context, belief, regret))
     return run.records
 
@@ -154,27 +175,28 @@ def measure(n_rewards: int, grid, fixed_features) -> list[dict]:
     row("planning", fast_seconds, sample_seconds * n_rewards / PLANNING_SAMPLE, fast_returns,
         sample_returns, f" (timed on {PLANNING_SAMPLE} rewards, scaled)")
 
-    hard_sets = [rewards @ fig4.hard_query_features(f, rewards, MAX_CANDIDATES).T
-                 for f in fixed_features]
-    mask = np.ones(n_rewards, dtype=bool)
+    hard_features = [hard_query_features(f, rewards, MAX_CANDIDATES) for f in fixed_features]
+    feasible = FeasibleSet.full(rewards)
 
-    def fast_hard():  # what select_query("both", ...) computes
-        return (active.select_comparison(hard_sets, mask, MAX_CANDIDATES).score,
-                active.select_demonstration(hard_sets, mask).score)
+    def fast_hard():  # what "both" computes: V_comp and V_demo, minus the scores
+        return (-select_hard("comparisons", hard_features, feasible, MAX_CANDIDATES).score,
+                -select_hard("demonstrations", hard_features, feasible, MAX_CANDIDATES).score)
 
     fast_seconds, fast_result = best_time(fast_hard, 2)
+    hard_sets = [rewards @ features.T for features in hard_features]
     reference_seconds, reference_result = best_time(
         lambda: (reference_comparison(hard_sets), reference_demonstration(hard_sets)))
     row("hard selection", fast_seconds, reference_seconds, fast_result, reference_result)
 
-    belief = Belief.uniform(n_rewards)
-    fast_seconds, query = best_time(lambda: active.select_query_soft_features(
-        "both", fixed_features, rewards, belief, SOFT["beta"], SOFT["max_candidates"],
+    belief = Belief.uniform(rewards)
+    fast_seconds, query = best_time(lambda: select_soft(
+        "both", fixed_features, belief, SOFT["beta"], SOFT["max_candidates"],
         SOFT["min_weight"]), 2)
     values_sets = [rewards @ features.T for features in fixed_features]
     reference_seconds, reference = best_time(
-        lambda: reference_query([rewards @ f.T for f in fixed_features], belief))
+        lambda: reference_query([rewards @ f.T for f in fixed_features], fixed_features, belief))
     row("soft selection", fast_seconds, reference_seconds, query.score, reference.score)
+    check_same_queries("soft selection", [query.query], [reference.query])
     entries = n_rewards * sum(len(features) for features in fixed_features)
     print(f"  ns per (trajectory, reward): fast {fast_seconds * 1e9 / entries:.1f}, plain NumPy "
           f"{reference_seconds * 1e9 / entries:.1f}")
@@ -183,7 +205,7 @@ def measure(n_rewards: int, grid, fixed_features) -> list[dict]:
     candidates = np.arange(min(32, values.shape[1]))
     weights = np.full(n_rewards, 1.0 / n_rewards)
     fast_seconds, gains = best_time(
-        lambda: active.comparison_gains(values, weights, 1.0, candidates)[0], 5)
+        lambda: comparison_gains(values, weights, 1.0, candidates)[0], 5)
     reference_seconds, reference_gains = best_time(
         lambda: plain_pair_gains(values[:, candidates], weights, 1.0), 5)
     row("comparison gains (496 pairs)", fast_seconds, reference_seconds, gains, reference_gains)
@@ -205,6 +227,10 @@ def measure(n_rewards: int, grid, fixed_features) -> list[dict]:
     _clear_caches()
     row("Figure 4 soft task", fast_seconds, reference_seconds,
         [r["score"] for r in records[1:]], [r["score"] for r in reference_records[1:]])
+    asked = [(r["feedback"], r["query_set"]) for r in records[1:]]
+    if asked != [(r["feedback"], r["source"]) for r in reference_records[1:]]:
+        raise AssertionError(f"Figure 4 soft task at {n_rewards} rewards: the fast and the "
+                             "reference runs asked different queries")
     return rows
 
 

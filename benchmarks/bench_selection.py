@@ -5,12 +5,15 @@
 hard selection needs, as the Figure 4 pipeline does), all rewards feasible: the first
 iteration, the most expensive one.
 
-* Comparisons: :func:`rrc.active.select_comparison` (counts of every candidate pair from one
-  broadcast comparison) against a loop over the pairs of the same candidates, each counting
-  the rewards that prefer either trajectory.
-* Demonstrations: :func:`rrc.active.select_demonstration` (column sums of the optimal-set
+* Comparisons: Figure 4's :func:`pipelines.fig4.methods.select_hard` with ``"comparisons"``
+  (:func:`rrc.selection.best_query` with :class:`rrc.selection.HardVolumeRemoval`: counts of
+  every candidate pair from one broadcast comparison) against a loop over the pairs of the
+  same candidates, each counting the rewards that prefer either trajectory.
+* Demonstrations: ``select_hard`` with ``"demonstrations"`` (column sums of the optimal-set
   indicator) against a loop over feasible rewards, each constraining with its own
   demonstration and counting what is left.
+
+Both compare the remaining count (V_comp, V_demo: minus the scorer's score).
 """
 
 from __future__ import annotations
@@ -20,29 +23,31 @@ import itertools
 import numpy as np
 
 from benchmarks._timing import compare
-from pipelines.fig4 import hard_query_features
-from rrc import active
+from pipelines.fig4.methods import hard_query_features, select_hard
+from rrc.belief import FeasibleSet
 from rrc.choice import TIE_TOLERANCE
 from rrc.envs.gridworld import make_gridworlds
-from rrc.envs.planning import trajectory_set
+from rrc.envs.planning import trajectory_library
 from rrc.reward_space import fibonacci_sphere
+from rrc.selection import comparison_candidates, optimal_indicator
 
 N_REWARDS = 1_000
 MAX_CANDIDATES = 48
 
 
 def query_sets(n_rewards: int) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The rewards and the hard query sets ``features[trajectory, feature]`` of the world."""
     (world, *_), _ = make_gridworlds(
         n_train=1, n_test=1, height=25, width=25, n_pairs=10, min_pair_distance=10, seed=0
     )
     rewards = fibonacci_sphere(n_rewards)
     rng = np.random.default_rng(0)
-    values_sets = []
+    features_sets = []
     for pair in range(len(world.start_goal_pairs)):
-        xi = trajectory_set(world, rewards, pair, detour=8, noise_scale=0.5, n_noisy=1, rng=rng)
-        features = hard_query_features(xi.features, rewards, MAX_CANDIDATES)
-        values_sets.append(rewards @ features.T)
-    return rewards, values_sets
+        xi = trajectory_library(world, pair, rewards, detour=8, noise_scale=0.5, n_noisy=1,
+                                rng=rng).ordered_by_features()
+        features_sets.append(hard_query_features(xi.features, rewards, MAX_CANDIDATES))
+    return rewards, features_sets
 
 
 def prefers(values: np.ndarray, first: int, second: int) -> int:
@@ -53,7 +58,7 @@ def prefers(values: np.ndarray, first: int, second: int) -> int:
 def reference_comparison(values_sets: list[np.ndarray]) -> float:
     best = np.inf
     for values in values_sets:
-        candidates = active.comparison_candidates(values, MAX_CANDIDATES)
+        candidates = comparison_candidates(values, MAX_CANDIDATES)
         for i, j in itertools.combinations(candidates, 2):
             best = min(best, max(prefers(values, i, j), prefers(values, j, i)))
     return float(best)
@@ -62,25 +67,30 @@ def reference_comparison(values_sets: list[np.ndarray]) -> float:
 def reference_demonstration(values_sets: list[np.ndarray]) -> float:
     best = np.inf
     for values in values_sets:
-        optimal = active.optimal_indicator(values)
+        optimal = optimal_indicator(values)
         remaining = [optimal[:, int(np.argmax(optimal[r]))].sum() for r in range(len(values))]
         best = min(best, float(np.mean(remaining)))
     return best
 
 
+def remaining(method: str, features_sets: list[np.ndarray], feasible: FeasibleSet) -> float:
+    """The remaining count of Figure 4's hard query for ``method`` (minus its score)."""
+    return -select_hard(method, features_sets, feasible, MAX_CANDIDATES).score
+
+
 def main(n_rewards: int = N_REWARDS) -> dict:
-    _, values_sets = query_sets(n_rewards)
-    mask = np.ones(n_rewards, dtype=bool)
-    sizes = f"{len(values_sets)} query sets, {n_rewards} feasible rewards"
+    rewards, features_sets = query_sets(n_rewards)
+    feasible = FeasibleSet.full(rewards)
+    sizes = f"{len(features_sets)} query sets, {n_rewards} feasible rewards"
     comparison = compare(
         f"comparison selection, {sizes}, {MAX_CANDIDATES} candidates per set",
-        lambda: active.select_comparison(values_sets, mask, MAX_CANDIDATES).score,
-        lambda: reference_comparison(values_sets),
+        lambda: remaining("comparisons", features_sets, feasible),
+        lambda: reference_comparison([rewards @ features.T for features in features_sets]),
     )
     demonstration = compare(
         f"demonstration selection, {sizes}",
-        lambda: active.select_demonstration(values_sets, mask).score,
-        lambda: reference_demonstration(values_sets),
+        lambda: remaining("demonstrations", features_sets, feasible),
+        lambda: reference_demonstration([rewards @ features.T for features in features_sets]),
     )
     return {"comparison": comparison, "demonstration": demonstration}
 

@@ -57,12 +57,12 @@ queries = [
     rrc.Feedback.correction(env, robot, beta=10.0),
     rrc.Feedback.off(env, robot, stop_time=2, beta=10.0),
 ]
-belief = rrc.Belief.uniform(len(rewards))
-for query in queries:
-    answered = human(rrc.Query(query.kind, 0, feedback=query))
-    belief = belief.update(answered.log_likelihood(rewards))
+belief = rrc.Belief.uniform(rewards)
+for query in queries:                                      # an unanswered Feedback is a query
+    answered = human(query)                                # ... the human answers it
+    belief = belief.update(answered)
     print(f"{answered.kind:13s} answer {answered.answer:3d} of {answered.n_choices:3d} choices")
 
-mean = belief.expectation(rewards)
+mean = belief.mean()                                       # sum_r b(r) r, not normalized
 angle = np.degrees(np.arccos(mean @ true_reward / np.linalg.norm(mean)))
 print(f"posterior mean {np.round(mean / np.linalg.norm(mean), 2)}, {angle:.1f} deg from the truth")

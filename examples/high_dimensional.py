@@ -17,13 +17,13 @@ rng = np.random.default_rng(0)
 trajectories = rng.normal(size=(40, FEATURES))
 
 
-def mean_direction(belief, points):
-    mean = belief.expectation(points)
+def mean_direction(belief):
+    mean = belief.mean()                      # sum_r b(r) r over the belief's own rewards
     return mean / np.linalg.norm(mean)
 
 
-def candidates(belief, points):
-    robot = trajectories[np.argmax(trajectories @ mean_direction(belief, points))]
+def candidates(belief):
+    robot = trajectories[np.argmax(trajectories @ mean_direction(belief))]
     nearest = np.argsort(np.linalg.norm(trajectories - robot, axis=1))[1:6]
     return [
         rrc.QueryBatch.comparisons(trajectories, beta=BETA),
@@ -33,18 +33,16 @@ def candidates(belief, points):
     ]
 
 
-def learn(belief, points, true_reward, seed):
-    def select(current):
-        here = current.points if points is None else points
-        return rrc.best_query(candidates(current, here), current, here,
-                              rrc.InformationGain()).as_query()
+def learn(belief, true_reward, seed):
+    def select(current):                      # (query, gain): the loop records the gain
+        return rrc.best_query(candidates(current), current, rrc.InformationGain())
 
     def angle(current):
-        direction = mean_direction(current, current.points if points is None else points)
+        direction = mean_direction(current)
         return np.degrees(np.arccos(np.clip(direction @ true_reward, -1.0, 1.0)))
 
     human = rrc.BoltzmannHuman(true_reward, BETA, np.random.default_rng(seed))
-    run = rrc.active_learning(belief, points, select, human, QUERIES,
+    run = rrc.active_learning(belief, select, human, QUERIES,
                               measure=lambda current: {"angle": angle(current)})
     return [record["angle"] for record in run.records], [f.kind for f in run.feedback]
 
@@ -53,9 +51,9 @@ grid_angles, particle_angles, kinds = [], [], []
 for seed in range(3):
     true_reward = rrc.sphere_samples(1, FEATURES, np.random.default_rng(100 + seed))[0]
     grid = rrc.sphere_samples(PARTICLES, FEATURES, np.random.default_rng(seed))
-    grid_angles.append(learn(rrc.Belief.uniform(PARTICLES), grid, true_reward, seed)[0])
+    grid_angles.append(learn(rrc.Belief.uniform(grid), true_reward, seed)[0])
     particles = rrc.ParticleBelief.uniform(PARTICLES, FEATURES, np.random.default_rng(seed))
-    angles, asked = learn(particles, None, true_reward, seed)
+    angles, asked = learn(particles, true_reward, seed)
     particle_angles.append(angles)
     kinds += asked
 

@@ -22,9 +22,9 @@ feedback = [
     rrc.Feedback("off", np.stack([0.5 * robot, robot]), answer=0, beta=5.0,
                  labels=("off", "continue")),
 ]
-belief = rrc.Belief.uniform(len(rewards))
+belief = rrc.Belief.uniform(rewards)                  # a belief holds its rewards
 for answer in feedback:                               # Eq. 6: independent evidence multiplies
-    belief = belief.update(answer.log_likelihood(rewards))
+    belief = belief.update(answer)
 
 top = np.argsort(-belief.probabilities)[:3]
 for index in top:
@@ -34,5 +34,5 @@ for index in top:
 candidates = [rrc.QueryBatch.comparisons(trajectories, beta=5.0),
               rrc.QueryBatch.demonstration(trajectories, beta=5.0),
               rrc.Feedback("off", np.stack([0.5 * robot, robot]), beta=5.0)]
-query = rrc.best_query(candidates, belief, rewards, rrc.InformationGain())
-print(f"next: a {query.kind} over choices {query.shown[:8]}, gain {query.score:.3f} nats")
+query, gain = rrc.best_query(candidates, belief, rrc.InformationGain())
+print(f"next: a {query.kind} over choices {query.shown[:8]}, gain {gain:.3f} nats")

@@ -4,6 +4,7 @@ validation, and every ``_target_`` node in it instantiates."""
 from __future__ import annotations
 
 import importlib
+import importlib.util
 from functools import cache
 from pathlib import Path
 
@@ -73,8 +74,8 @@ def test_config_composes_and_resolves(name, overrides):
 
 @pytest.mark.parametrize(("name", "overrides"), VARIANTS, ids=IDS)
 def test_config_passes_its_pipeline_validation(name, overrides):
-    if not (REPO_ROOT / "pipelines" / f"{name}.py").exists():
-        pytest.skip(f"no pipelines/{name}.py")
+    if importlib.util.find_spec(f"pipelines.{name}") is None:  # a module or a package
+        pytest.skip(f"no pipelines/{name}.py nor pipelines/{name}/")
     module = importlib.import_module(f"pipelines.{name}")
     module.validate(composed(name, overrides))
 

@@ -1,12 +1,12 @@
-"""The Figure 2 scene search: placements, perturbations, the story's criteria, a tiny search."""
+"""The Figure 2 scene search (pipelines.fig2.scenes): placements, perturbations, the story's
+criteria, a tiny search."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from rrc.envs.arm_features import ArmEnvironment
-from rrc.envs.arm_scenes import (
+from pipelines.fig2.scenes import (
     CRITERIA,
     OptimizerSettings,
     PlacementBox,
@@ -14,6 +14,7 @@ from rrc.envs.arm_scenes import (
     perturb,
     search_scenes,
 )
+from rrc.envs.arm_features import ArmEnvironment
 
 START = np.array([-1.0, 0.4, 0.0, -2.0, 0.0, 2.4, 0.8])
 GOAL = np.array([1.0, 0.4, 0.0, -2.0, 0.0, 2.4, 0.8])

@@ -181,26 +181,37 @@ def test_fig4_smoke_runs_from_the_command_line(run_module, outputs_dir):
 
 
 def test_hard_query_rows_give_the_same_demonstrations_as_the_whole_set():
-    from rrc import active
+    from pipelines.fig4.methods import hard_query_features
+    from rrc.belief import FeasibleSet
     from rrc.envs.gridworld import make_gridworlds
-    from rrc.envs.planning import trajectory_set
+    from rrc.envs.planning import trajectory_library
     from rrc.reward_space import fibonacci_sphere
+    from rrc.selection import HardVolumeRemoval, QueryBatch, best_query
+
+    def expected_demonstration_count(features, feasible):
+        """V_demo: the expected count of feasible rewards left by a demonstration of Xi."""
+        query, score = best_query([QueryBatch.demonstration(features, beta=np.inf)], feasible,
+                                  HardVolumeRemoval())
+        assert query.kind == "demonstration" and query.n_choices == len(features)
+        return -score
 
     (world, *_), _ = make_gridworlds(
         n_train=1, n_test=1, height=10, width=10, n_pairs=2, min_pair_distance=5, seed=3
     )
     rewards = fibonacci_sphere(150)
-    xi = trajectory_set(
-        world, rewards, 0, detour=4, noise_scale=0.5, n_noisy=2, rng=np.random.default_rng(0)
-    )
-    reduced = fig4.hard_query_features(xi.features, rewards, max_candidates=5)
+    xi = trajectory_library(
+        world, 0, rewards, detour=4, noise_scale=0.5, n_noisy=2, rng=np.random.default_rng(0)
+    ).ordered_by_features()
+    reduced = hard_query_features(xi.features, rewards, max_candidates=5)
     assert len(reduced) < len(xi.features)
     rng = np.random.default_rng(1)
     for _ in range(10):
         mask = rng.uniform(size=150) < rng.uniform(0.05, 1.0)
         mask[0] = True
-        full = active.expected_demonstration_volume(rewards[mask] @ xi.features.T)
-        assert active.expected_demonstration_volume(rewards[mask] @ reduced.T) == full
+        feasible = FeasibleSet(mask, rewards)
+        full = expected_demonstration_count(xi.features, feasible)
+        assert 1 <= full <= mask.sum()
+        assert expected_demonstration_count(reduced, feasible) == full
 
 
 def test_soft_ground_truths_are_spread_over_the_sphere(tmp_path):

@@ -9,7 +9,7 @@ from conftest import smoke_config as shared_smoke_config
 
 from pipelines import fig4_kinds
 from pipelines._framework import ConfigError
-from rrc.active import METHOD_KINDS
+from pipelines._gridworlds import METHOD_KINDS
 
 
 def smoke_config(outputs, *overrides):

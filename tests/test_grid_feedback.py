@@ -7,19 +7,18 @@ import numpy as np
 import pytest
 
 from rrc.belief import Belief
-from rrc.envs.grid_feedback import (
-    GROUNDED_KINDS,
-    GridFeedbackEnvironment,
-    TrajectoryLibrary,
-    Walk,
-    candidate_queries,
-    trajectory_library,
-)
+from rrc.envs.grid_feedback import GROUNDED_KINDS, GridFeedbackEnvironment
 from rrc.envs.gridworld import GridWorld, make_gridworlds
-from rrc.envs.planning import trajectory_set
+from rrc.envs.planning import TrajectoryLibrary, Walk, manhattan, plan, trajectory_library
 from rrc.feedback import Feedback
 from rrc.reward_space import fibonacci_sphere
-from rrc.selection import InformationGain, QueryBatch, SoftVolumeRemoval, best_query
+from rrc.selection import (
+    InformationGain,
+    QueryBatch,
+    SoftVolumeRemoval,
+    best_query,
+    candidate_queries,
+)
 
 # A 2 x 3 world, cells   0 1 2
 #                        3 4 5
@@ -127,22 +126,36 @@ def test_proxy_rewards_ground_in_their_best_library_path(env):
 
 def test_the_robot_plans_with_the_posterior_mean(env):
     rewards = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-    near_red = Belief.uniform(2).update(np.log([0.9, 0.1]))
-    assert env.robot_trajectory(rewards, near_red).cells == PATHS["B"]
-    near_blue = Belief.uniform(2).update(np.log([0.1, 0.9]))
-    assert env.robot_trajectory(rewards, near_blue).cells == PATHS["A"]
+    near_red = Belief.uniform(rewards).condition(np.log([0.9, 0.1]))
+    assert env.robot_trajectory(near_red).cells == PATHS["B"]
+    near_blue = Belief.uniform(rewards).condition(np.log([0.1, 0.9]))
+    assert env.robot_trajectory(near_blue).cells == PATHS["A"]
+
+
+def as_batches(candidates):
+    """The candidates (QueryBatch and unanswered Feedback) as batches, in their order."""
+    batches = []
+    for candidate in candidates:
+        if isinstance(candidate, QueryBatch):
+            batches.append(candidate)
+        else:
+            assert isinstance(candidate, Feedback) and candidate.answer is None
+            batches += QueryBatch.from_feedback([candidate])
+    return batches
 
 
 def kind_features(batches, kind):
     """``[query][choice, feature]`` of every candidate of ``kind``."""
-    return [batch.groundings[choices] for batch in batches if batch.kind == kind
+    return [batch.groundings[choices] for batch in as_batches(batches) if batch.kind == kind
             for choices in batch.choices]
 
 
 def test_batched_candidates_equal_the_feedback_constructors(env):
     rewards = np.array([[0.0, 0.0, 1.0]])  # the robot plans A
-    batches = candidate_queries([env], GROUNDED_KINDS, rewards, Belief.uniform(1), beta=2.0,
-                                max_candidates=3, proxies=rewards)
+    env = GridFeedbackEnvironment(env.library, n_corrections=2, segment_length=2,
+                                  proxies=rewards)
+    batches = candidate_queries([env], GROUNDED_KINDS, Belief.uniform(rewards), beta=2.0,
+                                max_candidates=3)
     robot = walk("A")
     expected = {
         "off": [Feedback.off(env, robot, t).choice_features for t in (1, 2)],
@@ -161,15 +174,15 @@ def test_batched_candidates_equal_the_feedback_constructors(env):
             np.testing.assert_allclose(got, want, err_msg=kind)
     pairs = kind_features(batches, "comparison")
     assert len(pairs) == 3  # every pair of the three paths
-    assert all(batch.beta == 2.0 and batch.query_set == 0 for batch in batches)
+    assert all(batch.beta == 2.0 and batch.source == 0 for batch in batches)
 
 
 def test_unknown_kinds_and_missing_proxies_are_refused(env):
-    rewards = np.eye(3)
+    belief = Belief.uniform(np.eye(3))
     with pytest.raises(ValueError, match="improvement"):
-        candidate_queries([env], ["improvement"], rewards, Belief.uniform(3), beta=1.0)
+        candidate_queries([env], ["improvement"], belief, beta=1.0, max_candidates=3)
     with pytest.raises(ValueError, match="proxies"):
-        candidate_queries([env], ["proxy_reward"], rewards, Belief.uniform(3), beta=1.0)
+        candidate_queries([env], ["proxy_reward"], belief, beta=1.0, max_candidates=3)
 
 
 @pytest.fixture(scope="module")
@@ -198,12 +211,20 @@ def test_library_paths_are_walks_from_start_to_goal_with_their_features(planned)
 
 def test_library_holds_every_reward_optimal_trajectory(planned):
     world, rewards, library = planned
-    optimal = trajectory_set(world, rewards, 1, detour=4, noise_scale=0.0, n_noisy=0,
-                             rng=np.random.default_rng(0))
+    optimal = trajectory_library(world, 1, rewards, detour=4, noise_scale=0.0, n_noisy=0,
+                                 rng=np.random.default_rng(0)).ordered_by_features()
     best = (rewards @ library.features.T).max(axis=1)
     np.testing.assert_allclose(best, np.einsum("rf,rf->r", rewards, optimal.optimal_features))
-    # without noise, the library is exactly the planner's trajectory set, in planning order
+    # the noisy library's own optimal rows are the rewards' best paths too
+    np.testing.assert_allclose(best, np.einsum("rf,rf->r", rewards, library.optimal_features))
+    # without noise, the library is exactly the planner's optimal trajectories, deduplicated,
+    # in planning order (the first of each feature vector)
     exact = trajectory_library(world, 1, rewards, detour=4)
+    start, goal = (int(cell) for cell in world.start_goal_pairs[1])
+    planned_features, _ = plan(world, rewards, start, goal, manhattan(world, start, goal) + 4)
+    rounded = np.round(planned_features, 9)
+    _, first = np.unique(rounded, axis=0, return_index=True)
+    np.testing.assert_array_equal(np.round(exact.features, 9), rounded[np.sort(first)])
     assert {tuple(np.round(f, 9)) for f in exact.features} == {
         tuple(np.round(f, 9)) for f in optimal.features}
 
@@ -212,28 +233,33 @@ def test_library_holds_every_reward_optimal_trajectory(planned):
                          ids=["information_gain", "soft_volume_removal"])
 def test_candidates_of_every_kind_score_finite(planned, scorer):
     _, rewards, library = planned
-    env = GridFeedbackEnvironment(library, n_corrections=5, segment_length=3)
+    env = GridFeedbackEnvironment(library, n_corrections=5, segment_length=3,
+                                  proxies=rewards[::11])
     rng = np.random.default_rng(1)
-    belief = Belief.uniform(len(rewards)).update(rng.normal(size=len(rewards)) * 3)
-    batches = candidate_queries([env, env], GROUNDED_KINDS, rewards, belief, beta=5.0,
-                                max_candidates=6, proxies=rewards[::11])
-    assert {batch.kind for batch in batches} == set(GROUNDED_KINDS)
+    belief = Belief.uniform(rewards).condition(rng.normal(size=len(rewards)) * 3)
+    candidates = candidate_queries([env, env], GROUNDED_KINDS, belief, beta=5.0,
+                                   max_candidates=6)
+    assert {candidate.kind for candidate in candidates} == set(GROUNDED_KINDS)
     kept, weights = scorer.support(belief)
-    for batch in batches:
-        scores = scorer(batch, batch.values_over(rewards, len(rewards))[kept], weights)
+    for batch in as_batches(candidates):
+        scores = scorer(batch, batch.values(rewards)[kept], weights)
         assert scores.shape == (len(batch),) and np.isfinite(scores).all(), batch.kind
         assert (scores >= -1e-12).all()
     for kind in GROUNDED_KINDS:
-        chosen = best_query([b for b in batches if b.kind == kind], belief, rewards, scorer)
-        assert chosen.kind == kind and np.isfinite(chosen.score)
-        assert chosen.feedback is not None and chosen.feedback.kind == kind
+        of_kind = [c for c in candidates if c.kind == kind]
+        query, score = best_query(of_kind, belief, scorer)
+        assert query.kind == kind and np.isfinite(score)
+        assert isinstance(query, Feedback) and query.answer is None and query.source in (0, 1)
+        # a candidate given as a Feedback comes back as that very object
+        loose = [c for c in of_kind if isinstance(c, Feedback)]
+        assert not loose or any(query is c for c in loose), kind
 
 
 def test_selection_answers_through_the_chosen_query_set(planned):
     _, rewards, library = planned
     env = GridFeedbackEnvironment(library)
-    flat = Belief.uniform(len(rewards))
-    batches = candidate_queries([env, env], ["comparison", "demonstration"], rewards, flat,
+    flat = Belief.uniform(rewards)
+    batches = candidate_queries([env, env], ["comparison", "demonstration"], flat,
                                 beta=5.0, max_candidates=4)
-    assert [b.query_set for b in batches] == [0, 1, 0, 1]
+    assert [b.source for b in batches] == [0, 1, 0, 1]
     assert isinstance(batches[0], QueryBatch) and batches[0].pair_candidates is not None

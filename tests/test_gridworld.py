@@ -12,7 +12,7 @@ from rrc.envs.gridworld import (
     make_gridworlds,
     sample_start_goal_pairs,
 )
-from rrc.envs.planning import manhattan, plan, trajectory_set
+from rrc.envs.planning import manhattan, plan, trajectory_library
 
 
 def tiny_world(seed: int, height: int = 3, width: int = 3) -> GridWorld:
@@ -106,10 +106,10 @@ def small_set():
         seed=11,
     )
     rewards = random_rewards(np.random.default_rng(2), 200)
-    xi = trajectory_set(
-        train[0], rewards, 0, detour=4, noise_scale=0.5, n_noisy=2, rng=np.random.default_rng(3)
+    library = trajectory_library(
+        train[0], 0, rewards, detour=4, noise_scale=0.5, n_noisy=2, rng=np.random.default_rng(3)
     )
-    return rewards, xi
+    return rewards, library.ordered_by_features()
 
 
 def test_every_planned_trajectory_is_optimal_in_its_set(small_set):
@@ -125,6 +125,34 @@ def test_trajectory_set_is_deduplicated_and_holds_noisy_trajectories(small_set):
     assert len(xi.features) > len(np.unique(xi.optimal))
 
 
+@pytest.mark.parametrize("decimals", [9, 0])  # 0: rows tie after rounding
+def test_ordering_by_features_permutes_rows_and_keeps_paths_and_optima(decimals):
+    """``ordered_by_features`` is a permutation of the rows (each path keeps its features, each
+    reward its optimal features) into the lexicographic order of the rounded features."""
+    train, _ = make_gridworlds(
+        n_train=1, n_test=1, height=10, width=10, n_pairs=2, min_pair_distance=5, seed=4,
+    )
+    rewards = random_rewards(np.random.default_rng(5), 120)
+    library = trajectory_library(train[0], 1, rewards, detour=4, noise_scale=0.5, n_noisy=2,
+                                 rng=np.random.default_rng(6))
+    ordered = library.ordered_by_features(decimals)
+    assert len(ordered) == len(library) > 2
+    rows = {tuple(path): i for i, path in enumerate(library.paths.tolist())}
+    assert len(rows) == len(library)  # distinct paths: each ordered row names one original row
+    permutation = np.array([rows[tuple(path)] for path in ordered.paths.tolist()])
+    np.testing.assert_array_equal(np.sort(permutation), np.arange(len(library)))
+    np.testing.assert_array_equal(ordered.features, library.features[permutation])
+    np.testing.assert_array_equal(ordered.optimal_features, library.optimal_features)
+    np.testing.assert_array_equal(ordered.paths[ordered.optimal], library.paths[library.optimal])
+    # the order: the rounded features, compared as tuples (ties keep the planning order)
+    reference = sorted(range(len(library)),
+                       key=lambda i: tuple(np.round(library.features[i], decimals)))
+    np.testing.assert_array_equal(permutation, reference)
+    assert ordered.world is library.world
+    assert (ordered.start, ordered.goal, ordered.horizon) == (
+        library.start, library.goal, library.horizon)
+
+
 def test_planning_is_deterministic_given_the_seed():
     def build():
         train, test = make_gridworlds(
@@ -132,10 +160,10 @@ def test_planning_is_deterministic_given_the_seed():
             seed=7,
         )
         rewards = random_rewards(np.random.default_rng(0), 50)
-        xi = trajectory_set(
-            test[0], rewards, 1, detour=3, noise_scale=0.3, n_noisy=1,
+        xi = trajectory_library(
+            test[0], 1, rewards, detour=3, noise_scale=0.3, n_noisy=1,
             rng=np.random.default_rng(9),
-        )
+        ).ordered_by_features()
         return test[0], xi
 
     (world_a, xi_a), (world_b, xi_b) = build(), build()

@@ -398,6 +398,10 @@ class TrajectoryLibrary:
     @property
     def optimal_features(self) -> np.ndarray:
         """``[reward, feature]``: the features of each planned reward's optimal path."""
+        if self.optimal is None:
+            raise ValueError("optimal: this library records no planned rewards (optimal=None); "
+                             "allowed: a library from trajectory_library, or one built with "
+                             "optimal=rows")
         return self.features[self.optimal]
 
     def ordered_by_features(self, decimals: int = 9) -> TrajectoryLibrary:
