@@ -58,19 +58,26 @@ from pipelines._tasks import (
     write_csv_atomic,
 )
 from pipelines._validation import (
+    BETA_MAX,
     CONF_DIR,
     Base,
+    Beta,
     ConfigError,
+    Group,
     Schema,
     at_most,
     check,
+    checked_by,
     distinct,
     ordered,
     validator,
 )
 
 __all__ = [
+    "BETA_MAX",
     "Base",
+    "Beta",
+    "Group",
     "CLAIM_COLUMNS",
     "CONF_DIR",
     "Claim",
@@ -80,6 +87,7 @@ __all__ = [
     "distinct",
     "ordered",
     "check_tables",
+    "checked_by",
     "collect_claims",
     "execute",
     "hydra_entry",
@@ -171,9 +179,9 @@ def execute(module: ModuleType, cfg: Any) -> list[Claim] | None:
     hydra_config = HydraConfig.get()
     run_dir = Path(hydra_config.runtime.output_dir)
     try:
-        module.validate(cfg)
+        config = module.validate(cfg)  # the validated model: what the pipeline works on
         # a pipeline may find a bad value only once it builds its objects
-        tables = check_tables(module.run(cfg), module)
+        tables = check_tables(module.run(config), module)
     except ConfigError as error:
         _abort(error, run_dir, cfg)
     write_tables(tables, run_dir)

@@ -4,7 +4,10 @@ Each option of ``conf/reward_space/``, ``conf/env/``, ``conf/selection/`` and ``
 has a ``_target_`` (an ``rrc`` function or class) built by ``hydra.utils.instantiate``; what
 the library needs at run time and a config cannot hold (a seeded generator, the reward r*)
 the pipeline passes in, the option being ``_partial_``. Each option has a schema here (a
-:class:`~pipelines._validation.Schema`) whose ``_target_`` field names the targets it accepts; a
+:class:`~pipelines._validation.Group`) whose ``_target_`` field names the targets it accepts
+and whose fields are the option's keys and types; their values are the library's to check
+(its argument check, or building the object when that is cheap, with stand-ins for what the
+run passes in), so a rule is written once, in the library, and its error names the key. A
 pipeline's schema names the options it takes as a union of them (``RewardSpace3D``,
 ``Scorer``, ``Human``, ...), told apart by ``_target_``. A pipeline never imports another
 pipeline: what two of them share lives here.
@@ -17,23 +20,26 @@ import inspect
 from typing import Annotated, Literal
 
 import numpy as np
+from hydra.errors import InstantiationException
 from hydra.utils import instantiate
-from pydantic import AfterValidator, Field, model_validator
+from pydantic import AfterValidator, Field
 
-from pipelines._tasks import lookup
-from pipelines._validation import ConfigError, Schema, exactly
-from rrc.envs.arm_kinematics import within_joint_limits
-from rrc.envs.gridworld import COLOURINGS
+from pipelines._validation import Beta, Group, Schema, exactly
+from rrc import reward_space
+from rrc.envs import gridworld
 
 # --- reward_space ------------------------------------------------------------------------------
 
 
-class Sphere(Schema):
+class Sphere(Group):
     """A fixed 3-D space: conf/reward_space/sphere.yaml or octant.yaml."""
 
     target: Literal["rrc.reward_space.fibonacci_sphere", "rrc.reward_space.octant"] = Field(
         alias="_target_")
-    n: int = Field(ge=3)
+    n: int
+
+    def library_check(self) -> None:
+        reward_space.check_count(self.n)
 
 
 class Circle(Sphere):
@@ -42,12 +48,11 @@ class Circle(Sphere):
     target: Literal["rrc.reward_space.circle"] = Field(alias="_target_")
 
 
-class Sampled3(Schema):
+class Sampled3(Sphere):
     """conf/reward_space/sampled.yaml with ``dimension=3``."""
 
     target: Literal["rrc.reward_space.sphere_samples"] = Field(alias="_target_")
     partial: bool = Field(True, alias="_partial_")
-    n: int = Field(ge=3)
     dimension: Literal[3] = 3
 
 
@@ -63,12 +68,12 @@ RewardSpace2D = Annotated[Circle | Sampled2, Field(discriminator="target")]
 """A ``reward_space`` option of two features (circle, sampled with dimension=2)."""
 
 
-def build_reward_space(cfg) -> np.ndarray:
-    """``rewards[reward, feature]`` of ``cfg.reward_space``; a sampled space draws from its own
-    stream of the run's seed (``SeedSequence([seed, 1])``)."""
-    space = instantiate(lookup(cfg, "reward_space", plain=False))
+def build_reward_space(config) -> np.ndarray:
+    """``rewards[reward, feature]`` of ``config.reward_space``; a sampled space draws from its
+    own stream of the run's seed (``SeedSequence([seed, 1])``)."""
+    space = instantiate(config.reward_space.node())
     if isinstance(space, functools.partial):
-        space = space(rng=np.random.default_rng(np.random.SeedSequence([int(cfg.seed), 1])))
+        space = space(rng=np.random.default_rng(np.random.SeedSequence([int(config.seed), 1])))
     return np.asarray(space, dtype=float)
 
 
@@ -93,35 +98,59 @@ def draw_ground_truths(n_rewards: int, count: int, seed: int, *, stream: int | N
 
 # --- selection and human -------------------------------------------------------------------------
 
+_STAND_IN_RNG = np.random.default_rng(0)  # what a run passes in, for building options to check
 
-class HardVolumeRemoval(Schema):
+
+class _Built(Group):
+    """An option the library checks by building it (cheap), with stand-ins for what the
+    pipeline passes at run time (``stand_ins``)."""
+
+    def stand_ins(self) -> dict:
+        return {}
+
+    def library_check(self) -> None:
+        try:
+            built = instantiate(self.node())
+            if isinstance(built, functools.partial):
+                _with_rng(built, _STAND_IN_RNG, **self.stand_ins())
+        except InstantiationException as error:  # Hydra's wrapper around the library's error
+            if isinstance(error.__cause__, ValueError | TypeError):
+                raise error.__cause__ from None
+            raise
+
+
+class HardVolumeRemoval(_Built):
     target: Literal["rrc.selection.HardVolumeRemoval"] = Field(alias="_target_")
     worst_case_kinds: list[str] = ["comparison"]
 
 
-class SoftScorer(Schema):
+class SoftScorer(_Built):
     target: Literal["rrc.selection.InformationGain", "rrc.selection.SoftVolumeRemoval"] = Field(
         alias="_target_")
-    min_weight: float = Field(0.0, ge=0.0, le=1e-3)
+    min_weight: float = 0.0
 
 
-class RandomScorer(Schema):
+class RandomScorer(_Built):
     target: Literal["rrc.selection.RandomScorer"] = Field(alias="_target_")
     partial: bool = Field(True, alias="_partial_")
+    per: str = "kind"
 
 
 Scorer = Annotated[HardVolumeRemoval | SoftScorer | RandomScorer, Field(discriminator="target")]
 """A ``selection`` option (conf/selection/)."""
 
 
-class RationalHuman(Schema):
+class RationalHuman(_Built):
     target: Literal["rrc.learning.RationalHuman"] = Field(alias="_target_")
     partial: bool = Field(True, alias="_partial_")
+
+    def stand_ins(self) -> dict:
+        return {"reward": np.zeros(1)}
 
 
 class BoltzmannHuman(RationalHuman):
     target: Literal["rrc.learning.BoltzmannHuman"] = Field(alias="_target_")
-    beta: float = Field(gt=0.0)
+    beta: Beta
 
 
 Human = Annotated[RationalHuman | BoltzmannHuman, Field(discriminator="target")]
@@ -137,14 +166,21 @@ def _with_rng(built, rng: np.random.Generator, **keywords):
     return built(**keywords)
 
 
-def build_scorer(node, rng: np.random.Generator):
-    """The scorer of a ``selection`` option (a random scorer draws from ``rng``)."""
-    return _with_rng(instantiate(node), rng)
+def _node(option):
+    """The option as ``instantiate`` takes it: a validated option's node, or a mapping."""
+    return option.node() if isinstance(option, Group) else option
 
 
-def build_human(node, reward: np.ndarray, rng: np.random.Generator):
-    """The simulated human of a ``human`` option, with reward weights r* (``reward``)."""
-    return _with_rng(instantiate(node), rng, reward=reward)
+def build_scorer(option, rng: np.random.Generator):
+    """The scorer of a ``selection`` option (validated, or a node; a random scorer draws from
+    ``rng``)."""
+    return _with_rng(instantiate(_node(option)), rng)
+
+
+def build_human(option, reward: np.ndarray, rng: np.random.Generator):
+    """The simulated human of a ``human`` option (validated, or a node), with reward weights r*
+    (``reward``)."""
+    return _with_rng(instantiate(_node(option)), rng, reward=reward)
 
 
 class Trajectories(Schema):
@@ -158,31 +194,23 @@ class Trajectories(Schema):
 # --- env: the RGB worlds (Figures 3 and 4) and the arm scenes (Figure 2) ------------------------
 
 
-class RGBWorlds(Schema):
-    """conf/env/rgb_worlds.yaml."""
+class RGBWorlds(Group):
+    """conf/env/rgb_worlds.yaml; the values are ``rrc.envs.gridworld.check_gridworlds``'."""
 
     target: Literal["rrc.envs.gridworld.make_gridworlds"] = Field(alias="_target_")
-    height: int = Field(ge=2)
-    width: int = Field(ge=2)
-    n_train: int = Field(ge=1)
-    n_test: int = Field(ge=1)
-    n_pairs: int = Field(ge=1)
-    min_pair_distance: int = Field(ge=0)
-    colouring: Literal[COLOURINGS]
-    n_regions: int = Field(ge=1)
-    smoothness: float = Field(ge=0.0)
-    seed: int = Field(ge=0)
+    height: int
+    width: int
+    n_train: int
+    n_test: int
+    n_pairs: int
+    min_pair_distance: int
+    colouring: str
+    n_regions: int
+    smoothness: float
+    seed: int
 
-    @model_validator(mode="after")
-    def _pairs_fit(self):
-        if self.min_pair_distance > self.height + self.width - 2:
-            raise ConfigError(f"min_pair_distance: got {self.min_pair_distance}; allowed: at "
-                              "most height + width - 2")
-        pairs = _pair_at_least(self.height, self.width, self.min_pair_distance)
-        if self.n_pairs > pairs:
-            raise ConfigError(f"n_pairs: got {self.n_pairs}; allowed: at most {pairs}, the "
-                              "start-goal pairs at distance >= min_pair_distance on the grid")
-        return self
+    def library_check(self) -> None:
+        gridworld.check_gridworlds(**self.model_dump(exclude={"target"}))
 
 
 Vector3 = Annotated[list[float], AfterValidator(exactly(3))]
@@ -190,38 +218,18 @@ Joints = Annotated[list[float], AfterValidator(exactly(7))]
 """Seven joint angles (or offsets) of the Franka Panda, in radians."""
 
 
-def _direction(axis: list[float]) -> list[float]:
-    if not np.linalg.norm(axis) > 0:
-        raise ConfigError(f"got {axis}; allowed: a direction (not the zero vector)")
-    return axis
-
-
-def _within_limits(joints: list[float]) -> list[float]:
-    if not within_joint_limits(np.array(joints)):
-        raise ConfigError(f"got {joints}; allowed: a configuration within the Franka Panda joint "
-                          "limits (rrc.envs.arm_kinematics.JOINT_LOWER/UPPER)")
-    return joints
-
-
-class ArmScene(Schema):
-    """An option of conf/env/arm/."""
+class ArmScene(_Built):
+    """An option of conf/env/arm/ (the library checks the joint limits and the axis)."""
 
     target: Literal["rrc.envs.arm_features.ArmEnvironment"] = Field(alias="_target_")
     name: str
     table_height: float
     human_position: Vector3
-    human_axis: Annotated[Vector3, AfterValidator(_direction)]
-    start: Annotated[Joints, AfterValidator(_within_limits)]
-    goal: Annotated[Joints, AfterValidator(_within_limits)]
+    human_axis: Vector3
+    start: Joints
+    goal: Joints
 
 
-def _pair_at_least(height: int, width: int, min_distance: int) -> int:
-    """Ordered (start, goal) cell pairs at Manhattan distance >= ``min_distance``."""
-    row_gaps = np.abs(np.arange(height)[:, None] - np.arange(height)[None, :]).ravel()
-    column_gaps = np.abs(np.arange(width)[:, None] - np.arange(width)[None, :]).ravel()
-    return int(np.count_nonzero(row_gaps[:, None] + column_gaps[None, :] >= min_distance))
-
-
-def build_worlds(env):
-    """Training and held-out worlds of the ``env`` node (``rrc.envs.gridworld.make_gridworlds``)."""
-    return instantiate(env)
+def build_worlds(env: RGBWorlds):
+    """Training and held-out worlds of the ``env`` option (``gridworld.make_gridworlds``)."""
+    return instantiate(env.node())

@@ -9,13 +9,14 @@ themselves are built by the library: ``instantiate`` of the ``env`` node calls
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Annotated, Literal
 
 import numpy as np
 from hydra.utils import instantiate
 from pydantic import Field, model_validator
 
-from pipelines._framework import Base, ConfigError, Schema, at_most, lookup, ordered
+from pipelines._framework import Base, Beta, ConfigError, Group, Schema, at_most, ordered
 from pipelines._groups import RewardSpace2D, build_reward_space, draw_ground_truths
 from rrc.envs import lava
 from rrc.misspecification import DECISION_RULES
@@ -38,7 +39,7 @@ class LavaScene(Schema):
     corrections: list[Waypoints] = Field(min_length=1)
 
 
-class Lava(Schema):
+class Lava(Group):
     """The lava world, an ``env`` option (conf/env/lava_paper.yaml): every map and path builds."""
 
     target: Literal["rrc.envs.lava.make_lava"] = Field(alias="_target_")
@@ -61,10 +62,10 @@ class Lava(Schema):
 
 
 class Beta0Grid(Schema):
-    """``numpy.linspace(start, stop, num)``."""
+    """``numpy.linspace(start, stop, num)``, within +/- BETA_MAX."""
 
-    start: float
-    stop: float = Field(gt=0.0)
+    start: Beta
+    stop: Beta = Field(gt=0.0)
     num: int = Field(ge=2)
 
     order = ordered("start", "stop")
@@ -75,13 +76,10 @@ class Robot(Schema):
     decision_rule: Literal[DECISION_RULES] = "posterior"
 
 
-Beta0Star = Annotated[float, Field(ge=0.0)]
-
-
 class Human(Schema):
-    beta0_star: Beta0Star | Annotated[list[Beta0Star], Field(min_length=1)]  # one job, or all
-    beta_off: float                # D-12
-    beta_correction: float         # D-12
+    beta0_star: Beta | Annotated[list[Beta], Field(min_length=1)]  # one job, or all
+    beta_off: Beta                 # D-12
+    beta_correction: Beta          # D-12
 
 
 class LavaExperiment(Base):
@@ -108,59 +106,72 @@ class LavaExperiment(Base):
 # --- the lava config group ---------------------------------------------------------------------
 
 
-def goal_scale(cfg) -> float:
-    """``env.goal_scale``: the factor on the goal-progress feature (1 in the paper's scenes)."""
-    return float(lookup(cfg, "env.goal_scale"))
-
-
-def build_lava(cfg) -> tuple[dict[str, lava.Scene], list[lava.LavaLayout]]:
+def build_lava(config) -> tuple[dict[str, lava.Scene], list[lava.LavaLayout]]:
     """The scenes of ``env.scenes`` (keyed by name) and the layouts of ``env.held_out``, on
     which regret is measured: ``instantiate`` of the ``env`` option."""
-    return instantiate(lookup(cfg, "env"), _convert_="all")
+    return instantiate(config.env.node(), _convert_="all")
 
 
 # --- Figure 6's experiment ---------------------------------------------------------------------
 
 
-def beta0_star_values(cfg) -> list[float]:
+def beta0_star_values(config) -> list[float]:
     """``human.beta0_star`` as a list: a number (one multirun job) or a list (one run)."""
-    value = lookup(cfg, "human.beta0_star")
+    value = config.human.beta0_star
     return [float(v) for v in (value if isinstance(value, list) else [value])]
 
 
-def beta0_grid(cfg) -> np.ndarray:
+def beta0_grid(config) -> np.ndarray:
     """The robots' beta_0: ``numpy.linspace(start, stop, num)`` of ``robot.beta0_grid``."""
-    spec = lookup(cfg, "robot.beta0_grid")
-    return np.linspace(float(spec["start"]), float(spec["stop"]), int(spec["num"]))
+    spec = config.robot.beta0_grid
+    return np.linspace(float(spec.start), float(spec.stop), int(spec.num))
 
 
-def true_reward_indices(cfg) -> np.ndarray:
+def true_reward_indices(config) -> np.ndarray:
     """Indices of the ground truths r*: the same for every job of a sweep over beta_0*.
 
     Drawn from the root ``SeedSequence(seed)`` (the tasks use its spawned children), so a
     multirun's jobs share the r* and each column of the figure averages over the same rewards.
     """
-    return draw_ground_truths(int(cfg.reward_space.n), int(cfg.n_ground_truths), int(cfg.seed),
+    return draw_ground_truths(config.reward_space.n, config.n_ground_truths, config.seed,
                               sort=True)
 
 
-def lava_context(cfg) -> dict:
+@dataclass(frozen=True, eq=False)
+class LavaContext:
+    """What the tasks of a lava figure share, derived from the config alone.
+
+    Attributes
+    ----------
+    rewards : ndarray, shape (reward, 2)
+    types : dict of str -> list of Feedback
+        Each scene's feedback types (off and correction, unanswered).
+    true_indices : ndarray of int, shape (true,)
+        The ground truths r*.
+    regret : ndarray, shape (true, reward)
+        The held-out regret rows of the ground truths.
+    beta0_grid : ndarray, shape (beta0,)
+    """
+
+    rewards: np.ndarray
+    types: dict
+    true_indices: np.ndarray
+    regret: np.ndarray
+    beta0_grid: np.ndarray
+
+
+def lava_context(config) -> LavaContext:
     """Everything the tasks share, derived from the config alone: rewards, each scene's
     feedback types, the held-out regret matrix rows of the ground truths, the beta_0 grid."""
-    rewards = build_reward_space(cfg)
-    scenes, held_out = build_lava(cfg)
+    rewards = build_reward_space(config)
+    scenes, held_out = build_lava(config)
     types = {
         name: lava.feedback_types(
-            scenes[name], float(cfg.human.beta_off), float(cfg.human.beta_correction)
+            scenes[name], float(config.human.beta_off), float(config.human.beta_correction)
         )
-        for name in cfg.scenes
+        for name in config.scenes
     }
-    indices = true_reward_indices(cfg)
+    indices = true_reward_indices(config)
     regret = lava.regret_matrix(held_out, rewards)
-    return {
-        "rewards": rewards,
-        "types": types,
-        "true_indices": indices,
-        "regret": regret[indices],
-        "beta0_grid": beta0_grid(cfg),
-    }
+    return LavaContext(rewards=rewards, types=types, true_indices=indices,
+                       regret=regret[indices], beta0_grid=beta0_grid(config))

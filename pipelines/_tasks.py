@@ -36,6 +36,7 @@ import joblib
 import numpy as np
 import pandas as pd
 from omegaconf import DictConfig, ListConfig, OmegaConf
+from pydantic import BaseModel
 from tqdm.auto import tqdm
 
 from pipelines._validation import ConfigError
@@ -156,7 +157,10 @@ def lookup(cfg: Any, key: str, default: Any = _MISSING, *, plain: bool = True) -
 
 
 def plain_config(cfg: Any) -> Any:
-    """The config as plain Python containers, interpolations resolved."""
+    """The config as plain Python containers: a validated config model's content (its group
+    options with their ``_target_``), or a composed config with its interpolations resolved."""
+    if isinstance(cfg, BaseModel):
+        return cfg.model_dump(mode="json", by_alias=True)
     if isinstance(cfg, DictConfig | ListConfig):
         return OmegaConf.to_container(cfg, resolve=True)
     return cfg
@@ -285,7 +289,7 @@ def run_tasks(
     tasks : sequence of dict
         One dict of plain values per task. Its scalar items are added as columns to the task's
         frame when the frame lacks them.
-    cfg : DictConfig or mapping
+    cfg : the validated config (a pydantic model), a DictConfig or a mapping
         The run's config: ``seed``, ``n_jobs`` (1 runs in-process), ``paths.outputs`` and
         optionally ``progress``. Its resolved content (without ``n_jobs``, ``paths``,
         ``progress``) is part of every task's cache key.
@@ -304,6 +308,7 @@ def run_tasks(
         (so a resumed run gives the identical table).
     """
     tasks = [dict(task) for task in tasks]
+    cfg = plain_config(cfg)
     n_jobs = int(cfg.get("n_jobs", 1))
     if n_jobs == 0 or n_jobs < -1:
         raise ConfigError(f"n_jobs: got {n_jobs}; allowed: an integer >= 1, or -1")

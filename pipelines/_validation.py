@@ -215,6 +215,102 @@ def validator(schema: type[BaseModel]):
     return lambda cfg: check(cfg, schema)
 
 
+# --- config-group options, whose values the library checks -----------------------------------
+
+
+_KEY = re.compile(r"^([A-Za-z_][A-Za-z_0-9]*)(\[\d+\])?: ")
+
+
+def library_error(error: Exception) -> ConfigError:
+    """A library's ValueError or TypeError (``"<argument>: got ...; allowed: ..."``) as the
+    one-line config error of the option's key (its location is added by :func:`check`)."""
+    message = str(error).splitlines()[0] if str(error) else type(error).__name__
+    if "; allowed:" not in message:
+        message += "; allowed: what the library's constructor accepts (its docstring)"
+    return ConfigError(message)
+
+
+class Group(Schema):
+    """A config-group option (``reward_space``, ``selection``, ``human``, ``env``): its
+    ``_target_``, its keys and their types. Their values are the library's to check, so that a
+    rule is written once: after the keys, :meth:`library_check` (the target's own argument
+    check, or building the object when that is cheap) runs, and its ValueError or TypeError
+    becomes the one-line error naming ``<group>.<argument>``."""
+
+    def node(self) -> dict:
+        """The option as ``hydra.utils.instantiate`` takes it (``_target_``, ``_partial_``)."""
+        return self.model_dump(by_alias=True)
+
+    def library_check(self) -> None:
+        """Check the option's values with the library (a subclass's; default: nothing)."""
+
+    @model_validator(mode="after")
+    def _library_accepts(self):
+        try:
+            self.library_check()
+        except (ValueError, TypeError) as error:
+            if isinstance(error, ConfigError):
+                raise
+            raise library_error(error) from None
+        return self
+
+
+def checked_by(key: str, build) -> Any:
+    """A declared check (``name = checked_by("min_weight", InformationGain)``): the library
+    checks the value of ``key`` by building ``build(value)``; its error becomes the one-line
+    error naming ``key`` (the argument's own name is replaced by the key)."""
+    def check_with_library(model):
+        try:
+            build(getattr(model, key))
+        except (ValueError, TypeError) as error:
+            message = str(library_error(error))
+            named = _KEY.sub(f"{key}: ", message, count=1)
+            raise ConfigError(named if named != message else f"{key}: {message}") from None
+        return model
+    return model_validator(mode="after")(check_with_library)
+
+
+BETA_MAX = 1e4
+"""The largest rationality coefficient a config takes: Eq. 1's results stay finite and exact for
+|beta| up to this (larger ones are the constraint, beta = inf, written as such where a kind
+allows it)."""
+
+
+class _BetaMarker:
+    """Marks a :data:`Beta` field, so :class:`Base` can apply ``allow_negative_beta``."""
+
+
+Beta = Annotated[float, Field(ge=-BETA_MAX, le=BETA_MAX), _BetaMarker()]
+"""Every rationality coefficient of the configs: finite, at most :data:`BETA_MAX` in size, and
+>= 0 unless the config sets ``allow_negative_beta: true`` (an anti-rational human)."""
+
+
+def _negative_betas(model: BaseModel, prefix: str = "") -> list[tuple[str, float]]:
+    """The Beta fields of ``model`` (and of its nested models and lists) below 0."""
+    found = []
+    for name, field in type(model).model_fields.items():
+        value = getattr(model, name)
+        key = f"{prefix}{field.alias or name}"
+        is_beta = any(isinstance(item, _BetaMarker) for item in field.metadata)
+        values = value if isinstance(value, list) else [value]
+        for index, item in enumerate(values):
+            label = f"{key}[{index}]" if isinstance(value, list) else key
+            if isinstance(item, BaseModel):
+                found += _negative_betas(item, f"{label}.")
+            elif (is_beta or _beta_list(field)) and isinstance(item, float | int) and item < 0:
+                found.append((label, float(item)))
+    return found
+
+
+def _beta_list(field) -> bool:
+    """A ``list[Beta]`` or ``Beta | list[Beta]`` field (its items carry the marker)."""
+    def marked(annotation) -> bool:
+        if any(isinstance(item, _BetaMarker) for item in getattr(annotation, "__metadata__", ())):
+            return True
+        return any(marked(argument) for argument in typing.get_args(annotation))
+    return marked(field.annotation)
+
+
 # --- the keys every pipeline shares (conf/base.yaml) ----------------------------------------------
 
 
@@ -229,6 +325,15 @@ class Base(Schema):
     n_jobs: Literal[-1] | Annotated[int, Field(ge=1)]  # -1: every core
     progress: bool = True
     paths: Paths
+    allow_negative_beta: bool = False  # anti-rational humans (a negative Beta) on purpose
+
+    @model_validator(mode="after")
+    def _betas_not_negative(self):
+        if not self.allow_negative_beta:
+            for key, value in _negative_betas(self):
+                raise ConfigError(f"{key}: got {value}; allowed: a beta >= 0 (or set "
+                                  "allow_negative_beta=true for an anti-rational human)")
+        return self
 
     @model_validator(mode="after")
     def _outputs_is_a_directory(self):

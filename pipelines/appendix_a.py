@@ -19,6 +19,7 @@ KL and entropy gap found).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from itertools import combinations
 from typing import Annotated, Literal
 
@@ -33,7 +34,6 @@ from pipelines._framework import (
     ConfigError,
     Schema,
     hydra_entry,
-    lookup,
     ordered,
     run_tasks,
     validator,
@@ -227,19 +227,19 @@ def max_entropy_distribution(
     return p / p.sum(), bool(solution.success)
 
 
-def maxent_rows(values: np.ndarray, check: dict, rng: np.random.Generator) -> list[dict]:
-    """Theorem A.1 at ``check["epsilon_count"]`` eps per set, from random starting points."""
+def maxent_rows(values: np.ndarray, check: MaxentCheck, rng: np.random.Generator) -> list[dict]:
+    """Theorem A.1 at ``check.epsilon_count`` eps per set, from random starting points."""
     low, span = values.min(), values.max() - values.min()
     unit_values = (values - low) / span
-    epsilons = span * np.linspace(check["low"], check["high"], check["epsilon_count"])
+    epsilons = span * np.linspace(check.low, check.high, check.epsilon_count)
     rows = []
     for epsilon in epsilons:
         beta = beta_from_epsilon(values, epsilon)
         log_boltzmann = log_choice_probabilities(values, beta)
-        for start_index in range(check["starts"]):
+        for start_index in range(check.starts):
             start = rng.dirichlet(np.ones(len(values)))
             p, success = max_entropy_distribution(unit_values, 1.0 - epsilon / span, start,
-                                                  check["method"])
+                                                  check.method)
             rows.append({
                 "table": "maxent", "epsilon": epsilon, "beta": beta, "start": start_index,
                 "entropy_boltzmann": float(boltzmann_entropy(values, beta)),
@@ -251,7 +251,15 @@ def maxent_rows(values: np.ndarray, check: dict, rng: np.random.Generator) -> li
     return rows
 
 
-def analyse_choice_set(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
+@dataclass(frozen=True)
+class Context:
+    """What every task shares: the eps grid and the maximum-entropy check's settings."""
+
+    grid: EpsilonGrid
+    maxent: MaxentCheck
+
+
+def analyse_choice_set(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFrame:
     """One task: build the choice set, trace beta(eps), run the maximum-entropy check.
 
     Returns a long frame whose ``table`` column says which output table a row belongs to.
@@ -262,23 +270,21 @@ def analyse_choice_set(task: dict, rng: np.random.Generator, context: dict) -> p
     if not span > 0:
         raise ValueError(f"choice set {task['set']}: all {len(values)} values are equal; "
                          "allowed: a set with at least two different values")
-    grid = context["grid"]
-    epsilons = epsilon_grid(span, grid["count"], grid["log_points"], grid["log_min_fraction"])
+    grid = context.grid
+    epsilons = epsilon_grid(span, grid.count, grid.log_points, grid.log_min_fraction)
     betas = beta_from_epsilon(values, epsilons)
     curve = pd.DataFrame({"table": "curve", "epsilon": epsilons, "beta": betas})
     choices = pd.DataFrame({"table": "choices", "choice": np.arange(len(values)), "value": values})
-    maxent = pd.DataFrame(maxent_rows(values, context["maxent"], rng))
+    maxent = pd.DataFrame(maxent_rows(values, context.maxent, rng))
     return pd.concat([choices, curve, maxent], ignore_index=True)
 
 
 # --- run ---------------------------------------------------------------------------------------
 
-def _tasks(cfg) -> list[dict]:
-    tasks = []
-    for index, spec in enumerate(lookup(cfg, "choice_sets")):
-        name = spec.get("name") or f"{spec['kind']}_{index}"
-        tasks.append({"set": name, **spec})
-    return tasks
+def _tasks(config: Config) -> list[dict]:
+    """One task per choice set: its name and the keys the config gives (plain values)."""
+    return [{"set": spec.name or f"{spec.kind}_{index}", **spec.model_dump(exclude_unset=True)}
+            for index, spec in enumerate(config.choice_sets)]
 
 
 TABLE_COLUMNS = {
@@ -325,15 +331,15 @@ def summarize(choices, curve, maxent, tolerances: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def run(cfg) -> dict[str, pd.DataFrame]:
+def run(config: Config) -> dict[str, pd.DataFrame]:
     """One task per choice set (seeded, cached, in ``n_jobs`` workers); returns the tables
     results, curve, maxent and choices (see the module docstring)."""
-    context = {"grid": lookup(cfg, "epsilon_grid"), "maxent": lookup(cfg, "maxent_check")}
-    frame = run_tasks(analyse_choice_set, _tasks(cfg), cfg=cfg, context=context,
+    context = Context(config.epsilon_grid, config.maxent_check)
+    frame = run_tasks(analyse_choice_set, _tasks(config), cfg=config, context=context,
                       desc="choice sets")
     tables = {name: _split(frame, name) for name in TABLE_COLUMNS}
     tables["results"] = summarize(tables["choices"], tables["curve"], tables["maxent"],
-                                  lookup(cfg, "tolerances"))
+                                  config.tolerances.model_dump())
     return tables
 
 

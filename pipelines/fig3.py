@@ -46,8 +46,8 @@ def pair_rows(world, split: str) -> pd.DataFrame:
     })
 
 
-def run(cfg) -> dict[str, pd.DataFrame]:
-    train, test = build_worlds(cfg.env)
+def run(config: Config) -> dict[str, pd.DataFrame]:
+    train, test = build_worlds(config.env)
     labelled = [(w, "train") for w in train] + [(w, "test") for w in test]
     return {
         "results": pd.concat([colour_rows(w, s) for w, s in labelled], ignore_index=True),

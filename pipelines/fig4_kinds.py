@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from dataclasses import dataclass
 from typing import Annotated, Literal
 
 import joblib
@@ -35,12 +36,13 @@ from pydantic import AfterValidator, Field
 
 from pipelines._framework import (
     Base,
+    Beta,
     Claim,
     Schema,
     at_most,
+    checked_by,
     distinct,
     hydra_entry,
-    plain_config,
     run_tasks,
     validator,
 )
@@ -90,15 +92,16 @@ class Config(Base):
     held_out_sets_per_world: int = Field(ge=1)
     n_ground_truths: int = Field(ge=1)
     iterations: int = Field(ge=1)
-    beta: float = Field(gt=0.0)
+    beta: Beta
     methods: Methods
     all_kinds: Kinds
     costs: dict[Literal[GROUNDED_KINDS], Annotated[float, Field(ge=0.0)]] = {}
     max_candidates: int = Field(ge=2)
-    min_weight: float = Field(ge=0.0, le=1e-3)
+    min_weight: float
     credible_mass: float = Field(gt=0.0, lt=1.0)
     grounding: Grounding
 
+    min_weight_range = checked_by("min_weight", InformationGain)
     sizes = at_most(("query_sets_per_world", "env.n_pairs"),
                     ("held_out_sets_per_world", "env.n_pairs"),
                     ("n_ground_truths", "reward_space.n"),
@@ -108,56 +111,68 @@ class Config(Base):
 validate = validator(Config)
 
 
-def plan_world(world, rewards: np.ndarray, config: dict, seed: np.random.SeedSequence,
+def plan_world(world, rewards: np.ndarray, config: Config, seed: np.random.SeedSequence,
                train: bool, proxies: np.ndarray) -> list:
     """The libraries (training world) or the held-out optimal features of the first pairs."""
+    trajectories, grounding = config.trajectories, config.grounding
     if not train:
-        count, detour = config["held_out_sets_per_world"], config["trajectories"]["detour"]
         return [plan(world, rewards, int(start), int(goal),
-                     manhattan(world, start, goal) + detour)[0]
-                for start, goal in world.start_goal_pairs[:count]]
-    trajectories, grounding = config["trajectories"], config["grounding"]
-    count = config["query_sets_per_world"]
+                     manhattan(world, start, goal) + trajectories.detour)[0]
+                for start, goal in world.start_goal_pairs[:config.held_out_sets_per_world]]
     return [
         GridFeedbackEnvironment(
             trajectory_library(
-                world, pair, rewards, detour=trajectories["detour"],
-                noise_scale=trajectories["noise_scale"],
-                n_noisy=trajectories["noisy_per_reward"], rng=np.random.default_rng(child),
+                world, pair, rewards, detour=trajectories.detour,
+                noise_scale=trajectories.noise_scale,
+                n_noisy=trajectories.noisy_per_reward, rng=np.random.default_rng(child),
             ),
-            n_corrections=grounding["n_corrections"], segment_length=grounding["segment_length"],
+            n_corrections=grounding.n_corrections, segment_length=grounding.segment_length,
             proxies=proxies,
         )
-        for pair, child in enumerate(seed.spawn(count))
+        for pair, child in enumerate(seed.spawn(config.query_sets_per_world))
     ]
 
 
-def ground_truth_indices(cfg) -> np.ndarray:
+def ground_truth_indices(config: Config) -> np.ndarray:
     """The r* (indices into the reward space): :func:`pipelines._groups.draw_ground_truths`,
     stream 4, in the order drawn, as Figure 4's."""
-    return draw_ground_truths(int(cfg.reward_space.n), int(cfg.n_ground_truths), int(cfg.seed),
+    return draw_ground_truths(config.reward_space.n, config.n_ground_truths, config.seed,
                               stream=4)
 
 
-def build_context(cfg) -> dict:
-    config = plain_config(cfg)
-    rewards = build_reward_space(cfg)
-    train, test = build_worlds(cfg.env)
-    seeds = np.random.SeedSequence(config["env"]["seed"]).spawn(len(train) + len(test))
-    proxies = rewards[draw_ground_truths(len(rewards), config["grounding"]["proxy_count"],
-                                         int(config["seed"]), stream=5, sort=True)]
-    planned = joblib.Parallel(n_jobs=int(config.get("n_jobs", 1)))(
+@dataclass(frozen=True, eq=False)
+class Context:
+    """What every task shares, planned once from the config: ``key`` (a digest of the config,
+    the selection cache's key), ``rewards[reward, 3]``, the training query sets
+    (``environments``, each a GridFeedbackEnvironment over its library), the held-out optimal
+    features ``test_optimal[set, reward, 3]``, and the config."""
+
+    key: str
+    rewards: np.ndarray
+    environments: list
+    test_optimal: np.ndarray
+    config: Config
+
+
+def build_context(config: Config) -> Context:
+    rewards = build_reward_space(config)
+    train, test = build_worlds(config.env)
+    seeds = np.random.SeedSequence(config.env.seed).spawn(len(train) + len(test))
+    proxies = rewards[draw_ground_truths(len(rewards), config.grounding.proxy_count,
+                                         config.seed, stream=5, sort=True)]
+    planned = joblib.Parallel(n_jobs=config.n_jobs)(
         joblib.delayed(plan_world)(world, rewards, config, seed, index < len(train), proxies)
         for index, (world, seed) in enumerate(zip(train + test, seeds, strict=True))
     )
-    key_source = {k: v for k, v in config.items() if k not in ("n_jobs", "progress", "paths")}
-    return {
-        "key": hashlib.sha256(json.dumps(key_source, sort_keys=True).encode()).hexdigest()[:16],
-        "rewards": rewards,
-        "environments": [env for world in planned[: len(train)] for env in world],
-        "test_optimal": np.stack([f for world in planned[len(train):] for f in world]),
-        "config": config,
-    }
+    key_source = config.model_dump(mode="json", by_alias=True,
+                                   exclude={"n_jobs", "progress", "paths"})
+    return Context(
+        key=hashlib.sha256(json.dumps(key_source, sort_keys=True).encode()).hexdigest()[:16],
+        rewards=rewards,
+        environments=[env for world in planned[: len(train)] for env in world],
+        test_optimal=np.stack([f for world in planned[len(train):] for f in world]),
+        config=config,
+    )
 
 
 # --- one task ----------------------------------------------------------------------------------
@@ -172,47 +187,46 @@ def measure(belief: Belief, regret: np.ndarray, mass: float) -> dict:
     }
 
 
-def method_kinds(config: dict, method: str) -> tuple[str, ...]:
-    return tuple(config["all_kinds"]) if method == "all_kinds" else METHOD_KINDS[method]
+def method_kinds(config: Config, method: str) -> tuple[str, ...]:
+    return tuple(config.all_kinds) if method == "all_kinds" else METHOD_KINDS[method]
 
 
-def run_one(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
+def run_one(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFrame:
     """One (method, r*) run: greedy information gain among the method's kinds."""
-    config, rewards = context["config"], context["rewards"]
-    beta = float(config["beta"])
+    config, rewards = context.config, context.rewards
     kinds = method_kinds(config, task["method"])
-    scorer = InformationGain(config["min_weight"])
-    regret = held_out_regret(context["test_optimal"], rewards, task["true_reward"])
+    scorer = InformationGain(config.min_weight)
+    regret = held_out_regret(context.test_optimal, rewards, task["true_reward"])
 
     def select(belief: Belief):
-        key = (context["key"], task["method"],
-               hashlib.sha256(belief.log_weights.tobytes()).digest())
+        key = (context.key, task["method"], hashlib.sha256(belief.log_weights.tobytes()).digest())
         if key not in _SELECTION_CACHE:
             candidates = candidate_queries(
-                context["environments"], kinds, belief, beta=beta,
-                max_candidates=config["max_candidates"], min_weight=config["min_weight"],
+                context.environments, kinds, belief, beta=config.beta,
+                max_candidates=config.max_candidates, min_weight=config.min_weight,
             )
-            _SELECTION_CACHE[key] = best_query(candidates, belief, scorer, costs=config["costs"])
+            _SELECTION_CACHE[key] = best_query(candidates, belief, scorer, costs=config.costs)
         return _SELECTION_CACHE[key]
 
     run = active_learning(
         Belief.uniform(rewards), select,
-        BoltzmannHuman(rewards[task["true_reward"]], beta, rng), config["iterations"],
-        measure=lambda belief: measure(belief, regret, config["credible_mass"]),
+        BoltzmannHuman(rewards[task["true_reward"]], config.beta, rng), config.iterations,
+        measure=lambda belief: measure(belief, regret, config.credible_mass),
     )
     frame = pd.DataFrame(run.records).rename(columns={"source": "query_set"})
     frame["query_set"] = frame["query_set"].fillna(-1).astype(int)
     return frame
 
 
-def tasks_for(cfg) -> list[dict]:
+def tasks_for(config: Config) -> list[dict]:
     return [{"method": method, "true_reward": int(r)}
-            for method in cfg.methods for r in ground_truth_indices(cfg)]
+            for method in config.methods for r in ground_truth_indices(config)]
 
 
-def run(cfg) -> dict[str, pd.DataFrame]:
-    context = build_context(cfg)
-    results = run_tasks(run_one, tasks_for(cfg), cfg=cfg, context=context, desc="fig4_kinds runs")
+def run(config: Config) -> dict[str, pd.DataFrame]:
+    context = build_context(config)
+    results = run_tasks(run_one, tasks_for(config), cfg=config, context=context,
+                        desc="fig4_kinds runs")
     return {"results": results}
 
 

@@ -26,11 +26,13 @@ col: every map cell and path, for drawing; the ``grid`` element is the bottom-ri
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pandas as pd
 from pydantic import Field, model_validator
 
-from pipelines._framework import Base, Claim, ConfigError, Schema, hydra_entry, lookup, run_tasks
+from pipelines._framework import Base, Beta, Claim, ConfigError, Schema, hydra_entry, run_tasks
 from pipelines._framework import validator as schema_validator
 from pipelines._groups import RewardSpace2D, build_reward_space
 from pipelines._lava import Lava, Robot, beta0_grid, build_lava
@@ -56,16 +58,16 @@ def nearest_reward(rewards: np.ndarray, angle_deg: float) -> int:
     return int(np.argmax(rewards @ np.array([np.cos(angle), np.sin(angle)])))
 
 
-def ground_truth_indices(cfg, rewards: np.ndarray) -> list[int]:
-    angles = lookup(cfg, "ground_truth_angles_deg")
+def ground_truth_indices(config, rewards: np.ndarray) -> list[int]:
+    angles = config.ground_truth_angles_deg
     if angles is None:
         return list(range(len(rewards)))
     return sorted({nearest_reward(rewards, angle) for angle in angles})
 
 
-def feedback_types(cfg, scene: lava.Scene) -> list[Feedback]:
-    return lava.feedback_types(scene, lookup(cfg, "human.beta_off"),
-                               lookup(cfg, "human.beta_correction"))
+def feedback_types(config, scene: lava.Scene) -> list[Feedback]:
+    return lava.feedback_types(scene, config.human.beta_off,
+                               config.human.beta_correction)
 
 
 # --- regret --------------------------------------------------------------------------------------
@@ -86,7 +88,22 @@ def scene_context(rewards, types, beta0) -> dict[str, np.ndarray]:
     }
 
 
-def regret_of_ground_truths(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
+@dataclass(frozen=True, eq=False)
+class Context:
+    """What every block of r* shares: the beta_0 grid, the rewards and their angles, the
+    decision rule, the held-out regret matrix ``[true reward, reward]`` and each scene's
+    :func:`scene_context`."""
+
+    beta0: np.ndarray
+    rewards: np.ndarray
+    decision_rule: str
+    angles_deg: np.ndarray
+    regret_matrix: np.ndarray
+    scenes: dict
+
+
+def regret_of_ground_truths(task: dict, rng: np.random.Generator,
+                            context: Context) -> pd.DataFrame:
     """One task: both robots' expected regret for a block of r*, in every scene, at every beta_0.
 
     The human answers at the same beta_0 the metareasoning robot assumes; the computation is
@@ -94,55 +111,53 @@ def regret_of_ground_truths(task: dict, rng: np.random.Generator, context: dict)
     ``decision_rule`` (``rrc.misspecification.decision_weights``).
     """
     true_indices = np.asarray(task["true_indices"], dtype=int)
-    regret_rows = context["regret_matrix"][true_indices]  # [true, reward]
-    beta0 = context["beta0"]
+    regret_rows = context.regret_matrix[true_indices]  # [true, reward]
+    beta0 = context.beta0
     frames = []
-    for scene, shared in context["scenes"].items():
+    for scene, shared in context.scenes.items():
         frequencies = shared["frequencies"][:, true_indices]  # [beta0, true, answer]
         for model in MODELS:
             regret = expected_regret_under_rule(frequencies, shared[model], regret_rows,
-                                                context["decision_rule"], context["rewards"])
+                                                context.decision_rule, context.rewards)
             frames.append(pd.DataFrame({
                 "true_index": np.tile(true_indices, len(beta0)),
                 "scene": scene, "model": model, "beta0": np.repeat(beta0, len(true_indices)),
                 "expected_regret": regret.ravel(),
             }))
     frame = pd.concat(frames, ignore_index=True)
-    frame.insert(1, "true_angle_deg", context["angles_deg"][frame["true_index"]])
+    frame.insert(1, "true_angle_deg", context.angles_deg[frame["true_index"]])
     order = ["true_index", "scene", "model", "beta0"]
     return frame.sort_values(order, kind="stable").reset_index(drop=True)
 
 
-def regret_table(cfg, rewards, scenes, held_out) -> pd.DataFrame:
-    beta0 = beta0_grid(cfg)
-    context = {
-        "beta0": beta0,
-        "rewards": rewards,
-        "decision_rule": lookup(cfg, "robot.decision_rule"),
-        "angles_deg": reward_angles_deg(rewards),
-        "regret_matrix": lava.regret_matrix(held_out, rewards),
-        "scenes": {name: scene_context(rewards, feedback_types(cfg, scene), beta0)
-                   for name, scene in scenes.items()},
-    }
+def regret_table(config: Config, rewards, scenes, held_out) -> pd.DataFrame:
+    beta0 = beta0_grid(config)
+    context = Context(
+        beta0=beta0, rewards=rewards, decision_rule=config.robot.decision_rule,
+        angles_deg=reward_angles_deg(rewards),
+        regret_matrix=lava.regret_matrix(held_out, rewards),
+        scenes={name: scene_context(rewards, feedback_types(config, scene), beta0)
+                for name, scene in scenes.items()},
+    )
     # Blocks of ground truths, not one task each: a task is a few milliseconds of numpy, so
     # shipping the shared context to a worker per ground truth would dominate the run.
-    indices = ground_truth_indices(cfg, rewards)
-    size = lookup(cfg, "ground_truths_per_task")
+    indices = ground_truth_indices(config, rewards)
+    size = config.ground_truths_per_task
     tasks = [{"true_indices": indices[start : start + size]}
              for start in range(0, len(indices), size)]
-    return run_tasks(regret_of_ground_truths, tasks, cfg=cfg, context=context,
+    return run_tasks(regret_of_ground_truths, tasks, cfg=config, context=context,
                      desc="fig5 ground truths")
 
 
 # --- beliefs and scene drawings ------------------------------------------------------------------
 
-def belief_table(cfg, rewards, scenes) -> pd.DataFrame:
+def belief_table(config, rewards, scenes) -> pd.DataFrame:
     """Both robots' beliefs after the human's most probable feedback under ``belief.*``."""
-    beta0 = lookup(cfg, "belief.beta0")
-    true_index = nearest_reward(rewards, lookup(cfg, "belief.true_angle_deg"))
+    beta0 = config.belief.beta0
+    true_index = nearest_reward(rewards, config.belief.true_angle_deg)
     frames = []
     for name, scene in scenes.items():
-        types = feedback_types(cfg, scene)
+        types = feedback_types(config, scene)
         type_of_answer, choice_of_answer = meta.answer_index(types)
         shown = int(np.argmax(meta.answer_probabilities(rewards[true_index], types, beta0)))
         type_index, answer = int(type_of_answer[shown]), int(choice_of_answer[shown])
@@ -187,12 +202,12 @@ def scene_table(scenes) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
-def run(cfg) -> dict[str, pd.DataFrame]:
-    rewards = build_reward_space(cfg)
-    scenes, held_out = build_lava(cfg)
-    results = regret_table(cfg, rewards, scenes, held_out)
-    results["tolerance"] = lookup(cfg, "claims.tolerance")
-    return {"results": results, "beliefs": belief_table(cfg, rewards, scenes),
+def run(config: Config) -> dict[str, pd.DataFrame]:
+    rewards = build_reward_space(config)
+    scenes, held_out = build_lava(config)
+    results = regret_table(config, rewards, scenes, held_out)
+    results["tolerance"] = config.claims.tolerance
+    return {"results": results, "beliefs": belief_table(config, rewards, scenes),
             "scenes": scene_table(scenes)}
 
 
@@ -315,12 +330,12 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
 # --- config schema -----------------------------------------------------------------------------
 
 class LavaHuman(Schema):
-    beta_off: float           # D-12
-    beta_correction: float    # D-12
+    beta_off: Beta            # D-12
+    beta_correction: Beta     # D-12
 
 
 class BeliefPanel(Schema):
-    beta0: float
+    beta0: Beta
     true_angle_deg: float
 
 

@@ -36,13 +36,20 @@ expected_regret given that type).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 import pandas as pd
 
-from pipelines._framework import Claim, hydra_entry, lookup, run_tasks, validator
-from pipelines._lava import PAPER_BETA0_STAR, LavaExperiment, beta0_star_values, lava_context
+from pipelines._framework import Claim, hydra_entry, run_tasks, validator
+from pipelines._lava import (
+    PAPER_BETA0_STAR,
+    LavaContext,
+    LavaExperiment,
+    beta0_star_values,
+    lava_context,
+)
 from pipelines.plots.fig6 import plot_misspecification
 from rrc import stats
 from rrc.misspecification import event_sequence_curves, event_type_names
@@ -74,19 +81,26 @@ BY_TYPE_COLUMNS = ["beta0_star", "scene", "true_index", "beta0", "type", "type_f
                    "expected_regret"]
 
 
-def misspecification_task(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
+@dataclass(frozen=True, eq=False)
+class Context(LavaContext):
+    """The lava figures' shared context and the robots' decision rule."""
+
+    decision_rule: str = "posterior"
+
+
+def misspecification_task(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFrame:
     """One beta_0* and one scene: KL and expected regret for every r* and every beta_0, and the
     regret split by the type the human chose.
 
     Exact over the human's answers, so ``rng`` is unused. Returns a long frame whose ``table``
     column says which output table a row belongs to.
     """
-    grid = context["beta0_grid"]
-    indices = context["true_indices"]
-    events = [context["types"][scene] for scene in task["event_scenes"]]
+    grid = context.beta0_grid
+    indices = context.true_indices
+    events = [context.types[scene] for scene in task["event_scenes"]]
     curves = event_sequence_curves(
-        context["rewards"], events, task["beta0_star"], grid, indices, context["regret"],
-        rule=context["decision_rule"],
+        context.rewards, events, task["beta0_star"], grid, indices, context.regret,
+        rule=context.decision_rule,
     )
     names = event_type_names(events)
     results = pd.DataFrame({
@@ -112,21 +126,21 @@ def misspecification_task(task: dict, rng: np.random.Generator, context: dict) -
     return pd.concat([results, by_type], ignore_index=True)
 
 
-def event_groups(cfg) -> list[list[str]]:
+def event_groups(config: Config) -> list[list[str]]:
     """The scenes of each simulated human's feedback: ``[[scene], ...]`` for ``each_scene``,
     ``[scenes]`` for ``all_scenes``."""
-    scenes = [str(scene) for scene in cfg.scenes]
-    return [scenes] if lookup(cfg, "events") == "all_scenes" else [[scene] for scene in scenes]
+    scenes = [str(scene) for scene in config.scenes]
+    return [scenes] if config.events == "all_scenes" else [[scene] for scene in scenes]
 
 
-def run(cfg) -> dict[str, pd.DataFrame]:
+def run(config: Config) -> dict[str, pd.DataFrame]:
     tasks = [
         {"beta0_star": beta0_star, "scene": "+".join(group), "event_scenes": group}
-        for beta0_star in beta0_star_values(cfg)
-        for group in event_groups(cfg)
+        for beta0_star in beta0_star_values(config)
+        for group in event_groups(config)
     ]
-    context = {**lava_context(cfg), "decision_rule": lookup(cfg, "robot.decision_rule")}
-    frame = run_tasks(misspecification_task, tasks, cfg=cfg, context=context, desc="fig6")
+    context = Context(**vars(lava_context(config)), decision_rule=config.robot.decision_rule)
+    frame = run_tasks(misspecification_task, tasks, cfg=config, context=context, desc="fig6")
     split = {name: frame[frame["table"] == name] for name in ("results", "by_type")}
     return {
         "results": split["results"][RESULTS_COLUMNS].reset_index(drop=True),

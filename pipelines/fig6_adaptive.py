@@ -27,13 +27,16 @@ claim by stated factors from the first to the last event.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 import pandas as pd
 from pydantic import Field
 
-from pipelines._framework import Claim, hydra_entry, lookup, run_tasks, validator
+from pipelines._framework import Claim, hydra_entry, run_tasks, validator
 from pipelines._lava import (
     PAPER_BETA0_STAR,
+    LavaContext,
     LavaExperiment,
     beta0_star_values,
     lava_context,
@@ -66,22 +69,35 @@ class Config(LavaExperiment):
 validate = validator(Config)
 
 
-def adaptive_context(cfg) -> dict:
+@dataclass(frozen=True, eq=False)
+class Context(LavaContext):
+    """The lava figures' shared context plus the event sequence: each event's feedback types
+    and its likelihood on the beta_0 grid, the events the regret uses, the sequences per r*."""
+
+    event_types: list = field(default_factory=list)
+    event_log_likelihoods: list = field(default_factory=list)
+    n_regret_events: int = 0
+    n_sequences: int = 1
+
+
+def adaptive_context(config: Config) -> Context:
     """``lava_context`` plus the event sequence: the scenes in turn, ``max(feedback_rounds,
     concentration_rounds)`` times, and each event's likelihood on the beta_0 grid (``rrc.meta``,
     Eq. 12). The robots' regret uses the first ``feedback_rounds`` rounds; the concentration
     table follows the whole sequence (its first rounds are the same answers)."""
-    context = lava_context(cfg)
-    rounds = max(int(cfg.feedback_rounds), int(lookup(cfg, "concentration_rounds")))
+    shared = lava_context(config)
+    rounds = max(config.feedback_rounds, config.concentration_rounds)
     scene_likelihoods = {
-        name: meta.metareasoning_log_likelihoods(context["rewards"], types, context["beta0_grid"])
-        for name, types in context["types"].items()
+        name: meta.metareasoning_log_likelihoods(shared.rewards, types, shared.beta0_grid)
+        for name, types in shared.types.items()
     }
-    context["event_types"] = [context["types"][name] for name in cfg.scenes] * rounds
-    context["event_log_likelihoods"] = [scene_likelihoods[name] for name in cfg.scenes] * rounds
-    context["n_regret_events"] = len(cfg.scenes) * int(cfg.feedback_rounds)
-    context["n_sequences"] = int(cfg.n_sequences)
-    return context
+    return Context(
+        **vars(shared),
+        event_types=[shared.types[name] for name in config.scenes] * rounds,
+        event_log_likelihoods=[scene_likelihoods[name] for name in config.scenes] * rounds,
+        n_regret_events=len(config.scenes) * config.feedback_rounds,
+        n_sequences=config.n_sequences,
+    )
 
 
 def _concentration_rows(context, answers, log_priors, beta0_star):
@@ -89,9 +105,9 @@ def _concentration_rows(context, answers, log_priors, beta0_star):
 
     Returns arrays of shape (event,).
     """
-    grid = context["beta0_grid"]
+    grid = context.beta0_grid
     beta0_posterior = np.exp(mis.beta0_log_posterior_by_prefix(
-        context["event_log_likelihoods"], answers, *log_priors
+        context.event_log_likelihoods, answers, *log_priors
     ))  # (sequence, event, beta0)
     mean = beta0_posterior @ grid
     sd = np.sqrt(np.maximum(beta0_posterior @ grid**2 - mean**2, 0.0))
@@ -106,21 +122,21 @@ def _concentration_rows(context, answers, log_priors, beta0_star):
     }
 
 
-def adaptive_task(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
+def adaptive_task(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFrame:
     """One (beta_0*, r*): simulate the sequences, score the inferred and the fixed robots.
 
     Returns a long frame whose ``table`` column says which output table a row belongs to.
     """
-    grid, rewards = context["beta0_grid"], context["rewards"]
-    position = int(np.flatnonzero(context["true_indices"] == task["true_index"])[0])
-    regret_row = context["regret"][position]
+    grid, rewards = context.beta0_grid, context.rewards
+    position = int(np.flatnonzero(context.true_indices == task["true_index"])[0])
+    regret_row = context.regret[position]
     frequencies = [
         meta.answer_probabilities(rewards[task["true_index"]], types, task["beta0_star"])
-        for types in context["event_types"]
+        for types in context.event_types
     ]
-    answers = mis.sample_answer_sequences(frequencies, context["n_sequences"], rng)
-    n_regret = context["n_regret_events"]
-    final = mis.sequence_log_likelihood(context["event_log_likelihoods"][:n_regret],
+    answers = mis.sample_answer_sequences(frequencies, context.n_sequences, rng)
+    n_regret = context.n_regret_events
+    final = mis.sequence_log_likelihood(context.event_log_likelihoods[:n_regret],
                                         answers[:, :n_regret])
     log_priors = (np.full(grid.size, -np.log(grid.size)),
                   np.full(len(rewards), -np.log(len(rewards))))  # uniform: beta_0, reward
@@ -144,14 +160,14 @@ def adaptive_task(task: dict, rng: np.random.Generator, context: dict) -> pd.Dat
     return pd.concat([regret_rows, concentration], ignore_index=True)
 
 
-def run(cfg) -> dict[str, pd.DataFrame]:
-    context = adaptive_context(cfg)
+def run(config: Config) -> dict[str, pd.DataFrame]:
+    context = adaptive_context(config)
     tasks = [
         {"beta0_star": beta0_star, "true_index": int(index)}
-        for beta0_star in beta0_star_values(cfg)
-        for index in context["true_indices"]
+        for beta0_star in beta0_star_values(config)
+        for index in context.true_indices
     ]
-    frame = run_tasks(adaptive_task, tasks, cfg=cfg, context=context, desc=FIGURE)
+    frame = run_tasks(adaptive_task, tasks, cfg=config, context=context, desc=FIGURE)
     results = frame[frame["table"] == "results"]
     concentration = frame[frame["table"] == "concentration"]
     return {

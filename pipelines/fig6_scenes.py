@@ -24,6 +24,7 @@ expected_regret) and ``scenes`` (kind, scene, k, row, map: the text map of every
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from typing import Annotated, Literal
 
 import numpy as np
@@ -32,27 +33,19 @@ from pydantic import AfterValidator, Field, model_validator
 
 from pipelines._framework import (
     Base,
+    Beta,
     Claim,
     ConfigError,
     Schema,
     at_most,
     distinct,
     hydra_entry,
-    lookup,
     ordered,
     run_tasks,
     validator,
 )
 from pipelines._groups import RewardSpace2D, build_reward_space
-from pipelines._lava import (
-    Beta0Grid,
-    Beta0Star,
-    Lava,
-    beta0_grid,
-    build_lava,
-    goal_scale,
-    true_reward_indices,
-)
+from pipelines._lava import Beta0Grid, Lava, beta0_grid, build_lava, true_reward_indices
 from rrc import stats
 from rrc.envs import lava
 from rrc.misspecification import DECISION_RULES, event_sequence_curves
@@ -84,9 +77,9 @@ class Robot(Schema):
 
 
 class Human(Schema):
-    beta0_star: Beta0Star  # the column this figure studies (0)
-    beta_off: float
-    beta_correction: float
+    beta0_star: Beta  # the column this figure studies (0)
+    beta_off: Beta
+    beta_correction: Beta
 
 
 class Rows(Schema):
@@ -135,42 +128,60 @@ class Config(Base):
 validate = validator(Config)
 
 
-def correction_counts(cfg) -> list[int]:
+def correction_counts(config: Config) -> list[int]:
     """``generator.corrections`` as a list: a number (one multirun job) or a list (one run)."""
-    value = lookup(cfg, "generator.corrections")
+    value = config.generator.corrections
     return [int(v) for v in (value if isinstance(value, list) else [value])]
 
 
-def _generator_arguments(cfg) -> dict:
-    spec = lookup(cfg, "generator")
+def _generator_arguments(config: Config) -> dict:
+    spec = config.generator
     return {
-        "rows": (int(spec["rows"]["low"]), int(spec["rows"]["high"])),
-        "cols": (int(spec["cols"]["low"]), int(spec["cols"]["high"])),
-        "spur_probability": float(spec["spur_probability"]),
-        "goal_scale": goal_scale(cfg),
+        "rows": (spec.rows.low, spec.rows.high),
+        "cols": (spec.cols.low, spec.cols.high),
+        "spur_probability": float(spec.spur_probability),
+        "goal_scale": float(config.env.goal_scale),
     }
+
+
+@dataclass(frozen=True, eq=False)
+class Context:
+    """What every scene task shares: the rewards, the r* and their held-out regret rows, the
+    beta_0 grid, the human's betas, the decision rules, the generator's arguments and the
+    committed scenes (by name)."""
+
+    rewards: np.ndarray
+    true_indices: np.ndarray
+    regret: np.ndarray
+    beta0_grid: np.ndarray
+    beta0_star: float
+    beta_off: float
+    beta_correction: float
+    rules: list
+    generator: dict
+    committed: dict
 
 
 # --- the work ----------------------------------------------------------------------------------
 
 
-def scene_task(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
+def scene_task(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFrame:
     """One scene (random, drawn from ``default_rng([seed, scene number])``, or committed): KL
     and expected regret for every r*, rule and beta_0, exactly over the human's answers (so
     ``rng`` is unused); plus the scene's map."""
     if task["kind"] == "committed":
-        scene = context["committed"][task["scene"]]
+        scene = context.committed[task["scene"]]
     else:  # seeded by (seed, scene number): scene i has the same layout draws at every k
         scene_rng = np.random.default_rng(task["scene_seed"])
         scene = lava.random_scene(scene_rng, task["k"], name=task["scene"],
-                                  **context["generator"])
-    types = lava.feedback_types(scene, context["beta_off"], context["beta_correction"])
+                                  **context.generator)
+    types = lava.feedback_types(scene, context.beta_off, context.beta_correction)
     k = len(scene.corrections)
-    grid, indices = context["beta0_grid"], context["true_indices"]
+    grid, indices = context.beta0_grid, context.true_indices
     frames = []
-    for rule in context["rules"]:
-        curves = event_sequence_curves(context["rewards"], [types], context["beta0_star"], grid,
-                                       indices, context["regret"], rule=rule)
+    for rule in context.rules:
+        curves = event_sequence_curves(context.rewards, [types], context.beta0_star, grid,
+                                       indices, context.regret, rule=rule)
         frames.append(pd.DataFrame({
             "table": "results", "kind": task["kind"], "scene": task["scene"], "k": k,
             "rule": rule, "true_index": np.repeat(indices, grid.size),
@@ -189,27 +200,23 @@ def scene_task(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFr
     return pd.concat(frames, ignore_index=True)
 
 
-def run(cfg) -> dict[str, pd.DataFrame]:
-    rewards = build_reward_space(cfg)
-    indices = true_reward_indices(cfg)
-    committed, held_out = build_lava(cfg)
-    context = {
-        "rewards": rewards,
-        "true_indices": indices,
-        "regret": lava.regret_matrix(held_out, rewards)[indices],
-        "beta0_grid": beta0_grid(cfg),
-        "beta0_star": float(lookup(cfg, "human.beta0_star")),
-        "beta_off": float(cfg.human.beta_off),
-        "beta_correction": float(cfg.human.beta_correction),
-        "rules": [str(rule) for rule in cfg.robot.decision_rules],
-        "generator": _generator_arguments(cfg),
-        "committed": committed,
-    }
+def run(config: Config) -> dict[str, pd.DataFrame]:
+    rewards = build_reward_space(config)
+    indices = true_reward_indices(config)
+    committed, held_out = build_lava(config)
+    context = Context(
+        rewards=rewards, true_indices=indices,
+        regret=lava.regret_matrix(held_out, rewards)[indices], beta0_grid=beta0_grid(config),
+        beta0_star=float(config.human.beta0_star), beta_off=float(config.human.beta_off),
+        beta_correction=float(config.human.beta_correction),
+        rules=[str(rule) for rule in config.robot.decision_rules],
+        generator=_generator_arguments(config), committed=committed,
+    )
     tasks = [{"kind": "random", "scene": f"random_{i:03d}", "k": k,
-              "scene_seed": [int(cfg.seed), i]}
-             for k in correction_counts(cfg) for i in range(int(cfg.generator.n_scenes))]
-    tasks += [{"kind": "committed", "scene": name} for name in context["committed"]]
-    frame = run_tasks(scene_task, tasks, cfg=cfg, context=context, desc=FIGURE)
+              "scene_seed": [int(config.seed), i]}
+             for k in correction_counts(config) for i in range(int(config.generator.n_scenes))]
+    tasks += [{"kind": "committed", "scene": name} for name in context.committed]
+    frame = run_tasks(scene_task, tasks, cfg=config, context=context, desc=FIGURE)
     results = frame[frame["table"] == "results"][RESULTS_COLUMNS].reset_index(drop=True)
     scenes = frame[frame["table"] == "scenes"][["kind", "scene", "k", "row", "map",
                                                 "corrections"]].reset_index(drop=True)

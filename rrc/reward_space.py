@@ -15,9 +15,19 @@ import numpy as np
 GOLDEN_RATIO = (1.0 + np.sqrt(5.0)) / 2.0
 
 
-def _check_count(n: int) -> int:
-    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
-        raise ValueError(f"the number of points must be an integer >= 1; got {n!r}")
+def check_count(n: int, least: int = 1) -> int:
+    """``n`` as a count of points: an integer >= ``least`` (a one-line ValueError naming ``n``).
+
+    Examples
+    --------
+    >>> from rrc.reward_space import check_count
+    >>> check_count(0)
+    Traceback (most recent call last):
+    ...
+    ValueError: n: got 0; allowed: an integer >= 1
+    """
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < least:
+        raise ValueError(f"n: got {n!r}; allowed: an integer >= {least}")
     return int(n)
 
 
@@ -51,7 +61,7 @@ def fibonacci_sphere(n: int) -> np.ndarray:
     >>> int((points[:, 2] > 0).sum())         # half of the points in each hemisphere
     500
     """
-    n = _check_count(n)
+    n = check_count(n)
     index = np.arange(n)
     height = 1.0 - (2.0 * index + 1.0) / n
     azimuth = np.mod(index * 2.0 * np.pi / GOLDEN_RATIO**2, 2.0 * np.pi)
@@ -81,7 +91,7 @@ def octant(n: int) -> np.ndarray:
     >>> thetas.shape, bool((thetas >= 0).all())
     ((1371, 3), True)
     """
-    n = _check_count(n)
+    n = check_count(n)
     index = np.arange(n)
     height = (index + 0.5) / n
     azimuth = np.mod(index * GOLDEN_RATIO, 1.0) * (np.pi / 2.0)
@@ -109,7 +119,7 @@ def circle(n: int) -> np.ndarray:
 
 def circle_angles(n: int) -> np.ndarray:
     """The angles ``2 pi k / n`` of :func:`circle`, shape (n,)."""
-    n = _check_count(n)
+    n = check_count(n)
     return 2.0 * np.pi * np.arange(n) / n
 
 
@@ -140,11 +150,11 @@ def sphere_samples(n: int, dimension: int, rng: np.random.Generator) -> np.ndarr
     >>> bool(np.abs(points.mean(axis=0)).max() < 0.05)          # no preferred direction
     True
     """
-    n = _check_count(n)
+    n = check_count(n)
     if isinstance(dimension, bool) or not isinstance(dimension, int | np.integer) or (
         dimension < 1
     ):
-        raise ValueError(f"dimension must be an integer >= 1; got {dimension!r}")
+        raise ValueError(f"dimension: got {dimension!r}; allowed: an integer >= 1")
     points = rng.standard_normal((n, int(dimension)))
     norms = np.linalg.norm(points, axis=1, keepdims=True)
     while (norms == 0).any():  # probability zero; redraw rather than divide by it

@@ -98,7 +98,7 @@ def smoke_tables(tmp_path_factory):
     cfg = compose_config("appendix_a", [SMOKE, f"paths.outputs={outputs}", "n_jobs=1",
                                         "progress=false"])
     appendix_a.validate(cfg)
-    return cfg, appendix_a.run(cfg)
+    return cfg, appendix_a.run(appendix_a.validate(cfg))
 
 
 def test_smoke_run_tables(smoke_tables):
@@ -133,15 +133,15 @@ def test_rerun_reads_the_cache_and_gives_the_same_tables(smoke_tables):
     cfg, tables = smoke_tables
     cached = files_under(f"{cfg.paths.outputs}/cache/tasks/appendix_a")
     assert len(cached) == len(cfg.choice_sets)
-    again = appendix_a.run(cfg)
+    again = appendix_a.run(appendix_a.validate(cfg))
     for name, table in tables.items():
         pd.testing.assert_frame_equal(table, again[name])
 
 
 def test_two_workers_give_the_same_tables(smoke_tables, tmp_path):
     cfg, tables = smoke_tables
-    parallel = appendix_a.run(compose_config(
-        "appendix_a", [SMOKE, f"paths.outputs={tmp_path}", "n_jobs=2", "progress=false"]))
+    parallel = appendix_a.run(appendix_a.validate(compose_config(
+        "appendix_a", [SMOKE, f"paths.outputs={tmp_path}", "n_jobs=2", "progress=false"])))
     for name, table in tables.items():
         pd.testing.assert_frame_equal(table, parallel[name])
 

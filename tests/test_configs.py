@@ -135,15 +135,15 @@ def test_a_swap_replaces_the_target_and_keeps_the_figure_size():
     from pipelines import fig4
     from pipelines._groups import build_reward_space
 
-    rewards = build_reward_space(compose_config("fig4", ["reward_space=octant",
-                                                         "reward_space.n=50"]))
+    rewards = build_reward_space(fig4.validate(compose_config(
+        "fig4", ["reward_space=octant", "reward_space.n=50"])))
     assert rewards.shape == (50, 3) and (rewards >= 0).all()
-    sampled = compose_config("fig4", ["reward_space=sampled", "reward_space.n=60"])
-    fig4.validate(sampled)
+    sampled = fig4.validate(compose_config("fig4", ["reward_space=sampled",
+                                                    "reward_space.n=60"]))
     first, again = build_reward_space(sampled), build_reward_space(sampled)
     np.testing.assert_array_equal(first, again)  # drawn from the run's seed
-    other = build_reward_space(compose_config("fig4", ["reward_space=sampled",
-                                                       "reward_space.n=60", "seed=1"]))
+    other = build_reward_space(fig4.validate(compose_config(
+        "fig4", ["reward_space=sampled", "reward_space.n=60", "seed=1"])))
     assert not np.allclose(first, other)
     np.testing.assert_allclose(np.linalg.norm(first, axis=1), 1.0)
 

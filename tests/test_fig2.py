@@ -26,13 +26,13 @@ def smoke(tmp_path_factory):
     outputs = tmp_path_factory.mktemp("fig2")
     cfg = compose_fig2(outputs)
     fig2.validate(cfg)
-    return fig2.run(cfg), cfg, outputs
+    return fig2.run(fig2.validate(cfg)), cfg, outputs
 
 
 def test_paper_config_has_two_training_and_two_test_environments(tmp_path):
     cfg = compose_config("fig2", [f"paths.outputs={tmp_path}"])
     fig2.validate(cfg)
-    environments, training, test = fig2.build_environments(cfg)
+    environments, training, test = fig2.build_environments(fig2.validate(cfg))
     assert len(training) == 2 and len(test) == 2 and len(environments) == 4
     assert cfg.reward_space.n == 1371
     assert list(cfg.proxy) == [0.55, 0.55, 0.55]
@@ -46,7 +46,7 @@ def test_paper_config_has_two_training_and_two_test_environments(tmp_path):
     ("environments.training.train_arm_above.human_axis=[0,0,0]",
      "train_arm_above.human_axis: got [0.0, 0.0, 0.0]; allowed: a direction"),
     ("environments.test.test_arm_low.goal=[9,0,0,0,0,0,0]",
-     "test_arm_low.goal: got [9.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]; allowed: a configuration "
+     "test_arm_low.goal: got [9.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]; allowed: 7 joint angles "
      "within the Franka Panda joint limits"),
     ("environments.training.train_arm_above.table_height=high", "table_height"),
     ("+environments.training.train_arm_above.role=test", "train_arm_above.role: unknown key"),
@@ -70,7 +70,7 @@ def test_an_octant_too_coarse_for_the_proxy_is_a_config_error(smoke):
     cfg = compose_fig2(outputs, "reward_space.n=5")
     fig2.validate(cfg)
     with pytest.raises(ConfigError, match=r"^reward_space.n: got 5, .*; allowed: "):
-        fig2.run(cfg)
+        fig2.run(fig2.validate(cfg))
 
 
 def test_a_config_without_test_environments_is_rejected(tmp_path):
@@ -147,7 +147,7 @@ def test_a_rerun_reads_the_cached_pools_and_gives_the_same_tables(smoke):
     cached = sorted((outputs / "cache" / "arm").glob("*.npz"))
     assert len(cached) == 4
     stamps = [path.stat().st_mtime_ns for path in cached]
-    again = fig2.run(cfg)
+    again = fig2.run(fig2.validate(cfg))
     assert [path.stat().st_mtime_ns for path in cached] == stamps
     for name, table in tables.items():
         pd.testing.assert_frame_equal(again[name], table)
@@ -168,7 +168,7 @@ def test_the_figure_is_drawn_from_tables_read_back_from_csv(smoke, tmp_path):
 def test_pools_built_in_two_workers_give_the_same_tables(smoke, tmp_path):
     tables, _, _ = smoke
     cfg = compose_fig2(tmp_path, "n_jobs=2")
-    parallel = fig2.run(cfg)
+    parallel = fig2.run(fig2.validate(cfg))
     for name, table in tables.items():
         pd.testing.assert_frame_equal(parallel[name], table)
 
@@ -192,8 +192,9 @@ def test_command_line_smoke_run_and_a_bad_config(smoke, tmp_path):
 
 def test_the_scene_search_criteria_agree_with_the_claims(smoke):
     tables, cfg, _ = smoke
-    environments, training, test = fig2.build_environments(cfg)
-    study = fig2.build_study(cfg, fig2.build_pools(cfg, environments), training, test)
+    config = fig2.validate(cfg)
+    environments, training, test = fig2.build_environments(config)
+    study = fig2.build_study(config, fig2.build_pools(config, environments), training, test)
     criteria = story(study)
     outcomes = [claim.passed for claim in fig2.claims(tables)]
     assert [criteria[name] for name in ("d1", "shrinks", "proxy_ambiguous",
@@ -205,8 +206,7 @@ def test_the_scene_search_criteria_agree_with_the_claims(smoke):
 def test_the_claims_hold_at_another_pool_size(tmp_path):
     # the scenes were searched for the claims to hold at several pool sizes (conf/fig2.yaml)
     cfg = compose_fig2(tmp_path, "optimizer.pool_thetas=10")
-    fig2.validate(cfg)
-    tables = fig2.run(cfg)
+    tables = fig2.run(fig2.validate(cfg))
     outcomes = fig2.claims(tables)
     assert all(claim.passed for claim in outcomes), [c for c in outcomes if not c.passed]
     smoke_pools = compose_fig2(tmp_path)
@@ -224,7 +224,7 @@ def test_the_scene_search_command_writes_scenes_in_the_format_of_conf_env_arm(tm
         "optimizer.max_iterations=5", "reward_space.n=50")
     assert done.returncode in (0, 1), done.stderr[-2000:]  # 1: the tiny scenes do not pass
     cfg = compose_config("fig2")
-    for name, spec in fig2.environment_specs(cfg).items():
+    for name, spec in fig2.environment_specs(fig2.validate(cfg)).items():
         written = yaml.safe_load((tmp_path / "arm" / f"{name}.yaml").read_text())
         assert set(written) == {"_target_", "name", *fig2.GEOMETRY_KEYS}
         assert written["name"] == name  # one candidate: the incumbent itself

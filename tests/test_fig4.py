@@ -22,7 +22,7 @@ def smoke_config(outputs, *overrides):
 def smoke_results(tmp_path_factory):
     cfg = smoke_config(tmp_path_factory.mktemp("fig4"), "n_jobs=1")
     fig4.validate(cfg)
-    return cfg, fig4.run(cfg)["results"]
+    return cfg, fig4.run(fig4.validate(cfg))["results"]
 
 
 def test_one_row_per_variant_method_reward_and_iteration(smoke_results):
@@ -60,7 +60,7 @@ def test_soft_runs_have_a_shrinking_credible_set_on_average(smoke_results):
 
 def test_results_do_not_depend_on_n_jobs(smoke_results, tmp_path):
     cfg, results = smoke_results
-    parallel = fig4.run(smoke_config(tmp_path, "n_jobs=2"))["results"]
+    parallel = fig4.run(fig4.validate(smoke_config(tmp_path, "n_jobs=2")))["results"]
     pd.testing.assert_frame_equal(results, parallel)
 
 
@@ -127,7 +127,7 @@ def test_claims_fail_when_the_data_contradict_them():
                             r"rrc.learning.RationalHuman \(the options human=rational\)"),
         ("reward_space=circle", "reward_space._target_: got 'rrc.reward_space.circle'; allowed: "
                                  r".*\(the options reward_space=octant,sampled,sphere\)"),
-        ("soft.min_weight=0.5", "soft.min_weight: got 0.5; allowed: a num"),
+        ("soft.min_weight=1.5", r"soft(\.selection)?\.min_weight: got 1.5; allowed: a number in"),
         ("env.colouring=stripes", "env.colouring"),
         ("+soft.temperature=2", "soft.temperature"),
         ("+env.colour=red", "env.colour"),
@@ -154,9 +154,9 @@ def test_invalid_fig3_configs_name_the_key(tmp_path, override, key):
 
 def test_fig3_tables_redraw_the_worlds_exactly(tmp_path):
     cfg = compose_config("fig3", ["experiment=fig3_smoke", f"paths.outputs={tmp_path}"])
-    fig3.validate(cfg)
-    tables = fig3.run(cfg)
-    train, test = build_worlds(dict(cfg.env))
+    config = fig3.validate(cfg)
+    tables = fig3.run(config)
+    train, test = build_worlds(config.env)
     redrawn = fig3.worlds_from_tables(tables)
     assert [w["split"] for w in redrawn] == ["train"] * len(train) + ["test"] * len(test)
     for world, original in zip(redrawn, train + test, strict=True):
@@ -216,7 +216,7 @@ def test_hard_query_rows_give_the_same_demonstrations_as_the_whole_set():
 
 def test_soft_ground_truths_are_spread_over_the_sphere(tmp_path):
     cfg = compose_config("fig4", [f"paths.outputs={tmp_path}"])
-    truths = fig4.ground_truth_indices(cfg)
+    truths = fig4.ground_truth_indices(fig4.validate(cfg))
     assert len(np.unique(truths)) == cfg.n_ground_truths
     soft_truths = truths[: cfg.soft.n_ground_truths]
     heights = fibonacci_sphere(cfg.reward_space.n)[soft_truths, 2]
@@ -231,7 +231,7 @@ def test_soft_ground_truths_are_spread_over_the_sphere(tmp_path):
 def test_swapped_scorers_and_humans_run(tmp_path, swap):
     cfg = smoke_config(tmp_path, "n_jobs=1", "iterations=2", *swap)
     fig4.validate(cfg)
-    results = fig4.run(cfg)["results"]
+    results = fig4.run(fig4.validate(cfg))["results"]
     hard = results[results["variant"] == "hard"]
     assert len(hard) == len(cfg.methods) * cfg.n_ground_truths * 3
     for _, run in hard.groupby(["method", "true_reward"]):

@@ -20,7 +20,7 @@ def smoke_config(outputs, *overrides):
 def smoke_results(tmp_path_factory):
     cfg = smoke_config(tmp_path_factory.mktemp("fig4_kinds"), "n_jobs=1")
     fig4_kinds.validate(cfg)
-    return cfg, fig4_kinds.run(cfg)["results"]
+    return cfg, fig4_kinds.run(fig4_kinds.validate(cfg))["results"]
 
 
 def test_one_row_per_method_reward_and_iteration(smoke_results):
@@ -56,7 +56,7 @@ def test_metrics_are_credible_set_measurements(smoke_results):
 
 def test_results_do_not_depend_on_n_jobs(smoke_results, tmp_path):
     _, results = smoke_results
-    parallel = fig4_kinds.run(smoke_config(tmp_path, "n_jobs=2"))["results"]
+    parallel = fig4_kinds.run(fig4_kinds.validate(smoke_config(tmp_path, "n_jobs=2")))["results"]
     pd.testing.assert_frame_equal(results, parallel)
 
 
@@ -64,7 +64,7 @@ def test_a_cost_steers_all_kinds_away_from_a_kind(tmp_path):
     cfg = smoke_config(tmp_path, "n_jobs=1", "methods=[all_kinds]", "+costs.demonstration=100",
                        "+costs.comparison=100")
     fig4_kinds.validate(cfg)
-    asked = fig4_kinds.run(cfg)["results"].query("iteration > 0")["feedback"]
+    asked = fig4_kinds.run(fig4_kinds.validate(cfg))["results"].query("iteration > 0")["feedback"]
     assert not asked.isin(["demonstration", "comparison"]).any()
 
 
@@ -133,7 +133,7 @@ def test_claims_pass_and_fail_with_the_data():
         ("+costs.comparison=-1", "costs.comparison"),
         ("query_sets_per_world=4", "query_sets_per_world"),
         ("grounding.n_corrections=1", "grounding.n_corrections"),
-        ("beta=0", "beta"),
+        ("beta=-1", "beta: got -1.0; allowed: a beta >= 0"),
         ("+grounding.pairs=3", "grounding.pairs"),
         ("+env.name=lava", "env.name: renamed"),
         ("n_ground_truths=500", "n_ground_truths"),

@@ -33,12 +33,12 @@ def compose_fig5(tmp_path, *overrides):
 def smoke_tables(tmp_path_factory):
     cfg = compose_fig5(tmp_path_factory.mktemp("fig5"))
     fig5.validate(cfg)
-    return fig5.run(cfg), cfg
+    return fig5.run(fig5.validate(cfg)), cfg
 
 
 def test_config_layouts_are_the_library_defaults(tmp_path):
-    cfg = compose_fig5(tmp_path)
-    configured, defaults = _lava.build_lava(cfg)[0], lava.figure5_scenes()
+    config = fig5.validate(compose_fig5(tmp_path))
+    configured, defaults = _lava.build_lava(config)[0], lava.figure5_scenes()
     assert configured.keys() == defaults.keys()
     for name, scene in configured.items():
         expected = defaults[name]
@@ -47,7 +47,7 @@ def test_config_layouts_are_the_library_defaults(tmp_path):
         assert scene.stop_step == expected.stop_step
         for got, want in zip(scene.corrections, expected.corrections, strict=True):
             np.testing.assert_array_equal(got, want)
-    held_out = {layout.name: layout for layout in _lava.build_lava(cfg)[1]}
+    held_out = {layout.name: layout for layout in _lava.build_lava(config)[1]}
     for layout in lava.held_out_layouts():
         np.testing.assert_array_equal(held_out[layout.name].lava, layout.lava)
         assert held_out[layout.name].start == layout.start
@@ -85,7 +85,7 @@ def test_claims_fail_when_the_metareasoning_curve_is_worse(smoke_tables):
 
 def test_rerun_reads_the_cache_and_gives_the_identical_table(smoke_tables):
     tables, cfg = smoke_tables
-    again = fig5.run(cfg)
+    again = fig5.run(fig5.validate(cfg))
     pd.testing.assert_frame_equal(tables["results"], again["results"])
 
 
@@ -93,7 +93,8 @@ def test_rerun_reads_the_cache_and_gives_the_identical_table(smoke_tables):
 def test_results_do_not_depend_on_n_jobs(smoke_tables, tmp_path):
     tables, _ = smoke_tables
     # Five blocks of ground truths, so two workers really share the tasks.
-    parallel = fig5.run(compose_fig5(tmp_path, "n_jobs=2", "ground_truths_per_task=5"))
+    parallel = fig5.run(fig5.validate(compose_fig5(tmp_path, "n_jobs=2",
+                                                   "ground_truths_per_task=5")))
     pd.testing.assert_frame_equal(tables["results"], parallel["results"])
 
 
@@ -107,7 +108,7 @@ def test_plot_draws_every_panel(smoke_tables):
 @pytest.mark.parametrize(
     ("override", "key"),
     [
-        ("reward_space.n=2", "reward_space.n"),
+        ("reward_space.n=0", "reward_space.n"),
         ("robot.beta0_grid.start=1.0", "robot.beta0_grid.start"),
         ("robot.beta0_grid.num=1", "robot.beta0_grid.num"),
         ("+beta0_grid.num=3", "beta0_grid: renamed"),
@@ -131,7 +132,7 @@ def test_invalid_config_names_the_key(tmp_path, override, key):
 def test_ground_truth_angles_pick_the_nearest_rewards(tmp_path):
     cfg = compose_fig5(tmp_path, "ground_truth_angles_deg=[-60,-59,30]")
     rewards = circle(24)
-    indices = fig5.ground_truth_indices(cfg, rewards)
+    indices = fig5.ground_truth_indices(fig5.validate(cfg), rewards)
     angles = fig5.reward_angles_deg(rewards)[indices]
     np.testing.assert_allclose(sorted(angles), [-60.0, 30.0], atol=1e-9)
 
@@ -171,5 +172,5 @@ def test_command_line_bad_config_exits_2_and_writes_nothing(tmp_path):
 
 def test_results_do_not_depend_on_the_task_blocks(smoke_tables, tmp_path):
     tables, _ = smoke_tables
-    blocks = fig5.run(compose_fig5(tmp_path, "ground_truths_per_task=5"))
+    blocks = fig5.run(fig5.validate(compose_fig5(tmp_path, "ground_truths_per_task=5")))
     pd.testing.assert_frame_equal(tables["results"], blocks["results"])

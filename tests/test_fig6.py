@@ -32,14 +32,14 @@ def compose_config(name, tmp_path, *overrides, hydra_config=False):
 def fig6_tables(tmp_path_factory):
     cfg = compose_config("fig6", tmp_path_factory.mktemp("fig6"))
     fig6.validate(cfg)
-    return fig6.run(cfg), cfg
+    return fig6.run(fig6.validate(cfg)), cfg
 
 
 @pytest.fixture(scope="module")
 def adaptive_tables(tmp_path_factory):
     cfg = compose_config("fig6_adaptive", tmp_path_factory.mktemp("fig6_adaptive"))
     fig6_adaptive.validate(cfg)
-    return fig6_adaptive.run(cfg), cfg
+    return fig6_adaptive.run(fig6_adaptive.validate(cfg)), cfg
 
 
 # --- configs -----------------------------------------------------------------------------------
@@ -49,10 +49,10 @@ def adaptive_tables(tmp_path_factory):
 def test_paper_configs_hold_the_papers_sizes(name, tmp_path):
     cfg = paper_config(name, [f"paths.outputs={tmp_path}"])
     module = fig6 if name == "fig6" else fig6_adaptive
-    module.validate(cfg)
-    assert cfg.n_ground_truths == 50
-    assert fig6.beta0_star_values(cfg) == list(fig6.PAPER_BETA0_STAR)
-    grid = _lava.beta0_grid(cfg)
+    config = module.validate(cfg)
+    assert config.n_ground_truths == 50
+    assert fig6.beta0_star_values(config) == list(fig6.PAPER_BETA0_STAR)
+    grid = _lava.beta0_grid(config)
     assert grid[0] == 0.0 and grid[-1] == 10.0
     # every beta_0* lies on the robots' grid, so the KL can vanish at beta_0 = beta_0*
     assert all(np.isclose(grid, b).any() for b in fig6.PAPER_BETA0_STAR)
@@ -114,7 +114,7 @@ def test_slurm_preset_documents_partition_timeout_and_array_parallelism(tmp_path
 def test_fig6_table_covers_every_condition(fig6_tables):
     tables, cfg = fig6_tables
     results = tables["results"]
-    n_columns, n_scenes = len(fig6.beta0_star_values(cfg)), len(cfg.scenes)
+    n_columns, n_scenes = len(fig6.beta0_star_values(fig6.validate(cfg))), len(cfg.scenes)
     assert len(results) == n_columns * n_scenes * cfg.n_ground_truths * cfg.robot.beta0_grid.num
     assert (results["kl"] >= -1e-12).all()
     assert (results["expected_regret"] >= 0).all()
@@ -177,7 +177,7 @@ def test_fig6_events_must_be_a_known_reading(tmp_path):
 def test_fig6_one_human_in_all_scenes(tmp_path):
     cfg = compose_config("fig6", tmp_path, "events=all_scenes", "human.beta0_star=[0,5]")
     fig6.validate(cfg)
-    tables = fig6.run(cfg)
+    tables = fig6.run(fig6.validate(cfg))
     results, by_type = tables["results"], tables["by_type"]
     assert set(results["scene"]) == {"+".join(cfg.scenes)}
     assert len(results) == 2 * cfg.n_ground_truths * cfg.robot.beta0_grid.num
@@ -234,9 +234,10 @@ def test_fig6_claims_need_the_four_columns(fig6_tables):
 
 @pytest.mark.slow  # joblib's worker processes start in a few seconds on a loaded machine
 def test_fig6_results_do_not_depend_on_n_jobs(tmp_path):
-    serial = fig6.run(compose_config("fig6", tmp_path / "serial", "n_ground_truths=4"))
-    parallel = fig6.run(compose_config("fig6", tmp_path / "parallel", "n_ground_truths=4",
-                                       "n_jobs=2"))
+    serial = fig6.run(fig6.validate(compose_config("fig6", tmp_path / "serial",
+                                                   "n_ground_truths=4")))
+    parallel = fig6.run(fig6.validate(compose_config("fig6", tmp_path / "parallel",
+                                                     "n_ground_truths=4", "n_jobs=2")))
     pd.testing.assert_frame_equal(serial["results"], parallel["results"])
 
 
@@ -246,7 +247,8 @@ def test_fig6_results_do_not_depend_on_n_jobs(tmp_path):
 def test_adaptive_tables_cover_every_condition(adaptive_tables):
     tables, cfg = adaptive_tables
     results, concentration = tables["results"], tables["concentration"]
-    n_columns, n_grid = len(fig6.beta0_star_values(cfg)), cfg.robot.beta0_grid.num
+    n_columns = len(fig6.beta0_star_values(fig6_adaptive.validate(cfg)))
+    n_grid = cfg.robot.beta0_grid.num
     n_events = len(cfg.scenes) * cfg.feedback_rounds
     n_concentration = len(cfg.scenes) * max(cfg.feedback_rounds, cfg.concentration_rounds)
     assert len(results) == n_columns * cfg.n_ground_truths * (n_grid + 1)
@@ -298,10 +300,11 @@ def test_adaptive_concentration_claim_can_fail(adaptive_tables):
 @pytest.mark.slow
 def test_adaptive_results_do_not_depend_on_n_jobs(tmp_path):
     overrides = ("n_ground_truths=2", "human.beta0_star=[0,5]")
-    serial = fig6_adaptive.run(compose_config("fig6_adaptive", tmp_path / "s", *overrides))
-    parallel = fig6_adaptive.run(
+    serial = fig6_adaptive.run(fig6_adaptive.validate(
+        compose_config("fig6_adaptive", tmp_path / "s", *overrides)))
+    parallel = fig6_adaptive.run(fig6_adaptive.validate(
         compose_config("fig6_adaptive", tmp_path / "p", *overrides, "n_jobs=2")
-    )
+    ))
     for name in serial:
         pd.testing.assert_frame_equal(serial[name], parallel[name])
 
@@ -342,7 +345,8 @@ def test_multirun_merged_table_is_the_same_through_submitit_and_joblib(tmp_path)
     pd.testing.assert_frame_equal(_comparable(merged["submitit_local"]),
                                   _comparable(merged["joblib"]))
     # the merged table of the multirun is the single run's table
-    single = fig6.run(compose_config("fig6", tmp_path / "single", "human.beta0_star=[0,5]"))
+    single = fig6.run(fig6.validate(compose_config("fig6", tmp_path / "single",
+                                                   "human.beta0_star=[0,5]")))
     single = single["results"]
     pd.testing.assert_frame_equal(_comparable(merged["joblib"]), _comparable(single),
                                   check_dtype=False)

@@ -28,14 +28,14 @@ def compose_config(tmp_path, *overrides):
 def tables(tmp_path_factory):
     cfg = compose_config(tmp_path_factory.mktemp("fig6_scenes"))
     fig6_scenes.validate(cfg)
-    return fig6_scenes.run(cfg), cfg
+    return fig6_scenes.run(fig6_scenes.validate(cfg)), cfg
 
 
 def test_paper_config_has_forty_scenes_and_three_k(tmp_path):
     cfg = paper_config("fig6_scenes", [f"paths.outputs={tmp_path}"])
     fig6_scenes.validate(cfg)
     assert cfg.generator.n_scenes >= 40
-    assert fig6_scenes.correction_counts(cfg) == [2, 3, 5]
+    assert fig6_scenes.correction_counts(fig6_scenes.validate(cfg)) == [2, 3, 5]
 
 
 @pytest.mark.parametrize(("override", "key"), [
@@ -55,7 +55,7 @@ def test_bad_values_name_their_key(tmp_path, override, key):
 def test_tables_hold_every_scene_rule_and_k(tables):
     (results, scenes), cfg = (tables[0]["results"], tables[0]["scenes"]), tables[1]
     random = results[results["kind"] == "random"]
-    ks = fig6_scenes.correction_counts(cfg)
+    ks = fig6_scenes.correction_counts(fig6_scenes.validate(cfg))
     assert sorted(random["k"].unique()) == ks
     assert random.groupby("k")["scene"].nunique().eq(cfg.generator.n_scenes).all()
     assert set(results["rule"]) == set(cfg.robot.decision_rules)

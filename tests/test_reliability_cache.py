@@ -127,12 +127,12 @@ def test_a_fig5_cache_file_cut_to_300_bytes_is_recomputed_to_the_clean_table(tmp
     cfg = compose_config("fig5", [f"paths.outputs={tmp_path}", "n_jobs=1", "progress=false",
                                   "experiment=fig5_smoke"])
     fig5.validate(cfg)
-    clean = fig5.run(cfg)["results"]
+    clean = fig5.run(fig5.validate(cfg))["results"]
     entries = sorted((tmp_path / "cache" / "tasks" / fig5.FIGURE).glob("*.csv"))
     assert entries
     _truncate(entries[0])
     with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
-        again = fig5.run(cfg)["results"]
+        again = fig5.run(fig5.validate(cfg))["results"]
     pd.testing.assert_frame_equal(again, clean)
     records = _discard_records(caplog)
     assert len(records) == 1 and str(entries[0]) in records[0].message
@@ -234,7 +234,7 @@ def fig2_smoke(tmp_path_factory):
     cfg = compose_config("fig2", [f"paths.outputs={outputs}", "n_jobs=1", "progress=false",
                                   "experiment=fig2_smoke"])
     fig2.validate(cfg)
-    return fig2.run(cfg), cfg, outputs
+    return fig2.run(fig2.validate(cfg)), cfg, outputs
 
 
 @pytest.mark.parametrize("damage", ["truncated", "empty"])
@@ -248,7 +248,7 @@ def test_fig2_recomputes_a_damaged_pool_to_the_clean_tables(fig2_smoke, tmp_path
     _damage_pool(damage, pools[0], None)
     cfg = OmegaConf.merge(cfg, {"paths": {"outputs": str(copy)}})
     with caplog.at_level(logging.INFO, logger="pipelines.fig2"):
-        again = fig2.run(cfg)
+        again = fig2.run(fig2.validate(cfg))
     assert set(again) == set(clean)
     for name in clean:
         pd.testing.assert_frame_equal(again[name], clean[name])

@@ -7,14 +7,14 @@ entropy), one row per iteration; the figure is drawn from it alone.
 
 from __future__ import annotations
 
-from typing import Annotated
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 from pydantic import Field
 
 import rrc
-from pipelines._framework import Base, Claim, at_most, hydra_entry, run_tasks, validator
+from pipelines._framework import Base, Beta, Claim, at_most, hydra_entry, run_tasks, validator
 from pipelines._groups import RewardSpace3D, build_reward_space, draw_ground_truths
 from rrc.plotting.style import mean_and_band, new_figure
 
@@ -23,7 +23,7 @@ FIGURE = "my_figure"
 
 class Config(Base):
     reward_space: RewardSpace3D
-    betas: list[Annotated[float, Field(gt=0.0)]] = Field(min_length=1)
+    betas: list[Beta] = Field(min_length=1)
     n_ground_truths: int = Field(ge=1)
     iterations: int = Field(ge=1)
     n_trajectories: int = Field(ge=2)
@@ -34,9 +34,16 @@ class Config(Base):
 validate = validator(Config)
 
 
-def learn(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
+@dataclass(frozen=True, eq=False)
+class Context:
+    """What every task shares (built once from the config)."""
+
+    rewards: np.ndarray
+
+
+def learn(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFrame:
     """One task: the entropy of the belief after each answered comparison."""
-    rewards, beta = context["rewards"], task["beta"]
+    rewards, beta = context.rewards, task["beta"]
     trajectories = rng.uniform(size=(task["n_trajectories"], rewards.shape[1]))
     human = rrc.BoltzmannHuman(rewards[task["ground_truth"]], beta, rng)
 
@@ -49,12 +56,13 @@ def learn(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
     return pd.DataFrame(run.records)[["iteration", "entropy"]]
 
 
-def run(cfg) -> dict[str, pd.DataFrame]:
-    rewards = build_reward_space(cfg)
-    truths = draw_ground_truths(len(rewards), cfg.n_ground_truths, cfg.seed)
-    tasks = [{"beta": float(beta), "ground_truth": int(truth), "iterations": cfg.iterations,
-              "n_trajectories": cfg.n_trajectories} for beta in cfg.betas for truth in truths]
-    results = run_tasks(learn, tasks, cfg=cfg, context={"rewards": rewards}, desc="my_figure")
+def run(config: Config) -> dict[str, pd.DataFrame]:
+    rewards = build_reward_space(config)
+    truths = draw_ground_truths(len(rewards), config.n_ground_truths, config.seed)
+    tasks = [{"beta": float(beta), "ground_truth": int(truth), "iterations": config.iterations,
+              "n_trajectories": config.n_trajectories}
+             for beta in config.betas for truth in truths]
+    results = run_tasks(learn, tasks, cfg=config, context=Context(rewards), desc="my_figure")
     return {"results": results}
 
 

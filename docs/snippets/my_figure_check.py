@@ -28,8 +28,8 @@ with tempfile.TemporaryDirectory() as folder:
         cfg = compose("my_figure", overrides=["experiment=my_figure_smoke", "n_jobs=1",
                                               "progress=false", f"paths.outputs={folder}"])
         # --8<-- [start:test]
-        my_figure.validate(cfg)                           # the schema accepts the config
-        tables = my_figure.run(cfg)
+        config = my_figure.validate(cfg)                  # the schema accepts the config
+        tables = my_figure.run(config)                    # run works on the validated model
         assert list(tables) == ["results"] and not tables["results"].empty
         claims = my_figure.claims(tables)
         assert claims and all(claim.passed for claim in claims), claims

@@ -43,8 +43,6 @@ from pipelines._framework import (
     ConfigError,
     Schema,
     hydra_entry,
-    lookup,
-    plain_config,
     validator,
 )
 from pipelines._groups import ArmScene, Joints, RewardSpace3D, Vector3, build_reward_space
@@ -64,18 +62,19 @@ log = logging.getLogger(__name__)
 
 # --- environments and pools ----------------------------------------------------------------------
 
-def environment_specs(cfg) -> dict[str, dict]:
+def environment_specs(config: Config) -> dict[str, dict]:
     """The environments of the config as plain dicts (with their ``role``, the section of
     ``environments`` they sit in), training then test, in config order, keyed by name."""
-    sections = lookup(cfg, "environments")
-    return {name: {**spec, "role": role} for role in ROLES
-            for name, spec in (sections.get(role) or {}).items()}
+    sections = {"training": config.environments.training, "test": config.environments.test}
+    return {name: {**scene.node(), "role": role} for role in ROLES
+            for name, scene in sections[role].items()}
 
 
-def build_environments(cfg) -> tuple[list[ArmEnvironment], tuple[int, ...], tuple[int, ...]]:
+def build_environments(config: Config) -> tuple[list[ArmEnvironment], tuple[int, ...],
+                                                 tuple[int, ...]]:
     """The environments (``instantiate`` of each scene, named by its key) and the indices of
     the training and the test ones."""
-    specs = environment_specs(cfg)
+    specs = environment_specs(config)
     environments = [
         instantiate({key: spec[key] for key in ("_target_", *GEOMETRY_KEYS)}, name=name)
         for name, spec in specs.items()
@@ -86,8 +85,8 @@ def build_environments(cfg) -> tuple[list[ArmEnvironment], tuple[int, ...], tupl
     return environments, training, test
 
 
-def optimizer_settings(cfg) -> dict:
-    return dict(plain_config(lookup(cfg, "optimizer")))
+def optimizer_settings(config: Config) -> dict:
+    return config.optimizer.model_dump()
 
 
 def pool_key(spec: dict, settings: dict) -> str:
@@ -121,11 +120,12 @@ def cached_pool(path: Path) -> planning.TrajectoryPool | None:
         return None
 
 
-def build_pools(cfg, environments: list[ArmEnvironment]) -> list[planning.TrajectoryPool]:
+def build_pools(config: Config,
+                environments: list[ArmEnvironment]) -> list[planning.TrajectoryPool]:
     """The pool of every environment, from the cache or optimized in joblib workers."""
-    settings = optimizer_settings(cfg)
-    specs = list(environment_specs(cfg).values())
-    cache = Path(lookup(cfg, "paths.outputs")) / "cache" / "arm"
+    settings = optimizer_settings(config)
+    specs = list(environment_specs(config).values())
+    cache = Path(config.paths.outputs) / "cache" / "arm"
     paths = [cache / f"{pool_key(spec, settings)}.npz" for spec in specs]
     missing = [i for i, path in enumerate(paths) if cached_pool(path) is None]
     thetas = planning.pool_design(settings["pool_thetas"])
@@ -133,7 +133,7 @@ def build_pools(cfg, environments: list[ArmEnvironment]) -> list[planning.Trajec
     log.info("arm pools: %d cached, %d to optimize (%d optimizations)", len(paths) - len(missing),
              len(missing), len(tasks) * (1 + len(settings["detours"])))
     optimize = joblib.delayed(_optimize_chunk)
-    chunks = joblib.Parallel(n_jobs=lookup(cfg, "n_jobs"))(
+    chunks = joblib.Parallel(n_jobs=config.n_jobs)(
         optimize(environments[i], theta, _initials(environments[i], settings),
                  settings["max_iterations"])
         for i, theta in tasks
@@ -148,10 +148,10 @@ def build_pools(cfg, environments: list[ArmEnvironment]) -> list[planning.Trajec
     return [planning.load_pool(path) for path in paths]
 
 
-def build_study(cfg, pools, training, test) -> Study:
+def build_study(config: Config, pools, training, test) -> Study:
     """The study of the pools; ``make_study`` normalizes the proxy (D-4), as the scene search."""
-    thetas = build_reward_space(cfg)
-    return make_study(thetas, pools, training, test, np.array(lookup(cfg, "proxy"), dtype=float))
+    thetas = build_reward_space(config)
+    return make_study(thetas, pools, training, test, np.array(config.proxy, dtype=float))
 
 
 # --- tables --------------------------------------------------------------------------------------
@@ -245,9 +245,9 @@ def path_table(pools, names: list[str], wanted: pd.DataFrame) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
-def environment_table(cfg) -> pd.DataFrame:
+def environment_table(config: Config) -> pd.DataFrame:
     rows = []
-    for name, spec in environment_specs(cfg).items():
+    for name, spec in environment_specs(config).items():
         axis = np.array(spec["human_axis"], dtype=float)
         axis = axis / np.linalg.norm(axis)
         rows.append({"environment": name, "role": spec["role"],
@@ -277,15 +277,15 @@ def search_table(search) -> pd.DataFrame:
     return table
 
 
-def run(cfg) -> dict[str, pd.DataFrame]:
-    environments, training, test = build_environments(cfg)
+def run(config: Config) -> dict[str, pd.DataFrame]:
+    environments, training, test = build_environments(config)
     names = [environment.name for environment in environments]
-    pools = build_pools(cfg, environments)
-    study = build_study(cfg, pools, training, test)
+    pools = build_pools(config, environments)
+    study = build_study(config, pools, training, test)
     search = search_true_theta(study)
     if search.true_index < 0:
         # found only once the pools are planned: the octant is too coarse for the proxy
-        count = lookup(cfg, "reward_space.n")
+        count = config.reward_space.n
         raise ConfigError(f"reward_space.n: got {count}, and no theta of it plans the "
                           "proxy's trajectories (F_proxy is empty); allowed: a finer octant "
                           "(the paper's 1371)")
@@ -297,7 +297,7 @@ def run(cfg) -> dict[str, pd.DataFrame]:
     return {
         "results": results, "trajectories": trajectories, "queries": queries,
         "octant": octant_table(study, result), "paths": path_table(pools, names, wanted),
-        "environments": environment_table(cfg), "search": search_table(search),
+        "environments": environment_table(config), "search": search_table(search),
         "pools": pool_table(study, pools, names),
     }
 

@@ -45,7 +45,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from pipelines import fig2  # noqa: E402
-from pipelines._framework import CONF_DIR, ConfigError, lookup  # noqa: E402
+from pipelines._framework import CONF_DIR, ConfigError  # noqa: E402
 from pipelines.fig2.scenes import (  # noqa: E402
     CRITERIA,
     OptimizerSettings,
@@ -106,8 +106,8 @@ def compose_fig2(overrides) -> object:
         return compose("fig2", overrides=list(overrides))
 
 
-def optimizer_from_config(cfg) -> OptimizerSettings:
-    settings = fig2.optimizer_settings(cfg)
+def optimizer_from_config(config) -> OptimizerSettings:
+    settings = fig2.optimizer_settings(config)
     return OptimizerSettings(
         n_waypoints=int(settings["n_waypoints"]), max_iterations=int(settings["max_iterations"]),
         feature_tolerance=float(settings["feature_tolerance"]),
@@ -166,16 +166,15 @@ def summary_table(robustness: pd.DataFrame, finalists: pd.DataFrame) -> str:
 def main(argv=None) -> int:
     arguments = parse_arguments(argv)
     try:
-        cfg = compose_fig2(arguments.overrides)
-        fig2.validate(cfg)
+        config = fig2.validate(compose_fig2(arguments.overrides))
         settings = SearchSettings(
             n_candidates=arguments.candidates, pool_sizes=tuple(arguments.pool_sizes),
             n_finalists=arguments.finalists,
             n_screen_perturbations=arguments.screen_perturbations,
             n_perturbations=arguments.perturbations, perturbation=arguments.perturbation,
             min_proxy_fraction=arguments.min_proxy_fraction,
-            n_thetas=int(lookup(cfg, "reward_space.n")))
-        environments, training, test = fig2.build_environments(cfg)
+            n_thetas=config.reward_space.n)
+        environments, training, test = fig2.build_environments(config)
         missing = [env.name for env in environments if env.name not in PLACEMENT_BOXES]
         if missing:
             raise ConfigError(f"environments: no placement box for {missing}; allowed: "
@@ -183,11 +182,11 @@ def main(argv=None) -> int:
     except (ConfigError, ValueError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    out = arguments.out or Path(lookup(cfg, "paths.outputs")) / "scene_search"
+    out = arguments.out or Path(config.paths.outputs) / "scene_search"
     started = time.perf_counter()
     search = search_scenes(
         environments, [PLACEMENT_BOXES[env.name] for env in environments], training, test,
-        np.array(lookup(cfg, "proxy"), dtype=float), optimizer_from_config(cfg), settings,
+        np.array(config.proxy, dtype=float), optimizer_from_config(config), settings,
         np.random.default_rng(arguments.seed), parallel_map=joblib_map(arguments.n_jobs))
     elapsed = time.perf_counter() - started
     (out / "arm").mkdir(parents=True, exist_ok=True)

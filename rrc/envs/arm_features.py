@@ -30,6 +30,7 @@ from rrc.envs.arm_kinematics import (
     check_configurations,
     forward_kinematics,
     forward_kinematics_with_jacobian,
+    within_joint_limits,
 )
 
 FEATURE_NAMES = ("efficiency", "table", "human")
@@ -63,16 +64,24 @@ class ArmEnvironment:
     def __post_init__(self):
         position = np.asarray(self.human_position, dtype=float)
         axis = np.asarray(self.human_axis, dtype=float)
-        if position.shape != (3,):
-            raise ValueError(f"{self.name}: human_position has shape {position.shape}; allowed: 3")
+        if position.shape != (3,) or not np.isfinite(position).all():
+            raise ValueError(f"human_position: got {position.tolist()}; allowed: 3 finite "
+                             f"numbers (environment {self.name})")
         if axis.shape != (3,) or not np.linalg.norm(axis) > 0:
-            raise ValueError(f"{self.name}: human_axis must be a non-zero 3-vector, got {axis}")
+            raise ValueError(f"human_axis: got {axis.tolist()}; allowed: a direction, 3 numbers "
+                             f"not all 0 (environment {self.name})")
         if not np.isfinite(self.table_height):
-            raise ValueError(f"{self.name}: table_height must be finite, got {self.table_height}")
+            raise ValueError(f"table_height: got {self.table_height}; allowed: a finite number "
+                             f"(environment {self.name})")
         object.__setattr__(self, "human_position", position)
         object.__setattr__(self, "human_axis", axis / np.linalg.norm(axis))
-        object.__setattr__(self, "start", check_configurations(self.start).reshape(7).copy())
-        object.__setattr__(self, "goal", check_configurations(self.goal).reshape(7).copy())
+        for name in ("start", "goal"):
+            joints = np.asarray(getattr(self, name), dtype=float)
+            if joints.shape != (7,) or not within_joint_limits(joints):
+                raise ValueError(f"{name}: got {joints.tolist()}; allowed: 7 joint angles within "
+                                 "the Franka Panda joint limits (rrc.envs.arm_kinematics."
+                                 f"JOINT_LOWER/UPPER; environment {self.name})")
+            object.__setattr__(self, name, check_configurations(joints).reshape(7).copy())
 
     @property
     def human_projection(self) -> np.ndarray:

@@ -164,6 +164,53 @@ def make_gridworld(
     return GridWorld(name=name, colours=colours, start_goal_pairs=pairs)
 
 
+def _integer(value, name: str, least: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < least:
+        raise ValueError(f"{name}: got {value!r}; allowed: an integer >= {least}")
+
+
+def start_goal_pair_count(height: int, width: int, min_distance: int) -> int:
+    """Ordered (start, goal) cell pairs of a grid at Manhattan distance >= ``min_distance``."""
+    row_gaps = np.abs(np.arange(height)[:, None] - np.arange(height)[None, :]).ravel()
+    column_gaps = np.abs(np.arange(width)[:, None] - np.arange(width)[None, :]).ravel()
+    return int(np.count_nonzero(row_gaps[:, None] + column_gaps[None, :] >= min_distance))
+
+
+def check_gridworlds(*, n_train: int, n_test: int, height: int, width: int, n_pairs: int,
+                     min_pair_distance: int, seed: int, colouring: str = "regions",
+                     n_regions: int = 6, smoothness: float = 2.0) -> None:
+    """The arguments of :func:`make_gridworlds` checked without building anything: a
+    ValueError ``"<argument>: got <value>; allowed: <what is allowed>"`` for the first bad one.
+
+    Examples
+    --------
+    >>> from rrc.envs.gridworld import check_gridworlds
+    >>> check_gridworlds(n_train=1, n_test=1, height=4, width=4, n_pairs=2,
+    ...                  min_pair_distance=9, seed=0)
+    Traceback (most recent call last):
+    ...
+    ValueError: min_pair_distance: got 9; allowed: at most height + width - 2 = 6
+    """
+    for name, value, least in (("n_train", n_train, 1), ("n_test", n_test, 1),
+                               ("height", height, 2), ("width", width, 2),
+                               ("n_pairs", n_pairs, 1), ("min_pair_distance", min_pair_distance, 0),
+                               ("n_regions", n_regions, 1), ("seed", seed, 0)):
+        _integer(value, name, least)
+    if colouring not in COLOURINGS:
+        raise ValueError(f"colouring: got {colouring!r}; allowed: one of {', '.join(COLOURINGS)}")
+    if isinstance(smoothness, bool) or not isinstance(smoothness, int | float | np.floating) or (
+        not np.isfinite(smoothness) or smoothness < 0
+    ):
+        raise ValueError(f"smoothness: got {smoothness!r}; allowed: a finite number >= 0")
+    if min_pair_distance > height + width - 2:
+        raise ValueError(f"min_pair_distance: got {min_pair_distance}; allowed: at most height + "
+                         f"width - 2 = {height + width - 2}")
+    pairs = start_goal_pair_count(height, width, min_pair_distance)
+    if n_pairs > pairs:
+        raise ValueError(f"n_pairs: got {n_pairs}; allowed: at most {pairs}, the start-goal "
+                         "pairs at distance >= min_pair_distance on the grid")
+
+
 def make_gridworlds(
     *,
     n_train: int,
@@ -185,8 +232,9 @@ def make_gridworlds(
     train, test : list of GridWorld
         Named ``train-k`` and ``test-k``.
     """
-    if n_train < 1 or n_test < 1:
-        raise ValueError(f"n_train and n_test must be >= 1, got {n_train} and {n_test}")
+    check_gridworlds(n_train=n_train, n_test=n_test, height=height, width=width, n_pairs=n_pairs,
+                     min_pair_distance=min_pair_distance, seed=seed, colouring=colouring,
+                     n_regions=n_regions, smoothness=smoothness)
     children = np.random.SeedSequence(seed).spawn(n_train + n_test)
     names = [f"train-{k}" for k in range(n_train)] + [f"test-{k}" for k in range(n_test)]
     worlds = [
