@@ -245,27 +245,29 @@ def _equal_at_zero(tables) -> tuple[bool, str]:
 
 def _never_worse(tables) -> tuple[bool, str]:
     curves, _ = _per_truth(tables)
-    parts, passed = [], True
+    parts, passed, gaps = [], True, []
     for scene, (beta0, naive, metareasoning) in curves.items():
         above = beta0 > 0
         ok, gap = stats.no_dip_beyond(naive[:, above], metareasoning[:, above])
         passed &= ok
+        gaps.append(gap)
         worst = int(np.argmin(gap.mean))
         parts.append(f"{scene}: smallest naive - metareasoning over beta_0 > 0 is "
                      f"{gap.mean[worst]:.4f} +/- {gap.stderr[worst]:.4f} (beta_0 = "
                      f"{beta0[above][worst]:g})")
-    return passed, (f"paired over r*, failing only on a gap below 0 by more than "
-                    f"{stats.NOISE_STDERRS:g} SE: " + "; ".join(parts))
+    return stats.verdict(passed, f"paired over r*, failing only on a gap below 0 by more than "
+                         f"{stats.NOISE_STDERRS:g} SE: " + "; ".join(parts), *gaps)
 
 
 def _gap_grows(tables) -> tuple[bool, str]:
     curves, _ = _per_truth(tables)
-    parts, passed = [], True
+    parts, passed, estimates = [], True, []
     for scene, (beta0, naive, metareasoning) in curves.items():
         gap = naive - metareasoning  # [true, beta0]
         no_step_down, steps = stats.no_dip_beyond(gap[:, 1:], gap[:, :-1])
         rises, total = stats.rise_beyond(gap[:, -1], gap[:, 0])
         passed &= no_step_down and rises
+        estimates += [steps, total]
         worst = int(np.argmin(steps.mean))
         parts.append(
             f"{scene}: gap {stats.mean(gap[:, 0]):.4f} at beta_0 = {beta0[0]:g} -> "
@@ -273,8 +275,9 @@ def _gap_grows(tables) -> tuple[bool, str]:
             f"{float(total.stderr):.4f}), smallest step {steps.mean[worst]:.2e} +/- "
             f"{steps.stderr[worst]:.2e}"
         )
-    return passed, (f"paired over r*: a rise beyond {stats.NOISE_STDERRS:g} SE from the first "
-                    "to the last beta_0 and no step down beyond it: " + "; ".join(parts))
+    return stats.verdict(passed, f"paired over r*: a rise beyond {stats.NOISE_STDERRS:g} SE from "
+                         "the first to the last beta_0 and no step down beyond it: "
+                         + "; ".join(parts), *estimates)
 
 
 def _lower_entropy(tables) -> tuple[bool, str]:

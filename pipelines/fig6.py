@@ -185,30 +185,33 @@ def _kl_grows_for_zero(results: pd.DataFrame) -> tuple[bool, str]:
     no_step_down, steps = stats.no_dip_beyond(values[:, 1:], values[:, :-1])
     rises, total = stats.rise_beyond(values[:, -1], values[:, 0])
     curve = stats.mean(values)
-    return no_step_down and rises, (
+    return stats.verdict(no_step_down and rises, (
         f"beta_0*=0: KL {curve[0]:.4g} at beta_0={grid[0]:g} -> {curve[-1]:.4g} at "
         f"beta_0={grid[-1]:g} (paired rise {float(total.mean):.4g} +/- {float(total.stderr):.2g}); "
         f"smallest step {steps.mean.min():.3g}; passes on a rise beyond {stats.NOISE_STDERRS:g} SE "
         "and no step down beyond it"
-    )
+    ), steps, total)
 
 
 def _kl_largest_for_zero(results: pd.DataFrame) -> tuple[bool, str]:
     """Column 0's largest KL against each other column's, paired over r* at each peak."""
     zero = per_truth(results, "kl", 0.0)
     peak_zero = int(np.argmax(stats.mean(zero.to_numpy())))
-    verdicts, described = [], [f"beta_0*=0: {stats.mean(zero.to_numpy())[peak_zero]:.4g}"]
+    verdicts, differences = [], []
+    described = [f"beta_0*=0: {stats.mean(zero.to_numpy())[peak_zero]:.4g}"]
     for beta0_star in sorted(set(results["beta0_star"].unique()) - {0.0}):
         other = per_truth(results, "kl", beta0_star).loc[zero.index]
         peak = int(np.argmax(stats.mean(other.to_numpy())))
         above, difference = stats.rise_beyond(zero.to_numpy()[:, peak_zero],
                                               other.to_numpy()[:, peak])
         verdicts.append(above)
+        differences.append(difference)
         described.append(f"beta_0*={beta0_star:g}: {stats.mean(other.to_numpy())[peak]:.4g} "
                          f"(difference {float(difference.mean):.4g} +/- "
                          f"{float(difference.stderr):.2g})")
-    return bool(verdicts) and all(verdicts), (
-        "largest KL over the grid per column, paired over r*: " + ", ".join(described))
+    return stats.verdict(bool(verdicts) and all(verdicts), (
+        "largest KL over the grid per column, paired over r*: " + ", ".join(described)),
+        *differences)
 
 
 def _kl_small_for_positive(kl: pd.DataFrame, fraction: float) -> tuple[bool, str]:
@@ -254,26 +257,26 @@ def _regret_not_lowered_for_zero(results: pd.DataFrame) -> tuple[bool, str]:
     low, high = int(np.argmin(difference.mean)), int(np.argmax(difference.mean))
     with np.errstate(divide="ignore", invalid="ignore"):  # a zero regret at beta_0 = 0
         relative = difference.mean / at_zero
-    return passed, (
+    return stats.verdict(passed, (
         f"beta_0*=0: regret {at_zero:.4g} at beta_0={grid[0]:g}; paired over r*, the change "
         f"ranges from {difference.mean[low]:+.4g} +/- {difference.stderr[low]:.2g} "
         f"({relative[low]:+.1%}, beta_0={grid[1:][low]:g}) to {difference.mean[high]:+.4g} +/- "
         f"{difference.stderr[high]:.2g} ({relative[high]:+.1%}, beta_0={grid[1:][high]:g}); "
         f"fails only on a dip beyond {stats.NOISE_STDERRS:g} SE (D-15)"
-    )
+    ), difference)
 
 
 def _regret_raised_for_zero(results: pd.DataFrame) -> tuple[bool, str]:
     grid, regret = _zero_column(results)
     passed, difference = stats.rise_beyond(regret[:, -1], regret[:, 0])
     at_zero = stats.mean(regret[:, 0])
-    return passed, (
+    return stats.verdict(passed, (
         f"beta_0*=0: regret {at_zero:.4g} at beta_0={grid[0]:g} -> "
         f"{stats.mean(regret[:, -1]):.4g} at beta_0={grid[-1]:g}, paired change "
         f"{float(difference.mean):+.4g} +/- {float(difference.stderr):.2g} "
         f"({float(difference.mean) / at_zero:+.1%}); passes on a rise beyond "
         f"{stats.NOISE_STDERRS:g} SE (D-15)"
-    )
+    ), difference)
 
 
 def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:

@@ -218,7 +218,7 @@ def plot(tables: dict[str, pd.DataFrame]) -> dict:
 def _within_margin(results: pd.DataFrame) -> tuple[bool, str]:
     """Against the fixed beta_0 chosen without hindsight: the best one on the even-numbered r*
     (in index order), scored with the inferred robot on the odd-numbered ones, paired."""
-    verdicts, described = [], []
+    verdicts, described, excesses = [], [], []
     for beta0_star in sorted(results["beta0_star"].unique()):
         fixed, inferred = _wide(results, beta0_star)
         select, score = np.arange(len(fixed)) % 2 == 0, np.arange(len(fixed)) % 2 == 1
@@ -229,18 +229,19 @@ def _within_margin(results: pd.DataFrame) -> tuple[bool, str]:
         excess = stats.paired_difference(inferred[score], held_out[:, chosen])
         over = stats.Estimate(excess.mean - margin, excess.stderr)
         verdicts.append(not bool(stats.beyond_noise(over)))
+        excesses.append(excess)
         described.append(
             f"beta_0*={beta0_star:g}: inferred - fixed beta_0={fixed.columns[chosen]:g} "
             f"(chosen on the other r*) {float(excess.mean):+.4g} +/- {float(excess.stderr):.2g}, "
             f"margin {margin:.4g}"
         )
-    return bool(verdicts) and all(verdicts), (
+    return stats.verdict(bool(verdicts) and all(verdicts), (
         f"fails only when the excess over the margin is beyond {stats.NOISE_STDERRS:g} SE: "
-        + "; ".join(described))
+        + "; ".join(described)), *excesses)
 
 
 def _concentrates(concentration: pd.DataFrame) -> tuple[bool, str]:
-    verdicts, described = [], []
+    verdicts, described, falls_by = [], [], []
     for beta0_star, column in concentration.groupby("beta0_star"):
         first_events, last_events = column["n_events"].min(), column["n_events"].max()
         first = column[column["n_events"] == first_events].set_index("true_index").sort_index()
@@ -249,14 +250,16 @@ def _concentrates(concentration: pd.DataFrame) -> tuple[bool, str]:
         for quantity, factor, name in (("beta0_posterior_error", ERROR_FACTOR, "error"),
                                        ("beta0_posterior_sd", SD_FACTOR, "sd")):
             before, after = first[quantity].to_numpy(), last[quantity].to_numpy()
-            falls, _ = stats.rise_beyond(factor * before, after)
+            falls, fall = stats.rise_beyond(factor * before, after)
             verdicts.append(falls)
+            falls_by.append(fall)
             parts.append(f"{name} {stats.mean(before):.3f} -> {stats.mean(after):.3f} "
                          f"(x{stats.mean(after) / stats.mean(before):.2f}, asked <= x{factor:.2g})")
         described.append(f"beta_0*={beta0_star:g}: " + ", ".join(parts))
-    return bool(verdicts) and all(verdicts), (
+    return stats.verdict(bool(verdicts) and all(verdicts), (
         f"posterior over beta_0 after 1 and after {int(concentration['n_events'].max())} events, "
-        f"each fall beyond {stats.NOISE_STDERRS:g} SE over r*: " + "; ".join(described))
+        f"each fall beyond {stats.NOISE_STDERRS:g} SE over r*: " + "; ".join(described)),
+        *falls_by)
 
 
 def _zero_column_regret_rises(results: pd.DataFrame) -> tuple[bool, str]:
@@ -265,13 +268,13 @@ def _zero_column_regret_rises(results: pd.DataFrame) -> tuple[bool, str]:
     no_dip, change = stats.no_dip_beyond(values[:, 1:], values[:, 0])
     rises, total = stats.rise_beyond(values[:, -1], values[:, 0])
     low = int(np.argmin(change.mean))
-    return no_dip and rises, (
+    return stats.verdict(no_dip and rises, (
         f"beta_0*=0, fixed robots, paired over r*: regret {stats.mean(values[:, 0]):.4g} at "
         f"beta_0={grid[0]:g}; smallest change {change.mean[low]:+.4g} +/- "
         f"{change.stderr[low]:.2g} (beta_0={grid[1:][low]:g}); at beta_0={grid[-1]:g} "
         f"{float(total.mean):+.4g} +/- {float(total.stderr):.2g}; passes on a rise beyond "
         f"{stats.NOISE_STDERRS:g} SE and no dip beyond it"
-    )
+    ), change, total)
 
 
 def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:

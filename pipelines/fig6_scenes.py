@@ -268,12 +268,16 @@ def plot(tables: dict[str, pd.DataFrame]) -> dict:
     return {FIGURE: fig}
 
 
+def _change(part: pd.DataFrame) -> stats.Estimate:
+    """Per scene: the regret change paired over r*, with its standard error."""
+    return stats.Estimate(part["change"].to_numpy(), part["change_stderr"].to_numpy())
+
+
 def _significant(part: pd.DataFrame):
     """Per scene: +1 a rise beyond noise, -1 a fall beyond noise, 0 neither."""
-    up = stats.beyond_noise(stats.Estimate(part["change"].to_numpy(),
-                                           part["change_stderr"].to_numpy()))
-    down = stats.beyond_noise(stats.Estimate(-part["change"].to_numpy(),
-                                             part["change_stderr"].to_numpy()))
+    change = _change(part)
+    up = stats.beyond_noise(change)
+    down = stats.beyond_noise(stats.Estimate(-change.mean, change.stderr))
     return up.astype(int) - down.astype(int)
 
 
@@ -287,18 +291,19 @@ def _both_signs(summary, rule="posterior") -> tuple[bool, str]:
     part = _random(summary, rule)
     signs = _significant(part)
     rises, falls = int((signs > 0).sum()), int((signs < 0).sum())
-    return bool(rises > 0 and falls > 0), (
+    return stats.verdict(bool(rises > 0 and falls > 0), (
         f"{rule} rule: {_range(part)}; a rise beyond {stats.NOISE_STDERRS:g} SE (paired over "
-        f"r*) in {rises}, a fall beyond it in {falls}, neither in {len(part) - rises - falls}")
+        f"r*) in {rises}, a fall beyond it in {falls}, neither in {len(part) - rises - falls}"),
+        _change(part))
 
 
 def _mean_change(summary, rule="posterior") -> tuple[bool, str]:
     part = _random(summary, rule)
     estimate = stats.mean_and_stderr(part["relative_change"].to_numpy())
     passed = bool(stats.beyond_noise(estimate))
-    return passed, (f"{rule} rule: mean relative change over the random scenes "
-                    f"{float(estimate.mean):+.1%} +/- {float(estimate.stderr):.1%} (SE over "
-                    f"scenes); {_range(part)}")
+    return stats.verdict(passed, f"{rule} rule: mean relative change over the random scenes "
+                         f"{float(estimate.mean):+.2%} +/- {float(estimate.stderr):.2%} (SE over "
+                         f"scenes); {_range(part)}", estimate)
 
 
 def _map_rises_mostly(summary) -> tuple[bool, str]:
@@ -308,9 +313,9 @@ def _map_rises_mostly(summary) -> tuple[bool, str]:
     signs = _significant(part)
     fraction = float((signs > 0).mean())
     passed = ABOUT_HALF[0] <= fraction <= ABOUT_HALF[1]
-    return passed, (f"map rule: a rise beyond {stats.NOISE_STDERRS:g} SE in "
-                    f"{int((signs > 0).sum())} of {len(part)} scenes ({fraction:.0%}); "
-                    f"{_range(part)}")
+    return stats.verdict(passed, f"map rule: a rise beyond {stats.NOISE_STDERRS:g} SE in "
+                         f"{int((signs > 0).sum())} of {len(part)} scenes ({fraction:.1%}); "
+                         f"{_range(part)}", _change(part))
 
 
 def _more_corrections(summary, rule="posterior") -> tuple[bool, str]:
@@ -325,10 +330,10 @@ def _more_corrections(summary, rule="posterior") -> tuple[bool, str]:
                                          low.loc[common].to_numpy())
     moved = stats.beyond_noise(difference) or stats.beyond_noise(
         stats.Estimate(-difference.mean, difference.stderr))
-    return not bool(moved), (
-                    f"{rule} rule, paired over {len(common)} scene draws: relative change at "
-                    f"k = {ks[-1]} minus at k = {ks[0]} is {float(difference.mean):+.1%} +/- "
-                    f"{float(difference.stderr):.1%}")
+    return stats.verdict(not bool(moved), (
+        f"{rule} rule, paired over {len(common)} scene draws: relative change at "
+        f"k = {ks[-1]} minus at k = {ks[0]} is {float(difference.mean):+.2%} +/- "
+        f"{float(difference.stderr):.2%}"), difference)
 
 
 def _committed_typical(summary, rule="posterior") -> tuple[bool, str]:
@@ -349,12 +354,12 @@ def _committed_typical(summary, rule="posterior") -> tuple[bool, str]:
 
 def _kl_positive(summary) -> tuple[bool, str]:
     part = summary[summary["rule"] == summary["rule"].iloc[0]]
-    positive = stats.beyond_noise(stats.Estimate(part["kl_last"].to_numpy(),
-                                                 part["kl_last_stderr"].to_numpy()))
-    return bool(positive.all()), (f"KL at the largest beta_0 from {part['kl_last'].min():.3g} "
-                                  f"to {part['kl_last'].max():.3g}; above 0 beyond "
-                                  f"{stats.NOISE_STDERRS:g} SE in {int(positive.sum())} of "
-                                  f"{len(part)} scenes (random and committed)")
+    kl = stats.Estimate(part["kl_last"].to_numpy(), part["kl_last_stderr"].to_numpy())
+    positive = stats.beyond_noise(kl)
+    return stats.verdict(bool(positive.all()), (
+        f"KL at the largest beta_0 from {part['kl_last'].min():.3g} to "
+        f"{part['kl_last'].max():.3g}; above 0 beyond {stats.NOISE_STDERRS:g} SE in "
+        f"{int(positive.sum())} of {len(part)} scenes (random and committed)"), kl)
 
 
 def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:

@@ -8,12 +8,15 @@ report agree on what "mean" and "standard error" are.
 
 Array convention: ``samples[true_reward, ...]``, the statistic taken over axis 0 (or ``axis``).
 The standard error is ``std(ddof=1) / sqrt(n)``; with fewer than two samples it is undefined and
-returned as nan (a plot draws no band, a claim treats it as no evidence of noise).
+returned as nan (a plot draws no band, a claim resting on it fails: :func:`verdict`).
 
 Noise-aware verdicts (``beyond_noise``, ``no_dip_beyond``, ``rise_beyond``): an effect counts
 when its mean exceeds ``NOISE_STDERRS`` (2) standard errors. "Does not lower" fails only on a
-dip beyond that; "raises" passes only on a rise beyond it. A nan standard error (one sample)
-counts as zero noise, so the verdict is then on the mean alone.
+dip beyond that; "raises" passes only on a rise beyond it. A verdict needs a finite mean and a
+finite standard error: where either is nan or inf (one sample, an infinite value in the data)
+nothing is beyond noise, and "does not lower" fails as well, since an unknown noise level can
+hide any dip. :func:`noise_undefined` says why, and :func:`verdict` fails a claim with that
+reason in its evidence.
 """
 
 from __future__ import annotations
@@ -29,9 +32,11 @@ __all__ = [
     "mean",
     "mean_and_stderr",
     "no_dip_beyond",
+    "noise_undefined",
     "paired_difference",
     "rise_beyond",
     "stderr",
+    "verdict",
 ]
 
 NOISE_STDERRS = 2.0
@@ -71,7 +76,9 @@ def mean(samples, axis: int = 0) -> np.ndarray:
     >>> float(mean([1.0, 2.0, 6.0]))
     3.0
     """
-    return _samples(samples, axis).mean(axis=axis)
+    samples = _samples(samples, axis)
+    with np.errstate(invalid="ignore"):  # -inf + inf: a nan mean, which verdicts reject
+        return samples.mean(axis=axis)
 
 
 def stderr(samples, axis: int = 0) -> np.ndarray:
@@ -99,7 +106,8 @@ def stderr(samples, axis: int = 0) -> np.ndarray:
     count = samples.shape[axis]
     if count < 2:
         return np.full(np.delete(samples.shape, axis), np.nan)[()]
-    return samples.std(axis=axis, ddof=1) / np.sqrt(count)
+    with np.errstate(invalid="ignore"):  # inf in the data: a nan standard error
+        return samples.std(axis=axis, ddof=1) / np.sqrt(count)
 
 
 def mean_and_stderr(samples, axis: int = 0) -> Estimate:
@@ -140,7 +148,8 @@ def paired_difference(first, second, axis: int = 0) -> Estimate:
         raise ValueError(
             f"paired samples must have one shape; got {first.shape} and {second.shape}"
         )
-    return mean_and_stderr(first - second, axis)
+    with np.errstate(invalid="ignore"):  # inf - inf: a nan difference, which verdicts reject
+        return mean_and_stderr(first - second, axis)
 
 
 def beyond_noise(estimate: Estimate, n_stderr: float = NOISE_STDERRS) -> np.ndarray:
@@ -155,15 +164,90 @@ def beyond_noise(estimate: Estimate, n_stderr: float = NOISE_STDERRS) -> np.ndar
     Returns
     -------
     ndarray of bool, shape (...)
+        False where the mean or the standard error is not finite: no evidence either way.
 
     Examples
     --------
+    >>> import numpy as np
     >>> from rrc.stats import Estimate, beyond_noise
     >>> beyond_noise(Estimate(mean=[0.5, 0.1, -0.5], stderr=[0.1, 0.1, 0.1])).tolist()
     [True, False, False]
+    >>> beyond_noise(Estimate(mean=[0.5, np.inf], stderr=[np.nan, 0.1])).tolist()
+    [False, False]
     """
     mean_, error = np.asarray(estimate.mean, float), np.asarray(estimate.stderr, float)
-    return mean_ > n_stderr * np.nan_to_num(error, nan=0.0)
+    with np.errstate(invalid="ignore"):  # inf - inf in the comparison is the nan we exclude
+        return _finite(estimate) & (mean_ > n_stderr * error)
+
+
+def _finite(estimate: Estimate) -> np.ndarray:
+    """Where both the mean and the standard error are finite."""
+    return np.isfinite(np.asarray(estimate.mean, float)) & np.isfinite(
+        np.asarray(estimate.stderr, float))
+
+
+def _non_finite(values) -> str:
+    """``"nan at 2 of 5 points"`` for the values that are not finite; "" when all are."""
+    values = np.ravel(np.asarray(values, float))
+    bad = values[~np.isfinite(values)]
+    if not bad.size:
+        return ""
+    kinds = "/".join(sorted({str(value) for value in bad}))  # nan, inf, -inf
+    return f"{kinds} at {bad.size} of {values.size} point{'s' if values.size > 1 else ''}"
+
+
+def noise_undefined(*estimates: Estimate) -> str:
+    """Why no verdict beyond noise can rest on ``estimates``; "" when it can.
+
+    A mean or a standard error that is nan or inf anywhere leaves the noise level unknown (a
+    standard error of fewer than two samples is nan, see :func:`stderr`).
+
+    Returns
+    -------
+    str
+        "" when every mean and standard error is finite, else the reason in one phrase, naming
+        what is not finite and at how many points.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc.stats import Estimate, noise_undefined
+    >>> noise_undefined(Estimate(1.0, 0.2))
+    ''
+    >>> print(noise_undefined(Estimate(np.array([1.0, np.inf]), np.array([0.5, 0.5]))))
+    the mean is inf at 1 of 2 points: no verdict beyond noise
+    >>> print(noise_undefined(Estimate(1.0, np.nan)))  # doctest: +NORMALIZE_WHITESPACE
+    the standard error is nan at 1 of 1 point (nan with fewer than 2 samples):
+    no verdict beyond noise
+    """
+    means = np.concatenate([np.ravel(np.asarray(e.mean, float)) for e in estimates] or [[]])
+    errors = np.concatenate([np.ravel(np.asarray(e.stderr, float)) for e in estimates] or [[]])
+    problems = [f"the {name} is {problem}" for name, problem in
+                (("mean", _non_finite(means)), ("standard error", _non_finite(errors)))
+                if problem]
+    if not problems:
+        return ""
+    hint = " (nan with fewer than 2 samples)" if np.isnan(errors).any() else ""
+    return " and ".join(problems) + hint + ": no verdict beyond noise"
+
+
+def verdict(passed: bool, evidence: str, *estimates: Estimate) -> tuple[bool, str]:
+    """A claim's ``(passed, evidence)`` resting on ``estimates``: failed, with the reason at
+    the end of the evidence, when one of their means or standard errors is not finite.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc.stats import Estimate, verdict
+    >>> verdict(True, "rise 1.8 +/- nan", Estimate(1.8, np.nan))[0]
+    False
+    >>> verdict(True, "rise 1.8 +/- 0.2", Estimate(1.8, 0.2))
+    (True, 'rise 1.8 +/- 0.2')
+    """
+    reason = noise_undefined(*estimates)
+    if reason:
+        return False, f"{evidence}; fails: {reason}"
+    return bool(passed), evidence
 
 
 def no_dip_beyond(curves, reference, n_stderr: float = NOISE_STDERRS) -> tuple[bool, Estimate]:
@@ -181,7 +265,8 @@ def no_dip_beyond(curves, reference, n_stderr: float = NOISE_STDERRS) -> tuple[b
     -------
     passed : bool
         False when ``mean(curves - reference)`` is below zero by more than ``n_stderr``
-        standard errors at some point.
+        standard errors at some point, or when its mean or standard error is not finite at
+        some point (then a dip could hide in the unknown noise).
     difference : Estimate
         ``paired_difference(curves, reference)``, shape (point,).
 
@@ -195,6 +280,8 @@ def no_dip_beyond(curves, reference, n_stderr: float = NOISE_STDERRS) -> tuple[b
     True
     >>> no_dip_beyond(truth[:, None] - 0.5, truth)[0]   # a real fall
     False
+    >>> no_dip_beyond(truth[:1, None], truth[:1])[0]   # one ground truth: no standard error
+    False
     """
     curves = _samples(curves, 0)
     reference = _samples(reference, 0)
@@ -204,7 +291,8 @@ def no_dip_beyond(curves, reference, n_stderr: float = NOISE_STDERRS) -> tuple[b
         reference = np.broadcast_to(reference[:, None], curves.shape)
     difference = paired_difference(curves, reference)
     dip = Estimate(-difference.mean, difference.stderr)
-    return not bool(beyond_noise(dip, n_stderr).any()), difference
+    passed = bool(_finite(difference).all()) and not bool(beyond_noise(dip, n_stderr).any())
+    return passed, difference
 
 
 def rise_beyond(curve, reference, n_stderr: float = NOISE_STDERRS) -> tuple[bool, Estimate]:
@@ -218,7 +306,8 @@ def rise_beyond(curve, reference, n_stderr: float = NOISE_STDERRS) -> tuple[bool
     Returns
     -------
     passed : bool
-        True when ``mean(curve - reference)`` exceeds ``n_stderr`` standard errors everywhere.
+        True when ``mean(curve - reference)`` exceeds ``n_stderr`` standard errors everywhere,
+        both finite.
     difference : Estimate
 
     Examples

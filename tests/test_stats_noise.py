@@ -58,9 +58,10 @@ def test_the_paired_difference_removes_the_spread_between_rewards():
     assert stats.rise_beyond(curves[:, 0], reference)[0]
 
 
-def test_beyond_noise_treats_a_missing_stderr_as_no_noise():
+def test_beyond_noise_finds_no_effect_where_the_stderr_is_missing():
+    # nan and inf inputs of every helper: tests/test_reliability_claims.py
     estimate = stats.Estimate(np.array([0.1, -0.1]), np.array([np.nan, np.nan]))
-    assert stats.beyond_noise(estimate).tolist() == [True, False]
+    assert stats.beyond_noise(estimate).tolist() == [False, False]
 
 
 def test_shapes_must_pair():
