@@ -10,8 +10,11 @@ instead of recomputing them, and, because both paths return the frame as read ba
 interrupted-then-resumed run gives the identical final table.
 
 Every cache entry is verified on read: its first line is a marker written with it, holding the
-content hash (sha256) of the CSV below it, its row count and its columns. An entry without the
-marker, or whose content does not hash to the marker's, or whose table does not have the
+key of the task it belongs to (its file name's hash), the code version (the task function's
+and the library's source digests, as in the key), the content hash (sha256) of the CSV below
+it, its row count and its columns. An entry that cannot be read (a directory in its place, no
+permission, an I/O error), has no marker, belongs to another task (copied from another entry's
+file) or to other code, does not hash to its marker's, or whose table does not have the
 marker's rows and columns (corrupt, truncated, empty, wrong schema) is logged as one line naming
 the file, discarded and recomputed.
 """
@@ -27,6 +30,7 @@ import logging
 import numbers
 import os
 import re
+import shutil
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -46,7 +50,7 @@ TaskFunction = Callable[[dict, np.random.Generator, Any], pd.DataFrame]
 log = logging.getLogger(__name__)
 
 _MARKER_PREFIX = b"# rrc task cache "  # the first line of every cache entry, then its JSON
-_MARKER_FORMAT = 1  # bump when the marker's content changes
+_MARKER_FORMAT = 2  # bump when the marker's content changes
 
 # These keys change where or how fast a run goes, never what it computes.
 _KEYS_OUTSIDE_HASH = ("n_jobs", "paths", "progress", "hydra")
@@ -76,23 +80,28 @@ def _content_hash(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def write_cache_entry(frame: pd.DataFrame, path: str | os.PathLike) -> Path:
-    """Cache ``frame`` at ``path``: a marker line (content hash, rows, columns), then the CSV.
+def write_cache_entry(frame: pd.DataFrame, path: str | os.PathLike, code: str = "") -> Path:
+    """Cache ``frame`` at ``path``: a marker line (task key, code version, content hash, rows,
+    columns), then the CSV.
 
-    Written atomically (a temporary file and a rename); :func:`read_cache_entry` checks the
-    marker, so a file cut short or altered later is never trusted.
+    The task key is the file name's stem (the task hash), ``code`` the version of the code that
+    computed it. Written atomically (a temporary file and a rename); :func:`read_cache_entry`
+    checks the marker, so a file cut short, altered or copied from another task is never
+    trusted.
     """
     path = Path(path)
     body = frame.to_csv(index=False, float_format=FLOAT_FORMAT).encode("utf-8")
-    marker = {"format": _MARKER_FORMAT, "sha256": _content_hash(body), "rows": len(frame),
+    marker = {"format": _MARKER_FORMAT, "task": path.stem, "code": code,
+              "sha256": _content_hash(body), "rows": len(frame),
               "columns": [str(column) for column in frame.columns]}
     with atomic_path(path) as temporary:
         temporary.write_bytes(_MARKER_PREFIX + json.dumps(marker).encode() + b"\n" + body)
     return path
 
 
-def _verified(data: bytes) -> tuple[pd.DataFrame | None, str]:
-    """The entry's frame and "" when its content matches its marker, else None and why not."""
+def _verified(data: bytes, task: str, code: str) -> tuple[pd.DataFrame | None, str]:
+    """The entry's frame and "" when its content matches its marker and the marker names
+    ``task`` (and ``code``, unless empty), else None and why not."""
     first_line, _, body = data.partition(b"\n")
     if not first_line.startswith(_MARKER_PREFIX):
         kind = "empty" if not data else "no marker line: truncated, or not written by this code"
@@ -101,10 +110,18 @@ def _verified(data: bytes) -> tuple[pd.DataFrame | None, str]:
         marker = json.loads(first_line[len(_MARKER_PREFIX):])
     except ValueError as error:
         return None, f"unreadable marker ({error})"
-    if not (isinstance(marker, dict) and marker.get("format") == _MARKER_FORMAT
+    if isinstance(marker, dict) and marker.get("format") != _MARKER_FORMAT:
+        return None, (f"a marker of format {marker.get('format')} (older code; this code "
+                      f"writes {_MARKER_FORMAT})")
+    if not (isinstance(marker, dict)
             and isinstance(marker.get("sha256"), str) and isinstance(marker.get("rows"), int)
-            and isinstance(marker.get("columns"), list)):
+            and isinstance(marker.get("columns"), list) and isinstance(marker.get("task"), str)
+            and isinstance(marker.get("code"), str)):
         return None, "a marker of the wrong schema"
+    if marker["task"] != task:
+        return None, f"the entry of another task ({marker['task']}): copied or moved here"
+    if code and marker["code"] != code:
+        return None, f"written by other code ({marker['code']}; this code is {code})"
     if _content_hash(body) != marker["sha256"]:
         return None, f"content hash mismatch ({len(data)} bytes: corrupt or truncated)"
     try:
@@ -118,22 +135,36 @@ def _verified(data: bytes) -> tuple[pd.DataFrame | None, str]:
     return frame, ""
 
 
-def read_cache_entry(path: str | os.PathLike) -> pd.DataFrame | None:
+def read_cache_entry(path: str | os.PathLike, code: str = "") -> pd.DataFrame | None:
     """The cached frame at ``path``, verified against its marker; None when there is none.
 
-    A corrupt, truncated, empty or wrong-schema entry is logged (one line naming the file) and
-    deleted, and None is returned so that the task is computed again.
+    An entry that cannot be read (a directory, no permission, any OSError), of another task
+    (its marker names another key than the file name's), of other ``code`` (when given), or
+    corrupt, truncated, empty or of the wrong schema is logged (one line naming the file) and
+    removed, and None is returned so that the task is computed again.
     """
     path = Path(path)
     try:
         data = path.read_bytes()
     except FileNotFoundError:
         return None
-    frame, reason = _verified(data)
+    except OSError as error:
+        frame, reason = None, f"unreadable ({type(error).__name__}: {error.strerror or error})"
+    else:
+        frame, reason = _verified(data, path.stem, code)
     if frame is None:
         log.warning("discarding cache entry %s: %s; recomputing it", path, reason)
-        path.unlink(missing_ok=True)
+        discard_entry(path)
     return frame
+
+
+def discard_entry(path: Path) -> None:
+    """Remove a bad cache entry, also a directory standing in its place, so that the entry
+    written next can be renamed onto ``path``."""
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    else:
+        path.unlink(missing_ok=True)
 
 
 _MISSING = object()
@@ -206,9 +237,11 @@ def _run_one(
     seed: np.random.SeedSequence,
     context: Any,
     cache_path: Path,
+    code: str = "",
 ) -> pd.DataFrame:
-    """Compute one task, cache it atomically, and return it as read back (and verified) from
-    the cache, exactly as a rerun reads it."""
+    """Compute one task, cache it atomically (``code``: the version of the code, recorded in
+    the entry), and return it as read back (and verified) from the cache, exactly as a rerun
+    reads it."""
     frame = fn(task, np.random.default_rng(seed), context)
     if not isinstance(frame, pd.DataFrame):
         raise TypeError(
@@ -218,8 +251,8 @@ def _run_one(
     frame = _with_task_columns(frame, task)
     if frame.columns.empty:
         raise ValueError(f"task function {fn.__qualname__} returned a frame without columns")
-    write_cache_entry(frame, cache_path)
-    cached = read_cache_entry(cache_path)
+    write_cache_entry(frame, cache_path, code)
+    cached = read_cache_entry(cache_path, code)
     if cached is None:
         raise OSError(f"the cache entry {cache_path} just written does not read back")
     return cached
@@ -312,12 +345,12 @@ def run_tasks(
     name = _function_name(fn)
     paths = [cache_dir / f"{task_hash(cfg, task, i, name)}.csv" for i, task in enumerate(tasks)]
 
-    cached = {i: read_cache_entry(p) for i, p in enumerate(paths)}
+    cached = {i: read_cache_entry(p, name) for i, p in enumerate(paths)}
     frames: dict[int, pd.DataFrame] = {i: f for i, f in cached.items() if f is not None}
     pending = [i for i in range(len(tasks)) if i not in frames]
     bar = tqdm(total=len(tasks), initial=len(frames), desc=desc, disable=not _show_progress(cfg))
     try:
-        for index, frame in _compute(fn, tasks, seeds, context, paths, pending, n_jobs):
+        for index, frame in _compute(fn, tasks, seeds, context, paths, pending, n_jobs, name):
             frames[index] = frame
             bar.update(1)
     finally:
@@ -327,22 +360,22 @@ def run_tasks(
     return pd.concat([frames[i] for i in range(len(tasks))], ignore_index=True)
 
 
-def _compute(fn, tasks, seeds, context, paths, pending, n_jobs):
+def _compute(fn, tasks, seeds, context, paths, pending, n_jobs, code):
     """Yield ``(index, frame)`` for the pending tasks as they finish."""
     if n_jobs == 1 or len(pending) <= 1:
         for i in pending:
-            yield i, _run_one(fn, tasks[i], seeds[i], context, paths[i])
+            yield i, _run_one(fn, tasks[i], seeds[i], context, paths[i], code)
         return
     # One BLAS thread per worker: the parallelism is across tasks, and oversubscribing the
     # cores with nested BLAS threads makes every task slower.
     with joblib.parallel_config(backend="loky", inner_max_num_threads=1):
         parallel = joblib.Parallel(n_jobs=n_jobs, return_as="generator_unordered")
         jobs = (
-            joblib.delayed(_indexed_run)(i, fn, tasks[i], seeds[i], context, paths[i])
+            joblib.delayed(_indexed_run)(i, fn, tasks[i], seeds[i], context, paths[i], code)
             for i in pending
         )
         yield from parallel(jobs)
 
 
-def _indexed_run(index, fn, task, seed, context, cache_path):
-    return index, _run_one(fn, task, seed, context, cache_path)
+def _indexed_run(index, fn, task, seed, context, cache_path, code):
+    return index, _run_one(fn, task, seed, context, cache_path, code)

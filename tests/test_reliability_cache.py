@@ -1,13 +1,17 @@
 """Every cache entry is verified on read: task CSVs and Figure 2's arm pools.
 
-A corrupt, truncated, empty or wrong-schema entry is logged as one line naming the file,
-discarded and recomputed, and the run's results equal a clean run's.
+A corrupt, truncated, empty or wrong-schema entry, an entry copied from another task's (or
+pool's) file, one written by other code, and one that cannot be read at all (a directory in its
+place, an OSError) is logged as one line naming the file, discarded and recomputed, and the
+run's results equal a clean run's.
 """
 
 from __future__ import annotations
 
+import errno
 import json
 import logging
+import os
 import shutil
 import uuid
 from pathlib import Path
@@ -74,8 +78,31 @@ def _plain_csv(path: Path) -> None:
     path.write_bytes(body)
 
 
+def _copy_of_another_task(path: Path) -> None:
+    """``cp <entry A> <entry B>``: a whole, valid entry, of another task."""
+    other = min(entry for entry in path.parent.glob("*.csv") if entry != path)
+    shutil.copyfile(other, path)
+
+
+def _other_code(path: Path) -> None:
+    """The same task's entry with an intact hash, as another version of the code wrote it."""
+    marker, _, body = path.read_bytes().partition(b"\n")
+    header = json.loads(marker[len(_tasks._MARKER_PREFIX):])
+    header["code"] = "pipelines.elsewhere.draws_task:0123456789abcdef:fedcba9876543210"
+    path.write_bytes(_tasks._MARKER_PREFIX + json.dumps(header).encode() + b"\n" + body)
+
+
+def _directory(path: Path) -> None:
+    """A directory (with a file in it) where the entry was."""
+    path.unlink()
+    path.mkdir()
+    (path / "inside.csv").write_text("x\n1\n")
+
+
 DAMAGES = {"truncated": _truncate, "corrupt": _flip_a_digit, "empty": _empty,
-           "wrong_schema": _rename_a_column, "no_marker": _plain_csv}
+           "wrong_schema": _rename_a_column, "no_marker": _plain_csv,
+           "copied_from_another_task": _copy_of_another_task, "other_code": _other_code,
+           "a_directory": _directory}
 
 
 @pytest.fixture
@@ -111,6 +138,39 @@ def test_a_damaged_task_entry_is_logged_discarded_and_recomputed(tmp_path, call_
     # Only the damaged task ran again; its entry is whole now.
     assert len(calls(call_dir)) == 4 and len(calls(call_dir)) - len(set(calls(call_dir))) == 1
     assert _tasks.read_cache_entry(damaged) is not None
+
+
+@pytest.mark.parametrize("error", [errno.EACCES, errno.EIO, errno.EISDIR])
+def test_an_entry_that_cannot_be_read_is_logged_discarded_and_recomputed(
+        tmp_path, call_dir, caplog, monkeypatch, error):
+    clean = _run(tmp_path / "out", call_dir)
+    unreadable = sorted((tmp_path / "out" / "cache" / "tasks" / FIGURE).glob("*.csv"))[2]
+    read_bytes = Path.read_bytes
+
+    def fail_once_on_the_entry(path):
+        if path == unreadable and not getattr(fail_once_on_the_entry, "failed", False):
+            fail_once_on_the_entry.failed = True
+            raise OSError(error, os.strerror(error), str(path))
+        return read_bytes(path)
+
+    monkeypatch.setattr(Path, "read_bytes", fail_once_on_the_entry)
+    with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
+        again = _run(tmp_path / "out", call_dir)
+    pd.testing.assert_frame_equal(again, clean)
+    [record] = _discard_records(caplog)
+    assert str(unreadable) in record.message and os.strerror(error) in record.message
+    assert calls(call_dir) == [0, 1, 2, 2]
+
+
+def test_a_copied_entry_is_named_as_another_task_s(tmp_path, call_dir, caplog):
+    _run(tmp_path / "out", call_dir)
+    first, second = sorted((tmp_path / "out" / "cache" / "tasks" / FIGURE).glob("*.csv"))[:2]
+    shutil.copyfile(first, second)
+    with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
+        assert _tasks.read_cache_entry(second) is None
+    [record] = _discard_records(caplog)
+    assert f"{second}: the entry of another task ({first.stem})" in record.message
+    assert not second.exists() and _tasks.read_cache_entry(first) is not None
 
 
 def test_an_intact_entry_is_read_without_a_log_line_or_a_call(tmp_path, call_dir, caplog):
@@ -180,20 +240,35 @@ def _pool_arrays(pool) -> dict:
 def _wrong_shapes(path: Path, pool) -> None:
     """A digest that matches, but features without their third column."""
     arrays = {**_pool_arrays(pool), "features": pool.features[:, :2]}
-    _save_raw(path, digest=np.array(planning._pool_digest(arrays)), **arrays)
+    _save_raw(path, key=np.array(path.stem),
+              digest=np.array(planning._pool_digest(arrays, path.stem)), **arrays)
 
 
 def _no_digest(path: Path, pool) -> None:
     _save_raw(path, **_pool_arrays(pool))
 
 
+def _pool_of_another_key(path: Path, pool) -> None:
+    """``cp <pool A> <pool B>``: a whole, valid pool file, of another key."""
+    other = path.with_name(f"other-{path.name}")
+    planning.save_pool(pool, other)
+    other.replace(path)
+
+
+def _directory_pool(path: Path) -> None:
+    path.unlink()
+    path.mkdir()
+    (path / "inside.npz").write_bytes(b"")
+
+
 POOL_DAMAGES = {"truncated": _truncate_pool, "corrupt": _flip_a_pool_byte, "empty": _empty,
-                "wrong_schema": _wrong_shapes, "no_digest": _no_digest}
+                "wrong_schema": _wrong_shapes, "no_digest": _no_digest,
+                "copied_from_another_key": _pool_of_another_key, "a_directory": _directory_pool}
 
 
 def _damage_pool(name: str, path: Path, pool) -> None:
     damage = POOL_DAMAGES[name]
-    if name in ("wrong_schema", "no_digest"):
+    if name in ("wrong_schema", "no_digest", "copied_from_another_key"):
         damage(path, pool)
     else:
         damage(path)
@@ -237,7 +312,20 @@ def fig2_smoke(tmp_path_factory):
     return fig2.run(cfg), cfg, outputs
 
 
-@pytest.mark.parametrize("damage", ["truncated", "empty"])
+def _copy_another_pool(pools: list[Path]) -> Path:
+    shutil.copyfile(pools[1], pools[0])
+    return pools[0]
+
+
+def _damaged_pool(damage: str, pools: list[Path]) -> Path:
+    if damage == "copied_from_another_key":
+        return _copy_another_pool(pools)
+    _damage_pool(damage, pools[0], None)
+    return pools[0]
+
+
+@pytest.mark.parametrize("damage", ["truncated", "empty", "copied_from_another_key",
+                                    "a_directory"])
 def test_fig2_recomputes_a_damaged_pool_to_the_clean_tables(fig2_smoke, tmp_path, caplog,
                                                              damage):
     clean, cfg, outputs = fig2_smoke
@@ -245,7 +333,7 @@ def test_fig2_recomputes_a_damaged_pool_to_the_clean_tables(fig2_smoke, tmp_path
     shutil.copytree(outputs / "cache", copy / "cache")
     pools = sorted((copy / "cache" / "arm").glob("*.npz"))
     assert len(pools) == 4
-    _damage_pool(damage, pools[0], None)
+    _damaged_pool(damage, pools)
     cfg = OmegaConf.merge(cfg, {"paths": {"outputs": str(copy)}})
     with caplog.at_level(logging.INFO, logger="pipelines.fig2"):
         again = fig2.run(cfg)

@@ -21,8 +21,10 @@ Array conventions: ``thetas[theta, feature]``, ``pool_features[trajectory, featu
 from __future__ import annotations
 
 import hashlib
+import shutil
 import zipfile
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from scipy.optimize import minimize
@@ -369,9 +371,10 @@ class CorruptPoolError(ValueError):
     """A pool file that is not a complete pool as :func:`save_pool` wrote it."""
 
 
-def _pool_digest(arrays: dict[str, np.ndarray]) -> str:
-    """sha256 over every array's name, dtype, shape and bytes."""
-    digest = hashlib.sha256()
+def _pool_digest(arrays: dict[str, np.ndarray], key: str) -> str:
+    """sha256 over the pool's key (its file name's stem) and every array's name, dtype, shape
+    and bytes."""
+    digest = hashlib.sha256(f"key:{key}".encode())
     for name in _POOL_ARRAYS:
         array = np.ascontiguousarray(arrays[name])
         digest.update(f"{name}:{array.dtype.str}:{array.shape}".encode())
@@ -380,12 +383,14 @@ def _pool_digest(arrays: dict[str, np.ndarray]) -> str:
 
 
 def save_pool(pool: TrajectoryPool, path) -> None:
-    """Write ``pool`` to ``path`` (npz) through a temporary file and a rename, with a content
-    digest that :func:`load_pool` checks."""
+    """Write ``pool`` to ``path`` (npz) through a temporary file and a rename, with its key (the
+    file name's stem) and a digest over the key and the content, which :func:`load_pool`
+    checks."""
     arrays = {"trajectories": pool.trajectories, "features": pool.features,
               "source_thetas": pool.source_thetas, "families": np.asarray(pool.families, bool)}
+    key = Path(path).stem
     with atomic_path(path) as temporary, open(temporary, "wb") as handle:
-        np.savez(handle, digest=np.array(_pool_digest(arrays)), **arrays)
+        np.savez(handle, key=np.array(key), digest=np.array(_pool_digest(arrays, key)), **arrays)
 
 
 def _check_pool_shapes(arrays: dict[str, np.ndarray]) -> str:
@@ -411,23 +416,32 @@ def load_pool(path) -> TrajectoryPool:
     Raises
     ------
     CorruptPoolError
-        If the file is unreadable (empty, truncated, not an npz), lacks an array or the
-        digest, does not match its digest, or holds arrays of the wrong shapes; the message
-        starts with the path.
+        If the file is unreadable (a directory, no permission, empty, truncated, not an npz),
+        lacks an array, the key or the digest, holds the pool of another key (a file copied
+        from another pool's), does not match its digest, or holds arrays of the wrong shapes;
+        the message starts with the path. A directory in the pool's place is removed first,
+        so that the pool can be written there again.
     """
-    wanted = (*_POOL_ARRAYS, "digest")
+    path = Path(path)
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+        raise CorruptPoolError(f"{path}: a directory, not a pool file (removed)")
+    wanted = (*_POOL_ARRAYS, "key", "digest")
     try:
         with np.load(path, allow_pickle=False) as data:
             missing = [name for name in wanted if name not in data.files]
             if missing:
                 raise CorruptPoolError(f"{path}: not a pool file (no {', '.join(missing)})")
             arrays = {name: data[name] for name in _POOL_ARRAYS}
-            stored_digest = str(data["digest"])
+            stored_key, stored_digest = str(data["key"]), str(data["digest"])
     except CorruptPoolError:
         raise
     except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile) as error:
         raise CorruptPoolError(f"{path}: unreadable ({type(error).__name__}: {error})") from None
-    if _pool_digest(arrays) != stored_digest:
+    if stored_key != path.stem:
+        raise CorruptPoolError(f"{path}: the pool of another key ({stored_key}): copied or "
+                               "moved here")
+    if _pool_digest(arrays, stored_key) != stored_digest:
         raise CorruptPoolError(f"{path}: content does not match its digest (corrupt)")
     problem = _check_pool_shapes(arrays)
     if problem:
