@@ -50,6 +50,7 @@ from pipelines._outputs import (
 )
 from pipelines._overrides import job_configs
 from pipelines._tasks import (
+    interruptible,
     lookup,
     plain_config,
     read_csv,
@@ -224,19 +225,25 @@ def hydra_entry(pipeline: str, config_name: str) -> Callable[[], Any]:
 
     @functools.wraps(hydra_main)
     def main(*arguments, **keywords):
-        # Hydra creates the outputs folder before the config can be validated: note what
-        # already exists, so a run stopped by a bad config removes exactly what it created.
-        _remember_existing_folders(sys.argv[1:])
-        try:
-            # every job of a multirun is checked before the first one starts, so a bad value
-            # in the sweep leaves no sweep folder and no half-finished sweep behind
-            module = None
-            for cfg in job_configs(CONF_DIR, config_name, sys.argv[1:]):
-                module = module or _pipeline_module(name)
-                module.validate(cfg)
-        except ConfigError as error:
-            print(f"error: {error}", file=sys.stderr, flush=True)
-            raise SystemExit(2) from None
-        return hydra_main(*arguments, **keywords)
+        # SIGTERM (kill, timeout, scancel) ends the run as Ctrl-C does, workers included
+        with interruptible():
+            return _validated_then_run(hydra_main, name, config_name, arguments, keywords)
 
     return main
+
+
+def _validated_then_run(hydra_main, name: str, config_name: str, arguments, keywords):
+    # Hydra creates the outputs folder before the config can be validated: note what already
+    # exists, so a run stopped by a bad config removes exactly what it created.
+    _remember_existing_folders(sys.argv[1:])
+    try:
+        # every job of a multirun is checked before the first one starts, so a bad value in
+        # the sweep leaves no sweep folder and no half-finished sweep behind
+        module = None
+        for cfg in job_configs(CONF_DIR, config_name, sys.argv[1:]):
+            module = module or _pipeline_module(name)
+            module.validate(cfg)
+    except ConfigError as error:
+        print(f"error: {error}", file=sys.stderr, flush=True)
+        raise SystemExit(2) from None
+    return hydra_main(*arguments, **keywords)

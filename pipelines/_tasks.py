@@ -21,6 +21,7 @@ the file, discarded and recomputed.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import inspect
@@ -31,14 +32,17 @@ import numbers
 import os
 import re
 import shutil
+import signal
 import sys
-from collections.abc import Callable, Mapping, Sequence
+import threading
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import joblib
 import numpy as np
 import pandas as pd
+from joblib.externals.loky import reusable_executor
 from omegaconf import DictConfig, ListConfig, OmegaConf
 from tqdm.auto import tqdm
 
@@ -379,3 +383,49 @@ def _compute(fn, tasks, seeds, context, paths, pending, n_jobs, code):
 
 def _indexed_run(index, fn, task, seed, context, cache_path, code):
     return index, _run_one(fn, task, seed, context, cache_path, code)
+
+
+# --- interrupts --------------------------------------------------------------------------------
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (``kill``, ``timeout``, ``scancel``) raised as a KeyboardInterrupt, so that it
+    takes the way out Ctrl-C takes."""
+
+
+def _raise_terminated(signum, frame) -> None:
+    raise Terminated(signal.Signals(signum).name)
+
+
+def stop_workers() -> None:
+    """Kill joblib's worker processes now, and their children: every ``joblib.Parallel`` of the
+    pipelines (``run_tasks``, the pools, Hydra's joblib launcher) reuses loky's one executor,
+    whose idle workers would otherwise outlive an interrupted parent for minutes."""
+    executor = reusable_executor._executor  # None when no worker was ever started
+    if executor is not None:
+        executor.shutdown(wait=False, kill_workers=True)
+
+
+@contextlib.contextmanager
+def interruptible() -> Iterator[None]:
+    """Run the body with SIGTERM raised like SIGINT; on either, stop the workers and exit.
+
+    Prints one line (``interrupted by SIGTERM ...``) and raises ``SystemExit(128 + signal)``,
+    the shell's code for a process ended by that signal (143, 130). Every output is written
+    atomically, so an interrupted run leaves no partial file, and a rerun resumes from the
+    tasks cached so far. Outside the main thread, where Python cannot set a handler, SIGTERM is
+    left as it is.
+    """
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
+    try:
+        yield
+    except KeyboardInterrupt as interrupt:
+        stop_workers()
+        number = signal.SIGTERM if isinstance(interrupt, Terminated) else signal.SIGINT
+        print(f"interrupted by {number.name}: workers stopped; a rerun resumes from the cached "
+              "tasks", file=sys.stderr, flush=True)
+        raise SystemExit(128 + number) from None
+    finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)

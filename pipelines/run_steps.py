@@ -23,6 +23,8 @@ import shlex
 import sys
 import time
 
+from pipelines._tasks import interruptible
+
 
 def _exit_code(value) -> int:
     if value is None:
@@ -70,14 +72,16 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)
         return 2
     started = time.perf_counter()
-    for step in steps:
-        step_started = time.perf_counter()
-        code = run_step(step)
-        print(f"[{time.perf_counter() - step_started:.1f} s] {step}", flush=True)
-        if code != 0:
-            print(f"error: step {step!r} failed (exit code {code}); later steps not run",
-                  file=sys.stderr)
-            return code
+    # SIGTERM ends the steps as Ctrl-C does, the joblib workers they share included
+    with interruptible():
+        for step in steps:
+            step_started = time.perf_counter()
+            code = run_step(step)
+            print(f"[{time.perf_counter() - step_started:.1f} s] {step}", flush=True)
+            if code != 0:
+                print(f"error: step {step!r} failed (exit code {code}); later steps not run",
+                      file=sys.stderr)
+                return code
     print(f"[{time.perf_counter() - started:.1f} s] all {len(steps)} steps", flush=True)
     return 0
 

@@ -134,6 +134,7 @@ def test_with_one_ground_truth_every_claim_on_a_stderr_over_r_star_fails(pipelin
         assert REASON in claim.evidence or "empty along the ground-truth axis" in claim.evidence
 
 
+@pytest.mark.slow
 def test_fig6_with_one_ground_truth_does_not_pass_on_a_rise_of_unknown_noise(run_module):
     """The command of the report: `fig6 experiment=fig6_smoke n_ground_truths=1`."""
     done = run_module("pipelines.fig6", "experiment=fig6_smoke", "n_ground_truths=1",
