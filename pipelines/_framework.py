@@ -34,7 +34,6 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 
 from pipelines._outputs import (
-    CLAIM_COLUMNS,
     Claim,
     check_tables,
     collect_claims,
@@ -46,7 +45,6 @@ from pipelines._outputs import (
     write_job_description,
     write_results,
     write_tables,
-    write_text_atomic,
 )
 from pipelines._overrides import job_configs
 from pipelines._tasks import (
@@ -57,6 +55,7 @@ from pipelines._tasks import (
     run_tasks,
     task_hash,
     write_csv_atomic,
+    write_text_atomic,
 )
 from pipelines._validation import (
     Base,
@@ -68,6 +67,7 @@ from pipelines._validation import (
     ordered,
     validator,
 )
+from pipelines.report import CLAIM_COLUMNS, build_report, record_provenance
 
 __all__ = [
     "Base",
@@ -180,8 +180,6 @@ def execute(module: ModuleType, cfg: Any) -> list[Claim] | None:
         _abort(error, run_dir, cfg)
     write_tables(tables, run_dir)
     log.info("tables: %s", ", ".join(str(run_dir / f"{name}.csv") for name in tables))
-    from pipelines.report import build_report, record_provenance
-
     config = run_dir / ".hydra" / "config.yaml"
     if hydra_config.mode == RunMode.MULTIRUN:
         write_job_description(run_dir, module)

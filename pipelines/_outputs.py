@@ -20,19 +20,17 @@ from types import ModuleType
 
 import pandas as pd
 
-from rrc.io import atomic_path
-
 try:
     import fcntl
 except ImportError:  # not POSIX: concurrent pipelines may then race on claims.csv
     fcntl = None
 
-from pipelines._tasks import read_csv, write_csv_atomic
+from pipelines._tasks import read_csv, write_csv_atomic, write_text_atomic
+from pipelines.report import CLAIM_COLUMNS, build_report
 from rrc.plotting.style import save_figure
 
 log = logging.getLogger(__name__)
 
-CLAIM_COLUMNS = ["figure", "claim", "passed", "evidence"]
 PIPELINE_FILE = "pipeline.json"
 
 
@@ -54,14 +52,6 @@ class Claim:
         except Exception as error:  # noqa: BLE001 - any failure of a check is a failed claim
             return cls(figure, claim, False, f"check raised {type(error).__name__}: {error}")
         return cls(figure, claim, bool(passed), str(evidence))
-
-
-def write_text_atomic(text: str, path: str | os.PathLike) -> Path:
-    """Write ``text`` to ``path`` through a temporary file and a rename."""
-    path = Path(path)
-    with atomic_path(path) as temporary:
-        temporary.write_text(text, encoding="utf-8")
-    return path
 
 
 def module_name(module: ModuleType) -> str:
@@ -155,8 +145,6 @@ def merge_claims(
     other's rows. With ``rebuild_report`` the report is rebuilt under the same lock, so a
     report built from an older claims.csv never overwrites a newer one.
     """
-    from pipelines.report import build_report
-
     path = Path(outputs) / "report" / "claims.csv"
     new = pd.DataFrame([vars(claim) for claim in claims], columns=CLAIM_COLUMNS)
     with _exclusive_lock(path.with_name(".claims.lock")):

@@ -17,6 +17,7 @@ import json
 import logging
 import os
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -24,8 +25,10 @@ import pandas as pd
 import yaml
 from hydra.core.override_parser.overrides_parser import OverridesParser
 
+import pipelines
 from pipelines._outputs import PIPELINE_FILE, publish, write_tables
 from pipelines._tasks import read_csv
+from pipelines.report import PROVENANCE_FILE, build_report, record_provenance
 
 log = logging.getLogger(__name__)
 
@@ -86,6 +89,21 @@ def aggregate_multirun(sweep_dir: str | os.PathLike) -> dict[str, pd.DataFrame]:
     return {name: pd.concat(tables, ignore_index=True) for name, tables in parts.items()}
 
 
+def sweep_provenance(sweep_dir: str | os.PathLike, folder: str | os.PathLike) -> Path:
+    """``record_provenance`` for a merged multirun: every job's config, the first job's commit,
+    the wall time from the earliest job's start to now."""
+    configs, starts, commits = [], [], []
+    for job in job_folders(sweep_dir):
+        configs.append(job / ".hydra" / "config.yaml")
+        record_path = job / PROVENANCE_FILE
+        if record_path.exists():
+            record = json.loads(record_path.read_text(encoding="utf-8"))
+            starts.append(float(record["started_epoch"]))
+            commits.append(record["commit"])
+    return record_provenance(folder, configs, min(starts, default=time.time()),
+                             commit=commits[0] if commits else None)
+
+
 def _pipeline_module_name(sweep_dir: Path) -> str:
     for folder in job_folders(sweep_dir):
         description = folder / PIPELINE_FILE
@@ -119,8 +137,6 @@ def _outputs_of(sweep_dir: Path) -> str:
 
 
 def _pipeline_names() -> list[str]:
-    import pipelines
-
     return sorted(path.stem for path in Path(next(iter(pipelines.__path__))).glob("*.py")
                   if not path.stem.startswith("_") and path.stem not in _NOT_PIPELINES)
 
@@ -171,8 +187,6 @@ def main(argv: list[str] | None = None) -> int:
     # Like a single run, failed claims do not fail the command: `pipelines.verify` does.
     outputs = args.outputs or _outputs_of(args.sweep_dir)
     publish(module, tables, outputs)
-    from pipelines.report import build_report, sweep_provenance
-
     sweep_provenance(args.sweep_dir, Path(outputs) / "results" / module.FIGURE)
     build_report(outputs)
     return 0

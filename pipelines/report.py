@@ -26,7 +26,12 @@ from pathlib import Path
 
 import pandas as pd
 
+from pipelines._tasks import read_csv, write_text_atomic
+from rrc.io import atomic_path
+
 VERSIONED = ("numpy", "scipy", "pandas", "matplotlib", "joblib", "hydra-core")
+CLAIM_COLUMNS = ["figure", "claim", "passed", "evidence"]
+"""The columns of ``<outputs>/report/claims.csv``: one row per claim checked on the data."""
 
 FIGURE_ORDER = ["appendix_a", "fig2", "fig3", "fig4", "fig4_soft", "fig5", "fig6", "fig6_adaptive",
                 "fig6_scenes"]
@@ -63,8 +68,6 @@ def record_provenance(folder: str | os.PathLike, configs, started: float,
     commit : str, optional
         ``git_commit()`` when omitted.
     """
-    from pipelines._outputs import write_text_atomic
-
     record = {
         "commit": commit or git_commit(),
         "configs": [str(path) for path in configs],
@@ -225,9 +228,6 @@ def render_report(figures: list[str], claims: pd.DataFrame,
 
 def build_report(outputs: str | os.PathLike) -> Path:
     """Rebuild ``<outputs>/report/index.html``; returns its path."""
-    from pipelines._outputs import CLAIM_COLUMNS, write_text_atomic
-    from pipelines._tasks import read_csv
-
     outputs = Path(outputs)
     claims_path = outputs / "report" / "claims.csv"
     claims = read_csv(claims_path) if claims_path.exists() else pd.DataFrame(columns=CLAIM_COLUMNS)
@@ -236,23 +236,6 @@ def build_report(outputs: str | os.PathLike) -> Path:
     robustness = read_csv(robustness_path) if robustness_path.exists() else None
     html_text = render_report(figures, claims, robustness, load_provenance(outputs))
     return write_text_atomic(html_text, outputs / "report" / "index.html")
-
-
-def sweep_provenance(sweep_dir: str | os.PathLike, folder: str | os.PathLike) -> Path:
-    """``record_provenance`` for a merged multirun: every job's config, the first job's commit,
-    the wall time from the earliest job's start to now."""
-    from pipelines.aggregate import job_folders
-
-    configs, starts, commits = [], [], []
-    for job in job_folders(sweep_dir):
-        configs.append(job / ".hydra" / "config.yaml")
-        record_path = job / PROVENANCE_FILE
-        if record_path.exists():
-            record = json.loads(record_path.read_text(encoding="utf-8"))
-            starts.append(float(record["started_epoch"]))
-            commits.append(record["commit"])
-    return record_provenance(folder, configs, min(starts, default=time.time()),
-                             commit=commits[0] if commits else None)
 
 
 def load_provenance(outputs: str | os.PathLike) -> dict[str, dict]:
@@ -273,7 +256,8 @@ def load_provenance(outputs: str | os.PathLike) -> dict[str, dict]:
             if source.exists():
                 target.parent.mkdir(parents=True, exist_ok=True)
                 if not target.exists() or source.read_bytes() != target.read_bytes():
-                    shutil.copyfile(source, target)
+                    with atomic_path(target) as temporary:  # never a half-copied config
+                        shutil.copyfile(source, temporary)
             if target.exists():
                 links.append(f"configs/{target.name}")
         records[figure] = {**record, "config_links": links}
@@ -282,13 +266,20 @@ def load_provenance(outputs: str | os.PathLike) -> dict[str, dict]:
     return records
 
 
+def outputs_folder_error(outputs: str | os.PathLike) -> str:
+    """The one-line error for an ``--outputs`` that is not a folder; "" when it is one."""
+    if Path(outputs).is_dir():
+        return ""
+    return (f"error: --outputs: {outputs}: no such folder; allowed: the paths.outputs folder of "
+            "earlier runs")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--outputs", default="outputs", help="outputs folder (default: outputs)")
     args = parser.parse_args(argv)
-    if not Path(args.outputs).is_dir():
-        print(f"error: --outputs: {args.outputs}: no such folder; allowed: the paths.outputs "
-              "folder of earlier runs", file=sys.stderr)
+    if error := outputs_folder_error(args.outputs):
+        print(error, file=sys.stderr)
         return 2
     print(build_report(args.outputs))
     return 0

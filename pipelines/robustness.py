@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import json
 import os
 import sys
 from pathlib import Path
@@ -22,6 +23,7 @@ import pandas as pd
 from pipelines._outputs import PIPELINE_FILE, collect_claims, write_csv_atomic
 from pipelines._tasks import read_csv
 from pipelines.aggregate import job_folders, job_overrides
+from pipelines.report import build_report
 
 ROBUSTNESS_COLUMNS = ["figure", "claim", "variant", "passed", "evidence"]
 # Overrides that change where or how a job runs, not what it computes.
@@ -38,8 +40,6 @@ def variant_name(overrides: dict) -> str:
 
 def job_claims(folder: Path) -> pd.DataFrame:
     """The claims of one multirun job, checked on its own tables."""
-    import json
-
     description = json.loads((folder / PIPELINE_FILE).read_text(encoding="utf-8"))
     name = description["module"]
     if not name.startswith("pipelines."):
@@ -89,8 +89,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("root", type=Path, help="folder of the multiruns (make robustness)")
     parser.add_argument("--outputs", default="outputs", help="outputs folder (default: outputs)")
     args = parser.parse_args(argv)
-    from pipelines.report import build_report
-
     try:
         if not args.root.is_dir():
             raise FileNotFoundError(f"{args.root}: no such folder; allowed: the folder `make "

@@ -6,7 +6,8 @@
 rebuilds the report and prints one line per claim. ``--known-failure 'FIGURE: CLAIM'`` names a
 claim of the paper that this implementation checks and finds not to hold (documented in
 docs/DECISIONS.md): it is still printed as a failure, but only other failures change the exit
-code (``make reproduce`` uses it; ``make verify`` does not).
+code (``make reproduce`` uses it; ``make verify`` does not). An ``--outputs`` that is not a
+folder is one line ``error: --outputs: ...`` and exit code 2.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import sys
 from pathlib import Path
 
 from pipelines._outputs import PIPELINE_FILE, Claim, collect_claims, load_results, merge_claims
+from pipelines.report import outputs_folder_error
 
 
 def _check_folder(folder: Path) -> list[Claim]:
@@ -59,6 +61,9 @@ def main(argv: list[str] | None = None) -> int:
              "still checked and printed as FAIL, but does not make the exit code non-zero",
     )
     args = parser.parse_args(argv)
+    if error := outputs_folder_error(args.outputs):  # a wrong path, not a failed claim: exit 2
+        print(error, file=sys.stderr)
+        return 2
     claims = verify(args.outputs)
     if not claims:
         print(f"error: no saved results under {Path(args.outputs) / 'results'}", file=sys.stderr)
