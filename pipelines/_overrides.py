@@ -15,6 +15,7 @@ import re
 from pathlib import Path
 
 from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
 from hydra.core.hydra_config import HydraConfig
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.override_parser.types import ValueType
@@ -37,8 +38,9 @@ def _compose(config_dir: Path, config_name: str, overrides: list[str] = (),
         return compose(config_name, overrides=list(overrides), return_hydra_config=with_hydra)
 
 
-def _allowed_keys(config: DictConfig, dotted_key: str) -> str:
-    """The keys next to ``dotted_key`` in ``config`` (its deepest existing parent's), readable."""
+def _allowed_keys(config: DictConfig, dotted_key: str, how_to_add: str = "") -> str:
+    """The keys next to ``dotted_key`` in ``config`` (its deepest existing parent's), readable;
+    ``how_to_add`` is Hydra's suggestion of the override that adds the key."""
     parts = dotted_key.split(".")[:-1]
     while parts and not isinstance(OmegaConf.select(config, ".".join(parts)),
                                    DictConfig | ListConfig):
@@ -47,9 +49,9 @@ def _allowed_keys(config: DictConfig, dotted_key: str) -> str:
     parent = OmegaConf.select(config, parent_key) if parent_key else config
     if isinstance(parent, ListConfig):
         return f"indices 0..{len(parent) - 1} of '{parent_key}' (it has {len(parent)} items)"
-    keys = ", ".join(sorted(str(key) for key in parent.keys()))
+    keys = ", ".join(sorted(str(key) for key in parent.keys())) or "none yet"
     where = f"under '{parent_key}'" if parent_key else "at the top level"
-    return f"one of the keys {where}: {keys} (prefix a new key with +)"
+    return f"one of the keys {where}: {keys} (prefix a new key with +{how_to_add})"
 
 
 def _allowed_groups(config_dir: Path, config_name: str) -> str:
@@ -65,20 +67,16 @@ def _one_line(error: Exception, config_dir: Path, config_name: str, overrides: l
     if unknown and renamed(unknown.group(1)):
         return renamed(unknown.group(1))
     if unknown:
-        key = unknown.group(1)
-        if "@" in key or "/" in key:
-            allowed = _allowed_groups(config_dir, config_name)
-        else:
-            config = _compose(config_dir, config_name, with_hydra=key.startswith("hydra."))
-            allowed = _allowed_keys(config, key)
-        return f"{key}: not a key of the {config_name} config; allowed: {allowed}"
-    missing = re.search(r"Could not find '([^'/]+)/([^']+)'", message)
+        return _unknown_key(unknown.group(1), message, cause, config_dir, config_name)
+    missing = re.search(r"Could not find '([^'/]+)/([^']*)'", message)
     if missing:
         group, option = missing.groups()
         options = re.findall(r"^\t(\S+)$", message.split("Config search path")[0], re.MULTILINE)
         if group == "experiment":
             options = [name for name in options if _owner(config_dir, name) == config_name]
         allowed = ", ".join(options) if options else f"the files of conf/{group}/"
+        if not option:  # `group=` with nothing after the =
+            return f"{group}: no option given; allowed: one of {allowed}"
         return f"{group}: no option '{option}'; allowed: {allowed}"
     merging = re.match(r"Error merging override (\S+?)=", message)
     if merging:
@@ -98,6 +96,11 @@ def _one_line(error: Exception, config_dir: Path, config_name: str, overrides: l
         key = deleting.group(1)
         allowed = _allowed_keys(_compose(config_dir, config_name), key)
         return f"~{key}: not a key of the {config_name} config; allowed: {allowed}"
+    undeletable = re.match(r"Could not delete '([^']+)'. No match in the defaults list", message)
+    if undeletable:
+        group = undeletable.group(1)
+        return (f"~{group}: not in the defaults list of conf/{config_name}.yaml; allowed: "
+                f"{_allowed_groups(config_dir, config_name)}")
     repeated = re.match(r"(\S+) appears more than once in the final defaults list", message)
     if repeated:
         group = repeated.group(1)
@@ -105,6 +108,24 @@ def _one_line(error: Exception, config_dir: Path, config_name: str, overrides: l
                 f"{group}=<option> (without +) to replace it")
     text = " ".join(line.strip() for line in message.splitlines() if line.strip())
     return f"overrides: {text}; allowed: overrides that compose with conf/{config_name}.yaml"
+
+
+def _unknown_key(key: str, message: str, cause: list[str], config_dir: Path,
+                 config_name: str) -> str:
+    """``key`` (or, for a mapping given as its value, the new key inside it) is not in the
+    config; the keys that are, and how to add one."""
+    if "@" in key or "/" in key:
+        allowed = _allowed_groups(config_dir, config_name)
+        return f"{key}: not a key of the {config_name} config; allowed: {allowed}"
+    inner = re.search(r"full_key: (\S+)", "\n".join(cause))
+    suggestion = re.search(r"To append to your config use (\S+)", message)
+    how_to_add = ""
+    if inner and inner.group(1).startswith(f"{key}.") and suggestion:
+        # `costs={off:1.0}` merges into the mapping at `costs`: `off` is the unknown key
+        key, how_to_add = inner.group(1), f": {suggestion.group(1)}"
+    config = _compose(config_dir, config_name, with_hydra=key.startswith("hydra."))
+    allowed = _allowed_keys(config, key, how_to_add)
+    return f"{key}: not a key of the {config_name} config; allowed: {allowed}"
 
 
 def _owner(config_dir: Path, preset: str) -> str | None:
@@ -117,23 +138,37 @@ def _owner(config_dir: Path, preset: str) -> str | None:
 
 def sweep_jobs(parsed) -> list[list[str]]:
     """The jobs of a multirun: the cartesian product of every sweep override's values (Hydra's
-    basic sweeper does the same), each job a list of ``key=value`` overrides. Raises
-    ValueError for a sweep that needs the config to expand (a glob)."""
+    basic sweeper does the same), each job a list of ``key=value`` overrides.
+
+    A glob over a config group (``env=glob(*)``) expands to the group's options when the
+    overrides were parsed with a config loader (:func:`expand_sweep` does); without one, and
+    for a sweep that is not discrete (an interval, for an optimizing sweeper), raises
+    ValueError.
+    """
     choices: dict[str, list[str]] = {}  # a key given twice: the last one wins, as in Hydra
     for override in parsed:
         key = override.get_key_element()
+        glob = override.value_type == ValueType.GLOB_CHOICE_SWEEP
         if not override.is_sweep_override():
             choices[key] = [f"{key}={override.get_value_element_as_str()}"]
-        elif override.is_discrete_sweep() and override.value_type != ValueType.GLOB_CHOICE_SWEEP:
+        elif override.is_discrete_sweep() and not (glob and override.config_loader is None):
             choices[key] = [f"{key}={value}" for value in override.sweep_string_iterator()]
         else:
             raise ValueError(f"{key}: a sweep of type {override.value_type.name}")
     return [list(job) for job in itertools.product(*choices.values())]
 
 
-def _parse(arguments: list[str]):
-    """The overrides parsed one by one, so that a malformed one is named."""
-    parser = OverridesParser.create()
+def expand_sweep(config_dir: Path, overrides: list[str]) -> list[list[str]]:
+    """:func:`sweep_jobs` of ``overrides``, a glob expanded against its group's options in
+    ``config_dir`` (and in the search path's plugins, as Hydra's sweeper expands it)."""
+    with initialize_config_dir(str(config_dir), version_base="1.3"):
+        return sweep_jobs(_parse(overrides, GlobalHydra.instance().config_loader()))
+
+
+def _parse(arguments: list[str], config_loader=None):
+    """The overrides parsed one by one, so that a malformed one is named; a ``config_loader``
+    lets a glob sweep list its group's options."""
+    parser = OverridesParser.create(config_loader=config_loader)
     parsed = []
     for argument in arguments:
         try:
@@ -179,11 +214,11 @@ def job_configs(config_dir: Path, config_name: str, arguments: list[str]) -> lis
         return []
     multirun = any(argument in _MULTIRUN_FLAGS for argument in arguments)
     overrides = [argument for argument in arguments if argument not in _MULTIRUN_FLAGS]
-    parsed = _parse(overrides)
+    _parse(overrides)  # a malformed override is named before anything is composed
     if multirun:
         try:
-            jobs = sweep_jobs(parsed)
-        except ValueError:  # a sweep this cannot expand (glob) is Hydra's to check
+            jobs = expand_sweep(config_dir, overrides)
+        except ValueError:  # a sweep this cannot expand (an interval) is Hydra's to check
             return []
     else:
         jobs = [overrides]

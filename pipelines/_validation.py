@@ -135,7 +135,25 @@ def _allowed(error: dict) -> str:
     return _KINDS.get(error["type"].split("_")[0], error["msg"].removeprefix("Input should be "))
 
 
-def _one_line(error: ValidationError, data: Any) -> str:
+def _group_targets(schema: type[BaseModel], loc: tuple) -> tuple[str, ...]:
+    """The ``_target_`` values of the options of the config group at ``loc`` in ``schema``."""
+    models: list[type[BaseModel]] = [schema]
+    for part in loc:
+        fields = [model.model_fields[part] for model in models if part in model.model_fields]
+        models = [option for field in fields for option in _models_in(field.annotation)]
+    return tuple(target for model in models
+                 for target in typing.get_args(getattr(model.model_fields.get("target"),
+                                                       "annotation", None)))
+
+
+def _models_in(annotation: Any) -> list[type[BaseModel]]:
+    """The models a field's annotation names (a model, a union or an optional of them)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    return [model for argument in typing.get_args(annotation) for model in _models_in(argument)]
+
+
+def _one_line(error: ValidationError, data: Any, schema: type[BaseModel]) -> str:
     errors, stem = error.errors(), _key(error.errors()[0], data)
     first = max((e for e in errors if _key(e, data).startswith(stem)),  # of a union's branches,
                 key=lambda e: len(_key(e, data)))                       # the one that got furthest
@@ -148,6 +166,9 @@ def _one_line(error: ValidationError, data: Any) -> str:
             message.split(":")[0]) else message
     if first["type"] == "missing":
         return f"{key}: missing; allowed: a value must be given"
+    targets = _group_targets(schema, first["loc"])
+    if first["type"] == "union_tag_not_found" and targets:  # the group removed (~group)
+        return f"{key}: no option of the group (no _target_); allowed: {_targets(targets)}"
     got = first["input"]
     if first["type"] == "union_tag_invalid":
         key, got = _join(key, re.findall(r"'([^']+)'", first["ctx"]["discriminator"])[-1]), \
@@ -164,7 +185,7 @@ def check(cfg: Any, schema: type[BaseModel]) -> BaseModel:
     try:
         return schema.model_validate(data)
     except ValidationError as error:
-        raise ConfigError(_one_line(error, data)) from None
+        raise ConfigError(_one_line(error, data, schema)) from None
 
 
 # --- checks of one key against another, declared in the model's body (``name = check(...)``) --
