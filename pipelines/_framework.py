@@ -18,6 +18,7 @@ in ``<paths.outputs>/figures/`` -> the claims merged into ``<paths.outputs>/repo
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import importlib
 import logging
@@ -52,6 +53,7 @@ from pipelines._tasks import (
     lookup,
     plain_config,
     read_csv,
+    refused_writes_exit,
     run_tasks,
     task_hash,
     write_csv_atomic,
@@ -152,7 +154,8 @@ def _remove_run_folder(run_dir: Path, outputs: Path | None) -> None:
         return
     _forget_log_files_under(run_dir)
     shutil.rmtree(run_dir, ignore_errors=True)
-    _remove_empty_folders(run_dir.parent, _EXISTING_BEFORE_RUN.get(outputs, outputs))
+    with contextlib.suppress(OSError):  # a folder that cannot be written cannot be emptied
+        _remove_empty_folders(run_dir.parent, _EXISTING_BEFORE_RUN.get(outputs, outputs))
 
 
 def _outputs_or_none(cfg: Any) -> Path | None:
@@ -167,11 +170,19 @@ def _abort(error: ConfigError, run_dir: Path, cfg: Any) -> None:
 
 
 def execute(module: ModuleType, cfg: Any) -> list[Claim] | None:
-    """One Hydra job of a pipeline ``module`` (called by the entry ``hydra_entry`` returns)."""
+    """One Hydra job of a pipeline ``module`` (called by the entry ``hydra_entry`` returns).
+
+    A write the file system refuses (read-only, no permission, disk full) ends the job with one
+    line and exit code 2, its run folder removed.
+    """
     started = _IMPORTED if _FIRST_JOB[0] else time.time()
     _FIRST_JOB[0] = False
-    hydra_config = HydraConfig.get()
-    run_dir = Path(hydra_config.runtime.output_dir)
+    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    with refused_writes_exit(lambda: _remove_run_folder(run_dir, _outputs_or_none(cfg))):
+        return _job(module, cfg, run_dir, started)
+
+
+def _job(module: ModuleType, cfg: Any, run_dir: Path, started: float) -> list[Claim] | None:
     try:
         module.validate(cfg)
         # a pipeline may find a bad value only once it builds its objects
@@ -181,7 +192,7 @@ def execute(module: ModuleType, cfg: Any) -> list[Claim] | None:
     write_tables(tables, run_dir)
     log.info("tables: %s", ", ".join(str(run_dir / f"{name}.csv") for name in tables))
     config = run_dir / ".hydra" / "config.yaml"
-    if hydra_config.mode == RunMode.MULTIRUN:
+    if HydraConfig.get().mode == RunMode.MULTIRUN:
         write_job_description(run_dir, module)
         record_provenance(run_dir, [config], started)
         return None

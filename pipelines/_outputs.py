@@ -81,9 +81,12 @@ def write_results(
     """Write the tables into ``<outputs>/results/<FIGURE>/`` with ``pipeline.json`` beside them.
 
     CSVs of an earlier run that this run no longer produces are removed, so the folder always
-    holds one consistent set of tables.
+    holds one consistent set of tables. ``pipeline.json`` is removed first and written last:
+    tables cut short by a failed write (a full disk) are never read as a complete set.
     """
     folder = Path(outputs) / "results" / module.FIGURE
+    if folder.is_dir():
+        (folder / PIPELINE_FILE).unlink(missing_ok=True)
     write_tables(tables, folder)
     for stale in folder.glob("*.csv"):
         if stale.stem not in tables:

@@ -23,7 +23,7 @@ from hydra.errors import HydraException
 from omegaconf import DictConfig, ListConfig, OmegaConf, open_dict
 from omegaconf.errors import OmegaConfBaseException
 
-from pipelines._validation import ConfigError, renamed
+from pipelines._validation import ConfigError, check_writable_folder, renamed
 
 _MULTIRUN_FLAGS = ("-m", "--multirun")
 _HYDRA_FLAGS = ("-h", "--help", "--hydra-help", "-c", "--cfg", "-i", "--info",
@@ -230,10 +230,25 @@ def job_configs(config_dir: Path, config_name: str, arguments: list[str]) -> lis
             raise ConfigError(_one_line(error, config_dir, config_name, job)) from None
         # as in a Hydra job: ${hydra:...} resolves, and the config has no hydra node
         HydraConfig.instance().set_config(config)
+        _check_writable(config, ["paths.outputs", "hydra.sweep.dir" if multirun else
+                                 "hydra.run.dir"])
         with open_dict(config):
             del config["hydra"]
         configs.append(_resolved(config))
     return configs
+
+
+def _check_writable(config: DictConfig, keys: list[str]) -> None:
+    """The outputs folder, and the folder Hydra creates first (the run's or the sweep's, by
+    default inside it), must be folders that can be created and written: Hydra's own failure
+    there is a traceback and exit code 1."""
+    for key in keys:
+        try:
+            folder = OmegaConf.select(config, key)
+        except OmegaConfBaseException:  # an interpolation that fails is named by _resolved
+            return
+        if isinstance(folder, str):
+            check_writable_folder(key, folder)
 
 
 def check_overrides(config_dir: Path, config_name: str, arguments: list[str]) -> None:

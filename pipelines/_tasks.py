@@ -47,7 +47,7 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 from tqdm.auto import tqdm
 
 from pipelines._validation import ConfigError
-from rrc.io import atomic_path
+from rrc.io import atomic_path, refused_write
 
 TaskFunction = Callable[[dict, np.random.Generator, Any], pd.DataFrame]
 
@@ -391,6 +391,32 @@ def _compute(fn, tasks, seeds, context, paths, pending, n_jobs, code):
 
 def _indexed_run(index, fn, task, seed, context, cache_path, code):
     return index, _run_one(fn, task, seed, context, cache_path, code)
+
+
+# --- writes the file system refuses ---------------------------------------------------------------
+
+WRITABLE = "an outputs folder (paths.outputs, hydra.run.dir) that can be written, with free space"
+
+
+@contextlib.contextmanager
+def refused_writes_exit(cleanup: Callable[[], None] | None = None) -> Iterator[None]:
+    """End the process with one line and exit code 2 when the file system refuses a write.
+
+    ``error: <path>: <what is wrong>; allowed: ...`` for a read-only file system, a missing
+    permission, a full disk or a file where a folder should be (:func:`rrc.io.refused_write`);
+    ``cleanup`` runs first (the run removes its half-written run folder). Any other error
+    passes through.
+    """
+    try:
+        yield
+    except OSError as error:
+        problem = refused_write(error)
+        if not problem:
+            raise
+        if cleanup is not None:
+            cleanup()
+        print(f"error: {problem}; allowed: {WRITABLE}", file=sys.stderr, flush=True)
+        raise SystemExit(2) from None
 
 
 # --- interrupts --------------------------------------------------------------------------------

@@ -24,6 +24,8 @@ from typing import Annotated, Any, Literal
 from omegaconf import DictConfig, ListConfig, OmegaConf
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from rrc.io import unwritable
+
 RENAMED = {
     "reward_space.count": "reward_space.n",
     "ground_truth_count": "n_ground_truths",
@@ -253,10 +255,14 @@ class Base(Schema):
 
     @model_validator(mode="after")
     def _outputs_is_a_directory(self):
-        existing = Path(self.paths.outputs).absolute()
-        while not existing.exists() and existing != existing.parent:
-            existing = existing.parent
-        if not self.paths.outputs.strip() or not existing.is_dir():
-            raise ConfigError(f"paths.outputs: got {describe(self.paths.outputs)}; allowed: a "
-                              "directory path")
+        check_writable_folder("paths.outputs", self.paths.outputs)
         return self
+
+
+def check_writable_folder(key: str, folder: str) -> None:
+    """ConfigError naming ``key`` when ``folder`` cannot be created and written (empty, below
+    a file, on a read-only file system, without permission)."""
+    problem = unwritable(folder) if folder.strip() else "empty"
+    if problem:
+        raise ConfigError(f"{key}: got {describe(folder)} ({problem}); allowed: a directory path "
+                          "that can be written")

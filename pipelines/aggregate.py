@@ -27,7 +27,7 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 
 import pipelines
 from pipelines._outputs import PIPELINE_FILE, publish, write_tables
-from pipelines._tasks import read_csv
+from pipelines._tasks import read_csv, refused_writes_exit
 from pipelines.report import PROVENANCE_FILE, build_report, record_provenance
 
 log = logging.getLogger(__name__)
@@ -167,6 +167,7 @@ def _check_sweep_dir(sweep_dir: Path) -> None:
             f"{sweep_dir}: not a multirun folder (no multirun.yaml); allowed: {_SWEEP_HINT}")
 
 
+@refused_writes_exit()  # a read-only or full outputs folder: one line, exit 2
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("sweep_dir", type=Path, help="the multirun folder (hydra.sweep.dir)")

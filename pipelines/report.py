@@ -26,7 +26,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from pipelines._tasks import read_csv, write_text_atomic
+from pipelines._tasks import read_csv, refused_writes_exit, write_text_atomic
 from rrc.io import atomic_path
 
 VERSIONED = ("numpy", "scipy", "pandas", "matplotlib", "joblib", "hydra-core")
@@ -274,6 +274,7 @@ def outputs_folder_error(outputs: str | os.PathLike) -> str:
             "earlier runs")
 
 
+@refused_writes_exit()  # a read-only or full outputs folder: one line, exit 2
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--outputs", default="outputs", help="outputs folder (default: outputs)")

@@ -21,7 +21,7 @@ from pathlib import Path
 import pandas as pd
 
 from pipelines._outputs import PIPELINE_FILE, collect_claims, write_csv_atomic
-from pipelines._tasks import read_csv
+from pipelines._tasks import read_csv, refused_writes_exit
 from pipelines.aggregate import job_folders, job_overrides
 from pipelines.report import build_report
 
@@ -84,6 +84,7 @@ def pass_rates(robustness: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["figure", "claim", "passed", "variants", "failing"])
 
 
+@refused_writes_exit()  # a read-only or full outputs folder: one line, exit 2
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("root", type=Path, help="folder of the multiruns (make robustness)")

@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 
 from pipelines._outputs import PIPELINE_FILE, Claim, collect_claims, load_results, merge_claims
+from pipelines._tasks import refused_writes_exit
 from pipelines.report import outputs_folder_error
 
 
@@ -52,6 +53,7 @@ def _is_known(claim: Claim, known_failures: list[str]) -> bool:
     return any(f"{claim.figure}: {claim.claim}".startswith(known) for known in known_failures)
 
 
+@refused_writes_exit()  # a read-only or full outputs folder: one line, exit 2
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--outputs", default="outputs", help="outputs folder (default: outputs)")

@@ -1,0 +1,149 @@
+"""Outputs that cannot be written are one line, exit code 2, and leave nothing to trust.
+
+The tests run as root, whom file modes do not stop: a folder that cannot be created is one
+below a regular file, and a read-only file system, a missing permission and a full disk are
+OSErrors injected at the atomic write every output goes through.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import os
+
+import pytest
+from conftest import files_under
+
+from pipelines import _tasks, run_steps
+from pipelines._tasks import WRITABLE
+from rrc.io import atomic_path, refused_write, unwritable
+
+
+def _one_error_line(finished) -> str:
+    lines = finished.stderr.strip().splitlines()
+    assert finished.returncode == 2, finished.stderr[-2000:]
+    assert len(lines) == 1, finished.stderr[-2000:]
+    return lines[0]
+
+
+@pytest.fixture
+def a_file(tmp_path):
+    path = tmp_path / "a_file"
+    path.write_text("not a folder\n")
+    return path
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("key", ["hydra.run.dir", "paths.outputs"])
+def test_a_folder_below_a_file_is_one_line_before_anything_is_written(run_module, outputs_dir,
+                                                                      a_file, key):
+    arguments = [f"{key}={a_file / 'below'}"]
+    if key == "paths.outputs":
+        finished = run_module("pipelines.fig3", *arguments, outputs=None)
+    else:
+        finished = run_module("pipelines.fig3", *arguments)
+    line = _one_error_line(finished)
+    assert line.startswith(f"error: {key}: got '{a_file / 'below'}'")
+    assert f"({a_file} is a file, not a folder); allowed: a directory path" in line
+    assert files_under(outputs_dir) == []
+
+
+@pytest.mark.slow
+def test_a_sweep_folder_below_a_file_stops_the_multirun_before_its_first_job(run_module,
+                                                                             outputs_dir, a_file):
+    line = _one_error_line(run_module("pipelines.fig3", "-m", "seed=1,2",
+                                      f"hydra.sweep.dir={a_file / 'sweep'}"))
+    assert line.startswith(f"error: hydra.sweep.dir: got '{a_file / 'sweep'}'")
+    assert files_under(outputs_dir) == []
+
+
+@pytest.mark.slow
+def test_a_results_folder_that_is_a_file_is_one_line_exit_2(run_module, outputs_dir):
+    (outputs_dir / "results").write_text("a file where the results folder should be\n")
+    line = _one_error_line(run_module("pipelines.fig3"))
+    assert line == (f"error: {outputs_dir / 'results' / 'fig3'}: a file stands where a folder "
+                    f"should be; allowed: {WRITABLE}")
+    assert not (outputs_dir / "runs").exists() or not files_under(outputs_dir / "runs")
+
+
+REFUSALS = {errno.EROFS: "read-only file system", errno.EACCES: "permission denied",
+            errno.ENOSPC: "no space left on the device (disk full)"}
+
+
+def _refusing(number: int, refused: str):
+    """An ``atomic_path`` that refuses, with ``number``, every file whose path ends with
+    ``refused``."""
+    @contextlib.contextmanager
+    def refusing_atomic_path(path):
+        with atomic_path(path) as temporary:
+            yield temporary
+            if str(path).endswith(refused):
+                raise OSError(number, os.strerror(number), str(temporary))
+    return refusing_atomic_path
+
+
+@pytest.mark.parametrize("number", REFUSALS, ids=[errno.errorcode[n] for n in REFUSALS])
+def test_a_refused_write_of_the_results_is_one_line_and_leaves_no_set_to_trust(
+        tmp_path, monkeypatch, capsys, number):
+    outputs = tmp_path / "outputs"
+    step = f"fig3 paths.outputs={outputs} progress=false"
+    assert run_steps.run_step(step) == 0
+    results = outputs / "results" / "fig3"
+    assert (results / "pipeline.json").exists()
+    capsys.readouterr()
+    # the second table of the results cannot be written: the first one is already new
+    monkeypatch.setattr(_tasks, "atomic_path", _refusing(number, "results/fig3/pairs.csv"))
+    assert run_steps.run_step(f"{step} seed=5") == 2
+    error = capsys.readouterr().err.strip().splitlines()[-1]
+    assert error == f"error: {results / 'pairs.csv'}: {REFUSALS[number]}; allowed: {WRITABLE}"
+    assert not (results / "pipeline.json").exists()  # verify finds no complete set here
+    assert not list(outputs.rglob("*.tmp"))
+    assert len(list((outputs / "runs" / "fig3").iterdir())) == 1  # only the clean run's folder
+
+
+def test_a_cache_entry_that_cannot_be_written_stops_the_run_with_one_line(tmp_path,
+                                                                         monkeypatch, capsys):
+    outputs = tmp_path / "outputs"
+
+    def write_nothing(frame, path, code=""):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+
+    monkeypatch.setattr(_tasks, "write_cache_entry", write_nothing)
+    code = run_steps.run_step(f"fig5 experiment=fig5_smoke n_jobs=1 progress=false "
+                              f"paths.outputs={outputs}")
+    assert code == 2
+    error = capsys.readouterr().err.strip().splitlines()[-1]
+    assert error.startswith(f"error: {outputs / 'cache' / 'tasks' / 'fig5'}")
+    assert error.endswith(f".csv: no space left on the device (disk full); allowed: {WRITABLE}")
+    assert not (outputs / "runs").exists() or not files_under(outputs / "runs")
+
+
+# --- the helpers --------------------------------------------------------------------------------
+
+
+def test_atomic_path_names_the_destination_not_its_temporary_file(tmp_path):
+    target = tmp_path / "table.csv"
+    with pytest.raises(OSError) as caught, atomic_path(target) as temporary:
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(temporary))
+    assert caught.value.filename == str(target) and caught.value.errno == errno.ENOSPC
+    assert list(tmp_path.iterdir()) == []
+    with pytest.raises(OSError) as caught, atomic_path(target):
+        raise OSError(errno.EIO, "elsewhere", str(tmp_path / "input"))  # not this file's
+    assert caught.value.filename == str(tmp_path / "input")
+
+
+@pytest.mark.parametrize("number, what", [*REFUSALS.items(), (errno.EPERM, "permission denied"),
+                                          (errno.EDQUOT, "disk quota exceeded")])
+def test_a_refused_write_says_what_is_wrong(number, what):
+    assert refused_write(OSError(number, os.strerror(number), "out/x.csv")) == f"out/x.csv: {what}"
+
+
+@pytest.mark.parametrize("number", [errno.ENOENT, errno.EIO, None])
+def test_other_errors_are_not_called_refused_writes(number):
+    assert refused_write(OSError(number, "something else", "x")) == ""
+
+
+def test_unwritable_looks_at_the_deepest_existing_part(tmp_path, a_file):
+    assert unwritable(tmp_path / "new" / "folder") == ""
+    assert unwritable(a_file / "x" / "y") == f"{a_file} is a file, not a folder"
+    assert unwritable(a_file) == f"{a_file} is a file, not a folder"
