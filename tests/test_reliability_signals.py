@@ -14,6 +14,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 from conftest import REPO_ROOT
@@ -63,37 +64,71 @@ def _kill_leftovers(session_id: int) -> None:
             pass
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("entry", ENTRIES)
-@pytest.mark.parametrize("number", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
-def test_a_signal_to_the_main_process_leaves_no_worker_behind(tmp_path, entry, number):
-    outputs, log_path = tmp_path / "outputs", tmp_path / "log.txt"
+def _interrupted(command: list[str], log_path: Path, number: signal.Signals, ready) -> tuple:
+    """Run ``command`` in a session of its own, send ``number`` to its main process once
+    ``ready(pid)`` holds, and wait for it; returns (exit code, output, what is left of the
+    session a few seconds later). Whatever is left is killed afterwards."""
     with open(log_path, "w") as log:
         # its own session: every process it starts carries the session id, also once orphaned
-        process = subprocess.Popen([sys.executable, *ENTRIES[entry](outputs)], cwd=REPO_ROOT,
+        process = subprocess.Popen([sys.executable, *command], cwd=REPO_ROOT,
                                    env={**os.environ, "MPLBACKEND": "Agg"}, stdout=log,
                                    stderr=subprocess.STDOUT, start_new_session=True)
     try:
-        started = _wait_until(lambda: len(_workers(process.pid)) >= 2, 180, process)
-        assert started, f"no two workers before the run ended: {log_path.read_text()[-2000:]}"
+        started = _wait_until(lambda: ready(process.pid), 180, process)
+        assert started, f"the run ended before the signal: {log_path.read_text()[-2000:]}"
         process.send_signal(number)
         process.wait(timeout=60)
-        gone = _wait_until(lambda: not _session(process.pid), 10)
+        _wait_until(lambda: not _session(process.pid), 10)
         left = _session(process.pid)
     finally:
         if process.poll() is None:
             process.kill()
         _kill_leftovers(process.pid)
-    assert gone, f"left running after {number.name}: {left}"
-    output = log_path.read_text()
-    assert process.returncode == 128 + number, output[-2000:]
+    return process.returncode, log_path.read_text(), left
+
+
+def _two_workers(pid: int) -> bool:
+    return len(_workers(pid)) >= 2
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("entry", ENTRIES)
+@pytest.mark.parametrize("number", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_a_signal_to_the_main_process_leaves_no_worker_behind(tmp_path, entry, number):
+    outputs = tmp_path / "outputs"
+    code, output, left = _interrupted(ENTRIES[entry](outputs), tmp_path / "log.txt", number,
+                                      _two_workers)
+    assert not left, f"left running after {number.name}: {left}"
+    assert code == 128 + number, output[-2000:]
     assert f"interrupted by {number.name}: workers stopped" in output
     assert "Traceback" not in output, output[-2000:]
     # nothing partial: no temporary file, and every cache entry written is whole
-    assert not [path for path in outputs.rglob("*.tmp")]
+    assert not list(outputs.rglob("*.tmp"))
     for entry_path in (outputs / "cache" / "tasks").rglob("*.csv"):
         assert read_cache_entry(entry_path) is not None, entry_path
     assert not (outputs / "results").exists()
+
+
+@pytest.mark.slow
+def test_a_run_stopped_by_sigterm_mid_tasks_resumes_to_the_clean_tables(tmp_path):
+    outputs, clean = tmp_path / "outputs", tmp_path / "clean"
+    cache = outputs / "cache" / "tasks" / "fig4"
+
+    def some_tasks_done(pid: int) -> bool:
+        return _two_workers(pid) and cache.is_dir() and any(cache.glob("*.csv"))
+
+    code, output, left = _interrupted(ENTRIES["pipeline"](outputs), tmp_path / "log.txt",
+                                      signal.SIGTERM, some_tasks_done)
+    assert code == 128 + signal.SIGTERM and not left, output[-2000:]
+    done_before = {path.name for path in cache.glob("*.csv")}
+    for folder, what in ((outputs, "resumed"), (clean, "clean")):
+        finished = subprocess.run([sys.executable, *ENTRIES["pipeline"](folder)], cwd=REPO_ROOT,
+                                  env={**os.environ, "MPLBACKEND": "Agg"}, capture_output=True,
+                                  text=True, timeout=600)
+        assert finished.returncode == 0, f"{what}: {finished.stderr[-2000:]}"
+    assert done_before < {path.name for path in cache.glob("*.csv")}
+    table = Path("results") / "fig4" / "results.csv"
+    assert (outputs / table).read_bytes() == (clean / table).read_bytes()
 
 
 def test_sigterm_is_restored_after_the_run():
