@@ -3,7 +3,8 @@ with scripts/slurm-local.sh and sets RRC_SLURM_TEST=1; ``make test`` skips this 
 
 The multirun through ``hydra/launcher=slurm_cluster`` merges to the joblib launcher's table;
 one array task cancelled mid-run (scancel) fails the sweep, and a rerun resumes from the task
-cache (the entries written before it are not rewritten) to the identical table.
+cache (the entries written before it are not rewritten) to the identical table. An array task
+cancelled while its two joblib workers run leaves no process behind.
 """
 
 from __future__ import annotations
@@ -31,9 +32,9 @@ def _environment() -> dict:
     return {**os.environ, "MPLBACKEND": "Agg"}
 
 
-def _multirun_command(outputs: Path, sweep: Path, launcher: str) -> list[str]:
+def _multirun_command(outputs: Path, sweep: Path, launcher: str, n_jobs: int = 1) -> list[str]:
     command = [sys.executable, "-m", "pipelines.fig6", "-m", f"human.beta0_star={BETA0_STAR}",
-               f"hydra/launcher={launcher}", "n_jobs=1", "progress=false",
+               f"hydra/launcher={launcher}", f"n_jobs={n_jobs}", "progress=false",
                f"paths.outputs={outputs}", f"hydra.sweep.dir={sweep}"]
     if launcher == "joblib":
         command.append("hydra.launcher.n_jobs=2")
@@ -132,3 +133,60 @@ def test_fig6_sweep_on_slurm_equals_joblib_and_resumes_after_scancel(tmp_path):
     assert len(after) == N_TASKS
     # Resumed: every entry cached before the rerun is read back, not computed and written again.
     assert {name: after[name] for name in before} == before
+
+
+def _array_task_processes(array_job: str, task: str) -> list[tuple[int, str]]:
+    """(pid, command) of every live process of array task ``<array_job>_<task>``: those whose
+    environment carries its SLURM_ARRAY_JOB_ID and SLURM_ARRAY_TASK_ID (slurmd's step and all
+    it started, joblib's workers too, also once reparented)."""
+    wanted = {f"SLURM_ARRAY_JOB_ID={array_job}".encode(), f"SLURM_ARRAY_TASK_ID={task}".encode()}
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            environment = set((entry / "environ").read_bytes().split(b"\0"))
+            state = (entry / "stat").read_text().rsplit(")", 1)[1].split()[0]
+            command = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:  # ended meanwhile
+            continue
+        if wanted <= environment and state != "Z":
+            found.append((int(entry.name), command))
+    return found
+
+
+def _running_with_workers(task_suffix: str, process: subprocess.Popen, timeout: float) -> str:
+    """The id ``<job>_<task_suffix>`` of the array task once it runs with two joblib workers."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        assert process.poll() is None, "the sweep ended before the array task ran"
+        for job, state in _squeue():
+            if job.endswith(f"_{task_suffix}") and state == "RUNNING":
+                workers = [pid for pid, command in _array_task_processes(*job.split("_"))
+                           if "popen_loky" in command]
+                if len(workers) >= 2:
+                    return job
+        time.sleep(0.1)
+    raise AssertionError(f"array task _{task_suffix} did not run two workers within {timeout} s")
+
+
+def test_a_cancelled_array_task_leaves_no_worker_behind(tmp_path):
+    outputs, sweep = tmp_path / "orphans", tmp_path / "orphans" / "sweep"
+    process = subprocess.Popen(_multirun_command(outputs, sweep, "slurm_cluster", n_jobs=2),
+                               cwd=ROOT, env=_environment(), text=True, stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT)
+    try:
+        job = _running_with_workers("1", process, timeout=600)
+        subprocess.run(["scancel", job], check=True)
+        # slurmd sends SIGTERM, then SIGKILL after KillWait (30 s by default)
+        deadline = time.monotonic() + 90
+        while _array_task_processes(*job.split("_")) and time.monotonic() < deadline:
+            time.sleep(0.5)
+        left = _array_task_processes(*job.split("_"))
+        log, _ = process.communicate(timeout=600)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert not left, f"left running after scancel {job}: {left}"
+    # the job ends cancelled, or failed once its workers got slurmd's SIGTERM before it did
+    assert process.returncode != 0, log[-3000:]
