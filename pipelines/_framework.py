@@ -18,6 +18,7 @@ in ``<paths.outputs>/figures/`` -> the claims merged into ``<paths.outputs>/repo
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import importlib
 import logging
@@ -34,7 +35,6 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 
 from pipelines._outputs import (
-    CLAIM_COLUMNS,
     Claim,
     check_tables,
     collect_claims,
@@ -46,16 +46,18 @@ from pipelines._outputs import (
     write_job_description,
     write_results,
     write_tables,
-    write_text_atomic,
 )
 from pipelines._overrides import job_configs
 from pipelines._tasks import (
+    interruptible,
     lookup,
     plain_config,
     read_csv,
+    refused_writes_exit,
     run_tasks,
     task_hash,
     write_csv_atomic,
+    write_text_atomic,
 )
 from pipelines._validation import (
     BETA_MAX,
@@ -72,6 +74,7 @@ from pipelines._validation import (
     ordered,
     validator,
 )
+from pipelines.report import CLAIM_COLUMNS, build_report, record_provenance
 
 __all__ = [
     "BETA_MAX",
@@ -158,7 +161,8 @@ def _remove_run_folder(run_dir: Path, outputs: Path | None) -> None:
         return
     _forget_log_files_under(run_dir)
     shutil.rmtree(run_dir, ignore_errors=True)
-    _remove_empty_folders(run_dir.parent, _EXISTING_BEFORE_RUN.get(outputs, outputs))
+    with contextlib.suppress(OSError):  # a folder that cannot be written cannot be emptied
+        _remove_empty_folders(run_dir.parent, _EXISTING_BEFORE_RUN.get(outputs, outputs))
 
 
 def _outputs_or_none(cfg: Any) -> Path | None:
@@ -173,11 +177,19 @@ def _abort(error: ConfigError, run_dir: Path, cfg: Any) -> None:
 
 
 def execute(module: ModuleType, cfg: Any) -> list[Claim] | None:
-    """One Hydra job of a pipeline ``module`` (called by the entry ``hydra_entry`` returns)."""
+    """One Hydra job of a pipeline ``module`` (called by the entry ``hydra_entry`` returns).
+
+    A write the file system refuses (read-only, no permission, disk full) ends the job with one
+    line and exit code 2, its run folder removed.
+    """
     started = _IMPORTED if _FIRST_JOB[0] else time.time()
     _FIRST_JOB[0] = False
-    hydra_config = HydraConfig.get()
-    run_dir = Path(hydra_config.runtime.output_dir)
+    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    with refused_writes_exit(lambda: _remove_run_folder(run_dir, _outputs_or_none(cfg))):
+        return _job(module, cfg, run_dir, started)
+
+
+def _job(module: ModuleType, cfg: Any, run_dir: Path, started: float) -> list[Claim] | None:
     try:
         config = module.validate(cfg)  # the validated model: what the pipeline works on
         # a pipeline may find a bad value only once it builds its objects
@@ -186,10 +198,8 @@ def execute(module: ModuleType, cfg: Any) -> list[Claim] | None:
         _abort(error, run_dir, cfg)
     write_tables(tables, run_dir)
     log.info("tables: %s", ", ".join(str(run_dir / f"{name}.csv") for name in tables))
-    from pipelines.report import build_report, record_provenance
-
     config = run_dir / ".hydra" / "config.yaml"
-    if hydra_config.mode == RunMode.MULTIRUN:
+    if HydraConfig.get().mode == RunMode.MULTIRUN:
         write_job_description(run_dir, module)
         record_provenance(run_dir, [config], started)
         return None
@@ -231,19 +241,25 @@ def hydra_entry(pipeline: str, config_name: str) -> Callable[[], Any]:
 
     @functools.wraps(hydra_main)
     def main(*arguments, **keywords):
-        # Hydra creates the outputs folder before the config can be validated: note what
-        # already exists, so a run stopped by a bad config removes exactly what it created.
-        _remember_existing_folders(sys.argv[1:])
-        try:
-            # every job of a multirun is checked before the first one starts, so a bad value
-            # in the sweep leaves no sweep folder and no half-finished sweep behind
-            module = None
-            for cfg in job_configs(CONF_DIR, config_name, sys.argv[1:]):
-                module = module or _pipeline_module(name)
-                module.validate(cfg)
-        except ConfigError as error:
-            print(f"error: {error}", file=sys.stderr, flush=True)
-            raise SystemExit(2) from None
-        return hydra_main(*arguments, **keywords)
+        # SIGTERM (kill, timeout, scancel) ends the run as Ctrl-C does, workers included
+        with interruptible():
+            return _validated_then_run(hydra_main, name, config_name, arguments, keywords)
 
     return main
+
+
+def _validated_then_run(hydra_main, name: str, config_name: str, arguments, keywords):
+    # Hydra creates the outputs folder before the config can be validated: note what already
+    # exists, so a run stopped by a bad config removes exactly what it created.
+    _remember_existing_folders(sys.argv[1:])
+    try:
+        # every job of a multirun is checked before the first one starts, so a bad value in
+        # the sweep leaves no sweep folder and no half-finished sweep behind
+        module = None
+        for cfg in job_configs(CONF_DIR, config_name, sys.argv[1:]):
+            module = module or _pipeline_module(name)
+            module.validate(cfg)
+    except ConfigError as error:
+        print(f"error: {error}", file=sys.stderr, flush=True)
+        raise SystemExit(2) from None
+    return hydra_main(*arguments, **keywords)

@@ -10,14 +10,18 @@ instead of recomputing them, and, because both paths return the frame as read ba
 interrupted-then-resumed run gives the identical final table.
 
 Every cache entry is verified on read: its first line is a marker written with it, holding the
-content hash (sha256) of the CSV below it, its row count and its columns. An entry without the
-marker, or whose content does not hash to the marker's, or whose table does not have the
+key of the task it belongs to (its file name's hash), the code version (the task function's
+and the library's source digests, as in the key), the content hash (sha256) of the CSV below
+it, its row count and its columns. An entry that cannot be read (a directory in its place, no
+permission, an I/O error), has no marker, belongs to another task (copied from another entry's
+file) or to other code, does not hash to its marker's, or whose table does not have the
 marker's rows and columns (corrupt, truncated, empty, wrong schema) is logged as one line naming
 the file, discarded and recomputed.
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import inspect
@@ -27,27 +31,31 @@ import logging
 import numbers
 import os
 import re
+import shutil
+import signal
 import sys
-from collections.abc import Callable, Mapping, Sequence
+import threading
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import joblib
 import numpy as np
 import pandas as pd
+from joblib.externals.loky import reusable_executor
 from omegaconf import DictConfig, ListConfig, OmegaConf
 from pydantic import BaseModel
 from tqdm.auto import tqdm
 
 from pipelines._validation import ConfigError
-from rrc.io import atomic_path
+from rrc.io import atomic_path, refused_write
 
 TaskFunction = Callable[[dict, np.random.Generator, Any], pd.DataFrame]
 
 log = logging.getLogger(__name__)
 
 _MARKER_PREFIX = b"# rrc task cache "  # the first line of every cache entry, then its JSON
-_MARKER_FORMAT = 1  # bump when the marker's content changes
+_MARKER_FORMAT = 2  # bump when the marker's content changes
 
 # These keys change where or how fast a run goes, never what it computes.
 _KEYS_OUTSIDE_HASH = ("n_jobs", "paths", "progress", "hydra")
@@ -68,6 +76,14 @@ def write_csv_atomic(frame: pd.DataFrame, path: str | os.PathLike) -> Path:
     return path
 
 
+def write_text_atomic(text: str, path: str | os.PathLike) -> Path:
+    """Write ``text`` to ``path`` through a temporary file and a rename."""
+    path = Path(path)
+    with atomic_path(path) as temporary:
+        temporary.write_text(text, encoding="utf-8")
+    return path
+
+
 def read_csv(path: str | os.PathLike) -> pd.DataFrame:
     """Read a CSV written by :func:`write_csv_atomic`, floats exactly as written."""
     return pd.read_csv(path, **_ROUND_TRIP)
@@ -77,23 +93,28 @@ def _content_hash(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def write_cache_entry(frame: pd.DataFrame, path: str | os.PathLike) -> Path:
-    """Cache ``frame`` at ``path``: a marker line (content hash, rows, columns), then the CSV.
+def write_cache_entry(frame: pd.DataFrame, path: str | os.PathLike, code: str = "") -> Path:
+    """Cache ``frame`` at ``path``: a marker line (task key, code version, content hash, rows,
+    columns), then the CSV.
 
-    Written atomically (a temporary file and a rename); :func:`read_cache_entry` checks the
-    marker, so a file cut short or altered later is never trusted.
+    The task key is the file name's stem (the task hash), ``code`` the version of the code that
+    computed it. Written atomically (a temporary file and a rename); :func:`read_cache_entry`
+    checks the marker, so a file cut short, altered or copied from another task is never
+    trusted.
     """
     path = Path(path)
     body = frame.to_csv(index=False, float_format=FLOAT_FORMAT).encode("utf-8")
-    marker = {"format": _MARKER_FORMAT, "sha256": _content_hash(body), "rows": len(frame),
+    marker = {"format": _MARKER_FORMAT, "task": path.stem, "code": code,
+              "sha256": _content_hash(body), "rows": len(frame),
               "columns": [str(column) for column in frame.columns]}
     with atomic_path(path) as temporary:
         temporary.write_bytes(_MARKER_PREFIX + json.dumps(marker).encode() + b"\n" + body)
     return path
 
 
-def _verified(data: bytes) -> tuple[pd.DataFrame | None, str]:
-    """The entry's frame and "" when its content matches its marker, else None and why not."""
+def _verified(data: bytes, task: str, code: str) -> tuple[pd.DataFrame | None, str]:
+    """The entry's frame and "" when its content matches its marker and the marker names
+    ``task`` (and ``code``, unless empty), else None and why not."""
     first_line, _, body = data.partition(b"\n")
     if not first_line.startswith(_MARKER_PREFIX):
         kind = "empty" if not data else "no marker line: truncated, or not written by this code"
@@ -102,10 +123,18 @@ def _verified(data: bytes) -> tuple[pd.DataFrame | None, str]:
         marker = json.loads(first_line[len(_MARKER_PREFIX):])
     except ValueError as error:
         return None, f"unreadable marker ({error})"
-    if not (isinstance(marker, dict) and marker.get("format") == _MARKER_FORMAT
+    if isinstance(marker, dict) and marker.get("format") != _MARKER_FORMAT:
+        return None, (f"a marker of format {marker.get('format')} (older code; this code "
+                      f"writes {_MARKER_FORMAT})")
+    if not (isinstance(marker, dict)
             and isinstance(marker.get("sha256"), str) and isinstance(marker.get("rows"), int)
-            and isinstance(marker.get("columns"), list)):
+            and isinstance(marker.get("columns"), list) and isinstance(marker.get("task"), str)
+            and isinstance(marker.get("code"), str)):
         return None, "a marker of the wrong schema"
+    if marker["task"] != task:
+        return None, f"the entry of another task ({marker['task']}): copied or moved here"
+    if code and marker["code"] != code:
+        return None, f"written by other code ({marker['code']}; this code is {code})"
     if _content_hash(body) != marker["sha256"]:
         return None, f"content hash mismatch ({len(data)} bytes: corrupt or truncated)"
     try:
@@ -119,22 +148,36 @@ def _verified(data: bytes) -> tuple[pd.DataFrame | None, str]:
     return frame, ""
 
 
-def read_cache_entry(path: str | os.PathLike) -> pd.DataFrame | None:
+def read_cache_entry(path: str | os.PathLike, code: str = "") -> pd.DataFrame | None:
     """The cached frame at ``path``, verified against its marker; None when there is none.
 
-    A corrupt, truncated, empty or wrong-schema entry is logged (one line naming the file) and
-    deleted, and None is returned so that the task is computed again.
+    An entry that cannot be read (a directory, no permission, any OSError), of another task
+    (its marker names another key than the file name's), of other ``code`` (when given), or
+    corrupt, truncated, empty or of the wrong schema is logged (one line naming the file) and
+    removed, and None is returned so that the task is computed again.
     """
     path = Path(path)
     try:
         data = path.read_bytes()
     except FileNotFoundError:
         return None
-    frame, reason = _verified(data)
+    except OSError as error:
+        frame, reason = None, f"unreadable ({type(error).__name__}: {error.strerror or error})"
+    else:
+        frame, reason = _verified(data, path.stem, code)
     if frame is None:
         log.warning("discarding cache entry %s: %s; recomputing it", path, reason)
-        path.unlink(missing_ok=True)
+        discard_entry(path)
     return frame
+
+
+def discard_entry(path: Path) -> None:
+    """Remove a bad cache entry, also a directory standing in its place, so that the entry
+    written next can be renamed onto ``path``."""
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    else:
+        path.unlink(missing_ok=True)
 
 
 _MISSING = object()
@@ -210,9 +253,11 @@ def _run_one(
     seed: np.random.SeedSequence,
     context: Any,
     cache_path: Path,
+    code: str = "",
 ) -> pd.DataFrame:
-    """Compute one task, cache it atomically, and return it as read back (and verified) from
-    the cache, exactly as a rerun reads it."""
+    """Compute one task, cache it atomically (``code``: the version of the code, recorded in
+    the entry), and return it as read back (and verified) from the cache, exactly as a rerun
+    reads it."""
     frame = fn(task, np.random.default_rng(seed), context)
     if not isinstance(frame, pd.DataFrame):
         raise TypeError(
@@ -222,8 +267,8 @@ def _run_one(
     frame = _with_task_columns(frame, task)
     if frame.columns.empty:
         raise ValueError(f"task function {fn.__qualname__} returned a frame without columns")
-    write_cache_entry(frame, cache_path)
-    cached = read_cache_entry(cache_path)
+    write_cache_entry(frame, cache_path, code)
+    cached = read_cache_entry(cache_path, code)
     if cached is None:
         raise OSError(f"the cache entry {cache_path} just written does not read back")
     return cached
@@ -317,12 +362,12 @@ def run_tasks(
     name = _function_name(fn)
     paths = [cache_dir / f"{task_hash(cfg, task, i, name)}.csv" for i, task in enumerate(tasks)]
 
-    cached = {i: read_cache_entry(p) for i, p in enumerate(paths)}
+    cached = {i: read_cache_entry(p, name) for i, p in enumerate(paths)}
     frames: dict[int, pd.DataFrame] = {i: f for i, f in cached.items() if f is not None}
     pending = [i for i in range(len(tasks)) if i not in frames]
     bar = tqdm(total=len(tasks), initial=len(frames), desc=desc, disable=not _show_progress(cfg))
     try:
-        for index, frame in _compute(fn, tasks, seeds, context, paths, pending, n_jobs):
+        for index, frame in _compute(fn, tasks, seeds, context, paths, pending, n_jobs, name):
             frames[index] = frame
             bar.update(1)
     finally:
@@ -332,22 +377,94 @@ def run_tasks(
     return pd.concat([frames[i] for i in range(len(tasks))], ignore_index=True)
 
 
-def _compute(fn, tasks, seeds, context, paths, pending, n_jobs):
+def _compute(fn, tasks, seeds, context, paths, pending, n_jobs, code):
     """Yield ``(index, frame)`` for the pending tasks as they finish."""
     if n_jobs == 1 or len(pending) <= 1:
         for i in pending:
-            yield i, _run_one(fn, tasks[i], seeds[i], context, paths[i])
+            yield i, _run_one(fn, tasks[i], seeds[i], context, paths[i], code)
         return
     # One BLAS thread per worker: the parallelism is across tasks, and oversubscribing the
     # cores with nested BLAS threads makes every task slower.
     with joblib.parallel_config(backend="loky", inner_max_num_threads=1):
         parallel = joblib.Parallel(n_jobs=n_jobs, return_as="generator_unordered")
         jobs = (
-            joblib.delayed(_indexed_run)(i, fn, tasks[i], seeds[i], context, paths[i])
+            joblib.delayed(_indexed_run)(i, fn, tasks[i], seeds[i], context, paths[i], code)
             for i in pending
         )
         yield from parallel(jobs)
 
 
-def _indexed_run(index, fn, task, seed, context, cache_path):
-    return index, _run_one(fn, task, seed, context, cache_path)
+def _indexed_run(index, fn, task, seed, context, cache_path, code):
+    return index, _run_one(fn, task, seed, context, cache_path, code)
+
+
+# --- writes the file system refuses ---------------------------------------------------------------
+
+WRITABLE = "an outputs folder (paths.outputs, hydra.run.dir) that can be written, with free space"
+
+
+@contextlib.contextmanager
+def refused_writes_exit(cleanup: Callable[[], None] | None = None) -> Iterator[None]:
+    """End the process with one line and exit code 2 when the file system refuses a write.
+
+    ``error: <path>: <what is wrong>; allowed: ...`` for a read-only file system, a missing
+    permission, a full disk or a file where a folder should be (:func:`rrc.io.refused_write`);
+    ``cleanup`` runs first (the run removes its half-written run folder). Any other error
+    passes through.
+    """
+    try:
+        yield
+    except OSError as error:
+        problem = refused_write(error)
+        if not problem:
+            raise
+        if cleanup is not None:
+            cleanup()
+        print(f"error: {problem}; allowed: {WRITABLE}", file=sys.stderr, flush=True)
+        raise SystemExit(2) from None
+
+
+# --- interrupts --------------------------------------------------------------------------------
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (``kill``, ``timeout``, ``scancel``) raised as a KeyboardInterrupt, so that it
+    takes the way out Ctrl-C takes."""
+
+
+def _raise_terminated(signum, frame) -> None:
+    raise Terminated(signal.Signals(signum).name)
+
+
+def stop_workers() -> None:
+    """Kill joblib's worker processes now, and their children: every ``joblib.Parallel`` of the
+    pipelines (``run_tasks``, the pools, Hydra's joblib launcher) reuses loky's one executor,
+    whose idle workers would otherwise outlive an interrupted parent for minutes."""
+    executor = reusable_executor._executor  # None when no worker was ever started
+    if executor is not None:
+        executor.shutdown(wait=False, kill_workers=True)
+
+
+@contextlib.contextmanager
+def interruptible() -> Iterator[None]:
+    """Run the body with SIGTERM raised like SIGINT; on either, stop the workers and exit.
+
+    Prints one line (``interrupted by SIGTERM ...``) and raises ``SystemExit(128 + signal)``,
+    the shell's code for a process ended by that signal (143, 130). Every output is written
+    atomically, so an interrupted run leaves no partial file, and a rerun resumes from the
+    tasks cached so far. Outside the main thread, where Python cannot set a handler, SIGTERM is
+    left as it is.
+    """
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
+    try:
+        yield
+    except KeyboardInterrupt as interrupt:
+        stop_workers()
+        number = signal.SIGTERM if isinstance(interrupt, Terminated) else signal.SIGINT
+        print(f"interrupted by {number.name}: workers stopped; a rerun resumes from the cached "
+              "tasks", file=sys.stderr, flush=True)
+        raise SystemExit(128 + number) from None
+    finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)

@@ -1,0 +1,153 @@
+"""SIGTERM (kill, timeout, scancel) ends a run as Ctrl-C does: no worker outlives it.
+
+A real pipeline runs in a subprocess of its own session with two joblib workers; once they are
+up, the signal goes to the main process only, as ``kill`` sends it. Afterwards no process of
+that session may be left (loky's workers and resource trackers, reparented to PID 1, used to
+live on for minutes), the exit code is 128 + the signal's number, and every file left under
+the outputs is whole: no temporary file, every cache entry verified.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from conftest import REPO_ROOT
+
+from pipelines._tasks import read_cache_entry
+
+# Long enough (60 ground truths, two workers) to be running when the signal arrives.
+PIPELINE = ["fig4", "experiment=fig4_smoke", "n_ground_truths=60", "n_jobs=2", "progress=false"]
+ENTRIES = {
+    "pipeline": lambda outputs: ["-m", f"pipelines.{PIPELINE[0]}", *PIPELINE[1:],
+                                 f"paths.outputs={outputs}"],
+    "run_steps": lambda outputs: ["-m", "pipelines.run_steps",
+                                  " ".join([*PIPELINE, f"paths.outputs={outputs}"])],
+}
+
+
+def _session(session_id: int) -> list[tuple[int, str, str]]:
+    """(pid, state, command) of every live process of the session (zombies are dead)."""
+    listing = subprocess.run(["ps", "-ww", "-eo", "pid=,sid=,stat=,args="], capture_output=True,
+                             text=True, check=True).stdout
+    rows = [line.split(None, 3) for line in listing.splitlines()]
+    return [(int(pid), stat, command) for pid, sid, stat, command in (row + [""] * (4 - len(row))
+                                                                      for row in rows)
+            if int(sid) == session_id and not stat.startswith("Z")]
+
+
+def _workers(session_id: int) -> list[int]:
+    return [pid for pid, _, command in _session(session_id) if "popen_loky" in command]
+
+
+def _wait_until(condition, deadline_seconds: float, process: subprocess.Popen | None = None):
+    deadline = time.monotonic() + deadline_seconds
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        if process is not None and process.poll() is not None:
+            return False
+        time.sleep(0.1)
+    return False
+
+
+def _kill_leftovers(session_id: int) -> None:
+    for pid, _, _ in _session(session_id):
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+
+def _interrupted(command: list[str], log_path: Path, number: signal.Signals, ready) -> tuple:
+    """Run ``command`` in a session of its own, send ``number`` to its main process once
+    ``ready(pid)`` holds, and wait for it; returns (exit code, output, what is left of the
+    session a few seconds later). Whatever is left is killed afterwards."""
+    with open(log_path, "w") as log:
+        # its own session: every process it starts carries the session id, also once orphaned
+        process = subprocess.Popen([sys.executable, *command], cwd=REPO_ROOT,
+                                   env={**os.environ, "MPLBACKEND": "Agg"}, stdout=log,
+                                   stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        started = _wait_until(lambda: ready(process.pid), 180, process)
+        assert started, f"the run ended before the signal: {log_path.read_text()[-2000:]}"
+        process.send_signal(number)
+        process.wait(timeout=60)
+        _wait_until(lambda: not _session(process.pid), 10)
+        left = _session(process.pid)
+    finally:
+        if process.poll() is None:
+            process.kill()
+        _kill_leftovers(process.pid)
+    return process.returncode, log_path.read_text(), left
+
+
+def _two_workers(pid: int) -> bool:
+    return len(_workers(pid)) >= 2
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("entry", ENTRIES)
+@pytest.mark.parametrize("number", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_a_signal_to_the_main_process_leaves_no_worker_behind(tmp_path, entry, number):
+    outputs = tmp_path / "outputs"
+    code, output, left = _interrupted(ENTRIES[entry](outputs), tmp_path / "log.txt", number,
+                                      _two_workers)
+    assert not left, f"left running after {number.name}: {left}"
+    assert code == 128 + number, output[-2000:]
+    assert f"interrupted by {number.name}: workers stopped" in output
+    assert "Traceback" not in output, output[-2000:]
+    # nothing partial: no temporary file, and every cache entry written is whole
+    assert not list(outputs.rglob("*.tmp"))
+    for entry_path in (outputs / "cache" / "tasks").rglob("*.csv"):
+        assert read_cache_entry(entry_path) is not None, entry_path
+    assert not (outputs / "results").exists()
+
+
+@pytest.mark.slow
+def test_a_run_stopped_by_sigterm_mid_tasks_resumes_to_the_clean_tables(tmp_path):
+    outputs, clean = tmp_path / "outputs", tmp_path / "clean"
+    cache = outputs / "cache" / "tasks" / "fig4"
+
+    def some_tasks_done(pid: int) -> bool:
+        return _two_workers(pid) and cache.is_dir() and any(cache.glob("*.csv"))
+
+    code, output, left = _interrupted(ENTRIES["pipeline"](outputs), tmp_path / "log.txt",
+                                      signal.SIGTERM, some_tasks_done)
+    assert code == 128 + signal.SIGTERM and not left, output[-2000:]
+    done_before = {path.name for path in cache.glob("*.csv")}
+    for folder, what in ((outputs, "resumed"), (clean, "clean")):
+        finished = subprocess.run([sys.executable, *ENTRIES["pipeline"](folder)], cwd=REPO_ROOT,
+                                  env={**os.environ, "MPLBACKEND": "Agg"}, capture_output=True,
+                                  text=True, timeout=600)
+        assert finished.returncode == 0, f"{what}: {finished.stderr[-2000:]}"
+    assert done_before < {path.name for path in cache.glob("*.csv")}
+    table = Path("results") / "fig4" / "results.csv"
+    assert (outputs / table).read_bytes() == (clean / table).read_bytes()
+
+
+def test_sigterm_is_restored_after_the_run():
+    from pipelines._tasks import interruptible
+
+    before = signal.getsignal(signal.SIGTERM)
+    with interruptible():
+        assert signal.getsignal(signal.SIGTERM) is not before
+    assert signal.getsignal(signal.SIGTERM) is before
+
+
+def test_an_interrupt_inside_is_an_exit_with_the_signal_s_code(capsys):
+    from pipelines._tasks import interruptible
+
+    with pytest.raises(SystemExit) as stop, interruptible():
+        signal.raise_signal(signal.SIGTERM)
+        pytest.fail("SIGTERM did not interrupt the body")
+    assert stop.value.code == 128 + signal.SIGTERM
+    assert "interrupted by SIGTERM" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as stop, interruptible():
+        raise KeyboardInterrupt
+    assert stop.value.code == 128 + signal.SIGINT
