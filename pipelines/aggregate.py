@@ -137,11 +137,13 @@ def _outputs_of(sweep_dir: Path) -> str:
 
 
 def _pipeline_names() -> list[str]:
-    return sorted(path.stem for path in Path(next(iter(pipelines.__path__))).glob("*.py")
-                  if not path.stem.startswith("_") and path.stem not in _NOT_PIPELINES)
-
-
-_NOT_PIPELINES = {"aggregate", "report", "verify", "fig2_scene_search", "robustness"}
+    """The pipelines: the modules and packages of ``pipelines`` that define ``FIGURE``."""
+    root = Path(next(iter(pipelines.__path__)))
+    candidates = [path for path in root.iterdir() if not path.name.startswith("_") and (
+        path.suffix == ".py" or (path / "__init__.py").exists())]
+    return sorted(path.stem for path in candidates
+                  if "\nFIGURE = " in (path if path.suffix == ".py" else path / "__init__.py")
+                  .read_text(encoding="utf-8"))
 _SWEEP_HINT = "a multirun folder (hydra.sweep.dir, e.g. outputs/multiruns/<pipeline>/<time>)"
 
 

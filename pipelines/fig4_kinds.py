@@ -62,7 +62,7 @@ from rrc.envs.grid_feedback import GROUNDED_KINDS, GridFeedbackEnvironment
 from rrc.envs.planning import manhattan, plan, trajectory_library
 from rrc.learning import BoltzmannHuman, active_learning
 from rrc.selection import InformationGain, best_query, candidate_queries
-from rrc.stats import paired_difference
+from rrc.stats import NOISE_STDERRS, paired_difference, verdict
 
 FIGURE = "fig4_kinds"
 METHODS = ("demonstrations", "comparisons", "both", "all_kinds")
@@ -319,19 +319,21 @@ def claim_not_worse(results: pd.DataFrame, metric: str, iteration: int) -> tuple
     paired = paired_at(results, metric, iteration)
     difference = paired_difference(paired["all_kinds"], paired["both"])
     mean, stderr = float(difference.mean), float(difference.stderr)
-    margin = 2 * stderr if np.isfinite(stderr) else 0.0
-    passed = mean <= margin + 1e-12
-    return passed, (f"iteration {iteration}: all kinds {paired['all_kinds'].mean():.4g}, both "
-                    f"{paired['both'].mean():.4g}; paired difference {mean:.4g} +/- {stderr:.2g} "
-                    f"(standard error, {len(paired['both'])} r*)")
+    passed = mean <= NOISE_STDERRS * stderr + 1e-12  # nan or inf: verdict fails it, with why
+    return verdict(passed, (f"iteration {iteration}: all kinds {paired['all_kinds'].mean():.4g}, "
+                            f"both {paired['both'].mean():.4g}; paired difference {mean:.4g} +/- "
+                            f"{stderr:.2g} (standard error, {len(paired['both'])} r*)"),
+                   difference)
 
 
 def claim_other_kinds(results: pd.DataFrame) -> tuple[bool, str]:
     asked = results[(results["method"] == "all_kinds") & (results["iteration"] > 0)]["feedback"]
     counts = asked.value_counts()
-    other = float((~asked.isin(["demonstration", "comparison"])).mean())
+    others = int((~asked.isin(["demonstration", "comparison"])).sum())
+    other = others / len(asked) if len(asked) else 0.0
     listing = ", ".join(f"{kind} {count}" for kind, count in counts.items())
-    return other >= 0.1, f"share of other kinds {other:.2f} of {len(asked)} queries ({listing})"
+    return other >= 0.1, (f"share of other kinds {others} of {len(asked)} queries ({other:.2%}, "
+                          f"asked >= 10%; {listing})")
 
 
 main = hydra_entry(__name__, config_name="fig4_kinds")

@@ -10,7 +10,7 @@ compose
     (through Hydra's compose API, exactly as a command line would see it) with
     ``paths.outputs`` set to ``outputs_dir``, ``n_jobs=1`` and ``progress=false``; later
     overrides win, so ``compose("fig4", "experiment=fig4_smoke", "n_jobs=2")`` works. Call
-    ``module.validate(cfg)`` and ``module.run(cfg)`` on it: no Hydra run folder is involved.
+    ``module.run(module.validate(cfg))`` on it: no Hydra run folder is involved.
 run_module
     ``run_module("pipelines.appendix_a", "experiment=appendix_a_smoke", ...)`` runs the module
     in a subprocess from the repository root (``MPLBACKEND=Agg``) with

@@ -97,7 +97,7 @@ def _root(package: str) -> Path:
     return Path(next(iter(spec.submodule_search_locations)))
 
 
-@pytest.mark.parametrize("package", ["pipelines"])
+@pytest.mark.parametrize("package", ["rrc", "pipelines"])
 def test_no_import_circle(package):
     graph = import_graph(_root(package), package)
     assert len(graph) > 1

@@ -124,9 +124,8 @@ OVER_TRUE_REWARDS = {
 @pytest.mark.parametrize("pipeline", ONE_TRUTH)
 def test_with_one_ground_truth_every_claim_on_a_stderr_over_r_star_fails(pipeline, tmp_path):
     module = importlib.import_module(f"pipelines.{pipeline}")
-    cfg = smoke_config(pipeline, tmp_path, *ONE_TRUTH[pipeline])
-    module.validate(cfg)
-    claims = module.claims(module.run(cfg))
+    config = module.validate(smoke_config(pipeline, tmp_path, *ONE_TRUTH[pipeline]))
+    claims = module.claims(module.run(config))
     for part in OVER_TRUE_REWARDS[pipeline]:
         [claim] = [claim for claim in claims if part in claim.claim]
         assert not claim.passed, claim
