@@ -3,6 +3,7 @@ seed: 0            # root of np.random.SeedSequence(seed).spawn(n_tasks): one st
 n_jobs: 2          # joblib workers for the tasks of a run (1 runs in-process)
 progress: true     # tqdm progress bar on stderr (shown only when stderr is a terminal)
 allow_negative_beta: false  # true: a rationality coefficient (a Beta key) may be < 0 on purpose
+allow_large: false # true: run past the resource estimate's bounds (memory, 1000 x the paper's work)
 
 paths:
   outputs: outputs # everything generated; relative to the working directory

@@ -160,6 +160,18 @@ class LavaContext:
     beta0_grid: np.ndarray
 
 
+def lava_resources(config, n_truths: int, answers: int = 8) -> tuple[float, float]:
+    """``(memory, work)`` of what every lava figure computes: planning every reward in every
+    held-out layout (a policy per step, cell and reward) and the posteriors after every answer
+    on the beta_0 grid, for the r* (:mod:`pipelines._resources`)."""
+    n, grid, env = config.reward_space.n, config.robot.beta0_grid.num, config.env
+    cells = max(len(rows) * len(rows[0]) for rows in env.held_out.values())
+    planning = env.horizon * cells * n * 5
+    posteriors = grid * n * answers
+    memory = 8.0 * (env.horizon * cells * n + n * n + 3 * posteriors + grid * n_truths * answers)
+    return memory, len(env.held_out) * planning + posteriors * n_truths
+
+
 def lava_context(config) -> LavaContext:
     """Everything the tasks share, derived from the config alone: rewards, each scene's
     feedback types, the held-out regret matrix rows of the ground truths, the beta_0 grid."""

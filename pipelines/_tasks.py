@@ -58,7 +58,8 @@ _MARKER_PREFIX = b"# rrc task cache "  # the first line of every cache entry, th
 _MARKER_FORMAT = 2  # bump when the marker's content changes
 
 # These keys change where or how fast a run goes, never what it computes.
-_KEYS_OUTSIDE_HASH = ("n_jobs", "paths", "progress", "hydra")
+_KEYS_OUTSIDE_HASH = ("n_jobs", "paths", "progress", "hydra", "allow_large",
+                      "allow_negative_beta")
 
 FLOAT_FORMAT = "%.17g"
 # pandas >= 3 parses floats exactly by default (and deprecates the option); older ones need it.

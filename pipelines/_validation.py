@@ -349,6 +349,7 @@ class Base(Schema):
     progress: bool = True
     paths: Paths
     allow_negative_beta: bool = False  # anti-rational humans (a negative Beta) on purpose
+    allow_large: bool = False  # past the resource estimate's bounds (pipelines/_resources.py)
 
     @model_validator(mode="after")
     def _betas_not_negative(self):

@@ -19,6 +19,7 @@ KL and entropy gap found).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from itertools import combinations
 from typing import Annotated, Literal
@@ -32,6 +33,7 @@ from pipelines._framework import (
     Base,
     Claim,
     ConfigError,
+    Resources,
     Schema,
     hydra_entry,
     ordered,
@@ -178,6 +180,29 @@ class Config(Base):
 
 
 validate = validator(Config)
+
+
+def _choice_count(spec) -> int:
+    """The number of choices a choice set's builder makes (at most, for a gridworld)."""
+    if spec.kind == "random":
+        return spec.count
+    if spec.kind == "lattice_paths":
+        return math.comb(spec.rows + spec.cols - 2, spec.rows - 1)
+    return spec.reward_count * (1 + spec.n_noisy)
+
+
+def estimate(config: Config) -> Resources:
+    """Peak memory and work (:mod:`pipelines._resources`): the constrained optimizations of
+    Theorem A.1's check, cubic in a choice set's size, and beta(eps) on the grid."""
+    check, grid = config.maxent_check, config.epsilon_grid
+    sizes = [_choice_count(spec) for spec in config.choice_sets]
+    points = grid.count + 2 * grid.log_points
+    memory = 8.0 * max(size * size for size in sizes)
+    work = sum(check.epsilon_count * check.starts * size**3 + points * size * 60
+               for size in sizes)
+    return Resources(memory, work, ("choice_sets", "maxent_check.starts",
+                                    "maxent_check.epsilon_count", "epsilon_grid.count"))
+
 
 
 # --- one choice set ----------------------------------------------------------------------------

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from pipelines._framework import Base, Claim, hydra_entry, validator
+from pipelines._framework import Base, Claim, Resources, hydra_entry, validator
 from pipelines._groups import RGBWorlds, build_worlds
 
 FIGURE = "fig3"
@@ -23,6 +23,14 @@ class Config(Base):
 
 
 validate = validator(Config)
+
+
+def estimate(config: Config) -> Resources:
+    """Peak memory and work (:mod:`pipelines._resources`): every cell of every world."""
+    env = config.env
+    cells = env.height * env.width * (env.n_train + env.n_test)
+    return Resources(8.0 * cells * 8, cells * (1 + env.n_regions), ("env.height", "env.width"))
+
 
 
 def colour_rows(world, split: str) -> pd.DataFrame:

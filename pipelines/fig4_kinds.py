@@ -38,6 +38,7 @@ from pipelines._framework import (
     Base,
     Beta,
     Claim,
+    Resources,
     Schema,
     at_most,
     checked_by,
@@ -109,6 +110,26 @@ class Config(Base):
 
 
 validate = validator(Config)
+
+
+def estimate(config: Config) -> Resources:
+    """Peak memory and work (:mod:`pipelines._resources`): the trajectory libraries with their
+    paths and the values of a query set (memory), planning and every kind's candidates over
+    every query set at every iteration (work)."""
+    n, env, sizes = config.reward_space.n, config.env, config.trajectories
+    horizon = env.height + env.width + sizes.detour
+    cells = (env.height + 2) * (env.width + 2)
+    trajectories = n * (1 + sizes.noisy_per_reward)
+    query_sets = config.query_sets_per_world * env.n_train
+    memory = 8.0 * (query_sets * trajectories * (horizon + 4) + n * trajectories
+                    + 256 * (horizon + 1) * cells)
+    planning = (query_sets + config.held_out_sets_per_world * env.n_test) * n * horizon * cells
+    selection = len(config.methods) * config.n_ground_truths * config.iterations * query_sets * (
+        n * (trajectories + config.max_candidates**2 + trajectories * horizon))
+    return Resources(memory * max(1, config.n_jobs), planning + selection, (
+        "reward_space.n", "iterations", "max_candidates", "n_ground_truths",
+        "query_sets_per_world", "trajectories.noisy_per_reward", "env.height", "env.width"))
+
 
 
 def plan_world(world, rewards: np.ndarray, config: Config, seed: np.random.SeedSequence,

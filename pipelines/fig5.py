@@ -32,10 +32,19 @@ import numpy as np
 import pandas as pd
 from pydantic import Field, model_validator
 
-from pipelines._framework import Base, Beta, Claim, ConfigError, Schema, hydra_entry, run_tasks
+from pipelines._framework import (
+    Base,
+    Beta,
+    Claim,
+    ConfigError,
+    Resources,
+    Schema,
+    hydra_entry,
+    run_tasks,
+)
 from pipelines._framework import validator as schema_validator
 from pipelines._groups import RewardSpace2D, build_reward_space
-from pipelines._lava import Lava, Robot, beta0_grid, build_lava
+from pipelines._lava import Lava, Robot, beta0_grid, build_lava, lava_resources
 from rrc import meta, stats
 from rrc.belief import Belief
 from rrc.envs import lava
@@ -365,6 +374,17 @@ class Config(Base):
 
 
 validate = schema_validator(Config)
+
+
+def estimate(config: Config) -> Resources:
+    """Peak memory and work (:mod:`pipelines._resources`): planning, both robots' posteriors
+    after every answer, and the expected regret of every r* (every reward without angles)."""
+    truths = len(config.ground_truth_angles_deg or []) or config.reward_space.n
+    memory, work = lava_resources(config, truths)
+    regret = config.robot.beta0_grid.num * truths * config.reward_space.n * 8 * 2
+    return Resources(memory * max(1, config.n_jobs), work + regret, (
+        "reward_space.n", "robot.beta0_grid.num", "env.horizon", "ground_truth_angles_deg"))
+
 
 
 main = hydra_entry(__name__, config_name="fig5")

@@ -42,13 +42,14 @@ from typing import Literal
 import numpy as np
 import pandas as pd
 
-from pipelines._framework import Claim, hydra_entry, run_tasks, validator
+from pipelines._framework import Claim, Resources, hydra_entry, run_tasks, validator
 from pipelines._lava import (
     PAPER_BETA0_STAR,
     LavaContext,
     LavaExperiment,
     beta0_star_values,
     lava_context,
+    lava_resources,
 )
 from pipelines.plots.fig6 import plot_misspecification
 from rrc import stats
@@ -71,6 +72,19 @@ class Config(LavaExperiment):
 
 
 validate = validator(Config)
+
+
+def estimate(config: Config) -> Resources:
+    """Peak memory and work (:mod:`pipelines._resources`): planning, the posteriors on the
+    beta_0 grid, and the KL and expected regret of every r* at every beta_0* and scene."""
+    memory, work = lava_resources(config, config.n_ground_truths)
+    columns = len(beta0_star_values(config)) * len(config.scenes)
+    curves = columns * config.n_ground_truths * config.robot.beta0_grid.num * (
+        config.reward_space.n * 8)
+    return Resources(memory * max(1, config.n_jobs), work + curves, (
+        "reward_space.n", "robot.beta0_grid.num", "env.horizon", "n_ground_truths",
+        "human.beta0_star", "scenes"))
+
 
 
 # --- the work ----------------------------------------------------------------------------------

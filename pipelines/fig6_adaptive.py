@@ -33,13 +33,14 @@ import numpy as np
 import pandas as pd
 from pydantic import Field
 
-from pipelines._framework import Claim, hydra_entry, run_tasks, validator
+from pipelines._framework import Claim, Resources, hydra_entry, run_tasks, validator
 from pipelines._lava import (
     PAPER_BETA0_STAR,
     LavaContext,
     LavaExperiment,
     beta0_star_values,
     lava_context,
+    lava_resources,
 )
 from pipelines.plots.fig6 import plot_adaptive
 from rrc import meta, stats
@@ -67,6 +68,21 @@ class Config(LavaExperiment):
 
 
 validate = validator(Config)
+
+
+def estimate(config: Config) -> Resources:
+    """Peak memory and work (:mod:`pipelines._resources`): every sequence's joint posterior
+    over (beta_0, reward) after every event, for every (beta_0*, r*)."""
+    memory, work = lava_resources(config, config.n_ground_truths)
+    events = len(config.scenes) * max(config.feedback_rounds, config.concentration_rounds)
+    grid, n = config.robot.beta0_grid.num, config.reward_space.n
+    joint = config.n_sequences * grid * n
+    memory += 8.0 * (3 * joint + config.n_sequences * events * grid)
+    tasks = len(beta0_star_values(config)) * config.n_ground_truths
+    return Resources(memory * max(1, config.n_jobs), work + tasks * events * joint, (
+        "n_sequences", "reward_space.n", "robot.beta0_grid.num", "env.horizon",
+        "n_ground_truths", "feedback_rounds", "concentration_rounds", "human.beta0_star"))
+
 
 
 @dataclass(frozen=True, eq=False)

@@ -36,6 +36,7 @@ from pipelines._framework import (
     Beta,
     Claim,
     ConfigError,
+    Resources,
     Schema,
     at_most,
     distinct,
@@ -45,7 +46,14 @@ from pipelines._framework import (
     validator,
 )
 from pipelines._groups import RewardSpace2D, build_reward_space
-from pipelines._lava import Beta0Grid, Lava, beta0_grid, build_lava, true_reward_indices
+from pipelines._lava import (
+    Beta0Grid,
+    Lava,
+    beta0_grid,
+    build_lava,
+    lava_resources,
+    true_reward_indices,
+)
 from rrc import stats
 from rrc.envs import lava
 from rrc.misspecification import DECISION_RULES, event_sequence_curves
@@ -132,6 +140,20 @@ def correction_counts(config: Config) -> list[int]:
     """``generator.corrections`` as a list: a number (one multirun job) or a list (one run)."""
     value = config.generator.corrections
     return [int(v) for v in (value if isinstance(value, list) else [value])]
+
+
+def estimate(config: Config) -> Resources:
+    """Peak memory and work (:mod:`pipelines._resources`): every random scene's KL and
+    expected regret for every rule, r* and beta_0."""
+    generator, n = config.generator, config.reward_space.n
+    memory, work = lava_resources(config, config.n_ground_truths)
+    scenes = generator.n_scenes * len(correction_counts(config))
+    cells = generator.rows.high * generator.cols.high
+    curves = scenes * len(config.robot.decision_rules) * config.n_ground_truths * (
+        config.robot.beta0_grid.num * n * 8 + config.env.horizon * cells * n)
+    return Resources(memory * max(1, config.n_jobs), work + curves, (
+        "generator.n_scenes", "reward_space.n", "robot.beta0_grid.num", "env.horizon",
+        "n_ground_truths", "generator.rows.high", "generator.cols.high"))
 
 
 def _generator_arguments(config: Config) -> dict:

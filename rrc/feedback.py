@@ -90,27 +90,40 @@ class FeedbackEnvironment(Protocol):
         """The human's trajectories that leave the world in ``state``."""
 
 
-def check_beta(beta: Any, name: str = "beta") -> float:
-    """``beta`` as a float: a real number in ``[-inf, +inf]`` (a one-line error otherwise).
+def check_beta(beta: Any, name: str = "beta", *, infinite: bool = False,
+               negative: bool = False) -> float:
+    """``beta``, a rationality coefficient, as a float: the one check of every beta in rrc.
 
-    ``+inf`` is the constraint interpretation and ``-inf`` the anti-rational limit of Eq. 1.
+    By default a finite number >= 0. ``infinite=True`` also takes ``+inf``, where the constraint
+    interpretation is meant (a Feedback's or a QueryBatch's beta); ``negative=True`` also takes
+    a beta < 0 (``-inf`` too with ``infinite``), Eq. 1's anti-rational chooser, which a config
+    allows only with ``allow_negative_beta``. A wrong type is a TypeError naming ``name``, a
+    wrong value a ValueError.
 
     Examples
     --------
     >>> from rrc.feedback import check_beta
     >>> check_beta(2)
     2.0
+    >>> check_beta(float("inf"), infinite=True)
+    inf
     >>> check_beta("abc")
     Traceback (most recent call last):
     ...
-    TypeError: beta: got 'abc' (str); allowed: a real number in [-inf, +inf]
+    TypeError: beta: got 'abc' (str); allowed: a number
+    >>> check_beta(-1.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: beta: got -1.0; allowed: a finite number >= 0
     """
     if isinstance(beta, bool) or not isinstance(beta, numbers.Real):
-        raise TypeError(f"{name}: got {beta!r} ({type(beta).__name__}); allowed: a real number "
-                        "in [-inf, +inf]")
+        raise TypeError(f"{name}: got {beta!r} ({type(beta).__name__}); allowed: a number")
     beta = float(beta)
-    if np.isnan(beta):
-        raise ValueError(f"{name}: got nan; allowed: a real number in [-inf, +inf]")
+    allowed = ("a finite number" if not infinite else "a number") + (
+        "" if negative else " >= 0") + (" or +inf (the constraint)" if infinite and not negative
+                                        else " or +/-inf" if infinite else "")
+    if np.isnan(beta) or (np.isinf(beta) and not infinite) or (beta < 0 and not negative):
+        raise ValueError(f"{name}: got {beta}; allowed: {allowed}")
     return beta
 
 
@@ -144,7 +157,8 @@ class Feedback:
     answer : int or None
         Index of the human's choice c*; None for a query not yet answered.
     beta : float
-        Rationality of Eq. 1 (+inf: the hard constraint).
+        Rationality of Eq. 1 (+inf: the hard constraint; < 0 an anti-rational chooser, which the
+        configs allow only with ``allow_negative_beta``).
     labels : tuple of str or None
         A name per choice (e.g. ``("off", "continue")``).
     source : hashable or None
@@ -193,7 +207,8 @@ class Feedback:
             )
         features.flags.writeable = False
         object.__setattr__(self, "choice_features", features)
-        object.__setattr__(self, "beta", check_beta(self.beta, f"{self.kind}: beta"))
+        object.__setattr__(self, "beta", check_beta(self.beta, f"{self.kind}: beta",
+                                                    infinite=True, negative=True))
         if self.answer is not None:
             object.__setattr__(self, "answer", self._checked_answer(self.answer))
         if self.labels is not None and len(self.labels) != self.n_choices:

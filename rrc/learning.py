@@ -91,7 +91,7 @@ class BoltzmannHuman:
 
     def __post_init__(self) -> None:
         self.reward = _reward(self.reward)
-        self.beta = check_beta(self.beta)
+        self.beta = check_beta(self.beta, negative=True)  # +inf: use RationalHuman
         if not isinstance(self.rng, np.random.Generator):
             raise TypeError(f"rng: got {type(self.rng).__name__}; allowed: a "
                             "numpy.random.Generator (numpy.random.default_rng(seed))")

@@ -12,6 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import rrc
 from rrc.choice import TIE_TOLERANCE
 from rrc.feedback import KINDS, Feedback
 from rrc.reward_space import fibonacci_sphere
@@ -270,9 +271,25 @@ def test_bad_input_is_a_clear_error(build, message):
 
 @pytest.mark.parametrize("beta", ["abc", [1, 2], np.array([1.0, 2.0]), None, True])
 def test_a_beta_that_is_not_a_real_number_is_a_type_error(beta):
-    with pytest.raises(TypeError, match=r"^custom: beta: got .*allowed: a real number") as error:
+    with pytest.raises(TypeError, match=r"^custom: beta: got .*allowed: a number") as error:
         Feedback("custom", np.ones((2, 3)), beta=beta)
     assert "\n" not in str(error.value)
+
+
+@pytest.mark.parametrize(("build", "message"), [
+    (lambda: rrc.BoltzmannHuman(np.ones(3), np.inf, np.random.default_rng(0)),
+     r"^beta: got inf; allowed: a finite number$"),
+    (lambda: rrc.BoltzmannHuman(np.ones(3), "5", np.random.default_rng(0)), r"^beta: got '5'"),
+    (lambda: rrc.Feedback("custom", np.ones((2, 3)), beta=-np.inf), None),
+])
+def test_one_check_for_every_beta(build, message):
+    """check_beta's rules: a Boltzmann human's beta is finite (a perfectly rational one is
+    RationalHuman), a feedback's may be +-inf (the constraint and its anti-rational mirror)."""
+    if message is None:
+        assert build().beta == -np.inf
+        return
+    with pytest.raises((TypeError, ValueError), match=message):
+        build()
 
 
 def test_beta_nan_is_a_value_error_and_numbers_become_floats():

@@ -41,6 +41,7 @@ from pipelines._framework import (
     Base,
     Claim,
     ConfigError,
+    Resources,
     Schema,
     hydra_entry,
     validator,
@@ -424,6 +425,22 @@ class Config(Base):
 
 
 validate = validator(Config)
+
+
+def estimate(config: Config) -> Resources:
+    """Peak memory and work (:mod:`pipelines._resources`): the pools and the improvement
+    queries' comparison of every pair of pooled trajectories under every theta (memory), the
+    trajectory optimizations (work)."""
+    optimizer = config.optimizer
+    environments = len(config.environments.training) + len(config.environments.test)
+    pool = optimizer.pool_thetas * (1 + len(optimizer.detours))  # at most one per optimization
+    n = config.reward_space.n
+    memory = n * pool * pool + 8.0 * (n * pool + environments * pool * pool)
+    optimizations = environments * pool * optimizer.n_waypoints * optimizer.max_iterations * 7
+    return Resources(memory, optimizations * 100 + n * pool * pool * environments, (
+        "optimizer.pool_thetas", "optimizer.max_iterations", "optimizer.n_waypoints",
+        "optimizer.detours", "reward_space.n"))
+
 
 
 main = hydra_entry(__name__, config_name="fig2")

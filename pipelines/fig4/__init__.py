@@ -45,6 +45,7 @@ from pipelines._framework import (
     Base,
     Beta,
     Claim,
+    Resources,
     Schema,
     at_most,
     checked_by,
@@ -119,6 +120,28 @@ class Config(Base):
 
 
 validate = validator(Config)
+
+
+def estimate(config: Config) -> Resources:
+    """Peak memory and work (:mod:`pipelines._resources`): the trajectory sets and the values
+    of a set over the rewards (memory), planning and the selections over every query set at
+    every iteration of every task (work)."""
+    n, env, sizes = config.reward_space.n, config.env, config.trajectories
+    horizon = env.height + env.width + sizes.detour
+    cells = (env.height + 2) * (env.width + 2)
+    trajectories = n * (1 + sizes.noisy_per_reward)  # at most one per rollout
+    query_sets = env.n_pairs * env.n_train
+    soft_runs = config.soft.n_ground_truths if config.soft else 0
+    tasks = len(config.methods) * (config.n_ground_truths + soft_runs)
+    memory = 8.0 * (trajectories * (horizon + 4) + n * trajectories + 256 * (horizon + 1) * cells)
+    planning = env.n_pairs * (env.n_train + env.n_test) * n * horizon * cells
+    selection = tasks * config.iterations * query_sets * n * (
+        trajectories + config.max_candidates**2)
+    return Resources(memory * max(1, config.n_jobs), planning + selection, (
+        "reward_space.n", "iterations", "max_candidates", "n_ground_truths",
+        "trajectories.noisy_per_reward", "trajectories.detour", "env.height", "env.width",
+        "env.n_pairs"))
+
 
 
 # --- shared data: worlds, trajectory sets, held-out optima ------------------------------------

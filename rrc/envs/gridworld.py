@@ -169,11 +169,29 @@ def _integer(value, name: str, least: int) -> None:
         raise ValueError(f"{name}: got {value!r}; allowed: an integer >= {least}")
 
 
+def _gap_counts(length: int) -> np.ndarray:
+    """``counts[g]``: ordered pairs of positions on a line of ``length`` that are g apart."""
+    counts = 2 * (length - np.arange(length))
+    counts[0] = length
+    return counts
+
+
 def start_goal_pair_count(height: int, width: int, min_distance: int) -> int:
-    """Ordered (start, goal) cell pairs of a grid at Manhattan distance >= ``min_distance``."""
-    row_gaps = np.abs(np.arange(height)[:, None] - np.arange(height)[None, :]).ravel()
-    column_gaps = np.abs(np.arange(width)[:, None] - np.arange(width)[None, :]).ravel()
-    return int(np.count_nonzero(row_gaps[:, None] + column_gaps[None, :] >= min_distance))
+    """Ordered (start, goal) cell pairs of a grid at Manhattan distance >= ``min_distance``,
+    counted from the row and column gaps' distributions in O(height + width).
+
+    Examples
+    --------
+    >>> from rrc.envs.gridworld import start_goal_pair_count
+    >>> start_goal_pair_count(2, 2, 2)       # the two diagonals, both ways
+    4
+    """
+    # Python integers (object arrays): a huge grid's pair count exceeds 64 bits
+    rows, columns = _gap_counts(height).astype(object), _gap_counts(width).astype(object)
+    # at_least[c]: column pairs at a gap >= c (0 past the widest gap)
+    at_least = np.concatenate([np.cumsum(columns[::-1])[::-1], [0]])
+    needed = np.clip(min_distance - np.arange(height), 0, width)
+    return int((rows * at_least[needed]).sum())
 
 
 def check_gridworlds(*, n_train: int, n_test: int, height: int, width: int, n_pairs: int,

@@ -99,7 +99,8 @@ class QueryBatch:
             )
         object.__setattr__(self, "groundings", groundings)
         object.__setattr__(self, "choices", choices.astype(np.intp))
-        object.__setattr__(self, "beta", check_beta(self.beta, f"{self.kind} batch: beta"))
+        object.__setattr__(self, "beta", check_beta(self.beta, f"{self.kind} batch: beta",
+                                                    infinite=True, negative=True))
 
     def __len__(self) -> int:
         return self.choices.shape[0]
