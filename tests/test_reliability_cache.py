@@ -145,6 +145,7 @@ def test_an_entry_that_cannot_be_read_is_logged_discarded_and_recomputed(
         tmp_path, call_dir, caplog, monkeypatch, error):
     clean = _run(tmp_path / "out", call_dir)
     unreadable = sorted((tmp_path / "out" / "cache" / "tasks" / FIGURE).glob("*.csv"))[2]
+    task_index = int(_tasks.read_cache_entry(unreadable)["index"].iloc[0])  # names are hashes
     read_bytes = Path.read_bytes
 
     def fail_once_on_the_entry(path):
@@ -159,7 +160,7 @@ def test_an_entry_that_cannot_be_read_is_logged_discarded_and_recomputed(
     pd.testing.assert_frame_equal(again, clean)
     [record] = _discard_records(caplog)
     assert str(unreadable) in record.message and os.strerror(error) in record.message
-    assert calls(call_dir) == [0, 1, 2, 2]
+    assert calls(call_dir) == sorted([0, 1, 2, task_index])  # only that task ran again
 
 
 def test_a_copied_entry_is_named_as_another_task_s(tmp_path, call_dir, caplog):

@@ -96,8 +96,15 @@ def _two_workers(pid: int) -> bool:
 @pytest.mark.parametrize("number", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
 def test_a_signal_to_the_main_process_leaves_no_worker_behind(tmp_path, entry, number):
     outputs = tmp_path / "outputs"
+    cache = outputs / "cache" / "tasks" / PIPELINE[0]
+
+    def working(pid: int) -> bool:
+        # two workers, and a first task done: the pool has started (a worker signalled while
+        # it still unpickles its start-up state prints a harmless traceback of its own)
+        return _two_workers(pid) and cache.is_dir() and any(cache.glob("*.csv"))
+
     code, output, left = _interrupted(ENTRIES[entry](outputs), tmp_path / "log.txt", number,
-                                      _two_workers)
+                                      working)
     assert not left, f"left running after {number.name}: {left}"
     assert code == 128 + number, output[-2000:]
     assert f"interrupted by {number.name}: workers stopped" in output
