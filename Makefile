@@ -34,7 +34,7 @@ venv: $(STAMP)  ## create or update the virtual environment in .venv (exact vers
 
 lock: $(STAMP)  ## refresh requirements.lock (pip-compile) from pyproject.toml's ranges and extras
 	$(PY) -m pip install --quiet pip-tools
-	$(VENV)/bin/pip-compile --quiet --upgrade --extra dev --extra slurm --extra docs --strip-extras \
+	$(VENV)/bin/pip-compile --quiet --upgrade --extra dev --extra slurm --extra docs --extra study --strip-extras \
 	  --no-emit-index-url --no-emit-trusted-host --no-emit-find-links \
 	  --output-file requirements.lock pyproject.toml
 

@@ -7,10 +7,18 @@ an interrupted run leaves no truncated file behind for a rerun to trust.
 from __future__ import annotations
 
 import contextlib
+import json
+import math
+import numbers
 import os
 import uuid
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
 from pathlib import Path
+from typing import Any
+
+from rrc.feedback import KINDS, Feedback
 
 
 @contextlib.contextmanager
@@ -35,3 +43,299 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     finally:
         with contextlib.suppress(FileNotFoundError):
             temporary.unlink()
+
+
+# --- feedback sessions as JSON Lines ----------------------------------------------------------
+
+FEEDBACK_FORMAT = "rrc.feedback"
+"""The ``format`` member of every feedback record."""
+FEEDBACK_VERSION = 1
+"""The version of the record schema that :func:`write_feedback` writes and
+:func:`read_feedback` reads."""
+RECORD_KEYS = ("format", "version", "kind", "choice_features", "answer", "beta", "labels",
+               "source", "shown", "grounding", "score", "timestamp", "response_seconds",
+               "config_hash", "metadata")
+"""The members of a version-1 record, every one present (``null`` where a member allows it)."""
+
+
+class FeedbackFileError(ValueError):
+    """A bad feedback record: ``"<path>:<line>: <key>: got <value>; allowed: <what>"``."""
+
+
+def _now() -> str:
+    return datetime.now(UTC).isoformat()
+
+
+@dataclass(frozen=True, eq=False)
+class FeedbackRecord:
+    """One line of a feedback file: an answered :class:`rrc.feedback.Feedback` and what was
+    recorded with it.
+
+    Attributes
+    ----------
+    feedback : Feedback
+        Answered (``answer`` set): its kind, ``choice_features[choice, feature]`` (the shown
+        choices' features), answer, beta, labels, source and shown rows.
+    grounding : dict
+        How the choices ground in the world: ``grounding["description"]`` (a sentence) and any
+        other JSON members (the cells each choice's trajectory visits, say).
+    score : float or None
+        The query's score by the learner's scorer when it was chosen.
+    timestamp : str
+        When the answer arrived, ISO 8601 (UTC by default).
+    response_seconds : float or None
+        The time from showing the query to the answer, >= 0.
+    config_hash : str or None
+        A digest of the configuration the session ran with.
+    metadata : dict
+        Anything else (JSON): who answered, the participant, the query's number...
+    """
+
+    feedback: Feedback
+    grounding: dict = field(default_factory=lambda: {"description": ""})
+    score: float | None = None
+    timestamp: str = field(default_factory=_now)
+    response_seconds: float | None = None
+    config_hash: str | None = None
+    metadata: dict = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        """The JSON object of the record's line; a ValueError (one line, naming the member)
+        for what :func:`read_feedback` would refuse (an unanswered feedback, say)."""
+        feedback = self.feedback
+        record = {
+            "format": FEEDBACK_FORMAT, "version": FEEDBACK_VERSION, "kind": feedback.kind,
+            "choice_features": feedback.choice_features.tolist(), "answer": feedback.answer,
+            "beta": _beta_out(feedback.beta),
+            "labels": None if feedback.labels is None else list(feedback.labels),
+            "source": feedback.source,
+            "shown": None if feedback.shown is None else [int(i) for i in feedback.shown],
+            "grounding": self.grounding, "score": self.score, "timestamp": self.timestamp,
+            "response_seconds": self.response_seconds, "config_hash": self.config_hash,
+            "metadata": self.metadata,
+        }
+        try:
+            _record_from_json(record)
+        except _Bad as bad:
+            raise ValueError(str(bad)) from None
+        return record
+
+
+def _beta_out(beta: float) -> float | str:
+    """JSON has no infinity: beta = +inf (the constraint) is written as the string "inf"."""
+    return beta if math.isfinite(beta) else ("inf" if beta > 0 else "-inf")
+
+
+class _Bad(Exception):
+    """A record's member and what is wrong with it (the reader adds the path and line)."""
+
+    def __init__(self, key: str, got: Any, allowed: str):
+        super().__init__(f"{key}: got {_brief(got)}; allowed: {allowed}")
+
+
+def _brief(value: Any) -> str:
+    try:
+        text = json.dumps(value)
+    except (TypeError, ValueError):
+        text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _real(value: Any) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def _index(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _optional_number(record: Mapping, key: str, least: float | None = None) -> float | None:
+    value = record[key]
+    if value is None:
+        return None
+    if not _real(value) or not math.isfinite(value) or least is not None and value < least:
+        bound = "" if least is None else f" >= {least:g}"
+        raise _Bad(key, value, f"a finite number{bound}, or null")
+    return float(value)
+
+
+def _beta_in(value: Any) -> float:
+    if value in ("inf", "-inf"):
+        return float(value)
+    if not _real(value) or not math.isfinite(value):
+        raise _Bad("beta", value, 'a finite number, or "inf" / "-inf" (the constraint limits)')
+    return float(value)
+
+
+def _check_envelope(record: Any) -> None:
+    if not isinstance(record, dict):
+        raise _Bad("record", record, "a JSON object")
+    if record.get("format") != FEEDBACK_FORMAT:
+        raise _Bad("format", record.get("format"), f"{FEEDBACK_FORMAT!r}")
+    if not _index(record.get("version")) or record["version"] != FEEDBACK_VERSION:
+        raise _Bad("version", record.get("version"),
+                   f"{FEEDBACK_VERSION} (the version this rrc reads)")
+    for key in RECORD_KEYS:
+        if key not in record:
+            raise _Bad(key, "nothing", "the member must be present (null where it allows it)")
+    unknown = sorted(set(record) - set(RECORD_KEYS))
+    if unknown:
+        raise _Bad(unknown[0], record[unknown[0]], f"only the members {', '.join(RECORD_KEYS)}")
+
+
+def _check_choices(record: dict) -> None:
+    if record["kind"] not in KINDS:
+        raise _Bad("kind", record["kind"], f"one of {', '.join(KINDS)}")
+    features = record["choice_features"]
+    if not (isinstance(features, list) and features and all(
+            isinstance(row, list) and row and len(row) == len(features[0])
+            and all(_real(x) and math.isfinite(x) for x in row) for row in features)):
+        raise _Bad("choice_features", features, "a non-empty list of equally long lists of "
+                   "finite numbers (choice, feature)")
+    if not _index(record["answer"]) or not 0 <= record["answer"] < len(features):
+        raise _Bad("answer", record["answer"], f"a choice index 0..{len(features) - 1}")
+    labels, shown, source = record["labels"], record["shown"], record["source"]
+    if labels is not None and not (isinstance(labels, list) and len(labels) == len(features)
+                                   and all(isinstance(label, str) for label in labels)):
+        raise _Bad("labels", labels, f"null, or {len(features)} strings (one per choice)")
+    if shown is not None and not (isinstance(shown, list)
+                                  and all(_index(i) and i >= 0 for i in shown)):
+        raise _Bad("shown", shown, "null, or a list of integers >= 0")
+    if source is not None and not (_index(source) or isinstance(source, str)):
+        raise _Bad("source", source, "null, an integer or a string")
+
+
+def _check_context(record: dict) -> None:
+    grounding = record["grounding"]
+    if not isinstance(grounding, dict) or not isinstance(grounding.get("description"), str):
+        raise _Bad("grounding", grounding, 'a JSON object with a "description" string')
+    if not isinstance(record["metadata"], dict):
+        raise _Bad("metadata", record["metadata"], "a JSON object")
+    if record["config_hash"] is not None and not isinstance(record["config_hash"], str):
+        raise _Bad("config_hash", record["config_hash"], "a string, or null")
+    try:
+        datetime.fromisoformat(record["timestamp"])
+    except (TypeError, ValueError):
+        raise _Bad("timestamp", record["timestamp"], "an ISO 8601 date and time") from None
+
+
+def _record_from_json(record: Any) -> FeedbackRecord:
+    """The :class:`FeedbackRecord` of one decoded line, or :class:`_Bad` naming the member."""
+    _check_envelope(record)
+    _check_choices(record)
+    _check_context(record)
+    return FeedbackRecord(
+        feedback=Feedback(
+            record["kind"], record["choice_features"], answer=record["answer"],
+            beta=_beta_in(record["beta"]),
+            labels=None if record["labels"] is None else tuple(record["labels"]),
+            source=record["source"],
+            shown=None if record["shown"] is None else tuple(record["shown"]),
+        ),
+        grounding=record["grounding"],
+        score=_optional_number(record, "score"),
+        timestamp=record["timestamp"],
+        response_seconds=_optional_number(record, "response_seconds", least=0.0),
+        config_hash=record["config_hash"],
+        metadata=record["metadata"],
+    )
+
+
+def write_feedback(path: str | os.PathLike,
+                   records: FeedbackRecord | Feedback | Iterable[FeedbackRecord | Feedback]
+                   ) -> None:
+    """Append answered feedback to the JSON Lines file ``path``, one record a line.
+
+    Each record is checked first (as :func:`read_feedback` checks it) and the lines are
+    written in one call, then flushed to the disk (``fsync``) before this returns: once it
+    has returned, a killed process has lost none of them. A bare :class:`Feedback` is written
+    as ``FeedbackRecord(feedback)`` (the time now, nothing else recorded).
+
+    Parameters
+    ----------
+    path : path
+        Created, with its folder, when missing.
+    records : FeedbackRecord, Feedback, or an iterable of them
+
+    Raises
+    ------
+    ValueError
+        One line naming the member (``"answer: got null; allowed: a choice index 0..1"``);
+        nothing is written then.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import numpy as np
+    >>> from rrc import Feedback
+    >>> from rrc.io import FeedbackRecord, read_feedback, write_feedback
+    >>> path = f"{tempfile.mkdtemp()}/feedback.jsonl"
+    >>> answered = Feedback("comparison", np.eye(2), answer=1, beta=5.0)
+    >>> write_feedback(path, FeedbackRecord(answered, score=0.3, metadata={"participant": "p1"}))
+    >>> [(record.feedback.answer, record.score) for record in read_feedback(path)]
+    [(1, 0.3)]
+    """
+    if isinstance(records, FeedbackRecord | Feedback):
+        records = [records]
+    lines = []
+    for record in records:
+        record = record if isinstance(record, FeedbackRecord) else FeedbackRecord(record)
+        lines.append(json.dumps(record.to_json(), allow_nan=False, separators=(",", ":")))
+    if not lines:
+        return
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    data = ("\n".join(lines) + "\n").encode("utf-8")
+    descriptor = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        written = 0
+        while written < len(data):  # a regular file takes it in one write; loop on a short one
+            written += os.write(descriptor, data[written:])
+        os.fsync(descriptor)
+    finally:
+        os.close(descriptor)
+
+
+def read_feedback(path: str | os.PathLike) -> list[FeedbackRecord]:
+    """The records of the JSON Lines file ``path`` (:func:`write_feedback`), each validated.
+
+    A record (schema ``rrc.feedback``, version 1) is a JSON object with the members of
+    :data:`RECORD_KEYS`: ``format``, ``version``, ``kind`` (one of
+    :data:`rrc.feedback.KINDS`), ``choice_features`` (choice, feature), ``answer`` (a choice
+    index), ``beta`` (a number, or ``"inf"``), ``labels``, ``source``, ``shown``,
+    ``grounding`` (an object with a ``description`` string), ``score``, ``timestamp`` (ISO
+    8601), ``response_seconds``, ``config_hash`` and ``metadata`` (an object).
+
+    Raises
+    ------
+    FeedbackFileError
+        For the first bad line, in one line: ``"<path>:<line>: <member>: got <value>;
+        allowed: <what>"`` (a line that is not JSON, one cut short without its end of line,
+        a missing or unknown member, a value out of range, another version).
+    FileNotFoundError
+        When there is no such file.
+    """
+    path = Path(path)
+    data = path.read_bytes()
+    records = []
+    lines = data.split(b"\n")
+    for number, line in enumerate(lines, 1):
+        if number == len(lines) and not line:
+            break  # the end of the last line
+        try:
+            if number == len(lines):
+                raise _Bad("record", line.decode("utf-8", "replace"),
+                           "a complete line (this one has no end of line: its writer stopped "
+                           "while writing it)")
+            try:
+                decoded = json.loads(line)
+            except (UnicodeDecodeError, ValueError):
+                raise _Bad("record", line.decode("utf-8", "replace"), "one JSON object per "
+                           "line") from None
+            records.append(_record_from_json(decoded))
+        except _Bad as bad:
+            raise FeedbackFileError(f"{path}:{number}: {bad}") from None
+        except ValueError as error:  # what Feedback itself refuses (beyond the schema)
+            reason = str(error).splitlines()[0]
+            raise FeedbackFileError(f"{path}:{number}: record: {reason}") from None
+    return records

@@ -1,0 +1,42 @@
+# A user study in a browser (docs/study.md): a person (or a simulated human) answers queries of
+# every feedback kind the world grounds, the learner picks each query, the session is a dataset.
+#   python -m pipelines.study [key=value ...]     python -m pipelines.study env=lava_paper
+#   python -m pipelines.replay <session folder>   python -m pipelines.study_aggregate <study folder>
+defaults:
+  - base
+  - env: rgb_worlds
+  - selection: information_gain
+  - belief: grid              # grid (the reward space's points) or particles
+  - human: null               # null: a person answers; rational or boltzmann: a simulated human
+  - _self_
+  - study_env: ${env}         # what goes with the env: its reward space, sizes and kinds
+  - experiment: null          # experiment=study_smoke: small sizes for tests and demos
+
+port: 8020                  # on 127.0.0.1; 0: a free port the system picks
+participant: p1             # the session the printed address opens (others: /session/<id>)
+# one folder per study; a folder that holds sessions resumes them (start with study_dir=<it>)
+study_dir: ${paths.outputs}/studies/${now:%Y-%m-%d_%H-%M-%S}
+
+# the kinds offered ("off" quoted: YAML reads a bare off as false); env=lava_paper offers its four
+kinds: [comparison, demonstration, correction, "off", language, reward_punishment,
+        credit_assignment, proxy_reward]
+schedule: best              # best: the best query of any kind; round_robin: each kind in turn
+costs: {}                   # kind: cost in nats, subtracted from its gain, e.g. +costs.demonstration=0.2
+cost_mode: subtract         # subtract (score - cost) or per_cost (score / cost)
+n_queries: 20               # queries per session
+beta: 5.0                   # the rationality the answers are read with (and the simulated human's)
+max_candidates: 8           # comparisons: pairs among this many paths per query set
+min_weight: 1.0e-9          # rewards lighter than this leave the gain's sums (0 is exact)
+true_reward: null           # index of r* in the reward space (regret); null: drawn per participant
+                            # when a simulated human answers, unknown for a person
+
+query_sets_per_world: 1     # env=rgb_worlds: the first start-goal pairs of each training world
+scenes: []                  # env=lava_paper: the scenes asked about ([]: every scene)
+trajectories:               # env=rgb_worlds: each query set's library (D-7, D-9)
+  detour: 4
+  noise_scale: 0.5
+  noisy_per_reward: 1
+grounding:                  # env=rgb_worlds (D-21)
+  n_corrections: 6          # a correction's choice set: the robot's path and its nearest paths
+  segment_length: 3         # credit assignment: moves per stretch of the robot's path
+  proxy_count: 6            # proxy reward: proxies drawn from the reward space (seeded)

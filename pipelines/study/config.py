@@ -1,0 +1,181 @@
+"""The study's config schema (``conf/study.yaml``) and the digest that names a study design.
+
+The groups are the figures' (``env``, ``reward_space``, ``selection``, ``human``) plus
+``belief`` (``conf/belief/``: the grid of the reward space, or particles). What goes with each
+``env`` option (the lava world's 2-D reward space and kinds, smaller RGB worlds) is in
+``conf/study_env/<env>.yaml``, chosen by the ``env`` option itself.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+from typing import Annotated, Literal
+
+from pydantic import AfterValidator, Field, model_validator
+
+from pipelines._framework import (
+    Base,
+    Beta,
+    ConfigError,
+    Group,
+    Schema,
+    checked_by,
+    distinct,
+    validator,
+)
+from pipelines._groups import Circle, Human, RGBWorlds, Sampled3, Scorer, Sphere, Trajectories
+from pipelines._lava import Lava
+from rrc.envs.grid_feedback import GROUNDED_KINDS
+from rrc.selection import COST_MODES, InformationGain
+
+PARTICIPANT_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
+"""A participant id: letters, digits, ``_`` and ``-`` (it names the session's folder)."""
+PARTICIPANT_RULE = "1 to 64 letters, digits, _ or -, the first a letter or digit"
+
+
+def participant_id(value: str) -> str:
+    """A field's check: :data:`PARTICIPANT_PATTERN` (the id names a folder: no ``/``)."""
+    if not re.match(PARTICIPANT_PATTERN, value):
+        raise ConfigError(f"got {value!r}; allowed: {PARTICIPANT_RULE}")
+    return value
+LAVA_KINDS = ("comparison", "demonstration", "correction", "off")
+"""The kinds the lava world grounds (its scenes' off and correction, Figure 5; comparisons and
+demonstrations among the paths its rewards plan)."""
+SCHEDULES = ("best", "round_robin")
+"""``best``: the best query among every offered kind; ``round_robin``: query t is the best one
+of kind ``kinds[(t - 1) mod len(kinds)]`` (every kind in turn, e.g. to compare kinds within a
+participant)."""
+RUNTIME_KEYS = frozenset({"port", "participant", "study_dir", "paths", "n_jobs", "progress"})
+"""Keys that say where and for whom a study runs, not what it is: left out of its hash."""
+
+
+class SampledSpace(Sampled3):
+    """conf/reward_space/sampled.yaml in any dimension (the env decides which fits)."""
+
+    dimension: int = Field(ge=1)
+
+
+StudyRewardSpace = Annotated[Sphere | Circle | SampledSpace, Field(discriminator="target")]
+
+
+class GridBelief(Group):
+    """conf/belief/grid.yaml: ``rrc.Belief.uniform`` over the reward space."""
+
+    target: Literal["rrc.belief.Belief.uniform"] = Field(alias="_target_")
+    partial: Literal[True] = Field(True, alias="_partial_")
+
+
+class ParticlesBelief(Group):
+    """conf/belief/particles.yaml: ``rrc.ParticleBelief.uniform``, checked by building one."""
+
+    target: Literal["rrc.particles.ParticleBelief.uniform"] = Field(alias="_target_")
+    partial: Literal[True] = Field(True, alias="_partial_")
+    n: int = Field(ge=1)
+    ess_threshold: float
+    mh_steps: int
+
+    def library_check(self) -> None:
+        import numpy as np
+
+        from rrc.particles import ParticleBelief
+
+        ParticleBelief.uniform(1, 2, np.random.default_rng(0),
+                               ess_threshold=self.ess_threshold, mh_steps=self.mh_steps)
+
+
+StudyBelief = Annotated[GridBelief | ParticlesBelief, Field(discriminator="target")]
+
+
+class Grounding(Schema):
+    """The RGB worlds' groundings (D-21), as in fig4_kinds."""
+
+    n_corrections: int = Field(ge=2)
+    segment_length: int = Field(ge=1)
+    proxy_count: int = Field(ge=2)
+
+
+Kinds = Annotated[list[Literal[GROUNDED_KINDS]], Field(min_length=1), AfterValidator(distinct)]
+
+
+class Config(Base):
+    env: Annotated[RGBWorlds | Lava, Field(discriminator="target")]
+    reward_space: StudyRewardSpace
+    belief: StudyBelief
+    selection: Scorer
+    human: Human | None = None  # None: a person answers; else this simulated human
+    participant: Annotated[str, AfterValidator(participant_id)]
+    port: int = Field(ge=0, le=65535)  # 0: a free port the system picks
+    study_dir: str = Field(min_length=1)
+    kinds: Kinds
+    schedule: Literal[SCHEDULES] = "best"
+    costs: dict[Literal[GROUNDED_KINDS], Annotated[float, Field(ge=0.0)]] = {}
+    cost_mode: Literal[COST_MODES] = "subtract"
+    n_queries: int = Field(ge=1)
+    beta: Beta
+    max_candidates: int = Field(ge=2)
+    min_weight: float
+    true_reward: int | None = Field(None, ge=0)  # an index of the reward space; None: drawn
+    query_sets_per_world: int = Field(ge=1)  # env=rgb_worlds: the first pairs of each world
+    scenes: list[str] = []  # env=lava_paper: the scenes asked about ([]: every scene)
+    trajectories: Trajectories
+    grounding: Grounding
+
+    min_weight_range = checked_by("min_weight", InformationGain)
+
+    @model_validator(mode="after")
+    def _soft_scorer(self):
+        if self.selection.target == "rrc.selection.HardVolumeRemoval":
+            raise ConfigError("selection._target_: got 'rrc.selection.HardVolumeRemoval' (it "
+                              "scores feasible sets); allowed: a scorer of the study's soft "
+                              "beliefs, selection=information_gain, soft_volume_removal or "
+                              "random")
+        return self
+
+    @model_validator(mode="after")
+    def _fits_the_env(self):
+        lava = isinstance(self.env, Lava)
+        features = 2 if lava else 3
+        dimension = 2 if isinstance(self.reward_space, Circle) else getattr(
+            self.reward_space, "dimension", 3)
+        if dimension != features:
+            options = ("reward_space=circle, or reward_space=sampled with dimension=2" if lava
+                       else "reward_space=sphere, octant, or sampled with dimension=3")
+            raise ConfigError(f"reward_space: {dimension} features; allowed: {features} for "
+                              f"this env ({options})")
+        grounded = LAVA_KINDS if lava else GROUNDED_KINDS
+        for index, kind in enumerate(self.kinds):
+            if kind not in grounded:
+                raise ConfigError(f"kinds[{index}]: got '{kind}'; allowed: the kinds this env "
+                                  f"grounds, {', '.join(grounded)}")
+        for index, name in enumerate(self.scenes):
+            if not lava or name not in self.env.scenes:
+                allowed = ", ".join(self.env.scenes) if lava else "[] (scenes are the lava "
+                raise ConfigError(f"scenes[{index}]: got '{name}'; allowed: "
+                                  + (f"one of {allowed}" if lava else allowed + "world's)"))
+        if not lava and self.query_sets_per_world > self.env.n_pairs:
+            raise ConfigError(f"query_sets_per_world: got {self.query_sets_per_world}; allowed: "
+                              f"at most env.n_pairs = {self.env.n_pairs}")
+        if self.true_reward is not None and self.true_reward >= self.reward_space.n:
+            raise ConfigError(f"true_reward: got {self.true_reward}; allowed: an index of the "
+                              f"reward space, 0..{self.reward_space.n - 1}, or null")
+        if self.grounding.proxy_count > self.reward_space.n:
+            raise ConfigError(f"grounding.proxy_count: got {self.grounding.proxy_count}; "
+                              f"allowed: at most reward_space.n = {self.reward_space.n}")
+        return self
+
+
+validate = validator(Config)
+
+
+def design(config: Config) -> dict:
+    """The config without its runtime keys (:data:`RUNTIME_KEYS`): what makes two sessions
+    sessions of the same study, as JSON."""
+    return config.model_dump(mode="json", by_alias=True, exclude=set(RUNTIME_KEYS))
+
+
+def config_hash(config: Config) -> str:
+    """The first 16 hex digits of the sha256 of :func:`design` (sorted keys)."""
+    text = json.dumps(design(config), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]

@@ -1,0 +1,321 @@
+"""The worlds a study asks about, as a person sees them: grids, paths, and what each choice is.
+
+A study world holds the query sets that :func:`rrc.selection.candidate_queries` builds
+candidates from, and says, for the page and for the record, how a query's choices ground in the
+world: the cells each choice's trajectory visits (a *walk*: flat cells ``row * cols + col`` of
+the set's grid), or a label and a colour. Two worlds:
+
+- :class:`GridStudyWorld` (``env=rgb_worlds``): the first ``query_sets_per_world`` pairs of each
+  training world, each a :class:`rrc.envs.grid_feedback.GridFeedbackEnvironment` (D-21). The
+  grid shown is the part of the world its paths can reach; the robot's plan is the library path
+  best under the posterior-mean reward; regret is taken on these query sets.
+- :class:`LavaStudyWorld` (``env=lava_paper``): each scene of the lava world (Figure 5), whose
+  trajectory set is the distinct paths planned for the rewards of the reward space, with the
+  scene's off and correction feedback; the robot's plan is the path planned for the
+  posterior-mean reward; regret is taken on the held-out layouts (as in Figures 5 and 6).
+
+A drawn path (demonstration, correction) is read as the choice with its features: paths with
+equal features are equal under every linear reward (D-7).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rrc.envs import lava
+from rrc.envs.grid_feedback import GridFeedbackEnvironment
+from rrc.envs.planning import Walk
+from rrc.feedback import Feedback
+
+WALK_KINDS = ("demonstration", "correction")
+"""The kinds a person answers by drawing a path (the others by picking a choice)."""
+FEATURE_TOLERANCE = 1e-9
+
+SENTENCES = {
+    "comparison": "Comparison: of the two paths shown, pick the one you prefer.",
+    "demonstration": "Demonstration: draw the path you would take yourself, cell by cell from "
+                     "the start to the goal.",
+    "correction": "Correction: the robot shows its planned path; redraw the part you would "
+                  "change (click the cell where your change begins, then draw onwards).",
+    "off": "Off: the robot plays its path; press Stop to switch it off at the marked cell, "
+           "where it then stays, or let it continue.",
+    "language": "Language: pick the sentence that best says what the robot should do.",
+    "reward_punishment": "Reward or punishment: reward the robot for the path it took (+1), or "
+                         "punish it (-1).",
+    "credit_assignment": "Credit assignment: pick the stretch of the robot's path that was "
+                         "the best part of it.",
+    "proxy_reward": "Proxy reward: pick the path whose behaviour is closest to what you want; "
+                    "each is what the robot would do with another reward.",
+}
+"""What each kind means, in one sentence (the page shows these)."""
+
+GROUNDINGS = {
+    "comparison": "two library paths; psi = identity (D-21)",
+    "demonstration": "every path of the query set's library; psi = identity (D-21)",
+    "correction": "the robot's path and the library paths nearest to it; psi = identity (D-21)",
+    "off": "off = the robot's path stopped at the marked step and held there, continue = the "
+           "robot's path (D-21, D-11)",
+    "language": "each utterance grounds uniformly in the library paths consistent with it "
+                "(D-21)",
+    "reward_punishment": "+1 = the robot's path, -1 = uniform over the library (D-21)",
+    "credit_assignment": "each stretch of consecutive moves of the robot's path (D-21)",
+    "proxy_reward": "each proxy reward grounds in the library path optimal for it (D-21)",
+}
+LAVA_GROUNDINGS = {
+    "comparison": "two of the paths planned for the rewards of the reward space; psi = "
+                  "identity",
+    "demonstration": "every distinct path planned for a reward of the reward space; psi = "
+                     "identity",
+    "correction": "the scene's fixed corrections of the robot's path (D-12)",
+    "off": "off = the robot's path stopped at the scene's stop step and held, continue = the "
+           "robot's path (D-11)",
+}
+
+
+class AnswerError(ValueError):
+    """An answer the query cannot take (the server's 422), in one line."""
+
+
+@dataclass(frozen=True)
+class Choice:
+    """What the page shows for one choice: a label, and the walk or colour it grounds in."""
+
+    label: str
+    walk: tuple[int, ...] | None = None
+    colour: str | None = None
+
+    def to_json(self) -> dict:
+        return {"label": self.label, "walk": None if self.walk is None else list(self.walk),
+                "colour": self.colour}
+
+
+def hex_colour(rgb: np.ndarray) -> str:
+    red, green, blue = (int(round(255 * float(np.clip(x, 0.0, 1.0)))) for x in rgb)
+    return f"#{red:02x}{green:02x}{blue:02x}"
+
+
+def _adjacent(cells: list[int], cols: int) -> bool:
+    rows, columns = np.divmod(np.asarray(cells), cols)
+    return bool(np.all(np.abs(np.diff(rows)) + np.abs(np.diff(columns)) == 1))
+
+
+def match_features(query: Feedback, features: np.ndarray) -> int:
+    """The first choice of ``query`` whose features equal ``features``, or AnswerError."""
+    close = np.all(np.abs(query.choice_features - features) <= FEATURE_TOLERANCE, axis=1)
+    if not close.any():
+        raise AnswerError(f"cells: the drawn path is none of the {query.n_choices} paths this "
+                          f"{query.kind} offers; allowed: a path along the highlighted cells")
+    return int(np.argmax(close))
+
+
+def _check_walk(cells, start: int, n_cells: int, cols: int, longest: int) -> list[int]:
+    if not isinstance(cells, list) or not cells or not all(
+            isinstance(cell, int) and not isinstance(cell, bool) for cell in cells):
+        raise AnswerError(f"cells: got {cells!r:.60}; allowed: a list of cell indices")
+    if min(cells) < 0 or max(cells) >= n_cells:
+        raise AnswerError(f"cells: a cell outside the grid; allowed: 0..{n_cells - 1}")
+    if cells[0] != start:
+        raise AnswerError(f"cells: the path starts in cell {cells[0]}; allowed: it starts at "
+                          f"the start, cell {start}")
+    if not _adjacent(cells, cols):
+        raise AnswerError("cells: two consecutive cells are not neighbours; allowed: one step "
+                          "up, down, left or right at a time")
+    if len(cells) - 1 > longest:
+        raise AnswerError(f"cells: {len(cells) - 1} moves; allowed: at most {longest}")
+    return cells
+
+
+class GridStudyWorld:
+    """The RGB worlds' query sets (see the module docstring).
+
+    Parameters
+    ----------
+    environments : list of GridFeedbackEnvironment
+        One per query set, with ``proxies`` for the proxy-reward kind.
+    """
+
+    n_features = 3
+    groundings = GROUNDINGS
+
+    def __init__(self, environments: list[GridFeedbackEnvironment]):
+        self.query_sets = environments
+        self._grids = [self._grid(env) for env in environments]
+        self._colour_names = [self._utterance_colours(env) for env in environments]
+
+    @staticmethod
+    def _grid(env: GridFeedbackEnvironment) -> dict:
+        library = env.library
+        rows, cols = library.world.shape
+        return {"name": f"{library.world.name}, pair {library.start}-{library.goal}",
+                "rows": rows, "cols": cols, "start": library.start, "goal": library.goal,
+                "colours": [hex_colour(c) for c in library.world.cell_features],
+                "lava": None, "horizon": library.horizon}
+
+    @staticmethod
+    def _utterance_colours(env: GridFeedbackEnvironment) -> list[str]:
+        # the order of GridFeedbackEnvironment's utterances: colour k is the k-th distinct one
+        distinct = np.unique(np.round(env.library.world.cell_features, 9), axis=0)
+        return [hex_colour(colour) for colour in distinct]
+
+    def grid(self, index: int) -> dict:
+        return self._grids[index]
+
+    def robot(self, index: int, belief) -> Walk:
+        return self.query_sets[index].robot_trajectory(belief)
+
+    def plan(self, index: int, belief) -> list[int]:
+        """The robot's plan in query set ``index`` under ``belief`` (its cells)."""
+        return list(self.robot(index, belief).cells)
+
+    def choices(self, query: Feedback, belief) -> list[Choice]:
+        """What each choice of ``query`` (from query set ``query.source``) grounds in."""
+        env = self.query_sets[query.source]
+        robot = self.robot(query.source, belief)
+        kind = query.kind
+        if kind in ("comparison", "demonstration"):
+            return [Choice(f"path {i + 1}", env.library.walk(row).cells)
+                    for i, row in enumerate(query.shown)]
+        if kind == "correction":
+            return [Choice("the robot's path" if i == 0 else f"correction {i}", walk.cells)
+                    for i, walk in enumerate(env.deformations(robot))]
+        if kind == "off":
+            time = query.shown[0]
+            # off's walk ends where the robot stops (it is held there until the path's end)
+            return [Choice(f"off after move {time}", robot.cells[:time + 1]),
+                    Choice("continue", robot.cells)]
+        if kind == "reward_punishment":
+            return [Choice("+1 (reward)", robot.cells), Choice("-1 (punish)")]
+        if kind == "credit_assignment":
+            length = min(env.segment_length, len(robot))
+            return [Choice(f"moves {i + 1}-{i + length}", robot[i:i + length].cells)
+                    for i in range(query.n_choices)]
+        if kind == "proxy_reward":
+            return [Choice(f"behaviour {i + 1}", env.optimal_trajectory(proxy).cells)
+                    for i, proxy in enumerate(env.proxies)]
+        return [self._utterance(label, query.source) for label in query.labels]  # language
+
+    def _utterance(self, label: str, index: int) -> Choice:
+        verb, colour = label.split(" ")
+        text = "go through" if verb == "through" else "avoid"
+        return Choice(f"{text} the cells of this colour", colour=self._colour_names[index][
+            int(colour)])
+
+    def robot_walk(self, query: Feedback, belief) -> list[int]:
+        """The path the robot shows with ``query``: its plan in the query's set."""
+        return self.plan(query.source, belief)
+
+    def walk_answer(self, query: Feedback, cells) -> int:
+        """The choice a drawn path (``cells``) answers, or AnswerError."""
+        env = self.query_sets[query.source]
+        library = env.library
+        longest = library.horizon
+        cells = _check_walk(cells, library.start, len(library.world.cell_features),
+                            library.world.shape[1], longest)
+        if cells[-1] != library.goal or library.goal in cells[:-1]:
+            raise AnswerError(f"cells: the path must end when it first reaches the goal, cell "
+                              f"{library.goal}; allowed: a path from the start to the goal")
+        return match_features(query, env.trajectory_features(Walk(tuple(cells))))
+
+    def regret(self, belief, true_reward: np.ndarray) -> float:
+        """Mean over the query sets of ``r*(best path) - r*(the robot's plan)``."""
+        regrets = []
+        for env in self.query_sets:
+            returns = env.library.features @ true_reward
+            planned = int(np.argmax(env.library.features @ belief.mean()))
+            regrets.append(returns.max() - returns[planned])
+        return float(np.mean(regrets))
+
+
+class LavaQuerySet:
+    """One lava scene as a :class:`rrc.selection.QuerySet`: the distinct paths planned for
+    ``rewards`` (comparisons and demonstrations), and the scene's off and correction."""
+
+    def __init__(self, scene: lava.Scene, rewards: np.ndarray):
+        self.scene = scene
+        features, paths = lava.plan(scene.layout, rewards)
+        _, first = np.unique(np.round(features, 9), axis=0, return_index=True)
+        kept = np.sort(first)
+        self.features = features[kept]
+        self.paths = [self.walk(path) for path in paths[kept]]
+
+    def walk(self, path: np.ndarray) -> tuple[int, ...]:
+        """Flat cells of a ``path[step, 2]``, a held cell once (a walk does not stay)."""
+        cols = self.scene.layout.shape[1]
+        flat = [int(row) * cols + int(col) for row, col in np.asarray(path)]
+        return tuple(cell for i, cell in enumerate(flat) if i == 0 or cell != flat[i - 1])
+
+    def queries(self, kind: str, belief, beta: float) -> list:
+        off, correction = lava.feedback_types(self.scene, beta, beta)
+        if kind == "off":
+            return [off]
+        if kind == "correction":
+            return [correction]
+        raise ValueError(f"kinds: {kind!r} is not grounded by a lava scene; allowed: "
+                         "comparison, demonstration, correction, off")
+
+
+class LavaStudyWorld:
+    """The lava world's scenes (see the module docstring)."""
+
+    n_features = 2
+    groundings = LAVA_GROUNDINGS
+
+    def __init__(self, scenes: list[lava.Scene], held_out: list[lava.LavaLayout],
+                 rewards: np.ndarray):
+        self.query_sets = [LavaQuerySet(scene, rewards) for scene in scenes]
+        self.held_out = held_out
+
+    def grid(self, index: int) -> dict:
+        layout = self.query_sets[index].scene.layout
+        rows, cols = layout.shape
+        free, burning = "#e8e4d8", "#d9480f"
+        return {"name": layout.name, "rows": rows, "cols": cols,
+                "start": layout.start[0] * cols + layout.start[1],
+                "goal": layout.goal[0] * cols + layout.goal[1],
+                "colours": [burning if cell else free for cell in layout.lava.ravel()],
+                "lava": [bool(cell) for cell in layout.lava.ravel()],
+                "horizon": layout.horizon}
+
+    def plan(self, index: int, belief) -> list[int]:
+        query_set = self.query_sets[index]
+        _, paths = lava.plan(query_set.scene.layout, belief.mean()[None])
+        return list(query_set.walk(paths[0]))
+
+    def choices(self, query: Feedback, belief) -> list[Choice]:
+        query_set = self.query_sets[query.source]
+        scene = query_set.scene
+        if query.kind in ("comparison", "demonstration"):
+            return [Choice(f"path {i + 1}", query_set.paths[row])
+                    for i, row in enumerate(query.shown)]
+        if query.kind == "off":
+            return [Choice(f"off at step {scene.stop_step}", query_set.walk(scene.off_path)),
+                    Choice("continue", query_set.walk(scene.robot_path))]
+        return [Choice(f"correction {i + 1}", query_set.walk(path))
+                for i, path in enumerate(scene.corrections)]
+
+    def robot_walk(self, query: Feedback, belief) -> list[int]:
+        """The path the robot shows with ``query``: the scene's robot path for off and
+        correction (Figure 5's), else its plan."""
+        query_set = self.query_sets[query.source]
+        if query.kind in ("off", "correction"):
+            return list(query_set.walk(query_set.scene.robot_path))
+        return self.plan(query.source, belief)
+
+    def walk_answer(self, query: Feedback, cells) -> int:
+        layout = self.query_sets[query.source].scene.layout
+        rows, cols = layout.shape
+        start = layout.start[0] * cols + layout.start[1]
+        cells = _check_walk(cells, start, rows * cols, cols, layout.horizon)
+        path = np.stack(np.divmod(np.asarray(cells), cols), axis=1)
+        return match_features(query, lava.trajectory_features(layout, path))
+
+    def regret(self, belief, true_reward: np.ndarray) -> float:
+        """Mean over the held-out layouts of ``r*(its plan) - r*(the plan of the mean)``."""
+        regrets = []
+        for layout in self.held_out:
+            features, _ = lava.plan(layout, np.stack([true_reward, belief.mean()]))
+            returns = features @ true_reward
+            regrets.append(returns[0] - returns[1])
+        return float(np.mean(regrets))
