@@ -13,14 +13,14 @@ def _cell(page, cell: int):
 
 
 def _draw(page, query: dict, walk: list[int]) -> None:
-    """Click the cells of ``walk`` on the drawing grid: for a correction, first the cell where
-    it leaves the robot's path (which cuts the path there), then onwards."""
+    """Click the cells of ``walk`` on the drawing grid: for a correction, first take back the
+    robot's path to where ``walk`` leaves it ("Undo a step"), then click onwards."""
     drawn = query["robot"] if query["kind"] == "correction" else walk[:1]
     common = 0
     while common < min(len(drawn), len(walk)) and drawn[common] == walk[common]:
         common += 1
-    if common < len(drawn):
-        _cell(page, walk[common - 1]).click()
+    for _ in range(len(drawn) - common):
+        page.get_by_role("button", name="Undo a step").click()
     for cell in walk[common:]:
         _cell(page, cell).click()
     page.get_by_role("button", name="Submit path").click()

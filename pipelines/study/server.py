@@ -32,7 +32,7 @@ from fastapi.responses import FileResponse, JSONResponse, RedirectResponse
 from fastapi.staticfiles import StaticFiles
 from pydantic import BaseModel, ConfigDict, Field
 
-from pipelines.study.config import PARTICIPANT_PATTERN
+from pipelines.study.config import PARTICIPANT_PATTERN, PARTICIPANT_RULE
 from pipelines.study.learner import Learner
 from pipelines.study.session import SessionError, Sessions
 
@@ -61,17 +61,26 @@ class SimulateRequest(Strict):
     query_id: str = Field(max_length=64)
 
 
-def _one_line(error: RequestValidationError) -> str:
+MEMBERS = {"open": OpenRequest, "answer": AnswerRequest, "simulate": SimulateRequest}
+
+
+def _one_line(error: RequestValidationError, route: str) -> str:
     """FastAPI's list of validation errors as the project's one line (the first error)."""
     first = error.errors()[0]
+    kind = first.get("type")
     location = [str(part) for part in first.get("loc", ()) if part not in ("body", "query",
                                                                           "path")]
     key = ".".join(location) or "request"
-    if first.get("type") == "json_invalid":
+    if kind == "json_invalid":
         return "request: not JSON; allowed: a JSON object"
-    if first.get("type") == "missing":
+    if kind == "missing":
         return f"{key}: missing; allowed: a value must be given"
-    return f"{key}: got {str(first.get('input'))[:60]!r}; allowed: {first.get('msg')}"
+    if kind == "extra_forbidden":
+        members = ", ".join(MEMBERS[route].model_fields) if route in MEMBERS else "none"
+        return f"{key}: not a member of this request; allowed: {members}"
+    allowed = (PARTICIPANT_RULE if key == "participant"
+               else str(first.get("msg")).removeprefix("Input should be "))
+    return f"{key}: got {str(first.get('input'))[:60]!r}; allowed: {allowed}"
 
 
 def create_app(learner: Learner, study_dir: Path) -> FastAPI:
@@ -87,7 +96,8 @@ def create_app(learner: Learner, study_dir: Path) -> FastAPI:
 
     @app.exception_handler(RequestValidationError)
     def malformed(request: Request, error: RequestValidationError) -> JSONResponse:
-        return JSONResponse({"error": _one_line(error)}, status_code=422)
+        route = request.url.path.rstrip("/").rsplit("/", 1)[-1]
+        return JSONResponse({"error": _one_line(error, route)}, status_code=422)
 
     @app.get("/", include_in_schema=False)
     def home() -> RedirectResponse:
