@@ -53,6 +53,15 @@ test-slurm: $(STAMP)  ## run Figure 6's sweep on a local SLURM cluster (tests/te
 	  scripts/slurm-local.sh up && eval "$$(scripts/slurm-local.sh env)" && \
 	  RRC_SLURM_TEST=1 $(PY) -m pytest -q tests/test_slurm.py
 
+# The study's page in Debian's Chromium, headless, through Playwright (tests/test_study_browser.py;
+# no browser download): chromium is installed with apt-get when missing (root). Each test starts
+# and stops its own server and browser.
+.PHONY: test-browser
+test-browser: $(STAMP)  ## run the study's browser tests in Debian's Chromium (installs it when missing)
+	@command -v chromium >/dev/null || { apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver; }
+	RRC_BROWSER_TEST=1 $(PY) -m pytest -q tests/test_study_browser.py
+
 # Claims this implementation checks and finds not to hold (docs/DECISIONS.md, D-15, D-19 and
 # D-22): still checked and reported as FAIL, they do not fail `make reproduce`; `make verify`
 # stays strict. Each is matched as a prefix of "figure: claim".

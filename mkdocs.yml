@@ -68,6 +68,7 @@ nav:
       - Add an environment: howto/add-an-environment.md
       - Add a figure: howto/add-a-figure.md
   - Configuration: CONFIG.md
+  - Running a study: study.md
   - Reproduction report: report.md
   - Decisions: DECISIONS.md
   - Architecture: ARCHITECTURE.md

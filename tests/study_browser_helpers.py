@@ -26,9 +26,9 @@ def _draw(page, query: dict, walk: list[int]) -> None:
     page.get_by_role("button", name="Submit path").click()
 
 
-def answer_by_clicking(page, state: dict, choice: int = 1) -> None:
+def answer_by_clicking(page, state: dict, choice: int = 1, wait: bool = True) -> None:
     """Answer the query of ``state`` with choice ``choice`` (or the nearest there is) through
-    the page's controls, and wait until the server has taken it."""
+    the page's controls, and (``wait``) wait until the server has taken it."""
     query = state["query"]
     kind, choices = query["kind"], query["choices"]
     choice = min(choice, len(choices) - 1)
@@ -47,4 +47,5 @@ def answer_by_clicking(page, state: dict, choice: int = 1) -> None:
     else:  # language, credit assignment: a radio button, then Submit
         page.locator(f'label[for="pick-{choice}"]').click()
         page.get_by_role("button", name="Submit").click()
-    page.wait_for_function(f"window.rrcStudy.state.answered > {state['answered']}")
+    if wait:
+        page.wait_for_function(f"window.rrcStudy.state.answered > {state['answered']}")

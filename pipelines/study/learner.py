@@ -73,7 +73,9 @@ def _grid_world(config: Config, rewards: np.ndarray) -> GridStudyWorld:
         for world, seed in zip(train, seeds, strict=True)
         for pair, child in enumerate(seed.spawn(config.query_sets_per_world))
     ]
-    return GridStudyWorld(environments)
+    names = [f"{world.name}, start-goal pair {pair + 1}" for world in train
+             for pair in range(config.query_sets_per_world)]
+    return GridStudyWorld(environments, names)
 
 
 def _lava_world(config: Config, rewards: np.ndarray) -> LavaStudyWorld:

@@ -134,22 +134,24 @@ class GridStudyWorld:
     ----------
     environments : list of GridFeedbackEnvironment
         One per query set, with ``proxies`` for the proxy-reward kind.
+    names : list of str
+        What the page calls each query set (its world and start-goal pair).
     """
 
     n_features = 3
     groundings = GROUNDINGS
 
-    def __init__(self, environments: list[GridFeedbackEnvironment]):
+    def __init__(self, environments: list[GridFeedbackEnvironment], names: list[str]):
         self.query_sets = environments
-        self._grids = [self._grid(env) for env in environments]
+        self._grids = [{**self._grid(env), "name": name}
+                       for env, name in zip(environments, names, strict=True)]
         self._colour_names = [self._utterance_colours(env) for env in environments]
 
     @staticmethod
     def _grid(env: GridFeedbackEnvironment) -> dict:
         library = env.library
         rows, cols = library.world.shape
-        return {"name": f"{library.world.name}, pair {library.start}-{library.goal}",
-                "rows": rows, "cols": cols, "start": library.start, "goal": library.goal,
+        return {"rows": rows, "cols": cols, "start": library.start, "goal": library.goal,
                 "colours": [hex_colour(c) for c in library.world.cell_features],
                 "lava": None, "horizon": library.horizon}
 

@@ -1,0 +1,170 @@
+"""The study's page in a real browser: Debian's Chromium, headless, driven by Playwright.
+
+``make test-browser`` installs chromium when it is missing and sets RRC_BROWSER_TEST=1;
+``make test`` skips this file. Each test starts ``python -m pipelines.study`` (a free port on
+127.0.0.1) and a browser with a fresh profile, answers as a person would, by clicking (and by
+keyboard), and stops both. The screenshots go to ``outputs/screenshots/`` (or
+``$RRC_SCREENSHOTS``); docs/images/ holds a copy of them.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from study_browser_helpers import answer_by_clicking, current_state
+from study_support import ROOT, Server
+
+from pipelines.study.learner import FEEDBACK_FILE, build_learner, read_session
+from rrc.io import read_feedback
+
+pytestmark = pytest.mark.skipif(os.environ.get("RRC_BROWSER_TEST") != "1",
+                                reason="needs Chromium: run `make test-browser`")
+
+CHROMIUM = os.environ.get("RRC_CHROMIUM", "/usr/bin/chromium")
+# No background traffic: this machine's network is closed, and the test needs none.
+FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+SCREENSHOTS = Path(os.environ.get("RRC_SCREENSHOTS", ROOT / "outputs" / "screenshots"))
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as playwright, tempfile.TemporaryDirectory() as profile:
+        context = playwright.chromium.launch_persistent_context(
+            profile, executable_path=CHROMIUM, headless=True, args=FLAGS,
+            viewport={"width": 1280, "height": 900})
+        yield context
+        context.close()
+
+
+@pytest.fixture
+def page(browser):
+    page = browser.new_page()
+    errors = []
+    page.on("pageerror", lambda error: errors.append(str(error)))
+    yield page
+    page.close()
+    assert errors == []  # the page's script never failed
+
+
+def study(tmp_path, *overrides):
+    return Server("experiment=study_smoke", f"paths.outputs={tmp_path}",
+                  f"study_dir={tmp_path / 'study'}", *overrides)
+
+
+def open_page(page, server: Server, participant: str = "p1"):
+    page.goto(f"{server.url}/session/{participant}")
+    page.wait_for_function("window.rrcStudy && window.rrcStudy.state")
+    return current_state(page)
+
+
+def assert_replay_matches_the_live_posterior(server: Server, folder: Path) -> None:
+    live = server.client.get("/api/sessions/p1/posterior").json()
+    stored = read_session(folder)
+    replayed = build_learner(stored.config).replay(stored.records)[-1]
+    np.testing.assert_allclose(replayed.rewards, live["rewards"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(replayed.probabilities, live["probabilities"], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("env", ["rgb_worlds", "lava_paper"])
+def test_every_offered_kind_answered_by_clicking(tmp_path, page, env):
+    server = study(tmp_path, f"env={env}", "schedule=round_robin")
+    try:
+        state = open_page(page, server)
+        offered = [kind["kind"] for kind in state["kinds"] if kind["offered"]]
+        asked, labels = [], []
+        while not state["done"] and len(asked) < len(offered):
+            kind = state["query"]["kind"]
+            if env == "rgb_worlds" and kind in ("comparison", "demonstration"):
+                SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+                page.wait_for_timeout(200)  # the page has drawn
+                page.screenshot(path=str(SCREENSHOTS / f"study-{kind}.png"))
+            answer_by_clicking(page, state)
+            state = current_state(page)
+            asked.append(kind)
+            labels.append(state["last"])
+        assert sorted(asked) == sorted(offered)
+        assert page.locator("#last").inner_text().startswith(f"Recorded: {labels[-1]}")
+        folder = tmp_path / "study" / "p1"
+        records = read_feedback(folder / FEEDBACK_FILE)
+        assert [record.feedback.kind for record in records] == asked
+        assert [record.metadata["answer_label"] for record in records] == labels
+        assert all(record.metadata["answered_by"] == "person" for record in records)
+        drawn = [record for record in records if record.feedback.kind in ("demonstration",
+                                                                          "correction")]
+        assert drawn and all(record.metadata["cells"] for record in drawn)
+        assert_replay_matches_the_live_posterior(server, folder)
+    finally:
+        server.stop()
+
+
+def test_the_page_is_usable_with_the_keyboard(tmp_path, page):
+    server = study(tmp_path, "schedule=round_robin", "kinds=[comparison,demonstration]")
+    try:
+        state = open_page(page, server)
+        assert state["query"]["kind"] == "comparison"
+        page.keyboard.press("Tab")  # the first control of the page: "I prefer path A"
+        assert page.evaluate("document.activeElement.textContent") == "I prefer path A"
+        page.keyboard.press("Tab")
+        page.keyboard.press("Enter")  # "I prefer path B"
+        page.wait_for_function("window.rrcStudy.state.answered === 1")
+        state = current_state(page)
+        assert state["query"]["kind"] == "demonstration"
+        walk = state["query"]["choices"][0]["walk"]
+        cols = state["grid"]["cols"]
+        page.locator(".drawing").focus()
+        keys = {-cols: "ArrowUp", cols: "ArrowDown", -1: "ArrowLeft", 1: "ArrowRight"}
+        for here, there in zip(walk[:-1], walk[1:], strict=True):
+            page.keyboard.press(keys[there - here])
+        page.keyboard.press("Enter")
+        page.wait_for_function("window.rrcStudy.state.answered === 2")
+        (_, demonstration) = read_feedback(tmp_path / "study" / "p1" / FEEDBACK_FILE)
+        assert demonstration.metadata["cells"] == walk
+    finally:
+        server.stop()
+
+
+def test_a_second_tab_and_a_stale_query_get_a_message_and_a_4xx(tmp_path, browser, page):
+    server = study(tmp_path)
+    try:
+        first = open_page(page, server)
+        second = browser.new_page()
+        statuses = []
+        second.on("response", lambda response: statuses.append(response.status)
+                  if "/api/" in response.url else None)
+        second.goto(f"{server.url}/session/p1")
+        message = second.locator("#message")
+        message.wait_for(state="visible")
+        assert message.inner_text().startswith("tab: this session is open in another tab")
+        assert statuses == [409]
+        second.get_by_role("button", name="Take over here").click()
+        second.wait_for_function("window.rrcStudy.state !== null")
+        assert current_state(second)["query"]["id"] == first["query"]["id"]
+        answer_by_clicking(second, current_state(second))  # the second tab answers query 1
+        # an answer to a query that is no longer asked: query 2 answered behind the page's back
+        stale = current_state(second)["query"]["id"]
+        assert second.evaluate("""async (query_id) => (await fetch(
+            `/api/sessions/p1/answer`, {method: "POST", headers: {"Content-Type":
+            "application/json"}, body: JSON.stringify({tab: window.rrcStudy.tab, query_id,
+            choice: 0})})).status""", stale) == 200
+        answer_by_clicking(second, current_state(second), wait=False)
+        second.locator("#message").wait_for(state="visible")
+        assert second.locator("#message").inner_text().startswith(
+            f"query_id: got '{stale}', a query that is not the one asked")
+        assert statuses[-1] == 409
+        # the first tab still shows query 1: its click is refused, and says why
+        page.bring_to_front()  # a tab in the background gets no animation frames to click in
+        answer_by_clicking(page, first, wait=False)
+        page.locator("#message").wait_for(state="visible")
+        assert page.locator("#message").inner_text().startswith("tab: another tab has taken")
+        second.close()
+        records = read_feedback(tmp_path / "study" / "p1" / FEEDBACK_FILE)
+        assert len(records) == 2  # the refused answers wrote nothing
+    finally:
+        server.stop()
