@@ -118,7 +118,9 @@ class Learner:
                                       stream=_TRUE_REWARD + participant_stream(participant))[0])
 
     def prior(self):
-        """A new prior belief (uniform), with its own generator for a particle belief."""
+        """A new prior belief (uniform): the grid of the reward space, or particles drawn from
+        ``SeedSequence([seed, 6])`` (the same for every participant), with a generator of
+        their own that the session's updates, and a replay's, consume in the same order."""
         built = instantiate(self.config.belief.node())
         if isinstance(self.config.belief, GridBelief):
             return built(rewards=self.rewards)

@@ -16,7 +16,7 @@ from pipelines._overrides import job_configs
 from pipelines._validation import CONF_DIR, ConfigError
 from pipelines.study.config import Config, validate
 from pipelines.study.learner import Learner, StudyFileError, build_learner
-from pipelines.study.session import Sessions
+from pipelines.study.session import SessionError, Sessions
 
 HOST = "127.0.0.1"
 USAGE = """usage: python -m pipelines.study [key=value ...]   (conf/study.yaml; docs/study.md)
@@ -33,8 +33,8 @@ def check_sessions(learner: Learner, study_dir: Path) -> list[str]:
     for participant in participants:
         try:
             sessions.get(participant)
-        except Exception as error:  # SessionError wraps the file's one-line error
-            raise ConfigError(f"study_dir: {getattr(error, 'message', error)}") from None
+        except SessionError as error:  # a bad file, or a session of another config
+            raise ConfigError(f"study_dir: {error.message}") from None
     return participants
 
 

@@ -135,8 +135,10 @@ class Session:
         """The token of the tab that answers the session from now on."""
         with self.lock:
             if self.tab is None or tab == self.tab or take_over:
-                self.tab = tab if tab and (self.tab is None or tab == self.tab) else (
-                    secrets.token_hex(8))
+                # a tab keeps its token (a reload, or the server restarted under it); one that
+                # takes the session over from another gets a new one
+                keeps = tab and (self.tab is None or tab == self.tab)
+                self.tab = tab if keeps else secrets.token_hex(8)
                 return self.tab
             raise SessionError(409, "tab: this session is open in another tab; allowed: "
                                "answer there, or take over here (the other tab then stops)")

@@ -177,7 +177,8 @@ function pickForm(query, grid, { legend, highlight }) {
       highlight ? [{ walk: choice.walk, colour: "#f59e0b", width: 10 }] : []));
     input.addEventListener("focus", show);
     input.addEventListener("change", show);
-    const swatch = choice.colour ? element("span", { class: "swatch", style: `background:${choice.colour}` }) : "";
+    const swatch = choice.colour ? element("span", { class: "swatch", style: `background:${choice.colour}`,
+                                                     role: "img", "aria-label": `colour ${choice.colour}` }) : "";
     fieldset.append(element("label", { for: `pick-${index}` }, input, swatch, choice.label));
   });
   const submit = element("button", {
