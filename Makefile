@@ -34,7 +34,7 @@ venv: $(STAMP)  ## create or update the virtual environment in .venv (exact vers
 
 lock: $(STAMP)  ## refresh requirements.lock (pip-compile) from pyproject.toml's ranges and extras
 	$(PY) -m pip install --quiet pip-tools
-	$(VENV)/bin/pip-compile --quiet --upgrade --extra dev --extra slurm --extra docs --strip-extras \
+	$(VENV)/bin/pip-compile --quiet --upgrade --extra dev --extra slurm --extra docs --extra study --strip-extras \
 	  --no-emit-index-url --no-emit-trusted-host --no-emit-find-links \
 	  --output-file requirements.lock pyproject.toml
 
@@ -52,6 +52,15 @@ test-slurm: $(STAMP)  ## run Figure 6's sweep on a local SLURM cluster (tests/te
 	@trap 'scripts/slurm-local.sh down' EXIT; \
 	  scripts/slurm-local.sh up && eval "$$(scripts/slurm-local.sh env)" && \
 	  RRC_SLURM_TEST=1 $(PY) -m pytest -q tests/test_slurm.py
+
+# The study's page in Debian's Chromium, headless, through Playwright (tests/test_study_browser.py;
+# no browser download): chromium is installed with apt-get when missing (root). Each test starts
+# and stops its own server and browser.
+.PHONY: test-browser
+test-browser: $(STAMP)  ## run the study's browser tests in Debian's Chromium (installs it when missing)
+	@command -v chromium >/dev/null || { apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver; }
+	RRC_BROWSER_TEST=1 $(PY) -m pytest -q tests/test_study_browser.py
 
 # Claims this implementation checks and finds not to hold (docs/DECISIONS.md, D-15, D-19 and
 # D-22): still checked and reported as FAIL, they do not fail `make reproduce`; `make verify`
