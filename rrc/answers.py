@@ -19,9 +19,14 @@ same model. The answer of a :class:`rrc.feedback.Feedback` is an index into its 
   cumulative logit of D-25.
 - :class:`Indifferent`: a comparison of two choices with an "about equal" answer: a three-level
   ordinal scale of their value difference (D-26).
+- :class:`Scale`: "how much better" one of two choices is, a symmetric scale of levels of their
+  value difference (D-26).
 - :class:`Grouped`: a set-valued answer: the human picks one choice, but says only which group
   of choices it is in (a binary "no" meaning "one of the others"), ``P(g) = sum_{c in g}
   P(c)`` (D-27).
+- :class:`Weighted`: Eq. 1 with a multiplicity per choice, for an answer normalised over a
+  sample of the alternatives standing in for all of them (a correction the human composed,
+  D-28).
 
 Every model is finite for every finite beta, and its beta = +inf limit is a constraint (the
 answers a perfectly rational human could give share the mass; the others have probability 0).
@@ -40,7 +45,8 @@ from scipy.special import log_expit
 
 from rrc.choice import TIE_TOLERANCE, log_choice_probabilities
 
-__all__ = ["AnswerModel", "Choice", "Ranking", "Ordinal", "Indifferent", "Grouped", "CHOICE"]
+__all__ = ["AnswerModel", "Choice", "Ranking", "Ordinal", "Indifferent", "Scale", "Grouped",
+           "Weighted", "CHOICE"]
 
 MAX_ANSWERS = 5040
 """The largest answer space a model enumerates (7! orderings): selection and exact expectations
@@ -350,6 +356,126 @@ class Indifferent:
 
     def __repr__(self) -> str:
         return f"Indifferent(margin={self.margin})"
+
+
+class Scale:
+    """How much better the first of two choices is: ``2 len(margins) + 1`` levels (D-26).
+
+    The levels, in order, go from "the second is better by more than the largest margin" to
+    "the first is better by more than the largest margin", the middle one being "about equal":
+    the cumulative logit of the value difference ``d = r(c_0) - r(c_1)`` with the thresholds
+    ``-margins[::-1]`` and ``+margins``. A single margin gives :class:`Indifferent`'s three
+    answers (in another order).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc.answers import Scale
+    >>> model = Scale([0.5, 2.0])
+    >>> model.labels(2)
+    ('second much better', 'second better', 'about equal', 'first better', 'first much better')
+    >>> np.exp(model.log_probabilities(np.array([3.0, 0.5]), np.inf)).tolist()   # d = 2.5
+    [0.0, 0.0, 0.0, 0.0, 1.0]
+    """
+
+    name = "scale"
+
+    def __init__(self, margins: Sequence[float]):
+        margins = np.asarray(margins, dtype=float)
+        if margins.ndim != 1 or margins.size == 0 or not (
+            np.all(np.isfinite(margins)) and margins[0] >= 0 and np.all(np.diff(margins) > 0)
+        ):
+            raise ValueError(f"margins: got {margins.tolist()}; allowed: increasing finite "
+                             "numbers >= 0, at least one")
+        self.margins = tuple(float(m) for m in margins)
+
+    def n_answers(self, n_choices: int) -> int:
+        if n_choices != 2:
+            raise ValueError(f"a scale compares 2 choices; got {n_choices}")
+        return 2 * len(self.margins) + 1
+
+    def log_probabilities(self, values: np.ndarray, beta) -> np.ndarray:
+        values = np.asarray(values, dtype=float)
+        self.n_answers(values.shape[-1])
+        difference = values[..., 0] - values[..., 1]
+        thresholds = np.array([-m for m in self.margins[::-1]] + list(self.margins))
+        return _interval_log_probabilities(
+            difference, np.broadcast_to(thresholds, difference.shape + thresholds.shape), beta)
+
+    def labels(self, n_choices: int) -> tuple[str, ...]:
+        if len(self.margins) == 2:
+            return ("second much better", "second better", "about equal", "first better",
+                    "first much better")
+        k = len(self.margins)
+        return tuple(f"level {level - k}" for level in range(2 * k + 1))
+
+    def __eq__(self, other) -> bool:
+        return type(other) is type(self) and other.margins == self.margins
+
+    def __hash__(self) -> int:
+        return hash((type(self), self.margins))
+
+    def __repr__(self) -> str:
+        return f"Scale(margins={list(self.margins)})"
+
+
+class Weighted:
+    """Eq. 1 with a multiplicity per choice: ``P(c) ∝ m_c exp(beta r(c))`` (D-28).
+
+    A sampled set of alternatives can stand in for a large (or continuous) set: with the
+    answer first (multiplicity 1) and M alternatives drawn uniformly from the N - 1 others, each
+    of multiplicity ``(N - 1) / M``, the normaliser is an unbiased estimate of the sum over all
+    N choices (the log-likelihood itself is biased, by Jensen's inequality, and the bias falls
+    as M grows: tests/test_kinds.py measures it on an enumerable case). At beta = +inf the
+    multiplicities do not matter: the constraint is that the answer is among the best.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc.answers import Weighted
+    >>> model = Weighted([1.0, 3.0])                  # the second stands for three
+    >>> np.exp(model.log_probabilities(np.zeros(2), 1.0)).tolist()
+    [0.25, 0.75]
+    """
+
+    name = "weighted"
+
+    def __init__(self, multiplicities: Sequence[float]):
+        multiplicities = np.asarray(multiplicities, dtype=float)
+        if multiplicities.ndim != 1 or multiplicities.size == 0 or not (
+            np.all(np.isfinite(multiplicities)) and np.all(multiplicities > 0)
+        ):
+            raise ValueError(f"multiplicities: got {multiplicities.tolist()}; allowed: finite "
+                             "numbers > 0, one per choice")
+        self.multiplicities = tuple(float(m) for m in multiplicities)
+        self._log = np.log(np.array(self.multiplicities))
+
+    def n_answers(self, n_choices: int) -> int:
+        if n_choices != len(self.multiplicities):
+            raise ValueError(f"the model has {len(self.multiplicities)} multiplicities; got "
+                             f"{n_choices} choices")
+        return n_choices
+
+    def log_probabilities(self, values: np.ndarray, beta) -> np.ndarray:
+        values = np.asarray(values, dtype=float)
+        self.n_answers(values.shape[-1])
+        beta = np.asarray(beta, dtype=float)
+        if np.isinf(beta).any():
+            return log_choice_probabilities(values, beta)
+        # Eq. 1 on beta v + log m, the logits at beta = 1 (finite: the multiplicities are > 0)
+        return log_choice_probabilities(beta[..., None] * values + self._log, 1.0)
+
+    def labels(self, n_choices: int) -> tuple[str, ...]:
+        return tuple(str(choice) for choice in range(n_choices))
+
+    def __eq__(self, other) -> bool:
+        return type(other) is type(self) and other.multiplicities == self.multiplicities
+
+    def __hash__(self) -> int:
+        return hash((type(self), self.multiplicities))
+
+    def __repr__(self) -> str:
+        return f"Weighted({list(self.multiplicities)})"
 
 
 class Grouped:

@@ -27,7 +27,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from rrc.choice import log_choice_probabilities
+from rrc.answers import CHOICE, AnswerModel, Grouped, Indifferent, Ordinal, Ranking, Scale, Weighted
 
 Trajectory = Any
 
@@ -43,8 +43,18 @@ KINDS = (
     "initial_state",
     "credit_assignment",
     "custom",
+    "ranking",
+    "rating",
+    "binary",
+    "weak_comparison",
+    "scale",
+    "edit",
+    "set_valued",
 )
-"""The ten types of Table 1, plus ``custom`` for a choice set built by hand."""
+"""The ten types of Table 1, ``custom`` for a choice set built by hand, and the kinds beyond
+Table 1 whose answers follow another model than one pick (:mod:`rrc.answers`): ``ranking``,
+``rating``, ``binary`` (a good/bad label), ``weak_comparison`` (with "about equal"),
+``scale`` ("how much better"), ``edit`` (edited > chosen > rejected) and ``set_valued``."""
 
 
 class FeedbackEnvironment(Protocol):
@@ -155,7 +165,8 @@ class Feedback:
     choice_features : array, shape (choice, feature)
         ``phi(psi(c))`` (or its expectation) for each choice c.
     answer : int or None
-        Index of the human's choice c*; None for a query not yet answered.
+        Index of the human's answer among the answer model's answers (for one pick, Eq. 1's
+        model, the choice c*); None for a query not yet answered.
     beta : float
         Rationality of Eq. 1 (+inf: the hard constraint; < 0 an anti-rational chooser, which the
         configs allow only with ``allow_negative_beta``).
@@ -167,6 +178,11 @@ class Feedback:
     shown : tuple of int or None
         The rows of the table the choices were taken from, when the query came from a
         :class:`rrc.selection.QueryBatch` (which trajectories a comparison shows, say).
+    model : AnswerModel
+        How the answer depends on the choices' values (:mod:`rrc.answers`): Eq. 1's one pick by
+        default; a ranking, a rating, "about equal" or a set-valued answer otherwise. The
+        belief's update and every scorer use this same model. Any object of the
+        :class:`rrc.answers.AnswerModel` protocol is a custom likelihood.
 
     An unanswered Feedback is a query: :func:`rrc.selection.best_query` returns one, a human
     answers it (:meth:`answered`), and a belief updates with the answered one.
@@ -195,6 +211,7 @@ class Feedback:
     labels: tuple[str, ...] | None = None
     source: Hashable | None = None
     shown: tuple[int, ...] | None = None
+    model: AnswerModel = CHOICE
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -209,6 +226,10 @@ class Feedback:
         object.__setattr__(self, "choice_features", features)
         object.__setattr__(self, "beta", check_beta(self.beta, f"{self.kind}: beta",
                                                     infinite=True, negative=True))
+        if not isinstance(self.model, AnswerModel):
+            raise TypeError(f"{self.kind}: model: got {type(self.model).__name__}; allowed: an "
+                            "answer model (rrc.answers: n_answers, log_probabilities, labels)")
+        self.model.n_answers(self.n_choices)  # the model takes this many choices
         if self.answer is not None:
             object.__setattr__(self, "answer", self._checked_answer(self.answer))
         if self.labels is not None and len(self.labels) != self.n_choices:
@@ -220,12 +241,24 @@ class Feedback:
     def n_choices(self) -> int:
         return self.choice_features.shape[0]
 
+    @property
+    def n_answers(self) -> int:
+        """How many answers the query has (its choices, for Eq. 1's one pick)."""
+        return self.model.n_answers(self.n_choices)
+
+    @property
+    def answer_labels(self) -> tuple[str, ...]:
+        """A name per answer: the choices' labels for one pick, else the model's."""
+        if self.model == CHOICE and self.labels is not None:
+            return tuple(self.labels)
+        return tuple(self.model.labels(self.n_choices))
+
     def _checked_answer(self, answer: Any) -> int:
         if isinstance(answer, bool) or not isinstance(answer, int | np.integer):
-            raise ValueError(f"{self.kind}: answer must be a choice index; got {answer!r}")
-        if not 0 <= answer < self.n_choices:
+            raise ValueError(f"{self.kind}: answer must be an answer's index; got {answer!r}")
+        if not 0 <= answer < self.n_answers:
             raise ValueError(
-                f"{self.kind}: answer {answer} out of range; allowed 0..{self.n_choices - 1}"
+                f"{self.kind}: answer {answer} out of range; allowed 0..{self.n_answers - 1}"
             )
         return int(answer)
 
@@ -243,8 +276,10 @@ class Feedback:
         return rewards @ self.choice_features.T
 
     def log_probabilities(self, rewards: np.ndarray, beta: float | None = None) -> np.ndarray:
-        """Eq. 1, ``log P(c | r, C)`` as ``[reward, choice]``; ``beta`` overrides ``self.beta``."""
-        return log_choice_probabilities(self.values(rewards), self.beta if beta is None else beta)
+        """``log P(answer | r)`` as ``[reward, answer]`` by the answer model (Eq. 1 for one
+        pick: ``log P(c | r, C)``); ``beta`` overrides ``self.beta``."""
+        return self.model.log_probabilities(self.values(rewards),
+                                            self.beta if beta is None else beta)
 
     def log_likelihood(
         self, rewards: np.ndarray, answer: int | None = None, beta: float | None = None
@@ -268,7 +303,7 @@ class Feedback:
         feedback of Table 1, ``C = {xi_improved, xi_R}`` with answer 0.
         """
         answer = self._checked_answer(answer)
-        if self.kind == "improvement" and self.n_choices > 2:
+        if self.kind == "improvement" and self.n_choices > 2 and self.model == CHOICE:
             pair = [answer, self.n_choices - 1]
             shown = None if self.shown is None else tuple(self.shown[i] for i in pair)
             return replace(self, choice_features=self.choice_features[pair], answer=0,
@@ -280,7 +315,7 @@ class Feedback:
     ) -> int:
         """Draw the answer of a Boltzmann human with reward weights ``reward`` (feature,)."""
         probabilities = np.exp(self.log_probabilities(reward, beta))
-        return int(rng.choice(self.n_choices, p=probabilities / probabilities.sum()))
+        return int(rng.choice(self.n_answers, p=probabilities / probabilities.sum()))
 
     # The constructors: one per row of Table 1.
 
@@ -475,3 +510,191 @@ class Feedback:
         segments = [robot_trajectory[start : start + length]
                     for start in range(horizon - length + 1)]
         return cls("credit_assignment", _features(env, segments), answer, beta)
+
+    # Beyond Table 1: kinds whose answer is not one pick (rrc.answers; D-24 ... D-28).
+
+    @classmethod
+    def ranking(
+        cls,
+        env: FeedbackEnvironment,
+        trajectories: Sequence[Trajectory],
+        ordering: Sequence[int] | None = None,
+        beta: float = 1.0,
+        depth: int | None = None,
+        kind: str = "ranking",
+    ) -> Feedback:
+        """A ranking of the trajectories shown, best first: Plackett-Luce, a sequence of Eq. 1
+        picks among those not yet ranked (:class:`rrc.answers.Ranking`, D-24).
+
+        ``ordering`` is the ranked choices (indices into ``trajectories``), best first, its
+        first ``depth`` places (default: all but the last, which the others determine; a full
+        ordering is also accepted). The answer is its index among the model's orderings.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from rrc import Feedback
+        >>> class Points:
+        ...     def trajectory_features(self, trajectory):
+        ...         return np.asarray(trajectory, dtype=float)
+        >>> ranked = Feedback.ranking(Points(), [[1.0, 0.0], [0.0, 1.0], [0.5, 0.5]], [2, 0, 1])
+        >>> ranked.n_answers, ranked.answer_labels[ranked.answer]
+        (6, '2 > 0')
+        """
+        if len(trajectories) < 2:
+            raise ValueError(f"{kind}: need at least 2 trajectories to rank; got "
+                             f"{len(trajectories)}")
+        model = Ranking(depth)
+        features = _features(env, trajectories)
+        return cls(kind, features, _ordering_answer(model, len(features), ordering, kind), beta,
+                   model=model)
+
+    @classmethod
+    def edit(
+        cls,
+        env: FeedbackEnvironment,
+        edited: Trajectory,
+        chosen: Trajectory,
+        rejected: Trajectory,
+        beta: float = 1.0,
+    ) -> Feedback:
+        """An edit read as a ranking: the human edited the trajectory it chose over the one it
+        rejected, so edited > chosen > rejected (choices 0, 1, 2; D-24)."""
+        return cls.ranking(env, [edited, chosen, rejected], [0, 1, 2], beta, kind="edit")
+
+    @classmethod
+    def rating(
+        cls,
+        env: FeedbackEnvironment,
+        trajectory: Trajectory,
+        references: Sequence[Trajectory],
+        level: int | None = None,
+        beta: float = 1.0,
+        quantiles: Sequence[float] = (0.2, 0.4, 0.6, 0.8),
+    ) -> Feedback:
+        """A rating of ``trajectory`` on ``len(quantiles) + 1`` levels (0 the worst): the level
+        says which quantiles of the ``references``' values under the reward it passes
+        (:class:`rrc.answers.Ordinal`, D-25). Choice 0 is the rated trajectory, the others
+        the references."""
+        features = _features(env, [trajectory, *references])
+        return cls("rating", features, level, beta, model=Ordinal(quantiles))
+
+    @classmethod
+    def binary(
+        cls,
+        env: FeedbackEnvironment,
+        trajectory: Trajectory,
+        references: Sequence[Trajectory],
+        good: bool | None = None,
+        beta: float = 1.0,
+        quantile: float = 0.75,
+    ) -> Feedback:
+        """A good/bad label of ``trajectory``: good when its value is above the ``quantile``
+        of the ``references``' values (a rating of two levels, D-25; answer 1 is good)."""
+        features = _features(env, [trajectory, *references])
+        answer = None if good is None else int(bool(good))
+        return cls("binary", features, answer, beta, model=Ordinal([quantile]))
+
+    @classmethod
+    def weak_comparison(
+        cls,
+        env: FeedbackEnvironment,
+        trajectories: Sequence[Trajectory],
+        answer: int | str | None = None,
+        beta: float = 1.0,
+        margin: float = 0.5,
+    ) -> Feedback:
+        """A comparison of two trajectories that may be answered "about equal" (answers 0
+        first, 1 second, 2 about equal, or their names; :class:`rrc.answers.Indifferent`,
+        D-26): about equal when their values differ by less than ``margin``."""
+        model = Indifferent(margin)
+        return cls("weak_comparison", _features(env, trajectories),
+                   _named_answer(answer, model.labels(2), "weak_comparison"), beta, model=model)
+
+    @classmethod
+    def scale(
+        cls,
+        env: FeedbackEnvironment,
+        trajectories: Sequence[Trajectory],
+        level: int | str | None = None,
+        beta: float = 1.0,
+        margins: Sequence[float] = (0.5, 2.0),
+    ) -> Feedback:
+        """How much better the first of two trajectories is, on a symmetric scale
+        (:class:`rrc.answers.Scale`, D-26): the level, or its name."""
+        model = Scale(margins)
+        return cls("scale", _features(env, trajectories),
+                   _named_answer(level, model.labels(2), "scale"), beta, model=model)
+
+    @classmethod
+    def one_of(
+        cls,
+        env: FeedbackEnvironment,
+        trajectories: Sequence[Trajectory],
+        groups: Sequence[Sequence[int]],
+        group: int | None = None,
+        beta: float = 1.0,
+    ) -> Feedback:
+        """A set-valued answer: the human picks by Eq. 1 but says only the group its pick is
+        in (:class:`rrc.answers.Grouped`, D-27); ``groups`` partition the choices. A "no" to
+        "is it this one?" is ``groups=[[0], [1, ..., n - 1]]`` and group 1."""
+        return cls("set_valued", _features(env, trajectories), group, beta,
+                   model=Grouped(groups))
+
+    @classmethod
+    def composed(
+        cls,
+        env: FeedbackEnvironment,
+        composed: Trajectory,
+        alternatives: Sequence[Trajectory],
+        beta: float = 1.0,
+        population: int | None = None,
+        kind: str = "correction",
+    ) -> Feedback:
+        """A trajectory the human made up (a correction drawn by hand, not picked from a list),
+        normalised over a sample of the alternatives (D-28).
+
+        The choice set is the composed trajectory (choice 0, the answer) and ``alternatives``,
+        a sample of the trajectories it could have been. With ``population`` (the number of
+        trajectories the sample stands for, the composed one included) each alternative counts
+        ``(population - 1) / len(alternatives)`` times (:class:`rrc.answers.Weighted`), so the
+        normaliser is an unbiased estimate of Eq. 1's; without it, Eq. 1 over the sample.
+        """
+        if len(alternatives) == 0:
+            raise ValueError(f"{kind}: alternatives: got none; allowed: a sample of at least "
+                             "one trajectory")
+        features = _features(env, [composed, *alternatives])
+        if population is None:
+            return cls(kind, features, 0, beta)
+        if isinstance(population, bool) or not isinstance(population, int | np.integer) or (
+            population < 2
+        ):
+            raise ValueError(f"population: got {population!r}; allowed: an integer >= 2")
+        weight = (population - 1) / len(alternatives)
+        return cls(kind, features, 0, beta,
+                   model=Weighted([1.0] + [weight] * len(alternatives)))
+
+
+def _ordering_answer(model: Ranking, n_choices: int, ordering, kind: str) -> int | None:
+    """The answer index of a ranked ``ordering`` (best first) among the model's orderings."""
+    if ordering is None:
+        return None
+    ordering = [int(choice) for choice in ordering]
+    places = model.places(n_choices)
+    if sorted(ordering) != sorted(set(ordering)) or not all(0 <= c < n_choices for c in ordering) \
+            or len(ordering) not in (places, n_choices):
+        raise ValueError(f"{kind}: ordering: got {ordering}; allowed: {places} distinct choice "
+                         f"indices in 0..{n_choices - 1}, best first")
+    matches = np.flatnonzero((model.orderings(n_choices) == ordering[:places]).all(axis=1))
+    return int(matches[0])
+
+
+def _named_answer(answer, labels: Sequence[str], kind: str) -> int | None:
+    """An answer given by its index or by its label."""
+    if isinstance(answer, str):
+        if answer not in labels:
+            raise ValueError(f"{kind}: answer: got {answer!r}; allowed: one of "
+                             f"{', '.join(labels)}")
+        return list(labels).index(answer)
+    return answer
+

@@ -140,8 +140,12 @@ CASES = list(cases())
 IDS = [feedback.kind for feedback, _ in CASES]
 
 
+TABLE_1 = ("comparison", "demonstration", "correction", "improvement", "off", "language",
+           "proxy_reward", "reward_punishment", "initial_state", "credit_assignment")
+
+
 def test_all_ten_types_are_covered():
-    assert sorted(IDS) == sorted(kind for kind in KINDS if kind != "custom")
+    assert sorted(IDS) == sorted(TABLE_1) and set(TABLE_1) < set(KINDS)
 
 
 @pytest.mark.parametrize(("feedback", "reference"), CASES, ids=IDS)
@@ -255,7 +259,7 @@ def test_sample_answer_is_rational_at_infinite_beta_and_seeded():
         (lambda: Feedback("wish", np.ones((2, 3))), "unknown feedback kind"),
         (lambda: Feedback("custom", np.ones(3)), "matrix"),
         (lambda: Feedback("custom", np.ones((2, 3)), answer=2), "out of range"),
-        (lambda: Feedback("custom", np.ones((2, 3)), answer=1.0), "choice index"),
+        (lambda: Feedback("custom", np.ones((2, 3)), answer=1.0), "an answer's index"),
         (lambda: Feedback("custom", np.ones((2, 3)), beta=np.nan), "beta"),
         (lambda: Feedback.comparison(ENV, [(0, 1, 2, 3)]), "at least 2"),
         (lambda: Feedback.language(ENV, []), "at least one choice"),

@@ -25,6 +25,17 @@ of the asked kinds from it. The groundings are decision D-21 (docs/DECISIONS.md)
   left out;
 - proxy reward: C = given proxy rewards, psi(r~) = the library path optimal for r~.
 
+Beyond Table 1 (D-29), each over the robot's path and the library:
+
+- ranking: the robot's path and the ``n_ranked - 1`` library paths nearest to it, ranked
+  (Plackett-Luce);
+- rating and binary: the robot's path rated against the library's paths as references, on
+  ``rating_quantiles`` (five levels by default) or good above the ``binary_quantile``;
+- weak comparison and scale: the robot's path against the library path nearest to it, with
+  ``margin`` (about equal) or ``scale_margins`` (how much better), in reward units;
+- set-valued: "is the robot's path the one you want?", answered yes or "one of the others"
+  (the library's other paths).
+
 Initial state is not grounded: every path of a query set starts in the same cell.
 
 The robot's path in a query set is its plan under the current belief: the library path that
@@ -56,8 +67,15 @@ GROUNDED_KINDS = (
     "credit_assignment",
     "language",
     "proxy_reward",
+    "ranking",
+    "rating",
+    "binary",
+    "weak_comparison",
+    "scale",
+    "set_valued",
 )
-"""The kinds of Table 1 a query set grounds (D-21), in the order candidates are built."""
+"""The kinds a query set grounds (D-21; beyond Table 1, D-29), in the order candidates are
+built."""
 
 
 class GridFeedbackEnvironment:
@@ -68,6 +86,8 @@ class GridFeedbackEnvironment:
     library : TrajectoryLibrary
     n_corrections : int
         Size of a correction's choice set (the robot's path included), >= 2.
+    n_ranked, rating_quantiles, binary_quantile, margin, scale_margins
+        The kinds beyond Table 1 (the module docstring, D-29).
     segment_length : int
         Moves per stretch of a credit assignment, >= 1 (shortened to the robot's path).
     proxies : ndarray, shape (proxy, feature), optional
@@ -94,15 +114,24 @@ class GridFeedbackEnvironment:
     """
 
     def __init__(self, library: TrajectoryLibrary, n_corrections: int = 8,
-                 segment_length: int = 4, proxies: np.ndarray | None = None):
+                 segment_length: int = 4, proxies: np.ndarray | None = None, n_ranked: int = 4,
+                 rating_quantiles: Sequence[float] = (0.2, 0.4, 0.6, 0.8),
+                 binary_quantile: float = 0.75, margin: float = 1.0,
+                 scale_margins: Sequence[float] = (1.0, 3.0)):
         for name, value, least in (("n_corrections", n_corrections, 2),
-                                   ("segment_length", segment_length, 1)):
+                                   ("segment_length", segment_length, 1),
+                                   ("n_ranked", n_ranked, 2)):
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < least:
                 raise ValueError(f"{name}: got {value!r}; allowed: an integer >= {least}")
         self.library = library
         self.n_corrections = int(n_corrections)
         self.segment_length = int(segment_length)
         self.proxies = None if proxies is None else np.asarray(proxies, dtype=float)
+        self.n_ranked = int(n_ranked)
+        self.rating_quantiles = tuple(rating_quantiles)
+        self.binary_quantile = float(binary_quantile)
+        self.margin = float(margin)
+        self.scale_margins = tuple(scale_margins)
         self._walks = tuple(library.walk(index) for index in range(len(library)))
         self._known = {walk.cells: index for index, walk in enumerate(self._walks)}
 
@@ -209,6 +238,8 @@ def _kind_queries(kind: str, env: GridFeedbackEnvironment, robot: Walk, beta: fl
     """
     if kind == "correction":
         return [Feedback.correction(env, robot, beta=beta)]
+    if kind in BEYOND_TABLE_1:
+        return _beyond_table_1(kind, env, robot, beta)
     if kind == "language":
         query = env.language_query
         return [] if query is None else [Feedback(kind, query.choice_features, beta=beta,
@@ -236,3 +267,27 @@ def _kind_queries(kind: str, env: GridFeedbackEnvironment, robot: Walk, beta: fl
     held = so_far[times] + (moves - times)[:, None] * colours[times]
     choices = np.stack([times, np.zeros_like(times)], axis=1)
     return [QueryBatch(kind, choices, groundings=np.concatenate([so_far[-1:], held]), beta=beta)]
+
+
+BEYOND_TABLE_1 = ("ranking", "rating", "binary", "weak_comparison", "scale", "set_valued")
+
+
+def _beyond_table_1(kind: str, env: GridFeedbackEnvironment, robot: Walk, beta: float) -> list:
+    """The query of a kind beyond Table 1 over the robot's path (the module docstring)."""
+    nearest = env.deformations(robot)  # the robot's path, then the library paths nearest to it
+    others = [walk for walk in env.all_trajectories() if walk.cells != robot.cells]
+    if not others:
+        return []
+    if kind == "ranking":
+        return [Feedback.ranking(env, nearest[: env.n_ranked], beta=beta)]
+    if kind == "rating":
+        return [Feedback.rating(env, robot, others, beta=beta, quantiles=env.rating_quantiles)]
+    if kind == "binary":
+        return [Feedback.binary(env, robot, others, beta=beta, quantile=env.binary_quantile)]
+    if kind == "weak_comparison":
+        return [Feedback.weak_comparison(env, nearest[:2], beta=beta, margin=env.margin)]
+    if kind == "scale":
+        return [Feedback.scale(env, nearest[:2], beta=beta, margins=env.scale_margins)]
+    return [Feedback.one_of(env, [robot, *others], [[0], list(range(1, len(others) + 1))],
+                            beta=beta)]
+

@@ -16,6 +16,7 @@ from itertools import combinations
 
 import numpy as np
 
+from rrc.answers import CHOICE, AnswerModel
 from rrc.feedback import KINDS, Feedback, check_beta
 from rrc.selection.kernels import pair_indices
 
@@ -60,6 +61,8 @@ class QueryBatch:
     pair_candidates : ndarray of int, shape (candidate,), optional
         Set when ``choices`` are every pair ``i < j`` of these rows (in the order of
         :func:`rrc.selection.pair_indices`), so the scorers can use the pairwise kernels.
+    model : AnswerModel
+        The answer model of every query (:mod:`rrc.answers`; Eq. 1's one pick by default).
 
     Examples
     --------
@@ -78,6 +81,7 @@ class QueryBatch:
     beta: float = 1.0
     source: Hashable | None = None
     pair_candidates: np.ndarray | None = None
+    model: AnswerModel = CHOICE
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -101,6 +105,10 @@ class QueryBatch:
         object.__setattr__(self, "choices", choices.astype(np.intp))
         object.__setattr__(self, "beta", check_beta(self.beta, f"{self.kind} batch: beta",
                                                     infinite=True, negative=True))
+        if not isinstance(self.model, AnswerModel):
+            raise TypeError(f"{self.kind} batch: model: got {type(self.model).__name__}; "
+                            "allowed: an answer model (rrc.answers)")
+        self.model.n_answers(choices.shape[1])
 
     def __len__(self) -> int:
         return self.choices.shape[0]
@@ -119,11 +127,17 @@ class QueryBatch:
             )
         return rewards @ self.groundings.T
 
+    def log_probabilities(self, values: np.ndarray, beta: float | None = None) -> np.ndarray:
+        """``log P(answer | r)`` of every query, ``[reward, query, answer]``, by the batch's
+        answer model, from ``values[reward, grounding]`` (:meth:`values`)."""
+        return self.model.log_probabilities(values[:, self.choices],
+                                            self.beta if beta is None else beta)
+
     def __getitem__(self, index: int) -> Feedback:
         """Query ``index`` as an unanswered :class:`Feedback` (``shown``: its rows)."""
         shown = self.choices[index]
         return Feedback(self.kind, self.groundings[shown], beta=self.beta, source=self.source,
-                        shown=tuple(int(row) for row in shown))
+                        shown=tuple(int(row) for row in shown), model=self.model)
 
     def __iter__(self) -> Iterator[Feedback]:
         return (self[index] for index in range(len(self)))
@@ -232,15 +246,20 @@ class QueryBatch:
         groups: dict[tuple, list[int]] = {}
         for index, query in enumerate(queries):
             check_query(query, f"candidates[{index}]")
-            key = (query.kind, query.n_choices, query.choice_features.shape[1], query.beta,
-                   query.source)
-            groups.setdefault(key, []).append(index)
+            groups.setdefault(batch_key(query), []).append(index)
         batches = []
-        for (kind, n_choices, _, beta, source), members in groups.items():
+        for (kind, n_choices, _, beta, source, model), members in groups.items():
             groundings = np.concatenate([queries[i].choice_features for i in members])
             choices = np.arange(len(groundings)).reshape(len(members), n_choices)
-            batches.append(cls(kind, choices, groundings, beta, source))
+            batches.append(cls(kind, choices, groundings, beta, source, model=model))
         return batches
+
+
+def batch_key(query: Feedback) -> tuple:
+    """What queries share to be held in one batch: kind, choice count, feature count, beta,
+    source and answer model."""
+    return (query.kind, query.n_choices, query.choice_features.shape[1], query.beta,
+            query.source, query.model)
 
 
 def check_query(query, name: str) -> Feedback:

@@ -8,7 +8,7 @@ from typing import NamedTuple
 import numpy as np
 
 from rrc.feedback import Feedback
-from rrc.selection.batch import QueryBatch, check_query
+from rrc.selection.batch import QueryBatch, batch_key, check_query
 from rrc.selection.scorers import Scorer
 
 __all__ = ["ScoredQuery", "best_query", "COST_MODES"]
@@ -55,15 +55,11 @@ def _batches(candidates) -> list[tuple[QueryBatch, list[Feedback] | None]]:
             batches.append((candidate, None))
             continue
         query = check_query(candidate, f"candidates[{index}]")
-        if run and _group(query) != _group(run[0]):
+        if run and batch_key(query) != batch_key(run[0]):
             flush()
         run.append(query)
     flush()
     return batches
-
-
-def _group(query: Feedback) -> tuple:
-    return (query.kind, query.n_choices, query.choice_features.shape[1], query.beta, query.source)
 
 
 def _check_scorer(scorer) -> None:

@@ -44,6 +44,7 @@ __all__ = [
     "optimal_indicator",
     "comparison_counts",
     "remaining_counts",
+    "answer_remaining_counts",
     "pair_remaining_counts",
     "improvement_remaining_counts",
     "information_gain",
@@ -364,11 +365,27 @@ def remaining_counts(values: np.ndarray, choices: np.ndarray, worst: bool) -> np
     >>> round(float(remaining_counts(values, np.array([[0, 1]]), worst=False)[0]), 4)  # (2+1+2)/3
     1.6667
     """
-    optimal = log_choice_probabilities(values[:, choices], np.inf) > -np.inf  # [r, q, c]
-    kept = optimal.sum(axis=0)  # [q, c]
+    return answer_remaining_counts(log_choice_probabilities(values[:, choices], np.inf) > -np.inf,
+                                   worst)
+
+
+def answer_remaining_counts(consistent: np.ndarray, worst: bool) -> np.ndarray:
+    """:func:`remaining_counts` for any answer model, ``[query]``.
+
+    Parameters
+    ----------
+    consistent : ndarray of bool, shape (reward, query, answer)
+        Whether each answer has positive probability under each reward at beta = +inf (the
+        answers a perfectly rational human with that reward could give; the answer keeps the
+        rewards it is consistent with).
+    worst : bool
+        The worst case over the answers, else the expectation over the rewards, each giving
+        its first consistent answer.
+    """
+    kept = consistent.sum(axis=0)  # [q, a]
     if worst:
         return kept.max(axis=1).astype(float)
-    answers = optimal.argmax(axis=2)  # [r, q]: each reward's first best choice
+    answers = consistent.argmax(axis=2)  # [r, q]: each reward's first answer
     return kept[np.arange(kept.shape[0]), answers].mean(axis=0)
 
 

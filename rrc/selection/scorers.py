@@ -37,12 +37,14 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from rrc.choice import log_choice_probabilities
+from rrc.answers import CHOICE
 from rrc.feedback import KINDS
 from rrc.selection.batch import QueryBatch
 from rrc.selection.kernels import (
+    answer_remaining_counts,
     comparison_gains,
     improvement_remaining_counts,
+    information_gain,
     optimal_indicator,
     pair_remaining_counts,
     query_gains,
@@ -172,7 +174,10 @@ class HardVolumeRemoval(ScorerBase):
 
     def __call__(self, batch: QueryBatch, values: np.ndarray, weights) -> np.ndarray:
         worst = batch.kind in self.worst_case_kinds
-        if batch.kind == "improvement":
+        if batch.model != CHOICE:  # another answer model: its constraint limit, answer by answer
+            consistent = batch.log_probabilities(values, np.inf) > -np.inf
+            remaining = answer_remaining_counts(consistent, worst)
+        elif batch.kind == "improvement":
             improved = np.asarray(self.improvement(batch, values))[:, batch.robots]
             remaining = improvement_remaining_counts(values, batch.robots, improved)
         elif batch.pair_candidates is not None:
@@ -196,7 +201,7 @@ class _SoftScorer(ScorerBase):
         self.min_weight = float(min_weight)
 
     def _check(self, batch: QueryBatch) -> None:
-        if batch.kind == "improvement":
+        if batch.kind == "improvement" and batch.model == CHOICE:
             raise ValueError(
                 f"{self.name}: improvement queries are not scored softly (their answer's "
                 "choice set {xi_improved, xi_R} exists only once answered); allowed: "
@@ -230,6 +235,8 @@ class InformationGain(_SoftScorer):
 
     def __call__(self, batch: QueryBatch, values: np.ndarray, weights: np.ndarray) -> np.ndarray:
         self._check(batch)
+        if batch.model != CHOICE:  # the fused kernels are Eq. 1's; others by their answers
+            return information_gain(batch.log_probabilities(values), weights)
         if batch.pair_candidates is not None:
             return comparison_gains(values, weights, batch.beta, batch.pair_candidates)[0]
         return query_gains(values[:, batch.choices], weights, batch.beta)
@@ -252,8 +259,8 @@ class SoftVolumeRemoval(_SoftScorer):
 
     def __call__(self, batch: QueryBatch, values: np.ndarray, weights: np.ndarray) -> np.ndarray:
         self._check(batch)
-        probabilities = np.exp(log_choice_probabilities(values[:, batch.choices], batch.beta))
-        marginal = np.tensordot(weights, probabilities, axes=1)  # [query, choice]
+        probabilities = np.exp(batch.log_probabilities(values))  # [reward, query, answer]
+        marginal = np.tensordot(weights, probabilities, axes=1)  # [query, answer]
         return 1.0 - np.square(marginal).sum(axis=-1)
 
 
