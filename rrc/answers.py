@@ -46,7 +46,7 @@ from scipy.special import log_expit
 from rrc.choice import TIE_TOLERANCE, log_choice_probabilities
 
 __all__ = ["AnswerModel", "Choice", "Ranking", "Ordinal", "Indifferent", "Scale", "Grouped",
-           "Weighted", "CHOICE"]
+           "Weighted", "CHOICE", "model_to_json", "model_from_json"]
 
 MAX_ANSWERS = 5040
 """The largest answer space a model enumerates (7! orderings): selection and exact expectations
@@ -542,3 +542,50 @@ class Grouped:
 
     def __repr__(self) -> str:
         return f"Grouped({[list(group) for group in self.groups]})"
+
+
+_PARAMETERS = {"choice": (), "ranking": ("depth",), "ordinal": ("quantiles",),
+               "indifferent": ("margin",), "scale": ("margins",), "grouped": ("groups",),
+               "weighted": ("multiplicities",)}
+
+
+def model_to_json(model: AnswerModel) -> dict:
+    """The answer model as JSON (its ``name`` and parameters), for a feedback record.
+
+    Examples
+    --------
+    >>> from rrc.answers import Ranking, model_from_json, model_to_json
+    >>> model_to_json(Ranking(2))
+    {'name': 'ranking', 'depth': 2}
+    >>> model_from_json({'name': 'ranking', 'depth': 2}) == Ranking(2)
+    True
+    """
+    name = getattr(model, "name", None)
+    if name not in _PARAMETERS or type(model) is not _MODELS[name]:
+        raise ValueError(f"model: got {type(model).__name__}, which has no JSON form; allowed: "
+                         f"the models of rrc.answers ({', '.join(_PARAMETERS)})")
+    out: dict = {"name": name}
+    for parameter in _PARAMETERS[name]:
+        value = getattr(model, parameter)
+        out[parameter] = [list(v) for v in value] if parameter == "groups" else (
+            list(value) if isinstance(value, tuple) else value)
+    return out
+
+
+def model_from_json(record) -> AnswerModel:
+    """The answer model of :func:`model_to_json`'s JSON (a ValueError naming what is wrong)."""
+    if not isinstance(record, dict) or record.get("name") not in _PARAMETERS:
+        raise ValueError(f"model: got {record!r:.60}; allowed: an object whose name is one of "
+                         f"{', '.join(_PARAMETERS)}")
+    name = record["name"]
+    expected = {"name", *_PARAMETERS[name]}
+    if set(record) != expected:
+        raise ValueError(f"model: got the members {sorted(record)}; allowed: {sorted(expected)}")
+    if name == "choice":
+        return CHOICE
+    return _MODELS[name](*(record[parameter] for parameter in _PARAMETERS[name]))
+
+
+_MODELS = {"choice": Choice, "ranking": Ranking, "ordinal": Ordinal, "indifferent": Indifferent,
+           "scale": Scale, "grouped": Grouped, "weighted": Weighted}
+

@@ -24,6 +24,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from rrc.answers import model_from_json, model_to_json
 from rrc.feedback import KINDS, Feedback
 
 _REFUSALS = {
@@ -112,13 +113,15 @@ def unwritable(path: str | os.PathLike) -> str:
 
 FEEDBACK_FORMAT = "rrc.feedback"
 """The ``format`` member of every feedback record."""
-FEEDBACK_VERSION = 1
-"""The version of the record schema that :func:`write_feedback` writes and
-:func:`read_feedback` reads."""
+FEEDBACK_VERSION = 2
+"""The version of the record schema that :func:`write_feedback` writes; :func:`read_feedback`
+reads it and version 1 (the same members without ``model``: every answer one pick)."""
 RECORD_KEYS = ("format", "version", "kind", "choice_features", "answer", "beta", "labels",
-               "source", "shown", "grounding", "score", "timestamp", "response_seconds",
-               "config_hash", "metadata")
-"""The members of a version-1 record, every one present (``null`` where a member allows it)."""
+               "source", "shown", "model", "grounding", "score", "timestamp",
+               "response_seconds", "config_hash", "metadata")
+"""The members of a version-2 record, every one present (``null`` where a member allows it);
+version 1 has all but ``model``."""
+_VERSIONS = (1, 2)
 
 
 class FeedbackFileError(ValueError):
@@ -173,6 +176,7 @@ class FeedbackRecord:
             "labels": None if feedback.labels is None else list(feedback.labels),
             "source": feedback.source,
             "shown": None if feedback.shown is None else [int(i) for i in feedback.shown],
+            "model": model_to_json(feedback.model),
             "grounding": self.grounding, "score": self.score, "timestamp": self.timestamp,
             "response_seconds": self.response_seconds, "config_hash": self.config_hash,
             "metadata": self.metadata,
@@ -235,15 +239,24 @@ def _check_envelope(record: Any) -> None:
         raise _Bad("record", record, "a JSON object")
     if record.get("format") != FEEDBACK_FORMAT:
         raise _Bad("format", record.get("format"), f"{FEEDBACK_FORMAT!r}")
-    if not _index(record.get("version")) or record["version"] != FEEDBACK_VERSION:
+    if not _index(record.get("version")) or record["version"] not in _VERSIONS:
         raise _Bad("version", record.get("version"),
-                   f"{FEEDBACK_VERSION} (the version this rrc reads)")
-    for key in RECORD_KEYS:
+                   f"{' or '.join(map(str, _VERSIONS))} (the versions this rrc reads)")
+    keys = RECORD_KEYS if record["version"] == 2 else tuple(k for k in RECORD_KEYS
+                                                              if k != "model")
+    for key in keys:
         if key not in record:
             raise _Bad(key, "nothing", "the member must be present (null where it allows it)")
-    unknown = sorted(set(record) - set(RECORD_KEYS))
+    unknown = sorted(set(record) - set(keys))
     if unknown:
-        raise _Bad(unknown[0], record[unknown[0]], f"only the members {', '.join(RECORD_KEYS)}")
+        raise _Bad(unknown[0], record[unknown[0]], f"only the members {', '.join(keys)}")
+
+
+def _model_of(record: dict):
+    try:
+        return model_from_json(record.get("model", {"name": "choice"}))
+    except ValueError as error:
+        raise _Bad("model", record.get("model"), str(error).split("allowed: ", 1)[-1]) from None
 
 
 def _check_choices(record: dict) -> None:
@@ -255,8 +268,12 @@ def _check_choices(record: dict) -> None:
             and all(_real(x) and math.isfinite(x) for x in row) for row in features)):
         raise _Bad("choice_features", features, "a non-empty list of equally long lists of "
                    "finite numbers (choice, feature)")
-    if not _index(record["answer"]) or not 0 <= record["answer"] < len(features):
-        raise _Bad("answer", record["answer"], f"a choice index 0..{len(features) - 1}")
+    try:
+        n_answers = _model_of(record).n_answers(len(features))
+    except ValueError as error:
+        raise _Bad("model", record.get("model"), str(error)) from None
+    if not _index(record["answer"]) or not 0 <= record["answer"] < n_answers:
+        raise _Bad("answer", record["answer"], f"an answer index 0..{n_answers - 1}")
     labels, shown, source = record["labels"], record["shown"], record["source"]
     if labels is not None and not (isinstance(labels, list) and len(labels) == len(features)
                                    and all(isinstance(label, str) for label in labels)):
@@ -294,6 +311,7 @@ def _record_from_json(record: Any) -> FeedbackRecord:
             labels=None if record["labels"] is None else tuple(record["labels"]),
             source=record["source"],
             shown=None if record["shown"] is None else tuple(record["shown"]),
+            model=_model_of(record),
         ),
         grounding=record["grounding"],
         score=_optional_number(record, "score"),
@@ -323,7 +341,7 @@ def write_feedback(path: str | os.PathLike,
     Raises
     ------
     ValueError
-        One line naming the member (``"answer: got null; allowed: a choice index 0..1"``);
+        One line naming the member (``"answer: got null; allowed: an answer index 0..1"``);
         nothing is written then.
 
     Examples
@@ -362,7 +380,8 @@ def write_feedback(path: str | os.PathLike,
 def read_feedback(path: str | os.PathLike) -> list[FeedbackRecord]:
     """The records of the JSON Lines file ``path`` (:func:`write_feedback`), each validated.
 
-    A record (schema ``rrc.feedback``, version 1) is a JSON object with the members of
+    A record (schema ``rrc.feedback``, version 2; version 1 lacks ``model``) is a JSON object
+    with the members of
     :data:`RECORD_KEYS`: ``format``, ``version``, ``kind`` (one of
     :data:`rrc.feedback.KINDS`), ``choice_features`` (choice, feature), ``answer`` (a choice
     index), ``beta`` (a number, or ``"inf"``), ``labels``, ``source``, ``shown``,

@@ -20,14 +20,13 @@ from hypothesis import strategies as st
 from study_support import Server, served, simulate_session, study_config
 
 from pipelines._validation import ConfigError
-from pipelines.study.config import config_hash
+from pipelines.study.config import RGB_KINDS, config_hash
 from pipelines.study.learner import FEEDBACK_FILE, build_learner, read_session
 from pipelines.study.server import create_app
 from pipelines.study.session import Session
 from pipelines.study.worlds import SENTENCES
 from pipelines.study_aggregate import aggregate
 from rrc import Feedback
-from rrc.envs.grid_feedback import GROUNDED_KINDS
 from rrc.io import FeedbackFileError, FeedbackRecord, read_feedback, write_feedback
 
 # --- rrc.io: the record format --------------------------------------------------------------
@@ -75,19 +74,21 @@ def test_records_are_appended_and_an_unanswered_query_is_refused(tmp_path):
     answered = Feedback("comparison", np.eye(2), answer=0)
     write_feedback(path, [answered, answered])
     write_feedback(path, answered)
-    with pytest.raises(ValueError, match=r"^answer: got null; allowed: a choice index 0\.\.1$"):
+    with pytest.raises(ValueError, match=r"^answer: got null; allowed: an answer index 0\.\.1$"):
         write_feedback(path, [answered, Feedback("comparison", np.eye(2))])
     assert len(read_feedback(path)) == 3  # the refused batch wrote nothing
 
 
 @pytest.mark.parametrize(("line", "message"), [
     ("not json", 'record: got "not json"; allowed: one JSON object per line'),
-    (json.dumps(_record(version=2)), "version: got 2; allowed: 1 (the version this rrc reads)"),
+    (json.dumps(_record(version=3)),
+     "version: got 3; allowed: 1 or 2 (the versions this rrc reads)"),
+    (json.dumps(_record(model={"name": "ranking"})), "model: got"),
     (json.dumps(_record(format="csv")), "format: got \"csv\"; allowed: 'rrc.feedback'"),
     (json.dumps({k: v for k, v in _record().items() if k != "beta"}),
      "beta: got \"nothing\"; allowed: the member must be present"),
     (json.dumps(_record(extra=1)), "extra: got 1; allowed: only the members format, version"),
-    (json.dumps(_record(answer=2)), "answer: got 2; allowed: a choice index 0..1"),
+    (json.dumps(_record(answer=2)), "answer: got 2; allowed: an answer index 0..1"),
     (json.dumps(_record(kind="wave")), "kind: got \"wave\"; allowed: one of comparison"),
     (json.dumps(_record(choice_features=[[1.0], [1.0, 2.0]])), "choice_features: got"),
     (json.dumps(_record(beta=None)), "beta: got null; allowed: a finite number, or \"inf\""),
@@ -246,7 +247,7 @@ def test_the_page_and_its_state(person_client):
     assert person_client.get("/static/study.js").status_code == 200
     state = _open(person_client).json()["state"]
     assert state["query"]["kind"] == "comparison" and state["answered"] == 0
-    assert [kind["kind"] for kind in state["kinds"]] == list(GROUNDED_KINDS)
+    assert [kind["kind"] for kind in state["kinds"]] == list(RGB_KINDS)
     assert all(kind["sentence"] == SENTENCES[kind["kind"]] for kind in state["kinds"])
     assert state["plan"][0] == state["grid"]["start"] and state["plan"][-1] == state["grid"]["goal"]
     points = np.array(state["posterior"]["points"])
@@ -441,3 +442,32 @@ def test_replay_names_a_bad_line_and_exits_2(tmp_path, simulated_learner):
     assert finished.stderr.strip() == (f"error: {path}:1: answer: got \"nothing\"; allowed: the "
                                        "member must be present (null where it allows it)")
     assert not (tmp_path / "p1" / "replay").exists()
+
+
+def test_every_kind_round_trips_with_its_answer_model_and_version_1_still_reads(tmp_path):
+    """A record carries its answer model (version 2), so a ranking or a rating replays into the
+    same likelihood; a version-1 record (no model member) reads as one pick."""
+    import rrc
+    from rrc.feedback import Feedback as F
+
+    class Points:
+        def trajectory_features(self, trajectory):
+            return np.asarray(trajectory, dtype=float)
+
+    t, env = np.random.default_rng(0).normal(size=(6, 2)), Points()
+    answered = [F.ranking(env, t[:3], [2, 0, 1]), F.rating(env, t[0], t[1:], level=2),
+                F.binary(env, t[0], t[1:], good=True), F.weak_comparison(env, t[:2], 2),
+                F.scale(env, t[:2], 4), F.one_of(env, t, [[0], [1, 2, 3, 4, 5]], group=1),
+                F.composed(env, t[0], t[1:4], population=20), F.edit(env, t[0], t[1], t[2])]
+    path = tmp_path / "feedback.jsonl"
+    write_feedback(path, [FeedbackRecord(feedback) for feedback in answered])
+    rewards = rrc.circle(16)
+    for written, read in zip(answered, read_feedback(path), strict=True):
+        assert read.feedback.model == written.model and read.feedback.answer == written.answer
+        np.testing.assert_array_equal(read.feedback.log_likelihood(rewards),
+                                      written.log_likelihood(rewards))
+    old = {key: value for key, value in _record(version=1).items() if key != "model"}
+    (tmp_path / "old.jsonl").write_text(json.dumps(old) + "\n")
+    [record] = read_feedback(tmp_path / "old.jsonl")
+    assert record.feedback.model == rrc.answers.CHOICE
+

@@ -41,6 +41,9 @@ def participant_id(value: str) -> str:
         raise ConfigError(f"got {value!r}; allowed: {PARTICIPANT_RULE}")
     return value
 LAVA_KINDS = ("comparison", "demonstration", "correction", "off")
+RGB_KINDS = GROUNDED_KINDS[:8]
+"""The kinds of Table 1 the RGB worlds ground, each with a form on the page (the kinds beyond
+Table 1, rrc.envs.grid_feedback's others, have none yet)."""
 """The kinds the lava world grounds (its scenes' off and correction, Figure 5; comparisons and
 demonstrations among the paths its rewards plan)."""
 SCHEDULES = ("best", "round_robin")
@@ -96,7 +99,7 @@ class Grounding(Schema):
     proxy_count: int = Field(ge=2)
 
 
-Kinds = Annotated[list[Literal[GROUNDED_KINDS]], Field(min_length=1), AfterValidator(distinct)]
+Kinds = Annotated[list[Literal[RGB_KINDS]], Field(min_length=1), AfterValidator(distinct)]
 
 
 class Config(Base):
@@ -110,7 +113,7 @@ class Config(Base):
     study_dir: str = Field(min_length=1)
     kinds: Kinds
     schedule: Literal[SCHEDULES] = "best"
-    costs: dict[Literal[GROUNDED_KINDS], Annotated[float, Field(ge=0.0)]] = {}
+    costs: dict[Literal[RGB_KINDS], Annotated[float, Field(ge=0.0)]] = {}
     cost_mode: Literal[COST_MODES] = "subtract"
     n_queries: int = Field(ge=1)
     beta: Beta
@@ -144,7 +147,7 @@ class Config(Base):
                        else "reward_space=sphere, octant, or sampled with dimension=3")
             raise ConfigError(f"reward_space: {dimension} features; allowed: {features} for "
                               f"this env ({options})")
-        grounded = LAVA_KINDS if lava else GROUNDED_KINDS
+        grounded = LAVA_KINDS if lava else RGB_KINDS
         for index, kind in enumerate(self.kinds):
             if kind not in grounded:
                 raise ConfigError(f"kinds[{index}]: got '{kind}'; allowed: the kinds this env "

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pipelines.study.config import LAVA_KINDS
+from pipelines.study.config import LAVA_KINDS, RGB_KINDS
 from pipelines.study.learner import (
     FEEDBACK_FILE,
     SESSION_FILE,
@@ -40,7 +40,6 @@ from pipelines.study.learner import (
     write_description,
 )
 from pipelines.study.worlds import SENTENCES, WALK_KINDS, AnswerError, Choice
-from rrc.envs.grid_feedback import GROUNDED_KINDS
 from rrc.io import FeedbackRecord
 
 log = logging.getLogger(__name__)
@@ -164,7 +163,7 @@ class Session:
             pending.shown_at = time.monotonic()
         index = pending.query.source if pending is not None else (
             self.records[-1].feedback.source if self.records else 0)
-        grounded = LAVA_KINDS if world.n_features == 2 else GROUNDED_KINDS
+        grounded = LAVA_KINDS if world.n_features == 2 else RGB_KINDS
         true = None if self.true_index is None else self.learner.rewards[self.true_index]
         return {
             "participant": self.participant, "answered_by": self.answered_by,
