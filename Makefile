@@ -17,7 +17,7 @@ export OPENBLAS_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 
 .DEFAULT_GOAL := help
-.PHONY: help venv lock test test-fast docs gallery fig2_scene_search reproduce appendix_a fig2 fig3 fig4 fig4_kinds fig5 fig6 report verify bench lint clean
+.PHONY: help venv lock test test-fast docs gallery fig2_scene_search reproduce appendix_a fig2 fig3 fig4 fig4_kinds beta_per_kind fig5 fig6 report verify bench lint clean
 
 help:  ## list the targets
 	@grep -hE '^[a-zA-Z0-9_-]+:.*## ' $(MAKEFILE_LIST) | \
@@ -82,6 +82,7 @@ STEP_fig2          := fig2 n_jobs=$(N_JOBS)
 STEP_fig3          := fig3
 STEP_fig4          := fig4 n_jobs=$(N_JOBS)
 STEP_fig4_kinds    := fig4_kinds n_jobs=$(N_JOBS)
+STEP_beta_per_kind := beta_per_kind n_jobs=$(N_JOBS)
 STEP_fig5          := fig5
 # One Hydra job per beta_0*, N_JOBS of them at once (joblib launcher); inside a job the tasks
 # run in-process (n_jobs=1), as nesting workers under the launcher's only adds start-up time.
@@ -94,8 +95,8 @@ STEP_fig6_scenes   := fig6_scenes -m generator.corrections=2,3,5 hydra/launcher=
                       hydra.launcher.n_jobs=$(N_JOBS) n_jobs=1 hydra.sweep.dir=$(FIG6_SCENES_SWEEP)
 STEP_fig6_scenes_merge := aggregate $(FIG6_SCENES_SWEEP) --pipeline fig6_scenes
 STEP_verify        := verify $(KNOWN_FAILURES)
-REPRODUCE_STEPS := appendix_a fig2 fig3 fig4 fig4_kinds fig5 fig6 fig6_merge fig6_adaptive \
-                   fig6_scenes fig6_scenes_merge verify
+REPRODUCE_STEPS := appendix_a fig2 fig3 fig4 fig4_kinds beta_per_kind fig5 fig6 fig6_merge \
+                   fig6_adaptive fig6_scenes fig6_scenes_merge verify
 steps = $(foreach step,$(1),"$(STEP_$(step))")
 
 reproduce: $(STAMP)  ## reproduce every figure at the paper's sizes, check every claim, build the report
@@ -116,6 +117,9 @@ fig4: $(STAMP)  ## Figure 4: active demonstrations vs comparisons vs both (and t
 
 fig4_kinds: $(STAMP)  ## Beyond the paper: information gain among every feedback kind vs Figure 4's methods
 	$(PY) -m pipelines.$(STEP_fig4_kinds)
+
+beta_per_kind: $(STAMP)  ## Beyond the paper: a beta per kind of feedback inferred with the reward (D-31)
+	$(PY) -m pipelines.$(STEP_beta_per_kind)
 
 fig5: $(STAMP)  ## Figure 5: meta-choice in the lava gridworld
 	$(PY) -m pipelines.$(STEP_fig5)

@@ -13,7 +13,8 @@ names are importable from ``rrc`` directly:
 - beliefs, one protocol (:class:`BeliefProtocol`: ``update(feedback)``, ``probabilities``,
   ``support()``, ``mean()``, ``map()``, ``entropy()``): :class:`Belief` (soft, Eq. 6),
   :class:`FeasibleSet` (hard constraints), :class:`ParticleBelief` (particles that move as the
-  belief concentrates); :func:`kl_divergence`;
+  belief concentrates), :class:`RationalityBelief` (a beta per kind inferred with the reward);
+  :func:`kl_divergence`;
 - reward spaces: :func:`fibonacci_sphere`, :func:`octant`, :func:`circle`,
   :func:`sphere_samples` (any number of features);
 - meta-choice (Eq. 9-12): :func:`type_values`, :func:`type_log_probabilities`,
@@ -40,7 +41,7 @@ True
 """
 
 from rrc import selection, stats
-from rrc.belief import Belief, BeliefProtocol, FeasibleSet, kl_divergence
+from rrc.belief import Belief, BeliefProtocol, FeasibleSet, RationalityBelief, kl_divergence
 from rrc.choice import (
     beta_from_epsilon,
     boltzmann_entropy,
@@ -92,6 +93,7 @@ __all__ = [
     "QueryBatch",
     "RandomScorer",
     "RationalHuman",
+    "RationalityBelief",
     "ScoredQuery",
     "Scorer",
     "SoftVolumeRemoval",

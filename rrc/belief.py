@@ -29,7 +29,7 @@ the constraint, so the hard belief is a feasible set: a boolean mask.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -503,3 +503,160 @@ class FeasibleSet:
     def as_belief(self) -> Belief:
         """The uniform :class:`Belief` over the kept rewards."""
         return Belief.from_log_weights(np.where(self.mask, 0.0, -np.inf), self.rewards)
+
+
+def _beta_grid(kind: str, grid) -> np.ndarray:
+    grid = np.asarray(grid, dtype=float)
+    if grid.ndim != 1 or grid.size == 0 or not np.all(np.isfinite(grid)) or np.any(grid < 0):
+        raise ValueError(f"grids[{kind!r}]: got {grid.tolist()}; allowed: a non-empty list of "
+                         "finite betas >= 0")
+    return _read_only(grid)
+
+
+# eq=False: fields are arrays, whose == has no single truth value; compare the arrays.
+@dataclass(frozen=True, eq=False)
+class RationalityBelief:
+    """A belief over rewards and a rationality per kind of feedback, inferred jointly (D-31).
+
+    Each kind ``k`` of ``grids`` has its own beta, on the grid ``grids[k]`` with a uniform
+    prior, independent across kinds given the reward. The joint posterior is held as one table
+    per kind, ``log_likelihoods[k][reward, beta]`` (the sum of that kind's answers'
+    log-likelihoods at each beta), so that
+
+        p(r, beta_1, ..., beta_K) ∝ p(r) prod_k p(beta_k) L_k(r, beta_k),
+
+    the reward's marginal is ``p(r) prod_k sum_b p(b) L_k(r, b)``, and kind k's beta posterior
+    ``p(beta_k | data) ∝ sum_r p(r) prod_{j != k} M_j(r) p(beta_k) L_k(r, beta_k)``. A
+    feedback of a kind without a grid is read with its own beta (as :class:`Belief` does). As
+    a belief (:class:`BeliefProtocol`) it is the reward's marginal.
+
+    Attributes
+    ----------
+    prior : Belief
+        The prior over the rewards (with its ``rewards``).
+    grids : dict of str -> ndarray (beta,)
+    log_likelihoods : dict of str -> ndarray (reward, beta)
+    fixed : ndarray (reward,)
+        The summed log-likelihood of the feedback read with its own beta.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import rrc
+    >>> rewards = rrc.fibonacci_sphere(200)
+    >>> belief = rrc.RationalityBelief.uniform(rewards, {"comparison": [0.5, 2.0, 8.0]})
+    >>> shown = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    >>> for _ in range(5):
+    ...     belief = belief.update(rrc.Feedback("comparison", shown, answer=0))
+    >>> beta = belief.beta_probabilities("comparison")
+    >>> bool(np.isclose(beta.sum(), 1.0)), bool(belief.entropy() < np.log(200))
+    (True, True)
+    """
+
+    prior: Belief
+    grids: dict
+    log_likelihoods: dict
+    fixed: np.ndarray
+
+    hard = False
+
+    def __post_init__(self) -> None:
+        if self.prior.rewards is None:
+            raise ValueError("prior: holds no rewards; allowed: a Belief over rewards")
+        grids = {str(kind): _beta_grid(str(kind), grid) for kind, grid in self.grids.items()}
+        if not grids:
+            raise ValueError("grids: got none; allowed: a beta grid for at least one kind")
+        tables = {}
+        for kind, grid in grids.items():
+            table = np.asarray(self.log_likelihoods.get(kind, np.zeros((len(self.prior),
+                                                                        grid.size))), float)
+            if table.shape != (len(self.prior), grid.size):
+                raise ValueError(f"log_likelihoods[{kind!r}]: got shape {table.shape}; allowed: "
+                                 f"(reward={len(self.prior)}, beta={grid.size})")
+            tables[kind] = _read_only(table)
+        object.__setattr__(self, "grids", grids)
+        object.__setattr__(self, "log_likelihoods", tables)
+        object.__setattr__(self, "fixed", _read_only(np.asarray(self.fixed, dtype=float)))
+
+    @classmethod
+    def uniform(cls, rewards, grids: dict) -> RationalityBelief:
+        """Uniform over ``rewards[reward, feature]`` and over each kind's beta grid."""
+        prior = Belief.uniform(np.asarray(rewards, dtype=float))
+        return cls(prior, dict(grids), {}, np.zeros(len(prior)))
+
+    def __len__(self) -> int:
+        return len(self.prior)
+
+    @property
+    def rewards(self) -> np.ndarray:
+        return self.prior.rewards
+
+    def update(self, feedback) -> RationalityBelief:
+        """Eq. 6 on the joint posterior: the feedback's likelihood at every beta of its kind's
+        grid (or at its own beta for a kind without a grid)."""
+        rewards = _require_rewards(self, feedback, "update(feedback) only")
+        if feedback.kind not in self.grids:
+            fixed = self.fixed + feedback.log_likelihood(rewards)
+            return replace(self, fixed=fixed)._checked()
+        grid = self.grids[feedback.kind]
+        values = feedback.values(rewards)  # [reward, choice]
+        log_p = feedback.model.log_probabilities(values[None], grid[:, None])[..., feedback.answer]
+        tables = dict(self.log_likelihoods)
+        tables[feedback.kind] = tables[feedback.kind] + log_p.T  # [reward, beta]
+        return replace(self, log_likelihoods=tables)._checked()
+
+    def _checked(self) -> RationalityBelief:
+        if not np.isfinite(self._log_marginal()).any():
+            raise ValueError("the update leaves no mass: the answers are impossible under every "
+                             "reward and beta the belief allows")
+        return self
+
+    def _kind_marginals(self) -> dict[str, np.ndarray]:
+        """``M_k[r] = log sum_b p(b) L_k(r, b)``: each kind's evidence about the reward."""
+        return {kind: logsumexp(table, axis=1) - np.log(table.shape[1])
+                for kind, table in self.log_likelihoods.items()}
+
+    def _log_marginal(self) -> np.ndarray:
+        total = self.prior.log_weights + self.fixed
+        for marginal in self._kind_marginals().values():
+            total = total + marginal
+        return total
+
+    @property
+    def reward_belief(self) -> Belief:
+        """The reward's marginal as a :class:`Belief`."""
+        return Belief.from_log_weights(self._log_marginal(), self.rewards)
+
+    @property
+    def probabilities(self) -> np.ndarray:
+        return self.reward_belief.probabilities
+
+    weights = probabilities
+
+    def beta_probabilities(self, kind: str) -> np.ndarray:
+        """The posterior over ``kind``'s beta grid, shape (beta,)."""
+        if kind not in self.grids:
+            raise ValueError(f"kind: got {kind!r}; allowed: one of {', '.join(self.grids)}")
+        others = self._log_marginal() - self._kind_marginals()[kind]  # [reward]
+        joint = others[:, None] + self.log_likelihoods[kind]  # [reward, beta]
+        log_beta = logsumexp(joint, axis=0)
+        return np.exp(log_beta - logsumexp(log_beta))
+
+    def beta_mean(self, kind: str) -> float:
+        """The posterior mean of ``kind``'s beta."""
+        return float(self.beta_probabilities(kind) @ self.grids[kind])
+
+    def support(self, min_weight: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        return self.reward_belief.support(min_weight)
+
+    def mean(self) -> np.ndarray:
+        return self.reward_belief.mean()
+
+    def map(self) -> np.ndarray:
+        return self.reward_belief.map()
+
+    def entropy(self) -> float:
+        return self.reward_belief.entropy()
+
+    def expectation(self, quantity: np.ndarray) -> np.ndarray | float:
+        return self.reward_belief.expectation(quantity)

@@ -14,8 +14,8 @@ from pipelines._resources import WORK_BOUND, Resources, check_resources, key_to_
 from pipelines._validation import CONF_DIR, ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
-PIPELINES = ("appendix_a", "fig2", "fig3", "fig4", "fig4_kinds", "fig5", "fig6",
-             "fig6_adaptive", "fig6_scenes")
+PIPELINES = ("appendix_a", "beta_per_kind", "fig2", "fig3", "fig4", "fig4_kinds", "fig5",
+             "fig6", "fig6_adaptive", "fig6_scenes")
 
 # The sizes a reliability review found accepted (issue: "no bounds on what a run may ask for"),
 # each with the key the error must name.

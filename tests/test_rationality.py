@@ -1,0 +1,96 @@
+"""A beta per kind inferred jointly with the reward, against the brute-force joint posterior."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from scipy.special import logsumexp
+
+import rrc
+
+REWARDS = rrc.fibonacci_sphere(40)
+RNG = np.random.default_rng(3)
+GRIDS = {"comparison": [0.5, 2.0, 6.0], "demonstration": [1.0, 4.0]}
+
+
+def answered(rng: np.random.Generator, truth: int, n: int = 6) -> list[rrc.Feedback]:
+    """Comparisons (beta 1) and demonstrations (beta 5) answered by a Boltzmann human."""
+    out = []
+    for index in range(n):
+        kind, beta, count = (("comparison", 1.0, 2) if index % 2 else ("demonstration", 5.0, 6))
+        query = rrc.Feedback(kind, rng.normal(size=(count, 3)))
+        out.append(rrc.BoltzmannHuman(REWARDS[truth], beta, rng)(query))
+    return out
+
+
+def brute_force(feedback: list[rrc.Feedback]):
+    """The joint posterior over (reward, beta_comparison, beta_demonstration), every cell."""
+    comparison, demonstration = GRIDS["comparison"], GRIDS["demonstration"]
+    joint = np.zeros((len(REWARDS), len(comparison), len(demonstration)))
+    for (i, b1), (j, b2) in itertools.product(enumerate(comparison), enumerate(demonstration)):
+        for item in feedback:
+            beta = b1 if item.kind == "comparison" else b2
+            joint[:, i, j] += item.log_likelihood(REWARDS, beta=beta)
+    joint -= logsumexp(joint)
+    return np.exp(joint)
+
+
+def test_the_joint_posterior_is_the_brute_force_table_marginalized():
+    feedback = answered(np.random.default_rng(0), truth=7)
+    belief = rrc.RationalityBelief.uniform(REWARDS, GRIDS)
+    for item in feedback:
+        belief = belief.update(item)
+    joint = brute_force(feedback)
+    np.testing.assert_allclose(belief.probabilities, joint.sum(axis=(1, 2)), rtol=1e-10)
+    np.testing.assert_allclose(belief.beta_probabilities("comparison"), joint.sum(axis=(0, 2)),
+                               rtol=1e-10)
+    np.testing.assert_allclose(belief.beta_probabilities("demonstration"),
+                               joint.sum(axis=(0, 1)), rtol=1e-10)
+    assert belief.beta_mean("demonstration") == pytest.approx(
+        joint.sum(axis=(0, 1)) @ GRIDS["demonstration"])
+
+
+def test_a_one_point_grid_is_the_fixed_beta_belief_and_other_kinds_keep_their_beta():
+    feedback = answered(np.random.default_rng(1), truth=3)
+    belief = rrc.RationalityBelief.uniform(REWARDS, {"comparison": [1.0]})
+    fixed = rrc.Belief.uniform(REWARDS)
+    for item in feedback:
+        belief = belief.update(item)
+        fixed = fixed.update(item if item.kind == "demonstration" else
+                             rrc.Feedback(item.kind, item.choice_features, item.answer, 1.0))
+    np.testing.assert_allclose(belief.probabilities, fixed.probabilities, rtol=1e-10)
+    np.testing.assert_allclose(belief.beta_probabilities("comparison"), [1.0])
+
+
+def test_the_more_rational_kind_gets_the_larger_beta_with_enough_feedback():
+    rng = np.random.default_rng(5)
+    grids = {"comparison": np.linspace(0.5, 12, 24), "demonstration": np.linspace(0.5, 12, 24)}
+    belief = rrc.RationalityBelief.uniform(rrc.fibonacci_sphere(300), grids)
+    truth = belief.rewards[17]
+    for _ in range(40):
+        for kind, beta, count in (("comparison", 1.0, 2), ("demonstration", 8.0, 10)):
+            query = rrc.Feedback(kind, rng.normal(size=(count, 3)))
+            belief = belief.update(rrc.BoltzmannHuman(truth, beta, rng)(query))
+    assert belief.beta_mean("demonstration") > 2 * belief.beta_mean("comparison")
+    angle = np.degrees(np.arccos(belief.mean() @ truth / np.linalg.norm(belief.mean())))
+    assert angle < 30
+
+
+def test_it_is_a_belief_of_the_protocol_and_errors_name_their_argument():
+    belief = rrc.RationalityBelief.uniform(REWARDS, GRIDS)
+    assert isinstance(belief, rrc.BeliefProtocol) and not belief.hard
+    updated = belief.update(answered(np.random.default_rng(2), truth=0, n=1)[0])
+    kept, weights = updated.support()
+    np.testing.assert_allclose(weights.sum(), 1.0)
+    np.testing.assert_allclose(updated.mean(), updated.probabilities @ REWARDS)
+    query, gain = rrc.best_query([rrc.QueryBatch.comparisons(RNG.normal(size=(5, 3)))],
+                                 updated, rrc.InformationGain())
+    assert gain > 0 and query.kind == "comparison"
+    with pytest.raises(ValueError, match=r"^grids\['comparison'\]: got"):
+        rrc.RationalityBelief.uniform(REWARDS, {"comparison": [-1.0]})
+    with pytest.raises(ValueError, match="^kind: got 'off'"):
+        belief.beta_probabilities("off")
+    with pytest.raises(TypeError, match="^feedback:"):
+        belief.update(np.zeros(40))
