@@ -71,6 +71,7 @@ nav:
   - Running a study: study.md
   - Reproduction report: report.md
   - Decisions: DECISIONS.md
+  - Reliability: RELIABILITY.md
   - Architecture: ARCHITECTURE.md
   - API reference:
       - rrc: reference/rrc.md
