@@ -70,6 +70,7 @@ nav:
   - Configuration: CONFIG.md
   - Reproduction report: report.md
   - Decisions: DECISIONS.md
+  - "Peer protocol: INQUIRE's linear_combo": linear_domain.md
   - Architecture: ARCHITECTURE.md
   - API reference:
       - rrc: reference/rrc.md
@@ -95,6 +96,7 @@ nav:
       - rrc.envs.planning: reference/rrc.envs.planning.md
       - rrc.envs.grid_feedback: reference/rrc.envs.grid_feedback.md
       - rrc.envs.lava: reference/rrc.envs.lava.md
+      - rrc.envs.linear: reference/rrc.envs.linear.md
       - rrc.envs.arm_kinematics: reference/rrc.envs.arm_kinematics.md
       - rrc.envs.arm_features: reference/rrc.envs.arm_features.md
       - rrc.envs.arm_planning: reference/rrc.envs.arm_planning.md
