@@ -71,6 +71,8 @@ nav:
   - Running a study: study.md
   - Reproduction report: report.md
   - Decisions: DECISIONS.md
+  - Reliability: RELIABILITY.md
+  - "Peer protocol: INQUIRE's linear_combo": linear_domain.md
   - Architecture: ARCHITECTURE.md
   - API reference:
       - rrc: reference/rrc.md
@@ -96,6 +98,7 @@ nav:
       - rrc.envs.planning: reference/rrc.envs.planning.md
       - rrc.envs.grid_feedback: reference/rrc.envs.grid_feedback.md
       - rrc.envs.lava: reference/rrc.envs.lava.md
+      - rrc.envs.linear: reference/rrc.envs.linear.md
       - rrc.envs.arm_kinematics: reference/rrc.envs.arm_kinematics.md
       - rrc.envs.arm_features: reference/rrc.envs.arm_features.md
       - rrc.envs.arm_planning: reference/rrc.envs.arm_planning.md
