@@ -21,7 +21,8 @@ names are importable from ``rrc`` directly:
   :func:`naive_log_likelihood`, :func:`answer_probabilities`;
 - query selection (Appendix C) over candidates of any kind: :func:`best_query` with a
   :class:`Scorer` (:class:`HardVolumeRemoval`, :class:`InformationGain`,
-  :class:`SoftVolumeRemoval`, :class:`RandomScorer`), :class:`QueryBatch`,
+  :class:`SoftVolumeRemoval`, :class:`RandomScorer`; decision-aware:
+  :class:`ExpectedRegretReduction`, :class:`OptimalPlanInformation`), :class:`QueryBatch`,
   :func:`candidate_queries`, :func:`information_gain`;
 - the active learning loop: :func:`active_learning`, :class:`RationalHuman`,
   :class:`BoltzmannHuman`, :class:`LearningRun`;
@@ -63,8 +64,10 @@ from rrc.metrics import diameter, regret, volume
 from rrc.particles import ParticleBelief
 from rrc.reward_space import circle, fibonacci_sphere, octant, sphere_samples
 from rrc.selection import (
+    ExpectedRegretReduction,
     HardVolumeRemoval,
     InformationGain,
+    OptimalPlanInformation,
     QueryBatch,
     RandomScorer,
     ScoredQuery,
@@ -82,12 +85,14 @@ __all__ = [
     "Belief",
     "BeliefProtocol",
     "BoltzmannHuman",
+    "ExpectedRegretReduction",
     "FeasibleSet",
     "Feedback",
     "FeedbackEnvironment",
     "HardVolumeRemoval",
     "InformationGain",
     "LearningRun",
+    "OptimalPlanInformation",
     "ParticleBelief",
     "QueryBatch",
     "RandomScorer",

@@ -8,8 +8,10 @@ importing only the ones above it in this list:
 2. :mod:`rrc.selection.batch`: :class:`QueryBatch`, many queries of one kind over one table of
    groundings (a compact container of unanswered Feedback);
 3. :mod:`rrc.selection.scorers`: the :class:`Scorer` protocol and :class:`HardVolumeRemoval`,
-   :class:`InformationGain`, :class:`SoftVolumeRemoval`, :class:`RandomScorer` (higher is
-   better for every one);
+   :class:`InformationGain`, :class:`SoftVolumeRemoval`, :class:`RandomScorer`, and the
+   decision-aware :class:`ExpectedRegretReduction` (the expected reduction in the regret of the
+   robot's plan) and :class:`OptimalPlanInformation` (the information gain about its optimal
+   plans), over the plan sets the robot chooses in (higher is better for every one);
 4. :mod:`rrc.selection.candidates`: where candidates come from, :func:`candidate_queries` over
    trajectory sets and environments that ground more kinds;
 5. :mod:`rrc.selection.best`: :func:`best_query`, the best candidate and its score, with an
@@ -40,17 +42,22 @@ from rrc.selection.candidates import (
 from rrc.selection.kernels import (
     comparison_counts,
     comparison_gains,
+    expected_regret_reduction,
     improvement_remaining_counts,
     information_gain,
     optimal_indicator,
+    optimal_plan_information,
     pair_indices,
     pair_remaining_counts,
+    plan_table,
     query_gains,
     remaining_counts,
 )
 from rrc.selection.scorers import (
+    ExpectedRegretReduction,
     HardVolumeRemoval,
     InformationGain,
+    OptimalPlanInformation,
     RandomScorer,
     Scorer,
     ScorerBase,
@@ -61,8 +68,10 @@ from rrc.selection.scorers import (
 __all__ = [
     "COST_MODES",
     "TRAJECTORY_KINDS",
+    "ExpectedRegretReduction",
     "HardVolumeRemoval",
     "InformationGain",
+    "OptimalPlanInformation",
     "QueryBatch",
     "QuerySet",
     "RandomScorer",
@@ -76,12 +85,15 @@ __all__ = [
     "comparison_candidates",
     "comparison_counts",
     "comparison_gains",
+    "expected_regret_reduction",
     "first_best_improvements",
     "improvement_remaining_counts",
     "information_gain",
     "optimal_indicator",
+    "optimal_plan_information",
     "pair_indices",
     "pair_remaining_counts",
+    "plan_table",
     "query_gains",
     "remaining_counts",
 ]

@@ -1,4 +1,4 @@
-"""How good a candidate query is: the :class:`Scorer` protocol and its four implementations.
+"""How good a candidate query is: the :class:`Scorer` protocol and its implementations.
 
 A scorer rates every query of a :class:`rrc.selection.QueryBatch` under the current belief;
 **higher is always better**. :func:`rrc.selection.best_query` calls, for each call:
@@ -25,6 +25,69 @@ The scorers:
   volume *kept*, and so choose the most predictable query: the sign matters.)
 - :class:`RandomScorer`, the baseline: a kind drawn uniformly among the candidates' kinds, then
   a query uniformly within it (or, ``per="query"``, a query uniformly among all).
+- :class:`ExpectedRegretReduction` and :class:`OptimalPlanInformation`, decision-aware (below).
+
+Decision-aware scorers
+----------------------
+Information gain values an answer by what it says about the reward as a whole. A robot that
+learns a reward in order to act values it by what it changes in its actions: two rewards that
+plan the same trajectories need not be told apart, and telling apart two that plan trajectories
+of almost the same value is worth little. These scorers take the *plans* the robot will choose
+among, in one or more *plan sets* (a plan set is one decision, e.g. one (world, start, goal) the
+robot will be deployed in, its plans the candidate trajectories there), and score a query by
+its answer's effect on those decisions:
+
+- :class:`ExpectedRegretReduction` (the main one): the expected reduction in the regret of the
+  robot's plan, the *expected value of sample information* of decision theory (Raiffa &
+  Schlaifer, *Applied Statistical Decision Theory*, 1961; Howard, "Information value theory",
+  IEEE Trans. Systems Science and Cybernetics, 1966), one step ahead (the knowledge gradient of
+  Frazier, Powell & Dayanik, SIAM J. Control Optim., 2008). In preference elicitation the same
+  myopic value of information selects queries (Chajewska, Koller & Parr, AAAI 2000; Viappiani &
+  Boutilier, NeurIPS 2010).
+- :class:`OptimalPlanInformation`: the mutual information between the answer and the robot's
+  optimal plans (the tuple of every set's optimal plan) instead of the reward, as entropy search
+  does for the location of an optimum (Hennig & Schuler, JMLR 2012). Wilde, Kulic & Smith
+  ("Active preference learning using maximum regret", IROS 2020) and Lindner et al.
+  ("Information directed reward learning for reinforcement learning", NeurIPS 2021) also select
+  preference queries by the optimal solutions, or by the return differences of plausibly optimal
+  policies, rather than by the reward's parameters.
+
+The regret reduction is the main scorer because it is in the units the robot is judged in: it
+weighs a confusion between two plans by what choosing the wrong one costs, where the information
+about the optimal plans counts a near-tie as much as a blunder. Its weakness is that of every
+myopic value of information: when no single answer can change a plan, every query scores 0 (the
+tie goes to the earlier candidate), however much several answers together would change it.
+
+The maths, with ``b`` the belief over the rewards of its support, ``p(a | r)`` the answer model
+of a query (any model, through :meth:`rrc.selection.QueryBatch.log_probabilities`), ``X_s`` the
+plans of set s and ``r(x)`` a plan's value:
+
+- after answer a, the posterior ``b_a(r) = b(r) p(a | r) / P(a)``, ``P(a) = sum_r b(r) p(a | r)``;
+- the robot plans ``x_a = argmax_{x in X_s} E_{b_a}[r(x)]`` and expects the regret
+  ``R_s(b_a) = E_{b_a}[max_{x in X_s} r(x) - r(x_a)]``;
+- the score is ``mean_s (R_s(b) - sum_a P(a) R_s(b_a))``, which simplifies to
+  ``mean_s (sum_a max_x sum_r b(r) p(a | r) r(x) - max_x sum_r b(r) r(x))``
+  (:func:`rrc.selection.expected_regret_reduction`).
+
+The score is >= 0: since ``sum_a b(r) p(a | r) = b(r)``, the second term is the maximum of a sum
+over answers, the first the sum of the maxima, and the maximum of a sum is at most the sum of
+the maxima (the robot may still play the prior's plan after every answer). It is 0 exactly when
+one plan is the best after every answer of positive probability in every set (the plan cannot
+change), and at most ``mean_s R_s(b)``, reached when the answer names the reward.
+
+Examples
+--------
+Two rewards, each with its own best plan: before any answer the robot's plan is wrong half the
+time (an expected regret of 0.5); a comparison whose answer tells the rewards apart removes it:
+
+>>> import numpy as np
+>>> from rrc import Belief
+>>> from rrc.selection import ExpectedRegretReduction, QueryBatch, best_query
+>>> rewards = np.array([[1.0, 0.0], [0.0, 1.0]])
+>>> plans = np.array([[1.0, 0.0], [0.0, 1.0]])      # one plan set of two plans
+>>> batch = QueryBatch.comparisons(np.array([[1.0, 0.0], [0.0, 1.0]]), beta=np.inf)
+>>> best_query([batch], Belief.uniform(rewards), ExpectedRegretReduction(plans)).score
+0.5
 
 To add a scorer, implement the protocol (subclassing :class:`ScorerBase` gives the default
 ``support`` and ``start``); see docs/howto/add-a-scorer.md.
@@ -43,10 +106,13 @@ from rrc.selection.batch import QueryBatch
 from rrc.selection.kernels import (
     answer_remaining_counts,
     comparison_gains,
+    expected_regret_reduction,
     improvement_remaining_counts,
     information_gain,
     optimal_indicator,
+    optimal_plan_information,
     pair_remaining_counts,
+    plan_table,
     query_gains,
     remaining_counts,
 )
@@ -58,6 +124,8 @@ __all__ = [
     "InformationGain",
     "SoftVolumeRemoval",
     "RandomScorer",
+    "ExpectedRegretReduction",
+    "OptimalPlanInformation",
 ]
 
 
@@ -320,3 +388,106 @@ class RandomScorer(ScorerBase):
 
     def __repr__(self) -> str:
         return f"RandomScorer(per={self.per!r})"
+
+
+class _PlanScorer(_SoftScorer):
+    """A soft scorer of the plans' values: ``support(belief)`` computes the values of the plans
+    under the rewards it keeps, which the next calls score with (``best_query`` calls
+    ``support`` once, then the scorer once per batch)."""
+
+    def __init__(self, plans, min_weight: float = 0.0):
+        super().__init__(min_weight)
+        self.plans = plan_table(plans)
+        self._plan_values: np.ndarray | None = None
+
+    def support(self, belief) -> tuple[np.ndarray, np.ndarray]:
+        kept, weights = super().support(belief)
+        rewards = np.asarray(belief.rewards, dtype=float)[kept]
+        n_sets, n_plans, n_features = self.plans.shape
+        if rewards.shape[1] != n_features:
+            raise ValueError(f"plans: {n_features} features; allowed: {rewards.shape[1]}, the "
+                             "belief's rewards'")
+        flat = rewards @ self.plans.reshape(-1, n_features).T
+        self._plan_values = flat.reshape(len(rewards), n_sets, n_plans)
+        return kept, weights
+
+    def _values_for(self, values: np.ndarray) -> np.ndarray:
+        if self._plan_values is None or len(self._plan_values) != len(values):
+            raise ValueError(f"{self.name}: support(belief) must come first, with the belief "
+                             "whose kept rewards the values are of (best_query calls it)")
+        return self._plan_values
+
+    def __repr__(self) -> str:
+        n_sets, n_plans, _ = self.plans.shape
+        return (f"{type(self).__name__}(plans of {n_sets} sets x {n_plans}, "
+                f"min_weight={self.min_weight})")
+
+
+class ExpectedRegretReduction(_PlanScorer):
+    """The expected reduction in the regret of the robot's plan (the module docstring's
+    "Decision-aware scorers").
+
+    Parameters
+    ----------
+    plans : array_like (plan, feature) or (set, plan, feature), or a sequence of (plan, feature)
+        The plan sets the robot chooses in (:func:`plan_table`); the score averages over sets.
+    min_weight : float
+        Rewards lighter than it leave the sums (0 is exact).
+
+    Notes
+    -----
+    Scores are in the units of the rewards' values (not nats): a cost per kind given to
+    :func:`rrc.selection.best_query` with this scorer is a regret. Per batch, the cost is that
+    of :func:`expected_regret_reduction` plus the batch's answer model.
+
+    Examples
+    --------
+    A demonstration among three trajectories, or a comparison: for a robot whose two plans
+    differ in the first feature only, a comparison with the first trajectory is worth more:
+
+    >>> import numpy as np
+    >>> from rrc import Belief, fibonacci_sphere
+    >>> from rrc.selection import ExpectedRegretReduction, InformationGain, QueryBatch, best_query
+    >>> rewards = fibonacci_sphere(200)
+    >>> candidates = [QueryBatch.comparisons(np.eye(3), beta=5.0),
+    ...               QueryBatch.demonstration(np.eye(3), beta=5.0)]
+    >>> plans = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
+    >>> belief = Belief.uniform(rewards)
+    >>> best_query(candidates, belief, InformationGain()).query.kind
+    'demonstration'
+    >>> query, score = best_query(candidates, belief, ExpectedRegretReduction(plans))
+    >>> query.kind, 0 in query.shown, bool(score > 0)
+    ('comparison', True, True)
+    """
+
+    name = "expected_regret_reduction"
+
+    def __call__(self, batch: QueryBatch, values: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        self._check(batch)
+        return expected_regret_reduction(batch.log_probabilities(values), weights,
+                                         self._values_for(values))
+
+
+class OptimalPlanInformation(_PlanScorer):
+    """The information gain about the robot's optimal plans, in nats
+    (:func:`optimal_plan_information`; parameters as :class:`ExpectedRegretReduction`'s).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc import Belief, fibonacci_sphere
+    >>> from rrc.selection import OptimalPlanInformation, QueryBatch, best_query
+    >>> plans = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
+    >>> candidates = [QueryBatch.comparisons(np.eye(3), beta=5.0)]
+    >>> query, gain = best_query(candidates, Belief.uniform(fibonacci_sphere(200)),
+    ...                          OptimalPlanInformation(plans))
+    >>> query.shown, bool(0 < gain <= np.log(2))
+    ((0, 1), True)
+    """
+
+    name = "optimal_plan_information"
+
+    def __call__(self, batch: QueryBatch, values: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        self._check(batch)
+        return optimal_plan_information(batch.log_probabilities(values), weights,
+                                        self._values_for(values))
