@@ -24,7 +24,9 @@ names are importable from ``rrc`` directly:
   :class:`Scorer` (:class:`HardVolumeRemoval`, :class:`InformationGain`,
   :class:`SoftVolumeRemoval`, :class:`RandomScorer`; decision-aware:
   :class:`ExpectedRegretReduction`, :class:`OptimalPlanInformation`), :class:`QueryBatch`,
-  :func:`candidate_queries`, :func:`information_gain`;
+  :func:`candidate_queries`, :func:`information_gain`; candidate generators
+  (:class:`CandidateGenerator`: :class:`FixedCandidates`, :class:`SampledCandidates`,
+  :class:`OptimizedCandidates`) and k queries at once, :func:`best_queries`;
 - the active learning loop: :func:`active_learning`, :class:`RationalHuman`,
   :class:`BoltzmannHuman`, :class:`LearningRun`;
 - metrics and statistics: :func:`regret`, :func:`volume`, :func:`diameter`, :mod:`rrc.stats`.
@@ -65,15 +67,20 @@ from rrc.metrics import diameter, regret, volume
 from rrc.particles import ParticleBelief
 from rrc.reward_space import circle, fibonacci_sphere, octant, sphere_samples
 from rrc.selection import (
+    CandidateGenerator,
     ExpectedRegretReduction,
+    FixedCandidates,
     HardVolumeRemoval,
     InformationGain,
     OptimalPlanInformation,
+    OptimizedCandidates,
     QueryBatch,
     RandomScorer,
+    SampledCandidates,
     ScoredQuery,
     Scorer,
     SoftVolumeRemoval,
+    best_queries,
     best_query,
     candidate_queries,
     information_gain,
@@ -86,24 +93,29 @@ __all__ = [
     "Belief",
     "BeliefProtocol",
     "BoltzmannHuman",
+    "CandidateGenerator",
     "ExpectedRegretReduction",
     "FeasibleSet",
     "Feedback",
     "FeedbackEnvironment",
+    "FixedCandidates",
     "HardVolumeRemoval",
     "InformationGain",
     "LearningRun",
     "OptimalPlanInformation",
+    "OptimizedCandidates",
     "ParticleBelief",
     "QueryBatch",
     "RandomScorer",
     "RationalHuman",
     "RationalityBelief",
+    "SampledCandidates",
     "ScoredQuery",
     "Scorer",
     "SoftVolumeRemoval",
     "active_learning",
     "answer_probabilities",
+    "best_queries",
     "best_query",
     "beta_from_epsilon",
     "boltzmann_entropy",

@@ -14,8 +14,14 @@ importing only the ones above it in this list:
    plans), over the plan sets the robot chooses in (higher is better for every one);
 4. :mod:`rrc.selection.candidates`: where candidates come from, :func:`candidate_queries` over
    trajectory sets and environments that ground more kinds;
-5. :mod:`rrc.selection.best`: :func:`best_query`, the best candidate and its score, with an
-   optional cost per kind.
+5. :mod:`rrc.selection.generators`: candidate generators, called at every step,
+   ``generator(belief, rng) -> candidates``: :class:`FixedCandidates` (today's sets),
+   :class:`SampledCandidates` (fresh samples), :class:`OptimizedCandidates` (the cross-entropy
+   method over a continuous parameter space);
+6. :mod:`rrc.selection.best`: :func:`best_query`, the best candidate and its score, with an
+   optional cost per kind;
+7. :mod:`rrc.selection.batch_selection`: :func:`best_queries`, k queries at once (greedy
+   conditional information gain, or a determinantal point process).
 
 Examples
 --------
@@ -31,6 +37,12 @@ Examples
 """
 
 from rrc.selection.batch import QueryBatch
+from rrc.selection.batch_selection import (
+    SELECTION_METHODS,
+    batch_information_gain,
+    best_queries,
+    query_similarity,
+)
 from rrc.selection.best import COST_MODES, ScoredQuery, best_query
 from rrc.selection.candidates import (
     TRAJECTORY_KINDS,
@@ -38,6 +50,12 @@ from rrc.selection.candidates import (
     candidate_pool,
     candidate_queries,
     comparison_candidates,
+)
+from rrc.selection.generators import (
+    CandidateGenerator,
+    FixedCandidates,
+    OptimizedCandidates,
+    SampledCandidates,
 )
 from rrc.selection.kernels import (
     comparison_counts,
@@ -67,18 +85,25 @@ from rrc.selection.scorers import (
 
 __all__ = [
     "COST_MODES",
+    "SELECTION_METHODS",
     "TRAJECTORY_KINDS",
+    "CandidateGenerator",
     "ExpectedRegretReduction",
+    "FixedCandidates",
     "HardVolumeRemoval",
     "InformationGain",
     "OptimalPlanInformation",
+    "OptimizedCandidates",
     "QueryBatch",
     "QuerySet",
     "RandomScorer",
+    "SampledCandidates",
     "ScoredQuery",
     "Scorer",
     "ScorerBase",
     "SoftVolumeRemoval",
+    "batch_information_gain",
+    "best_queries",
     "best_query",
     "candidate_pool",
     "candidate_queries",
@@ -95,5 +120,6 @@ __all__ = [
     "pair_remaining_counts",
     "plan_table",
     "query_gains",
+    "query_similarity",
     "remaining_counts",
 ]

@@ -46,7 +46,9 @@ regret ``R_s(b_a) = E_{b_a}[max_x r(x) - r(x_a)]``:
 from __future__ import annotations
 
 import functools
+import os
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -318,17 +320,48 @@ def query_gains(values: np.ndarray, weights: np.ndarray, beta: float) -> np.ndar
 
 
 def comparison_gains(
-    values: np.ndarray, weights: np.ndarray, beta: float, candidates: np.ndarray
+    values: np.ndarray, weights: np.ndarray, beta: float, candidates: np.ndarray, *,
+    threads: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Information gains of every pair ``i < j`` of ``candidates``.
 
-    The pairs are taken a candidate at a time (``i`` against every later ``j``) from the
-    candidates' columns, in blocks of rewards; see :func:`query_gains`.
+    With ``x = beta v - max_c beta v`` per reward (so ``x <= 0``), ``e = exp(x)`` and
+    ``z = e x``, a pair's answer probability and entropy factor through the candidates:
+    ``p_first = e_i / s`` and ``H = log s - (z_i + z_j) / s`` with ``s = e_i + e_j``, so
+
+        sum_r w_r p_first = (w e_i) . (1 / s),
+        sum_r w_r H = w . log s - (w z_i) . (1 / s) - sum_r w_r z_j / s,
+
+    one logarithm and one reciprocal per (reward, pair) and the sums as matrix products.
+    It is exact (no cancellation beyond ``|x| eps``) while every ``e`` is a normal float; a
+    reward whose ``beta`` times the range of values exceeds :data:`FACTORED_RANGE` sends
+    the call to the sigmoid form of :func:`query_gains` (``exp(-|d|)`` of each difference).
+
+    Parameters
+    ----------
+    values : ndarray, shape (reward, trajectory)
+    weights : ndarray, shape (reward,)
+    beta : float
+    candidates : ndarray of int, shape (candidate,)
+        Columns of ``values`` whose every pair is scored.
+    threads : int, optional
+        Threads the pairs are split over (NumPy releases the GIL in its loops); the result
+        does not depend on it. Default: 2 when at least two CPUs are available and there are
+        at least ``2**23`` (reward, pair) entries, else 1.
 
     Returns
     -------
     gains : ndarray, shape (pairs,)
     pairs : ndarray of int, shape (pairs, 2), trajectory indices into ``values``' columns
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc.selection import comparison_gains
+    >>> values = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])     # values[reward, trajectory]
+    >>> gains, pairs = comparison_gains(values, np.array([0.5, 0.5]), 50.0, np.arange(3))
+    >>> pairs.tolist(), gains.round(3).tolist()    # (0, 1) tells the rewards apart: log 2
+    ([[0, 1], [0, 2], [1, 2]], [0.693, 0.216, 0.216])
     """
     candidates = np.asarray(candidates)
     first, second = pair_indices(len(candidates))
@@ -338,9 +371,108 @@ def comparison_gains(
     if not _fast_gain_applies(chosen, beta):
         pair_values = chosen[:, np.stack([first, second], axis=1)]
         return information_gain(log_choice_probabilities(pair_values, beta), weights), pairs
+    exponents = _shifted_exponents(chosen, beta)
+    if exponents is None:
+        entropy, excess = _sigmoid_pair_sums(chosen, weights, beta, len(pairs))
+        return _binary_gains(entropy, excess, weights.sum()), pairs
+    total = weights.sum()
+    first_mass, entropy = _factored_pair_sums(exponents, weights,
+                                              _pair_threads(threads, len(chosen) * len(pairs)))
+    return _binary_gains(entropy, first_mass - 0.5 * total, total), pairs
+
+
+FACTORED_RANGE = 600.0
+"""The largest ``beta (max_c v - min_c v)`` of a reward that :func:`comparison_gains`
+factors (``exp(-600)`` is still a normal float, far from underflow)."""
+
+_PAIR_BLOCK_ELEMENTS = 2**15  # (pair, reward) entries per block of the factored pair kernel
+_THREADED_ENTRIES = 2**23  # (reward, pair) entries from which the pairs are split over threads
+
+
+def _shifted_exponents(chosen: np.ndarray, beta: float) -> np.ndarray | None:
+    """``beta v - max_c beta v`` per reward, or None when a reward's range exceeds
+    :data:`FACTORED_RANGE` (or overflows)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        exponents = beta * chosen
+        exponents -= exponents.max(axis=1, keepdims=True)
+    if not exponents.size or not np.isfinite(exponents).all() or (
+        exponents.min() < -FACTORED_RANGE
+    ):
+        return None if exponents.size else exponents
+    return exponents
+
+
+def _pair_threads(threads: int | None, entries: int) -> int:
+    if threads is not None:
+        if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
+            raise ValueError(f"threads: got {threads!r}; allowed: an integer >= 1, or None")
+        return int(threads)
+    return min(2, len(os.sched_getaffinity(0))) if entries >= _THREADED_ENTRIES else 1
+
+
+def _factored_pair_sums(exponents: np.ndarray, weights: np.ndarray,
+                        threads: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(sum_r w_r p_first, sum_r w_r H)`` of every pair ``i < j`` of the columns (see
+    :func:`comparison_gains`), in blocks of second candidates split over ``threads`` threads
+    by pair count."""
+    n_candidates, n_rewards = exponents.shape[1], exponents.shape[0]
+    exponentials = np.exp(exponents)
+    table = np.ascontiguousarray(exponentials.T)  # e, [candidate, reward]
+    # w_r z_c(r), [candidate, reward]
+    weighted = np.ascontiguousarray((exponentials * exponents * weights[:, None]).T)
+    starts = np.concatenate([[0], np.cumsum(np.arange(n_candidates - 1, 0, -1))])
+    first_mass = np.empty(starts[-1])
+    entropy = np.empty(starts[-1])
+    # A block of second candidates stays in cache while every first candidate passes it.
+    width = max(8, _PAIR_BLOCK_ELEMENTS // max(1, n_rewards))
+    blocks = np.arange(1, n_candidates + width, width).clip(max=n_candidates)
+    pairs_before = blocks * (blocks - 1) // 2  # pairs whose second candidate is below each
+    cuts = np.searchsorted(pairs_before, np.linspace(0, starts[-1], threads + 1)[1:-1])
+    spans = [span for span in np.split(np.arange(len(blocks) - 1), cuts) if len(span)]
+    work = (table, weighted, weights, starts, first_mass, entropy, blocks)
+    if len(spans) <= 1:
+        for span in spans:
+            _factored_blocks(*work, span)
+    else:
+        with ThreadPoolExecutor(len(spans)) as pool:
+            for done in [pool.submit(_factored_blocks, *work, span) for span in spans]:
+                done.result()
+    return first_mass, entropy
+
+
+def _factored_blocks(table, weighted, weights, starts, first_mass, entropy, blocks,
+                     span) -> None:
+    """Fill the sums of the pairs whose second candidate is in the blocks ``span``."""
+    n_rewards = table.shape[1]
+    width = int(np.diff(blocks).max(initial=1))
+    total = np.empty((width, n_rewards))
+    reciprocal = np.empty((width, n_rewards))
+    first_weights = np.empty((n_rewards, 2))
+    log_weights = weights * np.log(2.0)  # log2 is the faster logarithm: ln s = ln 2 log2 s
+    for block in span:
+        low, high = int(blocks[block]), int(blocks[block + 1])
+        for i in range(high - 1):
+            start = max(low, i + 1)
+            np.multiply(weights, table[i], out=first_weights[:, 0])
+            first_weights[:, 1] = weighted[i]
+            s, inverse = total[: high - start], reciprocal[: high - start]
+            np.add(table[start:high], table[i], out=s)
+            np.divide(1.0, s, out=inverse)
+            sums = inverse @ first_weights  # [pair, (first mass, first z term)]
+            second = np.einsum("jr,jr->j", weighted[start:high], inverse)
+            np.log2(s, out=s)
+            rows = slice(starts[i] + start - i - 1, starts[i] + high - i - 1)
+            first_mass[rows] = sums[:, 0]
+            entropy[rows] = s @ log_weights - sums[:, 1] - second
+
+
+def _sigmoid_pair_sums(chosen: np.ndarray, weights: np.ndarray, beta: float,
+                       n_pairs: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_binary_gain_sums` of every pair ``i < j`` of the columns, a first candidate
+    at a time, in blocks of rewards (for value ranges too wide to factor)."""
     n_rewards, n_candidates = chosen.shape
-    entropy = np.zeros(len(pairs))
-    excess = np.zeros(len(pairs))
+    entropy = np.zeros(n_pairs)
+    excess = np.zeros(n_pairs)
     rows = _rows_per_block(max(1, n_candidates - 1))
     with np.errstate(over="ignore"):  # an infinite beta * difference is clipped in the sums
         for start in range(0, n_rewards, rows):
@@ -355,7 +487,7 @@ def comparison_gains(
                 entropy[offset:stop] += block_entropy
                 excess[offset:stop] += block_excess
                 offset = stop
-    return _binary_gains(entropy, excess, weights.sum()), pairs
+    return entropy, excess
 
 
 def remaining_counts(values: np.ndarray, choices: np.ndarray, worst: bool) -> np.ndarray:
