@@ -87,7 +87,9 @@ nav:
       - rrc.selection.batch: reference/rrc.selection.batch.md
       - rrc.selection.scorers: reference/rrc.selection.scorers.md
       - rrc.selection.candidates: reference/rrc.selection.candidates.md
+      - rrc.selection.generators: reference/rrc.selection.generators.md
       - rrc.selection.best: reference/rrc.selection.best.md
+      - rrc.selection.batch_selection: reference/rrc.selection.batch_selection.md
       - rrc.learning: reference/rrc.learning.md
       - rrc.meta: reference/rrc.meta.md
       - rrc.misspecification: reference/rrc.misspecification.md
