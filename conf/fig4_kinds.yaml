@@ -22,16 +22,22 @@ held_out_sets_per_world: 3  # the first pairs of each held-out world measure the
 n_ground_truths: 20         # r* drawn without replacement from the reward space (seeded)
 iterations: 10              # queries per run
 beta: 5.0                   # the human's (and the robot's model of the human's) rationality
-methods: [demonstrations, comparisons, both, all_kinds]
-# the kinds "all_kinds" chooses among (D-21); a tie goes to the earlier ("off" quoted: YAML reads
-# a bare off as false)
+# all_kinds_decision (D-30): the kinds of all_kinds, by the expected reduction in the regret of the
+# robot's plan in place of information gain; last, so the other methods' tasks keep their seeds
+methods: [demonstrations, comparisons, both, all_kinds, all_kinds_decision]
+# the kinds "all_kinds" and "all_kinds_decision" choose among (D-21); a tie goes to the earlier
+# ("off" quoted: YAML reads a bare off as false)
 all_kinds: [comparison, demonstration, correction, "off", reward_punishment, credit_assignment,
             language, proxy_reward]
 costs: {}                   # kind: cost in nats, subtracted from its gain for every method (0 if absent), e.g. +costs.demonstration=0.2
+                            # (all_kinds_decision's scores are regrets, in reward units: so is a cost there)
 
 max_candidates: 12          # comparisons: pairs among this many paths per query set
 min_weight: 1.0e-9          # rewards lighter than this leave the gain's sums (0 is exact)
 credible_mass: 0.95         # volume and max regret are taken on the smallest set holding this
+decision_plans: held_out    # D-30: all_kinds_decision's plan sets: held_out (every reward's optimal
+                            # trajectory in each held-out (world, start, goal) of the regret) or
+                            # training (its best library path in each training query set)
 
 grounding:                  # D-21
   n_corrections: 8          # a correction's choice set: the robot's path and its nearest paths

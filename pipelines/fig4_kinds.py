@@ -5,7 +5,11 @@ greedy information gain, Appendix C), with candidate queries of every kind of Ta
 query set grounds (:mod:`rrc.envs.grid_feedback`, D-21): "all_kinds" chooses among the kinds
 of ``all_kinds``, against Figure 4's demonstrations, comparisons and both, all four on the same
 trajectory libraries and through the same :func:`rrc.selection.best_query` (``costs`` per kind
-subtracted from the gain, for every method).
+subtracted from the gain, for every method). A fifth method, "all_kinds_decision" (D-30), asks
+among the same kinds by the expected reduction in the regret of the robot's plan
+(:class:`rrc.selection.ExpectedRegretReduction`) in place of information gain, the plans being
+every reward's optimal trajectory in the held-out (world, start, goal) of the regret
+(``decision_plans: held_out``) or in the training query sets (``training``).
 
 ``run`` plans one trajectory library per training (world, start, goal) of the first
 ``query_sets_per_world`` pairs of each training world, and the optimal trajectory of every
@@ -18,8 +22,9 @@ set of rewards holding ``credible_mass`` of the belief, as a fraction of the sph
 the max held-out regret over it, the average held-out regret (the belief's expectation) and
 the belief's entropy. Regret is ``r*(xi_{r*}) - r*(xi_r)`` on the held-out (world, start, goal).
 
-The claims (D-22) were written down before the numbers were seen; they compare all_kinds with
-both, paired over the same r*.
+The claims (D-22, and D-30 for all_kinds_decision) were written down before the numbers were
+seen; they compare all_kinds with both, and all_kinds_decision with all_kinds and both, paired
+over the same r*. D-22's claims keep their four methods.
 """
 
 from __future__ import annotations
@@ -62,11 +67,22 @@ from rrc.belief import Belief
 from rrc.envs.grid_feedback import GROUNDED_KINDS, GridFeedbackEnvironment
 from rrc.envs.planning import manhattan, plan, trajectory_library
 from rrc.learning import BoltzmannHuman, active_learning
-from rrc.selection import InformationGain, best_query, candidate_queries
-from rrc.stats import NOISE_STDERRS, paired_difference, verdict
+from rrc.selection import (
+    ExpectedRegretReduction,
+    InformationGain,
+    best_query,
+    candidate_queries,
+    plan_table,
+)
+from rrc.stats import NOISE_STDERRS, beyond_noise, paired_difference, verdict
 
 FIGURE = "fig4_kinds"
-METHODS = ("demonstrations", "comparisons", "both", "all_kinds")
+DECISION = "all_kinds_decision"
+"""The decision-aware method (D-30): all kinds, by the expected reduction in plan regret."""
+METHODS = ("demonstrations", "comparisons", "both", "all_kinds", DECISION)
+ALL_KINDS_METHODS = ("all_kinds", DECISION)
+"""The methods that ask among every kind of ``all_kinds``."""
+DECISION_PLANS = ("held_out", "training")
 METRICS = ("volume", "max_regret", "avg_regret", "entropy")
 
 # Per worker process: the query chosen depends on the belief alone (not on r*), and every run of
@@ -100,6 +116,7 @@ class Config(Base):
     max_candidates: int = Field(ge=2)
     min_weight: float
     credible_mass: float = Field(gt=0.0, lt=1.0)
+    decision_plans: Literal[DECISION_PLANS]
     grounding: Grounding
 
     min_weight_range = checked_by("min_weight", InformationGain)
@@ -124,12 +141,24 @@ def estimate(config: Config) -> Resources:
     memory = 8.0 * (query_sets * trajectories * (horizon + 4) + n * trajectories
                     + 256 * (horizon + 1) * cells)
     planning = (query_sets + config.held_out_sets_per_world * env.n_test) * n * horizon * cells
+    answers = trajectories + config.max_candidates**2 + trajectories * horizon
     selection = len(config.methods) * config.n_ground_truths * config.iterations * query_sets * (
-        n * (trajectories + config.max_candidates**2 + trajectories * horizon))
-    return Resources(memory * max(1, config.n_jobs), planning + selection, (
+        n * answers)
+    # the decision-aware method: every answer's posterior against every plan of every plan set
+    # (the distinct optimal trajectories of a set, PLANS_PER_SET_SHARE of the rewards' count)
+    plan_sets = (config.held_out_sets_per_world * env.n_test if config.decision_plans ==
+                 "held_out" else query_sets)
+    decision = config.methods.count(DECISION) * config.n_ground_truths * config.iterations * (
+        query_sets * n * answers * plan_sets * max(1.0, PLANS_PER_SET_SHARE * n))
+    return Resources(memory * max(1, config.n_jobs), planning + selection + decision, (
         "reward_space.n", "iterations", "max_candidates", "n_ground_truths",
         "query_sets_per_world", "trajectories.noisy_per_reward", "env.height", "env.width"))
 
+
+
+PLANS_PER_SET_SHARE = 0.1
+"""Distinct optimal trajectories of a plan set per reward of the space, roughly (for the
+estimate)."""
 
 
 def plan_world(world, rewards: np.ndarray, config: Config, seed: np.random.SeedSequence,
@@ -166,13 +195,26 @@ class Context:
     """What every task shares, planned once from the config: ``key`` (a digest of the config,
     the selection cache's key), ``rewards[reward, 3]``, the training query sets
     (``environments``, each a GridFeedbackEnvironment over its library), the held-out optimal
-    features ``test_optimal[set, reward, 3]``, and the config."""
+    features ``test_optimal[set, reward, 3]``, the decision-aware method's plan sets
+    ``decision_plans[set, plan, 3]`` (:func:`rrc.selection.plan_table`), and the config."""
 
     key: str
     rewards: np.ndarray
     environments: list
     test_optimal: np.ndarray
+    decision_plans: np.ndarray
     config: Config
+
+
+def decision_plans(config: Config, rewards: np.ndarray, environments: list,
+                   test_optimal: np.ndarray) -> np.ndarray:
+    """The plan sets of the decision-aware method (D-30): every reward's optimal trajectory in
+    each held-out (world, start, goal), or its best library path in each training query set."""
+    if config.decision_plans == "held_out":
+        return plan_table(test_optimal)
+    libraries = [env.library.features for env in environments]
+    return plan_table([features[np.argmax(rewards @ features.T, axis=1)]
+                       for features in libraries])
 
 
 def build_context(config: Config) -> Context:
@@ -187,11 +229,14 @@ def build_context(config: Config) -> Context:
     )
     key_source = config.model_dump(mode="json", by_alias=True,
                                    exclude={"n_jobs", "progress", "paths"})
+    environments = [env for world in planned[: len(train)] for env in world]
+    test_optimal = np.stack([f for world in planned[len(train):] for f in world])
     return Context(
         key=hashlib.sha256(json.dumps(key_source, sort_keys=True).encode()).hexdigest()[:16],
         rewards=rewards,
-        environments=[env for world in planned[: len(train)] for env in world],
-        test_optimal=np.stack([f for world in planned[len(train):] for f in world]),
+        environments=environments,
+        test_optimal=test_optimal,
+        decision_plans=decision_plans(config, rewards, environments, test_optimal),
         config=config,
     )
 
@@ -209,14 +254,23 @@ def measure(belief: Belief, regret: np.ndarray, mass: float) -> dict:
 
 
 def method_kinds(config: Config, method: str) -> tuple[str, ...]:
-    return tuple(config.all_kinds) if method == "all_kinds" else METHOD_KINDS[method]
+    return tuple(config.all_kinds) if method in ALL_KINDS_METHODS else METHOD_KINDS[method]
+
+
+def method_scorer(context: Context, method: str):
+    """Information gain, or for the decision-aware method the expected reduction in the regret
+    of the robot's plan over the context's plan sets (D-30)."""
+    min_weight = context.config.min_weight
+    if method == DECISION:
+        return ExpectedRegretReduction(context.decision_plans, min_weight)
+    return InformationGain(min_weight)
 
 
 def run_one(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFrame:
-    """One (method, r*) run: greedy information gain among the method's kinds."""
+    """One (method, r*) run: greedy selection among the method's kinds, by its scorer."""
     config, rewards = context.config, context.rewards
     kinds = method_kinds(config, task["method"])
-    scorer = InformationGain(config.min_weight)
+    scorer = method_scorer(context, task["method"])
     regret = held_out_regret(context.test_optimal, rewards, task["true_reward"])
 
     def select(belief: Belief):
@@ -278,11 +332,12 @@ def plot(tables: dict[str, pd.DataFrame]) -> dict:
     from pipelines.plots.fig4_kinds import kinds_curves
 
     results = tables["results"]
-    shares = kind_shares(results)
-    fig, _ = kinds_curves(
-        curves_of(results), shares.index.to_numpy(),
-        {kind: shares[kind].to_numpy() for kind in shares.columns},
-    )
+    shares = {}
+    for method in [m for m in ALL_KINDS_METHODS if m in set(results["method"])]:
+        table = kind_shares(results, method)
+        shares[method] = (table.index.to_numpy(),
+                          {kind: table[kind].to_numpy() for kind in table.columns})
+    fig, _ = kinds_curves(curves_of(results), shares)
     return {"fig4_kinds": fig}
 
 
@@ -293,6 +348,11 @@ def paired_at(results: pd.DataFrame, metric: str, iteration: int) -> dict[str, n
     return {method: table[method].to_numpy(float) for method in table.columns}
 
 
+D22_METHODS = METHODS[:4]
+"""The methods D-22's claims are about (fixed before all_kinds_decision existed)."""
+LABELS = {"all_kinds": "all kinds", "both": "both", DECISION: DECISION}
+
+
 def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
     results = tables["results"]
     present = set(results["method"])
@@ -301,9 +361,10 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
                       f"methods present: {sorted(present)}")]
     curves = curves_of(results)
     last = int(results["iteration"].max())
+    d22_curves = {method: curve for method, curve in curves.items() if method in D22_METHODS}
     return [
         Claim.check(FIGURE, "every method's average regret falls from the prior to the last "
-                    "iteration", lambda: claim_regret_falls(curves)),
+                    "iteration", lambda: claim_regret_falls(d22_curves)),
         Claim.check(FIGURE, "all kinds reaches both's final average regret in no more "
                     "iterations than both", lambda: claim_reaches_as_fast(curves)),
         *(Claim.check(FIGURE, f"at the last iteration all kinds' {label} is not above both's "
@@ -313,6 +374,28 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
                                 ("volume", "credible-set volume"))),
         Claim.check(FIGURE, "all kinds asks kinds other than demonstrations and comparisons in "
                     "at least 10% of its queries", lambda: claim_other_kinds(results)),
+        *decision_claims(results, curves, last, present),
+    ]
+
+
+def decision_claims(results: pd.DataFrame, curves: dict, last: int, present: set) -> list[Claim]:
+    """D-30's claims about all_kinds_decision, against all_kinds and both, paired over r*."""
+    if DECISION not in present:
+        return [Claim(FIGURE, f"{DECISION} ran", False, f"methods present: {sorted(present)}")]
+    return [
+        Claim.check(FIGURE, f"{DECISION}'s average regret falls from the prior to the last "
+                    "iteration", lambda: claim_regret_falls({DECISION: curves[DECISION]})),
+        *(Claim.check(FIGURE, f"at the last iteration {DECISION}'s average regret is not above "
+                      f"{whose} beyond 2 standard errors of the paired difference over r*",
+                      lambda other=other: claim_not_worse(results, "avg_regret", last, DECISION,
+                                                          other))
+          for other, whose in (("all_kinds", "all kinds'"), ("both", "both's"))),
+        Claim.check(FIGURE, f"{DECISION} reaches both's final average regret in no more "
+                    "iterations than both", lambda: claim_reaches_as_fast(curves, DECISION)),
+        Claim.check(FIGURE, f"at the last iteration {DECISION}'s belief entropy is above all "
+                    "kinds' beyond 2 standard errors of the paired difference over r* (it "
+                    "learns what the plans depend on, not the whole reward)",
+                    lambda: claim_above(results, "entropy", last, DECISION, "all_kinds")),
     ]
 
 
@@ -324,26 +407,44 @@ def claim_regret_falls(curves: dict) -> tuple[bool, str]:
                              for method, (prior, final) in falls.items())
 
 
-def claim_reaches_as_fast(curves: dict) -> tuple[bool, str]:
+def claim_reaches_as_fast(curves: dict, method: str = "all_kinds") -> tuple[bool, str]:
     both = curves["both"]["avg_regret"][0]
-    kinds = curves["all_kinds"]["avg_regret"][0]
+    kinds = curves[method]["avg_regret"][0]
     target = both[-1]
     both_first = int(np.flatnonzero(both <= target + 1e-12)[0])
     reached = np.flatnonzero(kinds <= target + 1e-12)
     kinds_first = int(reached[0]) if reached.size else None
     passed = kinds_first is not None and kinds_first <= both_first
     return passed, (f"both's average regret at the last iteration: {target:.4g}, first reached "
-                    f"by both at iteration {both_first}, by all kinds at iteration {kinds_first}")
+                    f"by both at iteration {both_first}, by {LABELS[method]} at iteration "
+                    f"{kinds_first}")
 
 
-def claim_not_worse(results: pd.DataFrame, metric: str, iteration: int) -> tuple[bool, str]:
+def _paired_evidence(paired: dict, difference, iteration: int, first: str,
+                     second: str) -> str:
+    return (f"iteration {iteration}: {LABELS[first]} {paired[first].mean():.4g}, "
+            f"{LABELS[second]} {paired[second].mean():.4g}; paired difference "
+            f"{float(difference.mean):.4g} +/- {float(difference.stderr):.2g} (standard error, "
+            f"{len(paired[second])} r*)")
+
+
+def claim_not_worse(results: pd.DataFrame, metric: str, iteration: int, first: str = "all_kinds",
+                    second: str = "both") -> tuple[bool, str]:
     paired = paired_at(results, metric, iteration)
-    difference = paired_difference(paired["all_kinds"], paired["both"])
+    difference = paired_difference(paired[first], paired[second])
     mean, stderr = float(difference.mean), float(difference.stderr)
     passed = mean <= NOISE_STDERRS * stderr + 1e-12  # nan or inf: verdict fails it, with why
-    return verdict(passed, (f"iteration {iteration}: all kinds {paired['all_kinds'].mean():.4g}, "
-                            f"both {paired['both'].mean():.4g}; paired difference {mean:.4g} +/- "
-                            f"{stderr:.2g} (standard error, {len(paired['both'])} r*)"),
+    return verdict(passed, _paired_evidence(paired, difference, iteration, first, second),
+                   difference)
+
+
+def claim_above(results: pd.DataFrame, metric: str, iteration: int, first: str,
+                second: str) -> tuple[bool, str]:
+    """``first``'s metric above ``second``'s beyond noise (2 standard errors, finite)."""
+    paired = paired_at(results, metric, iteration)
+    difference = paired_difference(paired[first], paired[second])
+    passed = bool(beyond_noise(difference))
+    return verdict(passed, _paired_evidence(paired, difference, iteration, first, second),
                    difference)
 
 

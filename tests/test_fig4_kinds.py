@@ -35,7 +35,8 @@ def test_each_method_asks_only_its_kinds(smoke_results):
     cfg, results = smoke_results
     asked = results[results["iteration"] > 0].groupby("method")["feedback"].unique()
     for method in cfg.methods:
-        allowed = set(cfg.all_kinds) if method == "all_kinds" else set(METHOD_KINDS[method])
+        allowed = (set(cfg.all_kinds) if method in fig4_kinds.ALL_KINDS_METHODS
+                   else set(METHOD_KINDS[method]))
         assert set(asked[method]) <= allowed, method
     n_sets = cfg.env.n_train * cfg.query_sets_per_world
     assert results.loc[results["iteration"] > 0, "query_set"].between(0, n_sets - 1).all()
@@ -60,6 +61,38 @@ def test_results_do_not_depend_on_n_jobs(smoke_results, tmp_path):
     pd.testing.assert_frame_equal(results, parallel)
 
 
+def test_the_other_methods_rows_do_not_depend_on_the_decision_method(smoke_results, tmp_path):
+    cfg, results = smoke_results
+    assert fig4_kinds.DECISION in set(results["method"])
+    four = list(fig4_kinds.D22_METHODS)
+    alone = fig4_kinds.run(fig4_kinds.validate(smoke_config(
+        tmp_path, "n_jobs=1", f"methods=[{','.join(four)}]")))["results"]
+    old_rows = results[results["method"].isin(four)].reset_index(drop=True)
+    assert old_rows.equals(alone.reset_index(drop=True))
+
+
+@pytest.mark.parametrize(("plans", "sets"), [("held_out", "n_test * held_out_sets_per_world"),
+                                             ("training", "n_train * query_sets_per_world")])
+def test_the_decision_methods_plan_sets(tmp_path, plans, sets):
+    config = fig4_kinds.validate(smoke_config(tmp_path, "n_jobs=1", f"decision_plans={plans}"))
+    context = fig4_kinds.build_context(config)
+    count = {"n_test * held_out_sets_per_world": config.env.n_test
+             * config.held_out_sets_per_world,
+             "n_train * query_sets_per_world": config.env.n_train
+             * config.query_sets_per_world}[sets]
+    table = context.decision_plans
+    assert table.shape[0] == count and table.shape[2] == 3
+    # every reward's own optimal trajectory is among its plans, in every set
+    values = np.einsum("rf,spf->rsp", context.rewards, table)
+    if plans == "held_out":
+        own = np.einsum("rf,srf->rs", context.rewards, context.test_optimal)
+        np.testing.assert_allclose(values.max(axis=2), own, atol=1e-9)
+    assert 1 < table.shape[1] <= config.reward_space.n
+    scorer = fig4_kinds.method_scorer(context, fig4_kinds.DECISION)
+    assert scorer.name == "expected_regret_reduction" and scorer.plans.shape == table.shape
+    assert fig4_kinds.method_scorer(context, "all_kinds").name == "information_gain"
+
+
 def test_a_cost_steers_all_kinds_away_from_a_kind(tmp_path):
     cfg = smoke_config(tmp_path, "n_jobs=1", "methods=[all_kinds]", "+costs.demonstration=100",
                        "+costs.comparison=100")
@@ -72,55 +105,86 @@ def test_plot_draws_the_three_curves_and_the_kind_shares(smoke_results):
     cfg, results = smoke_results
     figure = fig4_kinds.plot({"results": results})["fig4_kinds"]
     axes = figure.axes
-    assert len(axes) == 4
+    assert len(axes) == 3 + len(fig4_kinds.ALL_KINDS_METHODS)
     for ax in axes[:3]:
         assert len(ax.get_lines()) == len(cfg.methods)
-    shares = fig4_kinds.kind_shares(results)
-    np.testing.assert_allclose(shares.sum(axis=1), 1.0)
-    assert len(axes[3].patches) == shares.size
-    # the stacked bars of one iteration reach 1
-    heights = [patch.get_y() + patch.get_height() for patch in axes[3].patches]
-    assert max(heights) == pytest.approx(1.0)
-    without = fig4_kinds.plot({"results": results[results["method"] != "all_kinds"]})
+    for ax, method in zip(axes[3:], fig4_kinds.ALL_KINDS_METHODS, strict=True):
+        shares = fig4_kinds.kind_shares(results, method)
+        np.testing.assert_allclose(shares.sum(axis=1), 1.0)
+        assert len(ax.patches) == shares.size
+        # the stacked bars of one iteration reach 1
+        heights = [patch.get_y() + patch.get_height() for patch in ax.patches]
+        assert max(heights) == pytest.approx(1.0)
+    without = fig4_kinds.plot(
+        {"results": results[~results["method"].isin(fig4_kinds.ALL_KINDS_METHODS)]})
     assert len(without["fig4_kinds"].axes) == 4 and not without["fig4_kinds"].axes[3].patches
+    one = fig4_kinds.plot({"results": results[results["method"] != "all_kinds"]})["fig4_kinds"]
+    assert len(one.axes) == 4 and one.axes[3].patches
 
 
 def test_every_claim_is_checked_with_evidence(smoke_results):
     _, results = smoke_results
     found = fig4_kinds.claims({"results": results})
-    assert len(found) == 6
+    assert len(found) == 11
     assert all(claim.figure == "fig4_kinds" and claim.evidence for claim in found)
     assert not any("check raised" in claim.evidence for claim in found)
 
 
-def synthetic(kinds_regret, both_regret, kinds_asked, noise=0.0):
-    """Results with two r*: the regret curves (the same for every metric) plus +/- noise."""
+def synthetic(kinds_regret, both_regret, kinds_asked, noise=0.0, decision_regret=None,
+              decision_entropy=None, rewards=2):
+    """Results with ``rewards`` r* (two by default): the regret curves (the same for every
+    metric) plus +/- noise; all_kinds_decision's follows all_kinds' unless given, with its own
+    entropy curve when ``decision_entropy`` is given."""
     rows = []
-    for method, curve in (("all_kinds", kinds_regret), ("both", both_regret)):
-        for reward, sign in ((0, 1.0), (1, -1.0)):
+    curves = (("all_kinds", kinds_regret, None), ("both", both_regret, None),
+              (fig4_kinds.DECISION, kinds_regret if decision_regret is None else decision_regret,
+               decision_entropy))
+    for method, curve, entropy in curves:
+        for reward, sign in ((0, 1.0), (1, -1.0))[:rewards]:
             for iteration, value in enumerate(curve):
                 value = value + sign * noise
-                kind = kinds_asked[iteration] if method == "all_kinds" else "comparison"
+                kind = (kinds_asked[iteration] if method in fig4_kinds.ALL_KINDS_METHODS
+                        else "comparison")
                 rows.append({"method": method, "true_reward": reward, "iteration": iteration,
                              "feedback": kind if iteration else "none", "volume": value,
-                             "max_regret": value, "avg_regret": value, "entropy": value})
+                             "max_regret": value, "avg_regret": value,
+                             "entropy": value if entropy is None else entropy[iteration]})
     return pd.DataFrame(rows)
 
 
 def test_claims_pass_and_fail_with_the_data():
-    better = synthetic([3, 1, 0.5, 0.2], [3, 2, 1, 0.5], ["none", "off", "comparison", "language"])
+    asked = ["none", "off", "comparison", "language"]
+    better = synthetic([3, 1, 0.5, 0.2], [3, 2, 1, 0.5], asked, decision_regret=[3, 1, 0.4, 0.1],
+                       decision_entropy=[3, 2.5, 2, 1.5])
     assert all(claim.passed for claim in fig4_kinds.claims({"results": better}))
     worse = synthetic([3, 3, 3, 3], [3, 2, 1, 0.5],
-                      ["none", "comparison", "comparison", "demonstration"])
+                      ["none", "comparison", "comparison", "demonstration"],
+                      decision_regret=[3, 3, 3, 3.5], decision_entropy=[3, 3, 3, 3])
     assert not any(claim.passed for claim in fig4_kinds.claims({"results": worse})[1:])
     # worse at the end, but within 2 standard errors of the paired difference: not refuted
     noisy = synthetic([3, 1, 0.5, 0.6], [3, 2, 1, 0.5], ["none"] * 4)
     noisy.loc[(noisy["method"] == "all_kinds") & (noisy["true_reward"] == 1), "avg_regret"] -= 0.2
     found = {claim.claim: claim for claim in fig4_kinds.claims({"results": noisy})}
-    average = [c for text, c in found.items() if "average regret is not above" in text][0]
+    average = [c for text, c in found.items() if text.startswith("at the last iteration all "
+                                                                 "kinds' average regret")][0]
     assert average.passed
     missing = fig4_kinds.claims({"results": better[better["method"] == "both"]})
     assert len(missing) == 1 and not missing[0].passed
+    without = fig4_kinds.claims({"results": better[better["method"] != fig4_kinds.DECISION]})
+    assert len(without) == 7 and all(claim.passed for claim in without[:6])
+    assert not without[6].passed and fig4_kinds.DECISION in without[6].claim
+
+
+def test_the_decision_claims_on_a_standard_error_fail_when_it_is_not_finite():
+    one = synthetic([3, 1, 0.5, 0.2], [3, 2, 1, 0.5], ["none", "off", "comparison", "language"],
+                    decision_regret=[3, 1, 0.4, 0.1], decision_entropy=[3, 2.5, 2, 1.5],
+                    rewards=1)
+    found = fig4_kinds.claims({"results": one})[6:]
+    on_errors = [claim for claim in found if "standard errors" in claim.claim]
+    assert len(on_errors) == 3
+    assert all(not claim.passed and "no verdict beyond noise" in claim.evidence
+               for claim in on_errors)
+    assert all(claim.passed for claim in found if claim not in on_errors)
 
 
 @pytest.mark.parametrize(
@@ -137,6 +201,8 @@ def test_claims_pass_and_fail_with_the_data():
         ("+grounding.pairs=3", "grounding.pairs"),
         ("+env.name=lava", "env.name: renamed"),
         ("n_ground_truths=500", "n_ground_truths"),
+        ("decision_plans=test", "decision_plans"),
+        ("methods=[all_kinds,all_kinds_decision,all_kinds]", "methods"),
     ],
 )
 def test_invalid_configs_name_the_key(tmp_path, override, key):
@@ -150,4 +216,4 @@ def test_smoke_runs_from_the_command_line(run_module, outputs_dir):
     assert finished.returncode == 0, finished.stderr[-2000:]
     assert (outputs_dir / "figures" / "fig4_kinds.png").exists()
     claims = pd.read_csv(outputs_dir / "report" / "claims.csv")
-    assert (claims["figure"] == "fig4_kinds").sum() == 6
+    assert (claims["figure"] == "fig4_kinds").sum() == 11
