@@ -152,6 +152,8 @@ robustness: $(STAMP)  ## every claim at seeds 1-3 and other settings: pass rates
 	  seed=1,2,3 reward_space.n=500,2000 soft=none
 	$(PY) -m pipelines.fig4 $(SWEEP_INTO)=$(ROBUSTNESS)/fig4-noise \
 	  seed=1,2,3 trajectories.noise_scale=0.25,0.5,1.0 soft=none
+	$(PY) -m pipelines.fig4_kinds $(SWEEP_INTO)=$(ROBUSTNESS)/fig4_kinds-plans \
+	  seed=1,2,3 decision_plans=held_out,training
 	$(PY) -m pipelines.fig5 $(SWEEP_INTO)=$(ROBUSTNESS)/fig5-count \
 	  reward_space.n=50,100,200
 	$(PY) -m pipelines.fig5 $(SWEEP_INTO)=$(ROBUSTNESS)/fig5-beta \

@@ -129,6 +129,11 @@ class Config(Base):
 validate = validator(Config)
 
 
+PLANS_PER_SET_SHARE = 0.1
+"""Distinct optimal trajectories of a plan set per reward of the space, roughly (for the
+estimate)."""
+
+
 def estimate(config: Config) -> Resources:
     """Peak memory and work (:mod:`pipelines._resources`): the trajectory libraries with their
     paths and the values of a query set (memory), planning and every kind's candidates over
@@ -154,11 +159,6 @@ def estimate(config: Config) -> Resources:
         "reward_space.n", "iterations", "max_candidates", "n_ground_truths",
         "query_sets_per_world", "trajectories.noisy_per_reward", "env.height", "env.width"))
 
-
-
-PLANS_PER_SET_SHARE = 0.1
-"""Distinct optimal trajectories of a plan set per reward of the space, roughly (for the
-estimate)."""
 
 
 def plan_world(world, rewards: np.ndarray, config: Config, seed: np.random.SeedSequence,

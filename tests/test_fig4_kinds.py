@@ -2,14 +2,20 @@
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import REPO_ROOT
 from conftest import smoke_config as shared_smoke_config
 
-from pipelines import fig4_kinds
+from pipelines import fig4_kinds, robustness
 from pipelines._framework import ConfigError
 from pipelines._gridworlds import METHOD_KINDS
+from pipelines._outputs import write_job_description
+from pipelines.plots.fig4_kinds import LABELS as PLOT_LABELS
 
 
 def smoke_config(outputs, *overrides):
@@ -108,6 +114,17 @@ def test_plot_draws_the_three_curves_and_the_kind_shares(smoke_results):
     assert len(axes) == 3 + len(fig4_kinds.ALL_KINDS_METHODS)
     for ax in axes[:3]:
         assert len(ax.get_lines()) == len(cfg.methods)
+        labels = [line.get_label() for line in ax.get_lines()]
+        assert labels == [PLOT_LABELS[method] for method in fig4_kinds.METHODS]
+        # the decision-aware method's line: its own colour and dashed
+        decision = ax.get_lines()[labels.index("all kinds, decision-aware")]
+        assert decision.get_linestyle() == "--"
+        others = {line.get_color() for line in ax.get_lines() if line is not decision}
+        assert decision.get_color() not in others
+    # the curves are the means over r* of the results
+    means = results.groupby(["method", "iteration"])["avg_regret"].mean()
+    for line, method in zip(axes[2].get_lines(), fig4_kinds.METHODS, strict=True):
+        np.testing.assert_allclose(line.get_ydata(), means[method].to_numpy())
     for ax, method in zip(axes[3:], fig4_kinds.ALL_KINDS_METHODS, strict=True):
         shares = fig4_kinds.kind_shares(results, method)
         np.testing.assert_allclose(shares.sum(axis=1), 1.0)
@@ -128,6 +145,64 @@ def test_every_claim_is_checked_with_evidence(smoke_results):
     assert len(found) == 11
     assert all(claim.figure == "fig4_kinds" and claim.evidence for claim in found)
     assert not any("check raised" in claim.evidence for claim in found)
+
+
+def test_the_claims_evidence_names_the_decision_method_and_its_numbers(smoke_results):
+    _, results = smoke_results
+    found = fig4_kinds.claims({"results": results})
+    decision = found[6:]
+    assert all(fig4_kinds.DECISION in claim.claim for claim in decision)
+    last = int(results["iteration"].max())
+    final = results[results["iteration"] == last].groupby("method")["avg_regret"].mean()
+    versus_both = [claim for claim in decision if "above both's" in claim.claim][0]
+    assert f"{fig4_kinds.DECISION} {final[fig4_kinds.DECISION]:.4g}" in versus_both.evidence
+    assert f"both {final['both']:.4g}" in versus_both.evidence
+    entropy = decision[-1]
+    assert "entropy" in entropy.claim and "all kinds" in entropy.evidence
+
+
+@pytest.mark.parametrize(("others", "passed", "printed"),
+                         [(19, False, "19 of 200 queries (9.50%"),
+                          (20, True, "20 of 200 queries (10.00%"),
+                          (21, True, "21 of 200 queries (10.50%")])
+def test_the_share_of_other_kinds_prints_as_a_percentage(others, passed, printed):
+    asked = ["language"] * others + ["comparison"] * (200 - others)
+    results = pd.DataFrame({"method": "all_kinds", "true_reward": range(200),
+                            "iteration": 1, "feedback": asked})
+    verdict, evidence = fig4_kinds.claim_other_kinds(results)
+    assert verdict is passed and printed in evidence
+
+
+def test_make_robustness_sweeps_fig4_kinds_at_seeds_1_to_3_and_both_plan_sets():
+    makefile = (REPO_ROOT / "Makefile").read_text()
+    target = makefile.split("\nrobustness:", 1)[1].split("\n\n", 1)[0]
+    lines = re.findall(r"-m pipelines\.fig4_kinds \$\(SWEEP_INTO\)=\$\(ROBUSTNESS\)/\S+ \\\n"
+                       r"\s+(.*)\n", target)
+    assert len(lines) == 1
+    assert sorted(lines[0].split()) == ["decision_plans=held_out,training", "seed=1,2,3"]
+
+
+def test_robustness_checks_every_fig4_kinds_claim_of_each_job(smoke_results, tmp_path):
+    _, results = smoke_results
+    sweep = tmp_path / "fig4_kinds-plans"
+    for job, overrides in enumerate((["seed=1", "decision_plans=held_out"],
+                                     ["seed=1", "decision_plans=training"])):
+        folder = sweep / str(job)
+        (folder / ".hydra").mkdir(parents=True)
+        (folder / ".hydra" / "overrides.yaml").write_text(
+            "".join(f"- {item}\n" for item in ["n_jobs=1", *overrides]))
+        results.to_csv(folder / "results.csv", index=False)
+        write_job_description(folder, fig4_kinds)
+    (sweep / "multirun.yaml").write_text("{}\n")
+    found = robustness.collect(Path(tmp_path))
+    expected = fig4_kinds.claims({"results": results})
+    assert len(found) == 2 * len(expected) == 22
+    assert set(found["variant"]) == {"fig4_kinds-plans: decision_plans=held_out seed=1",
+                                     "fig4_kinds-plans: decision_plans=training seed=1"}
+    assert list(found["claim"][:len(expected)]) == [claim.claim for claim in expected]
+    assert list(found["passed"][:len(expected)]) == [bool(c.passed) for c in expected]
+    rates = robustness.pass_rates(found)
+    assert len(rates) == len(expected) and set(rates["variants"]) == {2}
 
 
 def synthetic(kinds_regret, both_regret, kinds_asked, noise=0.0, decision_regret=None,

@@ -18,7 +18,9 @@ from rrc.feedback import KINDS
 from rrc.plotting.style import COLORS, mean_and_band, new_figure
 
 ALL_KINDS = "#d62728"
-DECISION = "#9467bd"
+DECISION = "#404040"
+"""Dark grey and dashed: demonstrations already have the purple of the paper's Figure 4."""
+DASHED = ("all_kinds_decision",)
 PANELS = (
     ("volume", "credible-set volume"),
     ("max_regret", "max regret (held-out)"),
@@ -71,6 +73,8 @@ def kinds_curves(curves: dict, shares: dict):
             mean, stderr = curve[metric]
             mean_and_band(ax, curve["iteration"], mean, stderr, colours.get(method, "k"),
                           LABELS.get(method, method))
+            if method in DASHED:
+                ax.get_lines()[-1].set_linestyle("--")
         ax.set_title(title, fontsize="medium")
         ax.set_xlabel("iteration")
     axes[0].set_yscale("log")
