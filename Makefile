@@ -62,13 +62,15 @@ test-browser: $(STAMP)  ## run the study's browser tests in Debian's Chromium (i
 	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver; }
 	RRC_BROWSER_TEST=1 $(PY) -m pytest -q tests/test_study_browser.py
 
-# Claims this implementation checks and finds not to hold (docs/DECISIONS.md, D-15, D-19 and
-# D-22): still checked and reported as FAIL, they do not fail `make reproduce`; `make verify`
+# Claims this implementation checks and finds not to hold (docs/DECISIONS.md, D-15, D-19, D-22
+# and D-30): still checked and reported as FAIL, they do not fail `make reproduce`; `make verify`
 # stays strict. Each is matched as a prefix of "figure: claim".
 KNOWN_FAILURES := \
   --known-failure 'fig6: beta_0* = 0: assuming metareasoning' \
   --known-failure 'fig6_adaptive: the posterior over beta_0 concentrates' \
-  --known-failure 'fig4_kinds: all kinds reaches both'
+  --known-failure 'fig4_kinds: all kinds reaches both' \
+  --known-failure \"fig4_kinds: at the last iteration all_kinds_decision's average regret is not above both's\" \
+  --known-failure 'fig4_kinds: all_kinds_decision reaches both'
 
 # Every step of `make reproduce`, one line per figure: a pipelines module and its arguments, as
 # `python -m pipelines.<module> <arguments>` takes them (the single-figure targets below run
@@ -144,7 +146,7 @@ ROBUSTNESS := outputs/multiruns/robustness
 SWEEP_INTO = -m hydra/launcher=joblib hydra.launcher.n_jobs=$(N_JOBS) n_jobs=1 progress=false \
   hydra.sweep.dir
 .PHONY: robustness
-robustness: $(STAMP)  ## every claim at seeds 1-3 and other settings: pass rates (about 17 min)
+robustness: $(STAMP)  ## every claim at seeds 1-3 and other settings: pass rates (about 25 min)
 	rm -rf $(ROBUSTNESS)
 	$(PY) -m pipelines.fig2 $(SWEEP_INTO)=$(ROBUSTNESS)/fig2-pool \
 	  optimizer.pool_thetas=4,6,8,10,12,14,20
