@@ -335,7 +335,10 @@ def comparison_gains(
     one logarithm and one reciprocal per (reward, pair) and the sums as matrix products.
     It is exact (no cancellation beyond ``|x| eps``) while every ``e`` is a normal float; a
     reward whose ``beta`` times the range of values exceeds :data:`FACTORED_RANGE` sends
-    the call to the sigmoid form of :func:`query_gains` (``exp(-|d|)`` of each difference).
+    the call to the sigmoid form of :func:`query_gains` (``exp(-|d|)`` of each difference),
+    and so do problems of fewer than :data:`FACTORED_ENTRIES` (reward, pair) entries (the
+    sigmoid form is then the same to the last bit as a batch of the pairs scored by
+    :class:`rrc.selection.InformationGain`).
 
     Parameters
     ----------
@@ -371,15 +374,23 @@ def comparison_gains(
     if not _fast_gain_applies(chosen, beta):
         pair_values = chosen[:, np.stack([first, second], axis=1)]
         return information_gain(log_choice_probabilities(pair_values, beta), weights), pairs
-    exponents = _shifted_exponents(chosen, beta)
+    entries = len(chosen) * len(pairs)
+    n_threads = _pair_threads(threads, entries)
+    exponents = _shifted_exponents(chosen, beta) if entries >= FACTORED_ENTRIES else None
     if exponents is None:
         entropy, excess = _sigmoid_pair_sums(chosen, weights, beta, len(pairs))
         return _binary_gains(entropy, excess, weights.sum()), pairs
     total = weights.sum()
     first_mass, entropy = _factored_pair_sums(exponents, weights,
-                                              _pair_threads(threads, len(chosen) * len(pairs)))
+                                              n_threads)
     return _binary_gains(entropy, first_mass - 0.5 * total, total), pairs
 
+
+FACTORED_ENTRIES = 2**22
+"""The (reward, pair) entries from which :func:`comparison_gains` takes the factored form.
+Below it, the sigmoid form of every difference (the per-pair path of
+:func:`query_gains`, to the last bit); the factored form agrees with it to about 1e-15 and
+pays off on large problems (``python -m benchmarks generators``)."""
 
 FACTORED_RANGE = 600.0
 """The largest ``beta (max_c v - min_c v)`` of a reward that :func:`comparison_gains`
