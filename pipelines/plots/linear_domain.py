@@ -1,0 +1,42 @@
+"""Beyond the paper: INQUIRE's linear_combo protocol, the distance to the true reward against
+queries, one line per rrc method, INQUIRE's own numbers beside them as points.
+
+Input convention: ``panels[title]`` a frame with columns ``method``, ``query``, ``mean``,
+``stderr`` (one row per method and query); ``inquire[name] = (distances, cpu_s)`` with
+``distances`` at ``queries`` (shape ``(len(queries),)``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from matplotlib import colormaps
+
+from rrc.plotting.style import mean_and_band, new_figure
+
+LABELS = {"preferences": "preferences", "binary": "binary", "corrections": "corrections",
+          "all_kinds": "all kinds (information gain)",
+          "all_kinds_regret": "all kinds (regret reduction)", "random_kind": "random kind"}
+INQUIRE_MARKERS = {"no-demos": "o", "preferences": "s", "corrections": "^", "binary": "v"}
+
+
+def distance_curves(panels: dict[str, pd.DataFrame], inquire: dict, queries):
+    """One panel per entry of ``panels``; INQUIRE's points on the first. Returns
+    ``(fig, axes)`` with ``axes`` of shape (len(panels),)."""
+    if not panels:
+        raise ValueError("panels is empty; allowed: at least one panel of curves")
+    fig, axes = new_figure(1, len(panels), panel_size=(4.2, 3.2), squeeze=False)
+    axes = axes[0]
+    palette = colormaps["tab10"]
+    for ax, (title, table) in zip(axes, panels.items(), strict=True):
+        methods = [m for m in LABELS if m in set(table["method"])]
+        for index, method in enumerate(methods):
+            curve = table[table["method"] == method].sort_values("query")
+            mean_and_band(ax, curve["query"].to_numpy(), curve["mean"].to_numpy(),
+                          curve["stderr"].to_numpy(), palette(index), LABELS[method])
+        ax.set(title=title, xlabel="queries", ylabel="distance to w* (arccos / pi)")
+    for name, (distances, _) in inquire.items():
+        axes[0].plot(np.asarray(queries), np.asarray(distances), INQUIRE_MARKERS.get(name, "x"),
+                     color="k", fillstyle="none", linestyle="none", label=f"INQUIRE {name}")
+    axes[0].legend(frameon=False, fontsize="x-small")
+    return fig, axes
