@@ -17,7 +17,7 @@ export OPENBLAS_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 
 .DEFAULT_GOAL := help
-.PHONY: help venv lock test test-fast docs gallery fig2_scene_search reproduce appendix_a fig2 fig3 fig4 fig4_kinds beta_per_kind fig5 fig6 report verify bench lint clean
+.PHONY: help venv lock test test-fast docs gallery fig2_scene_search reproduce appendix_a fig2 fig3 fig4 fig4_kinds beta_per_kind linear_domain fig5 fig6 report verify bench lint clean
 
 help:  ## list the targets
 	@grep -hE '^[a-zA-Z0-9_-]+:.*## ' $(MAKEFILE_LIST) | \
@@ -83,6 +83,7 @@ STEP_fig3          := fig3
 STEP_fig4          := fig4 n_jobs=$(N_JOBS)
 STEP_fig4_kinds    := fig4_kinds n_jobs=$(N_JOBS)
 STEP_beta_per_kind := beta_per_kind n_jobs=$(N_JOBS)
+STEP_linear_domain := linear_domain n_jobs=$(N_JOBS)
 STEP_fig5          := fig5
 # One Hydra job per beta_0*, N_JOBS of them at once (joblib launcher); inside a job the tasks
 # run in-process (n_jobs=1), as nesting workers under the launcher's only adds start-up time.
@@ -95,7 +96,8 @@ STEP_fig6_scenes   := fig6_scenes -m generator.corrections=2,3,5 hydra/launcher=
                       hydra.launcher.n_jobs=$(N_JOBS) n_jobs=1 hydra.sweep.dir=$(FIG6_SCENES_SWEEP)
 STEP_fig6_scenes_merge := aggregate $(FIG6_SCENES_SWEEP) --pipeline fig6_scenes
 STEP_verify        := verify $(KNOWN_FAILURES)
-REPRODUCE_STEPS := appendix_a fig2 fig3 fig4 fig4_kinds beta_per_kind fig5 fig6 fig6_merge \
+REPRODUCE_STEPS := appendix_a fig2 fig3 fig4 fig4_kinds beta_per_kind linear_domain fig5 fig6 \
+                   fig6_merge \
                    fig6_adaptive fig6_scenes fig6_scenes_merge verify
 steps = $(foreach step,$(1),"$(STEP_$(step))")
 
@@ -120,6 +122,9 @@ fig4_kinds: $(STAMP)  ## Beyond the paper: information gain among every feedback
 
 beta_per_kind: $(STAMP)  ## Beyond the paper: a beta per kind of feedback inferred with the reward (D-31)
 	$(PY) -m pipelines.$(STEP_beta_per_kind)
+
+linear_domain: $(STAMP)  ## Beyond the paper: INQUIRE's linear_combo benchmark, rrc's methods beside INQUIRE's numbers (D-32)
+	$(PY) -m pipelines.$(STEP_linear_domain)
 
 fig5: $(STAMP)  ## Figure 5: meta-choice in the lava gridworld
 	$(PY) -m pipelines.$(STEP_fig5)
@@ -172,6 +177,8 @@ robustness: $(STAMP)  ## every claim at seeds 1-3 and other settings: pass rates
 	  seed=1,2,3 generator.rows.high=5,7
 	$(PY) -m pipelines.fig6_scenes $(SWEEP_INTO)=$(ROBUSTNESS)/fig6_scenes-beta \
 	  seed=1,2,3 human.beta_correction=0.5,3
+	$(PY) -m pipelines.linear_domain $(SWEEP_INTO)=$(ROBUSTNESS)/linear_domain-seed \
+	  seed=1,2,3 runs=5 runs_per_other_reward=1
 	$(PY) -m pipelines.robustness $(ROBUSTNESS)
 
 # The site's reproduction report is committed (docs/figures/, docs/report-claims.md), so

@@ -325,18 +325,23 @@ def _needs(paired: pd.DataFrame, *methods: str) -> str:
     return f"methods {', '.join(missing)} not run" if missing else ""
 
 
+def _difference(paired: pd.DataFrame, first: str, second: str, digits: int = 3):
+    """The paired difference ``first - second`` over the runs, and its evidence text."""
+    difference = paired_difference(paired[first], paired[second])
+    return difference, (f"paired difference {float(difference.mean):+.{digits}f} +/- "
+                        f"{float(difference.stderr):.{digits}f} (SE, {len(paired)} runs)")
+
+
 def claim_all_kinds_best(results: pd.DataFrame) -> tuple[bool, str]:
     paired = paired_last(results)
     single = [m for m in SINGLE if m in paired.columns]
     if missing := _needs(paired, "all_kinds") or ("" if single else "no single kind run"):
         return False, missing
     best = min(single, key=lambda m: paired[m].mean())
-    difference = paired_difference(paired["all_kinds"], paired[best])
-    mean, stderr = float(difference.mean), float(difference.stderr)
-    return verdict(mean <= NOISE_STDERRS * stderr + 1e-12, (
+    difference, text = _difference(paired, "all_kinds", best)
+    return verdict(difference.mean <= NOISE_STDERRS * difference.stderr + 1e-12, (
         f"query {int(results['query'].max())}: all kinds {paired['all_kinds'].mean():.3f}, best "
-        f"single kind {best} {paired[best].mean():.3f}; paired difference {mean:+.3f} +/- "
-        f"{stderr:.3f} (SE, {len(paired)} runs)"), difference)
+        f"single kind {best} {paired[best].mean():.3f}; {text}"), difference)
 
 
 def claim_goal(results: pd.DataFrame) -> tuple[bool, str]:
@@ -361,24 +366,20 @@ def claim_beats_random(results: pd.DataFrame) -> tuple[bool, str]:
     paired = paired_last(results)
     if missing := _needs(paired, "all_kinds", "random_kind"):
         return False, missing
-    difference = paired_difference(paired["all_kinds"], paired["random_kind"])
-    mean, stderr = float(difference.mean), float(difference.stderr)
-    return verdict(mean < -NOISE_STDERRS * stderr, (
+    difference, text = _difference(paired, "all_kinds", "random_kind")
+    return verdict(difference.mean < -NOISE_STDERRS * difference.stderr, (
         f"all kinds {paired['all_kinds'].mean():.3f}, random kind "
-        f"{paired['random_kind'].mean():.3f}; paired difference {mean:+.3f} +/- {stderr:.3f} "
-        f"(SE, {len(paired)} runs)"), difference)
+        f"{paired['random_kind'].mean():.3f}; {text}"), difference)
 
 
 def claim_regret_scorer(results: pd.DataFrame) -> tuple[bool, str]:
     paired = paired_last(results, "performance")
     if missing := _needs(paired, "all_kinds", "all_kinds_regret"):
         return False, missing
-    difference = paired_difference(paired["all_kinds"], paired["all_kinds_regret"])
-    mean, stderr = float(difference.mean), float(difference.stderr)
-    return verdict(mean <= NOISE_STDERRS * stderr + 1e-12, (
+    difference, text = _difference(paired, "all_kinds", "all_kinds_regret", digits=4)
+    return verdict(difference.mean <= NOISE_STDERRS * difference.stderr + 1e-12, (
         f"performance: regret reduction {paired['all_kinds_regret'].mean():.4f}, information "
-        f"gain {paired['all_kinds'].mean():.4f}; paired difference (gain - regret) {mean:+.4f} "
-        f"+/- {stderr:.4f} (SE, {len(paired)} runs)"), difference)
+        f"gain {paired['all_kinds'].mean():.4f}; (gain - regret) {text}"), difference)
 
 
 main = hydra_entry(__name__, config_name="linear_domain")

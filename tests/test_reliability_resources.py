@@ -15,7 +15,7 @@ from pipelines._validation import CONF_DIR, ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
 PIPELINES = ("appendix_a", "beta_per_kind", "fig2", "fig3", "fig4", "fig4_kinds", "fig5",
-             "fig6", "fig6_adaptive", "fig6_scenes")
+             "fig6", "fig6_adaptive", "fig6_scenes", "linear_domain")
 
 # The sizes a reliability review found accepted (issue: "no bounds on what a run may ask for"),
 # each with the key the error must name.
@@ -31,6 +31,7 @@ ABSURD = [
     ("fig4_kinds", "reward_space.n=100000000", "reward_space.n"),
     ("fig5", "robot.beta0_grid.num=100000000", "robot.beta0_grid.num"),
     ("fig6_scenes", "generator.n_scenes=10000000", "generator.n_scenes"),
+    ("linear_domain", "queries=100000000", "queries"),
 ]
 
 
