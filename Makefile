@@ -62,13 +62,14 @@ test-browser: $(STAMP)  ## run the study's browser tests in Debian's Chromium (i
 	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver; }
 	RRC_BROWSER_TEST=1 $(PY) -m pytest -q tests/test_study_browser.py
 
-# Claims this implementation checks and finds not to hold (docs/DECISIONS.md, D-15, D-19 and
-# D-22): still checked and reported as FAIL, they do not fail `make reproduce`; `make verify`
+# Claims this implementation checks and finds not to hold (docs/DECISIONS.md, D-15, D-19,
+# D-22 and D-32): still checked and reported as FAIL, they do not fail `make reproduce`; `make verify`
 # stays strict. Each is matched as a prefix of "figure: claim".
 KNOWN_FAILURES := \
   --known-failure 'fig6: beta_0* = 0: assuming metareasoning' \
   --known-failure 'fig6_adaptive: the posterior over beta_0 concentrates' \
-  --known-failure 'fig4_kinds: all kinds reaches both'
+  --known-failure 'fig4_kinds: all kinds reaches both' \
+  --known-failure 'linear_domain: all kinds by expected regret reduction reaches'
 
 # Every step of `make reproduce`, one line per figure: a pipelines module and its arguments, as
 # `python -m pipelines.<module> <arguments>` takes them (the single-figure targets below run

@@ -21,7 +21,8 @@ INQUIRE_MARKERS = {"no-demos": "o", "preferences": "s", "corrections": "^", "bin
 
 
 def distance_curves(panels: dict[str, pd.DataFrame], inquire: dict, queries):
-    """One panel per entry of ``panels``; INQUIRE's points on the first. Returns
+    """One panel per entry of ``panels``; INQUIRE's points on the first, the legend on the
+    last. Returns
     ``(fig, axes)`` with ``axes`` of shape (len(panels),)."""
     if not panels:
         raise ValueError("panels is empty; allowed: at least one panel of curves")
@@ -38,5 +39,7 @@ def distance_curves(panels: dict[str, pd.DataFrame], inquire: dict, queries):
     for name, (distances, _) in inquire.items():
         axes[0].plot(np.asarray(queries), np.asarray(distances), INQUIRE_MARKERS.get(name, "x"),
                      color="k", fillstyle="none", linestyle="none", label=f"INQUIRE {name}")
-    axes[0].legend(frameon=False, fontsize="x-small")
+    # the last panel's upper right is empty late in the runs; the first's holds INQUIRE's points
+    axes[-1].legend(*axes[0].get_legend_handles_labels(), frameon=False, fontsize="x-small",
+                    loc="upper right")
     return fig, axes
