@@ -82,7 +82,7 @@ KINDS = ("comparison", "binary", "correction")
 SINGLE = {"preferences": "comparison", "binary": "binary", "corrections": "correction"}
 METHODS = (*SINGLE, "all_kinds", "all_kinds_regret", "random_kind")
 INQUIRE_RUNS = 10
-"""INQUIRE's ``--runs``: run ``r`` of true reward ``t`` takes INQUIRE's weight block ``t * 10 + r``."""
+"""INQUIRE's ``--runs``: run ``r`` of true reward ``t`` takes its weight block ``t * 10 + r``."""
 
 # Issue 19's table: INQUIRE's own code (linear_combo, 10 runs of 20 queries on the seed-42
 # reward, beta 20, no demonstrations), run on the 2-core machine this project is measured on.
