@@ -1,4 +1,4 @@
-"""Beyond the paper: a peer's own benchmark, INQUIRE's ``linear_combo`` protocol (D-32).
+"""Beyond the paper: a peer's own benchmark, INQUIRE's linear_combo protocol (D-32).
 
 The protocol is INQUIRE's (docs/linear_domain.md, :mod:`rrc.envs.linear`): 8 features, the true
 reward a normalised Gaussian draw of ``default_rng(42)`` (and, for the mean over true rewards,
