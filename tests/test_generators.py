@@ -85,13 +85,14 @@ def test_sampled_candidates_draw_from_the_calls_rng_only():
         return _uniform_square(rng, n)
 
     generator = SampledCandidates(sampler, 30, ["comparison", "demonstration"], beta=5.0)
-    np.random.seed(123)
-    global_state = np.random.get_state()[1].copy()
+    # The legacy global stream, on purpose: the generator must neither read nor move it.
+    np.random.seed(123)  # noqa: NPY002
+    global_state = np.random.get_state()[1].copy()  # noqa: NPY002
     first = generator(belief, rng := np.random.default_rng(7))
     again = generator(belief, np.random.default_rng(7))
     other = generator(belief, np.random.default_rng(8))
     assert seen[0] is rng
-    assert np.array_equal(np.random.get_state()[1], global_state)  # not read, not moved
+    assert np.array_equal(np.random.get_state()[1], global_state)  # noqa: NPY002
     assert [(batch.kind, len(batch)) for batch in first] == [("comparison", 435),
                                                              ("demonstration", 1)]
     assert all(np.array_equal(a.groundings, b.groundings) and np.array_equal(a.choices, b.choices)

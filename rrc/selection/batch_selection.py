@@ -409,7 +409,8 @@ def batch_information_gain(queries, belief, *, min_weight: float = 0.0,
     for query in queries:
         log_answers = query.log_probabilities(support)  # [reward, answer]
         answers = np.exp(log_answers)
-        conditional -= float(weights @ (answers * np.maximum(log_answers, np.finfo(float).min)).sum(axis=1))
+        finite = np.maximum(log_answers, np.finfo(float).min)  # 0 log 0 = 0
+        conditional -= float(weights @ (answers * finite).sum(axis=1))
         log_joint = (log_joint[:, :, None] + log_answers[:, None, :]).reshape(len(weights), -1)
         if log_joint.shape[1] > max_combinations:
             raise ValueError(f"queries: {log_joint.shape[1]} answer combinations; allowed: at "
