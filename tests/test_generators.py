@@ -28,8 +28,14 @@ from rrc.selection import (
     SampledCandidates,
     best_query,
     candidate_queries,
+    kernels,
 )
-from rrc.selection.kernels import FACTORED_RANGE, comparison_gains, information_gain
+from rrc.selection.kernels import (
+    FACTORED_ENTRIES,
+    FACTORED_RANGE,
+    comparison_gains,
+    information_gain,
+)
 
 
 def _same(first, second) -> bool:
@@ -228,13 +234,28 @@ def test_factored_comparison_gains_equal_the_general_path_over_any_thread_count(
                                rtol=0, atol=1e-12)
 
 
-def test_value_ranges_too_wide_to_factor_take_the_sigmoid_path():
+def test_the_factored_form_serves_large_narrow_problems_and_the_sigmoid_form_the_rest(
+        monkeypatch):
+    factored_calls = []
+    factored = kernels._factored_pair_sums
+    monkeypatch.setattr(kernels, "_factored_pair_sums",
+                        lambda *args: factored_calls.append(1) or factored(*args))
     rng = np.random.default_rng(0)
-    values = rng.normal(size=(200, 12))
-    weights = rng.dirichlet(np.ones(200))
-    beta = 2 * FACTORED_RANGE / np.ptp(values, axis=1).max()
-    gains, _ = comparison_gains(values, weights, beta, np.arange(12), threads=2)
-    np.testing.assert_allclose(gains, _pair_reference(values, weights, beta, np.arange(12)),
-                               rtol=0, atol=1e-12)
+    n_candidates = 64
+    n_pairs = n_candidates * (n_candidates - 1) // 2
+    n_rewards = -(-FACTORED_ENTRIES // n_pairs)  # just enough entries to factor
+    values = rng.normal(size=(n_rewards, n_candidates))
+    weights = rng.dirichlet(np.ones(n_rewards))
+    candidates = np.arange(n_candidates)
+    wide = 2 * FACTORED_RANGE / np.ptp(values, axis=1).max()
+    for beta, factors in ((wide, False), (1.0, True)):
+        factored_calls.clear()
+        gains, _ = comparison_gains(values, weights, beta, candidates, threads=2)
+        assert bool(factored_calls) is factors, beta
+        np.testing.assert_allclose(gains, _pair_reference(values, weights, beta, candidates),
+                                   rtol=0, atol=1e-12)
+    factored_calls.clear()  # fewer entries than FACTORED_ENTRIES: the sigmoid form
+    comparison_gains(values[:100], weights[:100] / weights[:100].sum(), 1.0, candidates)
+    assert not factored_calls
     with pytest.raises(ValueError, match="^threads: got 0"):
-        comparison_gains(values, weights, 1.0, np.arange(12), threads=0)
+        comparison_gains(values[:100], weights[:100], 1.0, np.arange(12), threads=0)
