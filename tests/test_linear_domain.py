@@ -9,6 +9,7 @@ from conftest import smoke_config
 
 from pipelines import linear_domain
 from pipelines._framework import ConfigError
+from pipelines.plots.linear_domain import LABELS
 from rrc.envs.linear import LinearTeacher, sample_trajectories, true_reward
 
 
@@ -49,14 +50,9 @@ def test_the_figure_has_a_panel_per_reward_set_and_a_line_per_method(smoke):
     first, mean_over_rewards = fig.axes
     labels = [line.get_label() for line in first.get_lines()]
     assert [label for label in labels if not label.startswith("INQUIRE")] == [
-        linear_domain_label(m) for m in linear_domain.METHODS]
+        LABELS[method] for method in linear_domain.METHODS]
     assert {f"INQUIRE {name}" for name in linear_domain.INQUIRE} <= set(labels)
     assert len(mean_over_rewards.get_lines()) == len(linear_domain.METHODS)
-
-
-def linear_domain_label(method: str) -> str:
-    from pipelines.plots.linear_domain import LABELS
-    return LABELS[method]
 
 
 def test_the_claims_are_checked_with_evidence(smoke):
