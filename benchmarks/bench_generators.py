@@ -6,11 +6,14 @@
   1415 trajectories (8 features, unit norm; every pair is 1,000,405 comparisons) scored by
   :class:`rrc.InformationGain` under a uniform :class:`rrc.ParticleBelief` of 1000
   particles, beta 20, through :func:`rrc.best_query` (10^9 (pair, particle) entries; the
-  target is 5 s on the 2-core machine). The reference is the plain vectorized NumPy version
+  target is 5 s on the 2-core machine). ``best_query`` bounds every gain in single precision
+  (:func:`rrc.selection.comparison_gain_bounds`) and scores exactly only the pairs whose upper
+  bound reaches the best lower bound. The reference is the plain vectorized NumPy version
   one writes first, a first trajectory at a time (every later one's value difference, a
-  sigmoid, the marginal's entropy minus the expected conditional entropy). The factored
-  kernel is also timed on one thread, and its CPU time is printed: on a loaded machine the
-  second thread finds no free core.
+  sigmoid, the marginal's entropy minus the expected conditional entropy); the two must choose
+  the same pair with the same gain. The exact float64 kernel and the bounds are also timed on
+  one and two threads, with their CPU time: on a loaded machine the second thread finds no
+  free core.
 * d = 32: a run of queries from fresh samples of 300 trajectories (44,850 comparisons per
   query), chosen by information gain, answered by a Boltzmann human (beta 20), a
   ParticleBelief of 1000 particles in 32 features; the angle between the posterior mean and
@@ -25,7 +28,7 @@ import numpy as np
 
 from benchmarks._timing import compare
 from rrc import BoltzmannHuman, InformationGain, ParticleBelief, RandomScorer, best_query
-from rrc.selection import SampledCandidates, comparison_gains
+from rrc.selection import SampledCandidates, comparison_gain_bounds, comparison_gains
 
 N_TRAJECTORIES = 1415
 N_PARTICLES = 1000
@@ -80,19 +83,41 @@ def million_comparisons() -> dict:
         plain["gains"] = plain_pair_gains(values, weights, BETA)
         return float(plain["gains"].max())
 
+    def fast() -> float:
+        query, score = best_query([batch], belief, InformationGain())
+        plain["shown"] = query.shown
+        return score
+
     row = compare(f"best comparison of {n_pairs} under {N_PARTICLES} particles vs plain NumPy",
-                  lambda: best_query([batch], belief, InformationGain()).score, reference,
-                  repeats=2)
+                  fast, reference, repeats=2)
     row["n_pairs"] = n_pairs
+    best_pair = tuple(int(row) for row in batch.choices[plain["gains"].argmax()])
+    print(f"  the same pair chosen: {plain['shown'] == best_pair} {best_pair}")
+    if plain["shown"] != best_pair:
+        raise AssertionError("best_query and plain NumPy choose different pairs")
+    entries = n_pairs * N_PARTICLES
     for threads in (1, 2):
         wall, cpu, gains = _timed_cpu(lambda t=threads: comparison_gains(
             values, weights, BETA, batch.pair_candidates, threads=t)[0])
         row[f"threads_{threads}_seconds"] = wall
-        print(f"  comparison_gains, {threads} thread(s): wall {wall:.2f} s, CPU {cpu:.2f} s, "
-              f"{wall * 1e9 / (n_pairs * N_PARTICLES):.2f} ns per entry; largest difference "
-              f"from plain NumPy over every pair {np.abs(gains - plain['gains']).max():.1e}")
+        print(f"  comparison_gains (float64), {threads} thread(s): wall {wall:.2f} s, CPU "
+              f"{cpu:.2f} s, {wall * 1e9 / entries:.2f} ns per entry; largest difference from "
+              f"plain NumPy over every pair {np.abs(gains - plain['gains']).max():.1e}")
         if not np.allclose(gains, plain["gains"], rtol=0, atol=1e-10):
             raise AssertionError("comparison_gains and plain NumPy disagree")
+        wall, cpu, (low, high, _) = _timed_cpu(lambda t=threads: comparison_gain_bounds(
+            values, weights, BETA, batch.pair_candidates, threads=t))
+        row[f"bounds_threads_{threads}_seconds"] = wall
+        print(f"  comparison_gain_bounds (float32), {threads} thread(s): wall {wall:.2f} s, CPU "
+              f"{cpu:.2f} s, {wall * 1e9 / entries:.2f} ns per entry")
+    held = bool(np.all((low <= plain["gains"]) & (plain["gains"] <= high)))
+    contenders = int(np.sum(high >= low.max()))
+    print(f"  bounds hold every pair's gain: {held}; widest {np.max(high - low):.1e} nats, "
+          f"largest error of their midpoint {np.abs((low + high) / 2 - plain['gains']).max():.1e}; "
+          f"{contenders} pairs left to score exactly")
+    if not held:
+        raise AssertionError("comparison_gain_bounds do not hold the gains")
+    row["contenders"] = contenders
     print(f"  best_query within 5 s: {row['fast_seconds'] <= 5.0} ({row['fast_seconds']:.2f} s)")
     return row
 

@@ -59,6 +59,7 @@ from rrc.selection.generators import (
 )
 from rrc.selection.kernels import (
     comparison_counts,
+    comparison_gain_bounds,
     comparison_gains,
     expected_regret_reduction,
     improvement_remaining_counts,
@@ -110,6 +111,7 @@ __all__ = [
     "comparison_candidates",
     "comparison_counts",
     "comparison_gains",
+    "comparison_gain_bounds",
     "expected_regret_reduction",
     "first_best_improvements",
     "improvement_remaining_counts",

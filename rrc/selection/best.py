@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
@@ -122,6 +123,43 @@ def _first_informative(objective: np.ndarray, values: np.ndarray, choices: np.nd
     return None
 
 
+def _best_of_batch(batch: QueryBatch, values: np.ndarray, weights: np.ndarray, scorer,
+                   cost: float, cost_mode: str, floor: float):
+    """``(objective, score, index)`` of the batch's first best informative query, or None.
+
+    Where the scorer bounds the scores (``scorer.bounds``), only the queries whose upper
+    bound reaches both the largest lower bound and ``floor`` (the best objective of the
+    earlier batches) are scored; the batch is scored whole when too many are left or none of
+    them is informative.
+    """
+    bounds = getattr(scorer, "bounds", None)
+    bounds = None if bounds is None else bounds(batch, values, weights)
+    if bounds is not None:
+        low, high = (_objective(np.asarray(bound, dtype=float), cost, cost_mode, scorer,
+                                batch.kind) for bound in bounds)
+        contenders = np.flatnonzero(high >= max(float(low.max()), floor))
+        if not contenders.size:
+            return None  # no query here can beat the earlier batches' best
+        if contenders.size <= _MOST_CONTENDERS * len(batch):
+            part = replace(batch, choices=batch.choices[contenders], pair_candidates=None)
+            found = _scored_best(part, values, weights, scorer, cost, cost_mode)
+            if found is not None:
+                return (*found[:2], int(contenders[found[2]]))
+    return _scored_best(batch, values, weights, scorer, cost, cost_mode)
+
+
+_MOST_CONTENDERS = 0.25  # the share of a bounded batch beyond which it is scored whole
+
+
+def _scored_best(batch: QueryBatch, values: np.ndarray, weights: np.ndarray, scorer,
+                 cost: float, cost_mode: str):
+    """:func:`_best_of_batch` from every query's score."""
+    scores = np.asarray(scorer(batch, values, weights), dtype=float)
+    objective = _objective(scores, cost, cost_mode, scorer, batch.kind)
+    top = _first_informative(objective, values, batch.choices)
+    return None if top is None else (float(objective[top]), float(scores[top]), top)
+
+
 def best_query(
     candidates,
     belief,
@@ -197,11 +235,10 @@ def best_query(
         if len(batch) == 0:
             continue
         values = batch.values(support)
-        scores = np.asarray(scorer(batch, values, weights), dtype=float)
-        objective = _objective(scores, _cost(costs, batch.kind), cost_mode, scorer, batch.kind)
-        top = _first_informative(objective, values, batch.choices)
-        if top is not None and (best is None or objective[top] > best[0]):
-            best = (float(objective[top]), float(scores[top]), batch, members, top)
+        found = _best_of_batch(batch, values, weights, scorer, _cost(costs, batch.kind),
+                               cost_mode, -np.inf if best is None else best[0])
+        if found is not None and (best is None or found[0] > best[0]):
+            best = (*found[:2], batch, members, found[2])
     if best is None:
         raise ValueError(
             "candidates: none is informative (each has a single choice or choices of the same "

@@ -65,6 +65,7 @@ __all__ = [
     "information_gain",
     "query_gains",
     "comparison_gains",
+    "comparison_gain_bounds",
     "plan_table",
     "expected_regret_reduction",
     "optimal_plan_information",
@@ -386,6 +387,90 @@ def comparison_gains(
     return _binary_gains(entropy, first_mass - 0.5 * total, total), pairs
 
 
+def comparison_gain_bounds(
+    values: np.ndarray, weights: np.ndarray, beta: float, candidates: np.ndarray, *,
+    threads: int | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Bounds ``low <= gain <= high`` on :func:`comparison_gains` of every pair, from one pass
+    in single precision, or None where that pass does not apply.
+
+    The factored form of :func:`comparison_gains` runs in float32, about twice as fast as in
+    float64. Its rounding error is bounded, not estimated: each sum over the ``n`` rewards
+    is within ``gamma = (n + 32) u / (1 - (n + 32) u)`` (``u = 2**-24``; Higham, *Accuracy and
+    Stability of Numerical Algorithms*, 2002, ch. 3-4, with 32 roundings to spare for the
+    terms) of its exact value, relative to the sum of its terms' magnitudes, and each sum's
+    own value gives that: the first-choice mass and the z terms are sums of terms of one sign,
+    and ``sum_r w_r |log s_r| <= 2 W log 2 - sum_r w_r log s_r`` since ``s <= 2``. The bounds
+    take twice that error (and 1e-12 for the float64 steps), the marginal's entropy at both
+    ends of its mass's interval (the entropy is concave), and are clipped at 0 as the gains are.
+
+    :func:`rrc.selection.best_query` scores exactly only the pairs whose ``high`` reaches the
+    largest ``low`` (:meth:`rrc.selection.InformationGain.bounds`).
+
+    Parameters
+    ----------
+    values, weights, beta, candidates, threads
+        As for :func:`comparison_gains`.
+
+    Returns
+    -------
+    low, high : ndarray, shape (pairs,)
+    pairs : ndarray of int, shape (pairs, 2), trajectory indices into ``values``' columns
+    None
+        Instead of the three, when there are fewer than :data:`FACTORED_ENTRIES` (reward, pair)
+        entries (the exact gains cost about as little), a reward's ``beta`` times its range of
+        values exceeds :data:`SINGLE_RANGE`, or beta or a value is not finite.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rrc.selection import comparison_gain_bounds, comparison_gains
+    >>> rng = np.random.default_rng(0)
+    >>> values = rng.normal(size=(2000, 70))                          # values[reward, trajectory]
+    >>> weights = np.full(2000, 1 / 2000)
+    >>> low, high, pairs = comparison_gain_bounds(values, weights, 1.0, np.arange(70))
+    >>> gains, _ = comparison_gains(values, weights, 1.0, np.arange(70))
+    >>> bool(np.all((low <= gains) & (gains <= high))), bool((high - low).max() < 0.01)
+    (True, True)
+    >>> contenders = high >= low.max()          # the only pairs that can be the best
+    >>> bool(contenders[gains.argmax()]), bool(contenders.sum() < 0.01 * len(pairs))
+    (True, True)
+    """
+    candidates = np.asarray(candidates)
+    chosen = np.asarray(values, dtype=float)[:, candidates]
+    weights = _check_weights(weights, chosen)
+    n_rewards, n_candidates = chosen.shape
+    entries = n_rewards * (n_candidates * (n_candidates - 1) // 2)
+    n_threads = _pair_threads(threads, entries)
+    if entries < FACTORED_ENTRIES or not _fast_gain_applies(chosen, beta):
+        return None
+    exponents = _shifted_exponents(chosen, beta, SINGLE_RANGE)
+    if exponents is None:
+        return None
+    mass, entropy, z_terms = _factored_pair_sums(exponents, weights, n_threads, single=True)
+    total = float(weights.sum())
+    roundings = (n_rewards + 32) * 2.0**-24
+    error = 2 * roundings / (1 - roundings)
+    entropy_error = error * (2 * total * np.log(2.0) + np.abs(entropy + z_terms)
+                             + np.abs(z_terms)) + 1e-12
+    mass_error = error * np.abs(mass) + 1e-12
+    lowest = np.clip(mass - mass_error, 0.0, total)
+    highest = np.clip(mass + mass_error, 0.0, total)
+    at_ends = _mass_entropy(lowest, total), _mass_entropy(highest, total)
+    half = 0.5 * total
+    peak = np.where((lowest <= half) & (half <= highest), _mass_entropy(np.array(half), total),
+                    np.maximum(*at_ends))
+    low = np.maximum(np.minimum(*at_ends) - entropy - entropy_error, 0.0)
+    high = np.maximum(peak - entropy + entropy_error, 0.0)
+    first, second = pair_indices(n_candidates)
+    return low, high, np.stack([candidates[first], candidates[second]], axis=1)
+
+
+def _mass_entropy(mass: np.ndarray, total: float) -> np.ndarray:
+    """The entropy of a two-answer marginal whose first answer has ``mass`` of ``total``."""
+    return -(_entropy_terms(mass) + _entropy_terms(total - mass))
+
+
 FACTORED_ENTRIES = 2**22
 """The (reward, pair) entries from which :func:`comparison_gains` takes the factored form.
 Below it, the sigmoid form of every difference (the per-pair path of
@@ -396,19 +481,23 @@ FACTORED_RANGE = 600.0
 """The largest ``beta (max_c v - min_c v)`` of a reward that :func:`comparison_gains`
 factors (``exp(-600)`` is still a normal float, far from underflow)."""
 
+SINGLE_RANGE = 80.0
+"""The largest ``beta (max_c v - min_c v)`` of a reward that :func:`comparison_gain_bounds`
+bounds in float32 (``exp(-80)`` and its reciprocal are still normal float32 numbers)."""
+
 _PAIR_BLOCK_ELEMENTS = 2**15  # (pair, reward) entries per block of the factored pair kernel
+_SINGLE_BLOCK_ELEMENTS = 2**18  # the same in float32 (python -m benchmarks generators)
 _THREADED_ENTRIES = 2**23  # (reward, pair) entries from which the pairs are split over threads
 
 
-def _shifted_exponents(chosen: np.ndarray, beta: float) -> np.ndarray | None:
-    """``beta v - max_c beta v`` per reward, or None when a reward's range exceeds
-    :data:`FACTORED_RANGE` (or overflows)."""
+def _shifted_exponents(chosen: np.ndarray, beta: float,
+                       limit: float = FACTORED_RANGE) -> np.ndarray | None:
+    """``beta v - max_c beta v`` per reward, or None when a reward's range exceeds ``limit``
+    (or overflows)."""
     with np.errstate(over="ignore", invalid="ignore"):
         exponents = beta * chosen
         exponents -= exponents.max(axis=1, keepdims=True)
-    if not exponents.size or not np.isfinite(exponents).all() or (
-        exponents.min() < -FACTORED_RANGE
-    ):
+    if not exponents.size or not np.isfinite(exponents).all() or exponents.min() < -limit:
         return None if exponents.size else exponents
     return exponents
 
@@ -421,26 +510,28 @@ def _pair_threads(threads: int | None, entries: int) -> int:
     return min(2, len(os.sched_getaffinity(0))) if entries >= _THREADED_ENTRIES else 1
 
 
-def _factored_pair_sums(exponents: np.ndarray, weights: np.ndarray,
-                        threads: int) -> tuple[np.ndarray, np.ndarray]:
+def _factored_pair_sums(exponents: np.ndarray, weights: np.ndarray, threads: int, *,
+                        single: bool = False) -> tuple[np.ndarray, ...]:
     """``(sum_r w_r p_first, sum_r w_r H)`` of every pair ``i < j`` of the columns (see
     :func:`comparison_gains`), in blocks of second candidates split over ``threads`` threads
-    by pair count."""
+    by pair count. ``single``: in float32 (the sums returned as float64), with a third array,
+    the z terms ``sum_r w_r (z_i + z_j) / s`` (<= 0), for :func:`comparison_gain_bounds`."""
     n_candidates, n_rewards = exponents.shape[1], exponents.shape[0]
+    dtype = np.float32 if single else float
     exponentials = np.exp(exponents)
-    table = np.ascontiguousarray(exponentials.T)  # e, [candidate, reward]
+    table = np.ascontiguousarray(exponentials.T, dtype=dtype)  # e, [candidate, reward]
     # w_r z_c(r), [candidate, reward]
-    weighted = np.ascontiguousarray((exponentials * exponents * weights[:, None]).T)
+    weighted = np.ascontiguousarray((exponentials * exponents * weights[:, None]).T, dtype=dtype)
     starts = np.concatenate([[0], np.cumsum(np.arange(n_candidates - 1, 0, -1))])
-    first_mass = np.empty(starts[-1])
-    entropy = np.empty(starts[-1])
+    sums = tuple(np.empty(starts[-1]) for _ in range(3 if single else 2))
     # A block of second candidates stays in cache while every first candidate passes it.
-    width = max(8, _PAIR_BLOCK_ELEMENTS // max(1, n_rewards))
+    block_elements = _SINGLE_BLOCK_ELEMENTS if single else _PAIR_BLOCK_ELEMENTS
+    width = max(8, block_elements // max(1, n_rewards))
     blocks = np.arange(1, n_candidates + width, width).clip(max=n_candidates)
     pairs_before = blocks * (blocks - 1) // 2  # pairs whose second candidate is below each
     cuts = np.searchsorted(pairs_before, np.linspace(0, starts[-1], threads + 1)[1:-1])
     spans = [span for span in np.split(np.arange(len(blocks) - 1), cuts) if len(span)]
-    work = (table, weighted, weights, starts, first_mass, entropy, blocks)
+    work = (table, weighted, weights.astype(dtype), starts, sums, blocks)
     if len(spans) <= 1:
         for span in spans:
             _factored_blocks(*work, span)
@@ -448,18 +539,18 @@ def _factored_pair_sums(exponents: np.ndarray, weights: np.ndarray,
         with ThreadPoolExecutor(len(spans)) as pool:
             for done in [pool.submit(_factored_blocks, *work, span) for span in spans]:
                 done.result()
-    return first_mass, entropy
+    return sums
 
 
-def _factored_blocks(table, weighted, weights, starts, first_mass, entropy, blocks,
-                     span) -> None:
+def _factored_blocks(table, weighted, weights, starts, sums, blocks, span) -> None:
     """Fill the sums of the pairs whose second candidate is in the blocks ``span``."""
-    n_rewards = table.shape[1]
+    n_rewards, dtype = table.shape[1], table.dtype
+    first_mass, entropy, *z_terms = sums
     width = int(np.diff(blocks).max(initial=1))
-    total = np.empty((width, n_rewards))
-    reciprocal = np.empty((width, n_rewards))
-    first_weights = np.empty((n_rewards, 2))
-    log_weights = weights * np.log(2.0)  # log2 is the faster logarithm: ln s = ln 2 log2 s
+    total = np.empty((width, n_rewards), dtype)
+    reciprocal = np.empty((width, n_rewards), dtype)
+    first_weights = np.empty((n_rewards, 2), dtype)
+    log_weights = weights * dtype.type(np.log(2.0))  # log2 is faster: ln s = ln 2 log2 s
     for block in span:
         low, high = int(blocks[block]), int(blocks[block + 1])
         for i in range(high - 1):
@@ -469,12 +560,14 @@ def _factored_blocks(table, weighted, weights, starts, first_mass, entropy, bloc
             s, inverse = total[: high - start], reciprocal[: high - start]
             np.add(table[start:high], table[i], out=s)
             np.divide(1.0, s, out=inverse)
-            sums = inverse @ first_weights  # [pair, (first mass, first z term)]
+            products = inverse @ first_weights  # [pair, (first mass, first z term)]
             second = np.einsum("jr,jr->j", weighted[start:high], inverse)
             np.log2(s, out=s)
             rows = slice(starts[i] + start - i - 1, starts[i] + high - i - 1)
-            first_mass[rows] = sums[:, 0]
-            entropy[rows] = s @ log_weights - sums[:, 1] - second
+            first_mass[rows] = products[:, 0]
+            entropy[rows] = s @ log_weights - products[:, 1] - second
+            if z_terms:
+                z_terms[0][rows] = products[:, 1] + second
 
 
 def _sigmoid_pair_sums(chosen: np.ndarray, weights: np.ndarray, beta: float,

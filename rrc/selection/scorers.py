@@ -10,6 +10,14 @@ A scorer rates every query of a :class:`rrc.selection.QueryBatch` under the curr
 3. ``scorer(batch, values, weights) -> scores[query]`` for each batch, with
    ``values[kept reward, grounding]`` of the batch's table.
 
+A scorer may also offer ``scorer.bounds(batch, values, weights) -> (low, high)`` or None:
+bounds ``low[query] <= score <= high[query]`` that cost less than the scores. Where it gives
+them, ``best_query`` scores exactly only the queries whose ``high`` reaches the largest
+``low`` (the others cannot be the best), and the choice is the one full scoring makes, up to
+the last bits of near-ties. :class:`ScorerBase` offers none; :class:`InformationGain` bounds
+large comparison batches in single precision
+(:func:`rrc.selection.comparison_gain_bounds`).
+
 The scorers:
 
 - :class:`HardVolumeRemoval`, the constraint interpretation (Figure 4), on a feasible set: the
@@ -105,6 +113,7 @@ from rrc.feedback import KINDS
 from rrc.selection.batch import QueryBatch
 from rrc.selection.kernels import (
     answer_remaining_counts,
+    comparison_gain_bounds,
     comparison_gains,
     expected_regret_reduction,
     improvement_remaining_counts,
@@ -166,6 +175,12 @@ class ScorerBase:
         return belief.support(self.min_weight)
 
     def start(self, batches: Sequence[QueryBatch]) -> None:
+        return None
+
+    def bounds(self, batch: QueryBatch, values: np.ndarray,
+               weights: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(low[query], high[query])`` around the scores, cheaper than them, or None (then
+        every query is scored)."""
         return None
 
     def __repr__(self) -> str:
@@ -308,6 +323,15 @@ class InformationGain(_SoftScorer):
         if batch.pair_candidates is not None:
             return comparison_gains(values, weights, batch.beta, batch.pair_candidates)[0]
         return query_gains(values[:, batch.choices], weights, batch.beta)
+
+    def bounds(self, batch: QueryBatch, values: np.ndarray,
+               weights: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """Single-precision bounds on the gains of a large batch of every pair of candidates
+        (:func:`rrc.selection.comparison_gain_bounds`); None for every other batch."""
+        if batch.model != CHOICE or batch.pair_candidates is None:
+            return None
+        found = comparison_gain_bounds(values, weights, batch.beta, batch.pair_candidates)
+        return None if found is None else found[:2]
 
 
 class SoftVolumeRemoval(_SoftScorer):
