@@ -38,11 +38,14 @@ lock: $(STAMP)  ## refresh requirements.lock (pip-compile) from pyproject.toml's
 	  --no-emit-index-url --no-emit-trusted-host --no-emit-find-links \
 	  --output-file requirements.lock pyproject.toml
 
+# The suite runs in TEST_WORKERS pytest-xdist processes, a test file per process at a time
+# (module fixtures run once; a file's subprocesses and worker pools stay in one process).
+TEST_WORKERS ?= 2
 test: $(STAMP)  ## run the whole test suite (unit, property, config, pipeline smoke)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 test-fast: $(STAMP)  ## run the tests not marked slow
-	$(PY) -m pytest -q -m "not slow"
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile -m "not slow"
 
 # A real single-node SLURM cluster on this machine (root; installs slurm-wlm and munge when
 # missing): Figure 6's sweep through hydra/launcher=slurm_cluster, checked against joblib, and an
