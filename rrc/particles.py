@@ -29,9 +29,17 @@ from scipy.special import logsumexp
 
 from rrc.belief import weights_above
 from rrc.feedback import Feedback
-from rrc.reward_space import sphere_samples
+from rrc.reward_space import check_count, check_rng, sphere_samples
 
 __all__ = ["ParticleBelief"]
+
+
+_NORM_TOLERANCE = 1e-6  # how far from 1 a particle's norm may be (rounding, not a scale)
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(value,
+                                                                                         bool)
 
 
 def _systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -97,25 +105,41 @@ class ParticleBelief:
 
     def __post_init__(self) -> None:
         particles = np.asarray(self.particles, dtype=float)
-        if particles.ndim != 2 or len(particles) == 0:
-            raise ValueError(f"particles must be (particle, feature); got {particles.shape}")
+        if particles.ndim != 2 or 0 in particles.shape:
+            raise ValueError(f"particles: got shape {particles.shape}; allowed: a non-empty "
+                             "(particle, feature) array of unit vectors")
+        if not np.isfinite(particles).all():
+            raise ValueError("particles: got a non-finite entry; allowed: finite unit vectors")
+        norms = np.linalg.norm(particles, axis=1)
+        if np.abs(norms - 1.0).max() > _NORM_TOLERANCE:
+            raise ValueError(
+                f"particles: got rows of norm {norms.min():.6g} to {norms.max():.6g}; allowed: "
+                "unit vectors (divide each row by its norm)"
+            )
         log_weights = np.asarray(self.log_weights, dtype=float)
         if log_weights.shape != (len(particles),):
-            raise ValueError(
-                f"log_weights must have one entry per particle ({len(particles)}); got "
-                f"{log_weights.shape}"
-            )
-        if not 0.0 < self.ess_threshold <= 1.0:
-            raise ValueError(f"ess_threshold must be in (0, 1]; got {self.ess_threshold!r}")
-        if self.mh_steps < 0 or self.min_step <= 0:
-            raise ValueError("mh_steps must be >= 0 and min_step > 0")
+            raise ValueError(f"log_weights: got shape {log_weights.shape}; allowed: "
+                             f"({len(particles)},), one per particle")
+        if np.isnan(log_weights).any() or np.isposinf(log_weights).any() or not (
+                log_weights > -np.inf).any():
+            raise ValueError("log_weights: got nan, +inf or only -inf; allowed: finite numbers or "
+                             "-inf, at least one finite")
+        check_rng(self.rng)
+        if not _is_number(self.ess_threshold) or not 0.0 < self.ess_threshold <= 1.0:
+            raise ValueError(f"ess_threshold: got {self.ess_threshold!r}; allowed: a number in "
+                             "(0, 1]")
+        check_count(self.mh_steps, 0, "mh_steps")
+        if not _is_number(self.min_step) or not 0.0 < self.min_step < np.inf:
+            raise ValueError(f"min_step: got {self.min_step!r}; allowed: a number > 0")
         object.__setattr__(self, "particles", particles)
         object.__setattr__(self, "log_weights", log_weights - logsumexp(log_weights))
 
     @classmethod
     def uniform(cls, n: int, dimension: int, rng: np.random.Generator, **options):
         """n particles drawn uniformly on the sphere of ``dimension`` features, equal weights."""
-        particles = sphere_samples(n, dimension, rng)
+        check_count(n, 1, "n")
+        check_count(dimension, 1, "dimension")
+        particles = sphere_samples(n, dimension, check_rng(rng))
         return cls(particles, np.full(len(particles), -np.log(len(particles))), rng, **options)
 
     def __len__(self) -> int:

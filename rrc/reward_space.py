@@ -15,8 +15,8 @@ import numpy as np
 GOLDEN_RATIO = (1.0 + np.sqrt(5.0)) / 2.0
 
 
-def check_count(n: int, least: int = 1) -> int:
-    """``n`` as a count of points: an integer >= ``least`` (a one-line ValueError naming ``n``).
+def check_count(n: int, least: int = 1, name: str = "n") -> int:
+    """``n`` as a count: an integer >= ``least`` (a one-line ValueError naming ``name``).
 
     Examples
     --------
@@ -27,8 +27,16 @@ def check_count(n: int, least: int = 1) -> int:
     ValueError: n: got 0; allowed: an integer >= 1
     """
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < least:
-        raise ValueError(f"n: got {n!r}; allowed: an integer >= {least}")
+        raise ValueError(f"{name}: got {n!r}; allowed: an integer >= {least}")
     return int(n)
+
+
+def check_rng(rng) -> np.random.Generator:
+    """``rng`` if it is a ``numpy.random.Generator`` (a one-line TypeError otherwise)."""
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng: got {type(rng).__name__}; allowed: a numpy.random.Generator "
+                        "(numpy.random.default_rng(seed))")
+    return rng
 
 
 def _from_height_and_azimuth(height: np.ndarray, azimuth: np.ndarray) -> np.ndarray:

@@ -100,3 +100,43 @@ def test_the_loop_learns_with_a_particle_belief():
     assert len(run.feedback) == 15 and angles[-1] < 35.0 and angles[-1] < angles[1]
     assert all(isinstance(belief, ParticleBelief) for belief in run.beliefs)
     assert all(record["score"] > 0 for record in run.records[1:])  # information gains
+
+
+_UNIT = np.eye(3)
+
+
+@pytest.mark.parametrize(("arguments", "options", "error", "message"), [
+    ((np.zeros((0, 3)), np.zeros(0)), {}, ValueError, "particles: got shape (0, 3)"),
+    ((np.ones(3), np.zeros(3)), {}, ValueError, "particles: got shape (3,)"),
+    ((np.full((3, 3), np.nan), np.zeros(3)), {}, ValueError, "particles: got a non-finite"),
+    ((2 * _UNIT, np.zeros(3)), {}, ValueError, "particles: got rows of norm 2 to 2; allowed: unit"),
+    ((_UNIT, np.zeros(2)), {}, ValueError, "log_weights: got shape (2,); allowed: (3,)"),
+    ((_UNIT, np.full(3, -np.inf)), {}, ValueError, "log_weights: got nan, +inf or only -inf"),
+    ((_UNIT, np.array([0.0, np.nan, 0.0])), {}, ValueError, "log_weights: got nan"),
+    ((_UNIT, np.zeros(3)), {"ess_threshold": 0.0}, ValueError, "ess_threshold: got 0.0; allowed"),
+    ((_UNIT, np.zeros(3)), {"ess_threshold": True}, ValueError, "ess_threshold: got True"),
+    ((_UNIT, np.zeros(3)), {"mh_steps": 2.5}, ValueError, "mh_steps: got 2.5; allowed: an int"),
+    ((_UNIT, np.zeros(3)), {"mh_steps": -1}, ValueError, "mh_steps: got -1; allowed: an integer"),
+    ((_UNIT, np.zeros(3)), {"min_step": 0}, ValueError, "min_step: got 0; allowed: a number > 0"),
+    ((_UNIT, np.zeros(3)), {"min_step": np.inf}, ValueError, "min_step: got inf"),
+])
+def test_a_bad_particle_belief_is_one_line_naming_the_argument(arguments, options, error,
+                                                               message):
+    with pytest.raises(error) as caught:
+        ParticleBelief(*arguments, np.random.default_rng(0), **options)
+    assert str(caught.value).startswith(message) and "\n" not in str(caught.value)
+
+
+def test_a_bad_rng_or_size_of_a_uniform_particle_belief_is_one_line():
+    with pytest.raises(TypeError, match=r"^rng: got RandomState; allowed: a numpy.random.Gen"):
+        ParticleBelief.uniform(10, 3, np.random.RandomState(0))
+    with pytest.raises(TypeError, match=r"^rng: got int"):
+        ParticleBelief(_UNIT, np.zeros(3), 0)
+    for n, dimension, name in ((0, 3, "n"), (10, 0, "dimension"), (2.0, 3, "n"),
+                               (10, True, "dimension")):
+        with pytest.raises(ValueError, match=rf"^{name}: got .*; allowed: an integer >= 1$"):
+            ParticleBelief.uniform(n, dimension, np.random.default_rng(0))
+    # a norm off by rounding is a unit vector; weights of -inf are allowed beside finite ones
+    nearly = _UNIT * (1 + 1e-9)
+    belief = ParticleBelief(nearly, np.array([0.0, -np.inf, 0.0]), np.random.default_rng(0))
+    assert belief.probabilities.tolist() == [0.5, 0.0, 0.5]

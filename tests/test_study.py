@@ -125,7 +125,8 @@ def test_a_line_cut_short_by_a_killed_writer_is_named(tmp_path):
     (["participant=../up"], "participant: got '../up'; allowed: 1 to 64 letters"),
     (["n_queries=0"], "n_queries: got 0; allowed: an integer >= 1"),
     (["true_reward=120"], "true_reward: got 120; allowed: an index of the reward space, 0..119"),
-    (["belief=particles", "belief.ess_threshold=2"], "belief: ess_threshold must be in (0, 1]"),
+    (["belief=particles", "belief.ess_threshold=2"],
+     "belief.ess_threshold: got 2.0; allowed: a number in (0, 1]"),
     (["scenes=[nowhere]"], "scenes[0]: got 'nowhere'"),
     (["kinds=[comparison,comparison]"], "kinds: got ['comparison', 'comparison']; allowed: each"),
 ])

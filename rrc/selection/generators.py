@@ -53,6 +53,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from rrc.feedback import Feedback, check_beta
+from rrc.reward_space import check_count, check_rng
 from rrc.selection.batch import QueryBatch
 from rrc.selection.candidates import candidate_queries
 
@@ -82,19 +83,6 @@ class CandidateGenerator(Protocol):
 
     def __call__(self, belief, rng: np.random.Generator) -> list:
         """The candidate queries for ``belief``."""
-
-
-def _check_rng(rng) -> np.random.Generator:
-    if not isinstance(rng, np.random.Generator):
-        raise TypeError(f"rng: got {type(rng).__name__}; allowed: a numpy.random.Generator "
-                        "(numpy.random.default_rng(seed))")
-    return rng
-
-
-def _check_count(value, name: str, least: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < least:
-        raise ValueError(f"{name}: got {value!r}; allowed: an integer >= {least}")
-    return int(value)
 
 
 class FixedCandidates:
@@ -161,7 +149,7 @@ class FixedCandidates:
         return generator
 
     def __call__(self, belief, rng: np.random.Generator) -> list:
-        _check_rng(rng)
+        check_rng(rng)
         if self._fixed is not None:
             return list(self._fixed)
         return candidate_queries(self.query_sets, self.kinds, belief, beta=self.beta,
@@ -221,16 +209,16 @@ class SampledCandidates:
             raise TypeError(f"kinds: got the string {kinds!r}; allowed: a list of kinds, e.g. "
                             f"[{kinds!r}]")
         self.sampler = sampler
-        self.n = _check_count(n, "n", 2)
+        self.n = check_count(n, 2, "n")
         self.kinds = tuple(kinds)
         self.beta = check_beta(beta, "beta", infinite=True, negative=True)
-        self.max_candidates = self.n if max_candidates is None else _check_count(
-            max_candidates, "max_candidates", 2)
+        self.max_candidates = self.n if max_candidates is None else check_count(
+            max_candidates, 2, "max_candidates")
         self.min_weight = min_weight
 
     def sample(self, rng: np.random.Generator):
         """One fresh sample: ``sampler(rng, n)``, checked to hold n trajectories."""
-        sample = self.sampler(_check_rng(rng), self.n)
+        sample = self.sampler(check_rng(rng), self.n)
         features = sample if isinstance(sample, np.ndarray) else getattr(sample, "features",
                                                                          None)
         shape = np.shape(features) if features is not None else None
@@ -315,19 +303,19 @@ class OptimizedCandidates:
                             "theta[..., parameter] -> features[..., feature]")
         self.features = features
         self.scorer = scorer
-        self.n_parameters = _check_count(n_parameters, "n_parameters", 1)
-        self.size = _check_count(size, "size", 2)
+        self.n_parameters = check_count(n_parameters, 1, "n_parameters")
+        self.size = check_count(size, 2, "size")
         self.beta = check_beta(beta, "beta", infinite=True, negative=True)
-        self.population = _check_count(population, "population", 2)
-        self.elites = _check_count(elites, "elites", 1)
+        self.population = check_count(population, 2, "population")
+        self.elites = check_count(elites, 1, "elites")
         if self.elites > self.population:
             raise ValueError(f"elites: got {elites}; allowed: at most the population "
                              f"({population})")
-        self.iterations = _check_count(iterations, "iterations", 1)
+        self.iterations = check_count(iterations, 1, "iterations")
         if not 0.0 < smoothing <= 1.0:
             raise ValueError(f"smoothing: got {smoothing!r}; allowed: a number in (0, 1]")
         self.smoothing = float(smoothing)
-        self.keep = _check_count(keep, "keep", 1)
+        self.keep = check_count(keep, 1, "keep")
         self.source = source
         self.low, self.high, self.mean, self.scale = self._space(low, high, mean, scale)
 
@@ -380,7 +368,7 @@ class OptimizedCandidates:
     def optimize(self, belief, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """Run the cross-entropy method: every query evaluated, ``(theta[query, choice,
         parameter], scores[query])``, best first."""
-        rng = _check_rng(rng)
+        rng = check_rng(rng)
         kept, weights = self.scorer.support(belief)
         support = belief.rewards[kept]
         mean = np.broadcast_to(self.mean, (self.size, self.n_parameters)).copy()
