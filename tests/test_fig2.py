@@ -233,3 +233,17 @@ def test_the_scene_search_command_writes_scenes_in_the_format_of_conf_env_arm(tm
     for table in ("candidates", "screen", "robustness", "finalists"):
         assert len(pd.read_csv(tmp_path / f"{table}.csv")) > 0
     assert "| perturbation | pool_size |" in (tmp_path / "summary.md").read_text()
+
+
+def test_the_scene_search_command_stops_before_searching_when_its_folder_cannot_be_made(
+        tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    done = run_python_module("pipelines.fig2.scene_search", "--candidates", "1", "--n-jobs",
+                             "1", "--out", str(blocker / "scenes"))
+    assert done.returncode == 2, done.stderr[-2000:]
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {blocker}") and (
+        "a file stands where a folder should be" in lines[0])
+    assert "scene search, seed" not in done.stdout  # no search ran
+    assert blocker.read_text() == "not a folder"

@@ -46,6 +46,11 @@ import pandas as pd  # noqa: E402
 
 from pipelines import fig2  # noqa: E402
 from pipelines._framework import CONF_DIR, ConfigError  # noqa: E402
+from pipelines._tasks import (  # noqa: E402
+    refused_writes_exit,
+    write_csv_atomic,
+    write_text_atomic,
+)
 from pipelines.fig2.scenes import (  # noqa: E402
     CRITERIA,
     OptimizerSettings,
@@ -183,26 +188,28 @@ def main(argv=None) -> int:
         print(f"error: {error}", file=sys.stderr)
         return 2
     out = arguments.out or Path(config.paths.outputs) / "scene_search"
+    with refused_writes_exit():  # a folder that cannot be made stops it before the search
+        (out / "arm").mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
     search = search_scenes(
         environments, [PLACEMENT_BOXES[env.name] for env in environments], training, test,
         np.array(config.proxy, dtype=float), optimizer_from_config(config), settings,
         np.random.default_rng(arguments.seed), parallel_map=joblib_map(arguments.n_jobs))
     elapsed = time.perf_counter() - started
-    (out / "arm").mkdir(parents=True, exist_ok=True)
-    for environment in search.environments:
-        (out / "arm" / f"{environment.name}.yaml").write_text(
-            scene_yaml(environment, arguments.seed))
     tables = {name: pd.DataFrame(getattr(search, name))
               for name in ("candidates", "screen", "robustness", "finalists")}
-    for name, table in tables.items():
-        table.to_csv(out / f"{name}.csv", index=False)
     summary = (f"scene search, seed {arguments.seed}: chosen finalist passed everywhere: "
                f"{search.passed} ({elapsed:.0f} s)\n\n"
                + markdown(tables["finalists"]) + "\n\n"
                + summary_table(tables["robustness"], tables["finalists"]) + "\n")
-    (out / "summary.md").write_text(summary)
-    print(summary)
+    print(summary)  # first: a refused write below does not lose the search's outcome
+    with refused_writes_exit():  # each file whole or not at all (a temporary file renamed)
+        for environment in search.environments:
+            write_text_atomic(scene_yaml(environment, arguments.seed),
+                              out / "arm" / f"{environment.name}.yaml")
+        for name, table in tables.items():
+            write_csv_atomic(table, out / f"{name}.csv")
+        write_text_atomic(summary, out / "summary.md")
     print(f"scenes written to {out / 'arm'}")
     return 0 if search.passed else 1
 
