@@ -85,7 +85,10 @@ def served(app):
     from pipelines.study.serve import bind
 
     listener = bind(0)
-    server = uvicorn.Server(uvicorn.Config(app, log_level="warning", lifespan="off"))
+    # Connections stay open between a test's requests: uvicorn's 5 s keep-alive could close
+    # one just as a slow (loaded) test sends on it (httpx: "Server disconnected").
+    server = uvicorn.Server(uvicorn.Config(app, log_level="warning", lifespan="off",
+                                           timeout_keep_alive=300))
     thread = threading.Thread(target=server.run, kwargs={"sockets": [listener]}, daemon=True)
     thread.start()
     while not server.started and thread.is_alive():
