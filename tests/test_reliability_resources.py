@@ -33,6 +33,10 @@ ABSURD = [
     ("fig6_scenes", "generator.n_scenes=10000000", "generator.n_scenes"),
     ("linear_domain", "queries=100000000", "queries"),
 ]
+# In a real subprocess, one size per pipeline: the exit code and the single line come from
+# the framework's entry, the same for every key (each key is refused in process above).
+ABSURD_COMMANDS = [case for index, case in enumerate(ABSURD)
+                   if case[0] not in {name for name, _, _ in ABSURD[:index]}]
 
 
 def validated(name: str, *overrides: str):
@@ -90,7 +94,7 @@ def test_the_key_to_lower_is_the_one_that_grew_most():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("name", "override", "key"), ABSURD)
+@pytest.mark.parametrize(("name", "override", "key"), ABSURD_COMMANDS)
 def test_an_absurd_size_exits_2_with_one_line_before_any_work(name, override, key, tmp_path):
     done = subprocess.run([sys.executable, "-m", f"pipelines.{name}", override,
                            f"paths.outputs={tmp_path}"], capture_output=True, text=True,
