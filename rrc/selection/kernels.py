@@ -437,12 +437,14 @@ def comparison_gain_bounds(
     (True, True)
     """
     candidates = np.asarray(candidates)
-    chosen = np.asarray(values, dtype=float)[:, candidates]
-    weights = _check_weights(weights, chosen)
-    n_rewards, n_candidates = chosen.shape
+    n_rewards, n_candidates = np.shape(values)[0], len(candidates)
     entries = n_rewards * (n_candidates * (n_candidates - 1) // 2)
     n_threads = _pair_threads(threads, entries)
-    if entries < FACTORED_ENTRIES or not _fast_gain_applies(chosen, beta):
+    if entries < FACTORED_ENTRIES:  # declined before any copy: small batches pay nothing
+        return None
+    chosen = np.asarray(values, dtype=float)[:, candidates]
+    weights = _check_weights(weights, chosen)
+    if not _fast_gain_applies(chosen, beta):
         return None
     exponents = _shifted_exponents(chosen, beta, SINGLE_RANGE)
     if exponents is None:
