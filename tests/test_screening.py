@@ -144,3 +144,16 @@ def test_a_batch_of_one_trajectory_repeated_is_still_uninformative():
     batch = QueryBatch.comparisons(same, np.arange(100), beta=8.0)
     with pytest.raises(ValueError, match="^candidates: none is informative"):
         best_query([batch], belief, InformationGain())
+
+
+def test_the_bounds_hold_with_weights_light_enough_to_be_subnormal_in_float32():
+    # weights down to 1e-30 times exponentials down to exp(-79): products far below float32's
+    # smallest normal number (1.2e-38), where rounding is absolute, not relative
+    values, _ = _problem(6, uneven=False)
+    weights = np.logspace(0, -30, N_REWARDS)
+    weights /= weights.sum()
+    beta = 0.99 * SINGLE_RANGE / np.ptp(values, axis=1).max()
+    low, high, _ = comparison_gain_bounds(values, weights, beta, np.arange(N_CANDIDATES))
+    gains, _ = comparison_gains(values, weights, beta, np.arange(N_CANDIDATES))
+    assert np.all(low <= gains) and np.all(gains <= high)
+    assert (high - low).max() < 0.05

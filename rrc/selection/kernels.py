@@ -401,7 +401,8 @@ def comparison_gain_bounds(
     terms) of its exact value, relative to the sum of its terms' magnitudes, and each sum's
     own value gives that: the first-choice mass and the z terms are sums of terms of one sign,
     and ``sum_r w_r |log s_r| <= 2 W log 2 - sum_r w_r log s_r`` since ``s <= 2``. The bounds
-    take twice that error (and 1e-12 for the float64 steps), the marginal's entropy at both
+    take twice that error, plus ``2**-150`` absolute per subnormal term times the largest
+    reciprocal ``exp(range)`` and 1e-12 for the float64 steps, the marginal's entropy at both
     ends of its mass's interval (the entropy is concave), and are clipped at 0 as the gains are.
 
     :func:`rrc.selection.best_query` scores exactly only the pairs whose ``high`` reaches the
@@ -453,9 +454,13 @@ def comparison_gain_bounds(
     total = float(weights.sum())
     roundings = (n_rewards + 32) * 2.0**-24
     error = 2 * roundings / (1 - roundings)
+    # A subnormal float32 (a light weight times a small exponential) is rounded to within
+    # 2**-150 absolute, not u relative, and a reciprocal 1 / s <= exp(range) amplifies that.
+    widest = float(-exponents.min())
+    subnormal = n_rewards * 2.0**-147 * np.exp(widest) * (1.0 + widest) + 1e-12
     entropy_error = error * (2 * total * np.log(2.0) + np.abs(entropy + z_terms)
-                             + np.abs(z_terms)) + 1e-12
-    mass_error = error * np.abs(mass) + 1e-12
+                             + np.abs(z_terms)) + subnormal
+    mass_error = error * np.abs(mass) + subnormal
     lowest = np.clip(mass - mass_error, 0.0, total)
     highest = np.clip(mass + mass_error, 0.0, total)
     at_ends = _mass_entropy(lowest, total), _mass_entropy(highest, total)
