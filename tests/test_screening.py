@@ -2,8 +2,9 @@
 
 - comparison_gain_bounds holds every pair's exact gain (comparison_gains, itself checked
   against the general path in test_generators) between its bounds, for positive, zero and
-  negative beta, uniform and uneven weights, and up to its range limit; it declines (None)
-  where float32 cannot serve.
+  negative beta, uniform and uneven weights, weights light enough to be subnormal in float32,
+  up to its range limit and on random problems (hypothesis); it declines (None) where float32
+  cannot serve.
 - best_query with a scorer that bounds its scores picks the query that full scoring picks, with
   the same score to 1e-12, while scoring only the few contenders; it scores a batch whole when
   the bounds leave too many, and an earlier batch's best prunes a later batch.
@@ -13,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import rrc
 from rrc.selection import InformationGain, QueryBatch, best_query, comparison_gain_bounds
@@ -157,3 +160,26 @@ def test_the_bounds_hold_with_weights_light_enough_to_be_subnormal_in_float32():
     gains, _ = comparison_gains(values, weights, beta, np.arange(N_CANDIDATES))
     assert np.all(low <= gains) and np.all(gains <= high)
     assert (high - low).max() < 0.05
+
+
+@settings(max_examples=12, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**32 - 1), reach=st.floats(0.0, 1.25 * SINGLE_RANGE),
+       negative=st.booleans(), scale=st.floats(1e-3, 2.0),
+       concentration=st.sampled_from([0.02, 0.3, 1.0, 30.0]), zeros=st.floats(0.0, 0.9))
+def test_the_bounds_hold_or_decline_on_random_problems(seed, reach, negative, scale,
+                                                       concentration, zeros):
+    """``reach``: beta times the widest reward's range of values."""
+    rng = np.random.default_rng(seed)
+    values = scale * rng.normal(size=(N_REWARDS, N_CANDIDATES))
+    weights = rng.dirichlet(np.full(N_REWARDS, concentration))
+    weights[rng.random(N_REWARDS) < zeros] = 0.0  # rewards the support left out
+    if weights.sum() == 0:
+        weights[0] = 1.0
+    weights /= weights.sum()
+    beta = (-1 if negative else 1) * reach / np.ptp(values, axis=1).max()
+    found = comparison_gain_bounds(values, weights, beta, np.arange(N_CANDIDATES))
+    assert (found is None) == (abs(beta) * np.ptp(values, axis=1).max() > SINGLE_RANGE)
+    if found is not None:
+        low, high, _ = found
+        gains, _ = comparison_gains(values, weights, beta, np.arange(N_CANDIDATES))
+        assert np.all(low <= gains) and np.all(gains <= high)
