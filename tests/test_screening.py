@@ -183,3 +183,22 @@ def test_the_bounds_hold_or_decline_on_random_problems(seed, reach, negative, sc
         low, high, _ = found
         gains, _ = comparison_gains(values, weights, beta, np.arange(N_CANDIDATES))
         assert np.all(low <= gains) and np.all(gains <= high)
+
+
+@pytest.mark.parametrize("bounds", [
+    (np.zeros(3), np.ones(3)),            # the wrong number of queries
+    (np.ones(4950), np.zeros(4950)),      # low above high
+    (np.full(4950, np.nan), np.ones(4950)),
+    "not bounds",
+])
+def test_bad_bounds_from_a_scorer_are_one_line(bounds):
+    class Broken(InformationGain):
+        name = "broken"
+
+        def bounds(self, batch, values, weights):
+            return bounds
+
+    belief = rrc.ParticleBelief.uniform(1000, 5, np.random.default_rng(5))
+    with pytest.raises(ValueError, match=r"^broken.bounds: got .*; allowed: \(low\[query\], "
+                                         r"high\[query\]\) without nan, or None$"):
+        best_query([_pair_batch(5)], belief, Broken())

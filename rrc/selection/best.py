@@ -135,8 +135,9 @@ def _best_of_batch(batch: QueryBatch, values: np.ndarray, weights: np.ndarray, s
     bounds = getattr(scorer, "bounds", None)
     bounds = None if bounds is None else bounds(batch, values, weights)
     if bounds is not None:
-        low, high = (_objective(np.asarray(bound, dtype=float), cost, cost_mode, scorer,
-                                batch.kind) for bound in bounds)
+        low, high = _checked_bounds(bounds, len(batch), scorer)
+        low, high = (_objective(bound, cost, cost_mode, scorer, batch.kind)
+                     for bound in (low, high))
         contenders = np.flatnonzero(high >= max(float(low.max()), floor))
         if not contenders.size:
             return None  # no query here can beat the earlier batches' best
@@ -146,6 +147,22 @@ def _best_of_batch(batch: QueryBatch, values: np.ndarray, weights: np.ndarray, s
             if found is not None:
                 return (*found[:2], int(contenders[found[2]]))
     return _scored_best(batch, values, weights, scorer, cost, cost_mode)
+
+
+def _checked_bounds(bounds, n_queries: int, scorer) -> tuple[np.ndarray, np.ndarray]:
+    """``scorer.bounds``' ``(low, high)`` as float arrays, or a one-line ValueError."""
+    try:
+        low, high = (np.asarray(bound, dtype=float) for bound in bounds)
+    except (TypeError, ValueError):
+        low = high = None
+    if low is None or low.shape != (n_queries,) or high.shape != (n_queries,) or (
+            np.isnan(low).any() or np.isnan(high).any() or (low > high).any()):
+        raise ValueError(
+            f"{scorer.name}.bounds: got {type(bounds).__name__} that is not two arrays of "
+            f"{n_queries} numbers with low <= high; allowed: (low[query], high[query]) "
+            "without nan, or None"
+        )
+    return low, high
 
 
 _MOST_CONTENDERS = 0.25  # the share of a bounded batch beyond which it is scored whole
