@@ -105,7 +105,7 @@ def million_comparisons() -> dict:
               f"plain NumPy over every pair {np.abs(gains - plain['gains']).max():.1e}")
         if not np.allclose(gains, plain["gains"], rtol=0, atol=1e-10):
             raise AssertionError("comparison_gains and plain NumPy disagree")
-        wall, cpu, (low, high, _) = _timed_cpu(lambda t=threads: comparison_gain_bounds(
+        wall, cpu, (low, high) = _timed_cpu(lambda t=threads: comparison_gain_bounds(
             values, weights, BETA, batch.pair_candidates, threads=t))
         row[f"bounds_threads_{threads}_seconds"] = wall
         print(f"  comparison_gain_bounds (float32), {threads} thread(s): wall {wall:.2f} s, CPU "

@@ -44,11 +44,12 @@ def _problem(seed: int, uneven: bool):
                                               (30.0, True)])
 def test_the_bounds_hold_every_pair_s_exact_gain(beta, uneven):
     values, weights = _problem(int(abs(beta)), uneven)
-    low, high, pairs = comparison_gain_bounds(values, weights, beta, np.arange(N_CANDIDATES))
-    gains, exact_pairs = comparison_gains(values, weights, beta, np.arange(N_CANDIDATES))
-    assert np.array_equal(pairs, exact_pairs)
+    low, high = comparison_gain_bounds(values, weights, beta, np.arange(N_CANDIDATES))
+    gains, pairs = comparison_gains(values, weights, beta, np.arange(N_CANDIDATES))
+    assert low.shape == high.shape == (len(pairs),)
     assert np.all(low <= gains) and np.all(gains <= high)
-    assert np.all(low >= 0.0) and np.all(high <= np.log(2.0) + 1e-6)
+    # a gain of one of two answers lies in [0, log 2] (weights summing to one, to rounding)
+    assert np.all(low >= 0.0) and np.all(high <= np.log(2.0) + 1e-12)
     assert (high - low).max() < 0.05  # tight enough to prune
     if beta == 0.0:
         assert np.all(low == 0.0)  # a random answer teaches nothing
@@ -57,7 +58,7 @@ def test_the_bounds_hold_every_pair_s_exact_gain(beta, uneven):
 def test_the_bounds_hold_up_to_the_range_limit():
     values, weights = _problem(4, uneven=True)
     beta = 0.99 * SINGLE_RANGE / np.ptp(values, axis=1).max()
-    low, high, _ = comparison_gain_bounds(values, weights, beta, np.arange(N_CANDIDATES))
+    low, high = comparison_gain_bounds(values, weights, beta, np.arange(N_CANDIDATES))
     gains, _ = comparison_gains(values, weights, beta, np.arange(N_CANDIDATES))
     assert np.all(low <= gains) and np.all(gains <= high)
 
@@ -156,7 +157,7 @@ def test_the_bounds_hold_with_weights_light_enough_to_be_subnormal_in_float32():
     weights = np.logspace(0, -30, N_REWARDS)
     weights /= weights.sum()
     beta = 0.99 * SINGLE_RANGE / np.ptp(values, axis=1).max()
-    low, high, _ = comparison_gain_bounds(values, weights, beta, np.arange(N_CANDIDATES))
+    low, high = comparison_gain_bounds(values, weights, beta, np.arange(N_CANDIDATES))
     gains, _ = comparison_gains(values, weights, beta, np.arange(N_CANDIDATES))
     assert np.all(low <= gains) and np.all(gains <= high)
     assert (high - low).max() < 0.05
@@ -180,7 +181,7 @@ def test_the_bounds_hold_or_decline_on_random_problems(seed, reach, negative, sc
     found = comparison_gain_bounds(values, weights, beta, np.arange(N_CANDIDATES))
     assert (found is None) == (abs(beta) * np.ptp(values, axis=1).max() > SINGLE_RANGE)
     if found is not None:
-        low, high, _ = found
+        low, high = found
         gains, _ = comparison_gains(values, weights, beta, np.arange(N_CANDIDATES))
         assert np.all(low <= gains) and np.all(gains <= high)
 

@@ -390,7 +390,7 @@ def comparison_gains(
 def comparison_gain_bounds(
     values: np.ndarray, weights: np.ndarray, beta: float, candidates: np.ndarray, *,
     threads: int | None = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+) -> tuple[np.ndarray, np.ndarray] | None:
     """Bounds ``low <= gain <= high`` on :func:`comparison_gains` of every pair, from one pass
     in single precision, or None where that pass does not apply.
 
@@ -403,7 +403,8 @@ def comparison_gain_bounds(
     and ``sum_r w_r |log s_r| <= 2 W log 2 - sum_r w_r log s_r`` since ``s <= 2``. The bounds
     take twice that error, plus ``2**-150`` absolute per subnormal term times the largest
     reciprocal ``exp(range)`` and 1e-12 for the float64 steps, the marginal's entropy at both
-    ends of its mass's interval (the entropy is concave), and are clipped at 0 as the gains are.
+    ends of its mass's interval (the entropy is concave); they are clipped at 0 below, as the
+    gains are, and above at the marginal's largest entropy (a conditional entropy is >= 0).
 
     :func:`rrc.selection.best_query` scores exactly only the pairs whose ``high`` reaches the
     largest ``low`` (:meth:`rrc.selection.InformationGain.bounds`).
@@ -416,9 +417,9 @@ def comparison_gain_bounds(
     Returns
     -------
     low, high : ndarray, shape (pairs,)
-    pairs : ndarray of int, shape (pairs, 2), trajectory indices into ``values``' columns
+        In the order of :func:`comparison_gains`' pairs (:func:`pair_indices`).
     None
-        Instead of the three, when there are fewer than :data:`FACTORED_ENTRIES` (reward, pair)
+        Instead of the two, when there are fewer than :data:`FACTORED_ENTRIES` (reward, pair)
         entries (the exact gains cost about as little), a reward's ``beta`` times its range of
         values exceeds :data:`SINGLE_RANGE`, or beta or a value is not finite.
 
@@ -429,8 +430,8 @@ def comparison_gain_bounds(
     >>> rng = np.random.default_rng(0)
     >>> values = rng.normal(size=(2000, 70))                          # values[reward, trajectory]
     >>> weights = np.full(2000, 1 / 2000)
-    >>> low, high, pairs = comparison_gain_bounds(values, weights, 1.0, np.arange(70))
-    >>> gains, _ = comparison_gains(values, weights, 1.0, np.arange(70))
+    >>> low, high = comparison_gain_bounds(values, weights, 1.0, np.arange(70))
+    >>> gains, pairs = comparison_gains(values, weights, 1.0, np.arange(70))
     >>> bool(np.all((low <= gains) & (gains <= high))), bool((high - low).max() < 0.01)
     (True, True)
     >>> contenders = high >= low.max()          # the only pairs that can be the best
@@ -465,12 +466,11 @@ def comparison_gain_bounds(
     highest = np.clip(mass + mass_error, 0.0, total)
     at_ends = _mass_entropy(lowest, total), _mass_entropy(highest, total)
     half = 0.5 * total
-    peak = np.where((lowest <= half) & (half <= highest), _mass_entropy(np.array(half), total),
-                    np.maximum(*at_ends))
+    most = _mass_entropy(np.array(half), total)
+    peak = np.where((lowest <= half) & (half <= highest), most, np.maximum(*at_ends))
     low = np.maximum(np.minimum(*at_ends) - entropy - entropy_error, 0.0)
-    high = np.maximum(peak - entropy + entropy_error, 0.0)
-    first, second = pair_indices(n_candidates)
-    return low, high, np.stack([candidates[first], candidates[second]], axis=1)
+    high = np.clip(peak - entropy + entropy_error, 0.0, most)
+    return low, high
 
 
 def _mass_entropy(mass: np.ndarray, total: float) -> np.ndarray:

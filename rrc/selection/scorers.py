@@ -330,8 +330,7 @@ class InformationGain(_SoftScorer):
         (:func:`rrc.selection.comparison_gain_bounds`); None for every other batch."""
         if batch.model != CHOICE or batch.pair_candidates is None:
             return None
-        found = comparison_gain_bounds(values, weights, batch.beta, batch.pair_candidates)
-        return None if found is None else found[:2]
+        return comparison_gain_bounds(values, weights, batch.beta, batch.pair_candidates)
 
 
 class SoftVolumeRemoval(_SoftScorer):
