@@ -90,6 +90,10 @@ nav:
       - rrc.reward_space: reference/rrc.reward_space.md
       - rrc.selection: reference/rrc.selection.md
       - rrc.selection.kernels: reference/rrc.selection.kernels.md
+      - rrc.selection.kernels.counts: reference/rrc.selection.kernels.counts.md
+      - rrc.selection.kernels.gains: reference/rrc.selection.kernels.gains.md
+      - rrc.selection.kernels.pair_gains: reference/rrc.selection.kernels.pair_gains.md
+      - rrc.selection.kernels.decisions: reference/rrc.selection.kernels.decisions.md
       - rrc.selection.batch: reference/rrc.selection.batch.md
       - rrc.selection.scorers: reference/rrc.selection.scorers.md
       - rrc.selection.candidates: reference/rrc.selection.candidates.md

@@ -34,9 +34,9 @@ The tie rule, at each option's own scale: in the beta = +inf limit a reachable o
 with the row's best value ``top`` when ``top - values[c] <= TIE_TOLERANCE * max(|top|,
 |values[c]|)`` (at -inf the same with the row's least value). Whether c is tied depends on c and
 the best value only, so no other option changes it, and for two options it is the pairwise rule
-of :func:`rrc.selection.kernels.comparison_counts`. Identical trajectories reached through different
-floating-point paths (summed in another order, say) must count as one best answer, or a hard
-constraint would wrongly rule out rewards.
+of :func:`rrc.selection.kernels.counts.comparison_counts`. Identical trajectories reached
+through different floating-point paths (summed in another order, say) must count as one best
+answer, or a hard constraint would wrongly rule out rewards.
 
 Outside the tie band (``top - values[c]`` above the tolerance) the limit equals the limit of
 large finite beta: option c gets probability 0 at +inf and ``exp(-beta (top - values[c]))``
@@ -94,7 +94,7 @@ def _limit_log_probabilities(values: np.ndarray, sign: float) -> np.ndarray:
 
     Ties by the rule of :data:`TIE_TOLERANCE`: ``best - v <= TIE_TOLERANCE * max(|best|, |v|)``
     (oriented by ``sign``), written as ``(best - tolerance) - v <= 0`` like
-    :func:`rrc.selection.kernels.comparison_counts`, so the two agree to the last bit.
+    :func:`rrc.selection.kernels.counts.comparison_counts`, so the two agree to the last bit.
     """
     tied = _limit_tied(values, sign)
     count = tied.sum(axis=-1, keepdims=True)

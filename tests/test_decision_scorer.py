@@ -16,10 +16,10 @@ from rrc.selection import (
     best_query,
     expected_regret_reduction,
     information_gain,
-    kernels,
     optimal_plan_information,
     plan_table,
 )
+from rrc.selection.kernels import decisions
 
 MODELS = [  # (model, choices per query, beta)
     (CHOICE, 2, 2.0),
@@ -133,7 +133,7 @@ def test_chunks_of_queries_give_the_same_scores(monkeypatch):
     log_probabilities = batch.log_probabilities(batch.values(rewards))
     plan_values = np.einsum("rf,spf->rsp", rewards, plan_table(plans))
     whole = expected_regret_reduction(log_probabilities, weights, plan_values)
-    monkeypatch.setattr(kernels, "_PLAN_BLOCK_ELEMENTS", 1)  # one query at a time
+    monkeypatch.setattr(decisions, "_PLAN_BLOCK_ELEMENTS", 1)  # one query at a time
     np.testing.assert_allclose(expected_regret_reduction(log_probabilities, weights, plan_values),
                                whole, rtol=1e-12, atol=1e-15)
 

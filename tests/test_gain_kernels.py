@@ -30,12 +30,12 @@ from rrc.selection import candidate_pool, comparison_candidates
 from rrc.selection.kernels import (
     FACTORED_ENTRIES,
     SINGLE_RANGE,
-    _log_groups,
     comparison_gain_bounds,
     comparison_gains,
     information_gain,
     query_gains,
 )
+from rrc.selection.kernels.pair_gains import _log_groups
 
 seeds = st.integers(0, 2**32 - 1)
 betas = st.one_of(

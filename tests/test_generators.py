@@ -28,13 +28,13 @@ from rrc.selection import (
     SampledCandidates,
     best_query,
     candidate_queries,
-    kernels,
 )
 from rrc.selection.kernels import (
     FACTORED_ENTRIES,
     FACTORED_RANGE,
     comparison_gains,
     information_gain,
+    pair_gains,
 )
 
 
@@ -237,8 +237,8 @@ def test_factored_comparison_gains_equal_the_general_path_over_any_thread_count(
 def test_the_factored_form_serves_large_narrow_problems_and_the_sigmoid_form_the_rest(
         monkeypatch):
     factored_calls = []
-    factored = kernels._factored_pair_sums
-    monkeypatch.setattr(kernels, "_factored_pair_sums",
+    factored = pair_gains._factored_pair_sums
+    monkeypatch.setattr(pair_gains, "_factored_pair_sums",
                         lambda *args: factored_calls.append(1) or factored(*args))
     rng = np.random.default_rng(0)
     n_candidates = 64
