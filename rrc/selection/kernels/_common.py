@@ -27,7 +27,7 @@ def _check_weights(weights: np.ndarray, values: np.ndarray) -> np.ndarray:
     weights = np.asarray(weights, dtype=float)
     if values.shape[:1] != weights.shape:
         raise ValueError(
-            f"weights {weights.shape} must match the reward axis of log_probabilities "
-            f"{values.shape}"
+            f"weights: got shape {weights.shape}; allowed: {values.shape[:1]}, one weight per "
+            f"reward of the first axis of the {values.shape} array"
         )
     return weights

@@ -194,8 +194,8 @@ def query_gains(values: np.ndarray, weights: np.ndarray, beta: float) -> np.ndar
     values = np.asarray(values, dtype=float)
     if values.ndim < 2 or values.shape[-1] == 0:
         raise ValueError(
-            f"values must be (rewards, ..., choices) with at least one choice; got shape "
-            f"{values.shape}"
+            f"values: got shape {values.shape}; allowed: (rewards, ..., choices) with at least "
+            "one choice"
         )
     weights = _check_weights(weights, values)
     if not _fast_gain_applies(values, beta):
