@@ -94,12 +94,12 @@ nav:
       - rrc.selection.kernels.gains: reference/rrc.selection.kernels.gains.md
       - rrc.selection.kernels.pair_gains: reference/rrc.selection.kernels.pair_gains.md
       - rrc.selection.kernels.decisions: reference/rrc.selection.kernels.decisions.md
-      - rrc.selection.batch: reference/rrc.selection.batch.md
+      - rrc.selection.query_batch: reference/rrc.selection.query_batch.md
       - rrc.selection.scorers: reference/rrc.selection.scorers.md
       - rrc.selection.candidates: reference/rrc.selection.candidates.md
       - rrc.selection.generators: reference/rrc.selection.generators.md
       - rrc.selection.best: reference/rrc.selection.best.md
-      - rrc.selection.batch_selection: reference/rrc.selection.batch_selection.md
+      - rrc.selection.best_batch: reference/rrc.selection.best_batch.md
       - rrc.learning: reference/rrc.learning.md
       - rrc.meta: reference/rrc.meta.md
       - rrc.misspecification: reference/rrc.misspecification.md

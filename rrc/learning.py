@@ -28,8 +28,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rrc.feedback import Feedback, check_beta
-from rrc.selection.batch import check_query
 from rrc.selection.best import ScoredQuery
+from rrc.selection.query_batch import check_query
 
 __all__ = ["RationalHuman", "BoltzmannHuman", "LearningRun", "active_learning"]
 

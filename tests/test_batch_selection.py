@@ -1,4 +1,4 @@
-"""k queries at once (rrc.selection.batch_selection) against a loop over answer combinations.
+"""k queries at once (rrc.selection.best_batch) against a loop over answer combinations.
 
 The reference of a batch's information is the mutual information of the reward and all the
 answers, summed over every (reward, answer combination) in plain Python:

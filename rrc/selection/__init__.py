@@ -5,8 +5,8 @@ importing only the ones above it in this list:
 
 1. :mod:`rrc.selection.kernels`: Eq. 1 turned into remaining counts (hard constraints) and
    information gains (soft beliefs), on ``values[reward, ..., choice]`` arrays;
-2. :mod:`rrc.selection.batch`: :class:`QueryBatch`, many queries of one kind over one table of
-   groundings (a compact container of unanswered Feedback);
+2. :mod:`rrc.selection.query_batch`: :class:`QueryBatch`, many queries of one kind over one
+   table of groundings (a compact container of unanswered Feedback);
 3. :mod:`rrc.selection.scorers`: the :class:`Scorer` protocol and :class:`HardVolumeRemoval`,
    :class:`InformationGain`, :class:`SoftVolumeRemoval`, :class:`RandomScorer`, and the
    decision-aware :class:`ExpectedRegretReduction` (the expected reduction in the regret of the
@@ -20,7 +20,7 @@ importing only the ones above it in this list:
    method over a continuous parameter space);
 6. :mod:`rrc.selection.best`: :func:`best_query`, the best candidate and its score, with an
    optional cost per kind;
-7. :mod:`rrc.selection.batch_selection`: :func:`best_queries`, k queries at once (greedy
+7. :mod:`rrc.selection.best_batch`: :func:`best_queries`, k queries at once (greedy
    conditional information gain, or a determinantal point process).
 
 Examples
@@ -36,14 +36,13 @@ Examples
 ('demonstration', True, True)
 """
 
-from rrc.selection.batch import QueryBatch
-from rrc.selection.batch_selection import (
+from rrc.selection.best import COST_MODES, ScoredQuery, best_query
+from rrc.selection.best_batch import (
     SELECTION_METHODS,
     batch_information_gain,
     best_queries,
     query_similarity,
 )
-from rrc.selection.best import COST_MODES, ScoredQuery, best_query
 from rrc.selection.candidates import (
     TRAJECTORY_KINDS,
     QuerySet,
@@ -72,6 +71,7 @@ from rrc.selection.kernels import (
     query_gains,
     remaining_counts,
 )
+from rrc.selection.query_batch import QueryBatch
 from rrc.selection.scorers import (
     ExpectedRegretReduction,
     HardVolumeRemoval,

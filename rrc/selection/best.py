@@ -9,7 +9,7 @@ from typing import NamedTuple
 import numpy as np
 
 from rrc.feedback import Feedback
-from rrc.selection.batch import QueryBatch, batch_key, check_query
+from rrc.selection.query_batch import QueryBatch, batch_key, check_query
 from rrc.selection.scorers import Scorer
 
 __all__ = ["ScoredQuery", "best_query", "COST_MODES"]

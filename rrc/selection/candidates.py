@@ -28,8 +28,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from rrc.selection.batch import QueryBatch
 from rrc.selection.kernels import optimal_indicator
+from rrc.selection.query_batch import QueryBatch
 
 __all__ = [
     "QuerySet",

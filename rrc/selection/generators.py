@@ -54,8 +54,8 @@ import numpy as np
 
 from rrc.feedback import Feedback, check_beta
 from rrc.reward_space import check_count, check_rng
-from rrc.selection.batch import QueryBatch
 from rrc.selection.candidates import candidate_queries
+from rrc.selection.query_batch import QueryBatch
 
 __all__ = [
     "CandidateGenerator",

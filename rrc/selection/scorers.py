@@ -110,7 +110,6 @@ import numpy as np
 
 from rrc.answers import CHOICE, MAX_ANSWERS, Ranking
 from rrc.feedback import KINDS
-from rrc.selection.batch import QueryBatch
 from rrc.selection.kernels import (
     answer_remaining_counts,
     comparison_gain_bounds,
@@ -125,6 +124,7 @@ from rrc.selection.kernels import (
     query_gains,
     remaining_counts,
 )
+from rrc.selection.query_batch import QueryBatch
 
 __all__ = [
     "Scorer",
