@@ -106,10 +106,10 @@ nav:
       - rrc.metrics: reference/rrc.metrics.md
       - rrc.stats: reference/rrc.stats.md
       - rrc.io: reference/rrc.io.md
-      - rrc.envs.gridworld: reference/rrc.envs.gridworld.md
-      - rrc.envs.planning: reference/rrc.envs.planning.md
-      - rrc.envs.grid_feedback: reference/rrc.envs.grid_feedback.md
-      - rrc.envs.lava: reference/rrc.envs.lava.md
-      - rrc.envs.arm_kinematics: reference/rrc.envs.arm_kinematics.md
-      - rrc.envs.arm_features: reference/rrc.envs.arm_features.md
-      - rrc.envs.arm_planning: reference/rrc.envs.arm_planning.md
+      - rrc.envs.gridworld.world: reference/rrc.envs.gridworld.world.md
+      - rrc.envs.gridworld.planning: reference/rrc.envs.gridworld.planning.md
+      - rrc.envs.gridworld.feedback: reference/rrc.envs.gridworld.feedback.md
+      - rrc.envs.gridworld.lava: reference/rrc.envs.gridworld.lava.md
+      - rrc.envs.arm.kinematics: reference/rrc.envs.arm.kinematics.md
+      - rrc.envs.arm.features: reference/rrc.envs.arm.features.md
+      - rrc.envs.arm.planning: reference/rrc.envs.arm.planning.md

@@ -19,13 +19,13 @@ from pipelines.fig2.scenes import (
     optimize_design,
     screen_training_combination,
 )
-from rrc.envs.arm_features import (
+from rrc.envs.arm.features import (
     ArmEnvironment,
     trajectory_features,
     trajectory_features_with_gradient,
 )
-from rrc.envs.arm_kinematics import DH_A, DH_ALPHA, DH_D, FLANGE_D, JOINT_LOWER, JOINT_UPPER
-from rrc.envs.arm_planning import plan
+from rrc.envs.arm.kinematics import DH_A, DH_ALPHA, DH_D, FLANGE_D, JOINT_LOWER, JOINT_UPPER
+from rrc.envs.arm.planning import plan
 from rrc.reward_space import octant
 
 START = np.array([-1.0, 0.4, 0.0, -2.0, 0.0, 2.4, 0.8])

@@ -14,7 +14,7 @@ import numpy as np
 from benchmarks._timing import compare
 from rrc import meta
 from rrc import misspecification as mis
-from rrc.envs import lava
+from rrc.envs.gridworld import lava
 from rrc.reward_space import circle
 
 

@@ -1,12 +1,12 @@
 """Planning batched over the reward space against a loop over rewards, on a Figure 3 world.
 
-``python -m benchmarks planning``. The fast kernel is :func:`rrc.envs.planning.plan`: value
-iteration for a chunk of rewards at once on padded arrays (the four neighbours as shifted
-slices), on the region the trajectories can reach, and rollouts of all rewards in lock-step.
-The reference plans one reward at a time the way one writes it for a single reward:
-finite-horizon value iteration over a neighbour table of the whole grid (vectorized over
-cells), then a greedy walk from the start. Both use the same dynamics and return (D-7); they
-agree on every reward's optimal return.
+``python -m benchmarks planning``. The fast kernel is
+:func:`rrc.envs.gridworld.planning.plan`: value iteration for a chunk of rewards at once on
+padded arrays (the four neighbours as shifted slices), on the region the trajectories can
+reach, and rollouts of all rewards in lock-step. The reference plans one reward at a time the
+way one writes it for a single reward: finite-horizon value iteration over a neighbour table of
+the whole grid (vectorized over cells), then a greedy walk from the start. Both use the same
+dynamics and return (D-7); they agree on every reward's optimal return.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import numpy as np
 
 from benchmarks._timing import compare
 from rrc.envs.gridworld import make_gridworlds
-from rrc.envs.planning import manhattan, plan
+from rrc.envs.gridworld.planning import manhattan, plan
 from rrc.reward_space import fibonacci_sphere
 
 N_REWARDS = 1_000

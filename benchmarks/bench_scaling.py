@@ -4,7 +4,7 @@
 on the ten start-goal pairs of one 25x25 world of Figure 3 (Xi with one noisy rollout per
 reward, as in Figure 4), each fast path against its reference in the same run:
 
-* planning: :func:`rrc.envs.planning.plan` on one pair against the per-reward loop of
+* planning: :func:`rrc.envs.gridworld.planning.plan` on one pair against the per-reward loop of
   ``bench_planning`` (timed on 500 evenly spaced rewards and scaled by N / 500: the loop is
   linear in N by construction; the two agree on those 500 rewards);
 * hard selection: :func:`pipelines.fig4.methods.select_hard` for comparisons and for
@@ -45,7 +45,7 @@ from pipelines import fig4
 from pipelines.fig4.methods import hard_query_features, select_hard, select_soft
 from rrc.belief import Belief, FeasibleSet
 from rrc.envs.gridworld import make_gridworlds
-from rrc.envs.planning import manhattan, plan, trajectory_library
+from rrc.envs.gridworld.planning import manhattan, plan, trajectory_library
 from rrc.feedback import Feedback
 from rrc.learning import BoltzmannHuman, active_learning
 from rrc.reward_space import fibonacci_sphere

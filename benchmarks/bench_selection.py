@@ -27,7 +27,7 @@ from pipelines.fig4.methods import hard_query_features, select_hard
 from rrc.belief import FeasibleSet
 from rrc.choice import TIE_TOLERANCE
 from rrc.envs.gridworld import make_gridworlds
-from rrc.envs.planning import trajectory_library
+from rrc.envs.gridworld.planning import trajectory_library
 from rrc.reward_space import fibonacci_sphere
 from rrc.selection import comparison_candidates, optimal_indicator
 

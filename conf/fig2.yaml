@@ -21,7 +21,7 @@ reward_space:
 
 proxy: [0.55, 0.55, 0.55]   # the designer's proxy weights; D-4: normalized to unit length
 
-optimizer:             # stands in for TrajOpt (rrc/envs/arm_planning.py)
+optimizer:             # stands in for TrajOpt (rrc/envs/arm/planning.py)
   n_waypoints: 12      # including the fixed start and goal
   pool_thetas: 6       # the pool of an environment holds the local optima, from every
                        # initialization, of the first pool_thetas thetas of a fixed nested design

@@ -1,5 +1,5 @@
 # Figure 6 across lava scenes: the beta_0* = 0 regret change and the KL of one feedback event on
-# random scenes (rrc.envs.lava.random_scene), the committed scenes of env.scenes marked.
+# random scenes (rrc.envs.gridworld.lava.random_scene), the committed scenes of env.scenes marked.
 #   make fig6_scenes   # = a Hydra multirun over generator.corrections, merged by the aggregator:
 #   python -m pipelines.fig6_scenes -m generator.corrections=2,3,5 hydra/launcher=joblib \
 #       n_jobs=1 hydra.sweep.dir=outputs/multiruns/fig6_scenes/make
@@ -29,7 +29,7 @@ robot:
     num: 5
   decision_rules: [posterior, map, mean]   # rrc.misspecification.DECISION_RULES, all scored
 
-generator:               # rrc.envs.lava.random_scene; scene i draws from the i-th task stream
+generator:               # rrc.envs.gridworld.lava.random_scene; scene i draws from the i-th task stream
   n_scenes: 40
   corrections: [2, 3, 5] # k: a list (one run) or a number (make fig6_scenes: a job per k)
   rows: {low: 5, high: 7}

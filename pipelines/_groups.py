@@ -195,9 +195,9 @@ class Trajectories(Schema):
 
 
 class RGBWorlds(Group):
-    """conf/env/rgb_worlds.yaml; the values are ``rrc.envs.gridworld.check_gridworlds``'."""
+    """conf/env/rgb_worlds.yaml; the values are ``rrc.envs.gridworld.world.check_gridworlds``'."""
 
-    target: Literal["rrc.envs.gridworld.make_gridworlds"] = Field(alias="_target_")
+    target: Literal["rrc.envs.gridworld.world.make_gridworlds"] = Field(alias="_target_")
     height: int
     width: int
     n_train: int
@@ -221,7 +221,7 @@ Joints = Annotated[list[float], AfterValidator(exactly(7))]
 class ArmScene(_Built):
     """An option of conf/env/arm/ (the library checks the joint limits and the axis)."""
 
-    target: Literal["rrc.envs.arm_features.ArmEnvironment"] = Field(alias="_target_")
+    target: Literal["rrc.envs.arm.features.ArmEnvironment"] = Field(alias="_target_")
     name: str
     table_height: float
     human_position: Vector3

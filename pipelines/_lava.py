@@ -4,7 +4,7 @@ tasks' shared context.
 
 Not a pipeline: the pipelines import it, so that none imports another. The scenes and layouts
 themselves are built by the library: ``instantiate`` of the ``env`` node calls
-``rrc.envs.lava.make_lava`` on the config's plain values.
+``rrc.envs.gridworld.lava.make_lava`` on the config's plain values.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from pydantic import Field, model_validator
 
 from pipelines._framework import Base, Beta, ConfigError, Group, Schema, at_most, ordered
 from pipelines._groups import RewardSpace2D, build_reward_space, draw_ground_truths
-from rrc.envs import lava
+from rrc.envs.gridworld import lava
 from rrc.misspecification import DECISION_RULES
 
 PAPER_BETA0_STAR = (0.0, 2.5, 5.0, 7.5)
@@ -42,7 +42,7 @@ class LavaScene(Schema):
 class Lava(Group):
     """The lava world, an ``env`` option (conf/env/lava_paper.yaml): every map and path builds."""
 
-    target: Literal["rrc.envs.lava.make_lava"] = Field(alias="_target_")
+    target: Literal["rrc.envs.gridworld.lava.make_lava"] = Field(alias="_target_")
     horizon: int = Field(ge=1)
     goal_scale: float = Field(gt=0.0)
     scenes: dict[str, LavaScene] = Field(min_length=1)

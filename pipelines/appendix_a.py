@@ -79,7 +79,7 @@ def gridworld_values(spec: dict, rng: np.random.Generator) -> np.ndarray:
     rewards plus ``n_noisy`` noisy rollouts each (as in Figure 4's Xi), deduplicated.
     Shape (choice,)."""
     from rrc.envs.gridworld import make_gridworld
-    from rrc.envs.planning import trajectory_library
+    from rrc.envs.gridworld.planning import trajectory_library
     from rrc.reward_space import fibonacci_sphere
 
     height, width = spec["height"], spec["width"]

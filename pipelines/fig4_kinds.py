@@ -2,7 +2,7 @@
 
 Figure 4's soft setting (a Boltzmann belief over the Fibonacci sphere, a Boltzmann human,
 greedy information gain, Appendix C), with candidate queries of every kind of Table 1 that a
-query set grounds (:mod:`rrc.envs.grid_feedback`, D-21): "all_kinds" chooses among the kinds
+query set grounds (:mod:`rrc.envs.gridworld.feedback`, D-21): "all_kinds" chooses among the kinds
 of ``all_kinds``, against Figure 4's demonstrations, comparisons and both, all four on the same
 trajectory libraries and through the same :func:`rrc.selection.best_query` (``costs`` per kind
 subtracted from the gain, for every method). A fifth method, "all_kinds_decision" (D-30), asks
@@ -63,8 +63,8 @@ from pipelines._lazy import lazy
 from pipelines._summary import summarize
 from rrc import metrics
 from rrc.belief import Belief
-from rrc.envs.grid_feedback import GROUNDED_KINDS, GridFeedbackEnvironment
-from rrc.envs.planning import manhattan, plan, trajectory_library
+from rrc.envs.gridworld.feedback import GROUNDED_KINDS, GridFeedbackEnvironment
+from rrc.envs.gridworld.planning import manhattan, plan, trajectory_library
 from rrc.learning import BoltzmannHuman, active_learning
 from rrc.selection import (
     ExpectedRegretReduction,

@@ -47,7 +47,7 @@ from pipelines._lava import Lava, Robot, beta0_grid, build_lava, lava_resources
 from pipelines._lazy import lazy
 from rrc import meta, stats
 from rrc.belief import Belief
-from rrc.envs import lava
+from rrc.envs.gridworld import lava
 from rrc.feedback import Feedback
 from rrc.misspecification import expected_regret_under_rule
 

@@ -9,7 +9,7 @@ beta_0) the table holds, exactly over the human's answers (D-13, D-14;
 
 - ``kl``: E_{a ~ P(. | r*, beta_0*)} KL(P_{beta_0*}(r | a) || Q_{beta_0}(r | a));
 - ``expected_regret``: E_{a ~ P(. | r*, beta_0*)} sum_r regret(r*, r) Q_{beta_0}(r | a), regret
-  on the held-out layouts of ``env.held_out`` (``rrc.envs.lava.regret_matrix``).
+  on the held-out layouts of ``env.held_out`` (``rrc.envs.gridworld.lava.regret_matrix``).
 
 The figure averages over r* and the scenes: top row KL, bottom row expected regret, a column per
 beta_0*. ``make fig6`` runs one Hydra multirun job per beta_0* and merges them with

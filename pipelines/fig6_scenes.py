@@ -2,9 +2,9 @@
 
 Figure 6 (``pipelines.fig6``) scores one feedback event in each of the two committed scenes of
 Figure 5. This pipeline asks how its beta_0* = 0 column depends on the scene: it draws
-``generator.n_scenes`` random scenes (``rrc.envs.lava.random_scene``: start and goal on opposite
-sides, lava between them, the robot's straight path through it, off stopping before the lava,
-``generator.corrections`` corrections around or through it, goal progress scaled by
+``generator.n_scenes`` random scenes (``rrc.envs.gridworld.lava.random_scene``: start and goal
+on opposite sides, lava between them, the robot's straight path through it, off stopping before
+the lava, ``generator.corrections`` corrections around or through it, goal progress scaled by
 ``env.goal_scale``), and for each scene, each decision rule of ``robot.decision_rules`` and
 each of the ``n_ground_truths`` r* (the same as Figure 6's) computes, exactly over the human's
 answers at beta_0* (``human.beta0_star``, 0), the expected regret on the held-out layouts and
@@ -55,7 +55,7 @@ from pipelines._lava import (
 )
 from pipelines._lazy import lazy
 from rrc import stats
-from rrc.envs import lava
+from rrc.envs.gridworld import lava
 from rrc.misspecification import DECISION_RULES, event_sequence_curves
 
 pd = lazy("pandas")

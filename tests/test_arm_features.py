@@ -7,14 +7,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rrc.envs.arm_features import (
+from rrc.envs.arm.features import (
     ArmEnvironment,
     efficiency,
     end_effector_paths,
     trajectory_features,
     trajectory_features_with_gradient,
 )
-from rrc.envs.arm_kinematics import JOINT_LOWER, JOINT_UPPER
+from rrc.envs.arm.kinematics import JOINT_LOWER, JOINT_UPPER
 
 START = np.array([-1.0, 0.4, 0.0, -2.0, 0.0, 2.4, 0.8])
 GOAL = np.array([1.0, 0.4, 0.0, -2.0, 0.0, 2.4, 0.8])

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from rrc.envs.arm_kinematics import (
+from rrc.envs.arm.kinematics import (
     DH_A,
     DH_D,
     FLANGE_D,

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rrc.envs.arm_features import ArmEnvironment, trajectory_features
-from rrc.envs.arm_kinematics import within_joint_limits
-from rrc.envs.arm_planning import (
+from rrc.envs.arm.features import ArmEnvironment, trajectory_features
+from rrc.envs.arm.kinematics import within_joint_limits
+from rrc.envs.arm.planning import (
     TrajectoryPool,
     initial_trajectories,
     load_pool,

@@ -240,5 +240,5 @@ def test_the_old_lava_group_names_the_env_option(name):
 
     with pytest.raises(ConfigError, match="^lava: renamed; allowed: env=lava_paper"):
         check_overrides(CONF_DIR, name, ["lava=paper"])
-    assert composed(name, ()).env._target_ == "rrc.envs.lava.make_lava"
+    assert composed(name, ()).env._target_ == "rrc.envs.gridworld.lava.make_lava"
 

@@ -30,7 +30,7 @@ PAGES = sorted(path for path in DOCS.rglob("*.md") if DOCS / "snippets" not in p
 OUTLINES = {DOCS / "ARCHITECTURE.md"}
 BLOCK = re.compile(r"^```python\n(.*?)^```", re.S | re.M)
 INCLUDE = re.compile(r'^--8<-- "([^":]+)(?::([\w-]+))?"$')
-PUBLIC_FACADES = {"rrc.envs", "rrc.envs.arm"}  # re-exports only, no page
+PUBLIC_FACADES = {"rrc.envs", "rrc.envs.gridworld", "rrc.envs.arm"}  # re-exports only, no page
 # These start the pipelines' imports (Hydra, pandas, pydantic, matplotlib): seconds each.
 SLOW = {"my_figure.py", "my_figure_check.py"}
 

@@ -14,7 +14,7 @@ from pipelines.fig2.scenes import (
     perturb,
     search_scenes,
 )
-from rrc.envs.arm_features import ArmEnvironment
+from rrc.envs.arm.features import ArmEnvironment
 
 START = np.array([-1.0, 0.4, 0.0, -2.0, 0.0, 2.4, 0.8])
 GOAL = np.array([1.0, 0.4, 0.0, -2.0, 0.0, 2.4, 0.8])

@@ -21,7 +21,7 @@ from pipelines.fig2.study import (
     search_true_theta,
 )
 from rrc.choice import TIE_TOLERANCE
-from rrc.envs.arm_planning import plan, trajectory_distances
+from rrc.envs.arm.planning import plan, trajectory_distances
 from rrc.feedback import Feedback
 from rrc.reward_space import octant
 from rrc.selection import HardVolumeRemoval, QueryBatch

@@ -144,7 +144,7 @@ def test_invalid_configs_name_the_key(tmp_path, override, key):
 @pytest.mark.parametrize(
     ("override", "key"),
     [("+worlds=8", "worlds"), ("env.n_pairs=100000", "env.n_pairs"),
-     ("env._target_=rrc.envs.gridworld.make_gridworld", "env._target_")],
+     ("env._target_=rrc.envs.gridworld.world.make_gridworld", "env._target_")],
 )
 def test_invalid_fig3_configs_name_the_key(tmp_path, override, key):
     cfg = compose_config("fig3", ["experiment=fig3_smoke", f"paths.outputs={tmp_path}", override])
@@ -184,7 +184,7 @@ def test_hard_query_rows_give_the_same_demonstrations_as_the_whole_set():
     from pipelines.fig4.methods import hard_query_features
     from rrc.belief import FeasibleSet
     from rrc.envs.gridworld import make_gridworlds
-    from rrc.envs.planning import trajectory_library
+    from rrc.envs.gridworld.planning import trajectory_library
     from rrc.reward_space import fibonacci_sphere
     from rrc.selection import HardVolumeRemoval, QueryBatch, best_query
 

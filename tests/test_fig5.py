@@ -19,7 +19,7 @@ from conftest import smoke_config  # noqa: E402
 
 from pipelines import _lava, fig5  # noqa: E402
 from pipelines._framework import ConfigError  # noqa: E402
-from rrc.envs import lava  # noqa: E402
+from rrc.envs.gridworld import lava  # noqa: E402
 from rrc.reward_space import circle  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -119,7 +119,7 @@ def test_plot_draws_every_panel(smoke_tables):
         ("env.horizon=3", "env: layout 'every_correction_crosses_lava': a path of 6 steps"),
         ("env.scenes.a_correction_avoids_lava.stop_step=40", "env"),
         ("+lava.horizon=3", "lava: renamed"),
-        ("env=rgb_worlds", "env._target_: got 'rrc.envs.gridworld.make_gridworlds'"),
+        ("env=rgb_worlds", "env._target_: got 'rrc.envs.gridworld.world.make_gridworlds'"),
         ("~env.held_out", "env.held_out: missing"),
     ],
 )

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from rrc.choice import log_choice_probabilities
 from rrc.envs.gridworld import make_gridworlds
-from rrc.envs.planning import (
+from rrc.envs.gridworld.planning import (
     _padded,
     manhattan,
     plan,
@@ -176,7 +176,7 @@ def test_query_gains_reject_mismatched_weights_and_empty_choice_sets():
 
 
 def looped_value_iteration(world, cell_reward, goal, horizon):
-    """W_t for one reward, cell by cell (the recursion of rrc.envs.planning)."""
+    """W_t for one reward, cell by cell (the recursion of rrc.envs.gridworld.planning)."""
     height, width = world.shape
     values = np.full((horizon + 1, height * width), -np.inf)
     values[0, goal] = 0.0

@@ -1,5 +1,5 @@
-"""rrc.envs.grid_feedback: each grounding (D-21) against a hand computation on a tiny world, the
-libraries against the planner, and candidates of every kind scored finite."""
+"""rrc.envs.gridworld.feedback: each grounding (D-21) against a hand computation on a tiny
+world, the libraries against the planner, and candidates of every kind scored finite."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from rrc.belief import Belief
-from rrc.envs.grid_feedback import GROUNDED_KINDS, GridFeedbackEnvironment
 from rrc.envs.gridworld import GridWorld, make_gridworlds
-from rrc.envs.planning import TrajectoryLibrary, Walk, manhattan, plan, trajectory_library
+from rrc.envs.gridworld.feedback import GROUNDED_KINDS, GridFeedbackEnvironment
+from rrc.envs.gridworld.planning import TrajectoryLibrary, Walk, manhattan, plan, trajectory_library
 from rrc.feedback import Feedback
 from rrc.reward_space import fibonacci_sphere
 from rrc.selection import (

@@ -12,7 +12,7 @@ from rrc.envs.gridworld import (
     make_gridworlds,
     sample_start_goal_pairs,
 )
-from rrc.envs.planning import (
+from rrc.envs.gridworld.planning import (
     manhattan,
     plan,
     rollouts,

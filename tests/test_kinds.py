@@ -11,9 +11,9 @@ from scipy.special import expit
 
 import rrc
 from rrc.answers import Weighted
-from rrc.envs.grid_feedback import BEYOND_TABLE_1, GridFeedbackEnvironment
 from rrc.envs.gridworld import make_gridworlds
-from rrc.envs.planning import trajectory_library
+from rrc.envs.gridworld.feedback import BEYOND_TABLE_1, GridFeedbackEnvironment
+from rrc.envs.gridworld.planning import trajectory_library
 from rrc.feedback import KINDS, Feedback
 
 RNG = np.random.default_rng(11)

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rrc import meta
-from rrc.envs import lava
+from rrc.envs.gridworld import lava
 from rrc.reward_space import circle
 
 SCENES = lava.figure5_scenes()

@@ -11,8 +11,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_importing_rrc_loads_neither_pandas_nor_matplotlib_nor_config_tools():
-    modules = ("rrc", "rrc.envs.gridworld", "rrc.envs.planning", "rrc.envs.grid_feedback",
-               "rrc.envs.lava", "rrc.envs.arm", "rrc.meta", "rrc.misspecification", "rrc.stats")
+    modules = ("rrc", "rrc.envs.gridworld", "rrc.envs.gridworld.planning",
+               "rrc.envs.gridworld.feedback", "rrc.envs.gridworld.lava", "rrc.envs.arm",
+               "rrc.meta", "rrc.misspecification", "rrc.stats")
     code = (f"import sys\nfor name in {modules!r}: __import__(name)\n"
             "print(sorted(m for m in ('pandas', 'matplotlib', 'hydra', 'omegaconf', 'pydantic', "
             "'joblib') if m in sys.modules))")
@@ -36,7 +37,8 @@ def test_experiments_are_not_in_the_library():
     """Figure code lives with its pipeline: no module of rrc names a figure's methods or study."""
     library = {path.relative_to(ROOT / "rrc").as_posix() for path in (ROOT / "rrc").rglob("*.py")}
     assert not {name for name in library if name.startswith("plotting/")}
-    assert not {"active.py", "envs/arm_study.py", "envs/arm_scenes.py"} & library
+    assert not {"active.py", "envs/arm_study.py", "envs/arm_scenes.py", "envs/arm/study.py",
+                "envs/arm/scenes.py"} & library
 
 
 def test_one_definition_of_the_config_folder():

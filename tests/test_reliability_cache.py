@@ -24,9 +24,9 @@ from omegaconf import OmegaConf
 
 from pipelines import _tasks, fig2, fig5
 from pipelines._tasks import run_tasks
-from rrc.envs import arm_planning as planning
-from rrc.envs.arm_features import ArmEnvironment
-from rrc.envs.arm_kinematics import N_JOINTS
+from rrc.envs.arm import planning
+from rrc.envs.arm.features import ArmEnvironment
+from rrc.envs.arm.kinematics import N_JOINTS
 
 FIGURE = "reliability_cache_test"
 

@@ -38,10 +38,11 @@ def _one_error_line(finished) -> str:
 def test_a_glob_sweep_expands_to_every_option_of_its_group():
     configs = job_configs(CONF_DIR, "fig6", ["-m", "experiment=fig6_smoke", "env=glob(*)"])
     targets = sorted(cfg.env._target_ for cfg in configs)
-    assert targets == ["rrc.envs.gridworld.make_gridworlds", "rrc.envs.lava.make_lava"]
+    assert targets == ["rrc.envs.gridworld.lava.make_lava",
+                       "rrc.envs.gridworld.world.make_gridworlds"]
     only_lava = job_configs(CONF_DIR, "fig6", ["-m", "env=glob(*,exclude=rgb*)", "seed=1,2"])
     assert [(cfg.env._target_, cfg.seed) for cfg in only_lava] == [
-        ("rrc.envs.lava.make_lava", 1), ("rrc.envs.lava.make_lava", 2)]
+        ("rrc.envs.gridworld.lava.make_lava", 1), ("rrc.envs.gridworld.lava.make_lava", 2)]
 
 
 def test_a_glob_over_presets_composes_each_of_them():
@@ -54,7 +55,7 @@ def test_a_glob_sweep_with_a_bad_option_stops_before_any_job(run_module, outputs
     finished = run_module("pipelines.fig6", "-m", "experiment=fig6_smoke", "env=glob(*)",
                           "n_jobs=1")
     line = _one_error_line(finished)
-    assert line.startswith("error: env._target_: got 'rrc.envs.gridworld.make_gridworlds'")
+    assert line.startswith("error: env._target_: got 'rrc.envs.gridworld.world.make_gridworlds'")
     assert "#0 :" not in finished.stdout + finished.stderr  # Hydra launched no job
     assert files_under(outputs_dir) == []  # no sweep folder
 

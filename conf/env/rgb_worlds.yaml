@@ -1,6 +1,6 @@
 # The eight RGB gridworlds of Figure 3 (D-6: colours are generated from `seed`);
 # instantiate gives (training worlds, held-out worlds).
-_target_: rrc.envs.gridworld.make_gridworlds
+_target_: rrc.envs.gridworld.world.make_gridworlds
 height: 25
 width: 25
 n_train: 4                # used for queries

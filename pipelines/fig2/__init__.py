@@ -2,8 +2,8 @@
 
 Appendix B, in the constraint interpretation. Four environments (``conf/env/arm/``, two for
 training and two for testing) each get a pool of locally optimal trajectories: the optimizer of
-``rrc.envs.arm_planning`` (standing in for TrajOpt) run for the first ``optimizer.pool_thetas``
-thetas of a fixed nested design on the octant (``arm_planning.pool_design``) from the straight
+``rrc.envs.arm.planning`` (standing in for TrajOpt) run for the first ``optimizer.pool_thetas``
+thetas of a fixed nested design on the octant (``planning.pool_design``) from the straight
 line and every detour. The pools are cached on disk under
 ``<paths.outputs>/cache/arm/<hash>.npz``, keyed by the environment and the optimizer settings,
 and built in joblib workers when missing. Every theta of the octant then plans by an argmin over
@@ -49,8 +49,8 @@ from pipelines._lazy import lazy
 from pipelines.fig2.scenes import make_study
 from pipelines.fig2.study import STAGES, Study, run_stages, search_true_theta
 from rrc import metrics
-from rrc.envs import arm_planning as planning
-from rrc.envs.arm_features import FEATURE_NAMES, ArmEnvironment, end_effector_paths
+from rrc.envs.arm import planning
+from rrc.envs.arm.features import FEATURE_NAMES, ArmEnvironment, end_effector_paths
 
 joblib = lazy("joblib")
 pd = lazy("pandas")

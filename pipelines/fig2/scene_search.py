@@ -135,7 +135,7 @@ def scene_yaml(environment, seed: int) -> str:
 
     return (f"# {environment.name}: chosen by `python -m pipelines.fig2.scene_search --seed "
             f"{seed}`.\n"
-            f"_target_: rrc.envs.arm_features.ArmEnvironment\n"
+            f"_target_: rrc.envs.arm.features.ArmEnvironment\n"
             f"name: {environment.name}\n"
             f"table_height: {float(environment.table_height):.10g}\n"
             f"human_position: {vector(np.round(environment.human_position, 6))}\n"

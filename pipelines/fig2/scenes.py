@@ -17,7 +17,7 @@ figure's story, the claims of ``pipelines/fig2``, checked by :func:`story` on a
   "is still a reasonably large set").
 
 Robustness is part of the criteria: a scene set passes only when the story holds for every pool
-size of ``pool_sizes`` (the pools are nested, ``arm_planning.pool_design``, so the pools of all
+size of ``pool_sizes`` (the pools are nested, ``planning.pool_design``, so the pools of all
 sizes come from one set of optimizations) and when every placement is moved a little
 (:func:`perturb`).
 
@@ -67,8 +67,8 @@ from pipelines.fig2.study import (
     run_stages,
     search_true_theta,
 )
-from rrc.envs.arm_features import ArmEnvironment
-from rrc.envs.arm_planning import (
+from rrc.envs.arm.features import ArmEnvironment
+from rrc.envs.arm.planning import (
     TrajectoryPool,
     initial_trajectories,
     optimize_for_thetas,

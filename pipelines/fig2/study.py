@@ -1,6 +1,6 @@
 """The Figure 2 case study: proxy reward, improvement and comparison as hard constraints.
 
-Everything here works on plain arrays, after the pools are built (``rrc.envs.arm_planning``):
+Everything here works on plain arrays, after the pools are built (``rrc.envs.arm.planning``):
 
 - ``thetas[theta, feature]``: the reward space, cost weights on the octant (reward ``-theta``,
   D-2);
@@ -23,7 +23,7 @@ answering as the human would), the pair minimizes the worst-case number kept.
 
 The simulated human answers for theta*: the comparison by the lower cost; the improvement of
 ``xi_R`` is the pooled trajectory nearest to ``xi_R`` in joint space among those theta* prefers
-(``arm_planning.minimal_improvements``). Improving to theta*'s optimal trajectory would teach
+(``planning.minimal_improvements``). Improving to theta*'s optimal trajectory would teach
 nothing here: after the proxy every feasible theta already plans that trajectory in the training
 environments, so the constraint would keep them all.
 
@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rrc.belief import FeasibleSet
-from rrc.envs.arm_planning import improvements_from_costs, minimal_improvements, plan
+from rrc.envs.arm.planning import improvements_from_costs, minimal_improvements, plan
 from rrc.feedback import Feedback
 from rrc.learning import RationalHuman, active_learning
 from rrc.selection import HardVolumeRemoval, QueryBatch, ScoredQuery, best_query
@@ -97,7 +97,7 @@ def proxy_mask(
 class MinimalEdit:
     """The human's improvement (the answer model of the improvement queries): the pooled
     trajectory nearest to ``xi_R`` in joint space among those of strictly lower cost
-    (``arm_planning.improvements_from_costs``), in each environment's pool.
+    (``planning.improvements_from_costs``), in each environment's pool.
 
     A :class:`rrc.selection.HardVolumeRemoval` ``improvement`` model: called with an
     improvement batch (whose ``source`` is its environment) and ``values[theta, trajectory]``

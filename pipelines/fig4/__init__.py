@@ -14,8 +14,8 @@ metrics on the smallest set of rewards holding ``soft.credible_mass`` of the bel
 average regret as the belief's expectation.
 
 Speed (the whole figure at the paper's sizes takes about 20-30 s on two cores):
-planning is batched over the sphere (:mod:`rrc.envs.planning`), one job per world; the hard
-selection works on the rows of Xi that can matter to it
+planning is batched over the sphere (:mod:`rrc.envs.gridworld.planning`), one job per world; the
+hard selection works on the rows of Xi that can matter to it
 (:func:`pipelines.fig4.methods.hard_query_features`, exact for demonstrations) and is
 memoized per worker by feasible mask, since the query depends on the feasible set alone and
 many r* share their first sets; the soft selection is memoized the same way by belief (every
@@ -71,7 +71,7 @@ from pipelines._summary import summarize
 from pipelines.fig4.methods import hard_query_features, reported_score, select_hard, select_soft
 from rrc import metrics
 from rrc.belief import Belief, FeasibleSet
-from rrc.envs.planning import trajectory_library
+from rrc.envs.gridworld.planning import trajectory_library
 from rrc.learning import active_learning
 from rrc.selection import InformationGain, RandomScorer, ScoredQuery, candidate_pool
 
@@ -152,8 +152,8 @@ def plan_world(world, rewards: np.ndarray, trajectories: Trajectories,
                seed: np.random.SeedSequence, noisy: bool = True):
     """Trajectory sets of every pair of one world, the rows of each shuffled by its seed (the
     order in which comparison candidates are filled, see :mod:`rrc.selection.candidates`):
-    the library's rows in their canonical order (:meth:`~rrc.envs.planning.TrajectoryLibrary.
-    ordered_by_features`), then permuted.
+    the library's rows in their canonical order
+    (:meth:`~rrc.envs.gridworld.planning.TrajectoryLibrary.ordered_by_features`), then permuted.
 
     ``noisy=False`` (the held-out worlds, which need each reward's optimal trajectory only)
     skips the noisy rollouts: the optimal features are the same either way.

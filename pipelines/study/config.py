@@ -28,7 +28,7 @@ from pipelines._framework import (
 from pipelines._groups import Circle, Human, RGBWorlds, Sampled3, Scorer, Sphere, Trajectories
 from pipelines._lava import Lava
 from pipelines._resources import Resources
-from rrc.envs.grid_feedback import GROUNDED_KINDS
+from rrc.envs.gridworld.feedback import GROUNDED_KINDS
 from rrc.selection import COST_MODES, InformationGain
 
 PARTICIPANT_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
@@ -52,7 +52,7 @@ def participant_id(value: str) -> str:
 LAVA_KINDS = ("comparison", "demonstration", "correction", "off")
 RGB_KINDS = GROUNDED_KINDS[:8]
 """The kinds of Table 1 the RGB worlds ground, each with a form on the page (the kinds beyond
-Table 1, rrc.envs.grid_feedback's others, have none yet)."""
+Table 1, rrc.envs.gridworld.feedback's others, have none yet)."""
 """The kinds the lava world grounds (its scenes' off and correction, Figure 5; comparisons and
 demonstrations among the paths its rewards plan)."""
 SCHEDULES = ("best", "round_robin")

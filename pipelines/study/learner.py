@@ -38,8 +38,8 @@ from pipelines._lava import Lava, build_lava
 from pipelines._validation import ConfigError, check
 from pipelines.study.config import Config, GridBelief, config_hash, valid_participant
 from pipelines.study.worlds import GridStudyWorld, LavaStudyWorld
-from rrc.envs.grid_feedback import GridFeedbackEnvironment
-from rrc.envs.planning import trajectory_library
+from rrc.envs.gridworld.feedback import GridFeedbackEnvironment
+from rrc.envs.gridworld.planning import trajectory_library
 from rrc.io import (
     FeedbackFileError,
     FeedbackRecord,

@@ -6,7 +6,7 @@ world: the cells each choice's trajectory visits (a *walk*: flat cells ``row * c
 the set's grid), or a label and a colour. Two worlds:
 
 - :class:`GridStudyWorld` (``env=rgb_worlds``): the first ``query_sets_per_world`` pairs of each
-  training world, each a :class:`rrc.envs.grid_feedback.GridFeedbackEnvironment` (D-21). The
+  training world, each a :class:`rrc.envs.gridworld.feedback.GridFeedbackEnvironment` (D-21). The
   grid shown is the part of the world its paths can reach; the robot's plan is the library path
   best under the posterior-mean reward; regret is taken on these query sets.
 - :class:`LavaStudyWorld` (``env=lava_paper``): each scene of the lava world (Figure 5), whose
@@ -24,9 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rrc.envs import lava
-from rrc.envs.grid_feedback import GridFeedbackEnvironment
-from rrc.envs.planning import Walk
+from rrc.envs.gridworld import lava
+from rrc.envs.gridworld.feedback import GridFeedbackEnvironment
+from rrc.envs.gridworld.planning import Walk
 from rrc.feedback import Feedback
 
 WALK_KINDS = ("demonstration", "correction")

@@ -1,1 +1,2 @@
-"""Environments: RGB gridworlds, the lava gridworld and the 7-DoF arm."""
+"""Environments: the gridworlds (:mod:`rrc.envs.gridworld`: the RGB worlds of Figure 3 and the
+lava gridworld of Figures 5 and 6) and the 7-DoF arm of Figure 2 (:mod:`rrc.envs.arm`)."""

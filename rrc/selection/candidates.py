@@ -9,7 +9,7 @@ One builder, :func:`candidate_queries`, turns a list of *query sets* into the ba
 - any object with such a ``features`` array and a method ``queries(kind, belief, beta)``
   returning the candidate queries (``Feedback`` or ``QueryBatch``) of the other kinds it
   grounds (:class:`QuerySet`; the gridworlds'
-  :class:`rrc.envs.grid_feedback.GridFeedbackEnvironment` grounds corrections, off, language
+  :class:`rrc.envs.gridworld.feedback.GridFeedbackEnvironment` grounds corrections, off, language
   and more).
 
 Candidates come kind by kind in the order of ``kinds``, each kind set by set, so a tie in

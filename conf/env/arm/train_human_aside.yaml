@@ -2,7 +2,7 @@
 # right), the table low. Positions in metres in the robot's base frame (x forward, z up),
 # configurations in radians (Franka Panda joint order). Placement chosen by
 # `python -m pipelines.fig2.scene_search` (seed 0, its defaults; see conf/fig2.yaml).
-_target_: rrc.envs.arm_features.ArmEnvironment
+_target_: rrc.envs.arm.features.ArmEnvironment
 name: train_human_aside
 table_height: -0.18
 human_position: [0.89, -1.28, 0.0]

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rrc.envs.arm_kinematics import (
+from rrc.envs.arm.kinematics import (
     check_configurations,
     forward_kinematics,
     forward_kinematics_with_jacobian,
@@ -79,7 +79,7 @@ class ArmEnvironment:
             joints = np.asarray(getattr(self, name), dtype=float)
             if joints.shape != (7,) or not within_joint_limits(joints):
                 raise ValueError(f"{name}: got {joints.tolist()}; allowed: 7 joint angles within "
-                                 "the Franka Panda joint limits (rrc.envs.arm_kinematics."
+                                 "the Franka Panda joint limits (rrc.envs.arm.kinematics."
                                  f"JOINT_LOWER/UPPER; environment {self.name})")
             object.__setattr__(self, name, check_configurations(joints).reshape(7).copy())
 

@@ -45,7 +45,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from rrc.envs.gridworld import GridWorld
+from rrc.envs.gridworld.world import GridWorld
 
 MOVE_NAMES = ("up", "down", "left", "right")
 DEFAULT_CHUNK = 128
@@ -380,7 +380,7 @@ class TrajectoryLibrary:
     Attributes
     ----------
     world : GridWorld
-        The region of the world the paths can reach (:func:`rrc.envs.planning.reachable_region`).
+        The region of the world the paths can reach (:func:`reachable_region`).
     start, goal : int
         Flat cells of ``world``.
     horizon : int
@@ -454,7 +454,7 @@ def trajectory_library(
     --------
     >>> import numpy as np
     >>> from rrc.envs.gridworld import make_gridworlds
-    >>> from rrc.envs.planning import trajectory_library
+    >>> from rrc.envs.gridworld.planning import trajectory_library
     >>> from rrc.reward_space import fibonacci_sphere
     >>> (world, *_), _ = make_gridworlds(n_train=1, n_test=1, height=8, width=8, n_pairs=1,
     ...                                  min_pair_distance=5, seed=0)

@@ -1,6 +1,6 @@
 """Every kind of feedback of Table 1 that an RGB gridworld query set grounds (Figure 3's worlds).
 
-A query set is one (world, start, goal). Its :class:`rrc.envs.planning.TrajectoryLibrary`
+A query set is one (world, start, goal). Its :class:`rrc.envs.gridworld.planning.TrajectoryLibrary`
 keeps the *paths* of the optimal and noisy rollouts of a set of rewards (D-7 and D-9),
 deduplicated by features, so that feedback that looks inside a trajectory (a correction,
 turning the robot off, a segment) has cells to work on. :class:`GridFeedbackEnvironment` is a
@@ -52,7 +52,7 @@ from functools import cached_property
 
 import numpy as np
 
-from rrc.envs.planning import TrajectoryLibrary, Walk
+from rrc.envs.gridworld.planning import TrajectoryLibrary, Walk
 from rrc.feedback import Feedback
 from rrc.selection import QueryBatch
 
@@ -99,8 +99,8 @@ class GridFeedbackEnvironment:
     >>> import numpy as np
     >>> import rrc
     >>> from rrc.envs.gridworld import make_gridworlds
-    >>> from rrc.envs.grid_feedback import GridFeedbackEnvironment
-    >>> from rrc.envs.planning import trajectory_library
+    >>> from rrc.envs.gridworld.feedback import GridFeedbackEnvironment
+    >>> from rrc.envs.gridworld.planning import trajectory_library
     >>> (world, *_), _ = make_gridworlds(n_train=1, n_test=1, height=8, width=8, n_pairs=1,
     ...                                  min_pair_distance=5, seed=0)
     >>> rewards = rrc.fibonacci_sphere(100)

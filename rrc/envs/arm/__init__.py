@@ -1,10 +1,10 @@
 """The 7-DoF robot arm of Figure 2 (Appendix B): one import for its public API.
 
-- ``rrc.envs.arm_kinematics``: Franka Panda forward kinematics (modified DH), its Jacobian and
+- ``rrc.envs.arm.kinematics``: Franka Panda forward kinematics (modified DH), its Jacobian and
   joint limits;
-- ``rrc.envs.arm_features``: the environment (table, human, start, goal) and the cost features
+- ``rrc.envs.arm.features``: the environment (table, human, start, goal) and the cost features
   efficiency, table and human proximity (D-2, D-3) with their gradients;
-- ``rrc.envs.arm_planning``: the trajectory optimizer standing in for TrajOpt, the nested
+- ``rrc.envs.arm.planning``: the trajectory optimizer standing in for TrajOpt, the nested
   design of pool thetas, trajectory pools and the batched planner
   ``xi(theta) = argmin_{xi in T} theta . phi(xi)``.
 
@@ -12,21 +12,21 @@ Figure 2's case study (the stages, the search for theta*, the search of the scen
 experiment, not library code: it lives with its pipeline, ``pipelines/fig2/``.
 """
 
-from rrc.envs.arm_features import (
+from rrc.envs.arm.features import (
     FEATURE_NAMES,
     ArmEnvironment,
     end_effector_paths,
     trajectory_features,
     trajectory_features_with_gradient,
 )
-from rrc.envs.arm_kinematics import (
+from rrc.envs.arm.kinematics import (
     JOINT_LOWER,
     JOINT_UPPER,
     forward_kinematics,
     forward_kinematics_with_jacobian,
     within_joint_limits,
 )
-from rrc.envs.arm_planning import (
+from rrc.envs.arm.planning import (
     TrajectoryPool,
     improvements_from_costs,
     initial_trajectories,

@@ -3,7 +3,7 @@
 Stands in for TrajOpt (Appendix B): a trajectory is ``n_waypoints`` joint configurations with the
 first and last fixed to the environment's start and goal; the interior waypoints minimize the
 cost ``theta . phi(tau)`` (D-2) with the joint limits as bounds, by scipy's L-BFGS-B with the
-analytic gradient of ``rrc.envs.arm_features``, from several initializations (the straight line
+analytic gradient of ``rrc.envs.arm.features``, from several initializations (the straight line
 in joint space and detours through a displaced midpoint). The locally optimal trajectories of
 thetas of a fixed design (:func:`pool_design`) form the pool T of an environment, and the planned
 trajectory of every theta is ``xi(theta) = argmin_{xi in T} theta . phi(xi)``, one matrix product
@@ -28,13 +28,13 @@ from pathlib import Path
 
 import numpy as np
 
-from rrc.envs.arm_features import (
+from rrc.envs.arm.features import (
     N_FEATURES,
     ArmEnvironment,
     trajectory_features,
     trajectory_features_with_gradient,
 )
-from rrc.envs.arm_kinematics import JOINT_LOWER, JOINT_UPPER, N_JOINTS, within_joint_limits
+from rrc.envs.arm.kinematics import JOINT_LOWER, JOINT_UPPER, N_JOINTS, within_joint_limits
 from rrc.io import atomic_path
 
 PLASTIC_NUMBER = 1.324717957244746  # the real root of x^3 = x + 1

@@ -317,7 +317,7 @@ def make_lava(
 
     Examples
     --------
-    >>> from rrc.envs.lava import make_lava
+    >>> from rrc.envs.gridworld.lava import make_lava
     >>> scenes, held_out = make_lava(
     ...     horizon=6,
     ...     scenes={"tiny": {"map": ["S.LG", "...."], "robot": [[0, 0], [0, 3]], "stop_step": 1,

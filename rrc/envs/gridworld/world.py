@@ -19,7 +19,7 @@ Cells are indexed flat, ``cell = row * width + column``. Array conventions:
 ``colours[row, column, channel]``, ``cell_features[cell, channel]``,
 ``start_goal_pairs[pair, 2]`` (flat start cell, flat goal cell).
 
-The dynamics and the return (decision D-7) are in :mod:`rrc.envs.planning`.
+The dynamics and the return (decision D-7) are in :mod:`rrc.envs.gridworld.planning`.
 """
 
 from __future__ import annotations
