@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from benchmarks._timing import compare
+from pipelines._lava import figure5_scenes, held_out_layouts
 from rrc import meta
 from rrc.envs.gridworld import lava
 from rrc.reward_space import circle
@@ -65,7 +66,7 @@ def reference_expected_regret(frequencies, log_posteriors, regret_matrix) -> np.
 
 
 def main() -> dict:
-    types = lava.feedback_types(lava.figure5_scenes()["a_correction_avoids_lava"])
+    types = lava.feedback_types(figure5_scenes()["a_correction_avoids_lava"])
     rewards = circle(N_REWARDS)
     likelihood = compare(
         f"Eq. 12 log P(i, c | r), {N_REWARDS} rewards x {len(BETA0_GRID)} beta_0 x 5 answers",
@@ -78,7 +79,7 @@ def main() -> dict:
     posteriors = meta.posterior_log_weights(
         meta.metareasoning_log_likelihoods(small, types, BETA0_GRID)
     )
-    regret_matrix = lava.regret_matrix(lava.held_out_layouts(), small)
+    regret_matrix = lava.regret_matrix(held_out_layouts(), small)
     regret = compare(
         f"expected regret over answers (D-13), {N_REGRET_REWARDS} ground truths x "
         f"{len(BETA0_GRID)} beta_0",

@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from benchmarks._timing import compare
+from pipelines._lava import figure5_scenes, held_out_layouts
 from rrc import meta
 from rrc import misspecification as mis
 from rrc.envs.gridworld import lava
@@ -72,10 +73,10 @@ def beta0_posterior_reference(event_log_likelihoods, answers):
 
 def main() -> None:
     rewards, grid = circle(100), np.linspace(0.0, 10.0, 41)
-    scenes = lava.figure5_scenes()
+    scenes = figure5_scenes()
     types = lava.feedback_types(scenes["every_correction_crosses_lava"])
     true_indices = np.random.default_rng(0).choice(100, size=50, replace=False)
-    regret_matrix = lava.regret_matrix(lava.held_out_layouts(), rewards)[true_indices]
+    regret_matrix = lava.regret_matrix(held_out_layouts(), rewards)[true_indices]
 
     def fast_curves():
         curves = mis.misspecification_curves(rewards, types, 2.5, grid, true_indices,

@@ -1,6 +1,7 @@
 """What the lava figures (fig5, fig6, fig6_adaptive, fig6_scenes) share: the schema of their
 ``env`` option (conf/env/lava_paper.yaml), the robots' beta_0 grid, the ground truths r* and the
-tasks' shared context.
+tasks' shared context, and Figure 5's scenes and held-out layouts as constants
+(:func:`figure5_scenes`, :func:`held_out_layouts`, the same as conf/env/lava_paper.yaml's).
 
 Not a pipeline: the pipelines import it, so that none imports another. The scenes and layouts
 themselves are built by the library: ``instantiate`` of the ``env`` node calls
@@ -101,6 +102,76 @@ class LavaExperiment(Base):
                 raise ConfigError(f"scenes[{index}]: got {name!r}; allowed: one of "
                                   f"{', '.join(self.env.scenes)} (env.scenes)")
         return self
+
+
+# --- Figure 5's scenes and held-out layouts --------------------------------------------------
+
+
+_FIGURE5_MAPS = {
+    "every_correction_crosses_lava": (
+        "...L...",
+        "..LLL..",
+        "S.LLL.G",
+        "..LLL..",
+        "...L...",
+    ),
+    "a_correction_avoids_lava": (
+        ".......",
+        "..LLL..",
+        "S.LLL.G",
+        "..LLL..",
+        ".......",
+    ),
+}
+FIGURE5_ROBOT = ((2, 0), (2, 6))
+FIGURE5_STOP_STEP = 1
+FIGURE5_CORRECTIONS = (
+    ((2, 0), (2, 1), (0, 1), (0, 5), (2, 5), (2, 6)),  # over the top row
+    ((2, 0), (2, 1), (4, 1), (4, 5), (2, 5), (2, 6)),  # along the bottom row
+    ((2, 0), (2, 1), (1, 1), (1, 5), (2, 5), (2, 6)),  # a tight detour through the block's edge
+)
+FIGURE5_HORIZON = 12
+
+_HELD_OUT_MAPS = {
+    "wall_of_one": ("...L...", "...L...", "S..L..G", "...L...", "...L..."),
+    "wall_of_two": ("..LL...", "..LL...", "S.LL..G", "..LL...", "..LL..."),
+    "gap_beyond_horizon": ("S..L..G", "...L...", "...L...", "...L...", "......."),
+    "avoidable_block": (".......", "S.LL...", "..LL...", "..LL..G", "......."),
+}
+
+
+def figure5_scenes() -> dict[str, lava.Scene]:
+    """The two scenes of Figure 5, keyed by name (conf/env/lava_paper.yaml holds the same).
+
+    They share a 5 x 7 grid, the start on the left and the goal on the right, the robot driving
+    straight through a 3 x 3 lava block (3 lava steps) and stopping, when turned off, one cell
+    after the start (progress 1/6, no lava):
+
+    - ``every_correction_crosses_lava``: the block has spurs to the top and bottom rows, so the
+      detours over the top and bottom rows cross one lava cell and the tight detour crosses
+      three. Off beats the best correction exactly when ``-w_lava > 5/6 w_goal``: for a human
+      who dislikes lava this strongly, turning the robot off is the rational meta-choice.
+    - ``a_correction_avoids_lava``: no spurs, so the top and bottom detours are lava-free and
+      reach the goal; correcting is the rational meta-choice for every reward with
+      ``w_goal > 0`` and ``w_lava < 0``.
+    """
+    return {
+        name: lava.scene_from_spec(
+            name, rows, FIGURE5_HORIZON, FIGURE5_ROBOT, FIGURE5_STOP_STEP, FIGURE5_CORRECTIONS
+        )
+        for name, rows in _FIGURE5_MAPS.items()
+    }
+
+
+def held_out_layouts() -> list[lava.LavaLayout]:
+    """The held-out layouts on which Figures 5 and 6 measure regret (conf/env/lava_paper.yaml
+    holds the same): lava walls of thickness one and two, a wall whose gap lies beyond the
+    horizon, and an avoidable block. Each puts the "cross or stop short" threshold of
+    ``-w_lava / w_goal`` elsewhere, so the regret depends on how well the feedback pinned down
+    that ratio."""
+    return [
+        lava.layout_from_rows(name, rows, FIGURE5_HORIZON) for name, rows in _HELD_OUT_MAPS.items()
+    ]
 
 
 # --- the lava config group ---------------------------------------------------------------------

@@ -19,7 +19,6 @@ from conftest import smoke_config  # noqa: E402
 
 from pipelines import _lava, fig5  # noqa: E402
 from pipelines._framework import ConfigError  # noqa: E402
-from rrc.envs.gridworld import lava  # noqa: E402
 from rrc.reward_space import circle  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -36,9 +35,9 @@ def smoke_tables(tmp_path_factory):
     return fig5.run(fig5.validate(cfg)), cfg
 
 
-def test_config_layouts_are_the_library_defaults(tmp_path):
+def test_config_layouts_are_figure_5s_constants(tmp_path):
     config = fig5.validate(compose_fig5(tmp_path))
-    configured, defaults = _lava.build_lava(config)[0], lava.figure5_scenes()
+    configured, defaults = _lava.build_lava(config)[0], _lava.figure5_scenes()
     assert configured.keys() == defaults.keys()
     for name, scene in configured.items():
         expected = defaults[name]
@@ -48,7 +47,7 @@ def test_config_layouts_are_the_library_defaults(tmp_path):
         for got, want in zip(scene.corrections, expected.corrections, strict=True):
             np.testing.assert_array_equal(got, want)
     held_out = {layout.name: layout for layout in _lava.build_lava(config)[1]}
-    for layout in lava.held_out_layouts():
+    for layout in _lava.held_out_layouts():
         np.testing.assert_array_equal(held_out[layout.name].lava, layout.lava)
         assert held_out[layout.name].start == layout.start
 

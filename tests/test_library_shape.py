@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import re
 import subprocess
 import sys
@@ -39,6 +40,28 @@ def test_experiments_are_not_in_the_library():
     assert not {name for name in library if name.startswith("plotting/")}
     assert not {"active.py", "envs/arm_study.py", "envs/arm_scenes.py", "envs/arm/study.py",
                 "envs/arm/scenes.py"} & library
+
+
+def test_no_module_or_top_level_name_of_the_library_is_named_for_a_figure():
+    """A figure's scenes and constants live with its pipeline (Figure 5's: pipelines/_lava.py)."""
+    figure = re.compile(r"(^|_)(fig|figure)_?\d", re.I)
+    named = [f"{path.relative_to(ROOT)}" for path in (ROOT / "rrc").rglob("*.py")
+             if figure.search(path.stem)]
+    named += [f"{path.relative_to(ROOT)}:{node.lineno} {name}"
+              for path in (ROOT / "rrc").rglob("*.py")
+              for node in ast.parse(path.read_text(encoding="utf-8")).body
+              for name in _defined(node) if figure.search(name)]
+    assert named == []
+
+
+def _defined(node: ast.stmt) -> list[str]:
+    """The names a module-level statement defines."""
+    if isinstance(node, ast.FunctionDef | ast.ClassDef):
+        return [node.name]
+    if isinstance(node, ast.Assign | ast.AnnAssign):
+        targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+        return [target.id for target in targets if isinstance(target, ast.Name)]
+    return []
 
 
 def test_one_definition_of_the_config_folder():

@@ -1,7 +1,8 @@
-# The lava gridworld of Figure 5 (rrc/envs/gridworld/lava.py documents the features and the story).
+# The lava gridworld of Figure 5 (rrc/envs/gridworld/lava.py documents the features and the
+# story).
 # Maps: '.' free, 'L' lava, 'S' start, 'G' goal; cells are (row, col) from the top left.
-# Paths are waypoints joined by straight row or column segments. These are the library's
-# defaults (rrc.envs.gridworld.lava.figure5_scenes and held_out_layouts); edit a copy to try other layouts.
+# Paths are waypoints joined by straight row or column segments. These are Figure 5's scenes
+# (pipelines/_lava.py: figure5_scenes and held_out_layouts); edit a copy to try other layouts.
 # instantiate gives (scenes, held-out layouts).
 _target_: rrc.envs.gridworld.lava.make_lava
 horizon: 12                  # every trajectory lasts this many steps (shorter ones are held)

@@ -31,22 +31,8 @@ types (``feedback_types``) are:
 
 Within-type betas are fixed and configurable (D-12, default 1).
 
-The two scenes of Figure 5 (``figure5_scenes``) share a 5 x 7 grid, the start on the left and the
-goal on the right, the robot driving straight through a 3 x 3 lava block (3 lava steps) and
-stopping, when turned off, one cell after the start (progress 1/6, no lava):
-
-- ``every_correction_crosses_lava``: the block has spurs to the top and bottom rows, so the
-  detours over the top and bottom rows cross one lava cell and the tight detour crosses three.
-  Off beats the best correction exactly when ``-w_lava > 5/6 w_goal``: for a human who dislikes
-  lava this strongly, turning the robot off is the rational meta-choice.
-- ``a_correction_avoids_lava``: no spurs, so the top and bottom detours are lava-free and reach
-  the goal; correcting is the rational meta-choice for every reward with ``w_goal > 0`` and
-  ``w_lava < 0``.
-
-Held-out layouts (``held_out_layouts``) measure regret: lava walls of thickness one and two, a
-wall whose gap lies beyond the horizon, and an avoidable block. Each puts the "cross or stop
-short" threshold of ``-w_lava / w_goal`` elsewhere, so the regret depends on how well the
-feedback pinned down that ratio.
+The scenes of Figures 5 and 6 and the layouts they measure regret on are the configuration's
+(conf/env/lava_paper.yaml, built by :func:`make_lava`); :func:`random_scene` draws others.
 
 Array conventions
 -----------------
@@ -503,53 +489,3 @@ def regret_matrix(layouts: Sequence[LavaLayout], rewards: np.ndarray) -> np.ndar
         total += np.diag(returns)[:, None] - returns
     # Planning is exact, so any negative entry is rounding in equal-return ties.
     return np.clip(total / len(layouts), 0.0, None)
-
-
-_FIGURE5_MAPS = {
-    "every_correction_crosses_lava": (
-        "...L...",
-        "..LLL..",
-        "S.LLL.G",
-        "..LLL..",
-        "...L...",
-    ),
-    "a_correction_avoids_lava": (
-        ".......",
-        "..LLL..",
-        "S.LLL.G",
-        "..LLL..",
-        ".......",
-    ),
-}
-FIGURE5_ROBOT = ((2, 0), (2, 6))
-FIGURE5_STOP_STEP = 1
-FIGURE5_CORRECTIONS = (
-    ((2, 0), (2, 1), (0, 1), (0, 5), (2, 5), (2, 6)),  # over the top row
-    ((2, 0), (2, 1), (4, 1), (4, 5), (2, 5), (2, 6)),  # along the bottom row
-    ((2, 0), (2, 1), (1, 1), (1, 5), (2, 5), (2, 6)),  # a tight detour through the block's edge
-)
-FIGURE5_HORIZON = 12
-
-_HELD_OUT_MAPS = {
-    "wall_of_one": ("...L...", "...L...", "S..L..G", "...L...", "...L..."),
-    "wall_of_two": ("..LL...", "..LL...", "S.LL..G", "..LL...", "..LL..."),
-    "gap_beyond_horizon": ("S..L..G", "...L...", "...L...", "...L...", "......."),
-    "avoidable_block": (".......", "S.LL...", "..LL...", "..LL..G", "......."),
-}
-
-
-def figure5_scenes() -> dict[str, Scene]:
-    """The two scenes of Figure 5 (see the module docstring), keyed by name."""
-    return {
-        name: scene_from_spec(
-            name, rows, FIGURE5_HORIZON, FIGURE5_ROBOT, FIGURE5_STOP_STEP, FIGURE5_CORRECTIONS
-        )
-        for name, rows in _FIGURE5_MAPS.items()
-    }
-
-
-def held_out_layouts() -> list[LavaLayout]:
-    """The held-out layouts on which Figure 5 and 6 measure regret."""
-    return [
-        layout_from_rows(name, rows, FIGURE5_HORIZON) for name, rows in _HELD_OUT_MAPS.items()
-    ]
