@@ -38,7 +38,6 @@ import os
 import re
 import shutil
 import signal
-import stat
 import sys
 import threading
 import time
@@ -52,7 +51,7 @@ from pydantic import BaseModel
 
 from pipelines._lazy import lazy
 from pipelines._validation import ConfigError
-from rrc.io import atomic_path, refused_write
+from rrc.io import atomic_path, not_a_regular_file, refused_write
 
 joblib = lazy("joblib")
 pd = lazy("pandas")
@@ -206,18 +205,7 @@ def _verified(data: bytes, task: str, code: str,
 def _not_a_regular_file(path: Path) -> str:
     """Why ``path`` is not read as a cache entry (not a regular file, too large); "" when it
     is read. Raises FileNotFoundError when there is nothing at ``path``."""
-    status = path.lstat()
-    if stat.S_ISLNK(status.st_mode):
-        return "a symbolic link, not a regular file (this code writes none)"
-    if not stat.S_ISREG(status.st_mode):
-        kind = ("a directory" if stat.S_ISDIR(status.st_mode) else
-                "a FIFO" if stat.S_ISFIFO(status.st_mode) else
-                "a device" if stat.S_ISCHR(status.st_mode) or stat.S_ISBLK(status.st_mode)
-                else "a socket" if stat.S_ISSOCK(status.st_mode) else "a special file")
-        return f"{kind}, not a regular file"
-    if status.st_size > MAX_ENTRY_BYTES:
-        return f"{status.st_size} bytes, more than the {MAX_ENTRY_BYTES} an entry may have"
-    return ""
+    return not_a_regular_file(path, MAX_ENTRY_BYTES, "an entry")
 
 
 def read_cache_entry(path: str | os.PathLike, code: str = "",

@@ -3,7 +3,8 @@
 Every result, cache entry and figure of the project is written through :func:`atomic_path`, so
 an interrupted run leaves no truncated file behind for a rerun to trust. :func:`refused_write`
 and :func:`unwritable` say in a few words why the file system refuses a write (read-only, no
-permission, full, a file where a folder should be).
+permission, full, a file where a folder should be), and :func:`not_a_regular_file` why a file
+is not to be read back (not a regular file, or too large).
 
 Feedback sessions (a user study's answers) are JSON Lines files of versioned records:
 :func:`write_feedback` appends and flushes them, :func:`read_feedback` reads and validates them.
@@ -17,6 +18,7 @@ import json
 import math
 import numbers
 import os
+import stat
 import uuid
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
@@ -65,6 +67,46 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     finally:
         with contextlib.suppress(FileNotFoundError):
             temporary.unlink()
+
+
+def not_a_regular_file(path: str | os.PathLike, max_bytes: int, what: str = "a file") -> str:
+    """Why ``path`` is not to be read (not a regular file, or larger than ``max_bytes``); ""
+    when it is. ``what`` names the file in the size's reason ("an entry", "a pool file").
+
+    A cache or a saved result is read only from a regular file of a bounded size: a FIFO blocks
+    an open for ever, a symbolic link may point anywhere (``/dev/zero`` has no end), and a huge
+    file in a small file's place is not what was written there. The status is the path's own
+    (``lstat``: a link is not followed).
+
+    Raises
+    ------
+    FileNotFoundError
+        When there is nothing at ``path``.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> folder = tempfile.mkdtemp()
+    >>> not_a_regular_file(folder, 2**30)
+    'a directory, not a regular file'
+    >>> path = os.path.join(folder, "entry.csv")
+    >>> with open(path, "w") as handle:
+    ...     _ = handle.write("8 bytes.")
+    >>> not_a_regular_file(path, 2**30), not_a_regular_file(path, 4, "an entry")
+    ('', '8 bytes, more than the 4 an entry may have')
+    """
+    status = os.lstat(path)
+    if stat.S_ISLNK(status.st_mode):
+        return "a symbolic link, not a regular file (this code writes none)"
+    if not stat.S_ISREG(status.st_mode):
+        kind = ("a directory" if stat.S_ISDIR(status.st_mode) else
+                "a FIFO" if stat.S_ISFIFO(status.st_mode) else
+                "a device" if stat.S_ISCHR(status.st_mode) or stat.S_ISBLK(status.st_mode)
+                else "a socket" if stat.S_ISSOCK(status.st_mode) else "a special file")
+        return f"{kind}, not a regular file"
+    if status.st_size > max_bytes:
+        return f"{status.st_size} bytes, more than the {max_bytes} {what} may have"
+    return ""
 
 
 def refused_write(error: OSError) -> str:

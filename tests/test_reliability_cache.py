@@ -8,11 +8,13 @@ run's results equal a clean run's.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import json
 import logging
 import os
 import shutil
+import signal
 import uuid
 from pathlib import Path
 
@@ -120,6 +122,22 @@ def _run(outputs: Path, call_dir: Path) -> pd.DataFrame:
 
 def _discard_records(caplog) -> list[logging.LogRecord]:
     return [record for record in caplog.records if "discarding cache entry" in record.message]
+
+
+@contextlib.contextmanager
+def returns_within(seconds: int, what: str):
+    """Fail (TimeoutError) when the block does not return within ``seconds``: a read of a FIFO
+    blocks an open for ever, and /dev/zero has no end."""
+    def too_long(signum, frame):
+        raise TimeoutError(f"{what} did not return")
+
+    previous = signal.signal(signal.SIGALRM, too_long)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
 
 
 @pytest.mark.parametrize("damage", DAMAGES)
@@ -304,6 +322,36 @@ def test_an_intact_pool_round_trips_exactly(tmp_path, pool):
         np.testing.assert_array_equal(getattr(loaded, name), array)
 
 
+@pytest.mark.parametrize("make", [lambda path: os.mkfifo(path),
+                                  lambda path: path.symlink_to("/dev/zero"),
+                                  lambda path: path.symlink_to(path.with_name("elsewhere.npz"))],
+                         ids=["fifo", "symlink_to_dev_zero", "symlink_to_a_pool"])
+def test_only_a_regular_file_is_read_as_a_pool(tmp_path, pool, caplog, make):
+    path = tmp_path / "pool.npz"
+    planning.save_pool(pool, path)
+    path.replace(path.with_name("elsewhere.npz"))
+    make(path)
+    with returns_within(10, "the read of the pool"):
+        with pytest.raises(planning.CorruptPoolError, match="not a regular file"):
+            planning.load_pool(path)
+        with caplog.at_level(logging.WARNING, logger="pipelines.fig2"):
+            assert fig2.cached_pool(path) is None
+    [record] = _discard_records(caplog)
+    assert str(path) in record.message and not os.path.lexists(path)
+    assert path.with_name("elsewhere.npz").is_file()  # a link's target is left alone
+
+
+def test_a_pool_larger_than_the_bound_is_not_read(tmp_path, pool, monkeypatch):
+    path = tmp_path / "pool.npz"
+    planning.save_pool(pool, path)
+    monkeypatch.setattr(planning, "MAX_POOL_BYTES", path.stat().st_size - 1)
+    monkeypatch.setattr(np, "load", lambda *args, **kwargs: pytest.fail(f"{path} was read"))
+    with pytest.raises(planning.CorruptPoolError, match=f"{path}: .* bytes, more than the"):
+        planning.load_pool(path)
+    monkeypatch.undo()
+    assert planning.load_pool(path).trajectories.shape == pool.trajectories.shape
+
+
 @pytest.fixture(scope="module")
 def fig2_smoke(tmp_path_factory):
     outputs = tmp_path_factory.mktemp("fig2_reliability")
@@ -366,23 +414,12 @@ def _in_place_of(path: Path, make) -> None:
                                   lambda path: path.symlink_to(path.with_name("elsewhere.csv"))],
                          ids=["fifo", "symlink_to_dev_zero", "symlink_to_a_file"])
 def test_only_a_regular_file_is_read_as_an_entry(entries, tmp_path, call_dir, caplog, make):
-    import signal
-
     paths, clean = entries
     shutil.copyfile(paths[0], paths[0].with_name("elsewhere.csv"))
     _in_place_of(paths[0], make)
-
-    def too_long(signum, frame):
-        raise TimeoutError("the read of the entry did not return")
-
-    previous = signal.signal(signal.SIGALRM, too_long)
-    signal.alarm(10)  # a FIFO blocks an open for ever; /dev/zero has no end
-    try:
+    with returns_within(10, "the read of the entry"):
         with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
             again = _run(tmp_path / "out", call_dir)
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, previous)
     pd.testing.assert_frame_equal(again, clean)
     [record] = _discard_records(caplog)
     assert str(paths[0]) in record.message and "not a regular file" in record.message

@@ -35,7 +35,7 @@ from rrc.envs.arm.features import (
     trajectory_features_with_gradient,
 )
 from rrc.envs.arm.kinematics import JOINT_LOWER, JOINT_UPPER, N_JOINTS, within_joint_limits
-from rrc.io import atomic_path
+from rrc.io import atomic_path, not_a_regular_file
 
 PLASTIC_NUMBER = 1.324717957244746  # the real root of x^3 = x + 1
 
@@ -372,6 +372,9 @@ def check_pool(pool: TrajectoryPool, environment: ArmEnvironment) -> None:
 
 _POOL_ARRAYS = ("trajectories", "features", "source_thetas", "families")
 
+MAX_POOL_BYTES = 2**30
+"""The largest pool file :func:`load_pool` reads (1 GiB; Figure 2's pools take a few MB)."""
+
 
 class CorruptPoolError(ValueError):
     """A pool file that is not a complete pool as :func:`save_pool` wrote it."""
@@ -426,10 +429,11 @@ def load_pool(path) -> TrajectoryPool:
     ------
     CorruptPoolError
         If the file is unreadable (a directory, no permission, empty, truncated, not an npz),
-        lacks an array, the key or the digest, holds the pool of another key (a file copied
-        from another pool's), does not match its digest, or holds arrays of the wrong shapes;
-        the message starts with the path. A directory in the pool's place is removed first,
-        so that the pool can be written there again.
+        not a regular file (a symbolic link, a FIFO, a device: none is opened) or larger than
+        :data:`MAX_POOL_BYTES`, lacks an array, the key or the digest, holds the pool of
+        another key (a file copied from another pool's), does not match its digest, or holds
+        arrays of the wrong shapes; the message starts with the path. A directory in the
+        pool's place is removed first, so that the pool can be written there again.
     """
     path = Path(path)
     if path.is_dir() and not path.is_symlink():
@@ -437,6 +441,8 @@ def load_pool(path) -> TrajectoryPool:
         raise CorruptPoolError(f"{path}: a directory, not a pool file (removed)")
     wanted = (*_POOL_ARRAYS, "key", "digest")
     try:
+        if problem := not_a_regular_file(path, MAX_POOL_BYTES, "a pool file"):
+            raise CorruptPoolError(f"{path}: {problem}")
         with np.load(path, allow_pickle=False) as data:
             missing = [name for name in wanted if name not in data.files]
             if missing:
