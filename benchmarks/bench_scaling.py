@@ -43,7 +43,7 @@ from benchmarks.bench_planning import reference as reference_planning
 from benchmarks.bench_selection import MAX_CANDIDATES, reference_comparison, reference_demonstration
 from pipelines import fig4
 from pipelines.fig4.methods import hard_query_features, select_hard, select_soft
-from rrc.belief import Belief, FeasibleSet
+from rrc.belief import FeasibleSet, GridBelief
 from rrc.envs.gridworld import make_gridworlds
 from rrc.envs.gridworld.planning import manhattan, plan, trajectory_library
 from rrc.feedback import Feedback
@@ -74,7 +74,7 @@ def planned_sets(grid, rewards):
     return [xi.features for xi in sets], np.stack([xi.optimal_features for xi in sets])
 
 
-def reference_query(values_sets, features_sets, belief: Belief) -> ScoredQuery:
+def reference_query(values_sets, features_sets, belief: GridBelief) -> ScoredQuery:
     """The soft "both" query from materialized values and plain NumPy gains: the query over
     the rows of ``features_sets`` (``values_sets[i] = rewards @ features_sets[i].T``) and its
     gain, a tie going to the comparison."""
@@ -140,7 +140,7 @@ def reference_task(task: dict, context: dict) -> list[dict]:
         return reference_query(values_sets, context["train_features"], belief)
 
     human = BoltzmannHuman(rewards[task["true_reward"]], SOFT["beta"], np.random.default_rng(0))
-    run = active_learning(Belief.uniform(rewards), select, human, ITERATIONS,
+    run = active_learning(GridBelief.uniform(rewards), select, human, ITERATIONS,
                           measure=lambda belief: fig4.soft_metrics(context, belief, regret))
     return run.records
 
@@ -188,7 +188,7 @@ def measure(n_rewards: int, grid, fixed_features) -> list[dict]:
         lambda: (reference_comparison(hard_sets), reference_demonstration(hard_sets)))
     row("hard selection", fast_seconds, reference_seconds, fast_result, reference_result)
 
-    belief = Belief.uniform(rewards)
+    belief = GridBelief.uniform(rewards)
     fast_seconds, query = best_time(lambda: select_soft(
         "both", fixed_features, belief, SOFT["beta"], SOFT["max_candidates"],
         SOFT["min_weight"]), 2)

@@ -57,7 +57,7 @@ queries = [
     rrc.Feedback.correction(env, robot, beta=10.0),
     rrc.Feedback.off(env, robot, stop_time=2, beta=10.0),
 ]
-belief = rrc.Belief.uniform(rewards)
+belief = rrc.GridBelief.uniform(rewards)
 for query in queries:                                      # an unanswered Feedback is a query
     answered = human(query)                                # ... the human answers it
     belief = belief.update(answered)

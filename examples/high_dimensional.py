@@ -51,7 +51,7 @@ grid_angles, particle_angles, kinds = [], [], []
 for seed in range(3):
     true_reward = rrc.sphere_samples(1, FEATURES, np.random.default_rng(100 + seed))[0]
     grid = rrc.sphere_samples(PARTICLES, FEATURES, np.random.default_rng(seed))
-    grid_angles.append(learn(rrc.Belief.uniform(grid), true_reward, seed)[0])
+    grid_angles.append(learn(rrc.GridBelief.uniform(grid), true_reward, seed)[0])
     particles = rrc.ParticleBelief.uniform(PARTICLES, FEATURES, np.random.default_rng(seed))
     angles, asked = learn(particles, true_reward, seed)
     particle_angles.append(angles)

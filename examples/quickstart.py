@@ -22,7 +22,7 @@ feedback = [
     rrc.Feedback("off", np.stack([0.5 * robot, robot]), answer=0, beta=5.0,
                  labels=("off", "continue")),
 ]
-belief = rrc.Belief.uniform(rewards)                  # a belief holds its rewards
+belief = rrc.GridBelief.uniform(rewards)                  # a belief holds its rewards
 for answer in feedback:                               # Eq. 6: independent evidence multiplies
     belief = belief.update(answer)
 

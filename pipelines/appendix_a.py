@@ -39,7 +39,7 @@ from pipelines._framework import (
     validator,
 )
 from pipelines._lazy import lazy
-from rrc.belief import Belief, kl_divergence
+from rrc.belief import GridBelief, kl_divergence
 from rrc.choice import (
     beta_from_epsilon,
     boltzmann_entropy,
@@ -271,7 +271,7 @@ def maxent_rows(values: np.ndarray, check: MaxentCheck, rng: np.random.Generator
             rows.append({
                 "table": "maxent", "epsilon": epsilon, "beta": beta, "start": start_index,
                 "entropy_boltzmann": float(boltzmann_entropy(values, beta)),
-                "entropy_optimizer": Belief(np.log(p)).entropy(),
+                "entropy_optimizer": GridBelief(np.log(p)).entropy(),
                 "kl_optimizer_boltzmann": kl_divergence(np.log(p), log_boltzmann),
                 "constraint_violation": abs(float(p @ values) - (values.max() - epsilon)) / span,
                 "optimizer_success": float(success),

@@ -62,7 +62,7 @@ from pipelines._groups import (
 from pipelines._lazy import lazy
 from pipelines._summary import summarize
 from rrc import metrics
-from rrc.belief import Belief
+from rrc.belief import GridBelief
 from rrc.envs.gridworld.feedback import GROUNDED_KINDS, GridFeedbackEnvironment
 from rrc.envs.gridworld.planning import manhattan, plan, trajectory_library
 from rrc.learning import BoltzmannHuman, active_learning
@@ -245,7 +245,7 @@ def build_context(config: Config) -> Context:
 
 # --- one task ----------------------------------------------------------------------------------
 
-def measure(belief: Belief, regret: np.ndarray, mass: float) -> dict:
+def measure(belief: GridBelief, regret: np.ndarray, mass: float) -> dict:
     mask = metrics.credible_set(belief.probabilities, mass)
     return {
         "volume": metrics.volume(mask),
@@ -275,7 +275,7 @@ def run_one(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFr
     scorer = method_scorer(context, task["method"])
     regret = held_out_regret(context.test_optimal, rewards, task["true_reward"])
 
-    def select(belief: Belief):
+    def select(belief: GridBelief):
         key = (context.key, task["method"], hashlib.sha256(belief.log_weights.tobytes()).digest())
         if key not in _SELECTION_CACHE:
             candidates = candidate_queries(
@@ -286,7 +286,7 @@ def run_one(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFr
         return _SELECTION_CACHE[key]
 
     run = active_learning(
-        Belief.uniform(rewards), select,
+        GridBelief.uniform(rewards), select,
         BoltzmannHuman(rewards[task["true_reward"]], config.beta, rng), config.iterations,
         measure=lambda belief: measure(belief, regret, config.credible_mass),
     )

@@ -46,7 +46,7 @@ from pipelines._groups import RewardSpace2D, build_reward_space
 from pipelines._lava import Lava, Robot, beta0_grid, build_lava, lava_resources
 from pipelines._lazy import lazy
 from rrc import meta, stats
-from rrc.belief import Belief
+from rrc.belief import GridBelief
 from rrc.envs.gridworld import lava
 from rrc.feedback import Feedback
 from rrc.misspecification import expected_regret_under_rule
@@ -178,7 +178,7 @@ def belief_table(config, rewards, scenes) -> pd.DataFrame:
                                                                answer, beta0),
         }
         for model in MODELS:
-            belief = Belief.uniform(len(rewards)).condition(likelihoods[model])
+            belief = GridBelief.uniform(len(rewards)).condition(likelihoods[model])
             frames.append(pd.DataFrame({
                 "scene": name, "model": model, "reward_index": np.arange(len(rewards)),
                 "angle_deg": reward_angles_deg(rewards), "probability": belief.probabilities,

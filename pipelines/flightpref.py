@@ -24,7 +24,7 @@ utterance is a bag of its words and word pairs (:class:`Vocabulary`), and two re
 - the **regression** baseline: ridge regression from the words to the reward's weights, the
   mean of a game's predictions so far.
 
-The belief is exact (:class:`rrc.Belief`) over the 5^8 = 390,625 rewards of the grid
+The belief is exact (:class:`rrc.GridBelief`) over the 5^8 = 390,625 rewards of the grid
 ``{-1, -0.5, 0, 0.5, 1}^8`` the rewards were drawn from, uniform before the first utterance.
 
 **The evaluation** is the paper's script's (``evaluate_l0.py``): one belief per eval game; only
@@ -401,7 +401,7 @@ class Context:
 
 def posterior_mean(log_weights: np.ndarray, grid: np.ndarray) -> np.ndarray:
     """``sum_r b(r) r`` (feature,) of the belief ``b ∝ exp(log_weights)`` over ``grid``'s rewards:
-    Bayes' rule exactly, as :class:`rrc.Belief` does it, without its checks and copies."""
+    Bayes' rule exactly, as :class:`rrc.GridBelief` does it, without its checks and copies."""
     weights = np.exp(log_weights - log_weights.max())
     return (grid.T @ weights) / weights.sum()
 

@@ -12,9 +12,10 @@ names are importable from ``rrc`` directly:
 - Eq. 1: :func:`log_choice_probabilities`, :func:`choice_probabilities`, :func:`expected_value`,
   :func:`boltzmann_entropy`; Appendix A: :func:`beta_from_epsilon`, :func:`epsilon_from_beta`;
 - beliefs, one protocol (:class:`BeliefProtocol`: ``update(feedback)``, ``probabilities``,
-  ``support()``, ``mean()``, ``map()``, ``entropy()``): :class:`Belief` (soft, Eq. 6),
-  :class:`FeasibleSet` (hard constraints), :class:`ParticleBelief` (particles that move as the
-  belief concentrates), :class:`RationalityBelief` (a beta per kind inferred with the reward);
+  ``support()``, ``mean()``, ``map()``, ``entropy()``): :class:`GridBelief` (soft, Eq. 6;
+  ``Belief``, its former name, stays an alias for a release), :class:`FeasibleSet` (hard
+  constraints), :class:`ParticleBelief` (particles that move as the belief concentrates),
+  :class:`RationalityBelief` (a beta per kind inferred with the reward);
   :func:`kl_divergence`;
 - reward spaces: :func:`fibonacci_sphere`, :func:`octant`, :func:`circle`,
   :func:`sphere_samples` (any number of features);
@@ -39,14 +40,21 @@ Examples
 >>> rewards = rrc.fibonacci_sphere(500)                     # rewards[reward, feature]
 >>> shown = np.array([[0.2, 0.9, 0.1], [0.7, 0.1, 0.3]])    # two trajectories' features
 >>> answer = rrc.Feedback("comparison", shown, answer=0, beta=5.0)
->>> belief = rrc.Belief.uniform(rewards).update(answer)
+>>> belief = rrc.GridBelief.uniform(rewards).update(answer)
 >>> bool(belief.entropy() < np.log(len(rewards)))           # the answer was informative
 True
 """
 
 from rrc import selection, stats
 from rrc.answers import register_model
-from rrc.belief import Belief, BeliefProtocol, FeasibleSet, RationalityBelief, kl_divergence
+from rrc.belief import (
+    Belief,
+    BeliefProtocol,
+    FeasibleSet,
+    GridBelief,
+    RationalityBelief,
+    kl_divergence,
+)
 from rrc.choice import (
     beta_from_epsilon,
     boltzmann_entropy,
@@ -102,6 +110,7 @@ __all__ = [
     "Feedback",
     "FeedbackEnvironment",
     "FixedCandidates",
+    "GridBelief",
     "HardVolumeRemoval",
     "InformationGain",
     "LearningRun",

@@ -7,7 +7,7 @@ much weight each reward has (``probabilities``, ``weights``, ``support()``) and 
 (``mean()``, ``map()``, ``entropy()``). Whatever reads a belief (the scorers, the learning loop,
 a user's metric) uses only the protocol, so the three implementations are interchangeable:
 
-- :class:`Belief`: normalized log-weights over a fixed grid of rewards (soft; each feedback read
+- :class:`GridBelief`: normalized log-weights over a fixed grid of rewards (soft; each feedback read
   with its own beta);
 - :class:`FeasibleSet`: the rewards consistent with every feedback (hard; each feedback read in
   the constraint interpretation, beta = +inf);
@@ -15,7 +15,7 @@ a user's metric) uses only the protocol, so the three implementations are interc
   belief concentrates.
 
 The lower-level forms take a log-likelihood or a mask instead of feedback:
-:meth:`Belief.condition` and :meth:`FeasibleSet.constrain`.
+:meth:`GridBelief.condition` and :meth:`FeasibleSet.constrain`.
 
 Array convention: ``[..., reward]``, the last axis enumerates the points of the reward space
 (the rows of a ``rewards[reward, feature]`` array from :mod:`rrc.reward_space`).
@@ -148,7 +148,7 @@ def _require_rewards(belief, feedback, lower_level: str) -> np.ndarray:
 
 @runtime_checkable
 class BeliefProtocol(Protocol):
-    """What every belief provides (:class:`Belief`, :class:`FeasibleSet`,
+    """What every belief provides (:class:`GridBelief`, :class:`FeasibleSet`,
     :class:`rrc.particles.ParticleBelief`).
 
     Attributes
@@ -223,7 +223,7 @@ def _rewards_of(belief) -> np.ndarray:
 
 # eq=False: fields are arrays, whose == has no single truth value; compare the arrays.
 @dataclass(frozen=True, eq=False)
-class Belief:
+class GridBelief:
     """A discrete belief over rewards, held as normalized log-weights.
 
     Attributes
@@ -237,8 +237,8 @@ class Belief:
     Examples
     --------
     >>> import numpy as np
-    >>> from rrc import Belief, Feedback, circle
-    >>> belief = Belief.uniform(circle(4))
+    >>> from rrc import GridBelief, Feedback, circle
+    >>> belief = GridBelief.uniform(circle(4))
     >>> belief = belief.update(Feedback("comparison", np.eye(2), answer=0, beta=np.inf))
     >>> belief.probabilities.round(3).tolist()           # rewards preferring trajectory 0 remain
     [0.5, 0.0, 0.0, 0.5]
@@ -259,21 +259,21 @@ class Belief:
         if not abs(total) <= _NORMALIZATION_TOLERANCE:
             raise ValueError(
                 f"log_weights must be normalized (logsumexp = 0); got logsumexp = {total}; "
-                "use Belief.from_log_weights to normalize"
+                "use GridBelief.from_log_weights to normalize"
             )
         object.__setattr__(self, "log_weights", _read_only(log_weights))
         object.__setattr__(self, "rewards",
                            _read_only_rewards(self.rewards, len(log_weights), "belief"))
 
     @classmethod
-    def uniform(cls, rewards) -> Belief:
+    def uniform(cls, rewards) -> GridBelief:
         """The uniform belief over ``rewards[reward, feature]`` (or over a count of rewards,
         for log-likelihood updates only)."""
         n, points = _space(rewards)
         return cls(np.full(n, -np.log(n)), points)
 
     @classmethod
-    def from_log_weights(cls, log_weights: np.ndarray, rewards=None) -> Belief:
+    def from_log_weights(cls, log_weights: np.ndarray, rewards=None) -> GridBelief:
         """Normalize unnormalized log-weights ``(reward,)`` into a belief."""
         log_weights = _as_log_vector(log_weights, "log_weights")
         if not (log_weights > -np.inf).any():
@@ -283,13 +283,13 @@ class Belief:
     def __len__(self) -> int:
         return self.log_weights.size
 
-    def update(self, feedback) -> Belief:
+    def update(self, feedback) -> GridBelief:
         """Eq. 6 with answered feedback, read with its own beta: :meth:`condition` on
         ``feedback.log_likelihood(self.rewards)``."""
         rewards = _require_rewards(self, feedback, "condition(log_likelihood)")
         return self.condition(feedback.log_likelihood(rewards))
 
-    def condition(self, log_likelihood: np.ndarray) -> Belief:
+    def condition(self, log_likelihood: np.ndarray) -> GridBelief:
         """Bayes' rule (Eq. 6): ``b'(r) ∝ P(c* | r) b(r)``, normalized in log space.
 
         Parameters
@@ -316,8 +316,8 @@ class Belief:
                 "the belief allows"
             )
         try:
-            return Belief(posterior - logsumexp(posterior), self.rewards)
-        except ValueError as error:  # the normalisation check of Belief's constructor
+            return GridBelief(posterior - logsumexp(posterior), self.rewards)
+        except ValueError as error:  # the normalisation check of GridBelief's constructor
             if not str(error).startswith("log_weights must be normalized"):
                 raise
             raise ValueError(
@@ -352,7 +352,7 @@ class Belief:
         weights = self.log_weights[has_mass]
         return float(-(np.exp(weights) * weights).sum())
 
-    def kl(self, other: Belief) -> float:
+    def kl(self, other: GridBelief) -> float:
         """``KL(self || other)``; ``+inf`` when self has mass where other has none."""
         if len(other) != len(self):
             raise ValueError(f"beliefs over different spaces: {len(self)} and {len(other)} rewards")
@@ -379,6 +379,11 @@ class Belief:
         has_mass = self.log_weights > -np.inf
         result = np.tensordot(np.exp(self.log_weights[has_mass]), quantity[has_mass], axes=1)
         return float(result) if np.ndim(result) == 0 else result
+
+
+Belief = GridBelief
+"""The former name of :class:`GridBelief`, kept as an alias for one release (the same class:
+``Belief.uniform(rewards)`` builds a :class:`GridBelief`)."""
 
 
 # eq=False: fields are arrays, whose == has no single truth value; compare the arrays.
@@ -495,7 +500,7 @@ class FeasibleSet:
 
     def support(self, min_weight: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """``(mask, uniform weights)`` (through :meth:`as_belief`, so a soft scorer sees the
-        same weights as on the equivalent :class:`Belief`)."""
+        same weights as on the equivalent :class:`GridBelief`)."""
         return self.as_belief().support(min_weight)
 
     def mean(self) -> np.ndarray:
@@ -514,9 +519,9 @@ class FeasibleSet:
         """The mean of ``quantity[reward, ...]`` over the kept rewards."""
         return self.as_belief().expectation(quantity)
 
-    def as_belief(self) -> Belief:
-        """The uniform :class:`Belief` over the kept rewards."""
-        return Belief.from_log_weights(np.where(self.mask, 0.0, -np.inf), self.rewards)
+    def as_belief(self) -> GridBelief:
+        """The uniform :class:`GridBelief` over the kept rewards."""
+        return GridBelief.from_log_weights(np.where(self.mask, 0.0, -np.inf), self.rewards)
 
 
 def _beta_grid(kind: str, grid) -> np.ndarray:
@@ -541,12 +546,12 @@ class RationalityBelief:
 
     the reward's marginal is ``p(r) prod_k sum_b p(b) L_k(r, b)``, and kind k's beta posterior
     ``p(beta_k | data) ∝ sum_r p(r) prod_{j != k} M_j(r) p(beta_k) L_k(r, beta_k)``. A
-    feedback of a kind without a grid is read with its own beta (as :class:`Belief` does). As
+    feedback of a kind without a grid is read with its own beta (as :class:`GridBelief` does). As
     a belief (:class:`BeliefProtocol`) it is the reward's marginal.
 
     Attributes
     ----------
-    prior : Belief
+    prior : GridBelief
         The prior over the rewards (with its ``rewards``).
     grids : dict of str -> ndarray (beta,)
     log_likelihoods : dict of str -> ndarray (reward, beta)
@@ -567,7 +572,7 @@ class RationalityBelief:
     (True, True)
     """
 
-    prior: Belief
+    prior: GridBelief
     grids: dict
     log_likelihoods: dict
     fixed: np.ndarray
@@ -576,7 +581,7 @@ class RationalityBelief:
 
     def __post_init__(self) -> None:
         if self.prior.rewards is None:
-            raise ValueError("prior: holds no rewards; allowed: a Belief over rewards")
+            raise ValueError("prior: holds no rewards; allowed: a GridBelief over rewards")
         grids = {str(kind): _beta_grid(str(kind), grid) for kind, grid in self.grids.items()}
         if not grids:
             raise ValueError("grids: got none; allowed: a beta grid for at least one kind")
@@ -595,7 +600,7 @@ class RationalityBelief:
     @classmethod
     def uniform(cls, rewards, grids: dict) -> RationalityBelief:
         """Uniform over ``rewards[reward, feature]`` and over each kind's beta grid."""
-        prior = Belief.uniform(np.asarray(rewards, dtype=float))
+        prior = GridBelief.uniform(np.asarray(rewards, dtype=float))
         return cls(prior, dict(grids), {}, np.zeros(len(prior)))
 
     def __len__(self) -> int:
@@ -640,9 +645,9 @@ class RationalityBelief:
         return total
 
     @property
-    def reward_belief(self) -> Belief:
-        """The reward's marginal as a :class:`Belief`."""
-        return Belief.from_log_weights(self._log_marginal(), self.rewards)
+    def reward_belief(self) -> GridBelief:
+        """The reward's marginal as a :class:`GridBelief`."""
+        return GridBelief.from_log_weights(self._log_marginal(), self.rewards)
 
     @property
     def probabilities(self) -> np.ndarray:

@@ -121,9 +121,9 @@ class LearningRun:
     Examples
     --------
     >>> import numpy as np
-    >>> from rrc import Belief, Feedback, RationalHuman, active_learning, circle
+    >>> from rrc import GridBelief, Feedback, RationalHuman, active_learning, circle
     >>> ask = lambda belief: Feedback("comparison", np.eye(2), beta=2.0)
-    >>> run = active_learning(Belief.uniform(circle(8)), ask, RationalHuman(circle(8)[0]), 3)
+    >>> run = active_learning(GridBelief.uniform(circle(8)), ask, RationalHuman(circle(8)[0]), 3)
     >>> len(run.records), len(run.beliefs), [f.answer for f in run.feedback]
     (4, 4, [0, 0, 0])
     """

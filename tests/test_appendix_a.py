@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 
 from pipelines import appendix_a
 from pipelines._framework import ConfigError, read_csv, write_csv_atomic
-from rrc.belief import Belief, kl_divergence
+from rrc.belief import GridBelief, kl_divergence
 from rrc.choice import beta_from_epsilon, boltzmann_entropy, log_choice_probabilities
 
 SMOKE = "experiment=appendix_a_smoke"
@@ -88,7 +88,7 @@ def test_the_optimizer_finds_boltzmann(seed, n_choices, fraction):
     log_boltzmann = log_choice_probabilities(values, beta)
     assert abs(p @ values - (values.max() - fraction * span)) < 1e-7 * span
     assert kl_divergence(np.log(p), log_boltzmann) < 1e-6
-    assert Belief(np.log(p)).entropy() <= boltzmann_entropy(values, beta) + 1e-9
+    assert GridBelief(np.log(p)).entropy() <= boltzmann_entropy(values, beta) + 1e-9
 
 
 # --- the smoke run through the compose API -----------------------------------------------------

@@ -52,7 +52,7 @@ def _redundant_candidates():
 
 def test_batch_information_gain_equals_the_loop_over_answer_combinations():
     rng = np.random.default_rng(0)
-    belief = rrc.Belief.from_log_weights(rng.normal(size=60), rrc.sphere_samples(60, 3, rng))
+    belief = rrc.GridBelief.from_log_weights(rng.normal(size=60), rrc.sphere_samples(60, 3, rng))
     queries = [rrc.Feedback("comparison", rng.normal(size=(2, 3)), beta=2.0),
                rrc.Feedback("demonstration", rng.normal(size=(3, 3)), beta=1.5),
                rrc.Feedback("ranking", rng.normal(size=(3, 3)), beta=4.0, model=Ranking())]
@@ -72,11 +72,11 @@ def test_a_batch_of_one_is_best_query(case):
                   QueryBatch.demonstration(trajectories, beta=3.0),
                   rrc.Feedback("off", trajectories[:2], beta=3.0)]
     belief, scorer, costs = {
-        "soft": (rrc.Belief.uniform(rrc.fibonacci_sphere(100)), rrc.InformationGain(), None),
+        "soft": (rrc.GridBelief.uniform(rrc.fibonacci_sphere(100)), rrc.InformationGain(), None),
         "hard": (rrc.FeasibleSet.full(rrc.fibonacci_sphere(100)), rrc.HardVolumeRemoval(),
                  None),
         "particles": (rrc.ParticleBelief.uniform(150, 3, rng), rrc.SoftVolumeRemoval(), None),
-        "costs": (rrc.Belief.uniform(rrc.fibonacci_sphere(100)), rrc.InformationGain(),
+        "costs": (rrc.GridBelief.uniform(rrc.fibonacci_sphere(100)), rrc.InformationGain(),
                   {"demonstration": 0.5}),
     }[case]
     candidates = candidates[:2] if case == "hard" else candidates
@@ -90,7 +90,7 @@ def test_a_batch_of_one_is_best_query(case):
 
 
 def test_greedy_conditional_gain_beats_the_top_k_of_redundant_queries():
-    belief = rrc.Belief.uniform(rrc.fibonacci_sphere(200))
+    belief = rrc.GridBelief.uniform(rrc.fibonacci_sphere(200))
     candidates = _redundant_candidates()
     scorer = rrc.InformationGain()
     marginal = [best_query([query], belief, scorer).score for query in candidates]
@@ -110,7 +110,7 @@ def test_greedy_conditional_gain_beats_the_top_k_of_redundant_queries():
 
 
 def test_a_repeated_query_gains_what_its_second_answer_adds():
-    belief = rrc.Belief.uniform(rrc.circle(40))
+    belief = rrc.GridBelief.uniform(rrc.circle(40))
     query = _comparison([1.0, 0.0], [-1.0, 0.0], beta=1.0)
     (_, first), (_, second) = best_queries([query, query], belief, rrc.InformationGain(), 2)
     assert 0 < second < first
@@ -144,7 +144,7 @@ def test_query_similarity_is_invariant_bounded_and_a_positive_semidefinite_kerne
 
 
 def test_the_diversity_term_and_the_dpp_pass_over_near_duplicates():
-    belief = rrc.Belief.uniform(rrc.fibonacci_sphere(200))
+    belief = rrc.GridBelief.uniform(rrc.fibonacci_sphere(200))
     nearly = _comparison([1.0, 0.05, 0.0], [-1.0, 0.0, 0.0])  # the best, by a little
     strong = _comparison([1.0, 0.0, 0.0], [-1.0, 0.0, 0.0])  # almost the same question
     weak = _comparison([0.0, 0.3, 0.0], [0.0, -0.3, 0.0])
@@ -162,7 +162,7 @@ def test_the_diversity_term_and_the_dpp_pass_over_near_duplicates():
 
 
 def test_pruned_answer_combinations_keep_the_most_probable_ones():
-    belief = rrc.Belief.uniform(rrc.fibonacci_sphere(100))
+    belief = rrc.GridBelief.uniform(rrc.fibonacci_sphere(100))
     rng = np.random.default_rng(4)
     candidates = [QueryBatch.comparisons(rng.normal(size=(8, 3)), beta=2.0)]
     exact = best_queries(candidates, belief, rrc.InformationGain(), 4)
@@ -172,7 +172,7 @@ def test_pruned_answer_combinations_keep_the_most_probable_ones():
 
 
 def test_bad_arguments_are_named():
-    belief = rrc.Belief.uniform(rrc.circle(8))
+    belief = rrc.GridBelief.uniform(rrc.circle(8))
     candidates = [_comparison([1.0, 0.0], [0.0, 1.0])]
     scorer = rrc.InformationGain()
     with pytest.raises(ValueError, match="^k: got 0"):

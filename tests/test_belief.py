@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from rrc import ParticleBelief
-from rrc.belief import Belief, BeliefProtocol, FeasibleSet, kl_divergence
+from rrc.belief import BeliefProtocol, FeasibleSet, GridBelief, kl_divergence
 from rrc.feedback import Feedback
 from rrc.reward_space import fibonacci_sphere
 from rrc.selection import InformationGain, QueryBatch, best_query
@@ -26,7 +26,7 @@ def beliefs(draw, size=None):
     log_weights = draw(arrays(float, n, elements=st.floats(-30, 30)))
     zeros = draw(arrays(bool, n))
     zeros[draw(st.integers(0, n - 1))] = False
-    return Belief.from_log_weights(with_zeros(log_weights, zeros))
+    return GridBelief.from_log_weights(with_zeros(log_weights, zeros))
 
 
 @settings(deadline=None)
@@ -60,7 +60,7 @@ def test_condition_is_bayes_rule(data):
 def test_update_is_bayes_rule_with_the_feedbacks_own_beta(seed, beta):
     rng = np.random.default_rng(seed)
     rewards = fibonacci_sphere(40)
-    prior = Belief.from_log_weights(rng.normal(size=40), rewards)
+    prior = GridBelief.from_log_weights(rng.normal(size=40), rewards)
     feedback = Feedback("comparison", rng.normal(size=(3, 3)), answer=int(rng.integers(3)),
                         beta=beta)
     likelihood = np.exp(feedback.log_likelihood(rewards))
@@ -114,7 +114,7 @@ def test_entropy_matches_the_definition_and_bounds(belief):
 @settings(deadline=None)
 @given(st.integers(1, 50))
 def test_uniform_belief(n):
-    belief = Belief.uniform(n)
+    belief = GridBelief.uniform(n)
     assert np.allclose(belief.probabilities, 1.0 / n)
     assert np.isclose(belief.entropy(), np.log(n))
 
@@ -131,30 +131,30 @@ def test_expectation_is_the_weighted_sum(belief):
 
 
 def test_expectation_skips_rewards_without_mass():
-    belief = Belief.from_log_weights(np.array([0.0, -np.inf]))
+    belief = GridBelief.from_log_weights(np.array([0.0, -np.inf]))
     assert belief.expectation(np.array([2.0, np.inf])) == 2.0
 
 
 def test_belief_is_immutable_and_validated():
-    belief = Belief.uniform(3)
+    belief = GridBelief.uniform(3)
     with pytest.raises(ValueError):
         belief.log_weights[0] = 0.0
     rewards = fibonacci_sphere(3)
-    over_rewards = Belief.uniform(rewards)
+    over_rewards = GridBelief.uniform(rewards)
     with pytest.raises(ValueError):
         over_rewards.rewards[0, 0] = 5.0
     rewards[0, 0] = 5.0  # the belief holds its own copy
     assert over_rewards.rewards[0, 0] != 5.0
     with pytest.raises(ValueError, match="rewards"):
-        Belief(np.full(3, -np.log(3)), np.ones((4, 3)))
+        GridBelief(np.full(3, -np.log(3)), np.ones((4, 3)))
     with pytest.raises(ValueError, match="normalized"):
-        Belief(np.zeros(3))
+        GridBelief(np.zeros(3))
     with pytest.raises(ValueError, match="nan"):
-        Belief.from_log_weights(np.array([0.0, np.nan]))
+        GridBelief.from_log_weights(np.array([0.0, np.nan]))
     with pytest.raises(ValueError, match="mass"):
-        Belief.from_log_weights(np.array([-np.inf, -np.inf]))
+        GridBelief.from_log_weights(np.array([-np.inf, -np.inf]))
     with pytest.raises(ValueError, match="integer >= 1"):
-        Belief.uniform(0)
+        GridBelief.uniform(0)
 
 
 @settings(deadline=None)
@@ -230,7 +230,7 @@ def test_constrain_takes_a_boolean_mask_not_a_log_likelihood():
 
 
 @pytest.mark.parametrize(("build", "lower_level"), [
-    (lambda rewards: Belief.uniform(rewards), "condition"),
+    (lambda rewards: GridBelief.uniform(rewards), "condition"),
     (lambda rewards: FeasibleSet.full(rewards), "constrain"),
 ])
 def test_update_takes_answered_feedback(build, lower_level):
@@ -268,7 +268,7 @@ def test_kl_divergence_rejects_plus_infinity():
 
 PROTOCOL_REWARDS = fibonacci_sphere(200)
 BELIEFS = {
-    "grid": lambda: Belief.uniform(PROTOCOL_REWARDS),
+    "grid": lambda: GridBelief.uniform(PROTOCOL_REWARDS),
     "feasible": lambda: FeasibleSet.full(PROTOCOL_REWARDS),
     "particles": lambda: ParticleBelief.uniform(200, 3, np.random.default_rng(1)),
 }
@@ -334,3 +334,14 @@ def test_a_feasible_set_and_its_belief_choose_the_same_query():
     assert (on_set.query.kind, on_set.query.shown) == (on_belief.query.kind,
                                                         on_belief.query.shown)
     assert on_set.score == on_belief.score > 0
+
+
+def test_belief_is_kept_as_the_grid_beliefs_former_name():
+    import rrc
+    from rrc import belief
+
+    assert rrc.Belief is rrc.GridBelief is belief.Belief is belief.GridBelief
+    rewards = np.eye(3)
+    built = rrc.Belief.uniform(rewards)
+    assert isinstance(built, rrc.GridBelief) and np.allclose(built.probabilities, 1 / 3)
+    assert "Belief" in rrc.__all__ and "GridBelief" in rrc.__all__

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rrc import Belief, FeasibleSet, ParticleBelief, fibonacci_sphere
+from rrc import FeasibleSet, GridBelief, ParticleBelief, fibonacci_sphere
 from rrc.answers import CHOICE, Grouped, Indifferent, Ordinal, Ranking, Scale, Weighted
 from rrc.selection import (
     ExpectedRegretReduction,
@@ -113,7 +113,7 @@ def scored(scorer, belief, batch):
 @pytest.mark.parametrize(("model", "n_choices", "beta"), MODELS)
 def test_both_scorers_match_loops_for_every_answer_model(seed, model, n_choices, beta):
     rewards, weights, batch, plans = random_problem(seed, model, n_choices, beta)
-    belief = Belief.from_log_weights(np.log(weights), rewards)
+    belief = GridBelief.from_log_weights(np.log(weights), rewards)
     probabilities = np.exp(batch.log_probabilities(batch.values(rewards)))
     plan_values = loop_plan_values(rewards, plans)
     reference = loop_regret_reduction(probabilities, weights, plan_values)
@@ -140,14 +140,14 @@ def test_chunks_of_queries_give_the_same_scores(monkeypatch):
 
 def test_zero_when_the_plan_cannot_change():
     rewards, weights, batch, plans = random_problem(4, CHOICE, 3, 3.0)
-    belief = Belief.from_log_weights(np.log(weights), rewards)
+    belief = GridBelief.from_log_weights(np.log(weights), rewards)
     # one plan per set (the repeats are one plan): nothing to choose
     single = [np.repeat(plans[0][:1], 3, axis=0), plans[1][:1]]
     np.testing.assert_allclose(scored(ExpectedRegretReduction(single), belief, batch), 0.0,
                                atol=1e-12)
     # a plan best under every reward of the belief (rewards in the positive octant, so
     # r . (1, 1, 1) >= 1): every posterior keeps it
-    positive = Belief.from_log_weights(np.log(weights), np.abs(rewards))
+    positive = GridBelief.from_log_weights(np.log(weights), np.abs(rewards))
     dominant = [np.concatenate([100 * np.ones((1, 3)), plans[0]]), plans[1][:1]]
     np.testing.assert_allclose(scored(ExpectedRegretReduction(dominant), positive, batch), 0.0,
                                atol=1e-12)
@@ -156,7 +156,8 @@ def test_zero_when_the_plan_cannot_change():
     for scorer in (ExpectedRegretReduction(plans), OptimalPlanInformation(plans)):
         np.testing.assert_allclose(scored(scorer, belief, random_answers), 0.0, atol=1e-12)
     # a belief sure of its reward: no regret to remove
-    sure = Belief.from_log_weights(np.where(np.arange(len(rewards)) == 2, 0.0, -np.inf), rewards)
+    sure = GridBelief.from_log_weights(np.where(np.arange(len(rewards)) == 2, 0.0, -np.inf),
+                                       rewards)
     np.testing.assert_allclose(scored(ExpectedRegretReduction(plans), sure, batch), 0.0,
                                atol=1e-12)
 
@@ -184,7 +185,7 @@ def test_an_answer_that_names_the_reward_removes_all_the_expected_regret():
 
 def test_a_value_common_to_every_plan_of_a_set_changes_nothing():
     rewards, weights, batch, plans = random_problem(6, Indifferent(0.2), 2, 3.0)
-    belief = Belief.from_log_weights(np.log(weights), rewards)
+    belief = GridBelief.from_log_weights(np.log(weights), rewards)
     shifted = [plans[0] + np.array([2.0, -1.0, 0.5]), plans[1] - 3.0]   # r . c per reward
     for scorer in (ExpectedRegretReduction, OptimalPlanInformation):
         np.testing.assert_allclose(scored(scorer(shifted), belief, batch),
@@ -213,11 +214,12 @@ def test_the_decision_scorer_asks_about_what_the_plans_depend_on():
     trajectories = np.eye(3)
     candidates = [QueryBatch.comparisons(trajectories, beta=5.0)]
     plans = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])  # the plans differ in features 1 and 2
-    query, score = best_query(candidates, Belief.uniform(rewards),
+    query, score = best_query(candidates, GridBelief.uniform(rewards),
                               ExpectedRegretReduction(plans))
     assert query.shown == (1, 2) and score > 0
     # information gain about the reward prefers no pair on a symmetric sphere, and so the first
-    assert best_query(candidates, Belief.uniform(rewards), InformationGain()).query.shown != (1, 2)
+    uniform = GridBelief.uniform(rewards)
+    assert best_query(candidates, uniform, InformationGain()).query.shown != (1, 2)
 
 
 @pytest.mark.parametrize("belief", ["feasible", "particles"])
@@ -250,11 +252,11 @@ def test_misuse_is_a_clear_error():
     with pytest.raises(ValueError, match="support\\(belief\\) must come first"):
         scorer(batch, np.zeros((4, 3)), np.full(4, 0.25))
     with pytest.raises(ValueError, match="plans: 2 features; allowed: 3"):
-        scorer.support(Belief.uniform(fibonacci_sphere(10)))
+        scorer.support(GridBelief.uniform(fibonacci_sphere(10)))
     plans_3d = ExpectedRegretReduction(np.eye(3))
     improvements = QueryBatch.improvements(np.eye(3))
     with pytest.raises(ValueError, match="improvement queries are not scored softly"):
-        scored(plans_3d, Belief.uniform(fibonacci_sphere(10)), improvements)
+        scored(plans_3d, GridBelief.uniform(fibonacci_sphere(10)), improvements)
     with pytest.raises(ValueError, match="plan_values: got shape"):
         expected_regret_reduction(np.zeros((2, 1, 2)), np.full(2, 0.5), np.zeros((3, 1, 2)))
     with pytest.raises(ValueError, match="log_probabilities: got shape"):

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from pipelines._gridworlds import METHOD_KINDS, METHODS
 from pipelines.fig4.methods import select_hard, select_soft
-from rrc.belief import Belief, FeasibleSet
+from rrc.belief import FeasibleSet, GridBelief
 from rrc.learning import BoltzmannHuman, RationalHuman
 from rrc.reward_space import fibonacci_sphere
 from rrc.selection import candidate_pool, comparison_candidates
@@ -132,14 +132,14 @@ def test_information_gain_is_zero_for_a_point_mass_belief():
     rewards, features_sets = random_sets(3)
     log_weights = np.full(60, -np.inf)
     log_weights[17] = 0.0
-    _, score = select_soft("both", features_sets, Belief(log_weights, rewards), beta=5.0,
+    _, score = select_soft("both", features_sets, GridBelief(log_weights, rewards), beta=5.0,
                            max_candidates=8)
     assert score == pytest.approx(0.0, abs=1e-12)
 
 
 def test_soft_both_takes_the_larger_gain_and_updates_normalize():
     rewards, features_sets = random_sets(5)
-    belief = Belief.uniform(rewards)
+    belief = GridBelief.uniform(rewards)
     scores = {method: select_soft(method, features_sets, belief, 2.0, 8).score
               for method in METHODS}
     assert scores["both"] == max(scores["demonstrations"], scores["comparisons"])
@@ -158,7 +158,7 @@ def test_bad_method_and_shapes_raise_value_errors():
     with pytest.raises(ValueError, match="method"):
         select_hard("both-ways", features_sets, FeasibleSet.full(rewards), 8)
     with pytest.raises(ValueError, match="method"):
-        select_soft("both-ways", features_sets, Belief.uniform(rewards), 2.0, 8)
+        select_soft("both-ways", features_sets, GridBelief.uniform(rewards), 2.0, 8)
     # Query sets whose trajectories have another number of features than the rewards.
     with pytest.raises(ValueError, match=r"query_sets\[1\]"):
         select_hard("both", [features_sets[0], features_sets[1][:, :2]],
@@ -168,7 +168,7 @@ def test_bad_method_and_shapes_raise_value_errors():
 def test_leaving_out_light_rewards_barely_changes_the_chosen_gain():
     rewards, features_sets = random_sets(8)
     rng = np.random.default_rng(8)
-    belief = Belief.from_log_weights(rng.normal(scale=8.0, size=60), rewards)
+    belief = GridBelief.from_log_weights(rng.normal(scale=8.0, size=60), rewards)
     exact = select_soft("both", features_sets, belief, 3.0, 8, min_weight=0.0)
     pruned = select_soft("both", features_sets, belief, 3.0, 8, min_weight=1e-9)
     dropped = belief.probabilities <= 1e-9
@@ -200,7 +200,7 @@ def test_only_single_trajectory_sets_give_no_comparison():
     rewards = fibonacci_sphere(10)
     features_sets = [np.ones((1, 3)), np.full((1, 3), 2.0)]
     feasible = FeasibleSet.full(rewards)
-    belief = Belief.uniform(rewards)
+    belief = GridBelief.uniform(rewards)
     with pytest.raises(ValueError, match=">= 2 trajectories"):
         select_hard("comparisons", features_sets, feasible, max_candidates=8)
     # A demonstration with one trajectory teaches nothing either: it is never chosen.
@@ -222,7 +222,7 @@ def test_a_min_weight_that_leaves_out_every_reward_is_an_error():
     rewards = fibonacci_sphere(2000)
     rng = np.random.default_rng(0)
     features_sets = [rng.uniform(0, 4, (6, 3)) for _ in range(2)]
-    belief = Belief.uniform(rewards)
+    belief = GridBelief.uniform(rewards)
     with pytest.raises(ValueError, match="min_weight"):
         select_soft("both", features_sets, belief, 2.0, 6, min_weight=1e-3)
     exact = select_soft("both", features_sets, belief, 2.0, 6, min_weight=0.0)
@@ -260,7 +260,7 @@ def test_selection_from_features_equals_selection_from_values(method, min_weight
     rewards = fibonacci_sphere(300)
     features_sets = [rng.uniform(0, 4, (n, 3)) for n in (1, 9, 14, 6)]
     values_sets = [rewards @ features.T for features in features_sets]
-    belief = Belief.from_log_weights(rng.normal(scale=4.0, size=300), rewards)
+    belief = GridBelief.from_log_weights(rng.normal(scale=4.0, size=300), rewards)
     gain, kind, index, shown = soft_selection_from_values(method, values_sets, belief, 3.0, 6,
                                                           min_weight)
     query, score = select_soft(method, features_sets, belief, 3.0, 6, min_weight)
@@ -271,7 +271,7 @@ def test_selection_from_features_equals_selection_from_values(method, min_weight
 
 def test_selection_from_features_rejects_mismatched_shapes():
     rewards = fibonacci_sphere(10)
-    belief = Belief.uniform(rewards)
+    belief = GridBelief.uniform(rewards)
     with pytest.raises(ValueError, match=r"query_sets\[0\]"):
         select_soft("both", [np.ones((3, 2))], belief, 1.0, 4)
     with pytest.raises(ValueError, match="at least one"):
@@ -285,7 +285,7 @@ def test_selection_with_pools_equals_selection_without():
     pools = [candidate_pool(rewards @ features.T) for features in features_sets]
     assert all(len(pool) < len(features) for pool, features in zip(pools, features_sets,
                                                                     strict=True))
-    belief = Belief.from_log_weights(rng.normal(scale=3.0, size=400), rewards)
+    belief = GridBelief.from_log_weights(rng.normal(scale=3.0, size=400), rewards)
     for method in METHODS:
         plain = select_soft(method, features_sets, belief, 2.0, 8)
         pooled = select_soft(method, features_sets, belief, 2.0, 8, pools=pools)

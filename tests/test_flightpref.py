@@ -108,7 +108,7 @@ def test_the_exact_posterior_matches_a_brute_force_loop(small, data):
     log_z = flightpref.log_normaliser(grid, phi, config.beta_reward)
     game = data.eval[1]
     rounds = flightpref.scored_rounds(game)[:3]
-    belief = rrc.Belief.uniform(grid)
+    belief = rrc.GridBelief.uniform(grid)
     brute = np.ones(len(grid))
     for round_ in rounds:
         x = grounding.vocabulary.encode([round_.utterance])
@@ -137,7 +137,7 @@ def test_the_true_reward_scores_everything_and_a_uniform_belief_the_tie_breaking
     perfect = flightpref.score(truth, truth, data.eval_sets)
     assert perfect == {"accuracy": 1.0, "regret": 0.0, "l2": 0.0}
     grid = flightpref.reward_grid((-1.0, -0.5, 0.0, 0.5, 1.0))
-    uniform = rrc.Belief.uniform(grid).mean()  # zero up to rounding: every option ties
+    uniform = rrc.GridBelief.uniform(grid).mean()  # zero up to rounding: every option ties
     assert np.abs(uniform).max() < 1e-9
     best, values = flightpref.picks(data.eval_sets, truth)
     first_is_best = float((best == 0).mean())

@@ -46,7 +46,7 @@ def _same(first, second) -> bool:
 
 def _beliefs():
     rewards = rrc.fibonacci_sphere(150)
-    return [(rrc.Belief.uniform(rewards), rrc.InformationGain()),
+    return [(rrc.GridBelief.uniform(rewards), rrc.InformationGain()),
             (rrc.FeasibleSet.full(rewards), rrc.HardVolumeRemoval()),
             (rrc.ParticleBelief.uniform(200, 3, np.random.default_rng(3)),
              rrc.SoftVolumeRemoval())]
@@ -83,7 +83,7 @@ def _uniform_square(rng, n):
 
 
 def test_sampled_candidates_draw_from_the_calls_rng_only():
-    belief = rrc.Belief.uniform(rrc.fibonacci_sphere(100))
+    belief = rrc.GridBelief.uniform(rrc.fibonacci_sphere(100))
     seen = []
 
     def sampler(rng, n):
@@ -109,7 +109,7 @@ def test_sampled_candidates_draw_from_the_calls_rng_only():
 
 
 def test_sampled_candidates_select_like_the_same_sample_given_as_a_fixed_set():
-    belief = rrc.Belief.uniform(rrc.fibonacci_sphere(100))
+    belief = rrc.GridBelief.uniform(rrc.fibonacci_sphere(100))
     generator = SampledCandidates(_uniform_square, 25, ["comparison"], beta=5.0,
                                   max_candidates=10)
     sample = _uniform_square(np.random.default_rng(2), 25)
@@ -132,7 +132,7 @@ class _Sampled:
 
 
 def test_sampled_query_sets_ground_their_kinds_and_bad_samples_are_named():
-    belief = rrc.Belief.uniform(rrc.fibonacci_sphere(50))
+    belief = rrc.GridBelief.uniform(rrc.fibonacci_sphere(50))
     generator = SampledCandidates(lambda rng, n: _Sampled(_uniform_square(rng, n)), 4,
                                   ["comparison", "reward_punishment"], beta=1.0)
     kinds = [candidate.kind for candidate in generator(belief, np.random.default_rng(0))]
@@ -158,7 +158,7 @@ def _random_best(generator, belief, rng, draw):
 
 
 def test_optimized_comparisons_in_a_box_reach_the_diagonal_and_beat_random_search():
-    belief = rrc.Belief.uniform(rrc.circle(90))
+    belief = rrc.GridBelief.uniform(rrc.circle(90))
     scorer = rrc.InformationGain()
     generator = OptimizedCandidates(lambda theta: theta, scorer, 2, low=-1.0, high=1.0,
                                     beta=2.0, population=32, iterations=15)
@@ -178,7 +178,7 @@ def test_optimized_comparisons_in_a_box_reach_the_diagonal_and_beat_random_searc
 
 def test_optimized_queries_over_a_gaussian_find_antipodal_choices_of_three():
     """theta an angle, features on the circle: the best 3-choice query spreads its angles."""
-    belief = rrc.Belief.uniform(rrc.circle(72))
+    belief = rrc.GridBelief.uniform(rrc.circle(72))
     scorer = rrc.InformationGain()
 
     def on_circle(theta):
@@ -208,7 +208,7 @@ def test_optimized_candidates_name_their_bad_arguments():
         OptimizedCandidates(lambda t: t, scorer, 2, population=8, elites=9)
     generator = OptimizedCandidates(lambda t: t[..., :1], scorer, 2, low=0.0, high=1.0)
     with pytest.raises(ValueError, match=r"^features: returned shape \(64, 2, 1\)"):
-        generator(rrc.Belief.uniform(rrc.circle(8)), np.random.default_rng(0))
+        generator(rrc.GridBelief.uniform(rrc.circle(8)), np.random.default_rng(0))
 
 
 def _pair_reference(values, weights, beta, candidates):

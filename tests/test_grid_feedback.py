@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rrc.belief import Belief
+from rrc.belief import GridBelief
 from rrc.envs.gridworld import GridWorld, make_gridworlds
 from rrc.envs.gridworld.feedback import GROUNDED_KINDS, GridFeedbackEnvironment
 from rrc.envs.gridworld.planning import TrajectoryLibrary, Walk, manhattan, plan, trajectory_library
@@ -129,9 +129,9 @@ def test_proxy_rewards_ground_in_their_best_library_path(env):
 
 def test_the_robot_plans_with_the_posterior_mean(env):
     rewards = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-    near_red = Belief.uniform(rewards).condition(np.log([0.9, 0.1]))
+    near_red = GridBelief.uniform(rewards).condition(np.log([0.9, 0.1]))
     assert env.robot_trajectory(near_red).cells == PATHS["B"]
-    near_blue = Belief.uniform(rewards).condition(np.log([0.1, 0.9]))
+    near_blue = GridBelief.uniform(rewards).condition(np.log([0.1, 0.9]))
     assert env.robot_trajectory(near_blue).cells == PATHS["A"]
 
 
@@ -157,7 +157,7 @@ def test_batched_candidates_equal_the_feedback_constructors(env):
     rewards = np.array([[0.0, 0.0, 1.0]])  # the robot plans A
     env = GridFeedbackEnvironment(env.library, n_corrections=2, segment_length=2,
                                   proxies=rewards)
-    batches = candidate_queries([env], GROUNDED_KINDS, Belief.uniform(rewards), beta=2.0,
+    batches = candidate_queries([env], GROUNDED_KINDS, GridBelief.uniform(rewards), beta=2.0,
                                 max_candidates=3)
     robot = walk("A")
     expected = {
@@ -181,7 +181,7 @@ def test_batched_candidates_equal_the_feedback_constructors(env):
 
 
 def test_unknown_kinds_and_missing_proxies_are_refused(env):
-    belief = Belief.uniform(np.eye(3))
+    belief = GridBelief.uniform(np.eye(3))
     with pytest.raises(ValueError, match="improvement"):
         candidate_queries([env], ["improvement"], belief, beta=1.0, max_candidates=3)
     with pytest.raises(ValueError, match="proxies"):
@@ -239,7 +239,7 @@ def test_candidates_of_every_kind_score_finite(planned, scorer):
     env = GridFeedbackEnvironment(library, n_corrections=5, segment_length=3,
                                   proxies=rewards[::11])
     rng = np.random.default_rng(1)
-    belief = Belief.uniform(rewards).condition(rng.normal(size=len(rewards)) * 3)
+    belief = GridBelief.uniform(rewards).condition(rng.normal(size=len(rewards)) * 3)
     candidates = candidate_queries([env, env], GROUNDED_KINDS, belief, beta=5.0,
                                    max_candidates=6)
     assert {candidate.kind for candidate in candidates} == set(GROUNDED_KINDS)
@@ -261,7 +261,7 @@ def test_candidates_of_every_kind_score_finite(planned, scorer):
 def test_selection_answers_through_the_chosen_query_set(planned):
     _, rewards, library = planned
     env = GridFeedbackEnvironment(library)
-    flat = Belief.uniform(rewards)
+    flat = GridBelief.uniform(rewards)
     batches = candidate_queries([env, env], ["comparison", "demonstration"], flat,
                                 beta=5.0, max_candidates=4)
     assert [b.source for b in batches] == [0, 1, 0, 1]

@@ -156,7 +156,7 @@ def mutual_information(log_p: np.ndarray, weights: np.ndarray) -> float:
 @pytest.mark.parametrize("kind", list(queries()))
 def test_information_gain_scores_every_kind_by_its_model(kind):
     query = queries()[kind]
-    belief = rrc.Belief.uniform(REWARDS).update(Feedback("comparison", TRAJECTORIES[[3, 8]],
+    belief = rrc.GridBelief.uniform(REWARDS).update(Feedback("comparison", TRAJECTORIES[[3, 8]],
                                                           answer=0, beta=2.0))
     _, gain = rrc.best_query([query], belief, rrc.InformationGain())
     expected = mutual_information(query.log_probabilities(REWARDS), belief.probabilities)
@@ -200,14 +200,14 @@ def test_every_belief_takes_every_kind_and_a_custom_likelihood():
     custom = rrc.RationalHuman(REWARDS[9])(Feedback("custom", TRAJECTORIES[:3], beta=2.0,
                                                     model=Shifted()))
     answered = [rrc.RationalHuman(REWARDS[9])(query) for query in queries().values()]
-    beliefs = [rrc.Belief.uniform(REWARDS), rrc.FeasibleSet.full(REWARDS),
+    beliefs = [rrc.GridBelief.uniform(REWARDS), rrc.FeasibleSet.full(REWARDS),
                rrc.ParticleBelief.uniform(200, 3, np.random.default_rng(0))]
     for belief in beliefs:
         for feedback in [*answered, custom]:
             updated = belief.update(feedback)
             assert type(updated) is type(belief)
             np.testing.assert_allclose(updated.probabilities.sum(), 1.0)
-    grid = rrc.Belief.uniform(REWARDS).update(custom)
+    grid = rrc.GridBelief.uniform(REWARDS).update(custom)
     shifted = REWARDS @ TRAJECTORIES[:3].T - np.array([1.0, 0.0, 0.0])
     expected = np.exp(rrc.log_choice_probabilities(shifted, 2.0)[:, custom.answer])
     np.testing.assert_allclose(grid.probabilities, expected / expected.sum())

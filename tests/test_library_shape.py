@@ -24,7 +24,9 @@ def test_importing_rrc_loads_neither_pandas_nor_matplotlib_nor_config_tools():
 
 
 def test_no_isinstance_dispatch_on_beliefs_outside_the_belief_modules():
-    pattern = re.compile(r"isinstance\([^)]*\b(Belief|FeasibleSet|ParticleBelief)\b")
+    # (a config schema may share a belief's name: pipelines/study/config.py's GridBelief)
+    pattern = re.compile(r"isinstance\((?![^,)]*config)[^)]*"
+                         r"\b(GridBelief|Belief|FeasibleSet|ParticleBelief)\b")
     allowed = {ROOT / "rrc" / "belief.py", ROOT / "rrc" / "particles.py"}
     offenders = [f"{path.relative_to(ROOT)}:{number}"
                  for folder in ("rrc", "pipelines") for path in (ROOT / folder).rglob("*.py")

@@ -150,9 +150,9 @@ def test_integer_orderings_give_the_listed_answer():
 def test_a_custom_model_that_is_no_distribution_is_named_on_first_use(spoil, says):
     model = Broken(spoil)
     query = Feedback("custom", FEATURES[:3], beta=2.0, model=model)
-    for use in (lambda: rrc.best_query([query], rrc.Belief.uniform(REWARDS),
+    for use in (lambda: rrc.best_query([query], rrc.GridBelief.uniform(REWARDS),
                                        rrc.InformationGain()),
-                lambda: rrc.Belief.uniform(REWARDS).update(query.answered(0)),
+                lambda: rrc.GridBelief.uniform(REWARDS).update(query.answered(0)),
                 lambda: query.sample_answer(REWARDS[0], np.random.default_rng(0))):
         with pytest.raises(ValueError) as caught:
             use()
@@ -172,7 +172,7 @@ def test_a_sound_custom_model_is_checked_once_and_used_as_it_is():
     try:
         query = Feedback("custom", FEATURES[:3], beta=2.0, model=model)
         for _ in range(3):
-            updated = rrc.Belief.uniform(REWARDS).update(query.answered(1))
+            updated = rrc.GridBelief.uniform(REWARDS).update(query.answered(1))
     finally:
         answers._check_output = saved
     assert len(calls) == 1
@@ -229,7 +229,7 @@ def test_active_learning_says_a_batch_is_not_one_query():
     batch = rrc.QueryBatch.comparisons(FEATURES)
     human = rrc.RationalHuman(REWARDS[0])
     with pytest.raises(TypeError) as caught:
-        rrc.active_learning(rrc.Belief.uniform(REWARDS), lambda belief: batch, human, 1)
+        rrc.active_learning(rrc.GridBelief.uniform(REWARDS), lambda belief: batch, human, 1)
     message = one_line(caught)
     assert message.startswith("select(belief): got a QueryBatch; allowed: one unanswered")
     assert "Feedback or a QueryBatch" not in message
@@ -260,7 +260,7 @@ def test_a_ranking_of_ten_items_is_recorded_and_updates_a_belief_exactly():
     values = REWARDS @ trajectories.T
     np.testing.assert_allclose(ranked.log_likelihood(REWARDS),
                                plackett_luce(values, ordering[:9], 2.0), rtol=1e-12, atol=1e-12)
-    posterior = rrc.Belief.uniform(REWARDS).update(ranked)
+    posterior = rrc.GridBelief.uniform(REWARDS).update(ranked)
     expected = np.exp(plackett_luce(values, ordering[:9], 2.0))
     np.testing.assert_allclose(posterior.probabilities, expected / expected.sum(), rtol=1e-10)
     hard = rrc.FeasibleSet.full(REWARDS).update(ranked)
@@ -280,7 +280,7 @@ def test_within_the_bound_a_ranking_reads_as_before():
 
 def test_a_long_ranking_query_is_scored_by_sampled_orderings_with_a_measured_error():
     # an enumerable case scored both ways: the estimate is within 4 standard errors
-    trajectories, belief = FEATURES[:5], rrc.Belief.uniform(REWARDS[::4])
+    trajectories, belief = FEATURES[:5], rrc.GridBelief.uniform(REWARDS[::4])
     batch = rrc.QueryBatch("ranking", np.array([[0, 1, 2, 3, 4]]), trajectories, 2.0,
                            model=Ranking())
     values = batch.values(belief.rewards)
@@ -325,7 +325,7 @@ def test_a_negative_beta_is_refused_where_the_levels_need_beta_at_least_0(model)
     kind = {Ordinal: "rating", Indifferent: "weak_comparison", Scale: "scale"}[type(model)]
     answered = Feedback(kind, FEATURES[:n], answer=0, beta=-1.0, model=model)
     with pytest.raises(ValueError, match="^beta: got -1"):
-        rrc.Belief.uniform(REWARDS).update(answered)
+        rrc.GridBelief.uniform(REWARDS).update(answered)
     for beta in (0.0, 2.0):
         np.testing.assert_allclose(np.exp(model.log_probabilities(values, beta)).sum(-1), 1.0)
 
@@ -342,7 +342,7 @@ def test_a_negative_beta_stays_allowed_where_the_model_normalises_at_any_beta(mo
 def test_numpy_scalars_are_numbers_and_a_string_is_not():
     candidates = [Feedback("comparison", FEATURES[:2], beta=2.0),
                   Feedback("comparison", FEATURES[2:4], beta=2.0)]
-    belief = rrc.Belief.uniform(REWARDS)
+    belief = rrc.GridBelief.uniform(REWARDS)
     batch = rrc.best_queries(candidates, belief, rrc.InformationGain(), 2,
                              diversity=np.float32(1.0))
     assert len(batch) == 2
@@ -358,5 +358,5 @@ def test_numpy_scalars_are_numbers_and_a_string_is_not():
 def test_an_answer_too_unlikely_to_normalise_says_so():
     answered = Feedback.weak_comparison(ENV, FEATURES[:2], answer=0, margin=1e300)
     with pytest.raises(ValueError) as caught:
-        rrc.Belief.uniform(REWARDS).update(answered)
+        rrc.GridBelief.uniform(REWARDS).update(answered)
     assert one_line(caught).startswith("log_likelihood: got at most -1e+300 at every reward")

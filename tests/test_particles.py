@@ -59,7 +59,7 @@ def test_particles_keep_the_true_rewards_neighbourhood_in_8_features():
     feedback = comparisons_answered(true_reward, 60, 8, rng, beta=10.0)
     particles = ParticleBelief.uniform(1000, 8, np.random.default_rng(4))
     grid_points = rrc.sphere_samples(1000, 8, np.random.default_rng(4))
-    grid = rrc.Belief.uniform(grid_points)
+    grid = rrc.GridBelief.uniform(grid_points)
     for item in feedback:
         particles = particles.update(item)
         grid = grid.update(item)

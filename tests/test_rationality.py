@@ -55,7 +55,7 @@ def test_the_joint_posterior_is_the_brute_force_table_marginalized():
 def test_a_one_point_grid_is_the_fixed_beta_belief_and_other_kinds_keep_their_beta():
     feedback = answered(np.random.default_rng(1), truth=3)
     belief = rrc.RationalityBelief.uniform(REWARDS, {"comparison": [1.0]})
-    fixed = rrc.Belief.uniform(REWARDS)
+    fixed = rrc.GridBelief.uniform(REWARDS)
     for item in feedback:
         belief = belief.update(item)
         fixed = fixed.update(item if item.kind == "demonstration" else

@@ -11,7 +11,7 @@ from hypothesis.extra.numpy import arrays
 from scipy.special import logsumexp
 
 from rrc import meta
-from rrc.belief import Belief, kl_divergence
+from rrc.belief import GridBelief, kl_divergence
 from rrc.choice import (
     TIE_TOLERANCE,
     beta_from_epsilon,
@@ -33,7 +33,7 @@ def test_kl_of_underflowing_mass_where_q_has_none_is_inf():
 
 
 def test_belief_kl_of_underflowing_mass_where_q_has_none_is_inf():
-    assert Belief(UNDERFLOW_P).kl(Belief(RULED_OUT_Q)) == np.inf
+    assert GridBelief(UNDERFLOW_P).kl(GridBelief(RULED_OUT_Q)) == np.inf
 
 
 def test_expected_kl_over_answers_of_underflowing_mass_is_inf():
@@ -68,7 +68,7 @@ def test_kl_is_in_zero_to_inf_and_inf_exactly_when_q_misses_mass(pair):
     assert 0.0 <= divergence <= np.inf
     misses_mass = ((log_p > -np.inf) & (log_q == -np.inf)).any()
     assert (divergence == np.inf) == misses_mass
-    assert Belief(log_p).kl(Belief(log_q)) == divergence
+    assert GridBelief(log_p).kl(GridBelief(log_q)) == divergence
 
 
 @settings(deadline=None)

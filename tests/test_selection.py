@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import rrc
-from rrc import Belief, FeasibleSet, Feedback, ParticleBelief
+from rrc import FeasibleSet, Feedback, GridBelief, ParticleBelief
 from rrc.selection import (
     HardVolumeRemoval,
     InformationGain,
@@ -74,7 +74,7 @@ def random_problem(seed, n_rewards=40, n_groundings=9, features=4):
 @given(st.integers(0, 10_000), st.sampled_from([0.5, 2.0, 7.0]), st.integers(2, 4))
 def test_information_gain_and_soft_volume_match_loops(seed, beta, size):
     rng, rewards, groundings, weights = random_problem(seed)
-    belief = Belief.from_log_weights(np.log(weights), rewards)
+    belief = GridBelief.from_log_weights(np.log(weights), rewards)
     batch = QueryBatch.comparisons(groundings, size=size, beta=beta)
     values = rewards @ groundings.T
     gains = InformationGain()(batch, values, weights)
@@ -140,7 +140,7 @@ def test_one_choice_and_identical_choices_are_never_chosen():
     for scorer in (InformationGain(), SoftVolumeRemoval(), HardVolumeRemoval(),
                    RandomScorer(np.random.default_rng(0))):
         belief = (FeasibleSet.full(rewards) if isinstance(scorer, HardVolumeRemoval)
-                  else Belief.uniform(rewards))
+                  else GridBelief.uniform(rewards))
         query, _ = best_query([lonely, twins, real], belief, scorer)
         assert query is real  # a candidate given as a Feedback comes back as itself
         with pytest.raises(ValueError, match="none is informative"):
@@ -150,7 +150,7 @@ def test_one_choice_and_identical_choices_are_never_chosen():
 def test_every_kind_of_table_1_can_be_a_candidate():
     rng = np.random.default_rng(2)
     rewards = rrc.sphere_samples(300, 3, rng)
-    belief = Belief.uniform(rewards)
+    belief = GridBelief.uniform(rewards)
     # Improvements are scored by HardVolumeRemoval only: their answer's choice set
     # {xi_improved, xi_R} exists only once answered.
     candidates = [Feedback(kind, rng.normal(size=(3, 3)), beta=4.0)
@@ -175,7 +175,7 @@ def test_costs_subtract_or_divide():
     comparisons = QueryBatch.comparisons(trajectories, beta=5.0)
     demonstration = QueryBatch.demonstration(trajectories, beta=5.0)
     candidates = [comparisons, demonstration]
-    belief = Belief.uniform(rewards)
+    belief = GridBelief.uniform(rewards)
     best_comparison = best_query([comparisons], belief, InformationGain())
     best_demonstration = best_query([demonstration], belief, InformationGain())
     free = best_query(candidates, belief, InformationGain())
@@ -198,11 +198,11 @@ def test_costs_subtract_or_divide():
 def test_random_scorer_is_seeded_and_picks_informative_queries():
     rewards = rrc.fibonacci_sphere(100)
     batch = QueryBatch.comparisons(np.random.default_rng(0).normal(size=(8, 3)))
-    picks = [best_query([batch], Belief.uniform(rewards),
+    picks = [best_query([batch], GridBelief.uniform(rewards),
                         RandomScorer(np.random.default_rng(seed))).query.shown
              for seed in range(20)]
     assert len(set(picks)) > 3  # spread over the pairs
-    again = best_query([batch], Belief.uniform(rewards),
+    again = best_query([batch], GridBelief.uniform(rewards),
                        RandomScorer(np.random.default_rng(0))).query.shown
     assert again == picks[0]
 
@@ -231,7 +231,7 @@ def one_line(error) -> str:
 
 
 @pytest.mark.parametrize("belief", [
-    Belief.uniform(REWARDS),
+    GridBelief.uniform(REWARDS),
     FeasibleSet.full(REWARDS).as_belief(),
     ParticleBelief.uniform(100, 3, np.random.default_rng(0)),
 ], ids=["belief", "feasible_as_belief", "particles"])
@@ -252,7 +252,7 @@ def random_kind_shares(per: str, draws: int, seed: int = 0):
     assert len(pairs) == 1225
     off = Feedback("off", np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]))
     scorer = RandomScorer(np.random.default_rng(seed), per=per)
-    belief = Belief.uniform(REWARDS)
+    belief = GridBelief.uniform(REWARDS)
     return [best_query([pairs, off], belief, scorer).query.kind for _ in range(draws)]
 
 
@@ -275,7 +275,7 @@ def test_random_scorer_per_query_is_uniform_over_every_query():
     pairs = QueryBatch.comparisons(TRAJECTORIES[:3])  # 3 comparisons
     off = Feedback("off", np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]))
     scorer = RandomScorer(np.random.default_rng(1), per="query")
-    belief = Belief.uniform(REWARDS)
+    belief = GridBelief.uniform(REWARDS)
     draws = 400
     kinds = [best_query([pairs, off], belief, scorer).query.kind for _ in range(draws)]
     assert within_sds(kinds.count("off"), draws, 1 / 4)
@@ -288,7 +288,7 @@ def test_random_scorer_is_uniform_within_a_kind_across_batches():
     large = QueryBatch.comparisons(TRAJECTORIES[1:], source="large")
     off = Feedback("off", np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]))
     scorer = RandomScorer(np.random.default_rng(2))
-    belief = Belief.uniform(REWARDS)
+    belief = GridBelief.uniform(REWARDS)
     draws = 1300
     picks = [best_query([small, off, large], belief, scorer).query for _ in range(draws)]
     comparisons = [(query.source, query.shown) for query in picks if query.kind == "comparison"]
@@ -307,25 +307,25 @@ def test_an_answered_feedback_is_not_a_candidate():
     query = Feedback("comparison", TRAJECTORIES[:2], beta=2.0)
     with pytest.raises(ValueError, match=r"^candidates\[2\]:") as error:
         best_query([QueryBatch.comparisons(TRAJECTORIES), query, query.answered(0)],
-                   Belief.uniform(REWARDS), InformationGain())
+                   GridBelief.uniform(REWARDS), InformationGain())
     assert "answered" in one_line(error)
     with pytest.raises(TypeError, match=r"^candidates\[1\]:"):
-        best_query([query, TRAJECTORIES], Belief.uniform(REWARDS), InformationGain())
+        best_query([query, TRAJECTORIES], GridBelief.uniform(REWARDS), InformationGain())
 
 
 def test_a_scorer_class_is_not_a_scorer():
     candidates = [QueryBatch.comparisons(TRAJECTORIES)]
     with pytest.raises(TypeError, match=r"^scorer:.*InformationGain\(\)"):
-        best_query(candidates, Belief.uniform(REWARDS), rrc.InformationGain)
+        best_query(candidates, GridBelief.uniform(REWARDS), rrc.InformationGain)
     with pytest.raises(TypeError, match=r"^scorer:"):
-        best_query(candidates, Belief.uniform(REWARDS), "information_gain")
+        best_query(candidates, GridBelief.uniform(REWARDS), "information_gain")
 
 
 def test_a_positional_beta_is_not_the_candidates():
     with pytest.raises(TypeError, match=r"^candidates:.*beta="):
         rrc.QueryBatch.comparisons(TRAJECTORIES, 5.0)
     with pytest.raises(TypeError, match=r"^candidates:"):
-        rrc.best_query(5.0, Belief.uniform(REWARDS), InformationGain())
+        rrc.best_query(5.0, GridBelief.uniform(REWARDS), InformationGain())
     # By keyword, beta is the batch's (and checked as a Feedback's is).
     assert rrc.QueryBatch.comparisons(TRAJECTORIES, beta=5.0).beta == 5.0
     with pytest.raises(TypeError, match=r"^comparison batch: beta:"):
@@ -334,7 +334,7 @@ def test_a_positional_beta_is_not_the_candidates():
 
 def test_candidates_need_the_beliefs_number_of_features():
     candidates = [QueryBatch.comparisons(np.random.default_rng(0).normal(size=(5, 4)))]
-    for belief, scorer in ((Belief.uniform(REWARDS), InformationGain()),
+    for belief, scorer in ((GridBelief.uniform(REWARDS), InformationGain()),
                            (FeasibleSet.full(REWARDS), HardVolumeRemoval())):
         with pytest.raises(ValueError, match=r"^candidates:.*4 features.*allowed: 3") as error:
             best_query(candidates, belief, scorer)
@@ -343,7 +343,7 @@ def test_candidates_need_the_beliefs_number_of_features():
 
 def test_a_belief_without_rewards_cannot_score_queries():
     with pytest.raises(ValueError, match=r"^belief:.*no rewards"):
-        best_query([QueryBatch.comparisons(TRAJECTORIES)], Belief.uniform(100),
+        best_query([QueryBatch.comparisons(TRAJECTORIES)], GridBelief.uniform(100),
                    InformationGain())
 
 
@@ -351,7 +351,7 @@ def test_a_tie_goes_to_the_earlier_candidate_across_kinds():
     weak = Feedback("comparison", np.array([[1.0, 0.0], [1.0, 0.01]]), beta=5.0)
     off = Feedback("off", np.array([[1.0, 0.0], [0.0, 1.0]]), beta=5.0)
     comparison = Feedback("comparison", np.array([[1.0, 0.0], [0.0, 1.0]]), beta=5.0)
-    belief = Belief.uniform(rrc.circle(8))
+    belief = GridBelief.uniform(rrc.circle(8))
     # off and the second comparison offer the same choices: the same gain, a tie.
     assert best_query([off], belief, InformationGain()).score == best_query(
         [comparison], belief, InformationGain()).score

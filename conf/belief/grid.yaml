@@ -1,4 +1,4 @@
-# A belief on the grid of the reward space (rrc.Belief): log-weights over its rewards, Eq. 6.
+# A belief on the grid of the reward space (rrc.GridBelief): log-weights over its rewards, Eq. 6.
 # The pipeline gives the rewards (reward_space).
-_target_: rrc.belief.Belief.uniform
+_target_: rrc.belief.GridBelief.uniform
 _partial_: true

@@ -1,7 +1,7 @@
 """A griffe extension: the docstrings' Sphinx roles become the site's cross-references.
 
 The docstrings of ``rrc`` write references as Sphinx roles (``:func:`best_query```,
-``:class:`rrc.feedback.Feedback```, ``:meth:`Belief.condition```). Markdown would print the
+``:class:`rrc.feedback.Feedback```, ``:meth:`GridBelief.condition```). Markdown would print the
 role and the name as code; this extension rewrites each role, before the docstring is parsed,
 into a mkdocs-autorefs reference ``[`best_query`][rrc.selection.best.best_query]``.
 

@@ -56,7 +56,7 @@ kept = values[:, 0] >= values.max(axis=1)
 assert np.array_equal(pointed.log_likelihood(rewards, beta=np.inf) > -np.inf, kept)
 
 # Every belief reads it, softly (its own beta) or as a constraint:
-soft = rrc.Belief.uniform(rewards).update(pointed)
+soft = rrc.GridBelief.uniform(rewards).update(pointed)
 hard = rrc.FeasibleSet.full(rewards).update(pointed)
 assert soft.entropy() < np.log(len(rewards)) and hard.count == kept.sum()
 

@@ -33,7 +33,7 @@ class AnswerEntropy(ScorerBase):
 rng = np.random.default_rng(0)
 rewards = rrc.fibonacci_sphere(500)
 trajectories = rng.uniform(size=(12, 3))
-belief = rrc.Belief.uniform(rewards).update(
+belief = rrc.GridBelief.uniform(rewards).update(
     rrc.Feedback("comparison", trajectories[[0, 1]], answer=0, beta=5.0))
 candidates = [QueryBatch.comparisons(trajectories, beta=5.0),
               QueryBatch.demonstration(trajectories, beta=5.0)]

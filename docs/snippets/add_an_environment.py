@@ -78,7 +78,7 @@ def select(belief):
     return rrc.best_query(candidates, belief, rrc.InformationGain())
 
 
-run = rrc.active_learning(rrc.Belief.uniform(rewards), select, human, iterations=6,
+run = rrc.active_learning(rrc.GridBelief.uniform(rewards), select, human, iterations=6,
                           measure=lambda belief: {"entropy": belief.entropy()})
 for record in run.records:
     print(f"{record['iteration']}  {record['feedback']:13s}  entropy {record['entropy']:.2f}")

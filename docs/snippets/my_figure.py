@@ -51,7 +51,7 @@ def learn(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFram
         pairs = rrc.QueryBatch.comparisons(trajectories, beta=beta)
         return rrc.best_query([pairs], belief, rrc.InformationGain())
 
-    run = rrc.active_learning(rrc.Belief.uniform(rewards), select, human, task["iterations"],
+    run = rrc.active_learning(rrc.GridBelief.uniform(rewards), select, human, task["iterations"],
                               measure=lambda belief: {"entropy": belief.entropy()})
     return pd.DataFrame(run.records)[["iteration", "entropy"]]
 

@@ -70,7 +70,7 @@ from pipelines._lazy import lazy
 from pipelines._summary import summarize
 from pipelines.fig4.methods import hard_query_features, reported_score, select_hard, select_soft
 from rrc import metrics
-from rrc.belief import Belief, FeasibleSet
+from rrc.belief import FeasibleSet, GridBelief
 from rrc.envs.gridworld.planning import trajectory_library
 from rrc.learning import active_learning
 from rrc.selection import InformationGain, RandomScorer, ScoredQuery, candidate_pool
@@ -302,7 +302,7 @@ def run_hard(task: dict, rng: np.random.Generator, context: Context) -> list[dic
     return as_record(run.records, scorer)
 
 
-def soft_metrics(context: Context, belief: Belief, regret: np.ndarray) -> dict:
+def soft_metrics(context: Context, belief: GridBelief, regret: np.ndarray) -> dict:
     mask = metrics.credible_set(belief.probabilities, context.config.soft.credible_mass)
     row = hard_metrics(context, mask, regret)
     row["avg_regret"] = float(belief.expectation(regret.mean(axis=1)))
@@ -310,7 +310,7 @@ def soft_metrics(context: Context, belief: Belief, regret: np.ndarray) -> dict:
     return row
 
 
-def cached_soft_selection(context: Context, method: str, belief: Belief,
+def cached_soft_selection(context: Context, method: str, belief: GridBelief,
                           scorer) -> ScoredQuery:
     """The soft query for a belief, computed once per worker and belief (every r* starts from
     the uniform prior; a random scorer's every time). The values of one query set at a time are
@@ -335,7 +335,7 @@ def run_soft(task: dict, rng: np.random.Generator, context: Context) -> list[dic
     regret = regret_of(context, task["true_reward"])
     scorer = build_scorer(soft.selection, rng)
     run = active_learning(
-        Belief.uniform(rewards),
+        GridBelief.uniform(rewards),
         lambda belief: cached_soft_selection(context, task["method"], belief, scorer),
         build_human(soft.human, rewards[task["true_reward"]], rng), context.config.iterations,
         measure=lambda belief: soft_metrics(context, belief, regret),

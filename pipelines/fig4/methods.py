@@ -21,7 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from pipelines._gridworlds import METHOD_KINDS, METHODS
-from rrc.belief import Belief, FeasibleSet
+from rrc.belief import FeasibleSet, GridBelief
 from rrc.selection import (
     HardVolumeRemoval,
     InformationGain,
@@ -78,7 +78,7 @@ def select_hard(method: str, features_sets: Sequence[np.ndarray], feasible: Feas
     return best_query(candidates, feasible, HardVolumeRemoval() if scorer is None else scorer)
 
 
-def select_soft(method: str, features_sets: Sequence[np.ndarray], belief: Belief, beta: float,
+def select_soft(method: str, features_sets: Sequence[np.ndarray], belief: GridBelief, beta: float,
                 max_candidates: int, min_weight: float = 0.0,
                 pools: Sequence[np.ndarray] | None = None, scorer=None) -> ScoredQuery:
     """Greedy information gain (or ``scorer``) for ``method`` on a soft belief, computed over
@@ -94,17 +94,17 @@ def select_soft(method: str, features_sets: Sequence[np.ndarray], belief: Belief
     Examples
     --------
     >>> import numpy as np
-    >>> from rrc import Belief, circle
+    >>> from rrc import GridBelief, circle
     >>> from pipelines.fig4.methods import select_soft
     >>> sets = [np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])]
-    >>> query, gain = select_soft("comparisons", sets, Belief.uniform(circle(8)), beta=5.0,
+    >>> query, gain = select_soft("comparisons", sets, GridBelief.uniform(circle(8)), beta=5.0,
     ...                           max_candidates=3)
     >>> query.kind, len(query.shown), bool(gain > 0)
     ('comparison', 2, True)
     """
     kinds = _check_method(method)
     kept, weights = belief.support(min_weight)
-    support = Belief.from_log_weights(np.log(weights), belief.rewards[kept])
+    support = GridBelief.from_log_weights(np.log(weights), belief.rewards[kept])
     candidates = candidate_queries(features_sets, kinds, support, beta=beta,
                                    max_candidates=max_candidates, pools=pools)
     scorer = InformationGain(min_weight) if scorer is None else scorer

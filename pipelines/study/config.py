@@ -74,9 +74,11 @@ StudyRewardSpace = Annotated[Sphere | Circle | SampledSpace, Field(discriminator
 
 
 class GridBelief(Group):
-    """conf/belief/grid.yaml: ``rrc.Belief.uniform`` over the reward space."""
+    """conf/belief/grid.yaml: ``rrc.GridBelief.uniform`` over the reward space (its former
+    name ``rrc.belief.Belief.uniform`` too, for a release)."""
 
-    target: Literal["rrc.belief.Belief.uniform"] = Field(alias="_target_")
+    target: Literal["rrc.belief.GridBelief.uniform", "rrc.belief.Belief.uniform"] = Field(
+        alias="_target_")
     partial: Literal[True] = Field(True, alias="_partial_")
 
 

@@ -31,7 +31,7 @@ Examples
 >>> trajectories = np.random.default_rng(0).uniform(size=(10, 3))
 >>> candidates = [rrc.QueryBatch.comparisons(trajectories, beta=5.0),
 ...               rrc.QueryBatch.demonstration(trajectories, beta=5.0)]
->>> query, gain = rrc.best_query(candidates, rrc.Belief.uniform(rewards), rrc.InformationGain())
+>>> query, gain = rrc.best_query(candidates, rrc.GridBelief.uniform(rewards), rrc.InformationGain())
 >>> query.kind, query.answer is None, gain > 0
 ('demonstration', True, True)
 """

@@ -216,12 +216,12 @@ def best_query(
     Choose between a comparison and a demonstration of three trajectories, at a cost:
 
     >>> import numpy as np
-    >>> from rrc import Belief, fibonacci_sphere
+    >>> from rrc import GridBelief, fibonacci_sphere
     >>> from rrc.selection import InformationGain, QueryBatch, best_query
     >>> trajectories = np.eye(3)
     >>> candidates = [QueryBatch.comparisons(trajectories, beta=5.0),
     ...               QueryBatch.demonstration(trajectories, beta=5.0)]
-    >>> belief = Belief.uniform(fibonacci_sphere(200))
+    >>> belief = GridBelief.uniform(fibonacci_sphere(200))
     >>> query, gain = best_query(candidates, belief, InformationGain())
     >>> query.kind, query.answer, bool(0 < gain <= np.log(3))
     ('demonstration', None, True)
@@ -235,7 +235,7 @@ def best_query(
     if rewards is None:
         raise ValueError(
             f"belief: the {type(belief).__name__} holds no rewards to score queries on; "
-            "allowed: a belief built over rewards, e.g. Belief.uniform(rewards)"
+            "allowed: a belief built over rewards, e.g. GridBelief.uniform(rewards)"
         )
     batches = _batches(candidates)
     if not batches:

@@ -354,7 +354,7 @@ def best_queries(
     >>> candidates = [rrc.Feedback("comparison", along_x, beta=3.0),
     ...               rrc.Feedback("comparison", along_x.copy(), beta=3.0),
     ...               rrc.Feedback("comparison", along_y, beta=3.0)]
-    >>> belief = rrc.Belief.uniform(rrc.circle(36))
+    >>> belief = rrc.GridBelief.uniform(rrc.circle(36))
     >>> batch = best_queries(candidates, belief, rrc.InformationGain(), 2)
     >>> [query.choice_features[0].tolist() for query, _ in batch]
     [[1.0, 0.0], [0.0, 0.8]]
@@ -405,7 +405,7 @@ def batch_information_gain(queries, belief, *, min_weight: float = 0.0,
     >>> import rrc
     >>> from rrc.selection import batch_information_gain
     >>> query = rrc.Feedback("comparison", np.array([[1.0, 0.0], [-1.0, 0.0]]), beta=np.inf)
-    >>> belief = rrc.Belief.uniform(rrc.circle(4)[[0, 2]])         # +x or -x
+    >>> belief = rrc.GridBelief.uniform(rrc.circle(4)[[0, 2]])         # +x or -x
     >>> round(batch_information_gain([query], belief), 6), round(float(np.log(2)), 6)
     (0.693147, 0.693147)
     >>> round(batch_information_gain([query, query], belief), 6)   # the repeat adds nothing

@@ -154,11 +154,11 @@ def candidate_queries(
     Examples
     --------
     >>> import numpy as np
-    >>> from rrc import Belief, circle
+    >>> from rrc import GridBelief, circle
     >>> from rrc.selection import candidate_queries
     >>> sets = [np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]), np.eye(2)]
     >>> batches = candidate_queries(sets, ["comparison", "demonstration"],
-    ...                             Belief.uniform(circle(8)), beta=5.0, max_candidates=3)
+    ...                             GridBelief.uniform(circle(8)), beta=5.0, max_candidates=3)
     >>> [(batch.kind, batch.source, len(batch)) for batch in batches]
     [('comparison', 0, 3), ('comparison', 1, 1), ('demonstration', 0, 1), ('demonstration', 1, 1)]
     """

@@ -37,7 +37,7 @@ Examples
 >>> from rrc.selection import SampledCandidates, best_query
 >>> sampler = lambda rng, n: rng.normal(size=(n, 3))
 >>> generator = SampledCandidates(sampler, 20, beta=5.0)
->>> belief = rrc.Belief.uniform(rrc.fibonacci_sphere(200))
+>>> belief = rrc.GridBelief.uniform(rrc.fibonacci_sphere(200))
 >>> candidates = generator(belief, np.random.default_rng(0))
 >>> [(batch.kind, len(batch)) for batch in candidates]           # every pair of 20
 [('comparison', 190)]
@@ -102,7 +102,7 @@ class FixedCandidates:
     >>> import rrc
     >>> from rrc.selection import FixedCandidates, best_query, candidate_queries
     >>> sets = [np.random.default_rng(0).normal(size=(8, 3))]
-    >>> belief = rrc.Belief.uniform(rrc.fibonacci_sphere(100))
+    >>> belief = rrc.GridBelief.uniform(rrc.fibonacci_sphere(100))
     >>> generator = FixedCandidates(sets, ["comparison", "demonstration"], beta=5.0,
     ...                             max_candidates=8)
     >>> mine = best_query(generator(belief, np.random.default_rng(0)), belief,
@@ -191,7 +191,7 @@ class SampledCandidates:
     >>> from rrc.selection import SampledCandidates
     >>> generator = SampledCandidates(lambda rng, n: rng.uniform(size=(n, 2)), 5,
     ...                               ["comparison", "demonstration"], beta=2.0)
-    >>> belief = rrc.Belief.uniform(rrc.circle(16))
+    >>> belief = rrc.GridBelief.uniform(rrc.circle(16))
     >>> first = generator(belief, np.random.default_rng(1))
     >>> again = generator(belief, np.random.default_rng(1))
     >>> [(batch.kind, len(batch)) for batch in first]
@@ -286,7 +286,7 @@ class OptimizedCandidates:
     >>> scorer = rrc.InformationGain()
     >>> generator = OptimizedCandidates(lambda theta: theta, scorer, 2, low=0.0, high=1.0,
     ...                                 beta=3.0)
-    >>> belief = rrc.Belief.uniform(rrc.circle(64))
+    >>> belief = rrc.GridBelief.uniform(rrc.circle(64))
     >>> (batch,) = generator(belief, np.random.default_rng(0))
     >>> query, gain = rrc.best_query([batch], belief, scorer)
     >>> round(float(np.abs(np.diff(query.choice_features, axis=0)).sum()), 3)   # a diagonal

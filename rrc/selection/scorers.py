@@ -89,12 +89,12 @@ Two rewards, each with its own best plan: before any answer the robot's plan is 
 time (an expected regret of 0.5); a comparison whose answer tells the rewards apart removes it:
 
 >>> import numpy as np
->>> from rrc import Belief
+>>> from rrc import GridBelief
 >>> from rrc.selection import ExpectedRegretReduction, QueryBatch, best_query
 >>> rewards = np.array([[1.0, 0.0], [0.0, 1.0]])
 >>> plans = np.array([[1.0, 0.0], [0.0, 1.0]])      # one plan set of two plans
 >>> batch = QueryBatch.comparisons(np.array([[1.0, 0.0], [0.0, 1.0]]), beta=np.inf)
->>> round(best_query([batch], Belief.uniform(rewards), ExpectedRegretReduction(plans)).score, 6)
+>>> round(best_query([batch], GridBelief.uniform(rewards), ExpectedRegretReduction(plans)).score, 6)
 0.5
 
 To add a scorer, implement the protocol (subclassing :class:`ScorerBase` gives the default
@@ -310,11 +310,11 @@ class InformationGain(_SoftScorer):
     Examples
     --------
     >>> import numpy as np
-    >>> from rrc import Belief, Feedback, circle
+    >>> from rrc import GridBelief, Feedback, circle
     >>> from rrc.selection import InformationGain, best_query
     >>> candidates = [Feedback("comparison", np.array([[1.0, 0.0], [0.0, 1.0]]), beta=5.0),
     ...               Feedback("off", np.array([[0.0, 0.0], [0.0, 0.0]]), beta=5.0)]
-    >>> query, gain = best_query(candidates, Belief.uniform(circle(8)), InformationGain())
+    >>> query, gain = best_query(candidates, GridBelief.uniform(circle(8)), InformationGain())
     >>> query.kind, bool(0 < gain <= np.log(2))                 # at most one bit
     ('comparison', True)
     """
@@ -363,10 +363,10 @@ class SoftVolumeRemoval(_SoftScorer):
     Examples
     --------
     >>> import numpy as np
-    >>> from rrc import Belief, circle
+    >>> from rrc import GridBelief, circle
     >>> from rrc.selection import QueryBatch, SoftVolumeRemoval, best_query
     >>> batch = QueryBatch.comparisons(np.array([[1.0, 0.0], [0.0, 1.0]]), beta=np.inf)
-    >>> score = best_query([batch], Belief.uniform(circle(8)), SoftVolumeRemoval()).score
+    >>> score = best_query([batch], GridBelief.uniform(circle(8)), SoftVolumeRemoval()).score
     >>> round(score, 6)                                  # P = 1/2
     0.5
     """
@@ -396,11 +396,11 @@ class RandomScorer(ScorerBase):
     Examples
     --------
     >>> import numpy as np
-    >>> from rrc import Belief, Feedback, QueryBatch, RandomScorer, best_query, circle
+    >>> from rrc import GridBelief, Feedback, QueryBatch, RandomScorer, best_query, circle
     >>> pairs = QueryBatch.comparisons(np.random.default_rng(0).normal(size=(50, 2)))  # 1225
     >>> off = Feedback("off", np.array([[0.0, 0.0], [1.0, 0.0]]))
     >>> scorer = RandomScorer(np.random.default_rng(0))
-    >>> kinds = [best_query([pairs, off], Belief.uniform(circle(8)), scorer).query.kind
+    >>> kinds = [best_query([pairs, off], GridBelief.uniform(circle(8)), scorer).query.kind
     ...          for _ in range(200)]
     >>> 0.35 < kinds.count("off") / 200 < 0.65                  # about half, not 1 in 1226
     True
@@ -494,13 +494,13 @@ class ExpectedRegretReduction(_PlanScorer):
     differ in the first feature only, a comparison with the first trajectory is worth more:
 
     >>> import numpy as np
-    >>> from rrc import Belief, fibonacci_sphere
+    >>> from rrc import GridBelief, fibonacci_sphere
     >>> from rrc.selection import ExpectedRegretReduction, InformationGain, QueryBatch, best_query
     >>> rewards = fibonacci_sphere(200)
     >>> candidates = [QueryBatch.comparisons(np.eye(3), beta=5.0),
     ...               QueryBatch.demonstration(np.eye(3), beta=5.0)]
     >>> plans = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
-    >>> belief = Belief.uniform(rewards)
+    >>> belief = GridBelief.uniform(rewards)
     >>> best_query(candidates, belief, InformationGain()).query.kind
     'demonstration'
     >>> query, score = best_query(candidates, belief, ExpectedRegretReduction(plans))
@@ -523,11 +523,11 @@ class OptimalPlanInformation(_PlanScorer):
     Examples
     --------
     >>> import numpy as np
-    >>> from rrc import Belief, fibonacci_sphere
+    >>> from rrc import GridBelief, fibonacci_sphere
     >>> from rrc.selection import OptimalPlanInformation, QueryBatch, best_query
     >>> plans = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
     >>> candidates = [QueryBatch.comparisons(np.eye(3), beta=5.0)]
-    >>> query, gain = best_query(candidates, Belief.uniform(fibonacci_sphere(200)),
+    >>> query, gain = best_query(candidates, GridBelief.uniform(fibonacci_sphere(200)),
     ...                          OptimalPlanInformation(plans))
     >>> query.shown, bool(0 < gain <= np.log(2))
     ((0, 1), True)

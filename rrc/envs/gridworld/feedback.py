@@ -106,9 +106,9 @@ class GridFeedbackEnvironment:
     >>> rewards = rrc.fibonacci_sphere(100)
     >>> env = GridFeedbackEnvironment(trajectory_library(world, 0, rewards, detour=2))
     >>> candidates = rrc.candidate_queries([env], ["comparison", "correction", "off"],
-    ...                                    rrc.Belief.uniform(rewards), beta=5.0,
+    ...                                    rrc.GridBelief.uniform(rewards), beta=5.0,
     ...                                    max_candidates=6)
-    >>> query, gain = rrc.best_query(candidates, rrc.Belief.uniform(rewards),
+    >>> query, gain = rrc.best_query(candidates, rrc.GridBelief.uniform(rewards),
     ...                              rrc.InformationGain())
     >>> query.kind in ("comparison", "correction", "off"), query.source, gain > 0
     (True, 0, True)
