@@ -62,8 +62,8 @@ def over_http(outputs: Path) -> float:
 
 def in_process(outputs: Path) -> float:
     """Seconds per query of the same session without the server."""
-    from pipelines._overrides import job_configs
-    from pipelines._validation import CONF_DIR
+    from pipelines.framework import CONF_DIR
+    from pipelines.framework.overrides import job_configs
     from pipelines.study import validate
     from pipelines.study.learner import build_learner
     from pipelines.study.session import Session

@@ -16,8 +16,8 @@ import numpy as np
 from hydra.utils import instantiate
 from pydantic import Field, model_validator
 
-from pipelines._framework import Base, Beta, ConfigError, Group, Schema, at_most, ordered
-from pipelines._groups import RewardSpace2D, build_reward_space, draw_ground_truths
+from pipelines.framework import Base, Beta, ConfigError, Group, Schema, at_most, ordered
+from pipelines.groups import RewardSpace2D, build_reward_space, draw_ground_truths
 from rrc.envs import lava
 from rrc.misspecification import DECISION_RULES
 
@@ -163,7 +163,7 @@ class LavaContext:
 def lava_resources(config, n_truths: int, answers: int = 8) -> tuple[float, float]:
     """``(memory, work)`` of what every lava figure computes: planning every reward in every
     held-out layout (a policy per step, cell and reward) and the posteriors after every answer
-    on the beta_0 grid, for the r* (:mod:`pipelines._resources`)."""
+    on the beta_0 grid, for the r* (:mod:`pipelines.framework.resources`)."""
     n, grid, env = config.reward_space.n, config.robot.beta0_grid.num, config.env
     cells = max(len(rows) * len(rows[0]) for rows in env.held_out.values())
     planning = env.horizon * cells * n * 5

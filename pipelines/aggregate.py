@@ -26,8 +26,9 @@ import yaml
 from hydra.core.override_parser.overrides_parser import OverridesParser
 
 import pipelines
-from pipelines._outputs import PIPELINE_FILE, publish, write_tables
-from pipelines._tasks import read_csv, refused_writes_exit
+from pipelines.framework import read_csv
+from pipelines.framework.files import refused_writes_exit
+from pipelines.framework.outputs import PIPELINE_FILE, publish, write_tables
 from pipelines.report import PROVENANCE_FILE, build_report, record_provenance
 
 log = logging.getLogger(__name__)

@@ -27,18 +27,18 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from pipelines._framework import (
+from pipelines.framework import (
     Base,
     Claim,
     ConfigError,
     Resources,
     Schema,
     hydra_entry,
+    lazy,
     ordered,
     run_tasks,
     validator,
 )
-from pipelines._lazy import lazy
 from rrc.belief import Belief, kl_divergence
 from rrc.choice import (
     beta_from_epsilon,
@@ -193,7 +193,7 @@ def _choice_count(spec) -> int:
 
 
 def estimate(config: Config) -> Resources:
-    """Peak memory and work (:mod:`pipelines._resources`): the constrained optimizations of
+    """Peak memory and work (:mod:`pipelines.framework.resources`): the constrained optimizations of
     Theorem A.1's check, cubic in a choice set's size, and beta(eps) on the grid."""
     check, grid = config.maxent_check, config.epsilon_grid
     sizes = [_choice_count(spec) for spec in config.choice_sets]

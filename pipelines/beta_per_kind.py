@@ -21,7 +21,7 @@ import numpy as np
 from pydantic import Field
 
 import rrc
-from pipelines._framework import (
+from pipelines.framework import (
     Base,
     Beta,
     Claim,
@@ -29,12 +29,13 @@ from pipelines._framework import (
     Schema,
     at_most,
     hydra_entry,
+    lazy,
     ordered,
     run_tasks,
     validator,
+    verdict,
 )
-from pipelines._groups import RewardSpace3D, build_reward_space, draw_ground_truths
-from pipelines._lazy import lazy
+from pipelines.groups import RewardSpace3D, build_reward_space, draw_ground_truths
 
 pd = lazy("pandas")
 
@@ -79,8 +80,8 @@ validate = validator(Config)
 
 
 def estimate(config: Config) -> Resources:
-    """Peak memory and work (:mod:`pipelines._resources`): the per-kind tables over (reward,
-    beta) and each event's likelihood on the grid."""
+    """Peak memory and work (:mod:`pipelines.framework.resources`): the per-kind tables over
+    (reward, beta) and each event's likelihood on the grid."""
     n, grid = config.reward_space.n, config.beta_grid.num
     choices = config.kinds.comparison.choices + config.kinds.demonstration.choices
     events = 2 * config.events_per_kind
@@ -164,7 +165,7 @@ def claim_more_rational(results: pd.DataFrame) -> tuple[bool, str]:
     last = results[results["event"] == results["event"].max()]
     larger = last["beta_mean_demonstration"] > last["beta_mean_comparison"]
     share = float(larger.mean())
-    return rrc.stats.verdict(share >= SHARE, (
+    return verdict(share >= SHARE, (
         f"after {int(last['event'].iloc[0])} events: {int(larger.sum())} of {len(last)} r* "
         f"({share:.1%}, asked >= {SHARE:.0%}); mean beta demonstrations "
         f"{last['beta_mean_demonstration'].mean():.3g}, comparisons "

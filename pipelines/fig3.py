@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipelines._framework import Base, Claim, Resources, hydra_entry, validator
-from pipelines._groups import RGBWorlds, build_worlds
-from pipelines._lazy import lazy
+from pipelines.framework import Base, Claim, Resources, hydra_entry, lazy, validator
+from pipelines.groups import RGBWorlds, build_worlds
 
 pd = lazy("pandas")
 
@@ -28,7 +27,7 @@ validate = validator(Config)
 
 
 def estimate(config: Config) -> Resources:
-    """Peak memory and work (:mod:`pipelines._resources`): every cell of every world."""
+    """Peak memory and work (:mod:`pipelines.framework.resources`): every cell of every world."""
     env = config.env
     cells = env.height * env.width * (env.n_train + env.n_test)
     return Resources(8.0 * cells * 8, cells * (1 + env.n_regions), ("env.height", "env.width"))

@@ -37,7 +37,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import AfterValidator, Field
 
-from pipelines._framework import (
+from pipelines.framework import (
     Base,
     Beta,
     Claim,
@@ -47,11 +47,14 @@ from pipelines._framework import (
     checked_by,
     distinct,
     hydra_entry,
+    lazy,
     run_tasks,
+    summarize,
     validator,
+    verdict,
 )
-from pipelines._gridworlds import METHOD_KINDS, held_out_regret
-from pipelines._groups import (
+from pipelines.gridworlds import METHOD_KINDS, held_out_regret
+from pipelines.groups import (
     RewardSpace3D,
     RGBWorlds,
     Trajectories,
@@ -59,8 +62,6 @@ from pipelines._groups import (
     build_worlds,
     draw_ground_truths,
 )
-from pipelines._lazy import lazy
-from pipelines._summary import summarize
 from rrc import metrics
 from rrc.belief import Belief
 from rrc.envs.grid_feedback import GROUNDED_KINDS, GridFeedbackEnvironment
@@ -73,7 +74,7 @@ from rrc.selection import (
     candidate_queries,
     plan_table,
 )
-from rrc.stats import NOISE_STDERRS, beyond_noise, paired_difference, verdict
+from rrc.stats import NOISE_STDERRS, beyond_noise, paired_difference
 
 joblib = lazy("joblib")
 pd = lazy("pandas")
@@ -137,8 +138,8 @@ estimate)."""
 
 
 def estimate(config: Config) -> Resources:
-    """Peak memory and work (:mod:`pipelines._resources`): the trajectory libraries with their
-    paths and the values of a query set (memory), planning and every kind's candidates over
+    """Peak memory and work (:mod:`pipelines.framework.resources`): the trajectory libraries with
+    their paths and the values of a query set (memory), planning and every kind's candidates over
     every query set at every iteration (work)."""
     n, env, sizes = config.reward_space.n, config.env, config.trajectories
     horizon = env.height + env.width + sizes.detour
@@ -186,7 +187,7 @@ def plan_world(world, rewards: np.ndarray, config: Config, seed: np.random.SeedS
 
 
 def ground_truth_indices(config: Config) -> np.ndarray:
-    """The r* (indices into the reward space): :func:`pipelines._groups.draw_ground_truths`,
+    """The r* (indices into the reward space): :func:`pipelines.groups.draw_ground_truths`,
     stream 4, in the order drawn, as Figure 4's."""
     return draw_ground_truths(config.reward_space.n, config.n_ground_truths, config.seed,
                               stream=4)

@@ -31,7 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import Field, model_validator
 
-from pipelines._framework import (
+from pipelines._lava import Lava, Robot, beta0_grid, build_lava, lava_resources
+from pipelines.framework import (
     Base,
     Beta,
     Claim,
@@ -39,12 +40,12 @@ from pipelines._framework import (
     Resources,
     Schema,
     hydra_entry,
+    lazy,
     run_tasks,
+    verdict,
 )
-from pipelines._framework import validator as schema_validator
-from pipelines._groups import RewardSpace2D, build_reward_space
-from pipelines._lava import Lava, Robot, beta0_grid, build_lava, lava_resources
-from pipelines._lazy import lazy
+from pipelines.framework import validator as schema_validator
+from pipelines.groups import RewardSpace2D, build_reward_space
 from rrc import meta, stats
 from rrc.belief import Belief
 from rrc.envs import lava
@@ -281,7 +282,7 @@ def _never_worse(tables) -> tuple[bool, str]:
         parts.append(f"{scene}: smallest naive - metareasoning over beta_0 > 0 is "
                      f"{gap.mean[worst]:.4f} +/- {gap.stderr[worst]:.4f} (beta_0 = "
                      f"{beta0[above][worst]:g})")
-    return stats.verdict(passed, f"paired over r*, failing only on a gap below 0 by more than "
+    return verdict(passed, f"paired over r*, failing only on a gap below 0 by more than "
                          f"{stats.NOISE_STDERRS:g} SE: " + "; ".join(parts), *gaps)
 
 
@@ -301,7 +302,7 @@ def _gap_grows(tables) -> tuple[bool, str]:
             f"{float(total.stderr):.4f}), smallest step {steps.mean[worst]:.2e} +/- "
             f"{steps.stderr[worst]:.2e}"
         )
-    return stats.verdict(passed, f"paired over r*: a rise beyond {stats.NOISE_STDERRS:g} SE from "
+    return verdict(passed, f"paired over r*: a rise beyond {stats.NOISE_STDERRS:g} SE from "
                          "the first to the last beta_0 and no step down beyond it: "
                          + "; ".join(parts), *estimates)
 
@@ -379,8 +380,9 @@ validate = schema_validator(Config)
 
 
 def estimate(config: Config) -> Resources:
-    """Peak memory and work (:mod:`pipelines._resources`): planning, both robots' posteriors
-    after every answer, and the expected regret of every r* (every reward without angles)."""
+    """Peak memory and work (:mod:`pipelines.framework.resources`): planning, both robots'
+    posteriors after every answer, and the expected regret of every r* (every reward without
+    angles)."""
     truths = len(config.ground_truth_angles_deg or []) or config.reward_space.n
     memory, work = lava_resources(config, truths)
     regret = config.robot.beta0_grid.num * truths * config.reward_space.n * 8 * 2

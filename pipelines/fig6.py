@@ -41,7 +41,6 @@ from typing import Literal
 
 import numpy as np
 
-from pipelines._framework import Claim, Resources, hydra_entry, run_tasks, validator
 from pipelines._lava import (
     PAPER_BETA0_STAR,
     LavaContext,
@@ -50,7 +49,7 @@ from pipelines._lava import (
     lava_context,
     lava_resources,
 )
-from pipelines._lazy import lazy
+from pipelines.framework import Claim, Resources, hydra_entry, lazy, run_tasks, validator, verdict
 from rrc import stats
 from rrc.misspecification import event_sequence_curves, event_type_names
 
@@ -76,7 +75,7 @@ validate = validator(Config)
 
 
 def estimate(config: Config) -> Resources:
-    """Peak memory and work (:mod:`pipelines._resources`): planning, the posteriors on the
+    """Peak memory and work (:mod:`pipelines.framework.resources`): planning, the posteriors on the
     beta_0 grid, and the KL and expected regret of every r* at every beta_0* and scene."""
     memory, work = lava_resources(config, config.n_ground_truths)
     columns = len(beta0_star_values(config)) * len(config.scenes)
@@ -216,7 +215,7 @@ def _kl_grows_for_zero(results: pd.DataFrame) -> tuple[bool, str]:
     no_step_down, steps = stats.no_dip_beyond(values[:, 1:], values[:, :-1])
     rises, total = stats.rise_beyond(values[:, -1], values[:, 0])
     curve = stats.mean(values)
-    return stats.verdict(no_step_down and rises, (
+    return verdict(no_step_down and rises, (
         f"beta_0*=0: KL {curve[0]:.4g} at beta_0={grid[0]:g} -> {curve[-1]:.4g} at "
         f"beta_0={grid[-1]:g} (paired rise {float(total.mean):.4g} +/- {float(total.stderr):.2g}); "
         f"smallest step {steps.mean.min():.3g}; passes on a rise beyond {stats.NOISE_STDERRS:g} SE "
@@ -240,7 +239,7 @@ def _kl_largest_for_zero(results: pd.DataFrame) -> tuple[bool, str]:
         described.append(f"beta_0*={beta0_star:g}: {stats.mean(other.to_numpy())[peak]:.4g} "
                          f"(difference {float(difference.mean):.4g} +/- "
                          f"{float(difference.stderr):.2g})")
-    return stats.verdict(bool(verdicts) and all(verdicts), (
+    return verdict(bool(verdicts) and all(verdicts), (
         "largest KL over the grid per column, paired over r*: " + ", ".join(described)),
         *differences)
 
@@ -288,7 +287,7 @@ def _regret_not_lowered_for_zero(results: pd.DataFrame) -> tuple[bool, str]:
     low, high = int(np.argmin(difference.mean)), int(np.argmax(difference.mean))
     with np.errstate(divide="ignore", invalid="ignore"):  # a zero regret at beta_0 = 0
         relative = difference.mean / at_zero
-    return stats.verdict(passed, (
+    return verdict(passed, (
         f"beta_0*=0: regret {at_zero:.4g} at beta_0={grid[0]:g}; paired over r*, the change "
         f"ranges from {difference.mean[low]:+.4g} +/- {difference.stderr[low]:.2g} "
         f"({relative[low]:+.1%}, beta_0={grid[1:][low]:g}) to {difference.mean[high]:+.4g} +/- "
@@ -301,7 +300,7 @@ def _regret_raised_for_zero(results: pd.DataFrame) -> tuple[bool, str]:
     grid, regret = _zero_column(results)
     passed, difference = stats.rise_beyond(regret[:, -1], regret[:, 0])
     at_zero = stats.mean(regret[:, 0])
-    return stats.verdict(passed, (
+    return verdict(passed, (
         f"beta_0*=0: regret {at_zero:.4g} at beta_0={grid[0]:g} -> "
         f"{stats.mean(regret[:, -1]):.4g} at beta_0={grid[-1]:g}, paired change "
         f"{float(difference.mean):+.4g} +/- {float(difference.stderr):.2g} "

@@ -32,7 +32,6 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydantic import Field
 
-from pipelines._framework import Claim, Resources, hydra_entry, run_tasks, validator
 from pipelines._lava import (
     PAPER_BETA0_STAR,
     LavaContext,
@@ -41,7 +40,16 @@ from pipelines._lava import (
     lava_context,
     lava_resources,
 )
-from pipelines._lazy import lazy
+from pipelines.framework import (
+    Claim,
+    Resources,
+    hydra_entry,
+    lazy,
+    run_tasks,
+    too_few,
+    validator,
+    verdict,
+)
 from rrc import meta, stats
 from rrc import misspecification as mis
 
@@ -72,7 +80,7 @@ validate = validator(Config)
 
 
 def estimate(config: Config) -> Resources:
-    """Peak memory and work (:mod:`pipelines._resources`): every sequence's joint posterior
+    """Peak memory and work (:mod:`pipelines.framework.resources`): every sequence's joint posterior
     over (beta_0, reward) after every event, for every (beta_0*, r*)."""
     memory, work = lava_resources(config, config.n_ground_truths)
     events = len(config.scenes) * max(config.feedback_rounds, config.concentration_rounds)
@@ -257,8 +265,8 @@ def _within_margin(results: pd.DataFrame) -> tuple[bool, str]:
     (in index order), scored with the inferred robot on the odd-numbered ones, paired: a
     split that needs at least two r*."""
     truths = int(results["true_index"].nunique())
-    if stats.too_few(truths):
-        return stats.verdict(False, "the fixed beta_0 is chosen on half of the r* and scored "
+    if too_few(truths):
+        return verdict(False, "the fixed beta_0 is chosen on half of the r* and scored "
                              "on the other half", samples=truths)
     verdicts, described, excesses = [], [], []
     for beta0_star in sorted(results["beta0_star"].unique()):
@@ -277,7 +285,7 @@ def _within_margin(results: pd.DataFrame) -> tuple[bool, str]:
             f"(chosen on the other r*) {float(excess.mean):+.4g} +/- {float(excess.stderr):.2g}, "
             f"margin {margin:.4g}"
         )
-    return stats.verdict(bool(verdicts) and all(verdicts), (
+    return verdict(bool(verdicts) and all(verdicts), (
         f"fails only when the excess over the margin is beyond {stats.NOISE_STDERRS:g} SE: "
         + "; ".join(described)), *excesses)
 
@@ -298,7 +306,7 @@ def _concentrates(concentration: pd.DataFrame) -> tuple[bool, str]:
             parts.append(f"{name} {stats.mean(before):.3f} -> {stats.mean(after):.3f} "
                          f"(x{stats.mean(after) / stats.mean(before):.2f}, asked <= x{factor:.2g})")
         described.append(f"beta_0*={beta0_star:g}: " + ", ".join(parts))
-    return stats.verdict(bool(verdicts) and all(verdicts), (
+    return verdict(bool(verdicts) and all(verdicts), (
         f"posterior over beta_0 after 1 and after {int(concentration['n_events'].max())} events, "
         f"each fall beyond {stats.NOISE_STDERRS:g} SE over r*: " + "; ".join(described)),
         *falls_by)
@@ -310,7 +318,7 @@ def _zero_column_regret_rises(results: pd.DataFrame) -> tuple[bool, str]:
     no_dip, change = stats.no_dip_beyond(values[:, 1:], values[:, 0])
     rises, total = stats.rise_beyond(values[:, -1], values[:, 0])
     low = int(np.argmin(change.mean))
-    return stats.verdict(no_dip and rises, (
+    return verdict(no_dip and rises, (
         f"beta_0*=0, fixed robots, paired over r*: regret {stats.mean(values[:, 0]):.4g} at "
         f"beta_0={grid[0]:g}; smallest change {change.mean[low]:+.4g} +/- "
         f"{change.stderr[low]:.2g} (beta_0={grid[1:][low]:g}); at beta_0={grid[-1]:g} "

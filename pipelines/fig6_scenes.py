@@ -30,7 +30,15 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import AfterValidator, Field, model_validator
 
-from pipelines._framework import (
+from pipelines._lava import (
+    Beta0Grid,
+    Lava,
+    beta0_grid,
+    build_lava,
+    lava_resources,
+    true_reward_indices,
+)
+from pipelines.framework import (
     Base,
     Beta,
     Claim,
@@ -40,20 +48,13 @@ from pipelines._framework import (
     at_most,
     distinct,
     hydra_entry,
+    lazy,
     ordered,
     run_tasks,
     validator,
+    verdict,
 )
-from pipelines._groups import RewardSpace2D, build_reward_space
-from pipelines._lava import (
-    Beta0Grid,
-    Lava,
-    beta0_grid,
-    build_lava,
-    lava_resources,
-    true_reward_indices,
-)
-from pipelines._lazy import lazy
+from pipelines.groups import RewardSpace2D, build_reward_space
 from rrc import stats
 from rrc.envs import lava
 from rrc.misspecification import DECISION_RULES, event_sequence_curves
@@ -145,7 +146,7 @@ def correction_counts(config: Config) -> list[int]:
 
 
 def estimate(config: Config) -> Resources:
-    """Peak memory and work (:mod:`pipelines._resources`): every random scene's KL and
+    """Peak memory and work (:mod:`pipelines.framework.resources`): every random scene's KL and
     expected regret for every rule, r* and beta_0."""
     generator, n = config.generator, config.reward_space.n
     memory, work = lava_resources(config, config.n_ground_truths)
@@ -322,7 +323,7 @@ def _both_signs(summary, rule="posterior") -> tuple[bool, str]:
     part = _random(summary, rule)
     signs = _significant(part)
     rises, falls = int((signs > 0).sum()), int((signs < 0).sum())
-    return stats.verdict(bool(rises > 0 and falls > 0), (
+    return verdict(bool(rises > 0 and falls > 0), (
         f"{rule} rule: {_range(part)}; a rise beyond {stats.NOISE_STDERRS:g} SE (paired over "
         f"r*) in {rises}, a fall beyond it in {falls}, neither in {len(part) - rises - falls}"),
         _change(part))
@@ -332,7 +333,7 @@ def _mean_change(summary, rule="posterior") -> tuple[bool, str]:
     part = _random(summary, rule)
     estimate = stats.mean_and_stderr(part["relative_change"].to_numpy())
     passed = bool(stats.beyond_noise(estimate))
-    return stats.verdict(passed, f"{rule} rule: mean relative change over the random scenes "
+    return verdict(passed, f"{rule} rule: mean relative change over the random scenes "
                          f"{float(estimate.mean):+.2%} +/- {float(estimate.stderr):.2%} (SE over "
                          f"scenes); {_range(part)}", estimate)
 
@@ -344,7 +345,7 @@ def _map_rises_mostly(summary) -> tuple[bool, str]:
     signs = _significant(part)
     fraction = float((signs > 0).mean())
     passed = ABOUT_HALF[0] <= fraction <= ABOUT_HALF[1]
-    return stats.verdict(passed, f"map rule: a rise beyond {stats.NOISE_STDERRS:g} SE in "
+    return verdict(passed, f"map rule: a rise beyond {stats.NOISE_STDERRS:g} SE in "
                          f"{int((signs > 0).sum())} of {len(part)} scenes ({fraction:.1%}); "
                          f"{_range(part)}", _change(part))
 
@@ -361,7 +362,7 @@ def _more_corrections(summary, rule="posterior") -> tuple[bool, str]:
                                          low.loc[common].to_numpy())
     moved = stats.beyond_noise(difference) or stats.beyond_noise(
         stats.Estimate(-difference.mean, difference.stderr))
-    return stats.verdict(not bool(moved), (
+    return verdict(not bool(moved), (
         f"{rule} rule, paired over {len(common)} scene draws: relative change at "
         f"k = {ks[-1]} minus at k = {ks[0]} is {float(difference.mean):+.2%} +/- "
         f"{float(difference.stderr):.2%}"), difference)
@@ -387,7 +388,7 @@ def _kl_positive(summary) -> tuple[bool, str]:
     part = summary[summary["rule"] == summary["rule"].iloc[0]]
     kl = stats.Estimate(part["kl_last"].to_numpy(), part["kl_last_stderr"].to_numpy())
     positive = stats.beyond_noise(kl)
-    return stats.verdict(bool(positive.all()), (
+    return verdict(bool(positive.all()), (
         f"KL at the largest beta_0 from {part['kl_last'].min():.3g} to "
         f"{part['kl_last'].max():.3g}; above 0 beyond {stats.NOISE_STDERRS:g} SE in "
         f"{int(positive.sum())} of {len(part)} scenes (random and committed)"), kl)

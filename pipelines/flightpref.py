@@ -56,7 +56,7 @@ from pydantic import AfterValidator, Field
 from scipy.special import log_softmax
 
 import rrc
-from pipelines._framework import (
+from pipelines.framework import (
     CONF_DIR,
     Base,
     Claim,
@@ -65,11 +65,12 @@ from pipelines._framework import (
     Schema,
     distinct,
     hydra_entry,
+    lazy,
     run_tasks,
     validator,
+    verdict,
 )
-from pipelines._lazy import lazy
-from rrc.stats import NOISE_STDERRS, paired_difference, verdict
+from rrc.stats import NOISE_STDERRS, paired_difference
 
 pd = lazy("pandas")
 

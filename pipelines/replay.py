@@ -24,8 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pipelines._outputs import write_text_atomic
-from pipelines._tasks import write_csv_atomic
+from pipelines.framework import write_csv_atomic, write_text_atomic
 from pipelines.study.learner import (
     FEEDBACK_FILE,
     StudyFileError,

@@ -24,8 +24,8 @@ import sys
 import time
 from pathlib import Path
 
-from pipelines._lazy import lazy
-from pipelines._tasks import read_csv, refused_writes_exit, write_text_atomic
+from pipelines.framework import lazy, read_csv, write_text_atomic
+from pipelines.framework.files import refused_writes_exit
 from rrc.io import atomic_path
 
 pd = lazy("pandas")

@@ -20,9 +20,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from pipelines._outputs import PIPELINE_FILE, collect_claims, write_csv_atomic
-from pipelines._tasks import read_csv, refused_writes_exit
 from pipelines.aggregate import job_folders, job_overrides
+from pipelines.framework import read_csv, write_csv_atomic
+from pipelines.framework.files import refused_writes_exit
+from pipelines.framework.outputs import PIPELINE_FILE, collect_claims
 from pipelines.report import build_report
 
 ROBUSTNESS_COLUMNS = ["figure", "claim", "variant", "passed", "evidence"]

@@ -23,7 +23,8 @@ import shlex
 import sys
 import time
 
-from pipelines._tasks import interruptible, workers_die_with_parent
+from pipelines.framework.signals import interruptible
+from pipelines.framework.workers import workers_die_with_parent
 
 
 def _exit_code(value) -> int:

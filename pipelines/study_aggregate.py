@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from pipelines._tasks import write_csv_atomic
+from pipelines.framework import write_csv_atomic
 from pipelines.study.learner import (
     SESSION_FILE,
     StudyFileError,

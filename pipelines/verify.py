@@ -18,8 +18,9 @@ import os
 import sys
 from pathlib import Path
 
-from pipelines._outputs import PIPELINE_FILE, Claim, collect_claims, load_results, merge_claims
-from pipelines._tasks import refused_writes_exit
+from pipelines.framework import Claim
+from pipelines.framework.files import refused_writes_exit
+from pipelines.framework.outputs import PIPELINE_FILE, collect_claims, load_results, merge_claims
 from pipelines.report import PROVENANCE_FILE, outputs_folder_error
 
 

@@ -8,17 +8,15 @@ report agree on what "mean" and "standard error" are.
 
 Array convention: ``samples[true_reward, ...]``, the statistic taken over axis 0 (or ``axis``).
 The standard error is ``std(ddof=1) / sqrt(n)``; with fewer than two samples it is undefined and
-returned as nan (a plot draws no band, a claim resting on it fails: :func:`verdict`).
+returned as nan (a plot draws no band, and nothing is beyond noise on it).
 
-Noise-aware verdicts (``beyond_noise``, ``no_dip_beyond``, ``rise_beyond``): an effect counts
+Noise-aware tests (``beyond_noise``, ``no_dip_beyond``, ``rise_beyond``): an effect counts
 when its mean exceeds ``NOISE_STDERRS`` (2) standard errors. "Does not lower" fails only on a
-dip beyond that; "raises" passes only on a rise beyond it. A verdict needs a finite mean and a
+dip beyond that; "raises" passes only on a rise beyond it. A test needs a finite mean and a
 finite standard error: where either is nan or inf (one sample, an infinite value in the data)
 nothing is beyond noise, and "does not lower" fails as well, since an unknown noise level can
-hide any dip. :func:`noise_undefined` says why, and :func:`verdict` fails a claim with that
-reason in its evidence. A share of the r* ("in 80% of the r*") or a split of them (choose on
-half, score on the other) cannot be judged on fewer than :data:`MIN_SAMPLES` r* either:
-:func:`too_few` says why, and ``verdict(..., samples=n)`` fails the claim with it.
+hide any dip. How a claim of a figure turns these into a verdict with its evidence is the
+pipelines' (``pipelines.framework.claims``), not the library's.
 """
 
 from __future__ import annotations
@@ -29,26 +27,18 @@ import numpy as np
 
 __all__ = [
     "Estimate",
-    "MIN_SAMPLES",
     "NOISE_STDERRS",
     "beyond_noise",
     "mean",
     "mean_and_stderr",
     "no_dip_beyond",
-    "noise_undefined",
     "paired_difference",
     "rise_beyond",
     "stderr",
-    "too_few",
-    "verdict",
 ]
 
 NOISE_STDERRS = 2.0
 """How many standard errors an effect must exceed to count as beyond noise."""
-
-MIN_SAMPLES = 2
-"""The fewest ground truths a share of them, or a split of them, can be judged on."""
-
 
 class Estimate(NamedTuple):
     """A mean over ground-truth rewards and its standard error (arrays of the same shape)."""
@@ -191,94 +181,6 @@ def _finite(estimate: Estimate) -> np.ndarray:
     """Where both the mean and the standard error are finite."""
     return np.isfinite(np.asarray(estimate.mean, float)) & np.isfinite(
         np.asarray(estimate.stderr, float))
-
-
-def _non_finite(values) -> str:
-    """``"nan at 2 of 5 points"`` for the values that are not finite; "" when all are."""
-    values = np.ravel(np.asarray(values, float))
-    bad = values[~np.isfinite(values)]
-    if not bad.size:
-        return ""
-    kinds = "/".join(sorted({str(value) for value in bad}))  # nan, inf, -inf
-    return f"{kinds} at {bad.size} of {values.size} point{'s' if values.size > 1 else ''}"
-
-
-def noise_undefined(*estimates: Estimate) -> str:
-    """Why no verdict beyond noise can rest on ``estimates``; "" when it can.
-
-    A mean or a standard error that is nan or inf anywhere leaves the noise level unknown (a
-    standard error of fewer than two samples is nan, see :func:`stderr`).
-
-    Returns
-    -------
-    str
-        "" when every mean and standard error is finite, else the reason in one phrase, naming
-        what is not finite and at how many points.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from rrc.stats import Estimate, noise_undefined
-    >>> noise_undefined(Estimate(1.0, 0.2))
-    ''
-    >>> print(noise_undefined(Estimate(np.array([1.0, np.inf]), np.array([0.5, 0.5]))))
-    the mean is inf at 1 of 2 points: no verdict beyond noise
-    >>> print(noise_undefined(Estimate(1.0, np.nan)))  # doctest: +NORMALIZE_WHITESPACE
-    the standard error is nan at 1 of 1 point (nan with fewer than 2 samples):
-    no verdict beyond noise
-    """
-    empty = [np.zeros(0)]
-    means = np.concatenate([np.ravel(np.asarray(e.mean, float)) for e in estimates] or empty)
-    errors = np.concatenate([np.ravel(np.asarray(e.stderr, float)) for e in estimates] or empty)
-    problems = [f"the {name} is {problem}" for name, problem in
-                (("mean", _non_finite(means)), ("standard error", _non_finite(errors)))
-                if problem]
-    if not problems:
-        return ""
-    hint = " (nan with fewer than 2 samples)" if np.isnan(errors).any() else ""
-    return " and ".join(problems) + hint + ": no verdict beyond noise"
-
-
-def too_few(samples: int, needed: int = MIN_SAMPLES) -> str:
-    """Why a share of ``samples`` ground truths (or a split of them) cannot be judged; "" when
-    there are at least ``needed``.
-
-    Examples
-    --------
-    >>> from rrc.stats import too_few
-    >>> too_few(4)
-    ''
-    >>> print(too_few(1))
-    1 r*, fewer than the 2 a share or a split of the r* needs: cannot be judged
-    """
-    if samples >= needed:
-        return ""
-    return (f"{samples} r*, fewer than the {needed} a share or a split of the r* needs: cannot "
-            "be judged")
-
-
-def verdict(passed: bool, evidence: str, *estimates: Estimate,
-            samples: int | None = None) -> tuple[bool, str]:
-    """A claim's ``(passed, evidence)`` resting on ``estimates`` (and, for a share or a split
-    of the r*, on ``samples`` of them): failed, with the reason at the end of the evidence,
-    when one of their means or standard errors is not finite, or when ``samples`` is fewer
-    than :data:`MIN_SAMPLES` (:func:`too_few`).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from rrc.stats import Estimate, verdict
-    >>> verdict(True, "rise 1.8 +/- nan", Estimate(1.8, np.nan))[0]
-    False
-    >>> verdict(True, "rise 1.8 +/- 0.2", Estimate(1.8, 0.2))
-    (True, 'rise 1.8 +/- 0.2')
-    >>> verdict(True, "1 of 1 r*", samples=1)[0]
-    False
-    """
-    reason = (too_few(samples) if samples is not None else "") or noise_undefined(*estimates)
-    if reason:
-        return False, f"{evidence}; fails: {reason}"
-    return bool(passed), evidence
 
 
 def no_dip_beyond(curves, reference, n_stderr: float = NOISE_STDERRS) -> tuple[bool, Estimate]:

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import httpx
 
-from pipelines._overrides import job_configs
-from pipelines._validation import CONF_DIR
+from pipelines.framework import CONF_DIR
+from pipelines.framework.overrides import job_configs
 
 ROOT = Path(__file__).resolve().parent.parent
 ADDRESS = re.compile(r"^study: (http://127\.0\.0\.1:\d+)/session/([^?]+)\?token=(\S+) ")

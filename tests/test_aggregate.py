@@ -15,7 +15,7 @@ import yaml
 from conftest import files_under, run_python_module
 
 from pipelines import aggregate
-from pipelines._framework import Claim, read_csv, write_csv_atomic
+from pipelines.framework import Claim, read_csv, write_csv_atomic
 from pipelines.plots.style import new_figure
 
 FIGURE = "aggregate_test"

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from matplotlib.figure import Figure
 
 from pipelines import appendix_a
-from pipelines._framework import ConfigError, read_csv, write_csv_atomic
+from pipelines.framework import ConfigError, read_csv, write_csv_atomic
 from rrc.belief import Belief, kl_divergence
 from rrc.choice import beta_from_epsilon, boltzmann_entropy, log_choice_probabilities
 

@@ -119,7 +119,7 @@ DOCUMENTED_SWAPS = [line.split("python -m ", 1)[1].split("#")[0].split()
 
 @pytest.mark.parametrize("command", DOCUMENTED_SWAPS, ids=[" ".join(c) for c in DOCUMENTED_SWAPS])
 def test_the_documented_swaps_compose_and_validate(command):
-    from pipelines._overrides import job_configs
+    from pipelines.framework.overrides import job_configs
     module_name, *arguments = command
     module = importlib.import_module(module_name)
     configs = job_configs(CONF_DIR, module_name.split(".")[1],
@@ -134,7 +134,7 @@ def test_a_swap_replaces_the_target_and_keeps_the_figure_size():
     assert octant.reward_space._target_ == "rrc.reward_space.octant"
     assert octant.reward_space.n == 1000  # the figure's size, not the option's default
     from pipelines import fig4
-    from pipelines._groups import build_reward_space
+    from pipelines.groups import build_reward_space
 
     rewards = build_reward_space(fig4.validate(compose_config(
         "fig4", ["reward_space=octant", "reward_space.n=50"])))
@@ -150,7 +150,7 @@ def test_a_swap_replaces_the_target_and_keeps_the_figure_size():
 
 
 def test_a_multirun_over_a_group_gives_one_job_per_option():
-    from pipelines._overrides import job_configs
+    from pipelines.framework.overrides import job_configs
 
     configs = job_configs(CONF_DIR, "fig4", ["-m", "selection=hard_volume_removal,random,"
                                              "information_gain", "soft=none,appendix_c"])
@@ -165,7 +165,7 @@ def test_a_multirun_over_a_group_gives_one_job_per_option():
 def test_every_option_of_a_group_builds_its_rrc_object(group):
     import functools
 
-    from pipelines._groups import build_human, build_scorer
+    from pipelines.groups import build_human, build_scorer
 
     for path in sorted((CONF_DIR / group).glob("*.yaml")):
         node = OmegaConf.create({"option": OmegaConf.load(path)}).option  # placed, as composed
@@ -199,13 +199,13 @@ def test_every_option_of_a_group_builds_its_rrc_object(group):
     ("fig6", "+lava.horizon=12", "env=lava_paper"),
 ])
 def test_an_old_name_is_one_line_naming_the_new_one(name, old, new):
-    from pipelines._validation import ConfigError
+    from pipelines.framework import ConfigError
 
     module = importlib.import_module(f"pipelines.{name}")
     cfg = compose_config(name, [old, f"paths.outputs={OUTPUTS}"])
     with pytest.raises(ConfigError) as caught:
         module.validate(cfg)
-    from pipelines._validation import RENAMED
+    from pipelines.framework.validation import RENAMED
 
     key = old.lstrip("+").split("=")[0]
     key = next(name for name in RENAMED if key == name or key.startswith(f"{name}."))
@@ -213,7 +213,7 @@ def test_an_old_name_is_one_line_naming_the_new_one(name, old, new):
     assert message.startswith(f"{key}: renamed; allowed: {new}")
     assert message.endswith("(docs/CONFIG.md)") and "\n" not in message
     with pytest.raises(ConfigError, match=f"^{key}: renamed; allowed: {new}"):
-        from pipelines._overrides import check_overrides
+        from pipelines.framework.overrides import check_overrides
 
         check_overrides(CONF_DIR, name, [old.lstrip("+")])
 
@@ -222,7 +222,7 @@ def test_an_old_name_is_one_line_naming_the_new_one(name, old, new):
 def test_every_pipeline_schema_mirrors_its_config(name):
     """Each pipeline's ``Config`` (a pydantic model extending Base) has exactly the keys of its
     composed YAML: every composed key is declared, every required field is composed."""
-    from pipelines._validation import Base
+    from pipelines.framework import Base
 
     schema = importlib.import_module(f"pipelines.{name}").Config
     assert issubclass(schema, Base)
@@ -235,8 +235,8 @@ def test_every_pipeline_schema_mirrors_its_config(name):
 
 @pytest.mark.parametrize("name", ["fig5", "fig6", "fig6_adaptive", "fig6_scenes"])
 def test_the_old_lava_group_names_the_env_option(name):
-    from pipelines._overrides import check_overrides
-    from pipelines._validation import ConfigError
+    from pipelines.framework import ConfigError
+    from pipelines.framework.overrides import check_overrides
 
     with pytest.raises(ConfigError, match="^lava: renamed; allowed: env=lava_paper"):
         check_overrides(CONF_DIR, name, ["lava=paper"])

@@ -12,9 +12,9 @@ import pytest  # noqa: E402
 from conftest import compose_config, files_under, run_python_module, smoke_config  # noqa: E402
 
 from pipelines import fig2  # noqa: E402
-from pipelines._framework import ConfigError  # noqa: E402
 from pipelines.fig2.scenes import story  # noqa: E402
 from pipelines.fig2.study import STAGES  # noqa: E402
+from pipelines.framework import ConfigError  # noqa: E402
 
 
 def compose_fig2(outputs, *overrides):

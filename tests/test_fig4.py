@@ -9,8 +9,8 @@ from conftest import compose_config
 from conftest import smoke_config as shared_smoke_config
 
 from pipelines import fig3, fig4
-from pipelines._framework import ConfigError
-from pipelines._groups import build_worlds
+from pipelines.framework import ConfigError
+from pipelines.groups import build_worlds
 from rrc.reward_space import fibonacci_sphere
 
 

@@ -12,9 +12,9 @@ from conftest import REPO_ROOT
 from conftest import smoke_config as shared_smoke_config
 
 from pipelines import fig4_kinds, robustness
-from pipelines._framework import ConfigError
-from pipelines._gridworlds import METHOD_KINDS
-from pipelines._outputs import write_job_description
+from pipelines.framework import ConfigError
+from pipelines.framework.outputs import write_job_description
+from pipelines.gridworlds import METHOD_KINDS
 from pipelines.plots.fig4_kinds import LABELS as PLOT_LABELS
 
 

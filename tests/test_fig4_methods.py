@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pipelines._gridworlds import METHOD_KINDS, METHODS
 from pipelines.fig4.methods import select_hard, select_soft
+from pipelines.gridworlds import METHOD_KINDS, METHODS
 from rrc.belief import Belief, FeasibleSet
 from rrc.learning import BoltzmannHuman, RationalHuman
 from rrc.reward_space import fibonacci_sphere

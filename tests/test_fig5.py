@@ -18,7 +18,7 @@ import pytest  # noqa: E402
 from conftest import smoke_config  # noqa: E402
 
 from pipelines import _lava, fig5  # noqa: E402
-from pipelines._framework import ConfigError  # noqa: E402
+from pipelines.framework import ConfigError  # noqa: E402
 from rrc.envs import lava  # noqa: E402
 from rrc.reward_space import circle  # noqa: E402
 

@@ -19,7 +19,7 @@ from conftest import compose_config as paper_config  # noqa: E402
 from conftest import smoke_config  # noqa: E402
 
 from pipelines import _lava, fig6, fig6_adaptive  # noqa: E402
-from pipelines._framework import ConfigError  # noqa: E402
+from pipelines.framework import ConfigError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -17,7 +17,7 @@ from conftest import compose_config as paper_config  # noqa: E402
 from conftest import smoke_config  # noqa: E402
 
 from pipelines import fig6_scenes, report, robustness  # noqa: E402
-from pipelines._framework import ConfigError  # noqa: E402
+from pipelines.framework import ConfigError  # noqa: E402
 
 
 def compose_config(tmp_path, *overrides):

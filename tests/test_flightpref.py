@@ -14,7 +14,7 @@ from scipy.special import logsumexp
 
 import rrc
 from pipelines import flightpref
-from pipelines._framework import ConfigError
+from pipelines.framework import ConfigError
 
 DATA = REPO_ROOT / "data" / "flightpref"
 
@@ -226,7 +226,7 @@ def test_a_bad_data_folder_stops_the_entry_with_one_line(tmp_path):
 def test_the_full_and_the_smoke_sizes_pass_the_estimate_and_a_huge_grid_does_not():
     from conftest import compose_config
 
-    from pipelines._resources import check_resources
+    from pipelines.framework import check_resources
 
     paper = flightpref.validate(compose_config("flightpref"))
     smoke = flightpref.validate(compose_config("flightpref", ["experiment=flightpref_smoke"]))

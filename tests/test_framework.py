@@ -16,24 +16,24 @@ from hypothesis import strategies as st
 from omegaconf import OmegaConf
 from pydantic import AfterValidator, Field
 
-from pipelines import _tasks, report
-from pipelines._framework import (
+from pipelines import report
+from pipelines.framework import (
     Base,
     Claim,
     ConfigError,
     Schema,
     at_most,
+    cache,
     check,
-    collect_claims,
     distinct,
-    merge_claims,
     ordered,
-    publish,
     read_csv,
     run_tasks,
+    runner,
     task_hash,
     write_csv_atomic,
 )
+from pipelines.framework.outputs import collect_claims, merge_claims, publish
 from pipelines.plots.style import COLORS, mean_and_band, new_figure, save_figure
 from pipelines.report import FIGURE_ORDER, figure_order, render_report
 
@@ -153,8 +153,8 @@ def test_cache_ignores_n_jobs_but_not_the_config(tmp_path, call_dir):
 def test_a_library_change_invalidates_the_cache(tmp_path, call_dir, monkeypatch):
     context = {"calls": str(call_dir), "rows": 1}
     run_tasks(noisy_task, make_tasks(2), cfg=config(tmp_path), context=context)
-    assert len(_tasks.library_digest()) == 16
-    monkeypatch.setattr(_tasks, "library_digest", lambda: "edited-library")
+    assert len(cache.library_digest()) == 16
+    monkeypatch.setattr(cache, "library_digest", lambda: "edited-library")
     run_tasks(noisy_task, make_tasks(2), cfg=config(tmp_path), context=context)
     assert calls(call_dir) == [0, 0, 1, 1]
 
@@ -208,11 +208,11 @@ def test_csv_round_trips_every_float(tmp_path_factory, values):
 
 
 def test_progress_bar_only_on_a_terminal(tmp_path, monkeypatch):
-    monkeypatch.setattr(_tasks.sys.stderr, "isatty", lambda: False, raising=False)
-    assert not _tasks._show_progress(config(tmp_path, progress=True))
-    monkeypatch.setattr(_tasks.sys.stderr, "isatty", lambda: True, raising=False)
-    assert _tasks._show_progress(config(tmp_path, progress=True))
-    assert not _tasks._show_progress(config(tmp_path, progress=False))
+    monkeypatch.setattr(runner.sys.stderr, "isatty", lambda: False, raising=False)
+    assert not runner._show_progress(config(tmp_path, progress=True))
+    monkeypatch.setattr(runner.sys.stderr, "isatty", lambda: True, raising=False)
+    assert runner._show_progress(config(tmp_path, progress=True))
+    assert not runner._show_progress(config(tmp_path, progress=False))
 
 
 # --- validation --------------------------------------------------------------------------------

@@ -8,7 +8,7 @@ import pytest
 from conftest import smoke_config
 
 from pipelines import linear_domain
-from pipelines._framework import ConfigError
+from pipelines.framework import ConfigError
 from pipelines.linear_domain.domain import LinearTeacher, sample_trajectories, true_reward
 from pipelines.plots.linear_domain import LABELS
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 from conftest import CONF_DIR, files_under
 
-from pipelines._overrides import _owner, check_overrides, job_configs, sweep_jobs
-from pipelines._validation import ConfigError
+from pipelines.framework import ConfigError
+from pipelines.framework.overrides import _owner, check_overrides, job_configs, sweep_jobs
 
 
 @pytest.mark.parametrize(

@@ -76,7 +76,7 @@ def test_importing_rrc_loads_no_heavy_module():
 
 
 def test_a_lazy_module_is_imported_at_its_first_attribute(tmp_path, monkeypatch):
-    from pipelines._lazy import lazy
+    from pipelines.framework import lazy
 
     (tmp_path / "lazy_probe.py").write_text("VALUE = 3\n")
     monkeypatch.syspath_prepend(str(tmp_path))

@@ -22,8 +22,8 @@ import pytest
 from conftest import compose_config
 from omegaconf import OmegaConf
 
-from pipelines import _tasks, fig2, fig5
-from pipelines._tasks import run_tasks
+from pipelines import fig2, fig5
+from pipelines.framework import cache, run_tasks
 from rrc.envs import arm_planning as planning
 from rrc.envs.arm_features import ArmEnvironment
 from rrc.envs.arm_kinematics import N_JOINTS
@@ -67,9 +67,9 @@ def _rename_a_column(path: Path) -> None:
     """Another schema with an intact marker hash: only the rows/columns check can catch it."""
     marker, _, body = path.read_bytes().partition(b"\n")
     body = body.replace(b"draw,row", b"value,row", 1)
-    header = json.loads(marker[len(_tasks._MARKER_PREFIX):])
-    header["sha256"] = _tasks._content_hash(body, path.stem)
-    path.write_bytes(_tasks._MARKER_PREFIX + json.dumps(header).encode() + b"\n" + body)
+    header = json.loads(marker[len(cache._MARKER_PREFIX):])
+    header["sha256"] = cache._content_hash(body, path.stem)
+    path.write_bytes(cache._MARKER_PREFIX + json.dumps(header).encode() + b"\n" + body)
 
 
 def _plain_csv(path: Path) -> None:
@@ -87,9 +87,9 @@ def _copy_of_another_task(path: Path) -> None:
 def _other_code(path: Path) -> None:
     """The same task's entry with an intact hash, as another version of the code wrote it."""
     marker, _, body = path.read_bytes().partition(b"\n")
-    header = json.loads(marker[len(_tasks._MARKER_PREFIX):])
+    header = json.loads(marker[len(cache._MARKER_PREFIX):])
     header["code"] = "pipelines.elsewhere.draws_task:0123456789abcdef:fedcba9876543210"
-    path.write_bytes(_tasks._MARKER_PREFIX + json.dumps(header).encode() + b"\n" + body)
+    path.write_bytes(cache._MARKER_PREFIX + json.dumps(header).encode() + b"\n" + body)
 
 
 def _directory(path: Path) -> None:
@@ -130,14 +130,14 @@ def test_a_damaged_task_entry_is_logged_discarded_and_recomputed(tmp_path, call_
     assert len(entries) == 3
     damaged = entries[1]
     DAMAGES[damage](damaged)
-    with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
+    with caplog.at_level(logging.WARNING, logger="pipelines.framework.cache"):
         again = _run(tmp_path / "out", call_dir)
     pd.testing.assert_frame_equal(again, clean)
     records = _discard_records(caplog)
     assert len(records) == 1 and str(damaged) in records[0].message
     # Only the damaged task ran again; its entry is whole now.
     assert len(calls(call_dir)) == 4 and len(calls(call_dir)) - len(set(calls(call_dir))) == 1
-    assert _tasks.read_cache_entry(damaged) is not None
+    assert cache.read_cache_entry(damaged) is not None
 
 
 @pytest.mark.parametrize("error", [errno.EACCES, errno.EIO, errno.EISDIR])
@@ -145,7 +145,7 @@ def test_an_entry_that_cannot_be_read_is_logged_discarded_and_recomputed(
         tmp_path, call_dir, caplog, monkeypatch, error):
     clean = _run(tmp_path / "out", call_dir)
     unreadable = sorted((tmp_path / "out" / "cache" / "tasks" / FIGURE).glob("*.csv"))[2]
-    task_index = int(_tasks.read_cache_entry(unreadable)["index"].iloc[0])  # names are hashes
+    task_index = int(cache.read_cache_entry(unreadable)["index"].iloc[0])  # names are hashes
     read_bytes = Path.read_bytes
 
     def fail_once_on_the_entry(path):
@@ -155,7 +155,7 @@ def test_an_entry_that_cannot_be_read_is_logged_discarded_and_recomputed(
         return read_bytes(path)
 
     monkeypatch.setattr(Path, "read_bytes", fail_once_on_the_entry)
-    with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
+    with caplog.at_level(logging.WARNING, logger="pipelines.framework.cache"):
         again = _run(tmp_path / "out", call_dir)
     pd.testing.assert_frame_equal(again, clean)
     [record] = _discard_records(caplog)
@@ -167,16 +167,16 @@ def test_a_copied_entry_is_named_as_another_task_s(tmp_path, call_dir, caplog):
     _run(tmp_path / "out", call_dir)
     first, second = sorted((tmp_path / "out" / "cache" / "tasks" / FIGURE).glob("*.csv"))[:2]
     shutil.copyfile(first, second)
-    with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
-        assert _tasks.read_cache_entry(second) is None
+    with caplog.at_level(logging.WARNING, logger="pipelines.framework.cache"):
+        assert cache.read_cache_entry(second) is None
     [record] = _discard_records(caplog)
     assert f"{second}: the entry of another task ({first.stem})" in record.message
-    assert not second.exists() and _tasks.read_cache_entry(first) is not None
+    assert not second.exists() and cache.read_cache_entry(first) is not None
 
 
 def test_an_intact_entry_is_read_without_a_log_line_or_a_call(tmp_path, call_dir, caplog):
     clean = _run(tmp_path / "out", call_dir)
-    with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
+    with caplog.at_level(logging.WARNING, logger="pipelines.framework.cache"):
         again = _run(tmp_path / "out", call_dir)
     pd.testing.assert_frame_equal(again, clean)
     assert _discard_records(caplog) == []
@@ -192,7 +192,7 @@ def test_a_fig5_cache_file_cut_to_300_bytes_is_recomputed_to_the_clean_table(tmp
     entries = sorted((tmp_path / "cache" / "tasks" / fig5.FIGURE).glob("*.csv"))
     assert entries
     _truncate(entries[0])
-    with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
+    with caplog.at_level(logging.WARNING, logger="pipelines.framework.cache"):
         again = fig5.run(fig5.validate(cfg))["results"]
     pd.testing.assert_frame_equal(again, clean)
     records = _discard_records(caplog)
@@ -378,7 +378,7 @@ def test_only_a_regular_file_is_read_as_an_entry(entries, tmp_path, call_dir, ca
     previous = signal.signal(signal.SIGALRM, too_long)
     signal.alarm(10)  # a FIFO blocks an open for ever; /dev/zero has no end
     try:
-        with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
+        with caplog.at_level(logging.WARNING, logger="pipelines.framework.cache"):
             again = _run(tmp_path / "out", call_dir)
     finally:
         signal.alarm(0)
@@ -391,12 +391,12 @@ def test_only_a_regular_file_is_read_as_an_entry(entries, tmp_path, call_dir, ca
 
 def test_an_entry_larger_than_the_bound_is_not_read(entries, monkeypatch, caplog):
     paths, _ = entries
-    monkeypatch.setattr(_tasks, "MAX_ENTRY_BYTES", paths[0].stat().st_size - 1)
+    monkeypatch.setattr(cache, "MAX_ENTRY_BYTES", paths[0].stat().st_size - 1)
     read_bytes = Path.read_bytes
     monkeypatch.setattr(Path, "read_bytes", lambda path: pytest.fail(f"{path} was read")
                         if path == paths[0] else read_bytes(path))
-    with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
-        assert _tasks.read_cache_entry(paths[0]) is None
+    with caplog.at_level(logging.WARNING, logger="pipelines.framework.cache"):
+        assert cache.read_cache_entry(paths[0]) is None
     [record] = _discard_records(caplog)
     assert "bytes, more than the" in record.message
 
@@ -405,11 +405,11 @@ def _given_the_key_of(path: Path, other: Path, rehash: bool) -> None:
     """``cp <other> <path>``, then the marker's task key edited to ``path``'s (and, with
     ``rehash``, its content hash recomputed for that key too)."""
     marker, _, body = other.read_bytes().partition(b"\n")
-    header = json.loads(marker[len(_tasks._MARKER_PREFIX):])
+    header = json.loads(marker[len(cache._MARKER_PREFIX):])
     header["task"] = path.stem
     if rehash:
-        header["sha256"] = _tasks._content_hash(body, path.stem)
-    path.write_bytes(_tasks._MARKER_PREFIX + json.dumps(header).encode() + b"\n" + body)
+        header["sha256"] = cache._content_hash(body, path.stem)
+    path.write_bytes(cache._MARKER_PREFIX + json.dumps(header).encode() + b"\n" + body)
 
 
 @pytest.mark.parametrize("rehash", [False, True], ids=["key_edited", "key_and_hash_edited"])
@@ -417,7 +417,7 @@ def test_a_copied_entry_given_this_task_s_key_is_told_apart_by_its_content(
         entries, tmp_path, call_dir, caplog, rehash):
     paths, clean = entries
     _given_the_key_of(paths[1], paths[0], rehash)
-    with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
+    with caplog.at_level(logging.WARNING, logger="pipelines.framework.cache"):
         again = _run(tmp_path / "out", call_dir)
     pd.testing.assert_frame_equal(again, clean)
     [record] = _discard_records(caplog)

@@ -1,8 +1,9 @@
 """A claim that needs a standard error cannot pass on a nan or infinite one.
 
 With one ground truth the standard error is nan; an infinite value in the data makes the mean
-or the standard error infinite or nan. Every noise-aware helper of ``rrc.stats`` then gives a
-failed verdict, and every claim resting on one fails with the reason in its evidence.
+or the standard error infinite or nan. Every noise-aware test of ``rrc.stats`` then gives a
+failed verdict (``pipelines.framework.claims``), and every claim resting on one fails with
+the reason in its evidence.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import numpy as np
 import pytest
 from conftest import smoke_config
 
+from pipelines.framework.claims import noise_undefined, too_few, verdict
 from rrc import stats
 
 NAN, INF = np.nan, np.inf
@@ -43,7 +45,7 @@ SPOILED = {
 def test_the_unspoiled_curves_rise_beyond_noise():
     assert stats.rise_beyond(RISING, BASE)[0]
     assert stats.no_dip_beyond(RISING, BASE)[0]
-    assert stats.noise_undefined(stats.paired_difference(RISING, BASE)) == ""
+    assert noise_undefined(stats.paired_difference(RISING, BASE)) == ""
 
 
 @pytest.mark.parametrize("helper", [stats.rise_beyond, stats.no_dip_beyond])
@@ -53,7 +55,7 @@ def test_a_verdict_on_a_non_finite_estimate_fails(helper, case):
     curves, reference = SPOILED[case]
     passed, difference = helper(curves, reference)
     assert not passed
-    assert REASON in stats.noise_undefined(difference)
+    assert REASON in noise_undefined(difference)
 
 
 @pytest.mark.parametrize("mean, error", [
@@ -74,7 +76,7 @@ def test_the_stderr_of_one_sample_or_non_finite_data_is_nan(samples, mean_finite
     estimate = stats.mean_and_stderr(samples)
     assert np.isnan(estimate.stderr)
     assert bool(np.isfinite(estimate.mean)) == mean_finite
-    assert stats.noise_undefined(estimate).startswith(
+    assert noise_undefined(estimate).startswith(
         "the standard error is nan" if mean_finite else "the mean is")
 
 
@@ -91,7 +93,7 @@ def test_a_paired_difference_of_infinities_is_nan_not_a_rise():
     (-INF, NAN, "the mean is -inf at 1 of 1 point and the standard error is nan"),
 ])
 def test_verdict_fails_and_says_what_is_not_finite(mean, error, named):
-    passed, evidence = stats.verdict(True, "rise 1.8 +/- x", stats.Estimate(mean, error))
+    passed, evidence = verdict(True, "rise 1.8 +/- x", stats.Estimate(mean, error))
     assert not passed
     assert evidence.startswith("rise 1.8 +/- x; fails: ") and named in evidence
     assert evidence.endswith(REASON)
@@ -99,9 +101,9 @@ def test_verdict_fails_and_says_what_is_not_finite(mean, error, named):
 
 def test_verdict_keeps_a_finite_verdict_and_its_evidence():
     finite = stats.Estimate(np.array([1.0, 2.0]), np.array([0.1, 0.2]))
-    assert stats.verdict(True, "evidence", finite) == (True, "evidence")
-    assert stats.verdict(False, "evidence", finite) == (False, "evidence")
-    assert stats.verdict(0, "evidence") == (False, "evidence")  # no estimate: nothing to check
+    assert verdict(True, "evidence", finite) == (True, "evidence")
+    assert verdict(False, "evidence", finite) == (False, "evidence")
+    assert verdict(0, "evidence") == (False, "evidence")  # no estimate: nothing to check
 
 
 # --- every claim of the figures that rests on a standard error --------------------------------
@@ -140,11 +142,11 @@ def test_with_one_ground_truth_every_claim_on_a_stderr_over_r_star_fails(pipelin
 
 @pytest.mark.parametrize(("samples", "judged"), [(0, False), (1, False), (2, True), (5, True)])
 def test_a_share_of_the_r_star_is_judged_on_two_or_more(samples, judged):
-    assert (stats.too_few(samples) == "") == judged
-    passed, evidence = stats.verdict(True, f"{samples} of {samples} r*", samples=samples)
+    assert (too_few(samples) == "") == judged
+    passed, evidence = verdict(True, f"{samples} of {samples} r*", samples=samples)
     assert passed == judged
     assert (CANNOT_BE_JUDGED in evidence) == (not judged)
-    assert stats.verdict(False, "none", samples=samples)[0] is False  # never turns a failure
+    assert verdict(False, "none", samples=samples)[0] is False  # never turns a failure
 
 
 @pytest.mark.slow

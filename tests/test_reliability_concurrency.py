@@ -14,8 +14,8 @@ import pandas as pd
 import pytest
 
 from pipelines import report
-from pipelines._outputs import Claim, collect_claims, load_results, publish
-from pipelines._tasks import read_csv
+from pipelines.framework import Claim, read_csv
+from pipelines.framework.outputs import collect_claims, load_results, publish
 
 ROOT = Path(__file__).resolve().parent.parent
 

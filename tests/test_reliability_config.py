@@ -12,8 +12,8 @@ import pytest
 from conftest import CONF_DIR, files_under
 
 from pipelines import fig4_kinds, verify
-from pipelines._overrides import job_configs
-from pipelines._validation import ConfigError
+from pipelines.framework import ConfigError
+from pipelines.framework.overrides import job_configs
 
 
 def _composition_error(config_name: str, overrides: list[str]) -> str:

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from pipelines._overrides import job_configs
-from pipelines._resources import NOT_SIZES, WORK_BOUND, Resources, check_resources, key_to_lower
-from pipelines._validation import CONF_DIR, ConfigError
+from pipelines.framework import CONF_DIR, ConfigError, Resources, check_resources
+from pipelines.framework.overrides import job_configs
+from pipelines.framework.resources import NOT_SIZES, WORK_BOUND, key_to_lower
 
 ROOT = Path(__file__).resolve().parents[1]
 PIPELINES = ("appendix_a", "beta_per_kind", "fig2", "fig3", "fig4", "fig4_kinds", "fig5",
@@ -199,7 +199,7 @@ def test_every_key_that_is_no_size_says_why_and_exists():
 def test_the_schema_sizes_of_every_group_option_pass_with_the_paper():
     """No option of a group is refused with the paper's other keys (a size of an option the
     paper config does not use is not compared with a missing value)."""
-    from pipelines._overrides import _compose
+    from pipelines.framework.overrides import _compose
 
     for name in PIPELINES:
         module, paper = validated(name)
@@ -216,7 +216,8 @@ def test_the_schema_sizes_of_every_group_option_pass_with_the_paper():
 
 
 def test_a_sweep_reports_its_total_before_validating_and_then_its_progress(monkeypatch, capsys):
-    from pipelines import _resources, fig3
+    from pipelines import fig3
+    from pipelines.framework import resources
 
     seen = []
     validate = fig3.validate
@@ -226,9 +227,9 @@ def test_a_sweep_reports_its_total_before_validating_and_then_its_progress(monke
         return validate(cfg)
 
     monkeypatch.setattr(fig3, "validate", noting)
-    monkeypatch.setattr(_resources, "PROGRESS_SECONDS", 0.0)  # a line after every job
-    monkeypatch.setattr(_resources, "REPORTED_SWEEP", 2)  # 3 jobs is a large sweep here
-    _resources.check_jobs(CONF_DIR, "fig3", ["-m", "seed=range(0,3)", "paths.outputs=unused"],
+    monkeypatch.setattr(resources, "PROGRESS_SECONDS", 0.0)  # a line after every job
+    monkeypatch.setattr(resources, "REPORTED_SWEEP", 2)  # 3 jobs is a large sweep here
+    resources.check_jobs(CONF_DIR, "fig3", ["-m", "seed=range(0,3)", "paths.outputs=unused"],
                           lambda: fig3)
     assert "validating the 3 jobs of the sweep" in seen[0]
     printed = "".join(seen[1:]) + capsys.readouterr().err
@@ -236,20 +237,22 @@ def test_a_sweep_reports_its_total_before_validating_and_then_its_progress(monke
 
 
 def test_a_sweep_with_one_absurd_job_stops_before_any_job_runs(monkeypatch, capsys):
-    from pipelines import _resources, beta_per_kind
+    from pipelines import beta_per_kind
+    from pipelines.framework import resources
 
-    monkeypatch.setattr(_resources, "REPORTED_SWEEP", 1)
+    monkeypatch.setattr(resources, "REPORTED_SWEEP", 1)
     with pytest.raises(ConfigError, match="^kinds.demonstration.choices: the run would need"):
-        _resources.check_jobs(CONF_DIR, "beta_per_kind",
+        resources.check_jobs(CONF_DIR, "beta_per_kind",
                               ["-m", "kinds.demonstration.choices=20,200000",
                                "paths.outputs=unused"], lambda: beta_per_kind)
     assert "validating the 2 jobs of the sweep" in capsys.readouterr().err
 
 
 def test_a_small_sweep_is_validated_quietly(capsys):
-    from pipelines import _resources, fig3
+    from pipelines import fig3
+    from pipelines.framework import resources
 
-    _resources.check_jobs(CONF_DIR, "fig3", ["-m", "seed=0,1", "paths.outputs=unused"],
+    resources.check_jobs(CONF_DIR, "fig3", ["-m", "seed=0,1", "paths.outputs=unused"],
                           lambda: fig3)
     assert capsys.readouterr().err == ""
 
@@ -258,7 +261,7 @@ def test_a_small_sweep_is_validated_quietly(capsys):
 def test_every_integer_key_inside_a_list_at_1000_x_plus_1_is_refused(name):
     """Sizes inside lists (``choice_sets.0.count``): each at 1000 x + 1 its paper value is
     refused, naming that key or the estimate's, in one line, within 10 s."""
-    from pipelines._resources import _field, schema_sizes
+    from pipelines.framework.resources import _field, schema_sizes
 
     module, paper = validated(name)
     items = {key: value for key, value in schema_sizes(paper).items() if _field(key) != key}

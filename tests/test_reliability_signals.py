@@ -19,7 +19,8 @@ from pathlib import Path
 import pytest
 from conftest import REPO_ROOT, smoke_config
 
-from pipelines._tasks import read_cache_entry, write_csv_atomic
+from pipelines.framework import write_csv_atomic
+from pipelines.framework.cache import read_cache_entry
 
 # Long enough (60 ground truths, two workers) to be running when the signal arrives.
 SIZE = "n_ground_truths=60"
@@ -155,19 +156,19 @@ def test_every_pool_of_a_run_has_workers_that_watch_their_parent():
 
     import joblib
 
-    from pipelines import _tasks
+    from pipelines.framework import workers
 
     def threads(_):
         return sorted(thread.name for thread in threading.enumerate())
 
-    with _tasks.workers_die_with_parent():  # as every valid run (and run_steps) does
+    with workers.workers_die_with_parent():  # as every valid run (and run_steps) does
         found = joblib.Parallel(n_jobs=2)(joblib.delayed(threads)(i) for i in range(2))
         # a pool that names its backend, as Hydra's joblib launcher does
         found += joblib.Parallel(n_jobs=2, backend="loky")(joblib.delayed(threads)(i)
                                                             for i in range(2))
     assert len(found) == 4 and all("die-with-parent" in names for names in found), found
-    assert _tasks.worker_pool()["idle_worker_timeout"] <= 60
-    _tasks.stop_workers()
+    assert workers.worker_pool()["idle_worker_timeout"] <= 60
+    workers.stop_workers()
 
 
 @pytest.mark.slow
@@ -199,7 +200,7 @@ def test_a_run_stopped_by_sigterm_mid_tasks_resumes_to_the_clean_tables(tmp_path
 
 
 def test_sigterm_is_restored_after_the_run():
-    from pipelines._tasks import interruptible
+    from pipelines.framework.signals import interruptible
 
     before = signal.getsignal(signal.SIGTERM)
     with interruptible():
@@ -208,7 +209,7 @@ def test_sigterm_is_restored_after_the_run():
 
 
 def test_an_interrupt_inside_is_an_exit_with_the_signal_s_code(capsys):
-    from pipelines._tasks import interruptible
+    from pipelines.framework.signals import interruptible
 
     with pytest.raises(SystemExit) as stop, interruptible():
         signal.raise_signal(signal.SIGTERM)

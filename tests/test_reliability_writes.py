@@ -15,8 +15,10 @@ import shutil
 import pytest
 from conftest import files_under
 
-from pipelines import _outputs, _tasks, run_steps, verify
-from pipelines._tasks import WRITABLE
+from pipelines import run_steps, verify
+from pipelines.framework import files, runner
+from pipelines.framework import outputs as outputs_module
+from pipelines.framework.files import WRITABLE
 from rrc.io import atomic_path, refused_write, unwritable
 
 
@@ -101,7 +103,7 @@ def test_a_refused_write_of_the_results_is_one_line_and_leaves_no_set_to_trust(
     assert (results / "pipeline.json").exists()
     capsys.readouterr()
     # the second table of the results cannot be written: the first one is already new
-    monkeypatch.setattr(_tasks, "atomic_path", _refusing(number, "results/fig3/pairs.csv"))
+    monkeypatch.setattr(files, "atomic_path", _refusing(number, "results/fig3/pairs.csv"))
     assert run_steps.run_step(f"{step} seed=5") == 2
     error = capsys.readouterr().err.strip().splitlines()[-1]
     assert error == f"error: {results / 'pairs.csv'}: {REFUSALS[number]}; allowed: {WRITABLE}"
@@ -117,7 +119,7 @@ def test_a_cache_entry_that_cannot_be_written_stops_the_run_with_one_line(tmp_pa
     def write_nothing(frame, path, *_):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
 
-    monkeypatch.setattr(_tasks, "write_cache_entry", write_nothing)
+    monkeypatch.setattr(runner, "write_cache_entry", write_nothing)
     code = run_steps.run_step(f"fig5 experiment=fig5_smoke n_jobs=1 progress=false "
                               f"paths.outputs={outputs}")
     assert code == 2
@@ -151,7 +153,7 @@ def test_a_figure_the_disk_refuses_leaves_tables_with_their_provenance(tmp_path,
     def disk_full(figures, folder):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), f"{folder}/figures/fig3.png")
 
-    monkeypatch.setattr(_outputs, "save_figures", disk_full)
+    monkeypatch.setattr(outputs_module, "save_figures", disk_full)
     assert run_steps.run_step(f"fig3 paths.outputs={outputs} progress=false") == 2
     assert capsys.readouterr().err.strip().splitlines()[-1].endswith(
         f"no space left on the device (disk full); allowed: {WRITABLE}")

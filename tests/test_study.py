@@ -19,7 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from study_support import Server, served, simulate_session, study_config
 
-from pipelines._validation import ConfigError
+from pipelines.framework import ConfigError
 from pipelines.study.config import RGB_KINDS, config_hash
 from pipelines.study.learner import FEEDBACK_FILE, build_learner, read_session
 from pipelines.study.server import create_app

@@ -25,7 +25,7 @@ import pytest
 from conftest import run_python_module
 from study_support import bearer, served, study_config
 
-from pipelines._validation import ConfigError, check
+from pipelines.framework import ConfigError, check
 from pipelines.replay import main as replay_main
 from pipelines.study.access import ACCESS_FILE
 from pipelines.study.config import Config, participant_id
@@ -495,8 +495,8 @@ def test_a_study_too_large_for_the_machine_is_one_line_before_any_work(
                                        ["env=lava_paper", "belief=particles"],
                                        ["experiment=study_smoke"]])
 def test_the_study_s_own_sizes_pass_the_estimate(tmp_path, overrides):
-    from pipelines._overrides import job_configs
-    from pipelines._validation import CONF_DIR
+    from pipelines.framework import CONF_DIR
+    from pipelines.framework.overrides import job_configs
     from pipelines.study import validate
     from pipelines.study.serve import check_size
 

@@ -14,8 +14,8 @@ import pandas as pd
 from pydantic import Field
 
 import rrc
-from pipelines._framework import Base, Beta, Claim, at_most, hydra_entry, run_tasks, validator
-from pipelines._groups import RewardSpace3D, build_reward_space, draw_ground_truths
+from pipelines.framework import Base, Beta, Claim, at_most, hydra_entry, run_tasks, validator
+from pipelines.groups import RewardSpace3D, build_reward_space, draw_ground_truths
 from pipelines.plots.style import mean_and_band, new_figure
 
 FIGURE = "my_figure"

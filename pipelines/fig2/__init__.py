@@ -35,19 +35,19 @@ import numpy as np
 from hydra.utils import instantiate
 from pydantic import Field, model_validator
 
-from pipelines._framework import (
+from pipelines.fig2.scenes import make_study
+from pipelines.fig2.study import STAGES, Study, run_stages, search_true_theta
+from pipelines.framework import (
     Base,
     Claim,
     ConfigError,
     Resources,
     Schema,
     hydra_entry,
+    lazy,
     validator,
 )
-from pipelines._groups import ArmScene, Joints, RewardSpace3D, Vector3, build_reward_space
-from pipelines._lazy import lazy
-from pipelines.fig2.scenes import make_study
-from pipelines.fig2.study import STAGES, Study, run_stages, search_true_theta
+from pipelines.groups import ArmScene, Joints, RewardSpace3D, Vector3, build_reward_space
 from rrc import metrics
 from rrc.envs import arm_planning as planning
 from rrc.envs.arm_features import FEATURE_NAMES, ArmEnvironment, end_effector_paths
@@ -430,7 +430,7 @@ validate = validator(Config)
 
 
 def estimate(config: Config) -> Resources:
-    """Peak memory and work (:mod:`pipelines._resources`): the pools and the improvement
+    """Peak memory and work (:mod:`pipelines.framework.resources`): the pools and the improvement
     queries' comparison of every pair of pooled trajectories under every theta (memory), the
     trajectory optimizations (work)."""
     optimizer = config.optimizer

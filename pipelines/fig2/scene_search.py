@@ -45,12 +45,6 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from pipelines import fig2  # noqa: E402
-from pipelines._framework import CONF_DIR, ConfigError  # noqa: E402
-from pipelines._tasks import (  # noqa: E402
-    refused_writes_exit,
-    write_csv_atomic,
-    write_text_atomic,
-)
 from pipelines.fig2.scenes import (  # noqa: E402
     CRITERIA,
     OptimizerSettings,
@@ -58,6 +52,8 @@ from pipelines.fig2.scenes import (  # noqa: E402
     SearchSettings,
     search_scenes,
 )
+from pipelines.framework import CONF_DIR, ConfigError, write_csv_atomic, write_text_atomic  # noqa: E402  # noqa: E402
+from pipelines.framework.files import refused_writes_exit  # noqa: E402
 
 # Where each environment's table and human may be placed, in metres in the robot's base frame
 # (x forward, z up; the end effector sweeps from (0.33, -0.51, 0.26) to (0.33, 0.51, 0.26)).

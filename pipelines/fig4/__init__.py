@@ -39,7 +39,8 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import AfterValidator, Field
 
-from pipelines._framework import (
+from pipelines.fig4.methods import hard_query_features, reported_score, select_hard, select_soft
+from pipelines.framework import (
     Base,
     Beta,
     Claim,
@@ -49,11 +50,13 @@ from pipelines._framework import (
     checked_by,
     distinct,
     hydra_entry,
+    lazy,
     run_tasks,
+    summarize,
     validator,
 )
-from pipelines._gridworlds import METHODS, held_out_regret
-from pipelines._groups import (
+from pipelines.gridworlds import METHODS, held_out_regret
+from pipelines.groups import (
     Human,
     RationalHuman,
     RewardSpace3D,
@@ -66,9 +69,6 @@ from pipelines._groups import (
     build_worlds,
     draw_ground_truths,
 )
-from pipelines._lazy import lazy
-from pipelines._summary import summarize
-from pipelines.fig4.methods import hard_query_features, reported_score, select_hard, select_soft
 from rrc import metrics
 from rrc.belief import Belief, FeasibleSet
 from rrc.envs.planning import trajectory_library
@@ -125,8 +125,8 @@ validate = validator(Config)
 
 
 def estimate(config: Config) -> Resources:
-    """Peak memory and work (:mod:`pipelines._resources`): the trajectory sets and the values
-    of a set over the rewards (memory), planning and the selections over every query set at
+    """Peak memory and work (:mod:`pipelines.framework.resources`): the trajectory sets and the
+    values of a set over the rewards (memory), planning and the selections over every query set at
     every iteration of every task (work)."""
     n, env, sizes = config.reward_space.n, config.env, config.trajectories
     horizon = env.height + env.width + sizes.detour
@@ -231,7 +231,7 @@ def build_context(config: Config) -> Context:
 
 
 def ground_truth_indices(config: Config) -> np.ndarray:
-    """The r* (indices into the reward space): :func:`pipelines._groups.draw_ground_truths`,
+    """The r* (indices into the reward space): :func:`pipelines.groups.draw_ground_truths`,
     stream 4, in the order drawn (the soft runs take the first ones)."""
     return draw_ground_truths(config.reward_space.n, config.n_ground_truths, config.seed,
                               stream=4)

@@ -2,7 +2,7 @@
 
 A query set is one training (world, start, goal) with its trajectory set Xi,
 ``features[trajectory, feature]``. A method is a list of kinds
-(:data:`pipelines._gridworlds.METHOD_KINDS`); its query is :func:`rrc.selection.best_query`
+(:data:`pipelines.gridworlds.METHOD_KINDS`); its query is :func:`rrc.selection.best_query`
 over :func:`rrc.selection.candidate_queries` of those kinds (every pair of each set's
 ``max_candidates`` most useful trajectories, then each set's demonstration), with the run's
 scorer.
@@ -20,7 +20,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from pipelines._gridworlds import METHOD_KINDS, METHODS
+from pipelines.gridworlds import METHOD_KINDS, METHODS
 from rrc.belief import Belief, FeasibleSet
 from rrc.selection import (
     HardVolumeRemoval,

@@ -51,7 +51,7 @@ import numpy as np
 from pydantic import AfterValidator, Field
 
 import rrc
-from pipelines._framework import (
+from pipelines.framework import (
     Base,
     Beta,
     Claim,
@@ -60,10 +60,11 @@ from pipelines._framework import (
     at_most,
     distinct,
     hydra_entry,
+    lazy,
     run_tasks,
     validator,
+    verdict,
 )
-from pipelines._lazy import lazy
 from pipelines.linear_domain.domain import (
     BINARY_QUANTILE,
     LinearSample,
@@ -76,7 +77,7 @@ from pipelines.linear_domain.domain import (
     true_rewards,
 )
 from rrc.answers import Grouped, Ordinal
-from rrc.stats import NOISE_STDERRS, paired_difference, verdict
+from rrc.stats import NOISE_STDERRS, paired_difference
 
 pd = lazy("pandas")
 
@@ -127,8 +128,8 @@ validate = validator(Config)
 
 
 def estimate(config: Config) -> Resources:
-    """Peak memory and work (:mod:`pipelines._resources`): per query, the binary candidates'
-    values against the whole sample and the pairs' values, for every particle."""
+    """Peak memory and work (:mod:`pipelines.framework.resources`): per query, the binary
+    candidates' values against the whole sample and the pairs' values, for every particle."""
     m, n = config.weight_samples, config.samples
     pairs = config.candidates.pairs * (config.candidates.pairs - 1) // 2
     per_query = m * (config.candidates.binary * n + pairs + n)

@@ -15,19 +15,19 @@ from typing import Annotated, Literal
 
 from pydantic import AfterValidator, Field, model_validator
 
-from pipelines._framework import (
+from pipelines._lava import Lava
+from pipelines.framework import (
     Base,
     Beta,
     ConfigError,
     Group,
+    Resources,
     Schema,
     checked_by,
     distinct,
     validator,
 )
-from pipelines._groups import Circle, Human, RGBWorlds, Sampled3, Scorer, Sphere, Trajectories
-from pipelines._lava import Lava
-from pipelines._resources import Resources
+from pipelines.groups import Circle, Human, RGBWorlds, Sampled3, Scorer, Sphere, Trajectories
 from rrc.envs.grid_feedback import GROUNDED_KINDS
 from rrc.selection import COST_MODES, InformationGain
 
@@ -202,7 +202,7 @@ resampled and moved copies, the likelihoods), roughly (for the estimate)."""
 
 
 def estimate(config: Config) -> Resources:
-    """Peak memory and work (:mod:`pipelines._resources`) of a server of ``config``: the
+    """Peak memory and work (:mod:`pipelines.framework.resources`) of a server of ``config``: the
     reward space and the query sets' trajectory libraries (planned once), a session's beliefs
     (one per answer, kept for its learning curve) and each query's candidates scored against
     the belief's rewards (memory), the planning and every query's selection (work)."""

@@ -27,15 +27,15 @@ from pathlib import Path
 import numpy as np
 from hydra.utils import instantiate
 
-from pipelines._groups import (
+from pipelines._lava import Lava, build_lava
+from pipelines.framework import ConfigError, check
+from pipelines.groups import (
     build_human,
     build_reward_space,
     build_scorer,
     build_worlds,
     draw_ground_truths,
 )
-from pipelines._lava import Lava, build_lava
-from pipelines._validation import ConfigError, check
 from pipelines.study.config import Config, GridBelief, config_hash, valid_participant
 from pipelines.study.worlds import GridStudyWorld, LavaStudyWorld
 from rrc.envs.grid_feedback import GridFeedbackEnvironment
@@ -57,7 +57,7 @@ FEEDBACK_FILE = "feedback.jsonl"
 SESSION_FORMAT = "rrc.study-session"
 SESSION_VERSION = 1
 
-# Streams of SeedSequence([seed, stream, ...]) (pipelines._groups uses 1 for sampled spaces, and
+# Streams of SeedSequence([seed, stream, ...]) (pipelines.groups uses 1 for sampled spaces, and
 # 4 and 5 for r* and proxies): kept apart so that no two draws share one.
 _PARTICLES, _TRUE_REWARD, _ANSWERS, _SCORES = 6, 7, 8, 9
 

@@ -1,8 +1,8 @@
 """``python -m pipelines.study [key=value ...]``: check the config, plan the world, serve.
 
 The command line is composed and validated as the figures' entries do (Hydra's compose API,
-:func:`pipelines._overrides.job_configs`, then the schema): a bad key or value ends with one
-line ``error: <key>: ...; allowed: ...``, exit code 2, and nothing written. So does a study
+:func:`pipelines.framework.overrides.job_configs`, then the schema): a bad key or value ends with
+one line ``error: <key>: ...; allowed: ...``, exit code 2, and nothing written. So does a study
 too large for the machine (its :func:`pipelines.study.config.estimate`, checked as the figures'
 are, before anything is planned), a ``study_dir`` that cannot be written, and a session in it
 that cannot be read back. The server listens on ``host`` (127.0.0.1 unless set) and prints the
@@ -22,9 +22,9 @@ import sys
 import uuid
 from pathlib import Path
 
-from pipelines._overrides import job_configs
-from pipelines._resources import _paths_only, check_resources
-from pipelines._validation import CONF_DIR, ConfigError
+from pipelines.framework import CONF_DIR, ConfigError, check_resources
+from pipelines.framework.overrides import job_configs
+from pipelines.framework.resources import paths_only
 from pipelines.study.access import Access, link
 from pipelines.study.config import Config, estimate, validate
 from pipelines.study.learner import Learner, StudyFileError, build_learner
@@ -78,10 +78,10 @@ def check_study_dir(study_dir: Path) -> None:
 
 def check_size(config: Config, arguments: list[str]) -> None:
     """Stop (one line) a study too large for the machine or the bound, before any work:
-    :func:`pipelines._resources.check_resources` with the study's estimate, against
+    :func:`pipelines.framework.resources.check_resources` with the study's estimate, against
     conf/study.yaml with the same ``env`` and ``belief`` options."""
     chosen = [argument for argument in arguments if argument.split("=", 1)[0] in GROUPS]
-    (paper,) = job_configs(CONF_DIR, "study", [*_paths_only(arguments), *chosen])
+    (paper,) = job_configs(CONF_DIR, "study", [*paths_only(arguments), *chosen])
     check_resources(config, estimate, validate(paper))
 
 

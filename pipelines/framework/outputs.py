@@ -15,7 +15,6 @@ import logging
 import os
 import traceback
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
@@ -24,8 +23,9 @@ try:
 except ImportError:  # not POSIX: concurrent pipelines may then race on claims.csv
     fcntl = None
 
-from pipelines._lazy import lazy
-from pipelines._tasks import read_csv, write_csv_atomic, write_text_atomic
+from pipelines.framework.claims import Claim
+from pipelines.framework.files import read_csv, write_csv_atomic, write_text_atomic
+from pipelines.framework.lazymodule import lazy
 from pipelines.report import CLAIM_COLUMNS, PROVENANCE_FILE, build_report
 
 pd = lazy("pandas")
@@ -33,26 +33,6 @@ pd = lazy("pandas")
 log = logging.getLogger(__name__)
 
 PIPELINE_FILE = "pipeline.json"
-
-
-@dataclass(frozen=True)
-class Claim:
-    """One claim of the paper checked on the data: ``passed`` with ``evidence`` (numbers)."""
-
-    figure: str
-    claim: str
-    passed: bool
-    evidence: str
-
-    @classmethod
-    def check(cls, figure: str, claim: str, check: Callable[[], tuple[bool, str]]) -> Claim:
-        """Run ``check() -> (passed, evidence)``; an exception becomes a failed claim whose
-        evidence is the exception, so a broken check is reported rather than lost."""
-        try:
-            passed, evidence = check()
-        except Exception as error:  # noqa: BLE001 - any failure of a check is a failed claim
-            return cls(figure, claim, False, f"check raised {type(error).__name__}: {error}")
-        return cls(figure, claim, bool(passed), str(evidence))
 
 
 def module_name(module: ModuleType) -> str:

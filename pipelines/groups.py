@@ -4,8 +4,8 @@ Each option of ``conf/reward_space/``, ``conf/env/``, ``conf/selection/`` and ``
 has a ``_target_`` (an ``rrc`` function or class) built by ``hydra.utils.instantiate``; what
 the library needs at run time and a config cannot hold (a seeded generator, the reward r*)
 the pipeline passes in, the option being ``_partial_``. Each option has a schema here (a
-:class:`~pipelines._validation.Group`) whose ``_target_`` field names the targets it accepts
-and whose fields are the option's keys and types; their values are the library's to check
+:class:`~pipelines.framework.validation.Group`) whose ``_target_`` field names the targets it
+accepts and whose fields are the option's keys and types; their values are the library's to check
 (its argument check, or building the object when that is cheap, with stand-ins for what the
 run passes in), so a rule is written once, in the library, and its error names the key. A
 pipeline's schema names the options it takes as a union of them (``RewardSpace3D``,
@@ -24,7 +24,7 @@ from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from pydantic import AfterValidator, Field
 
-from pipelines._validation import Beta, Group, Schema, exactly
+from pipelines.framework import Beta, Group, Schema, exactly
 from rrc import reward_space
 from rrc.envs import gridworld
 

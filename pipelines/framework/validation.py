@@ -67,7 +67,7 @@ class Schema(BaseModel):
         return data
 
 
-CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
+CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
 
 
 @functools.cache
@@ -349,7 +349,7 @@ class Base(Schema):
     progress: bool = True
     paths: Paths
     allow_negative_beta: bool = False  # anti-rational humans (a negative Beta) on purpose
-    allow_large: bool = False  # past the resource estimate's bounds (pipelines/_resources.py)
+    allow_large: bool = False  # past the resource estimate's bounds (resources.py)
 
     @model_validator(mode="after")
     def _betas_not_negative(self):

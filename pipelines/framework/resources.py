@@ -37,8 +37,8 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from pipelines._overrides import expand_sweep, job_configs
-from pipelines._validation import ConfigError
+from pipelines.framework.overrides import expand_sweep, job_configs
+from pipelines.framework.validation import ConfigError
 
 WORK_BOUND = 1000.0
 """A run may do at most this many times the work of the paper's sizes, unless
@@ -233,7 +233,7 @@ def _jobs(config_dir: Path, config_name: str, arguments: list[str]) -> Iterator[
             last = time.monotonic()
 
 
-def _paths_only(arguments: list[str]) -> list[str]:
+def paths_only(arguments: list[str]) -> list[str]:
     """The overrides that keep the paper config valid where the run is: the outputs folder."""
     return [argument for argument in arguments if argument.lstrip("+").startswith("paths.")]
 
@@ -251,5 +251,5 @@ def check_jobs(config_dir: Path, config_name: str, arguments: list[str],
         estimate = getattr(module, "estimate", None)
         if estimate is not None:  # too large for the machine or the bound: stop here
             paper = paper or module.validate(
-                next(iter(job_configs(config_dir, config_name, _paths_only(arguments)))))
+                next(iter(job_configs(config_dir, config_name, paths_only(arguments)))))
             check_resources(config, estimate, paper)

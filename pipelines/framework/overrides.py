@@ -23,7 +23,7 @@ from hydra.errors import HydraException
 from omegaconf import DictConfig, ListConfig, OmegaConf, open_dict
 from omegaconf.errors import OmegaConfBaseException
 
-from pipelines._validation import ConfigError, check_writable_folder, renamed
+from pipelines.framework.validation import ConfigError, check_writable_folder, renamed
 
 _MULTIRUN_FLAGS = ("-m", "--multirun")
 _HYDRA_FLAGS = ("-h", "--help", "--hydra-help", "-c", "--cfg", "-i", "--info",

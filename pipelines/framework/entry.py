@@ -1,4 +1,4 @@
-"""What every pipeline shares: validation, tasks, claims, outputs, and the Hydra entry.
+"""The Hydra entry of a figure: validate, run, write, draw, check, report.
 
 A pipeline module defines ``FIGURE``, ``validate(cfg)``, ``run(cfg) -> dict[str, DataFrame]``
 (a "results" table is required), ``plot(tables) -> dict[str, Figure]`` and
@@ -34,86 +34,15 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 
-from pipelines._outputs import (
-    Claim,
-    check_tables,
-    collect_claims,
-    load_results,
-    merge_claims,
-    module_name,
-    publish,
-    save_figures,
-    write_job_description,
-    write_results,
-    write_tables,
-)
-from pipelines._resources import Resources, check_jobs
-from pipelines._tasks import (
-    interruptible,
-    lookup,
-    plain_config,
-    read_csv,
-    refused_writes_exit,
-    run_tasks,
-    task_hash,
-    workers_die_with_parent,
-    write_csv_atomic,
-    write_text_atomic,
-)
-from pipelines._validation import (
-    BETA_MAX,
-    CONF_DIR,
-    Base,
-    Beta,
-    ConfigError,
-    Group,
-    Schema,
-    at_most,
-    check,
-    checked_by,
-    distinct,
-    ordered,
-    validator,
-)
-from pipelines.report import CLAIM_COLUMNS, build_report, record_provenance
-
-__all__ = [
-    "BETA_MAX",
-    "Resources",
-    "Base",
-    "Beta",
-    "Group",
-    "CLAIM_COLUMNS",
-    "CONF_DIR",
-    "Claim",
-    "ConfigError",
-    "at_most",
-    "check",
-    "distinct",
-    "ordered",
-    "check_tables",
-    "checked_by",
-    "collect_claims",
-    "execute",
-    "hydra_entry",
-    "load_results",
-    "lookup",
-    "merge_claims",
-    "module_name",
-    "plain_config",
-    "publish",
-    "read_csv",
-    "run_tasks",
-    "Schema",
-    "save_figures",
-    "task_hash",
-    "validator",
-    "write_csv_atomic",
-    "write_job_description",
-    "write_results",
-    "write_tables",
-    "write_text_atomic",
-]
+from pipelines.framework.claims import Claim
+from pipelines.framework.config import lookup
+from pipelines.framework.files import refused_writes_exit
+from pipelines.framework.outputs import check_tables, publish, write_job_description, write_tables
+from pipelines.framework.resources import check_jobs
+from pipelines.framework.signals import interruptible
+from pipelines.framework.validation import CONF_DIR, ConfigError
+from pipelines.framework.workers import workers_die_with_parent
+from pipelines.report import build_report, record_provenance
 
 log = logging.getLogger(__name__)
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from pipelines._lazy import lazy
+from pipelines.framework.lazymodule import lazy
 from rrc import stats
 
 pd = lazy("pandas")

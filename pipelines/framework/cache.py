@@ -1,0 +1,284 @@
+"""The task cache: one verified CSV entry per finished task, keyed by its config and code.
+
+Every finished task of :func:`pipelines.framework.runner.run_tasks` is cached as a CSV under
+``<paths.outputs>/cache/tasks/<FIGURE>/<sha256>.csv`` (:func:`task_hash`: the resolved config,
+the task, its index and the code version); a rerun reads the finished tasks back instead of
+recomputing them.
+
+Every cache entry is verified on read: its first line is a marker written with it, holding the
+key of the task it belongs to (its file name's hash), the code version (the task function's
+and the library's source digests, as in the key), the content hash (sha256) of the CSV below
+it, its row count and its columns. An entry that cannot be read (a directory in its place, no
+permission, an I/O error), has no marker, belongs to another task (copied from another entry's
+file) or to other code, does not hash to its marker's, or whose table does not have the
+marker's rows and columns (corrupt, truncated, empty, wrong schema) is logged as one line naming
+the file, discarded and recomputed. Only a regular file of at most :data:`MAX_ENTRY_BYTES` is
+read (a FIFO, a device or a symlink in an entry's place is discarded unread), the content hash
+covers the task key as well as the table, and the columns the task added to its frame (its
+scalar items) must hold the task's values: an entry copied from another task and given this
+task's key in its marker is still told apart by its content.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import inspect
+import io
+import json
+import logging
+import numbers
+import os
+import shutil
+import stat
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pipelines.framework.config import plain_config
+from pipelines.framework.files import FLOAT_FORMAT, read_csv
+from pipelines.framework.lazymodule import lazy
+from rrc.io import atomic_path
+
+pd = lazy("pandas")
+
+log = logging.getLogger(__name__)
+
+_MARKER_PREFIX = b"# rrc task cache "  # the first line of every cache entry, then its JSON
+_MARKER_FORMAT = 3  # bump when the marker's content changes
+MAX_ENTRY_BYTES = 2**30
+"""The largest cache entry read (1 GiB): a larger file in an entry's place is discarded."""
+
+# These keys change where or how fast a run goes, never what it computes.
+_KEYS_OUTSIDE_HASH = ("n_jobs", "paths", "progress", "hydra", "allow_large",
+                      "allow_negative_beta")
+
+
+def _content_hash(data: bytes, task: str = "") -> str:
+    """sha256 of an entry's table, bound to its ``task`` key (an entry's hash differs from the
+    same table's under another task)."""
+    return hashlib.sha256(task.encode() + b"\n" + data if task else data).hexdigest()
+
+
+def _task_scalars(task: Mapping) -> list[tuple[str, Any]]:
+    """The task's items that become columns of its frame (:func:`with_task_columns`)."""
+    return [(key, value) for key, value in task.items() if _is_scalar(value)]
+
+
+def write_cache_entry(frame: pd.DataFrame, path: str | os.PathLike, code: str = "",
+                      task_columns: Sequence[str] = ()) -> Path:
+    """Cache ``frame`` at ``path``: a marker line (task key, code version, content hash, rows,
+    columns, the columns the task added), then the CSV.
+
+    The task key is the file name's stem (the task hash), ``code`` the version of the code that
+    computed it, ``task_columns`` the columns holding the task's own values. Written atomically
+    (a temporary file and a rename); :func:`read_cache_entry` checks the marker and the content,
+    so a file cut short, altered or copied from another task is never trusted.
+    """
+    path = Path(path)
+    body = frame.to_csv(index=False, float_format=FLOAT_FORMAT).encode("utf-8")
+    marker = {"format": _MARKER_FORMAT, "task": path.stem, "code": code,
+              "sha256": _content_hash(body, path.stem), "rows": len(frame),
+              "columns": [str(column) for column in frame.columns],
+              "task_columns": [str(column) for column in task_columns]}
+    with atomic_path(path) as temporary:
+        temporary.write_bytes(_MARKER_PREFIX + json.dumps(marker).encode() + b"\n" + body)
+    return path
+
+
+def _wrong_task_values(frame: pd.DataFrame, columns: Sequence[str],
+                       task: Mapping | None) -> str:
+    """The first of the task's ``columns`` whose values in ``frame`` are not the task's, as
+    ``"<column> holds <value>, the task's is <value>"``; "" when all are (or no task given)."""
+    if task is None:
+        return ""
+    expected = dict(_task_scalars(task))
+    missing = [key for key in expected if key not in frame.columns]
+    foreign = [column for column in columns if column not in expected]
+    if missing or foreign:
+        return (f"no column {missing[0]} of the task" if missing else
+                f"a task column {foreign[0]} this task does not have")
+    if not columns:
+        return ""
+    # the task's values as a one-row table read back from CSV: the types a read entry has
+    values = read_csv(io.StringIO(pd.DataFrame([{c: expected[c] for c in columns}]).to_csv(
+        index=False, float_format=FLOAT_FORMAT)))
+    for column in columns:
+        want = values[column].iloc[0]
+        held = frame[column]
+        same = held.isna() if pd.isna(want) else held.astype(str).eq(str(want))
+        if not bool(same.all()):
+            return f"column {column} holds {held[~same].iloc[0]!r}, the task's is {want!r}"
+    return ""
+
+
+def _verified(data: bytes, task: str, code: str,
+              task_items: Mapping | None = None) -> tuple[pd.DataFrame | None, str]:
+    """The entry's frame and "" when its content matches its marker, the marker names
+    ``task`` (and ``code``, unless empty) and the task columns hold ``task_items``' values
+    (when given), else None and why not."""
+    first_line, _, body = data.partition(b"\n")
+    if not first_line.startswith(_MARKER_PREFIX):
+        kind = "empty" if not data else "no marker line: truncated, or not written by this code"
+        return None, kind
+    try:
+        marker = json.loads(first_line[len(_MARKER_PREFIX):])
+    except ValueError as error:
+        return None, f"unreadable marker ({error})"
+    if isinstance(marker, dict) and marker.get("format") != _MARKER_FORMAT:
+        return None, (f"a marker of format {marker.get('format')} (older code; this code "
+                      f"writes {_MARKER_FORMAT})")
+    if not (isinstance(marker, dict)
+            and isinstance(marker.get("sha256"), str) and isinstance(marker.get("rows"), int)
+            and isinstance(marker.get("columns"), list) and isinstance(marker.get("task"), str)
+            and isinstance(marker.get("code"), str)
+            and isinstance(marker.get("task_columns"), list)
+            and all(isinstance(column, str) for column in marker["task_columns"])):
+        return None, "a marker of the wrong schema"
+    if marker["task"] != task:
+        return None, f"the entry of another task ({marker['task']}): copied or moved here"
+    if code and marker["code"] != code:
+        return None, f"written by other code ({marker['code']}; this code is {code})"
+    if _content_hash(body, task) != marker["sha256"]:
+        return None, (f"content hash mismatch ({len(data)} bytes: corrupt, truncated, or "
+                      "another task's content)")
+    try:
+        frame = read_csv(io.BytesIO(body))
+    except ValueError as error:  # pandas' EmptyDataError and ParserError are ValueErrors
+        return None, f"unparsable table ({error})"
+    columns = [str(column) for column in frame.columns]
+    if len(frame) != marker["rows"] or columns != marker["columns"]:
+        return None, (f"wrong schema: {len(frame)} rows, columns {columns}; its marker says "
+                      f"{marker['rows']} rows, columns {marker['columns']}")
+    if not set(marker["task_columns"]) <= set(columns):
+        return None, f"task columns {marker['task_columns']} missing from its table"
+    if wrong := _wrong_task_values(frame, marker["task_columns"], task_items):
+        return None, f"the content of another task ({wrong})"
+    return frame, ""
+
+
+def _not_a_regular_file(path: Path) -> str:
+    """Why ``path`` is not read as a cache entry (not a regular file, too large); "" when it
+    is read. Raises FileNotFoundError when there is nothing at ``path``."""
+    status = path.lstat()
+    if stat.S_ISLNK(status.st_mode):
+        return "a symbolic link, not a regular file (this code writes none)"
+    if not stat.S_ISREG(status.st_mode):
+        kind = ("a directory" if stat.S_ISDIR(status.st_mode) else
+                "a FIFO" if stat.S_ISFIFO(status.st_mode) else
+                "a device" if stat.S_ISCHR(status.st_mode) or stat.S_ISBLK(status.st_mode)
+                else "a socket" if stat.S_ISSOCK(status.st_mode) else "a special file")
+        return f"{kind}, not a regular file"
+    if status.st_size > MAX_ENTRY_BYTES:
+        return f"{status.st_size} bytes, more than the {MAX_ENTRY_BYTES} an entry may have"
+    return ""
+
+
+def read_cache_entry(path: str | os.PathLike, code: str = "",
+                     task: Mapping | None = None) -> pd.DataFrame | None:
+    """The cached frame at ``path``, verified against its marker; None when there is none.
+
+    An entry that is not a regular file (a directory, a FIFO, a device, a symlink) or is larger
+    than :data:`MAX_ENTRY_BYTES` is not read. One that cannot be read (no permission, any
+    OSError), of another task (its marker names another key than the file name's, or the
+    columns from ``task``, when given, hold other values), of other ``code`` (when given), or
+    corrupt, truncated, empty or of the wrong schema is logged (one line naming the file) and
+    removed, and None is returned so that the task is computed again.
+    """
+    path = Path(path)
+    try:
+        reason = _not_a_regular_file(path)
+        data = b"" if reason else path.read_bytes()
+    except FileNotFoundError:
+        return None
+    except OSError as error:
+        frame, reason = None, f"unreadable ({type(error).__name__}: {error.strerror or error})"
+    else:
+        frame, reason = (None, reason) if reason else _verified(data, path.stem, code, task)
+    if frame is None:
+        log.warning("discarding cache entry %s: %s; recomputing it", path, reason)
+        discard_entry(path)
+    return frame
+
+
+def discard_entry(path: Path) -> None:
+    """Remove a bad cache entry, also a directory standing in its place, so that the entry
+    written next can be renamed onto ``path``."""
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    else:
+        path.unlink(missing_ok=True)
+
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return str(value)
+
+
+def task_hash(cfg: Any, task: Mapping, index: int, function_name: str = "") -> str:
+    """The cache key of a task: sha256 over the resolved config (without n_jobs, paths,
+    progress), the task dict, its index and ``function_name`` (the task function's qualified
+    name and source digest)."""
+    config = plain_config(cfg)
+    if isinstance(config, dict):
+        config = {key: value for key, value in config.items() if key not in _KEYS_OUTSIDE_HASH}
+    payload = {
+        "config": config,
+        "task": dict(task),
+        "index": int(index),
+        "function": function_name,
+    }
+    text = json.dumps(payload, sort_keys=True, default=_json_default)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _is_scalar(value: Any) -> bool:
+    return value is None or isinstance(value, str | bool | numbers.Number | np.generic)
+
+
+def with_task_columns(frame: pd.DataFrame, task: Mapping) -> tuple[pd.DataFrame, list[str]]:
+    """The frame with the task's scalar items as columns where it lacks them, and the names
+    of the columns added."""
+    frame, added = frame.copy(), []
+    for position, (key, value) in enumerate(_task_scalars(task)):
+        if key not in frame.columns:
+            frame.insert(min(position, len(frame.columns)), key, value)
+            added.append(key)
+    return frame, added
+
+
+
+@functools.cache
+def library_digest() -> str:
+    """A digest of the library's source (every ``rrc/**/*.py``): part of every cache key, so a
+    change to the code a task calls invalidates its cached result."""
+    import rrc
+
+    digest = hashlib.sha256()
+    root = Path(next(iter(rrc.__path__))).resolve()
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def function_name(fn: Callable) -> str:
+    """The task function's qualified name, a digest of its module's source and of the library's:
+    editing the pipeline or the library invalidates the cached tasks."""
+    module = sys.modules.get(fn.__module__)
+    spec = getattr(module, "__spec__", None)
+    module_name = spec.name if spec is not None else fn.__module__
+    try:
+        source = Path(inspect.getsourcefile(fn) or "").read_bytes()
+    except (OSError, TypeError):
+        source = b""
+    source_digest = hashlib.sha256(source).hexdigest()[:16]
+    return f"{module_name}.{fn.__qualname__}:{source_digest}:{library_digest()}"
+

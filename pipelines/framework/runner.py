@@ -1,0 +1,162 @@
+"""Parallel, seeded, resumable tasks: :func:`run_tasks`.
+
+A pipeline splits its work into tasks (one per ground-truth reward, seed or sweep point), each a
+plain dict, and hands them to :func:`run_tasks` with a module-level function
+``fn(task, rng, context) -> pandas.DataFrame``. Seeds come from
+``np.random.SeedSequence(cfg.seed).spawn(len(tasks))``, so task ``i`` always sees the same
+random stream whatever ``n_jobs`` is. Every finished task is cached
+(:mod:`pipelines.framework.cache`); a rerun reads the finished tasks back instead of recomputing
+them, and, because both paths return the frame as read back from its CSV, an
+interrupted-then-resumed run gives the identical final table.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pipelines.framework.cache import (
+    function_name,
+    read_cache_entry,
+    task_hash,
+    with_task_columns,
+    write_cache_entry,
+)
+from pipelines.framework.config import plain_config
+from pipelines.framework.lazymodule import lazy
+from pipelines.framework.validation import ConfigError
+from pipelines.framework.workers import worker_pool
+
+joblib = lazy("joblib")
+pd = lazy("pandas")
+
+TaskFunction = Callable[[dict, np.random.Generator, Any], "pd.DataFrame"]
+
+def _run_one(
+    fn: TaskFunction,
+    task: dict,
+    seed: np.random.SeedSequence,
+    context: Any,
+    cache_path: Path,
+    code: str = "",
+) -> pd.DataFrame:
+    """Compute one task, cache it atomically (``code``: the version of the code, recorded in
+    the entry), and return it as read back (and verified) from the cache, exactly as a rerun
+    reads it."""
+    frame = fn(task, np.random.default_rng(seed), context)
+    if not isinstance(frame, pd.DataFrame):
+        raise TypeError(
+            f"task function {fn.__qualname__} returned {type(frame).__name__}; "
+            "allowed: a pandas DataFrame"
+        )
+    frame, added = with_task_columns(frame, task)
+    if frame.columns.empty:
+        raise ValueError(f"task function {fn.__qualname__} returned a frame without columns")
+    write_cache_entry(frame, cache_path, code, added)
+    cached = read_cache_entry(cache_path, code, task)
+    if cached is None:
+        raise OSError(f"the cache entry {cache_path} just written does not read back")
+    return cached
+
+
+def _figure_of(fn: Callable) -> str:
+    module = sys.modules.get(fn.__module__)
+    figure = getattr(module, "FIGURE", None)
+    if isinstance(figure, str) and figure:
+        return figure
+    return fn.__module__.rsplit(".", 1)[-1]
+
+
+
+def _show_progress(cfg: Any) -> bool:
+    wanted = cfg.get("progress", True) if hasattr(cfg, "get") else True
+    return bool(wanted) and sys.stderr.isatty()
+
+
+def run_tasks(
+    fn: TaskFunction,
+    tasks: Sequence[Mapping],
+    *,
+    cfg: Any,
+    context: Any = None,
+    desc: str = "tasks",
+    figure: str | None = None,
+) -> pd.DataFrame:
+    """Run ``fn(task, rng, context)`` for every task, in parallel, seeded, cached and resumable.
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level function ``fn(task: dict, rng: np.random.Generator, context)`` returning
+        a tidy ``pandas.DataFrame``. It must be picklable (module level) for ``n_jobs > 1``.
+    tasks : sequence of dict
+        One dict of plain values per task. Its scalar items are added as columns to the task's
+        frame when the frame lacks them.
+    cfg : the validated config (a pydantic model), a DictConfig or a mapping
+        The run's config: ``seed``, ``n_jobs`` (1 runs in-process), ``paths.outputs`` and
+        optionally ``progress``. Its resolved content (without ``n_jobs``, ``paths``,
+        ``progress``) is part of every task's cache key.
+    context : object, optional
+        Shared read-only inputs (large arrays) passed to every call; not part of the cache key,
+        so it must be derived from the config alone.
+    desc : str
+        The progress bar's label.
+    figure : str, optional
+        The cache folder name; defaults to the ``FIGURE`` of ``fn``'s module.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The task frames concatenated in task order, each exactly as read back from its cache CSV
+        (so a resumed run gives the identical table).
+    """
+    tasks = [dict(task) for task in tasks]
+    cfg = plain_config(cfg)
+    n_jobs = int(cfg.get("n_jobs", 1))
+    if n_jobs == 0 or n_jobs < -1:
+        raise ConfigError(f"n_jobs: got {n_jobs}; allowed: an integer >= 1, or -1")
+    seeds = np.random.SeedSequence(int(cfg["seed"])).spawn(len(tasks))
+    cache_dir = Path(str(cfg["paths"]["outputs"])) / "cache" / "tasks" / (figure or _figure_of(fn))
+    name = function_name(fn)
+    paths = [cache_dir / f"{task_hash(cfg, task, i, name)}.csv" for i, task in enumerate(tasks)]
+
+    cached = {i: read_cache_entry(p, name, tasks[i]) for i, p in enumerate(paths)}
+    frames: dict[int, pd.DataFrame] = {i: f for i, f in cached.items() if f is not None}
+    pending = [i for i in range(len(tasks)) if i not in frames]
+    from tqdm.auto import tqdm
+
+    bar = tqdm(total=len(tasks), initial=len(frames), desc=desc, disable=not _show_progress(cfg))
+    try:
+        for index, frame in _compute(fn, tasks, seeds, context, paths, pending, n_jobs, name):
+            frames[index] = frame
+            bar.update(1)
+    finally:
+        bar.close()
+    if not tasks:
+        return pd.DataFrame()
+    return pd.concat([frames[i] for i in range(len(tasks))], ignore_index=True)
+
+
+def _compute(fn, tasks, seeds, context, paths, pending, n_jobs, code):
+    """Yield ``(index, frame)`` for the pending tasks as they finish."""
+    if n_jobs == 1 or len(pending) <= 1:
+        for i in pending:
+            yield i, _run_one(fn, tasks[i], seeds[i], context, paths[i], code)
+        return
+    # One BLAS thread per worker: the parallelism is across tasks, and oversubscribing the
+    # cores with nested BLAS threads makes every task slower.
+    with joblib.parallel_config(**worker_pool(), inner_max_num_threads=1):
+        parallel = joblib.Parallel(n_jobs=n_jobs, return_as="generator_unordered")
+        jobs = (
+            joblib.delayed(_indexed_run)(i, fn, tasks[i], seeds[i], context, paths[i], code)
+            for i in pending
+        )
+        yield from parallel(jobs)
+
+
+def _indexed_run(index, fn, task, seed, context, cache_path, code):
+    return index, _run_one(fn, task, seed, context, cache_path, code)
