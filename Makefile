@@ -71,104 +71,68 @@ test-browser: venv  ## run the study's browser tests in Debian's Chromium (insta
 	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver; }
 	RRC_BROWSER_TEST=1 $(PY) -m pytest -q tests/test_study_browser.py tests/test_docs_browser.py
 
-# Claims this implementation checks and finds not to hold (docs/DECISIONS.md, D-15, D-19, D-22,
-# D-30 and D-32): still checked and reported as FAIL, they do not fail `make reproduce` or
-# `make beyond`; `make verify` stays strict. Each is matched as a prefix of "figure: claim".
-KNOWN_FAILURES := \
-  --known-failure 'fig6: beta_0* = 0: assuming metareasoning' \
-  --known-failure 'fig6_adaptive: the posterior over beta_0 concentrates' \
-  --known-failure 'fig4_kinds: all kinds reaches both' \
-  --known-failure \"fig4_kinds: at the last iteration all_kinds_decision's average regret is not above both's\" \
-  --known-failure 'fig4_kinds: all_kinds_decision reaches both' \
-  --known-failure 'linear_domain: all kinds by expected regret reduction reaches' \
-  --known-failure 'flightpref: goal: the mixed reading'
-
-# Every step of `make reproduce` and `make beyond`, one line per figure: a pipelines module and
-# its arguments, as `python -m pipelines.<module> <arguments>` takes them (the single-figure
-# targets below run the same lines). They run in one Python process (pipelines/run_steps.py),
-# so the imports and joblib's workers start once. A new figure: one STEP_<name> line, and <name>
-# in REPRODUCE_STEPS (the paper's figures, and beyond-the-paper ones that take seconds) or
-# BEYOND_STEPS (the longer beyond-the-paper figures).
-FIG6_SWEEP := outputs/multiruns/fig6/make
-FIG6_SCENES_SWEEP := outputs/multiruns/fig6_scenes/make
-STEP_appendix_a    := appendix_a n_jobs=$(N_JOBS)
-STEP_fig2          := fig2 n_jobs=$(N_JOBS)
-STEP_fig3          := fig3
-STEP_fig4          := fig4 n_jobs=$(N_JOBS)
-STEP_fig4_kinds    := fig4_kinds n_jobs=$(N_JOBS)
-STEP_beta_per_kind := beta_per_kind n_jobs=$(N_JOBS)
-STEP_linear_domain := linear_domain n_jobs=$(N_JOBS)
-STEP_flightpref    := flightpref n_jobs=$(N_JOBS)
-STEP_fig5          := fig5
-# One Hydra job per beta_0*, N_JOBS of them at once (joblib launcher); inside a job the tasks
-# run in-process (n_jobs=1), as nesting workers under the launcher's only adds start-up time.
-STEP_fig6          := fig6 -m human.beta0_star=0,2.5,5,7.5 hydra/launcher=joblib \
-                      hydra.launcher.n_jobs=$(N_JOBS) n_jobs=1 hydra.sweep.dir=$(FIG6_SWEEP)
-STEP_fig6_merge    := aggregate $(FIG6_SWEEP) --pipeline fig6
-STEP_fig6_adaptive := fig6_adaptive n_jobs=$(N_JOBS)
-# One Hydra job per number of corrections k, the random scenes as the tasks of each job.
-STEP_fig6_scenes   := fig6_scenes -m generator.corrections=2,3,5 hydra/launcher=joblib \
-                      hydra.launcher.n_jobs=$(N_JOBS) n_jobs=1 hydra.sweep.dir=$(FIG6_SCENES_SWEEP)
-STEP_fig6_scenes_merge := aggregate $(FIG6_SCENES_SWEEP) --pipeline fig6_scenes
-STEP_verify        := verify $(KNOWN_FAILURES)
-# The paper's figures (Appendix A, Figures 2-6), then Figure 6's two cheap extensions.
-REPRODUCE_STEPS := appendix_a fig2 fig3 fig4 fig5 fig6 fig6_merge \
-                   fig6_adaptive fig6_scenes fig6_scenes_merge verify
-# Beyond the paper, the figures that take minutes.
-BEYOND_STEPS := fig4_kinds beta_per_kind linear_domain flightpref verify
-steps = $(foreach step,$(1),"$(STEP_$(step))")
+# The figures, their make group, their steps and the claims they are known not to reproduce
+# (docs/DECISIONS.md) are each figure's own: its GROUP, STEPS and KNOWN_FAILURES, read by the
+# figure registry (pipelines/framework/registry.py; `python -m pipelines.framework.registry`
+# prints it). `make reproduce` runs every figure of the group "reproduce" (the paper's: Appendix
+# A, Figures 2-6 and Figure 6's two cheap extensions), `make beyond` those of "beyond", both in
+# one Python process (pipelines/run_steps.py, so the imports and joblib's workers start once),
+# each sweep's folder emptied first, then `pipelines.verify` with the known failures: still
+# checked and reported as FAIL, they do not fail these targets; `make verify` stays strict.
+RUN_STEPS := $(PY) -m pipelines.run_steps --n-jobs $(N_JOBS)
 
 reproduce: venv  ## the paper's figures (Appendix A, Figures 2-6) at the paper's sizes, their claims checked, the report
-	rm -rf $(FIG6_SWEEP) $(FIG6_SCENES_SWEEP)
-	$(PY) -m pipelines.run_steps $(call steps,$(REPRODUCE_STEPS))
+	$(RUN_STEPS) --group reproduce
 
-.PHONY: beyond all flightpref
+.PHONY: beyond all flightpref figure
 beyond: venv  ## the beyond-the-paper figures that take minutes (fig4_kinds, beta_per_kind, linear_domain, flightpref), claims checked
-	$(PY) -m pipelines.run_steps $(call steps,$(BEYOND_STEPS))
+	$(RUN_STEPS) --group beyond
 
 all: venv  ## make reproduce, then make beyond, in one process
-	rm -rf $(FIG6_SWEEP) $(FIG6_SCENES_SWEEP)
-	$(PY) -m pipelines.run_steps $(call steps,$(filter-out verify,$(REPRODUCE_STEPS)) $(BEYOND_STEPS))
+	$(RUN_STEPS) --group reproduce --group beyond
+
+# One registered figure by its name, its steps as `make reproduce` runs them (a new figure needs
+# no target of its own: `make figure NAME=<name>`).
+figure: venv  ## one registered figure: make figure NAME=<name>
+	$(RUN_STEPS) --figure $(NAME)
 
 appendix_a: venv  ## Appendix A: beta(eps) and the maximum-entropy check
-	$(PY) -m pipelines.$(STEP_appendix_a)
+	$(RUN_STEPS) --figure appendix_a
 
 fig2: venv  ## Figure 2: robot arm, proxy + improvement + comparison
-	$(PY) -m pipelines.$(STEP_fig2)
+	$(RUN_STEPS) --figure fig2
 
 fig3: venv  ## Figure 3: the eight RGB gridworlds
-	$(PY) -m pipelines.$(STEP_fig3)
+	$(RUN_STEPS) --figure fig3
 
 fig4: venv  ## Figure 4: active demonstrations vs comparisons vs both (and the soft variant)
-	$(PY) -m pipelines.$(STEP_fig4)
+	$(RUN_STEPS) --figure fig4
 
 fig4_kinds: venv  ## Beyond the paper: information gain among every feedback kind vs Figure 4's methods
-	$(PY) -m pipelines.$(STEP_fig4_kinds)
+	$(RUN_STEPS) --figure fig4_kinds
 
 beta_per_kind: venv  ## Beyond the paper: a beta per kind of feedback inferred with the reward (D-31)
-	$(PY) -m pipelines.$(STEP_beta_per_kind)
+	$(RUN_STEPS) --figure beta_per_kind
 
 linear_domain: venv  ## Beyond the paper: INQUIRE's linear_combo benchmark, rrc's methods beside INQUIRE's numbers (D-32)
-	$(PY) -m pipelines.$(STEP_linear_domain)
+	$(RUN_STEPS) --figure linear_domain
 
 flightpref: venv  ## Beyond the paper: real people's words, FlightPref (Lin et al., ACL 2022), against the paper's numbers (D-35)
-	$(PY) -m pipelines.$(STEP_flightpref)
+	$(RUN_STEPS) --figure flightpref
 
 fig5: venv  ## Figure 5: meta-choice in the lava gridworld
-	$(PY) -m pipelines.$(STEP_fig5)
+	$(RUN_STEPS) --figure fig5
 
 fig6: venv  ## Figure 6: misspecified beta_0, a Hydra multirun merged by the aggregator
-	rm -rf $(FIG6_SWEEP)
-	$(PY) -m pipelines.run_steps $(call steps,fig6 fig6_merge)
+	$(RUN_STEPS) --figure fig6
 
 .PHONY: fig6_adaptive
 fig6_adaptive: venv  ## Beyond the paper: a robot that infers beta_0, against fixed beta_0
-	$(PY) -m pipelines.$(STEP_fig6_adaptive)
+	$(RUN_STEPS) --figure fig6_adaptive
 
 .PHONY: fig6_scenes
 fig6_scenes: venv  ## Figure 6 across 40 random lava scenes x k in {2, 3, 5} (D-15)
-	rm -rf $(FIG6_SCENES_SWEEP)
-	$(PY) -m pipelines.run_steps $(call steps,fig6_scenes fig6_scenes_merge)
+	$(RUN_STEPS) --figure fig6_scenes
 
 # Every claim under other seeds and settings (D-19): one Hydra multirun per figure and setting,
 # N_JOBS jobs at once, each job's claims checked by pipelines.robustness into

@@ -49,6 +49,7 @@ from rrc.choice import (
 pd = lazy("pandas")
 
 FIGURE = "appendix_a"
+GROUP = "reproduce"
 
 
 # --- choice sets -------------------------------------------------------------------------------

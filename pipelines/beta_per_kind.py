@@ -40,6 +40,7 @@ from pipelines.groups import RewardSpace3D, build_reward_space, draw_ground_trut
 pd = lazy("pandas")
 
 FIGURE = "beta_per_kind"
+GROUP = "beyond"
 KINDS = ("comparison", "demonstration")
 SHARE = 0.8
 """The claim: the more rational kind's posterior mean beta is the larger for at least this share

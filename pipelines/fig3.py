@@ -16,6 +16,8 @@ from pipelines.groups import RGBWorlds, build_worlds
 pd = lazy("pandas")
 
 FIGURE = "fig3"
+GROUP = "reproduce"
+STEPS = ("fig3",)
 CHANNELS = ("red", "green", "blue")
 
 

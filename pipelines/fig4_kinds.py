@@ -80,6 +80,12 @@ joblib = lazy("joblib")
 pd = lazy("pandas")
 
 FIGURE = "fig4_kinds"
+GROUP = "beyond"
+KNOWN_FAILURES = (  # D-22, D-30
+    "all kinds reaches both",
+    "at the last iteration all_kinds_decision's average regret is not above both's",
+    "all_kinds_decision reaches both",
+)
 DECISION = "all_kinds_decision"
 """The decision-aware method (D-30): all kinds, by the expected reduction in plan regret."""
 METHODS = ("demonstrations", "comparisons", "both", "all_kinds", DECISION)

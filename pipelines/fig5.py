@@ -55,6 +55,8 @@ from rrc.misspecification import expected_regret_under_rule
 pd = lazy("pandas")
 
 FIGURE = "fig5"
+GROUP = "reproduce"
+STEPS = ("fig5",)
 MODELS = ("naive", "metareasoning")
 
 

@@ -56,6 +56,14 @@ from rrc.misspecification import event_sequence_curves, event_type_names
 pd = lazy("pandas")
 
 FIGURE = "fig6"
+GROUP = "reproduce"
+# One Hydra job per beta_0*, n_jobs of them at once (joblib launcher); inside a job the tasks run
+# in-process (n_jobs=1), as nesting workers under the launcher's only adds start-up time. The
+# aggregator merges the jobs.
+STEPS = ("fig6 -m human.beta0_star=0,2.5,5,7.5 hydra/launcher=joblib "
+         "hydra.launcher.n_jobs={n_jobs} n_jobs=1 hydra.sweep.dir={sweep}",
+         "aggregate {sweep} --pipeline fig6")
+KNOWN_FAILURES = ("beta_0* = 0: assuming metareasoning",)  # D-15
 # "The KL stays small" for beta_0* > 0: its largest value over the grid is at most this fraction
 # of the largest KL of the beta_0* = 0 column. A constant, not a config value, so that
 # ``pipelines.verify`` re-checks the claim from the saved table alone.

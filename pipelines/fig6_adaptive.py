@@ -56,6 +56,8 @@ from rrc import misspecification as mis
 pd = lazy("pandas")
 
 FIGURE = "fig6_adaptive"
+GROUP = "reproduce"
+KNOWN_FAILURES = ("the posterior over beta_0 concentrates",)  # docs/DECISIONS.md
 # The claim's margin: the inferred-beta_0 robot's regret may exceed that of the fixed robot
 # chosen without hindsight (the best fixed beta_0 on the other half of the r*) by at most this
 # fraction of the spread between the worst and the best fixed robot of the column.

@@ -62,6 +62,11 @@ from rrc.misspecification import DECISION_RULES, event_sequence_curves
 pd = lazy("pandas")
 
 FIGURE = "fig6_scenes"
+GROUP = "reproduce"
+# One Hydra job per number of corrections k, the random scenes as the tasks of each job.
+STEPS = ("fig6_scenes -m generator.corrections=2,3,5 hydra/launcher=joblib "
+         "hydra.launcher.n_jobs={n_jobs} n_jobs=1 hydra.sweep.dir={sweep}",
+         "aggregate {sweep} --pipeline fig6_scenes")
 RESULTS_COLUMNS = ["kind", "scene", "k", "rule", "true_index", "beta0", "kl", "expected_regret"]
 # The claims' thresholds, decided before the numbers were seen; constants, so that
 # ``pipelines.verify`` re-checks the claims from the saved tables alone.

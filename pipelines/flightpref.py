@@ -75,6 +75,8 @@ from rrc.stats import NOISE_STDERRS, paired_difference
 pd = lazy("pandas")
 
 FIGURE = "flightpref"
+GROUP = "beyond"
+KNOWN_FAILURES = ("goal: the mixed reading",)  # D-35
 READINGS = ("action", "reward", "mixed", "regression")
 FEATURES = ("arrival", "american", "delta", "jetblue", "southwest", "longest_stop", "stops",
             "price")

@@ -2,8 +2,9 @@
 
 ``python -m pipelines.report [--outputs DIR]`` rebuilds ``<outputs>/report/index.html`` from
 ``<outputs>/figures/*.png`` and ``<outputs>/report/claims.csv``. Figures appear in the paper's
-order (appendix_a, fig2, fig3, fig4, fig4_soft, fig5, fig6, fig6_adaptive, fig6_scenes), others
-after. Beside each claim: its pass rate over the variants of ``make robustness``
+order (the ``reproduce`` group of the figure registry, each figure followed by its other images,
+such as fig4_soft: :func:`pipelines.framework.registry.report_order`), others after. Beside
+each claim: its pass rate over the variants of ``make robustness``
 (``<outputs>/report/robustness.csv``, when present). Under each figure: its provenance, from
 ``<outputs>/results/<FIGURE>/provenance.json`` (``record_provenance``, written by every run and
 by the aggregator): the git commit, the config it ran with (copied to
@@ -26,6 +27,7 @@ from pathlib import Path
 
 from pipelines.framework import lazy, read_csv, write_text_atomic
 from pipelines.framework.files import refused_writes_exit
+from pipelines.framework.registry import owner, report_order
 from rrc.io import atomic_path
 
 pd = lazy("pandas")
@@ -34,8 +36,6 @@ VERSIONED = ("numpy", "scipy", "pandas", "matplotlib", "joblib", "hydra-core")
 CLAIM_COLUMNS = ["figure", "claim", "passed", "evidence"]
 """The columns of ``<outputs>/report/claims.csv``: one row per claim checked on the data."""
 
-FIGURE_ORDER = ["appendix_a", "fig2", "fig3", "fig4", "fig4_soft", "fig5", "fig6", "fig6_adaptive",
-                "fig6_scenes"]
 PROVENANCE_FILE = "provenance.json"
 _REPOSITORY = Path(__file__).resolve().parent.parent
 
@@ -88,13 +88,6 @@ td, th { border: 1px solid #ccc; padding: 0.3em 0.6em; vertical-align: top; text
 .passed { color: #1a7f37; font-weight: bold; }
 .failed { color: #cf222e; font-weight: bold; }
 """
-
-
-def figure_order(names) -> list[str]:
-    """The paper's figures first, in the paper's order, then any others alphabetically."""
-    names = set(names)
-    known = [name for name in FIGURE_ORDER if name in names]
-    return known + sorted(names - set(FIGURE_ORDER))
 
 
 def _rate(robustness: pd.DataFrame | None, figure: str, claim: str) -> str:
@@ -204,7 +197,7 @@ def render_report(figures: list[str], claims: pd.DataFrame,
     """The HTML of the report for figure images ``figures`` (names) and the claims table, with
     the pass rates of ``robustness`` (rows figure, claim, variant, passed) and each figure's
     ``provenance`` (``load_provenance``) when given."""
-    names = figure_order(set(figures) | set(claims["figure"].astype(str)))
+    names = report_order(set(figures) | set(claims["figure"].astype(str)))
     passed = int((claims["passed"].astype(str).str.lower() == "true").sum())
     summary = f"<p>{passed} of {len(claims)} claims passed.</p>"
     if robustness is not None and not robustness.empty:
@@ -214,7 +207,7 @@ def render_report(figures: list[str], claims: pd.DataFrame,
     provenance = provenance or {}
     sections = [
         _section(name, claims[claims["figure"].astype(str) == name], name in figures,
-                 robustness, provenance.get(name))
+                 robustness, provenance.get(name, provenance.get(owner(name))))
         for name in names
     ]
     return (
@@ -262,8 +255,6 @@ def load_provenance(outputs: str | os.PathLike) -> dict[str, dict]:
             if target.exists():
                 links.append(f"configs/{target.name}")
         records[figure] = {**record, "config_links": links}
-        if figure == "fig4":  # the soft variant is drawn by the same run
-            records.setdefault("fig4_soft", records[figure])
     return records
 
 

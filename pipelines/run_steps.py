@@ -11,18 +11,26 @@ It runs exactly what ``python -m pipelines.<STEP>`` runs (a Hydra entry point, w
 overrides and multiruns, or a plain ``main(argv)`` such as ``aggregate`` and ``verify``), in
 order, and stops at the first step that fails, with its exit code. What it saves is start-up:
 numpy, scipy, pandas, matplotlib and Hydra are imported once, and joblib's worker processes
-start once and serve every step. ``make reproduce`` runs its figures this way; a new figure is
-one more STEP there.
+start once and serve every step.
+
+``python -m pipelines.run_steps --group reproduce [--group beyond] [--n-jobs N]`` runs the
+steps of every figure of those groups of the figure registry
+(:mod:`pipelines.framework.registry`), each figure's multirun folder emptied first, then
+``pipelines.verify`` with the figures' known failures; ``make reproduce``, ``make beyond`` and
+``make all`` run this. ``--figure NAME`` runs one figure's steps (``make fig4``).
 """
 
 from __future__ import annotations
 
+import argparse
 import importlib
 import inspect
 import shlex
+import shutil
 import sys
 import time
 
+from pipelines.framework import registry
 from pipelines.framework.signals import interruptible
 from pipelines.framework.workers import workers_die_with_parent
 
@@ -66,12 +74,52 @@ def run_step(step: str) -> int:
         sys.argv = saved
 
 
+def registered_steps(groups: list[str], names: list[str], n_jobs: int) -> list[str]:
+    """The steps of the registered figures of ``groups`` (then ``pipelines.verify`` of those
+    groups with every figure's known failures) and of the figures ``names``."""
+    chosen = [entry for name in groups for entry in registry.group(name)]
+    chosen += [registry.figure(name) for name in names]
+    steps = [step for entry in chosen for step in entry.commands(n_jobs)]
+    if groups:
+        known = [prefix for entry in registry.figures()
+                 for prefix in entry.known_failure_prefixes()]
+        steps.append(shlex.join(["verify", *[f"--group={name}" for name in groups],
+                                 *[f"--known-failure={prefix}" for prefix in known]]))
+    return steps
+
+
+def _empty_sweeps(steps: list[str]) -> None:
+    """Remove the registered figures' multirun folders that ``steps`` write into, so that a
+    sweep's aggregate holds only its own jobs."""
+    for entry in registry.figures():
+        if any(entry.sweep in step for step in steps):
+            shutil.rmtree(entry.sweep, ignore_errors=True)
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("steps", nargs="*", help="'<pipelines module> [arguments ...]'")
+    parser.add_argument("--group", action="append", default=[], choices=registry.GROUPS,
+                        help="the registered figures of a make group, then verify")
+    parser.add_argument("--figure", action="append", default=[], metavar="NAME",
+                        help="one registered figure's steps")
+    parser.add_argument("--n-jobs", type=int, default=2, metavar="N",
+                        help="joblib workers (or launcher jobs) of a registered figure's steps")
+    return parser
+
+
 def main(argv: list[str] | None = None) -> int:
-    steps = list(sys.argv[1:] if argv is None else argv)
-    if not steps:
-        print("error: no steps; allowed: one or more '<pipelines module> [arguments ...]'",
-              file=sys.stderr)
+    args = _parser().parse_args(sys.argv[1:] if argv is None else argv)
+    try:
+        steps = [*registered_steps(args.group, args.figure, args.n_jobs), *args.steps]
+    except ValueError as error:  # an unknown figure
+        print(f"error: --{error}", file=sys.stderr)
         return 2
+    if not steps:
+        print("error: no steps; allowed: one or more '<pipelines module> [arguments ...]', "
+              "--group or --figure", file=sys.stderr)
+        return 2
+    _empty_sweeps(steps)
     started = time.perf_counter()
     # SIGTERM ends the steps as Ctrl-C does, the joblib workers they share included
     with interruptible(), workers_die_with_parent():

@@ -6,8 +6,10 @@
 rebuilds the report and prints one line per claim. ``--known-failure 'FIGURE: CLAIM'`` names a
 claim of the paper that this implementation checks and finds not to hold (documented in
 docs/DECISIONS.md): it is still printed as a failure, but only other failures change the exit
-code (``make reproduce`` uses it; ``make verify`` does not). An ``--outputs`` that is not a
-folder is one line ``error: --outputs: ...`` and exit code 2.
+code (``make reproduce`` uses it; ``make verify`` does not). ``--group reproduce`` (a group of
+the figure registry, :mod:`pipelines.framework.registry`) expects each of its figures to have
+saved results: a missing one is a failed check. An ``--outputs`` that is not a folder is one
+line ``error: --outputs: ...`` and exit code 2.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import os
 import sys
 from pathlib import Path
 
-from pipelines.framework import Claim
+from pipelines.framework import Claim, registry
 from pipelines.framework.files import refused_writes_exit
 from pipelines.framework.outputs import PIPELINE_FILE, collect_claims, load_results, merge_claims
 from pipelines.report import PROVENANCE_FILE, outputs_folder_error
@@ -54,6 +56,15 @@ def verify(outputs: str | os.PathLike) -> list[Claim]:
     return claims
 
 
+def missing_figures(outputs: str | os.PathLike, groups: list[str]) -> list[Claim]:
+    """A failed check for each figure of ``groups`` that has no saved results in ``outputs``."""
+    return [Claim(entry.name, "the figure's results were saved", False,
+                  f"{Path(outputs) / 'results' / entry.name / PIPELINE_FILE}: missing; run "
+                  f"it (python -m pipelines.run_steps --figure {entry.name})")
+            for name in groups for entry in registry.group(name)
+            if not (Path(outputs) / "results" / entry.name / PIPELINE_FILE).is_file()]
+
+
 def _is_known(claim: Claim, known_failures: list[str]) -> bool:
     return any(f"{claim.figure}: {claim.claim}".startswith(known) for known in known_failures)
 
@@ -67,11 +78,15 @@ def main(argv: list[str] | None = None) -> int:
         help="a claim known not to reproduce (matched as a prefix of 'figure: claim'): it is "
              "still checked and printed as FAIL, but does not make the exit code non-zero",
     )
+    parser.add_argument(
+        "--group", action="append", default=[], choices=registry.GROUPS,
+        help="a group of the figure registry whose every figure must have saved results",
+    )
     args = parser.parse_args(argv)
     if error := outputs_folder_error(args.outputs):  # a wrong path, not a failed claim: exit 2
         print(error, file=sys.stderr)
         return 2
-    claims = verify(args.outputs)
+    claims = verify(args.outputs) + missing_figures(args.outputs, args.group)
     if not claims:
         print(f"error: no saved results under {Path(args.outputs) / 'results'}", file=sys.stderr)
         return 1

@@ -2,7 +2,7 @@
 
 ``python scripts/docs_report.py [CLAIMS_CSV] [OUTPUT_MD]`` (``make gallery`` runs it with
 ``outputs/report/claims.csv`` and ``docs/report-claims.md``) writes one section per figure, in
-the report's order (``pipelines.report.figure_order``): the first line of its pipeline's
+the report's order (``pipelines.framework.registry.report_order``): the first line of its pipeline's
 docstring, its image from ``docs/figures/`` when there is one, then a table of its claims
 (claim, result, evidence). The output is committed, so the site shows the claims without
 reproducing the figures; rerun ``make gallery`` after ``make reproduce`` to refresh it.
@@ -17,7 +17,7 @@ import re
 import sys
 from pathlib import Path
 
-from pipelines.report import figure_order
+from pipelines.framework.registry import report_order
 
 ROOT = Path(__file__).resolve().parents[1]
 FIGURES = ROOT / "docs" / "figures"
@@ -57,7 +57,7 @@ def report(claims: dict[str, list[dict[str, str]]], images: set[str]) -> str:
     passed = sum(row["passed"] == "True" for row in rows)
     lines = [HEADER, "", f"{len(rows)} claims checked: {passed} hold, {len(rows) - passed} do not.",
              ""]
-    for figure in figure_order(set(claims) | images):
+    for figure in report_order(set(claims) | images):
         lines += [f"## {figure}", ""]
         text = caption(figure)
         if text:

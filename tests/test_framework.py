@@ -34,8 +34,9 @@ from pipelines.framework import (
     write_csv_atomic,
 )
 from pipelines.framework.outputs import collect_claims, merge_claims, publish
+from pipelines.framework.registry import report_order
 from pipelines.plots.style import COLORS, mean_and_band, new_figure, save_figure
-from pipelines.report import FIGURE_ORDER, figure_order, render_report
+from pipelines.report import render_report
 
 FIGURE = "framework_test"
 
@@ -365,8 +366,10 @@ def test_merging_claims_replaces_only_the_rows_of_the_figure(tmp_path):
 
 
 def test_report_orders_figures_as_the_paper_and_links_images():
-    names = ["zeta", *reversed(FIGURE_ORDER), "alpha"]
-    assert figure_order(names) == [*FIGURE_ORDER, "alpha", "zeta"]
+    paper = ["appendix_a", "fig2", "fig3", "fig4", "fig4_soft", "fig5", "fig6", "fig6_adaptive",
+             "fig6_scenes"]  # the paper's order, Figure 4's soft variant after Figure 4
+    names = ["zeta", "fig4_kinds", *reversed(paper), "alpha"]
+    assert report_order(names) == [*paper, "alpha", "fig4_kinds", "zeta"]
     claims = pd.DataFrame({"figure": ["fig2", "fig4"], "claim": ["x < y", "z"],
                            "passed": [True, False], "evidence": ["<b>", "e"]})
     page = render_report(["fig4", "appendix_a"], claims)

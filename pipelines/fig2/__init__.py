@@ -56,6 +56,7 @@ joblib = lazy("joblib")
 pd = lazy("pandas")
 
 FIGURE = "fig2"
+GROUP = "reproduce"
 ROLES = ("training", "test")
 POOL_FORMAT = 2  # part of the cache key: bump when the optimizer changes what a pool holds
 GEOMETRY_KEYS = ("table_height", "human_position", "human_axis", "start", "goal")

@@ -79,6 +79,7 @@ joblib = lazy("joblib")
 pd = lazy("pandas")
 
 FIGURE = "fig4"
+GROUP = "reproduce"
 METRICS = ("volume", "diameter", "max_regret", "avg_regret")
 
 # Per worker process: the query chosen for a feasible set (a belief) does not depend on r*, and

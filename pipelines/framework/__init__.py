@@ -17,7 +17,7 @@ Tasks (:mod:`~pipelines.framework.runner`, :mod:`~pipelines.framework.cache`)
     :func:`run_tasks` (parallel, seeded, cached, resumable), :func:`task_hash`.
 Config access (:mod:`~pipelines.framework.config`)
     :func:`lookup`, :func:`plain_config`.
-Claims (:mod:`~pipelines.framework.claims`, :mod:`~pipelines.framework.outputs`)
+Claims (:mod:`~pipelines.framework.claims`)
     :class:`Claim`, :func:`verdict`, :func:`noise_undefined`, :func:`too_few`,
     :data:`MIN_SAMPLES`; the statistics they rest on are :mod:`rrc.stats`'.
 Tables (:mod:`~pipelines.framework.summary`, :mod:`~pipelines.framework.files`)
@@ -26,8 +26,9 @@ The entry (:mod:`~pipelines.framework.entry`)
     :func:`hydra_entry`, :func:`execute`.
 Imports at first use (:mod:`~pipelines.framework.lazymodule`)
     :func:`lazy` (``pd = lazy("pandas")``).
-The registry (:mod:`~pipelines.framework.registry`)
-    :func:`figures`, :func:`figure`, :func:`group`.
+The figure registry (:mod:`~pipelines.framework.registry`)
+    :func:`figures`, :func:`figure`, :func:`group`: each figure's ``make`` group, steps and known
+    failures, read from its module.
 
 The modules below these names are public too, for the commands around the figures
 (``pipelines.aggregate``, ``pipelines.verify``, ``pipelines.run_steps``, ...):
@@ -58,6 +59,7 @@ _MODULES = {
     "summary": ("summarize",),
     "files": ("read_csv", "write_csv_atomic", "write_text_atomic"),
     "entry": ("execute", "hydra_entry"),
+    "registry": ("figure", "figures", "group"),
     "lazymodule": ("lazy",),
 }
 _HOME = {name: module for module, names in _MODULES.items() for name in names}

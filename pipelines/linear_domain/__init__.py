@@ -82,6 +82,8 @@ from rrc.stats import NOISE_STDERRS, paired_difference
 pd = lazy("pandas")
 
 FIGURE = "linear_domain"
+GROUP = "beyond"
+KNOWN_FAILURES = ("all kinds by expected regret reduction reaches",)  # D-32
 KINDS = ("comparison", "binary", "correction")
 SINGLE = {"preferences": "comparison", "binary": "binary", "corrections": "correction"}
 METHODS = (*SINGLE, "all_kinds", "all_kinds_regret", "random_kind")

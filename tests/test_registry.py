@@ -1,0 +1,71 @@
+"""The figure registry: each figure's make group, steps and known failures, from its module."""
+
+from __future__ import annotations
+
+import pytest
+
+from pipelines import run_steps, verify
+from pipelines.framework import registry
+
+PAPER = ["appendix_a", "fig2", "fig3", "fig4", "fig5", "fig6", "fig6_adaptive", "fig6_scenes"]
+BEYOND = ["beta_per_kind", "fig4_kinds", "flightpref", "linear_domain"]
+
+
+def test_the_groups_are_the_paper_s_figures_and_the_longer_ones_beyond_it():
+    assert [entry.name for entry in registry.group("reproduce")] == PAPER
+    assert [entry.name for entry in registry.group("beyond")] == BEYOND
+    assert {entry.name for entry in registry.figures()} == {*PAPER, *BEYOND}
+    assert all(entry.module == f"pipelines.{entry.name}" for entry in registry.figures())
+
+
+def test_make_reproduce_runs_each_figure_s_steps_then_verify_with_the_known_failures():
+    steps = run_steps.registered_steps(["reproduce"], [], n_jobs=3)
+    sweep = "outputs/multiruns/fig6/make"
+    assert steps[:6] == ["appendix_a n_jobs=3", "fig2 n_jobs=3", "fig3", "fig4 n_jobs=3", "fig5",
+                         "fig6 -m human.beta0_star=0,2.5,5,7.5 hydra/launcher=joblib "
+                         f"hydra.launcher.n_jobs=3 n_jobs=1 hydra.sweep.dir={sweep}"]
+    assert steps[6] == f"aggregate {sweep} --pipeline fig6"
+    assert steps[-2] == "aggregate outputs/multiruns/fig6_scenes/make --pipeline fig6_scenes"
+    assert steps[-1].startswith("verify --group=reproduce '--known-failure=")
+    assert "'--known-failure=fig6: beta_0* = 0: assuming metareasoning'" in steps[-1]
+    assert "fig4_kinds: all kinds reaches both" in steps[-1]  # every figure's, as make verify
+    assert run_steps.registered_steps([], ["fig3"], n_jobs=2) == ["fig3"]
+
+
+def test_a_figure_s_claims_module_is_its_package_s_claims_module_when_it_has_one():
+    assert registry.figure("fig3").claims_module == "pipelines.fig3"
+    for entry in registry.figures():
+        assert entry.claims_module in (entry.module, f"{entry.module}.claims")
+
+
+def test_a_bad_entry_is_one_line_naming_the_constant(tmp_path):
+    path = tmp_path / "probe.py"
+    entry = "main = hydra_entry(__name__, config_name='probe')\n"
+    path.write_text("FIGURE = 'probe'\n" + entry)
+    assert registry.read_entry(path, "pipelines.probe") == registry.Figure(
+        "probe", "pipelines.probe", "", ("probe n_jobs={n_jobs}",), ())
+    path.write_text("FIGURE = 'probe'\n")  # no Hydra entry: no figure
+    assert registry.read_entry(path, "pipelines.probe") is None
+    path.write_text(f"FIGURE = 'probe'\nGROUP = 'paper'\n{entry}")
+    with pytest.raises(ValueError, match=r"^pipelines.probe.GROUP: got 'paper'; allowed: one of"):
+        registry.read_entry(path, "pipelines.probe")
+    path.write_text(f"FIGURE = 'probe'\nSTEPS = ['probe'] * 2\n{entry}")
+    with pytest.raises(ValueError, match=r"^pipelines.probe.STEPS: got \['probe'\] \* 2; allowed"):
+        registry.read_entry(path, "pipelines.probe")
+    path.write_text(f"FIGURE = 'probe'\nKNOWN_FAILURES = 'x'\n{entry}")
+    with pytest.raises(ValueError, match="KNOWN_FAILURES: got 'x'; allowed: a tuple of strings"):
+        registry.read_entry(path, "pipelines.probe")
+
+
+def test_an_unknown_figure_is_one_line_exit_2(capsys):
+    assert run_steps.main(["--figure", "fig99"]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and error[0].startswith("error: --figure: got 'fig99'; allowed: ")
+
+
+def test_verify_of_a_group_fails_on_a_figure_without_results(tmp_path, capsys):
+    (tmp_path / "results").mkdir()
+    missing = verify.missing_figures(tmp_path, ["reproduce"])
+    assert [claim.figure for claim in missing] == PAPER and not any(c.passed for c in missing)
+    assert verify.main(["--outputs", str(tmp_path), "--group", "reproduce"]) == 1
+    assert "fig5: the figure's results were saved" in capsys.readouterr().out
