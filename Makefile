@@ -93,8 +93,8 @@ all: venv  ## make reproduce, then make beyond, in one process
 
 # One registered figure by its name, its steps as `make reproduce` runs them (a new figure needs
 # no target of its own: `make figure NAME=<name>`).
-figure: venv  ## one registered figure: make figure NAME=<name>
-	$(RUN_STEPS) --figure $(NAME)
+figure: venv  ## one registered figure: make figure NAME=<name> [ARGS="key=value ..."]
+	$(RUN_STEPS) --figure $(NAME) $(addprefix --override ,$(ARGS))
 
 appendix_a: venv  ## Appendix A: beta(eps) and the maximum-entropy check
 	$(RUN_STEPS) --figure appendix_a

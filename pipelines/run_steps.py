@@ -17,7 +17,9 @@ start once and serve every step.
 steps of every figure of those groups of the figure registry
 (:mod:`pipelines.framework.registry`), each figure's multirun folder emptied first, then
 ``pipelines.verify`` with the figures' known failures; ``make reproduce``, ``make beyond`` and
-``make all`` run this. ``--figure NAME`` runs one figure's steps (``make fig4``).
+``make all`` run this. ``--figure NAME`` runs one figure's steps (``make fig4``); each
+``--override KEY=VALUE`` is added to the registered steps that run a figure's own module
+(``--figure fig4 --override experiment=fig4_smoke``).
 """
 
 from __future__ import annotations
@@ -74,12 +76,16 @@ def run_step(step: str) -> int:
         sys.argv = saved
 
 
-def registered_steps(groups: list[str], names: list[str], n_jobs: int) -> list[str]:
+def registered_steps(groups: list[str], names: list[str], n_jobs: int,
+                     overrides: list[str] = ()) -> list[str]:
     """The steps of the registered figures of ``groups`` (then ``pipelines.verify`` of those
-    groups with every figure's known failures) and of the figures ``names``."""
+    groups with every figure's known failures) and of the figures ``names``; ``overrides``
+    are added to each step that runs a figure's own module (not to its aggregation)."""
     chosen = [entry for name in groups for entry in registry.group(name)]
     chosen += [registry.figure(name) for name in names]
-    steps = [step for entry in chosen for step in entry.commands(n_jobs)]
+    steps = [shlex.join([*shlex.split(step), *overrides])
+             if shlex.split(step)[0] == entry.module.removeprefix("pipelines.") else step
+             for entry in chosen for step in entry.commands(n_jobs)]
     if groups:
         known = [prefix for entry in registry.figures()
                  for prefix in entry.known_failure_prefixes()]
@@ -105,13 +111,16 @@ def _parser() -> argparse.ArgumentParser:
                         help="one registered figure's steps")
     parser.add_argument("--n-jobs", type=int, default=2, metavar="N",
                         help="joblib workers (or launcher jobs) of a registered figure's steps")
+    parser.add_argument("--override", action="append", default=[], metavar="KEY=VALUE",
+                        help="added to a registered figure's steps (e.g. experiment=fig4_smoke)")
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(sys.argv[1:] if argv is None else argv)
     try:
-        steps = [*registered_steps(args.group, args.figure, args.n_jobs), *args.steps]
+        steps = [*registered_steps(args.group, args.figure, args.n_jobs, args.override),
+                 *args.steps]
     except ValueError as error:  # an unknown figure
         print(f"error: --{error}", file=sys.stderr)
         return 2

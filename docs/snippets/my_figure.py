@@ -19,6 +19,8 @@ from pipelines.groups import RewardSpace3D, build_reward_space, draw_ground_trut
 from pipelines.plots.style import mean_and_band, new_figure
 
 FIGURE = "my_figure"
+GROUP = "beyond"   # `make beyond` runs it; "reproduce" for a figure of the paper
+# STEPS: its command lines, by default ("my_figure n_jobs={n_jobs}",); KNOWN_FAILURES: none
 
 
 class Config(Base):
