@@ -20,7 +20,7 @@ they measure the cost per reward; Xi itself grows with N (one noisy rollout per 
 N^0.5 distinct trajectories), which the whole task below includes;
 * comparison gains alone: :func:`rrc.selection.comparison_gains` on 32 candidates (496 pairs)
   against the plain NumPy version of ``bench_gains``, in ns per (pair, reward);
-* one whole Figure 4 task: :func:`pipelines.fig4.run_soft` (method "both", 10 queries; the
+* one whole Figure 4 task: :func:`pipelines.fig4.tasks.run_soft` (method "both", 10 queries; the
   world's own optimal trajectories stand in for the held-out worlds) against the same loop
   with the reference soft selection.
 
@@ -41,7 +41,7 @@ from benchmarks._timing import best_time, results_agree
 from benchmarks.bench_gains import plain_pair_gains, plain_softmax_gains
 from benchmarks.bench_planning import reference as reference_planning
 from benchmarks.bench_selection import MAX_CANDIDATES, reference_comparison, reference_demonstration
-from pipelines import fig4
+from pipelines.fig4 import tasks as fig4_tasks
 from pipelines.fig4.methods import hard_query_features, select_hard, select_soft
 from rrc.belief import Belief, FeasibleSet
 from rrc.envs.gridworld import make_gridworlds
@@ -131,9 +131,9 @@ def task_context(rewards, features_sets, optimal) -> dict:
 
 
 def reference_task(task: dict, context: dict) -> list[dict]:
-    """``fig4.run_soft`` with the selection over materialized values and plain NumPy gains."""
+    """``fig4_tasks.run_soft`` with the selection over materialized values and plain NumPy gains."""
     rewards = context["rewards"]
-    regret = fig4.regret_of(context, task["true_reward"])
+    regret = fig4_tasks.regret_of(context, task["true_reward"])
     values_sets = [rewards @ features.T for features in context["train_features"]]
 
     def select(belief):
@@ -141,13 +141,13 @@ def reference_task(task: dict, context: dict) -> list[dict]:
 
     human = BoltzmannHuman(rewards[task["true_reward"]], SOFT["beta"], np.random.default_rng(0))
     run = active_learning(Belief.uniform(rewards), select, human, ITERATIONS,
-                          measure=lambda belief: fig4.soft_metrics(context, belief, regret))
+                          measure=lambda belief: fig4_tasks.soft_metrics(context, belief, regret))
     return run.records
 
 
 def _clear_caches() -> None:
-    fig4._SELECTION_CACHE.clear()
-    fig4._DIAMETER_CACHE.clear()
+    fig4_tasks._SELECTION_CACHE.clear()
+    fig4_tasks._DIAMETER_CACHE.clear()
 
 
 def measure(n_rewards: int, grid, fixed_features) -> list[dict]:
@@ -221,7 +221,7 @@ def measure(n_rewards: int, grid, fixed_features) -> list[dict]:
     task = {"variant": "soft", "method": "both", "true_reward": n_rewards // 3}
     _clear_caches()
     fast_seconds, records = best_time(
-        lambda: fig4.run_soft(task, np.random.default_rng(0), context))
+        lambda: fig4_tasks.run_soft(task, np.random.default_rng(0), context))
     _clear_caches()
     reference_seconds, reference_records = best_time(lambda: reference_task(task, context))
     _clear_caches()

@@ -9,6 +9,8 @@ from conftest import compose_config
 from conftest import smoke_config as shared_smoke_config
 
 from pipelines import fig3, fig4
+from pipelines.fig4 import config as fig4_config
+from pipelines.fig4 import tasks as fig4_tasks
 from pipelines.framework import ConfigError
 from pipelines.groups import build_worlds
 from rrc.reward_space import fibonacci_sphere
@@ -31,7 +33,7 @@ def test_one_row_per_variant_method_reward_and_iteration(smoke_results):
     assert len(results) == runs * (cfg.iterations + 1)
     keys = ["variant", "method", "true_reward", "iteration"]
     assert not results.duplicated(keys).any()
-    assert set(results.columns) >= {*keys, *fig4.METRICS, "feedback"}
+    assert set(results.columns) >= {*keys, *fig4_config.METRICS, "feedback"}
 
 
 def test_hard_runs_shrink_and_keep_the_true_reward(smoke_results):
@@ -216,7 +218,7 @@ def test_hard_query_rows_give_the_same_demonstrations_as_the_whole_set():
 
 def test_soft_ground_truths_are_spread_over_the_sphere(tmp_path):
     cfg = compose_config("fig4", [f"paths.outputs={tmp_path}"])
-    truths = fig4.ground_truth_indices(fig4.validate(cfg))
+    truths = fig4_tasks.ground_truth_indices(fig4.validate(cfg))
     assert len(np.unique(truths)) == cfg.n_ground_truths
     soft_truths = truths[: cfg.soft.n_ground_truths]
     heights = fibonacci_sphere(cfg.reward_space.n)[soft_truths, 2]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import importlib
+
 import pytest
 
 from pipelines import run_steps, verify
@@ -32,10 +34,12 @@ def test_make_reproduce_runs_each_figure_s_steps_then_verify_with_the_known_fail
     assert run_steps.registered_steps([], ["fig3"], n_jobs=2) == ["fig3"]
 
 
-def test_a_figure_s_claims_module_is_its_package_s_claims_module_when_it_has_one():
+def test_a_figure_s_claims_module_is_its_package_s_checks_module_when_it_has_one():
     assert registry.figure("fig3").claims_module == "pipelines.fig3"
+    assert registry.figure("fig4").claims_module == "pipelines.fig4.checks"
     for entry in registry.figures():
-        assert entry.claims_module in (entry.module, f"{entry.module}.claims")
+        module = importlib.import_module(entry.claims_module)
+        assert module.claims is importlib.import_module(entry.module).claims
 
 
 def test_a_bad_entry_is_one_line_naming_the_constant(tmp_path):

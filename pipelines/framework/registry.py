@@ -19,7 +19,9 @@ module-level constants, which the registry reads from the source without importi
     docs/DECISIONS.md), as prefixes of the claims' text: ``make reproduce`` and ``make beyond``
     still report them as FAIL, but do not fail on them (``make verify`` stays strict).
 
-The values must be literals (a string, a tuple or list of strings). A group's figures run in
+The values must be literals (a string, a tuple or list of strings), assigned in the module or
+imported from a module of the pipelines that assigns them (``from pipelines.fig4.config import
+FIGURE``). A group's figures run in
 the order of their module names (the paper's: appendix_a, fig2, ..., fig6_scenes);
 ``python -m pipelines.run_steps --group reproduce`` runs them, then ``pipelines.verify``. The
 report shows the paper's figures first, in that order (:func:`report_order`).
@@ -58,9 +60,9 @@ class Figure:
 
     @property
     def claims_module(self) -> str:
-        """The module that defines its ``claims(tables)``: the figure package's ``claims``
-        module when it has one, else the figure's module."""
-        return self.module + (".claims" if _source(self.module, "claims") else "")
+        """The module that defines its ``claims(tables)``: the figure package's ``checks``
+        module when it has one (``pipelines.fig4.checks``), else the figure's module."""
+        return self.module + (".checks" if _source(self.module, "checks") else "")
 
     def commands(self, n_jobs: int = 2) -> list[str]:
         """Its steps, ``{n_jobs}`` and ``{sweep}`` filled in."""
@@ -79,8 +81,9 @@ def _roots() -> list[Path]:
 
 
 def _source(module: str, submodule: str = "") -> Path | None:
-    """The file of ``pipelines.<x>`` (or of ``pipelines.<x>.<submodule>``); None if none."""
-    name = module.removeprefix("pipelines.")
+    """The file of the module ``pipelines.<x>[.<y>...]`` (or of its ``submodule``); None if
+    none."""
+    name = module.removeprefix("pipelines.").replace(".", "/")
     for root in _roots():
         folder = root / name
         candidates = ([folder / f"{submodule}.py"] if submodule else
@@ -110,12 +113,17 @@ def _is_entry(node: ast.expr) -> bool:
             and getattr(node.func, "id", getattr(node.func, "attr", "")) == "hydra_entry")
 
 
-def read_entry(path: Path, module: str) -> Figure | None:
-    """The figure ``path`` (the source of ``module``) registers; None when it is no figure (it
-    defines no ``FIGURE``, or no ``main = hydra_entry(...)``). ValueError (one line) for a value
-    that is not a literal or a group not in :data:`GROUPS`."""
+def _assigned(path: Path, module: str) -> tuple[dict, bool]:
+    """The registry's constants ``path`` (the source of ``module``) assigns or imports from a
+    module of the pipelines, and whether it assigns ``main = hydra_entry(...)``."""
     values, has_entry = {}, False
     for node in ast.parse(path.read_text(encoding="utf-8"), str(path)).body:
+        if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("pipelines."):
+            wanted = {alias.name for alias in node.names if alias.name in _FIELDS}
+            source = _source(node.module) if wanted else None
+            if source is not None and source != path:
+                found, _ = _assigned(source, node.module)
+                values.update({key: found[key] for key in wanted if key in found})
         targets = (node.targets if isinstance(node, ast.Assign) else
                    [node.target] if isinstance(node, ast.AnnAssign) and node.value else [])
         for target in targets:
@@ -123,6 +131,14 @@ def read_entry(path: Path, module: str) -> Figure | None:
                 values[target.id] = _literal(node.value, module, target.id)
             has_entry |= (isinstance(target, ast.Name) and target.id == "main"
                           and _is_entry(node.value))
+    return values, has_entry
+
+
+def read_entry(path: Path, module: str) -> Figure | None:
+    """The figure ``path`` (the source of ``module``) registers; None when it is no figure (it
+    defines no ``FIGURE``, or no ``main = hydra_entry(...)``). ValueError (one line) for a value
+    that is not a literal or a group not in :data:`GROUPS`."""
+    values, has_entry = _assigned(path, module)
     if "FIGURE" not in values or not has_entry:
         return None
     group = values.get("GROUP", "")
