@@ -7,10 +7,11 @@ the pipeline passes in, the option being ``_partial_``. Each option has a schema
 :class:`~pipelines.framework.validation.Group`) whose ``_target_`` field names the targets it
 accepts and whose fields are the option's keys and types; their values are the library's to check
 (its argument check, or building the object when that is cheap, with stand-ins for what the
-run passes in), so a rule is written once, in the library, and its error names the key. A
-pipeline's schema names the options it takes as a union of them (``RewardSpace3D``,
-``Scorer``, ``Human``, ...), told apart by ``_target_``. A pipeline never imports another
-pipeline: what two of them share lives here.
+run passes in), so a rule is written once, in the library, and its error names the key; a key's
+default is the library's, read from its signature (:func:`pipelines.framework.library_default`),
+not written again here. A pipeline's schema names the options it takes as a union of them
+(``RewardSpace3D``, ``Scorer``, ``Human``, ...), told apart by ``_target_``. A pipeline never
+imports another pipeline: what two of them share lives here.
 """
 
 from __future__ import annotations
@@ -24,8 +25,8 @@ from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from pydantic import AfterValidator, Field
 
-from pipelines.framework import Beta, Group, Schema, exactly
-from rrc import reward_space
+from pipelines.framework import Beta, Group, Schema, exactly, library_default
+from rrc import reward_space, selection
 from rrc.envs import gridworld
 
 # --- reward_space ------------------------------------------------------------------------------
@@ -121,19 +122,20 @@ class _Built(Group):
 
 class HardVolumeRemoval(_Built):
     target: Literal["rrc.selection.HardVolumeRemoval"] = Field(alias="_target_")
-    worst_case_kinds: list[str] = ["comparison"]
+    worst_case_kinds: list[str] = library_default("worst_case_kinds", selection.HardVolumeRemoval)
 
 
 class SoftScorer(_Built):
     target: Literal["rrc.selection.InformationGain", "rrc.selection.SoftVolumeRemoval"] = Field(
         alias="_target_")
-    min_weight: float = 0.0
+    min_weight: float = library_default("min_weight", selection.InformationGain,
+                                        selection.SoftVolumeRemoval)
 
 
 class RandomScorer(_Built):
     target: Literal["rrc.selection.RandomScorer"] = Field(alias="_target_")
     partial: bool = Field(True, alias="_partial_")
-    per: str = "kind"
+    per: str = library_default("per", selection.RandomScorer)
 
 
 Scorer = Annotated[HardVolumeRemoval | SoftScorer | RandomScorer, Field(discriminator="target")]

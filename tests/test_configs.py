@@ -242,3 +242,36 @@ def test_the_old_lava_group_names_the_env_option(name):
         check_overrides(CONF_DIR, name, ["lava=paper"])
     assert composed(name, ()).env._target_ == "rrc.envs.lava.make_lava"
 
+
+
+def test_the_group_schemas_take_their_defaults_from_the_library_s_signatures():
+    import inspect
+
+    from pipelines import groups
+    from rrc import selection
+
+    for schema, key, target in [(groups.HardVolumeRemoval, "worst_case_kinds",
+                                 selection.HardVolumeRemoval),
+                                (groups.SoftScorer, "min_weight", selection.InformationGain),
+                                (groups.SoftScorer, "min_weight", selection.SoftVolumeRemoval),
+                                (groups.RandomScorer, "per", selection.RandomScorer)]:
+        library = inspect.signature(target).parameters[key].default
+        default = schema.model_fields[key].default
+        assert default == (list(library) if isinstance(library, tuple) else library), key
+
+
+def test_a_library_default_is_one_the_functions_share():
+    from pipelines.framework import library_default
+
+    def first(scale=1.0, kinds=("a", "b"), needed=None): ...
+    def second(scale=2.0, needed=None): ...
+    def third(scale): ...
+
+    assert library_default("kinds", first) == ["a", "b"]
+    assert library_default("needed", first, second) is None
+    with pytest.raises(TypeError, match=r"^scale: got the defaults \[1.0, 2.0\]"):
+        library_default("scale", first, second)
+    with pytest.raises(TypeError, match="^scale: got no default in .*third"):
+        library_default("scale", third)
+    with pytest.raises(TypeError, match="^kinds: got no default in .*second"):
+        library_default("kinds", first, second)

@@ -9,7 +9,8 @@ Config schemas (:mod:`~pipelines.framework.validation`)
     :class:`Base` (the keys every config has), :class:`Schema` (a node), :class:`Group` (an
     option of a config group), :data:`Beta` (a rationality coefficient), :data:`BETA_MAX`,
     :func:`validator`, :func:`check`, :func:`checked_by`, :func:`at_most`, :func:`ordered`,
-    :func:`distinct`, :func:`exactly`, :func:`library_error`, :class:`ConfigError`,
+    :func:`distinct`, :func:`exactly`, :func:`library_default` (a default from the library's
+    signature), :func:`library_error`, :class:`ConfigError`,
     :data:`CONF_DIR`.
 Resources (:mod:`~pipelines.framework.resources`)
     :class:`Resources`, what a figure's ``estimate(config)`` returns; :func:`check_resources`.
@@ -49,7 +50,8 @@ from typing import Any
 
 _MODULES = {
     "validation": ("BETA_MAX", "CONF_DIR", "Base", "Beta", "ConfigError", "Group", "Schema",
-                   "at_most", "check", "checked_by", "distinct", "exactly", "library_error",
+                   "at_most", "check", "checked_by", "distinct", "exactly", "library_default",
+                   "library_error",
                    "ordered", "validator"),
     "resources": ("Resources", "check_resources"),
     "runner": ("run_tasks",),

@@ -16,8 +16,10 @@ were given one vocabulary (:data:`RENAMED`, docs/CONFIG.md) is named with its ne
 from __future__ import annotations
 
 import functools
+import inspect
 import re
 import typing
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -276,6 +278,26 @@ class Group(Schema):
                 raise
             raise library_error(error) from None
         return self
+
+
+def library_default(argument: str, *functions: Callable) -> Any:
+    """The default of ``argument`` in the signatures of the library's ``functions`` (classes or
+    functions, the targets of an option), which a schema takes instead of restating it
+    (``min_weight: float = library_default("min_weight", InformationGain)``); a tuple becomes a
+    list, as a config holds it. TypeError when an argument has no default or the functions'
+    defaults differ (a schema's error, not a config's)."""
+    defaults = []
+    for function in functions:
+        parameter = inspect.signature(function).parameters.get(argument)
+        if parameter is None or parameter.default is inspect.Parameter.empty:
+            raise TypeError(f"{argument}: got no default in {function.__qualname__}; allowed: "
+                            "an argument with a default")
+        defaults.append(parameter.default)
+    if not defaults or any(default != defaults[0] for default in defaults):
+        raise TypeError(f"{argument}: got the defaults {defaults} of "
+                        f"{[function.__qualname__ for function in functions]}; allowed: one "
+                        "default the functions share")
+    return list(defaults[0]) if isinstance(defaults[0], tuple) else defaults[0]
 
 
 def checked_by(key: str, build) -> Any:
