@@ -12,6 +12,7 @@ import pytest  # noqa: E402
 from conftest import compose_config, files_under, run_python_module, smoke_config  # noqa: E402
 
 from pipelines import fig2  # noqa: E402
+from pipelines.fig2 import tasks as fig2_tasks  # noqa: E402
 from pipelines.fig2.scenes import story  # noqa: E402
 from pipelines.fig2.study import STAGES  # noqa: E402
 from pipelines.framework import ConfigError  # noqa: E402
@@ -32,7 +33,7 @@ def smoke(tmp_path_factory):
 def test_paper_config_has_two_training_and_two_test_environments(tmp_path):
     cfg = compose_config("fig2", [f"paths.outputs={tmp_path}"])
     fig2.validate(cfg)
-    environments, training, test = fig2.build_environments(fig2.validate(cfg))
+    environments, training, test = fig2_tasks.build_environments(fig2.validate(cfg))
     assert len(training) == 2 and len(test) == 2 and len(environments) == 4
     assert cfg.reward_space.n == 1371
     assert list(cfg.proxy) == [0.55, 0.55, 0.55]
@@ -193,8 +194,9 @@ def test_command_line_smoke_run_and_a_bad_config(smoke, tmp_path):
 def test_the_scene_search_criteria_agree_with_the_claims(smoke):
     tables, cfg, _ = smoke
     config = fig2.validate(cfg)
-    environments, training, test = fig2.build_environments(config)
-    study = fig2.build_study(config, fig2.build_pools(config, environments), training, test)
+    environments, training, test = fig2_tasks.build_environments(config)
+    pools = fig2_tasks.build_pools(config, environments)
+    study = fig2_tasks.build_study(config, pools, training, test)
     criteria = story(study)
     outcomes = [claim.passed for claim in fig2.claims(tables)]
     assert [criteria[name] for name in ("d1", "shrinks", "proxy_ambiguous",
@@ -224,9 +226,9 @@ def test_the_scene_search_command_writes_scenes_in_the_format_of_conf_env_arm(tm
         "optimizer.max_iterations=5", "reward_space.n=50")
     assert done.returncode in (0, 1), done.stderr[-2000:]  # 1: the tiny scenes do not pass
     cfg = compose_config("fig2")
-    for name, spec in fig2.environment_specs(fig2.validate(cfg)).items():
+    for name, spec in fig2_tasks.environment_specs(fig2.validate(cfg)).items():
         written = yaml.safe_load((tmp_path / "arm" / f"{name}.yaml").read_text())
-        assert set(written) == {"_target_", "name", *fig2.GEOMETRY_KEYS}
+        assert set(written) == {"_target_", "name", *fig2_tasks.GEOMETRY_KEYS}
         assert written["name"] == name  # one candidate: the incumbent itself
         assert written["table_height"] == pytest.approx(spec["table_height"])
         assert written["human_position"] == pytest.approx(spec["human_position"])

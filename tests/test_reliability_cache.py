@@ -23,6 +23,7 @@ from conftest import compose_config
 from omegaconf import OmegaConf
 
 from pipelines import fig2, fig5
+from pipelines.fig2 import tasks as fig2_tasks
 from pipelines.framework import cache, run_tasks
 from rrc.envs import arm_planning as planning
 from rrc.envs.arm_features import ArmEnvironment
@@ -290,7 +291,7 @@ def test_fig2_discards_a_damaged_pool_with_one_log_line(tmp_path, pool, caplog, 
     planning.save_pool(pool, path)
     _damage_pool(damage, path, pool)
     with caplog.at_level(logging.WARNING, logger="pipelines.fig2"):
-        assert fig2.cached_pool(path) is None
+        assert fig2_tasks.cached_pool(path) is None
     records = _discard_records(caplog)
     assert len(records) == 1 and str(path) in records[0].message
     assert not path.exists()
@@ -299,7 +300,7 @@ def test_fig2_discards_a_damaged_pool_with_one_log_line(tmp_path, pool, caplog, 
 def test_an_intact_pool_round_trips_exactly(tmp_path, pool):
     path = tmp_path / "pool.npz"
     planning.save_pool(pool, path)
-    loaded = fig2.cached_pool(path)
+    loaded = fig2_tasks.cached_pool(path)
     for name, array in _pool_arrays(pool).items():
         np.testing.assert_array_equal(getattr(loaded, name), array)
 

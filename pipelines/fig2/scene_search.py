@@ -45,6 +45,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from pipelines import fig2  # noqa: E402
+from pipelines.fig2 import tasks as fig2_tasks  # noqa: E402
 from pipelines.fig2.scenes import (  # noqa: E402
     CRITERIA,
     OptimizerSettings,
@@ -108,7 +109,7 @@ def compose_fig2(overrides) -> object:
 
 
 def optimizer_from_config(config) -> OptimizerSettings:
-    settings = fig2.optimizer_settings(config)
+    settings = fig2_tasks.optimizer_settings(config)
     return OptimizerSettings(
         n_waypoints=int(settings["n_waypoints"]), max_iterations=int(settings["max_iterations"]),
         feature_tolerance=float(settings["feature_tolerance"]),
@@ -175,7 +176,7 @@ def main(argv=None) -> int:
             n_perturbations=arguments.perturbations, perturbation=arguments.perturbation,
             min_proxy_fraction=arguments.min_proxy_fraction,
             n_thetas=config.reward_space.n)
-        environments, training, test = fig2.build_environments(config)
+        environments, training, test = fig2_tasks.build_environments(config)
         missing = [env.name for env in environments if env.name not in PLACEMENT_BOXES]
         if missing:
             raise ConfigError(f"environments: no placement box for {missing}; allowed: "
