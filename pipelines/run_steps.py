@@ -76,16 +76,20 @@ def run_step(step: str) -> int:
         sys.argv = saved
 
 
+def _chosen(groups: list[str], names: list[str]) -> list[registry.Figure]:
+    """The registered figures of ``groups``, then the figures ``names``."""
+    return ([entry for name in groups for entry in registry.group(name)]
+            + [registry.figure(name) for name in names])
+
+
 def registered_steps(groups: list[str], names: list[str], n_jobs: int,
                      overrides: list[str] = ()) -> list[str]:
     """The steps of the registered figures of ``groups`` (then ``pipelines.verify`` of those
     groups with every figure's known failures) and of the figures ``names``; ``overrides``
     are added to each step that runs a figure's own module (not to its aggregation)."""
-    chosen = [entry for name in groups for entry in registry.group(name)]
-    chosen += [registry.figure(name) for name in names]
     steps = [shlex.join([*shlex.split(step), *overrides])
              if shlex.split(step)[0] == entry.module.removeprefix("pipelines.") else step
-             for entry in chosen for step in entry.commands(n_jobs)]
+             for entry in _chosen(groups, names) for step in entry.commands(n_jobs)]
     if groups:
         known = [prefix for entry in registry.figures()
                  for prefix in entry.known_failure_prefixes()]
@@ -94,11 +98,11 @@ def registered_steps(groups: list[str], names: list[str], n_jobs: int,
     return steps
 
 
-def _empty_sweeps(steps: list[str]) -> None:
-    """Remove the registered figures' multirun folders that ``steps`` write into, so that a
-    sweep's aggregate holds only its own jobs."""
-    for entry in registry.figures():
-        if any(entry.sweep in step for step in steps):
+def empty_sweeps(groups: list[str], names: list[str]) -> None:
+    """Remove the multirun folders of the registered figures whose steps sweep into one
+    (``{sweep}``), so that each aggregate holds only the jobs of this run."""
+    for entry in _chosen(groups, names):
+        if any("{sweep}" in step for step in entry.steps):
             shutil.rmtree(entry.sweep, ignore_errors=True)
 
 
@@ -128,7 +132,7 @@ def main(argv: list[str] | None = None) -> int:
         print("error: no steps; allowed: one or more '<pipelines module> [arguments ...]', "
               "--group or --figure", file=sys.stderr)
         return 2
-    _empty_sweeps(steps)
+    empty_sweeps(args.group, args.figure)
     started = time.perf_counter()
     # SIGTERM ends the steps as Ctrl-C does, the joblib workers they share included
     with interruptible(), workers_die_with_parent():

@@ -73,3 +73,16 @@ def test_verify_of_a_group_fails_on_a_figure_without_results(tmp_path, capsys):
     assert [claim.figure for claim in missing] == PAPER and not any(c.passed for c in missing)
     assert verify.main(["--outputs", str(tmp_path), "--group", "reproduce"]) == 1
     assert "fig5: the figure's results were saved" in capsys.readouterr().out
+
+
+def test_only_a_registered_sweep_s_folder_is_emptied_before_its_steps(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    sweep = tmp_path / registry.figure("fig6").sweep
+    (sweep / "0").mkdir(parents=True)
+    run_steps.empty_sweeps([], ["fig3"])  # no sweep of its own
+    assert sweep.is_dir()
+    run_steps.empty_sweeps([], ["fig6"])
+    assert not sweep.exists()
+    (sweep / "0").mkdir(parents=True)  # a plain step naming it (a re-aggregation) keeps it
+    assert run_steps.main([f"aggregate {sweep / 'missing'} --pipeline fig6"]) != 0
+    assert (sweep / "0").is_dir()
