@@ -8,9 +8,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pipelines._gridworlds import METHOD_KINDS, METHODS
 from pipelines.fig4.methods import select_hard, select_soft
-from rrc.belief import FeasibleSet, GridBelief
+from pipelines.gridworlds import METHOD_KINDS, METHODS
+from rrc.belief import GridBelief, FeasibleSet
 from rrc.learning import BoltzmannHuman, RationalHuman
 from rrc.reward_space import fibonacci_sphere
 from rrc.selection import candidate_pool, comparison_candidates

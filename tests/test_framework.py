@@ -16,26 +16,27 @@ from hypothesis import strategies as st
 from omegaconf import OmegaConf
 from pydantic import AfterValidator, Field
 
-from pipelines import _tasks, report
-from pipelines._framework import (
+from pipelines import report
+from pipelines.framework import (
     Base,
     Claim,
     ConfigError,
     Schema,
     at_most,
+    cache,
     check,
-    collect_claims,
     distinct,
-    merge_claims,
     ordered,
-    publish,
     read_csv,
     run_tasks,
+    runner,
     task_hash,
     write_csv_atomic,
 )
+from pipelines.framework.outputs import collect_claims, merge_claims, publish
+from pipelines.framework.registry import report_order
 from pipelines.plots.style import COLORS, mean_and_band, new_figure, save_figure
-from pipelines.report import FIGURE_ORDER, figure_order, render_report
+from pipelines.report import render_report
 
 FIGURE = "framework_test"
 
@@ -153,8 +154,8 @@ def test_cache_ignores_n_jobs_but_not_the_config(tmp_path, call_dir):
 def test_a_library_change_invalidates_the_cache(tmp_path, call_dir, monkeypatch):
     context = {"calls": str(call_dir), "rows": 1}
     run_tasks(noisy_task, make_tasks(2), cfg=config(tmp_path), context=context)
-    assert len(_tasks.library_digest()) == 16
-    monkeypatch.setattr(_tasks, "library_digest", lambda: "edited-library")
+    assert len(cache.library_digest()) == 16
+    monkeypatch.setattr(cache, "library_digest", lambda: "edited-library")
     run_tasks(noisy_task, make_tasks(2), cfg=config(tmp_path), context=context)
     assert calls(call_dir) == [0, 0, 1, 1]
 
@@ -208,11 +209,11 @@ def test_csv_round_trips_every_float(tmp_path_factory, values):
 
 
 def test_progress_bar_only_on_a_terminal(tmp_path, monkeypatch):
-    monkeypatch.setattr(_tasks.sys.stderr, "isatty", lambda: False, raising=False)
-    assert not _tasks._show_progress(config(tmp_path, progress=True))
-    monkeypatch.setattr(_tasks.sys.stderr, "isatty", lambda: True, raising=False)
-    assert _tasks._show_progress(config(tmp_path, progress=True))
-    assert not _tasks._show_progress(config(tmp_path, progress=False))
+    monkeypatch.setattr(runner.sys.stderr, "isatty", lambda: False, raising=False)
+    assert not runner._show_progress(config(tmp_path, progress=True))
+    monkeypatch.setattr(runner.sys.stderr, "isatty", lambda: True, raising=False)
+    assert runner._show_progress(config(tmp_path, progress=True))
+    assert not runner._show_progress(config(tmp_path, progress=False))
 
 
 # --- validation --------------------------------------------------------------------------------
@@ -365,8 +366,10 @@ def test_merging_claims_replaces_only_the_rows_of_the_figure(tmp_path):
 
 
 def test_report_orders_figures_as_the_paper_and_links_images():
-    names = ["zeta", *reversed(FIGURE_ORDER), "alpha"]
-    assert figure_order(names) == [*FIGURE_ORDER, "alpha", "zeta"]
+    paper = ["appendix_a", "fig2", "fig3", "fig4", "fig4_soft", "fig5", "fig6", "fig6_adaptive",
+             "fig6_scenes"]  # the paper's order, Figure 4's soft variant after Figure 4
+    names = ["zeta", "fig4_kinds", *reversed(paper), "alpha"]
+    assert report_order(names) == [*paper, "alpha", "fig4_kinds", "zeta"]
     claims = pd.DataFrame({"figure": ["fig2", "fig4"], "claim": ["x < y", "z"],
                            "passed": [True, False], "evidence": ["<b>", "e"]})
     page = render_report(["fig4", "appendix_a"], claims)

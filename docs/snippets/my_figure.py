@@ -14,11 +14,13 @@ import pandas as pd
 from pydantic import Field
 
 import rrc
-from pipelines._framework import Base, Beta, Claim, at_most, hydra_entry, run_tasks, validator
-from pipelines._groups import RewardSpace3D, build_reward_space, draw_ground_truths
+from pipelines.framework import Base, Beta, Claim, at_most, hydra_entry, run_tasks, validator
+from pipelines.groups import RewardSpace3D, build_reward_space, draw_ground_truths
 from pipelines.plots.style import mean_and_band, new_figure
 
 FIGURE = "my_figure"
+GROUP = "beyond"   # `make beyond` runs it; "reproduce" for a figure of the paper
+# STEPS: its command lines, by default ("my_figure n_jobs={n_jobs}",); KNOWN_FAILURES: none
 
 
 class Config(Base):
