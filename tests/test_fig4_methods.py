@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from pipelines.fig4.methods import select_hard, select_soft
 from pipelines.gridworlds import METHOD_KINDS, METHODS
-from rrc.belief import GridBelief, FeasibleSet
+from rrc.belief import FeasibleSet, GridBelief
 from rrc.learning import BoltzmannHuman, RationalHuman
 from rrc.reward_space import fibonacci_sphere
 from rrc.selection import candidate_pool, comparison_candidates

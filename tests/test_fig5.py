@@ -19,7 +19,6 @@ from conftest import smoke_config  # noqa: E402
 
 from pipelines import _lava, fig5  # noqa: E402
 from pipelines.framework import ConfigError  # noqa: E402
-from rrc.envs.gridworld import lava  # noqa: E402
 from rrc.reward_space import circle  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent

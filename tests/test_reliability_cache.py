@@ -419,12 +419,7 @@ def test_only_a_regular_file_is_read_as_an_entry(entries, tmp_path, call_dir, ca
     shutil.copyfile(paths[0], paths[0].with_name("elsewhere.csv"))
     _in_place_of(paths[0], make)
 
-    def too_long(signum, frame):
-        raise TimeoutError("the read of the entry did not return")
-
-    previous = signal.signal(signal.SIGALRM, too_long)
-    signal.alarm(10)  # a FIFO blocks an open for ever; /dev/zero has no end
-    try:
+    with returns_within(10, "the read of the entry"):
         with caplog.at_level(logging.WARNING, logger="pipelines.framework.cache"):
             again = _run(tmp_path / "out", call_dir)
     pd.testing.assert_frame_equal(again, clean)

@@ -21,7 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from pipelines.gridworlds import METHOD_KINDS, METHODS
-from rrc.belief import GridBelief, FeasibleSet
+from rrc.belief import FeasibleSet, GridBelief
 from rrc.selection import (
     HardVolumeRemoval,
     InformationGain,

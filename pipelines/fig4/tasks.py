@@ -25,7 +25,7 @@ from pipelines.groups import (
     draw_ground_truths,
 )
 from rrc import metrics
-from rrc.belief import GridBelief, FeasibleSet
+from rrc.belief import FeasibleSet, GridBelief
 from rrc.envs.gridworld.planning import trajectory_library
 from rrc.learning import active_learning
 from rrc.selection import RandomScorer, ScoredQuery, candidate_pool
@@ -46,8 +46,8 @@ def plan_world(world, rewards: np.ndarray, trajectories: Trajectories,
                seed: np.random.SeedSequence, noisy: bool = True):
     """Trajectory sets of every pair of one world, the rows of each shuffled by its seed (the
     order in which comparison candidates are filled, see :mod:`rrc.selection.candidates`):
-    the library's rows in their canonical order (:meth:`~rrc.envs.gridworld.planning.TrajectoryLibrary.
-    ordered_by_features`), then permuted.
+    the library's rows in their canonical order
+    (:meth:`~rrc.envs.gridworld.planning.TrajectoryLibrary.ordered_by_features`), then permuted.
 
     ``noisy=False`` (the held-out worlds, which need each reward's optimal trajectory only)
     skips the noisy rollouts: the optimal features are the same either way.
