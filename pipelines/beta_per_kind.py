@@ -39,7 +39,6 @@ from pipelines._lazy import lazy
 pd = lazy("pandas")
 
 FIGURE = "beta_per_kind"
-KINDS = ("comparison", "demonstration")
 SHARE = 0.8
 """The claim: the more rational kind's posterior mean beta is the larger for at least this share
 of the r* (D-31)."""
@@ -53,6 +52,10 @@ class KindSetting(Schema):
 class Kinds(Schema):
     comparison: KindSetting
     demonstration: KindSetting
+
+
+KINDS = tuple(Kinds.model_fields)
+"""The kinds compared: the fields of :class:`Kinds`, in their order."""
 
 
 class BetaGrid(Schema):

@@ -29,7 +29,7 @@ import numpy as np
 
 from rrc import answers
 from rrc.answers import CHOICE, AnswerModel, Grouped, Indifferent, Ordinal, Ranking, Scale, Weighted
-from rrc.kinds import BUILT_IN_KINDS, check_kind_model, known_kinds
+from rrc.kinds import BUILT_IN_KINDS, check_kind_model, kind_spec, known_kinds
 
 Trajectory = Any
 
@@ -334,11 +334,13 @@ class Feedback:
         """The same query with the human's answer set.
 
         An improvement query of more than two choices (every candidate improvement, then the
-        robot's trajectory last: :meth:`rrc.selection.QueryBatch.improvements`) becomes the
-        feedback of Table 1, ``C = {xi_improved, xi_R}`` with answer 0.
+        robot's trajectory last: :meth:`rrc.selection.QueryBatch.improvements`; a kind whose
+        spec is :attr:`rrc.kinds.KindSpec.answered_as_pair`) becomes the feedback of Table 1,
+        ``C = {xi_improved, xi_R}`` with answer 0.
         """
         answer = self._checked_answer(answer)
-        if self.kind == "improvement" and self.n_choices > 2 and self.model == CHOICE:
+        if (kind_spec(self.kind).answered_as_pair and self.n_choices > 2
+                and self.model == CHOICE):
             pair = [answer, self.n_choices - 1]
             shown = None if self.shown is None else tuple(self.shown[i] for i in pair)
             return replace(self, choice_features=self.choice_features[pair], answer=0,

@@ -3,7 +3,9 @@ every scorer (its answer model), against plain references and in its limits."""
 
 from __future__ import annotations
 
+import ast
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -257,3 +259,70 @@ def test_the_gridworlds_ground_every_kind_beyond_table_1():
                                       env.trajectory_features(env.robot_trajectory(feasible)))
         answered = rrc.RationalHuman(rewards[40])(query)
         assert feasible.update(answered).mask[40]  # the true reward stays feasible
+
+
+# -- one registry: every list of kinds derives from rrc.kinds --
+
+SOURCES = sorted(path for folder in ("rrc", "pipelines")
+                 for path in (Path(__file__).resolve().parent.parent / folder).rglob("*.py"))
+
+
+def restated_kinds(tree: ast.AST) -> list[tuple[int, list[str]]]:
+    """The tuple, list and set literals of a module that name 3 or more kinds."""
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Tuple | ast.List | ast.Set):
+            names = [element.value for element in node.elts if isinstance(element, ast.Constant)
+                     and element.value in rrc.kinds.BUILT_IN_KINDS]
+            if len(names) >= 3:
+                found.append((node.lineno, names))
+    return found
+
+
+def test_the_scan_finds_a_restated_list():
+    assert restated_kinds(ast.parse('LIST = ("comparison", "off", "rating")\n'))
+    assert not restated_kinds(ast.parse('PAIR = ("comparison", "demonstration", "proxy")\n'))
+
+
+def test_no_module_restates_a_list_of_kinds():
+    """rrc/kinds.py holds the one list; the others derive from it (a list of two kinds, such
+    as a method's, is the method's choice and stays)."""
+    restated = {path.relative_to(SOURCES[0].parents[1]).as_posix(): found for path in SOURCES
+                if path.name != "kinds.py" or path.parent.name != "rrc"
+                for found in [restated_kinds(ast.parse(path.read_text(encoding="utf-8")))]
+                if found}
+    assert not restated, restated
+
+
+def test_the_derived_lists_keep_their_kinds_and_order():
+    spec = rrc.kinds.kind_spec
+    assert rrc.kinds.TABLE_1 == tuple(kind for kind in KINDS if spec(kind).table_1)
+    assert len(rrc.kinds.TABLE_1) == 10
+    grounded = rrc.kinds.gridworld_kinds()
+    assert {spec(kind).gridworld for kind in grounded} == set(range(len(grounded)))
+    assert set(BEYOND_TABLE_1) == set(grounded) - set(rrc.kinds.TABLE_1)
+    # the gridworld grounds every Table 1 kind its environment has a method for
+    assert set(rrc.kinds.TABLE_1) - set(grounded) == {"improvement", "initial_state"}
+
+
+def test_every_spec_names_a_constructor_a_json_form_and_a_study_form():
+    for kind in KINDS:
+        spec = rrc.kinds.kind_spec(kind)
+        assert spec.name == kind and spec.grounding
+        assert spec.form is None or spec.form in rrc.kinds.FORMS
+        if spec.constructor is not None:
+            assert callable(getattr(Feedback, spec.constructor))
+        if spec.models is None:
+            assert spec.json is None
+    for kind, query in queries().items():    # the JSON form rrc.io writes is the spec's
+        assert rrc.answers.model_to_json(query.model)["name"] in rrc.kinds.kind_spec(kind).json
+    assert rrc.kinds.kinds_where(lambda spec: spec.answered_as_pair) == ("improvement",)
+
+
+def test_an_improvement_query_answers_as_its_pair_by_its_spec():
+    query = rrc.QueryBatch.improvements(np.eye(3), robots=[2])[0]
+    assert rrc.kinds.kind_spec(query.kind).answered_as_pair
+    assert query.answered(1).n_choices == 2
+    with pytest.raises(ValueError, match="not scored softly"):
+        rrc.InformationGain()(rrc.QueryBatch.improvements(np.eye(3)), REWARDS[:, :3] @ np.eye(3),
+                              np.full(len(REWARDS), 1 / len(REWARDS)))

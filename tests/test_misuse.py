@@ -38,10 +38,10 @@ def one_line(caught) -> str:
 @pytest.fixture
 def registries():
     """Registrations made by a test are undone after it."""
-    table, models = dict(kinds._TABLE), dict(answers._MODELS)
+    table, models = dict(kinds._SPECS), dict(answers._MODELS)
     yield
-    kinds._TABLE.clear()
-    kinds._TABLE.update(table)
+    kinds._SPECS.clear()
+    kinds._SPECS.update(table)
     answers._MODELS.clear()
     answers._MODELS.update(models)
 

@@ -81,8 +81,8 @@ from rrc.stats import NOISE_STDERRS, paired_difference, verdict
 pd = lazy("pandas")
 
 FIGURE = "linear_domain"
-KINDS = ("comparison", "binary", "correction")
 SINGLE = {"preferences": "comparison", "binary": "binary", "corrections": "correction"}
+KINDS = tuple(SINGLE.values())
 METHODS = (*SINGLE, "all_kinds", "all_kinds_regret", "random_kind")
 INQUIRE_RUNS = 10
 """INQUIRE's ``--runs``: run ``r`` of true reward ``t`` takes its weight block ``t * 10 + r``."""

@@ -29,7 +29,8 @@ from pipelines._groups import Circle, Human, RGBWorlds, Sampled3, Scorer, Sphere
 from pipelines._lava import Lava
 from pipelines._resources import Resources
 from rrc.envs.grid_feedback import GROUNDED_KINDS
-from rrc.selection import COST_MODES, InformationGain
+from rrc.kinds import kind_spec, kinds_where
+from rrc.selection import COST_MODES, TRAJECTORY_KINDS, InformationGain
 
 PARTICIPANT_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
 """A participant id: letters, digits, ``_`` and ``-`` (it names the session's folder)."""
@@ -49,12 +50,14 @@ def participant_id(value: str) -> str:
     return value
 
 
-LAVA_KINDS = ("comparison", "demonstration", "correction", "off")
-RGB_KINDS = GROUNDED_KINDS[:8]
+LAVA_SCENE_KINDS = ("correction", "off")
+"""The kinds a lava scene grounds itself (:func:`rrc.envs.lava.feedback_types`, Figure 5)."""
+LAVA_KINDS = kinds_where(lambda spec: spec.name in (*TRAJECTORY_KINDS, *LAVA_SCENE_KINDS))
+"""The kinds the lava world grounds (its scenes' off and correction, Figure 5; comparisons and
+demonstrations among the paths its rewards plan), in the order of :data:`rrc.feedback.KINDS`."""
+RGB_KINDS = tuple(kind for kind in GROUNDED_KINDS if kind_spec(kind).table_1)
 """The kinds of Table 1 the RGB worlds ground, each with a form on the page (the kinds beyond
 Table 1, rrc.envs.grid_feedback's others, have none yet)."""
-"""The kinds the lava world grounds (its scenes' off and correction, Figure 5; comparisons and
-demonstrations among the paths its rewards plan)."""
 SCHEDULES = ("best", "round_robin")
 """``best``: the best query among every offered kind; ``round_robin``: query t is the best one
 of kind ``kinds[(t - 1) mod len(kinds)]`` (every kind in turn, e.g. to compare kinds within a

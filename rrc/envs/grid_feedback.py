@@ -54,28 +54,14 @@ import numpy as np
 
 from rrc.envs.planning import TrajectoryLibrary, Walk
 from rrc.feedback import Feedback
+from rrc.kinds import gridworld_kinds, kind_spec
 from rrc.selection import QueryBatch
 
 __all__ = ["GROUNDED_KINDS", "GridFeedbackEnvironment"]
 
-GROUNDED_KINDS = (
-    "comparison",
-    "demonstration",
-    "correction",
-    "off",
-    "reward_punishment",
-    "credit_assignment",
-    "language",
-    "proxy_reward",
-    "ranking",
-    "rating",
-    "binary",
-    "weak_comparison",
-    "scale",
-    "set_valued",
-)
+GROUNDED_KINDS = gridworld_kinds()
 """The kinds a query set grounds (D-21; beyond Table 1, D-29), in the order candidates are
-built."""
+built: those of :mod:`rrc.kinds` with a :attr:`rrc.kinds.KindSpec.gridworld` place."""
 
 
 class GridFeedbackEnvironment:
@@ -272,7 +258,8 @@ def _kind_queries(kind: str, env: GridFeedbackEnvironment, robot: Walk, beta: fl
     return [QueryBatch(kind, choices, groundings=np.concatenate([so_far[-1:], held]), beta=beta)]
 
 
-BEYOND_TABLE_1 = ("ranking", "rating", "binary", "weak_comparison", "scale", "set_valued")
+BEYOND_TABLE_1 = tuple(kind for kind in GROUNDED_KINDS if not kind_spec(kind).table_1)
+"""The kinds beyond Table 1 a query set grounds (D-29)."""
 
 
 def _beyond_table_1(kind: str, env: GridFeedbackEnvironment, robot: Walk, beta: float) -> list:

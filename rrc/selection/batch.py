@@ -19,7 +19,7 @@ import numpy as np
 from rrc import answers
 from rrc.answers import CHOICE, AnswerModel
 from rrc.feedback import Feedback, check_beta
-from rrc.kinds import check_kind_model, known_kinds
+from rrc.kinds import check_kind_model, kind_spec, known_kinds
 from rrc.selection.kernels import pair_indices
 
 __all__ = ["QueryBatch"]
@@ -228,7 +228,7 @@ class QueryBatch:
     @property
     def robots(self) -> np.ndarray:
         """The robot trajectory of each improvement query (its last choice), ``[query]``."""
-        if self.kind != "improvement":
+        if not kind_spec(self.kind).answered_as_pair:
             raise ValueError(f"robots: a {self.kind} batch has none; allowed: an improvement batch")
         return self.choices[:, -1]
 

@@ -110,6 +110,7 @@ import numpy as np
 
 from rrc.answers import CHOICE, MAX_ANSWERS, Ranking
 from rrc.feedback import KINDS
+from rrc.kinds import kind_spec
 from rrc.selection.batch import QueryBatch
 from rrc.selection.kernels import (
     answer_remaining_counts,
@@ -260,7 +261,7 @@ class HardVolumeRemoval(ScorerBase):
         if batch.model != CHOICE:  # another answer model: its constraint limit, answer by answer
             consistent = batch.log_probabilities(values, np.inf) > -np.inf
             remaining = answer_remaining_counts(consistent, worst)
-        elif batch.kind == "improvement":
+        elif kind_spec(batch.kind).answered_as_pair:
             improved = np.asarray(self.improvement(batch, values))[:, batch.robots]
             remaining = improvement_remaining_counts(values, batch.robots, improved)
         elif batch.pair_candidates is not None:
@@ -284,7 +285,7 @@ class _SoftScorer(ScorerBase):
         self.min_weight = float(min_weight)
 
     def _check(self, batch: QueryBatch) -> None:
-        if batch.kind == "improvement" and batch.model == CHOICE:
+        if kind_spec(batch.kind).answered_as_pair and batch.model == CHOICE:
             raise ValueError(
                 f"{self.name}: improvement queries are not scored softly (their answer's "
                 "choice set {xi_improved, xi_R} exists only once answered); allowed: "
