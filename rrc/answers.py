@@ -45,6 +45,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from scipy.special import log_expit
 
+from rrc._checks import check_integer, is_integer
 from rrc.choice import TIE_TOLERANCE, log_choice_probabilities
 
 __all__ = ["AnswerModel", "Choice", "Ranking", "Ordinal", "Indifferent", "Scale", "Grouped",
@@ -108,12 +109,6 @@ CHOICE = Choice()
 """Eq. 1, the answer model of every kind of Table 1."""
 
 
-def _positive_int(value, name: str, least: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < least:
-        raise ValueError(f"{name}: got {value!r}; allowed: an integer >= {least}")
-    return int(value)
-
-
 @functools.lru_cache(maxsize=64)
 def _orderings(n_choices: int, depth: int) -> np.ndarray:
     count = math.perm(n_choices, depth)
@@ -150,7 +145,7 @@ class Ranking:
     name = "ranking"
 
     def __init__(self, depth: int | None = None):
-        self.depth = None if depth is None else _positive_int(depth, "depth")
+        self.depth = None if depth is None else check_integer(depth, "depth", 1)
 
     def places(self, n_choices: int) -> int:
         depth = max(1, n_choices - 1) if self.depth is None else self.depth
@@ -289,7 +284,8 @@ def _interval_log_probabilities(z: np.ndarray, thresholds: np.ndarray, beta) -> 
                          "to 1 only at beta >= 0)")
     if np.isinf(beta).any():
         if not np.isinf(beta).all():
-            raise ValueError("beta: a rating's beta must be >= 0, all finite or all +inf")
+            raise ValueError("beta: got finite and +inf values together; allowed: a rating's "
+                             "beta >= 0, all finite or all +inf")
         return _interval_limit(z, thresholds)
     gaps = beta[..., None] * (z[..., None] - thresholds)  # [..., K - 1], non-increasing in k
     above = log_expit(gaps)  # log P(z beyond threshold k)
@@ -599,7 +595,7 @@ class Grouped:
     @classmethod
     def first_or_rest(cls, n_choices: int) -> Grouped:
         """Two answers: the first choice, or one of the others."""
-        n_choices = _positive_int(n_choices, "n_choices", least=2)
+        n_choices = check_integer(n_choices, "n_choices", 2)
         return cls([[0], list(range(1, n_choices))])
 
     def n_answers(self, n_choices: int) -> int:
@@ -799,8 +795,7 @@ def answer_log_probability(model: AnswerModel, values: np.ndarray, beta,
 def _check_output(model, shape: tuple, beta, out) -> None:
     name = type(model).__name__
     n_answers = model.n_answers(shape[-1])
-    if isinstance(n_answers, bool) or not isinstance(n_answers, int | np.integer) or (
-            n_answers < 1):
+    if not is_integer(n_answers) or n_answers < 1:
         raise ValueError(f"model: got {name}, whose n_answers({shape[-1]}) is {n_answers!r}; "
                          "allowed: an integer >= 1")
     expected = np.broadcast_shapes(shape[:-1], np.shape(beta)) + (int(n_answers),)

@@ -36,6 +36,7 @@ import numpy as np
 from scipy.special import logsumexp
 
 from rrc import metrics
+from rrc._checks import is_integer
 from rrc.answers import answer_log_probability
 from rrc.feedback import Feedback
 
@@ -45,9 +46,10 @@ _NORMALIZATION_TOLERANCE = 1e-9
 def _as_log_vector(log_values: np.ndarray, name: str) -> np.ndarray:
     log_values = np.asarray(log_values, dtype=float)
     if log_values.ndim != 1 or log_values.size == 0:
-        raise ValueError(f"{name} must be a non-empty 1-D array (reward,); got {log_values.shape}")
+        raise ValueError(f"{name}: got shape {log_values.shape}; allowed: a non-empty 1-D array "
+                         "(reward,)")
     if np.isnan(log_values).any() or (log_values == np.inf).any():
-        raise ValueError(f"{name} must be finite or -inf (zero mass); got nan or +inf")
+        raise ValueError(f"{name}: got nan or +inf; allowed: finite or -inf (zero mass)")
     return log_values
 
 
@@ -118,7 +120,7 @@ def _read_only_rewards(rewards: Any, n: int, owner: str) -> np.ndarray | None:
 
 def _space(rewards: Any) -> tuple[int, np.ndarray | None]:
     """``(n, rewards)`` from a rewards array (reward, feature) or a count n (no vectors)."""
-    if isinstance(rewards, int | np.integer) and not isinstance(rewards, bool):
+    if is_integer(rewards):
         if rewards < 1:
             raise ValueError(f"rewards: got {rewards!r}; allowed: an integer >= 1 or a "
                              "(reward, feature) array")
@@ -258,8 +260,8 @@ class Belief:
         total = logsumexp(log_weights)
         if not abs(total) <= _NORMALIZATION_TOLERANCE:
             raise ValueError(
-                f"log_weights must be normalized (logsumexp = 0); got logsumexp = {total}; "
-                "use Belief.from_log_weights to normalize"
+                f"log_weights: got logsumexp = {total}; allowed: normalized weights "
+                "(logsumexp = 0; Belief.from_log_weights normalizes)"
             )
         object.__setattr__(self, "log_weights", _read_only(log_weights))
         object.__setattr__(self, "rewards",
@@ -277,7 +279,7 @@ class Belief:
         """Normalize unnormalized log-weights ``(reward,)`` into a belief."""
         log_weights = _as_log_vector(log_weights, "log_weights")
         if not (log_weights > -np.inf).any():
-            raise ValueError("log_weights must put mass on some reward; got all -inf")
+            raise ValueError("log_weights: got all -inf; allowed: mass on some reward")
         return cls(log_weights - logsumexp(log_weights), rewards)
 
     def __len__(self) -> int:
@@ -318,7 +320,7 @@ class Belief:
         try:
             return Belief(posterior - logsumexp(posterior), self.rewards)
         except ValueError as error:  # the normalisation check of Belief's constructor
-            if not str(error).startswith("log_weights must be normalized"):
+            if not str(error).startswith("log_weights: got logsumexp"):
                 raise
             raise ValueError(
                 f"log_likelihood: got at most {log_likelihood.max():.3g} at every reward, too far "
@@ -373,8 +375,8 @@ class Belief:
         quantity = np.asarray(quantity, dtype=float)
         if quantity.shape[:1] != self.log_weights.shape:
             raise ValueError(
-                f"quantity's first axis must be the reward axis ({len(self)}); "
-                f"got shape {quantity.shape}"
+                f"quantity: got shape {quantity.shape}; allowed: the reward axis "
+                f"({len(self)}) first"
             )
         has_mass = self.log_weights > -np.inf
         result = np.tensordot(np.exp(self.log_weights[has_mass]), quantity[has_mass], axes=1)
@@ -417,8 +419,8 @@ class FeasibleSet:
         mask = np.asarray(self.mask)
         if mask.dtype != bool or mask.ndim != 1 or mask.size == 0:
             raise ValueError(
-                f"mask must be a non-empty 1-D boolean array (reward,); got dtype {mask.dtype}, "
-                f"shape {mask.shape}"
+                f"mask: got dtype {mask.dtype}, shape {mask.shape}; allowed: a non-empty 1-D "
+                "boolean array (reward,)"
             )
         if not mask.any():
             raise ValueError("mask: keeps no reward; allowed: a mask with at least one True "

@@ -59,7 +59,7 @@ def _as_values(values: np.ndarray) -> np.ndarray:
     values = np.asarray(values, dtype=float)
     if values.ndim < 1 or values.shape[-1] == 0:
         raise ValueError(
-            f"values must have a non-empty last (choice) axis; got shape {values.shape}"
+            f"values: got shape {values.shape}; allowed: a non-empty last (choice) axis"
         )
     return values
 
@@ -67,7 +67,7 @@ def _as_values(values: np.ndarray) -> np.ndarray:
 def _as_beta(beta: float | np.ndarray, batch_shape: tuple[int, ...]) -> np.ndarray:
     beta = np.asarray(beta, dtype=float)
     if np.isnan(beta).any():
-        raise ValueError("beta must be a number in [-inf, +inf]; got nan")
+        raise ValueError("beta: got nan; allowed: a number in [-inf, +inf]")
     try:
         shape = np.broadcast_shapes(beta.shape, batch_shape)
     except ValueError:
@@ -83,7 +83,7 @@ def _check_block(values: np.ndarray) -> bool:
     if np.isfinite(values).all():
         return True
     if np.isnan(values).any() or (values == np.inf).any():
-        raise ValueError("values must be finite or -inf (unreachable choice); got nan or +inf")
+        raise ValueError("values: got nan or +inf; allowed: finite or -inf (unreachable choice)")
     if not (values > -np.inf).any(axis=-1).all():
         raise ValueError("every row of values needs at least one reachable (> -inf) choice")
     return False
@@ -341,8 +341,8 @@ def _as_choice_values(values: np.ndarray) -> np.ndarray:
     values = np.asarray(values, dtype=float)
     if values.ndim != 1 or values.size == 0 or not np.isfinite(values).all():
         raise ValueError(
-            f"values must be a non-empty 1-D array of finite returns, one per choice; "
-            f"got shape {values.shape}"
+            f"values: got shape {values.shape} (or a value not finite); allowed: a non-empty "
+            "1-D array of finite returns, one per choice"
         )
     return values
 
@@ -392,12 +392,12 @@ def _solve_beta(values: np.ndarray, epsilon: float) -> float:
         # and the maximum-entropy answer is uniform, i.e. beta = 0.
         if epsilon != 0:
             raise ValueError(
-                f"epsilon must be 0 when all values are equal (max - min = 0); got {epsilon}"
+                f"epsilon: got {epsilon}; allowed: 0, as all values are equal (max - min = 0)"
             )
         return 0.0
     if not 0 <= epsilon <= span:
         raise ValueError(
-            f"epsilon must lie in [0, max - min] = [0, {span}]; got {epsilon}"
+            f"epsilon: got {epsilon}; allowed: a number in [0, max - min] = [0, {span}]"
         )
     if epsilon == 0:
         return np.inf
@@ -493,6 +493,6 @@ def beta_from_epsilon(values: np.ndarray, epsilon: float | np.ndarray) -> np.nda
     values = _as_choice_values(values)
     epsilon = np.asarray(epsilon, dtype=float)
     if np.isnan(epsilon).any():
-        raise ValueError("epsilon must be a number in [0, max - min]; got nan")
+        raise ValueError("epsilon: got nan; allowed: a number in [0, max - min]")
     betas = np.array([_solve_beta(values, float(eps)) for eps in epsilon.ravel()])
     return float(betas[0]) if epsilon.ndim == 0 else betas.reshape(epsilon.shape)

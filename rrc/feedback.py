@@ -28,6 +28,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from rrc import answers
+from rrc._checks import check_integer, is_integer
 from rrc.answers import CHOICE, AnswerModel, Grouped, Indifferent, Ordinal, Ranking, Scale, Weighted
 from rrc.kinds import BUILT_IN_KINDS, check_kind_model, kind_spec, known_kinds
 
@@ -247,8 +248,8 @@ class Feedback:
         features = np.array(self.choice_features, dtype=float)
         if features.ndim != 2 or features.shape[0] == 0 or not np.isfinite(features).all():
             raise ValueError(
-                f"{self.kind}: choice_features must be a finite (choice, feature) matrix with at "
-                f"least one choice; got shape {features.shape}"
+                f"{self.kind}: choice_features: got shape {features.shape} (or a value not "
+                "finite); allowed: a finite (choice, feature) matrix with at least one choice"
             )
         features.flags.writeable = False
         object.__setattr__(self, "choice_features", features)
@@ -258,8 +259,7 @@ class Feedback:
             raise TypeError(f"{self.kind}: model: got {type(self.model).__name__}; allowed: an "
                             "answer model (rrc.answers: n_answers, log_probabilities, labels)")
         n_answers = self.model.n_answers(self.n_choices)  # the model takes this many choices
-        if isinstance(n_answers, bool) or not isinstance(n_answers, int | np.integer) or (
-                n_answers < 1):
+        if not is_integer(n_answers) or n_answers < 1:
             raise ValueError(f"{self.kind}: model: got {type(self.model).__name__}, whose "
                              f"n_answers({self.n_choices}) is {n_answers!r}; allowed: an integer "
                              ">= 1")
@@ -288,12 +288,11 @@ class Feedback:
         return tuple(self.model.labels(self.n_choices))
 
     def _checked_answer(self, answer: Any) -> int:
-        if isinstance(answer, bool) or not isinstance(answer, int | np.integer):
-            raise ValueError(f"{self.kind}: answer must be an answer's index; got {answer!r}")
+        if not is_integer(answer):
+            raise ValueError(f"{self.kind}: answer: got {answer!r}; allowed: an answer's index")
         if not 0 <= answer < self.n_answers:
-            raise ValueError(
-                f"{self.kind}: answer {answer} out of range; allowed 0..{self.n_answers - 1}"
-            )
+            raise ValueError(f"{self.kind}: answer: got {answer}; allowed: an answer's index "
+                             f"0..{self.n_answers - 1}")
         return int(answer)
 
     def values(self, rewards: np.ndarray) -> np.ndarray:
@@ -304,8 +303,8 @@ class Feedback:
         rewards = np.asarray(rewards, dtype=float)
         if rewards.ndim not in (1, 2) or rewards.shape[-1] != self.choice_features.shape[1]:
             raise ValueError(
-                f"{self.kind}: rewards must be (reward, {self.choice_features.shape[1]}) "
-                f"or ({self.choice_features.shape[1]},); got shape {rewards.shape}"
+                f"{self.kind}: rewards: got shape {rewards.shape}; allowed: (reward, "
+                f"{self.choice_features.shape[1]}) or ({self.choice_features.shape[1]},)"
             )
         return rewards @ self.choice_features.T
 
@@ -467,7 +466,8 @@ class Feedback:
         proxy_rewards = np.asarray(proxy_rewards, dtype=float)
         if proxy_rewards.ndim != 2:
             raise ValueError(
-                f"proxy_reward: proxy_rewards must be (proxy, feature); got {proxy_rewards.shape}"
+                f"proxy_reward: proxy_rewards: got shape {proxy_rewards.shape}; allowed: "
+                "(proxy, feature)"
             )
         trajectories = [env.optimal_trajectory(proxy) for proxy in proxy_rewards]
         return cls("proxy_reward", _features(env, trajectories), answer, beta)
@@ -495,13 +495,14 @@ class Feedback:
             weights = np.asarray(weights, dtype=float)
             if weights.shape != (len(expected),) or (weights < 0).any() or weights.sum() <= 0:
                 raise ValueError(
-                    "reward_punishment: weights must be non-negative, one per expected "
-                    f"trajectory ({len(expected)}), with a positive sum"
+                    f"reward_punishment: weights: got {weights.tolist()!r:.60}; allowed: "
+                    f"non-negative weights, one per expected trajectory ({len(expected)}), with "
+                    "a positive sum"
                 )
             expected_features = weights @ expected / weights.sum()
         features = np.stack([_features(env, [robot_trajectory])[0], expected_features])
         if sign not in (None, 1, -1):
-            raise ValueError(f"reward_punishment: sign must be +1 or -1; got {sign!r}")
+            raise ValueError(f"reward_punishment: sign: got {sign!r}; allowed: +1 or -1")
         answer = None if sign is None else (0 if sign == 1 else 1)
         return cls("reward_punishment", features, answer, beta, labels=("+1", "-1"))
 
@@ -540,13 +541,8 @@ class Feedback:
         Each segment is scored as a trajectory (``env.trajectory_features(segment)``).
         """
         horizon = len(robot_trajectory)
-        if isinstance(length, bool) or not isinstance(length, int | np.integer) or not (
-            1 <= length <= horizon
-        ):
-            raise ValueError(
-                f"credit_assignment: length must be an integer in 1..{horizon} (the trajectory's "
-                f"length); got {length!r}"
-            )
+        check_integer(length, "credit_assignment: length", 1, horizon,
+                      allowed=f"an integer from 1 to {horizon} (the trajectory's length)")
         segments = [robot_trajectory[start : start + length]
                     for start in range(horizon - length + 1)]
         return cls("credit_assignment", _features(env, segments), answer, beta)
@@ -709,12 +705,9 @@ class Feedback:
         features = _features(env, [composed, *alternatives])
         if population is None:
             return cls(kind, features, 0, beta)
-        if isinstance(population, bool) or not isinstance(population, int | np.integer) or not (
-            len(alternatives) + 1 <= population <= _EXACT_COUNT
-        ):
-            raise ValueError(f"population: got {population!r}; allowed: an integer from "
-                             f"{len(alternatives) + 1} (the composed trajectory and the "
-                             f"{len(alternatives)} alternatives) to 2**53")
+        check_integer(population, "population", len(alternatives) + 1, _EXACT_COUNT,
+                      allowed=f"an integer from {len(alternatives) + 1} (the composed trajectory "
+                      f"and the {len(alternatives)} alternatives) to 2**53")
         weight = (population - 1) / len(alternatives)
         return cls(kind, features, 0, beta,
                    model=Weighted([1.0] + [weight] * len(alternatives)))
@@ -731,7 +724,7 @@ def _ordering_answer(model: Ranking, n_choices: int, ordering, kind: str) -> int
     places = model.places(n_choices)
     given = list(ordering) if isinstance(ordering, Sequence | np.ndarray) else None
     integers = given is not None and all(
-        isinstance(c, int | np.integer) and not isinstance(c, bool | np.bool_) for c in given)
+        is_integer(c) for c in given)
     if given is None or not integers \
             or len(set(map(int, given))) != len(given) \
             or not all(0 <= c < n_choices for c in given) or len(given) not in (places, n_choices):

@@ -24,6 +24,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from rrc._checks import is_integer
 from rrc.answers import model_from_json, model_to_json
 from rrc.feedback import Feedback
 from rrc.kinds import check_kind_model, known_kinds
@@ -214,7 +215,7 @@ def _real(value: Any) -> bool:
 
 
 def _index(value: Any) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)
+    return is_integer(value)
 
 
 def _optional_number(record: Mapping, key: str, least: float | None = None) -> float | None:

@@ -30,6 +30,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+from rrc._checks import check_integer
 from rrc.answers import (
     AnswerModel,
     Choice,
@@ -246,9 +247,8 @@ def register_kind(name: str, models: type | Sequence[type] | None = None,
         if not models or not all(isinstance(m, type) for m in models):
             raise TypeError(f"models: got {models!r}; allowed: answer model classes, or None "
                             "for any answer model")
-    if n_answers is not None and (isinstance(n_answers, bool) or not isinstance(n_answers, int)
-                                  or n_answers < 2):
-        raise ValueError(f"n_answers: got {n_answers!r}; allowed: an integer >= 2, or None")
+    if n_answers is not None:
+        n_answers = check_integer(n_answers, "n_answers", 2, allowed="an integer >= 2, or None")
     if not isinstance(grounding, str):
         raise TypeError(f"grounding: got {grounding!r}; allowed: a string")
     if form is not None and form not in FORMS:

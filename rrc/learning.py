@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rrc._checks import check_integer, check_rng
 from rrc.feedback import Feedback, check_beta
 from rrc.selection.batch import check_query
 from rrc.selection.best import ScoredQuery
@@ -95,9 +96,7 @@ class BoltzmannHuman:
     def __post_init__(self) -> None:
         self.reward = _reward(self.reward)
         self.beta = check_beta(self.beta, negative=True)  # +inf: use RationalHuman
-        if not isinstance(self.rng, np.random.Generator):
-            raise TypeError(f"rng: got {type(self.rng).__name__}; allowed: a "
-                            "numpy.random.Generator (numpy.random.default_rng(seed))")
+        check_rng(self.rng)
 
     def __call__(self, query: Feedback) -> Feedback:
         query = check_query(query, "query", _ONE_QUERY)
@@ -187,10 +186,7 @@ def active_learning(
     >>> [record["kept"] for record in run.records], run.records[1]["score"]
     ([8, 5, 4], -5.0)
     """
-    if isinstance(iterations, bool) or not isinstance(iterations, int | np.integer) or (
-        iterations < 0
-    ):
-        raise ValueError(f"iterations: got {iterations!r}; allowed: an integer >= 0")
+    check_integer(iterations, "iterations", 0)
     for name, part in (("select", select), ("respond", respond)):
         if not callable(part):
             raise TypeError(f"{name}: got {type(part).__name__}; allowed: a callable")

@@ -62,9 +62,9 @@ __all__ = [
 def _check_types(rewards: np.ndarray, types: Sequence) -> np.ndarray:
     rewards = np.asarray(rewards, dtype=float)
     if rewards.ndim != 2:
-        raise ValueError(f"rewards must be a (reward, feature) matrix; got shape {rewards.shape}")
+        raise ValueError(f"rewards: got shape {rewards.shape}; allowed: a (reward, feature) matrix")
     if len(types) == 0:
-        raise ValueError("types must hold at least one feedback type; got none")
+        raise ValueError("types: got none; allowed: at least one feedback type")
     for index, feedback_type in enumerate(types):
         features = np.asarray(feedback_type.choice_features)
         if features.ndim != 2 or features.shape[1] != rewards.shape[1]:
@@ -79,9 +79,9 @@ def _beta0_array(beta0) -> tuple[np.ndarray, bool]:
     """``beta0`` as a 1-D array, and whether the caller gave a grid (keep the leading axis)."""
     beta0_array = np.asarray(beta0, dtype=float)
     if beta0_array.ndim > 1:
-        raise ValueError(f"beta0 must be a float or a 1-D grid; got shape {beta0_array.shape}")
+        raise ValueError(f"beta0: got shape {beta0_array.shape}; allowed: a float or a 1-D grid")
     if beta0_array.size == 0:
-        raise ValueError("beta0 must be a float or a non-empty 1-D grid; got an empty grid")
+        raise ValueError("beta0: got an empty grid; allowed: a float or a non-empty 1-D grid")
     if np.isnan(beta0_array).any():
         raise ValueError("beta0 must not be NaN; allowed: any real value or +-inf")
     return np.atleast_1d(beta0_array), beta0_array.ndim == 1

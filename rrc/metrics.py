@@ -49,7 +49,7 @@ def regret(
     planned_features = np.asarray(planned_features, dtype=float)
     optimal_features = np.asarray(optimal_features, dtype=float)
     if true_reward.ndim != 1:
-        raise ValueError(f"true_reward must be 1-D (feature,); got shape {true_reward.shape}")
+        raise ValueError(f"true_reward: got shape {true_reward.shape}; allowed: 1-D (feature,)")
     if planned_features.shape[-1:] != true_reward.shape or optimal_features.shape[-1:] != (
         true_reward.shape
     ):
@@ -96,8 +96,9 @@ def expected_regret(
     planned_features = np.asarray(planned_features, dtype=float)
     if probabilities.ndim != 1 or planned_features.shape[:1] != probabilities.shape:
         raise ValueError(
-            f"probabilities (reward,) must match planned_features' first axis; got "
-            f"{probabilities.shape} and {planned_features.shape}"
+            f"probabilities, planned_features: got shapes {probabilities.shape} and "
+            f"{planned_features.shape}; allowed: probabilities (reward,) along planned_features' "
+            "first axis"
         )
     per_reward = regret(true_reward, planned_features, optimal_features)
     return np.tensordot(probabilities, per_reward, axes=1)
@@ -124,8 +125,8 @@ def volume(mask: np.ndarray) -> np.ndarray | float:
     mask = np.asarray(mask)
     if mask.dtype != bool or mask.ndim < 1 or mask.shape[-1] == 0:
         raise ValueError(
-            f"mask must be a boolean array with a non-empty reward axis; got dtype {mask.dtype}, "
-            f"shape {mask.shape}"
+            f"mask: got dtype {mask.dtype}, shape {mask.shape}; allowed: a boolean array with a "
+            "non-empty reward axis"
         )
     fraction = mask.mean(axis=-1)
     return float(fraction) if np.ndim(fraction) == 0 else fraction
@@ -196,7 +197,7 @@ def credible_set(probabilities: np.ndarray, mass: float) -> np.ndarray:
     114
     """
     if not 0.0 < mass < 1.0:
-        raise ValueError(f"mass must be in (0, 1); got {mass!r}")
+        raise ValueError(f"mass: got {mass!r}; allowed: a number in (0, 1)")
     probabilities = np.asarray(probabilities, dtype=float)
     order = np.argsort(-probabilities, kind="stable")
     needed = int(np.searchsorted(np.cumsum(probabilities[order]), mass - 1e-12)) + 1

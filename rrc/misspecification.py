@@ -231,7 +231,7 @@ def _check_indices(true_indices, n_rewards: int) -> np.ndarray:
     if indices.ndim != 1 or not np.issubdtype(indices.dtype, np.integer):
         raise ValueError("true_indices: expected a 1-D array of integer reward indices")
     if indices.size and (indices.min() < 0 or indices.max() >= n_rewards):
-        raise ValueError(f"true_indices: indices must lie in [0, {n_rewards}), got {indices}")
+        raise ValueError(f"true_indices: got {indices}; allowed: indices in [0, {n_rewards})")
     return indices
 
 
@@ -435,7 +435,7 @@ def sample_answer_sequences(
         The answer index of every event.
     """
     if n_sequences < 1:
-        raise ValueError(f"n_sequences: must be >= 1, got {n_sequences}")
+        raise ValueError(f"n_sequences: got {n_sequences}; allowed: an integer >= 1")
     if len(answer_frequencies) == 0:
         raise ValueError("answer_frequencies: need at least one feedback event, got none")
     answers = np.empty((n_sequences, len(answer_frequencies)), dtype=np.int64)

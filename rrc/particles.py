@@ -28,9 +28,10 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.special import logsumexp
 
+from rrc._checks import check_count, check_rng
 from rrc.belief import weights_above
 from rrc.feedback import Feedback
-from rrc.reward_space import check_count, check_rng, sphere_samples
+from rrc.reward_space import sphere_samples
 
 __all__ = ["ParticleBelief", "child_generator"]
 

@@ -12,31 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from rrc._checks import check_count, check_integer
+
 GOLDEN_RATIO = (1.0 + np.sqrt(5.0)) / 2.0
-
-
-def check_count(n: int, least: int = 1, name: str = "n") -> int:
-    """``n`` as a count: an integer >= ``least`` (a one-line ValueError naming ``name``).
-
-    Examples
-    --------
-    >>> from rrc.reward_space import check_count
-    >>> check_count(0)
-    Traceback (most recent call last):
-    ...
-    ValueError: n: got 0; allowed: an integer >= 1
-    """
-    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < least:
-        raise ValueError(f"{name}: got {n!r}; allowed: an integer >= {least}")
-    return int(n)
-
-
-def check_rng(rng) -> np.random.Generator:
-    """``rng`` if it is a ``numpy.random.Generator`` (a one-line TypeError otherwise)."""
-    if not isinstance(rng, np.random.Generator):
-        raise TypeError(f"rng: got {type(rng).__name__}; allowed: a numpy.random.Generator "
-                        "(numpy.random.default_rng(seed))")
-    return rng
 
 
 def _from_height_and_azimuth(height: np.ndarray, azimuth: np.ndarray) -> np.ndarray:
@@ -159,11 +137,8 @@ def sphere_samples(n: int, dimension: int, rng: np.random.Generator) -> np.ndarr
     True
     """
     n = check_count(n)
-    if isinstance(dimension, bool) or not isinstance(dimension, int | np.integer) or (
-        dimension < 1
-    ):
-        raise ValueError(f"dimension: got {dimension!r}; allowed: an integer >= 1")
-    points = rng.standard_normal((n, int(dimension)))
+    dimension = check_integer(dimension, "dimension", 1)
+    points = rng.standard_normal((n, dimension))
     norms = np.linalg.norm(points, axis=1, keepdims=True)
     while (norms == 0).any():  # probability zero; redraw rather than divide by it
         redraw = norms[:, 0] == 0

@@ -247,7 +247,8 @@ def test_misuse_is_a_clear_error():
         plan_table("plans")
     scorer = ExpectedRegretReduction(np.eye(2))
     batch = QueryBatch.comparisons(np.eye(3))
-    with pytest.raises(ValueError, match="support\\(belief\\) must come first"):
+    with pytest.raises(ValueError,
+                       match=r"values: got values before support\(belief\); allowed: support"):
         scorer(batch, np.zeros((4, 3)), np.full(4, 0.25))
     with pytest.raises(ValueError, match="plans: 2 features; allowed: 3"):
         scorer.support(Belief.uniform(fibonacci_sphere(10)))

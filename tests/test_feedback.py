@@ -258,14 +258,15 @@ def test_sample_answer_is_rational_at_infinite_beta_and_seeded():
     [
         (lambda: Feedback("wish", np.ones((2, 3))), "unknown feedback kind"),
         (lambda: Feedback("custom", np.ones(3)), "matrix"),
-        (lambda: Feedback("custom", np.ones((2, 3)), answer=2), "out of range"),
+        (lambda: Feedback("custom", np.ones((2, 3)), answer=2),
+         "answer: got 2; allowed: an answer's index 0..1"),
         (lambda: Feedback("custom", np.ones((2, 3)), answer=1.0), "an answer's index"),
         (lambda: Feedback("custom", np.ones((2, 3)), beta=np.nan), "beta"),
         (lambda: Feedback.comparison(ENV, [(0, 1, 2, 3)]), "at least 2"),
         (lambda: Feedback.language(ENV, []), "at least one choice"),
         (lambda: Feedback("custom", np.ones((2, 3))).log_likelihood(REWARDS), "no answer"),
         (lambda: Feedback("custom", np.ones((2, 3)), answer=0).values(np.ones((4, 2))),
-         "rewards must be"),
+         "rewards: got shape"),
     ],
 )
 def test_bad_input_is_a_clear_error(build, message):

@@ -86,7 +86,7 @@ def test_off_stops_and_holds_the_cell_to_the_end(env):
     np.testing.assert_array_equal(off.choice_features,
                                   [colour(1) + 2 * colour(2), FEATURES["A"]])
     assert off.labels == ("off", "continue")
-    with pytest.raises(ValueError, match="stop time"):
+    with pytest.raises(ValueError, match="off: time: got .*; allowed: a stop time"):
         env.stopped(walk("A"), 4)
 
 

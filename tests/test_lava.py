@@ -36,7 +36,7 @@ def test_layout_parsing_finds_start_goal_and_lava():
         (["S.X", "..G"], 3, "unknown map symbols"),
         (["S..", "..."], 3, "exactly one 'G'"),
         (["SS.", "..G"], 3, "exactly one 'S'"),
-        (["S..", "..G"], 0, "horizon must be"),
+        (["S..", "..G"], 0, "horizon: got 0; allowed"),
     ],
 )
 def test_bad_layouts_raise_a_clear_error(rows, horizon, message):
@@ -63,7 +63,8 @@ def test_features_count_lava_steps_and_final_progress():
         lava.trajectory_features(layout, np.array([[0, 0], [0, 1]] * 4))
     with pytest.raises(ValueError, match="one cell at a time"):
         lava.trajectory_features(layout, np.array([[0, 0], [0, 2]]))
-    with pytest.raises(ValueError, match="begin at the start"):
+    with pytest.raises(ValueError, match=r"path: got a path from \(0, 1\); allowed: a path "
+                                         r"from the start \(0, 0\)"):
         lava.trajectory_features(layout, np.array([[0, 1]]))
 
 
@@ -160,7 +161,7 @@ def test_held_out_layouts_separate_lava_averse_rewards():
 
 
 def test_planning_rejects_rewards_of_the_wrong_shape():
-    with pytest.raises(ValueError, match=r"shape \(reward, 2\)"):
+    with pytest.raises(ValueError, match=r"rewards: got shape \(3, 3\); allowed: \(reward, 2\)"):
         lava.plan(lava.held_out_layouts()[0], np.ones((3, 3)))
 
 

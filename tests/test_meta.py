@@ -203,16 +203,16 @@ def test_constraint_limit_within_a_type():
 @pytest.mark.parametrize(
     ("call", "message"),
     [
-        (lambda t: meta.type_values(np.ones(3), t), "rewards must be"),
+        (lambda t: meta.type_values(np.ones(3), t), "rewards: got shape"),
         (lambda t: meta.type_values(np.ones((4, 3)), t), "choice_features has shape"),
         (lambda t: meta.type_values(REWARDS, []), "at least one feedback type"),
-        (lambda t: meta.type_log_probabilities(REWARDS, t, np.ones((2, 2))), "beta0 must be"),
+        (lambda t: meta.type_log_probabilities(REWARDS, t, np.ones((2, 2))), "beta0: got shape"),
         (lambda t: meta.type_log_probabilities(REWARDS, t, np.nan), "NaN"),
         (lambda t: meta.type_log_probabilities(REWARDS, t, []), "empty grid"),
         (lambda t: meta.naive_log_likelihood(REWARDS, t, 2, 0), "type_index 2"),
         (lambda t: meta.metareasoning_log_likelihood(REWARDS, t, 0, 5, 1.0), "answer 5"),
         (lambda t: meta.posterior_log_weights(np.zeros((36, 2)), np.zeros(3)), "log_prior"),
-        (lambda t: Feedback("off", np.zeros(3)), "choice_features must be"),
+        (lambda t: Feedback("off", np.zeros(3)), "choice_features: got shape"),
         (lambda t: Feedback("off", np.zeros((2, 2)), labels=("a",)), "labels"),
     ],
 )

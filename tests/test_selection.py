@@ -208,9 +208,9 @@ def test_random_scorer_is_seeded_and_picks_informative_queries():
 
 
 def test_a_batch_rejects_choices_outside_its_groundings():
-    with pytest.raises(ValueError, match="choices must be"):
+    with pytest.raises(ValueError, match="choices: got shape"):
         QueryBatch("comparison", np.array([[0, 5]]), groundings=np.eye(3))
-    with pytest.raises(ValueError, match="groundings must be"):
+    with pytest.raises(ValueError, match="groundings: got shape"):
         QueryBatch("comparison", np.array([[0, 1]]), groundings=np.ones(3))
     with pytest.raises(ValueError, match="unknown feedback kind"):
         QueryBatch("nod", np.array([[0, 1]]), groundings=np.eye(3))

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rrc._checks import check_count
 from rrc.envs.arm_features import (
     N_FEATURES,
     ArmEnvironment,
@@ -60,8 +61,7 @@ def pool_design(n: int) -> np.ndarray:
     thetas : array (n, 3)
         Unit cost weights (efficiency, table, human), every coordinate >= 0.
     """
-    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
-        raise ValueError(f"n: {n!r}; allowed: an integer >= 1")
+    n = check_count(n)
     index = np.arange(n)
     height = np.mod(0.5 + index / PLASTIC_NUMBER, 1.0)
     azimuth = np.mod(0.5 + index / PLASTIC_NUMBER**2, 1.0) * (np.pi / 2.0)

@@ -52,6 +52,7 @@ from functools import cached_property
 
 import numpy as np
 
+from rrc._checks import check_integer
 from rrc.envs.planning import TrajectoryLibrary, Walk
 from rrc.feedback import Feedback
 from rrc.kinds import gridworld_kinds, kind_spec
@@ -108,8 +109,7 @@ class GridFeedbackEnvironment:
         for name, value, least in (("n_corrections", n_corrections, 2),
                                    ("segment_length", segment_length, 1),
                                    ("n_ranked", n_ranked, 2)):
-            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < least:
-                raise ValueError(f"{name}: got {value!r}; allowed: an integer >= {least}")
+            check_integer(value, name, least)
         self.library = library
         self.n_corrections = int(n_corrections)
         self.segment_length = int(segment_length)
@@ -144,7 +144,7 @@ class GridFeedbackEnvironment:
 
     def stopped(self, trajectory: Walk, time: int) -> Walk:
         if not 0 <= time <= len(trajectory):
-            raise ValueError(f"off: stop time must be in 0..{len(trajectory)}; got {time}")
+            raise ValueError(f"off: time: got {time}; allowed: a stop time in 0..{len(trajectory)}")
         held = trajectory.cells[time]
         return Walk(trajectory.cells[: time + 1] + (held,) * (len(trajectory) - time))
 

@@ -28,6 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rrc._checks import check_integer
+
 N_FEATURES = 3
 
 
@@ -75,9 +77,9 @@ def colour_field(height: int, width: int, smoothness: float, rng: np.random.Gene
     rng : numpy.random.Generator
     """
     if height < 2 or width < 2:
-        raise ValueError(f"grid size must be at least 2x2, got {height}x{width}")
+        raise ValueError(f"height, width: got {height}x{width}; allowed: at least 2x2")
     if smoothness < 0:
-        raise ValueError(f"smoothness must be >= 0, got {smoothness}")
+        raise ValueError(f"smoothness: got {smoothness}; allowed: a number >= 0")
     from scipy.ndimage import gaussian_filter  # here: `import rrc` does not load scipy.ndimage
 
     noise = rng.standard_normal((height, width, N_FEATURES))
@@ -99,9 +101,9 @@ def colour_regions(height: int, width: int, n_regions: int, rng: np.random.Gener
     rng : numpy.random.Generator
     """
     if height < 2 or width < 2:
-        raise ValueError(f"grid size must be at least 2x2, got {height}x{width}")
+        raise ValueError(f"height, width: got {height}x{width}; allowed: at least 2x2")
     if n_regions < 1:
-        raise ValueError(f"n_regions must be >= 1, got {n_regions}")
+        raise ValueError(f"n_regions: got {n_regions}; allowed: an integer >= 1")
     centres = rng.uniform(0.0, [height, width], size=(n_regions, 2))
     palette = rng.uniform(size=(n_regions, N_FEATURES))
     rows, columns = np.mgrid[0:height, 0:width]
@@ -125,7 +127,7 @@ def sample_start_goal_pairs(
         Flat start and goal cells.
     """
     if n_pairs < 1:
-        raise ValueError(f"n_pairs must be >= 1, got {n_pairs}")
+        raise ValueError(f"n_pairs: got {n_pairs}; allowed: an integer >= 1")
     rows, columns = np.divmod(np.arange(height * width), width)
     distance = np.abs(rows[:, None] - rows[None, :]) + np.abs(columns[:, None] - columns[None, :])
     starts, goals = np.nonzero(distance >= min_distance)
@@ -160,14 +162,9 @@ def make_gridworld(
     elif colouring == "smooth":
         colours = colour_field(height, width, smoothness, rng)
     else:
-        raise ValueError(f"colouring must be one of {', '.join(COLOURINGS)}; got {colouring!r}")
+        raise ValueError(f"colouring: got {colouring!r}; allowed: one of {', '.join(COLOURINGS)}")
     pairs = sample_start_goal_pairs(height, width, n_pairs, min_pair_distance, rng)
     return GridWorld(name=name, colours=colours, start_goal_pairs=pairs)
-
-
-def _integer(value, name: str, least: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < least:
-        raise ValueError(f"{name}: got {value!r}; allowed: an integer >= {least}")
 
 
 def _gap_counts(length: int) -> np.ndarray:
@@ -214,7 +211,7 @@ def check_gridworlds(*, n_train: int, n_test: int, height: int, width: int, n_pa
                                ("height", height, 2), ("width", width, 2),
                                ("n_pairs", n_pairs, 1), ("min_pair_distance", min_pair_distance, 0),
                                ("n_regions", n_regions, 1), ("seed", seed, 0)):
-        _integer(value, name, least)
+        check_integer(value, name, least)
     if colouring not in COLOURINGS:
         raise ValueError(f"colouring: got {colouring!r}; allowed: one of {', '.join(COLOURINGS)}")
     if isinstance(smoothness, bool) or not isinstance(smoothness, int | float | np.floating) or (

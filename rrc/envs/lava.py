@@ -112,10 +112,12 @@ def layout_from_rows(
         a goal_scale that is not a positive number.
     """
     if isinstance(goal_scale, bool) or not np.isfinite(goal_scale) or goal_scale <= 0:
-        raise ValueError(f"layout {name!r}: goal_scale must be a positive number; got "
-                         f"{goal_scale!r}")
+        raise ValueError(f"layout {name!r}: goal_scale: got {goal_scale!r}; allowed: a positive "
+                         "number")
     if len(rows) == 0 or len({len(row) for row in rows}) != 1 or len(rows[0]) == 0:
-        raise ValueError(f"layout {name!r}: rows must be non-empty strings of equal length")
+        raise ValueError(f"layout {name!r}: rows: got {len(rows)} rows of lengths "
+                         f"{sorted({len(row) for row in rows})}; allowed: non-empty strings of "
+                         "equal length")
     grid = np.array([list(row) for row in rows])
     unknown = set(np.unique(grid)) - set(_MAP_SYMBOLS)
     if unknown:
@@ -127,11 +129,12 @@ def layout_from_rows(
         if (grid == symbol).sum() != 1:
             raise ValueError(f"layout {name!r}: the map needs exactly one {symbol!r}")
     if isinstance(horizon, bool) or int(horizon) != horizon or horizon < 1:
-        raise ValueError(f"layout {name!r}: horizon must be an integer >= 1; got {horizon!r}")
+        raise ValueError(f"layout {name!r}: horizon: got {horizon!r}; allowed: an integer >= 1")
     start = _cell(np.argwhere(grid == "S")[0])
     goal = _cell(np.argwhere(grid == "G")[0])
     if start == goal:
-        raise ValueError(f"layout {name!r}: start and goal must differ")
+        raise ValueError(f"layout {name!r}: goal: got the start's cell; allowed: a goal apart from "
+                         "the start")
     lava = grid == "L"
     lava.setflags(write=False)
     return LavaLayout(name=name, lava=lava, start=start, goal=goal, horizon=int(horizon),
@@ -152,7 +155,8 @@ def path_from_waypoints(waypoints: Sequence[Sequence[int]]) -> np.ndarray:
     """
     points = np.asarray(waypoints, dtype=int)
     if points.ndim != 2 or points.shape[1] != 2 or len(points) == 0:
-        raise ValueError(f"waypoints must be a list of (row, col) pairs; got shape {points.shape}")
+        raise ValueError(f"waypoints: got shape {points.shape}; allowed: a list of (row, col) "
+                         "pairs")
     cells = [points[0]]
     for here, there in zip(points[:-1], points[1:], strict=True):
         if here[0] != there[0] and here[1] != there[1]:
@@ -175,19 +179,22 @@ def _cell(row_column: np.ndarray) -> tuple[int, int]:
 def _check_path(layout: LavaLayout, path: np.ndarray) -> np.ndarray:
     path = np.asarray(path, dtype=int)
     if path.ndim != 2 or path.shape[1] != 2 or len(path) == 0:
-        raise ValueError(f"a path must be a (step, 2) array of cells; got shape {path.shape}")
+        raise ValueError(f"path: got shape {path.shape}; allowed: a (step, 2) array of cells")
     inside = (path >= 0).all() and (path < np.array(layout.shape)).all()
     if not inside:
         raise ValueError(f"layout {layout.name!r}: path leaves the {layout.shape} grid")
     if tuple(path[0]) != layout.start:
-        raise ValueError(f"layout {layout.name!r}: a path must begin at the start {layout.start}")
+        raise ValueError(f"layout {layout.name!r}: path: got a path from "
+                         f"{tuple(map(int, path[0]))}; allowed: a path from the start "
+                         f"{layout.start}")
     if len(path) - 1 > layout.horizon:
         raise ValueError(
             f"layout {layout.name!r}: a path of {len(path) - 1} steps exceeds the horizon "
             f"{layout.horizon}"
         )
     if (np.abs(np.diff(path, axis=0)).sum(axis=1) > 1).any():
-        raise ValueError(f"layout {layout.name!r}: a path must move one cell at a time")
+        raise ValueError(f"layout {layout.name!r}: path: got a jump; allowed: moves of one cell at "
+                         "a time")
     return path
 
 
@@ -362,12 +369,12 @@ def random_scene(
         On sizes too small for the construction or more corrections than the grid offers.
     """
     if isinstance(n_corrections, bool) or int(n_corrections) != n_corrections or n_corrections < 1:
-        raise ValueError(f"n_corrections must be an integer >= 1; got {n_corrections!r}")
+        raise ValueError(f"n_corrections: got {n_corrections!r}; allowed: an integer >= 1")
     if rows[0] < 3 or rows[1] < rows[0] or cols[0] < 6 or cols[1] < cols[0]:
-        raise ValueError(f"random_scene: rows {rows} and cols {cols} must be (low, high) with "
-                         "at least 3 rows and 6 columns; allowed: e.g. rows=(5, 7), cols=(7, 9)")
+        raise ValueError(f"random_scene: rows, cols: got {rows} and {cols}; allowed: (low, high) "
+                         "with at least 3 rows and 6 columns, e.g. rows=(5, 7), cols=(7, 9)")
     if not 0.0 <= spur_probability <= 1.0:
-        raise ValueError(f"spur_probability must lie in [0, 1]; got {spur_probability!r}")
+        raise ValueError(f"spur_probability: got {spur_probability!r}; allowed: a number in [0, 1]")
     n_rows = int(rng.integers(rows[0], rows[1] + 1))
     n_cols = int(rng.integers(cols[0], cols[1] + 1))
     r0 = int(rng.integers(1, n_rows - 1))
@@ -453,7 +460,7 @@ def plan(layout: LavaLayout, rewards: np.ndarray) -> tuple[np.ndarray, np.ndarra
     """
     rewards = np.asarray(rewards, dtype=float)
     if rewards.ndim != 2 or rewards.shape[1] != len(FEATURES):
-        raise ValueError(f"rewards must have shape (reward, 2); got {rewards.shape}")
+        raise ValueError(f"rewards: got shape {rewards.shape}; allowed: (reward, 2)")
     next_cell = _transitions(layout)
     lava = layout.lava.ravel().astype(float)
     goal_weight, lava_weight = rewards[:, :1], rewards[:, 1:]

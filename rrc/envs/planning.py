@@ -222,7 +222,7 @@ def rollouts(
         Flat cells visited, ``-1`` after arrival.
     """
     if noise_scale < 0:
-        raise ValueError(f"noise_scale must be >= 0, got {noise_scale}")
+        raise ValueError(f"noise_scale: got {noise_scale}; allowed: a number >= 0")
     horizon, n_rewards = values.shape[0] - 1, values.shape[2]
     if noise_scale > 0 and noise is None and rng is None:
         raise ValueError("rng: got None; allowed: a numpy.random.Generator (or noise) when "
@@ -464,7 +464,7 @@ def trajectory_library(
     True
     """
     if detour < 0 or n_noisy < 0:
-        raise ValueError(f"detour and n_noisy must be >= 0; got {detour} and {n_noisy}")
+        raise ValueError(f"detour, n_noisy: got {detour} and {n_noisy}; allowed: integers >= 0")
     start, goal = (int(cell) for cell in world.start_goal_pairs[pair])
     horizon = manhattan(world, start, goal) + detour
     region, region_start, region_goal = reachable_region(world, start, goal, horizon)

@@ -17,6 +17,7 @@ from itertools import combinations
 import numpy as np
 
 from rrc import answers
+from rrc._checks import check_integer
 from rrc.answers import CHOICE, AnswerModel
 from rrc.feedback import Feedback, check_beta
 from rrc.kinds import check_kind_model, kind_spec, known_kinds
@@ -92,16 +93,17 @@ class QueryBatch:
         groundings = np.asarray(self.groundings, dtype=float)
         if groundings.ndim != 2 or not np.isfinite(groundings).all():
             raise ValueError(
-                f"{self.kind} batch: groundings must be a finite (grounding, feature) matrix; got "
-                f"shape {groundings.shape}"
+                f"{self.kind} batch: groundings: got shape {groundings.shape} (or a value not "
+                "finite); allowed: a finite (grounding, feature) matrix"
             )
         choices = np.asarray(self.choices)
         if choices.ndim != 2 or choices.shape[1] == 0 or choices.dtype.kind not in "iu" or (
             choices.size and (choices.min() < 0 or choices.max() >= len(groundings))
         ):
             raise ValueError(
-                f"{self.kind} batch: choices must be an integer (query, choice) array indexing "
-                f"the {len(groundings)} groundings; got shape {choices.shape}"
+                f"{self.kind} batch: choices: got shape {choices.shape}, dtype {choices.dtype}; "
+                f"allowed: an integer (query, choice) array indexing the {len(groundings)} "
+                "groundings"
             )
         object.__setattr__(self, "groundings", groundings)
         object.__setattr__(self, "choices", choices.astype(np.intp))
@@ -171,8 +173,7 @@ class QueryBatch:
         groundings = np.asarray(groundings, dtype=float)
         candidates = np.arange(len(groundings)) if candidates is None else _check_indices(
             candidates, len(groundings), "candidates")
-        if isinstance(size, bool) or not isinstance(size, int | np.integer) or size < 2:
-            raise ValueError(f"size: got {size!r}; allowed: an integer >= 2")
+        size = check_integer(size, "size", 2)
         if size == 2:
             first, second = pair_indices(len(candidates))
             choices = np.stack([candidates[first], candidates[second]], axis=1)

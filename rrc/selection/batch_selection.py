@@ -50,6 +50,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from rrc import answers
+from rrc._checks import check_integer
 from rrc.selection.best import (
     ScoredQuery,
     _batches,
@@ -200,18 +201,14 @@ class _Selection:
 
 
 def _check_arguments(k, method, diversity, max_combinations) -> None:
-    if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 1:
-        raise ValueError(f"k: got {k!r}; allowed: an integer >= 1")
+    check_integer(k, "k", 1)
     if method not in SELECTION_METHODS:
         raise ValueError(f"method: got {method!r}; allowed: {', '.join(SELECTION_METHODS)}")
     if isinstance(diversity, bool) or not (isinstance(diversity, numbers.Real)
                                            and np.isfinite(float(diversity))
                                            and float(diversity) >= 0):
         raise ValueError(f"diversity: got {diversity!r}; allowed: a finite number >= 0")
-    if isinstance(max_combinations, bool) or not isinstance(max_combinations, int) or (
-        max_combinations < 1
-    ):
-        raise ValueError(f"max_combinations: got {max_combinations!r}; allowed: an integer >= 1")
+    check_integer(max_combinations, "max_combinations", 1)
 
 
 def _all_bases(selection: _Selection) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -370,8 +367,7 @@ def best_queries(
         raise ValueError("candidates: got none; allowed: at least one Feedback or QueryBatch")
     if method == "dpp":
         size = max(10 * k, 50) if pool is None else pool
-        if isinstance(size, bool) or not isinstance(size, int) or size < k:
-            raise ValueError(f"pool: got {pool!r}; allowed: an integer >= k ({k})")
+        size = check_integer(size, "pool", k, allowed=f"an integer >= k ({k})")
         if temperature is not None and (
                 isinstance(temperature, bool) or not isinstance(temperature, numbers.Real)
                 or not (np.isfinite(temperature) and temperature > 0)):

@@ -28,6 +28,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from rrc._checks import check_integer
 from rrc.selection.batch import QueryBatch
 from rrc.selection.kernels import optimal_indicator
 
@@ -94,10 +95,7 @@ def comparison_candidates(
     >>> comparison_candidates(values, 2).tolist()          # optimal once each: 1 and 2
     [1, 2]
     """
-    if isinstance(max_candidates, bool) or not isinstance(max_candidates, int | np.integer) or (
-        max_candidates < 2
-    ):
-        raise ValueError(f"max_candidates: got {max_candidates!r}; allowed: an integer >= 2")
+    check_integer(max_candidates, "max_candidates", 2)
     if pool is None:
         popularity = optimal_indicator(values).sum(axis=0)
     else:

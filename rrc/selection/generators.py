@@ -52,8 +52,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from rrc._checks import check_count, check_rng
 from rrc.feedback import Feedback, check_beta
-from rrc.reward_space import check_count, check_rng
 from rrc.selection.batch import QueryBatch
 from rrc.selection.candidates import candidate_queries
 

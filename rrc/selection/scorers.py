@@ -108,6 +108,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from rrc._checks import check_integer
 from rrc.answers import CHOICE, MAX_ANSWERS, Ranking
 from rrc.feedback import KINDS
 from rrc.kinds import kind_spec
@@ -328,8 +329,7 @@ class InformationGain(_SoftScorer):
         if rng is not None and not isinstance(rng, np.random.Generator):
             raise TypeError(f"rng: got {type(rng).__name__}; allowed: a numpy.random.Generator, "
                             "or None")
-        if isinstance(samples, bool) or not isinstance(samples, int | np.integer) or samples < 1:
-            raise ValueError(f"samples: got {samples!r}; allowed: an integer >= 1")
+        check_integer(samples, "samples", 1)
         self.rng, self.samples = rng, int(samples)
 
     def __call__(self, batch: QueryBatch, values: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -462,8 +462,9 @@ class _PlanScorer(_SoftScorer):
 
     def _values_for(self, values: np.ndarray) -> np.ndarray:
         if self._plan_values is None or len(self._plan_values) != len(values):
-            raise ValueError(f"{self.name}: support(belief) must come first, with the belief "
-                             "whose kept rewards the values are of (best_query calls it)")
+            raise ValueError(f"{self.name}: values: got values before support(belief); allowed: "
+                             "support(belief) first, with the belief whose kept rewards the "
+                             "values are of (best_query calls it)")
         return self._plan_values
 
     def __repr__(self) -> str:
