@@ -334,7 +334,7 @@ class Feedback:
 
         An improvement query of more than two choices (every candidate improvement, then the
         robot's trajectory last: :meth:`rrc.selection.QueryBatch.improvements`; a kind whose
-        spec is :attr:`rrc.kinds.KindSpec.answered_as_pair`) becomes the feedback of Table 1,
+        spec is ``answered_as_pair``, :class:`rrc.kinds.KindSpec`) becomes the feedback of Table 1,
         ``C = {xi_improved, xi_R}`` with answer 0.
         """
         answer = self._checked_answer(answer)

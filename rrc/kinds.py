@@ -59,7 +59,7 @@ class KindSpec:
     Attributes
     ----------
     name : str
-        The kind's name, :attr:`rrc.feedback.Feedback.kind`.
+        The kind's name, a :class:`rrc.feedback.Feedback`'s ``kind``.
     models : tuple of type, or None
         The answer model classes it takes (None: any answer model).
     n_answers : int or None
@@ -184,8 +184,8 @@ def kinds_where(test: Callable[[KindSpec], bool]) -> tuple[str, ...]:
 
 def gridworld_kinds() -> tuple[str, ...]:
     """The kinds a gridworld query set grounds, in the order its candidates are built."""
-    grounded = [spec for spec in _SPECS.values() if spec.gridworld is not None]
-    return tuple(spec.name for spec in sorted(grounded, key=lambda spec: spec.gridworld))
+    places = {spec.gridworld: spec.name for spec in _SPECS.values() if spec.gridworld is not None}
+    return tuple(places[place] for place in sorted(places))
 
 
 def kind_models(kind: str) -> tuple[type, ...] | None:

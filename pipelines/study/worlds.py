@@ -28,9 +28,11 @@ from rrc.envs import lava
 from rrc.envs.grid_feedback import GridFeedbackEnvironment
 from rrc.envs.planning import Walk
 from rrc.feedback import Feedback
+from rrc.kinds import kinds_where
 
-WALK_KINDS = ("demonstration", "correction")
-"""The kinds a person answers by drawing a path (the others by picking a choice)."""
+WALK_KINDS = kinds_where(lambda spec: spec.form == "draw")
+"""The kinds a person answers by drawing a path (the others by picking a choice): the kinds
+whose study form is ``draw`` (:class:`rrc.kinds.KindSpec`)."""
 FEATURE_TOLERANCE = 1e-9
 
 SENTENCES = {

@@ -62,7 +62,7 @@ __all__ = ["GROUNDED_KINDS", "GridFeedbackEnvironment"]
 
 GROUNDED_KINDS = gridworld_kinds()
 """The kinds a query set grounds (D-21; beyond Table 1, D-29), in the order candidates are
-built: those of :mod:`rrc.kinds` with a :attr:`rrc.kinds.KindSpec.gridworld` place."""
+built: those of :mod:`rrc.kinds` with a ``gridworld`` place in :class:`rrc.kinds.KindSpec`."""
 
 
 class GridFeedbackEnvironment:
