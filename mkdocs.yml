@@ -64,6 +64,9 @@ nav:
   - Concepts: concepts.md
   - "Tutorial: your own problem": tutorial.md
   - How-to:
+      - Ask for rankings, ratings and other answers: howto/ask-other-answers.md
+      - Generate candidates and ask in batches: howto/generate-candidates-and-batches.md
+      - Save and read feedback: howto/save-and-read-feedback.md
       - Add a feedback kind: howto/add-a-feedback-kind.md
       - Add a scorer: howto/add-a-scorer.md
       - Add an environment: howto/add-an-environment.md

@@ -111,3 +111,49 @@ def test_the_report_shows_every_committed_figure():
     report = (DOCS / "report-claims.md").read_text(encoding="utf-8")
     for figure in sorted((DOCS / "figures").glob("*.png")):
         assert f"](figures/{figure.name})" in report, f"{figure.name}: run `make gallery`"
+
+
+# The guide (concepts, tutorial, how-tos) shows, in code a test runs, every kind beyond Table 1
+# and what the library does besides Table 1's kinds. A name counts when it is in a Python block
+# of a guide page, or in the file such a block includes (run by the tests above).
+GUIDE = [DOCS / "concepts.md", DOCS / "tutorial.md", *sorted((DOCS / "howto").glob("*.md"))]
+BEYOND_TABLE_1_TOPICS = {
+    "custom likelihoods": ["register_model", "register_kind", "log_probabilities"],
+    "candidate generators": ["SampledCandidates", "FixedCandidates", "OptimizedCandidates"],
+    "batches": ["QueryBatch", "best_queries", "batch_information_gain"],
+    "the feedback file": ["write_feedback", "read_feedback", "FEEDBACK_VERSION", '"version"'],
+}
+
+
+def guide_code() -> str:
+    code = []
+    for page in GUIDE:
+        for block in blocks(page):
+            included = includes(block)
+            code.append(block if included is None else "\n".join(
+                (ROOT / path).read_text(encoding="utf-8") for path, _ in included))
+    return "\n".join(code)
+
+
+def test_the_guide_runs_every_kind_beyond_table_1():
+    import rrc
+
+    code = guide_code()
+    beyond = [kind for kind in rrc.KINDS if kind not in rrc.kinds.TABLE_1]
+    missing = [kind for kind in beyond
+               if f'"{kind}"' not in code
+               and f".{rrc.kinds.kind_spec(kind).constructor}(" not in code]
+    assert not missing, f"no guide page runs code of the kinds {missing}"
+
+
+@pytest.mark.parametrize("topic", sorted(BEYOND_TABLE_1_TOPICS))
+def test_the_guide_runs_each_topic(topic):
+    code = guide_code()
+    missing = [name for name in BEYOND_TABLE_1_TOPICS[topic] if name not in code]
+    assert not missing, f"{topic}: no guide page runs {missing}"
+
+
+def test_every_guide_page_is_in_the_navigation():
+    nav = (ROOT / "mkdocs.yml").read_text(encoding="utf-8")
+    for page in GUIDE:
+        assert f": {page.relative_to(DOCS).as_posix()}\n" in nav, page.name

@@ -94,12 +94,35 @@ class Hesitant:
         return tuple(map(str, range(n_choices)))
 
 
-rrc.register_kind("pointing", Hesitant)  # a "pointing" feedback answers by Hesitant
+rrc.register_kind("pointing", Hesitant, grounding="uniform over the routes through the door",
+                  form="pick")  # a "pointing" feedback answers by Hesitant
 said = rrc.Feedback("pointing", pointed.choice_features, answer=0, beta=5.0,
                     labels=tuple(doors), model=Hesitant(0.1))
+belief = rrc.Belief.uniform(rewards).update(said)           # read through Hesitant
+assert np.allclose(belief.log_weights, rrc.Belief.uniform(rewards).update(
+    rrc.Feedback("custom", said.choice_features, 0, 5.0, model=Hesitant(0.1))).log_weights)
 path = f"{tempfile.mkdtemp()}/session.jsonl"
 write_feedback(path, FeedbackRecord(said))
 [record] = read_feedback(path)
 assert record.feedback.kind == "pointing" and record.feedback.model.lapse == 0.1
 assert np.array_equal(record.feedback.log_likelihood(rewards), said.log_likelihood(rewards))
+replayed = rrc.Belief.uniform(rewards).update(record.feedback)
+assert np.array_equal(replayed.log_weights, belief.log_weights)
+assert rrc.kinds.kind_spec("pointing").json == ("hesitant",)
 # --8<-- [end:register]
+
+
+# --8<-- [start:refusals]
+try:
+    rrc.Feedback("pointing", pointed.choice_features, answer=0)     # Eq. 1, not Hesitant
+except ValueError as error:
+    assert str(error).startswith("pointing: model: got Choice()")
+else:
+    raise AssertionError("the misuse passed silently")
+try:
+    rrc.Feedback("rating", pointed.choice_features, answer=0, model=Hesitant(0.1))
+except ValueError as error:
+    assert str(error).startswith("rating: model: got") and "pointing" in str(error)
+else:
+    raise AssertionError("the misuse passed silently")
+# --8<-- [end:refusals]
