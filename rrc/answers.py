@@ -362,8 +362,8 @@ class Ordinal:
 
     def n_answers(self, n_choices: int) -> int:
         if n_choices < 2:
-            raise ValueError(f"a rating needs the rated choice and at least one reference; got "
-                             f"{n_choices} choices")
+            raise ValueError(f"n_choices: got {n_choices}; allowed: a rating's rated choice and at "
+                             "least one reference (>= 2)")
         return len(self.quantiles) + 1
 
     def log_probabilities(self, values: np.ndarray, beta) -> np.ndarray:
@@ -415,7 +415,8 @@ class Indifferent:
 
     def n_answers(self, n_choices: int) -> int:
         if n_choices != 2:
-            raise ValueError(f"an 'about equal' comparison has 2 choices; got {n_choices}")
+            raise ValueError(f"n_choices: got {n_choices}; allowed: 2 (an 'about equal' "
+                             "comparison)")
         return 3
 
     def log_probabilities(self, values: np.ndarray, beta) -> np.ndarray:
@@ -474,7 +475,7 @@ class Scale:
 
     def n_answers(self, n_choices: int) -> int:
         if n_choices != 2:
-            raise ValueError(f"a scale compares 2 choices; got {n_choices}")
+            raise ValueError(f"n_choices: got {n_choices}; allowed: 2 (a scale compares two)")
         return 2 * len(self.margins) + 1
 
     def log_probabilities(self, values: np.ndarray, beta) -> np.ndarray:
@@ -535,8 +536,8 @@ class Weighted:
 
     def n_answers(self, n_choices: int) -> int:
         if n_choices != len(self.multiplicities):
-            raise ValueError(f"the model has {len(self.multiplicities)} multiplicities; got "
-                             f"{n_choices} choices")
+            raise ValueError(f"n_choices: got {n_choices}; allowed: "
+                             f"{len(self.multiplicities)}, one per multiplicity of the model")
         return n_choices
 
     def log_probabilities(self, values: np.ndarray, beta) -> np.ndarray:
@@ -600,8 +601,8 @@ class Grouped:
 
     def n_answers(self, n_choices: int) -> int:
         if n_choices != len(self._membership):
-            raise ValueError(f"the groups partition {len(self._membership)} choices; got "
-                             f"{n_choices}")
+            raise ValueError(f"n_choices: got {n_choices}; allowed: {len(self._membership)}, the "
+                             "choices the groups partition")
         return len(self.groups)
 
     def log_probabilities(self, values: np.ndarray, beta) -> np.ndarray:

@@ -308,8 +308,8 @@ class Belief:
         log_likelihood = _as_log_vector(log_likelihood, "log_likelihood")
         if log_likelihood.shape != self.log_weights.shape:
             raise ValueError(
-                f"log_likelihood has shape {log_likelihood.shape}; the belief is over "
-                f"{self.log_weights.shape} rewards"
+                f"log_likelihood: got shape {log_likelihood.shape}; allowed: "
+                f"{self.log_weights.shape}, the belief's rewards"
             )
         posterior = self.log_weights + log_likelihood
         if not (posterior > -np.inf).any():

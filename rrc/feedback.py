@@ -369,7 +369,8 @@ class Feedback:
         """Best of K (K >= 2): C = the trajectories shown, psi = identity."""
         if len(trajectories) < 2:
             raise ValueError(
-                f"comparison: need at least 2 trajectories to compare; got {len(trajectories)}"
+                f"comparison: trajectories: got {len(trajectories)}; allowed: at least 2 to "
+                "compare"
             )
         return cls("comparison", _features(env, trajectories), answer, beta)
 
@@ -578,8 +579,8 @@ class Feedback:
         (6, '2 > 0')
         """
         if len(trajectories) < 2:
-            raise ValueError(f"{kind}: need at least 2 trajectories to rank; got "
-                             f"{len(trajectories)}")
+            raise ValueError(f"{kind}: trajectories: got {len(trajectories)}; allowed: at least 2 "
+                             "to rank")
         model = Ranking(depth)
         features = _features(env, trajectories)
         return cls(kind, features, _ordering_answer(model, len(features), ordering, kind), beta,

@@ -156,8 +156,8 @@ def diameter(points: np.ndarray, mask: np.ndarray) -> float:
     mask = np.asarray(mask)
     if points.ndim != 2 or mask.dtype != bool or mask.shape != points.shape[:1]:
         raise ValueError(
-            f"need points (reward, dim) and a boolean mask (reward,); got shapes {points.shape} "
-            f"and {mask.shape} (dtype {mask.dtype})"
+            f"points, mask: got shapes {points.shape} and {mask.shape} (dtype {mask.dtype}); "
+            "allowed: points (reward, dim) and a boolean mask (reward,)"
         )
     kept = points[mask]
     if len(kept) < 2:

@@ -153,8 +153,8 @@ def decision_weights(
             raise ValueError("rule 'mean' needs the rewards (shape (reward, feature))")
         rewards = np.asarray(rewards, dtype=float)
         if rewards.ndim != 2 or rewards.shape[0] != moved.shape[-1]:
-            raise ValueError(f"rewards: expected shape (reward, feature) with "
-                             f"{moved.shape[-1]} rewards, got {rewards.shape}")
+            raise ValueError(f"rewards: got shape {rewards.shape}; allowed: (reward, feature) "
+                             f"with {moved.shape[-1]} rewards")
         mean_reward = np.exp(moved) @ rewards  # (..., feature)
         score = mean_reward @ rewards.T  # (..., reward)
         length = np.linalg.norm(mean_reward, axis=-1, keepdims=True)
@@ -221,7 +221,7 @@ def _check_grid(beta0_grid) -> np.ndarray:
     grid = np.asarray(beta0_grid, dtype=float)
     if grid.ndim != 1 or grid.size == 0 or not np.isfinite(grid).all():
         raise ValueError(
-            f"beta0_grid: expected a non-empty 1-D array of finite values, got {beta0_grid!r}"
+            f"beta0_grid: got {beta0_grid!r}; allowed: a non-empty 1-D array of finite values"
         )
     return grid
 
@@ -229,7 +229,8 @@ def _check_grid(beta0_grid) -> np.ndarray:
 def _check_indices(true_indices, n_rewards: int) -> np.ndarray:
     indices = np.asarray(true_indices)
     if indices.ndim != 1 or not np.issubdtype(indices.dtype, np.integer):
-        raise ValueError("true_indices: expected a 1-D array of integer reward indices")
+        raise ValueError(f"true_indices: got {indices!r:.60}; allowed: a 1-D array of integer "
+                         "reward indices")
     if indices.size and (indices.min() < 0 or indices.max() >= n_rewards):
         raise ValueError(f"true_indices: got {indices}; allowed: indices in [0, {n_rewards})")
     return indices
@@ -332,15 +333,15 @@ def event_sequence_curves(
     if rule not in DECISION_RULES:
         raise ValueError(f"rule: got {rule!r}; allowed: one of {', '.join(DECISION_RULES)}")
     if not np.isfinite(beta0_star):
-        raise ValueError(f"beta0_star: expected a finite float, got {beta0_star!r}")
+        raise ValueError(f"beta0_star: got {beta0_star!r}; allowed: a finite float")
     if len(events) == 0:
-        raise ValueError("events: need at least one feedback event, got none")
+        raise ValueError("events: got none; allowed: at least one feedback event")
     indices = _check_indices(true_indices, len(rewards))
     regret_matrix = np.asarray(regret_matrix, dtype=float)
     if regret_matrix.shape != (len(indices), len(rewards)):
         raise ValueError(
-            f"regret_matrix: expected shape (true, reward) = ({len(indices)}, {len(rewards)}), "
-            f"got {regret_matrix.shape}"
+            f"regret_matrix: got shape {regret_matrix.shape}; allowed: (true, reward) = "
+            f"({len(indices)}, {len(rewards)})"
         )
     star = float(beta0_star)
     log_star = _product_over_events(
@@ -437,7 +438,7 @@ def sample_answer_sequences(
     if n_sequences < 1:
         raise ValueError(f"n_sequences: got {n_sequences}; allowed: an integer >= 1")
     if len(answer_frequencies) == 0:
-        raise ValueError("answer_frequencies: need at least one feedback event, got none")
+        raise ValueError("answer_frequencies: got no feedback event; allowed: at least one")
     answers = np.empty((n_sequences, len(answer_frequencies)), dtype=np.int64)
     for event, frequencies in enumerate(answer_frequencies):
         cumulative = np.cumsum(np.asarray(frequencies, dtype=float))
@@ -455,8 +456,8 @@ def _sequence_shape(answers, event_log_likelihoods) -> tuple[np.ndarray, tuple[i
     answers = np.asarray(answers)
     if answers.ndim != 2 or answers.shape[1] != len(event_log_likelihoods):
         raise ValueError(
-            f"answers: expected shape (sequence, event) with {len(event_log_likelihoods)} "
-            f"events, got {answers.shape}"
+            f"answers: got shape {answers.shape}; allowed: (sequence, event) with "
+            f"{len(event_log_likelihoods)} events"
         )
     n_beta0, n_rewards = np.shape(event_log_likelihoods[0])[:2]
     return answers, (*answers.shape, n_beta0, n_rewards)

@@ -501,7 +501,7 @@ def regret_matrix(layouts: Sequence[LavaLayout], rewards: np.ndarray) -> np.ndar
     ndarray, shape (true_reward, reward)
     """
     if len(layouts) == 0:
-        raise ValueError("regret_matrix needs at least one layout; got none")
+        raise ValueError("layouts: got none; allowed: at least one layout")
     rewards = np.asarray(rewards, dtype=float)
     total = np.zeros((len(rewards), len(rewards)))
     for layout in layouts:

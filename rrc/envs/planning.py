@@ -368,7 +368,8 @@ class Walk:
 
     def __getitem__(self, index: slice) -> Walk:
         if not isinstance(index, slice) or index.step not in (None, 1):
-            raise ValueError(f"a walk is sliced by moves (walk[i:j]); got {index!r}")
+            raise ValueError(f"index: got {index!r}; allowed: a slice of moves (walk[i:j]; a walk "
+                             "is sliced by moves)")
         start, stop, _ = index.indices(len(self))
         return Walk(self.cells[start : max(start, stop) + 1])
 
