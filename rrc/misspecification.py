@@ -537,8 +537,8 @@ def joint_log_posterior(
     log_likelihood = np.asarray(log_likelihood, dtype=float)
     if log_likelihood.shape[-2:] != (len(log_prior_beta0), len(log_prior_reward)):
         raise ValueError(
-            f"log_likelihood: expected trailing shape [beta0, reward] = "
-            f"({len(log_prior_beta0)}, {len(log_prior_reward)}), got {log_likelihood.shape}"
+            f"log_likelihood: got shape {log_likelihood.shape}; allowed: trailing shape "
+            f"[beta0, reward] = ({len(log_prior_beta0)}, {len(log_prior_reward)})"
         )
     joint = log_likelihood + np.asarray(log_prior_beta0)[:, None] + np.asarray(log_prior_reward)
     return _normalize(joint, axis=(-2, -1))

@@ -3,7 +3,10 @@
 
 from __future__ import annotations
 
+import ast
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -360,3 +363,39 @@ def test_an_answer_too_unlikely_to_normalise_says_so():
     with pytest.raises(ValueError) as caught:
         rrc.Belief.uniform(REWARDS).update(answered)
     assert one_line(caught).startswith("log_likelihood: got at most -1e+300 at every reward")
+
+
+# -- one error form: "<arg>: got <what>; allowed: <what>" --
+
+# Converted on their own: kernels.py while it is split into a package, stats.py's verdicts while
+# they move to the pipelines.
+NOT_YET_CONVERTED = {"rrc/selection/kernels.py", "rrc/stats.py"}
+OLD_FORMS = re.compile(r"\bmust (be|lie|have)\b|\bexpected\b[^;]*\bgot\b")
+
+
+def raise_messages(source: str) -> list[tuple[int, str]]:
+    """The source of every ``raise`` with a message in a module."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Raise) and node.exc is not None:
+            text = ast.get_source_segment(source, node) or ""
+            if '"' in text or "'" in text:
+                found.append((node.lineno, text))
+    return found
+
+
+def test_the_scan_finds_the_old_forms():
+    assert raise_messages('raise ValueError(f"n must be >= 1; got {n}")\n')
+    assert OLD_FORMS.search('raise ValueError(f"n must be >= 1; got {n}")')
+    assert OLD_FORMS.search('raise ValueError(f"x: expected shape (2,), got {s}")')
+    assert not OLD_FORMS.search('raise ValueError(f"n: got {n}; allowed: an integer >= 1")')
+
+
+def test_rrc_errors_say_got_and_allowed():
+    root = Path(rrc.__file__).resolve().parent.parent
+    old = [f"{path.relative_to(root).as_posix()}:{line}"
+           for path in sorted((root / "rrc").rglob("*.py"))
+           if path.relative_to(root).as_posix() not in NOT_YET_CONVERTED
+           for line, text in raise_messages(path.read_text(encoding="utf-8"))
+           if OLD_FORMS.search(text) and "_Bad(" not in text]
+    assert not old, old
