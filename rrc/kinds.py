@@ -255,7 +255,7 @@ def register_kind(name: str, models: type | Sequence[type] | None = None,
         raise ValueError(f"form: got {form!r}; allowed: one of {', '.join(FORMS)}, or None")
     spec = KindSpec(name, models, n_answers, grounding=grounding, form=form)
     if name in _SPECS and (name in BUILT_IN_KINDS or _SPECS[name] != spec):
-        raise ValueError(f"name: got {name!r}, a kind already defined with other models; "
+        raise ValueError(f"name: got {name!r}, a kind already defined otherwise; "
                          "allowed: a new kind's name")
     _SPECS[name] = spec
     return name
