@@ -41,7 +41,6 @@ pd = lazy("pandas")
 
 FIGURE = "beta_per_kind"
 GROUP = "beyond"
-KINDS = ("comparison", "demonstration")
 SHARE = 0.8
 """The claim: the more rational kind's posterior mean beta is the larger for at least this share
 of the r* (D-31)."""
@@ -55,6 +54,10 @@ class KindSetting(Schema):
 class Kinds(Schema):
     comparison: KindSetting
     demonstration: KindSetting
+
+
+KINDS = tuple(Kinds.model_fields)
+"""The kinds compared: the fields of :class:`Kinds`, in their order."""
 
 
 class BetaGrid(Schema):

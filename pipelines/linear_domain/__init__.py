@@ -84,8 +84,8 @@ pd = lazy("pandas")
 FIGURE = "linear_domain"
 GROUP = "beyond"
 KNOWN_FAILURES = ("all kinds by expected regret reduction reaches",)  # D-32
-KINDS = ("comparison", "binary", "correction")
 SINGLE = {"preferences": "comparison", "binary": "binary", "corrections": "correction"}
+KINDS = tuple(SINGLE.values())
 METHODS = (*SINGLE, "all_kinds", "all_kinds_regret", "random_kind")
 INQUIRE_RUNS = 10
 """INQUIRE's ``--runs``: run ``r`` of true reward ``t`` takes its weight block ``t * 10 + r``."""

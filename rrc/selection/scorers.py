@@ -108,8 +108,10 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from rrc._checks import check_integer
 from rrc.answers import CHOICE, MAX_ANSWERS, Ranking
 from rrc.feedback import KINDS
+from rrc.kinds import kind_spec
 from rrc.selection.kernels import (
     answer_remaining_counts,
     comparison_gain_bounds,
@@ -260,7 +262,7 @@ class HardVolumeRemoval(ScorerBase):
         if batch.model != CHOICE:  # another answer model: its constraint limit, answer by answer
             consistent = batch.log_probabilities(values, np.inf) > -np.inf
             remaining = answer_remaining_counts(consistent, worst)
-        elif batch.kind == "improvement":
+        elif kind_spec(batch.kind).answered_as_pair:
             improved = np.asarray(self.improvement(batch, values))[:, batch.robots]
             remaining = improvement_remaining_counts(values, batch.robots, improved)
         elif batch.pair_candidates is not None:
@@ -284,7 +286,7 @@ class _SoftScorer(ScorerBase):
         self.min_weight = float(min_weight)
 
     def _check(self, batch: QueryBatch) -> None:
-        if batch.kind == "improvement" and batch.model == CHOICE:
+        if kind_spec(batch.kind).answered_as_pair and batch.model == CHOICE:
             raise ValueError(
                 f"{self.name}: improvement queries are not scored softly (their answer's "
                 "choice set {xi_improved, xi_R} exists only once answered); allowed: "
@@ -327,8 +329,7 @@ class InformationGain(_SoftScorer):
         if rng is not None and not isinstance(rng, np.random.Generator):
             raise TypeError(f"rng: got {type(rng).__name__}; allowed: a numpy.random.Generator, "
                             "or None")
-        if isinstance(samples, bool) or not isinstance(samples, int | np.integer) or samples < 1:
-            raise ValueError(f"samples: got {samples!r}; allowed: an integer >= 1")
+        check_integer(samples, "samples", 1)
         self.rng, self.samples = rng, int(samples)
 
     def __call__(self, batch: QueryBatch, values: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -461,8 +462,9 @@ class _PlanScorer(_SoftScorer):
 
     def _values_for(self, values: np.ndarray) -> np.ndarray:
         if self._plan_values is None or len(self._plan_values) != len(values):
-            raise ValueError(f"{self.name}: support(belief) must come first, with the belief "
-                             "whose kept rewards the values are of (best_query calls it)")
+            raise ValueError(f"{self.name}: values: got values before support(belief); allowed: "
+                             "support(belief) first, with the belief whose kept rewards the "
+                             "values are of (best_query calls it)")
         return self._plan_values
 
     def __repr__(self) -> str:

@@ -52,30 +52,17 @@ from functools import cached_property
 
 import numpy as np
 
+from rrc._checks import check_integer
 from rrc.envs.gridworld.planning import TrajectoryLibrary, Walk
 from rrc.feedback import Feedback
+from rrc.kinds import gridworld_kinds, kind_spec
 from rrc.selection import QueryBatch
 
 __all__ = ["GROUNDED_KINDS", "GridFeedbackEnvironment"]
 
-GROUNDED_KINDS = (
-    "comparison",
-    "demonstration",
-    "correction",
-    "off",
-    "reward_punishment",
-    "credit_assignment",
-    "language",
-    "proxy_reward",
-    "ranking",
-    "rating",
-    "binary",
-    "weak_comparison",
-    "scale",
-    "set_valued",
-)
+GROUNDED_KINDS = gridworld_kinds()
 """The kinds a query set grounds (D-21; beyond Table 1, D-29), in the order candidates are
-built."""
+built: those of :mod:`rrc.kinds` with a ``gridworld`` place in :class:`rrc.kinds.KindSpec`."""
 
 
 class GridFeedbackEnvironment:
@@ -122,8 +109,7 @@ class GridFeedbackEnvironment:
         for name, value, least in (("n_corrections", n_corrections, 2),
                                    ("segment_length", segment_length, 1),
                                    ("n_ranked", n_ranked, 2)):
-            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < least:
-                raise ValueError(f"{name}: got {value!r}; allowed: an integer >= {least}")
+            check_integer(value, name, least)
         self.library = library
         self.n_corrections = int(n_corrections)
         self.segment_length = int(segment_length)
@@ -158,7 +144,7 @@ class GridFeedbackEnvironment:
 
     def stopped(self, trajectory: Walk, time: int) -> Walk:
         if not 0 <= time <= len(trajectory):
-            raise ValueError(f"off: stop time must be in 0..{len(trajectory)}; got {time}")
+            raise ValueError(f"off: time: got {time}; allowed: a stop time in 0..{len(trajectory)}")
         held = trajectory.cells[time]
         return Walk(trajectory.cells[: time + 1] + (held,) * (len(trajectory) - time))
 
@@ -272,7 +258,8 @@ def _kind_queries(kind: str, env: GridFeedbackEnvironment, robot: Walk, beta: fl
     return [QueryBatch(kind, choices, groundings=np.concatenate([so_far[-1:], held]), beta=beta)]
 
 
-BEYOND_TABLE_1 = ("ranking", "rating", "binary", "weak_comparison", "scale", "set_valued")
+BEYOND_TABLE_1 = tuple(kind for kind in GROUNDED_KINDS if not kind_spec(kind).table_1)
+"""The kinds beyond Table 1 a query set grounds (D-29)."""
 
 
 def _beyond_table_1(kind: str, env: GridFeedbackEnvironment, robot: Walk, beta: float) -> list:
