@@ -6,6 +6,12 @@ Over real HTTP (the server in a thread of this process, :func:`study_support.ser
 
 from __future__ import annotations
 
+import io
+import json
+import zipfile
+
+import numpy as np
+import pandas as pd
 import pytest
 from study_support import bearer, served, study_config
 
@@ -22,8 +28,10 @@ def learner(tmp_path_factory):
 
 @pytest.fixture
 def client(tmp_path, learner):
-    with served(create_app(learner, tmp_path / "study")) as client:
+    app = create_app(learner, tmp_path / "study")
+    with served(app) as client:
         client.study_dir = tmp_path / "study"
+        client.app_sessions = app.state.sessions._sessions  # the sessions open in memory
         yield client
 
 
@@ -66,3 +74,81 @@ def test_a_get_of_an_unknown_token_creates_nothing(client):
     table = aggregate(client.study_dir)
     assert set(table["participant"]) == {"p1"}  # no sessions.csv row but the real session's
     assert (table["answered"] > 0).sum() == 2
+
+
+# --- 2. the experimenter's dashboard and export -----------------------------------------------
+
+
+def test_the_dashboard_s_data_and_export_need_the_experimenter_s_token(client):
+    _answer_all(client, "p1", count=1)
+    for path in ("/api/experimenter/overview", "/api/experimenter/export"):
+        assert client.get(path).status_code == 401
+        assert client.get(path, headers=client.bearer_for("p1")).status_code == 403
+        assert client.get(path, headers=bearer("guessed")).status_code == 403
+        assert client.get(path, headers=client.experimenter()).status_code == 200
+    page = client.get("/experimenter")
+    assert page.status_code == 200 and "experimenter.js" in page.text
+
+
+def test_the_overview_flags_incomplete_and_failed_attention_sessions(client, learner):
+    n = learner.config.n_queries
+    _answer_all(client, "p1")
+    _answer_all(client, "p2", count=3)
+    client.bearer_for("p3")  # a link, never opened
+    # an attention check answered wrongly, as the page records one (metadata.attention)
+    folder = client.study_dir / "p1"
+    lines = (folder / "feedback.jsonl").read_text().splitlines()
+    record = json.loads(lines[0])
+    record["metadata"]["attention"] = {"expected": 0, "passed": False}
+    (folder / "feedback.jsonl").write_text("\n".join([json.dumps(record), *lines[1:]]) + "\n")
+    client.app_sessions.pop("p1")  # read again from its folder, as after a restart
+    shown = client.get("/api/experimenter/overview", headers=client.experimenter()).json()
+    rows = {row["participant"]: row for row in shown["participants"]}
+    assert set(rows) == {"p1", "p2", "p3"}
+    assert (rows["p1"]["done"], rows["p1"]["incomplete"], rows["p1"]["failed_attention"]) == (
+        True, False, True)
+    assert (rows["p2"]["answered"], rows["p2"]["done"], rows["p2"]["incomplete"],
+            rows["p2"]["failed_attention"]) == (3, False, True, False)
+    assert not rows["p3"]["started"] and rows["p3"]["curve"] == []
+    assert sum(rows["p2"]["kinds"].values()) == 3 and set(rows["p2"]["kinds"]) <= set(
+        learner.config.kinds)
+    for row in (rows["p1"], rows["p2"]):
+        assert len(row["curve"]) == row["answered"] + 1
+        assert len(row["learned_reward"]) == learner.rewards.shape[1]
+        assert all(point["regret"] is not None for point in row["curve"])  # a true reward
+    assert shown["counts"] == {"linked": 3, "started": 2, "done": 1, "incomplete": 1,
+                               "failed_attention": 1}
+    across = shown["across"]
+    assert [point["sessions"] for point in across] == [2] * 4 + [1] * (n - 3)
+    mean = np.mean([rows["p1"]["curve"][2]["regret"], rows["p2"]["curve"][2]["regret"]])
+    assert across[2]["regret"] == pytest.approx(mean, rel=1e-12)
+
+
+def test_the_export_is_one_archive_of_the_design_the_tables_and_every_record(client, learner):
+    _answer_all(client, "p1")
+    _answer_all(client, "p2", count=2)
+    response = client.get("/api/experimenter/export", headers=client.experimenter())
+    assert response.headers["content-type"] == "application/zip"
+    assert "attachment" in response.headers["content-disposition"]
+    archive = zipfile.ZipFile(io.BytesIO(response.content))
+    names = set(archive.namelist())
+    assert {"design.json", "participants.csv", "sessions.csv", "feedback.jsonl",
+            "sessions/p1/session.json", "sessions/p1/feedback.jsonl",
+            "sessions/p2/feedback.jsonl"} <= names
+    design = json.loads(archive.read("design.json"))
+    assert design["config_hash"] == learner.hash
+    assert design["design"]["n_queries"] == learner.config.n_queries and "port" not in design[
+        "design"]
+    for participant in ("p1", "p2"):
+        on_disk = (client.study_dir / participant / "feedback.jsonl").read_bytes()
+        assert archive.read(f"sessions/{participant}/feedback.jsonl") == on_disk
+    records = [json.loads(line) for line in archive.read("feedback.jsonl").splitlines()]
+    assert [(r["metadata"]["participant"], r["metadata"]["number"]) for r in records] == [
+        ("p1", k) for k in range(1, learner.config.n_queries + 1)] + [("p2", 1), ("p2", 2)]
+    table = pd.read_csv(io.BytesIO(archive.read("sessions.csv")))
+    expected = aggregate(client.study_dir)
+    assert list(table["participant"]) == list(expected["participant"])
+    np.testing.assert_allclose(table["entropy"], expected["entropy"], rtol=1e-12)
+    people = pd.read_csv(io.BytesIO(archive.read("participants.csv")))
+    assert dict(zip(people["participant"], people["answered"], strict=True)) == {
+        "p1": learner.config.n_queries, "p2": 2}

@@ -120,6 +120,10 @@ class Access:
                 tokens.setdefault(participant, secrets.token_urlsafe(32))
             return {participant: tokens[participant] for participant in chosen}
 
+    def participants(self) -> list[str]:
+        """The participants given a link, sorted."""
+        return sorted(self._read()["participants"])
+
     def is_experimenter(self, token: str | None) -> bool:
         expected = self._read()["experimenter"]
         return bool(token and expected) and hmac.compare_digest(token.encode(), expected.encode())

@@ -125,8 +125,9 @@ def serve(config: Config) -> None:
     host = f"[{config.host}]" if ":" in config.host else config.host
     address = f"http://{host}:{listener.getsockname()[1]}"
     who = "a person answers" if config.human is None else "a simulated human answers"
-    print(f"experimenter: token {experimenter} (links: python -m pipelines.study links n=<count>"
-          f" study_dir={study_dir}, or POST {address}/api/links)", flush=True)
+    print(f"experimenter: token {experimenter} (dashboard: {address}/experimenter?token="
+          f"{experimenter}; links: python -m pipelines.study links n=<count> study_dir="
+          f"{study_dir}, or POST {address}/api/links)", flush=True)
     print(f"study: {link(config.participant, token, address)} ({who}; sessions in {study_dir}"
           + (f", resuming {', '.join(resumed)}" if resumed else "") + "; Ctrl-C stops)",
           flush=True)

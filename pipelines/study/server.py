@@ -20,6 +20,9 @@ Routes (``{participant}``: letters, digits, ``_`` and ``-``; every error is JSON
 - ``POST /api/sessions/{participant}/simulate`` ``{"tab", "query_id"}``: the simulated human
   answers (a study with ``human`` set), then the new state;
 - ``GET /api/sessions/{participant}/posterior``: the belief's rewards and probabilities, exact.
+- ``GET /experimenter``, ``GET /api/experimenter/overview``, ``GET /api/experimenter/export``
+  (the experimenter's token): the dashboard, its data and the study as one archive
+  (:mod:`pipelines.study.dashboard`).
 
 Every ``/api/sessions/{participant}/...`` request needs that participant's token
 (``Authorization: Bearer <token>``; the experimenter's token reads ``state`` and
@@ -47,6 +50,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from pipelines.study.access import MAX_LINKS, Access, link
 from pipelines.study.config import PARTICIPANT_PATTERN, PARTICIPANT_RULE, valid_participant
+from pipelines.study.dashboard import add_routes as add_experimenter_routes
 from pipelines.study.learner import Learner
 from pipelines.study.session import SessionError, Sessions
 
@@ -138,7 +142,7 @@ class Guard:
         experimenter = self.access.is_experimenter(token)
         scope.setdefault("state", {})["experimenter"] = experimenter
         needed = None
-        if parts[:2] == ["api", "links"]:
+        if parts[:2] in (["api", "links"], ["api", "experimenter"]):
             needed = "the experimenter's token (printed when the server starts)"
             allowed = experimenter
         elif parts[:2] == ["api", "sessions"] and len(parts) == 4 and valid_participant(
@@ -277,6 +281,7 @@ def create_app(learner: Learner, study_dir: Path) -> Guard:
     def posterior(participant: Participant) -> dict:
         return sessions.get(participant).posterior()
 
+    add_experimenter_routes(app, learner, sessions, access)
     config = learner.config
     guard = Guard(app, allowed_hosts(config.host, config.allowed_hosts), access)
     guard.state = app.state

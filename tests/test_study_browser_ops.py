@@ -1,0 +1,117 @@
+"""The experimenter in a real browser (Debian's Chromium, headless, driven by Playwright): links
+made on the dashboard, progress watched while a participant answers, the study exported.
+
+Run by ``make test-browser`` (RRC_BROWSER_TEST=1), as tests/test_study_browser.py is; its
+browser and page fixtures are the same.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import zipfile
+
+import httpx
+import pandas as pd
+import pytest
+from study_support import bearer
+from test_study_browser import browser, page, pytestmark, study  # noqa: F401 (fixtures)
+
+from pipelines.study.learner import FEEDBACK_FILE
+from rrc.io import read_feedback
+
+KINDS = "kinds=[comparison,off,reward_punishment]"  # answered by a choice index
+
+
+def _answer(client: httpx.Client, participant: str, token: str, state: dict | None,
+            tab: str | None) -> tuple[dict, str]:
+    """One answer of the participant, as their page sends it (choice 0); the new state."""
+    api = f"/api/sessions/{participant}"
+    if state is None:
+        opened = client.post(f"{api}/open", json={}, headers=bearer(token)).json()
+        return opened["state"], opened["tab"]
+    response = client.post(f"{api}/answer", headers=bearer(token), json={
+        "tab": tab, "query_id": state["query"]["id"], "choice": 0})
+    assert response.status_code == 200, response.text
+    return response.json(), tab
+
+
+def _row_text(tab, participant: str) -> str:
+    return tab.locator(f'#participants tr[data-participant="{participant}"]').inner_text()
+
+
+def test_the_experimenter_makes_links_watches_progress_and_exports(tmp_path, page):  # noqa: F811
+    server = study(tmp_path, KINDS)
+    try:
+        page.goto(f"{server.url}/experimenter?token={server.experimenter}")
+        page.wait_for_function("window.rrcDashboard && window.rrcDashboard.overview")
+        assert page.url == f"{server.url}/experimenter"  # the token left the address bar
+        page.locator("#links-n").fill("2")
+        page.get_by_role("button", name="Make links").click()
+        page.wait_for_function("Object.keys(window.rrcDashboard.links).length === 2")
+        links = page.evaluate("window.rrcDashboard.links")
+        assert sorted(links) == ["p2", "p3"]  # p1 got the link the server printed
+        listed = page.locator("#links li").all_inner_texts()
+        assert sorted(listed) == sorted(f"{who} {url}" for who, url in links.items())
+        participant, url = "p2", links["p2"]
+        token = url.split("?token=")[1]
+        page.wait_for_function(
+            "document.querySelector('#participants tr[data-participant=\"p3\"]')")
+        assert "not started" in _row_text(page, participant)
+
+        n_queries = server.client.get("/api/study").json()["n_queries"]
+        state, tab = _answer(server.client, participant, token, None, None)
+        for answered in range(1, 4):
+            state, tab = _answer(server.client, participant, token, state, tab)
+            page.wait_for_function(
+                "([who, n]) => window.rrcDashboard.overview.participants.find("
+                "(row) => row.participant === who).answered === n", arg=[participant, answered],
+                timeout=20_000)
+            text = _row_text(page, participant)
+            assert f"{answered} of {n_queries}" in text and "incomplete" in text
+        curve = page.locator(f'#participants tr[data-participant="{participant}"] polyline')
+        assert curve.count() >= 1  # its learning curve is drawn
+        while not state["done"]:
+            state, tab = _answer(server.client, participant, token, state, tab)
+        page.wait_for_function(
+            "(who) => window.rrcDashboard.overview.participants.find("
+            "(row) => row.participant === who).done", arg=participant, timeout=20_000)
+        assert "complete" in _row_text(page, participant)
+        assert "incomplete" not in _row_text(page, participant)
+        assert page.locator("#across polyline").count() >= 2  # the mean, and each session
+
+        with page.expect_download() as download:
+            page.get_by_role("button", name="Export the study").click()
+        archive_path = tmp_path / "export.zip"
+        download.value.save_as(archive_path)
+        archive = zipfile.ZipFile(archive_path)
+        on_disk = (tmp_path / "study" / participant / FEEDBACK_FILE).read_bytes()
+        assert archive.read(f"sessions/{participant}/{FEEDBACK_FILE}") == on_disk
+        records = read_feedback(tmp_path / "study" / participant / FEEDBACK_FILE)
+        assert len(records) == n_queries
+        assert all(record.metadata["answered_by"] == "person" for record in records)
+        lines = [json.loads(line) for line in archive.read("feedback.jsonl").splitlines()]
+        assert [line["metadata"]["number"] for line in lines] == list(range(1, n_queries + 1))
+        design = json.loads(archive.read("design.json"))
+        assert design["design"]["kinds"] == ["comparison", "off", "reward_punishment"]
+        table = pd.read_csv(io.BytesIO(archive.read("sessions.csv")))
+        assert list(table["answered"]) == list(range(n_queries + 1))
+        people = pd.read_csv(io.BytesIO(archive.read("participants.csv")))
+        assert set(people["participant"]) == {"p1", "p2", "p3"}
+        assert people.set_index("participant").loc["p2", "done"]
+    finally:
+        server.stop()
+
+
+@pytest.mark.parametrize("token", ["", "guessed"])
+def test_the_dashboard_without_the_experimenter_s_token_shows_nothing(tmp_path, page,  # noqa: F811
+                                                                      token):
+    server = study(tmp_path)
+    try:
+        page.goto(f"{server.url}/experimenter" + (f"?token={token}" if token else ""))
+        message = page.locator("#message")
+        message.wait_for(state="visible")
+        assert message.inner_text().startswith("token: ")
+        assert page.locator("#participants tbody tr").count() == 0
+    finally:
+        server.stop()
