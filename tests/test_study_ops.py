@@ -6,19 +6,24 @@ Over real HTTP (the server in a thread of this process, :func:`study_support.ser
 
 from __future__ import annotations
 
+import concurrent.futures
 import io
 import json
+import time
+import urllib.error
+import urllib.request
 import zipfile
 
 import numpy as np
 import pandas as pd
 import pytest
-from study_support import bearer, served, study_config
+from study_support import Server, bearer, served, study_config
 
 from pipelines.study.access import ACCESS_FILE
 from pipelines.study.learner import build_learner
 from pipelines.study.server import create_app
 from pipelines.study_aggregate import aggregate
+from rrc.io import read_feedback
 
 
 @pytest.fixture(scope="module")
@@ -152,3 +157,67 @@ def test_the_export_is_one_archive_of_the_design_the_tables_and_every_record(cli
     people = pd.read_csv(io.BytesIO(archive.read("participants.csv")))
     assert dict(zip(people["participant"], people["answered"], strict=True)) == {
         "p1": learner.config.n_queries, "p2": 2}
+
+
+# --- 4. load: 20 participants at once ---------------------------------------------------------
+
+PARTICIPANTS = 20
+LOAD_SECONDS = 60
+
+
+def _call(url: str, token: str, body: dict | None = None) -> tuple[int, dict]:
+    request = urllib.request.Request(
+        url, data=None if body is None else json.dumps(body).encode(),
+        headers={"Authorization": f"Bearer {token}", "Content-Type": "application/json"},
+        method="GET" if body is None else "POST")
+    try:
+        with urllib.request.urlopen(request, timeout=LOAD_SECONDS) as response:
+            return response.status, json.loads(response.read())
+    except urllib.error.HTTPError as error:
+        return error.code, json.loads(error.read())
+
+
+def _whole_session(base: str, participant: str, token: str) -> list[str]:
+    """Open, then answer every query (the simulated human), each answer sent twice as a double
+    click would: the query ids the server took."""
+    api = f"{base}/api/sessions/{participant}"
+    status, opened = _call(f"{api}/open", token, {})
+    assert status == 200, opened
+    tab, state, taken = opened["tab"], opened["state"], []
+    while not state["done"]:
+        body = {"tab": tab, "query_id": state["query"]["id"]}
+        status, answered = _call(f"{api}/simulate", token, body)
+        assert status == 200, answered
+        again, refused = _call(f"{api}/simulate", token, body)  # the same answer again
+        assert again == 409 and refused["error"].startswith("query_id: "), refused
+        taken.append(body["query_id"])
+        state = answered
+    return taken
+
+
+def test_twenty_participants_at_once_lose_and_duplicate_no_answer(tmp_path):
+    server = Server("experiment=study_smoke", "human=rational", f"paths.outputs={tmp_path}",
+                    f"study_dir={tmp_path / 'study'}")
+    try:
+        made = server.client.post("/api/links", json={"n": PARTICIPANTS},
+                                  headers=bearer(server.experimenter)).json()["links"]
+        tokens = {who: path.split("?token=")[1] for who, path in made.items()}
+        start = time.monotonic()
+        with concurrent.futures.ThreadPoolExecutor(PARTICIPANTS) as pool:
+            futures = {who: pool.submit(_whole_session, server.url, who, token)
+                       for who, token in tokens.items()}
+            taken = {who: future.result(timeout=LOAD_SECONDS) for who, future in futures.items()}
+        elapsed = time.monotonic() - start
+        n_queries = server.client.get("/api/study").json()["n_queries"]
+        assert elapsed < LOAD_SECONDS, elapsed
+        for participant, query_ids in taken.items():
+            records = read_feedback(tmp_path / "study" / participant / "feedback.jsonl")
+            assert [record.metadata["number"] for record in records] == list(
+                range(1, n_queries + 1))
+            assert [record.metadata["query_id"] for record in records] == query_ids
+            assert {record.metadata["participant"] for record in records} == {participant}
+        overview = server.client.get("/api/experimenter/overview",
+                                     headers=bearer(server.experimenter)).json()
+        assert overview["counts"]["done"] == PARTICIPANTS
+    finally:
+        server.stop()
