@@ -68,6 +68,7 @@ nav:
       - Add a scorer: howto/add-a-scorer.md
       - Add an environment: howto/add-an-environment.md
       - Add a figure: howto/add-a-figure.md
+      - Add a study world: howto/study-world.md
   - Running the pipelines: running.md
   - Configuration: CONFIG.md
   - Running a study: study.md

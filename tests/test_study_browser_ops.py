@@ -115,3 +115,54 @@ def test_the_dashboard_without_the_experimenter_s_token_shows_nothing(tmp_path, 
         assert page.locator("#participants tbody tr").count() == 0
     finally:
         server.stop()
+
+
+# --- a person's sentence in the flight world (issue: language as a reward-rational choice) -----
+
+
+def test_a_real_sentence_typed_into_the_page_moves_the_belief_toward_its_writer_s_reward(
+        tmp_path, page):  # noqa: F811
+    import numpy as np
+    from study_support import ROOT, Server
+    from test_study_flight import first_scored_round
+
+    from pipelines.study.flight import describe_flight, fitted_grounding, reward_index
+
+    outputs = ROOT / "outputs"  # the grounding's cache (fitted here when it is not there yet)
+    pref, data = fitted_grounding(str(outputs))[:2]
+    game, number, round_ = first_scored_round(data)
+    truth = data.eval[game].reward
+    server = Server("env=flights", "reward_space.n=390625", "n_queries=3",
+                    f"paths.outputs={outputs}", f"study_dir={tmp_path / 'study'}",
+                    "env.pool=eval", f"env.first_round={number}", "env.option_sets=1",
+                    f"true_reward={reward_index(truth, pref.levels)}")
+    try:
+        page.goto(server.link("p1"))
+        page.wait_for_function("window.rrcStudy && window.rrcStudy.state")
+        before = page.evaluate("window.rrcStudy.state")
+        assert before["world"]["type"] == "flight"
+        cards = page.locator("#form .flight")
+        assert cards.count() == 3
+        for index, option in enumerate(round_.options):  # the game's own 3 flights, in words
+            for words in describe_flight(option):
+                assert words in cards.nth(index).inner_text()
+        page.get_by_label("Or say what you want, in your own words").fill(round_.utterance)
+        page.get_by_role("button", name="Send my words").click()
+        page.wait_for_function("window.rrcStudy.state.answered === 1")
+        after = page.evaluate("window.rrcStudy.state")
+        prior_mean, mean = np.array(before["posterior"]["mean"]), np.array(
+            after["posterior"]["mean"])
+        assert np.linalg.norm(mean - truth) < np.linalg.norm(prior_mean - truth)
+        assert mean @ truth / np.linalg.norm(mean) / np.linalg.norm(truth) > 0
+        (record,) = read_feedback(tmp_path / "study" / "p1" / FEEDBACK_FILE)
+        assert record.feedback.kind == "language"
+        assert record.metadata["utterance"] == round_.utterance
+        assert page.locator("#form .flight").count() == 3  # the next query is asked
+        # a pick answers too
+        page.get_by_role("button", name="Book flight B").click()
+        page.wait_for_function("window.rrcStudy.state.answered === 2")
+        kinds = [r.feedback.kind for r in read_feedback(tmp_path / "study" / "p1" /
+                                                        FEEDBACK_FILE)]
+        assert kinds == ["language", "comparison"]
+    finally:
+        server.stop()

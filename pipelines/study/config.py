@@ -28,6 +28,7 @@ from pipelines._framework import (
 from pipelines._groups import Circle, Human, RGBWorlds, Sampled3, Scorer, Sphere, Trajectories
 from pipelines._lava import Lava
 from pipelines._resources import Resources
+from pipelines.study.flight import FLIGHT_KINDS, Flights
 from rrc.envs.grid_feedback import GROUNDED_KINDS
 from rrc.selection import COST_MODES, InformationGain
 
@@ -113,7 +114,7 @@ Kinds = Annotated[list[Literal[RGB_KINDS]], Field(min_length=1), AfterValidator(
 
 
 class Config(Base):
-    env: Annotated[RGBWorlds | Lava, Field(discriminator="target")]
+    env: Annotated[RGBWorlds | Lava | Flights, Field(discriminator="target")]
     reward_space: StudyRewardSpace
     belief: StudyBelief
     selection: Scorer
@@ -149,7 +150,15 @@ class Config(Base):
         return self
 
     @model_validator(mode="after")
+    def _fits_the_flights(self):
+        if isinstance(self.env, Flights):
+            check_flights(self)
+        return self
+
+    @model_validator(mode="after")
     def _fits_the_env(self):
+        if isinstance(self.env, Flights):
+            return self
         lava = isinstance(self.env, Lava)
         features = 2 if lava else 3
         dimension = 2 if isinstance(self.reward_space, Circle) else getattr(
@@ -181,6 +190,25 @@ class Config(Base):
         return self
 
 
+def check_flights(config: Config) -> None:
+    """env=flights (pipelines.study.flight): its kinds, an exact belief, 8 features."""
+    for index, kind in enumerate(config.kinds):
+        if kind not in FLIGHT_KINDS:
+            raise ConfigError(f"kinds[{index}]: got '{kind}'; allowed: the kinds this env "
+                              f"grounds, {', '.join(FLIGHT_KINDS)}")
+    if "comparison" not in config.kinds:
+        raise ConfigError("kinds: got no comparison; allowed: comparison, and language (words "
+                          "answer the same query) in the flight world")
+    if not isinstance(config.belief, GridBelief):
+        raise ConfigError("belief: got particles; allowed: belief=grid (the flight world's "
+                          "belief is exact over its reward grid)")
+    if getattr(config.reward_space, "dimension", None) != 8 or config.reward_space.n != 5**8:
+        raise ConfigError(f"reward_space: got {config.reward_space.n} rewards of "
+                          f"{getattr(config.reward_space, 'dimension', '?')} features; allowed: "
+                          "390625 of 8, the flight world's grid {-1, -0.5, 0, 0.5, 1}^8 "
+                          "(conf/study_env/flights.yaml)")
+
+
 validate = validator(Config)
 
 
@@ -207,6 +235,12 @@ def estimate(config: Config) -> Resources:
     (one per answer, kept for its learning curve) and each query's candidates scored against
     the belief's rewards (memory), the planning and every query's selection (work)."""
     n = config.reward_space.n
+    if isinstance(config.env, Flights):  # the grid's beliefs, and each option set's scores
+        per_belief = 8.0 * n * 2
+        return Resources(8.0 * n * 8 + per_belief * (config.n_queries + 4)
+                         + 8.0 * n * 3 * config.env.option_sets,
+                         config.n_queries * config.env.option_sets * n * 3 * 10,
+                         ("n_queries", "env.option_sets"))
     lava = isinstance(config.env, Lava)
     if lava:
         horizon, cells = config.env.horizon, 100

@@ -37,7 +37,8 @@ from pipelines._groups import (
 from pipelines._lava import Lava, build_lava
 from pipelines._validation import ConfigError, check
 from pipelines.study.config import Config, GridBelief, config_hash, valid_participant
-from pipelines.study.worlds import GridStudyWorld, LavaStudyWorld
+from pipelines.study.flight import Flights, FlightStudyWorld
+from pipelines.study.worlds import GridStudyWorld, LavaStudyWorld, StudyWorld
 from rrc.envs.grid_feedback import GridFeedbackEnvironment
 from rrc.envs.planning import trajectory_library
 from rrc.io import (
@@ -48,7 +49,7 @@ from rrc.io import (
     refused_write,
     write_feedback,
 )
-from rrc.selection import ScoredQuery, best_query, candidate_queries
+from rrc.selection import ScoredQuery, best_query
 
 log = logging.getLogger(__name__)
 
@@ -107,14 +108,15 @@ class Learner:
     config : Config
     rewards : ndarray, shape (reward, feature)
         The reward space (the grid belief's rewards; the libraries are planned for them).
-    world : GridStudyWorld or LavaStudyWorld
+    world : StudyWorld
+        GridStudyWorld, LavaStudyWorld or FlightStudyWorld (:mod:`pipelines.study.worlds`).
     hash : str
         :func:`pipelines.study.config.config_hash` of ``config``.
     """
 
     config: Config
     rewards: np.ndarray
-    world: GridStudyWorld | LavaStudyWorld
+    world: StudyWorld
     hash: str
 
     @property
@@ -159,9 +161,9 @@ class Learner:
             [kinds[(number - 1 + shift) % len(kinds)]] for shift in range(len(kinds))]
         for asked in turns:
             try:
-                candidates = candidate_queries(
-                    self.world.query_sets, asked, belief, beta=config.beta,
-                    max_candidates=config.max_candidates, min_weight=config.min_weight)
+                candidates = self.world.candidates(
+                    asked, belief, beta=config.beta, max_candidates=config.max_candidates,
+                    min_weight=config.min_weight)
                 return best_query(candidates, belief, scorer, costs=config.costs,
                                   cost_mode=config.cost_mode)
             except ValueError as error:  # no informative candidate of these kinds here
@@ -192,11 +194,12 @@ class Learner:
         for number, record in enumerate(records, 1):
             if participant is not None:
                 asked, _ = self.select(beliefs[-1], participant, number)
+                asked = self.world.as_answered(asked, record.feedback.kind)
                 problem = _not_the_query(record.feedback, asked)
                 if problem:
                     raise StudyFileError(f"{source or FEEDBACK_FILE}:{number}: {problem} (the "
                                          f"session's query {number} under its config)")
-            beliefs.append(beliefs[-1].update(record.feedback))
+            beliefs.append(self.world.update(beliefs[-1], record.feedback, record.metadata))
         return beliefs
 
 
@@ -222,6 +225,11 @@ def _not_the_query(answered, asked) -> str:
 
 def build_learner(config: Config) -> Learner:
     """Plan the study's world from its validated config (seconds at the default sizes)."""
+    if isinstance(config.env, Flights):  # its rewards are the grid its grounding reads
+        world = FlightStudyWorld(config.env, str(config.paths.outputs),
+                                 free_text="language" in config.kinds)
+        return Learner(config=config, rewards=world.rewards, world=world,
+                       hash=config_hash(config))
     rewards = build_reward_space(config)
     world = (_lava_world if isinstance(config.env, Lava) else _grid_world)(config, rewards)
     return Learner(config=config, rewards=rewards, world=world, hash=config_hash(config))

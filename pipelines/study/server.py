@@ -15,8 +15,9 @@ Routes (``{participant}``: letters, digits, ``_`` and ``-``; every error is JSON
   request that starts a session;
 - ``GET /api/sessions/{participant}/state?tab=...``: the query, the world, the robot's plan,
   the posterior, the learning curve;
-- ``POST /api/sessions/{participant}/answer`` ``{"tab", "query_id", "choice" | "cells"}``: a
-  person's answer, then the new state;
+- ``POST /api/sessions/{participant}/answer`` ``{"tab", "query_id", "choice" | "cells" |
+  "text"}``: a person's answer (``text``: words, in a world that reads them, env=flights), then
+  the new state;
 - ``POST /api/sessions/{participant}/simulate`` ``{"tab", "query_id"}``: the simulated human
   answers (a study with ``human`` set), then the new state;
 - ``GET /api/sessions/{participant}/posterior``: the belief's rewards and probabilities, exact.
@@ -51,6 +52,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from pipelines.study.access import MAX_LINKS, Access, link
 from pipelines.study.config import PARTICIPANT_PATTERN, PARTICIPANT_RULE, valid_participant
 from pipelines.study.dashboard import add_routes as add_experimenter_routes
+from pipelines.study.flight import MAX_TEXT
 from pipelines.study.learner import Learner
 from pipelines.study.session import SessionError, Sessions
 
@@ -180,6 +182,7 @@ class AnswerRequest(Strict):
     query_id: str = Field(max_length=64)
     choice: int | None = None
     cells: list[int] | None = Field(None, max_length=10_000)
+    text: str | None = Field(None, max_length=MAX_TEXT)  # words, in a world that reads them
 
 
 class SimulateRequest(Strict):
@@ -271,7 +274,7 @@ def create_app(learner: Learner, study_dir: Path) -> Guard:
     @app.post("/api/sessions/{participant}/answer")
     def answer(participant: Participant, body: AnswerRequest) -> dict:
         return sessions.get(participant).answer(body.tab, body.query_id, body.choice,
-                                                body.cells)
+                                                body.cells, body.text)
 
     @app.post("/api/sessions/{participant}/simulate")
     def simulate(participant: Participant, body: SimulateRequest) -> dict:

@@ -31,9 +31,6 @@ from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 
-import numpy as np
-
-from pipelines.study.config import LAVA_KINDS, RGB_KINDS
 from pipelines.study.learner import (
     FEEDBACK_FILE,
     SESSION_FILE,
@@ -45,7 +42,7 @@ from pipelines.study.learner import (
     session_folders,
     write_description,
 )
-from pipelines.study.worlds import SENTENCES, WALK_KINDS, AnswerError, Choice
+from pipelines.study.worlds import WALK_KINDS, AnswerError, Choice, posterior_points  # noqa: F401
 from rrc.io import FeedbackRecord, refused_write
 
 log = logging.getLogger(__name__)
@@ -71,16 +68,6 @@ class Pending:
     choices: list[Choice]
     robot: list[int]
     shown_at: float | None = None  # time.monotonic() when a tab first received it
-
-
-def posterior_points(rewards: np.ndarray, weights: np.ndarray) -> list[list[float]]:
-    """``[x, y, weight]`` per reward for the page's plot: for 3 features the azimuth
-    ``atan2(w_1, w_0)`` and elevation ``asin(w_2)`` in degrees, for 2 the angle and weight."""
-    directions = rewards / np.maximum(np.linalg.norm(rewards, axis=1, keepdims=True), 1e-300)
-    angle = np.degrees(np.arctan2(directions[:, 1], directions[:, 0]))
-    second = (np.degrees(np.arcsin(np.clip(directions[:, 2], -1, 1))) if rewards.shape[1] == 3
-              else weights)
-    return np.round(np.stack([angle, second, weights], axis=1), 6).tolist()
 
 
 @dataclass
@@ -170,22 +157,15 @@ class Session:
             pending.shown_at = time.monotonic()
         index = pending.query.source if pending is not None else (
             self.records[-1].feedback.source if self.records else 0)
-        grounded = LAVA_KINDS if world.n_features == 2 else RGB_KINDS
         true = None if self.true_index is None else self.learner.rewards[self.true_index]
         return {
             "participant": self.participant, "answered_by": self.answered_by,
             "n_queries": self.learner.config.n_queries, "answered": len(self.records),
             "done": self.done, "query": None if pending is None else self._query_json(pending),
-            "grid": world.grid(index), "plan": world.plan(index, self.belief),
-            "posterior": {
-                "features": world.n_features,
-                "points": posterior_points(self.belief.rewards, self.belief.probabilities),
-                "mean": posterior_points(self.belief.mean()[None], np.ones(1))[0][:2],
-                "true": None if true is None else posterior_points(true[None], np.ones(1))[0][:2],
-            },
+            **world.view(index, self.belief, true),  # grid, plan, posterior (and world)
             "curve": [{"answered": i, **measures} for i, measures in enumerate(self.curve)],
-            "kinds": [{"kind": kind, "sentence": SENTENCES[kind],
-                       "offered": kind in self.learner.config.kinds} for kind in grounded],
+            "kinds": [{"kind": kind, "sentence": world.sentences[kind],
+                       "offered": kind in self.learner.config.kinds} for kind in world.kinds],
             "last": self.records[-1].metadata.get("answer_label") if self.records else None,
         }
 
@@ -194,7 +174,7 @@ class Session:
         # off: the robot's walk to where it stops, held there (choice 0's walk)
         extra = {"stop_step": len(pending.choices[0].walk) - 1} if query.kind == "off" else {}
         return {"id": pending.query_id, "number": pending.number, "kind": query.kind,
-                "sentence": SENTENCES[query.kind], "score": pending.score,
+                "sentence": self.learner.world.sentences[query.kind], "score": pending.score,
                 "draw": query.kind in WALK_KINDS, "set": query.source, "robot": pending.robot,
                 "choices": [choice.to_json() for choice in pending.choices], **extra}
 
@@ -217,18 +197,34 @@ class Session:
         return self.pending
 
     def answer(self, tab: str | None, query_id: str, choice: int | None,
-               cells: list[int] | None) -> dict:
-        """A person's answer: a choice index, or for a demonstration or correction the drawn
-        path's cells. Returns the new state."""
+               cells: list[int] | None, text: str | None = None) -> dict:
+        """A person's answer: a choice index, for a demonstration or correction the drawn
+        path's cells, or (a world that reads words, :meth:`StudyWorld.text_answer`) the
+        words. Returns the new state."""
         if self.answered_by != "person":
             raise SessionError(409, "answer: a simulated human answers in this study (human="
                                "rational or boltzmann); allowed: POST .../simulate")
         with self.lock:
             self._check_tab(tab)
             pending = self._pending(query_id)
+            if text is not None:
+                answered, words = self._text_answer(pending, choice, cells, text)
+                self._record(pending, answered, None, words)
+                return self._state()
             index = self._answer_index(pending, choice, cells)
             self._record(pending, pending.query.answered(index), cells)
             return self._state()
+
+    def _text_answer(self, pending: Pending, choice, cells, text: str):
+        if choice is not None or cells is not None or "language" not in (
+                self.learner.config.kinds):
+            raise SessionError(422, "text: words answer a query of a study that offers "
+                               "language, alone; allowed: {\"text\": \"...\"} and no choice "
+                               "or cells, in such a study")
+        try:
+            return self.learner.world.text_answer(pending.query, text)
+        except AnswerError as error:
+            raise SessionError(422, str(error)) from None
 
     def simulate(self, tab: str | None, query_id: str) -> dict:
         """The simulated human answers the query asked. Returns the new state."""
@@ -262,14 +258,15 @@ class Session:
                                f"{n_choices} choices of this {kind}")
         return choice
 
-    def _record(self, pending: Pending, answered, cells) -> None:
+    def _record(self, pending: Pending, answered, cells, words: dict | None = None) -> None:
         """Update, write (flushed), then move on: a failure before the write leaves no record,
         and the answer is acknowledged only once it is on the disk."""
         rng = getattr(self.belief, "rng", None)  # particles: the update draws from it
         drawn_from = None if rng is None else rng.bit_generator.state
-        belief = self.belief.update(answered)
+        belief = self.learner.world.update(self.belief, answered, words)
         shown_at = pending.shown_at if pending.shown_at is not None else time.monotonic()
-        label = pending.choices[answered.answer].label
+        label = (repr(words["utterance"]) if words
+                 else pending.choices[answered.answer].label)
         record = FeedbackRecord(
             feedback=answered,
             grounding={"description": self.learner.world.groundings[answered.kind],
@@ -283,7 +280,8 @@ class Session:
             config_hash=self.learner.hash,
             metadata={"participant": self.participant, "number": pending.number,
                       "query_id": pending.query_id, "answered_by": self.answered_by,
-                      "answer_label": f"{answered.kind}: {label}", "cells": cells},
+                      "answer_label": f"{answered.kind}: {label}", "cells": cells,
+                      **(words or {})},
         )
         try:
             append_record(self.folder, record)

@@ -16,18 +16,28 @@ the set's grid), or a label and a colour. Two worlds:
 
 A drawn path (demonstration, correction) is read as the choice with its features: paths with
 equal features are equal under every linear reward (D-7).
+
+**The protocol** (:class:`StudyWorld`) is what the server, the sessions and the replay ask of a
+world, so that a world of one's own needs code in one place (docs/howto/study-world.md):
+its features and kinds, what the page draws for a query (:meth:`StudyWorld.view`, its
+``world.type`` naming the page's script that draws it, ``RRC.registerWorld``), the candidate
+queries, how an answer updates the belief, and the regret. :class:`StudyWorldBase` gives the
+defaults (``rrc.selection.candidate_queries`` over ``query_sets``, ``belief.update``), which
+the grid worlds use; :mod:`pipelines.study.flight` is a world of another kind.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
 from rrc.envs import lava
-from rrc.envs.grid_feedback import GridFeedbackEnvironment
+from rrc.envs.grid_feedback import GROUNDED_KINDS, GridFeedbackEnvironment
 from rrc.envs.planning import Walk
 from rrc.feedback import Feedback
+from rrc.selection import candidate_queries
 
 WALK_KINDS = ("demonstration", "correction")
 """The kinds a person answers by drawing a path (the others by picking a choice)."""
@@ -127,8 +137,105 @@ def _check_walk(cells, start: int, n_cells: int, cols: int, longest: int) -> lis
     return cells
 
 
-class GridStudyWorld:
+def posterior_points(rewards: np.ndarray, weights: np.ndarray) -> list[list[float]]:
+    """``[x, y, weight]`` per reward for the page's plot: for 3 features the azimuth
+    ``atan2(w_1, w_0)`` and elevation ``asin(w_2)`` in degrees, for 2 the angle and weight."""
+    directions = rewards / np.maximum(np.linalg.norm(rewards, axis=1, keepdims=True), 1e-300)
+    angle = np.degrees(np.arctan2(directions[:, 1], directions[:, 0]))
+    second = (np.degrees(np.arcsin(np.clip(directions[:, 2], -1, 1))) if rewards.shape[1] == 3
+              else weights)
+    return np.round(np.stack([angle, second, weights], axis=1), 6).tolist()
+
+
+@runtime_checkable
+class StudyWorld(Protocol):
+    """What a study world gives the server, its sessions and the replay.
+
+    Attributes
+    ----------
+    n_features : int
+        The features of a choice (the reward space's dimension).
+    kinds : tuple of str
+        The kinds the world grounds (each with a form on the page).
+    sentences, groundings : dict of str to str
+        Per kind: the sentence the page shows, and what a choice grounds in (the record's
+        ``grounding.description``).
+    query_sets : list
+        What the candidate queries come from (``query.source`` indexes it).
+    """
+
+    n_features: int
+    kinds: tuple
+    sentences: dict
+    groundings: dict
+    query_sets: list
+
+    def grid(self, index: int) -> dict:
+        """What query set ``index`` is called (``name``) and, for grids, its cells."""
+
+    def view(self, index: int, belief, true_reward) -> dict:
+        """The page's drawing data for query set ``index`` under ``belief``: ``grid``,
+        ``plan``, ``posterior`` and, for a world the page's own script draws, ``world``
+        (``{"type": <the name its script registers>, ...}``); ``true_reward`` or None."""
+
+    def candidates(self, kinds, belief, *, beta: float, max_candidates: int,
+                   min_weight: float) -> list:
+        """The candidate queries of ``kinds`` (Feedback or QueryBatch, ``source`` set)."""
+
+    def choices(self, query: Feedback, belief) -> list[Choice]:
+        """What each choice of ``query`` shows (a label; a walk or a colour)."""
+
+    def robot_walk(self, query: Feedback, belief) -> list[int]:
+        """The robot's path shown with ``query`` ([] in a world without paths)."""
+
+    def walk_answer(self, query: Feedback, cells) -> int:
+        """The choice a drawn path answers (AnswerError when none)."""
+
+    def text_answer(self, query: Feedback, text) -> tuple[Feedback, dict]:
+        """The answered feedback of words ``text`` and the metadata that reads them again."""
+
+    def as_answered(self, asked: Feedback, kind: str) -> Feedback:
+        """``asked`` as an answer of ``kind`` records it (the replay's check)."""
+
+    def update(self, belief, feedback: Feedback, metadata: dict | None):
+        """The belief after an answered ``feedback`` (and its record's ``metadata``)."""
+
+    def regret(self, belief, true_reward: np.ndarray) -> float:
+        """The regret of the robot's plan under ``belief`` for ``true_reward``."""
+
+
+class StudyWorldBase:
+    """The protocol's defaults: candidates from ``query_sets``, Eq. 6's update, no words."""
+
+    sentences = SENTENCES
+
+    def view(self, index: int, belief, true_reward) -> dict:
+        return {"grid": self.grid(index), "plan": self.plan(index, belief), "posterior": {
+            "features": self.n_features,
+            "points": posterior_points(belief.rewards, belief.probabilities),
+            "mean": posterior_points(belief.mean()[None], np.ones(1))[0][:2],
+            "true": None if true_reward is None else posterior_points(
+                np.asarray(true_reward)[None], np.ones(1))[0][:2]}}
+
+    def candidates(self, kinds, belief, *, beta: float, max_candidates: int,
+                   min_weight: float) -> list:
+        return candidate_queries(self.query_sets, kinds, belief, beta=beta,
+                                 max_candidates=max_candidates, min_weight=min_weight)
+
+    def text_answer(self, query: Feedback, text) -> tuple[Feedback, dict]:
+        raise AnswerError(f"text: a {query.kind} in this world is answered without words; "
+                          "allowed: a choice or a drawn path")
+
+    def as_answered(self, asked: Feedback, kind: str) -> Feedback:
+        return asked
+
+    def update(self, belief, feedback: Feedback, metadata: dict | None):
+        return belief.update(feedback)
+
+
+class GridStudyWorld(StudyWorldBase):
     """The RGB worlds' query sets (see the module docstring).
+
 
     Parameters
     ----------
@@ -140,6 +247,7 @@ class GridStudyWorld:
 
     n_features = 3
     groundings = GROUNDINGS
+    kinds = GROUNDED_KINDS[:8]  # Table 1's (pipelines.study.config.RGB_KINDS)
 
     def __init__(self, environments: list[GridFeedbackEnvironment], names: list[str]):
         self.query_sets = environments
@@ -258,10 +366,11 @@ class LavaQuerySet:
                          "comparison, demonstration, correction, off")
 
 
-class LavaStudyWorld:
+class LavaStudyWorld(StudyWorldBase):
     """The lava world's scenes (see the module docstring)."""
 
     n_features = 2
+    kinds = tuple(LAVA_GROUNDINGS)  # pipelines.study.config.LAVA_KINDS
     groundings = LAVA_GROUNDINGS
 
     def __init__(self, scenes: list[lava.Scene], held_out: list[lava.LavaLayout],

@@ -23,6 +23,17 @@ const TITLES = {
 };
 const COLOURS = ["#1a56db", "#c27803", "#7e3af2", "#057a55", "#e02424", "#0694a2"];
 
+// --- worlds drawn by their own script (pipelines/study/static/worlds/<type>.js) -------------
+// A world whose state carries `world: {type, ...}` is drawn by the script that registered that
+// type: RRC.registerWorld(type, {render(container, query, answerApi), describe(query)}).
+// answerApi: {answer(body), state, element, svgElement}; the server checks every answer.
+window.RRC = window.RRC || { worlds: {} };
+window.RRC.registerWorld = (type, world) => {
+  window.RRC.worlds[type] = world;
+  if (study.state && study.state.world && study.state.world.type === type) render(study.state);
+};
+function customWorld(state) { return state.world ? window.RRC.worlds[state.world.type] : null; }
+
 const study = {
   state: null, tab: sessionStorage.getItem(TAB_KEY), token: sessionStorage.getItem(TOKEN_KEY),
   busy: false,
@@ -402,18 +413,25 @@ function render(state) {
     ? "Your answers are saved. The robot's final plan and belief are on the right." : query.sentence;
   const form = document.getElementById("form");
   form.replaceChildren();
+  const world = customWorld(state);
   if (!state.done) {
     form.setAttribute("data-kind", query.kind);
     if (state.answered_by !== "person") form.append(simulateControls());
-    form.append(formFor(query, state.grid));
+    if (world) world.render(form, query, { answer, state, element, svgElement });
+    else form.append(formFor(query, state.grid));
   } else {
     form.removeAttribute("data-kind");
   }
-  document.getElementById("plan").replaceChildren(drawGrid(state.grid, {
-    width: 320, paths: [{ walk: state.plan, colour: "#111" }], label: "The robot's plan on the grid" }));
+  if (world) {
+    document.getElementById("plan").replaceChildren(world.describe(query, state));
+    if (world.belief) document.getElementById("belief").replaceChildren(world.belief(state, { element, svgElement }));
+  } else {
+    document.getElementById("plan").replaceChildren(drawGrid(state.grid, {
+      width: 320, paths: [{ walk: state.plan, colour: "#111" }], label: "The robot's plan on the grid" }));
+    document.getElementById("belief").replaceChildren(beliefPlot(state.posterior));
+  }
   document.getElementById("plan-world").textContent = `World: ${state.grid.name}.`;
-  document.getElementById("belief").replaceChildren(beliefPlot(state.posterior));
-  document.getElementById("belief-note").textContent = state.posterior.features === 3
+  document.getElementById("belief-note").textContent = world ? "" : state.posterior.features === 3
     ? "Each dot is a reward on the sphere of colour weights; bigger and darker: more probable."
     : "The probability of each reward on the circle of (goal, lava) weights.";
   document.getElementById("curve").replaceChildren(curvePlot(state.curve));
