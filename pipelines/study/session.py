@@ -42,7 +42,7 @@ from pipelines.study.learner import (
     session_folders,
     write_description,
 )
-from pipelines.study.worlds import WALK_KINDS, AnswerError, Choice, posterior_points  # noqa: F401
+from pipelines.study.worlds import WALK_KINDS, AnswerError, Choice
 from rrc.io import FeedbackRecord, refused_write
 
 log = logging.getLogger(__name__)
