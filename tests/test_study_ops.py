@@ -153,7 +153,8 @@ def test_the_export_is_one_archive_of_the_design_the_tables_and_every_record(cli
     table = pd.read_csv(io.BytesIO(archive.read("sessions.csv")))
     expected = aggregate(client.study_dir)
     assert list(table["participant"]) == list(expected["participant"])
-    np.testing.assert_allclose(table["entropy"], expected["entropy"], rtol=1e-12)
+    for measure in ("entropy", "regret"):  # the live sessions' curves are the replay's
+        np.testing.assert_allclose(table[measure], expected[measure], rtol=1e-12, atol=1e-15)
     people = pd.read_csv(io.BytesIO(archive.read("participants.csv")))
     assert dict(zip(people["participant"], people["answered"], strict=True)) == {
         "p1": learner.config.n_queries, "p2": 2}

@@ -30,7 +30,7 @@ from fastapi import FastAPI
 from fastapi.responses import FileResponse, Response
 
 from pipelines.study.config import design
-from pipelines.study.learner import FEEDBACK_FILE, SESSION_FILE, Learner, read_session
+from pipelines.study.learner import FEEDBACK_FILE, SESSION_FILE, Learner
 from pipelines.study.session import Sessions
 
 STATIC = Path(__file__).resolve().parent / "static"
@@ -122,15 +122,16 @@ def export_archive(learner: Learner, sessions: Sessions, access) -> bytes:
 
     - ``design.json``: the design (the config without where and for whom it runs), its hash;
     - ``participants.csv``: a row per participant of the overview (flags, kinds, progress);
-    - ``sessions.csv``: a row per participant and answer, replayed from the files as
-      ``pipelines.study_aggregate`` writes it (``pipelines.study.tables.COLUMNS``);
+    - ``sessions.csv``: a row per participant and answer, as ``pipelines.study_aggregate``
+      writes it (``pipelines.study.tables.COLUMNS``), from the live sessions' beliefs (which a
+      replay of the files gives again, exactly: tests/test_study.py);
     - ``feedback.jsonl``: every record of every session, one per line, in participant order;
     - ``sessions/<participant>/session.json`` and ``feedback.jsonl``: each session's files as
       they are on the disk (``pipelines.replay`` reads such a folder).
     """
     import pandas as pd
 
-    from pipelines.study.tables import replayed
+    from pipelines.study.tables import session_table
 
     summary = overview(learner, sessions, access)
     study_dir = sessions.study_dir
@@ -154,11 +155,11 @@ def export_archive(learner: Learner, sessions: Sessions, access) -> bytes:
                 folder = study_dir / participant
                 files = {name: (folder / name).read_bytes() for name in
                          (SESSION_FILE, FEEDBACK_FILE) if (folder / name).exists()}
-                stored = read_session(folder)
+                records, curve = list(session.records), list(session.curve)
             for name, data in files.items():
                 archive.writestr(f"sessions/{participant}/{name}", data)
             lines.append(files.get(FEEDBACK_FILE, b""))
-            tables.append(replayed(learner, stored)[1])
+            tables.append(session_table(participant, records, curve, learner.hash))
         archive.writestr("feedback.jsonl", b"".join(lines))
         if tables:
             archive.writestr("sessions.csv", pd.concat(tables, ignore_index=True).to_csv(

@@ -21,12 +21,21 @@ def replayed(learner: Learner, stored: SessionFolder) -> tuple[list, pd.DataFram
     """The beliefs of the session (prior first) and its table (:data:`COLUMNS`); each record
     checked to be the answer to the query asked (:meth:`Learner.replay`)."""
     beliefs = learner.replay(stored.records, stored.participant, stored.folder / FEEDBACK_FILE)
+    measures = [learner.measure(belief, stored.true_reward) for belief in beliefs]
+    return beliefs, session_table(stored.participant, stored.records, measures,
+                                  stored.config_hash)
+
+
+def session_table(participant: str, records: list, measures: list[dict],
+                  config_hash: str) -> pd.DataFrame:
+    """The table (:data:`COLUMNS`) of a session's ``records`` and the ``measures`` (entropy,
+    regret) of its beliefs, the prior's first (a live session's own curve, or a replay's)."""
     rows = []
-    for answered, belief in enumerate(beliefs):
-        record = stored.records[answered - 1] if answered else None
+    for answered, measured in enumerate(measures):
+        record = records[answered - 1] if answered else None
         metadata = record.metadata if record else {}
         rows.append({
-            "participant": stored.participant, "answered": answered,
+            "participant": participant, "answered": answered,
             "kind": record.feedback.kind if record else "none",
             "answer": record.feedback.answer if record else -1,
             "answer_label": metadata.get("answer_label", ""),
@@ -35,7 +44,7 @@ def replayed(learner: Learner, stored: SessionFolder) -> tuple[list, pd.DataFram
                                  record.response_seconds is not None else np.nan),
             "timestamp": record.timestamp if record else "",
             "answered_by": metadata.get("answered_by", ""),
-            **learner.measure(belief, stored.true_reward),
-            "config_hash": stored.config_hash,
+            **measured,
+            "config_hash": config_hash,
         })
-    return beliefs, pd.DataFrame(rows, columns=list(COLUMNS))
+    return pd.DataFrame(rows, columns=list(COLUMNS))
