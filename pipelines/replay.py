@@ -105,8 +105,10 @@ def main(arguments: list[str] | None = None) -> None:
     regret = "" if np.isnan(last["regret"]) else f", regret {last['regret']:.4g}"
     print(f"replayed {len(table) - 1} answers of {last['participant']}: entropy "
           f"{table['entropy'].iloc[0]:.4g} -> {last['entropy']:.4g}{regret}")
-    for plan in result["plans"]:
-        print(f"plan in {plan['grid']}: {len(plan['cells']) - 1} moves")
+    for plan in result["plans"]:  # a walk's cells, or (the flight world) the option chosen
+        cells = plan["cells"]
+        shown = f"{len(cells) - 1} moves" if isinstance(cells, list) else f"option {cells + 1}"
+        print(f"plan in {plan['grid']}: {shown}")
     print(f"written: {result['out']}")
 
 

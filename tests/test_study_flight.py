@@ -13,6 +13,7 @@ from study_support import ROOT, served, study_config
 
 from pipelines import flightpref
 from pipelines._validation import ConfigError
+from pipelines.replay import main as replay_main
 from pipelines.study.config import LAVA_KINDS, RGB_KINDS
 from pipelines.study.flight import FLIGHT_KINDS, describe_flight, reward_index
 from pipelines.study.learner import FEEDBACK_FILE, build_learner, read_session
@@ -75,7 +76,7 @@ def test_a_flight_study_of_kinds_or_beliefs_it_cannot_read_is_one_line(outputs, 
         study_config(outputs, "env=flights", "reward_space.n=120")
 
 
-def test_words_and_picks_update_the_exact_belief_and_replay_to_it(tmp_path, outputs, learner):
+def test_words_and_picks_update_the_exact_belief_and_replay_to_it(tmp_path, learner, capsys):
     data = flightpref.load(learner.world.pref.data)
     _, _, round_ = first_scored_round(data)
     app = create_app(learner, tmp_path / "study")
@@ -106,6 +107,11 @@ def test_words_and_picks_update_the_exact_belief_and_replay_to_it(tmp_path, outp
     assert records[0].metadata["reading"] == "mixed"
     replayed = learner.replay(records, "p1", tmp_path / "study" / "p1" / FEEDBACK_FILE)[-1]
     np.testing.assert_allclose(replayed.probabilities, live.probabilities, rtol=0, atol=1e-15)
+    replay_main([str(tmp_path / "study" / "p1")])  # python -m pipelines.replay reads words too
+    printed = capsys.readouterr().out
+    assert "replayed 3 answers of p1" in printed and "option " in printed
+    with np.load(tmp_path / "study" / "p1" / "replay" / "posterior.npz") as saved:
+        np.testing.assert_allclose(saved["probabilities"], live.probabilities, atol=1e-15)
     # the words are read by the grounding: the record's features and answer do not decide it
     first = learner.world.update(learner.prior(), records[0].feedback, records[0].metadata)
     expected = learner.prior().condition(learner.world.log_likelihood(

@@ -173,6 +173,10 @@ class StudyWorld(Protocol):
     def grid(self, index: int) -> dict:
         """What query set ``index`` is called (``name``) and, for grids, its cells."""
 
+    def plan(self, index: int, belief):
+        """The robot's plan in query set ``index`` under ``belief``: a walk's cells, or the
+        option it would choose (``pipelines.replay``'s ``plan.json``)."""
+
     def view(self, index: int, belief, true_reward) -> dict:
         """The page's drawing data for query set ``index`` under ``belief``: ``grid``,
         ``plan``, ``posterior`` and, for a world the page's own script draws, ``world``
