@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pipelines.framework import ConfigError
 from study_support import ROOT, served, study_config
 
 from pipelines import flightpref
+from pipelines.framework import ConfigError
 from pipelines.replay import main as replay_main
 from pipelines.study.config import LAVA_KINDS, RGB_KINDS
 from pipelines.study.flight import FLIGHT_KINDS, describe_flight, reward_index

@@ -85,8 +85,8 @@ def describe_flight(option: np.ndarray) -> list[str]:
 
 def flightpref_config(outputs: str):
     """conf/flightpref.yaml, validated (the grounding's settings and the reward grid)."""
-    from pipelines.framework.overrides import job_configs
     from pipelines.flightpref import validate
+    from pipelines.framework.overrides import job_configs
 
     (cfg,) = job_configs(CONF_DIR, "flightpref", [f"paths.outputs={outputs}"])
     return validate(cfg)
