@@ -17,19 +17,23 @@ same model. The answer of a :class:`rrc.feedback.Feedback` is an index into its 
 - :class:`Ordinal`: a rating of the first choice on a scale of levels whose thresholds are
   quantiles of the other choices' values (a binary good/bad label is two levels); the
   cumulative logit of D-25.
-- :class:`Indifferent`: a comparison of two choices with an "about equal" answer: a three-level
-  ordinal scale of their value difference (D-26).
+- :class:`WeakComparison`: a comparison of two choices with an "about equal" answer (the kind
+  ``weak_comparison``): a three-level ordinal scale of their value difference (D-26).
 - :class:`Scale`: "how much better" one of two choices is, a symmetric scale of levels of their
   value difference (D-26).
-- :class:`Grouped`: a set-valued answer: the human picks one choice, but says only which group
-  of choices it is in (a binary "no" meaning "one of the others"), ``P(g) = sum_{c in g}
-  P(c)`` (D-27).
+- :class:`SetValued`: a set-valued answer (the kind ``set_valued``): the human picks one choice,
+  but says only which group of choices it is in (a binary "no" meaning "one of the others"),
+  ``P(g) = sum_{c in g} P(c)`` (D-27).
 - :class:`Weighted`: Eq. 1 with a multiplicity per choice, for an answer normalised over a
   sample of the alternatives standing in for all of them (a correction the human composed,
   D-28).
 
 Every model is finite for every finite beta, and its beta = +inf limit is a constraint (the
 answers a perfectly rational human could give share the mass; the others have probability 0).
+
+A model whose kind has a name of its own carries that name (class and JSON form); the former
+names ``Indifferent`` and ``Grouped`` stay aliases for a release, and :func:`model_from_json`
+reads the former JSON names ``"indifferent"`` and ``"grouped"`` too (:data:`FORMER_NAMES`).
 """
 
 from __future__ import annotations
@@ -47,9 +51,10 @@ from scipy.special import log_expit
 
 from rrc.choice import TIE_TOLERANCE, log_choice_probabilities
 
-__all__ = ["AnswerModel", "Choice", "Ranking", "Ordinal", "Indifferent", "Scale", "Grouped",
-           "Weighted", "CHOICE", "model_to_json", "model_from_json", "register_model",
-           "log_probabilities", "answer_log_probability", "MODEL_TOLERANCE"]
+__all__ = ["AnswerModel", "Choice", "Ranking", "Ordinal", "WeakComparison", "Scale", "SetValued",
+           "Weighted", "Indifferent", "Grouped", "FORMER_NAMES", "CHOICE", "model_to_json",
+           "model_from_json", "register_model", "log_probabilities", "answer_log_probability",
+           "MODEL_TOLERANCE"]
 
 MAX_ANSWERS = 5040
 """The largest answer space a model enumerates (7! orderings): selection and exact expectations
@@ -391,7 +396,7 @@ class Ordinal:
         return f"Ordinal(quantiles={list(self.quantiles)})"
 
 
-class Indifferent:
+class WeakComparison:
     """A comparison of two choices that may be answered "about equal" (D-26).
 
     The answers are first, second and about equal: a three-level scale of the value difference
@@ -403,13 +408,13 @@ class Indifferent:
     Examples
     --------
     >>> import numpy as np
-    >>> from rrc.answers import Indifferent
-    >>> model = Indifferent(margin=0.5)
+    >>> from rrc.answers import WeakComparison
+    >>> model = WeakComparison(margin=0.5)
     >>> np.exp(model.log_probabilities(np.array([1.0, 0.8]), np.inf)).tolist()
     [0.0, 0.0, 1.0]
     """
 
-    name = "indifferent"
+    name = "weak_comparison"
 
     def __init__(self, margin: float):
         margin = float(margin)
@@ -442,7 +447,11 @@ class Indifferent:
         return hash((type(self), self.margin))
 
     def __repr__(self) -> str:
-        return f"Indifferent(margin={self.margin})"
+        return f"WeakComparison(margin={self.margin})"
+
+
+Indifferent = WeakComparison
+"""The former name of :class:`WeakComparison`, kept as an alias for a release."""
 
 
 class Scale:
@@ -451,7 +460,7 @@ class Scale:
     The levels, in order, go from "the second is better by more than the largest margin" to
     "the first is better by more than the largest margin", the middle one being "about equal":
     the cumulative logit of the value difference ``d = r(c_0) - r(c_1)`` with the thresholds
-    ``-margins[::-1]`` and ``+margins``. A single margin gives :class:`Indifferent`'s three
+    ``-margins[::-1]`` and ``+margins``. A single margin gives :class:`WeakComparison`'s three
     answers (in another order).
 
     Examples
@@ -565,23 +574,23 @@ class Weighted:
         return f"Weighted({list(self.multiplicities)})"
 
 
-class Grouped:
+class SetValued:
     """A set-valued answer: the human picks a choice by Eq. 1 and says which group it is in.
 
     ``groups`` partition the choices (each choice in exactly one group); ``P(g | r) = sum_{c in
     g} P(c | r)`` (D-27). A binary "yes / no, one of the others" answer to "is it this one?" is
-    ``Grouped.first_or_rest(n)``.
+    ``SetValued.first_or_rest(n)``.
 
     Examples
     --------
     >>> import numpy as np
-    >>> from rrc.answers import Grouped
-    >>> model = Grouped.first_or_rest(3)
+    >>> from rrc.answers import SetValued
+    >>> model = SetValued.first_or_rest(3)
     >>> np.exp(model.log_probabilities(np.zeros(3), 1.0)).round(3).tolist()    # 1/3, 2/3
     [0.333, 0.667]
     """
 
-    name = "grouped"
+    name = "set_valued"
 
     def __init__(self, groups: Sequence[Sequence[int]]):
         groups = tuple(tuple(int(c) for c in group) for group in groups)
@@ -597,7 +606,7 @@ class Grouped:
             self._membership[list(group), index] = True
 
     @classmethod
-    def first_or_rest(cls, n_choices: int) -> Grouped:
+    def first_or_rest(cls, n_choices: int) -> SetValued:
         """Two answers: the first choice, or one of the others."""
         n_choices = _positive_int(n_choices, "n_choices", least=2)
         return cls([[0], list(range(1, n_choices))])
@@ -628,7 +637,11 @@ class Grouped:
         return hash((type(self), self.groups))
 
     def __repr__(self) -> str:
-        return f"Grouped({[list(group) for group in self.groups]})"
+        return f"SetValued({[list(group) for group in self.groups]})"
+
+
+Grouped = SetValued
+"""The former name of :class:`SetValued`, kept as an alias for a release."""
 
 
 _MODELS: dict[str, tuple[type, tuple[str, ...]]] = {}
@@ -712,8 +725,22 @@ def model_to_json(model: AnswerModel) -> dict:
     return out
 
 
+FORMER_NAMES = {"indifferent": "weak_comparison", "grouped": "set_valued"}
+"""The JSON names models had before they took their kinds' names: read as the new ones."""
+
+
 def model_from_json(record) -> AnswerModel:
-    """The answer model of :func:`model_to_json`'s JSON (a ValueError naming what is wrong)."""
+    """The answer model of :func:`model_to_json`'s JSON (a ValueError naming what is wrong); a
+    former name (:data:`FORMER_NAMES`) reads as the model's name now.
+
+    Examples
+    --------
+    >>> from rrc.answers import model_from_json
+    >>> model_from_json({"name": "indifferent", "margin": 0.5})        # written before the rename
+    WeakComparison(margin=0.5)
+    """
+    if isinstance(record, dict) and record.get("name") in FORMER_NAMES.keys() - _MODELS.keys():
+        record = {**record, "name": FORMER_NAMES[record["name"]]}
     if not isinstance(record, dict) or record.get("name") not in _MODELS:
         raise ValueError(f"model: got {record!r:.60}; allowed: an object whose name is one of "
                          f"{', '.join(_MODELS)}")
@@ -727,9 +754,9 @@ def model_from_json(record) -> AnswerModel:
     return cls(**{parameter: record[parameter] for parameter in parameters})
 
 
-for _class in (Choice, Ranking, Ordinal, Indifferent, Scale, Grouped, Weighted):
+for _class in (Choice, Ranking, Ordinal, WeakComparison, Scale, SetValued, Weighted):
     register_model(_class)
-BUILT_IN_MODELS = (Choice, Ranking, Ordinal, Indifferent, Scale, Grouped, Weighted)
+BUILT_IN_MODELS = (Choice, Ranking, Ordinal, WeakComparison, Scale, SetValued, Weighted)
 """rrc's own answer models, trusted without :func:`log_probabilities`' check."""
 
 MODEL_TOLERANCE = 1e-6

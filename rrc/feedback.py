@@ -28,7 +28,16 @@ from typing import Any, Protocol
 import numpy as np
 
 from rrc import answers
-from rrc.answers import CHOICE, AnswerModel, Grouped, Indifferent, Ordinal, Ranking, Scale, Weighted
+from rrc.answers import (
+    CHOICE,
+    AnswerModel,
+    Ordinal,
+    Ranking,
+    Scale,
+    SetValued,
+    WeakComparison,
+    Weighted,
+)
 from rrc.kinds import BUILT_IN_KINDS, check_kind_model, known_kinds
 
 Trajectory = Any
@@ -646,9 +655,9 @@ class Feedback:
         margin: float = 0.5,
     ) -> Feedback:
         """A comparison of two trajectories that may be answered "about equal" (answers 0
-        first, 1 second, 2 about equal, or their names; :class:`rrc.answers.Indifferent`,
+        first, 1 second, 2 about equal, or their names; :class:`rrc.answers.WeakComparison`,
         D-26): about equal when their values differ by less than ``margin``."""
-        model = Indifferent(margin)
+        model = WeakComparison(margin)
         return cls("weak_comparison", _features(env, trajectories),
                    _named_answer(answer, model.labels(2), "weak_comparison"), beta, model=model)
 
@@ -677,10 +686,10 @@ class Feedback:
         beta: float = 1.0,
     ) -> Feedback:
         """A set-valued answer: the human picks by Eq. 1 but says only the group its pick is
-        in (:class:`rrc.answers.Grouped`, D-27); ``groups`` partition the choices. A "no" to
+        in (:class:`rrc.answers.SetValued`, D-27); ``groups`` partition the choices. A "no" to
         "is it this one?" is ``groups=[[0], [1, ..., n - 1]]`` and group 1."""
         return cls("set_valued", _features(env, trajectories), group, beta,
-                   model=Grouped(groups))
+                   model=SetValued(groups))
 
     @classmethod
     def composed(

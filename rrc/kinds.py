@@ -24,11 +24,11 @@ from collections.abc import Sequence
 from rrc.answers import (
     AnswerModel,
     Choice,
-    Grouped,
-    Indifferent,
     Ordinal,
     Ranking,
     Scale,
+    SetValued,
+    WeakComparison,
     Weighted,
 )
 
@@ -44,10 +44,10 @@ _TABLE: dict[str, tuple[tuple[type, ...] | None, int | None]] = {
     "ranking": ((Ranking,), None),
     "rating": ((Ordinal,), None),
     "binary": ((Ordinal,), 2),
-    "weak_comparison": ((Indifferent,), None),
+    "weak_comparison": ((WeakComparison,), None),
     "scale": ((Scale,), None),
     "edit": ((Ranking,), None),
-    "set_valued": ((Grouped,), None),
+    "set_valued": ((SetValued,), None),
 }
 
 _BUILDERS = {"ranking": "ranking", "rating": "rating", "binary": "binary", "edit": "edit",

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.special import expit
 
-from rrc.answers import CHOICE, Grouped, Indifferent, Ordinal, Ranking
+from rrc.answers import CHOICE, Ordinal, Ranking, SetValued, WeakComparison
 from rrc.choice import log_choice_probabilities
 
 RNG = np.random.default_rng(7)
@@ -105,7 +105,7 @@ def test_binary_label_is_eq1_against_the_quantile():
 
 @pytest.mark.parametrize("beta", BETAS)
 def test_about_equal_is_a_three_level_scale_of_the_difference(beta):
-    model = Indifferent(margin=0.3)
+    model = WeakComparison(margin=0.3)
     values = VALUES[:, :2]
     probabilities = np.exp(model.log_probabilities(values, beta))
     difference = values[:, 0] - values[:, 1]
@@ -118,10 +118,10 @@ def test_about_equal_is_a_three_level_scale_of_the_difference(beta):
 
 def test_about_equal_without_a_margin_is_eq1_and_rational_equal_is_the_band():
     values = VALUES[:, :2]
-    no_margin = np.exp(Indifferent(0.0).log_probabilities(values, 1.5))
+    no_margin = np.exp(WeakComparison(0.0).log_probabilities(values, 1.5))
     np.testing.assert_allclose(no_margin[:, :2], np.exp(log_choice_probabilities(values, 1.5)))
     np.testing.assert_allclose(no_margin[:, 2], 0.0, atol=1e-300)
-    rational = np.exp(Indifferent(0.5).log_probabilities(values, np.inf))
+    rational = np.exp(WeakComparison(0.5).log_probabilities(values, np.inf))
     band = np.abs(values[:, 0] - values[:, 1]) < 0.5
     np.testing.assert_array_equal(rational[:, 2] == 1.0, band)
 
@@ -129,7 +129,7 @@ def test_about_equal_without_a_margin_is_eq1_and_rational_equal_is_the_band():
 @pytest.mark.parametrize("beta", BETAS)
 def test_grouped_sums_eq1_over_each_group(beta):
     groups = [[0, 3], [1], [2, 4]]
-    model = Grouped(groups)
+    model = SetValued(groups)
     probabilities = np.exp(model.log_probabilities(VALUES, beta))
     eq1 = np.exp(log_choice_probabilities(VALUES, beta))
     expected = np.stack([eq1[:, group].sum(axis=1) for group in groups], axis=1)
@@ -138,7 +138,7 @@ def test_grouped_sums_eq1_over_each_group(beta):
 
 
 def test_yes_or_one_of_the_others():
-    model = Grouped.first_or_rest(5)
+    model = SetValued.first_or_rest(5)
     assert model.groups == ((0,), (1, 2, 3, 4)) and model.n_answers(5) == 2
     uniform = np.exp(model.log_probabilities(np.zeros(5), 1.0))
     np.testing.assert_allclose(uniform, [0.2, 0.8])
@@ -146,7 +146,7 @@ def test_yes_or_one_of_the_others():
 
 @pytest.mark.parametrize("bad", [
     lambda: Ordinal([0.5, 0.4]), lambda: Ordinal([]), lambda: Ordinal([1.0]),
-    lambda: Indifferent(-1.0), lambda: Grouped([[0], [0, 1]]), lambda: Grouped([[0], []]),
+    lambda: WeakComparison(-1.0), lambda: SetValued([[0], [0, 1]]), lambda: SetValued([[0], []]),
     lambda: Ranking(0),
 ])
 def test_bad_parameters_are_one_line_errors(bad):

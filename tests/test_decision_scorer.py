@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from rrc import FeasibleSet, GridBelief, ParticleBelief, fibonacci_sphere
-from rrc.answers import CHOICE, Grouped, Indifferent, Ordinal, Ranking, Scale, Weighted
+from rrc.answers import CHOICE, Ordinal, Ranking, Scale, SetValued, WeakComparison, Weighted
 from rrc.selection import (
     ExpectedRegretReduction,
     InformationGain,
@@ -26,9 +26,9 @@ MODELS = [  # (model, choices per query, beta)
     (CHOICE, 3, np.inf),
     (Ranking(), 3, 1.5),
     (Ordinal([0.3, 0.7]), 4, 3.0),
-    (Indifferent(0.3), 2, 2.0),
+    (WeakComparison(0.3), 2, 2.0),
     (Scale([0.2, 0.6]), 2, 4.0),
-    (Grouped([[0], [1, 2]]), 3, 2.5),
+    (SetValued([[0], [1, 2]]), 3, 2.5),
     (Weighted([1.0, 2.0, 0.5]), 3, 1.0),
 ]
 
@@ -184,7 +184,7 @@ def test_an_answer_that_names_the_reward_removes_all_the_expected_regret():
 
 
 def test_a_value_common_to_every_plan_of_a_set_changes_nothing():
-    rewards, weights, batch, plans = random_problem(6, Indifferent(0.2), 2, 3.0)
+    rewards, weights, batch, plans = random_problem(6, WeakComparison(0.2), 2, 3.0)
     belief = GridBelief.from_log_weights(np.log(weights), rewards)
     shifted = [plans[0] + np.array([2.0, -1.0, 0.5]), plans[1] - 3.0]   # r . c per reward
     for scorer in (ExpectedRegretReduction, OptimalPlanInformation):

@@ -10,7 +10,7 @@ import pytest
 
 import rrc
 from rrc import answers, kinds
-from rrc.answers import CHOICE, Indifferent, Ordinal, Ranking, Scale
+from rrc.answers import CHOICE, Ordinal, Ranking, Scale, WeakComparison
 from rrc.feedback import Feedback
 from rrc.io import FeedbackRecord, read_feedback, write_feedback
 
@@ -88,8 +88,8 @@ def test_a_kind_built_with_another_kinds_model_is_an_error_naming_both(kind):
         Feedback(kind, FEATURES[:2], answer=1)  # Eq. 1's model, the default
     message = one_line(caught)
     assert message.startswith(f"{kind}: model: got Choice(), the model of comparison")
-    owner = {"rating": "Ordinal", "binary": "Ordinal", "weak_comparison": "Indifferent",
-             "ranking": "Ranking", "edit": "Ranking", "scale": "Scale", "set_valued": "Grouped"}
+    owner = {"rating": "Ordinal", "binary": "Ordinal", "weak_comparison": "WeakComparison",
+             "ranking": "Ranking", "edit": "Ranking", "scale": "Scale", "set_valued": "SetValued"}
     assert f"allowed: {owner[kind]}" in message
     with pytest.raises(ValueError, match=r"^comparison: model: got Ordinal\(.*allowed: Choice"):
         Feedback("comparison", FEATURES[:3], answer=1, model=Ordinal([0.5]))
@@ -315,14 +315,14 @@ def test_a_population_smaller_than_the_sample_or_beyond_a_float_is_refused(popul
 
 # 10. beta's sign rule per answer model -----------------------------------------------------
 
-@pytest.mark.parametrize("model", [Ordinal([0.3, 0.7]), Indifferent(0.4), Scale([0.2, 1.0])])
+@pytest.mark.parametrize("model", [Ordinal([0.3, 0.7]), WeakComparison(0.4), Scale([0.2, 1.0])])
 def test_a_negative_beta_is_refused_where_the_levels_need_beta_at_least_0(model):
     n = 2 if not isinstance(model, Ordinal) else 5
     values = RNG.normal(size=(7, n))
     with pytest.raises(ValueError) as caught:
         model.log_probabilities(values, -1.0)
     assert one_line(caught).startswith("beta: got -1; allowed: a number >= 0")
-    kind = {Ordinal: "rating", Indifferent: "weak_comparison", Scale: "scale"}[type(model)]
+    kind = {Ordinal: "rating", WeakComparison: "weak_comparison", Scale: "scale"}[type(model)]
     answered = Feedback(kind, FEATURES[:n], answer=0, beta=-1.0, model=model)
     with pytest.raises(ValueError, match="^beta: got -1"):
         rrc.GridBelief.uniform(REWARDS).update(answered)
@@ -330,7 +330,7 @@ def test_a_negative_beta_is_refused_where_the_levels_need_beta_at_least_0(model)
         np.testing.assert_allclose(np.exp(model.log_probabilities(values, beta)).sum(-1), 1.0)
 
 
-@pytest.mark.parametrize("model", [CHOICE, Ranking(), answers.Grouped([[0], [1, 2]]),
+@pytest.mark.parametrize("model", [CHOICE, Ranking(), answers.SetValued([[0], [1, 2]]),
                                    answers.Weighted([1.0, 2.0, 3.0])])
 def test_a_negative_beta_stays_allowed_where_the_model_normalises_at_any_beta(model):
     probabilities = np.exp(model.log_probabilities(RNG.normal(size=(7, 3)), -2.0))

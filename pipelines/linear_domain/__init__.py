@@ -75,7 +75,7 @@ from pipelines.linear_domain.domain import (
     sample_trajectories,
     true_rewards,
 )
-from rrc.answers import Grouped, Ordinal
+from rrc.answers import Ordinal, SetValued
 from rrc.stats import NOISE_STDERRS, paired_difference, verdict
 
 pd = lazy("pandas")
@@ -187,7 +187,7 @@ def candidates(kinds, sample: np.ndarray, config: Config) -> list[rrc.QueryBatch
         else:  # the shown trajectory, then the others
             choices = np.array([[i, *np.delete(np.arange(n), i)] for i in shown])
             batches.append(rrc.QueryBatch("set_valued", choices, sample, beta,
-                                          model=Grouped.first_or_rest(n)))
+                                          model=SetValued.first_or_rest(n)))
     if "correction" in kinds:  # trajectories 1..n-1, the first of them (index 1) shown
         batches.append(rrc.QueryBatch("correction", np.arange(1, n)[None], sample, beta))
     return batches
