@@ -32,14 +32,15 @@ from rrc.answers import (
     Weighted,
 )
 
-__all__ = ["BUILT_IN_KINDS", "kind_models", "known_kinds", "check_kind_model", "register_kind"]
+__all__ = ["BUILT_IN_KINDS", "TABLE_1_KINDS", "kind_models", "kind_constructor", "known_kinds",
+           "check_kind_model", "register_kind"]
 
 _ONE_PICK = (Choice, Weighted)
+_TABLE_1 = ("comparison", "demonstration", "correction", "improvement", "off", "language",
+            "proxy_reward", "reward_punishment", "initial_state", "credit_assignment")
 _TABLE: dict[str, tuple[tuple[type, ...] | None, int | None]] = {
     # kind: (the answer model classes it takes, None for any; its answer count, None for any)
-    **{kind: (_ONE_PICK, None) for kind in (
-        "comparison", "demonstration", "correction", "improvement", "off", "language",
-        "proxy_reward", "reward_punishment", "initial_state", "credit_assignment")},
+    **{kind: (_ONE_PICK, None) for kind in _TABLE_1},
     "custom": (None, None),
     "ranking": ((Ranking,), None),
     "rating": ((Ordinal,), None),
@@ -54,8 +55,15 @@ _BUILDERS = {"ranking": "ranking", "rating": "rating", "binary": "binary", "edit
              "weak_comparison": "weak_comparison", "scale": "scale", "set_valued": "one_of"}
 """The :class:`rrc.feedback.Feedback` constructor of each kind whose model has parameters."""
 
+_CONSTRUCTORS = {**{kind: kind for kind in _TABLE_1}, **_BUILDERS}
+"""The :class:`rrc.feedback.Feedback` constructor that grounds each built-in kind over an
+environment (``Feedback.<constructor>(env, ...)``); ``custom`` has none."""
+
 BUILT_IN_KINDS = tuple(_TABLE)
 """The kinds rrc defines, in the order of :data:`rrc.feedback.KINDS`."""
+
+TABLE_1_KINDS = _TABLE_1
+"""The ten kinds of the paper's Table 1 (one pick, Eq. 1), in its order."""
 
 
 def known_kinds() -> tuple[str, ...]:
@@ -73,6 +81,21 @@ def kind_models(kind: str) -> tuple[type, ...] | None:
     if kind not in _TABLE:
         raise _unknown(kind)
     return _TABLE[kind][0]
+
+
+def kind_constructor(kind: str) -> str | None:
+    """The name of the :class:`rrc.feedback.Feedback` constructor that grounds ``kind`` over an
+    environment (None for ``custom`` and registered kinds, built with ``Feedback(kind, ...)``).
+
+    Examples
+    --------
+    >>> from rrc.kinds import kind_constructor
+    >>> kind_constructor("off"), kind_constructor("set_valued"), kind_constructor("custom")
+    ('off', 'one_of', None)
+    """
+    if kind not in _TABLE:
+        raise _unknown(kind)
+    return _CONSTRUCTORS.get(kind)
 
 
 def _kinds_of(model_class: type) -> list[str]:

@@ -257,3 +257,17 @@ def test_the_gridworlds_ground_every_kind_beyond_table_1():
                                       env.trajectory_features(env.robot_trajectory(feasible)))
         answered = rrc.RationalHuman(rewards[40])(query)
         assert feasible.update(answered).mask[40]  # the true reward stays feasible
+
+
+def test_every_built_in_kind_names_the_feedback_constructor_that_grounds_it():
+    from rrc.kinds import BUILT_IN_KINDS, TABLE_1_KINDS, kind_constructor
+
+    for kind in BUILT_IN_KINDS:
+        constructor = kind_constructor(kind)
+        if kind == "custom":
+            assert constructor is None
+            continue
+        assert callable(getattr(Feedback, constructor)), kind
+    assert len(TABLE_1_KINDS) == 10 and set(TABLE_1_KINDS) <= set(BUILT_IN_KINDS)
+    with pytest.raises(ValueError, match="kind: got 'nonsense'"):
+        kind_constructor("nonsense")

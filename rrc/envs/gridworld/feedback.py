@@ -54,6 +54,7 @@ import numpy as np
 
 from rrc.envs.gridworld.planning import TrajectoryLibrary, Walk
 from rrc.feedback import Feedback
+from rrc.kinds import TABLE_1_KINDS, kind_constructor
 from rrc.selection import QueryBatch
 
 __all__ = ["GROUNDED_KINDS", "GridFeedbackEnvironment"]
@@ -233,25 +234,43 @@ class GridFeedbackEnvironment:
 
 def _kind_queries(kind: str, env: GridFeedbackEnvironment, robot: Walk, beta: float,
                   proxies: np.ndarray | None) -> list:
-    """The candidate queries of one kind besides comparisons and demonstrations.
+    """The candidate queries of one kind besides comparisons and demonstrations: the kind's
+    :class:`rrc.feedback.Feedback` constructor (:func:`rrc.kinds.kind_constructor`) over
+    ``env``, called with the arguments this query set gives it (:func:`_arguments`).
 
-    Off, reward/punishment and credit assignment are built from the robot's cumulative
-    colours at once; they equal :meth:`rrc.feedback.Feedback.off`, ``.reward_punishment`` and
-    ``.credit_assignment`` on ``env`` (tests check it).
+    Two exceptions: the language query is the environment's (its utterances' groundings
+    computed once), read with ``beta``; off, reward/punishment and credit assignment are built
+    from the robot's cumulative colours at once (:func:`_cumulative_queries`), which equal
+    their constructors on ``env`` (tests check it).
     """
-    if kind == "correction":
-        return [Feedback.correction(env, robot, beta=beta)]
-    if kind in BEYOND_TABLE_1:
-        return _beyond_table_1(kind, env, robot, beta)
+    if kind in _CUMULATIVE:
+        return _cumulative_queries(kind, env, robot, beta)
     if kind == "language":
         query = env.language_query
         return [] if query is None else [Feedback(kind, query.choice_features, beta=beta,
                                                   labels=query.labels)]
-    if kind == "proxy_reward":
-        if proxies is None:
-            raise ValueError("proxies: proxy_reward candidates need proxy rewards; allowed: "
-                             "GridFeedbackEnvironment(..., proxies=array (proxy, feature))")
-        return [Feedback.proxy_reward(env, proxies, beta=beta)]
+    if kind == "proxy_reward" and proxies is None:
+        raise ValueError("proxies: proxy_reward candidates need proxy rewards; allowed: "
+                         "GridFeedbackEnvironment(..., proxies=array (proxy, feature))")
+    constructor = kind_constructor(kind)
+    assert constructor is not None  # every kind of GROUNDED_KINDS is a built-in one
+    build = getattr(Feedback, constructor)
+    return [build(env, *arguments, beta=beta, **options)
+            for arguments, options in _arguments(kind, env, robot, proxies)]
+
+
+_CUMULATIVE = ("off", "reward_punishment", "credit_assignment")
+
+BEYOND_TABLE_1 = tuple(kind for kind in GROUNDED_KINDS if kind not in TABLE_1_KINDS)
+"""The kinds beyond the paper's Table 1 a query set grounds (D-29; :mod:`rrc.kinds`)."""
+
+
+def _cumulative_queries(kind: str, env: GridFeedbackEnvironment, robot: Walk,
+                        beta: float) -> list:
+    """Off, reward/punishment or credit assignment over the robot's path, from its cumulative
+    colours: :meth:`rrc.feedback.Feedback.off` at every stop time 1 .. moves - 1 (one batch),
+    ``.reward_punishment`` against the whole library, ``.credit_assignment`` of
+    ``env.segment_length`` moves."""
     colours = env.library.world.cell_features[list(robot.cells)]  # [step, feature]
     colours[0] = 0.0  # the start is not entered
     so_far = np.cumsum(colours, axis=0)  # [moves made, feature]
@@ -272,25 +291,29 @@ def _kind_queries(kind: str, env: GridFeedbackEnvironment, robot: Walk, beta: fl
     return [QueryBatch(kind, choices, groundings=np.concatenate([so_far[-1:], held]), beta=beta)]
 
 
-BEYOND_TABLE_1 = ("ranking", "rating", "binary", "weak_comparison", "scale", "set_valued")
-
-
-def _beyond_table_1(kind: str, env: GridFeedbackEnvironment, robot: Walk, beta: float) -> list:
-    """The query of a kind beyond Table 1 over the robot's path (the module docstring)."""
+def _arguments(kind: str, env: GridFeedbackEnvironment, robot: Walk,
+               proxies: np.ndarray | None) -> list[tuple[tuple, dict]]:
+    """``(arguments, options)`` of each query of ``kind`` over the robot's path (D-21; beyond
+    Table 1, D-29 and the module docstring): what its constructor takes besides ``env``."""
+    if kind == "correction":
+        return [((robot,), {})]
+    if kind == "proxy_reward":
+        return [((proxies,), {})]
     nearest = env.deformations(robot)  # the robot's path, then the library paths nearest to it
     others = [walk for walk in env.all_trajectories() if walk.cells != robot.cells]
     if not others:
         return []
+    settings: dict[str, dict] = {"rating": {"quantiles": env.rating_quantiles},
+                                 "binary": {"quantile": env.binary_quantile},
+                                 "weak_comparison": {"margin": env.margin},
+                                 "scale": {"margins": env.scale_margins}}
+    options = settings.get(kind, {})
     if kind == "ranking":
-        return [Feedback.ranking(env, nearest[: env.n_ranked], beta=beta)]
-    if kind == "rating":
-        return [Feedback.rating(env, robot, others, beta=beta, quantiles=env.rating_quantiles)]
-    if kind == "binary":
-        return [Feedback.binary(env, robot, others, beta=beta, quantile=env.binary_quantile)]
-    if kind == "weak_comparison":
-        return [Feedback.weak_comparison(env, nearest[:2], beta=beta, margin=env.margin)]
-    if kind == "scale":
-        return [Feedback.scale(env, nearest[:2], beta=beta, margins=env.scale_margins)]
-    return [Feedback.one_of(env, [robot, *others], [[0], list(range(1, len(others) + 1))],
-                            beta=beta)]
-
+        arguments: tuple = (nearest[: env.n_ranked],)
+    elif kind in ("rating", "binary"):
+        arguments = (robot, others)
+    elif kind in ("weak_comparison", "scale"):
+        arguments = (nearest[:2],)
+    else:  # set_valued: the robot's path, or one of the others
+        arguments = ([robot, *others], [[0], list(range(1, len(others) + 1))])
+    return [(arguments, options)]
