@@ -94,3 +94,33 @@ def test_it_is_a_belief_of_the_protocol_and_errors_name_their_argument():
         belief.beta_probabilities("off")
     with pytest.raises(TypeError, match="^feedback:"):
         belief.update(np.zeros(40))
+
+
+def test_it_agrees_with_the_misspecification_modules_joint_posterior_over_a_beta_grid():
+    """rrc.misspecification's joint posterior over (beta_0, reward), fed the same answers'
+    likelihood at every beta of one kind's grid, is this belief with that kind alone."""
+    from rrc import misspecification as mis
+
+    grid = np.array(GRIDS["comparison"])
+    feedback = [one for one in answered(np.random.default_rng(8), truth=11, n=10)
+                if one.kind == "comparison"]
+    belief = rrc.RationalityBelief.uniform(REWARDS, {"comparison": grid})
+    for one in feedback:
+        belief = belief.update(one)
+    # [beta, reward]: each answer read at each beta of the grid, as Feedback reads it
+    log_likelihood = np.stack([
+        sum(rrc.Feedback(one.kind, one.choice_features, one.answer, beta).log_likelihood(REWARDS)
+            for one in feedback)
+        for beta in grid])
+    uniform_beta = np.full(len(grid), -np.log(len(grid)))
+    uniform_reward = np.full(len(REWARDS), -np.log(len(REWARDS)))
+    joint = mis.joint_log_posterior(log_likelihood, uniform_beta, uniform_reward)
+    np.testing.assert_allclose(np.exp(mis.reward_log_marginal(joint)), belief.probabilities,
+                               rtol=1e-10, atol=1e-14)
+    beta_posterior = np.exp(mis.beta0_log_posterior(log_likelihood, uniform_beta,
+                                                    uniform_reward))
+    np.testing.assert_allclose(beta_posterior, belief.beta_probabilities("comparison"),
+                               rtol=1e-10, atol=1e-14)
+    np.testing.assert_allclose(np.exp(mis.beta0_log_marginal(joint)), beta_posterior,
+                               rtol=1e-10, atol=1e-14)
+    assert beta_posterior.max() < 1 - 1e-6  # the answers inform beta without settling it
