@@ -34,17 +34,17 @@ from rrc._checks import check_integer
 from rrc.answers import (
     AnswerModel,
     Choice,
-    Grouped,
-    Indifferent,
     Ordinal,
     Ranking,
     Scale,
+    SetValued,
+    WeakComparison,
     Weighted,
 )
 
 __all__ = ["BUILT_IN_KINDS", "FORMS", "TABLE_1", "KindSpec", "check_kind_model",
-           "gridworld_kinds", "kind_models", "kind_spec", "kinds_where", "known_kinds",
-           "register_kind"]
+           "gridworld_kinds", "kind_constructor", "kind_models", "kind_spec", "kinds_where",
+           "known_kinds", "register_kind"]
 
 FORMS = ("pick", "draw", "stop", "ranking", "scale")
 """The study forms a kind is asked with: ``pick`` one of the options shown, ``draw`` a path
@@ -137,7 +137,7 @@ _SPECS: dict[str, KindSpec] = {spec.name: spec for spec in (
     KindSpec("binary", (Ordinal,), n_answers=2, constructor="binary",
              grounding="good or bad: the trajectory against a quantile of references",
              form="pick", gridworld=10),
-    KindSpec("weak_comparison", (Indifferent,), constructor="weak_comparison",
+    KindSpec("weak_comparison", (WeakComparison,), constructor="weak_comparison",
              grounding="identity: two trajectories, with 'about equal'", form="scale",
              gridworld=11),
     KindSpec("scale", (Scale,), constructor="scale",
@@ -145,7 +145,7 @@ _SPECS: dict[str, KindSpec] = {spec.name: spec for spec in (
              gridworld=12),
     KindSpec("edit", (Ranking,), constructor="edit",
              grounding="identity: edited > chosen > rejected", form=None),
-    KindSpec("set_valued", (Grouped,), constructor="one_of",
+    KindSpec("set_valued", (SetValued,), constructor="one_of",
              grounding="the trajectories of the group chosen", form="pick", gridworld=13),
 )}
 
@@ -191,6 +191,19 @@ def gridworld_kinds() -> tuple[str, ...]:
 def kind_models(kind: str) -> tuple[type, ...] | None:
     """The answer model classes ``kind`` takes (None: any answer model)."""
     return kind_spec(kind).models
+
+
+def kind_constructor(kind: str) -> str | None:
+    """The name of the :class:`rrc.feedback.Feedback` constructor that grounds ``kind`` over an
+    environment (None for ``custom`` and registered kinds, built with ``Feedback(kind, ...)``).
+
+    Examples
+    --------
+    >>> from rrc.kinds import kind_constructor
+    >>> kind_constructor("off"), kind_constructor("set_valued"), kind_constructor("custom")
+    ('off', 'one_of', None)
+    """
+    return kind_spec(kind).constructor
 
 
 def _kinds_of(model_class: type) -> list[str]:

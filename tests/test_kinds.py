@@ -326,3 +326,14 @@ def test_an_improvement_query_answers_as_its_pair_by_its_spec():
     with pytest.raises(ValueError, match="not scored softly"):
         rrc.InformationGain()(rrc.QueryBatch.improvements(np.eye(3)), REWARDS[:, :3] @ np.eye(3),
                               np.full(len(REWARDS), 1 / len(REWARDS)))
+
+
+def test_every_built_in_kind_names_the_feedback_constructor_that_grounds_it():
+    for kind in rrc.kinds.BUILT_IN_KINDS:
+        constructor = rrc.kinds.kind_constructor(kind)
+        if constructor is None:  # the plain Feedback(kind, choice_features, ...)
+            assert rrc.kinds.kind_spec(kind).models is None or kind == "custom", kind
+            continue
+        assert callable(getattr(Feedback, constructor)), kind
+    with pytest.raises(ValueError, match="kind: got 'nonsense'"):
+        rrc.kinds.kind_constructor("nonsense")
