@@ -83,3 +83,14 @@ def test_every_public_name_of_the_framework_is_its_module_s():
         assert getattr(framework, name) is getattr(module, name), name
     with pytest.raises(AttributeError, match="no_such_name"):
         framework.no_such_name  # noqa: B018
+
+
+def test_the_library_imports_nothing_of_the_pipelines():
+    import rrc
+
+    library = Path(next(iter(rrc.__path__)))
+    for path in sorted(library.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+            names = ([alias.name for alias in node.names] if isinstance(node, ast.Import) else
+                     [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            assert not any(name.split(".")[0] == "pipelines" for name in names), path
