@@ -96,43 +96,54 @@ all: venv  ## make reproduce, then make beyond, in one process
 figure: venv  ## one registered figure: make figure NAME=<name> [ARGS="key=value ..."]
 	$(RUN_STEPS) --figure $(NAME) $(addprefix --override ,$(ARGS))
 
+# Several figure targets on one command line (`make appendix_a fig2 fig3`) run as the figures of
+# one process, in the order given, as `make reproduce` runs them (the imports and joblib's
+# workers start once): the first of them runs every one given, and the others are then done.
+FIGURE_TARGETS := appendix_a fig2 fig3 fig4 fig4_kinds beta_per_kind linear_domain flightpref \
+                  fig5 fig6 fig6_adaptive fig6_scenes
+GIVEN_FIGURES := $(filter $(FIGURE_TARGETS),$(MAKECMDGOALS))
+# The figures target $(1) runs: every one given when it is the first given, none when it is a
+# later one, else itself (alone, or as another target's prerequisite).
+figures_of = $(if $(filter $(1),$(GIVEN_FIGURES)),$(if $(filter $(1),$(firstword $(GIVEN_FIGURES))),$(GIVEN_FIGURES)),$(1))
+run_figure = $(if $(call figures_of,$(1)),$(RUN_STEPS) $(addprefix --figure ,$(call figures_of,$(1))),@:)
+
 appendix_a: venv  ## Appendix A: beta(eps) and the maximum-entropy check
-	$(RUN_STEPS) --figure appendix_a
+	$(call run_figure,appendix_a)
 
 fig2: venv  ## Figure 2: robot arm, proxy + improvement + comparison
-	$(RUN_STEPS) --figure fig2
+	$(call run_figure,fig2)
 
 fig3: venv  ## Figure 3: the eight RGB gridworlds
-	$(RUN_STEPS) --figure fig3
+	$(call run_figure,fig3)
 
 fig4: venv  ## Figure 4: active demonstrations vs comparisons vs both (and the soft variant)
-	$(RUN_STEPS) --figure fig4
+	$(call run_figure,fig4)
 
 fig4_kinds: venv  ## Beyond the paper: information gain among every feedback kind vs Figure 4's methods
-	$(RUN_STEPS) --figure fig4_kinds
+	$(call run_figure,fig4_kinds)
 
 beta_per_kind: venv  ## Beyond the paper: a beta per kind of feedback inferred with the reward (D-31)
-	$(RUN_STEPS) --figure beta_per_kind
+	$(call run_figure,beta_per_kind)
 
 linear_domain: venv  ## Beyond the paper: INQUIRE's linear_combo benchmark, rrc's methods beside INQUIRE's numbers (D-32)
-	$(RUN_STEPS) --figure linear_domain
+	$(call run_figure,linear_domain)
 
 flightpref: venv  ## Beyond the paper: real people's words, FlightPref (Lin et al., ACL 2022), against the paper's numbers (D-35)
-	$(RUN_STEPS) --figure flightpref
+	$(call run_figure,flightpref)
 
 fig5: venv  ## Figure 5: meta-choice in the lava gridworld
-	$(RUN_STEPS) --figure fig5
+	$(call run_figure,fig5)
 
 fig6: venv  ## Figure 6: misspecified beta_0, a Hydra multirun merged by the aggregator
-	$(RUN_STEPS) --figure fig6
+	$(call run_figure,fig6)
 
 .PHONY: fig6_adaptive
 fig6_adaptive: venv  ## Beyond the paper: a robot that infers beta_0, against fixed beta_0
-	$(RUN_STEPS) --figure fig6_adaptive
+	$(call run_figure,fig6_adaptive)
 
 .PHONY: fig6_scenes
 fig6_scenes: venv  ## Figure 6 across 40 random lava scenes x k in {2, 3, 5} (D-15)
-	$(RUN_STEPS) --figure fig6_scenes
+	$(call run_figure,fig6_scenes)
 
 # Every claim under other seeds and settings (D-19): one Hydra multirun per figure and setting,
 # N_JOBS jobs at once, each job's claims checked by pipelines.robustness into
