@@ -5,6 +5,7 @@ defaults:
   - _self_
   - experiment: null        # experiment=linear_domain_smoke shrinks it for CI
 
+domain: linear_combo        # or linear_dynamical_system, INQUIRE's second domain (pipelines/linear_domain/lds.py)
 true_rewards: 10            # INQUIRE's --tasks: successive draws of default_rng(42); the first is its reward
 runs: 10                    # runs on INQUIRE's reward (--runs 10)
 runs_per_other_reward: 2    # runs on each of the other true rewards (the mean over true rewards)

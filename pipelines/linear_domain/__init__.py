@@ -34,11 +34,18 @@ Methods: each kind alone (information gain), all kinds by information gain (``be
 trajectory of its reward), and a random baseline (:class:`rrc.RandomScorer`, a uniform kind, then
 a uniform query of it).
 
+Domains (``domain``): ``linear_combo`` (above) or INQUIRE's ``linear_dynamical_system``
+(:mod:`pipelines.linear_domain.lds`: 8 features of a 4-dimensional linear system's states and
+controls; each query's sample starts at INQUIRE's query state of that query, the teacher's pools
+at the same state; the same methods, candidates and readings). INQUIRE's numbers (the figure's
+points, the goal) are for ``linear_combo`` only.
+
 Table ``results``: one row per (method, true reward, run, query), query 0 the prior:
 ``method``, ``reward_index`` (0 is INQUIRE's reward), ``run``, ``query``, ``kind`` (asked, ``none``
 for the prior), ``answered`` (False for a correction the teacher does not give), ``distance``,
 ``performance``, ``cpu_s`` and ``wall_s`` (the run's process CPU time and wall time, teacher
-included, on every row of the run). The claims (D-32) were fixed before the full-size run.
+included, on every row of the run); in ``linear_dynamical_system`` a first column ``domain``.
+The claims (D-32) were fixed before the full-size run.
 """
 
 from __future__ import annotations
@@ -64,6 +71,7 @@ from pipelines._framework import (
     validator,
 )
 from pipelines._lazy import lazy
+from pipelines.linear_domain import lds
 from pipelines.linear_domain.domain import (
     BINARY_QUANTILE,
     LinearSample,
@@ -107,7 +115,13 @@ class Candidates(Schema):
     binary: int = Field(ge=1)  # binary labels: the sample's first `binary`
 
 
+DOMAINS = ("linear_combo", "linear_dynamical_system")
+"""INQUIRE's domains the pipeline runs: :mod:`~pipelines.linear_domain.domain` and
+:mod:`~pipelines.linear_domain.lds`."""
+
+
 class Config(Base):
+    domain: Literal[DOMAINS] = "linear_combo"
     true_rewards: int = Field(ge=1)     # INQUIRE's --tasks: draws of default_rng(42)
     runs: int = Field(ge=1, le=INQUIRE_RUNS)  # runs on INQUIRE's reward (the first)
     runs_per_other_reward: int = Field(ge=0, le=INQUIRE_RUNS)
@@ -143,10 +157,12 @@ def estimate(config: Config) -> Resources:
 
 @dataclass(frozen=True, eq=False)
 class Context:
-    """What every task shares: the true rewards and the protocol's sizes."""
+    """What every task shares: the true rewards and the protocol's sizes (and, in
+    ``linear_dynamical_system``, INQUIRE's tasks: their query and test states)."""
 
     rewards: np.ndarray
     config: Config
+    tasks: tuple = ()
 
 
 def inquire_streams(reward_index: int, run: int, config: Config):
@@ -169,6 +185,39 @@ def inquire_streams(reward_index: int, run: int, config: Config):
             yield sample
 
     return initial, query_samples()
+
+
+@dataclass(frozen=True, eq=False)
+class Protocol:
+    """One run's draws in its domain: the initial weight samples; the query samples, each as
+    ``(features, teacher, plans)`` (the sample's features, the teacher of that sample, and the
+    features of the optimal trajectories of rewards ``[particle, feature]``); the performance
+    of an estimate."""
+
+    initial: np.ndarray
+    queries: object
+    performance: object
+
+
+def protocol(reward_index: int, run: int, context: Context) -> Protocol:
+    """The draws of run ``run`` of true reward ``reward_index`` in ``config.domain``: INQUIRE's
+    (:func:`inquire_streams`; in ``linear_dynamical_system`` the query samples start at INQUIRE's
+    query states, :func:`pipelines.linear_domain.lds.agent_samples`)."""
+    config, truth = context.config, context.rewards[reward_index]
+    initial, samples = inquire_streams(reward_index, run, config)
+    if config.domain == "linear_combo":
+        teacher = LinearTeacher(truth, n_samples=config.samples,
+                                max_batches=config.teacher_max_batches)
+        return Protocol(initial, ((sample, teacher, lambda rewards: rewards) for sample in samples),
+                        lambda estimate: performance(estimate, truth))
+    task = context.tasks[reward_index]  # INQUIRE's scripts: -I (the optimum's pool) = -N 1000
+    teacher = lds.LDSTeacher(truth, n_samples=config.samples, n_optimal=config.samples,
+                             max_batches=config.teacher_max_batches)
+    samples = lds.agent_samples(task, run, config.queries, config.samples, config.weight_samples,
+                                n_optimal=config.samples)
+    return Protocol(initial, ((sample.features, teacher.at(sample), sample.optimal_trajectories)
+                              for sample in samples),
+                    lambda estimate: lds.performance(estimate, task, config.samples))
 
 
 def candidates(kinds, sample: np.ndarray, config: Config) -> list[rrc.QueryBatch]:
@@ -213,9 +262,10 @@ def answer(query: rrc.Feedback, sample: np.ndarray, teacher: LinearTeacher,
     return rrc.Feedback.composed(env, corrected, list(others), beta=config.beta)
 
 
-def scorer_for(method: str, belief: rrc.ParticleBelief, rng: np.random.Generator):
-    if method == "all_kinds_regret":
-        return rrc.ExpectedRegretReduction(belief.particles)
+def scorer_for(method: str, belief: rrc.ParticleBelief, rng: np.random.Generator,
+               plans=lambda rewards: rewards):
+    if method == "all_kinds_regret":  # the robot's plans: each particle's optimal trajectory
+        return rrc.ExpectedRegretReduction(plans(belief.particles))
     if method == "random_kind":
         return rrc.RandomScorer(rng, per="kind")
     return rrc.InformationGain()
@@ -225,16 +275,14 @@ def learn(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFram
     """One run of one method: ``queries`` queries, the distance after each."""
     config, method = context.config, task["method"]
     truth = context.rewards[task["reward_index"]]
-    teacher = LinearTeacher(truth, n_samples=config.samples,
-                            max_batches=config.teacher_max_batches)
-    initial, samples = inquire_streams(task["reward_index"], task["run"], config)
-    belief = rrc.ParticleBelief(initial, np.zeros(len(initial)), rng)
+    draws = protocol(task["reward_index"], task["run"], context)
+    belief = rrc.ParticleBelief(draws.initial, np.zeros(len(draws.initial)), rng)
     kinds = (SINGLE[method],) if method in SINGLE else KINDS
-    rows = [_row(0, "none", True, belief, truth)]
+    rows = [_row(0, "none", True, belief, truth, draws.performance)]
     cpu, wall = time.process_time(), time.perf_counter()
     for query_number in range(1, config.queries + 1):
-        sample = next(samples)
-        scorer = scorer_for(method, belief, rng)
+        sample, teacher, plans = next(draws.queries)
+        scorer = scorer_for(method, belief, rng, plans)
         query = rrc.best_query(candidates(kinds, sample, config), belief, scorer).query
         feedback = answer(query, sample, teacher, config)
         if feedback is not None:
@@ -242,27 +290,36 @@ def learn(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFram
             # random kind's picks share the task's generator (D-32)
             belief = belief.update(feedback, rng=rng)
         kind = "binary" if query.kind == "set_valued" else query.kind
-        rows.append(_row(query_number, kind, feedback is not None, belief, truth))
+        rows.append(_row(query_number, kind, feedback is not None, belief, truth,
+                         draws.performance))
     frame = pd.DataFrame(rows)
     frame["cpu_s"] = time.process_time() - cpu
     frame["wall_s"] = time.perf_counter() - wall
     return frame
 
 
-def _row(query: int, kind: str, answered: bool, belief, truth: np.ndarray) -> dict:
+def _row(query: int, kind: str, answered: bool, belief, truth: np.ndarray, score) -> dict:
     estimate = belief.mean()
     return {"query": query, "kind": kind, "answered": answered,
             "distance": float(distance(estimate, truth)),
-            "performance": float(performance(estimate, truth))}
+            "performance": float(score(estimate))}
 
 
 def run(config: Config) -> dict[str, pd.DataFrame]:
-    rewards = true_rewards(config.true_rewards)
-    tasks = [{"method": method, "reward_index": index, "run": run_index}
+    tasks = ()
+    if config.domain == "linear_combo":
+        rewards = true_rewards(config.true_rewards)
+    else:  # INQUIRE's tasks: 10 runs x `queries` query states each, then 10 test states
+        tasks = tuple(lds.draw_tasks(config.true_rewards, INQUIRE_RUNS * config.queries))
+        rewards = np.array([t.reward for t in tasks])
+    runs = [{"method": method, "reward_index": index, "run": run_index}
              for method in config.methods
              for index in range(config.true_rewards)
              for run_index in range(config.runs if index == 0 else config.runs_per_other_reward)]
-    results = run_tasks(learn, tasks, cfg=config, context=Context(rewards, config), desc=FIGURE)
+    results = run_tasks(learn, runs, cfg=config, context=Context(rewards, config, tasks),
+                        desc=FIGURE)
+    if config.domain != "linear_combo":  # linear_combo's table keeps its columns
+        results.insert(0, "domain", config.domain)
     return {"results": results}
 
 
@@ -293,7 +350,8 @@ def plot(tables: dict[str, pd.DataFrame]) -> dict:
     panels = {"INQUIRE's reward (seed 42)": curves(inquire_reward(results))}
     if results["reward_index"].nunique() > 1:
         panels[f"{results['reward_index'].nunique()} true rewards"] = curves(results)
-    fig, _ = distance_curves(panels, INQUIRE, INQUIRE_QUERIES)
+    reference = INQUIRE if domain_of(results) == "linear_combo" else {}  # its numbers' domain
+    fig, _ = distance_curves(panels, reference, INQUIRE_QUERIES)
     return {FIGURE: fig}
 
 
@@ -349,7 +407,14 @@ def claim_all_kinds_best(results: pd.DataFrame) -> tuple[bool, str]:
         f"single kind {best} {paired[best].mean():.3f}; {text}"), difference)
 
 
+def domain_of(results: pd.DataFrame) -> str:
+    """The table's domain: its ``domain`` column, which only ``linear_dynamical_system`` has."""
+    return str(results["domain"].iloc[0]) if "domain" in results else "linear_combo"
+
+
 def claim_goal(results: pd.DataFrame) -> tuple[bool, str]:
+    if domain_of(results) != "linear_combo":
+        return False, f"INQUIRE's numbers are for linear_combo; none for {domain_of(results)}"
     table = curves(results[results["method"] == "all_kinds"])
     if table.empty:
         return False, "all_kinds not run"
