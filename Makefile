@@ -172,12 +172,15 @@ fig6_scenes: venv  ## Figure 6 across 40 random lava scenes x k in {2, 3, 5} (D-
 
 # Every claim under other seeds and settings (D-19): one Hydra multirun per figure and setting,
 # N_JOBS jobs at once, each job's claims checked by pipelines.robustness into
-# outputs/report/robustness.csv and the report's pass rates.
+# outputs/report/robustness.csv and the report's pass rates. A claim whose evidence lies within
+# its own SE of its threshold at some variant is rated on seeds 0-9 instead (the sweeps named
+# *-seeds10; pipelines.robustness names a near claim that has none), and one that passes at
+# fewer than half of them is said not to hold (issue 30).
 ROBUSTNESS := outputs/multiruns/robustness
 SWEEP_INTO = -m hydra/launcher=joblib hydra.launcher.n_jobs=$(N_JOBS) n_jobs=1 progress=false \
   hydra.sweep.dir
 .PHONY: robustness
-robustness: venv  ## every claim at seeds 1-3 and other settings: pass rates (about 25 min)
+robustness: venv  ## every claim at seeds 1-3 and other settings, near ones at seeds 0-9: pass rates (about 40 min)
 	rm -rf $(ROBUSTNESS)
 	$(PY) -m pipelines.fig2 $(SWEEP_INTO)=$(ROBUSTNESS)/fig2-pool \
 	  optimizer.pool_thetas=4,6,8,10,12,14,20
@@ -187,6 +190,8 @@ robustness: venv  ## every claim at seeds 1-3 and other settings: pass rates (ab
 	  seed=1,2,3 trajectories.noise_scale=0.25,0.5,1.0 soft=none
 	$(PY) -m pipelines.fig4_kinds $(SWEEP_INTO)=$(ROBUSTNESS)/fig4_kinds-plans \
 	  seed=1,2,3 decision_plans=held_out,training
+	$(PY) -m pipelines.fig4_kinds $(SWEEP_INTO)=$(ROBUSTNESS)/fig4_kinds-seeds10 \
+	  seed=0,1,2,3,4,5,6,7,8,9 decision_plans=held_out,training
 	$(PY) -m pipelines.fig5 $(SWEEP_INTO)=$(ROBUSTNESS)/fig5-count \
 	  reward_space.n=50,100,200
 	$(PY) -m pipelines.fig5 $(SWEEP_INTO)=$(ROBUSTNESS)/fig5-beta \
@@ -209,6 +214,10 @@ robustness: venv  ## every claim at seeds 1-3 and other settings: pass rates (ab
 	  seed=1,2,3 human.beta_correction=0.5,3
 	$(PY) -m pipelines.linear_domain $(SWEEP_INTO)=$(ROBUSTNESS)/linear_domain-seed \
 	  seed=1,2,3 runs=5 runs_per_other_reward=1
+	$(PY) -m pipelines.linear_domain $(SWEEP_INTO)=$(ROBUSTNESS)/linear_domain-seeds10 \
+	  seed=0,1,2,3,4,5,6,7,8,9 runs=5 runs_per_other_reward=1
+	$(PY) -m pipelines.flightpref $(SWEEP_INTO)=$(ROBUSTNESS)/flightpref-seed \
+	  seed=1,2,3
 	$(PY) -m pipelines.robustness $(ROBUSTNESS)
 
 # The site's reproduction report is committed (docs/figures/, docs/report-claims.md), so

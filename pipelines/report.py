@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 
 from pipelines._lazy import lazy
+from pipelines._pass_rates import pass_rates
 from pipelines._tasks import read_csv, refused_writes_exit, write_text_atomic
 from rrc.io import atomic_path
 
@@ -104,10 +105,11 @@ def _rate(robustness: pd.DataFrame | None, figure: str, claim: str) -> str:
                       & (robustness["claim"].astype(str) == claim)]
     if part.empty:
         return "not run"
-    passed = part["passed"].astype(str).str.lower() == "true"
-    failing = "; ".join(part.loc[~passed, "variant"].astype(str))
-    title = f' title="failing: {html.escape(failing)}"' if failing else ""
-    return f"<span{title}>{int(passed.sum())}/{len(part)}</span>"
+    rate = pass_rates(part).iloc[0]  # a claim near its threshold: its rate over seeds 0-9
+    title = f' title="failing: {html.escape(rate.failing)}"' if rate.failing else ""
+    rule = f" (near its threshold; {rate.rated_on})" if rate.near else ""
+    verdict = "" if rate.holds else " does not hold"
+    return f"<span{title}>{int(rate.passed)}/{int(rate.variants)}</span>{rule}{verdict}"
 
 
 def _claims_table(claims: pd.DataFrame, robustness: pd.DataFrame | None = None) -> str:

@@ -7,6 +7,13 @@ with the module named in its ``pipeline.json`` (exactly as ``pipelines.verify`` 
 results), and writes ``<outputs>/report/robustness.csv`` (figure, claim, variant, passed,
 evidence; the variant is the job's overrides) and rebuilds the report, whose claims tables then
 give each claim's pass rate over the variants. Prints one line per claim: passed / variants.
+
+Pass rates that do not flatter (issue 30): a claim whose evidence lies within its own standard
+error of its threshold at some variant (:func:`margin`, :func:`is_near`) sits on its boundary,
+and three seeds say little about it. Such a claim is rerun at seeds 0-9 (``make robustness``'s
+sweeps whose folder ends in ``-seeds10``), and its pass rate is the one over those runs; a claim
+that holds at fewer than half of the runs it is rated on is said not to hold
+(:func:`pipelines._pass_rates.pass_rates`, the rule's module, which the report reads too).
 """
 
 from __future__ import annotations
@@ -21,6 +28,16 @@ from pathlib import Path
 import pandas as pd
 
 from pipelines._outputs import PIPELINE_FILE, collect_claims, write_csv_atomic
+from pipelines._pass_rates import (  # noqa: F401 - the rule's public names, here too
+    HOLDS_SHARE,
+    NEAR_STDERRS,
+    WIDE_SWEEP,
+    Margin,
+    is_near,
+    is_wide,
+    margin,
+    pass_rates,
+)
 from pipelines._tasks import read_csv, refused_writes_exit
 from pipelines.aggregate import job_folders, job_overrides
 from pipelines.report import build_report
@@ -73,17 +90,6 @@ def collect(root: str | os.PathLike) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
-def pass_rates(robustness: pd.DataFrame) -> pd.DataFrame:
-    """Per (figure, claim): variants passed, variants checked, and the failing variants."""
-    rows = []
-    for (figure, claim), part in robustness.groupby(["figure", "claim"], sort=False):
-        passed = part["passed"].astype(str).str.lower() == "true"
-        rows.append({"figure": figure, "claim": claim, "passed": int(passed.sum()),
-                     "variants": len(part),
-                     "failing": "; ".join(part.loc[~passed, "variant"].astype(str))})
-    return pd.DataFrame(rows, columns=["figure", "claim", "passed", "variants", "failing"])
-
-
 @refused_writes_exit()  # a read-only or full outputs folder: one line, exit 2
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -101,7 +107,9 @@ def main(argv: list[str] | None = None) -> int:
     path = Path(args.outputs) / "report" / "robustness.csv"
     write_csv_atomic(robustness, path)
     for row in pass_rates(robustness).itertuples(index=False):
-        print(f"{row.passed}/{row.variants}  {row.figure}: {row.claim}")
+        rule = (f" [near its threshold; rated on {row.rated_on}]" if row.near else "") + (
+            "" if row.holds else " [does not hold]")
+        print(f"{row.passed}/{row.variants}  {row.figure}: {row.claim}{rule}")
     print(f"{path}; report: {build_report(args.outputs)}")
     return 0
 

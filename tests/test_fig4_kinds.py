@@ -176,8 +176,8 @@ def test_the_share_of_other_kinds_prints_as_a_percentage(others, passed, printed
 def test_make_robustness_sweeps_fig4_kinds_at_seeds_1_to_3_and_both_plan_sets():
     makefile = (REPO_ROOT / "Makefile").read_text()
     target = makefile.split("\nrobustness:", 1)[1].split("\n\n", 1)[0]
-    lines = re.findall(r"-m pipelines\.fig4_kinds \$\(SWEEP_INTO\)=\$\(ROBUSTNESS\)/\S+ \\\n"
-                       r"\s+(.*)\n", target)
+    lines = re.findall(r"-m pipelines\.fig4_kinds \$\(SWEEP_INTO\)=\$\(ROBUSTNESS\)/\S+-plans \\\n"
+                       r"\s+(.*)\n", target)  # its seeds 0-9 rerun: tests/test_robustness_rule.py
     assert len(lines) == 1
     assert sorted(lines[0].split()) == ["decision_plans=held_out,training", "seed=1,2,3"]
 
