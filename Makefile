@@ -130,45 +130,58 @@ all: venv  ## make reproduce, then make beyond, in one process
 	rm -rf $(FIG6_SWEEP) $(FIG6_SCENES_SWEEP)
 	$(PY) -m pipelines.run_steps $(call steps,$(filter-out verify,$(REPRODUCE_STEPS)) $(BEYOND_STEPS))
 
+# A figure target runs its steps (fig6 and fig6_scenes: the multirun, then its merge). Several
+# figure targets on one command line (`make appendix_a fig2 fig3`) run as the steps of one
+# process, in the order given, as `make reproduce` runs them (the imports and joblib's workers
+# start once): the first of them runs every one, and the others are then done.
+FIGURE_TARGETS := appendix_a fig2 fig3 fig4 fig4_kinds beta_per_kind linear_domain flightpref \
+                  fig5 fig6 fig6_adaptive fig6_scenes
+GIVEN_FIGURES := $(filter $(FIGURE_TARGETS),$(MAKECMDGOALS))
+figure_steps = $(foreach f,$(1),$(f) $(if $(filter fig6 fig6_scenes,$(f)),$(f)_merge))
+figure_sweeps = $(if $(filter fig6,$(1)),$(FIG6_SWEEP)) $(if $(filter fig6_scenes,$(1)),$(FIG6_SCENES_SWEEP))
+# The figures target $(1) runs: every one given when it is the first given, none when it is a
+# later one, else itself (alone, or as another target's prerequisite).
+figures_of = $(if $(filter $(1),$(GIVEN_FIGURES)),$(if $(filter $(1),$(firstword $(GIVEN_FIGURES))),$(GIVEN_FIGURES)),$(1))
+run_figures = $(if $(strip $(call figure_sweeps,$(1))),rm -rf $(strip $(call figure_sweeps,$(1))) && )$(PY) -m pipelines.run_steps $(call steps,$(call figure_steps,$(1)))
+figure = $(if $(call figures_of,$(1)),$(call run_figures,$(call figures_of,$(1))),@:)
+
 appendix_a: venv  ## Appendix A: beta(eps) and the maximum-entropy check
-	$(PY) -m pipelines.$(STEP_appendix_a)
+	$(call figure,appendix_a)
 
 fig2: venv  ## Figure 2: robot arm, proxy + improvement + comparison
-	$(PY) -m pipelines.$(STEP_fig2)
+	$(call figure,fig2)
 
 fig3: venv  ## Figure 3: the eight RGB gridworlds
-	$(PY) -m pipelines.$(STEP_fig3)
+	$(call figure,fig3)
 
 fig4: venv  ## Figure 4: active demonstrations vs comparisons vs both (and the soft variant)
-	$(PY) -m pipelines.$(STEP_fig4)
+	$(call figure,fig4)
 
 fig4_kinds: venv  ## Beyond the paper: information gain among every feedback kind vs Figure 4's methods
-	$(PY) -m pipelines.$(STEP_fig4_kinds)
+	$(call figure,fig4_kinds)
 
 beta_per_kind: venv  ## Beyond the paper: a beta per kind of feedback inferred with the reward (D-31)
-	$(PY) -m pipelines.$(STEP_beta_per_kind)
+	$(call figure,beta_per_kind)
 
 linear_domain: venv  ## Beyond the paper: INQUIRE's linear_combo benchmark, rrc's methods beside INQUIRE's numbers (D-32)
-	$(PY) -m pipelines.$(STEP_linear_domain)
+	$(call figure,linear_domain)
 
 flightpref: venv  ## Beyond the paper: real people's words, FlightPref (Lin et al., ACL 2022), against the paper's numbers (D-35)
-	$(PY) -m pipelines.$(STEP_flightpref)
+	$(call figure,flightpref)
 
 fig5: venv  ## Figure 5: meta-choice in the lava gridworld
-	$(PY) -m pipelines.$(STEP_fig5)
+	$(call figure,fig5)
 
 fig6: venv  ## Figure 6: misspecified beta_0, a Hydra multirun merged by the aggregator
-	rm -rf $(FIG6_SWEEP)
-	$(PY) -m pipelines.run_steps $(call steps,fig6 fig6_merge)
+	$(call figure,fig6)
 
 .PHONY: fig6_adaptive
 fig6_adaptive: venv  ## Beyond the paper: a robot that infers beta_0, against fixed beta_0
-	$(PY) -m pipelines.$(STEP_fig6_adaptive)
+	$(call figure,fig6_adaptive)
 
 .PHONY: fig6_scenes
 fig6_scenes: venv  ## Figure 6 across 40 random lava scenes x k in {2, 3, 5} (D-15)
-	rm -rf $(FIG6_SCENES_SWEEP)
-	$(PY) -m pipelines.run_steps $(call steps,fig6_scenes fig6_scenes_merge)
+	$(call figure,fig6_scenes)
 
 # Every claim under other seeds and settings (D-19): one Hydra multirun per figure and setting,
 # N_JOBS jobs at once, each job's claims checked by pipelines.robustness into
