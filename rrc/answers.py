@@ -49,7 +49,7 @@ from rrc.choice import TIE_TOLERANCE, log_choice_probabilities
 
 __all__ = ["AnswerModel", "Choice", "Ranking", "Ordinal", "Indifferent", "Scale", "Grouped",
            "Weighted", "CHOICE", "model_to_json", "model_from_json", "register_model",
-           "log_probabilities", "answer_log_probability", "MODEL_TOLERANCE"]
+           "log_probabilities", "answer_log_probability", "MODEL_TOLERANCE", "is_answer_model"]
 
 MAX_ANSWERS = 5040
 """The largest answer space a model enumerates (7! orderings): selection and exact expectations
@@ -70,6 +70,33 @@ class AnswerModel(Protocol):
 
     def labels(self, n_choices: int) -> tuple[str, ...]:
         """A name per answer."""
+
+
+_MODEL_CLASSES: set[type] = set()  # classes that hold every member of AnswerModel
+
+
+def is_answer_model(model) -> bool:
+    """``isinstance(model, AnswerModel)``, at the cost of a set lookup once the model's class
+    has passed (a runtime protocol check reads every member of the protocol at each call).
+
+    A class is remembered only when the protocol's members are attributes of the class itself,
+    so that every instance of it passes the check too.
+
+    Examples
+    --------
+    >>> from rrc.answers import CHOICE, is_answer_model
+    >>> is_answer_model(CHOICE), is_answer_model("choice")
+    (True, False)
+    """
+    cls = type(model)
+    if cls in _MODEL_CLASSES:
+        return True
+    if not isinstance(model, AnswerModel):
+        return False
+    if all(hasattr(cls, member) for member in ("name", "n_answers", "log_probabilities",
+                                               "labels")):
+        _MODEL_CLASSES.add(cls)
+    return True
 
 
 class Choice:

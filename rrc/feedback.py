@@ -28,7 +28,17 @@ from typing import Any, Protocol
 import numpy as np
 
 from rrc import answers
-from rrc.answers import CHOICE, AnswerModel, Grouped, Indifferent, Ordinal, Ranking, Scale, Weighted
+from rrc.answers import (
+    CHOICE,
+    AnswerModel,
+    Grouped,
+    Indifferent,
+    Ordinal,
+    Ranking,
+    Scale,
+    Weighted,
+    is_answer_model,
+)
 from rrc.kinds import BUILT_IN_KINDS, check_kind_model, known_kinds
 
 Trajectory = Any
@@ -254,7 +264,7 @@ class Feedback:
         object.__setattr__(self, "choice_features", features)
         object.__setattr__(self, "beta", check_beta(self.beta, f"{self.kind}: beta",
                                                     infinite=True, negative=True))
-        if not isinstance(self.model, AnswerModel):
+        if not is_answer_model(self.model):
             raise TypeError(f"{self.kind}: model: got {type(self.model).__name__}; allowed: an "
                             "answer model (rrc.answers: n_answers, log_probabilities, labels)")
         n_answers = self.model.n_answers(self.n_choices)  # the model takes this many choices

@@ -17,7 +17,7 @@ from itertools import combinations
 import numpy as np
 
 from rrc import answers
-from rrc.answers import CHOICE, AnswerModel
+from rrc.answers import CHOICE, AnswerModel, is_answer_model
 from rrc.feedback import Feedback, check_beta
 from rrc.kinds import check_kind_model, known_kinds
 from rrc.selection.kernels import pair_indices
@@ -107,7 +107,7 @@ class QueryBatch:
         object.__setattr__(self, "choices", choices.astype(np.intp))
         object.__setattr__(self, "beta", check_beta(self.beta, f"{self.kind} batch: beta",
                                                     infinite=True, negative=True))
-        if not isinstance(self.model, AnswerModel):
+        if not is_answer_model(self.model):
             raise TypeError(f"{self.kind} batch: model: got {type(self.model).__name__}; "
                             "allowed: an answer model (rrc.answers)")
         self.model.n_answers(choices.shape[1])
