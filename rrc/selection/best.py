@@ -251,10 +251,14 @@ def best_query(
     scorer.start([batch for batch, _ in batches])
     # (objective, score, batch, members, query)
     best: tuple[float, float, QueryBatch, list[Feedback] | None, int] | None = None
+    # batches over one table (a query set's comparisons and its demonstration) share its values
+    values_of: dict[int, np.ndarray] = {}
     for batch, members in batches:
         if len(batch) == 0:
             continue
-        values = batch.values(support)
+        if id(batch.groundings) not in values_of:
+            values_of[id(batch.groundings)] = batch.values(support)
+        values = values_of[id(batch.groundings)]
         found = _best_of_batch(batch, values, weights, scorer, _cost(costs, batch.kind),
                                cost_mode, -np.inf if best is None else best[0])
         if found is not None and (best is None or found[0] > best[0]):

@@ -171,13 +171,14 @@ def candidate_queries(
     kept, _ = belief.support(min_weight)
     features = [_features_of(query_set, index, rewards.shape[1])
                 for index, query_set in enumerate(query_sets)]
+    support = rewards[kept]
     candidates: list = []
     for kind in kinds:
         for index, query_set in enumerate(query_sets):
             table = features[index]
             if kind == "comparison":
                 if len(table) >= 2:
-                    chosen = comparison_candidates(rewards[kept] @ table.T, max_candidates,
+                    chosen = comparison_candidates(support @ table.T, max_candidates,
                                                    None if pools is None else pools[index])
                     candidates.append(QueryBatch.comparisons(table, chosen, beta=beta,
                                                              source=index))
