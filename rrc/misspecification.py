@@ -600,13 +600,20 @@ def beta0_log_posterior_by_prefix(
         answers, event_log_likelihoods)
     prior_reward = np.exp(np.asarray(log_prior_reward, dtype=float))
     weights = np.ones((n_sequences, n_beta0, n_rewards))
+    rows = weights.reshape(n_sequences, -1)  # a view: each sequence's weights as one row
     result = np.empty((n_sequences, n_events, n_beta0))
+    # events often repeat a scene (the same array): its likelihoods are exponentiated once
+    factors: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # id -> (array, factor[answer])
     for event, log_likelihood in enumerate(event_log_likelihoods):
-        by_answer = np.moveaxis(np.asarray(log_likelihood, dtype=float), -1, 0)
-        # a per-answer shift keeps exp() in range; it cancels in the normalization over beta_0
-        shift = np.max(by_answer, axis=(1, 2), keepdims=True)
-        weights *= np.exp(by_answer - np.where(np.isfinite(shift), shift, 0.0))[answers[:, event]]
-        weights /= np.maximum(np.max(weights, axis=(1, 2), keepdims=True), np.finfo(float).tiny)
+        if id(log_likelihood) not in factors:
+            by_answer = np.moveaxis(np.asarray(log_likelihood, dtype=float), -1, 0)
+            # a per-answer shift keeps exp() in range; it cancels in the normalization over
+            # beta_0
+            shift = np.max(by_answer, axis=(1, 2), keepdims=True)
+            factors[id(log_likelihood)] = (log_likelihood, np.exp(
+                by_answer - np.where(np.isfinite(shift), shift, 0.0)))
+        weights *= factors[id(log_likelihood)][1][answers[:, event]]
+        weights /= np.maximum(rows.max(axis=1), np.finfo(float).tiny)[:, None, None]
         with np.errstate(divide="ignore"):
             log_evidence = np.log(weights @ prior_reward)
         result[:, event] = _normalize(log_evidence + log_prior_beta0, axis=-1)
