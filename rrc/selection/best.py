@@ -113,12 +113,17 @@ def _first_informative(objective: np.ndarray, values: np.ndarray, choices: np.nd
     Only the queries tied at the top are checked (degenerate ones score lowest anyway), so the
     check costs little even on large batches.
     """
-    objective = objective.copy()
-    while objective.size and objective.max() > -np.inf:
-        tied = np.flatnonzero(objective == objective.max())
+    copied = False
+    while objective.size:
+        top = objective.max()
+        if not top > -np.inf:
+            return None
+        tied = np.flatnonzero(objective == top)
         informative = tied[~_degenerate(values, choices[tied])]
         if informative.size:
             return int(informative[0])
+        if not copied:  # the caller's scores stay as they are
+            objective, copied = objective.copy(), True
         objective[tied] = -np.inf
     return None
 
