@@ -21,10 +21,10 @@ module-level constants, which the registry reads from the source without importi
 
 The values must be literals (a string, a tuple or list of strings), assigned in the module or
 imported from a module of the pipelines that assigns them (``from pipelines.fig4.config import
-FIGURE``). A group's figures run in
-the order of their module names (the paper's: appendix_a, fig2, ..., fig6_scenes);
-``python -m pipelines.run_steps --group reproduce`` runs them, then ``pipelines.verify``. The
-report shows the paper's figures first, in that order (:func:`report_order`).
+FIGURE``). A group's figures run in the order of their module names (the paper's: appendix_a,
+fig2, ..., fig6_scenes); ``python -m pipelines.run_steps --group reproduce`` runs them, then
+``pipelines.verify``. The report shows the paper's figures first, in that order
+(:func:`report_order`).
 
 ``python -m pipelines.framework.registry`` prints the table.
 """
