@@ -180,7 +180,7 @@ ROBUSTNESS := outputs/multiruns/robustness
 SWEEP_INTO = -m hydra/launcher=joblib hydra.launcher.n_jobs=$(N_JOBS) n_jobs=1 progress=false \
   hydra.sweep.dir
 .PHONY: robustness
-robustness: venv  ## every claim at seeds 1-3 and other settings, near ones at seeds 0-9: pass rates (about 40 min)
+robustness: venv  ## every claim at seeds 1-3 and other settings, near ones at seeds 0-9: pass rates (over an hour)
 	rm -rf $(ROBUSTNESS)
 	$(PY) -m pipelines.fig2 $(SWEEP_INTO)=$(ROBUSTNESS)/fig2-pool \
 	  optimizer.pool_thetas=4,6,8,10,12,14,20
