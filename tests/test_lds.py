@@ -105,7 +105,7 @@ def test_a_sample_is_deterministic_for_a_seed_and_differs_across_seeds(task):
 
 
 def test_the_optimal_trajectory_beats_every_trajectory_of_its_pool_for_every_reward(task, sample):
-    pool = optimal_pool(sample.start_state, N).features
+    pool = optimal_pool(sample.start_state, N)
     rng = np.random.default_rng(0)
     for reward in [task.reward, -task.reward, *rng.normal(size=(5, N_FEATURES))]:
         best = sample.optimal_trajectory(reward)

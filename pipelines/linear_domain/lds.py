@@ -387,12 +387,15 @@ class LDSSample(LinearSample):
     def optimal_trajectories(self, rewards: np.ndarray) -> np.ndarray:
         """The optimal trajectories' features for ``rewards[reward, feature]``: shape
         (reward, feature), each the first best of the optimum pool."""
-        pool = optimal_pool(self.start_state, self.n_optimal).features
+        pool = optimal_pool(self.start_state, self.n_optimal)
         rewards = _check_vector(rewards, "rewards", N_FEATURES)
         return pool[np.argmax(rewards @ pool.T, axis=-1)]
 
 
-_POOLS: dict[tuple[bytes, int, int], LDSSample] = {}
+_POOLS: dict[tuple[bytes, int, int], np.ndarray] = {}
+_MAX_POOLS = 1024
+"""Optimum pools kept (64 KB each at 1000 trajectories): a run's test states and recent query
+states; past it the cache starts afresh."""
 
 
 def _pool_batches(start_state: np.ndarray, n: int, seed: int, n_optimal: int,
@@ -404,19 +407,23 @@ def _pool_batches(start_state: np.ndarray, n: int, seed: int, n_optimal: int,
 
 
 def optimal_pool(start_state: np.ndarray, n_optimal: int = N_OPTIMAL,
-                 seed: int = TEACHER_SEED) -> LDSSample:
-    """The pool ``optimal_trajectory_from_w`` maximises over at ``start_state`` (cached).
+                 seed: int = TEACHER_SEED) -> np.ndarray:
+    """The features of the pool ``optimal_trajectory_from_w`` maximises over at ``start_state``.
 
     ``n_optimal`` trajectories drawn from a fresh ``RandomState(seed)``: the same pool for every
     reward at a state, and, for ``n_optimal`` equal to the teacher's ``N``, the teacher's first
-    batch there.
+    batch there. Cached per state (features only, read-only).
+
+    Returns
+    -------
+    features : ndarray, shape (trajectory, feature)
     """
     start = _check_state(start_state)
     key = (start.tobytes(), check_count(n_optimal, name="n_optimal"), int(seed))
     if key not in _POOLS:
-        if len(_POOLS) > 4096:  # a bound on memory: a long run's old states leave
+        if len(_POOLS) >= _MAX_POOLS:  # a bound on memory: a long run's old states leave
             _POOLS.clear()
-        _POOLS[key] = next(_pool_batches(start, n_optimal, seed, n_optimal, 1))
+        _POOLS[key] = next(_pool_batches(start, n_optimal, seed, n_optimal, 1)).features
     return _POOLS[key]
 
 
@@ -447,7 +454,7 @@ def performance(estimate: np.ndarray, task: LDSTask, n_optimal: int = N_OPTIMAL)
     estimate = _check_vector(estimate, "estimate", N_FEATURES)
     scores = []
     for state in task.test_states:
-        pool = optimal_pool(state, n_optimal).features
+        pool = optimal_pool(state, n_optimal)
         values = pool @ task.reward
         best, worst = values.max(), values[np.argmax(pool @ -task.reward)]
         earned = values[np.argmax(estimate @ pool.T, axis=-1)]
