@@ -336,7 +336,7 @@ def test_only_a_regular_file_is_read_as_a_pool(tmp_path, pool, caplog, make):
         with pytest.raises(planning.CorruptPoolError, match="not a regular file"):
             planning.load_pool(path)
         with caplog.at_level(logging.WARNING, logger="pipelines.fig2"):
-            assert fig2.cached_pool(path) is None
+            assert fig2_tasks.cached_pool(path) is None
     [record] = _discard_records(caplog)
     assert str(path) in record.message and not os.path.lexists(path)
     assert path.with_name("elsewhere.npz").is_file()  # a link's target is left alone

@@ -38,8 +38,10 @@ def _one_error_line(finished) -> str:
 def test_a_glob_sweep_expands_to_every_option_of_its_group():
     configs = job_configs(CONF_DIR, "fig6", ["-m", "experiment=fig6_smoke", "env=glob(*)"])
     targets = sorted(cfg.env._target_ for cfg in configs)
-    assert targets == ["rrc.envs.gridworld.lava.make_lava",
-                       "rrc.envs.gridworld.world.make_gridworlds"]
+    options = sorted(CONF_DIR.glob("env/*.yaml"))  # every option of the group, the study's too
+    assert len(configs) == len(options) >= 3
+    assert "rrc.envs.gridworld.lava.make_lava" in targets
+    assert "rrc.envs.gridworld.world.make_gridworlds" in targets
     only_lava = job_configs(CONF_DIR, "fig6", ["-m", "env=glob(*,exclude=rgb*)", "seed=1,2"])
     assert [(cfg.env._target_, cfg.seed) for cfg in only_lava] == [
         ("rrc.envs.gridworld.lava.make_lava", 1), ("rrc.envs.gridworld.lava.make_lava", 2)]
@@ -55,7 +57,9 @@ def test_a_glob_sweep_with_a_bad_option_stops_before_any_job(run_module, outputs
     finished = run_module("pipelines.fig6", "-m", "experiment=fig6_smoke", "env=glob(*)",
                           "n_jobs=1")
     line = _one_error_line(finished)
-    assert line.startswith("error: env._target_: got 'rrc.envs.gridworld.world.make_gridworlds'")
+    # the first option of the glob (by name) that Figure 6 cannot take, named in one line
+    assert line.startswith("error: env._target_: got '") and "make_lava" in line
+    assert "make_lava'" not in line.split(";")[0]
     assert "#0 :" not in finished.stdout + finished.stderr  # Hydra launched no job
     assert files_under(outputs_dir) == []  # no sweep folder
 

@@ -225,11 +225,11 @@ def _kind_queries(kind: str, env: GridFeedbackEnvironment, robot: Walk, beta: fl
 
     Two exceptions: the language query is the environment's (its utterances' groundings
     computed once), read with ``beta``; off, reward/punishment and credit assignment are built
-    from the robot's cumulative colours at once (:func:`_cumulative_queries`), which equal
+    from the robot's cumulative colours at once (:data:`_CUMULATIVE`), which equal
     their constructors on ``env`` (tests check it).
     """
     if kind in _CUMULATIVE:
-        return _cumulative_queries(kind, env, robot, beta)
+        return _CUMULATIVE[kind](env, robot, beta)
     if kind == "language":
         query = env.language_query
         return [] if query is None else [Feedback(kind, query.choice_features, beta=beta,
@@ -244,36 +244,54 @@ def _kind_queries(kind: str, env: GridFeedbackEnvironment, robot: Walk, beta: fl
             for arguments, options in _arguments(kind, env, robot, proxies)]
 
 
-_CUMULATIVE = ("off", "reward_punishment", "credit_assignment")
-
 BEYOND_TABLE_1 = tuple(kind for kind in GROUNDED_KINDS if kind not in TABLE_1)
 """The kinds beyond the paper's Table 1 a query set grounds (D-29; :mod:`rrc.kinds`)."""
 
 
-def _cumulative_queries(kind: str, env: GridFeedbackEnvironment, robot: Walk,
-                        beta: float) -> list:
-    """Off, reward/punishment or credit assignment over the robot's path, from its cumulative
-    colours: :meth:`rrc.feedback.Feedback.off` at every stop time 1 .. moves - 1 (one batch),
-    ``.reward_punishment`` against the whole library, ``.credit_assignment`` of
-    ``env.segment_length`` moves."""
-    colours = env.library.world.cell_features[list(robot.cells)]  # [step, feature]
-    colours[0] = 0.0  # the start is not entered
-    so_far = np.cumsum(colours, axis=0)  # [moves made, feature]
+def _cumulative_colours(env: GridFeedbackEnvironment, robot: Walk) -> tuple[np.ndarray,
+                                                                            np.ndarray]:
+    """The colours of the robot's steps ``[step, feature]`` (the start not entered, so 0) and
+    their running sums ``so_far[moves made, feature]``."""
+    colours = env.library.world.cell_features[list(robot.cells)]
+    colours[0] = 0.0
+    return colours, np.cumsum(colours, axis=0)
+
+
+def _reward_punishment_queries(env: GridFeedbackEnvironment, robot: Walk, beta: float) -> list:
+    """:meth:`rrc.feedback.Feedback.reward_punishment` of the robot's path against the whole
+    library, from its cumulative colours."""
+    _, so_far = _cumulative_colours(env, robot)
+    expected = env.library.features.mean(axis=0)
+    return [Feedback("reward_punishment", np.stack([so_far[-1], expected]), beta=beta,
+                     labels=("+1", "-1"))]
+
+
+def _credit_assignment_queries(env: GridFeedbackEnvironment, robot: Walk, beta: float) -> list:
+    """:meth:`rrc.feedback.Feedback.credit_assignment` of ``env.segment_length`` moves."""
+    _, so_far = _cumulative_colours(env, robot)
     moves = len(robot)
-    if kind == "reward_punishment":
-        expected = env.library.features.mean(axis=0)
-        return [Feedback(kind, np.stack([so_far[-1], expected]), beta=beta, labels=("+1", "-1"))]
-    if kind == "credit_assignment":
-        length = min(env.segment_length, moves)
-        segments = so_far[length:] - so_far[: moves - length + 1]
-        return [Feedback(kind, segments, beta=beta)]
-    # off: choice 0 stops after `time` moves and holds, choice 1 continues (table row 0)
+    length = min(env.segment_length, moves)
+    segments = so_far[length:] - so_far[: moves - length + 1]
+    return [Feedback("credit_assignment", segments, beta=beta)]
+
+
+def _off_queries(env: GridFeedbackEnvironment, robot: Walk, beta: float) -> list:
+    """:meth:`rrc.feedback.Feedback.off` at every stop time 1 .. moves - 1, one batch: choice 0
+    stops after ``time`` moves and holds, choice 1 continues (table row 0)."""
+    colours, so_far = _cumulative_colours(env, robot)
+    moves = len(robot)
     times = np.arange(1, moves)
     if times.size == 0:
         return []
     held = so_far[times] + (moves - times)[:, None] * colours[times]
     choices = np.stack([times, np.zeros_like(times)], axis=1)
-    return [QueryBatch(kind, choices, groundings=np.concatenate([so_far[-1:], held]), beta=beta)]
+    return [QueryBatch("off", choices, groundings=np.concatenate([so_far[-1:], held]),
+                       beta=beta)]
+
+
+_CUMULATIVE = {"off": _off_queries, "reward_punishment": _reward_punishment_queries,
+               "credit_assignment": _credit_assignment_queries}
+"""The kinds built from the robot's cumulative colours at once, and how each is built."""
 
 
 def _arguments(kind: str, env: GridFeedbackEnvironment, robot: Walk,
