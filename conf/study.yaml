@@ -21,8 +21,35 @@ study_dir: ${paths.outputs}/studies/${now:%Y-%m-%d_%H-%M-%S}
 
 # the kinds offered ("off" quoted: YAML reads a bare off as false); env=lava_paper offers its four
 kinds: [comparison, demonstration, correction, "off", language, reward_punishment,
-        credit_assignment, proxy_reward]
-schedule: best              # best: the best query of any kind; round_robin: each kind in turn
+        credit_assignment, proxy_reward, ranking, rating, binary, weak_comparison, scale]
+# balanced: each participant's own order of the kinds in a fixed mix (design); best: the best
+# query of any kind; round_robin: each kind in turn, one order for everyone
+schedule: balanced
+design:
+  order: latin_square       # latin_square (a row per participant, as they start) or random
+  mix: {}                   # kind: its number of queries; {}: an even split over the kinds
+  repeat: false             # false: never the same query twice in a session
+  attention_checks: 1       # queries whose answer the page itself says, flagged in the data
+pages:                      # what a participant reads around the queries
+  task: >-
+    A robot moves on a grid of coloured cells, from the start (S) to the goal (G), one cell at a
+    time. Think of what you would like it to do: which colours should it go through, and which
+    should it avoid? Each question asks you about paths on the grid. Answer with your own
+    preferences; there are no right or wrong answers. Each cell shows a letter for its colour,
+    so you can tell the colours apart by the letters too.
+  consent: >-
+    This study records your answers, how long each took, and your answers to a short
+    questionnaire, under a code that does not name you. They are used for research only. Taking
+    part is voluntary, and you may stop at any time by closing the page.
+  practice: true            # a practice question first (recorded as practice, not learned from)
+  questionnaire:
+    - {id: clarity, text: "How clear were the questions?",
+       options: [Very unclear, Unclear, Neither clear nor unclear, Clear, Very clear]}
+    - {id: comments, text: "Anything else you would like to tell us? (optional)"}
+  debrief: >-
+    Thank you for taking part. The robot used your answers to learn which colours you want it to
+    go through. Your answers are saved.
+  show_internals: false     # true: the robot's plan, belief and learning curve, and world names
 costs: {}                   # kind: cost in nats, subtracted from its gain, e.g. +costs.demonstration=0.2
 cost_mode: subtract         # subtract (score - cost) or per_cost (score / cost)
 n_queries: 20               # queries per session

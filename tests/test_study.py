@@ -193,12 +193,17 @@ def test_round_robin_asks_every_kind_in_turn(tmp_path, person_learner):
     kinds = []
     while not session.done:
         kinds.append(session.pending.query.kind)
-        if session.pending.query.kind in ("demonstration", "correction"):
+        kind = session.pending.query.kind
+        if kind in ("demonstration", "correction"):  # a correction changes the robot's path
             session.answer(tab, session.pending.query_id, None,
-                           list(session.pending.choices[0].walk))
+                           list(session.pending.choices[kind == "correction"].walk))
+        elif kind == "ranking":
+            session.answer(tab, session.pending.query_id, None, None,
+                           list(range(session.pending.query.n_choices))[::-1])
         else:
             session.answer(tab, session.pending.query_id, 0, None)
-    assert kinds == list(person_learner.config.kinds)  # 8 queries (smoke), one per kind
+    n = person_learner.config.n_queries  # 8 queries (smoke), one per kind in turn
+    assert kinds == list(person_learner.config.kinds)[:n]
     records = read_feedback(tmp_path / "p1" / FEEDBACK_FILE)
     assert [record.feedback.kind for record in records] == kinds
     assert all(record.grounding["description"] and record.config_hash == person_learner.hash
@@ -247,8 +252,14 @@ def test_the_page_and_its_state(person_client):
     page = person_client.get("/", follow_redirects=True)
     assert page.status_code == 200 and "Teach the robot" in page.text
     assert person_client.get("/static/study.js").status_code == 200
-    state = _open(person_client).json()["state"]
+    opened = _open(person_client).json()
+    state = opened["state"]
     assert state["query"]["kind"] == "comparison" and state["answered"] == 0
+    # a person sees none of the learner's internals; the experimenter reads them
+    assert not {"plan", "posterior", "curve"} & set(state) and "name" not in state["grid"]
+    assert not {"score", "set"} & set(state["query"])
+    state = person_client.get("/api/sessions/p1/state", params={"tab": opened["tab"]},
+                              headers=person_client.experimenter()).json()
     assert [kind["kind"] for kind in state["kinds"]] == list(RGB_KINDS)
     assert all(kind["sentence"] == SENTENCES[kind["kind"]] for kind in state["kinds"])
     assert state["plan"][0] == state["grid"]["start"] and state["plan"][-1] == state["grid"]["goal"]

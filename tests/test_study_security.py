@@ -342,8 +342,8 @@ def _damage(case: str, folder: Path, finished: Path, study: Path) -> None:
     lines = _lines(folder)
     if case == "duplicated":
         lines[2] = lines[1]
-    elif case == "more_than_n_queries":
-        lines.append(lines[-1])
+    elif case == "more_than_n_queries":  # a ninth record, numbered as the next
+        lines.append({**lines[-1], "metadata": {**lines[-1]["metadata"], "number": 9}})
     elif case in ("beta_-inf", "beta_-1000", "beta_1e300"):
         lines[2]["beta"] = {"beta_-inf": "-inf", "beta_-1000": -1000.0,
                             "beta_1e300": 1e300}[case]
@@ -365,7 +365,7 @@ def _damage(case: str, folder: Path, finished: Path, study: Path) -> None:
 
 DAMAGES = {
     "duplicated": "feedback.jsonl:3: metadata.number: got 2; allowed: 3",
-    "more_than_n_queries": "feedback.jsonl: 9 records; allowed: at most n_queries = 8",
+    "more_than_n_queries": "feedback.jsonl: 9 queries asked; allowed: at most n_queries = 8",
     "another_participant_s": 'feedback.jsonl:1: metadata.participant: got "p1"; allowed: "p2"',
     "copied_folder": "session.json: participant: got 'p1' in the folder 'p1-copy'; allowed:",
     "beta_-inf": "feedback.jsonl:3: ",

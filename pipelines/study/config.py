@@ -50,15 +50,19 @@ def participant_id(value: str) -> str:
 
 
 LAVA_KINDS = ("comparison", "demonstration", "correction", "off")
-RGB_KINDS = GROUNDED_KINDS[:8]
-"""The kinds of Table 1 the RGB worlds ground, each with a form on the page (the kinds beyond
-Table 1, rrc.envs.grid_feedback's others, have none yet)."""
 """The kinds the lava world grounds (its scenes' off and correction, Figure 5; comparisons and
 demonstrations among the paths its rewards plan)."""
-SCHEDULES = ("best", "round_robin")
-"""``best``: the best query among every offered kind; ``round_robin``: query t is the best one
-of kind ``kinds[(t - 1) mod len(kinds)]`` (every kind in turn, e.g. to compare kinds within a
-participant)."""
+RGB_KINDS = tuple(kind for kind in GROUNDED_KINDS if kind != "set_valued")
+"""The kinds the RGB worlds ground that the page has a form for: Table 1's eight and ranking,
+rating, binary, weak comparison and scale (D-29); set-valued has no form."""
+SCHEDULES = ("balanced", "best", "round_robin")
+"""``balanced``: each participant's own order of the kinds (``design.order``) in a fixed mix
+(``design.mix``), each query the best of its kind; ``best``: the best query among every
+offered kind; ``round_robin``: query t is the best one of kind ``kinds[(t - 1) mod
+len(kinds)]`` (one fixed order for everyone)."""
+ORDERS = ("latin_square", "random")
+"""``latin_square``: participant i (in the order sessions start) takes row ``i mod k`` of a
+balanced Latin square of the k kinds; ``random``: a seeded shuffle per participant."""
 RUNTIME_KEYS = frozenset({"port", "host", "allowed_hosts", "participant", "study_dir", "paths",
                           "n_jobs", "progress"})
 """Keys that say where and for whom a study runs, not what it is: left out of its hash."""
@@ -112,6 +116,35 @@ class Grounding(Schema):
 Kinds = Annotated[list[Literal[RGB_KINDS]], Field(min_length=1), AfterValidator(distinct)]
 
 
+class Design(Schema):
+    """How each participant's queries are laid out (``schedule=balanced`` orders and mixes the
+    kinds; the rest holds for every schedule)."""
+
+    order: Literal[ORDERS] = "latin_square"
+    mix: dict[Literal[RGB_KINDS], Annotated[int, Field(ge=0)]] = {}  # {}: an even split
+    repeat: bool = False  # true: a query may be asked again; false: never the same one twice
+    attention_checks: int = Field(0, ge=0)  # queries whose answer the page says (flagged)
+
+
+class Question(Schema):
+    """One question of the closing questionnaire: ``options`` to pick from, or [] free text."""
+
+    id: Annotated[str, AfterValidator(participant_id)]
+    text: str = Field(min_length=1)
+    options: list[Annotated[str, Field(min_length=1)]] = []
+
+
+class Pages(Schema):
+    """What the participant reads around the queries (plain language, the study's own)."""
+
+    task: str = Field(min_length=1)  # the instructions: what to prefer, what the cells mean
+    consent: str | None = Field(None, min_length=1)  # what agreeing means (None: no consent)
+    practice: bool = True  # a practice comparison first (recorded as practice, not learned)
+    questionnaire: list[Question] = []
+    debrief: str = Field(min_length=1)  # shown with the completion code at the end
+    show_internals: bool = False  # the belief, the learning curve, scores and world names
+
+
 class Config(Base):
     env: Annotated[RGBWorlds | Lava, Field(discriminator="target")]
     reward_space: StudyRewardSpace
@@ -124,7 +157,9 @@ class Config(Base):
     allowed_hosts: list[str] = []  # Host header names accepted besides host (a proxy's name)
     study_dir: str = Field(min_length=1)
     kinds: Kinds
-    schedule: Literal[SCHEDULES] = "best"
+    schedule: Literal[SCHEDULES] = "balanced"
+    design: Design = Design()
+    pages: Pages
     costs: dict[Literal[RGB_KINDS], Annotated[float, Field(ge=0.0)]] = {}
     cost_mode: Literal[COST_MODES] = "subtract"
     n_queries: int = Field(ge=1)
@@ -175,6 +210,20 @@ class Config(Base):
         if self.true_reward is not None and self.true_reward >= self.reward_space.n:
             raise ConfigError(f"true_reward: got {self.true_reward}; allowed: an index of the "
                               f"reward space, 0..{self.reward_space.n - 1}, or null")
+        for kind in self.design.mix:
+            if kind not in self.kinds:
+                raise ConfigError(f"design.mix.{kind}: not an offered kind; allowed: the kinds "
+                                  f"of kinds, {', '.join(self.kinds)}")
+        slots = self.n_queries - self.design.attention_checks
+        if slots < 1:
+            raise ConfigError(f"design.attention_checks: got {self.design.attention_checks}; "
+                              f"allowed: at most n_queries - 1 = {self.n_queries - 1}")
+        if self.design.mix and sum(self.design.mix.values()) != slots:
+            raise ConfigError(f"design.mix: got {sum(self.design.mix.values())} queries; "
+                              f"allowed: n_queries - design.attention_checks = {slots}")
+        ids = [question.id for question in self.pages.questionnaire]
+        if len(set(ids)) < len(ids):
+            raise ConfigError(f"pages.questionnaire: got the ids {ids}; allowed: each id once")
         if self.grounding.proxy_count > self.reward_space.n:
             raise ConfigError(f"grounding.proxy_count: got {self.grounding.proxy_count}; "
                               f"allowed: at most reward_space.n = {self.reward_space.n}")

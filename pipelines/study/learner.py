@@ -19,9 +19,10 @@ import hashlib
 import json
 import logging
 import os
+import re
 import stat
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +38,7 @@ from pipelines._groups import (
 from pipelines._lava import Lava, build_lava
 from pipelines._validation import ConfigError, check
 from pipelines.study.config import Config, GridBelief, config_hash, valid_participant
-from pipelines.study.worlds import GridStudyWorld, LavaStudyWorld
+from pipelines.study.worlds import WALK_KINDS, AnswerError, GridStudyWorld, LavaStudyWorld
 from rrc.envs.grid_feedback import GridFeedbackEnvironment
 from rrc.envs.planning import trajectory_library
 from rrc.io import (
@@ -48,18 +49,56 @@ from rrc.io import (
     refused_write,
     write_feedback,
 )
-from rrc.selection import ScoredQuery, best_query, candidate_queries
+from rrc.feedback import Feedback
+from rrc.selection import QueryBatch, ScoredQuery, best_query, candidate_queries
 
 log = logging.getLogger(__name__)
 
 SESSION_FILE = "session.json"
 FEEDBACK_FILE = "feedback.jsonl"
+EVENTS_FILE = "events.jsonl"
 SESSION_FORMAT = "rrc.study-session"
-SESSION_VERSION = 1
+SESSION_VERSION = 2
+SESSION_VERSIONS = (1, 2)
+"""Versions read: 1 has no ``design`` (its queries follow ``schedule`` alone) and no events."""
+STATUSES = ("answered", "attention", "practice", "undone")
+"""``metadata.status`` of a record: an answer the learner takes; an attention check's (the
+page says its answer; never learned from); the practice question's (number 0, never learned
+from); an answer the participant took back (kept, never learned from). Without it: answered."""
+SKIPS = ("skip", "cant_tell")
+"""Events that fill a query's place without an answer: skipped, or "can't tell"."""
 
 # Streams of SeedSequence([seed, stream, ...]) (pipelines._groups uses 1 for sampled spaces, and
 # 4 and 5 for r* and proxies): kept apart so that no two draws share one.
-_PARTICLES, _TRUE_REWARD, _ANSWERS, _SCORES = 6, 7, 8, 9
+_PARTICLES, _TRUE_REWARD, _ANSWERS, _SCORES, _DESIGN = 6, 7, 8, 9, 10
+
+
+def record_status(record: FeedbackRecord) -> str:
+    """The record's ``metadata.status`` (:data:`STATUSES`; "answered" when it has none)."""
+    metadata = record.metadata if isinstance(record.metadata, dict) else {}
+    return metadata.get("status", "answered")
+
+
+def query_key(kind: str, source, choice_features) -> tuple:
+    """What makes two queries the same query: the kind, the query set and the choices'
+    features (rounded to 9 digits)."""
+    features = np.round(np.asarray(choice_features, dtype=float), 9) + 0.0  # no -0.0
+    return kind, source, features.shape, features.tobytes()
+
+
+def balanced_latin_square(k: int) -> list[list[int]]:
+    """The rows of a balanced Latin square of ``k`` treatments (Williams): each treatment
+    once per row and per column, and each follows every other equally often (``k`` rows for
+    an even ``k``, ``2k`` for an odd one: each row and its reverse)."""
+    first, low, high = [0], 1, k - 1
+    while len(first) < k:
+        first.append(low)
+        low += 1
+        if len(first) < k:
+            first.append(high)
+            high -= 1
+    rows = [[(value + shift) % k for value in first] for shift in range(k)]
+    return rows if k % 2 == 0 else rows + [row[::-1] for row in rows]
 
 
 class StudyFileError(ValueError):
@@ -145,23 +184,118 @@ class Learner:
         entropy = [self.config.seed, stream, participant_stream(participant), number]
         return np.random.default_rng(np.random.SeedSequence(entropy))
 
-    def select(self, belief, participant: str, number: int) -> ScoredQuery:
+    def design(self, participant: str) -> dict:
+        """The participant's design (kept in the session's header): ``slots[t - 1]``, the kind
+        of query t (``"attention"`` for an attention check, null for any offered kind), the
+        ``order`` of the kinds, the Latin square's ``row`` and each attention check's answer.
+
+        The row of an id ending in a number n (``p1``, ``p2``, ... as ``links n=`` makes them)
+        is n - 1, so that consecutive participants take consecutive rows; of another id, its
+        own seeded stream's. Nothing depends on the order sessions start in.
+
+        ``schedule=balanced``: the kinds' counts are ``design.mix`` (or an even split of the
+        queries that are not attention checks, the first kinds of ``kinds`` taking what is
+        left over), laid out in the participant's order, one of each kind in turn
+        (``latin_square``), or shuffled (``random``); ``round_robin``: ``kinds`` in turn;
+        ``best``: any kind. The attention checks are spread evenly, never first.
+        """
+        config, kinds = self.config, list(self.config.kinds)
+        rng = self._rng(_DESIGN, participant, 0)
+        number = re.search(r"(\d+)$", participant)
+        row = int(number.group(1)) - 1 if number else participant_stream(participant)
+        n, checks = config.n_queries, config.design.attention_checks
+        attention = sorted({min(n, max(2, round((i + 1) * n / (checks + 1))))
+                            for i in range(checks)})
+        while len(attention) < checks:  # few queries: the first free places after the first
+            attention = sorted({*attention, next(t for t in range(2, n + 1)
+                                                 if t not in attention)})
+        answers = {str(number): int(rng.integers(2)) for number in attention}
+        if config.design.order == "latin_square":
+            rows = balanced_latin_square(len(kinds))
+            order = [kinds[i] for i in rows[row % len(rows)]]
+        else:
+            order = [kinds[i] for i in rng.permutation(len(kinds))]
+        slots_left = n - len(attention)
+        sequence: list[str | None]
+        if config.schedule == "balanced":
+            counts = dict(config.design.mix) or {
+                kind: slots_left // len(kinds) + (i < slots_left % len(kinds))
+                for i, kind in enumerate(kinds)}
+            if config.design.order == "random":
+                sequence = [kind for kind in order for _ in range(counts.get(kind, 0))]
+                sequence = [sequence[i] for i in rng.permutation(len(sequence))]
+            else:
+                sequence, left = [], dict(counts)
+                while len(sequence) < slots_left:
+                    for kind in order:
+                        if left.get(kind, 0) > 0:
+                            sequence.append(kind)
+                            left[kind] -= 1
+        else:
+            sequence = [None] * slots_left
+        slots, rest = [], iter(sequence)
+        for number in range(1, n + 1):
+            if number in attention:
+                slots.append("attention")
+            elif config.schedule == "round_robin":
+                slots.append(kinds[(number - 1) % len(kinds)])
+            else:
+                slots.append(next(rest))
+        return {"schedule": config.schedule, "order_rule": config.design.order, "row": row,
+                "order": order, "slots": slots, "attention": answers,
+                "repeat": config.design.repeat}
+
+    def _comparison(self, index: int, rows: tuple[int, int]) -> Feedback:
+        query_set = self.world.query_sets[index % len(self.world.query_sets)]
+        features = np.asarray(query_set.features)
+        rows = tuple(int(row) % len(features) for row in rows)
+        return Feedback("comparison", features[list(rows)], beta=self.config.beta,
+                        source=index % len(self.world.query_sets), shown=rows)
+
+    def practice_query(self) -> Feedback:
+        """The practice question: a comparison of two paths of the first query set (the same
+        for everyone; its answer is recorded as practice and never learned from)."""
+        return self._comparison(0, (0, 1))
+
+    def attention_query(self, number: int) -> Feedback:
+        """The attention check at query ``number``: a comparison whose answer the page says."""
+        size = len(self.world.query_sets[(number - 1) % len(self.world.query_sets)].features)
+        return self._comparison(number - 1, (0, size - 1))
+
+    def select(self, belief, participant: str, number: int, asked=(),
+               design: dict | None = None) -> ScoredQuery:
         """Query ``number`` (1, 2, ...) of the participant's session under ``belief``.
 
-        ``schedule=best``: the best query among every offered kind; ``round_robin``: the best
-        one of the kind whose turn it is, or of the next kind when that one has no informative
-        candidate here.
+        ``asked`` holds the :func:`query_key` of every query the session asked before (none is
+        asked again unless ``design.repeat``); ``design`` is the participant's
+        (:meth:`design`; None: a session of version 1, by ``schedule`` alone). An attention
+        check is :meth:`attention_query` (score nan). Else the best query of the slot's kind,
+        or, when that kind has no informative candidate left, of the next kind of the
+        participant's order (``schedule=best``: of every offered kind).
         """
         config = self.config
+        slot = design["slots"][number - 1] if design else None
+        if slot == "attention":
+            return ScoredQuery(self.attention_query(number), float("nan"))
         scorer = build_scorer(config.selection, self._rng(_SCORES, participant, number))
         kinds = list(config.kinds)
-        turns = [kinds] if config.schedule == "best" else [
-            [kinds[(number - 1 + shift) % len(kinds)]] for shift in range(len(kinds))]
-        for asked in turns:
+        if design is not None and slot is not None:
+            order = design["order"]
+            turns = [[slot], *([kind] for kind in order[order.index(slot) + 1:] + order
+                               if kind != slot)]
+        elif config.schedule == "best" or design is not None:
+            turns = [kinds]
+        else:
+            turns = [[kinds[(number - 1 + shift) % len(kinds)]] for shift in range(len(kinds))]
+        excluded = set() if config.design.repeat else set(asked)
+        failure = ValueError(f"kinds: no query left to ask at query {number}")
+        for kinds_asked in turns:
             try:
                 candidates = candidate_queries(
-                    self.world.query_sets, asked, belief, beta=config.beta,
+                    self.world.query_sets, kinds_asked, belief, beta=config.beta,
                     max_candidates=config.max_candidates, min_weight=config.min_weight)
+                if excluded:
+                    candidates = _unasked(candidates, excluded)
                 return best_query(candidates, belief, scorer, costs=config.costs,
                                   cost_mode=config.cost_mode)
             except ValueError as error:  # no informative candidate of these kinds here
@@ -180,28 +314,82 @@ class Learner:
         return {"entropy": float(belief.entropy()), "regret": regret}
 
     def replay(self, records: list[FeedbackRecord], participant: str | None = None,
-               source: Path | None = None) -> list:
-        """The beliefs of a session: the prior, then after each record's feedback (Eq. 6).
+               source: Path | None = None, skips=(), design: dict | None = None) -> list:
+        """The beliefs of a session: the prior, then after each answer's feedback (Eq. 6).
 
-        With ``participant``, each record must be the answer to the query the participant's
-        session asked there (its kind, choices, rationality and where it came from, as
-        :meth:`select` asks it again): a record written by hand or copied from another session
-        is a :class:`StudyFileError` naming ``source`` (the file), the line and the member.
+        Only records of status "answered" (:data:`STATUSES`) are learned from; attention
+        checks, the practice question and answers taken back are not, nor ``skips`` (the
+        session's skip and "can't tell" events, each filling its query's place). With
+        ``participant``, each answer, attention check and skip must be of the query the
+        participant's session asked there (its kind, choices, rationality and where it came
+        from, as :meth:`select` asks it again under ``design``, the session's): a record
+        written by hand or copied from another session is a :class:`StudyFileError` naming
+        ``source`` (the file), the line and the member.
         """
-        beliefs = [self.prior()]
-        for number, record in enumerate(records, 1):
+        beliefs, asked = [self.prior()], []
+        places = {}
+        for line, record in enumerate(records, 1):
+            if record_status(record) in ("answered", "attention"):
+                places[record.metadata["number"]] = (line, record)
+        for event in skips:
+            places[event["number"]] = (None, event)
+        for number in sorted(places):
+            line, item = places[number]
+            if isinstance(item, dict):  # a skip: the query it skipped
+                key = query_key(item["kind"], item["source"], item["choice_features"])
+            else:
+                key = query_key(item.feedback.kind, item.feedback.source,
+                                _asked_features(item))
             if participant is not None:
-                asked, _ = self.select(beliefs[-1], participant, number)
-                problem = _not_the_query(record.feedback, asked)
+                query, _ = self.select(beliefs[-1], participant, number, asked, design)
+                problem = (_not_the_query(item.feedback, query, item.metadata.get("cells"),
+                                          self.world) if line is not None
+                           else "" if key == query_key(query.kind, query.source,
+                                                       query.choice_features)
+                           else f"query: got a skipped {item['kind']}; allowed: the query asked")
                 if problem:
-                    raise StudyFileError(f"{source or FEEDBACK_FILE}:{number}: {problem} (the "
+                    where = f":{line}" if line is not None else f" ({EVENTS_FILE})"
+                    raise StudyFileError(f"{source or FEEDBACK_FILE}{where}: {problem} (the "
                                          f"session's query {number} under its config)")
-            beliefs.append(beliefs[-1].update(record.feedback))
+            asked.append(key)
+            if line is not None and record_status(item) == "answered":
+                beliefs.append(beliefs[-1].update(item.feedback))
         return beliefs
 
 
-def _not_the_query(answered, asked) -> str:
-    """How the answered feedback differs from the query asked ("" when it answers it)."""
+def _unasked(candidates: list, excluded: set) -> list:
+    """``candidates`` without the queries whose :func:`query_key` is in ``excluded`` (a batch
+    keeps its other queries; one untouched stays the same object)."""
+    kept = []
+    for candidate in candidates:
+        if isinstance(candidate, QueryBatch):
+            keep = [q for q in range(len(candidate)) if query_key(
+                candidate.kind, candidate.source, candidate[q].choice_features) not in excluded]
+            if len(keep) == len(candidate):
+                kept.append(candidate)
+            elif keep:
+                kept.append(replace(candidate, choices=candidate.choices[keep],
+                                    pair_candidates=None))
+        elif query_key(candidate.kind, candidate.source,
+                       candidate.choice_features) not in excluded:
+            kept.append(candidate)
+    if not kept:
+        raise ValueError("candidates: every one was asked before; allowed: design.repeat=true")
+    return kept
+
+
+def _asked_features(record: FeedbackRecord) -> np.ndarray:
+    """The choices of the query a record answers: without the drawn path a demonstration or
+    correction added (``metadata.drawn``)."""
+    features = record.feedback.choice_features
+    drawn = isinstance(record.metadata, dict) and record.metadata.get("drawn")
+    return features[:-1] if drawn else features
+
+
+def _not_the_query(answered, asked, cells=None, world=None) -> str:
+    """How the answered feedback differs from the query asked ("" when it answers it). A drawn
+    path that is none of the choices is the answered feedback's last choice: its features
+    must be the world's features of ``cells``."""
     def brief(value) -> str:
         return json.dumps(value, default=str)[:60]
 
@@ -210,6 +398,18 @@ def _not_the_query(answered, asked) -> str:
         if got != allowed:
             return f"{member}: got {brief(got)}; allowed: {brief(allowed)}"
     got, allowed = answered.choice_features, asked.choice_features
+    if (world is not None and cells and got.shape[0] == allowed.shape[0] + 1
+            and answered.kind in WALK_KINDS):
+        try:
+            drawn = world.walk_features(asked, cells)
+        except AnswerError as error:
+            return f"metadata.cells: {error}"
+        if not np.array_equal(got[-1], drawn) or answered.answer != got.shape[0] - 1:
+            return ("choice_features: the drawn path's features or answer; allowed: the "
+                    "world's features of metadata.cells, answered as the last choice")
+        got = got[:-1]
+        if answered.shown is not None and asked.shown is not None:
+            answered = replace(answered, shown=answered.shown[:-1])
     if got.shape != allowed.shape or not np.array_equal(got, allowed):
         return (f"choice_features: got {got.shape[0]} choices of shape {got.shape}; allowed: "
                 f"the {allowed.shape[0]} choices asked, shape {allowed.shape}, these values")
@@ -246,18 +446,38 @@ class SessionFolder:
     records: list[FeedbackRecord]
     kept: int = 0
     dropped: str = ""
+    design: dict | None = None
+    completion_code: str | None = None
+    events: tuple = ()
+
+    @property
+    def answers(self) -> list[FeedbackRecord]:
+        """The records the learner takes (status "answered"), in order."""
+        return [record for record in self.records if record_status(record) == "answered"]
+
+    @property
+    def skips(self) -> list[dict]:
+        """The skip and "can't tell" events (each fills its query's place)."""
+        return [event for event in self.events if event.get("event") in SKIPS]
 
 
-def write_description(folder: Path, learner: Learner, participant: str) -> None:
-    """``session.json``: written once, atomically, when a session starts."""
+def write_description(folder: Path, learner: Learner, participant: str) -> dict:
+    """``session.json``: written once, atomically, when a session starts; with the
+    participant's design (:meth:`Learner.design`) and a completion code (16 random bytes,
+    shown at the end). Returns what it wrote."""
+    import secrets
+
     description = {
         "format": SESSION_FORMAT, "version": SESSION_VERSION, "participant": participant,
         "config_hash": learner.hash, "true_reward": learner.true_reward(participant),
+        "design": learner.design(participant),
+        "completion_code": secrets.token_urlsafe(16),
         "config": learner.config.model_dump(mode="json", by_alias=True),
     }
     folder.mkdir(parents=True, exist_ok=True)
     with atomic_path(folder / SESSION_FILE) as temporary:
         temporary.write_text(json.dumps(description, indent=1) + "\n")
+    return description
 
 
 def file_kind(path: Path) -> str:
@@ -306,7 +526,7 @@ def _description(folder: Path) -> dict:
                              f"{FEEDBACK_FILE}, written by pipelines.study)")
     description = _loads(read_bytes(path, what), path, what)
     if not isinstance(description, dict) or description.get("format") != SESSION_FORMAT or (
-            description.get("version") != SESSION_VERSION):
+            description.get("version") not in SESSION_VERSIONS):
         found = description if not isinstance(description, dict) else description.get("format")
         version = description.get("version") if isinstance(description, dict) else None
         raise StudyFileError(f"{path}: format/version: got {str(found)[:40]!r} {version!r}; "
@@ -395,24 +615,119 @@ def read_session(folder: str | Path) -> SessionFolder:
         raise StudyFileError(f"{path}: true_reward: got {str(true_reward)[:40]!r}; allowed: "
                              "null or an index of the reward space, "
                              f"0..{config.reward_space.n - 1}")
+    design = description.get("design")
+    version = description["version"]
+    if version >= 2 and not (isinstance(design, dict) and isinstance(design.get("slots"), list)
+                             and len(design["slots"]) == config.n_queries
+                             and isinstance(design.get("order"), list)):
+        raise StudyFileError(f"{path}: design: got {json.dumps(design, default=str)[:60]}; "
+                             f"allowed: the participant's design ({config.n_queries} slots)")
+    code = description.get("completion_code")
+    if version >= 2 and not (isinstance(code, str) and len(code) >= 16):
+        raise StudyFileError(f"{path}: completion_code: got {str(code)[:30]!r}; allowed: the "
+                             "code written when the session started")
     feedback = folder / FEEDBACK_FILE
     records, kept, dropped = _read_records(feedback)
-    if len(records) > config.n_queries:
-        raise StudyFileError(f"{feedback}: {len(records)} records; allowed: at most n_queries = "
-                             f"{config.n_queries}, the session's config")
-    for number, record in enumerate(records, 1):
+    events = read_events(folder) if version >= 2 else []
+    skipped = [event for event in events if event.get("event") in SKIPS]
+    taken = {int(event["number"]) for event in skipped}
+    if len(taken) < len(skipped):
+        raise StudyFileError(f"{folder / EVENTS_FILE}: number: a query skipped twice; allowed: "
+                             "each query's place once")
+    next_number = 1
+    for line, record in enumerate(records, 1):
         metadata = record.metadata if isinstance(record.metadata, dict) else {}
-        for member, value, allowed in (
+        status = metadata.get("status", "answered")
+        number = metadata.get("number")
+        while next_number in taken:
+            next_number += 1
+        if status not in STATUSES:
+            raise StudyFileError(f"{feedback}:{line}: metadata.status: got "
+                                 f"{json.dumps(status, default=str)[:40]}; allowed: "
+                                 f"{', '.join(STATUSES)}")
+        allowed = (0 if status == "practice" else next_number if status != "undone"
+                   else number if type(number) is int and 1 <= number <= next_number else
+                   next_number)
+        if status != "answered" and version < 2:
+            allowed = next_number
+        for member, value, wanted in (
                 ("config_hash", record.config_hash, digest),
                 ("metadata.participant", metadata.get("participant"), participant),
-                ("metadata.number", metadata.get("number"), number)):
-            if value != allowed or type(value) is not type(allowed):
-                raise StudyFileError(f"{feedback}:{number}: {member}: got "
+                ("metadata.number", number, allowed)):
+            if value != wanted or type(value) is not type(wanted):
+                raise StudyFileError(f"{feedback}:{line}: {member}: got "
                                      f"{json.dumps(value, default=str)[:70]}; allowed: "
-                                     f"{json.dumps(allowed)} (record {number} of "
+                                     f"{json.dumps(wanted)} (record {line} of "
                                      f"{participant}'s session)")
+        if status in ("answered", "attention"):
+            next_number += 1
+    while next_number in taken:
+        next_number += 1
+    places = next_number - 1
+    if places > config.n_queries or (taken and max(taken) > places):
+        raise StudyFileError(f"{feedback}: {places} queries asked; allowed: at most n_queries = "
+                             f"{config.n_queries}, the session's config, each place once")
     return SessionFolder(folder, participant, config, digest, true_reward, records, kept,
-                         dropped)
+                         dropped, design if version >= 2 else None, code, tuple(events))
+
+
+def read_events(folder: Path) -> list[dict]:
+    """The session's events (``events.jsonl``: consent, skips, the questionnaire, the end),
+    each a JSON object with ``event`` and ``timestamp``; a last line cut short (never
+    acknowledged) is dropped."""
+    path = folder / EVENTS_FILE
+    if not path.exists() and not path.is_symlink():
+        return []
+    lines = read_bytes(path, f"the {EVENTS_FILE} pipelines.study writes").split(b"\n")
+    events = []
+    for number, line in enumerate(lines, 1):
+        if not line.strip():
+            continue
+        try:
+            event = json.loads(line)
+        except (ValueError, RecursionError):
+            if number >= len(lines) - 1:  # the last line: cut short, never acknowledged
+                break
+            raise StudyFileError(f"{path}:{number}: not JSON; allowed: one event a line") from None
+        if not isinstance(event, dict) or not isinstance(event.get("event"), str):
+            raise StudyFileError(f"{path}:{number}: event: got {str(event)[:40]!r}; allowed: "
+                                 "an object with an event")
+        if event["event"] in SKIPS and not (type(event.get("number")) is int
+                                            and isinstance(event.get("kind"), str)
+                                            and isinstance(event.get("choice_features"), list)):
+            raise StudyFileError(f"{path}:{number}: a {event['event']} event without its "
+                                 "number, kind and choice_features; allowed: the query skipped")
+        events.append(event)
+    return events
+
+
+def append_event(folder: Path, event: dict) -> None:
+    """Add one event to ``events.jsonl``, all or nothing (as :func:`append_record`)."""
+    path = folder / EVENTS_FILE
+    old = read_bytes(path, f"the {EVENTS_FILE} pipelines.study writes") if path.exists() else b""
+    old = old[:old.rfind(b"\n") + 1]
+    line = json.dumps(event, separators=(",", ":"), allow_nan=False).encode() + b"\n"
+    _replace_bytes(folder, path, old + line)
+
+
+def mark_undone(folder: Path, line: int, when: str) -> None:
+    """Set record ``line``'s (1-based) ``metadata.status`` to "undone" (and ``undone_at``),
+    the file rewritten whole and renamed onto itself (as :func:`append_record`)."""
+    path = folder / FEEDBACK_FILE
+    lines = read_bytes(path, f"the {FEEDBACK_FILE} pipelines.study writes").split(b"\n")
+    record = json.loads(lines[line - 1])
+    record["metadata"] = {**record["metadata"], "status": "undone", "undone_at": when}
+    lines[line - 1] = json.dumps(record, separators=(",", ":"), allow_nan=False).encode()
+    _replace_bytes(folder, path, b"\n".join(lines))
+
+
+def _replace_bytes(folder: Path, path: Path, data: bytes) -> None:
+    with atomic_path(path) as temporary:
+        with temporary.open("wb") as handle:
+            handle.write(data)
+            handle.flush()
+            os.fsync(handle.fileno())
+    _flush_folder(folder)
 
 
 def session_folders(study_dir: Path) -> list[Path]:
@@ -449,6 +764,10 @@ def append_record(folder: Path, record: FeedbackRecord) -> None:
     with atomic_path(path) as temporary:
         temporary.write_bytes(old)
         write_feedback(temporary, record)  # appends the line, then fsync
+    _flush_folder(folder)
+
+
+def _flush_folder(folder: Path) -> None:
     try:  # the rename itself to the disk; the answer is in the file already
         descriptor = os.open(folder, os.O_RDONLY)
         try:

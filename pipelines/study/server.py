@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 from fastapi import FastAPI, Query, Request
 from fastapi import Path as PathParameter
@@ -176,6 +176,27 @@ class AnswerRequest(Strict):
     query_id: str = Field(max_length=64)
     choice: int | None = None
     cells: list[int] | None = Field(None, max_length=10_000)
+    order: list[int] | None = Field(None, max_length=64)
+
+
+class ConsentRequest(Strict):
+    tab: str = Field(max_length=64)
+    agree: bool
+
+
+class SkipRequest(Strict):
+    tab: str = Field(max_length=64)
+    query_id: str = Field(max_length=64)
+    reason: Literal["skip", "cant_tell"] = "skip"
+
+
+class UndoRequest(Strict):
+    tab: str = Field(max_length=64)
+
+
+class QuestionnaireRequest(Strict):
+    tab: str = Field(max_length=64)
+    answers: dict[Annotated[str, Field(max_length=64)], str] = Field(max_length=64)
 
 
 class SimulateRequest(Strict):
@@ -190,7 +211,8 @@ class LinksRequest(Strict):
 
 
 MEMBERS = {"open": OpenRequest, "answer": AnswerRequest, "simulate": SimulateRequest,
-           "links": LinksRequest}
+           "links": LinksRequest, "consent": ConsentRequest, "skip": SkipRequest,
+           "undo": UndoRequest, "questionnaire": QuestionnaireRequest}
 
 
 def _one_line(error: RequestValidationError, route: str) -> str:
@@ -210,6 +232,29 @@ def _one_line(error: RequestValidationError, route: str) -> str:
     allowed = (PARTICIPANT_RULE if key == "participant"
                else str(first.get("msg")).removeprefix("Input should be "))
     return f"{key}: got {str(first.get('input'))[:60]!r}; allowed: {allowed}"
+
+
+def add_participant_path(app: FastAPI, sessions: Sessions) -> None:
+    """The participant's steps besides answering: ``consent`` ``{"tab", "agree": true}``,
+    ``skip`` ``{"tab", "query_id", "reason": "skip" | "cant_tell"}``, ``undo`` ``{"tab"}``
+    (the last answer taken back), ``questionnaire`` ``{"tab", "answers": {id: text}}``; each
+    returns the new state."""
+
+    @app.post("/api/sessions/{participant}/consent")
+    def consent(participant: Participant, body: ConsentRequest) -> dict:
+        return sessions.get(participant).consent(body.tab, body.agree)
+
+    @app.post("/api/sessions/{participant}/skip")
+    def skip(participant: Participant, body: SkipRequest) -> dict:
+        return sessions.get(participant).skip(body.tab, body.query_id, body.reason)
+
+    @app.post("/api/sessions/{participant}/undo")
+    def undo(participant: Participant, body: UndoRequest) -> dict:
+        return sessions.get(participant).undo(body.tab)
+
+    @app.post("/api/sessions/{participant}/questionnaire")
+    def questionnaire(participant: Participant, body: QuestionnaireRequest) -> dict:
+        return sessions.get(participant).questionnaire(body.tab, body.answers)
 
 
 def create_app(learner: Learner, study_dir: Path) -> Guard:
@@ -261,21 +306,29 @@ def create_app(learner: Learner, study_dir: Path) -> Guard:
         return {"tab": tab, "state": session.state(tab)}
 
     @app.get("/api/sessions/{participant}/state")
-    def state(participant: Participant, tab: Annotated[str, Query(max_length=64)]) -> dict:
-        return sessions.get(participant).state(tab)
+    def state(participant: Participant, tab: Annotated[str, Query(max_length=64)],
+              request: Request) -> dict:
+        experimenter = bool(request.scope.get("state", {}).get("experimenter"))
+        return sessions.get(participant).state(tab, internals=experimenter)
 
     @app.post("/api/sessions/{participant}/answer")
     def answer(participant: Participant, body: AnswerRequest) -> dict:
         return sessions.get(participant).answer(body.tab, body.query_id, body.choice,
-                                                body.cells)
+                                                body.cells, body.order)
 
     @app.post("/api/sessions/{participant}/simulate")
     def simulate(participant: Participant, body: SimulateRequest) -> dict:
         return sessions.get(participant).simulate(body.tab, body.query_id)
 
     @app.get("/api/sessions/{participant}/posterior")
-    def posterior(participant: Participant) -> dict:
-        return sessions.get(participant).posterior()
+    def posterior(participant: Participant, request: Request) -> dict:
+        session = sessions.get(participant)
+        if not (session.internals or request.scope.get("state", {}).get("experimenter")):
+            raise SessionError(403, "posterior: hidden from participants in this study; "
+                               "allowed: the experimenter's token, or pages.show_internals=true")
+        return session.posterior()
+
+    add_participant_path(app, sessions)
 
     config = learner.config
     guard = Guard(app, allowed_hosts(config.host, config.allowed_hosts), access)

@@ -20,10 +20,12 @@ COLUMNS = ("participant", "answered", "kind", "answer", "answer_label", "score",
 def replayed(learner: Learner, stored: SessionFolder) -> tuple[list, pd.DataFrame]:
     """The beliefs of the session (prior first) and its table (:data:`COLUMNS`); each record
     checked to be the answer to the query asked (:meth:`Learner.replay`)."""
-    beliefs = learner.replay(stored.records, stored.participant, stored.folder / FEEDBACK_FILE)
+    beliefs = learner.replay(stored.records, stored.participant, stored.folder / FEEDBACK_FILE,
+                             stored.skips, stored.design)
+    answers = stored.answers  # attention checks, practice, undone answers: not learned from
     rows = []
     for answered, belief in enumerate(beliefs):
-        record = stored.records[answered - 1] if answered else None
+        record = answers[answered - 1] if answered else None
         metadata = record.metadata if record else {}
         rows.append({
             "participant": stored.participant, "answered": answered,

@@ -48,6 +48,12 @@ SENTENCES = {
                          "the best part of it.",
     "proxy_reward": "Proxy reward: pick the path whose behaviour is closest to what you want; "
                     "each is what the robot would do with another reward.",
+    "ranking": "Ranking: put the paths in order, the one you like best first.",
+    "rating": "Rating: say how good the robot's path is, on a scale from very bad to very good.",
+    "binary": "Good or not: say whether the robot's path is a good one.",
+    "weak_comparison": "Comparison with a tie: pick the path you prefer, or say they are about "
+                       "the same.",
+    "scale": "How much better: say which path is better, and by how much.",
 }
 """What each kind means, in one sentence (the page shows these)."""
 
@@ -62,6 +68,12 @@ GROUNDINGS = {
     "reward_punishment": "+1 = the robot's path, -1 = uniform over the library (D-21)",
     "credit_assignment": "each stretch of consecutive moves of the robot's path (D-21)",
     "proxy_reward": "each proxy reward grounds in the library path optimal for it (D-21)",
+    "ranking": "the robot's path and the library paths nearest to it, ranked (D-29)",
+    "rating": "the robot's path rated against the library's paths as references (D-29)",
+    "binary": "the robot's path good above the library's quantile (D-29)",
+    "weak_comparison": "the robot's path against the nearest library path, with a margin of "
+                       "about equal (D-29)",
+    "scale": "the robot's path against the nearest library path, on margins (D-29)",
 }
 LAVA_GROUNDINGS = {
     "comparison": "two of the paths planned for the rewards of the reward space; psi = "
@@ -96,6 +108,24 @@ def hex_colour(rgb: np.ndarray) -> str:
     return f"#{red:02x}{green:02x}{blue:02x}"
 
 
+COLOUR_NAMES = {
+    "red": (0.85, 0.1, 0.1), "orange": (0.9, 0.55, 0.1), "yellow": (0.95, 0.85, 0.15),
+    "olive": (0.5, 0.5, 0.2), "green": (0.15, 0.7, 0.3), "teal": (0.1, 0.55, 0.55),
+    "blue": (0.15, 0.3, 0.85), "purple": (0.5, 0.25, 0.7), "violet": (0.8, 0.2, 0.9),
+    "pink": (0.92, 0.2, 0.55), "crimson": (0.7, 0.0, 0.35), "brown": (0.5, 0.3, 0.15),
+    "grey": (0.5, 0.5, 0.5), "white": (0.95, 0.95, 0.95), "black": (0.1, 0.1, 0.1),
+}
+"""Names for colours, by their nearest RGB (what a page reads out instead of a hex code)."""
+
+
+def colour_name(hex_value: str) -> str:
+    """The name of :data:`COLOUR_NAMES` nearest to a ``#rrggbb`` colour."""
+    rgb = np.array([int(hex_value[i:i + 2], 16) / 255 for i in (1, 3, 5)])
+    names = list(COLOUR_NAMES)
+    distances = [np.sum((rgb - np.array(COLOUR_NAMES[name])) ** 2) for name in names]
+    return names[int(np.argmin(distances))]
+
+
 def _adjacent(cells: list[int], cols: int) -> bool:
     rows, columns = np.divmod(np.asarray(cells), cols)
     return bool(np.all(np.abs(np.diff(rows)) + np.abs(np.diff(columns)) == 1))
@@ -127,6 +157,17 @@ def _check_walk(cells, start: int, n_cells: int, cols: int, longest: int) -> lis
     return cells
 
 
+def _legend(colours: list[str]) -> dict:
+    """A letter and a name for each distinct colour of a grid (the page writes the letter on
+    its cells: colour is never the only cue)."""
+    names: dict[str, dict] = {}
+    for colour in colours:
+        if colour not in names:
+            names[colour] = {"letter": "ABCDEFGHJKLMNPQRSTUVWXYZ"[len(names) % 24],
+                             "name": colour_name(colour)}
+    return names
+
+
 class GridStudyWorld:
     """The RGB worlds' query sets (see the module docstring).
 
@@ -151,8 +192,9 @@ class GridStudyWorld:
     def _grid(env: GridFeedbackEnvironment) -> dict:
         library = env.library
         rows, cols = library.world.shape
+        colours = [hex_colour(c) for c in library.world.cell_features]
         return {"rows": rows, "cols": cols, "start": library.start, "goal": library.goal,
-                "colours": [hex_colour(c) for c in library.world.cell_features],
+                "colours": colours, "legend": _legend(colours),
                 "lava": None, "horizon": library.horizon}
 
     @staticmethod
@@ -180,36 +222,45 @@ class GridStudyWorld:
             return [Choice(f"path {i + 1}", env.library.walk(row).cells)
                     for i, row in enumerate(query.shown)]
         if kind == "correction":
-            return [Choice("the robot's path" if i == 0 else f"correction {i}", walk.cells)
+            return [Choice("the robot's path" if i == 0 else f"another path {i}", walk.cells)
                     for i, walk in enumerate(env.deformations(robot))]
         if kind == "off":
             time = query.shown[0]
             # off's walk ends where the robot stops (it is held there until the path's end)
-            return [Choice(f"off after move {time}", robot.cells[:time + 1]),
-                    Choice("continue", robot.cells)]
+            return [Choice(f"Stop after move {time}", robot.cells[:time + 1]),
+                    Choice("Let it continue", robot.cells)]
         if kind == "reward_punishment":
-            return [Choice("+1 (reward)", robot.cells), Choice("-1 (punish)")]
+            return [Choice("Reward the robot", robot.cells), Choice("Punish the robot")]
         if kind == "credit_assignment":
             length = min(env.segment_length, len(robot))
-            return [Choice(f"moves {i + 1}-{i + length}", robot[i:i + length].cells)
+            return [Choice(f"moves {i + 1} to {i + length}", robot[i:i + length].cells)
                     for i in range(query.n_choices)]
         if kind == "proxy_reward":
             return [Choice(f"behaviour {i + 1}", env.optimal_trajectory(proxy).cells)
                     for i, proxy in enumerate(env.proxies)]
+        if kind == "ranking":
+            return [Choice(f"path {'ABCDEFGHIJ'[i]}", walk.cells)
+                    for i, walk in enumerate(env.deformations(robot)[:query.n_choices])]
+        if kind in ("weak_comparison", "scale"):
+            return [Choice(f"path {'AB'[i]}", walk.cells)
+                    for i, walk in enumerate(env.deformations(robot)[:2])]
+        if kind in ("rating", "binary"):  # the references are the library: not drawn
+            return [Choice("the robot's path", robot.cells)]
         return [self._utterance(label, query.source) for label in query.labels]  # language
 
     def _utterance(self, label: str, index: int) -> Choice:
         verb, colour = label.split(" ")
-        text = "go through" if verb == "through" else "avoid"
-        return Choice(f"{text} the cells of this colour", colour=self._colour_names[index][
-            int(colour)])
+        text = "Go through" if verb == "through" else "Avoid"
+        hex_value = self._colour_names[index][int(colour)]
+        return Choice(f"{text} the {colour_name(hex_value)} cells", colour=hex_value)
 
     def robot_walk(self, query: Feedback, belief) -> list[int]:
         """The path the robot shows with ``query``: its plan in the query's set."""
         return self.plan(query.source, belief)
 
-    def walk_answer(self, query: Feedback, cells) -> int:
-        """The choice a drawn path (``cells``) answers, or AnswerError."""
+    def walk_features(self, query: Feedback, cells) -> np.ndarray:
+        """The features of a drawn path (``cells``) in the query's set, or AnswerError: any
+        path from the start that first reaches the goal at its end, within the horizon."""
         env = self.query_sets[query.source]
         library = env.library
         longest = library.horizon
@@ -218,7 +269,11 @@ class GridStudyWorld:
         if cells[-1] != library.goal or library.goal in cells[:-1]:
             raise AnswerError(f"cells: the path must end when it first reaches the goal, cell "
                               f"{library.goal}; allowed: a path from the start to the goal")
-        return match_features(query, env.trajectory_features(Walk(tuple(cells))))
+        return env.trajectory_features(Walk(tuple(cells)))
+
+    def walk_answer(self, query: Feedback, cells) -> int:
+        """The choice a drawn path (``cells``) answers, or AnswerError."""
+        return match_features(query, self.walk_features(query, cells))
 
     def regret(self, belief, true_reward: np.ndarray) -> float:
         """Mean over the query sets of ``r*(best path) - r*(the robot's plan)``."""
@@ -277,6 +332,8 @@ class LavaStudyWorld:
                 "start": layout.start[0] * cols + layout.start[1],
                 "goal": layout.goal[0] * cols + layout.goal[1],
                 "colours": [burning if cell else free for cell in layout.lava.ravel()],
+                "legend": {free: {"letter": "", "name": "ground"},
+                           burning: {"letter": "L", "name": "lava"}},
                 "lava": [bool(cell) for cell in layout.lava.ravel()],
                 "horizon": layout.horizon}
 
@@ -305,13 +362,17 @@ class LavaStudyWorld:
             return list(query_set.walk(query_set.scene.robot_path))
         return self.plan(query.source, belief)
 
-    def walk_answer(self, query: Feedback, cells) -> int:
+    def walk_features(self, query: Feedback, cells) -> np.ndarray:
+        """The features of a drawn path in the query's scene, or AnswerError."""
         layout = self.query_sets[query.source].scene.layout
         rows, cols = layout.shape
         start = layout.start[0] * cols + layout.start[1]
         cells = _check_walk(cells, start, rows * cols, cols, layout.horizon)
         path = np.stack(np.divmod(np.asarray(cells), cols), axis=1)
-        return match_features(query, lava.trajectory_features(layout, path))
+        return lava.trajectory_features(layout, path)
+
+    def walk_answer(self, query: Feedback, cells) -> int:
+        return match_features(query, self.walk_features(query, cells))
 
     def regret(self, belief, true_reward: np.ndarray) -> float:
         """Mean over the held-out layouts of ``r*(its plan) - r*(the plan of the mean)``."""
