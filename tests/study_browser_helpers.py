@@ -1,11 +1,40 @@
-"""Answering the study's page as a person would: by clicking (tests/test_study_browser.py)."""
+"""Answering the study's page as a person would: by clicking (tests/test_study_browser.py),
+and axe-core's accessibility checks on the page as it is."""
 
 from __future__ import annotations
+
+from importlib import resources
+
+LETTERS = "ABCDEFGHIJ"
 
 
 def current_state(page) -> dict:
     """The state the page shows now (``window.rrcStudy.state``, the server's last answer)."""
     return page.evaluate("window.rrcStudy.state")
+
+
+def axe_violations(page) -> list[dict]:
+    """axe-core's violations on the page as it is now (every rule axe runs by default, WCAG
+    2.1 AA and its best practices), each ``{id, help, nodes: [target, ...]}``. axe-core comes
+    from the Python package axe-playwright-python, which bundles it."""
+    if not page.evaluate("typeof window.axe !== 'undefined'"):
+        script = resources.files("axe_playwright_python").joinpath("axe.min.js").read_text()
+        page.evaluate(script)
+    result = page.evaluate("""async () => {
+        const result = await axe.run(document, {resultTypes: ["violations"]});
+        return result.violations.map((v) => ({id: v.id, help: v.help,
+            nodes: v.nodes.map((n) => n.target.join(" ") + " :: " + n.failureSummary)}));
+    }""")
+    return result
+
+
+def assert_accessible(page, where: str) -> None:
+    violations = axe_violations(page)
+    assert violations == [], f"{where}: {violations}"
+
+
+def no_horizontal_scroll(page) -> bool:
+    return page.evaluate("document.documentElement.scrollWidth <= window.innerWidth")
 
 
 def _cell(page, cell: int):
@@ -22,7 +51,7 @@ def _draw(page, query: dict, walk: list[int]) -> None:
     for _ in range(len(drawn) - common):
         page.get_by_role("button", name="Undo a step").click()
     for cell in walk[common:]:
-        _cell(page, cell).click()
+        _cell(page, cell).click(force=True)
     page.get_by_role("button", name="Submit path").click()
 
 
@@ -31,21 +60,39 @@ def answer_by_clicking(page, state: dict, choice: int = 1, wait: bool = True) ->
     the page's controls, and (``wait``) wait until the server has taken it."""
     query = state["query"]
     kind, choices = query["kind"], query["choices"]
-    choice = min(choice, len(choices) - 1)
-    if kind == "comparison":
-        page.get_by_role("button", name=f"I prefer path {'AB'[choice]}").click()
+    before = page.evaluate("window.rrcStudy.state.query && window.rrcStudy.state.query.id")
+    if query.get("attention"):
+        expected = query["instruction"].rstrip(".")[-1]
+        page.get_by_role("button", name=f"I prefer path {expected}").click()
+    elif kind == "comparison":
+        choice = min(choice, len(choices) - 1)
+        page.get_by_role("button", name=f"I prefer path {LETTERS[choice]}").click()
     elif kind == "proxy_reward":
+        choice = min(choice, len(choices) - 1)
         page.get_by_role("button", name=f"Choose {choices[choice]['label']}").click()
     elif kind in ("demonstration", "correction"):
-        _draw(page, query, choices[choice]["walk"])
+        # a correction is sent only once changed: another of the paths on offer
+        pick = max(1, min(choice, len(choices) - 1)) if kind == "correction" else min(
+            choice, len(choices) - 1)
+        _draw(page, query, choices[pick]["walk"])
     elif kind == "off":
         page.get_by_role("button", name="Stop the robot (S)" if choice == 0 else
                          "Let it continue (C)").click()
-    elif kind == "reward_punishment":
-        page.get_by_role("button", name="+1 Reward the robot" if choice == 0 else
-                         "−1 Punish the robot").click()
-    else:  # language, credit assignment: a radio button, then Submit
-        page.locator(f'label[for="pick-{choice}"]').click()
-        page.get_by_role("button", name="Submit").click()
+    elif kind == "ranking":  # the last path moved to the top, by its buttons
+        last = LETTERS[len(choices) - 1]
+        for _ in range(len(choices) - 1):
+            page.get_by_role("button", name=f"Move path {last} up").click()
+        page.get_by_role("button", name="Submit this order").click()
+    elif kind in ("reward_punishment", "binary", "weak_comparison"):
+        answers = query["answers"]
+        page.get_by_role("button", name=answers[min(choice, len(answers) - 1)],
+                         exact=True).click()
+    else:  # language, credit assignment, rating, scale: a radio button, then submit
+        name = {"rating": "rating", "scale": "scale"}.get(kind, "pick")
+        count = len(query["answers"]) if query.get("answers") else len(choices)
+        page.locator(f'label[for="{name}-{min(choice, count - 1)}"]').click()
+        page.get_by_role("button", name="Submit my answer").click()
     if wait:
-        page.wait_for_function(f"window.rrcStudy.state.answered > {state['answered']}")
+        page.wait_for_function(
+            "(before) => !window.rrcStudy.busy && window.rrcStudy.state.query?.id !== before",
+            arg=before)

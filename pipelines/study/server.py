@@ -234,6 +234,12 @@ def _one_line(error: RequestValidationError, route: str) -> str:
     return f"{key}: got {str(first.get('input'))[:60]!r}; allowed: {allowed}"
 
 
+def world_scripts(world) -> list[str]:
+    """The scripts that draw the study's world on the page (``world.page_scripts``, paths
+    under ``/static/``; the grids' by default): each calls ``RRC.registerWorld``."""
+    return list(getattr(world, "page_scripts", ("/static/grid_world.js",)))
+
+
 def add_participant_path(app: FastAPI, sessions: Sessions) -> None:
     """The participant's steps besides answering: ``consent`` ``{"tab", "agree": true}``,
     ``skip`` ``{"tab", "query_id", "reason": "skip" | "cant_tell"}``, ``undo`` ``{"tab"}``
@@ -288,7 +294,8 @@ def create_app(learner: Learner, study_dir: Path) -> Guard:
     def study(request: Request) -> dict:
         config = learner.config
         shown = {"kinds": list(config.kinds), "n_queries": config.n_queries,
-                 "answered_by": sessions.answered_by, "env": config.env.target}
+                 "answered_by": sessions.answered_by, "env": config.env.target,
+                 "world_scripts": world_scripts(learner.world)}
         if request.scope.get("state", {}).get("experimenter"):
             shown.update(config_hash=learner.hash, participants=sessions.existing())
         return shown

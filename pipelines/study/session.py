@@ -128,6 +128,10 @@ def answer_options(query) -> list[str] | None:
     return None
 
 
+def _lower_first(text: str) -> str:
+    return text[:1].lower() + text[1:]
+
+
 def plain_words(query, choices: list[Choice], answer: int, drawn: list[int] | None) -> str:
     """What the participant answered, in a sentence (the page's confirmation, and the
     record's ``metadata.answer_label``)."""
@@ -150,15 +154,15 @@ def plain_words(query, choices: list[Choice], answer: int, drawn: list[int] | No
         return ("You ranked the paths, best first: "
                 + ", ".join(f"path {LETTERS[c]}" for c in order) + ".")
     if kind == "rating":
-        return f"You rated the robot's path: {options[answer].lower()}."
+        return f"You rated the robot's path: {_lower_first(options[answer])}."
     if kind == "binary":
         return ("You said the robot's path is good." if answer == 1
                 else "You said the robot's path is not good.")
     if kind in ("weak_comparison", "scale"):
-        return f"You said: {options[answer].lower()}."
+        return f"You said: {_lower_first(options[answer])}."
     if kind == "language":
-        return f"You told the robot: {choices[answer].label.lower()}."
-    return f"You picked: {choices[answer].label.lower()}."
+        return f"You told the robot: {_lower_first(choices[answer].label)}."
+    return f"You picked: {_lower_first(choices[answer].label)}."
 
 
 @dataclass
@@ -325,7 +329,7 @@ class Session:
             "n_queries": config.n_queries, "answered": len(filled),
             "done": self.done, "phase": phase, "internals": internals,
             "query": None if pending is None else self._query_json(pending),
-            "grid": grid,
+            "world": getattr(world, "page_type", "grid"), "grid": grid,
             "kinds": [{"kind": kind, "sentence": SENTENCES[kind],
                        "offered": kind in config.kinds} for kind in grounded],
             "last": (last["words"] if isinstance(last, dict) else

@@ -1,12 +1,14 @@
-// The study's page: one form per kind of feedback, the robot's plan and the belief, redrawn
-// from the server's state after every answer. The server checks every answer; this page only
-// helps a person give one (it highlights the cells a drawn path can take next, say).
+// The study's page: the participant's path (instructions, consent, a practice question, the
+// questions, a questionnaire, the debrief), one form per kind of feedback, redrawn from the
+// server's state after every step. The server checks every answer; this page only helps a
+// person give one. A world is drawn by the script that registers it (RRC.registerWorld); the
+// server lists those scripts (GET /api/study: world_scripts).
 "use strict";
 
-const SVG = "http://www.w3.org/2000/svg";
 const PARTICIPANT = decodeURIComponent(location.pathname.split("/").filter(Boolean).pop());
 const TAB_KEY = `rrc-study-tab-${PARTICIPANT}`;
 const TOKEN_KEY = `rrc-study-token-${PARTICIPANT}`;
+const READ_KEY = `rrc-study-read-${PARTICIPANT}`;
 // The link's token (?token=...): kept for this tab, then taken out of the address bar, so that
 // the address shown, bookmarked or sent on carries no token.
 const linked = new URLSearchParams(location.search).get("token");
@@ -14,20 +16,26 @@ if (linked) {
   sessionStorage.setItem(TOKEN_KEY, linked);
   history.replaceState(null, "", location.pathname);
 }
+const SVG = "http://www.w3.org/2000/svg";
 const TITLES = {
   comparison: "Which path do you prefer?", demonstration: "Show the robot your path",
   correction: "Correct the robot's path", off: "Stop the robot, or let it go on?",
   language: "Tell the robot what to do", reward_punishment: "Reward or punish the robot",
   credit_assignment: "Which stretch of the robot's path was best?",
   proxy_reward: "Which behaviour is closest to what you want?",
+  ranking: "Put the paths in order", rating: "How good is the robot's path?",
+  binary: "Is the robot's path a good one?", weak_comparison: "Which path do you prefer?",
+  scale: "Which path is better, and by how much?",
 };
-const COLOURS = ["#1a56db", "#c27803", "#7e3af2", "#057a55", "#e02424", "#0694a2"];
+const LETTERS = "ABCDEFGHIJ";
 
 const study = {
   state: null, tab: sessionStorage.getItem(TAB_KEY), token: sessionStorage.getItem(TOKEN_KEY),
-  busy: false,
+  busy: false, info: null, worlds: {}, page: null,
 };
 window.rrcStudy = study;  // the page's state, for people (and tests) who want to look inside
+
+// --- helpers a world's script uses too --------------------------------------------------------
 
 function element(tag, attributes = {}, ...children) {
   const node = document.createElement(tag);
@@ -35,7 +43,7 @@ function element(tag, attributes = {}, ...children) {
     if (key === "onclick") node.addEventListener("click", value);
     else if (value !== null && value !== undefined && value !== false) node.setAttribute(key, value);
   }
-  for (const child of children) node.append(child);
+  for (const child of children) if (child !== null && child !== undefined) node.append(child);
   return node;
 }
 
@@ -44,6 +52,92 @@ function svgElement(tag, attributes = {}) {
   for (const [key, value] of Object.entries(attributes)) node.setAttribute(key, value);
   return node;
 }
+
+function canAnswer() { return study.state && study.state.answered_by === "person" && !study.busy; }
+
+// A button that sends one answer (a choice index, or any request body).
+function answerButton(text, body, extra = {}) {
+  return element("button", {
+    type: "button", class: "primary", ...extra, disabled: study.state.answered_by !== "person",
+    onclick: () => answer(typeof body === "number" ? { choice: body } : body),
+  }, text);
+}
+
+// A labelled group of options (radio buttons) and a submit button: a rating, a scale, a
+// language choice, a stretch of a path. ``options`` are {label, value, extra (a node)}.
+function optionGroup(legend, options, { submitText = "Submit my answer", onPick = null, name = "pick" } = {}) {
+  const fieldset = element("fieldset", { class: "options" }, element("legend", {}, legend));
+  options.forEach((option, index) => {
+    const id = `${name}-${index}`;
+    const input = element("input", { type: "radio", name, value: option.value, id });
+    if (onPick) {
+      input.addEventListener("change", () => onPick(index));
+      input.addEventListener("focus", () => onPick(index));
+    }
+    fieldset.append(element("label", { for: id, class: "option" }, input, option.extra || null,
+                            element("span", {}, option.label)));
+  });
+  const submit = element("button", {
+    type: "button", class: "primary", disabled: study.state.answered_by !== "person",
+    onclick: () => {
+      const picked = fieldset.querySelector("input:checked");
+      if (!picked) showMessage("Please pick one of the options first.");
+      else answer({ choice: Number(picked.value) });
+    },
+  }, submitText);
+  return element("div", { class: "option-form" }, fieldset, submit);
+}
+
+// Put items in order with buttons (keyboard and pointer alike): ``items`` are nodes, one per
+// choice; the answer is the order of the choices, best first.
+function rankingForm(query, picture) {
+  let order = query.choices.map((_, index) => index);
+  const list = element("ol", { class: "ranking", "aria-label": "Your order, best first" });
+  const status = element("p", { class: "note", "aria-live": "polite" });
+  const ordinal = (place) => ["first", "second", "third", "fourth", "fifth", "sixth"][place] || `number ${place + 1}`;
+  const move = (place, by, focusName) => {
+    const target = place + by;
+    if (target < 0 || target >= order.length) return;
+    [order[place], order[target]] = [order[target], order[place]];
+    draw();
+    status.textContent = `${focusName} is now ${ordinal(target)}.`;
+    const again = list.querySelector(`button[data-choice="${order[target]}"][data-by="${by}"]`)
+      || list.querySelector(`button[data-choice="${order[target]}"]:not([disabled])`);
+    if (again) again.focus();
+  };
+  const draw = () => {
+    list.replaceChildren();
+    order.forEach((choice, place) => {
+      const name = `path ${LETTERS[choice]}`;
+      const up = element("button", { type: "button", "data-choice": choice, "data-by": -1,
+        "aria-label": `Move ${name} up`, disabled: place === 0,
+        onclick: () => move(place, -1, name) }, "↑ Up");
+      const down = element("button", { type: "button", "data-choice": choice, "data-by": 1,
+        "aria-label": `Move ${name} down`, disabled: place === order.length - 1,
+        onclick: () => move(place, 1, name) }, "↓ Down");
+      list.append(element("li", { class: "rank-item" },
+        element("div", { class: "rank-head" }, element("strong", {}, `${place + 1}. ${name}`), up, down),
+        picture(choice, name)));
+    });
+  };
+  draw();
+  const submit = element("button", { type: "button", class: "primary",
+    disabled: study.state.answered_by !== "person", onclick: () => answer({ order: [...order] }) },
+    "Submit this order");
+  return element("div", {}, element("p", {}, "The best first: move a path up or down with its buttons."),
+                 list, status, submit);
+}
+
+const RRC = {
+  worlds: study.worlds, element, svgElement, answerButton, optionGroup, rankingForm, LETTERS,
+  registerWorld(type, world) {
+    if (typeof world.render !== "function" || typeof world.describe !== "function") {
+      throw new Error(`registerWorld: ${type}: allowed: {render(container, query, answerApi), describe(query)}`);
+    }
+    study.worlds[type] = world;
+  },
+};
+window.RRC = RRC;
 
 // --- talking to the server ------------------------------------------------------------------
 
@@ -59,12 +153,31 @@ async function request(method, path, body) {
 
 function showMessage(text, takeOver = false) {
   const box = document.getElementById("message");
-  box.replaceChildren(text);
+  box.replaceChildren(element("p", {}, text));
   if (takeOver) box.append(element("button", { type: "button", onclick: () => open(true) }, "Take over here"));
   box.hidden = false;
 }
 
 function clearMessage() { document.getElementById("message").hidden = true; }
+
+function announce(text) {
+  const live = document.getElementById("announce");
+  live.textContent = "";
+  setTimeout(() => { live.textContent = text; }, 30);
+}
+
+async function loadWorlds() {
+  const info = await fetch("/api/study").then((response) => response.json());
+  study.info = info;
+  for (const src of info.world_scripts || []) {
+    await new Promise((resolve, reject) => {
+      const script = element("script", { src });
+      script.addEventListener("load", resolve);
+      script.addEventListener("error", () => reject(new Error(`world script ${src}: not loaded`)));
+      document.head.append(script);
+    });
+  }
+}
 
 async function open(takeOver = false) {
   if (!study.token) {
@@ -84,14 +197,14 @@ async function open(takeOver = false) {
   }
 }
 
-async function send(path, body) {
+async function send(path, body, confirm = true) {
   if (study.busy) return;
   study.busy = true;
   try {
-    const state = await request("POST", path, { tab: study.tab, query_id: study.state.query.id, ...body });
+    const state = await request("POST", path, { tab: study.tab, ...body });
     clearMessage();
-    document.getElementById("last").textContent = state.last ? `Recorded: ${state.last}. The robot's plan and belief are updated.` : "";
-    render(state);
+    const wasPractice = study.state && study.state.phase === "practice";
+    render(state, confirm ? confirmation(state, path, wasPractice) : "");
   } catch (error) {
     showMessage(error.message, error.status === 409 && error.message.startsWith("tab:"));
   } finally {
@@ -99,231 +212,210 @@ async function send(path, body) {
   }
 }
 
-const answer = (body) => send("answer", body);
-
-// --- drawing a grid -------------------------------------------------------------------------
-
-function cellSize(grid, width) { return Math.max(12, Math.min(44, Math.floor(width / grid.cols))); }
-
-function centre(grid, cell, size) {
-  return [(cell % grid.cols + 0.5) * size, (Math.floor(cell / grid.cols) + 0.5) * size];
+function confirmation(state, path, wasPractice) {
+  if (path === "undo") return "Your last answer was taken back. Please answer this question again.";
+  if (wasPractice) return "That was the practice question. The real questions start now.";
+  return state.last ? `${state.last} Your answer is saved.` : "";
 }
 
-function drawPath(svg, grid, walk, size, style) {
-  if (!walk || walk.length === 0) return;
-  const points = walk.map((cell) => centre(grid, cell, size).join(",")).join(" ");
-  svg.append(svgElement("polyline", {
-    class: "path", points, stroke: style.colour, "stroke-width": style.width || size / 4,
-    "stroke-dasharray": style.dash || "none", opacity: style.opacity || 0.9,
-  }));
-  if (walk.length === 1) {
-    const [x, y] = centre(grid, walk[0], size);
-    svg.append(svgElement("circle", { cx: x, cy: y, r: size / 5, fill: style.colour }));
+const answer = (body) => send("answer", { query_id: study.state.query.id, ...body });
+
+// --- the pages ------------------------------------------------------------------------------
+
+function heading(text) {
+  return element("h2", { id: "page-title", tabindex: "-1" }, text);
+}
+
+function paragraphs(text) {
+  return (text || "").split(/\n\s*\n/).map((part) => element("p", {}, part));
+}
+
+function instructionsPage(state) {
+  const next = element("button", { type: "button", class: "primary", onclick: () => {
+    sessionStorage.setItem(READ_KEY, "1");
+    render(study.state);
+  } }, "Next");
+  return [heading("What this study is about"), ...paragraphs(state.pages.task), legendFor(state), next]
+    .filter(Boolean);
+}
+
+function legendFor(state) {
+  const world = study.worlds[state.world];
+  return world && world.legend ? world.legend(state) : null;
+}
+
+function consentPage(state) {
+  const box = element("input", { type: "checkbox", id: "agree" });
+  const go = element("button", { type: "button", class: "primary", onclick: () => {
+    if (!box.checked) showMessage("Please tick the box to say you agree, or close the page to stop.");
+    else send("consent", { agree: true }, false);
+  } }, "Continue");
+  return [heading("Taking part"), ...paragraphs(state.pages.consent),
+          element("p", { class: "agree" }, box, element("label", { for: "agree" },
+            " I have read this and I agree to take part.")), go];
+}
+
+function questionnairePage(state) {
+  const form = element("form", { class: "questionnaire", "aria-labelledby": "page-title" });
+  state.pages.questionnaire.forEach((question, number) => {
+    const id = `question-${question.id}`;
+    if (question.options.length) {
+      const fieldset = element("fieldset", { class: "options" }, element("legend", {}, question.text));
+      question.options.forEach((option, index) => {
+        const inputId = `${id}-${index}`;
+        fieldset.append(element("label", { for: inputId, class: "option" },
+          element("input", { type: "radio", name: question.id, value: option, id: inputId }),
+          element("span", {}, option)));
+      });
+      form.append(fieldset);
+    } else {
+      form.append(element("p", {}, element("label", { for: id }, question.text)),
+                  element("textarea", { id, name: question.id, rows: 3 }));
+    }
+  });
+  const submit = element("button", { type: "button", class: "primary", onclick: () => {
+    const answers = {};
+    for (const question of state.pages.questionnaire) {
+      const picked = form.querySelector(`[name="${question.id}"]:checked`);
+      const text = form.querySelector(`textarea[name="${question.id}"]`);
+      answers[question.id] = picked ? picked.value : text ? text.value : "";
+    }
+    send("questionnaire", { answers }, false);
+  } }, "Send my answers");
+  return [heading("A few last questions"), form, submit];
+}
+
+function debriefPage(state) {
+  const parts = [heading("Thank you"), ...paragraphs(state.debrief)];
+  if (state.completion_code) {
+    parts.push(element("p", {}, "Your completion code: ",
+                       element("strong", { class: "code" }, state.completion_code)),
+               element("p", { class: "note" }, "Copy this code to where the study asks for it."));
   }
+  return parts;
 }
 
-// A grid with its start (S) and goal (G), the given paths, and optionally clickable cells.
-function drawGrid(grid, { width = 420, paths = [], onCell = null, label = "" } = {}) {
-  const size = cellSize(grid, width);
-  const svg = svgElement("svg", {
-    width: grid.cols * size, height: grid.rows * size, role: "img",
-    "aria-label": label || `${grid.rows} by ${grid.cols} grid, ${grid.name}`,
-  });
-  for (let cell = 0; cell < grid.rows * grid.cols; cell += 1) {
-    const rect = svgElement("rect", {
-      class: "cell", x: (cell % grid.cols) * size, y: Math.floor(cell / grid.cols) * size,
-      width: size, height: size, fill: grid.colours[cell], "data-cell": cell,
-    });
-    if (onCell) rect.addEventListener("click", () => onCell(cell));
-    svg.append(rect);
+function queryPage(state) {
+  const query = state.query;
+  const world = study.worlds[state.world];
+  const title = query.attention ? "Which path do you prefer?" : TITLES[query.kind] || "Your answer";
+  const parts = [heading(title)];
+  if (query.practice) parts.push(element("p", { class: "practice" }, "Practice question: this one is not used to teach the robot."));
+  if (query.instruction) parts.push(element("p", { class: "instruction" }, query.instruction));
+  else parts.push(element("p", { class: "sentence" }, plainSentence(query)));
+  const form = element("div", { id: "form", "data-kind": query.kind });
+  if (state.answered_by !== "person") form.append(simulateControls());
+  if (!world) form.append(element("p", {}, `This page cannot draw a ${state.world} world.`));
+  else world.render(form, query, { state, answer, element, canAnswer });
+  parts.push(form);
+  if (state.answered_by === "person") parts.push(stepControls(state));
+  parts.push(legendFor(state));
+  return parts.filter(Boolean);
+}
+
+function plainSentence(query) {
+  // the kind's sentence without its name ("Comparison: ..."): the task in plain words
+  const sentence = query.sentence || "";
+  const colon = sentence.indexOf(": ");
+  return colon > 0 ? sentence.slice(colon + 2).replace(/^./, (c) => c.toUpperCase()) : sentence;
+}
+
+function stepControls(state) {
+  const query = state.query;
+  const tie = ["comparison", "proxy_reward", "ranking", "scale", "weak_comparison"].includes(query.kind);
+  const controls = element("div", { class: "steps", role: "group", "aria-label": "Other answers" });
+  if (!query.practice) {
+    controls.append(element("button", { type: "button", onclick: () => send("skip", { query_id: query.id, reason: "skip" }) }, "Skip this question"));
+    if (query.kind !== "weak_comparison") {
+      controls.append(element("button", { type: "button", onclick: () => send("skip", { query_id: query.id, reason: "cant_tell" }) },
+                              tie ? "I can't tell" : "I can't tell / no opinion"));
+    }
   }
-  for (const path of paths) drawPath(svg, grid, path.walk, size, path);
-  for (const [cell, text] of [[grid.start, "S"], [grid.goal, "G"]]) {
-    const [x, y] = centre(grid, cell, size);
-    const mark = svgElement("text", { class: "mark", x, y: y + 4, "text-anchor": "middle" });
-    mark.textContent = text;
-    svg.append(mark);
-  }
-  svg.cellSize = size;
-  return svg;
-}
-
-// --- the forms ------------------------------------------------------------------------------
-
-function choicePanels(query, grid, width, buttonText) {
-  const panels = element("div", { class: "choices" });
-  query.choices.forEach((choice, index) => {
-    const name = query.kind === "comparison" ? `path ${"AB"[index] || index + 1}` : choice.label;
-    panels.append(element("div", { class: "choice" },
-      element("h3", {}, name),
-      drawGrid(grid, { width, paths: [{ walk: choice.walk, colour: COLOURS[index % COLOURS.length] }],
-                       label: `${name}, drawn on the grid` }),
-      buttonFor(query, index, buttonText(name))));
-  });
-  return panels;
-}
-
-function buttonFor(query, index, text, extra = {}) {
-  return element("button", {
-    type: "button", class: "primary", ...extra,
-    onclick: study.state.answered_by === "person" ? () => answer({ choice: index }) : null,
-    disabled: study.state.answered_by !== "person",
-  }, text);
-}
-
-function comparisonForm(query, grid) {
-  return choicePanels(query, grid, 300, (name) => `I prefer ${name}`);
-}
-
-function proxyForm(query, grid) {
-  return choicePanels(query, grid, 200, (name) => `Choose ${name}`);
-}
-
-function robotPicture(query, grid, extraPaths = [], width = 420) {
-  return drawGrid(grid, { width, paths: [{ walk: query.robot, colour: "#111", opacity: 0.55 }, ...extraPaths],
-                          label: "The robot's path on the grid" });
-}
-
-function pickForm(query, grid, { legend, highlight }) {
-  const fieldset = element("fieldset", {}, element("legend", {}, legend));
-  const picture = element("div", {}, robotPicture(query, grid));
-  query.choices.forEach((choice, index) => {
-    const input = element("input", { type: "radio", name: "pick", value: index, id: `pick-${index}` });
-    const show = () => picture.replaceChildren(robotPicture(query, grid,
-      highlight ? [{ walk: choice.walk, colour: "#f59e0b", width: 10 }] : []));
-    input.addEventListener("focus", show);
-    input.addEventListener("change", show);
-    const swatch = choice.colour ? element("span", { class: "swatch", style: `background:${choice.colour}`,
-                                                     role: "img", "aria-label": `colour ${choice.colour}` }) : "";
-    fieldset.append(element("label", { for: `pick-${index}` }, input, swatch, choice.label));
-  });
-  const submit = element("button", {
-    type: "button", class: "primary", disabled: study.state.answered_by !== "person",
-    onclick: () => {
-      const picked = fieldset.querySelector("input:checked");
-      if (!picked) showMessage("choice: none picked yet; allowed: pick one of the options first");
-      else answer({ choice: Number(picked.value) });
-    },
-  }, "Submit");
-  return element("div", { class: "choices" }, picture, element("div", {}, fieldset, submit));
-}
-
-function rewardForm(query, grid) {
-  return element("div", {}, robotPicture(query, grid), element("div", {},
-    buttonFor(query, 0, "+1 Reward the robot"), buttonFor(query, 1, "−1 Punish the robot")));
-}
-
-function offForm(query, grid) {
-  const stopCell = query.robot[query.stop_step];
-  const holder = element("div", { class: "drawing" });
-  let step = 0;
-  const frame = () => {
-    const svg = robotPicture(query, grid);
-    const size = svg.cellSize;
-    const [sx, sy] = centre(grid, stopCell, size);
-    svg.append(svgElement("rect", { x: sx - size / 2 + 2, y: sy - size / 2 + 2, width: size - 4,
-                                    height: size - 4, fill: "none", stroke: "#c81e1e", "stroke-width": 3 }));
-    const [x, y] = centre(grid, query.robot[step], size);
-    svg.append(svgElement("circle", { cx: x, cy: y, r: size / 3, fill: "#111", stroke: "#fff", "stroke-width": 2 }));
-    holder.replaceChildren(svg);
-  };
-  frame();
-  // the robot plays its path up to the marked cell, where it would be switched off, and waits
-  const timer = setInterval(() => {
-    if (!holder.isConnected || step >= query.stop_step) { clearInterval(timer); return; }
-    step += 1;
-    frame();
-  }, 350);
-  const stop = buttonFor(query, 0, "Stop the robot (S)", { class: "stop", "aria-keyshortcuts": "S" });
-  const go = buttonFor(query, 1, "Let it continue (C)", { class: "", "aria-keyshortcuts": "C" });
-  const form = element("div", {}, holder, element("p", { class: "note" },
-    "The red square marks where the robot stops if you switch it off."), stop, go);
-  form.addEventListener("keydown", (event) => {
-    if (event.key === "s" || event.key === "S") stop.click();
-    if (event.key === "c" || event.key === "C") go.click();
-  });
-  return form;
-}
-
-// Drawing a path: the person extends it cell by cell (click or arrow keys); only cells that
-// continue one of the query's paths are taken, and clicking a cell of the path cuts it there.
-function drawForm(query, grid) {
-  const walks = query.choices.map((choice) => choice.walk);
-  let path = query.kind === "correction" ? [...query.robot] : [grid.start];
-  const holder = element("div", {
-    class: "drawing", tabindex: 0, role: "application",
-    "aria-label": "Path drawing grid: arrow keys extend the path, Backspace takes back a step, Enter submits",
-  });
-  const status = element("p", { "aria-live": "polite", class: "note" });
-  const submit = element("button", { type: "button", class: "primary", onclick: () => submitPath() }, "Submit path");
-  const prefix = (walk) => walk.length >= path.length && path.every((cell, i) => walk[i] === cell);
-  const nextCells = () => new Set(walks.filter((walk) => prefix(walk) && walk.length > path.length)
-    .map((walk) => walk[path.length]));
-  const complete = () => walks.some((walk) => walk.length === path.length && prefix(walk));
-  const extend = (cell) => {
-    if (nextCells().has(cell)) path.push(cell);
-    else if (path.includes(cell)) path = path.slice(0, path.indexOf(cell) + 1);
-    else { status.textContent = "That cell continues none of the paths on offer: take a highlighted cell."; return; }
-    redraw();
-  };
-  const redraw = () => {
-    const paths = query.kind === "correction" ? [{ walk: query.robot, colour: "#111", opacity: 0.35, dash: "4 4" }] : [];
-    paths.push({ walk: path, colour: "#1a56db" });
-    const svg = drawGrid(grid, { width: 460, paths, onCell: study.state.answered_by === "person" ? extend : null,
-                                 label: "The grid to draw your path on" });
-    for (const cell of nextCells()) svg.querySelector(`rect[data-cell="${cell}"]`).classList.add("allowed");
-    holder.replaceChildren(svg);
-    submit.disabled = !complete() || study.state.answered_by !== "person";
-    status.textContent = complete() ? "Your path is complete: submit it, or keep changing it."
-      : `Your path has ${path.length - 1} moves; the highlighted cells continue it.`;
-  };
-  const submitPath = () => { if (complete()) answer({ cells: path }); };
-  holder.addEventListener("keydown", (event) => {
-    const last = path[path.length - 1];
-    const moves = { ArrowUp: -grid.cols, ArrowDown: grid.cols, ArrowLeft: -1, ArrowRight: 1 };
-    if (event.key in moves) {
-      const column = last % grid.cols;
-      if ((event.key === "ArrowLeft" && column === 0) || (event.key === "ArrowRight" && column === grid.cols - 1)) return;
-      extend(last + moves[event.key]);
-    } else if (event.key === "Backspace" && path.length > 1) {
-      path.pop();
-      redraw();
-    } else if (event.key === "Enter") submitPath();
-    else return;
-    event.preventDefault();
-  });
-  const undo = element("button", { type: "button", onclick: () => { if (path.length > 1) { path.pop(); redraw(); } } }, "Undo a step");
-  const restart = element("button", { type: "button", onclick: () => {
-    path = query.kind === "correction" ? [...query.robot] : [grid.start]; redraw(); } }, "Start over");
-  redraw();
-  return element("div", {}, holder, status, submit, undo, restart);
-}
-
-function formFor(query, grid) {
-  switch (query.kind) {
-    case "comparison": return comparisonForm(query, grid);
-    case "proxy_reward": return proxyForm(query, grid);
-    case "demonstration": case "correction": return drawForm(query, grid);
-    case "off": return offForm(query, grid);
-    case "reward_punishment": return rewardForm(query, grid);
-    case "language": return pickForm(query, grid, { legend: "What should the robot do?", highlight: false });
-    default: return pickForm(query, grid, { legend: "The best stretch of the robot's path", highlight: true });
-  }
+  controls.append(element("button", { type: "button", disabled: !state.can_undo,
+                                      onclick: () => send("undo", {}) }, "Undo my last answer"));
+  return controls;
 }
 
 function simulateControls() {
-  const once = element("button", { type: "button", class: "primary", onclick: () => send("simulate", {}) },
+  const once = element("button", { type: "button", class: "primary", onclick: () => send("simulate", { query_id: study.state.query.id }) },
     "Let the simulated human answer");
   const all = element("button", { type: "button", onclick: async () => {
     while (study.state.query && !study.state.done) {
-      await send("simulate", {});
+      await send("simulate", { query_id: study.state.query.id });
       if (!document.getElementById("message").hidden) break;
     }
   } }, "Answer every query");
   return element("p", {}, "A simulated human answers in this study. ", once, all);
 }
 
-// --- the belief and the learning curve ------------------------------------------------------
+function progressText(state) {
+  const n = state.n_queries;
+  switch (state.phase) {
+    case "consent": return "Before you start";
+    case "practice": return `Practice question · then ${n} questions`;
+    case "queries": return `Question ${state.query.number} of ${n}`;
+    case "questionnaire": return `All ${n} questions answered · a few last questions`;
+    default: return `All ${n} questions answered · finished`;
+  }
+}
+
+function currentPage(state) {
+  const read = sessionStorage.getItem(READ_KEY) === "1";
+  if (state.answered_by === "person" && !read && (state.phase === "consent" || state.phase === "practice"
+      || (state.phase === "queries" && state.answered === 0))) return "instructions";
+  return state.phase;
+}
+
+function render(state, confirmText = "") {
+  const previous = study.state;
+  study.state = state;
+  const page = currentPage(state);
+  const samePlace = previous && study.page === page && page === "queries" && previous.query
+    && state.query && previous.query.id === state.query.id;
+  study.page = page;
+  document.getElementById("progress").textContent = progressText(state);
+  const stage = document.getElementById("stage");
+  stage.setAttribute("data-page", page);
+  const builders = { instructions: instructionsPage, consent: consentPage, practice: queryPage,
+                     queries: queryPage, questionnaire: questionnairePage, debrief: debriefPage };
+  stage.replaceChildren(...builders[page](state));
+  document.getElementById("last").textContent = confirmText;
+  renderInternals(state);
+  if (!samePlace) {
+    const title = document.getElementById("page-title");
+    if (title) title.focus();
+    announce([confirmText, progressText(state), title ? title.textContent : ""].filter(Boolean).join(" "));
+  }
+}
+
+// --- the learner's internals (only when the study shows them) ---------------------------------
+
+function renderInternals(state) {
+  const aside = document.getElementById("internals");
+  aside.hidden = !state.internals || !state.posterior;
+  if (aside.hidden) { aside.replaceChildren(); return; }
+  const world = study.worlds[state.world];
+  const plan = element("div", { id: "plan" });
+  if (world && world.plan) plan.append(world.plan(state));
+  aside.replaceChildren(
+    element("h2", {}, "What the robot has learned"),
+    element("section", { "aria-label": "The robot's plan now" }, element("h3", {}, "The robot's plan now"), plan,
+            element("p", { class: "note" }, state.grid && state.grid.name ? `World: ${state.grid.name}.` : "")),
+    element("section", { "aria-label": "The belief" }, element("h3", {}, "What the robot believes you like"),
+            element("div", { id: "belief" }, beliefPlot(state.posterior))),
+    element("section", { "aria-label": "Learning so far" }, element("h3", {}, "Learning so far"),
+            element("div", { id: "curve" }, curvePlot(state.curve))),
+    kindList(state));
+}
+
+function kindList(state) {
+  const list = element("dl", { id: "kind-list" });
+  for (const kind of state.kinds) {
+    list.append(element("dt", {}, kind.kind.replace(/_/g, " ") + (kind.offered ? "" : " (not asked)")),
+                element("dd", {}, kind.sentence));
+  }
+  return element("section", { "aria-label": "The kinds of feedback" }, element("h3", {}, "The kinds of feedback"), list);
+}
 
 function beliefPlot(posterior) {
   const width = 330, height = 170, pad = 26;
@@ -333,7 +425,6 @@ function beliefPlot(posterior) {
   const sx = (x) => pad + ((x + 180) / 360) * (width - pad - 6);
   const sy = (y) => height - pad - ((y - yRange[0]) / (yRange[1] - yRange[0])) * (height - pad - 8);
   svg.append(svgElement("line", { class: "axis", x1: pad, y1: height - pad, x2: width - 6, y2: height - pad }));
-  svg.append(svgElement("line", { class: "axis", x1: pad, y1: 8, x2: pad, y2: height - pad }));
   const top = Math.max(...posterior.points.map((p) => p[2]));
   if (three) {
     for (const [x, y, w] of posterior.points) {
@@ -343,87 +434,31 @@ function beliefPlot(posterior) {
     }
   } else {
     const sorted = [...posterior.points].sort((a, b) => a[0] - b[0]);
-    svg.append(svgElement("polyline", { class: "path", stroke: "#1a56db", "stroke-width": 2,
+    svg.append(svgElement("polyline", { class: "line", stroke: "#1a56db", "stroke-width": 2,
       points: sorted.map(([x, y]) => `${sx(x)},${sy(y)}`).join(" ") }));
   }
-  const marker = (point, colour, text) => {
-    if (!point) return;
-    const y = three ? sy(point[1]) : height - pad - 6;
-    svg.append(svgElement("circle", { cx: sx(point[0]), cy: y, r: 5, fill: "none", stroke: colour, "stroke-width": 2.5 }));
-    const label = svgElement("text", { class: "label", x: sx(point[0]) + 7, y: y - 6 });
-    label.textContent = text;
-    svg.append(label);
-  };
-  marker(posterior.mean, "#111", "mean");
-  marker(posterior.true, "#c81e1e", "true");
-  const xLabel = svgElement("text", { class: "label", x: pad, y: height - 8 });
-  xLabel.textContent = three ? "reward direction: azimuth (red → green), −180° … 180°"
-    : "reward angle (goal, lava), −180° … 180°";
-  svg.append(xLabel);
-  const yLabel = svgElement("text", { class: "label", x: 2, y: 14 });
-  yLabel.textContent = three ? "elev." : "prob.";
-  svg.append(yLabel);
+  const label = svgElement("text", { class: "label", x: pad, y: height - 8 });
+  label.textContent = three ? "reward direction: azimuth, −180° … 180°" : "reward angle, −180° … 180°";
+  svg.append(label);
   return svg;
 }
 
 function curvePlot(curve) {
   const width = 330, height = 110, pad = 26;
   const svg = svgElement("svg", { width, height, role: "img", "aria-label": "Entropy and regret after each answer" });
-  const series = [["entropy", "#1a56db"], ["regret", "#c81e1e"]];
-  const xs = (i) => pad + (i / Math.max(1, curve.length - 1)) * (width - pad - 6);
-  series.forEach(([name, colour], row) => {
+  [["entropy", "#1a56db"], ["regret", "#b91c1c"]].forEach(([name, colour], row) => {
     const values = curve.map((point) => point[name]).filter((value) => value !== null && Number.isFinite(value));
     if (values.length === 0) return;
     const top = Math.max(...values, 1e-9);
+    const xs = (i) => pad + (i / Math.max(1, curve.length - 1)) * (width - pad - 6);
     const ys = (v) => height - pad - (v / top) * (height - pad - 8);
-    svg.append(svgElement("polyline", { class: "path", stroke: colour, "stroke-width": 2,
+    svg.append(svgElement("polyline", { class: "line", stroke: colour, "stroke-width": 2,
       points: curve.map((point, i) => `${xs(i)},${ys(point[name])}`).join(" ") }));
-    const label = svgElement("text", { class: "label", x: width - 150, y: 14 + 13 * row, fill: colour });
+    const label = svgElement("text", { class: "label", x: width - 150, y: 14 + 13 * row });
     label.textContent = `${name}: ${values[values.length - 1].toFixed(3)}`;
     svg.append(label);
   });
-  svg.append(svgElement("line", { class: "axis", x1: pad, y1: height - pad, x2: width - 6, y2: height - pad }));
-  const xLabel = svgElement("text", { class: "label", x: pad, y: height - 8 });
-  xLabel.textContent = `answers 0 … ${curve.length - 1}`;
-  svg.append(xLabel);
   return svg;
 }
 
-// --- the page -------------------------------------------------------------------------------
-
-function render(state) {
-  study.state = state;
-  const query = state.query;
-  document.getElementById("progress").textContent = state.done
-    ? `All ${state.n_queries} queries answered — thank you, ${state.participant}!`
-    : `Participant ${state.participant} · query ${query.number} of ${state.n_queries}`;
-  document.getElementById("kind-title").textContent = state.done ? "The session is complete" : TITLES[query.kind];
-  document.getElementById("kind-sentence").textContent = state.done
-    ? "Your answers are saved. The robot's final plan and belief are on the right." : query.sentence;
-  const form = document.getElementById("form");
-  form.replaceChildren();
-  if (!state.done) {
-    form.setAttribute("data-kind", query.kind);
-    if (state.answered_by !== "person") form.append(simulateControls());
-    form.append(formFor(query, state.grid));
-  } else {
-    form.removeAttribute("data-kind");
-  }
-  document.getElementById("plan").replaceChildren(drawGrid(state.grid, {
-    width: 320, paths: [{ walk: state.plan, colour: "#111" }], label: "The robot's plan on the grid" }));
-  document.getElementById("plan-world").textContent = `World: ${state.grid.name}.`;
-  document.getElementById("belief").replaceChildren(beliefPlot(state.posterior));
-  document.getElementById("belief-note").textContent = state.posterior.features === 3
-    ? "Each dot is a reward on the sphere of colour weights; bigger and darker: more probable."
-    : "The probability of each reward on the circle of (goal, lava) weights.";
-  document.getElementById("curve").replaceChildren(curvePlot(state.curve));
-  const list = document.getElementById("kind-list");
-  list.replaceChildren();
-  for (const kind of state.kinds) {
-    const classes = [kind.offered ? "offered" : "", query && query.kind === kind.kind ? "current" : ""].join(" ");
-    list.append(element("dt", { class: classes.trim() || null }, kind.kind.replace("_", " ")),
-                element("dd", {}, kind.sentence));
-  }
-}
-
-open();
+loadWorlds().then(() => open()).catch((error) => showMessage(error.message));
