@@ -96,3 +96,72 @@ def answer_by_clicking(page, state: dict, choice: int = 1, wait: bool = True) ->
         page.wait_for_function(
             "(before) => !window.rrcStudy.busy && window.rrcStudy.state.query?.id !== before",
             arg=before)
+
+
+# --- by keyboard alone ------------------------------------------------------------------------
+
+
+def tab_to(page, predicate: str, limit: int = 120) -> None:
+    """Press Tab until ``predicate`` (JavaScript over ``el``, the focused element) holds."""
+    for _ in range(limit):
+        page.keyboard.press("Tab")
+        if page.evaluate(f"(() => {{ const el = document.activeElement; return !!({predicate}); }})()"):
+            return
+    raise AssertionError(f"Tab never reached {predicate}")
+
+
+def _button(text: str) -> str:
+    return f"el.tagName === 'BUTTON' && el.textContent === {text!r} && !el.disabled"
+
+
+def answer_by_keyboard(page, state: dict) -> None:
+    """Answer the query of ``state`` with the keyboard alone (Tab, Enter, Space, the arrow
+    keys, Backspace), and wait until the server has taken it."""
+    query = state["query"]
+    kind, choices = query["kind"], query["choices"]
+    before = query["id"]
+    keys = {}
+    if query.get("attention"):
+        tab_to(page, _button(f"I prefer path {query['instruction'].rstrip('.')[-1]}"))
+        page.keyboard.press("Enter")
+    elif kind == "comparison":
+        tab_to(page, _button("I prefer path B"))
+        page.keyboard.press("Enter")
+    elif kind == "proxy_reward":
+        tab_to(page, _button(f"Choose {choices[0]['label']}"))
+        page.keyboard.press("Enter")
+    elif kind in ("demonstration", "correction"):
+        cols = state["grid"]["cols"]
+        keys = {-cols: "ArrowUp", cols: "ArrowDown", -1: "ArrowLeft", 1: "ArrowRight"}
+        walk = choices[1 if kind == "correction" else 0]["walk"]
+        drawn = query["robot"] if kind == "correction" else walk[:1]
+        common = 0
+        while common < min(len(drawn), len(walk)) and drawn[common] == walk[common]:
+            common += 1
+        tab_to(page, "el.classList.contains('drawing')")
+        for _ in range(len(drawn) - common):
+            page.keyboard.press("Backspace")
+        for here, there in zip(walk[common - 1:-1], walk[common:], strict=True):
+            page.keyboard.press(keys[there - here])
+        page.keyboard.press("Enter")
+    elif kind == "off":
+        tab_to(page, _button("Let it continue (C)"))
+        page.keyboard.press("Enter")
+    elif kind == "ranking":
+        last = "ABCDEFGHIJ"[len(choices) - 1]
+        tab_to(page, f"el.getAttribute('aria-label') === 'Move path {last} up'")
+        for _ in range(len(choices) - 1):
+            page.keyboard.press("Enter")  # the focus stays on the path moved
+        tab_to(page, _button("Submit this order"))
+        page.keyboard.press("Enter")
+    elif kind in ("reward_punishment", "binary", "weak_comparison"):
+        tab_to(page, _button(query["answers"][-1]))
+        page.keyboard.press("Enter")
+    else:  # a group of options: the first one, then the arrow key to the next, then submit
+        tab_to(page, "el.type === 'radio'")
+        page.keyboard.press("ArrowDown")
+        tab_to(page, _button("Submit my answer"))
+        page.keyboard.press("Enter")
+    page.wait_for_function(
+        "(before) => !window.rrcStudy.busy && window.rrcStudy.state.query?.id !== before",
+        arg=before)

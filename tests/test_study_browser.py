@@ -15,8 +15,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from study_browser_helpers import answer_by_clicking, current_state
-from study_support import ROOT, Server
+from study_browser_helpers import (
+    answer_by_clicking,
+    answer_by_keyboard,
+    assert_accessible,
+    current_state,
+    no_horizontal_scroll,
+    tab_to,
+)
+from study_support import ROOT, Server, bearer
 
 from pipelines.study.learner import FEEDBACK_FILE, build_learner, read_session
 from rrc.io import read_feedback
@@ -58,17 +65,21 @@ def study(tmp_path, *overrides):
                   f"study_dir={tmp_path / 'study'}", *overrides)
 
 
-def open_page(page, server: Server, participant: str = "p1"):
+def open_page(page, server: Server, participant: str = "p1", read: bool = True):
     """Open the participant's link (the token in it); the page takes the token out of the
-    address it shows."""
+    address it shows. ``read``: past the instructions ("Next")."""
     page.goto(server.link(participant))
     page.wait_for_function("window.rrcStudy && window.rrcStudy.state")
     assert page.url == f"{server.url}/session/{participant}"
+    if read:
+        page.get_by_role("button", name="Next").click()
     return current_state(page)
 
 
 def assert_replay_matches_the_live_posterior(server: Server, folder: Path) -> None:
-    live = server.get("p1", "posterior").json()
+    assert server.get("p1", "posterior").status_code == 403  # hidden from the participant
+    live = server.client.get(server.api("p1", "posterior"),
+                             headers=bearer(server.experimenter)).json()
     stored = read_session(folder)
     replayed = build_learner(stored.config).replay(stored.records)[-1]
     np.testing.assert_allclose(replayed.rewards, live["rewards"], rtol=0, atol=1e-12)
@@ -77,7 +88,7 @@ def assert_replay_matches_the_live_posterior(server: Server, folder: Path) -> No
 
 @pytest.mark.parametrize("env", ["rgb_worlds", "lava_paper"])
 def test_every_offered_kind_answered_by_clicking(tmp_path, page, env):
-    server = study(tmp_path, f"env={env}", "schedule=round_robin")
+    server = study(tmp_path, f"env={env}", "schedule=round_robin", "n_queries=13")
     try:
         state = open_page(page, server)
         offered = [kind["kind"] for kind in state["kinds"] if kind["offered"]]
@@ -93,7 +104,7 @@ def test_every_offered_kind_answered_by_clicking(tmp_path, page, env):
             asked.append(kind)
             labels.append(state["last"])
         assert sorted(asked) == sorted(offered)
-        assert page.locator("#last").inner_text().startswith(f"Recorded: {labels[-1]}")
+        assert page.locator("#last").inner_text() == f"{labels[-1]} Your answer is saved."
         folder = tmp_path / "study" / "p1"
         records = read_feedback(folder / FEEDBACK_FILE)
         assert [record.feedback.kind for record in records] == asked
@@ -112,7 +123,9 @@ def test_the_page_is_usable_with_the_keyboard(tmp_path, page):
     try:
         state = open_page(page, server)
         assert state["query"]["kind"] == "comparison"
-        page.keyboard.press("Tab")  # the first control of the page: "I prefer path A"
+        # the question's heading has the focus: the next control is "I prefer path A"
+        assert page.evaluate("document.activeElement.id") == "page-title"
+        page.keyboard.press("Tab")
         assert page.evaluate("document.activeElement.textContent") == "I prefer path A"
         page.keyboard.press("Tab")
         page.keyboard.press("Enter")  # "I prefer path B"
@@ -120,6 +133,7 @@ def test_the_page_is_usable_with_the_keyboard(tmp_path, page):
         state = current_state(page)
         assert state["query"]["kind"] == "demonstration"
         walk = state["query"]["choices"][0]["walk"]
+        assert page.evaluate("document.activeElement.id") == "page-title"  # moved on
         cols = state["grid"]["cols"]
         page.locator(".drawing").focus()
         keys = {-cols: "ArrowUp", cols: "ArrowDown", -1: "ArrowLeft", 1: "ArrowRight"}
@@ -134,13 +148,14 @@ def test_the_page_is_usable_with_the_keyboard(tmp_path, page):
 
 
 def test_a_second_tab_and_a_stale_query_get_a_message_and_a_4xx(tmp_path, browser, page):
-    server = study(tmp_path)
+    server = study(tmp_path, "kinds=[comparison]")  # every query answered by a choice
     try:
         first = open_page(page, server)
         second = browser.new_page()
+        second.add_init_script("sessionStorage.setItem('rrc-study-read-p1', '1')")
         statuses = []
         second.on("response", lambda response: statuses.append(response.status)
-                  if "/api/" in response.url else None)
+                  if "/api/sessions/" in response.url else None)
         second.goto(server.link("p1"))
         message = second.locator("#message")
         message.wait_for(state="visible")
@@ -179,7 +194,7 @@ def test_a_page_without_the_link_s_token_says_so_and_opens_nothing(tmp_path, pag
     try:
         statuses = []
         page.on("response", lambda response: statuses.append(response.status)
-                if "/api/" in response.url else None)
+                if "/api/sessions/" in response.url else None)
         page.goto(f"{server.url}/session/p1")  # the address without its token
         message = page.locator("#message")
         message.wait_for(state="visible")
@@ -191,3 +206,130 @@ def test_a_page_without_the_link_s_token_says_so_and_opens_nothing(tmp_path, pag
         assert statuses == [403] and not (tmp_path / "study" / "p1").exists()
     finally:
         server.stop()
+
+
+PATH_OVERRIDES = ("n_queries=15", "design.attention_checks=1", "pages.practice=true",
+                  "pages.consent='Your answers are recorded for research. You may stop at any "
+                  "time.'",
+                  "+pages.questionnaire=[{id: clarity, text: 'How clear were the questions?', "
+                  "options: [Unclear, Clear]}, {id: comments, text: 'Anything else?'}]")
+
+
+@pytest.mark.parametrize("width", [1280, 390])
+def test_a_participant_s_whole_path_is_accessible_at_any_width(tmp_path, browser, width):
+    """Instructions, consent, the practice question, every kind's form, an undo, a skip, an
+    attention check, the questionnaire and the debrief: axe-core finds no violation on any
+    page, and nothing scrolls sideways."""
+    server = study(tmp_path, *PATH_OVERRIDES)
+    page = browser.new_page()
+    page.set_viewport_size({"width": width, "height": 900})
+    errors = []
+    page.on("pageerror", lambda error: errors.append(str(error)))
+    try:
+        open_page(page, server, read=False)
+        pages = []
+
+        def check(name):
+            pages.append(name)
+            assert no_horizontal_scroll(page), name
+            assert_accessible(page, name)
+
+        assert page.locator("#progress").inner_text() == "Before you start"
+        check("instructions")
+        page.get_by_role("button", name="Next").click()
+        check("consent")
+        page.get_by_role("button", name="Continue").click()  # not agreed yet: refused
+        assert page.locator("#message").inner_text().startswith("Please tick the box")
+        assert current_state(page)["phase"] == "consent"
+        page.get_by_label("I have read this and I agree to take part.").check()
+        page.get_by_role("button", name="Continue").click()
+        page.wait_for_function("window.rrcStudy.state.phase === 'practice'")
+        check("practice")
+        answer_by_clicking(page, current_state(page))
+        assert page.locator("#last").inner_text().startswith("That was the practice question")
+        kinds, undone, skipped = [], None, None
+        while (state := current_state(page))["phase"] == "queries":
+            query = state["query"]
+            assert page.locator("#progress").inner_text() == (
+                f"Question {query['number']} of 15")
+            assert page.evaluate("document.activeElement.id") == "page-title"
+            check(f"{query['number']} {query['kind']}")
+            if skipped is None and query["number"] == 3:
+                page.get_by_role("button", name="Skip this question").click()
+                page.wait_for_function("window.rrcStudy.state.query.number === 4")
+                assert page.locator("#last").inner_text().startswith("You skipped")
+                skipped = query
+                continue
+            answer_by_clicking(page, state)
+            kinds.append("attention" if query["attention"] else query["kind"])
+            if undone is None and query["number"] == 2:
+                page.get_by_role("button", name="Undo my last answer").click()
+                page.wait_for_function("window.rrcStudy.state.query.number === 2")
+                assert page.locator("#last").inner_text().startswith("Your last answer was "
+                                                                      "taken back")
+                undone = query
+                assert current_state(page)["query"]["kind"] == query["kind"]  # asked again
+                kinds.pop()
+        offered = set(current_state(page)["kinds"][i]["kind"] for i in range(13))
+        assert "attention" in kinds and set(kinds) - {"attention"} | {skipped["kind"]} >= offered
+        check("questionnaire")
+        page.locator('label[for="question-clarity-1"]').click()
+        page.get_by_label("Anything else?").fill("no")
+        page.get_by_role("button", name="Send my answers").click()
+        page.wait_for_function("window.rrcStudy.state.phase === 'debrief'")
+        check("debrief")
+        code = page.locator(".code").inner_text()
+        folder = tmp_path / "study" / "p1"
+        stored = read_session(folder)
+        assert stored.completion_code == code and len(code) >= 16
+        statuses = [record.metadata["status"] for record in stored.records]
+        assert statuses.count("practice") == 1 and statuses.count("undone") == 1
+        assert statuses.count("attention") == 1
+        assert [record.metadata["attention"]["passed"] for record in stored.records
+                if record.metadata["status"] == "attention"] == [True]
+        assert [event["number"] for event in stored.skips] == [3]
+        assert [event["event"] for event in stored.events][0] == "consent"
+        assert stored.design["slots"].count("attention") == 1
+        assert_replay_matches_the_live_posterior(server, folder)
+        assert errors == [] and len(pages) >= 19
+        if width == 1280:
+            SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+            page.screenshot(path=str(SCREENSHOTS / "study-debrief.png"))
+    finally:
+        page.close()
+        server.stop()
+
+
+def test_a_whole_session_by_keyboard_alone(tmp_path, page):
+    server = study(tmp_path, *PATH_OVERRIDES)
+    try:
+        open_page(page, server, read=False)
+        tab_to(page, _enabled_button("Next"))
+        page.keyboard.press("Enter")
+        tab_to(page, "el.id === 'agree'")
+        page.keyboard.press("Space")
+        tab_to(page, _enabled_button("Continue"))
+        page.keyboard.press("Enter")
+        page.wait_for_function("window.rrcStudy.state.phase === 'practice'")
+        answer_by_keyboard(page, current_state(page))
+        asked = set()
+        while (state := current_state(page))["phase"] == "queries":
+            asked.add(state["query"]["kind"])
+            answer_by_keyboard(page, state)
+        assert len(asked) == 13  # every form, once at least
+        tab_to(page, "el.type === 'radio'")
+        page.keyboard.press("Space")
+        tab_to(page, "el.tagName === 'TEXTAREA'")
+        page.keyboard.type("by keyboard")
+        tab_to(page, _enabled_button("Send my answers"))
+        page.keyboard.press("Enter")
+        page.wait_for_function("window.rrcStudy.state.phase === 'debrief'")
+        (questionnaire,) = [event for event in read_session(tmp_path / "study" / "p1").events
+                            if event["event"] == "questionnaire"]
+        assert questionnaire["answers"] == {"clarity": "Unclear", "comments": "by keyboard"}
+    finally:
+        server.stop()
+
+
+def _enabled_button(text: str) -> str:
+    return f"el.tagName === 'BUTTON' && el.textContent === {text!r} && !el.disabled"
