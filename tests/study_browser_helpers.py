@@ -110,8 +110,18 @@ def tab_to(page, predicate: str, limit: int = 120) -> None:
     raise AssertionError(f"Tab never reached {predicate}")
 
 
-def _button(text: str) -> str:
+def enabled_button(text: str) -> str:
+    """The :func:`tab_to` predicate of an enabled button that reads ``text``."""
     return f"el.tagName === 'BUTTON' && el.textContent === {text!r} && !el.disabled"
+
+
+def tab_and_press(page, predicate: str, key: str = "Enter") -> None:
+    """Tab to the control of ``predicate`` (:func:`tab_to`), then press ``key``."""
+    tab_to(page, predicate)
+    page.keyboard.press(key)
+
+
+_button = enabled_button
 
 
 def answer_by_keyboard(page, state: dict) -> None:

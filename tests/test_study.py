@@ -494,3 +494,185 @@ def test_every_kind_round_trips_with_its_answer_model_and_version_1_still_reads(
     [record] = read_feedback(tmp_path / "old.jsonl")
     assert record.feedback.model == rrc.answers.CHOICE
 
+
+
+# --- the participant's path, the kinds beyond Table 1, designs --------------------------------
+
+
+def _answer_any(session: Session, tab: str, choice: int = 0) -> None:
+    """Answer the query asked with a valid answer of its kind (a correction: another path)."""
+    pending = session.pending
+    kind = pending.query.kind
+    if kind in ("demonstration", "correction"):
+        walk = pending.choices[1 if kind == "correction" else choice].walk
+        session.answer(tab, pending.query_id, None, list(walk))
+    elif kind == "ranking":
+        session.answer(tab, pending.query_id, None, None,
+                       list(range(pending.query.n_choices))[::-1])
+    else:
+        session.answer(tab, pending.query_id, min(choice, pending.query.n_answers - 1), None)
+
+
+def test_the_kinds_beyond_table_1_are_accepted_and_asked(tmp_path):
+    kinds = ["ranking", "rating", "weak_comparison", "scale", "binary"]
+    learner = build_learner(study_config(tmp_path, f"kinds=[{','.join(kinds)}]",
+                                         "n_queries=5"))
+    session = Session(learner, tmp_path / "p1", "p1", "person")
+    tab = session.open(None, False)
+    while not session.done:
+        _answer_any(session, tab)
+    records = read_feedback(tmp_path / "p1" / FEEDBACK_FILE)
+    assert sorted(record.feedback.kind for record in records) == sorted(kinds)  # each once
+    for record in records:
+        query = record.feedback
+        words = record.metadata["answer_label"]
+        assert words.startswith("You ") and "_" not in words
+        if query.kind == "ranking":  # the order sent, best first: the last path first
+            order = query.model.ordering(query.n_choices, query.answer)
+            assert list(order) == list(range(query.n_choices))[::-1][:len(order)]
+    replayed = learner.replay(records, "p1", tmp_path / "p1" / FEEDBACK_FILE, (),
+                              read_session(tmp_path / "p1").design)[-1]
+    assert np.array_equal(replayed.probabilities, session.belief.probabilities)
+
+
+@pytest.fixture(scope="module")
+def balanced_learner(tmp_path_factory):
+    return build_learner(study_config(tmp_path_factory.mktemp("out"), "n_queries=20",
+                                      "design.attention_checks=2"))
+
+
+def test_a_latin_square_balances_the_order_of_the_kinds_in_a_fixed_mix(balanced_learner):
+    kinds = list(balanced_learner.config.kinds)
+    designs = [balanced_learner.design(f"p{i}") for i in range(1, len(kinds) + 1)]
+    for place in range(len(kinds)):  # each kind comes at each place once over the rows
+        assert sorted(design["order"][place] for design in designs) == sorted(kinds)
+    counts = [{kind: design["slots"].count(kind) for kind in kinds} for design in designs]
+    assert all(count == counts[0] for count in counts)  # one mix for everyone
+    assert min(counts[0].values()) >= 1 and sum(counts[0].values()) == 18  # every kind
+    for design in designs:
+        assert design["slots"].count("attention") == 2 and design["slots"][0] != "attention"
+        assert set(design["attention"].values()) <= {0, 1}
+    assert balanced_learner.design("p3") == designs[2]  # the same participant, the same design
+
+
+def test_a_seeded_random_order_and_a_mix_of_one_s_own(tmp_path):
+    learner = build_learner(study_config(
+        tmp_path, "design.order=random", "n_queries=6", "kinds=[comparison,rating,binary]",
+        "+design.mix={comparison: 4, rating: 1, binary: 1}"))
+    first, again, other = (learner.design(p) for p in ("ada", "ada", "bo"))
+    assert first == again
+    for design in (first, other):
+        assert sorted(design["slots"]) == sorted(["comparison"] * 4 + ["rating", "binary"])
+    with pytest.raises(ConfigError, match="design.mix: got 5 queries; allowed: n_queries - "):
+        study_config(tmp_path, "n_queries=6", "+design.mix={comparison: 5}")
+
+
+def test_no_query_is_asked_twice(tmp_path):
+    learner = build_learner(study_config(tmp_path, "human=boltzmann", "kinds=[comparison,"
+                                         "rating,binary]", "n_queries=8"))
+    session = Session(learner, tmp_path / "p1", "p1", "simulated")
+    while not session.done:
+        session.simulate(None, session.pending.query_id)
+    keys = session._asked()
+    assert len(keys) == 8 and len(set(keys)) == 8
+
+
+def test_undo_skip_practice_and_attention_are_kept_as_what_they_are(tmp_path):
+    learner = build_learner(study_config(
+        tmp_path, "pages.practice=true", "design.attention_checks=1",
+        "pages.consent='I agree.'", "+pages.questionnaire=[{id: fun, text: 'Fun?', "
+        "options: [no, yes]}]"))
+    folder = tmp_path / "study" / "p1"
+    session = Session(learner, folder, "p1", "person")
+    tab = session.open(None, False)
+    with pytest.raises(Exception, match="phase: the session is at its consent page"):
+        session.answer(tab, session.pending and session.pending.query_id or "q0", 0, None)
+    assert session.phase == "consent"
+    session.consent(tab, True)
+    assert session.phase == "practice" and session.pending.number == 0
+    prior = session.belief.probabilities.copy()
+    _answer_any(session, tab)  # the practice question: not learned from
+    assert np.array_equal(session.belief.probabilities, prior)
+    first = session.pending
+    _answer_any(session, tab)
+    assert not np.array_equal(session.belief.probabilities, prior)
+    state = session.undo(tab)
+    assert np.array_equal(session.belief.probabilities, prior)  # rebuilt without it
+    assert state["query"]["number"] == 1 and state["query"]["kind"] == first.query.kind
+    assert np.array_equal(session.pending.query.choice_features, first.query.choice_features)
+    with pytest.raises(Exception, match="undo: the last question has no answer"):
+        session.undo(tab)
+    _answer_any(session, tab, choice=1)
+    session.skip(tab, session.pending.query_id, "skip")
+    session.skip(tab, session.pending.query_id, "cant_tell")
+    while session.phase == "queries":
+        if session.design["slots"][session.pending.number - 1] == "attention":
+            expected = session.design["attention"][str(session.pending.number)]
+            session.answer(tab, session.pending.query_id, 1 - expected, None)  # failed
+        else:
+            _answer_any(session, tab)
+    assert session.phase == "questionnaire"
+    with pytest.raises(Exception, match="answers.fun: got 'maybe'; allowed: one of no, yes"):
+        session.questionnaire(tab, {"fun": "maybe"})
+    state = session.questionnaire(tab, {"fun": "yes"})
+    assert state["phase"] == "debrief" and state["completion_code"] == session.code
+    stored = read_session(folder)
+    statuses = [record.metadata["status"] for record in stored.records]
+    assert statuses[:3] == ["practice", "undone", "answered"]
+    (attention,) = [r for r in stored.records if r.metadata["status"] == "attention"]
+    assert attention.metadata["attention"]["passed"] is False
+    assert [event["event"] for event in stored.skips] == ["skip", "cant_tell"]
+    assert [event["number"] for event in stored.skips] == [2, 3]
+    assert [event["event"] for event in stored.events][-2:] == ["questionnaire", "complete"]
+    assert len(stored.answers) == learner.config.n_queries - 3  # two skips, one check
+    resumed = Session(learner, folder, "p1", "person")  # the file alone gives it all back
+    assert np.array_equal(resumed.belief.probabilities, session.belief.probabilities)
+    assert resumed.phase == "debrief" and resumed.code == session.code
+    table = aggregate(tmp_path / "study")
+    assert len(table) == len(stored.answers) + 1
+    assert list(table["kind"][1:]) == [record.feedback.kind for record in stored.answers]
+
+
+def test_a_path_of_one_s_own_is_taken_grounded_by_its_features(tmp_path):
+    learner = build_learner(study_config(tmp_path, "kinds=[demonstration,correction]",
+                                         "schedule=round_robin", "n_queries=2"))
+    session = Session(learner, tmp_path / "p1", "p1", "person")
+    tab = session.open(None, False)
+    pending = session.pending
+    grid = learner.world.grid(pending.query.source)
+    library = learner.world.query_sets[pending.query.source].library
+    walks = sorted((list(c.walk) for c in pending.choices), key=len)
+    own = None
+    for walk in walks:  # a library path with a step out and back: a path of one's own
+        for i in range(1, len(walk) - 1):
+            cell, cols = walk[i], grid["cols"]
+            for side in (cell - cols, cell + cols, cell - 1, cell + 1):
+                if (0 <= side < grid["rows"] * cols and side not in (grid["goal"],)
+                        and abs(side % cols - cell % cols) <= 1):
+                    candidate = walk[:i + 1] + [side, cell] + walk[i + 1:]
+                    if len(candidate) - 1 > library.horizon:
+                        continue
+                    features = learner.world.walk_features(pending.query, candidate)
+                    if not np.any(np.all(np.abs(pending.query.choice_features - features)
+                                         <= 1e-9, axis=1)):
+                        own = candidate
+                        break
+            if own:
+                break
+        if own:
+            break
+    assert own is not None
+    session.answer(tab, pending.query_id, None, own)
+    (record,) = read_feedback(tmp_path / "p1" / FEEDBACK_FILE)
+    answered = record.feedback
+    assert record.metadata["drawn"] and answered.n_choices == pending.query.n_choices + 1
+    assert answered.answer == answered.n_choices - 1
+    np.testing.assert_array_equal(answered.choice_features[-1],
+                                  learner.world.walk_features(pending.query, own))
+    robot = list(session.pending.robot)  # the correction: unchanged is refused
+    with pytest.raises(Exception, match="cells: the robot's path unchanged"):
+        session.answer(tab, session.pending.query_id, None, robot)
+    _answer_any(session, tab)
+    stored = read_session(tmp_path / "p1")
+    replayed = learner.replay(stored.records, "p1", None, stored.skips, stored.design)[-1]
+    assert np.array_equal(replayed.probabilities, session.belief.probabilities)

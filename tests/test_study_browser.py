@@ -20,7 +20,9 @@ from study_browser_helpers import (
     answer_by_keyboard,
     assert_accessible,
     current_state,
+    enabled_button,
     no_horizontal_scroll,
+    tab_and_press,
     tab_to,
 )
 from study_support import ROOT, Server, bearer
@@ -304,12 +306,9 @@ def test_a_whole_session_by_keyboard_alone(tmp_path, page):
     server = study(tmp_path, *PATH_OVERRIDES)
     try:
         open_page(page, server, read=False)
-        tab_to(page, _enabled_button("Next"))
-        page.keyboard.press("Enter")
-        tab_to(page, "el.id === 'agree'")
-        page.keyboard.press("Space")
-        tab_to(page, _enabled_button("Continue"))
-        page.keyboard.press("Enter")
+        tab_and_press(page, enabled_button("Next"))
+        tab_and_press(page, "el.id === 'agree'", "Space")
+        tab_and_press(page, enabled_button("Continue"))
         page.wait_for_function("window.rrcStudy.state.phase === 'practice'")
         answer_by_keyboard(page, current_state(page))
         asked = set()
@@ -317,19 +316,13 @@ def test_a_whole_session_by_keyboard_alone(tmp_path, page):
             asked.add(state["query"]["kind"])
             answer_by_keyboard(page, state)
         assert len(asked) == 13  # every form, once at least
-        tab_to(page, "el.type === 'radio'")
-        page.keyboard.press("Space")
+        tab_and_press(page, "el.type === 'radio'", "Space")
         tab_to(page, "el.tagName === 'TEXTAREA'")
         page.keyboard.type("by keyboard")
-        tab_to(page, _enabled_button("Send my answers"))
-        page.keyboard.press("Enter")
+        tab_and_press(page, enabled_button("Send my answers"))
         page.wait_for_function("window.rrcStudy.state.phase === 'debrief'")
         (questionnaire,) = [event for event in read_session(tmp_path / "study" / "p1").events
                             if event["event"] == "questionnaire"]
         assert questionnaire["answers"] == {"clarity": "Unclear", "comments": "by keyboard"}
     finally:
         server.stop()
-
-
-def _enabled_button(text: str) -> str:
-    return f"el.tagName === 'BUTTON' && el.textContent === {text!r} && !el.disabled"

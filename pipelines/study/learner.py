@@ -408,8 +408,11 @@ def _not_the_query(answered, asked, cells=None, world=None) -> str:
             return ("choice_features: the drawn path's features or answer; allowed: the "
                     "world's features of metadata.cells, answered as the last choice")
         got = got[:-1]
-        if answered.shown is not None and asked.shown is not None:
-            answered = replace(answered, shown=answered.shown[:-1])
+        # the rows shown are the library's: a drawn path has none (the record's shown is null)
+        labels = None if answered.labels is None else answered.labels[:-1]
+        if answered.shown is None:
+            answered = replace(answered, choice_features=got, answer=None, shown=asked.shown,
+                               labels=labels)
     if got.shape != allowed.shape or not np.array_equal(got, allowed):
         return (f"choice_features: got {got.shape[0]} choices of shape {got.shape}; allowed: "
                 f"the {allowed.shape[0]} choices asked, shape {allowed.shape}, these values")

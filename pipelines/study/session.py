@@ -545,8 +545,9 @@ class Session:
             close = np.all(np.abs(query.choice_features - features) <= 1e-9, axis=1)
             if close.any():
                 return query.answered(int(np.argmax(close)))
-            # a path of the participant's own: the last choice, grounded by its features
-            shown = None if query.shown is None else (*query.shown, -1)
+            # a path of the participant's own: the last choice, grounded by its features (no
+            # row of the library: the record's shown is null, the choices' walks say it all)
+            shown = None
             grown = type(query)(query.kind, np.vstack([query.choice_features, features]),
                                 beta=query.beta, labels=None if query.labels is None else
                                 (*query.labels, "drawn"), source=query.source, shown=shown,
