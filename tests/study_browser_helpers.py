@@ -105,7 +105,8 @@ def tab_to(page, predicate: str, limit: int = 120) -> None:
     """Press Tab until ``predicate`` (JavaScript over ``el``, the focused element) holds."""
     for _ in range(limit):
         page.keyboard.press("Tab")
-        if page.evaluate(f"(() => {{ const el = document.activeElement; return !!({predicate}); }})()"):
+        script = f"(() => {{ const el = document.activeElement; return !!({predicate}); }})()"
+        if page.evaluate(script):
             return
     raise AssertionError(f"Tab never reached {predicate}")
 

@@ -199,7 +199,13 @@ def test_every_participant_request_needs_that_participant_s_token(client):
                                    ("POST", "simulate", {"tab": opened["tab"],
                                                          "query_id": query_id}),
                                    ("GET", f"state?tab={opened['tab']}", None),
-                                   ("GET", "posterior", None)):
+                                   ("GET", "posterior", None),
+                                   ("POST", "consent", {"tab": opened["tab"], "agree": True}),
+                                   ("POST", "skip", {"tab": opened["tab"],
+                                                     "query_id": query_id}),
+                                   ("POST", "undo", {"tab": opened["tab"]}),
+                                   ("POST", "questionnaire", {"tab": opened["tab"],
+                                                              "answers": {}})):
             response = client.request(method, f"/api/sessions/p1/{path}", json=body,
                                       headers=headers)
             assert response.status_code == status, (headers, path, response.text)
@@ -522,3 +528,68 @@ def test_a_session_json_naming_a_participant_with_an_end_of_line_is_refused(tmp_
     assert "participant: got 'p1\\n'" in _one_line_exit_2(lambda: replay_main([str(folder)]),
                                                           capsys)
 
+
+
+@pytest.fixture(scope="module")
+def path_learner(tmp_path_factory):
+    return build_learner(study_config(tmp_path_factory.mktemp("out"), "pages.practice=true",
+                                      "design.attention_checks=1"))
+
+
+def _walked(path_learner, folder: Path) -> None:
+    """A person's session with its practice question, an undone answer and a skip."""
+    session = Session(path_learner, folder, "p1", "person")
+    tab = session.open(None, False)
+    session.answer(tab, session.pending.query_id, 0, None)  # practice: a comparison
+    pending = session.pending
+    if pending.query.kind in ("demonstration", "correction"):
+        session.answer(tab, pending.query_id, None, list(pending.choices[1].walk))
+    elif pending.query.kind == "ranking":
+        session.answer(tab, pending.query_id, None, None, list(range(pending.query.n_choices)))
+    else:
+        session.answer(tab, pending.query_id, 0, None)
+    session.undo(tab)
+    session.skip(tab, session.pending.query_id, "skip")
+
+
+@pytest.mark.parametrize(("damage", "message"), [
+    ("skip_of_another_query", "events.jsonl): query: got a skipped"),
+    ("practice_numbered_3", "feedback.jsonl:1: metadata.number: got 3; allowed: 0"),
+    ("unknown_status", "feedback.jsonl:1: metadata.status: got \"maybe\"; allowed: answered"),
+    ("skip_twice", "events.jsonl: number: a query skipped twice"),
+    ("skip_without_its_query", "a skip event without its number, kind and choice_features"),
+])
+def test_replay_refuses_skips_and_statuses_the_session_could_not_have_written(
+        tmp_path, path_learner, damage, message, capsys):
+    folder = tmp_path / "study" / "p1"
+    _walked(path_learner, folder)
+    events_path = folder / "events.jsonl"
+    events = [json.loads(line) for line in events_path.read_text().splitlines()]
+    lines = _lines(folder)
+    (skip,) = [event for event in events if event["event"] == "skip"]
+    if damage == "skip_of_another_query":
+        skip["choice_features"][0][0] += 1.0
+    elif damage == "practice_numbered_3":
+        lines[0]["metadata"]["number"] = 3
+    elif damage == "unknown_status":
+        lines[0]["metadata"]["status"] = "maybe"
+    elif damage == "skip_twice":
+        events.append(dict(skip))
+    else:
+        del skip["choice_features"]
+    _write_lines(folder, lines)
+    events_path.write_text("".join(json.dumps(event) + "\n" for event in events))
+    with pytest.raises(SystemExit) as stopped:
+        replay_main([str(folder)])
+    assert stopped.value.code == 2
+    error = capsys.readouterr().err.strip()
+    assert error.startswith("error: ") and message in error and "\n" not in error, error
+
+
+def test_a_walked_session_replays_to_its_live_posterior(tmp_path, path_learner):
+    folder = tmp_path / "study" / "p1"
+    _walked(path_learner, folder)
+    live = Session(path_learner, folder, "p1", "person")
+    replay_main([str(folder)])
+    posterior = np.load(folder / "replay" / "posterior.npz")
+    assert np.array_equal(posterior["probabilities"], live.belief.probabilities)

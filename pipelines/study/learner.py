@@ -41,6 +41,7 @@ from pipelines.study.config import Config, GridBelief, config_hash, valid_partic
 from pipelines.study.worlds import WALK_KINDS, AnswerError, GridStudyWorld, LavaStudyWorld
 from rrc.envs.grid_feedback import GridFeedbackEnvironment
 from rrc.envs.planning import trajectory_library
+from rrc.feedback import Feedback
 from rrc.io import (
     FeedbackFileError,
     FeedbackRecord,
@@ -49,7 +50,6 @@ from rrc.io import (
     refused_write,
     write_feedback,
 )
-from rrc.feedback import Feedback
 from rrc.selection import QueryBatch, ScoredQuery, best_query, candidate_queries
 
 log = logging.getLogger(__name__)
