@@ -128,6 +128,12 @@ function rankingForm(query, picture) {
                  list, status, submit);
 }
 
+// What a world's script gets: RRC.registerWorld(type, {render(container, query, answerApi),
+// describe(query)}) and optionally legend(state) (shown with the instructions and under each
+// question) and plan(state) (the robot's plan, when the study shows the internals). render
+// appends the question's form to ``container``; ``answerApi`` is {state, answer(body),
+// element, canAnswer()}: ``answer`` sends {choice}, {cells} or {order} (or any member the
+// server's answer takes) for the query asked. Skip, "can't tell" and undo are the page's.
 const RRC = {
   worlds: study.worlds, element, svgElement, answerButton, optionGroup, rankingForm, LETTERS,
   registerWorld(type, world) {
