@@ -59,8 +59,10 @@ FEEDBACK_FILE = "feedback.jsonl"
 EVENTS_FILE = "events.jsonl"
 SESSION_FORMAT = "rrc.study-session"
 SESSION_VERSION = 2
-SESSION_VERSIONS = (1, 2)
-"""Versions read: 1 has no ``design`` (its queries follow ``schedule`` alone) and no events."""
+SESSION_VERSIONS = (SESSION_VERSION,)
+"""Versions read. Version 1 (before ``design``, ``completion_code`` and ``events.jsonl``) is
+refused: its config lacks ``pages`` and ``design``, so it is not a config of this version's
+study (replay it with the version of rrc that recorded it)."""
 STATUSES = ("answered", "attention", "practice", "undone")
 """``metadata.status`` of a record: an answer the learner takes; an attention check's (the
 page says its answer; never learned from); the practice question's (number 0, never learned
