@@ -282,9 +282,8 @@ class Learner:
         scorer = build_scorer(config.selection, self._rng(_SCORES, participant, number))
         kinds = list(config.kinds)
         if design is not None and slot is not None:
-            order = design["order"]
-            turns = [[slot], *([kind] for kind in order[order.index(slot) + 1:] + order
-                               if kind != slot)]
+            order, place = design["order"], design["order"].index(slot)
+            turns = [[kind] for kind in order[place:] + order[:place]]
         elif config.schedule == "best" or design is not None:
             turns = [kinds]
         else:
