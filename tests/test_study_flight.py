@@ -86,7 +86,11 @@ def test_words_and_picks_update_the_exact_belief_and_replay_to_it(tmp_path, lear
         tab, state = opened["tab"], opened["state"]
         assert state["world"]["type"] == "flight" and len(state["world"]["flights"]) == 3
         assert state["query"]["kind"] == "comparison" and state["world"]["free_text"]
-        assert len(state["posterior"]["mean"]) == 8 and state["posterior"]["points"] == []
+        assert "posterior" not in state and "plan" not in state  # a participant's page
+        inside = client.get("/api/sessions/p1/state", params={"tab": tab},
+                            headers=client.experimenter()).json()
+        assert len(inside["posterior"]["mean"]) == 8 and inside["posterior"]["points"] == []
+        assert inside["plan"] in (0, 1, 2)  # the flight the assistant would book
         answers = [{"text": round_.utterance}, {"choice": 2}, {"text": "the cheapest one"}]
         for body in answers:
             response = client.post("/api/sessions/p1/answer", headers=headers, json={
@@ -134,3 +138,60 @@ def test_a_real_sentence_moves_the_belief_toward_its_writer_s_reward(learner):
     assert reward_index(truth, learner.world.pref.levels) < len(learner.rewards)
     np.testing.assert_array_equal(
         learner.rewards[reward_index(truth, learner.world.pref.levels)], truth)
+
+
+def test_the_flight_world_under_the_participant_s_path(tmp_path, outputs):
+    """Consent, a practice question, words and picks, an attention check (a pick: words are
+    refused there), an undone answer in words, a skip, the questionnaire and the debrief; the
+    session replays to its live belief, and the page's script is the flight world's."""
+    learner = build_learner(study_config(
+        outputs, *FLIGHTS, "design.attention_checks=1", "pages.practice=true",
+        "pages.consent=Taking part is voluntary.", f"study_dir={tmp_path / 'study'}"))
+    app = create_app(learner, tmp_path / "study")
+    with served(app) as client:
+        assert client.get("/api/study").json()["world_scripts"] == ["/static/worlds/flight.js"]
+        headers = client.bearer_for("p1")
+        opened = client.post("/api/sessions/p1/open", json={}, headers=headers).json()
+        tab, state = opened["tab"], opened["state"]
+
+        def post(path, status=200, **body):
+            response = client.post(f"/api/sessions/p1/{path}", headers=headers,
+                                   json={"tab": tab, **body})
+            assert response.status_code == status, response.text
+            return response.json()
+
+        assert state["phase"] == "consent" and state["query"] is None
+        state = post("consent", agree=True)
+        assert state["phase"] == "practice" and state["world"]["type"] == "flight"
+        assert len(state["query"]["choices"]) == 3  # the set's 3 flights, as the page shows
+        state = post("answer", query_id=state["query"]["id"], text="the cheapest flight")
+        assert state["phase"] == "queries"
+        state = post("answer", query_id=state["query"]["id"], text="no stops please")
+        assert state["last"] == "You wrote: \u201cno stops please\u201d." and state["can_undo"]
+        state = post("undo")
+        attention = skipped = False
+        while state["phase"] == "queries":
+            query = state["query"]
+            if query["attention"]:
+                attention = True
+                expected = learner.design("p1")["attention"][str(query["number"])]
+                assert f"flight {'ABC'[expected]}" in query["instruction"]
+                refused = post("answer", 422, query_id=query["id"], text="the first one")
+                assert refused["error"].startswith("text: an attention check")
+                state = post("answer", query_id=query["id"], choice=expected)
+            elif query["number"] >= 2 and not skipped:
+                skipped = True
+                state = post("skip", query_id=query["id"], reason="skip")
+            else:
+                state = post("answer", query_id=query["id"], text="a short flight on Delta")
+        assert attention and state["phase"] == "debrief" and state["completion_code"]
+        live = app.state.sessions.get("p1").belief
+    stored = read_session(tmp_path / "study" / "p1")
+    statuses = [record.metadata.get("status") for record in stored.records]
+    assert statuses.count("practice") == 1 and statuses.count("undone") == 1
+    assert statuses.count("attention") == 1 and len(stored.skips) == 1
+    assert all(record.metadata["asked_kind"] == "comparison" for record in stored.records
+               if record.feedback.kind == "language")
+    replayed = learner.replay(stored.records, "p1", stored.folder / FEEDBACK_FILE,
+                              stored.skips, stored.design)[-1]
+    np.testing.assert_allclose(replayed.probabilities, live.probabilities, rtol=0, atol=1e-15)

@@ -5,15 +5,19 @@ Routes (each ``/api/experimenter/...`` request needs the experimenter's token, a
 ``/experimenter?token=<token>``, as a participant's page does):
 
 - ``GET /experimenter``: the dashboard (``static/experimenter.html``, its script and style);
-- ``GET /api/experimenter/overview``: every participant with a link or a session: progress,
-  completion, the flags (``incomplete``: started, not finished; ``failed_attention``: an
-  attention check answered wrongly), the kinds asked, the learned reward (the posterior mean)
-  and the learning curve; and the curves across participants (mean entropy, and mean regret
-  where a true reward is known) per number of answers;
+- ``GET /api/experimenter/overview``: every participant with a link or a session: progress
+  (the queries' places filled), completion (the debrief reached), the flags (``incomplete``:
+  started, not finished; ``failed_attention``: an attention check answered wrongly or
+  skipped), the records by status (answered, attention, practice, undone; skipped and can't
+  tell from ``events.jsonl``), the kinds answered, the learned reward (the posterior mean) and
+  the learning curve; and the curves across participants (mean entropy, and mean regret where
+  a true reward is known) per number of answers;
 - ``GET /api/experimenter/export``: one zip archive of the study (:func:`export_archive`).
 
-An attention check is a record whose ``metadata.attention`` is ``{"passed": bool, ...}`` (or
-a bool): the dashboard counts them and flags a session with one that did not pass.
+An attention check is a record of status "attention" whose ``metadata.attention`` is
+``{"expected": choice, "passed": bool}``, or a skip of one (its event's ``attention``): the
+dashboard counts them and flags a session with one that did not pass. An answer taken back
+(status "undone") counts for nothing but its own number.
 """
 
 from __future__ import annotations
@@ -30,7 +34,15 @@ from fastapi import FastAPI
 from fastapi.responses import FileResponse, Response
 
 from pipelines.study.config import design
-from pipelines.study.learner import FEEDBACK_FILE, SESSION_FILE, Learner
+from pipelines.study.learner import (
+    EVENTS_FILE,
+    FEEDBACK_FILE,
+    SESSION_FILE,
+    SKIPS,
+    STATUSES,
+    Learner,
+    record_status,
+)
 from pipelines.study.session import Sessions
 
 STATIC = Path(__file__).resolve().parent / "static"
@@ -42,16 +54,19 @@ def _finite(value: float) -> float | None:
     return None if value is None or not math.isfinite(value) else float(value)
 
 
-def attention(records) -> tuple[int, int]:
-    """``(asked, failed)``: the records that are attention checks, and those not passed."""
+def attention(records, events=()) -> tuple[int, int]:
+    """``(asked, failed)``: the attention checks (records of status "attention", and skip
+    events of one), and those not passed (an undone check counts for neither)."""
     asked = failed = 0
-    for record in records:
-        check = record.metadata.get("attention") if record.metadata else None
+    checks = [record.metadata.get("attention") for record in records
+              if record.metadata and record_status(record) == "attention"]
+    checks += [event.get("attention") for event in events if event.get("event") in SKIPS]
+    for check in checks:
         if check is None:
             continue
         passed = check.get("passed") if isinstance(check, dict) else check
         asked += 1
-        failed += passed is False
+        failed += passed is not True
     return asked, failed
 
 
@@ -60,20 +75,30 @@ def participant_summary(learner: Learner, sessions: Sessions, participant: str,
     """One participant's row of the overview (a session not started: its link alone)."""
     n_queries = learner.config.n_queries
     row = {"participant": participant, "linked": linked, "started": False, "answered": 0,
-           "n_queries": n_queries, "done": False, "incomplete": False,
-           "failed_attention": False, "attention_checks": 0, "kinds": {}, "last_answer": None,
-           "learned_reward": None, "curve": []}
+           "n_queries": n_queries, "done": False, "completed": False, "phase": None,
+           "incomplete": False, "failed_attention": False, "attention_checks": 0,
+           "statuses": {}, "kinds": {}, "last_answer": None, "learned_reward": None,
+           "curve": []}
     if participant not in sessions.existing():
         return row
     session = sessions.get(participant)
     with session.lock:
         records, curve, belief = list(session.records), list(session.curve), session.belief
-    asked, failed = attention(records)
+        events, phase, done = list(session.events), session.phase, session.done
+    asked, failed = attention(records, events)
+    statuses = {status: 0 for status in (*STATUSES, *SKIPS)}
     kinds: dict[str, int] = {}
     for record in records:
-        kinds[record.feedback.kind] = kinds.get(record.feedback.kind, 0) + 1
-    done = len(records) >= n_queries
-    row.update(started=True, answered=len(records), done=done, incomplete=not done,
+        statuses[record_status(record)] += 1
+        if record_status(record) == "answered":
+            kinds[record.feedback.kind] = kinds.get(record.feedback.kind, 0) + 1
+    for event in events:
+        if event.get("event") in SKIPS:
+            statuses[event["event"]] += 1
+    completed = phase == "debrief"
+    row.update(started=True, answered=statuses["answered"] + statuses["attention"]
+               + statuses["skip"] + statuses["cant_tell"], done=done, completed=completed,
+               phase=phase, incomplete=not completed, statuses=statuses,
                failed_attention=failed > 0, attention_checks=asked, kinds=kinds,
                last_answer=records[-1].timestamp if records else None,
                learned_reward=np.round(belief.mean(), 6).tolist(),
@@ -126,8 +151,8 @@ def export_archive(learner: Learner, sessions: Sessions, access) -> bytes:
       writes it (``pipelines.study.tables.COLUMNS``), from the live sessions' beliefs (which a
       replay of the files gives again, exactly: tests/test_study.py);
     - ``feedback.jsonl``: every record of every session, one per line, in participant order;
-    - ``sessions/<participant>/session.json`` and ``feedback.jsonl``: each session's files as
-      they are on the disk (``pipelines.replay`` reads such a folder).
+    - ``sessions/<participant>/session.json``, ``feedback.jsonl`` and ``events.jsonl``: each
+      session's files as they are on the disk (``pipelines.replay`` reads such a folder).
     """
     import pandas as pd
 
@@ -142,9 +167,10 @@ def export_archive(learner: Learner, sessions: Sessions, access) -> bytes:
             "exported": datetime.now(UTC).isoformat(), "design": design(learner.config)},
             indent=1) + "\n")
         columns = ["participant", "linked", "started", "answered", "n_queries", "done",
-                   "incomplete", "failed_attention", "attention_checks", "kinds",
-                   "last_answer", "learned_reward"]
+                   "completed", "phase", "incomplete", "failed_attention", "attention_checks",
+                   "statuses", "kinds", "last_answer", "learned_reward"]
         table = pd.DataFrame([{**row, "kinds": json.dumps(row["kinds"], sort_keys=True),
+                               "statuses": json.dumps(row["statuses"], sort_keys=True),
                                "learned_reward": json.dumps(row["learned_reward"])}
                               for row in summary["participants"]], columns=columns)
         archive.writestr("participants.csv", table.to_csv(index=False))
@@ -154,12 +180,13 @@ def export_archive(learner: Learner, sessions: Sessions, access) -> bytes:
             with session.lock:  # the files as of one answer, not half of the next
                 folder = study_dir / participant
                 files = {name: (folder / name).read_bytes() for name in
-                         (SESSION_FILE, FEEDBACK_FILE) if (folder / name).exists()}
+                         (SESSION_FILE, FEEDBACK_FILE, EVENTS_FILE) if (folder / name).exists()}
                 records, curve = list(session.records), list(session.curve)
+            answers = [record for record in records if record_status(record) == "answered"]
             for name, data in files.items():
                 archive.writestr(f"sessions/{participant}/{name}", data)
             lines.append(files.get(FEEDBACK_FILE, b""))
-            tables.append(session_table(participant, records, curve, learner.hash))
+            tables.append(session_table(participant, answers, curve, learner.hash))
         archive.writestr("feedback.jsonl", b"".join(lines))
         if tables:
             archive.writestr("sessions.csv", pd.concat(tables, ignore_index=True).to_csv(

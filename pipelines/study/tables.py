@@ -20,16 +20,19 @@ COLUMNS = ("participant", "answered", "kind", "answer", "answer_label", "score",
 def replayed(learner: Learner, stored: SessionFolder) -> tuple[list, pd.DataFrame]:
     """The beliefs of the session (prior first) and its table (:data:`COLUMNS`); each record
     checked to be the answer to the query asked (:meth:`Learner.replay`)."""
-    beliefs = learner.replay(stored.records, stored.participant, stored.folder / FEEDBACK_FILE)
+    beliefs = learner.replay(stored.records, stored.participant, stored.folder / FEEDBACK_FILE,
+                             stored.skips, stored.design)
     measures = [learner.measure(belief, stored.true_reward) for belief in beliefs]
-    return beliefs, session_table(stored.participant, stored.records, measures,
+    # attention checks, practice, undone answers: not learned from, not rows
+    return beliefs, session_table(stored.participant, stored.answers, measures,
                                   stored.config_hash)
 
 
 def session_table(participant: str, records: list, measures: list[dict],
                   config_hash: str) -> pd.DataFrame:
-    """The table (:data:`COLUMNS`) of a session's ``records`` and the ``measures`` (entropy,
-    regret) of its beliefs, the prior's first (a live session's own curve, or a replay's)."""
+    """The table (:data:`COLUMNS`) of a session's answers ``records`` (status "answered") and
+    the ``measures`` (entropy, regret) of its beliefs, the prior's first (a live session's own
+    curve, or a replay's)."""
     rows = []
     for answered, measured in enumerate(measures):
         record = records[answered - 1] if answered else None

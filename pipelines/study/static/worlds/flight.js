@@ -1,27 +1,30 @@
 // The flight world of FlightPref (pipelines/study/flight.py): 3 flights, their 8 features in
 // words; a person books one (a pick among the 3) or says in their own words what they want.
+// Registered as RRC.registerWorld("flight") (study.js: what a world's script gets).
 "use strict";
 
 (() => {
+  const { element, svgElement } = window.RRC;
   const FEATURE_NAMES = { arrival: "arrival before the meeting", american: "American", delta: "Delta",
     jetblue: "JetBlue", southwest: "Southwest", longest_stop: "longest stop", stops: "number of stops", price: "price" };
+  const capital = (text) => text.replace(/^./, (c) => c.toUpperCase());
 
-  function flightCard(api, flight, index, query, booked) {
-    const { element } = api;
+  function flightCard(api, flight, index) {
     const list = element("ul", {}, ...flight.words.map((words) => element("li", {}, words)));
     const pick = element("button", { type: "button", class: "primary", "data-flight": index,
-      onclick: () => api.answer({ choice: index }) }, `Book ${flight.label}`);
-    const title = element("h3", {}, flight.label + (booked === index ? " (the assistant's pick now)" : ""));
-    return element("div", { class: "choice flight", role: "group", "aria-label": flight.label }, title, list, pick);
+      disabled: api.state.answered_by !== "person", onclick: () => api.answer({ choice: index }) },
+      `Book ${flight.label}`);
+    return element("section", { class: "choice flight", "aria-label": capital(flight.label) },
+      element("h3", {}, capital(flight.label)), list, pick);
   }
 
   function textForm(api, world) {
-    const { element } = api;
-    const box = element("textarea", { id: "flight-text", rows: 3, cols: 48, maxlength: world.max_text,
+    const box = element("textarea", { id: "flight-text", rows: 3, maxlength: world.max_text,
       "aria-describedby": "flight-text-help" });
     const help = element("p", { id: "flight-text-help", class: "note" },
       "For example: “I want the cheapest flight, and I don't mind a stop.” The assistant reads your words as what you like in a flight.");
-    const submit = element("button", { type: "submit", class: "primary" }, "Send my words");
+    const submit = element("button", { type: "submit", class: "primary",
+      disabled: api.state.answered_by !== "person" }, "Send my words");
     const form = element("form", { class: "flight-words" },
       element("label", { for: "flight-text" }, "Or say what you want, in your own words"), box, help, submit);
     form.addEventListener("submit", (event) => {
@@ -31,26 +34,28 @@
     return form;
   }
 
+  function describe(query, state) {
+    const world = (state || window.rrcStudy.state).world;
+    return world.flights.map((flight) => `${capital(flight.label)}: ${flight.words.join(", ")}.`).join(" ");
+  }
+
   window.RRC.registerWorld("flight", {
+    title() { return "Which flight would you book?"; },
     render(container, query, api) {
       const world = api.state.world;
-      document.getElementById("kind-title").textContent = "Which flight would you book?";
-      document.getElementById("kind-sentence").textContent = world.free_text
-        ? "Book one of the three flights, or tell the assistant what you want in a flight."
-        : "Book one of the three flights.";
       container.append(element("div", { class: "choices" },
-        ...world.flights.map((flight, i) => flightCard(api, flight, i, query, world.booked))));
-      if (world.free_text) container.append(textForm(api, world));
-      function element(...args) { return api.element(...args); }
+        ...world.flights.map((flight, i) => flightCard(api, flight, i))));
+      // words answer a pick (not an attention check: it names the flight to book)
+      if (world.free_text && !query.attention) container.append(textForm(api, world));
     },
-    describe(query, state) {
-      const world = state.world;
-      const flight = world.flights[world.booked];
-      return document.createTextNode(
-        `The assistant would book ${flight.label} now (${flight.words.join(", ")}).`);
+    describe,
+    // The flight the assistant would book now (the learner's plan: shown with the internals).
+    plan(state) {
+      const flight = state.world.flights[state.plan];
+      return element("p", {}, `The assistant would book ${flight.label} now (${flight.words.join(", ")}).`);
     },
     // The learned weights (the posterior mean): a bar per feature, with the true one if known.
-    belief(state, { svgElement }) {
+    belief(state) {
       const { mean, true: truth, names } = state.posterior;
       const width = 330, row = 18, height = row * mean.length + 8, mid = 190, scale = 120;
       const svg = svgElement("svg", { width, height, role: "img",
