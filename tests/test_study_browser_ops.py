@@ -132,17 +132,22 @@ def test_a_real_sentence_typed_into_the_page_moves_the_belief_toward_its_writer_
     pref, data = fitted_grounding(str(outputs))[:2]
     game, number, round_ = first_scored_round(data)
     truth = data.eval[game].reward
-    server = Server("env=flights", "reward_space.n=390625", "n_queries=3",
-                    f"paths.outputs={outputs}", f"study_dir={tmp_path / 'study'}",
+    server = Server("experiment=study_smoke", "env=flights", "reward_space.n=390625",
+                    "n_queries=3", f"paths.outputs={outputs}", f"study_dir={tmp_path / 'study'}",
                     "env.pool=eval", f"env.first_round={number}", "env.option_sets=1",
-                    f"true_reward={reward_index(truth, pref.levels)}")
+                    f"true_reward={reward_index(truth, pref.levels)}",
+                    "pages.show_internals=true",  # the page shows the belief: read it there
+                    "design.repeat=true")  # the one set of the round asked again
     try:
         page.goto(server.link("p1"))
         page.wait_for_function("window.rrcStudy && window.rrcStudy.state")
+        page.get_by_role("button", name="Next").click()  # past the instructions
         before = page.evaluate("window.rrcStudy.state")
         assert before["world"]["type"] == "flight"
         cards = page.locator("#form .flight")
         assert cards.count() == 3
+        assert page.locator("#belief svg[aria-label^='The reward the assistant']").count() == 1
+        assert "The assistant would book flight" in page.locator("#plan").inner_text()
         for index, option in enumerate(round_.options):  # the game's own 3 flights, in words
             for words in describe_flight(option):
                 assert words in cards.nth(index).inner_text()
@@ -164,5 +169,59 @@ def test_a_real_sentence_typed_into_the_page_moves_the_belief_toward_its_writer_
         kinds = [r.feedback.kind for r in read_feedback(tmp_path / "study" / "p1" /
                                                         FEEDBACK_FILE)]
         assert kinds == ["language", "comparison"]
+    finally:
+        server.stop()
+
+
+def test_the_flight_world_s_pages_are_accessible_and_fit_390_px(tmp_path, page):  # noqa: F811
+    """A participant's flight study (consent, practice, a query with words, an attention
+    check, the debrief): axe-core clean on each page, no sideways scroll at 390 px."""
+    from study_browser_helpers import assert_accessible, current_state, no_horizontal_scroll
+    from study_support import ROOT, Server
+
+    server = Server("experiment=study_smoke", "env=flights", "reward_space.n=390625",
+                    "n_queries=3", f"paths.outputs={ROOT / 'outputs'}",
+                    f"study_dir={tmp_path / 'study'}",
+                    "env.option_sets=3", "design.attention_checks=1", "pages.practice=true",
+                    "pages.consent=Taking part is voluntary.")
+    try:
+        page.set_viewport_size({"width": 390, "height": 800})
+        page.goto(server.link("p1"))
+        page.wait_for_function("window.rrcStudy && window.rrcStudy.state")
+        assert_accessible(page, "flight instructions")
+        page.get_by_role("button", name="Next").click()
+        page.get_by_label("I have read this and I agree to take part.").check()
+        page.get_by_role("button", name="Continue").click()
+        page.wait_for_function("window.rrcStudy.state.phase === 'practice'")
+        assert page.locator("#form .flight").count() == 3
+        assert page.get_by_label("Or say what you want, in your own words").count() == 1
+        assert_accessible(page, "flight practice")
+        assert no_horizontal_scroll(page)
+        page.get_by_role("button", name="Book flight A").click()
+        page.wait_for_function("window.rrcStudy.state.phase === 'queries'")
+        seen_attention = False
+        while current_state(page)["phase"] == "queries":
+            state = current_state(page)
+            answered = state["answered"]
+            assert_accessible(page, f"flight query {state['query']['number']}")
+            assert no_horizontal_scroll(page)
+            if state["query"]["attention"]:
+                seen_attention = True
+                assert page.get_by_label("Or say what you want, in your own words").count() == 0
+                letter = state["query"]["instruction"].split("choose flight ")[1][0]
+                page.get_by_role("button", name=f"Book flight {letter}").click()
+            else:
+                page.get_by_label("Or say what you want, in your own words").fill(
+                    "a cheap flight with no stops")
+                page.get_by_role("button", name="Send my words").click()
+            page.wait_for_function(f"window.rrcStudy.state.answered > {answered}"
+                                   " || window.rrcStudy.state.phase !== 'queries'")
+        assert seen_attention
+        page.wait_for_function("window.rrcStudy.state.phase === 'debrief'")
+        assert page.locator(".code").inner_text() == current_state(page)["completion_code"]
+        assert_accessible(page, "flight debrief")
+        kinds = [r.feedback.kind for r in read_feedback(tmp_path / "study" / "p1" /
+                                                        FEEDBACK_FILE)]
+        assert kinds.count("language") == 2 and "posterior" not in current_state(page)
     finally:
         server.stop()

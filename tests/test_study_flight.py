@@ -74,6 +74,10 @@ def test_a_flight_study_of_kinds_or_beliefs_it_cannot_read_is_one_line(outputs, 
         study_config(outputs, *FLIGHTS, *overrides)
     with pytest.raises(ConfigError, match=r"^reward_space: got 120 rewards"):
         study_config(outputs, "env=flights", "reward_space.n=120")
+    with pytest.raises(ConfigError, match=r"^n_queries: got 4; allowed: at most "
+                                          r"env.option_sets = 3 \(a flight set is asked once"):
+        study_config(outputs, *FLIGHTS, "env.option_sets=3")
+    study_config(outputs, *FLIGHTS, "env.option_sets=3", "design.repeat=true")
 
 
 def test_words_and_picks_update_the_exact_belief_and_replay_to_it(tmp_path, learner, capsys):

@@ -258,6 +258,10 @@ def check_flights(config: Config) -> None:
     if "comparison" not in config.kinds:
         raise ConfigError("kinds: got no comparison; allowed: comparison, and language (words "
                           "answer the same query) in the flight world")
+    if not config.design.repeat and config.n_queries > config.env.option_sets:
+        raise ConfigError(f"n_queries: got {config.n_queries}; allowed: at most "
+                          f"env.option_sets = {config.env.option_sets} (a flight set is asked "
+                          "once; design.repeat=true asks them again)")
     if not isinstance(config.belief, GridBelief):
         raise ConfigError("belief: got particles; allowed: belief=grid (the flight world's "
                           "belief is exact over its reward grid)")

@@ -287,7 +287,8 @@ class StudyWorldBase:
 
     def comparison(self, index: int, rows: tuple[int, int], beta: float) -> Feedback:
         index %= len(self.query_sets)
-        features = np.asarray(self.query_sets[index].features)
+        query_set = self.query_sets[index]  # a QuerySet, or the choices' features alone
+        features = np.asarray(getattr(query_set, "features", query_set))
         rows = tuple(int(row) % len(features) for row in rows)
         return Feedback("comparison", features[list(rows)], beta=beta, source=index, shown=rows)
 

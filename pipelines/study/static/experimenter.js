@@ -98,16 +98,21 @@ function status(row) {
   if (!row.started) return ["not started", ""];
   const flags = [];
   if (row.failed_attention) flags.push("failed an attention check");
-  if (row.done) flags.unshift("complete");
-  else flags.unshift("incomplete");
-  return [flags.join("; "), row.failed_attention ? "failed" : row.done ? "done" : "incomplete"];
+  if (row.completed) flags.unshift("complete");
+  else flags.unshift(row.done ? "incomplete (questions answered, at the questionnaire)" : "incomplete");
+  // the records that are not answers learned from, and the places filled without an answer
+  const names = { attention: "attention checks", practice: "practice", undone: "undone", skip: "skipped", cant_tell: "can't tell" };
+  const others = Object.entries(names).filter(([key]) => (row.statuses || {})[key])
+    .map(([key, name]) => `${name} ${row.statuses[key]}`);
+  if (others.length) flags.push(others.join(", "));
+  return [flags.join("; "), row.failed_attention ? "failed" : row.completed ? "done" : "incomplete"];
 }
 
 function render(overview) {
   dashboard.overview = overview;
   const { study, counts } = overview;
   document.getElementById("summary").textContent =
-    `${counts.linked} linked · ${counts.started} started · ${counts.done} complete · ` +
+    `${counts.linked} linked · ${counts.started} started · ${counts.done} with every question answered · ` +
     `${counts.incomplete} incomplete · ${counts.failed_attention} failed attention · ` +
     `${study.n_queries} queries each · kinds ${study.kinds.join(", ")} · study ${study.config_hash}`;
   const body = document.querySelector("#participants tbody");
