@@ -95,23 +95,17 @@ def test_the_dashboard_s_data_and_export_need_the_experimenter_s_token(client):
     assert page.status_code == 200 and "experimenter.js" in page.text
 
 
-def test_the_overview_flags_incomplete_and_failed_attention_sessions(client, learner):
+def test_the_overview_flags_incomplete_sessions(client, learner):
     n = learner.config.n_queries
     _answer_all(client, "p1")
     _answer_all(client, "p2", count=3)
     client.bearer_for("p3")  # a link, never opened
-    # an attention check answered wrongly, as the page records one (metadata.attention)
-    folder = client.study_dir / "p1"
-    lines = (folder / "feedback.jsonl").read_text().splitlines()
-    record = json.loads(lines[0])
-    record["metadata"]["attention"] = {"expected": 0, "passed": False}
-    (folder / "feedback.jsonl").write_text("\n".join([json.dumps(record), *lines[1:]]) + "\n")
     client.app_sessions.pop("p1")  # read again from its folder, as after a restart
     shown = client.get("/api/experimenter/overview", headers=client.experimenter()).json()
     rows = {row["participant"]: row for row in shown["participants"]}
     assert set(rows) == {"p1", "p2", "p3"}
-    assert (rows["p1"]["done"], rows["p1"]["incomplete"], rows["p1"]["failed_attention"]) == (
-        True, False, True)
+    assert (rows["p1"]["done"], rows["p1"]["completed"], rows["p1"]["incomplete"],
+            rows["p1"]["failed_attention"]) == (True, True, False, False)
     assert (rows["p2"]["answered"], rows["p2"]["done"], rows["p2"]["incomplete"],
             rows["p2"]["failed_attention"]) == (3, False, True, False)
     assert not rows["p3"]["started"] and rows["p3"]["curve"] == []
@@ -122,11 +116,60 @@ def test_the_overview_flags_incomplete_and_failed_attention_sessions(client, lea
         assert len(row["learned_reward"]) == learner.rewards.shape[1]
         assert all(point["regret"] is not None for point in row["curve"])  # a true reward
     assert shown["counts"] == {"linked": 3, "started": 2, "done": 1, "incomplete": 1,
-                               "failed_attention": 1}
+                               "failed_attention": 0}
     across = shown["across"]
     assert [point["sessions"] for point in across] == [2] * 4 + [1] * (n - 3)
     mean = np.mean([rows["p1"]["curve"][2]["regret"], rows["p2"]["curve"][2]["regret"]])
     assert across[2]["regret"] == pytest.approx(mean, rel=1e-12)
+
+
+def test_the_overview_reads_the_participant_s_statuses(tmp_path):
+    """A person's session with an attention check answered wrongly, a practice question, an
+    undone answer and a skip: each counted as what it is, the session flagged."""
+    learner = build_learner(study_config(
+        tmp_path / "outputs", "kinds=[comparison]", "n_queries=5", "design.attention_checks=1",
+        "pages.practice=true", "pages.questionnaire=[{id: clarity, text: Clear?}]"))
+    app = create_app(learner, tmp_path / "study")
+    with served(app) as client:
+        headers = client.bearer_for("p1")
+        opened = client.post("/api/sessions/p1/open", json={}, headers=headers).json()
+        tab, state = opened["tab"], opened["state"]
+
+        def post(path, **body):
+            response = client.post(f"/api/sessions/p1/{path}", headers=headers,
+                                   json={"tab": tab, **body})
+            assert response.status_code == 200, response.text
+            return response.json()
+
+        assert state["phase"] == "practice"
+        state = post("answer", query_id=state["query"]["id"], choice=0)
+        state = post("answer", query_id=state["query"]["id"], choice=0)
+        state = post("undo")  # the answer taken back: the same place asked again
+        state = post("skip", query_id=state["query"]["id"], reason="cant_tell")
+        expected = None
+        while state["phase"] == "queries":
+            query = state["query"]
+            if query["attention"]:
+                expected = learner.design("p1")["attention"][str(query["number"])]
+            choice = 1 - expected if query["attention"] else 0
+            state = post("answer", query_id=query["id"], choice=choice)
+        assert expected is not None and state["phase"] == "questionnaire"
+        shown = client.get("/api/experimenter/overview", headers=client.experimenter()).json()
+        (row,) = shown["participants"]
+        assert row["statuses"] == {"answered": 3, "attention": 1, "practice": 1, "undone": 1,
+                                   "skip": 0, "cant_tell": 1}
+        assert (row["answered"], row["done"], row["completed"], row["incomplete"]) == (
+            5, True, False, True)
+        assert (row["attention_checks"], row["failed_attention"]) == (1, True)
+        assert row["kinds"] == {"comparison": 3} and len(row["curve"]) == 4
+        post("questionnaire", answers={"clarity": "yes"})
+        shown = client.get("/api/experimenter/overview", headers=client.experimenter()).json()
+        assert shown["participants"][0]["completed"] and shown["counts"]["failed_attention"] == 1
+        archive = zipfile.ZipFile(io.BytesIO(client.get(
+            "/api/experimenter/export", headers=client.experimenter()).content))
+        assert "sessions/p1/events.jsonl" in archive.namelist()
+        table = pd.read_csv(archive.open("sessions.csv"))
+        assert list(table["answered"]) == [0, 1, 2, 3]  # the answers learned from alone
 
 
 def test_the_export_is_one_archive_of_the_design_the_tables_and_every_record(client, learner):

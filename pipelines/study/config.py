@@ -29,8 +29,8 @@ from pipelines.framework import (
 )
 from pipelines.groups import Circle, Human, RGBWorlds, Sampled3, Scorer, Sphere, Trajectories
 from pipelines.study.flight import FLIGHT_KINDS, Flights
-from rrc.envs.gridworld.feedback import GROUNDED_KINDS
-from rrc.kinds import kind_spec, kinds_where
+from pipelines.study.worlds import GridStudyWorld
+from rrc.kinds import kinds_where
 from rrc.selection import COST_MODES, TRAJECTORY_KINDS, InformationGain
 
 PARTICIPANT_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
@@ -57,13 +57,17 @@ Figure 5)."""
 LAVA_KINDS = kinds_where(lambda spec: spec.name in (*TRAJECTORY_KINDS, *LAVA_SCENE_KINDS))
 """The kinds the lava world grounds (its scenes' off and correction, Figure 5; comparisons and
 demonstrations among the paths its rewards plan), in the order of :data:`rrc.feedback.KINDS`."""
-RGB_KINDS = tuple(kind for kind in GROUNDED_KINDS if kind_spec(kind).table_1)
-"""The kinds of Table 1 the RGB worlds ground, each with a form on the page (the kinds beyond
-Table 1, rrc.envs.gridworld.feedback's others, have none yet)."""
-SCHEDULES = ("best", "round_robin")
-"""``best``: the best query among every offered kind; ``round_robin``: query t is the best one
-of kind ``kinds[(t - 1) mod len(kinds)]`` (every kind in turn, e.g. to compare kinds within a
-participant)."""
+RGB_KINDS = GridStudyWorld.kinds
+"""The kinds the RGB worlds ground that the page has a form for: Table 1's eight and ranking,
+rating, binary, weak comparison and scale (D-29); set-valued has no form."""
+SCHEDULES = ("balanced", "best", "round_robin")
+"""``balanced``: each participant's own order of the kinds (``design.order``) in a fixed mix
+(``design.mix``), each query the best of its kind; ``best``: the best query among every
+offered kind; ``round_robin``: query t is the best one of kind ``kinds[(t - 1) mod
+len(kinds)]`` (one fixed order for everyone)."""
+ORDERS = ("latin_square", "random")
+"""``latin_square``: participant i (in the order sessions start) takes row ``i mod k`` of a
+balanced Latin square of the k kinds; ``random``: a seeded shuffle per participant."""
 RUNTIME_KEYS = frozenset({"port", "host", "allowed_hosts", "participant", "study_dir", "paths",
                           "n_jobs", "progress"})
 """Keys that say where and for whom a study runs, not what it is: left out of its hash."""
@@ -119,6 +123,35 @@ class Grounding(Schema):
 Kinds = Annotated[list[Literal[RGB_KINDS]], Field(min_length=1), AfterValidator(distinct)]
 
 
+class Design(Schema):
+    """How each participant's queries are laid out (``schedule=balanced`` orders and mixes the
+    kinds; the rest holds for every schedule)."""
+
+    order: Literal[ORDERS] = "latin_square"
+    mix: dict[Literal[RGB_KINDS], Annotated[int, Field(ge=0)]] = {}  # {}: an even split
+    repeat: bool = False  # true: a query may be asked again; false: never the same one twice
+    attention_checks: int = Field(0, ge=0)  # queries whose answer the page says (flagged)
+
+
+class Question(Schema):
+    """One question of the closing questionnaire: ``options`` to pick from, or [] free text."""
+
+    id: Annotated[str, AfterValidator(participant_id)]
+    text: str = Field(min_length=1)
+    options: list[Annotated[str, Field(min_length=1)]] = []
+
+
+class Pages(Schema):
+    """What the participant reads around the queries (plain language, the study's own)."""
+
+    task: str = Field(min_length=1)  # the instructions: what to prefer, what the cells mean
+    consent: str | None = Field(None, min_length=1)  # what agreeing means (None: no consent)
+    practice: bool = True  # a practice comparison first (recorded as practice, not learned)
+    questionnaire: list[Question] = []
+    debrief: str = Field(min_length=1)  # shown with the completion code at the end
+    show_internals: bool = False  # the belief, the learning curve, scores and world names
+
+
 class Config(Base):
     env: Annotated[RGBWorlds | Lava | Flights, Field(discriminator="target")]
     reward_space: StudyRewardSpace
@@ -131,7 +164,9 @@ class Config(Base):
     allowed_hosts: list[str] = []  # Host header names accepted besides host (a proxy's name)
     study_dir: str = Field(min_length=1)
     kinds: Kinds
-    schedule: Literal[SCHEDULES] = "best"
+    schedule: Literal[SCHEDULES] = "balanced"
+    design: Design = Design()
+    pages: Pages
     costs: dict[Literal[RGB_KINDS], Annotated[float, Field(ge=0.0)]] = {}
     cost_mode: Literal[COST_MODES] = "subtract"
     n_queries: int = Field(ge=1)
@@ -153,6 +188,24 @@ class Config(Base):
                               "scores feasible sets); allowed: a scorer of the study's soft "
                               "beliefs, selection=information_gain, soft_volume_removal or "
                               "random")
+        return self
+
+    @model_validator(mode="after")
+    def _fits_the_design(self):
+        for kind in self.design.mix:
+            if kind not in self.kinds:
+                raise ConfigError(f"design.mix.{kind}: not an offered kind; allowed: the kinds "
+                                  f"of kinds, {', '.join(self.kinds)}")
+        slots = self.n_queries - self.design.attention_checks
+        if slots < 1:
+            raise ConfigError(f"design.attention_checks: got {self.design.attention_checks}; "
+                              f"allowed: at most n_queries - 1 = {self.n_queries - 1}")
+        if self.design.mix and sum(self.design.mix.values()) != slots:
+            raise ConfigError(f"design.mix: got {sum(self.design.mix.values())} queries; "
+                              f"allowed: n_queries - design.attention_checks = {slots}")
+        ids = [question.id for question in self.pages.questionnaire]
+        if len(set(ids)) < len(ids):
+            raise ConfigError(f"pages.questionnaire: got the ids {ids}; allowed: each id once")
         return self
 
     @model_validator(mode="after")
@@ -205,6 +258,10 @@ def check_flights(config: Config) -> None:
     if "comparison" not in config.kinds:
         raise ConfigError("kinds: got no comparison; allowed: comparison, and language (words "
                           "answer the same query) in the flight world")
+    if not config.design.repeat and config.n_queries > config.env.option_sets:
+        raise ConfigError(f"n_queries: got {config.n_queries}; allowed: at most "
+                          f"env.option_sets = {config.env.option_sets} (a flight set is asked "
+                          "once; design.repeat=true asks them again)")
     if not isinstance(config.belief, GridBelief):
         raise ConfigError("belief: got particles; allowed: belief=grid (the flight world's "
                           "belief is exact over its reward grid)")

@@ -166,6 +166,7 @@ class FlightStudyWorld(StudyWorldBase):
     kinds = FLIGHT_KINDS
     sentences = SENTENCES
     groundings = GROUNDINGS
+    page_scripts = ("/static/worlds/flight.js",)
 
     def __init__(self, env: Flights, outputs: str, free_text: bool = True):
         from pipelines import flightpref
@@ -196,7 +197,15 @@ class FlightStudyWorld(StudyWorldBase):
         return int(np.argmax(self.query_sets[index] @ belief.mean()))
 
     def choices(self, query: Feedback, belief) -> list[Choice]:
-        return [Choice(f"flight {'ABC'[i]}") for i in range(query.n_choices)]
+        return [Choice(self.choice_name(i)) for i in range(query.n_choices)]
+
+    def choice_name(self, index: int) -> str:
+        return f"flight {'ABC'[index]}"
+
+    def comparison(self, index: int, rows: tuple[int, int], beta: float) -> Feedback:
+        """The set's 3 flights whole (the page shows a set whole; ``rows`` is not used)."""
+        index %= len(self.query_sets)
+        return Feedback("comparison", self.query_sets[index], beta=beta, source=index)
 
     def robot_walk(self, query: Feedback, belief) -> list[int]:
         return []
@@ -209,13 +218,11 @@ class FlightStudyWorld(StudyWorldBase):
         mean = belief.mean()
         options = self.query_sets[index]
         return {
-            "grid": self.grid(index), "plan": [],
-            "world": {"type": "flight", "name": self.names[index],
-                      "free_text": self.free_text, "max_text": MAX_TEXT,
-                      "flights": [{"label": f"flight {'ABC'[i]}", "features": row.tolist(),
+            "grid": self.grid(index), "plan": self.plan(index, belief),  # the flight booked
+            "world": {"type": "flight", "free_text": self.free_text, "max_text": MAX_TEXT,
+                      "flights": [{"label": self.choice_name(i), "features": row.tolist(),
                                    "words": describe_flight(row)}
-                                  for i, row in enumerate(options)],
-                      "booked": self.plan(index, belief)},
+                                  for i, row in enumerate(options)]},
             "posterior": {"features": self.n_features, "names": list(self.feature_names),
                           "points": [], "mean": np.round(mean, 6).tolist(),
                           "true": None if true_reward is None else list(map(float,
