@@ -24,3 +24,7 @@ methods:                    # each kind alone, all kinds by two scorers, a rando
   - all_kinds_regret
   - random_kind
 teacher_max_batches: 100000 # the correction pool's bound, in batches of `samples` (docs/linear_domain.md)
+teachers: null              # issue 30 (D-37): a list of optimal, boltzmann, local_edit adds a `teacher` column
+readings: null              # a list of sample (rrc's), pairwise (INQUIRE's) adds a `reading` column
+candidate_sets: null        # a list of subset (the candidates above), full (INQUIRE's) adds a `candidates` column
+teacher_neighbours: 20      # local_edit: the neighbourhood, the pool's trajectories nearest to the shown one

@@ -64,6 +64,7 @@ from pipelines._framework import (
     validator,
 )
 from pipelines._lazy import lazy
+from pipelines.linear_domain import inquire_learner
 from pipelines.linear_domain.domain import (
     BINARY_QUANTILE,
     LinearSample,
@@ -75,6 +76,13 @@ from pipelines.linear_domain.domain import (
     sample_trajectories,
     true_rewards,
 )
+from pipelines.linear_domain.teachers import (
+    PAIRWISE_KIND,
+    READINGS,
+    TEACHERS,
+    BetterThanShown,
+    make_teacher,
+)
 from rrc.answers import Grouped, Ordinal
 from rrc.stats import NOISE_STDERRS, paired_difference, verdict
 
@@ -83,7 +91,20 @@ pd = lazy("pandas")
 FIGURE = "linear_domain"
 KINDS = ("comparison", "binary", "correction")
 SINGLE = {"preferences": "comparison", "binary": "binary", "corrections": "correction"}
-METHODS = (*SINGLE, "all_kinds", "all_kinds_regret", "random_kind")
+RRC_METHODS = (*SINGLE, "all_kinds", "all_kinds_regret", "random_kind")
+INQUIRE_METHODS = {  # INQUIRE's learner (inquire_learner.py): its agents and their modalities
+    "inquire_no_demos": inquire_learner.MODALITIES,
+    "inquire_preferences": ("comparison",),
+    "inquire_corrections": ("correction",),
+    "inquire_binary": ("binary",),
+}
+METHODS = (*RRC_METHODS, *INQUIRE_METHODS)
+CANDIDATE_SETS = ("subset", "full")
+"""rrc's candidates: ``subset`` (``candidates.pairs``, ``candidates.binary``, one correction) or
+``full``, INQUIRE's (every pair, every binary label, a correction of every trajectory). INQUIRE's
+learner always scores the full set."""
+CHUNK = 40
+"""Queries per batch of the full set's binary and correction candidates (bounds the memory)."""
 INQUIRE_RUNS = 10
 """INQUIRE's ``--runs``: run ``r`` of true reward ``t`` takes its weight block ``t * 10 + r``."""
 
@@ -119,8 +140,18 @@ class Config(Base):
     candidates: Candidates
     methods: Annotated[list[Literal[METHODS]], Field(min_length=1), AfterValidator(distinct)]
     teacher_max_batches: int = Field(ge=1)
+    # issue 30's axes (D-37); each given as a list adds its column to the table, None leaves
+    # the table as it was: the optimal teacher, rrc's reading, rrc's subset of candidates
+    teachers: Annotated[list[Literal[TEACHERS]], Field(min_length=1),
+                        AfterValidator(distinct)] | None = None
+    readings: Annotated[list[Literal[READINGS]], Field(min_length=1),
+                        AfterValidator(distinct)] | None = None
+    candidate_sets: Annotated[list[Literal[CANDIDATE_SETS]], Field(min_length=1),
+                              AfterValidator(distinct)] | None = None
+    teacher_neighbours: int = Field(default=20, ge=1)  # local_edit's neighbourhood
 
-    sizes = at_most(("candidates.pairs", "samples"), ("candidates.binary", "samples"))
+    sizes = at_most(("candidates.pairs", "samples"), ("candidates.binary", "samples"),
+                    ("teacher_neighbours", "samples"))
 
 
 validate = validator(Config)
@@ -149,10 +180,11 @@ class Context:
     config: Config
 
 
-def inquire_streams(reward_index: int, run: int, config: Config):
+def inquire_streams(reward_index: int, run: int, config: Config, with_restarts: bool = False):
     """INQUIRE's draws for one run: its initial weight samples, and a generator of its query
     samples (the ``pref-only`` / ``corr-only`` agents' stream, which does not depend on the
-    answers)."""
+    answers); with ``with_restarts``, each sample with the restarts of its update
+    (``restart_weight_samples``)."""
     weights = np.random.RandomState(0)
     for _ in range(reward_index * INQUIRE_RUNS + run):
         initial_weight_samples(config.weight_samples, weights)
@@ -165,52 +197,90 @@ def inquire_streams(reward_index: int, run: int, config: Config):
             restart_weight_samples(config.weight_samples, agent)
         while True:
             sample = sample_trajectories(config.samples, agent)
-            restart_weight_samples(config.weight_samples, agent)
-            yield sample
+            restarts = restart_weight_samples(config.weight_samples, agent)
+            yield (sample, restarts) if with_restarts else sample
 
     return initial, query_samples()
 
 
-def candidates(kinds, sample: np.ndarray, config: Config) -> list[rrc.QueryBatch]:
-    """This query's candidates of ``kinds``, built from the fresh ``sample`` (D-32)."""
+def _chunks(choices: np.ndarray, kind: str, sample: np.ndarray, beta: float, model=None):
+    """Batches of at most :data:`CHUNK` queries of ``choices[query, choice]``."""
+    extra = {} if model is None else {"model": model}
+    return [rrc.QueryBatch(kind, choices[start:start + CHUNK], sample, beta, **extra)
+            for start in range(0, len(choices), CHUNK)]
+
+
+def _shown_first(shown: np.ndarray, n: int) -> np.ndarray:
+    """``choices[q] = [shown[q], the other trajectories in order]``."""
+    return np.array([[i, *np.delete(np.arange(n), i)] for i in shown])
+
+
+def candidates(kinds, sample: np.ndarray, config: Config, reading: str = "sample",
+               full: bool = False) -> list[rrc.QueryBatch]:
+    """This query's candidates of ``kinds``, built from the fresh ``sample`` (D-32): rrc's
+    subset, or with ``full`` INQUIRE's full set (every pair, every label, a correction of every
+    trajectory); a correction read by ``reading`` (D-37)."""
     beta, n = config.beta, len(sample)
     batches = []
     if "comparison" in kinds:
-        batches.append(rrc.QueryBatch.comparisons(sample, np.arange(config.candidates.pairs),
-                                                  beta=beta))
+        pairs = n if full else config.candidates.pairs
+        batches.append(rrc.QueryBatch.comparisons(sample, np.arange(pairs), beta=beta))
     if "binary" in kinds:
-        shown = np.arange(config.candidates.binary)
+        shown = np.arange(n if full else config.candidates.binary)
         if config.binary == "threshold":  # the rated trajectory, then the sample as references
             choices = np.column_stack([shown, np.broadcast_to(np.arange(n), (len(shown), n))])
-            batches.append(rrc.QueryBatch("binary", choices, sample, beta,
-                                          model=Ordinal([BINARY_QUANTILE])))
+            model, kind = Ordinal([BINARY_QUANTILE]), "binary"
         else:  # the shown trajectory, then the others
-            choices = np.array([[i, *np.delete(np.arange(n), i)] for i in shown])
-            batches.append(rrc.QueryBatch("set_valued", choices, sample, beta,
-                                          model=Grouped.first_or_rest(n)))
-    if "correction" in kinds:  # trajectories 1..n-1, the first of them (index 1) shown
-        batches.append(rrc.QueryBatch("correction", np.arange(1, n)[None], sample, beta))
+            choices, model, kind = _shown_first(shown, n), Grouped.first_or_rest(n), "set_valued"
+        batches += (_chunks(choices, kind, sample, beta, model) if full else
+                    [rrc.QueryBatch(kind, choices, sample, beta, model=model)])
+    if "correction" in kinds:
+        if reading == "pairwise":  # the shown trajectory first, then every possible answer
+            choices = _shown_first(np.arange(n) if full else np.array([1]), n)
+            batches += _chunks(choices, PAIRWISE_KIND, sample, beta, BetterThanShown())
+        elif full:  # Eq. 1 over the sample but the shown trajectory, for every shown one
+            others = np.array([np.delete(np.arange(n), i) for i in range(n)])
+            batches += _chunks(others, "correction", sample, beta)
+        else:  # trajectories 1..n-1, the first of them (index 1) shown
+            batches.append(rrc.QueryBatch("correction", np.arange(1, n)[None], sample, beta))
     return batches
 
 
-def answer(query: rrc.Feedback, sample: np.ndarray, teacher: LinearTeacher,
-           config: Config) -> rrc.Feedback | None:
+def shown_of(query: rrc.Feedback, n: int, full: bool) -> int:
+    """The trajectory a correction query shows: the first choice, or under rrc's reading over
+    the full set the one trajectory it leaves out."""
+    if query.kind == "correction" and full:
+        return int(np.setdiff1d(np.arange(n), query.shown)[0])
+    return int(query.shown[0])
+
+
+def answer(query: rrc.Feedback, sample: np.ndarray, teacher,
+           config: Config, full: bool = False) -> rrc.Feedback | None:
     """The teacher's answer to ``query`` as the learner reads it (None: no correction given)."""
-    env, shown = LinearSample(sample), sample[query.shown[0]]
+    env = LinearSample(sample)
+    index = shown_of(query, len(sample), full)
+    shown = sample[index]
     if query.kind == "comparison":
         return query.answered(teacher.preference(query.choice_features))
     if query.kind == "binary":
         return query.answered(int(teacher.binary(shown)))
     if query.kind == "set_valued":
         return query.answered(0 if teacher.binary(shown) else 1)
-    try:
-        corrected = teacher.correction(shown)
-    except RuntimeError:  # the pool search's bound (teacher_max_batches): no answer, D-32
-        corrected = None
+    corrected = correct(teacher, shown)
     if corrected is None:
         return None
-    others = np.delete(sample, query.shown[0], axis=0)
+    if query.kind == PAIRWISE_KIND:  # INQUIRE's reading: better than the shown one
+        return rrc.Feedback.improvement(env, corrected, shown, beta=config.beta)
+    others = np.delete(sample, index, axis=0)
     return rrc.Feedback.composed(env, corrected, list(others), beta=config.beta)
+
+
+def correct(teacher, shown: np.ndarray) -> np.ndarray | None:
+    """The teacher's correction of ``shown``, None when it gives none."""
+    try:
+        return teacher.correction(shown)
+    except RuntimeError:  # the pool search's bound (teacher_max_batches): no answer, D-32
+        return None
 
 
 def scorer_for(method: str, belief: rrc.ParticleBelief, rng: np.random.Generator):
@@ -221,12 +291,26 @@ def scorer_for(method: str, belief: rrc.ParticleBelief, rng: np.random.Generator
     return rrc.InformationGain()
 
 
+def teacher_for(task: dict, truth: np.ndarray, config: Config):
+    """The task's teacher (D-37): the domain's optimal one, or one of issue 30's, with its own
+    generator (the same for every learner of a run)."""
+    optimal = LinearTeacher(truth, n_samples=config.samples,
+                            max_batches=config.teacher_max_batches)
+    name = task.get("teacher", "optimal")
+    rng = np.random.default_rng([config.seed, task["reward_index"], task["run"],
+                                 TEACHERS.index(name)])
+    return make_teacher(name, truth, optimal, optimal.binary_pool, beta=config.beta, rng=rng,
+                        neighbours=config.teacher_neighbours)
+
+
 def learn(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFrame:
     """One run of one method: ``queries`` queries, the distance after each."""
+    if task["method"] in INQUIRE_METHODS:
+        return learn_inquire(task, rng, context)
     config, method = context.config, task["method"]
     truth = context.rewards[task["reward_index"]]
-    teacher = LinearTeacher(truth, n_samples=config.samples,
-                            max_batches=config.teacher_max_batches)
+    teacher = teacher_for(task, truth, config)
+    reading, full = task.get("reading", "sample"), task.get("candidates", "subset") == "full"
     initial, samples = inquire_streams(task["reward_index"], task["run"], config)
     belief = rrc.ParticleBelief(initial, np.zeros(len(initial)), rng)
     kinds = (SINGLE[method],) if method in SINGLE else KINDS
@@ -235,18 +319,75 @@ def learn(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFram
     for query_number in range(1, config.queries + 1):
         sample = next(samples)
         scorer = scorer_for(method, belief, rng)
-        query = rrc.best_query(candidates(kinds, sample, config), belief, scorer).query
-        feedback = answer(query, sample, teacher, config)
+        query = rrc.best_query(candidates(kinds, sample, config, reading, full), belief,
+                               scorer).query
+        feedback = answer(query, sample, teacher, config, full)
         if feedback is not None:
             # one stream for the run, as INQUIRE draws from one: the belief's moves and the
             # random kind's picks share the task's generator (D-32)
             belief = belief.update(feedback, rng=rng)
-        kind = "binary" if query.kind == "set_valued" else query.kind
+        kind = {"set_valued": "binary", PAIRWISE_KIND: "correction"}.get(query.kind, query.kind)
         rows.append(_row(query_number, kind, feedback is not None, belief, truth))
+    return _timed(rows, cpu, wall)
+
+
+def learn_inquire(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFrame:
+    """One run of INQUIRE's learner (D-37): its selection over the full sets, its update.
+
+    The query samples and the restarts are INQUIRE's stream (:func:`inquire_streams`, the same
+    samples as rrc's methods); a binary answer's fresh comparison set, which INQUIRE draws from
+    the same stream, comes from the task's own generator, so the samples stay paired with
+    rrc's."""
+    config = context.config
+    truth = context.rewards[task["reward_index"]]
+    teacher = teacher_for(task, truth, config)
+    initial, samples = inquire_streams(task["reward_index"], task["run"], config,
+                                       with_restarts=True)
+    reading = task.get("reading", "pairwise")  # INQUIRE's own reading unless told
+    learner = inquire_learner.InquireLearner(initial, config.beta,
+                                             INQUIRE_METHODS[task["method"]],
+                                             reading="pairwise" if reading == "none" else reading)
+    fresh_rng = np.random.RandomState(int(rng.integers(2**32)))
+
+    def fresh(generator):
+        return sample_trajectories(config.samples, generator)
+
+    rows = [_inquire_row(0, "none", True, learner, truth)]
+    cpu, wall = time.process_time(), time.perf_counter()
+    for query_number in range(1, config.queries + 1):
+        sample, restarts = next(samples)
+        query = learner.query(sample)
+        answered = True
+        if query.modality == "comparison":
+            pair = sample[list(query.shown)]
+            best = teacher.preference(pair)
+            learner.record_preference(pair[best], pair[1 - best])
+        elif query.modality == "binary":
+            shown = sample[query.shown[0]]
+            learner.record_binary(shown, teacher.binary(shown))
+        else:
+            shown = sample[query.shown[0]]
+            corrected = correct(teacher, shown)
+            answered = corrected is not None
+            if answered:
+                learner.record_correction(corrected, shown, sample)
+        learner.update(fresh_rng, fresh, starts=restarts)
+        rows.append(_inquire_row(query_number, query.modality, answered, learner, truth))
+    return _timed(rows, cpu, wall)
+
+
+def _timed(rows: list[dict], cpu: float, wall: float) -> pd.DataFrame:
     frame = pd.DataFrame(rows)
     frame["cpu_s"] = time.process_time() - cpu
     frame["wall_s"] = time.perf_counter() - wall
     return frame
+
+
+def _inquire_row(query: int, kind: str, answered: bool, learner, truth: np.ndarray) -> dict:
+    estimate = learner.estimate()
+    return {"query": query, "kind": kind, "answered": answered,
+            "distance": float(distance(estimate, truth)),
+            "performance": float(performance(estimate, truth))}
 
 
 def _row(query: int, kind: str, answered: bool, belief, truth: np.ndarray) -> dict:
@@ -256,13 +397,43 @@ def _row(query: int, kind: str, answered: bool, belief, truth: np.ndarray) -> di
             "performance": float(performance(estimate, truth))}
 
 
+def tasks_of(config: Config) -> list[dict]:
+    """Every task: method x teacher x reading x candidates x reward x run. An axis given in the
+    config (``teachers``, ``readings``, ``candidate_sets``) is a key of the task, hence a column;
+    a method that asks no correction has no reading (``none``), INQUIRE's learner always scores
+    the full set."""
+    axes = {"teacher": config.teachers, "reading": config.readings,
+            "candidates": config.candidate_sets}
+    tasks = []
+    for method in config.methods:
+        corrections = method in ("corrections", "all_kinds", "all_kinds_regret", "random_kind",
+                                 "inquire_no_demos", "inquire_corrections")
+        values = {
+            "teacher": config.teachers or [None],
+            "reading": (config.readings or [None]) if corrections else (
+                ["none"] if config.readings else [None]),
+            "candidates": (["full"] if config.candidate_sets else [None])
+            if method in INQUIRE_METHODS else (config.candidate_sets or [None]),
+        }
+        for teacher in values["teacher"]:
+            for reading in values["reading"]:
+                for chosen in values["candidates"]:
+                    for index in range(config.true_rewards):
+                        runs = config.runs if index == 0 else config.runs_per_other_reward
+                        for run_index in range(runs):
+                            task = {"method": method, "reward_index": index, "run": run_index}
+                            for key, value in (("teacher", teacher), ("reading", reading),
+                                               ("candidates", chosen)):
+                                if axes[key] is not None:
+                                    task[key] = value
+                            tasks.append(task)
+    return tasks
+
+
 def run(config: Config) -> dict[str, pd.DataFrame]:
     rewards = true_rewards(config.true_rewards)
-    tasks = [{"method": method, "reward_index": index, "run": run_index}
-             for method in config.methods
-             for index in range(config.true_rewards)
-             for run_index in range(config.runs if index == 0 else config.runs_per_other_reward)]
-    results = run_tasks(learn, tasks, cfg=config, context=Context(rewards, config), desc=FIGURE)
+    results = run_tasks(learn, tasks_of(config), cfg=config,
+                        context=Context(rewards, config), desc=FIGURE)
     return {"results": results}
 
 
@@ -286,19 +457,53 @@ def inquire_reward(results: pd.DataFrame) -> pd.DataFrame:
     return results[results["reward_index"] == 0]
 
 
+AXES = ("teacher", "reading", "candidates")
+"""Issue 30's columns (D-37), present when the config lists them."""
+
+
+def default_cells(results: pd.DataFrame) -> pd.DataFrame:
+    """The rows of D-32's setting: the optimal teacher, rrc's reading, rrc's subset (every row
+    when the table has none of :data:`AXES`)."""
+    keep = np.ones(len(results), dtype=bool)
+    for column, values in (("teacher", ["optimal"]), ("reading", ["sample", "none"]),
+                           ("candidates", ["subset"])):
+        if column in results:
+            inquire = results["method"].isin(list(INQUIRE_METHODS))
+            allowed = results[column].isin(values)
+            if column == "reading":  # INQUIRE's learner is drawn with its own reading
+                allowed = allowed.where(~inquire, results[column].isin(["pairwise", "none"]))
+            if column == "candidates":
+                allowed = allowed | inquire
+            keep &= allowed.to_numpy()
+    return results[keep]
+
+
 def plot(tables: dict[str, pd.DataFrame]) -> dict:
     from pipelines.plots.linear_domain import distance_curves
 
     results = tables["results"]
-    panels = {"INQUIRE's reward (seed 42)": curves(inquire_reward(results))}
-    if results["reward_index"].nunique() > 1:
-        panels[f"{results['reward_index'].nunique()} true rewards"] = curves(results)
+    default = default_cells(results)
+    panels = {"INQUIRE's reward (seed 42)": curves(inquire_reward(default))}
+    if default["reward_index"].nunique() > 1:
+        panels[f"{default['reward_index'].nunique()} true rewards"] = curves(default)
     fig, _ = distance_curves(panels, INQUIRE, INQUIRE_QUERIES)
-    return {FIGURE: fig}
+    figures = {FIGURE: fig}
+    if any(axis in results for axis in AXES):
+        from pipelines.linear_domain import comparison
+
+        figures.update(comparison.figures(results))
+    return figures
 
 
 def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
     results = tables["results"]
+    extra = []
+    if any(axis in results for axis in AXES):
+        from pipelines.linear_domain import comparison
+
+        extra = comparison.claims(results)
+    results = default_cells(results)
+    results = results[~results["method"].isin(list(INQUIRE_METHODS))]
     own = inquire_reward(results)
     return [
         Claim.check(FIGURE, "on INQUIRE's reward, all kinds (information gain) is at or below "
@@ -316,6 +521,7 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
         Claim.check(FIGURE, "all kinds by expected regret reduction reaches information gain's "
                     "performance at the last query, within 2 SE of the paired difference",
                     lambda: claim_regret_scorer(own)),
+        *extra,
     ]
 
 

@@ -154,7 +154,9 @@ def preference_gains(weights: np.ndarray, features: np.ndarray, beta: float) -> 
         one_plus = 1.0 + t
         own = (np.log(one_plus) + magnitude * t / one_plus).mean(axis=0, dtype=np.float64)
         mean = (np.where(difference >= 0, 1.0, t) / one_plus).mean(axis=0, dtype=np.float64)
-        gains[start:start + step] = _binary_entropy(np.log(mean) - np.log1p(-mean)) - own
+        with np.errstate(divide="ignore"):
+            pooled = _binary_entropy(np.log(mean) - np.log1p(-mean))
+        gains[start:start + step] = pooled - own
     return np.maximum(gains, 0.0)
 
 
@@ -334,8 +336,9 @@ class _Packed:
     def __init__(self, answers: Sequence[Likelihood]):
         # an answer of two rows, one selected, is a logistic term: its own fast path
         pairs = [a for a in answers if len(a.rows) == 2 and a.selected.sum() == 1]
+        n_features = answers[0].rows.shape[1]
         self.difference = np.array([a.beta * (a.rows[a.selected][0] - a.rows[~a.selected][0])
-                                    for a in pairs]).reshape(len(pairs), -1)
+                                    for a in pairs]).reshape(len(pairs), n_features)
         answers = [a for a in answers if not (len(a.rows) == 2 and a.selected.sum() == 1)]
         self.general = bool(answers)
         if not answers:
