@@ -24,7 +24,7 @@ def test_the_smoke_run_has_every_method_run_and_query(smoke):
     config, results = smoke
     runs = config.runs + (config.true_rewards - 1) * config.runs_per_other_reward
     assert len(results) == len(config.methods) * runs * (config.queries + 1)
-    assert set(results["method"]) == set(config.methods) == set(linear_domain.METHODS)
+    assert set(results["method"]) == set(config.methods) == set(linear_domain.RRC_METHODS)
     assert results["distance"].between(0.0, 1.0).all()
     assert results["performance"].between(0.0, 1.0).all()
     asked = results[results["query"] > 0]
@@ -50,9 +50,9 @@ def test_the_figure_has_a_panel_per_reward_set_and_a_line_per_method(smoke):
     first, mean_over_rewards = fig.axes
     labels = [line.get_label() for line in first.get_lines()]
     assert [label for label in labels if not label.startswith("INQUIRE")] == [
-        LABELS[method] for method in linear_domain.METHODS]
+        LABELS[method] for method in linear_domain.RRC_METHODS]
     assert {f"INQUIRE {name}" for name in linear_domain.INQUIRE} <= set(labels)
-    assert len(mean_over_rewards.get_lines()) == len(linear_domain.METHODS)
+    assert len(mean_over_rewards.get_lines()) == len(linear_domain.RRC_METHODS)
 
 
 def test_the_claims_are_checked_with_evidence(smoke):

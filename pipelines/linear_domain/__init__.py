@@ -432,8 +432,12 @@ def tasks_of(config: Config) -> list[dict]:
 
 def run(config: Config) -> dict[str, pd.DataFrame]:
     rewards = true_rewards(config.true_rewards)
-    results = run_tasks(learn, tasks_of(config), cfg=config,
-                        context=Context(rewards, config), desc=FIGURE)
+    tasks = tasks_of(config)
+    if any(task.keys() - {"method", "reward_index", "run"} for task in tasks):
+        # issue 30's comparison runs reward by reward, every cell of a reward together, so a
+        # run stopped early holds whole (reward, run) blocks (D-37)
+        tasks.sort(key=lambda task: (task["run"], task["reward_index"]))
+    results = run_tasks(learn, tasks, cfg=config, context=Context(rewards, config), desc=FIGURE)
     return {"results": results}
 
 

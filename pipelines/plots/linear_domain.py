@@ -16,7 +16,11 @@ from pipelines.plots.style import mean_and_band, new_figure
 
 LABELS = {"preferences": "preferences", "binary": "binary", "corrections": "corrections",
           "all_kinds": "all kinds (information gain)",
-          "all_kinds_regret": "all kinds (regret reduction)", "random_kind": "random kind"}
+          "all_kinds_regret": "all kinds (regret reduction)", "random_kind": "random kind",
+          "inquire_no_demos": "INQUIRE's learner, no-demos",
+          "inquire_preferences": "INQUIRE's learner, preferences",
+          "inquire_corrections": "INQUIRE's learner, corrections",
+          "inquire_binary": "INQUIRE's learner, binary"}
 INQUIRE_MARKERS = {"no-demos": "o", "preferences": "s", "corrections": "^", "binary": "v"}
 
 
