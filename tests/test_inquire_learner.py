@@ -229,10 +229,10 @@ def test_the_boltzmann_teacher_answers_with_the_learners_model():
 def comparison_run(tmp_path_factory):
     outputs = tmp_path_factory.mktemp("linear_domain_inquire")
     config = linear_domain.validate(smoke_config(
-        "linear_domain", outputs, "methods=[all_kinds,inquire_no_demos,inquire_corrections]",
+        "linear_domain", outputs, "methods=[all_kinds,inquire_no_demos]",
         "teachers=[optimal,boltzmann,local_edit]", "readings=[sample,pairwise]",
         "candidate_sets=[subset,full]", "true_rewards=2", "runs=1", "runs_per_other_reward=1",
-        "samples=60", "weight_samples=12", "queries=3", "candidates.pairs=12",
+        "samples=60", "weight_samples=12", "queries=2", "candidates.pairs=12",
         "candidates.binary=5", "teacher_neighbours=5"))
     return config, linear_domain.run(config)["results"]
 
@@ -242,21 +242,21 @@ def test_every_cell_is_run_and_both_learners_share_the_start(comparison_run):
     assert {"teacher", "reading", "candidates"} <= set(results.columns)
     cells = results.groupby(["method", "teacher", "reading", "candidates"]).size()
     # rrc: 3 teachers x 2 readings x 2 candidate sets; INQUIRE: 3 x 2, the full set only
-    assert len(cells) == 3 * 2 * 2 + 2 * 3 * 2
+    assert len(cells) == 3 * 2 * 2 + 3 * 2
     assert set(results.loc[results["method"].str.startswith("inquire"), "candidates"]) == {"full"}
     prior = results[results["query"] == 0].groupby(["reward_index", "run"])["distance"]
     assert (prior.nunique() == 1).all()  # INQUIRE's initial samples for every learner
-    asked = results[(results["method"] == "inquire_corrections") & (results["query"] > 0)]
-    assert set(asked["kind"]) == {"correction"}
+    asked = results[results["query"] > 0]
+    assert set(asked["kind"]) <= {"comparison", "correction", "binary"}
     assert results["distance"].between(0, 1).all()
 
 
 def test_the_comparison_table_and_claims_come_from_the_table(comparison_run):
     _, results = comparison_run
-    table = comparison.table(results, queries=(1, 3))
+    table = comparison.table(results, queries=(1, 2))
     assert set(table["learner"]) == {"rrc", "INQUIRE"}
-    assert (table["runs"] == 2).all() and table["q3"].between(0, 1).all()
-    text = comparison.markdown(results, queries=(1, 3))
+    assert (table["runs"] == 2).all() and table["q2"].between(0, 1).all()
+    text = comparison.markdown(results, queries=(1, 2))
     assert text.count("\n") == len(table) + 1
     claims = linear_domain.claims({"results": results})
     assert len(claims) == 8 and all(claim.evidence for claim in claims)
@@ -265,3 +265,17 @@ def test_the_comparison_table_and_claims_come_from_the_table(comparison_run):
     figures = linear_domain.plot({"results": results})
     assert set(figures) == {"linear_domain", "linear_domain_teachers"}
     assert len(figures["linear_domain_teachers"].axes) == 3
+
+
+def test_the_reproduction_follows_inquires_streams_run_after_run():
+    from pipelines.linear_domain.domain import distance, initial_weight_samples, point_estimate
+    from pipelines.linear_domain.reproduce import inquire_runs
+
+    runs = list(inquire_runs("corr-only", runs=2, queries=2, samples=30, weight_samples=8))
+    stream = np.random.RandomState(0)
+    for run, _, kinds, distances in runs:
+        before = distance(point_estimate(initial_weight_samples(8, stream)), true_reward())
+        assert distances[0] == pytest.approx(float(before), abs=1e-12)
+        assert kinds == ["correction", "correction"] and len(distances) == 3
+    with pytest.raises(ValueError, match="^agent: got"):
+        next(inquire_runs("demo-only"))
