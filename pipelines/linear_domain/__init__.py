@@ -55,13 +55,14 @@ from dataclasses import dataclass
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import AfterValidator, Field
+from pydantic import AfterValidator, Field, model_validator
 
 import rrc
 from pipelines.framework import (
     Base,
     Beta,
     Claim,
+    ConfigError,
     Resources,
     Schema,
     at_most,
@@ -72,7 +73,7 @@ from pipelines.framework import (
     validator,
     verdict,
 )
-from pipelines.linear_domain import lds
+from pipelines.linear_domain import inquire_learner, lds
 from pipelines.linear_domain.domain import (
     BINARY_QUANTILE,
     LinearSample,
@@ -84,6 +85,13 @@ from pipelines.linear_domain.domain import (
     sample_trajectories,
     true_rewards,
 )
+from pipelines.linear_domain.teachers import (
+    PAIRWISE_KIND,
+    READINGS,
+    TEACHERS,
+    BetterThanShown,
+    make_teacher,
+)
 from rrc.answers import Ordinal, SetValued
 from rrc.stats import NOISE_STDERRS, paired_difference
 
@@ -94,7 +102,20 @@ GROUP = "beyond"
 KNOWN_FAILURES = ("all kinds by expected regret reduction reaches",)  # D-32
 SINGLE = {"preferences": "comparison", "binary": "binary", "corrections": "correction"}
 KINDS = tuple(SINGLE.values())
-METHODS = (*SINGLE, "all_kinds", "all_kinds_regret", "random_kind")
+RRC_METHODS = (*SINGLE, "all_kinds", "all_kinds_regret", "random_kind")
+INQUIRE_METHODS = {  # INQUIRE's learner (inquire_learner.py): its agents and their modalities
+    "inquire_no_demos": inquire_learner.MODALITIES,
+    "inquire_preferences": ("comparison",),
+    "inquire_corrections": ("correction",),
+    "inquire_binary": ("binary",),
+}
+METHODS = (*RRC_METHODS, *INQUIRE_METHODS)
+CANDIDATE_SETS = ("subset", "full")
+"""rrc's candidates: ``subset`` (``candidates.pairs``, ``candidates.binary``, one correction) or
+``full``, INQUIRE's (every pair, every binary label, a correction of every trajectory). INQUIRE's
+learner always scores the full set."""
+CHUNK = 40
+"""Queries per batch of the full set's binary and correction candidates (bounds the memory)."""
 INQUIRE_RUNS = 10
 """INQUIRE's ``--runs``: run ``r`` of true reward ``t`` takes its weight block ``t * 10 + r``."""
 
@@ -136,8 +157,27 @@ class Config(Base):
     candidates: Candidates
     methods: Annotated[list[Literal[METHODS]], Field(min_length=1), AfterValidator(distinct)]
     teacher_max_batches: int = Field(ge=1)
+    # issue 30's axes (D-37); each given as a list adds its column to the table, None leaves
+    # the table as it was: the optimal teacher, rrc's reading, rrc's subset of candidates
+    teachers: Annotated[list[Literal[TEACHERS]], Field(min_length=1),
+                        AfterValidator(distinct)] | None = None
+    readings: Annotated[list[Literal[READINGS]], Field(min_length=1),
+                        AfterValidator(distinct)] | None = None
+    candidate_sets: Annotated[list[Literal[CANDIDATE_SETS]], Field(min_length=1),
+                              AfterValidator(distinct)] | None = None
+    teacher_neighbours: int = Field(default=20, ge=1)  # local_edit's neighbourhood
 
-    sizes = at_most(("candidates.pairs", "samples"), ("candidates.binary", "samples"))
+    sizes = at_most(("candidates.pairs", "samples"), ("candidates.binary", "samples"),
+                    ("teacher_neighbours", "samples"))
+
+    @model_validator(mode="after")
+    def _domain_teachers(self):
+        """``linear_dynamical_system`` runs the optimal teacher only (its pools are drawn at
+        each query's state; issue 30's other teachers take one pool, docs/linear_domain.md)."""
+        if self.domain != "linear_combo" and self.teachers not in (None, ["optimal"]):
+            raise ConfigError(f"teachers: got {self.teachers}; allowed: [optimal] (or null) "
+                              f"in domain {self.domain}")
+        return self
 
 
 validate = validator(Config)
@@ -168,10 +208,11 @@ class Context:
     tasks: tuple = ()
 
 
-def inquire_streams(reward_index: int, run: int, config: Config):
+def inquire_streams(reward_index: int, run: int, config: Config, with_restarts: bool = False):
     """INQUIRE's draws for one run: its initial weight samples, and a generator of its query
     samples (the ``pref-only`` / ``corr-only`` agents' stream, which does not depend on the
-    answers)."""
+    answers); with ``with_restarts``, each sample with the restarts of its update
+    (``restart_weight_samples``)."""
     weights = np.random.RandomState(0)
     for _ in range(reward_index * INQUIRE_RUNS + run):
         initial_weight_samples(config.weight_samples, weights)
@@ -184,89 +225,159 @@ def inquire_streams(reward_index: int, run: int, config: Config):
             restart_weight_samples(config.weight_samples, agent)
         while True:
             sample = sample_trajectories(config.samples, agent)
-            restart_weight_samples(config.weight_samples, agent)
-            yield sample
+            restarts = restart_weight_samples(config.weight_samples, agent)
+            yield (sample, restarts) if with_restarts else sample
 
     return initial, query_samples()
 
 
 @dataclass(frozen=True, eq=False)
+class Draw:
+    """One query's draws in its domain: ``sample``, the sample's features ``[trajectory,
+    feature]``; ``teacher``, the teacher of that sample; ``plans(rewards)``, the features of the
+    optimal trajectories of ``rewards[particle, feature]``; ``restarts``, INQUIRE's restarts of
+    the update after this query ``[sample, feature]``; ``fresh(generator)``, a fresh sample's
+    features where this query was (a binary answer's comparison set in INQUIRE's learner)."""
+
+    sample: np.ndarray
+    teacher: object
+    plans: object
+    restarts: np.ndarray
+    fresh: object
+
+
+@dataclass(frozen=True, eq=False)
 class Protocol:
-    """One run's draws in its domain: the initial weight samples; the query samples, each as
-    ``(features, teacher, plans)`` (the sample's features, the teacher of that sample, and the
-    features of the optimal trajectories of rewards ``[particle, feature]``); the performance
-    of an estimate."""
+    """One run's draws in its domain: the initial weight samples; the query draws, each a
+    :class:`Draw`; the performance of an estimate."""
 
     initial: np.ndarray
     queries: object
     performance: object
 
 
-def protocol(reward_index: int, run: int, context: Context) -> Protocol:
-    """The draws of run ``run`` of true reward ``reward_index`` in ``config.domain``: INQUIRE's
-    (:func:`inquire_streams`; in ``linear_dynamical_system`` the query samples start at INQUIRE's
-    query states, :func:`pipelines.linear_domain.lds.agent_samples`)."""
-    config, truth = context.config, context.rewards[reward_index]
-    initial, samples = inquire_streams(reward_index, run, config)
+def _same(rewards: np.ndarray) -> np.ndarray:
+    """``linear_combo``'s plans: a reward's optimal trajectory is the reward (``phi = w``)."""
+    return rewards
+
+
+def protocol(task: dict, context: Context) -> Protocol:
+    """The draws of ``task``'s run (its true reward ``reward_index``, its ``run``, its
+    ``teacher``) in ``config.domain``: INQUIRE's (:func:`inquire_streams`; in
+    ``linear_dynamical_system`` the query samples start at INQUIRE's query states,
+    :func:`pipelines.linear_domain.lds.agent_samples`, and the teacher is the optimal one)."""
+    config, index, run = context.config, task["reward_index"], task["run"]
+    truth = context.rewards[index]
+    initial, samples = inquire_streams(index, run, config, with_restarts=True)
     if config.domain == "linear_combo":
-        teacher = LinearTeacher(truth, n_samples=config.samples,
-                                max_batches=config.teacher_max_batches)
-        return Protocol(initial, ((sample, teacher, lambda rewards: rewards) for sample in samples),
+        teacher = teacher_for(task, truth, config)
+
+        def fresh(generator):
+            return sample_trajectories(config.samples, generator)
+
+        return Protocol(initial, (Draw(sample, teacher, _same, restarts, fresh)
+                                  for sample, restarts in samples),
                         lambda estimate: performance(estimate, truth))
-    task = context.tasks[reward_index]  # INQUIRE's scripts: -I (the optimum's pool) = -N 1000
+    lds_task = context.tasks[index]  # INQUIRE's scripts: -I (the optimum's pool) = -N 1000
     teacher = lds.LDSTeacher(truth, n_samples=config.samples, n_optimal=config.samples,
                              max_batches=config.teacher_max_batches)
-    samples = lds.agent_samples(task, run, config.queries, config.samples, config.weight_samples,
-                                n_optimal=config.samples)
-    return Protocol(initial, ((sample.features, teacher.at(sample), sample.optimal_trajectories)
-                              for sample in samples),
-                    lambda estimate: lds.performance(estimate, task, config.samples))
+    samples = lds.agent_samples(lds_task, run, config.queries, config.samples,
+                                config.weight_samples, n_optimal=config.samples,
+                                with_restarts=True)
+
+    def draw(sample: lds.LDSSample, restarts: np.ndarray) -> Draw:
+        def fresh(generator):  # at the query's state, as the sample
+            return lds.sample_trajectories(config.samples, generator, sample.start_state)
+
+        return Draw(sample.features, teacher.at(sample), sample.optimal_trajectories, restarts,
+                    fresh)
+
+    return Protocol(initial, (draw(*pair) for pair in samples),
+                    lambda estimate: lds.performance(estimate, lds_task, config.samples))
 
 
-def candidates(kinds, sample: np.ndarray, config: Config) -> list[rrc.QueryBatch]:
-    """This query's candidates of ``kinds``, built from the fresh ``sample`` (D-32)."""
+def _chunks(choices: np.ndarray, kind: str, sample: np.ndarray, beta: float, model=None):
+    """Batches of at most :data:`CHUNK` queries of ``choices[query, choice]``."""
+    extra = {} if model is None else {"model": model}
+    return [rrc.QueryBatch(kind, choices[start:start + CHUNK], sample, beta, **extra)
+            for start in range(0, len(choices), CHUNK)]
+
+
+def _shown_first(shown: np.ndarray, n: int) -> np.ndarray:
+    """``choices[q] = [shown[q], the other trajectories in order]``."""
+    return np.array([[i, *np.delete(np.arange(n), i)] for i in shown])
+
+
+def candidates(kinds, sample: np.ndarray, config: Config, reading: str = "sample",
+               full: bool = False) -> list[rrc.QueryBatch]:
+    """This query's candidates of ``kinds``, built from the fresh ``sample`` (D-32): rrc's
+    subset, or with ``full`` INQUIRE's full set (every pair, every label, a correction of every
+    trajectory); a correction read by ``reading`` (D-37)."""
     beta, n = config.beta, len(sample)
     batches = []
     if "comparison" in kinds:
-        batches.append(rrc.QueryBatch.comparisons(sample, np.arange(config.candidates.pairs),
-                                                  beta=beta))
+        pairs = n if full else config.candidates.pairs
+        batches.append(rrc.QueryBatch.comparisons(sample, np.arange(pairs), beta=beta))
     if "binary" in kinds:
-        shown = np.arange(config.candidates.binary)
+        shown = np.arange(n if full else config.candidates.binary)
         if config.binary == "threshold":  # the rated trajectory, then the sample as references
             choices = np.column_stack([shown, np.broadcast_to(np.arange(n), (len(shown), n))])
-            batches.append(rrc.QueryBatch("binary", choices, sample, beta,
-                                          model=Ordinal([BINARY_QUANTILE])))
+            model, kind = Ordinal([BINARY_QUANTILE]), "binary"
         else:  # the shown trajectory, then the others
-            choices = np.array([[i, *np.delete(np.arange(n), i)] for i in shown])
-            batches.append(rrc.QueryBatch("set_valued", choices, sample, beta,
-                                          model=SetValued.first_or_rest(n)))
-    if "correction" in kinds:  # trajectories 1..n-1, the first of them (index 1) shown
-        batches.append(rrc.QueryBatch("correction", np.arange(1, n)[None], sample, beta))
+            choices, model, kind = _shown_first(shown, n), SetValued.first_or_rest(n), "set_valued"
+        batches += (_chunks(choices, kind, sample, beta, model) if full else
+                    [rrc.QueryBatch(kind, choices, sample, beta, model=model)])
+    if "correction" in kinds:
+        if reading == "pairwise":  # the shown trajectory first, then every possible answer
+            choices = _shown_first(np.arange(n) if full else np.array([1]), n)
+            batches += _chunks(choices, PAIRWISE_KIND, sample, beta, BetterThanShown())
+        elif full:  # Eq. 1 over the sample but the shown trajectory, for every shown one
+            others = np.array([np.delete(np.arange(n), i) for i in range(n)])
+            batches += _chunks(others, "correction", sample, beta)
+        else:  # trajectories 1..n-1, the first of them (index 1) shown
+            batches.append(rrc.QueryBatch("correction", np.arange(1, n)[None], sample, beta))
     return batches
 
 
-def answer(query: rrc.Feedback, sample: np.ndarray, teacher: LinearTeacher,
-           config: Config) -> rrc.Feedback | None:
+def shown_of(query: rrc.Feedback, n: int, full: bool) -> int:
+    """The trajectory a correction query shows: the first choice, or under rrc's reading over
+    the full set the one trajectory it leaves out."""
+    if query.kind == "correction" and full:
+        return int(np.setdiff1d(np.arange(n), query.shown)[0])
+    return int(query.shown[0])
+
+
+def answer(query: rrc.Feedback, sample: np.ndarray, teacher,
+           config: Config, full: bool = False) -> rrc.Feedback | None:
     """The teacher's answer to ``query`` as the learner reads it (None: no correction given)."""
-    env, shown = LinearSample(sample), sample[query.shown[0]]
+    env = LinearSample(sample)
+    index = shown_of(query, len(sample), full)
+    shown = sample[index]
     if query.kind == "comparison":
         return query.answered(teacher.preference(query.choice_features))
     if query.kind == "binary":
         return query.answered(int(teacher.binary(shown)))
     if query.kind == "set_valued":
         return query.answered(0 if teacher.binary(shown) else 1)
-    try:
-        corrected = teacher.correction(shown)
-    except RuntimeError:  # the pool search's bound (teacher_max_batches): no answer, D-32
-        corrected = None
+    corrected = correct(teacher, shown)
     if corrected is None:
         return None
-    others = np.delete(sample, query.shown[0], axis=0)
+    if query.kind == PAIRWISE_KIND:  # INQUIRE's reading: better than the shown one
+        return rrc.Feedback.improvement(env, corrected, shown, beta=config.beta)
+    others = np.delete(sample, index, axis=0)
     return rrc.Feedback.composed(env, corrected, list(others), beta=config.beta)
 
 
+def correct(teacher, shown: np.ndarray) -> np.ndarray | None:
+    """The teacher's correction of ``shown``, None when it gives none."""
+    try:
+        return teacher.correction(shown)
+    except RuntimeError:  # the pool search's bound (teacher_max_batches): no answer, D-32
+        return None
+
+
 def scorer_for(method: str, belief: rrc.ParticleBelief, rng: np.random.Generator,
-               plans=lambda rewards: rewards):
+               plans=_same):
     if method == "all_kinds_regret":  # the robot's plans: each particle's optimal trajectory
         return rrc.ExpectedRegretReduction(plans(belief.particles))
     if method == "random_kind":
@@ -274,52 +385,147 @@ def scorer_for(method: str, belief: rrc.ParticleBelief, rng: np.random.Generator
     return rrc.InformationGain()
 
 
+def teacher_for(task: dict, truth: np.ndarray, config: Config):
+    """The task's teacher (D-37): the domain's optimal one, or one of issue 30's, with its own
+    generator (the same for every learner of a run)."""
+    optimal = LinearTeacher(truth, n_samples=config.samples,
+                            max_batches=config.teacher_max_batches)
+    name = task.get("teacher", "optimal")
+    rng = np.random.default_rng([config.seed, task["reward_index"], task["run"],
+                                 TEACHERS.index(name)])
+    return make_teacher(name, truth, optimal, optimal.binary_pool, beta=config.beta, rng=rng,
+                        neighbours=config.teacher_neighbours)
+
+
 def learn(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFrame:
     """One run of one method: ``queries`` queries, the distance after each."""
+    if task["method"] in INQUIRE_METHODS:
+        return learn_inquire(task, rng, context)
     config, method = context.config, task["method"]
     truth = context.rewards[task["reward_index"]]
-    draws = protocol(task["reward_index"], task["run"], context)
+    reading, full = task.get("reading", "sample"), task.get("candidates", "subset") == "full"
+    draws = protocol(task, context)
     belief = rrc.ParticleBelief(draws.initial, np.zeros(len(draws.initial)), rng)
     kinds = (SINGLE[method],) if method in SINGLE else KINDS
-    rows = [_row(0, "none", True, belief, truth, draws.performance)]
+    rows = [_row(0, "none", True, belief.mean(), truth, draws.performance)]
     cpu, wall = time.process_time(), time.perf_counter()
     for query_number in range(1, config.queries + 1):
-        sample, teacher, plans = next(draws.queries)
-        scorer = scorer_for(method, belief, rng, plans)
-        query = rrc.best_query(candidates(kinds, sample, config), belief, scorer).query
-        feedback = answer(query, sample, teacher, config)
+        draw = next(draws.queries)
+        scorer = scorer_for(method, belief, rng, draw.plans)
+        query = rrc.best_query(candidates(kinds, draw.sample, config, reading, full), belief,
+                               scorer).query
+        feedback = answer(query, draw.sample, draw.teacher, config, full)
         if feedback is not None:
             # one stream for the run, as INQUIRE draws from one: the belief's moves and the
             # random kind's picks share the task's generator (D-32)
             belief = belief.update(feedback, rng=rng)
-        kind = "binary" if query.kind == "set_valued" else query.kind
-        rows.append(_row(query_number, kind, feedback is not None, belief, truth,
+        kind = {"set_valued": "binary", PAIRWISE_KIND: "correction"}.get(query.kind, query.kind)
+        rows.append(_row(query_number, kind, feedback is not None, belief.mean(), truth,
                          draws.performance))
+    return _timed(rows, cpu, wall)
+
+
+def learn_inquire(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFrame:
+    """One run of INQUIRE's learner (D-37): its selection over the full sets, its update.
+
+    The query samples and the restarts are INQUIRE's stream (:func:`protocol`, the same
+    samples as rrc's methods); a binary answer's fresh comparison set, which INQUIRE draws from
+    the same stream, comes from the task's own generator (at the answer's query state), so the
+    samples stay paired with rrc's."""
+    config = context.config
+    truth = context.rewards[task["reward_index"]]
+    draws = protocol(task, context)
+    reading = task.get("reading", "pairwise")  # INQUIRE's own reading unless told
+    learner = inquire_learner.InquireLearner(draws.initial, config.beta,
+                                             INQUIRE_METHODS[task["method"]],
+                                             reading="pairwise" if reading == "none" else reading)
+    fresh_rng = np.random.RandomState(int(rng.integers(2**32)))
+    rows = [_row(0, "none", True, learner.estimate(), truth, draws.performance)]
+    cpu, wall = time.process_time(), time.perf_counter()
+    for query_number in range(1, config.queries + 1):
+        draw = next(draws.queries)
+        sample, teacher = draw.sample, draw.teacher
+        query = learner.query(sample)
+        answered = True
+        if query.modality == "comparison":
+            pair = sample[list(query.shown)]
+            best = teacher.preference(pair)
+            learner.record_preference(pair[best], pair[1 - best])
+        elif query.modality == "binary":
+            shown = sample[query.shown[0]]
+            learner.record_binary(shown, teacher.binary(shown), fresh=draw.fresh)
+        else:
+            shown = sample[query.shown[0]]
+            corrected = correct(teacher, shown)
+            answered = corrected is not None
+            if answered:
+                learner.record_correction(corrected, shown, sample)
+        learner.update(fresh_rng, starts=draw.restarts)
+        rows.append(_row(query_number, query.modality, answered, learner.estimate(), truth,
+                         draws.performance))
+    return _timed(rows, cpu, wall)
+
+
+def _timed(rows: list[dict], cpu: float, wall: float) -> pd.DataFrame:
     frame = pd.DataFrame(rows)
     frame["cpu_s"] = time.process_time() - cpu
     frame["wall_s"] = time.perf_counter() - wall
     return frame
 
 
-def _row(query: int, kind: str, answered: bool, belief, truth: np.ndarray, score) -> dict:
-    estimate = belief.mean()
+def _row(query: int, kind: str, answered: bool, estimate: np.ndarray, truth: np.ndarray,
+         score) -> dict:
     return {"query": query, "kind": kind, "answered": answered,
             "distance": float(distance(estimate, truth)),
             "performance": float(score(estimate))}
 
 
+def tasks_of(config: Config) -> list[dict]:
+    """Every task: method x teacher x reading x candidates x reward x run. An axis given in the
+    config (``teachers``, ``readings``, ``candidate_sets``) is a key of the task, hence a column;
+    a method that asks no correction has no reading (``none``), INQUIRE's learner always scores
+    the full set."""
+    axes = {"teacher": config.teachers, "reading": config.readings,
+            "candidates": config.candidate_sets}
+    tasks = []
+    for method in config.methods:
+        corrections = method in ("corrections", "all_kinds", "all_kinds_regret", "random_kind",
+                                 "inquire_no_demos", "inquire_corrections")
+        values = {
+            "teacher": config.teachers or [None],
+            "reading": (config.readings or [None]) if corrections else (
+                ["none"] if config.readings else [None]),
+            "candidates": (["full"] if config.candidate_sets else [None])
+            if method in INQUIRE_METHODS else (config.candidate_sets or [None]),
+        }
+        for teacher in values["teacher"]:
+            for reading in values["reading"]:
+                for chosen in values["candidates"]:
+                    for index in range(config.true_rewards):
+                        runs = config.runs if index == 0 else config.runs_per_other_reward
+                        for run_index in range(runs):
+                            task = {"method": method, "reward_index": index, "run": run_index}
+                            for key, value in (("teacher", teacher), ("reading", reading),
+                                               ("candidates", chosen)):
+                                if axes[key] is not None:
+                                    task[key] = value
+                            tasks.append(task)
+    return tasks
+
+
 def run(config: Config) -> dict[str, pd.DataFrame]:
-    tasks = ()
+    lds_tasks = ()
     if config.domain == "linear_combo":
         rewards = true_rewards(config.true_rewards)
     else:  # INQUIRE's tasks: 10 runs x `queries` query states each, then 10 test states
-        tasks = tuple(lds.draw_tasks(config.true_rewards, INQUIRE_RUNS * config.queries))
-        rewards = np.array([t.reward for t in tasks])
-    runs = [{"method": method, "reward_index": index, "run": run_index}
-             for method in config.methods
-             for index in range(config.true_rewards)
-             for run_index in range(config.runs if index == 0 else config.runs_per_other_reward)]
-    results = run_tasks(learn, runs, cfg=config, context=Context(rewards, config, tasks),
+        lds_tasks = tuple(lds.draw_tasks(config.true_rewards, INQUIRE_RUNS * config.queries))
+        rewards = np.array([t.reward for t in lds_tasks])
+    tasks = tasks_of(config)
+    if any(task.keys() - {"method", "reward_index", "run"} for task in tasks):
+        # issue 30's comparison runs reward by reward, every cell of a reward together, so a
+        # run stopped early holds whole (reward, run) blocks (D-37)
+        tasks.sort(key=lambda task: (task["run"], task["reward_index"]))
+    results = run_tasks(learn, tasks, cfg=config, context=Context(rewards, config, lds_tasks),
                         desc=FIGURE)
     if config.domain != "linear_combo":  # linear_combo's table keeps its columns
         results.insert(0, "domain", config.domain)
@@ -346,20 +552,54 @@ def inquire_reward(results: pd.DataFrame) -> pd.DataFrame:
     return results[results["reward_index"] == 0]
 
 
+AXES = ("teacher", "reading", "candidates")
+"""Issue 30's columns (D-37), present when the config lists them."""
+
+
+def default_cells(results: pd.DataFrame) -> pd.DataFrame:
+    """The rows of D-32's setting: the optimal teacher, rrc's reading, rrc's subset (every row
+    when the table has none of :data:`AXES`)."""
+    keep = np.ones(len(results), dtype=bool)
+    for column, values in (("teacher", ["optimal"]), ("reading", ["sample", "none"]),
+                           ("candidates", ["subset"])):
+        if column in results:
+            inquire = results["method"].isin(list(INQUIRE_METHODS))
+            allowed = results[column].isin(values)
+            if column == "reading":  # INQUIRE's learner is drawn with its own reading
+                allowed = allowed.where(~inquire, results[column].isin(["pairwise", "none"]))
+            if column == "candidates":
+                allowed = allowed | inquire
+            keep &= allowed.to_numpy()
+    return results[keep]
+
+
 def plot(tables: dict[str, pd.DataFrame]) -> dict:
     from pipelines.plots.linear_domain import distance_curves
 
     results = tables["results"]
-    panels = {"INQUIRE's reward (seed 42)": curves(inquire_reward(results))}
-    if results["reward_index"].nunique() > 1:
-        panels[f"{results['reward_index'].nunique()} true rewards"] = curves(results)
+    default = default_cells(results)
+    panels = {"INQUIRE's reward (seed 42)": curves(inquire_reward(default))}
+    if default["reward_index"].nunique() > 1:
+        panels[f"{default['reward_index'].nunique()} true rewards"] = curves(default)
     reference = INQUIRE if domain_of(results) == "linear_combo" else {}  # its numbers' domain
     fig, _ = distance_curves(panels, reference, INQUIRE_QUERIES)
-    return {FIGURE: fig}
+    figures = {FIGURE: fig}
+    if any(axis in results for axis in AXES):
+        from pipelines.linear_domain import comparison
+
+        figures.update(comparison.figures(results))
+    return figures
 
 
 def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
     results = tables["results"]
+    extra = []
+    if any(axis in results for axis in AXES):
+        from pipelines.linear_domain import comparison
+
+        extra = comparison.claims(results)
+    results = default_cells(results)
+    results = results[~results["method"].isin(list(INQUIRE_METHODS))]
     own = inquire_reward(results)
     return [
         Claim.check(FIGURE, "on INQUIRE's reward, all kinds (information gain) is at or below "
@@ -377,6 +617,7 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
         Claim.check(FIGURE, "all kinds by expected regret reduction reaches information gain's "
                     "performance at the last query, within 2 SE of the paired difference",
                     lambda: claim_regret_scorer(own)),
+        *extra,
     ]
 
 
