@@ -37,8 +37,10 @@ a uniform query of it).
 Domains (``domain``): ``linear_combo`` (above) or INQUIRE's ``linear_dynamical_system``
 (:mod:`pipelines.linear_domain.lds`: 8 features of a 4-dimensional linear system's states and
 controls; each query's sample starts at INQUIRE's query state of that query, the teacher's pools
-at the same state; the same methods, candidates and readings). INQUIRE's numbers (the figure's
-points, the goal) are for ``linear_combo`` only.
+at the same state; the same methods, INQUIRE's learner among them, candidates and readings, with
+the optimal teacher only: other ``teachers`` are refused). INQUIRE's numbers (the figure's
+points, the goal) are for ``linear_combo`` only. Both learners read a run's draws from
+:func:`protocol`.
 
 Table ``results``: one row per (method, true reward, run, query), query 0 the prior:
 ``method``, ``reward_index`` (0 is INQUIRE's reward), ``run``, ``query``, ``kind`` (asked, ``none``
