@@ -209,3 +209,68 @@ def test_the_pipeline_runs_in_this_domain_on_the_smoke_preset(tmp_path):
     goal = next(c for c in linear_domain.claims({"results": results}) if "goal" in c.claim)
     assert not goal.passed and "linear_combo" in goal.evidence
     assert linear_domain.plot({"results": results})
+
+
+def test_the_restarts_are_the_agents_next_draws_and_leave_its_samples_unchanged(task):
+    plain = lds.agent_samples(task, 1, 2, 30, 10, n_optimal=30)
+    paired = lds.agent_samples(task, 1, 2, 30, 10, n_optimal=30, with_restarts=True)
+    for _ in range(3):
+        sample, restarts = next(paired)
+        np.testing.assert_array_equal(sample.features, next(plain).features)
+        assert restarts.shape == (10, N_FEATURES)
+        np.testing.assert_allclose(np.linalg.norm(restarts, axis=1), 1.0, atol=1e-12)
+    first, second = (next(lds.agent_samples(task, 0, 2, 30, 10, with_restarts=True))[1]
+                     for _ in range(2))
+    np.testing.assert_array_equal(first, second)
+
+
+def test_inquires_learner_and_both_readings_run_in_this_domain(tmp_path):
+    config = linear_domain.validate(smoke_config(
+        "linear_domain", tmp_path, "domain=linear_dynamical_system", "queries=3",
+        "methods=[all_kinds,inquire_no_demos,inquire_binary]", "readings=[sample,pairwise]"))
+    results = linear_domain.run(config)["results"]
+    runs = config.runs + (config.true_rewards - 1) * config.runs_per_other_reward
+    cells = results.groupby(["method", "reading"]).size()
+    assert cells.to_dict() == {cell: runs * (config.queries + 1) for cell in [
+        ("all_kinds", "pairwise"), ("all_kinds", "sample"), ("inquire_binary", "none"),
+        ("inquire_no_demos", "pairwise"), ("inquire_no_demos", "sample")]}
+    asked = results[(results["method"] == "inquire_binary") & (results["query"] > 0)]
+    assert set(asked["kind"]) == {"binary"} and asked["answered"].all()
+    assert results["performance"].between(0, 1).all()
+    # both learners start from the same weight samples: one estimate at query 0 per run
+    start = results[results["query"] == 0]
+    spread = start.groupby(["reward_index", "run"])["distance"].agg(np.ptp)
+    assert (spread < 1e-9).all()
+
+
+def test_a_binary_answer_redraws_its_set_with_its_own_sampler():
+    from pipelines.linear_domain.inquire_learner import InquireLearner
+
+    rng = np.random.RandomState(0)
+    features = rng.uniform(size=(20, N_FEATURES))
+    calls = []
+
+    def own(generator):
+        calls.append(generator)
+        return features
+
+    learner = InquireLearner(rng.normal(size=(5, N_FEATURES)), 5.0, ["binary"])
+    learner.record_binary(features[0], True, fresh=own)
+    learner.update(rng)  # no update-wide sampler needed: the answer has its own
+    learner.update(rng, fresh=lambda generator: pytest.fail("the answer's own sampler wins"))
+    assert calls == [rng, rng]
+
+
+@pytest.mark.parametrize("teachers", ["[optimal,boltzmann]", "[local_edit]"])
+def test_teachers_but_the_optimal_one_are_refused_in_one_line(tmp_path, teachers):
+    from pipelines.framework import ConfigError
+
+    with pytest.raises(ConfigError) as error:
+        linear_domain.validate(smoke_config("linear_domain", tmp_path,
+                                            "domain=linear_dynamical_system",
+                                            f"teachers={teachers}"))
+    message = str(error.value)
+    assert message.startswith("teachers: got") and "; allowed: [optimal]" in message
+    assert "\n" not in message
+    assert linear_domain.validate(smoke_config("linear_domain", tmp_path,
+                                               f"teachers={teachers}")).teachers

@@ -591,12 +591,14 @@ class LDSTeacher(LinearTeacher):
 
 
 def agent_samples(task: LDSTask, run: int, n_queries: int, n_samples: int,
-                  n_weight_samples: int, n_optimal: int = N_OPTIMAL) -> Iterator[LDSSample]:
+                  n_weight_samples: int, n_optimal: int = N_OPTIMAL,
+                  with_restarts: bool = False) -> Iterator[LDSSample]:
     """The query samples of run ``run``: INQUIRE's ``pref-only`` / ``corr-only`` agent's stream.
 
     One ``RandomState(0)`` per task (``Inquire.reset``), the runs in sequence; per query, the
     sample of ``n_samples`` trajectories from that query's state (``query_states[run * n_queries
-    + query]``), then the ``n_weight_samples`` restarts of its update (drawn and dropped here).
+    + query]``), then the ``n_weight_samples`` restarts of its update (dropped, or with
+    ``with_restarts`` yielded beside the sample: ``(sample, restarts[sample, feature])``).
     """
     agent = np.random.RandomState(0)
     for _ in range(run * n_queries):
@@ -608,6 +610,6 @@ def agent_samples(task: LDSTask, run: int, n_queries: int, n_samples: int,
             raise ValueError(f"run: got {run} with {n_queries} queries; allowed: runs whose "
                              f"queries fit the task's {len(task.query_states)} query states")
         sample = LDSSample(task.query_states[index], sample_controls(n_samples, agent), n_optimal)
-        restart_weight_samples(n_weight_samples, agent, N_FEATURES)
+        restarts = restart_weight_samples(n_weight_samples, agent, N_FEATURES)
         index += 1
-        yield sample
+        yield (sample, restarts) if with_restarts else sample
