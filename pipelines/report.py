@@ -25,9 +25,9 @@ import sys
 import time
 from pathlib import Path
 
-from pipelines._pass_rates import pass_rates
 from pipelines.framework import lazy, read_csv, write_text_atomic
 from pipelines.framework.files import refused_writes_exit
+from pipelines.framework.pass_rates import pass_rates
 from pipelines.framework.registry import owner, report_order
 from rrc.io import atomic_path
 

@@ -13,7 +13,7 @@ error of its threshold at some variant (:func:`margin`, :func:`is_near`) sits on
 and three seeds say little about it. Such a claim is rerun at seeds 0-9 (``make robustness``'s
 sweeps whose folder ends in ``-seeds10``), and its pass rate is the one over those runs; a claim
 that holds at fewer than half of the runs it is rated on is said not to hold
-(:func:`pipelines._pass_rates.pass_rates`, the rule's module, which the report reads too).
+(:func:`pipelines.framework.pass_rates.pass_rates`, the rule's module, which the report reads too).
 """
 
 from __future__ import annotations
@@ -27,7 +27,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from pipelines._pass_rates import (  # noqa: F401 - the rule's public names, here too
+from pipelines.aggregate import job_folders, job_overrides
+from pipelines.framework import read_csv, write_csv_atomic
+from pipelines.framework.files import refused_writes_exit
+from pipelines.framework.outputs import PIPELINE_FILE, collect_claims
+from pipelines.framework.pass_rates import (  # noqa: F401 - the rule's public names, here too
     HOLDS_SHARE,
     NEAR_STDERRS,
     WIDE_SWEEP,
@@ -37,10 +41,6 @@ from pipelines._pass_rates import (  # noqa: F401 - the rule's public names, her
     margin,
     pass_rates,
 )
-from pipelines.aggregate import job_folders, job_overrides
-from pipelines.framework import read_csv, write_csv_atomic
-from pipelines.framework.files import refused_writes_exit
-from pipelines.framework.outputs import PIPELINE_FILE, collect_claims
 from pipelines.report import build_report
 
 ROBUSTNESS_COLUMNS = ["figure", "claim", "variant", "passed", "evidence"]

@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 
 from pipelines import fig4_kinds, flightpref, linear_domain, report, robustness
-from pipelines._pass_rates import Margin, is_near, is_wide, margin, pass_rates
+from pipelines.framework.pass_rates import Margin, is_near, is_wide, margin, pass_rates
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 

@@ -36,6 +36,7 @@ The modules below these names are public too, for the commands around the figure
 :mod:`~pipelines.framework.outputs` (results, figures, claims.csv),
 :mod:`~pipelines.framework.overrides` (command lines composed before Hydra starts),
 :mod:`~pipelines.framework.workers` (joblib's workers die with their parent),
+:mod:`~pipelines.framework.pass_rates` (the claims' pass rates over seeds and settings),
 :mod:`~pipelines.framework.signals` (SIGTERM as Ctrl-C) and
 :mod:`~pipelines.framework.files` (atomic writes, refused writes as one line).
 

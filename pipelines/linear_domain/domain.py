@@ -97,14 +97,14 @@ BINARY_QUANTILE = 0.75
 RandomSource = np.random.RandomState | np.random.Generator
 
 
-def _check_rng(rng: RandomSource) -> RandomSource:
+def check_random_source(rng: RandomSource) -> RandomSource:
     if not isinstance(rng, np.random.RandomState | np.random.Generator):
         raise TypeError(f"rng: got {type(rng).__name__}; allowed: a numpy RandomState "
                         "(INQUIRE's numbers) or a numpy Generator")
     return rng
 
 
-def _check_vector(vector: np.ndarray, name: str, n_features: int | None = None) -> np.ndarray:
+def check_vector(vector: np.ndarray, name: str, n_features: int | None = None) -> np.ndarray:
     vector = np.asarray(vector, dtype=float)
     if vector.ndim < 1 or (n_features is not None and vector.shape[-1] != n_features):
         wanted = "(feature,)" if n_features is None else f"(..., {n_features})"
@@ -210,7 +210,7 @@ def sample_actions(n: int, rng: RandomSource, n_features: int = N_FEATURES) -> n
     ((5, 8), True)
     """
     n, n_features = check_count(n), check_count(n_features)
-    return _check_rng(rng).uniform(-1.0, 1.0, size=(n_features, n)).T
+    return check_random_source(rng).uniform(-1.0, 1.0, size=(n_features, n)).T
 
 
 def action_features(actions: np.ndarray) -> np.ndarray:
@@ -232,7 +232,7 @@ def action_features(actions: np.ndarray) -> np.ndarray:
     >>> action_features([[3.0, 4.0], [0.0, -2.0]]).tolist()
     [[0.6, 0.8], [0.0, -1.0]]
     """
-    return _unit_rows(_check_vector(actions, "actions"), "actions")
+    return _unit_rows(check_vector(actions, "actions"), "actions")
 
 
 def sample_trajectories(n: int, rng: RandomSource, n_features: int = N_FEATURES) -> np.ndarray:
@@ -289,7 +289,7 @@ def initial_weight_samples(n_samples: int, rng: RandomSource,
     ((100, 8), True)
     """
     n_samples, n_features = check_count(n_samples, 1), check_count(n_features)
-    draw = _check_rng(rng).normal(0, 1, (n_features, n_samples))
+    draw = check_random_source(rng).normal(0, 1, (n_features, n_samples))
     return (draw / np.linalg.norm(draw, axis=0)).T
 
 
@@ -317,7 +317,7 @@ def restart_weight_samples(n_samples: int, rng: RandomSource,
     True
     """
     n_samples, n_features = check_count(n_samples, 1), check_count(n_features)
-    draw = _check_rng(rng).normal(0, 1, (n_samples, n_features))
+    draw = check_random_source(rng).normal(0, 1, (n_samples, n_features))
     return draw / np.linalg.norm(draw, axis=1, keepdims=True)
 
 
@@ -345,7 +345,7 @@ def point_estimate(weights: np.ndarray) -> np.ndarray:
     >>> point_estimate([[1.0, 0.0], [0.0, 1.0]]).tolist()
     [0.5, 0.5]
     """
-    weights = _check_vector(weights, "weights")
+    weights = check_vector(weights, "weights")
     if weights.ndim != 2 or len(weights) == 0:
         raise ValueError(f"weights: got shape {weights.shape}; allowed: (sample, feature)")
     return weights.mean(axis=0)
@@ -374,8 +374,8 @@ def distance(estimate: np.ndarray, reward: np.ndarray) -> np.ndarray:
     >>> distance([[2.0, 0.0], [0.0, 1.0], [-1.0, 0.0]], [1.0, 0.0]).round(6).tolist()
     [0.0, 0.5, 1.0]
     """
-    reward = _check_vector(reward, "reward")
-    estimate = _check_vector(estimate, "estimate", reward.shape[-1])
+    reward = check_vector(reward, "reward")
+    estimate = check_vector(estimate, "estimate", reward.shape[-1])
     norms = np.linalg.norm(estimate, axis=-1) * np.linalg.norm(reward)
     if (norms == 0).any():
         raise ValueError("distance: got a zero vector; allowed: an estimate and a reward "
@@ -410,8 +410,8 @@ def performance(estimate: np.ndarray, reward: np.ndarray) -> np.ndarray:
     >>> performance([[1.0, 0.0], [0.0, 1.0], [-0.5, 0.0]], [1.0, 0.0]).tolist()
     [1.0, 0.5, 0.25]
     """
-    reward = _check_vector(reward, "reward")
-    estimate = _check_vector(estimate, "estimate", reward.shape[-1])
+    reward = check_vector(reward, "reward")
+    estimate = check_vector(estimate, "estimate", reward.shape[-1])
     best, worst = np.dot(reward, reward), np.dot(reward, -reward)
     if best == worst:
         raise ValueError("performance: got a zero reward; allowed: a reward with a direction")
@@ -459,7 +459,7 @@ class LinearSample:
     """
 
     def __init__(self, features: np.ndarray):
-        features = _check_vector(features, "features")
+        features = check_vector(features, "features")
         if features.ndim != 2 or len(features) == 0:
             raise ValueError(f"features: got shape {features.shape}; "
                              "allowed: (trajectory, feature) with at least one trajectory")
@@ -487,7 +487,7 @@ class LinearSample:
 
     def trajectory_features(self, trajectory: np.ndarray) -> np.ndarray:
         """phi(xi): a trajectory is its feature vector, shape (feature,)."""
-        trajectory = _check_vector(trajectory, "trajectory", self.n_features)
+        trajectory = check_vector(trajectory, "trajectory", self.n_features)
         if trajectory.ndim != 1:
             raise ValueError(f"trajectory: got shape {trajectory.shape}; "
                              f"allowed: ({self.n_features},)")
@@ -567,7 +567,7 @@ class LinearTeacher:
     def __init__(self, reward: np.ndarray, n_samples: int = N_SAMPLES,
                  quantile: float = BINARY_QUANTILE, seed: int = TEACHER_SEED,
                  max_batches: int = 100_000):
-        self.reward = np.array(_check_vector(reward, "reward"))  # a copy: it is made read-only
+        self.reward = np.array(check_vector(reward, "reward"))  # a copy: it is made read-only
         if self.reward.ndim != 1 or not self.reward.any():
             raise ValueError(f"reward: got shape {self.reward.shape}; allowed: a non-zero "
                              "vector (feature,)")
@@ -584,7 +584,7 @@ class LinearTeacher:
         return self.reward.shape[0]
 
     def _shown(self, trajectories: np.ndarray, name: str) -> np.ndarray:
-        return _check_vector(trajectories, name, self.n_features)
+        return check_vector(trajectories, name, self.n_features)
 
     def rewards(self, features: np.ndarray) -> np.ndarray:
         """``w* . phi`` of trajectories ``features[..., feature]``: shape (...)."""

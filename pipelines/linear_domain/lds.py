@@ -70,8 +70,8 @@ from pipelines.linear_domain.domain import (
     LinearSample,
     LinearTeacher,
     RandomSource,
-    _check_rng,
-    _check_vector,
+    check_random_source,
+    check_vector,
     distance,
     initial_weight_samples,
     restart_weight_samples,
@@ -191,7 +191,7 @@ def true_rewards(n_tasks: int = 1, n_query_states: int = PROTOCOL_QUERY_STATES,
 # -- trajectories --
 
 def _check_state(state: np.ndarray) -> np.ndarray:
-    state = _check_vector(state, "state", STATE_SIZE)
+    state = check_vector(state, "state", STATE_SIZE)
     if state.ndim != 1:
         raise ValueError(f"state: got shape {state.shape}; allowed: ({STATE_SIZE},)")
     return state
@@ -219,7 +219,7 @@ def sample_controls(n: int, rng: RandomSource, n_controls: int = N_CONTROLS) -> 
     ((3, 15, 4), True)
     """
     n, n_controls = check_count(n), check_count(n_controls, name="n_controls")
-    draw = _check_rng(rng).uniform(-1.0, 1.0, size=(STATE_SIZE, n, n_controls))
+    draw = check_random_source(rng).uniform(-1.0, 1.0, size=(STATE_SIZE, n, n_controls))
     return draw.transpose(1, 2, 0)
 
 
@@ -239,7 +239,7 @@ def rollout(start_state: np.ndarray, controls: np.ndarray) -> tuple[np.ndarray, 
     states, actions : ndarray, shape (trajectory, step, coordinate)
     """
     start = _check_state(start_state)
-    controls = _check_vector(controls, "controls", STATE_SIZE)
+    controls = check_vector(controls, "controls", STATE_SIZE)
     if controls.ndim != 3:
         raise ValueError(f"controls: got shape {controls.shape}; "
                          f"allowed: (trajectory, control, {STATE_SIZE})")
@@ -306,8 +306,8 @@ def dtw_distance(paths: np.ndarray, reference: np.ndarray) -> np.ndarray:
     >>> dtw_distance(np.stack([line, line + 1]), line).tolist()
     [0.0, 0.25]
     """
-    paths = _check_vector(paths, "paths")
-    reference = _check_vector(reference, "reference", paths.shape[-1])
+    paths = check_vector(paths, "paths")
+    reference = check_vector(reference, "reference", paths.shape[-1])
     if paths.ndim != 3 or reference.ndim != 2:
         raise ValueError(f"paths, reference: got shapes {paths.shape}, {reference.shape}; "
                          "allowed: (path, step, dim), (step', dim)")
@@ -382,13 +382,13 @@ class LDSSample(LinearSample):
 
     def optimal_trajectory(self, reward: np.ndarray) -> np.ndarray:
         """INQUIRE's optimal trajectory for ``reward`` here: the best of the optimum pool."""
-        return self.optimal_trajectories(_check_vector(reward, "reward", N_FEATURES)[None])[0]
+        return self.optimal_trajectories(check_vector(reward, "reward", N_FEATURES)[None])[0]
 
     def optimal_trajectories(self, rewards: np.ndarray) -> np.ndarray:
         """The optimal trajectories' features for ``rewards[reward, feature]``: shape
         (reward, feature), each the first best of the optimum pool."""
         pool = optimal_pool(self.start_state, self.n_optimal)
-        rewards = _check_vector(rewards, "rewards", N_FEATURES)
+        rewards = check_vector(rewards, "rewards", N_FEATURES)
         return pool[np.argmax(rewards @ pool.T, axis=-1)]
 
 
@@ -451,7 +451,7 @@ def performance(estimate: np.ndarray, task: LDSTask, n_optimal: int = N_OPTIMAL)
     -------
     performance : ndarray, shape (...), in [0, 1]
     """
-    estimate = _check_vector(estimate, "estimate", N_FEATURES)
+    estimate = check_vector(estimate, "estimate", N_FEATURES)
     scores = []
     for state in task.test_states:
         pool = optimal_pool(state, n_optimal)

@@ -61,7 +61,7 @@ def margin(claim: str, evidence: str) -> Margin | None:
 
     Examples
     --------
-    >>> from pipelines._pass_rates import margin
+    >>> from pipelines.framework.pass_rates import margin
     >>> margin("x is below y beyond 2 SE", "paired difference -0.030 +/- 0.017 (SE, 5 runs)")
     Margin(estimate=-0.03, stderr=0.017, threshold=-0.034)
     >>> margin("x asks other kinds", "share of other kinds 19 of 200 queries (9.50%, asked >= 10%")
@@ -91,7 +91,7 @@ def is_near(found: Margin | None, width: float = NEAR_STDERRS) -> bool:
 
     Examples
     --------
-    >>> from pipelines._pass_rates import Margin, is_near
+    >>> from pipelines.framework.pass_rates import Margin, is_near
     >>> is_near(Margin(0.095, 0.02, 0.1)), is_near(Margin(0.2, 0.02, 0.1)), is_near(None)
     (True, False, False)
     """
@@ -121,7 +121,7 @@ def pass_rates(robustness: pd.DataFrame) -> pd.DataFrame:
     Examples
     --------
     >>> import pandas as pd
-    >>> from pipelines._pass_rates import pass_rates
+    >>> from pipelines.framework.pass_rates import pass_rates
     >>> rows = pd.DataFrame({"figure": "f", "claim": "c", "passed": [True, True, False],
     ...                      "variant": ["f-seed: seed=1", "f-seeds10: seed=0",
     ...                                  "f-seeds10: seed=4"],
