@@ -22,7 +22,7 @@ Examples
 True
 >>> spec = kind_spec("set_valued")
 >>> spec.constructor, spec.json, spec.form
-('one_of', ('grouped',), 'pick')
+('one_of', ('set_valued',), 'pick')
 """
 
 from __future__ import annotations

@@ -284,11 +284,20 @@ def test_the_scan_finds_a_restated_list():
     assert not restated_kinds(ast.parse('PAIR = ("comparison", "demonstration", "proxy")\n'))
 
 
+PEER_LISTS = {
+    "pipelines/linear_domain/inquire_learner.py":
+        "INQUIRE's no-demos modalities in INQUIRE's order (a peer's list, which its learner "
+        "reproduces; rrc's kinds of the same names are not read from it)",
+}
+"""Modules whose list of kind names is another project's, kept as that project has it."""
+
+
 def test_no_module_restates_a_list_of_kinds():
     """rrc/kinds.py holds the one list; the others derive from it (a list of two kinds, such
     as a method's, is the method's choice and stays)."""
     restated = {path.relative_to(SOURCES[0].parents[1]).as_posix(): found for path in SOURCES
-                if path.name != "kinds.py" or path.parent.name != "rrc"
+                if (path.name != "kinds.py" or path.parent.name != "rrc")
+                and path.relative_to(SOURCES[0].parents[1]).as_posix() not in PEER_LISTS
                 for found in [restated_kinds(ast.parse(path.read_text(encoding="utf-8")))]
                 if found}
     assert not restated, restated

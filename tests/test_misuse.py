@@ -107,7 +107,8 @@ def test_each_kind_takes_its_own_model_and_custom_takes_any():
         (0.2, 0.4, 0.6, 0.8))
     assert Feedback("custom", FEATURES[:3], answer=0, model=Shifted()).answer == 0
     assert Feedback("custom", FEATURES[:2], answer=0, model=Scale([0.5])).n_answers == 3
-    assert set(kinds.known_kinds()) == set(rrc.KINDS) == set(kinds.BUILT_IN_KINDS)
+    # the built-in kinds, and any a module registered (linear_domain's pairwise correction)
+    assert set(rrc.KINDS) == set(kinds.BUILT_IN_KINDS) <= set(kinds.known_kinds())
 
 
 # 2. only bools answer a binary ---------------------------------------------------------------

@@ -42,7 +42,8 @@ def test_a_glob_sweep_expands_to_every_option_of_its_group():
     assert len(configs) == len(options) >= 3
     assert "rrc.envs.gridworld.lava.make_lava" in targets
     assert "rrc.envs.gridworld.world.make_gridworlds" in targets
-    only_lava = job_configs(CONF_DIR, "fig6", ["-m", "env=glob(*,exclude=rgb*)", "seed=1,2"])
+    only_lava = job_configs(CONF_DIR, "fig6",
+                            ["-m", "env=glob(*,exclude=[rgb*,flights])", "seed=1,2"])
     assert [(cfg.env._target_, cfg.seed) for cfg in only_lava] == [
         ("rrc.envs.gridworld.lava.make_lava", 1), ("rrc.envs.gridworld.lava.make_lava", 2)]
 

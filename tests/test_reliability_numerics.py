@@ -129,6 +129,10 @@ def satisficing_problems(draw):
     offsets = draw(st.lists(st.floats(0.0, 1.0), min_size=n, max_size=n))
     values = centre + span * np.array(offsets)
     assume(values.max() > values.min())
+    # outside the band where the beta = +/-inf limit ties every option (rrc.choice.TIE_TOLERANCE):
+    # inside it epsilon_from_beta(v, -inf) spreads over the tied options by design, so an epsilon
+    # of max - min, reached only at -inf, does not come back from its beta
+    assume(values.max() - values.min() > 10 * TIE_TOLERANCE * np.abs(values).max())
     unit_beta = draw(st.one_of(st.floats(-40.0, 40.0), st.sampled_from([-np.inf, np.inf])))
     return values, unit_beta / (values.max() - values.min())
 

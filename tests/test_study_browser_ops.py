@@ -14,6 +14,7 @@ import zipfile
 import httpx
 import pandas as pd
 import pytest
+from study_browser_helpers import assert_accessible, no_horizontal_scroll
 from study_support import bearer
 from test_study_browser import browser, page, pytestmark, study  # noqa: F401 (fixtures)
 
@@ -46,6 +47,7 @@ def test_the_experimenter_makes_links_watches_progress_and_exports(tmp_path, pag
         page.goto(f"{server.url}/experimenter?token={server.experimenter}")
         page.wait_for_function("window.rrcDashboard && window.rrcDashboard.overview")
         assert page.url == f"{server.url}/experimenter"  # the token left the address bar
+        assert_accessible(page, "the dashboard before any answer")
         page.locator("#links-n").fill("2")
         page.get_by_role("button", name="Make links").click()
         page.wait_for_function("Object.keys(window.rrcDashboard.links).length === 2")
@@ -79,6 +81,10 @@ def test_the_experimenter_makes_links_watches_progress_and_exports(tmp_path, pag
         assert "complete" in _row_text(page, participant)
         assert "incomplete" not in _row_text(page, participant)
         assert page.locator("#across polyline").count() >= 2  # the mean, and each session
+        assert_accessible(page, "the dashboard with a completed session and its curves")
+        page.set_viewport_size({"width": 390, "height": 844})
+        assert no_horizontal_scroll(page), "the dashboard scrolls sideways at 390 px"
+        assert_accessible(page, "the dashboard at 390 px")
 
         with page.expect_download() as download:
             page.get_by_role("button", name="Export the study").click()

@@ -24,9 +24,9 @@ from pipelines.linear_domain.domain import (
     sample_trajectories,
     true_reward,
 )
-from pipelines.linear_domain.inquire_learner import InquireLearner
+from pipelines.linear_domain.inquire_learner import MODALITIES, InquireLearner
 
-AGENTS = {"no-demos": ("comparison", "correction", "binary"), "pref-only": ("comparison",),
+AGENTS = {"no-demos": MODALITIES, "pref-only": ("comparison",),
           "corr-only": ("correction",), "binary-only": ("binary",)}
 REPORTED = (1, 2, 5, 10, 15, 20)
 
