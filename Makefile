@@ -69,7 +69,7 @@ test-slurm: venv  ## run Figure 6's sweep on a local SLURM cluster (tests/test_s
 test-browser: venv  ## run the study's browser tests in Debian's Chromium (installs it when missing)
 	@command -v chromium >/dev/null || { apt-get update -qq && \
 	  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver; }
-	RRC_BROWSER_TEST=1 $(PY) -m pytest -q tests/test_study_browser.py tests/test_docs_browser.py
+	RRC_BROWSER_TEST=1 $(PY) -m pytest -q tests/test_study_browser.py tests/test_study_browser_ops.py tests/test_docs_browser.py
 
 # The figures, their make group, their steps and the claims they are known not to reproduce
 # (docs/DECISIONS.md) are each figure's own: its GROUP, STEPS and KNOWN_FAILURES, read by the

@@ -83,7 +83,11 @@ def test_the_experimenter_makes_links_watches_progress_and_exports(tmp_path, pag
         assert page.locator("#across polyline").count() >= 2  # the mean, and each session
         assert_accessible(page, "the dashboard with a completed session and its curves")
         page.set_viewport_size({"width": 390, "height": 844})
-        assert no_horizontal_scroll(page), "the dashboard scrolls sideways at 390 px"
+        wide = page.evaluate("""[...document.querySelectorAll('body *')].filter(
+            (node) => node.getBoundingClientRect().right > window.innerWidth + 0.5
+            && !node.closest('.table-scroll')).map((node) => node.tagName + '#' + node.id
+            + '.' + node.className + ' ' + Math.round(node.getBoundingClientRect().right))""")
+        assert no_horizontal_scroll(page), f"the dashboard scrolls sideways at 390 px: {wide}"
         assert_accessible(page, "the dashboard at 390 px")
 
         with page.expect_download() as download:

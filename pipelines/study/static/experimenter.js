@@ -53,7 +53,7 @@ async function call(method, path, body) {
 // Lines of [x, y] points (y may be null: left out) on one plot; `series` is [{points, colour, name}].
 function linePlot(series, { width = 220, height = 70, label = "", yName = "" } = {}) {
   const pad = 18;
-  const svg = svgNode("svg", { width, height, role: "img", "aria-label": label });
+  const svg = svgNode("svg", { width, height, viewBox: `0 0 ${width} ${height}`, role: "img", "aria-label": label });
   const all = series.flatMap((s) => s.points.filter((p) => p[1] !== null));
   if (all.length === 0) {
     svg.append(svgNode("text", { x: pad, y: height / 2 }, "no answer yet"));
