@@ -64,10 +64,14 @@ nav:
   - Concepts: concepts.md
   - "Tutorial: your own problem": tutorial.md
   - How-to:
+      - Ask for rankings, ratings and other answers: howto/ask-other-answers.md
+      - Generate candidates and ask in batches: howto/generate-candidates-and-batches.md
+      - Save and read feedback: howto/save-and-read-feedback.md
       - Add a feedback kind: howto/add-a-feedback-kind.md
       - Add a scorer: howto/add-a-scorer.md
       - Add an environment: howto/add-an-environment.md
       - Add a figure: howto/add-a-figure.md
+      - Add a study world: howto/study-world.md
   - Running the pipelines: running.md
   - Configuration: CONFIG.md
   - Running a study: study.md
@@ -90,22 +94,26 @@ nav:
       - rrc.reward_space: reference/rrc.reward_space.md
       - rrc.selection: reference/rrc.selection.md
       - rrc.selection.kernels: reference/rrc.selection.kernels.md
-      - rrc.selection.batch: reference/rrc.selection.batch.md
+      - rrc.selection.kernels.counts: reference/rrc.selection.kernels.counts.md
+      - rrc.selection.kernels.gains: reference/rrc.selection.kernels.gains.md
+      - rrc.selection.kernels.pair_gains: reference/rrc.selection.kernels.pair_gains.md
+      - rrc.selection.kernels.decisions: reference/rrc.selection.kernels.decisions.md
+      - rrc.selection.query_batch: reference/rrc.selection.query_batch.md
       - rrc.selection.scorers: reference/rrc.selection.scorers.md
       - rrc.selection.candidates: reference/rrc.selection.candidates.md
       - rrc.selection.generators: reference/rrc.selection.generators.md
       - rrc.selection.best: reference/rrc.selection.best.md
-      - rrc.selection.batch_selection: reference/rrc.selection.batch_selection.md
+      - rrc.selection.best_batch: reference/rrc.selection.best_batch.md
       - rrc.learning: reference/rrc.learning.md
       - rrc.meta: reference/rrc.meta.md
       - rrc.misspecification: reference/rrc.misspecification.md
       - rrc.metrics: reference/rrc.metrics.md
       - rrc.stats: reference/rrc.stats.md
       - rrc.io: reference/rrc.io.md
-      - rrc.envs.gridworld: reference/rrc.envs.gridworld.md
-      - rrc.envs.planning: reference/rrc.envs.planning.md
-      - rrc.envs.grid_feedback: reference/rrc.envs.grid_feedback.md
-      - rrc.envs.lava: reference/rrc.envs.lava.md
-      - rrc.envs.arm_kinematics: reference/rrc.envs.arm_kinematics.md
-      - rrc.envs.arm_features: reference/rrc.envs.arm_features.md
-      - rrc.envs.arm_planning: reference/rrc.envs.arm_planning.md
+      - rrc.envs.gridworld.world: reference/rrc.envs.gridworld.world.md
+      - rrc.envs.gridworld.planning: reference/rrc.envs.gridworld.planning.md
+      - rrc.envs.gridworld.feedback: reference/rrc.envs.gridworld.feedback.md
+      - rrc.envs.gridworld.lava: reference/rrc.envs.gridworld.lava.md
+      - rrc.envs.arm.kinematics: reference/rrc.envs.arm.kinematics.md
+      - rrc.envs.arm.features: reference/rrc.envs.arm.features.md
+      - rrc.envs.arm.planning: reference/rrc.envs.arm.planning.md

@@ -4,7 +4,7 @@
 on the ten start-goal pairs of one 25x25 world of Figure 3 (Xi with one noisy rollout per
 reward, as in Figure 4), each fast path against its reference in the same run:
 
-* planning: :func:`rrc.envs.planning.plan` on one pair against the per-reward loop of
+* planning: :func:`rrc.envs.gridworld.planning.plan` on one pair against the per-reward loop of
   ``bench_planning`` (timed on 500 evenly spaced rewards and scaled by N / 500: the loop is
   linear in N by construction; the two agree on those 500 rewards);
 * hard selection: :func:`pipelines.fig4.methods.select_hard` for comparisons and for
@@ -20,7 +20,7 @@ they measure the cost per reward; Xi itself grows with N (one noisy rollout per 
 N^0.5 distinct trajectories), which the whole task below includes;
 * comparison gains alone: :func:`rrc.selection.comparison_gains` on 32 candidates (496 pairs)
   against the plain NumPy version of ``bench_gains``, in ns per (pair, reward);
-* one whole Figure 4 task: :func:`pipelines.fig4.run_soft` (method "both", 10 queries; the
+* one whole Figure 4 task: :func:`pipelines.fig4.tasks.run_soft` (method "both", 10 queries; the
   world's own optimal trajectories stand in for the held-out worlds) against the same loop
   with the reference soft selection.
 
@@ -41,11 +41,11 @@ from benchmarks._timing import best_time, results_agree
 from benchmarks.bench_gains import plain_pair_gains, plain_softmax_gains
 from benchmarks.bench_planning import reference as reference_planning
 from benchmarks.bench_selection import MAX_CANDIDATES, reference_comparison, reference_demonstration
-from pipelines import fig4
+from pipelines.fig4 import tasks as fig4_tasks
 from pipelines.fig4.methods import hard_query_features, select_hard, select_soft
-from rrc.belief import Belief, FeasibleSet
+from rrc.belief import FeasibleSet, GridBelief
 from rrc.envs.gridworld import make_gridworlds
-from rrc.envs.planning import manhattan, plan, trajectory_library
+from rrc.envs.gridworld.planning import manhattan, plan, trajectory_library
 from rrc.feedback import Feedback
 from rrc.learning import BoltzmannHuman, active_learning
 from rrc.reward_space import fibonacci_sphere
@@ -74,7 +74,7 @@ def planned_sets(grid, rewards):
     return [xi.features for xi in sets], np.stack([xi.optimal_features for xi in sets])
 
 
-def reference_query(values_sets, features_sets, belief: Belief) -> ScoredQuery:
+def reference_query(values_sets, features_sets, belief: GridBelief) -> ScoredQuery:
     """The soft "both" query from materialized values and plain NumPy gains: the query over
     the rows of ``features_sets`` (``values_sets[i] = rewards @ features_sets[i].T``) and its
     gain, a tie going to the comparison."""
@@ -131,23 +131,23 @@ def task_context(rewards, features_sets, optimal) -> dict:
 
 
 def reference_task(task: dict, context: dict) -> list[dict]:
-    """``fig4.run_soft`` with the selection over materialized values and plain NumPy gains."""
+    """``fig4_tasks.run_soft`` with the selection over materialized values and plain NumPy gains."""
     rewards = context["rewards"]
-    regret = fig4.regret_of(context, task["true_reward"])
+    regret = fig4_tasks.regret_of(context, task["true_reward"])
     values_sets = [rewards @ features.T for features in context["train_features"]]
 
     def select(belief):
         return reference_query(values_sets, context["train_features"], belief)
 
     human = BoltzmannHuman(rewards[task["true_reward"]], SOFT["beta"], np.random.default_rng(0))
-    run = active_learning(Belief.uniform(rewards), select, human, ITERATIONS,
-                          measure=lambda belief: fig4.soft_metrics(context, belief, regret))
+    run = active_learning(GridBelief.uniform(rewards), select, human, ITERATIONS,
+                          measure=lambda belief: fig4_tasks.soft_metrics(context, belief, regret))
     return run.records
 
 
 def _clear_caches() -> None:
-    fig4._SELECTION_CACHE.clear()
-    fig4._DIAMETER_CACHE.clear()
+    fig4_tasks._SELECTION_CACHE.clear()
+    fig4_tasks._DIAMETER_CACHE.clear()
 
 
 def measure(n_rewards: int, grid, fixed_features) -> list[dict]:
@@ -188,7 +188,7 @@ def measure(n_rewards: int, grid, fixed_features) -> list[dict]:
         lambda: (reference_comparison(hard_sets), reference_demonstration(hard_sets)))
     row("hard selection", fast_seconds, reference_seconds, fast_result, reference_result)
 
-    belief = Belief.uniform(rewards)
+    belief = GridBelief.uniform(rewards)
     fast_seconds, query = best_time(lambda: select_soft(
         "both", fixed_features, belief, SOFT["beta"], SOFT["max_candidates"],
         SOFT["min_weight"]), 2)
@@ -221,7 +221,7 @@ def measure(n_rewards: int, grid, fixed_features) -> list[dict]:
     task = {"variant": "soft", "method": "both", "true_reward": n_rewards // 3}
     _clear_caches()
     fast_seconds, records = best_time(
-        lambda: fig4.run_soft(task, np.random.default_rng(0), context))
+        lambda: fig4_tasks.run_soft(task, np.random.default_rng(0), context))
     _clear_caches()
     reference_seconds, reference_records = best_time(lambda: reference_task(task, context))
     _clear_caches()

@@ -5,6 +5,7 @@ defaults:
   - _self_
   - experiment: null        # experiment=linear_domain_smoke shrinks it for CI
 
+domain: linear_combo        # or linear_dynamical_system, INQUIRE's second domain (pipelines/linear_domain/lds.py)
 true_rewards: 10            # INQUIRE's --tasks: successive draws of default_rng(42); the first is its reward
 runs: 10                    # runs on INQUIRE's reward (--runs 10)
 runs_per_other_reward: 2    # runs on each of the other true rewards (the mean over true rewards)
@@ -24,3 +25,7 @@ methods:                    # each kind alone, all kinds by two scorers, a rando
   - all_kinds_regret
   - random_kind
 teacher_max_batches: 100000 # the correction pool's bound, in batches of `samples` (docs/linear_domain.md)
+teachers: null              # issue 30 (D-37): a list of optimal, boltzmann, local_edit adds a `teacher` column
+readings: null              # a list of sample (rrc's), pairwise (INQUIRE's) adds a `reading` column
+candidate_sets: null        # a list of subset (the candidates above), full (INQUIRE's) adds a `candidates` column
+teacher_neighbours: 20      # local_edit: the neighbourhood, the pool's trajectories nearest to the shown one

@@ -27,19 +27,19 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from pipelines._framework import (
+from pipelines.framework import (
     Base,
     Claim,
     ConfigError,
     Resources,
     Schema,
     hydra_entry,
+    lazy,
     ordered,
     run_tasks,
     validator,
 )
-from pipelines._lazy import lazy
-from rrc.belief import Belief, kl_divergence
+from rrc.belief import GridBelief, kl_divergence
 from rrc.choice import (
     beta_from_epsilon,
     boltzmann_entropy,
@@ -49,6 +49,7 @@ from rrc.choice import (
 pd = lazy("pandas")
 
 FIGURE = "appendix_a"
+GROUP = "reproduce"
 
 
 # --- choice sets -------------------------------------------------------------------------------
@@ -79,7 +80,7 @@ def gridworld_values(spec: dict, rng: np.random.Generator) -> np.ndarray:
     rewards plus ``n_noisy`` noisy rollouts each (as in Figure 4's Xi), deduplicated.
     Shape (choice,)."""
     from rrc.envs.gridworld import make_gridworld
-    from rrc.envs.planning import trajectory_library
+    from rrc.envs.gridworld.planning import trajectory_library
     from rrc.reward_space import fibonacci_sphere
 
     height, width = spec["height"], spec["width"]
@@ -193,7 +194,7 @@ def _choice_count(spec) -> int:
 
 
 def estimate(config: Config) -> Resources:
-    """Peak memory and work (:mod:`pipelines._resources`): the constrained optimizations of
+    """Peak memory and work (:mod:`pipelines.framework.resources`): the constrained optimizations of
     Theorem A.1's check, cubic in a choice set's size, and beta(eps) on the grid."""
     check, grid = config.maxent_check, config.epsilon_grid
     sizes = [_choice_count(spec) for spec in config.choice_sets]
@@ -271,7 +272,7 @@ def maxent_rows(values: np.ndarray, check: MaxentCheck, rng: np.random.Generator
             rows.append({
                 "table": "maxent", "epsilon": epsilon, "beta": beta, "start": start_index,
                 "entropy_boltzmann": float(boltzmann_entropy(values, beta)),
-                "entropy_optimizer": Belief(np.log(p)).entropy(),
+                "entropy_optimizer": GridBelief(np.log(p)).entropy(),
                 "kl_optimizer_boltzmann": kl_divergence(np.log(p), log_boltzmann),
                 "constraint_violation": abs(float(p @ values) - (values.max() - epsilon)) / span,
                 "optimizer_success": float(success),

@@ -2,7 +2,7 @@
 
 Figure 4's soft setting (a Boltzmann belief over the Fibonacci sphere, a Boltzmann human,
 greedy information gain, Appendix C), with candidate queries of every kind of Table 1 that a
-query set grounds (:mod:`rrc.envs.grid_feedback`, D-21): "all_kinds" chooses among the kinds
+query set grounds (:mod:`rrc.envs.gridworld.feedback`, D-21): "all_kinds" chooses among the kinds
 of ``all_kinds``, against Figure 4's demonstrations, comparisons and both, all four on the same
 trajectory libraries and through the same :func:`rrc.selection.best_query` (``costs`` per kind
 subtracted from the gain, for every method). A fifth method, "all_kinds_decision" (D-30), asks
@@ -37,7 +37,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import AfterValidator, Field
 
-from pipelines._framework import (
+from pipelines.framework import (
     Base,
     Beta,
     Claim,
@@ -47,11 +47,14 @@ from pipelines._framework import (
     checked_by,
     distinct,
     hydra_entry,
+    lazy,
     run_tasks,
+    summarize,
     validator,
+    verdict,
 )
-from pipelines._gridworlds import METHOD_KINDS, held_out_regret
-from pipelines._groups import (
+from pipelines.gridworlds import METHOD_KINDS, held_out_regret
+from pipelines.groups import (
     RewardSpace3D,
     RGBWorlds,
     Trajectories,
@@ -59,12 +62,10 @@ from pipelines._groups import (
     build_worlds,
     draw_ground_truths,
 )
-from pipelines._lazy import lazy
-from pipelines._summary import summarize
 from rrc import metrics
-from rrc.belief import Belief
-from rrc.envs.grid_feedback import GROUNDED_KINDS, GridFeedbackEnvironment
-from rrc.envs.planning import manhattan, plan, trajectory_library
+from rrc.belief import GridBelief
+from rrc.envs.gridworld.feedback import GROUNDED_KINDS, GridFeedbackEnvironment
+from rrc.envs.gridworld.planning import manhattan, plan, trajectory_library
 from rrc.learning import BoltzmannHuman, active_learning
 from rrc.selection import (
     ExpectedRegretReduction,
@@ -73,12 +74,18 @@ from rrc.selection import (
     candidate_queries,
     plan_table,
 )
-from rrc.stats import NOISE_STDERRS, beyond_noise, paired_difference, verdict
+from rrc.stats import NOISE_STDERRS, beyond_noise, paired_difference
 
 joblib = lazy("joblib")
 pd = lazy("pandas")
 
 FIGURE = "fig4_kinds"
+GROUP = "beyond"
+KNOWN_FAILURES = (  # D-22, D-30
+    "all kinds reaches both",
+    "at the last iteration all_kinds_decision's average regret is not above both's",
+    "all_kinds_decision reaches both",
+)
 DECISION = "all_kinds_decision"
 """The decision-aware method (D-30): all kinds, by the expected reduction in plan regret."""
 METHODS = ("demonstrations", "comparisons", "both", "all_kinds", DECISION)
@@ -137,8 +144,8 @@ estimate)."""
 
 
 def estimate(config: Config) -> Resources:
-    """Peak memory and work (:mod:`pipelines._resources`): the trajectory libraries with their
-    paths and the values of a query set (memory), planning and every kind's candidates over
+    """Peak memory and work (:mod:`pipelines.framework.resources`): the trajectory libraries with
+    their paths and the values of a query set (memory), planning and every kind's candidates over
     every query set at every iteration (work)."""
     n, env, sizes = config.reward_space.n, config.env, config.trajectories
     horizon = env.height + env.width + sizes.detour
@@ -186,7 +193,7 @@ def plan_world(world, rewards: np.ndarray, config: Config, seed: np.random.SeedS
 
 
 def ground_truth_indices(config: Config) -> np.ndarray:
-    """The r* (indices into the reward space): :func:`pipelines._groups.draw_ground_truths`,
+    """The r* (indices into the reward space): :func:`pipelines.groups.draw_ground_truths`,
     stream 4, in the order drawn, as Figure 4's."""
     return draw_ground_truths(config.reward_space.n, config.n_ground_truths, config.seed,
                               stream=4)
@@ -245,7 +252,7 @@ def build_context(config: Config) -> Context:
 
 # --- one task ----------------------------------------------------------------------------------
 
-def measure(belief: Belief, regret: np.ndarray, mass: float) -> dict:
+def measure(belief: GridBelief, regret: np.ndarray, mass: float) -> dict:
     mask = metrics.credible_set(belief.probabilities, mass)
     return {
         "volume": metrics.volume(mask),
@@ -275,7 +282,7 @@ def run_one(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFr
     scorer = method_scorer(context, task["method"])
     regret = held_out_regret(context.test_optimal, rewards, task["true_reward"])
 
-    def select(belief: Belief):
+    def select(belief: GridBelief):
         key = (context.key, task["method"], hashlib.sha256(belief.log_weights.tobytes()).digest())
         if key not in _SELECTION_CACHE:
             candidates = candidate_queries(
@@ -286,7 +293,7 @@ def run_one(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFr
         return _SELECTION_CACHE[key]
 
     run = active_learning(
-        Belief.uniform(rewards), select,
+        GridBelief.uniform(rewards), select,
         BoltzmannHuman(rewards[task["true_reward"]], config.beta, rng), config.iterations,
         measure=lambda belief: measure(belief, regret, config.credible_mass),
     )

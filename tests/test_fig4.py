@@ -9,8 +9,10 @@ from conftest import compose_config
 from conftest import smoke_config as shared_smoke_config
 
 from pipelines import fig3, fig4
-from pipelines._framework import ConfigError
-from pipelines._groups import build_worlds
+from pipelines.fig4 import config as fig4_config
+from pipelines.fig4 import tasks as fig4_tasks
+from pipelines.framework import ConfigError
+from pipelines.groups import build_worlds
 from rrc.reward_space import fibonacci_sphere
 
 
@@ -31,7 +33,7 @@ def test_one_row_per_variant_method_reward_and_iteration(smoke_results):
     assert len(results) == runs * (cfg.iterations + 1)
     keys = ["variant", "method", "true_reward", "iteration"]
     assert not results.duplicated(keys).any()
-    assert set(results.columns) >= {*keys, *fig4.METRICS, "feedback"}
+    assert set(results.columns) >= {*keys, *fig4_config.METRICS, "feedback"}
 
 
 def test_hard_runs_shrink_and_keep_the_true_reward(smoke_results):
@@ -144,7 +146,7 @@ def test_invalid_configs_name_the_key(tmp_path, override, key):
 @pytest.mark.parametrize(
     ("override", "key"),
     [("+worlds=8", "worlds"), ("env.n_pairs=100000", "env.n_pairs"),
-     ("env._target_=rrc.envs.gridworld.make_gridworld", "env._target_")],
+     ("env._target_=rrc.envs.gridworld.world.make_gridworld", "env._target_")],
 )
 def test_invalid_fig3_configs_name_the_key(tmp_path, override, key):
     cfg = compose_config("fig3", ["experiment=fig3_smoke", f"paths.outputs={tmp_path}", override])
@@ -184,7 +186,7 @@ def test_hard_query_rows_give_the_same_demonstrations_as_the_whole_set():
     from pipelines.fig4.methods import hard_query_features
     from rrc.belief import FeasibleSet
     from rrc.envs.gridworld import make_gridworlds
-    from rrc.envs.planning import trajectory_library
+    from rrc.envs.gridworld.planning import trajectory_library
     from rrc.reward_space import fibonacci_sphere
     from rrc.selection import HardVolumeRemoval, QueryBatch, best_query
 
@@ -216,7 +218,7 @@ def test_hard_query_rows_give_the_same_demonstrations_as_the_whole_set():
 
 def test_soft_ground_truths_are_spread_over_the_sphere(tmp_path):
     cfg = compose_config("fig4", [f"paths.outputs={tmp_path}"])
-    truths = fig4.ground_truth_indices(fig4.validate(cfg))
+    truths = fig4_tasks.ground_truth_indices(fig4.validate(cfg))
     assert len(np.unique(truths)) == cfg.n_ground_truths
     soft_truths = truths[: cfg.soft.n_ground_truths]
     heights = fibonacci_sphere(cfg.reward_space.n)[soft_truths, 2]

@@ -9,11 +9,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from pipelines import _lava
 from rrc import meta
-from rrc.envs import lava
+from rrc.envs.gridworld import lava
 from rrc.reward_space import circle
 
-SCENES = lava.figure5_scenes()
+SCENES = _lava.figure5_scenes()
 
 
 def reward_at(degrees: float) -> np.ndarray:
@@ -36,7 +37,7 @@ def test_layout_parsing_finds_start_goal_and_lava():
         (["S.X", "..G"], 3, "unknown map symbols"),
         (["S..", "..."], 3, "exactly one 'G'"),
         (["SS.", "..G"], 3, "exactly one 'S'"),
-        (["S..", "..G"], 0, "horizon must be"),
+        (["S..", "..G"], 0, "horizon: got 0; allowed"),
     ],
 )
 def test_bad_layouts_raise_a_clear_error(rows, horizon, message):
@@ -63,7 +64,8 @@ def test_features_count_lava_steps_and_final_progress():
         lava.trajectory_features(layout, np.array([[0, 0], [0, 1]] * 4))
     with pytest.raises(ValueError, match="one cell at a time"):
         lava.trajectory_features(layout, np.array([[0, 0], [0, 2]]))
-    with pytest.raises(ValueError, match="begin at the start"):
+    with pytest.raises(ValueError, match=r"path: got a path from \(0, 1\); allowed: a path "
+                                         r"from the start \(0, 0\)"):
         lava.trajectory_features(layout, np.array([[0, 1]]))
 
 
@@ -133,7 +135,7 @@ def test_planning_agrees_with_enumerating_every_move_sequence(lava_cells, horizo
 
 def test_regret_matrix_is_non_negative_with_zero_diagonal_and_matches_a_loop():
     rewards = circle(16)
-    layouts = lava.held_out_layouts()
+    layouts = _lava.held_out_layouts()
     regret = lava.regret_matrix(layouts, rewards)
     assert regret.shape == (16, 16) and (regret >= 0).all()
     np.testing.assert_allclose(np.diag(regret), 0.0, atol=1e-12)
@@ -151,7 +153,7 @@ def test_held_out_layouts_separate_lava_averse_rewards():
     # so the regret depends on the ratio the feedback teaches.
     angles = np.radians(np.linspace(-85, -5, 17))
     rewards = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-    crosses = [lava.plan(layout, rewards)[0][:, 1] > 0 for layout in lava.held_out_layouts()]
+    crosses = [lava.plan(layout, rewards)[0][:, 1] > 0 for layout in _lava.held_out_layouts()]
     # Sorted from strong to mild lava aversion: each informative layout switches to crossing once.
     switching = [c for c in crosses if c.any() and not c.all()]
     assert all((np.diff(c.astype(int)) >= 0).all() for c in switching)
@@ -160,8 +162,8 @@ def test_held_out_layouts_separate_lava_averse_rewards():
 
 
 def test_planning_rejects_rewards_of_the_wrong_shape():
-    with pytest.raises(ValueError, match=r"shape \(reward, 2\)"):
-        lava.plan(lava.held_out_layouts()[0], np.ones((3, 3)))
+    with pytest.raises(ValueError, match=r"rewards: got shape \(3, 3\); allowed: \(reward, 2\)"):
+        lava.plan(_lava.held_out_layouts()[0], np.ones((3, 3)))
 
 
 def _posteriors(scene_name, type_index, answer, beta0=10.0):

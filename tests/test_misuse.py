@@ -3,14 +3,17 @@
 
 from __future__ import annotations
 
+import ast
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import rrc
 from rrc import answers, kinds
-from rrc.answers import CHOICE, Indifferent, Ordinal, Ranking, Scale
+from rrc.answers import CHOICE, Ordinal, Ranking, Scale, WeakComparison
 from rrc.feedback import Feedback
 from rrc.io import FeedbackRecord, read_feedback, write_feedback
 
@@ -38,10 +41,10 @@ def one_line(caught) -> str:
 @pytest.fixture
 def registries():
     """Registrations made by a test are undone after it."""
-    table, models = dict(kinds._TABLE), dict(answers._MODELS)
+    table, models = dict(kinds._SPECS), dict(answers._MODELS)
     yield
-    kinds._TABLE.clear()
-    kinds._TABLE.update(table)
+    kinds._SPECS.clear()
+    kinds._SPECS.update(table)
     answers._MODELS.clear()
     answers._MODELS.update(models)
 
@@ -88,8 +91,8 @@ def test_a_kind_built_with_another_kinds_model_is_an_error_naming_both(kind):
         Feedback(kind, FEATURES[:2], answer=1)  # Eq. 1's model, the default
     message = one_line(caught)
     assert message.startswith(f"{kind}: model: got Choice(), the model of comparison")
-    owner = {"rating": "Ordinal", "binary": "Ordinal", "weak_comparison": "Indifferent",
-             "ranking": "Ranking", "edit": "Ranking", "scale": "Scale", "set_valued": "Grouped"}
+    owner = {"rating": "Ordinal", "binary": "Ordinal", "weak_comparison": "WeakComparison",
+             "ranking": "Ranking", "edit": "Ranking", "scale": "Scale", "set_valued": "SetValued"}
     assert f"allowed: {owner[kind]}" in message
     with pytest.raises(ValueError, match=r"^comparison: model: got Ordinal\(.*allowed: Choice"):
         Feedback("comparison", FEATURES[:3], answer=1, model=Ordinal([0.5]))
@@ -104,7 +107,8 @@ def test_each_kind_takes_its_own_model_and_custom_takes_any():
         (0.2, 0.4, 0.6, 0.8))
     assert Feedback("custom", FEATURES[:3], answer=0, model=Shifted()).answer == 0
     assert Feedback("custom", FEATURES[:2], answer=0, model=Scale([0.5])).n_answers == 3
-    assert set(kinds.known_kinds()) == set(rrc.KINDS) == set(kinds.BUILT_IN_KINDS)
+    # the built-in kinds, and any a module registered (linear_domain's pairwise correction)
+    assert set(rrc.KINDS) == set(kinds.BUILT_IN_KINDS) <= set(kinds.known_kinds())
 
 
 # 2. only bools answer a binary ---------------------------------------------------------------
@@ -150,9 +154,9 @@ def test_integer_orderings_give_the_listed_answer():
 def test_a_custom_model_that_is_no_distribution_is_named_on_first_use(spoil, says):
     model = Broken(spoil)
     query = Feedback("custom", FEATURES[:3], beta=2.0, model=model)
-    for use in (lambda: rrc.best_query([query], rrc.Belief.uniform(REWARDS),
+    for use in (lambda: rrc.best_query([query], rrc.GridBelief.uniform(REWARDS),
                                        rrc.InformationGain()),
-                lambda: rrc.Belief.uniform(REWARDS).update(query.answered(0)),
+                lambda: rrc.GridBelief.uniform(REWARDS).update(query.answered(0)),
                 lambda: query.sample_answer(REWARDS[0], np.random.default_rng(0))):
         with pytest.raises(ValueError) as caught:
             use()
@@ -172,7 +176,7 @@ def test_a_sound_custom_model_is_checked_once_and_used_as_it_is():
     try:
         query = Feedback("custom", FEATURES[:3], beta=2.0, model=model)
         for _ in range(3):
-            updated = rrc.Belief.uniform(REWARDS).update(query.answered(1))
+            updated = rrc.GridBelief.uniform(REWARDS).update(query.answered(1))
     finally:
         answers._check_output = saved
     assert len(calls) == 1
@@ -229,7 +233,7 @@ def test_active_learning_says_a_batch_is_not_one_query():
     batch = rrc.QueryBatch.comparisons(FEATURES)
     human = rrc.RationalHuman(REWARDS[0])
     with pytest.raises(TypeError) as caught:
-        rrc.active_learning(rrc.Belief.uniform(REWARDS), lambda belief: batch, human, 1)
+        rrc.active_learning(rrc.GridBelief.uniform(REWARDS), lambda belief: batch, human, 1)
     message = one_line(caught)
     assert message.startswith("select(belief): got a QueryBatch; allowed: one unanswered")
     assert "Feedback or a QueryBatch" not in message
@@ -260,7 +264,7 @@ def test_a_ranking_of_ten_items_is_recorded_and_updates_a_belief_exactly():
     values = REWARDS @ trajectories.T
     np.testing.assert_allclose(ranked.log_likelihood(REWARDS),
                                plackett_luce(values, ordering[:9], 2.0), rtol=1e-12, atol=1e-12)
-    posterior = rrc.Belief.uniform(REWARDS).update(ranked)
+    posterior = rrc.GridBelief.uniform(REWARDS).update(ranked)
     expected = np.exp(plackett_luce(values, ordering[:9], 2.0))
     np.testing.assert_allclose(posterior.probabilities, expected / expected.sum(), rtol=1e-10)
     hard = rrc.FeasibleSet.full(REWARDS).update(ranked)
@@ -280,7 +284,7 @@ def test_within_the_bound_a_ranking_reads_as_before():
 
 def test_a_long_ranking_query_is_scored_by_sampled_orderings_with_a_measured_error():
     # an enumerable case scored both ways: the estimate is within 4 standard errors
-    trajectories, belief = FEATURES[:5], rrc.Belief.uniform(REWARDS[::4])
+    trajectories, belief = FEATURES[:5], rrc.GridBelief.uniform(REWARDS[::4])
     batch = rrc.QueryBatch("ranking", np.array([[0, 1, 2, 3, 4]]), trajectories, 2.0,
                            model=Ranking())
     values = batch.values(belief.rewards)
@@ -315,22 +319,22 @@ def test_a_population_smaller_than_the_sample_or_beyond_a_float_is_refused(popul
 
 # 10. beta's sign rule per answer model -----------------------------------------------------
 
-@pytest.mark.parametrize("model", [Ordinal([0.3, 0.7]), Indifferent(0.4), Scale([0.2, 1.0])])
+@pytest.mark.parametrize("model", [Ordinal([0.3, 0.7]), WeakComparison(0.4), Scale([0.2, 1.0])])
 def test_a_negative_beta_is_refused_where_the_levels_need_beta_at_least_0(model):
     n = 2 if not isinstance(model, Ordinal) else 5
     values = RNG.normal(size=(7, n))
     with pytest.raises(ValueError) as caught:
         model.log_probabilities(values, -1.0)
     assert one_line(caught).startswith("beta: got -1; allowed: a number >= 0")
-    kind = {Ordinal: "rating", Indifferent: "weak_comparison", Scale: "scale"}[type(model)]
+    kind = {Ordinal: "rating", WeakComparison: "weak_comparison", Scale: "scale"}[type(model)]
     answered = Feedback(kind, FEATURES[:n], answer=0, beta=-1.0, model=model)
     with pytest.raises(ValueError, match="^beta: got -1"):
-        rrc.Belief.uniform(REWARDS).update(answered)
+        rrc.GridBelief.uniform(REWARDS).update(answered)
     for beta in (0.0, 2.0):
         np.testing.assert_allclose(np.exp(model.log_probabilities(values, beta)).sum(-1), 1.0)
 
 
-@pytest.mark.parametrize("model", [CHOICE, Ranking(), answers.Grouped([[0], [1, 2]]),
+@pytest.mark.parametrize("model", [CHOICE, Ranking(), answers.SetValued([[0], [1, 2]]),
                                    answers.Weighted([1.0, 2.0, 3.0])])
 def test_a_negative_beta_stays_allowed_where_the_model_normalises_at_any_beta(model):
     probabilities = np.exp(model.log_probabilities(RNG.normal(size=(7, 3)), -2.0))
@@ -342,7 +346,7 @@ def test_a_negative_beta_stays_allowed_where_the_model_normalises_at_any_beta(mo
 def test_numpy_scalars_are_numbers_and_a_string_is_not():
     candidates = [Feedback("comparison", FEATURES[:2], beta=2.0),
                   Feedback("comparison", FEATURES[2:4], beta=2.0)]
-    belief = rrc.Belief.uniform(REWARDS)
+    belief = rrc.GridBelief.uniform(REWARDS)
     batch = rrc.best_queries(candidates, belief, rrc.InformationGain(), 2,
                              diversity=np.float32(1.0))
     assert len(batch) == 2
@@ -358,5 +362,41 @@ def test_numpy_scalars_are_numbers_and_a_string_is_not():
 def test_an_answer_too_unlikely_to_normalise_says_so():
     answered = Feedback.weak_comparison(ENV, FEATURES[:2], answer=0, margin=1e300)
     with pytest.raises(ValueError) as caught:
-        rrc.Belief.uniform(REWARDS).update(answered)
+        rrc.GridBelief.uniform(REWARDS).update(answered)
     assert one_line(caught).startswith("log_likelihood: got at most -1e+300 at every reward")
+
+
+# -- one error form: "<arg>: got <what>; allowed: <what>" --
+
+# Converted on their own: kernels.py while it is split into a package, stats.py's verdicts while
+# they move to the pipelines.
+NOT_YET_CONVERTED = {"rrc/selection/kernels.py", "rrc/stats.py"}
+OLD_FORMS = re.compile(r"\bmust (be|lie|have)\b|\bexpected\b[^;]*\bgot\b")
+
+
+def raise_messages(source: str) -> list[tuple[int, str]]:
+    """The source of every ``raise`` with a message in a module."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Raise) and node.exc is not None:
+            text = ast.get_source_segment(source, node) or ""
+            if '"' in text or "'" in text:
+                found.append((node.lineno, text))
+    return found
+
+
+def test_the_scan_finds_the_old_forms():
+    assert raise_messages('raise ValueError(f"n must be >= 1; got {n}")\n')
+    assert OLD_FORMS.search('raise ValueError(f"n must be >= 1; got {n}")')
+    assert OLD_FORMS.search('raise ValueError(f"x: expected shape (2,), got {s}")')
+    assert not OLD_FORMS.search('raise ValueError(f"n: got {n}; allowed: an integer >= 1")')
+
+
+def test_rrc_errors_say_got_and_allowed():
+    root = Path(rrc.__file__).resolve().parent.parent
+    old = [f"{path.relative_to(root).as_posix()}:{line}"
+           for path in sorted((root / "rrc").rglob("*.py"))
+           if path.relative_to(root).as_posix() not in NOT_YET_CONVERTED
+           for line, text in raise_messages(path.read_text(encoding="utf-8"))
+           if OLD_FORMS.search(text) and "_Bad(" not in text]
+    assert not old, old

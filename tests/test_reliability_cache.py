@@ -8,11 +8,13 @@ run's results equal a clean run's.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import json
 import logging
 import os
 import shutil
+import signal
 import uuid
 from pathlib import Path
 
@@ -22,11 +24,12 @@ import pytest
 from conftest import compose_config
 from omegaconf import OmegaConf
 
-from pipelines import _tasks, fig2, fig5
-from pipelines._tasks import run_tasks
-from rrc.envs import arm_planning as planning
-from rrc.envs.arm_features import ArmEnvironment
-from rrc.envs.arm_kinematics import N_JOINTS
+from pipelines import fig2, fig5
+from pipelines.fig2 import tasks as fig2_tasks
+from pipelines.framework import cache, run_tasks
+from rrc.envs.arm import planning
+from rrc.envs.arm.features import ArmEnvironment
+from rrc.envs.arm.kinematics import N_JOINTS
 
 FIGURE = "reliability_cache_test"
 
@@ -67,9 +70,9 @@ def _rename_a_column(path: Path) -> None:
     """Another schema with an intact marker hash: only the rows/columns check can catch it."""
     marker, _, body = path.read_bytes().partition(b"\n")
     body = body.replace(b"draw,row", b"value,row", 1)
-    header = json.loads(marker[len(_tasks._MARKER_PREFIX):])
-    header["sha256"] = _tasks._content_hash(body, path.stem)
-    path.write_bytes(_tasks._MARKER_PREFIX + json.dumps(header).encode() + b"\n" + body)
+    header = json.loads(marker[len(cache._MARKER_PREFIX):])
+    header["sha256"] = cache._content_hash(body, path.stem)
+    path.write_bytes(cache._MARKER_PREFIX + json.dumps(header).encode() + b"\n" + body)
 
 
 def _plain_csv(path: Path) -> None:
@@ -87,9 +90,9 @@ def _copy_of_another_task(path: Path) -> None:
 def _other_code(path: Path) -> None:
     """The same task's entry with an intact hash, as another version of the code wrote it."""
     marker, _, body = path.read_bytes().partition(b"\n")
-    header = json.loads(marker[len(_tasks._MARKER_PREFIX):])
+    header = json.loads(marker[len(cache._MARKER_PREFIX):])
     header["code"] = "pipelines.elsewhere.draws_task:0123456789abcdef:fedcba9876543210"
-    path.write_bytes(_tasks._MARKER_PREFIX + json.dumps(header).encode() + b"\n" + body)
+    path.write_bytes(cache._MARKER_PREFIX + json.dumps(header).encode() + b"\n" + body)
 
 
 def _directory(path: Path) -> None:
@@ -122,6 +125,22 @@ def _discard_records(caplog) -> list[logging.LogRecord]:
     return [record for record in caplog.records if "discarding cache entry" in record.message]
 
 
+@contextlib.contextmanager
+def returns_within(seconds: int, what: str):
+    """Fail (TimeoutError) when the block does not return within ``seconds``: a read of a FIFO
+    blocks an open for ever, and /dev/zero has no end."""
+    def too_long(signum, frame):
+        raise TimeoutError(f"{what} did not return")
+
+    previous = signal.signal(signal.SIGALRM, too_long)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+
+
 @pytest.mark.parametrize("damage", DAMAGES)
 def test_a_damaged_task_entry_is_logged_discarded_and_recomputed(tmp_path, call_dir, caplog,
                                                                 damage):
@@ -130,14 +149,14 @@ def test_a_damaged_task_entry_is_logged_discarded_and_recomputed(tmp_path, call_
     assert len(entries) == 3
     damaged = entries[1]
     DAMAGES[damage](damaged)
-    with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
+    with caplog.at_level(logging.WARNING, logger="pipelines.framework.cache"):
         again = _run(tmp_path / "out", call_dir)
     pd.testing.assert_frame_equal(again, clean)
     records = _discard_records(caplog)
     assert len(records) == 1 and str(damaged) in records[0].message
     # Only the damaged task ran again; its entry is whole now.
     assert len(calls(call_dir)) == 4 and len(calls(call_dir)) - len(set(calls(call_dir))) == 1
-    assert _tasks.read_cache_entry(damaged) is not None
+    assert cache.read_cache_entry(damaged) is not None
 
 
 @pytest.mark.parametrize("error", [errno.EACCES, errno.EIO, errno.EISDIR])
@@ -145,7 +164,7 @@ def test_an_entry_that_cannot_be_read_is_logged_discarded_and_recomputed(
         tmp_path, call_dir, caplog, monkeypatch, error):
     clean = _run(tmp_path / "out", call_dir)
     unreadable = sorted((tmp_path / "out" / "cache" / "tasks" / FIGURE).glob("*.csv"))[2]
-    task_index = int(_tasks.read_cache_entry(unreadable)["index"].iloc[0])  # names are hashes
+    task_index = int(cache.read_cache_entry(unreadable)["index"].iloc[0])  # names are hashes
     read_bytes = Path.read_bytes
 
     def fail_once_on_the_entry(path):
@@ -155,7 +174,7 @@ def test_an_entry_that_cannot_be_read_is_logged_discarded_and_recomputed(
         return read_bytes(path)
 
     monkeypatch.setattr(Path, "read_bytes", fail_once_on_the_entry)
-    with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
+    with caplog.at_level(logging.WARNING, logger="pipelines.framework.cache"):
         again = _run(tmp_path / "out", call_dir)
     pd.testing.assert_frame_equal(again, clean)
     [record] = _discard_records(caplog)
@@ -167,16 +186,16 @@ def test_a_copied_entry_is_named_as_another_task_s(tmp_path, call_dir, caplog):
     _run(tmp_path / "out", call_dir)
     first, second = sorted((tmp_path / "out" / "cache" / "tasks" / FIGURE).glob("*.csv"))[:2]
     shutil.copyfile(first, second)
-    with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
-        assert _tasks.read_cache_entry(second) is None
+    with caplog.at_level(logging.WARNING, logger="pipelines.framework.cache"):
+        assert cache.read_cache_entry(second) is None
     [record] = _discard_records(caplog)
     assert f"{second}: the entry of another task ({first.stem})" in record.message
-    assert not second.exists() and _tasks.read_cache_entry(first) is not None
+    assert not second.exists() and cache.read_cache_entry(first) is not None
 
 
 def test_an_intact_entry_is_read_without_a_log_line_or_a_call(tmp_path, call_dir, caplog):
     clean = _run(tmp_path / "out", call_dir)
-    with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
+    with caplog.at_level(logging.WARNING, logger="pipelines.framework.cache"):
         again = _run(tmp_path / "out", call_dir)
     pd.testing.assert_frame_equal(again, clean)
     assert _discard_records(caplog) == []
@@ -192,7 +211,7 @@ def test_a_fig5_cache_file_cut_to_300_bytes_is_recomputed_to_the_clean_table(tmp
     entries = sorted((tmp_path / "cache" / "tasks" / fig5.FIGURE).glob("*.csv"))
     assert entries
     _truncate(entries[0])
-    with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
+    with caplog.at_level(logging.WARNING, logger="pipelines.framework.cache"):
         again = fig5.run(fig5.validate(cfg))["results"]
     pd.testing.assert_frame_equal(again, clean)
     records = _discard_records(caplog)
@@ -290,7 +309,7 @@ def test_fig2_discards_a_damaged_pool_with_one_log_line(tmp_path, pool, caplog, 
     planning.save_pool(pool, path)
     _damage_pool(damage, path, pool)
     with caplog.at_level(logging.WARNING, logger="pipelines.fig2"):
-        assert fig2.cached_pool(path) is None
+        assert fig2_tasks.cached_pool(path) is None
     records = _discard_records(caplog)
     assert len(records) == 1 and str(path) in records[0].message
     assert not path.exists()
@@ -299,9 +318,39 @@ def test_fig2_discards_a_damaged_pool_with_one_log_line(tmp_path, pool, caplog, 
 def test_an_intact_pool_round_trips_exactly(tmp_path, pool):
     path = tmp_path / "pool.npz"
     planning.save_pool(pool, path)
-    loaded = fig2.cached_pool(path)
+    loaded = fig2_tasks.cached_pool(path)
     for name, array in _pool_arrays(pool).items():
         np.testing.assert_array_equal(getattr(loaded, name), array)
+
+
+@pytest.mark.parametrize("make", [lambda path: os.mkfifo(path),
+                                  lambda path: path.symlink_to("/dev/zero"),
+                                  lambda path: path.symlink_to(path.with_name("elsewhere.npz"))],
+                         ids=["fifo", "symlink_to_dev_zero", "symlink_to_a_pool"])
+def test_only_a_regular_file_is_read_as_a_pool(tmp_path, pool, caplog, make):
+    path = tmp_path / "pool.npz"
+    planning.save_pool(pool, path)
+    path.replace(path.with_name("elsewhere.npz"))
+    make(path)
+    with returns_within(10, "the read of the pool"):
+        with pytest.raises(planning.CorruptPoolError, match="not a regular file"):
+            planning.load_pool(path)
+        with caplog.at_level(logging.WARNING, logger="pipelines.fig2"):
+            assert fig2_tasks.cached_pool(path) is None
+    [record] = _discard_records(caplog)
+    assert str(path) in record.message and not os.path.lexists(path)
+    assert path.with_name("elsewhere.npz").is_file()  # a link's target is left alone
+
+
+def test_a_pool_larger_than_the_bound_is_not_read(tmp_path, pool, monkeypatch):
+    path = tmp_path / "pool.npz"
+    planning.save_pool(pool, path)
+    monkeypatch.setattr(planning, "MAX_POOL_BYTES", path.stat().st_size - 1)
+    monkeypatch.setattr(np, "load", lambda *args, **kwargs: pytest.fail(f"{path} was read"))
+    with pytest.raises(planning.CorruptPoolError, match=f"{path}: .* bytes, more than the"):
+        planning.load_pool(path)
+    monkeypatch.undo()
+    assert planning.load_pool(path).trajectories.shape == pool.trajectories.shape
 
 
 @pytest.fixture(scope="module")
@@ -366,23 +415,13 @@ def _in_place_of(path: Path, make) -> None:
                                   lambda path: path.symlink_to(path.with_name("elsewhere.csv"))],
                          ids=["fifo", "symlink_to_dev_zero", "symlink_to_a_file"])
 def test_only_a_regular_file_is_read_as_an_entry(entries, tmp_path, call_dir, caplog, make):
-    import signal
-
     paths, clean = entries
     shutil.copyfile(paths[0], paths[0].with_name("elsewhere.csv"))
     _in_place_of(paths[0], make)
 
-    def too_long(signum, frame):
-        raise TimeoutError("the read of the entry did not return")
-
-    previous = signal.signal(signal.SIGALRM, too_long)
-    signal.alarm(10)  # a FIFO blocks an open for ever; /dev/zero has no end
-    try:
-        with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
+    with returns_within(10, "the read of the entry"):
+        with caplog.at_level(logging.WARNING, logger="pipelines.framework.cache"):
             again = _run(tmp_path / "out", call_dir)
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, previous)
     pd.testing.assert_frame_equal(again, clean)
     [record] = _discard_records(caplog)
     assert str(paths[0]) in record.message and "not a regular file" in record.message
@@ -391,12 +430,12 @@ def test_only_a_regular_file_is_read_as_an_entry(entries, tmp_path, call_dir, ca
 
 def test_an_entry_larger_than_the_bound_is_not_read(entries, monkeypatch, caplog):
     paths, _ = entries
-    monkeypatch.setattr(_tasks, "MAX_ENTRY_BYTES", paths[0].stat().st_size - 1)
+    monkeypatch.setattr(cache, "MAX_ENTRY_BYTES", paths[0].stat().st_size - 1)
     read_bytes = Path.read_bytes
     monkeypatch.setattr(Path, "read_bytes", lambda path: pytest.fail(f"{path} was read")
                         if path == paths[0] else read_bytes(path))
-    with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
-        assert _tasks.read_cache_entry(paths[0]) is None
+    with caplog.at_level(logging.WARNING, logger="pipelines.framework.cache"):
+        assert cache.read_cache_entry(paths[0]) is None
     [record] = _discard_records(caplog)
     assert "bytes, more than the" in record.message
 
@@ -405,11 +444,11 @@ def _given_the_key_of(path: Path, other: Path, rehash: bool) -> None:
     """``cp <other> <path>``, then the marker's task key edited to ``path``'s (and, with
     ``rehash``, its content hash recomputed for that key too)."""
     marker, _, body = other.read_bytes().partition(b"\n")
-    header = json.loads(marker[len(_tasks._MARKER_PREFIX):])
+    header = json.loads(marker[len(cache._MARKER_PREFIX):])
     header["task"] = path.stem
     if rehash:
-        header["sha256"] = _tasks._content_hash(body, path.stem)
-    path.write_bytes(_tasks._MARKER_PREFIX + json.dumps(header).encode() + b"\n" + body)
+        header["sha256"] = cache._content_hash(body, path.stem)
+    path.write_bytes(cache._MARKER_PREFIX + json.dumps(header).encode() + b"\n" + body)
 
 
 @pytest.mark.parametrize("rehash", [False, True], ids=["key_edited", "key_and_hash_edited"])
@@ -417,7 +456,7 @@ def test_a_copied_entry_given_this_task_s_key_is_told_apart_by_its_content(
         entries, tmp_path, call_dir, caplog, rehash):
     paths, clean = entries
     _given_the_key_of(paths[1], paths[0], rehash)
-    with caplog.at_level(logging.WARNING, logger="pipelines._tasks"):
+    with caplog.at_level(logging.WARNING, logger="pipelines.framework.cache"):
         again = _run(tmp_path / "out", call_dir)
     pd.testing.assert_frame_equal(again, clean)
     [record] = _discard_records(caplog)

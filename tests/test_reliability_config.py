@@ -12,8 +12,8 @@ import pytest
 from conftest import CONF_DIR, files_under
 
 from pipelines import fig4_kinds, verify
-from pipelines._overrides import job_configs
-from pipelines._validation import ConfigError
+from pipelines.framework import ConfigError
+from pipelines.framework.overrides import job_configs
 
 
 def _composition_error(config_name: str, overrides: list[str]) -> str:
@@ -38,10 +38,14 @@ def _one_error_line(finished) -> str:
 def test_a_glob_sweep_expands_to_every_option_of_its_group():
     configs = job_configs(CONF_DIR, "fig6", ["-m", "experiment=fig6_smoke", "env=glob(*)"])
     targets = sorted(cfg.env._target_ for cfg in configs)
-    assert targets == ["rrc.envs.gridworld.make_gridworlds", "rrc.envs.lava.make_lava"]
-    only_lava = job_configs(CONF_DIR, "fig6", ["-m", "env=glob(*,exclude=rgb*)", "seed=1,2"])
+    options = sorted(CONF_DIR.glob("env/*.yaml"))  # every option of the group, the study's too
+    assert len(configs) == len(options) >= 3
+    assert "rrc.envs.gridworld.lava.make_lava" in targets
+    assert "rrc.envs.gridworld.world.make_gridworlds" in targets
+    only_lava = job_configs(CONF_DIR, "fig6",
+                            ["-m", "env=glob(*,exclude=[rgb*,flights])", "seed=1,2"])
     assert [(cfg.env._target_, cfg.seed) for cfg in only_lava] == [
-        ("rrc.envs.lava.make_lava", 1), ("rrc.envs.lava.make_lava", 2)]
+        ("rrc.envs.gridworld.lava.make_lava", 1), ("rrc.envs.gridworld.lava.make_lava", 2)]
 
 
 def test_a_glob_over_presets_composes_each_of_them():
@@ -54,7 +58,9 @@ def test_a_glob_sweep_with_a_bad_option_stops_before_any_job(run_module, outputs
     finished = run_module("pipelines.fig6", "-m", "experiment=fig6_smoke", "env=glob(*)",
                           "n_jobs=1")
     line = _one_error_line(finished)
-    assert line.startswith("error: env._target_: got 'rrc.envs.gridworld.make_gridworlds'")
+    # the first option of the glob (by name) that Figure 6 cannot take, named in one line
+    assert line.startswith("error: env._target_: got '") and "make_lava" in line
+    assert "make_lava'" not in line.split(";")[0]
     assert "#0 :" not in finished.stdout + finished.stderr  # Hydra launched no job
     assert files_under(outputs_dir) == []  # no sweep folder
 

@@ -9,7 +9,7 @@ from typing import NamedTuple
 import numpy as np
 
 from rrc.feedback import Feedback
-from rrc.selection.batch import QueryBatch, batch_key, check_query
+from rrc.selection.query_batch import QueryBatch, batch_key, check_query
 from rrc.selection.scorers import Scorer
 
 __all__ = ["ScoredQuery", "best_query", "COST_MODES"]
@@ -113,12 +113,17 @@ def _first_informative(objective: np.ndarray, values: np.ndarray, choices: np.nd
     Only the queries tied at the top are checked (degenerate ones score lowest anyway), so the
     check costs little even on large batches.
     """
-    objective = objective.copy()
-    while objective.size and objective.max() > -np.inf:
-        tied = np.flatnonzero(objective == objective.max())
+    copied = False
+    while objective.size:
+        top = objective.max()
+        if not top > -np.inf:
+            return None
+        tied = np.flatnonzero(objective == top)
         informative = tied[~_degenerate(values, choices[tied])]
         if informative.size:
             return int(informative[0])
+        if not copied:  # the caller's scores stay as they are
+            objective, copied = objective.copy(), True
         objective[tied] = -np.inf
     return None
 
@@ -216,12 +221,12 @@ def best_query(
     Choose between a comparison and a demonstration of three trajectories, at a cost:
 
     >>> import numpy as np
-    >>> from rrc import Belief, fibonacci_sphere
+    >>> from rrc import GridBelief, fibonacci_sphere
     >>> from rrc.selection import InformationGain, QueryBatch, best_query
     >>> trajectories = np.eye(3)
     >>> candidates = [QueryBatch.comparisons(trajectories, beta=5.0),
     ...               QueryBatch.demonstration(trajectories, beta=5.0)]
-    >>> belief = Belief.uniform(fibonacci_sphere(200))
+    >>> belief = GridBelief.uniform(fibonacci_sphere(200))
     >>> query, gain = best_query(candidates, belief, InformationGain())
     >>> query.kind, query.answer, bool(0 < gain <= np.log(3))
     ('demonstration', None, True)
@@ -235,7 +240,7 @@ def best_query(
     if rewards is None:
         raise ValueError(
             f"belief: the {type(belief).__name__} holds no rewards to score queries on; "
-            "allowed: a belief built over rewards, e.g. Belief.uniform(rewards)"
+            "allowed: a belief built over rewards, e.g. GridBelief.uniform(rewards)"
         )
     batches = _batches(candidates)
     if not batches:
@@ -251,10 +256,14 @@ def best_query(
     scorer.start([batch for batch, _ in batches])
     # (objective, score, batch, members, query)
     best: tuple[float, float, QueryBatch, list[Feedback] | None, int] | None = None
+    # batches over one table (a query set's comparisons and its demonstration) share its values
+    values_of: dict[int, np.ndarray] = {}
     for batch, members in batches:
         if len(batch) == 0:
             continue
-        values = batch.values(support)
+        if id(batch.groundings) not in values_of:
+            values_of[id(batch.groundings)] = batch.values(support)
+        values = values_of[id(batch.groundings)]
         found = _best_of_batch(batch, values, weights, scorer, _cost(costs, batch.kind),
                                cost_mode, -np.inf if best is None else best[0])
         if found is not None and (best is None or found[0] > best[0]):

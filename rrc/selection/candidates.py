@@ -9,7 +9,7 @@ One builder, :func:`candidate_queries`, turns a list of *query sets* into the ba
 - any object with such a ``features`` array and a method ``queries(kind, belief, beta)``
   returning the candidate queries (``Feedback`` or ``QueryBatch``) of the other kinds it
   grounds (:class:`QuerySet`; the gridworlds'
-  :class:`rrc.envs.grid_feedback.GridFeedbackEnvironment` grounds corrections, off, language
+  :class:`rrc.envs.gridworld.feedback.GridFeedbackEnvironment` grounds corrections, off, language
   and more).
 
 Candidates come kind by kind in the order of ``kinds``, each kind set by set, so a tie in
@@ -28,8 +28,9 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from rrc.selection.batch import QueryBatch
+from rrc._checks import check_integer
 from rrc.selection.kernels import optimal_indicator
+from rrc.selection.query_batch import QueryBatch
 
 __all__ = [
     "QuerySet",
@@ -94,10 +95,7 @@ def comparison_candidates(
     >>> comparison_candidates(values, 2).tolist()          # optimal once each: 1 and 2
     [1, 2]
     """
-    if isinstance(max_candidates, bool) or not isinstance(max_candidates, int | np.integer) or (
-        max_candidates < 2
-    ):
-        raise ValueError(f"max_candidates: got {max_candidates!r}; allowed: an integer >= 2")
+    check_integer(max_candidates, "max_candidates", 2)
     if pool is None:
         popularity = optimal_indicator(values).sum(axis=0)
     else:
@@ -154,11 +152,11 @@ def candidate_queries(
     Examples
     --------
     >>> import numpy as np
-    >>> from rrc import Belief, circle
+    >>> from rrc import GridBelief, circle
     >>> from rrc.selection import candidate_queries
     >>> sets = [np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]), np.eye(2)]
     >>> batches = candidate_queries(sets, ["comparison", "demonstration"],
-    ...                             Belief.uniform(circle(8)), beta=5.0, max_candidates=3)
+    ...                             GridBelief.uniform(circle(8)), beta=5.0, max_candidates=3)
     >>> [(batch.kind, batch.source, len(batch)) for batch in batches]
     [('comparison', 0, 3), ('comparison', 1, 1), ('demonstration', 0, 1), ('demonstration', 1, 1)]
     """
@@ -171,13 +169,14 @@ def candidate_queries(
     kept, _ = belief.support(min_weight)
     features = [_features_of(query_set, index, rewards.shape[1])
                 for index, query_set in enumerate(query_sets)]
+    support = rewards[kept]
     candidates: list = []
     for kind in kinds:
         for index, query_set in enumerate(query_sets):
             table = features[index]
             if kind == "comparison":
                 if len(table) >= 2:
-                    chosen = comparison_candidates(rewards[kept] @ table.T, max_candidates,
+                    chosen = comparison_candidates(support @ table.T, max_candidates,
                                                    None if pools is None else pools[index])
                     candidates.append(QueryBatch.comparisons(table, chosen, beta=beta,
                                                              source=index))

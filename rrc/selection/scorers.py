@@ -89,12 +89,12 @@ Two rewards, each with its own best plan: before any answer the robot's plan is 
 time (an expected regret of 0.5); a comparison whose answer tells the rewards apart removes it:
 
 >>> import numpy as np
->>> from rrc import Belief
+>>> from rrc import GridBelief
 >>> from rrc.selection import ExpectedRegretReduction, QueryBatch, best_query
 >>> rewards = np.array([[1.0, 0.0], [0.0, 1.0]])
 >>> plans = np.array([[1.0, 0.0], [0.0, 1.0]])      # one plan set of two plans
 >>> batch = QueryBatch.comparisons(np.array([[1.0, 0.0], [0.0, 1.0]]), beta=np.inf)
->>> round(best_query([batch], Belief.uniform(rewards), ExpectedRegretReduction(plans)).score, 6)
+>>> round(best_query([batch], GridBelief.uniform(rewards), ExpectedRegretReduction(plans)).score, 6)
 0.5
 
 To add a scorer, implement the protocol (subclassing :class:`ScorerBase` gives the default
@@ -108,9 +108,10 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from rrc._checks import check_integer
 from rrc.answers import CHOICE, MAX_ANSWERS, Ranking
 from rrc.feedback import KINDS
-from rrc.selection.batch import QueryBatch
+from rrc.kinds import kind_spec
 from rrc.selection.kernels import (
     answer_remaining_counts,
     comparison_gain_bounds,
@@ -125,6 +126,7 @@ from rrc.selection.kernels import (
     query_gains,
     remaining_counts,
 )
+from rrc.selection.query_batch import QueryBatch
 
 __all__ = [
     "Scorer",
@@ -260,7 +262,7 @@ class HardVolumeRemoval(ScorerBase):
         if batch.model != CHOICE:  # another answer model: its constraint limit, answer by answer
             consistent = batch.log_probabilities(values, np.inf) > -np.inf
             remaining = answer_remaining_counts(consistent, worst)
-        elif batch.kind == "improvement":
+        elif kind_spec(batch.kind).answered_as_pair:
             improved = np.asarray(self.improvement(batch, values))[:, batch.robots]
             remaining = improvement_remaining_counts(values, batch.robots, improved)
         elif batch.pair_candidates is not None:
@@ -284,7 +286,7 @@ class _SoftScorer(ScorerBase):
         self.min_weight = float(min_weight)
 
     def _check(self, batch: QueryBatch) -> None:
-        if batch.kind == "improvement" and batch.model == CHOICE:
+        if kind_spec(batch.kind).answered_as_pair and batch.model == CHOICE:
             raise ValueError(
                 f"{self.name}: improvement queries are not scored softly (their answer's "
                 "choice set {xi_improved, xi_R} exists only once answered); allowed: "
@@ -310,11 +312,11 @@ class InformationGain(_SoftScorer):
     Examples
     --------
     >>> import numpy as np
-    >>> from rrc import Belief, Feedback, circle
+    >>> from rrc import GridBelief, Feedback, circle
     >>> from rrc.selection import InformationGain, best_query
     >>> candidates = [Feedback("comparison", np.array([[1.0, 0.0], [0.0, 1.0]]), beta=5.0),
     ...               Feedback("off", np.array([[0.0, 0.0], [0.0, 0.0]]), beta=5.0)]
-    >>> query, gain = best_query(candidates, Belief.uniform(circle(8)), InformationGain())
+    >>> query, gain = best_query(candidates, GridBelief.uniform(circle(8)), InformationGain())
     >>> query.kind, bool(0 < gain <= np.log(2))                 # at most one bit
     ('comparison', True)
     """
@@ -327,8 +329,7 @@ class InformationGain(_SoftScorer):
         if rng is not None and not isinstance(rng, np.random.Generator):
             raise TypeError(f"rng: got {type(rng).__name__}; allowed: a numpy.random.Generator, "
                             "or None")
-        if isinstance(samples, bool) or not isinstance(samples, int | np.integer) or samples < 1:
-            raise ValueError(f"samples: got {samples!r}; allowed: an integer >= 1")
+        check_integer(samples, "samples", 1)
         self.rng, self.samples = rng, int(samples)
 
     def __call__(self, batch: QueryBatch, values: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -363,10 +364,10 @@ class SoftVolumeRemoval(_SoftScorer):
     Examples
     --------
     >>> import numpy as np
-    >>> from rrc import Belief, circle
+    >>> from rrc import GridBelief, circle
     >>> from rrc.selection import QueryBatch, SoftVolumeRemoval, best_query
     >>> batch = QueryBatch.comparisons(np.array([[1.0, 0.0], [0.0, 1.0]]), beta=np.inf)
-    >>> score = best_query([batch], Belief.uniform(circle(8)), SoftVolumeRemoval()).score
+    >>> score = best_query([batch], GridBelief.uniform(circle(8)), SoftVolumeRemoval()).score
     >>> round(score, 6)                                  # P = 1/2
     0.5
     """
@@ -396,11 +397,11 @@ class RandomScorer(ScorerBase):
     Examples
     --------
     >>> import numpy as np
-    >>> from rrc import Belief, Feedback, QueryBatch, RandomScorer, best_query, circle
+    >>> from rrc import GridBelief, Feedback, QueryBatch, RandomScorer, best_query, circle
     >>> pairs = QueryBatch.comparisons(np.random.default_rng(0).normal(size=(50, 2)))  # 1225
     >>> off = Feedback("off", np.array([[0.0, 0.0], [1.0, 0.0]]))
     >>> scorer = RandomScorer(np.random.default_rng(0))
-    >>> kinds = [best_query([pairs, off], Belief.uniform(circle(8)), scorer).query.kind
+    >>> kinds = [best_query([pairs, off], GridBelief.uniform(circle(8)), scorer).query.kind
     ...          for _ in range(200)]
     >>> 0.35 < kinds.count("off") / 200 < 0.65                  # about half, not 1 in 1226
     True
@@ -461,8 +462,9 @@ class _PlanScorer(_SoftScorer):
 
     def _values_for(self, values: np.ndarray) -> np.ndarray:
         if self._plan_values is None or len(self._plan_values) != len(values):
-            raise ValueError(f"{self.name}: support(belief) must come first, with the belief "
-                             "whose kept rewards the values are of (best_query calls it)")
+            raise ValueError(f"{self.name}: values: got values before support(belief); allowed: "
+                             "support(belief) first, with the belief whose kept rewards the "
+                             "values are of (best_query calls it)")
         return self._plan_values
 
     def __repr__(self) -> str:
@@ -494,13 +496,13 @@ class ExpectedRegretReduction(_PlanScorer):
     differ in the first feature only, a comparison with the first trajectory is worth more:
 
     >>> import numpy as np
-    >>> from rrc import Belief, fibonacci_sphere
+    >>> from rrc import GridBelief, fibonacci_sphere
     >>> from rrc.selection import ExpectedRegretReduction, InformationGain, QueryBatch, best_query
     >>> rewards = fibonacci_sphere(200)
     >>> candidates = [QueryBatch.comparisons(np.eye(3), beta=5.0),
     ...               QueryBatch.demonstration(np.eye(3), beta=5.0)]
     >>> plans = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
-    >>> belief = Belief.uniform(rewards)
+    >>> belief = GridBelief.uniform(rewards)
     >>> best_query(candidates, belief, InformationGain()).query.kind
     'demonstration'
     >>> query, score = best_query(candidates, belief, ExpectedRegretReduction(plans))
@@ -523,11 +525,11 @@ class OptimalPlanInformation(_PlanScorer):
     Examples
     --------
     >>> import numpy as np
-    >>> from rrc import Belief, fibonacci_sphere
+    >>> from rrc import GridBelief, fibonacci_sphere
     >>> from rrc.selection import OptimalPlanInformation, QueryBatch, best_query
     >>> plans = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
     >>> candidates = [QueryBatch.comparisons(np.eye(3), beta=5.0)]
-    >>> query, gain = best_query(candidates, Belief.uniform(fibonacci_sphere(200)),
+    >>> query, gain = best_query(candidates, GridBelief.uniform(fibonacci_sphere(200)),
     ...                          OptimalPlanInformation(plans))
     >>> query.shown, bool(0 < gain <= np.log(2))
     ((0, 1), True)
