@@ -21,7 +21,8 @@ study_dir: ${paths.outputs}/studies/${now:%Y-%m-%d_%H-%M-%S}
 
 # the kinds offered ("off" quoted: YAML reads a bare off as false); env=lava_paper offers its four
 kinds: [comparison, demonstration, correction, "off", language, reward_punishment,
-        credit_assignment, proxy_reward, ranking, rating, binary, weak_comparison, scale]
+        credit_assignment, proxy_reward, ranking, rating, binary, weak_comparison, scale,
+        set_valued]
 # balanced: each participant's own order of the kinds in a fixed mix (design); best: the best
 # query of any kind; round_robin: each kind in turn, one order for everyone
 schedule: balanced

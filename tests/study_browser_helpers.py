@@ -83,7 +83,7 @@ def answer_by_clicking(page, state: dict, choice: int = 1, wait: bool = True) ->
         for _ in range(len(choices) - 1):
             page.get_by_role("button", name=f"Move path {last} up").click()
         page.get_by_role("button", name="Submit this order").click()
-    elif kind in ("reward_punishment", "binary", "weak_comparison"):
+    elif kind in ("reward_punishment", "binary", "weak_comparison", "set_valued"):
         answers = query["answers"]
         page.get_by_role("button", name=answers[min(choice, len(answers) - 1)],
                          exact=True).click()
@@ -165,7 +165,7 @@ def answer_by_keyboard(page, state: dict) -> None:
             page.keyboard.press("Enter")  # the focus stays on the path moved
         tab_to(page, _button("Submit this order"))
         page.keyboard.press("Enter")
-    elif kind in ("reward_punishment", "binary", "weak_comparison"):
+    elif kind in ("reward_punishment", "binary", "weak_comparison", "set_valued"):
         tab_to(page, _button(query["answers"][-1]))
         page.keyboard.press("Enter")
     else:  # a group of options: the first one, then the arrow key to the next, then submit

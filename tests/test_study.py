@@ -514,9 +514,9 @@ def _answer_any(session: Session, tab: str, choice: int = 0) -> None:
 
 
 def test_the_kinds_beyond_table_1_are_accepted_and_asked(tmp_path):
-    kinds = ["ranking", "rating", "weak_comparison", "scale", "binary"]
+    kinds = ["ranking", "rating", "weak_comparison", "scale", "binary", "set_valued"]
     learner = build_learner(study_config(tmp_path, f"kinds=[{','.join(kinds)}]",
-                                         "n_queries=5"))
+                                         "n_queries=6"))
     session = Session(learner, tmp_path / "p1", "p1", "person")
     tab = session.open(None, False)
     while not session.done:

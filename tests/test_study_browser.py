@@ -90,7 +90,7 @@ def assert_replay_matches_the_live_posterior(server: Server, folder: Path) -> No
 
 @pytest.mark.parametrize("env", ["rgb_worlds", "lava_paper"])
 def test_every_offered_kind_answered_by_clicking(tmp_path, page, env):
-    server = study(tmp_path, f"env={env}", "schedule=round_robin", "n_queries=13")
+    server = study(tmp_path, f"env={env}", "schedule=round_robin", "n_queries=14")
     try:
         state = open_page(page, server)
         offered = [kind["kind"] for kind in state["kinds"] if kind["offered"]]
@@ -272,7 +272,8 @@ def test_a_participant_s_whole_path_is_accessible_at_any_width(tmp_path, browser
                 undone = query
                 assert current_state(page)["query"]["kind"] == query["kind"]  # asked again
                 kinds.pop()
-        offered = set(current_state(page)["kinds"][i]["kind"] for i in range(13))
+        offered = {entry["kind"] for entry in current_state(page)["kinds"] if entry["offered"]}
+        assert "set_valued" in offered  # the default study offers every kind of the grid world
         assert "attention" in kinds and set(kinds) - {"attention"} | {skipped["kind"]} >= offered
         check("questionnaire")
         page.locator('label[for="question-clarity-1"]').click()
@@ -315,7 +316,8 @@ def test_a_whole_session_by_keyboard_alone(tmp_path, page):
         while (state := current_state(page))["phase"] == "queries":
             asked.add(state["query"]["kind"])
             answer_by_keyboard(page, state)
-        assert len(asked) == 13  # every form, once at least
+        offered = {entry["kind"] for entry in state["kinds"] if entry["offered"]}
+        assert asked == offered and len(asked) == 14  # every form, once at least
         tab_and_press(page, "el.type === 'radio'", "Space")
         tab_to(page, "el.tagName === 'TEXTAREA'")
         page.keyboard.type("by keyboard")

@@ -88,6 +88,7 @@ ANSWERS = {
     "reward_punishment": ("Reward the robot", "Punish the robot"),
     "binary": ("No, it is not a good path", "Yes, it is a good path"),
     "weak_comparison": ("I prefer path A", "I prefer path B", "About the same"),
+    "set_valued": ("The robot's path is the best", "Another path is better"),
 }
 RATING_LEVELS = {5: ("Very bad", "Bad", "Okay", "Good", "Very good"),
                  3: ("Bad", "Okay", "Good"), 2: ("Bad", "Good")}
@@ -151,6 +152,9 @@ def plain_words(query, choices: list[Choice], answer: int, drawn: list[int] | No
                 else "You said the robot's path is not good.")
     if kind in ("weak_comparison", "scale"):
         return f"You said: {_lower_first(options[answer])}."
+    if kind == "set_valued":
+        return ("You said the robot's path is the best." if answer == 0
+                else "You said another path is better.")
     if kind == "language":
         return f"You told the robot: {_lower_first(choices[answer].label)}."
     return f"You picked: {_lower_first(choices[answer].label)}."

@@ -66,6 +66,8 @@ SENTENCES = {
     "weak_comparison": "Comparison with a tie: pick the path you prefer, or say they are about "
                        "the same.",
     "scale": "How much better: say which path is better, and by how much.",
+    "set_valued": "Best or not: say whether the robot's path is the best of all the paths, or "
+                  "another path is better.",
 }
 """What each kind means, in one sentence (the page shows these)."""
 
@@ -86,6 +88,8 @@ GROUNDINGS = {
     "weak_comparison": "the robot's path against the nearest library path, with a margin of "
                        "about equal (D-29)",
     "scale": "the robot's path against the nearest library path, on margins (D-29)",
+    "set_valued": "the group the best path is in: the robot's path, or one of the library's "
+                  "other paths (D-29)",
 }
 LAVA_GROUNDINGS = {
     "comparison": "two of the paths planned for the rewards of the reward space; psi = "
@@ -399,7 +403,7 @@ class GridStudyWorld(StudyWorldBase):
         if kind in ("weak_comparison", "scale"):
             return [Choice(f"path {'AB'[i]}", walk.cells)
                     for i, walk in enumerate(env.deformations(robot)[:2])]
-        if kind in ("rating", "binary"):  # the references are the library: not drawn
+        if kind in ("rating", "binary", "set_valued"):  # the others are the library: not drawn
             return [Choice("the robot's path", robot.cells)]
         return [self._utterance(label, query.source) for label in query.labels]  # language
 

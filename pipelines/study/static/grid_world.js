@@ -168,6 +168,12 @@
         answerButton(query.answers[1], 1), answerButton(query.answers[0], 0)));
   }
 
+  function setValuedForm(query, grid) {
+    return element("div", { class: "choices" }, robotPicture(query, grid),
+      element("div", { class: "answers", role: "group", "aria-label": "Your answer" },
+        answerButton(query.answers[0], 0), answerButton(query.answers[1], 1)));
+  }
+
   function rewardForm(query, grid) {
     return element("div", { class: "choices" }, robotPicture(query, grid),
       element("div", { class: "answers", role: "group", "aria-label": "Your answer" },
@@ -318,6 +324,7 @@
       comparison: comparisonForm, proxy_reward: proxyForm, demonstration: drawForm, correction: drawForm,
       off: offForm, reward_punishment: rewardForm, language: languageForm, credit_assignment: creditForm,
       weak_comparison: weakForm, scale: scaleForm, rating: ratingForm, binary: binaryForm,
+      set_valued: setValuedForm,
       ranking: (q, g) => rankingForm(q, (choice, name) => picture(g, q.choices[choice].walk, name, { width: 240 })),
     };
     const form = forms[query.kind];

@@ -26,6 +26,7 @@ const TITLES = {
   ranking: "Put the paths in order", rating: "How good is the robot's path?",
   binary: "Is the robot's path a good one?", weak_comparison: "Which path do you prefer?",
   scale: "Which path is better, and by how much?",
+  set_valued: "Is the robot's path the best one?",
 };
 const LETTERS = "ABCDEFGHIJ";
 
