@@ -71,6 +71,14 @@ SENTENCES = {
 }
 """What each kind means, in one sentence (the page shows these)."""
 
+SHOWN_ALONE = {
+    "rating": "the library's paths are the references of its levels",
+    "binary": "the library's quantile is its threshold",
+    "set_valued": "every other path of the library is the other group",
+}
+"""The kinds whose question shows the robot's path alone, and why the other choices of their
+query (the library's paths) are not drawn."""
+
 GROUNDINGS = {
     "comparison": "two library paths; psi = identity (D-21)",
     "demonstration": "every path of the query set's library; psi = identity (D-21)",
@@ -403,7 +411,7 @@ class GridStudyWorld(StudyWorldBase):
         if kind in ("weak_comparison", "scale"):
             return [Choice(f"path {'AB'[i]}", walk.cells)
                     for i, walk in enumerate(env.deformations(robot)[:2])]
-        if kind in ("rating", "binary", "set_valued"):  # the others are the library: not drawn
+        if kind in SHOWN_ALONE:  # the others are the library: not drawn
             return [Choice("the robot's path", robot.cells)]
         return [self._utterance(label, query.source) for label in query.labels]  # language
 
