@@ -49,7 +49,7 @@ from __future__ import annotations
 import numpy as np
 
 import rrc
-from rrc.answers import register_model
+from rrc.answers import Choice, register_model
 from rrc.choice import log_choice_probabilities
 
 __all__ = [
@@ -68,7 +68,7 @@ PAIRWISE_KIND = "pairwise_correction"
 
 
 @register_model
-class BetterThanShown:
+class BetterThanShown(Choice):
     """INQUIRE's correction model: choice 0 is shown, answer ``a`` (any choice, 0 included)
     with probability ``sigmoid(beta (v_a - v_0)) / sum_a' sigmoid(beta (v_a' - v_0))``.
 
@@ -79,6 +79,9 @@ class BetterThanShown:
     >>> p = np.exp(BetterThanShown().log_probabilities(np.array([0.0, 0.0, 10.0]), 1.0))
     >>> bool(np.isclose(p.sum(), 1.0)), bool(p[2] > p[1] == p[0])
     (True, True)
+
+    Its labels, equality and hash are :class:`rrc.answers.Choice`'s (a model equals only a model
+    of its own class); the kinds' model checks compare exact classes, so it is no Choice to them.
     """
 
     name = "better_than_shown"
@@ -97,15 +100,6 @@ class BetterThanShown:
         gain = beta[..., None] * (values - values[..., :1])
         log_better = -np.logaddexp(0.0, -gain)
         return log_choice_probabilities(log_better, 1.0)
-
-    def labels(self, n_choices: int) -> tuple[str, ...]:
-        return tuple(str(choice) for choice in range(n_choices))
-
-    def __eq__(self, other) -> bool:
-        return type(other) is type(self)
-
-    def __hash__(self) -> int:
-        return hash(type(self))
 
     def __repr__(self) -> str:
         return "BetterThanShown()"
