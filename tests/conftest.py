@@ -42,6 +42,15 @@ for _variable in BLAS_THREADS:
 
 import matplotlib  # noqa: E402
 import pytest  # noqa: E402
+from hypothesis import settings  # noqa: E402
+
+# Property tests draw the same examples on every run of a commit (``derandomize``), so a run of
+# ``make test`` fails or passes as the previous one did, and CI cannot fail on a draw that the
+# author's run never made. ``HYPOTHESIS_PROFILE=explore make test`` searches afresh, with ten
+# times the examples, to find the cases that the fixed draw misses.
+settings.register_profile("default", derandomize=True, print_blob=True)
+settings.register_profile("explore", derandomize=False, max_examples=1000, print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 matplotlib.use("Agg")

@@ -64,7 +64,12 @@ def test_update_is_bayes_rule_with_the_feedbacks_own_beta(seed, beta):
     feedback = Feedback("comparison", rng.normal(size=(3, 3)), answer=int(rng.integers(3)),
                         beta=beta)
     likelihood = np.exp(feedback.log_likelihood(rewards))
-    expected = prior.probabilities * likelihood / (prior.probabilities @ likelihood)
+    evidence = prior.probabilities @ likelihood
+    if evidence == 0:  # beta = inf and an answer that no reward of the grid makes the best
+        with pytest.raises(ValueError, match="the update leaves no mass"):
+            prior.update(feedback)
+        return
+    expected = prior.probabilities * likelihood / evidence
     posterior = prior.update(feedback)
     np.testing.assert_allclose(posterior.probabilities, expected, rtol=0, atol=1e-12)
     assert posterior.rewards is prior.rewards  # the same rewards, shared
