@@ -8,7 +8,7 @@ import pytest
 
 from rrc.belief import GridBelief
 from rrc.envs.gridworld import GridWorld, make_gridworlds
-from rrc.envs.gridworld.feedback import GROUNDED_KINDS, GridFeedbackEnvironment
+from rrc.envs.gridworld.feedback import _CUMULATIVE, GROUNDED_KINDS, GridFeedbackEnvironment
 from rrc.envs.gridworld.planning import TrajectoryLibrary, Walk, manhattan, plan, trajectory_library
 from rrc.feedback import Feedback
 from rrc.reward_space import fibonacci_sphere
@@ -174,7 +174,10 @@ def test_batched_candidates_equal_the_feedback_constructors(env):
         found = kind_features(batches, kind)
         assert len(found) == len(features), kind
         for got, want in zip(found, features, strict=True):
-            np.testing.assert_allclose(got, want, err_msg=kind)
+            if kind in _CUMULATIVE:  # running sums: equal to rounding
+                np.testing.assert_allclose(got, want, err_msg=kind)
+            else:  # the constructor itself
+                np.testing.assert_array_equal(got, want, err_msg=kind)
     pairs = kind_features(batches, "comparison")
     assert len(pairs) == 3  # every pair of the three paths
     assert all(batch.beta == 2.0 and batch.source == 0 for batch in batches)
@@ -230,6 +233,19 @@ def test_library_holds_every_reward_optimal_trajectory(planned):
     np.testing.assert_array_equal(np.round(exact.features, 9), rounded[np.sort(first)])
     assert {tuple(np.round(f, 9)) for f in exact.features} == {
         tuple(np.round(f, 9)) for f in optimal.features}
+
+
+def test_reward_punishment_candidates_are_their_constructor_on_a_planned_world(planned):
+    _, rewards, library = planned
+    env = GridFeedbackEnvironment(library)
+    for reward in rewards[::9]:
+        belief = GridBelief.uniform(reward[None])  # the robot plans for this reward
+        (candidate,) = candidate_queries([env], ["reward_punishment"], belief, beta=3.0,
+                                         max_candidates=1)
+        robot = env.robot_trajectory(belief)
+        built = Feedback.reward_punishment(env, robot, env.all_trajectories(), beta=3.0)
+        np.testing.assert_array_equal(candidate.choice_features, built.choice_features)
+        assert candidate.labels == built.labels and candidate.beta == built.beta
 
 
 @pytest.mark.parametrize("scorer", [InformationGain(), SoftVolumeRemoval()],

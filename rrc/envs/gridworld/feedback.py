@@ -224,9 +224,10 @@ def _kind_queries(kind: str, env: GridFeedbackEnvironment, robot: Walk, beta: fl
     ``env``, called with the arguments this query set gives it (:func:`_arguments`).
 
     Two exceptions: the language query is the environment's (its utterances' groundings
-    computed once), read with ``beta``; off, reward/punishment and credit assignment are built
-    from the robot's cumulative colours at once (:data:`_CUMULATIVE`), which equal
-    their constructors on ``env`` (tests check it).
+    computed once), read with ``beta``; off and credit assignment are built from the robot's
+    cumulative colours at once (:data:`_CUMULATIVE`), which equal their constructors on
+    ``env`` to rounding (tests check it): a held cell counted by one multiplication, a
+    stretch as a difference of running sums, where the constructors add cell by cell.
     """
     if kind in _CUMULATIVE:
         return _CUMULATIVE[kind](env, robot, beta)
@@ -257,15 +258,6 @@ def _cumulative_colours(env: GridFeedbackEnvironment, robot: Walk) -> tuple[np.n
     return colours, np.cumsum(colours, axis=0)
 
 
-def _reward_punishment_queries(env: GridFeedbackEnvironment, robot: Walk, beta: float) -> list:
-    """:meth:`rrc.feedback.Feedback.reward_punishment` of the robot's path against the whole
-    library, from its cumulative colours."""
-    _, so_far = _cumulative_colours(env, robot)
-    expected = env.library.features.mean(axis=0)
-    return [Feedback("reward_punishment", np.stack([so_far[-1], expected]), beta=beta,
-                     labels=("+1", "-1"))]
-
-
 def _credit_assignment_queries(env: GridFeedbackEnvironment, robot: Walk, beta: float) -> list:
     """:meth:`rrc.feedback.Feedback.credit_assignment` of ``env.segment_length`` moves."""
     _, so_far = _cumulative_colours(env, robot)
@@ -289,9 +281,9 @@ def _off_queries(env: GridFeedbackEnvironment, robot: Walk, beta: float) -> list
                        beta=beta)]
 
 
-_CUMULATIVE = {"off": _off_queries, "reward_punishment": _reward_punishment_queries,
-               "credit_assignment": _credit_assignment_queries}
-"""The kinds built from the robot's cumulative colours at once, and how each is built."""
+_CUMULATIVE = {"off": _off_queries, "credit_assignment": _credit_assignment_queries}
+"""The kinds built from the robot's cumulative colours at once, and how each is built (the
+figures' tables are computed from these sums, to the last bit)."""
 
 
 def _arguments(kind: str, env: GridFeedbackEnvironment, robot: Walk,
@@ -302,6 +294,8 @@ def _arguments(kind: str, env: GridFeedbackEnvironment, robot: Walk,
         return [((robot,), {})]
     if kind == "proxy_reward":
         return [((proxies,), {})]
+    if kind == "reward_punishment":  # against the whole library
+        return [((robot, env.all_trajectories()), {})]
     nearest = env.deformations(robot)  # the robot's path, then the library paths nearest to it
     others = [walk for walk in env.all_trajectories() if walk.cells != robot.cells]
     if not others:
