@@ -8,7 +8,7 @@ import pytest
 
 from rrc.belief import GridBelief
 from rrc.envs.gridworld import GridWorld, make_gridworlds
-from rrc.envs.gridworld.feedback import _CUMULATIVE, GROUNDED_KINDS, GridFeedbackEnvironment
+from rrc.envs.gridworld.feedback import GROUNDED_KINDS, GridFeedbackEnvironment
 from rrc.envs.gridworld.planning import TrajectoryLibrary, Walk, manhattan, plan, trajectory_library
 from rrc.feedback import Feedback
 from rrc.reward_space import fibonacci_sphere
@@ -174,7 +174,7 @@ def test_batched_candidates_equal_the_feedback_constructors(env):
         found = kind_features(batches, kind)
         assert len(found) == len(features), kind
         for got, want in zip(found, features, strict=True):
-            if kind in _CUMULATIVE:  # running sums: equal to rounding
+            if kind == "off":  # running sums: equal to rounding
                 np.testing.assert_allclose(got, want, err_msg=kind)
             else:  # the constructor itself
                 np.testing.assert_array_equal(got, want, err_msg=kind)
@@ -235,17 +235,20 @@ def test_library_holds_every_reward_optimal_trajectory(planned):
         tuple(np.round(f, 9)) for f in optimal.features}
 
 
-def test_reward_punishment_candidates_are_their_constructor_on_a_planned_world(planned):
+def test_credit_and_reward_punishment_candidates_are_their_constructors(planned):
     _, rewards, library = planned
-    env = GridFeedbackEnvironment(library)
+    env = GridFeedbackEnvironment(library, segment_length=3)
     for reward in rewards[::9]:
         belief = GridBelief.uniform(reward[None])  # the robot plans for this reward
-        (candidate,) = candidate_queries([env], ["reward_punishment"], belief, beta=3.0,
-                                         max_candidates=1)
+        credit, sign = candidate_queries([env], ["credit_assignment", "reward_punishment"],
+                                         belief, beta=3.0, max_candidates=1)
         robot = env.robot_trajectory(belief)
-        built = Feedback.reward_punishment(env, robot, env.all_trajectories(), beta=3.0)
-        np.testing.assert_array_equal(candidate.choice_features, built.choice_features)
-        assert candidate.labels == built.labels and candidate.beta == built.beta
+        for candidate, built in (
+                (credit, Feedback.credit_assignment(env, robot, min(3, len(robot)), beta=3.0)),
+                (sign, Feedback.reward_punishment(env, robot, env.all_trajectories(), beta=3.0))):
+            np.testing.assert_array_equal(candidate.choice_features, built.choice_features)
+            assert (candidate.kind, candidate.labels, candidate.beta) == (
+                built.kind, built.labels, built.beta)
 
 
 @pytest.mark.parametrize("scorer", [InformationGain(), SoftVolumeRemoval()],

@@ -224,13 +224,14 @@ def _kind_queries(kind: str, env: GridFeedbackEnvironment, robot: Walk, beta: fl
     ``env``, called with the arguments this query set gives it (:func:`_arguments`).
 
     Two exceptions: the language query is the environment's (its utterances' groundings
-    computed once), read with ``beta``; off and credit assignment are built from the robot's
-    cumulative colours at once (:data:`_CUMULATIVE`), which equal their constructors on
-    ``env`` to rounding (tests check it): a held cell counted by one multiplication, a
-    stretch as a difference of running sums, where the constructors add cell by cell.
+    computed once), read with ``beta``; off is one batch of every stop time, built from the
+    robot's running colour sums at once (:func:`_off_queries`), which equals
+    :meth:`rrc.feedback.Feedback.off` at each time to rounding (tests check it): the held cell
+    is counted by one multiplication where the constructor adds it step by step, and the
+    figures' tables are computed from these sums, to the last bit.
     """
-    if kind in _CUMULATIVE:
-        return _CUMULATIVE[kind](env, robot, beta)
+    if kind == "off":
+        return _off_queries(env, robot, beta)
     if kind == "language":
         query = env.language_query
         return [] if query is None else [Feedback(kind, query.choice_features, beta=beta,
@@ -249,28 +250,12 @@ BEYOND_TABLE_1 = tuple(kind for kind in GROUNDED_KINDS if kind not in TABLE_1)
 """The kinds beyond the paper's Table 1 a query set grounds (D-29; :mod:`rrc.kinds`)."""
 
 
-def _cumulative_colours(env: GridFeedbackEnvironment, robot: Walk) -> tuple[np.ndarray,
-                                                                            np.ndarray]:
-    """The colours of the robot's steps ``[step, feature]`` (the start not entered, so 0) and
-    their running sums ``so_far[moves made, feature]``."""
-    colours = env.library.world.cell_features[list(robot.cells)]
-    colours[0] = 0.0
-    return colours, np.cumsum(colours, axis=0)
-
-
-def _credit_assignment_queries(env: GridFeedbackEnvironment, robot: Walk, beta: float) -> list:
-    """:meth:`rrc.feedback.Feedback.credit_assignment` of ``env.segment_length`` moves."""
-    _, so_far = _cumulative_colours(env, robot)
-    moves = len(robot)
-    length = min(env.segment_length, moves)
-    segments = so_far[length:] - so_far[: moves - length + 1]
-    return [Feedback("credit_assignment", segments, beta=beta)]
-
-
 def _off_queries(env: GridFeedbackEnvironment, robot: Walk, beta: float) -> list:
     """:meth:`rrc.feedback.Feedback.off` at every stop time 1 .. moves - 1, one batch: choice 0
     stops after ``time`` moves and holds, choice 1 continues (table row 0)."""
-    colours, so_far = _cumulative_colours(env, robot)
+    colours = env.library.world.cell_features[list(robot.cells)]  # [step, feature]
+    colours[0] = 0.0  # the start is not entered
+    so_far = np.cumsum(colours, axis=0)  # [moves made, feature]
     moves = len(robot)
     times = np.arange(1, moves)
     if times.size == 0:
@@ -281,11 +266,6 @@ def _off_queries(env: GridFeedbackEnvironment, robot: Walk, beta: float) -> list
                        beta=beta)]
 
 
-_CUMULATIVE = {"off": _off_queries, "credit_assignment": _credit_assignment_queries}
-"""The kinds built from the robot's cumulative colours at once, and how each is built (the
-figures' tables are computed from these sums, to the last bit)."""
-
-
 def _arguments(kind: str, env: GridFeedbackEnvironment, robot: Walk,
                proxies: np.ndarray | None) -> list[tuple[tuple, dict]]:
     """``(arguments, options)`` of each query of ``kind`` over the robot's path (D-21; beyond
@@ -294,6 +274,8 @@ def _arguments(kind: str, env: GridFeedbackEnvironment, robot: Walk,
         return [((robot,), {})]
     if kind == "proxy_reward":
         return [((proxies,), {})]
+    if kind == "credit_assignment":  # stretches of segment_length moves (or the whole path)
+        return [((robot, min(env.segment_length, len(robot))), {})]
     if kind == "reward_punishment":  # against the whole library
         return [((robot, env.all_trajectories()), {})]
     nearest = env.deformations(robot)  # the robot's path, then the library paths nearest to it
