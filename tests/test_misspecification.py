@@ -304,6 +304,42 @@ def test_joint_posterior_marginals(seed, n_events, point):
     )
 
 
+def test_joint_posterior_is_bayes_rule_by_enumeration_with_any_priors():
+    """Every (beta_0, reward) cell by hand, in the linear domain: prior times the product of
+    the events' answer probabilities (Eq. 12), normalized; the fixed-beta_0 posteriors are its
+    rows given beta_0, the marginals its sums."""
+    rng = np.random.default_rng(11)
+    rewards, grid = circle(12), np.linspace(0.0, 6.0, 5)
+    events = [meta.metareasoning_log_likelihoods(rewards, TYPES, grid),
+              meta.metareasoning_log_likelihoods(rewards, (OFF,), grid)] * 2
+    answers = np.array([[rng.integers(0, np.shape(event)[-1]) for event in events]
+                        for _ in range(3)])
+    prior_beta0, prior_reward = rng.dirichlet(np.ones(5)), rng.dirichlet(np.ones(12))
+    for answer in answers:
+        bayes = prior_beta0[:, None] * prior_reward[None, :]  # [beta0, reward]
+        for event, index in zip(events, answer, strict=True):
+            bayes = bayes * np.exp(event[:, :, index])
+        bayes /= bayes.sum()
+        log_likelihood = mis.sequence_log_likelihood(events, answer[None])
+        joint = mis.joint_log_posterior(log_likelihood, np.log(prior_beta0),
+                                        np.log(prior_reward))[0]
+        np.testing.assert_allclose(np.exp(joint), bayes, rtol=1e-10, atol=1e-15)
+        np.testing.assert_allclose(np.exp(mis.reward_log_marginal(joint)), bayes.sum(axis=0),
+                                   rtol=1e-10)
+        np.testing.assert_allclose(np.exp(mis.beta0_log_marginal(joint)), bayes.sum(axis=1),
+                                   rtol=1e-10)
+        np.testing.assert_allclose(
+            np.exp(mis.beta0_log_posterior(log_likelihood, np.log(prior_beta0),
+                                           np.log(prior_reward)))[0], bayes.sum(axis=1),
+            rtol=1e-10)
+        fixed = mis.fixed_beta0_log_posteriors(log_likelihood, np.log(prior_reward))[0]
+        np.testing.assert_allclose(np.exp(fixed), bayes / bayes.sum(axis=1, keepdims=True),
+                                   rtol=1e-10, atol=1e-15)
+        prefix = mis.beta0_log_posterior_by_prefix(events, answer[None], np.log(prior_beta0),
+                                                   np.log(prior_reward))
+        np.testing.assert_allclose(np.exp(prefix[0, -1]), bayes.sum(axis=1), rtol=1e-10)
+
+
 def _window_mass(log_marginal, grid, centre, half_width):
     return np.exp(log_marginal)[..., np.abs(grid - centre) <= half_width].sum(axis=-1)
 

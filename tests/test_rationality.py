@@ -52,6 +52,29 @@ def test_the_joint_posterior_is_the_brute_force_table_marginalized():
         joint.sum(axis=(0, 1)) @ GRIDS["demonstration"])
 
 
+def test_a_prior_over_rewards_and_a_kind_read_with_its_own_beta_enter_as_bayes_rule_says():
+    """The joint posterior with a non-uniform reward prior, the comparisons on their grid and
+    the demonstrations at their own beta (no grid for them), cell by cell in the linear
+    domain."""
+    feedback = answered(np.random.default_rng(4), truth=21, n=8)
+    prior = np.random.default_rng(6).dirichlet(np.ones(len(REWARDS)))
+    grid = np.array(GRIDS["comparison"])
+    belief = rrc.RationalityBelief(rrc.GridBelief(np.log(prior), REWARDS),
+                                   {"comparison": grid}, {}, np.zeros(len(REWARDS)))
+    bayes = np.tile(prior[:, None], (1, len(grid)))  # [reward, beta]
+    for item in feedback:
+        belief = belief.update(item)
+        if item.kind == "comparison":
+            bayes = bayes * np.exp(np.stack([item.log_likelihood(REWARDS, beta=beta)
+                                             for beta in grid], axis=1))
+        else:
+            bayes = bayes * np.exp(item.log_likelihood(REWARDS))[:, None]
+    bayes /= bayes.sum()
+    np.testing.assert_allclose(belief.probabilities, bayes.sum(axis=1), rtol=1e-10)
+    np.testing.assert_allclose(belief.beta_probabilities("comparison"), bayes.sum(axis=0),
+                               rtol=1e-10)
+
+
 def test_a_one_point_grid_is_the_fixed_beta_belief_and_other_kinds_keep_their_beta():
     feedback = answered(np.random.default_rng(1), truth=3)
     belief = rrc.RationalityBelief.uniform(REWARDS, {"comparison": [1.0]})
