@@ -305,7 +305,8 @@ def _model_of(record: dict):
 
 def _check_choices(record: dict) -> None:
     if record["kind"] not in known_kinds():
-        raise _Bad("kind", record["kind"], f"one of {', '.join(known_kinds())}")
+        raise _Bad("kind", record["kind"], f"one of {', '.join(known_kinds())} (a kind of your "
+                   "own is known once rrc.register_kind has run, as in the process that wrote it)")
     features = record["choice_features"]
     if not (isinstance(features, list) and features and all(
             isinstance(row, list) and row and len(row) == len(features[0])

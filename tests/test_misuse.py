@@ -195,6 +195,21 @@ def test_an_unregistered_custom_model_cannot_be_saved(tmp_path):
     assert "register_model" in str(caught.value)
 
 
+def test_a_file_of_a_kind_not_registered_in_this_process_names_the_registration(tmp_path,
+                                                                                registries):
+    rrc.register_model(Shifted)
+    rrc.register_kind("nudge", Shifted)
+    path = tmp_path / "session.jsonl"
+    write_feedback(path, FeedbackRecord(Feedback("nudge", FEATURES[:3], answer=2,
+                                                 model=Shifted(0.25))))
+    del kinds._SPECS["nudge"]  # a fresh process: the kind is not registered there
+    with pytest.raises(ValueError) as caught:
+        read_feedback(path)
+    message = one_line(caught)
+    assert 'kind: got "nudge"; allowed: one of ' in message
+    assert "rrc.register_kind" in message
+
+
 def test_a_registered_model_and_kind_round_trip_through_io(tmp_path, registries):
     assert rrc.register_model(Shifted) is Shifted
     assert rrc.register_kind("nudge", Shifted) == "nudge"
