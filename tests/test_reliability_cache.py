@@ -202,6 +202,25 @@ def test_an_intact_entry_is_read_without_a_log_line_or_a_call(tmp_path, call_dir
     assert calls(call_dir) == [0, 1, 2]
 
 
+def test_the_table_a_write_returns_is_the_table_a_read_gives(tmp_path):
+    """The computing path returns what write_cache_entry parsed from its own bytes; a rerun
+    reads the file: both must be the same table, awkward values and dtypes included."""
+    rng = np.random.default_rng(7)
+    frame = pd.DataFrame({
+        "x": np.concatenate([rng.normal(size=5) * 10.0 ** rng.integers(-300, 300, 5),
+                             [-0.0, np.inf, -np.inf, np.nan, 1 / 3]]),
+        "n": np.arange(10) - 5,
+        "flag": [True, False] * 5,
+        "label": ["1", "a,b", 'quoted "x"', "", None, "nan", "2.50", "-0", "TRUE", "x\ny"],
+        "mixed": [1, 2.5, None, 4, 5, 6, 7, 8, 9, 10],
+    })
+    path = tmp_path / f"{'0' * 64}.csv"
+    written = cache.write_cache_entry(frame, path, "code", ["n"])
+    read = cache.read_cache_entry(path, "code")
+    assert read is not None and written.equals(read)
+    assert list(written.dtypes) == list(read.dtypes)
+
+
 def test_a_fig5_cache_file_cut_to_300_bytes_is_recomputed_to_the_clean_table(tmp_path, caplog):
     """The user whose disk filled up: one fig5 task entry cut to its first 300 bytes."""
     cfg = compose_config("fig5", [f"paths.outputs={tmp_path}", "n_jobs=1", "progress=false",

@@ -68,9 +68,11 @@ def _task_scalars(task: Mapping) -> list[tuple[str, Any]]:
 
 
 def write_cache_entry(frame: pd.DataFrame, path: str | os.PathLike, code: str = "",
-                      task_columns: Sequence[str] = ()) -> Path:
+                      task_columns: Sequence[str] = ()) -> pd.DataFrame:
     """Cache ``frame`` at ``path``: a marker line (task key, code version, content hash, rows,
-    columns, the columns the task added), then the CSV.
+    columns, the columns the task added), then the CSV. Returns the table the entry holds,
+    parsed from the bytes written: the frame :func:`read_cache_entry` reads back from it
+    (the same bytes, the same parser), without reading the file again.
 
     The task key is the file name's stem (the task hash), ``code`` the version of the code that
     computed it, ``task_columns`` the columns holding the task's own values. Written atomically
@@ -85,7 +87,12 @@ def write_cache_entry(frame: pd.DataFrame, path: str | os.PathLike, code: str = 
               "task_columns": [str(column) for column in task_columns]}
     with atomic_path(path) as temporary:
         temporary.write_bytes(_MARKER_PREFIX + json.dumps(marker).encode() + b"\n" + body)
-    return path
+    return _table_of(body)
+
+
+def _table_of(body: bytes) -> pd.DataFrame:
+    """The table of an entry's CSV ``body`` (the bytes below its marker line)."""
+    return read_csv(io.BytesIO(body))
 
 
 def _wrong_task_values(frame: pd.DataFrame, columns: Sequence[str],
@@ -145,7 +152,7 @@ def _verified(data: bytes, task: str, code: str,
         return None, (f"content hash mismatch ({len(data)} bytes: corrupt, truncated, or "
                       "another task's content)")
     try:
-        frame = read_csv(io.BytesIO(body))
+        frame = _table_of(body)
     except ValueError as error:  # pandas' EmptyDataError and ParserError are ValueErrors
         return None, f"unparsable table ({error})"
     columns = [str(column) for column in frame.columns]

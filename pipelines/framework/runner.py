@@ -45,8 +45,8 @@ def _run_one(
     code: str = "",
 ) -> pd.DataFrame:
     """Compute one task, cache it atomically (``code``: the version of the code, recorded in
-    the entry), and return it as read back (and verified) from the cache, exactly as a rerun
-    reads it."""
+    the entry), and return it as the cache holds it, exactly as a rerun reads it back
+    (:func:`~pipelines.framework.cache.write_cache_entry` parses the bytes it wrote)."""
     frame = fn(task, np.random.default_rng(seed), context)
     if not isinstance(frame, pd.DataFrame):
         raise TypeError(
@@ -56,11 +56,7 @@ def _run_one(
     frame, added = with_task_columns(frame, task)
     if frame.columns.empty:
         raise ValueError(f"task function {fn.__qualname__} returned a frame without columns")
-    write_cache_entry(frame, cache_path, code, added)
-    cached = read_cache_entry(cache_path, code, task)
-    if cached is None:
-        raise OSError(f"the cache entry {cache_path} just written does not read back")
-    return cached
+    return write_cache_entry(frame, cache_path, code, added)
 
 
 def _figure_of(fn: Callable) -> str:
