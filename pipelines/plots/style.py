@@ -94,14 +94,21 @@ def mean_and_band(
 def save_figure(fig: Figure, stem: str | os.PathLike, *, dpi: int = DPI) -> list[Path]:
     """Save ``fig`` as ``<stem>.png`` and ``<stem>.pdf``, each atomically (temporary + rename).
 
-    Returns the two paths written.
+    The figure's layout engine (constrained layout) runs once, for the PNG; the PDF is drawn
+    with the panel positions it found (running the layout again costs about as much as drawing
+    the figure). Returns the two paths written.
     """
     stem = Path(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
     written = []
-    for extension in ("png", "pdf"):
-        path = stem.with_name(f"{stem.name}.{extension}")
-        with atomic_path(path) as temporary:
-            fig.savefig(temporary, format=extension, dpi=dpi)
-        written.append(path)
+    engine = fig.get_layout_engine()
+    try:
+        for extension in ("png", "pdf"):
+            path = stem.with_name(f"{stem.name}.{extension}")
+            with atomic_path(path) as temporary:
+                fig.savefig(temporary, format=extension, dpi=dpi)
+            written.append(path)
+            fig.set_layout_engine("none")  # keep the positions laid out for the PNG
+    finally:
+        fig.set_layout_engine(engine)
     return written
