@@ -15,6 +15,7 @@ import numpy as np
 from pipelines.fig4.config import FIGURE, METRICS, Config
 from pipelines.fig4.methods import hard_query_features, reported_score, select_hard, select_soft
 from pipelines.framework import lazy, run_tasks, summarize
+from pipelines.framework.runner import task_pool
 from pipelines.gridworlds import held_out_regret
 from pipelines.groups import (
     Trajectories,
@@ -103,11 +104,12 @@ def build_context(config: Config) -> Context:
     rewards = build_reward_space(config)
     train, test = build_worlds(config.env)
     seeds = np.random.SeedSequence(config.env.seed).spawn(len(train) + len(test))
-    planned = joblib.Parallel(n_jobs=config.n_jobs)(
-        joblib.delayed(plan_world)(world, rewards, config.trajectories, seed,
-                                   noisy=index < len(train))
-        for index, (world, seed) in enumerate(zip(train + test, seeds, strict=True))
-    )
+    with task_pool():  # the workers that then run the tasks
+        planned = joblib.Parallel(n_jobs=config.n_jobs)(
+            joblib.delayed(plan_world)(world, rewards, config.trajectories, seed,
+                                       noisy=index < len(train))
+            for index, (world, seed) in enumerate(zip(train + test, seeds, strict=True))
+        )
     train_sets = [features for world in planned[: len(train)] for features, _ in world]
     test_optimal = np.stack(
         [features[optimal] for world in planned[len(train):] for features, optimal in world]

@@ -143,15 +143,23 @@ def _compute(fn, tasks, seeds, context, paths, pending, n_jobs, code):
         for i in pending:
             yield i, _run_one(fn, tasks[i], seeds[i], context, paths[i], code)
         return
-    # One BLAS thread per worker: the parallelism is across tasks, and oversubscribing the
-    # cores with nested BLAS threads makes every task slower.
-    with joblib.parallel_config(**worker_pool(), inner_max_num_threads=1):
+    with task_pool():
         parallel = joblib.Parallel(n_jobs=n_jobs, return_as="generator_unordered")
         jobs = (
             joblib.delayed(_indexed_run)(i, fn, tasks[i], seeds[i], context, paths[i], code)
             for i in pending
         )
         yield from parallel(jobs)
+
+
+def task_pool():
+    """The joblib settings :func:`run_tasks` runs its workers with, as a context manager: loky
+    workers that die with this process (:func:`~pipelines.framework.workers.worker_pool`) and
+    one BLAS thread each (the parallelism is across tasks, and nested BLAS threads
+    oversubscribing the cores make every task slower). A pipeline's own ``joblib.Parallel`` run
+    under it (planning before its tasks) gets the same workers, already started, where other
+    settings would make loky replace them by new ones."""
+    return joblib.parallel_config(**worker_pool(), inner_max_num_threads=1)
 
 
 def _indexed_run(index, fn, task, seed, context, cache_path, code):
