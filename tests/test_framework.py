@@ -472,6 +472,22 @@ def test_save_figure_writes_png_and_pdf_only(tmp_path):
     assert (tmp_path / "figures" / "demo.pdf").read_bytes()[:4] == b"%PDF"
 
 
+def test_save_figure_lays_the_figure_out_once_and_keeps_its_engine(tmp_path, monkeypatch):
+    fig, axes = new_figure(1, 2)
+    for ax in axes:
+        ax.plot([0, 1], [0, 1])
+        ax.set_title("a title that takes room")
+    engine = fig.get_layout_engine()
+    runs = []
+    execute = type(engine).execute
+    monkeypatch.setattr(type(engine), "execute",
+                        lambda self, figure: (runs.append(figure), execute(self, figure))[1])
+    save_figure(fig, tmp_path / "demo")
+    assert len(runs) == 1  # for the PNG; the PDF keeps its positions
+    assert fig.get_layout_engine() is engine
+    assert (tmp_path / "demo.pdf").read_bytes()[:4] == b"%PDF"
+
+
 def test_concurrent_merges_keep_every_figure(tmp_path):
     from concurrent.futures import ThreadPoolExecutor
 
