@@ -6,8 +6,9 @@ plain dict, and hands them to :func:`run_tasks` with a module-level function
 ``np.random.SeedSequence(cfg.seed).spawn(len(tasks))``, so task ``i`` always sees the same
 random stream whatever ``n_jobs`` is. Every finished task is cached
 (:mod:`pipelines.framework.cache`); a rerun reads the finished tasks back instead of recomputing
-them, and, because both paths return the frame as read back from its CSV, an
-interrupted-then-resumed run gives the identical final table.
+them, and, because both paths return the frame parsed from its CSV (the computing path from
+the bytes it has just written), an interrupted-then-resumed run gives the identical final
+table.
 """
 
 from __future__ import annotations
@@ -107,7 +108,7 @@ def run_tasks(
     Returns
     -------
     pandas.DataFrame
-        The task frames concatenated in task order, each exactly as read back from its cache CSV
+        The task frames concatenated in task order, each exactly as parsed from its cache CSV
         (so a resumed run gives the identical table).
     """
     tasks = [dict(task) for task in tasks]
