@@ -6,8 +6,9 @@ plain dict, and hands them to :func:`run_tasks` with a module-level function
 ``np.random.SeedSequence(cfg.seed).spawn(len(tasks))``, so task ``i`` always sees the same
 random stream whatever ``n_jobs`` is. Every finished task is cached
 (:mod:`pipelines.framework.cache`); a rerun reads the finished tasks back instead of recomputing
-them, and, because both paths return the frame as read back from its CSV, an
-interrupted-then-resumed run gives the identical final table.
+them, and, because both paths return the frame parsed from its CSV (the computing path from
+the bytes it has just written), an interrupted-then-resumed run gives the identical final
+table.
 """
 
 from __future__ import annotations
@@ -45,8 +46,8 @@ def _run_one(
     code: str = "",
 ) -> pd.DataFrame:
     """Compute one task, cache it atomically (``code``: the version of the code, recorded in
-    the entry), and return it as read back (and verified) from the cache, exactly as a rerun
-    reads it."""
+    the entry), and return it as the cache holds it, exactly as a rerun reads it back
+    (:func:`~pipelines.framework.cache.write_cache_entry` parses the bytes it wrote)."""
     frame = fn(task, np.random.default_rng(seed), context)
     if not isinstance(frame, pd.DataFrame):
         raise TypeError(
@@ -56,11 +57,7 @@ def _run_one(
     frame, added = with_task_columns(frame, task)
     if frame.columns.empty:
         raise ValueError(f"task function {fn.__qualname__} returned a frame without columns")
-    write_cache_entry(frame, cache_path, code, added)
-    cached = read_cache_entry(cache_path, code, task)
-    if cached is None:
-        raise OSError(f"the cache entry {cache_path} just written does not read back")
-    return cached
+    return write_cache_entry(frame, cache_path, code, added)
 
 
 def _figure_of(fn: Callable) -> str:
@@ -111,7 +108,7 @@ def run_tasks(
     Returns
     -------
     pandas.DataFrame
-        The task frames concatenated in task order, each exactly as read back from its cache CSV
+        The task frames concatenated in task order, each exactly as parsed from its cache CSV
         (so a resumed run gives the identical table).
     """
     tasks = [dict(task) for task in tasks]
@@ -147,15 +144,23 @@ def _compute(fn, tasks, seeds, context, paths, pending, n_jobs, code):
         for i in pending:
             yield i, _run_one(fn, tasks[i], seeds[i], context, paths[i], code)
         return
-    # One BLAS thread per worker: the parallelism is across tasks, and oversubscribing the
-    # cores with nested BLAS threads makes every task slower.
-    with joblib.parallel_config(**worker_pool(), inner_max_num_threads=1):
+    with task_pool():
         parallel = joblib.Parallel(n_jobs=n_jobs, return_as="generator_unordered")
         jobs = (
             joblib.delayed(_indexed_run)(i, fn, tasks[i], seeds[i], context, paths[i], code)
             for i in pending
         )
         yield from parallel(jobs)
+
+
+def task_pool():
+    """The joblib settings :func:`run_tasks` runs its workers with, as a context manager: loky
+    workers that die with this process (:func:`~pipelines.framework.workers.worker_pool`) and
+    one BLAS thread each (the parallelism is across tasks, and nested BLAS threads
+    oversubscribing the cores make every task slower). A pipeline's own ``joblib.Parallel`` run
+    under it (planning before its tasks) gets the same workers, already started, where other
+    settings would make loky replace them by new ones."""
+    return joblib.parallel_config(**worker_pool(), inner_max_num_threads=1)
 
 
 def _indexed_run(index, fn, task, seed, context, cache_path, code):
