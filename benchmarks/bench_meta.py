@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from benchmarks._timing import compare
-from pipelines._lava import figure5_scenes, held_out_layouts
+from pipelines.lava_scenes import figure5_scenes, held_out_layouts
 from rrc import meta
 from rrc.envs.gridworld import lava
 from rrc.reward_space import circle

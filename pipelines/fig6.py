@@ -41,7 +41,7 @@ from typing import Literal
 
 import numpy as np
 
-from pipelines._lava import (
+from pipelines.lava_scenes import (
     PAPER_BETA0_STAR,
     LavaContext,
     LavaExperiment,

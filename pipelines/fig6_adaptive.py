@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydantic import Field
 
-from pipelines._lava import (
+from pipelines.lava_scenes import (
     PAPER_BETA0_STAR,
     LavaContext,
     LavaExperiment,

@@ -30,7 +30,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import AfterValidator, Field, model_validator
 
-from pipelines._lava import (
+from pipelines.lava_scenes import (
     Beta0Grid,
     Lava,
     beta0_grid,

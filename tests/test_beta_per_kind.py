@@ -13,9 +13,9 @@ def test_the_smoke_run_infers_a_beta_per_kind_for_every_r_star(tmp_path):
     results = beta_per_kind.run(config)["results"]
     events = 2 * config.events_per_kind
     assert len(results) == config.n_ground_truths * (events + 1)
-    assert set(results["kind"]) == {"none", *beta_per_kind.KINDS}
+    assert set(results["kind"]) == {"none", *beta_per_kind.config.KINDS}
     low, high = config.beta_grid.start, config.beta_grid.stop
-    for kind in beta_per_kind.KINDS:
+    for kind in beta_per_kind.config.KINDS:
         column = results[f"beta_mean_{kind}"]
         assert column.between(low, high).all()
         prior = results[results["event"] == 0][f"beta_mean_{kind}"]

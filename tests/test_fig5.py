@@ -17,7 +17,7 @@ import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 from conftest import smoke_config  # noqa: E402
 
-from pipelines import _lava, fig5  # noqa: E402
+from pipelines import fig5, lava_scenes  # noqa: E402
 from pipelines.framework import ConfigError  # noqa: E402
 from rrc.reward_space import circle  # noqa: E402
 
@@ -37,7 +37,7 @@ def smoke_tables(tmp_path_factory):
 
 def test_config_layouts_are_figure_5s_constants(tmp_path):
     config = fig5.validate(compose_fig5(tmp_path))
-    configured, defaults = _lava.build_lava(config)[0], _lava.figure5_scenes()
+    configured, defaults = lava_scenes.build_lava(config)[0], lava_scenes.figure5_scenes()
     assert configured.keys() == defaults.keys()
     for name, scene in configured.items():
         expected = defaults[name]
@@ -46,8 +46,8 @@ def test_config_layouts_are_figure_5s_constants(tmp_path):
         assert scene.stop_step == expected.stop_step
         for got, want in zip(scene.corrections, expected.corrections, strict=True):
             np.testing.assert_array_equal(got, want)
-    held_out = {layout.name: layout for layout in _lava.build_lava(config)[1]}
-    for layout in _lava.held_out_layouts():
+    held_out = {layout.name: layout for layout in lava_scenes.build_lava(config)[1]}
+    for layout in lava_scenes.held_out_layouts():
         np.testing.assert_array_equal(held_out[layout.name].lava, layout.lava)
         assert held_out[layout.name].start == layout.start
 
@@ -56,7 +56,7 @@ def test_smoke_run_tables_cover_every_condition(smoke_tables):
     tables, cfg = smoke_tables
     results = tables["results"]
     n_rewards, n_beta0 = cfg.reward_space.n, cfg.robot.beta0_grid.num
-    assert len(results) == n_rewards * 2 * len(fig5.MODELS) * n_beta0
+    assert len(results) == n_rewards * 2 * len(fig5.tasks.MODELS) * n_beta0
     assert (results["expected_regret"] >= 0).all()
     beliefs = tables["beliefs"]
     sums = beliefs.groupby(["scene", "model"])["probability"].sum()
@@ -131,8 +131,8 @@ def test_invalid_config_names_the_key(tmp_path, override, key):
 def test_ground_truth_angles_pick_the_nearest_rewards(tmp_path):
     cfg = compose_fig5(tmp_path, "ground_truth_angles_deg=[-60,-59,30]")
     rewards = circle(24)
-    indices = fig5.ground_truth_indices(fig5.validate(cfg), rewards)
-    angles = fig5.reward_angles_deg(rewards)[indices]
+    indices = fig5.tasks.ground_truth_indices(fig5.validate(cfg), rewards)
+    angles = fig5.tasks.reward_angles_deg(rewards)[indices]
     np.testing.assert_allclose(sorted(angles), [-60.0, 30.0], atol=1e-9)
 
 

@@ -18,7 +18,7 @@ import pytest  # noqa: E402
 from conftest import compose_config as paper_config  # noqa: E402
 from conftest import smoke_config  # noqa: E402
 
-from pipelines import _lava, fig6, fig6_adaptive  # noqa: E402
+from pipelines import fig6, fig6_adaptive, lava_scenes  # noqa: E402
 from pipelines.framework import ConfigError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -52,7 +52,7 @@ def test_paper_configs_hold_the_papers_sizes(name, tmp_path):
     config = module.validate(cfg)
     assert config.n_ground_truths == 50
     assert fig6.beta0_star_values(config) == list(fig6.PAPER_BETA0_STAR)
-    grid = _lava.beta0_grid(config)
+    grid = lava_scenes.beta0_grid(config)
     assert grid[0] == 0.0 and grid[-1] == 10.0
     # every beta_0* lies on the robots' grid, so the KL can vanish at beta_0 = beta_0*
     assert all(np.isclose(grid, b).any() for b in fig6.PAPER_BETA0_STAR)
@@ -92,9 +92,9 @@ def test_ground_truths_are_shared_by_every_job_of_a_sweep(tmp_path):
     first = compose_config("fig6", tmp_path, "human.beta0_star=0")
     second = compose_config("fig6", tmp_path, "human.beta0_star=7.5")
     adaptive = compose_config("fig6_adaptive", tmp_path, "n_ground_truths=10")
-    indices = _lava.true_reward_indices(first)
-    np.testing.assert_array_equal(indices, _lava.true_reward_indices(second))
-    np.testing.assert_array_equal(indices, _lava.true_reward_indices(adaptive))
+    indices = lava_scenes.true_reward_indices(first)
+    np.testing.assert_array_equal(indices, lava_scenes.true_reward_indices(second))
+    np.testing.assert_array_equal(indices, lava_scenes.true_reward_indices(adaptive))
     assert len(np.unique(indices)) == first.n_ground_truths
 
 
@@ -257,7 +257,7 @@ def test_adaptive_tables_cover_every_condition(adaptive_tables):
     assert (results["n_events"] == n_events).all()
     assert len(concentration) == n_columns * cfg.n_ground_truths * n_concentration
     assert concentration["window_mass"].between(0, 1).all()
-    grid = _lava.beta0_grid(cfg)
+    grid = lava_scenes.beta0_grid(cfg)
     assert concentration["beta0_posterior_mean"].between(grid[0], grid[-1]).all()
 
 

@@ -19,9 +19,6 @@ import pipelines
 import pipelines.framework as framework
 
 ROOT = Path(next(iter(pipelines.__path__)))
-# Kept private for now, as its content is being moved between the library and the pipelines:
-# Figures 5 and 6's shared lava scenes.
-KEPT_PRIVATE = {"pipelines._lava"}
 
 
 def figure_modules() -> list[Path]:
@@ -46,7 +43,7 @@ def private_imports(path: Path) -> list[str]:
                 continue
             parts = module.split(".") + ([name] if name else [])
             private = [part for part in parts if part.startswith("_") and not part.endswith("__")]
-            if private and module not in KEPT_PRIVATE:
+            if private:
                 found.append(".".join(parts))
     return found
 
@@ -73,7 +70,8 @@ def test_the_scan_finds_private_imports(tmp_path):
                      "from pipelines._lava import Lava\nimport pipelines.fig4.__main__\n")
     assert private_imports(probe) == ["pipelines._tasks.run_tasks", "pipelines._validation",
                                       "pipelines.framework._hidden.x",
-                                      "pipelines.framework.resources._paths_only"]
+                                      "pipelines.framework.resources._paths_only",
+                                      "pipelines._lava.Lava"]
 
 
 def test_every_public_name_of_the_framework_is_its_module_s():

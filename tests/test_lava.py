@@ -9,12 +9,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pipelines import _lava
+from pipelines import lava_scenes
 from rrc import meta
 from rrc.envs.gridworld import lava
 from rrc.reward_space import circle
 
-SCENES = _lava.figure5_scenes()
+SCENES = lava_scenes.figure5_scenes()
 
 
 def reward_at(degrees: float) -> np.ndarray:
@@ -135,7 +135,7 @@ def test_planning_agrees_with_enumerating_every_move_sequence(lava_cells, horizo
 
 def test_regret_matrix_is_non_negative_with_zero_diagonal_and_matches_a_loop():
     rewards = circle(16)
-    layouts = _lava.held_out_layouts()
+    layouts = lava_scenes.held_out_layouts()
     regret = lava.regret_matrix(layouts, rewards)
     assert regret.shape == (16, 16) and (regret >= 0).all()
     np.testing.assert_allclose(np.diag(regret), 0.0, atol=1e-12)
@@ -153,7 +153,7 @@ def test_held_out_layouts_separate_lava_averse_rewards():
     # so the regret depends on the ratio the feedback teaches.
     angles = np.radians(np.linspace(-85, -5, 17))
     rewards = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-    crosses = [lava.plan(layout, rewards)[0][:, 1] > 0 for layout in _lava.held_out_layouts()]
+    crosses = [lava.plan(layout, rewards)[0][:, 1] > 0 for layout in lava_scenes.held_out_layouts()]
     # Sorted from strong to mild lava aversion: each informative layout switches to crossing once.
     switching = [c for c in crosses if c.any() and not c.all()]
     assert all((np.diff(c.astype(int)) >= 0).all() for c in switching)
@@ -163,7 +163,7 @@ def test_held_out_layouts_separate_lava_averse_rewards():
 
 def test_planning_rejects_rewards_of_the_wrong_shape():
     with pytest.raises(ValueError, match=r"rewards: got shape \(3, 3\); allowed: \(reward, 2\)"):
-        lava.plan(_lava.held_out_layouts()[0], np.ones((3, 3)))
+        lava.plan(lava_scenes.held_out_layouts()[0], np.ones((3, 3)))
 
 
 def _posteriors(scene_name, type_index, answer, beta0=10.0):

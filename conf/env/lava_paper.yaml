@@ -2,7 +2,7 @@
 # story).
 # Maps: '.' free, 'L' lava, 'S' start, 'G' goal; cells are (row, col) from the top left.
 # Paths are waypoints joined by straight row or column segments. These are Figure 5's scenes
-# (pipelines/_lava.py: figure5_scenes and held_out_layouts); edit a copy to try other layouts.
+# (pipelines/lava_scenes.py: figure5_scenes and held_out_layouts); edit a copy to try other layouts.
 # instantiate gives (scenes, held-out layouts).
 _target_: rrc.envs.gridworld.lava.make_lava
 horizon: 12                  # every trajectory lasts this many steps (shorter ones are held)

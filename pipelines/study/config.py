@@ -15,7 +15,7 @@ from typing import Annotated, Literal
 
 from pydantic import AfterValidator, Field, model_validator
 
-from pipelines._lava import Lava
+from pipelines.lava_scenes import Lava
 from pipelines.framework import (
     Base,
     Beta,

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 from hydra.utils import instantiate
 
-from pipelines._lava import Lava, build_lava
+from pipelines.lava_scenes import Lava, build_lava
 from pipelines.framework import ConfigError, check
 from pipelines.groups import (
     build_human,
