@@ -51,11 +51,11 @@ def test_paper_configs_hold_the_papers_sizes(name, tmp_path):
     module = fig6 if name == "fig6" else fig6_adaptive
     config = module.validate(cfg)
     assert config.n_ground_truths == 50
-    assert fig6.beta0_star_values(config) == list(fig6.PAPER_BETA0_STAR)
+    assert lava_scenes.beta0_star_values(config) == list(lava_scenes.PAPER_BETA0_STAR)
     grid = lava_scenes.beta0_grid(config)
     assert grid[0] == 0.0 and grid[-1] == 10.0
     # every beta_0* lies on the robots' grid, so the KL can vanish at beta_0 = beta_0*
-    assert all(np.isclose(grid, b).any() for b in fig6.PAPER_BETA0_STAR)
+    assert all(np.isclose(grid, b).any() for b in lava_scenes.PAPER_BETA0_STAR)
 
 
 @pytest.mark.parametrize(
@@ -114,7 +114,7 @@ def test_slurm_preset_documents_partition_timeout_and_array_parallelism(tmp_path
 def test_fig6_table_covers_every_condition(fig6_tables):
     tables, cfg = fig6_tables
     results = tables["results"]
-    n_columns, n_scenes = len(fig6.beta0_star_values(fig6.validate(cfg))), len(cfg.scenes)
+    n_columns, n_scenes = len(lava_scenes.beta0_star_values(fig6.validate(cfg))), len(cfg.scenes)
     assert len(results) == n_columns * n_scenes * cfg.n_ground_truths * cfg.robot.beta0_grid.num
     assert (results["kl"] >= -1e-12).all()
     assert (results["expected_regret"] >= 0).all()
@@ -203,7 +203,7 @@ def test_fig6_kl_vanishes_where_the_robot_knows_beta0(fig6_tables):
 def test_fig6_plot_has_a_column_per_beta0_star(fig6_tables):
     figures = fig6.plot(fig6_tables[0])
     axes = figures["fig6"].axes
-    assert len(axes) == 2 * len(fig6.PAPER_BETA0_STAR)
+    assert len(axes) == 2 * len(lava_scenes.PAPER_BETA0_STAR)
 
 
 def test_fig6_claims_are_checked_not_assumed(fig6_tables):
@@ -211,7 +211,7 @@ def test_fig6_claims_are_checked_not_assumed(fig6_tables):
     outcomes = {claim.claim: claim for claim in fig6.claims({"results": results})}
     assert len(outcomes) == 6
     argmin_claim = next(c for text, c in outcomes.items() if "not always" in text)
-    for beta0_star in fig6.PAPER_BETA0_STAR:
+    for beta0_star in lava_scenes.PAPER_BETA0_STAR:
         assert f"beta_0*={beta0_star:g}: argmin" in argmin_claim.evidence
     # Make every column's regret smallest exactly at beta_0 = beta_0*: the claim must fail.
     rigged = results.copy()
@@ -247,7 +247,7 @@ def test_fig6_results_do_not_depend_on_n_jobs(tmp_path):
 def test_adaptive_tables_cover_every_condition(adaptive_tables):
     tables, cfg = adaptive_tables
     results, concentration = tables["results"], tables["concentration"]
-    n_columns = len(fig6.beta0_star_values(fig6_adaptive.validate(cfg)))
+    n_columns = len(lava_scenes.beta0_star_values(fig6_adaptive.validate(cfg)))
     n_grid = cfg.robot.beta0_grid.num
     n_events = len(cfg.scenes) * cfg.feedback_rounds
     n_concentration = len(cfg.scenes) * max(cfg.feedback_rounds, cfg.concentration_rounds)
@@ -264,7 +264,7 @@ def test_adaptive_tables_cover_every_condition(adaptive_tables):
 def test_adaptive_plot_and_claims(adaptive_tables):
     tables, _ = adaptive_tables
     figure = fig6_adaptive.plot(tables)["fig6_adaptive"]
-    assert len(figure.axes) == 2 * len(fig6.PAPER_BETA0_STAR)
+    assert len(figure.axes) == 2 * len(lava_scenes.PAPER_BETA0_STAR)
     outcomes = fig6_adaptive.claims(tables)
     assert len(outcomes) == 3
     assert all("beta_0*=0" in claim.evidence for claim in outcomes)
@@ -290,11 +290,11 @@ def test_adaptive_concentration_claim_can_fail(adaptive_tables):
     noise = np.random.default_rng(1).normal(0, 0.01, len(shrinking))
     for column in ("beta0_posterior_error", "beta0_posterior_sd"):
         shrinking[column] = np.where(first, 3.0, 0.3) + noise
-    assert fig6_adaptive._concentrates(shrinking)[0]
+    assert fig6_adaptive.checks._concentrates(shrinking)[0]
     # a drift that leaves the sd where it was (the posterior moves, it does not concentrate)
     drifting = shrinking.copy()
     drifting["beta0_posterior_sd"] = 3.0 + noise
-    assert not fig6_adaptive._concentrates(drifting)[0]
+    assert not fig6_adaptive.checks._concentrates(drifting)[0]
 
 
 @pytest.mark.slow

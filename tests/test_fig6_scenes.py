@@ -35,7 +35,7 @@ def test_paper_config_has_forty_scenes_and_three_k(tmp_path):
     cfg = paper_config("fig6_scenes", [f"paths.outputs={tmp_path}"])
     fig6_scenes.validate(cfg)
     assert cfg.generator.n_scenes >= 40
-    assert fig6_scenes.correction_counts(fig6_scenes.validate(cfg)) == [2, 3, 5]
+    assert fig6_scenes.config.correction_counts(fig6_scenes.validate(cfg)) == [2, 3, 5]
 
 
 @pytest.mark.parametrize(("override", "key"), [
@@ -55,7 +55,7 @@ def test_bad_values_name_their_key(tmp_path, override, key):
 def test_tables_hold_every_scene_rule_and_k(tables):
     (results, scenes), cfg = (tables[0]["results"], tables[0]["scenes"]), tables[1]
     random = results[results["kind"] == "random"]
-    ks = fig6_scenes.correction_counts(fig6_scenes.validate(cfg))
+    ks = fig6_scenes.config.correction_counts(fig6_scenes.validate(cfg))
     assert sorted(random["k"].unique()) == ks
     assert random.groupby("k")["scene"].nunique().eq(cfg.generator.n_scenes).all()
     assert set(results["rule"]) == set(cfg.robot.decision_rules)
@@ -93,17 +93,17 @@ def _summary_with_changes(changes, stderr=0.01, rule="posterior", k=3):
 
 
 def test_both_signs_needs_a_rise_and_a_fall_beyond_noise():
-    assert fig6_scenes._both_signs(_summary_with_changes([0.1, -0.1, 0.0]))[0]
+    assert fig6_scenes.checks._both_signs(_summary_with_changes([0.1, -0.1, 0.0]))[0]
     # a dip within noise is not a fall
-    assert not fig6_scenes._both_signs(_summary_with_changes([0.1, -0.015, 0.0]))[0]
+    assert not fig6_scenes.checks._both_signs(_summary_with_changes([0.1, -0.015, 0.0]))[0]
 
 
 def test_more_corrections_fails_on_a_real_effect():
     low = _summary_with_changes(np.linspace(0, 0.1, 10), k=2)
     same = _summary_with_changes(np.linspace(0, 0.1, 10) + 0.001 * (-1) ** np.arange(10), k=5)
     higher = _summary_with_changes(np.linspace(0, 0.1, 10) + 0.05, k=5)
-    assert fig6_scenes._more_corrections(pd.concat([low, same]))[0]
-    assert not fig6_scenes._more_corrections(pd.concat([low, higher]))[0]
+    assert fig6_scenes.checks._more_corrections(pd.concat([low, same]))[0]
+    assert not fig6_scenes.checks._more_corrections(pd.concat([low, higher]))[0]
 
 
 # --- robustness rates and provenance in the report ---------------------------------------------

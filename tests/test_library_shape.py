@@ -45,7 +45,7 @@ def test_experiments_are_not_in_the_library():
 
 
 def test_no_module_or_top_level_name_of_the_library_is_named_for_a_figure():
-    """A figure's scenes and constants live with its pipeline (Figure 5's: pipelines/lava_scenes.py)."""
+    """A figure's scenes and constants live with its pipeline (Figure 5's: lava_scenes.py)."""
     figure = re.compile(r"(^|_)(fig|figure)_?\d", re.I)
     named = [f"{path.relative_to(ROOT)}" for path in (ROOT / "rrc").rglob("*.py")
              if figure.search(path.stem)]

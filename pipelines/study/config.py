@@ -15,7 +15,6 @@ from typing import Annotated, Literal
 
 from pydantic import AfterValidator, Field, model_validator
 
-from pipelines.lava_scenes import Lava
 from pipelines.framework import (
     Base,
     Beta,
@@ -28,6 +27,7 @@ from pipelines.framework import (
     validator,
 )
 from pipelines.groups import Circle, Human, RGBWorlds, Sampled3, Scorer, Sphere, Trajectories
+from pipelines.lava_scenes import Lava
 from pipelines.study.flight import FLIGHT_KINDS, Flights
 from pipelines.study.worlds import GridStudyWorld
 from rrc.kinds import kinds_where

@@ -28,7 +28,6 @@ from pathlib import Path
 import numpy as np
 from hydra.utils import instantiate
 
-from pipelines.lava_scenes import Lava, build_lava
 from pipelines.framework import ConfigError, check
 from pipelines.groups import (
     build_human,
@@ -37,6 +36,7 @@ from pipelines.groups import (
     build_worlds,
     draw_ground_truths,
 )
+from pipelines.lava_scenes import Lava, build_lava
 from pipelines.study.config import Config, GridBelief, config_hash, valid_participant
 from pipelines.study.flight import Flights, FlightStudyWorld
 from pipelines.study.worlds import (
