@@ -43,7 +43,7 @@ def brute_force_path_returns(cell_rewards: np.ndarray) -> list[float]:
 @pytest.mark.parametrize(("rows", "cols"), [(2, 2), (2, 5), (3, 4), (4, 4)])
 def test_lattice_paths_are_every_monotone_path(rows, cols):
     spec = {"rows": rows, "cols": cols, "low": -1.0, "high": 1.0}
-    values = appendix_a.lattice_path_values(spec, np.random.default_rng(3))
+    values = appendix_a.choice_sets.lattice_path_values(spec, np.random.default_rng(3))
     cell_rewards = np.random.default_rng(3).uniform(-1.0, 1.0, size=(rows, cols))
     assert len(values) == comb(rows + cols - 2, rows - 1)
     np.testing.assert_allclose(np.sort(values), np.sort(brute_force_path_returns(cell_rewards)))
@@ -51,16 +51,17 @@ def test_lattice_paths_are_every_monotone_path(rows, cols):
 
 def test_random_values_are_seeded_and_in_range():
     spec = {"count": 50, "low": -2.0, "high": 3.0}
-    first = appendix_a.random_values(spec, np.random.default_rng(1))
+    first = appendix_a.choice_sets.random_values(spec, np.random.default_rng(1))
     assert first.shape == (50,) and first.min() >= -2.0 and first.max() <= 3.0
-    np.testing.assert_array_equal(first, appendix_a.random_values(spec, np.random.default_rng(1)))
+    np.testing.assert_array_equal(
+        first, appendix_a.choice_sets.random_values(spec, np.random.default_rng(1)))
 
 
 def test_gridworld_values_are_trajectory_returns_of_one_unit_reward():
     spec = {"height": 5, "width": 5, "n_regions": 4, "detour": 2, "reward_count": 32,
             "n_noisy": 1, "noise_scale": 0.5}
-    values = appendix_a.gridworld_values(spec, np.random.default_rng(2))
-    again = appendix_a.gridworld_values(spec, np.random.default_rng(2))
+    values = appendix_a.choice_sets.gridworld_values(spec, np.random.default_rng(2))
+    again = appendix_a.choice_sets.gridworld_values(spec, np.random.default_rng(2))
     np.testing.assert_array_equal(values, again)
     assert values.ndim == 1 and len(values) >= 2
     # a trajectory enters at most manhattan + detour cells, each scoring within [-sqrt 3, sqrt 3]
@@ -69,7 +70,7 @@ def test_gridworld_values_are_trajectory_returns_of_one_unit_reward():
 
 @given(st.floats(0.1, 100.0), st.integers(3, 50), st.integers(0, 6))
 def test_epsilon_grid_covers_the_whole_range(span, count, log_points):
-    grid = appendix_a.epsilon_grid(span, count, log_points, 1e-9)
+    grid = appendix_a.tasks.epsilon_grid(span, count, log_points, 1e-9)
     assert grid[0] == 0.0 and grid[-1] == span
     assert np.all(np.diff(grid) > 0)
     assert len(grid) == count + 2 * log_points
@@ -82,7 +83,7 @@ def test_the_optimizer_finds_boltzmann(seed, n_choices, fraction):
     values = rng.uniform(-1.0, 1.0, size=n_choices)
     span = values.max() - values.min()
     unit_values = (values - values.min()) / span
-    p, _ = appendix_a.max_entropy_distribution(unit_values, 1.0 - fraction,
+    p, _ = appendix_a.tasks.max_entropy_distribution(unit_values, 1.0 - fraction,
                                                rng.dirichlet(np.ones(n_choices)), "SLSQP")
     beta = beta_from_epsilon(values, fraction * span)
     log_boltzmann = log_choice_probabilities(values, beta)

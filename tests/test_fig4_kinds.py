@@ -12,6 +12,7 @@ from conftest import REPO_ROOT
 from conftest import smoke_config as shared_smoke_config
 
 from pipelines import fig4_kinds, robustness
+from pipelines.fig4_kinds.config import DECISION
 from pipelines.framework import ConfigError
 from pipelines.framework.outputs import write_job_description
 from pipelines.gridworlds import METHOD_KINDS
@@ -34,14 +35,14 @@ def test_one_row_per_method_reward_and_iteration(smoke_results):
     assert len(results) == len(cfg.methods) * cfg.n_ground_truths * (cfg.iterations + 1)
     keys = ["method", "true_reward", "iteration"]
     assert not results.duplicated(keys).any()
-    assert set(results.columns) >= {*keys, *fig4_kinds.METRICS, "feedback", "query_set"}
+    assert set(results.columns) >= {*keys, *fig4_kinds.config.METRICS, "feedback", "query_set"}
 
 
 def test_each_method_asks_only_its_kinds(smoke_results):
     cfg, results = smoke_results
     asked = results[results["iteration"] > 0].groupby("method")["feedback"].unique()
     for method in cfg.methods:
-        allowed = (set(cfg.all_kinds) if method in fig4_kinds.ALL_KINDS_METHODS
+        allowed = (set(cfg.all_kinds) if method in fig4_kinds.config.ALL_KINDS_METHODS
                    else set(METHOD_KINDS[method]))
         assert set(asked[method]) <= allowed, method
     n_sets = cfg.env.n_train * cfg.query_sets_per_world
@@ -69,8 +70,8 @@ def test_results_do_not_depend_on_n_jobs(smoke_results, tmp_path):
 
 def test_the_other_methods_rows_do_not_depend_on_the_decision_method(smoke_results, tmp_path):
     cfg, results = smoke_results
-    assert fig4_kinds.DECISION in set(results["method"])
-    four = list(fig4_kinds.D22_METHODS)
+    assert DECISION in set(results["method"])
+    four = list(fig4_kinds.checks.D22_METHODS)
     alone = fig4_kinds.run(fig4_kinds.validate(smoke_config(
         tmp_path, "n_jobs=1", f"methods=[{','.join(four)}]")))["results"]
     old_rows = results[results["method"].isin(four)].reset_index(drop=True)
@@ -81,7 +82,7 @@ def test_the_other_methods_rows_do_not_depend_on_the_decision_method(smoke_resul
                                              ("training", "n_train * query_sets_per_world")])
 def test_the_decision_methods_plan_sets(tmp_path, plans, sets):
     config = fig4_kinds.validate(smoke_config(tmp_path, "n_jobs=1", f"decision_plans={plans}"))
-    context = fig4_kinds.build_context(config)
+    context = fig4_kinds.tasks.build_context(config)
     count = {"n_test * held_out_sets_per_world": config.env.n_test
              * config.held_out_sets_per_world,
              "n_train * query_sets_per_world": config.env.n_train
@@ -94,9 +95,9 @@ def test_the_decision_methods_plan_sets(tmp_path, plans, sets):
         own = np.einsum("rf,srf->rs", context.rewards, context.test_optimal)
         np.testing.assert_allclose(values.max(axis=2), own, atol=1e-9)
     assert 1 < table.shape[1] <= config.reward_space.n
-    scorer = fig4_kinds.method_scorer(context, fig4_kinds.DECISION)
+    scorer = fig4_kinds.tasks.method_scorer(context, DECISION)
     assert scorer.name == "expected_regret_reduction" and scorer.plans.shape == table.shape
-    assert fig4_kinds.method_scorer(context, "all_kinds").name == "information_gain"
+    assert fig4_kinds.tasks.method_scorer(context, "all_kinds").name == "information_gain"
 
 
 def test_a_cost_steers_all_kinds_away_from_a_kind(tmp_path):
@@ -111,11 +112,11 @@ def test_plot_draws_the_three_curves_and_the_kind_shares(smoke_results):
     cfg, results = smoke_results
     figure = fig4_kinds.plot({"results": results})["fig4_kinds"]
     axes = figure.axes
-    assert len(axes) == 3 + len(fig4_kinds.ALL_KINDS_METHODS)
+    assert len(axes) == 3 + len(fig4_kinds.config.ALL_KINDS_METHODS)
     for ax in axes[:3]:
         assert len(ax.get_lines()) == len(cfg.methods)
         labels = [line.get_label() for line in ax.get_lines()]
-        assert labels == [PLOT_LABELS[method] for method in fig4_kinds.METHODS]
+        assert labels == [PLOT_LABELS[method] for method in fig4_kinds.config.METHODS]
         # the decision-aware method's line: its own colour and dashed
         decision = ax.get_lines()[labels.index("all kinds, decision-aware")]
         assert decision.get_linestyle() == "--"
@@ -123,17 +124,17 @@ def test_plot_draws_the_three_curves_and_the_kind_shares(smoke_results):
         assert decision.get_color() not in others
     # the curves are the means over r* of the results
     means = results.groupby(["method", "iteration"])["avg_regret"].mean()
-    for line, method in zip(axes[2].get_lines(), fig4_kinds.METHODS, strict=True):
+    for line, method in zip(axes[2].get_lines(), fig4_kinds.config.METHODS, strict=True):
         np.testing.assert_allclose(line.get_ydata(), means[method].to_numpy())
-    for ax, method in zip(axes[3:], fig4_kinds.ALL_KINDS_METHODS, strict=True):
-        shares = fig4_kinds.kind_shares(results, method)
+    for ax, method in zip(axes[3:], fig4_kinds.config.ALL_KINDS_METHODS, strict=True):
+        shares = fig4_kinds.tasks.kind_shares(results, method)
         np.testing.assert_allclose(shares.sum(axis=1), 1.0)
         assert len(ax.patches) == shares.size
         # the stacked bars of one iteration reach 1
         heights = [patch.get_y() + patch.get_height() for patch in ax.patches]
         assert max(heights) == pytest.approx(1.0)
     without = fig4_kinds.plot(
-        {"results": results[~results["method"].isin(fig4_kinds.ALL_KINDS_METHODS)]})
+        {"results": results[~results["method"].isin(fig4_kinds.config.ALL_KINDS_METHODS)]})
     assert len(without["fig4_kinds"].axes) == 4 and not without["fig4_kinds"].axes[3].patches
     one = fig4_kinds.plot({"results": results[results["method"] != "all_kinds"]})["fig4_kinds"]
     assert len(one.axes) == 4 and one.axes[3].patches
@@ -151,11 +152,11 @@ def test_the_claims_evidence_names_the_decision_method_and_its_numbers(smoke_res
     _, results = smoke_results
     found = fig4_kinds.claims({"results": results})
     decision = found[6:]
-    assert all(fig4_kinds.DECISION in claim.claim for claim in decision)
+    assert all(DECISION in claim.claim for claim in decision)
     last = int(results["iteration"].max())
     final = results[results["iteration"] == last].groupby("method")["avg_regret"].mean()
     versus_both = [claim for claim in decision if "above both's" in claim.claim][0]
-    assert f"{fig4_kinds.DECISION} {final[fig4_kinds.DECISION]:.4g}" in versus_both.evidence
+    assert f"{DECISION} {final[DECISION]:.4g}" in versus_both.evidence
     assert f"both {final['both']:.4g}" in versus_both.evidence
     entropy = decision[-1]
     assert "entropy" in entropy.claim and "all kinds" in entropy.evidence
@@ -169,7 +170,7 @@ def test_the_share_of_other_kinds_prints_as_a_percentage(others, passed, printed
     asked = ["language"] * others + ["comparison"] * (200 - others)
     results = pd.DataFrame({"method": "all_kinds", "true_reward": range(200),
                             "iteration": 1, "feedback": asked})
-    verdict, evidence = fig4_kinds.claim_other_kinds(results)
+    verdict, evidence = fig4_kinds.checks.claim_other_kinds(results)
     assert verdict is passed and printed in evidence
 
 
@@ -212,13 +213,13 @@ def synthetic(kinds_regret, both_regret, kinds_asked, noise=0.0, decision_regret
     entropy curve when ``decision_entropy`` is given."""
     rows = []
     curves = (("all_kinds", kinds_regret, None), ("both", both_regret, None),
-              (fig4_kinds.DECISION, kinds_regret if decision_regret is None else decision_regret,
+              (DECISION, kinds_regret if decision_regret is None else decision_regret,
                decision_entropy))
     for method, curve, entropy in curves:
         for reward, sign in ((0, 1.0), (1, -1.0))[:rewards]:
             for iteration, value in enumerate(curve):
                 value = value + sign * noise
-                kind = (kinds_asked[iteration] if method in fig4_kinds.ALL_KINDS_METHODS
+                kind = (kinds_asked[iteration] if method in fig4_kinds.config.ALL_KINDS_METHODS
                         else "comparison")
                 rows.append({"method": method, "true_reward": reward, "iteration": iteration,
                              "feedback": kind if iteration else "none", "volume": value,
@@ -245,9 +246,9 @@ def test_claims_pass_and_fail_with_the_data():
     assert average.passed
     missing = fig4_kinds.claims({"results": better[better["method"] == "both"]})
     assert len(missing) == 1 and not missing[0].passed
-    without = fig4_kinds.claims({"results": better[better["method"] != fig4_kinds.DECISION]})
+    without = fig4_kinds.claims({"results": better[better["method"] != DECISION]})
     assert len(without) == 7 and all(claim.passed for claim in without[:6])
-    assert not without[6].passed and fig4_kinds.DECISION in without[6].claim
+    assert not without[6].passed and DECISION in without[6].claim
 
 
 def test_the_decision_claims_on_a_standard_error_fail_when_it_is_not_finite():

@@ -21,14 +21,14 @@ DATA = REPO_ROOT / "data" / "flightpref"
 
 @pytest.fixture(scope="module")
 def data():
-    return flightpref.load(DATA)
+    return flightpref.data.load(DATA)
 
 
 @pytest.fixture(scope="module")
 def small(data):
     """A grounding fitted on 40 train games (few iterations), with its smoke config."""
     config = flightpref.validate(smoke_config("flightpref", "unused"))
-    grounding = flightpref.fit(data.train[:40], config, np.random.default_rng(0))
+    grounding = flightpref.grounding.fit(data.train[:40], config, np.random.default_rng(0))
     return config, grounding
 
 
@@ -37,33 +37,33 @@ def small(data):
 def test_the_loader_reads_the_release(data):
     assert len(data.train) == 722 and len(data.eval) == 90
     assert sum(len([r for r in g.rounds if r.utterance]) for g in data.train) == 2248
-    assert sum(len(flightpref.scored_rounds(g)) for g in data.eval) == 268
+    assert sum(len(flightpref.data.scored_rounds(g)) for g in data.eval) == 268
     assert data.eval_sets.shape == (1000, 3, 8)
-    levels = set(flightpref.reward_grid((-1.0, -0.5, 0.0, 0.5, 1.0)).ravel())
+    levels = set(flightpref.grounding.reward_grid((-1.0, -0.5, 0.0, 0.5, 1.0)).ravel())
     assert all(set(g.reward) <= levels for g in (*data.train, *data.eval))
-    assert max(len(flightpref.scored_rounds(g)) for g in data.eval) <= 6
+    assert max(len(flightpref.data.scored_rounds(g)) for g in data.eval) <= 6
 
 
 def test_the_recorded_checksums_are_the_files_and_the_release_list():
     listed = dict(line.split()[::-1] for line in (DATA / "SHA256SUMS").read_text().splitlines())
-    assert listed == flightpref.CHECKSUMS
-    for name, digest in flightpref.CHECKSUMS.items():
+    assert listed == flightpref.data.CHECKSUMS
+    for name, digest in flightpref.data.CHECKSUMS.items():
         assert hashlib.sha256((DATA / name).read_bytes()).hexdigest() == digest
     assert (DATA / "LICENSE").read_text().startswith("MIT License")
 
 
 def test_an_altered_or_missing_file_is_one_line(tmp_path):
-    for name in flightpref.CHECKSUMS:
+    for name in flightpref.data.CHECKSUMS:
         shutil.copy(DATA / name, tmp_path / name)
     altered = bytearray((tmp_path / "eval.json").read_bytes())
     altered[-2] ^= 1
     (tmp_path / "eval.json").write_bytes(bytes(altered))
     with pytest.raises(ConfigError, match=r"eval\.json: got sha256 \w+\.\.\.; allowed: ") as bad:
-        flightpref.load(tmp_path)
+        flightpref.data.load(tmp_path)
     assert "\n" not in str(bad.value)
     (tmp_path / "eval.json").unlink()
     with pytest.raises(ConfigError, match=r"eval\.json: got .*; allowed: the FlightPref") as gone:
-        flightpref.load(tmp_path)
+        flightpref.data.load(tmp_path)
     assert "\n" not in str(gone.value)
 
 
@@ -71,14 +71,14 @@ def test_an_altered_or_missing_file_is_one_line(tmp_path):
 
 def test_the_listener_and_both_readings_are_distributions_over_the_utterances(small, data):
     config, grounding = small
-    grid = flightpref.reward_grid(tuple(config.levels))
-    log_z = flightpref.log_normaliser(grid, np.asarray(grounding.x_norm @ grounding.speaker),
-                                      config.beta_reward)
+    grid = flightpref.grounding.reward_grid(tuple(config.levels))
+    log_z = flightpref.grounding.log_normaliser(
+        grid, np.asarray(grounding.x_norm @ grounding.speaker), config.beta_reward)
     options = data.eval[0].rounds[0].options
-    listener = flightpref.listener_probabilities(grounding, grounding.x_norm, options)
+    listener = flightpref.grounding.listener_probabilities(grounding, grounding.x_norm, options)
     np.testing.assert_allclose(listener.sum(axis=1), 1.0, rtol=1e-12)
-    readings = [flightpref.reading_log_likelihoods(grounding, grounding.x_norm[[u]], options,
-                                                   grid, log_z, config)
+    readings = [flightpref.grounding.reading_log_likelihoods(grounding, grounding.x_norm[[u]],
+                                                             options, grid, log_z, config)
                 for u in range(grounding.x_norm.shape[0])]
     for reading in ("action", "reward", "mixed"):
         table = np.stack([r[reading] for r in readings])  # [utterance, reward]
@@ -89,12 +89,12 @@ def test_the_listener_and_both_readings_are_distributions_over_the_utterances(sm
 
 def test_the_fit_is_deterministic_for_a_seed(data):
     config = flightpref.validate(smoke_config("flightpref", "unused"))
-    first, again = (flightpref.fit(data.train[:20], config, np.random.default_rng(3))
+    first, again = (flightpref.grounding.fit(data.train[:20], config, np.random.default_rng(3))
                     for _ in range(2))
     for name in ("listener", "speaker", "regression"):
         np.testing.assert_array_equal(getattr(first, name), getattr(again, name))
     np.testing.assert_array_equal(first.x_norm.toarray(), again.x_norm.toarray())
-    other = flightpref.fit(data.train[:20], config, np.random.default_rng(4))
+    other = flightpref.grounding.fit(data.train[:20], config, np.random.default_rng(4))
     assert not np.array_equal(first.x_norm.toarray(), other.x_norm.toarray())
 
 
@@ -105,17 +105,17 @@ def test_the_exact_posterior_matches_a_brute_force_loop(small, data):
     config = config.model_copy(update={"levels": [-1.0, 1.0], "mixture": 0.3})
     grid = np.array(list(itertools.product([-1.0, 1.0], repeat=8)))
     phi = np.asarray(grounding.x_norm @ grounding.speaker)
-    log_z = flightpref.log_normaliser(grid, phi, config.beta_reward)
+    log_z = flightpref.grounding.log_normaliser(grid, phi, config.beta_reward)
     game = data.eval[1]
-    rounds = flightpref.scored_rounds(game)[:3]
+    rounds = flightpref.data.scored_rounds(game)[:3]
     belief = rrc.GridBelief.uniform(grid)
     brute = np.ones(len(grid))
     for round_ in rounds:
         x = grounding.vocabulary.encode([round_.utterance])
-        belief = belief.condition(flightpref.reading_log_likelihoods(
+        belief = belief.condition(flightpref.grounding.reading_log_likelihoods(
             grounding, x, round_.options, grid, log_z, config)["mixed"])
-        asked = flightpref.listener_probabilities(grounding, x, round_.options)[0]
-        typical = flightpref.listener_probabilities(grounding, grounding.x_norm,
+        asked = flightpref.grounding.listener_probabilities(grounding, x, round_.options)[0]
+        typical = flightpref.grounding.listener_probabilities(grounding, grounding.x_norm,
                                                     round_.options).sum(axis=0)
         direction = np.asarray(x @ grounding.speaker).ravel()
         for i, reward in enumerate(grid):
@@ -134,14 +134,14 @@ def test_the_exact_posterior_matches_a_brute_force_loop(small, data):
 
 def test_the_true_reward_scores_everything_and_a_uniform_belief_the_tie_breaking_rate(data):
     truth = data.eval[0].reward
-    perfect = flightpref.score(truth, truth, data.eval_sets)
+    perfect = flightpref.tasks.score(truth, truth, data.eval_sets)
     assert perfect == {"accuracy": 1.0, "regret": 0.0, "l2": 0.0}
-    grid = flightpref.reward_grid((-1.0, -0.5, 0.0, 0.5, 1.0))
+    grid = flightpref.grounding.reward_grid((-1.0, -0.5, 0.0, 0.5, 1.0))
     uniform = rrc.GridBelief.uniform(grid).mean()  # zero up to rounding: every option ties
     assert np.abs(uniform).max() < 1e-9
-    best, values = flightpref.picks(data.eval_sets, truth)
+    best, values = flightpref.tasks.picks(data.eval_sets, truth)
     first_is_best = float((best == 0).mean())
-    scored = flightpref.score(uniform, truth, data.eval_sets)
+    scored = flightpref.tasks.score(uniform, truth, data.eval_sets)
     assert scored["accuracy"] == pytest.approx(first_is_best)
     assert scored["regret"] == pytest.approx(float((values.max(axis=1) - values[:, 0]).mean()))
     assert scored["l2"] == pytest.approx(float(np.linalg.norm(truth)), abs=1e-9)
@@ -155,7 +155,7 @@ def test_a_hand_computed_case():
     truth[7] = -1.0                        # cheap, and nothing else matters
     estimate = np.zeros(8)
     estimate[0] = 1.0                      # reads "arrive early" instead
-    result = flightpref.score(estimate, truth, sets)
+    result = flightpref.tasks.score(estimate, truth, sets)
     # set 0: the estimate ties all three (picks the first, 0.9), truth picks 1: wrong, regret
     # 0.8; set 1: the estimate picks option 1 (first of the tie), truth ties all (picks 0)
     assert result["accuracy"] == 0.0
@@ -175,14 +175,14 @@ def smoke(tmp_path_factory):
 def test_the_smoke_run_scores_every_reading_after_every_utterance(smoke, data):
     config, tables = smoke
     results = tables["results"]
-    expected = sum(len(flightpref.scored_rounds(g)) for g in data.eval[:config.games])
-    assert len(results) == expected * len(flightpref.READINGS)
-    assert set(results["reading"]) == set(flightpref.READINGS)
+    expected = sum(len(flightpref.data.scored_rounds(g)) for g in data.eval[:config.games])
+    assert len(results) == expected * len(flightpref.config.READINGS)
+    assert set(results["reading"]) == set(flightpref.config.READINGS)
     assert results["accuracy"].between(0, 1).all() and (results["regret"] >= -1e-12).all()
     assert results.groupby(["game", "reading"])["utterances"].apply(
         lambda s: list(s) == list(range(1, len(s) + 1))).all()
     headline = tables["headline"].set_index("reading")
-    for reading in flightpref.READINGS:
+    for reading in flightpref.config.READINGS:
         part = results[results["reading"] == reading]
         assert headline.loc[reading, "accuracy"] == pytest.approx(part["accuracy"].mean())
         assert headline.loc[reading, "rounds"] == expected

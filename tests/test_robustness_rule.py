@@ -124,7 +124,7 @@ def test_every_claim_with_an_se_in_these_pipelines_prints_a_form_the_rule_reads(
         asked = ["comparison"] * 180 + ["binary"] * 20
         results = pd.DataFrame({"method": "all_kinds", "true_reward": range(200),
                                 "iteration": 1, "feedback": asked})
-        _, evidence = fig4_kinds.claim_other_kinds(results)
+        _, evidence = fig4_kinds.checks.claim_other_kinds(results)
         assert margin("asks other kinds", evidence) == Margin(0.1, pytest.approx(0.0212, abs=1e-4),
                                                               0.1)
     elif module is linear_domain:
@@ -139,10 +139,10 @@ def test_every_claim_with_an_se_in_these_pipelines_prints_a_form_the_rule_reads(
     else:
         results = pd.DataFrame({"game": np.repeat(range(6), 2), "reading": ["mixed", "action"] * 6,
                                 "accuracy": rng.uniform(0.5, 0.9, 12)})
-        _, evidence = flightpref.claim_above(results, "mixed", "action")
+        _, evidence = flightpref.checks.claim_above(results, "mixed", "action")
         assert margin("mixed is above action beyond 2 SE", evidence) is not None
-        _, goal = flightpref.claim_goal(results.assign(reading="mixed"))
-        assert margin("goal", goal).threshold == pytest.approx(flightpref.GOAL, abs=5e-4)
+        _, goal = flightpref.checks.claim_goal(results.assign(reading="mixed"))
+        assert margin("goal", goal).threshold == pytest.approx(flightpref.checks.GOAL, abs=5e-4)
 
 
 def test_make_robustness_reruns_the_near_claims_figures_at_seeds_0_to_9():

@@ -23,7 +23,7 @@ from pipelines.study.worlds import GridStudyWorld, LavaStudyWorld, StudyWorld
 FLIGHTS = ("env=flights", "reward_space.n=390625", "n_queries=4")
 
 
-def first_scored_round(data) -> tuple[int, int, flightpref.Round]:
+def first_scored_round(data) -> tuple[int, int, flightpref.data.Round]:
     """The first eval round with an utterance and final_correct: (its game, its index among the
     eval rounds with an utterance, the round)."""
     number = 0
@@ -81,7 +81,7 @@ def test_a_flight_study_of_kinds_or_beliefs_it_cannot_read_is_one_line(outputs, 
 
 
 def test_words_and_picks_update_the_exact_belief_and_replay_to_it(tmp_path, learner, capsys):
-    data = flightpref.load(learner.world.pref.data)
+    data = flightpref.data.load(learner.world.pref.data)
     _, _, round_ = first_scored_round(data)
     app = create_app(learner, tmp_path / "study")
     with served(app) as client:
@@ -128,7 +128,7 @@ def test_words_and_picks_update_the_exact_belief_and_replay_to_it(tmp_path, lear
 
 
 def test_a_real_sentence_moves_the_belief_toward_its_writer_s_reward(learner):
-    data = flightpref.load(learner.world.pref.data)
+    data = flightpref.data.load(learner.world.pref.data)
     game, _, round_ = first_scored_round(data)
     truth = data.eval[game].reward
     prior = learner.prior()

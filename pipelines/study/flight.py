@@ -93,7 +93,7 @@ def flightpref_config(outputs: str):
 
 
 def _digest(config) -> str:
-    from pipelines.flightpref import CHECKSUMS
+    from pipelines.flightpref.data import CHECKSUMS
 
     keys = {"grounding": config.grounding.model_dump(), "levels": config.levels,
             "seed": config.seed, "beta_reward": config.beta_reward, "data": CHECKSUMS}
@@ -112,7 +112,7 @@ def _save(path: Path, grounding, log_z: np.ndarray) -> None:
 
 
 def _load(path: Path):
-    from pipelines.flightpref import FittedGrounding, Vocabulary
+    from pipelines.flightpref.grounding import FittedGrounding, Vocabulary
 
     with np.load(path, allow_pickle=False) as saved:
         vocabulary = Vocabulary({str(token): i for i, token in enumerate(saved["tokens"])})
@@ -127,20 +127,20 @@ def fitted_grounding(outputs: str):
     """``(flightpref config, data, grounding, log_z, seconds)``: the grounding fitted on
     train.json as ``python -m pipelines.flightpref`` fits it, from the cache when it is there
     (``seconds``: the time to fit it, or to read it back)."""
-    from pipelines import flightpref
+    from pipelines.flightpref.data import load
+    from pipelines.flightpref.grounding import fit, log_normaliser, reward_grid
 
     config = flightpref_config(outputs)
-    data = flightpref.load(config.data)
+    data = load(config.data)
     path = Path(outputs) / "cache" / "study" / f"flightpref-{_digest(config)}.npz"
     start = time.perf_counter()
     try:
         grounding, log_z = _load(path)
     except (OSError, ValueError, KeyError):
-        grounding = flightpref.fit(data.train, config, np.random.default_rng([config.seed, 35,
-                                                                               1]))
-        grid = flightpref.reward_grid(tuple(config.levels))
-        log_z = flightpref.log_normaliser(grid, np.asarray(grounding.x_norm @ grounding.speaker),
-                                          config.beta_reward)
+        grounding = fit(data.train, config, np.random.default_rng([config.seed, 35, 1]))
+        grid = reward_grid(tuple(config.levels))
+        log_z = log_normaliser(grid, np.asarray(grounding.x_norm @ grounding.speaker),
+                               config.beta_reward)
         _save(path, grounding, log_z)
         log.info("flightpref grounding fitted in %.1f s (cached in %s)",
                  time.perf_counter() - start, path)
@@ -169,13 +169,14 @@ class FlightStudyWorld(StudyWorldBase):
     page_scripts = ("/static/worlds/flight.js",)
 
     def __init__(self, env: Flights, outputs: str, free_text: bool = True):
-        from pipelines import flightpref
+        from pipelines.flightpref.config import FEATURES
+        from pipelines.flightpref.grounding import reward_grid
 
         (self.pref, data, self.grounding, self.log_z,
          self.fit_seconds) = fitted_grounding(outputs)
         self.reading, self.free_text = env.reading, free_text
-        self.feature_names = flightpref.FEATURES
-        self.rewards = flightpref.reward_grid(tuple(self.pref.levels))
+        self.feature_names = FEATURES
+        self.rewards = reward_grid(tuple(self.pref.levels))
         games = data.train if env.pool == "train" else data.eval
         rounds = [(g, k) for g, game in enumerate(games) for k, r in enumerate(game.rounds)
                   if r.utterance]
@@ -240,7 +241,7 @@ class FlightStudyWorld(StudyWorldBase):
     def text_answer(self, query: Feedback, text) -> tuple[Feedback, dict]:
         """The answered ``language`` feedback of words ``text`` to ``query``, and its
         metadata (the utterance, the reading)."""
-        from pipelines.flightpref import listener_probabilities
+        from pipelines.flightpref.grounding import listener_probabilities
 
         if not isinstance(text, str) or not text.strip() or len(text) > MAX_TEXT:
             raise AnswerError(f"text: got {str(text)[:40]!r}; allowed: 1 to {MAX_TEXT} "
@@ -255,7 +256,7 @@ class FlightStudyWorld(StudyWorldBase):
 
     def log_likelihood(self, utterance: str, options: np.ndarray) -> np.ndarray:
         """``log P(u | r, C)`` (reward,) of the world's reading, over the grid."""
-        from pipelines.flightpref import reading_log_likelihoods
+        from pipelines.flightpref.grounding import reading_log_likelihoods
 
         x = self.grounding.vocabulary.encode([utterance])
         return reading_log_likelihoods(self.grounding, x, options, self.rewards, self.log_z,
@@ -272,7 +273,7 @@ class FlightStudyWorld(StudyWorldBase):
 
     def regret(self, belief, true_reward: np.ndarray) -> float:
         """The paper's regret on the 1000 held-out option sets: what the true reward loses
-        when the posterior mean books (:func:`pipelines.flightpref.score`)."""
-        from pipelines.flightpref import score
+        when the posterior mean books (:func:`pipelines.flightpref.tasks.score`)."""
+        from pipelines.flightpref.tasks import score
 
         return score(belief.mean(), true_reward, self.eval_sets)["regret"]
