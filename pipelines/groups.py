@@ -25,8 +25,8 @@ from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from pydantic import AfterValidator, Field
 
-from pipelines.framework import Beta, Group, Schema, exactly, library_default
-from rrc import reward_space, selection
+from pipelines.framework import Beta, Group, Schema, exactly, library_checked, library_default
+from rrc import metrics, reward_space, selection
 from rrc.envs import gridworld
 
 # --- reward_space ------------------------------------------------------------------------------
@@ -183,6 +183,16 @@ def build_human(option, reward: np.ndarray, rng: np.random.Generator):
     """The simulated human of a ``human`` option (validated, or a node), with reward weights r*
     (``reward``)."""
     return _with_rng(instantiate(_node(option)), rng, reward=reward)
+
+
+MaxCandidates = Annotated[int, AfterValidator(library_checked(
+    lambda count: selection.comparison_candidates(np.zeros((1, 1)), count)))]
+"""Trajectories per query set whose every pair is a comparison candidate: the range of
+``rrc.selection.comparison_candidates``' ``max_candidates``."""
+CredibleMass = Annotated[float, AfterValidator(library_checked(
+    lambda mass: metrics.credible_set(np.ones(1), mass)))]
+"""The mass of a belief's credible set, whose rewards the metrics are taken on: the range of
+``rrc.metrics.credible_set``'s ``mass``."""
 
 
 class Trajectories(Schema):

@@ -17,10 +17,24 @@ import numpy as np
 from hydra.utils import instantiate
 from pydantic import Field, model_validator
 
-from pipelines.framework import Base, Beta, ConfigError, Group, Schema, at_most, ordered
+from pipelines.framework import (
+    Base,
+    Beta,
+    ConfigError,
+    Group,
+    Schema,
+    at_most,
+    library_default,
+    ordered,
+)
 from pipelines.groups import RewardSpace2D, build_reward_space, draw_ground_truths
 from rrc.envs.gridworld import lava
-from rrc.misspecification import DECISION_RULES
+from rrc.misspecification import (
+    DECISION_RULES,
+    event_sequence_curves,
+    expected_regret_under_rule,
+    misspecification_curves,
+)
 
 PAPER_BETA0_STAR = (0.0, 2.5, 5.0, 7.5)
 """The four columns beta_0* of Figure 6."""
@@ -74,7 +88,8 @@ class Beta0Grid(Schema):
 
 class Robot(Schema):
     beta0_grid: Beta0Grid
-    decision_rule: Literal[DECISION_RULES] = "posterior"
+    decision_rule: Literal[DECISION_RULES] = library_default(  # how the robot acts (D-18)
+        "rule", expected_regret_under_rule, misspecification_curves, event_sequence_curves)
 
 
 class Human(Schema):

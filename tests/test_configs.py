@@ -14,6 +14,8 @@ from conftest import CONF_DIR, REPO_ROOT, compose_config
 from hydra.utils import instantiate
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
+from pipelines.framework import ConfigError
+
 PRIMARY_CONFIGS = sorted(path.stem for path in CONF_DIR.glob("*.yaml") if path.stem != "base")
 SMOKE_PRESETS = sorted(path.stem for path in (CONF_DIR / "experiment").glob("*_smoke.yaml"))
 
@@ -275,3 +277,80 @@ def test_a_library_default_is_one_the_functions_share():
         library_default("scale", third)
     with pytest.raises(TypeError, match="^kinds: got no default in .*second"):
         library_default("kinds", first, second)
+
+
+def test_the_lava_robot_s_decision_rule_defaults_to_the_library_s():
+    import inspect
+
+    from pipelines.lava_scenes import Robot
+    from rrc import misspecification
+
+    for function in (misspecification.expected_regret_under_rule,
+                     misspecification.misspecification_curves,
+                     misspecification.event_sequence_curves):
+        library = inspect.signature(function).parameters["rule"].default
+        assert Robot.model_fields["decision_rule"].default == library, function.__name__
+
+
+@pytest.mark.parametrize("mass", [0.5, 0.999, 0.0, 1.0, -0.2])
+def test_a_credible_mass_is_checked_by_the_library(mass):
+    """The schema's range is the library's: a value passes exactly when rrc.metrics takes it,
+    and a refusal is the library's one line, naming the key."""
+    from pipelines.framework import Schema, check
+    from pipelines.groups import CredibleMass
+    from rrc.metrics import credible_set
+
+    class Probe(Schema):
+        credible_mass: CredibleMass
+
+    config = OmegaConf.create({"credible_mass": mass})
+    try:
+        credible_set(np.ones(1), mass)
+    except ValueError as error:
+        with pytest.raises(ConfigError) as refused:
+            check(config, Probe)
+        assert str(refused.value) == str(error).replace("mass:", "credible_mass:", 1)
+    else:
+        assert check(config, Probe).credible_mass == mass
+
+
+@pytest.mark.parametrize("count", [0, 1, 2, 7])
+def test_max_candidates_is_checked_by_the_library(count):
+    from pipelines.framework import Schema, check
+    from pipelines.groups import MaxCandidates
+    from rrc.selection import comparison_candidates
+
+    class Probe(Schema):
+        max_candidates: MaxCandidates
+
+    config = OmegaConf.create({"max_candidates": count})
+    try:
+        comparison_candidates(np.zeros((1, 3)), count)
+    except ValueError as error:
+        with pytest.raises(ConfigError, match="^max_candidates: got ") as refused:
+            check(config, Probe)
+        assert str(refused.value) == str(error)
+    else:
+        assert check(config, Probe).max_candidates == count
+
+
+def test_a_library_checked_field_names_its_key_where_the_library_names_its_argument():
+    from typing import Annotated
+
+    from pydantic import AfterValidator
+
+    from pipelines.framework import Schema, check, library_checked
+
+    def library(width):
+        if width < 3:
+            raise ValueError(f"width: got {width}; allowed: an integer >= 3")
+
+    class Node(Schema):
+        size: Annotated[int, AfterValidator(library_checked(library))]
+
+    class Probe(Schema):
+        node: Node
+
+    assert check(OmegaConf.create({"node": {"size": 3}}), Probe).node.size == 3
+    with pytest.raises(ConfigError, match=r"^node\.size: got 2; allowed: an integer >= 3$"):
+        check(OmegaConf.create({"node": {"size": 2}}), Probe)

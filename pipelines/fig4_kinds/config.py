@@ -16,7 +16,13 @@ from pipelines.framework import (
     distinct,
     validator,
 )
-from pipelines.groups import RewardSpace3D, RGBWorlds, Trajectories
+from pipelines.groups import (
+    CredibleMass,
+    MaxCandidates,
+    RewardSpace3D,
+    RGBWorlds,
+    Trajectories,
+)
 from rrc.envs.gridworld.feedback import GROUNDED_KINDS
 from rrc.selection import InformationGain
 
@@ -52,9 +58,9 @@ class Config(Base):
     methods: Methods
     all_kinds: Kinds
     costs: dict[Literal[GROUNDED_KINDS], Annotated[float, Field(ge=0.0)]] = {}
-    max_candidates: int = Field(ge=2)
+    max_candidates: MaxCandidates
     min_weight: float
-    credible_mass: float = Field(gt=0.0, lt=1.0)
+    credible_mass: CredibleMass
     decision_plans: Literal[DECISION_PLANS]
     grounding: Grounding
 

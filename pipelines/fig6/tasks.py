@@ -24,7 +24,7 @@ BY_TYPE_COLUMNS = ["beta0_star", "scene", "true_index", "beta0", "type", "type_f
 class Context(LavaContext):
     """The lava figures' shared context and the robots' decision rule."""
 
-    decision_rule: str = "posterior"
+    decision_rule: str
 
 
 def misspecification_task(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFrame:

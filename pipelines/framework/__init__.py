@@ -10,8 +10,8 @@ Config schemas (:mod:`~pipelines.framework.validation`)
     option of a config group), :data:`Beta` (a rationality coefficient), :data:`BETA_MAX`,
     :func:`validator`, :func:`check`, :func:`checked_by`, :func:`at_most`, :func:`ordered`,
     :func:`distinct`, :func:`exactly`, :func:`library_default` (a default from the library's
-    signature), :func:`library_error`, :class:`ConfigError`,
-    :data:`CONF_DIR`.
+    signature), :func:`library_checked` (a range from the library's check),
+    :func:`library_error`, :class:`ConfigError`, :data:`CONF_DIR`.
 Resources (:mod:`~pipelines.framework.resources`)
     :class:`Resources`, what a figure's ``estimate(config)`` returns; :func:`check_resources`.
 Tasks (:mod:`~pipelines.framework.runner`, :mod:`~pipelines.framework.cache`)
@@ -51,9 +51,8 @@ from typing import Any
 
 _MODULES = {
     "validation": ("BETA_MAX", "CONF_DIR", "Base", "Beta", "ConfigError", "Group", "Schema",
-                   "at_most", "check", "checked_by", "distinct", "exactly", "library_default",
-                   "library_error",
-                   "ordered", "validator"),
+                   "at_most", "check", "checked_by", "distinct", "exactly", "library_checked",
+                   "library_default", "library_error", "ordered", "validator"),
     "resources": ("Resources", "check_resources"),
     "runner": ("run_tasks",),
     "cache": ("task_hash",),

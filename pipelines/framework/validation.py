@@ -300,19 +300,37 @@ def library_default(argument: str, *functions: Callable) -> Any:
     return list(defaults[0]) if isinstance(defaults[0], tuple) else defaults[0]
 
 
+def _checked(check: Callable[[Any], object], value: Any, key: str) -> None:
+    """``check(value)``, a library call; its ValueError or TypeError as the one-line error
+    naming ``key`` (the library's argument name replaced by it; ``key`` empty: left to
+    :func:`check`, which names the field)."""
+    try:
+        check(value)
+    except (ValueError, TypeError) as error:
+        message = str(library_error(error))
+        named = _KEY.sub(f"{key}: " if key else "", message, count=1)
+        raise ConfigError(named if named != message or not key else f"{key}: {message}") from None
+
+
 def checked_by(key: str, build) -> Any:
     """A declared check (``name = checked_by("min_weight", InformationGain)``): the library
     checks the value of ``key`` by building ``build(value)``; its error becomes the one-line
     error naming ``key`` (the argument's own name is replaced by the key)."""
     def check_with_library(model):
-        try:
-            build(getattr(model, key))
-        except (ValueError, TypeError) as error:
-            message = str(library_error(error))
-            named = _KEY.sub(f"{key}: ", message, count=1)
-            raise ConfigError(named if named != message else f"{key}: {message}") from None
+        _checked(build, getattr(model, key), key)
         return model
     return model_validator(mode="after")(check_with_library)
+
+
+def library_checked(check: Callable[[Any], object]) -> Callable[[Any], Any]:
+    """A field's range as the library's (``Annotated[float,
+    AfterValidator(library_checked(check))]``): ``check(value)`` calls the library function
+    whose argument the field feeds, and its one-line error becomes the field's, so that a bound
+    is written once, in the library, for every schema that uses the type."""
+    def check_value(value: Any) -> Any:
+        _checked(check, value, "")
+        return value
+    return check_value
 
 
 BETA_MAX = 1e4

@@ -26,7 +26,16 @@ from pipelines.framework import (
     distinct,
     validator,
 )
-from pipelines.groups import Circle, Human, RGBWorlds, Sampled3, Scorer, Sphere, Trajectories
+from pipelines.groups import (
+    Circle,
+    Human,
+    MaxCandidates,
+    RGBWorlds,
+    Sampled3,
+    Scorer,
+    Sphere,
+    Trajectories,
+)
 from pipelines.lava_scenes import Lava
 from pipelines.study.flight import FLIGHT_KINDS, Flights
 from pipelines.study.worlds import GridStudyWorld
@@ -171,7 +180,7 @@ class Config(Base):
     cost_mode: Literal[COST_MODES] = "subtract"
     n_queries: int = Field(ge=1)
     beta: Beta
-    max_candidates: int = Field(ge=2)
+    max_candidates: MaxCandidates
     min_weight: float
     true_reward: int | None = Field(None, ge=0)  # an index of the reward space; None: drawn
     query_sets_per_world: int = Field(ge=1)  # env=rgb_worlds: the first pairs of each world
