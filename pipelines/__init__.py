@@ -1,4 +1,4 @@
-"""Pipelines: one module per figure, each a thin Hydra entry around run(cfg).
+"""Pipelines: each figure a package (config, tasks, figures, checks), or a module if small.
 
 One BLAS thread per process, set before numpy is first imported (``python -m pipelines.x``
 imports this package first): the parallelism is across tasks, and a multi-threaded BLAS sums in

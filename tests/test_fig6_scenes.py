@@ -18,6 +18,7 @@ from conftest import smoke_config  # noqa: E402
 
 from pipelines import fig6_scenes, report, robustness  # noqa: E402
 from pipelines.framework import ConfigError  # noqa: E402
+from rrc.envs.gridworld import lava  # noqa: E402
 
 
 def compose_config(tmp_path, *overrides):
@@ -40,7 +41,9 @@ def test_paper_config_has_forty_scenes_and_three_k(tmp_path):
 
 @pytest.mark.parametrize(("override", "key"), [
     ("generator.corrections=0", "generator.corrections"),
-    ("generator.corrections=[2,500]", "generator.corrections"),
+    ("generator.corrections=[2,500]", "generator.corrections[1]"),
+    ("generator.corrections=[3,0]", "generator.corrections[1]: got 0"),
+    ("generator.cols.low=5", "generator: rows, cols: got"),
     ("robot.decision_rules=[median]", "robot.decision_rules[0]"),
     ("generator.rows.high=2", "generator.rows"),
     ("generator.spur_probability=2", "generator.spur_probability"),
@@ -50,6 +53,20 @@ def test_paper_config_has_forty_scenes_and_three_k(tmp_path):
 def test_bad_values_name_their_key(tmp_path, override, key):
     with pytest.raises(ConfigError, match="^" + re.escape(key)):
         fig6_scenes.validate(compose_config(tmp_path, override))
+
+
+@pytest.mark.parametrize("spur", [-0.1, 0.0, 0.5, 1.0, 1.5])
+def test_the_generator_s_ranges_are_the_library_s(tmp_path, spur):
+    """The schema takes what rrc.envs.gridworld.lava.random_scene takes, and refuses the rest
+    with the library's words."""
+    cfg = compose_config(tmp_path, f"generator.spur_probability={spur}")
+    try:
+        lava.random_scene(np.random.default_rng(0), 2, spur_probability=spur)
+    except ValueError as error:
+        with pytest.raises(ConfigError, match="^generator." + re.escape(str(error)) + "$"):
+            fig6_scenes.validate(cfg)
+    else:
+        assert fig6_scenes.validate(cfg).generator.spur_probability == spur
 
 
 def test_tables_hold_every_scene_rule_and_k(tables):

@@ -38,36 +38,49 @@ class Human(Schema):
     beta_correction: Beta
 
 
-class Rows(Schema):
-    low: int = Field(ge=3)
+class Sizes(Schema):
+    """An inclusive range of grid sizes (``random_scene``'s ``rows`` or ``cols``)."""
+
+    low: int
     high: int
 
     order = ordered("low", "high")
 
 
-class Cols(Rows):
-    low: int = Field(ge=6)
-
-
-Count = Annotated[int, Field(ge=1)]
-
-
 class Generator(Schema):
+    """``rrc.envs.gridworld.lava.random_scene``'s arguments: the library checks their values
+    (the smallest sizes, the spur probability, each number of corrections against the smallest
+    grid), so that its ranges are not written here again."""
+
     n_scenes: int = Field(ge=1)
-    corrections: Count | Annotated[list[Count], Field(min_length=1)]  # one job, or all
-    rows: Rows
-    cols: Cols
-    spur_probability: float = Field(ge=0.0, le=1.0)
+    corrections: int | Annotated[list[int], Field(min_length=1)]  # one job, or all
+    rows: Sizes
+    cols: Sizes
+    spur_probability: float
 
     @model_validator(mode="after")
     def _fits(self):
-        most = max(self.corrections) if isinstance(self.corrections, list) else self.corrections
-        try:  # the largest number of corrections the smallest grid offers
-            lava.random_scene(np.random.default_rng(0), most, rows=(self.rows.low,) * 2,
-                              cols=(self.cols.low,) * 2)
-        except ValueError as error:
-            raise ConfigError(f"corrections: {error}") from None
+        listed = isinstance(self.corrections, list)
+        for index, count in enumerate(self.corrections if listed else [self.corrections]):
+            key = f"corrections[{index}]" if listed else "corrections"
+            try:
+                lava.random_scene(np.random.default_rng(0), count, rows=(self.rows.low,) * 2,
+                                  cols=(self.cols.low,) * 2,
+                                  spur_probability=self.spur_probability)
+            except ValueError as error:
+                raise ConfigError(_generator_key(str(error), key)) from None
         return self
+
+
+def _generator_key(message: str, corrections: str) -> str:
+    """``random_scene``'s error, its argument named by the generator's key (``corrections``:
+    the key of the number of corrections it was called with)."""
+    argument, _, rest = message.partition(": ")
+    if argument == "n_corrections":
+        return f"{corrections}: {rest}"
+    if argument == "random_scene" and rest.startswith("rows, cols: "):
+        return rest
+    return message if argument == "spur_probability" else f"{corrections}: {message}"
 
 
 class Config(Base):
