@@ -86,3 +86,30 @@ def test_only_a_registered_sweep_s_folder_is_emptied_before_its_steps(tmp_path, 
     (sweep / "0").mkdir(parents=True)  # a plain step naming it (a re-aggregation) keeps it
     assert run_steps.main([f"aggregate {sweep / 'missing'} --pipeline fig6"]) != 0
     assert (sweep / "0").is_dir()
+
+
+PACKAGE_SHAPE = {"__init__.py", "__main__.py", "config.py", "tasks.py", "figures.py", "checks.py"}
+OWN_LAYOUT = {"linear_domain"}  # a second domain's modules (docs/linear_domain.md)
+
+
+@pytest.mark.parametrize("entry", registry.figures(), ids=lambda entry: entry.name)
+def test_a_figure_of_more_than_150_lines_is_a_package_of_config_tasks_figures_and_checks(entry):
+    from pathlib import Path
+
+    import pipelines
+
+    root = Path(next(iter(pipelines.__path__)))
+    module, package = root / f"{entry.name}.py", root / entry.name
+    if module.is_file():
+        assert len(module.read_text(encoding="utf-8").splitlines()) <= 150, module.name
+        return
+    assert package.is_dir(), entry.name
+    if entry.name in OWN_LAYOUT:
+        return
+    assert PACKAGE_SHAPE <= {path.name for path in package.glob("*.py")}, entry.name
+    face = importlib.import_module(entry.module)
+    for name, home in (("run", "tasks"), ("plot", "figures"), ("claims", "checks"),
+                       ("Config", "config"), ("validate", "config"), ("estimate", "config")):
+        assert getattr(face, name) is getattr(importlib.import_module(f"{entry.module}.{home}"),
+                                              name), f"{entry.name}.{name}"
+    assert entry.claims_module == f"{entry.module}.checks"
