@@ -113,3 +113,5 @@ def test_a_figure_of_more_than_150_lines_is_a_package_of_config_tasks_figures_an
         assert getattr(face, name) is getattr(importlib.import_module(f"{entry.module}.{home}"),
                                               name), f"{entry.name}.{name}"
     assert entry.claims_module == f"{entry.module}.checks"
+    # run_tasks names a task's cache folder by its module's FIGURE
+    assert importlib.import_module(f"{entry.module}.tasks").FIGURE == face.FIGURE

@@ -8,12 +8,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipelines.appendix_a.choice_sets import CHOICE_SET_KINDS
-from pipelines.appendix_a.config import Config, EpsilonGrid, MaxentCheck
+from pipelines.appendix_a.config import FIGURE, Config, EpsilonGrid, MaxentCheck
 from pipelines.framework import lazy, run_tasks
 from rrc.belief import GridBelief, kl_divergence
 from rrc.choice import beta_from_epsilon, boltzmann_entropy, log_choice_probabilities
 
 pd = lazy("pandas")
+
+__all__ = ["FIGURE", "run"]  # FIGURE: run_tasks' cache folder of this module's tasks
 
 
 def epsilon_grid(span: float, count: int, log_points: int, log_min: float) -> np.ndarray:

@@ -13,6 +13,8 @@ from pipelines.groups import build_reward_space, draw_ground_truths
 
 pd = lazy("pandas")
 
+__all__ = ["FIGURE", "run"]  # FIGURE: run_tasks' cache folder of this module's tasks
+
 
 @dataclass(frozen=True, eq=False)
 class Context:

@@ -9,7 +9,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipelines.fig4_kinds.config import ALL_KINDS_METHODS, DECISION, METHODS, METRICS, Config
+from pipelines.fig4_kinds.config import (
+    ALL_KINDS_METHODS,
+    DECISION,
+    FIGURE,
+    METHODS,
+    METRICS,
+    Config,
+)
 from pipelines.framework import lazy, run_tasks, summarize
 from pipelines.gridworlds import METHOD_KINDS, held_out_regret
 from pipelines.groups import build_reward_space, build_worlds, draw_ground_truths
@@ -28,6 +35,9 @@ from rrc.selection import (
 
 joblib = lazy("joblib")
 pd = lazy("pandas")
+
+# FIGURE: run_tasks' cache folder of this module's tasks
+__all__ = ["FIGURE", "curves_of", "kind_shares", "run"]
 
 # Per worker process: the query chosen depends on the belief alone (not on r*), and every run of
 # a method starts from the same prior, so selections are memoized by (context, method, belief).

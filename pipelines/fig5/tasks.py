@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipelines.fig5.config import Config
+from pipelines.fig5.config import FIGURE, Config
 from pipelines.framework import lazy, run_tasks
 from pipelines.groups import build_reward_space
 from pipelines.lava_scenes import beta0_grid, build_lava
@@ -18,6 +18,9 @@ from rrc.feedback import Feedback
 from rrc.misspecification import expected_regret_under_rule
 
 pd = lazy("pandas")
+
+# FIGURE: run_tasks' cache folder of this module's tasks
+__all__ = ["FIGURE", "MODELS", "mean_regret", "run"]
 
 MODELS = ("naive", "metareasoning")
 

@@ -7,13 +7,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipelines.fig6.config import Config
+from pipelines.fig6.config import FIGURE, Config
 from pipelines.framework import lazy, run_tasks
 from pipelines.lava_scenes import LavaContext, beta0_star_values, lava_context
 from rrc import stats
 from rrc.misspecification import event_sequence_curves, event_type_names
 
 pd = lazy("pandas")
+
+# FIGURE: run_tasks' cache folder of this module's tasks
+__all__ = ["FIGURE", "curves_by_column", "per_truth", "run", "stderr_by_column"]
 
 RESULTS_COLUMNS = ["beta0_star", "scene", "true_index", "beta0", "kl", "expected_regret"]
 BY_TYPE_COLUMNS = ["beta0_star", "scene", "true_index", "beta0", "type", "type_frequency",

@@ -15,6 +15,9 @@ from rrc import misspecification as mis
 
 pd = lazy("pandas")
 
+# FIGURE: run_tasks' cache folder of this module's tasks
+__all__ = ["FIGURE", "grouped_mean_and_stderr", "regret_summary", "run"]
+
 WINDOW_HALF_WIDTH = 1.0
 """Half width of the window around beta_0* whose posterior mass the concentration table holds."""
 

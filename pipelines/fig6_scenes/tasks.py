@@ -18,6 +18,9 @@ from rrc.misspecification import event_sequence_curves
 
 pd = lazy("pandas")
 
+# FIGURE: run_tasks' cache folder of this module's tasks
+__all__ = ["FIGURE", "run", "scene_summary"]
+
 RESULTS_COLUMNS = ["kind", "scene", "k", "rule", "true_index", "beta0", "kl", "expected_regret"]
 
 

@@ -22,6 +22,8 @@ from pipelines.framework import lazy, run_tasks
 
 pd = lazy("pandas")
 
+__all__ = ["FIGURE", "curves", "run"]  # FIGURE: run_tasks' cache folder of this module's tasks
+
 
 def picks(option_sets: np.ndarray, reward: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(pick[set], values[set, option])``: the option ``reward`` rates highest in each set,
