@@ -28,6 +28,7 @@ from pydantic import AfterValidator, Field
 from pipelines.framework import Beta, Group, Schema, exactly, library_checked, library_default
 from rrc import metrics, reward_space, selection
 from rrc.envs import gridworld
+from rrc.envs.gridworld.feedback import GridFeedbackEnvironment
 
 # --- reward_space ------------------------------------------------------------------------------
 
@@ -193,6 +194,22 @@ CredibleMass = Annotated[float, AfterValidator(library_checked(
     lambda mass: metrics.credible_set(np.ones(1), mass)))]
 """The mass of a belief's credible set, whose rewards the metrics are taken on: the range of
 ``rrc.metrics.credible_set``'s ``mass``."""
+
+
+def _grounding_accepts(argument: str):
+    """The library's check of one of ``GridFeedbackEnvironment``'s arguments, on an empty
+    stand-in trajectory library (the check comes first; an empty library walks nothing)."""
+    return library_checked(lambda value: GridFeedbackEnvironment((), **{argument: value}))
+
+
+class Grounding(Schema):
+    """The RGB worlds' groundings of the kinds (D-21): ``GridFeedbackEnvironment``'s
+    ``n_corrections`` and ``segment_length`` (their ranges the library's), and how many proxy
+    rewards are drawn for its ``proxies``."""
+
+    n_corrections: Annotated[int, AfterValidator(_grounding_accepts("n_corrections"))]
+    segment_length: Annotated[int, AfterValidator(_grounding_accepts("segment_length"))]
+    proxy_count: int = Field(ge=1)
 
 
 class Trajectories(Schema):

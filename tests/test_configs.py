@@ -354,3 +354,26 @@ def test_a_library_checked_field_names_its_key_where_the_library_names_its_argum
     assert check(OmegaConf.create({"node": {"size": 3}}), Probe).node.size == 3
     with pytest.raises(ConfigError, match=r"^node\.size: got 2; allowed: an integer >= 3$"):
         check(OmegaConf.create({"node": {"size": 2}}), Probe)
+
+
+@pytest.mark.parametrize(("key", "value"), [("n_corrections", 1), ("n_corrections", 2),
+                                            ("segment_length", 0), ("segment_length", 3)])
+def test_a_grounding_s_ranges_are_the_grid_feedback_environment_s(key, value):
+    from pipelines.framework import Schema, check
+    from pipelines.groups import Grounding
+    from rrc.envs.gridworld.feedback import GridFeedbackEnvironment
+
+    values = {"n_corrections": 8, "segment_length": 4, "proxy_count": 2, key: value}
+    config = OmegaConf.create({"grounding": values})
+
+    class Probe(Schema):
+        grounding: Grounding
+
+    try:
+        GridFeedbackEnvironment((), **{key: value})
+    except ValueError as error:
+        with pytest.raises(ConfigError) as refused:
+            check(config, Probe)
+        assert str(refused.value) == f"grounding.{error}"
+    else:
+        assert getattr(check(config, Probe).grounding, key) == value

@@ -10,7 +10,6 @@ from pipelines.framework import (
     Base,
     Beta,
     Resources,
-    Schema,
     at_most,
     checked_by,
     distinct,
@@ -18,6 +17,7 @@ from pipelines.framework import (
 )
 from pipelines.groups import (
     CredibleMass,
+    Grounding,
     MaxCandidates,
     RewardSpace3D,
     RGBWorlds,
@@ -34,12 +34,6 @@ ALL_KINDS_METHODS = ("all_kinds", DECISION)
 """The methods that ask among every kind of ``all_kinds``."""
 DECISION_PLANS = ("held_out", "training")
 METRICS = ("volume", "max_regret", "avg_regret", "entropy")
-
-
-class Grounding(Schema):
-    n_corrections: int = Field(ge=2)
-    segment_length: int = Field(ge=1)
-    proxy_count: int = Field(ge=1)
 
 
 Methods = Annotated[list[Literal[METHODS]], Field(min_length=1), AfterValidator(distinct)]

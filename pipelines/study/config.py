@@ -36,6 +36,7 @@ from pipelines.groups import (
     Sphere,
     Trajectories,
 )
+from pipelines.groups import Grounding as RGBGrounding
 from pipelines.lava_scenes import Lava
 from pipelines.study.flight import FLIGHT_KINDS, Flights
 from pipelines.study.worlds import GridStudyWorld
@@ -121,11 +122,9 @@ class ParticlesBelief(Group):
 StudyBelief = Annotated[GridBelief | ParticlesBelief, Field(discriminator="target")]
 
 
-class Grounding(Schema):
-    """The RGB worlds' groundings (D-21), as in fig4_kinds."""
+class Grounding(RGBGrounding):
+    """The RGB worlds' groundings (D-21), as in fig4_kinds, with at least two proxies."""
 
-    n_corrections: int = Field(ge=2)
-    segment_length: int = Field(ge=1)
     proxy_count: int = Field(ge=2)
 
 
