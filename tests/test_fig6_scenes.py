@@ -18,6 +18,7 @@ from conftest import smoke_config  # noqa: E402
 
 from pipelines import fig6_scenes, report, robustness  # noqa: E402
 from pipelines.framework import ConfigError  # noqa: E402
+from rrc.envs.gridworld import lava  # noqa: E402
 
 
 def compose_config(tmp_path, *overrides):
@@ -35,12 +36,14 @@ def test_paper_config_has_forty_scenes_and_three_k(tmp_path):
     cfg = paper_config("fig6_scenes", [f"paths.outputs={tmp_path}"])
     fig6_scenes.validate(cfg)
     assert cfg.generator.n_scenes >= 40
-    assert fig6_scenes.correction_counts(fig6_scenes.validate(cfg)) == [2, 3, 5]
+    assert fig6_scenes.config.correction_counts(fig6_scenes.validate(cfg)) == [2, 3, 5]
 
 
 @pytest.mark.parametrize(("override", "key"), [
     ("generator.corrections=0", "generator.corrections"),
-    ("generator.corrections=[2,500]", "generator.corrections"),
+    ("generator.corrections=[2,500]", "generator.corrections[1]"),
+    ("generator.corrections=[3,0]", "generator.corrections[1]: got 0"),
+    ("generator.cols.low=5", "generator: rows, cols: got"),
     ("robot.decision_rules=[median]", "robot.decision_rules[0]"),
     ("generator.rows.high=2", "generator.rows"),
     ("generator.spur_probability=2", "generator.spur_probability"),
@@ -52,10 +55,24 @@ def test_bad_values_name_their_key(tmp_path, override, key):
         fig6_scenes.validate(compose_config(tmp_path, override))
 
 
+@pytest.mark.parametrize("spur", [-0.1, 0.0, 0.5, 1.0, 1.5])
+def test_the_generator_s_ranges_are_the_library_s(tmp_path, spur):
+    """The schema takes what rrc.envs.gridworld.lava.random_scene takes, and refuses the rest
+    with the library's words."""
+    cfg = compose_config(tmp_path, f"generator.spur_probability={spur}")
+    try:
+        lava.random_scene(np.random.default_rng(0), 2, spur_probability=spur)
+    except ValueError as error:
+        with pytest.raises(ConfigError, match="^generator." + re.escape(str(error)) + "$"):
+            fig6_scenes.validate(cfg)
+    else:
+        assert fig6_scenes.validate(cfg).generator.spur_probability == spur
+
+
 def test_tables_hold_every_scene_rule_and_k(tables):
     (results, scenes), cfg = (tables[0]["results"], tables[0]["scenes"]), tables[1]
     random = results[results["kind"] == "random"]
-    ks = fig6_scenes.correction_counts(fig6_scenes.validate(cfg))
+    ks = fig6_scenes.config.correction_counts(fig6_scenes.validate(cfg))
     assert sorted(random["k"].unique()) == ks
     assert random.groupby("k")["scene"].nunique().eq(cfg.generator.n_scenes).all()
     assert set(results["rule"]) == set(cfg.robot.decision_rules)
@@ -93,17 +110,17 @@ def _summary_with_changes(changes, stderr=0.01, rule="posterior", k=3):
 
 
 def test_both_signs_needs_a_rise_and_a_fall_beyond_noise():
-    assert fig6_scenes._both_signs(_summary_with_changes([0.1, -0.1, 0.0]))[0]
+    assert fig6_scenes.checks._both_signs(_summary_with_changes([0.1, -0.1, 0.0]))[0]
     # a dip within noise is not a fall
-    assert not fig6_scenes._both_signs(_summary_with_changes([0.1, -0.015, 0.0]))[0]
+    assert not fig6_scenes.checks._both_signs(_summary_with_changes([0.1, -0.015, 0.0]))[0]
 
 
 def test_more_corrections_fails_on_a_real_effect():
     low = _summary_with_changes(np.linspace(0, 0.1, 10), k=2)
     same = _summary_with_changes(np.linspace(0, 0.1, 10) + 0.001 * (-1) ** np.arange(10), k=5)
     higher = _summary_with_changes(np.linspace(0, 0.1, 10) + 0.05, k=5)
-    assert fig6_scenes._more_corrections(pd.concat([low, same]))[0]
-    assert not fig6_scenes._more_corrections(pd.concat([low, higher]))[0]
+    assert fig6_scenes.checks._more_corrections(pd.concat([low, same]))[0]
+    assert not fig6_scenes.checks._more_corrections(pd.concat([low, higher]))[0]
 
 
 # --- robustness rates and provenance in the report ---------------------------------------------

@@ -15,7 +15,6 @@ from typing import Annotated, Literal
 
 from pydantic import AfterValidator, Field, model_validator
 
-from pipelines._lava import Lava
 from pipelines.framework import (
     Base,
     Beta,
@@ -27,7 +26,18 @@ from pipelines.framework import (
     distinct,
     validator,
 )
-from pipelines.groups import Circle, Human, RGBWorlds, Sampled3, Scorer, Sphere, Trajectories
+from pipelines.groups import (
+    Circle,
+    Human,
+    MaxCandidates,
+    RGBWorlds,
+    Sampled3,
+    Scorer,
+    Sphere,
+    Trajectories,
+)
+from pipelines.groups import Grounding as RGBGrounding
+from pipelines.lava_scenes import Lava
 from pipelines.study.flight import FLIGHT_KINDS, Flights
 from pipelines.study.worlds import GridStudyWorld
 from rrc.kinds import kinds_where
@@ -112,11 +122,9 @@ class ParticlesBelief(Group):
 StudyBelief = Annotated[GridBelief | ParticlesBelief, Field(discriminator="target")]
 
 
-class Grounding(Schema):
-    """The RGB worlds' groundings (D-21), as in fig4_kinds."""
+class Grounding(RGBGrounding):
+    """The RGB worlds' groundings (D-21), as in fig4_kinds, with at least two proxies."""
 
-    n_corrections: int = Field(ge=2)
-    segment_length: int = Field(ge=1)
     proxy_count: int = Field(ge=2)
 
 
@@ -171,7 +179,7 @@ class Config(Base):
     cost_mode: Literal[COST_MODES] = "subtract"
     n_queries: int = Field(ge=1)
     beta: Beta
-    max_candidates: int = Field(ge=2)
+    max_candidates: MaxCandidates
     min_weight: float
     true_reward: int | None = Field(None, ge=0)  # an index of the reward space; None: drawn
     query_sets_per_world: int = Field(ge=1)  # env=rgb_worlds: the first pairs of each world
