@@ -76,6 +76,7 @@ from pipelines.framework import (
     verdict,
 )
 from pipelines.linear_domain import inquire_learner, lds
+from pipelines.linear_domain.full_set import FullSetGain
 from pipelines.linear_domain.domain import (
     BINARY_QUANTILE,
     LinearSample,
@@ -95,6 +96,7 @@ from pipelines.linear_domain.teachers import (
     make_teacher,
 )
 from rrc.answers import Ordinal, SetValued
+from rrc.selection.kernels.leave_one_out import leave_one_out_choices
 from rrc.stats import NOISE_STDERRS, paired_difference
 
 pd = lazy("pandas")
@@ -307,7 +309,7 @@ def _chunks(choices: np.ndarray, kind: str, sample: np.ndarray, beta: float, mod
 
 def _shown_first(shown: np.ndarray, n: int) -> np.ndarray:
     """``choices[q] = [shown[q], the other trajectories in order]``."""
-    return np.array([[i, *np.delete(np.arange(n), i)] for i in shown])
+    return np.column_stack([shown, leave_one_out_choices(n, shown)])
 
 
 def candidates(kinds, sample: np.ndarray, config: Config, reading: str = "sample",
@@ -334,8 +336,7 @@ def candidates(kinds, sample: np.ndarray, config: Config, reading: str = "sample
             choices = _shown_first(np.arange(n) if full else np.array([1]), n)
             batches += _chunks(choices, PAIRWISE_KIND, sample, beta, BetterThanShown())
         elif full:  # Eq. 1 over the sample but the shown trajectory, for every shown one
-            others = np.array([np.delete(np.arange(n), i) for i in range(n)])
-            batches += _chunks(others, "correction", sample, beta)
+            batches += _chunks(leave_one_out_choices(n), "correction", sample, beta)
         else:  # trajectories 1..n-1, the first of them (index 1) shown
             batches.append(rrc.QueryBatch("correction", np.arange(1, n)[None], sample, beta))
     return batches
@@ -379,12 +380,14 @@ def correct(teacher, shown: np.ndarray) -> np.ndarray | None:
 
 
 def scorer_for(method: str, belief: rrc.ParticleBelief, rng: np.random.Generator,
-               plans=_same):
+               plans=_same, full: bool = False):
+    """The method's scorer; on the full set, information gain by the full set's kernels
+    (:class:`~pipelines.linear_domain.full_set.FullSetGain`, the same gains)."""
     if method == "all_kinds_regret":  # the robot's plans: each particle's optimal trajectory
         return rrc.ExpectedRegretReduction(plans(belief.particles))
     if method == "random_kind":
         return rrc.RandomScorer(rng, per="kind")
-    return rrc.InformationGain()
+    return FullSetGain() if full else rrc.InformationGain()
 
 
 def teacher_for(task: dict, truth: np.ndarray, config: Config):
@@ -413,7 +416,7 @@ def learn(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFram
     cpu, wall = time.process_time(), time.perf_counter()
     for query_number in range(1, config.queries + 1):
         draw = next(draws.queries)
-        scorer = scorer_for(method, belief, rng, draw.plans)
+        scorer = scorer_for(method, belief, rng, draw.plans, full)
         query = rrc.best_query(candidates(kinds, draw.sample, config, reading, full), belief,
                                scorer).query
         feedback = answer(query, draw.sample, draw.teacher, config, full)
