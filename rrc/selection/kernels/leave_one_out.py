@@ -54,6 +54,10 @@ __all__ = [
 
 _BLOCK_ELEMENTS = 2**20
 """(reward, shown, answer) entries per block of :func:`better_than_shown_gains`."""
+_FACTORED_RANGE = 1200.0
+"""The largest ``beta (max - min)`` of a reward's values for which
+:func:`better_than_shown_gains` takes the factored form (every ``exp(a)`` of the centred
+exponents within ``exp(+/-600)``, normal floats); beyond it, the logistic form."""
 _WORSE_CLIP = 690.0
 """``-d`` above it is clipped: ``s(d) < 1e-299`` there, and ``exp`` stays finite."""
 
@@ -268,9 +272,13 @@ def better_than_shown_gains(values: np.ndarray, weights: np.ndarray, beta: float
     The answer ``y`` is any item of the set (``x`` included, ``s(0) = 1/2``) with probability
     ``s(beta (v_y - v_x)) / sum_y' s(beta (v_y' - v_x))``, ``s`` the logistic function; the
     same as :func:`information_gain` of those log-probabilities on the query of each ``x``
-    (to rounding), from ``t = exp(-d)`` of each difference ``d``: ``s = 1 / (1 + t)`` and
-    ``-log s = log(1 + t)``, with ``-d`` clipped at 690 (where ``s`` is below 1e-299, its
-    terms nothing), finite for every finite beta.
+    (to rounding). With ``a = beta v - c_r`` (``c_r`` the middle of the reward's range) and
+    ``e = exp(a)``, ``s = e_y / (e_x + e_y)`` and ``-log s = log(e_x + e_y) - a_y``: one
+    logarithm and one division per entry, no exponential. Where a reward's ``beta`` times
+    the range of its values exceeds 1200 (an ``e`` would leave the normal floats), every entry
+    from ``t = exp(-d)`` of its difference ``d``: ``s = 1 / (1 + t)``, ``-log s = log(1 + t)``,
+    ``-d`` clipped at 690 (where ``s`` is below 1e-299, its terms nothing). Finite for every
+    finite beta.
 
     Parameters
     ----------
@@ -300,19 +308,35 @@ def better_than_shown_gains(values: np.ndarray, weights: np.ndarray, beta: float
                          "numbers (the logistic model has no limit form here)")
     gains = np.empty(n)
     scaled = beta * values
+    # centred exponents a = beta v - c_r: with every e = exp(a) a normal float, each entry
+    # takes no exponential (s = e_y / (e_x + e_y), -log s = log(e_x + e_y) - a_y)
+    low, high = scaled.min(axis=1), scaled.max(axis=1)
+    factored = bool((high - low).max() <= _FACTORED_RANGE)
+    if factored:
+        exponents = scaled - (0.5 * (low + high))[:, None]
+        e = np.exp(exponents)
     step = max(1, _BLOCK_ELEMENTS // (n_rewards * n))
     for start in range(0, n, step):
-        # d = beta (v_y - v_x), [reward, shown, answer]; t = exp(-d), clipped where s(d) is
-        # already below 1e-300 (its terms add nothing), s = 1 / (1 + t), -log s = log(1 + t)
-        worse = scaled[:, start:start + step, None] - scaled[:, None, :]
-        np.minimum(worse, _WORSE_CLIP, out=worse)
-        np.exp(worse, out=worse)
-        worse += 1.0
-        better = np.reciprocal(worse)                             # s(d)
-        log_worse = np.log(worse, out=worse)                      # -log s(d)
-        total = better.sum(axis=2)                                # [reward, shown]
-        log_worse *= better
-        own = np.log(total) + log_worse.sum(axis=2) / total       # H of each (reward, shown)
+        if factored:
+            sums = e[:, start:start + step, None] + e[:, None, :]   # [reward, shown, answer]
+            better = np.divide(e[:, None, :], sums)                 # s(d)
+            log_sums = np.log(sums, out=sums)
+            log_sums *= better
+            total = better.sum(axis=2)                                # [reward, shown]
+            weighted = log_sums.sum(axis=2) - np.einsum("rsa,ra->rs", better, exponents)
+        else:
+            # d = beta (v_y - v_x); t = exp(-d), clipped where s(d) is already below 1e-299
+            # (its terms add nothing), s = 1 / (1 + t), -log s = log(1 + t)
+            worse = scaled[:, start:start + step, None] - scaled[:, None, :]
+            np.minimum(worse, _WORSE_CLIP, out=worse)
+            np.exp(worse, out=worse)
+            worse += 1.0
+            better = np.reciprocal(worse)                             # s(d)
+            log_worse = np.log(worse, out=worse)                      # -log s(d)
+            total = better.sum(axis=2)                                # [reward, shown]
+            log_worse *= better
+            weighted = log_worse.sum(axis=2)                          # sum -s log s
+        own = np.log(total) + weighted / total                       # H of each (reward, shown)
         marginal = np.einsum("rs,rsa->sa", weights[:, None] / total, better)
         gains[start:start + step] = -_entropy_terms(marginal).sum(axis=1) - weights @ own
     return np.maximum(gains, 0.0)
