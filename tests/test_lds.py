@@ -261,16 +261,48 @@ def test_a_binary_answer_redraws_its_set_with_its_own_sampler():
     assert calls == [rng, rng]
 
 
-@pytest.mark.parametrize("teachers", ["[optimal,boltzmann]", "[local_edit]"])
-def test_teachers_but_the_optimal_one_are_refused_in_one_line(tmp_path, teachers):
-    from pipelines.framework import ConfigError
+def test_the_local_edit_is_the_best_of_the_nearest_by_this_domains_distance(task, sample):
+    from pipelines.linear_domain.teachers import make_teacher
 
-    with pytest.raises(ConfigError) as error:
-        linear_domain.validate(smoke_config("linear_domain", tmp_path,
-                                            "domain=linear_dynamical_system",
-                                            f"teachers={teachers}"))
-    message = str(error.value)
-    assert message.startswith("teachers: got") and "; allowed: [optimal]" in message
-    assert "\n" not in message
-    assert linear_domain.validate(smoke_config("linear_domain", tmp_path,
-                                               f"teachers={teachers}")).teachers
+    at = LDSTeacher(task.reward, n_samples=N, n_optimal=N).at(sample)
+    pool = at.binary_pool
+    teacher = make_teacher("local_edit", task.reward, at, pool, beta=20.0,
+                           rng=np.random.default_rng(0), neighbours=15,
+                           distances=at.pool_distances)
+    for index in range(0, N, 25):
+        shown = sample.features[index]
+        # the neighbourhood: the 15 pool trajectories nearest by the DTW of the state paths
+        path = sample.states[index, :, :2]
+        own = dtw_distance(next(lds._pool_batches(sample.start_state, N, at.seed, N, 1))
+                           .states[:, :, :2], path)
+        near = pool[np.argsort(own, kind="stable")[:15]]
+        edit = teacher.correction(shown)
+        rewards = near @ task.reward
+        if rewards.max() > shown @ task.reward:
+            np.testing.assert_array_equal(edit, near[np.argmax(rewards)])
+        else:
+            assert edit is None
+        assert teacher.binary(shown) == at.binary(shown)  # labels are the optimal teacher's
+    assert not np.allclose(at.pool_distances(sample.features[0]),
+                           np.linalg.norm(pool - sample.features[0], axis=1))
+
+
+def test_every_teacher_runs_in_this_domain_at_each_querys_state(tmp_path):
+    config = linear_domain.validate(smoke_config(
+        "linear_domain", tmp_path, "domain=linear_dynamical_system", "queries=3",
+        "methods=[all_kinds,inquire_no_demos]", "teachers=[optimal,boltzmann,local_edit]",
+        "readings=[sample,pairwise]", "teacher_neighbours=10"))
+    results = linear_domain.run(config)["results"]
+    runs = config.runs + (config.true_rewards - 1) * config.runs_per_other_reward
+    cells = results.groupby(["method", "teacher", "reading"]).size()
+    assert len(cells) == 2 * 3 * 2 and (cells == runs * (config.queries + 1)).all()
+    assert np.isfinite(results[["distance", "performance"]]).all().all()
+    # both learners see the same start under every teacher
+    start = results[results["query"] == 0]
+    assert (start.groupby(["reward_index", "run"])["distance"].agg(np.ptp) < 1e-9).all()
+    # the teachers answer differently: the curves of one learner differ between teachers
+    mine = results[(results["method"] == "all_kinds") & (results["reading"] == "sample")]
+    by_teacher = mine.pivot_table(index=["reward_index", "run", "query"], columns="teacher",
+                                  values="distance")
+    assert not np.allclose(by_teacher["optimal"], by_teacher["boltzmann"])
+    assert linear_domain.plot({"results": results})

@@ -37,8 +37,9 @@ a uniform query of it).
 Domains (``domain``): ``linear_combo`` (above) or INQUIRE's ``linear_dynamical_system``
 (:mod:`pipelines.linear_domain.lds`: 8 features of a 4-dimensional linear system's states and
 controls; each query's sample starts at INQUIRE's query state of that query, the teacher's pools
-at the same state; the same methods, INQUIRE's learner among them, candidates and readings, with
-the optimal teacher only: other ``teachers`` are refused). INQUIRE's numbers (the figure's
+at the same state; the same methods, INQUIRE's learner among them, candidates, readings and
+teachers, each teacher made at the query's state, the local edit's neighbourhood by the domain's
+distance between trajectories). INQUIRE's numbers (the figure's
 points, the goal) are for ``linear_combo`` only. Both learners read a run's draws from
 :func:`protocol`.
 
@@ -57,14 +58,13 @@ from dataclasses import dataclass
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import AfterValidator, Field, model_validator
+from pydantic import AfterValidator, Field
 
 import rrc
 from pipelines.framework import (
     Base,
     Beta,
     Claim,
-    ConfigError,
     Resources,
     Schema,
     at_most,
@@ -76,7 +76,6 @@ from pipelines.framework import (
     verdict,
 )
 from pipelines.linear_domain import inquire_learner, lds
-from pipelines.linear_domain.full_set import FullSetGain
 from pipelines.linear_domain.domain import (
     BINARY_QUANTILE,
     LinearSample,
@@ -88,6 +87,7 @@ from pipelines.linear_domain.domain import (
     sample_trajectories,
     true_rewards,
 )
+from pipelines.linear_domain.full_set import FullSetGain
 from pipelines.linear_domain.teachers import (
     PAIRWISE_KIND,
     READINGS,
@@ -173,15 +173,6 @@ class Config(Base):
 
     sizes = at_most(("candidates.pairs", "samples"), ("candidates.binary", "samples"),
                     ("teacher_neighbours", "samples"))
-
-    @model_validator(mode="after")
-    def _domain_teachers(self):
-        """``linear_dynamical_system`` runs the optimal teacher only (its pools are drawn at
-        each query's state; issue 30's other teachers take one pool, docs/linear_domain.md)."""
-        if self.domain != "linear_combo" and self.teachers not in (None, ["optimal"]):
-            raise ConfigError(f"teachers: got {self.teachers}; allowed: [optimal] (or null) "
-                              f"in domain {self.domain}")
-        return self
 
 
 validate = validator(Config)
@@ -269,7 +260,9 @@ def protocol(task: dict, context: Context) -> Protocol:
     """The draws of ``task``'s run (its true reward ``reward_index``, its ``run``, its
     ``teacher``) in ``config.domain``: INQUIRE's (:func:`inquire_streams`; in
     ``linear_dynamical_system`` the query samples start at INQUIRE's query states,
-    :func:`pipelines.linear_domain.lds.agent_samples`, and the teacher is the optimal one)."""
+    :func:`pipelines.linear_domain.lds.agent_samples`, and each query's teacher is made at its
+    state: its pool the optimal teacher's first batch there, the local edit's distance
+    :meth:`~pipelines.linear_domain.lds.LDSTeacher.pool_distances`)."""
     config, index, run = context.config, task["reward_index"], task["run"]
     truth = context.rewards[index]
     initial, samples = inquire_streams(index, run, config, with_restarts=True)
@@ -285,6 +278,7 @@ def protocol(task: dict, context: Context) -> Protocol:
     lds_task = context.tasks[index]  # INQUIRE's scripts: -I (the optimum's pool) = -N 1000
     teacher = lds.LDSTeacher(truth, n_samples=config.samples, n_optimal=config.samples,
                              max_batches=config.teacher_max_batches)
+    name, rng = task.get("teacher", "optimal"), teacher_rng(task, config)
     samples = lds.agent_samples(lds_task, run, config.queries, config.samples,
                                 config.weight_samples, n_optimal=config.samples,
                                 with_restarts=True)
@@ -293,8 +287,13 @@ def protocol(task: dict, context: Context) -> Protocol:
         def fresh(generator):  # at the query's state, as the sample
             return lds.sample_trajectories(config.samples, generator, sample.start_state)
 
-        return Draw(sample.features, teacher.at(sample), sample.optimal_trajectories, restarts,
-                    fresh)
+        at = teacher.at(sample)  # a teacher of the query's state, its pools drawn there
+        pool = None if name == "optimal" else at.binary_pool
+        return Draw(sample.features,
+                    make_teacher(name, truth, at, pool, beta=config.beta, rng=rng,
+                                 neighbours=config.teacher_neighbours,
+                                 distances=at.pool_distances),
+                    sample.optimal_trajectories, restarts, fresh)
 
     return Protocol(initial, (draw(*pair) for pair in samples),
                     lambda estimate: lds.performance(estimate, lds_task, config.samples))
@@ -395,11 +394,15 @@ def teacher_for(task: dict, truth: np.ndarray, config: Config):
     generator (the same for every learner of a run)."""
     optimal = LinearTeacher(truth, n_samples=config.samples,
                             max_batches=config.teacher_max_batches)
-    name = task.get("teacher", "optimal")
-    rng = np.random.default_rng([config.seed, task["reward_index"], task["run"],
-                                 TEACHERS.index(name)])
-    return make_teacher(name, truth, optimal, optimal.binary_pool, beta=config.beta, rng=rng,
+    return make_teacher(task.get("teacher", "optimal"), truth, optimal, optimal.binary_pool,
+                        beta=config.beta, rng=teacher_rng(task, config),
                         neighbours=config.teacher_neighbours)
+
+
+def teacher_rng(task: dict, config: Config) -> np.random.Generator:
+    """The teacher's own generator for ``task``'s run (the same for every learner of it)."""
+    return np.random.default_rng([config.seed, task["reward_index"], task["run"],
+                                  TEACHERS.index(task.get("teacher", "optimal"))])
 
 
 def learn(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFrame:

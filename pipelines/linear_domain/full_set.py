@@ -35,8 +35,8 @@ Examples
 >>> sample, rewards = rng.normal(size=(30, 4)), rng.normal(size=(20, 4))
 >>> batch = rrc.QueryBatch("correction", leave_one_out_choices(30), sample, 5.0)
 >>> values, weights = batch.values(rewards), np.full(20, 1 / 20)
->>> fast, generic = FullSetGain()(batch, values, weights), rrc.InformationGain()(batch, values, weights)
->>> bool(np.allclose(fast, generic, rtol=1e-10, atol=1e-13))
+>>> fast = FullSetGain()(batch, values, weights)
+>>> bool(np.allclose(fast, rrc.InformationGain()(batch, values, weights), rtol=1e-10, atol=1e-13))
 True
 """
 

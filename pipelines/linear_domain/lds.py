@@ -560,6 +560,14 @@ class LDSTeacher(LinearTeacher):
             f"correction: fewer than {self.n_samples} of {self.max_batches} x {self.n_samples} "
             f"trajectories reach the shown reward {least_reward:.6g}; raise max_batches")
 
+    def pool_distances(self, trajectory: np.ndarray) -> np.ndarray:
+        """This domain's distance (:func:`dtw_distance` on the first two state coordinates)
+        from ``trajectory`` (a row of the sample) to each trajectory of :attr:`binary_pool`,
+        shape (trajectory,): a local edit's neighbourhood (issue 30's ``local_edit`` teacher)."""
+        sample = self._sample()
+        path = sample.states[sample.index(self._one(trajectory)), :, :2]
+        return dtw_distance(next(self._pools(1)).states[:, :, :2], path)
+
     def binary(self, trajectory: np.ndarray) -> bool:
         """+1 (True) when the shown trajectory's reward reaches :attr:`threshold`, else -1."""
         return bool(self.rewards(self._one(trajectory)) >= self.threshold)

@@ -14,8 +14,14 @@ other than ``linear_combo`` plugs in by giving its reward, its pool and its opti
   reading), None when the draw is the shown trajectory.
 - ``local_edit``: preferences and labels as ``optimal``; a correction is the best trajectory of
   a bounded neighbourhood of the shown one, the ``neighbours`` trajectories of the teacher's
-  pool nearest to it in feature space, as a person's edit would be; None when none of them is
-  better than the shown one.
+  pool nearest to it (in feature space, or by the domain's own distance between trajectories
+  where it gives one: the linear dynamical system's, :meth:`LDSTeacher.pool_distances
+  <pipelines.linear_domain.lds.LDSTeacher.pool_distances>`), as a person's edit would be; None
+  when none of them is better than the shown one.
+
+In a domain whose every query has its own start state (the linear dynamical system), the pool
+is the teacher's pool at that state (its first batch there, as the query's sample is drawn
+there), a teacher made for each query; the Boltzmann teacher's generator runs on across them.
 
 INQUIRE's ``SuboptimalTeacher`` (``inquire/teachers/suboptimal.py``) answers demonstrations only,
 by Q-iteration over a discrete action set; this domain has continuous actions and its agents ask
@@ -125,10 +131,13 @@ class LocalEditTeacher:
         The neighbourhood's size: the pool's trajectories nearest to the shown one.
     optimal : object, optional
         The domain's optimal teacher, whose preferences and labels this one gives.
+    distances : callable, optional
+        ``distances(trajectory) -> [pool]``, the domain's distance from a shown trajectory to
+        each trajectory of ``pool``; default the Euclidean distance of their features.
     """
 
     def __init__(self, reward: np.ndarray, pool: np.ndarray, neighbours: int = 20,
-                 optimal=None):
+                 optimal=None, distances=None):
         self.reward = _vector(reward)
         self.pool = np.asarray(pool, dtype=float)
         if self.pool.ndim != 2 or self.pool.shape[1] != self.reward.shape[0]:
@@ -138,7 +147,10 @@ class LocalEditTeacher:
                 1 <= neighbours <= len(self.pool)):
             raise ValueError(f"neighbours: got {neighbours!r}; allowed: an integer from 1 to "
                              f"{len(self.pool)}")
-        self.neighbours, self.optimal = int(neighbours), optimal
+        if distances is not None and not callable(distances):
+            raise TypeError(f"distances: got {type(distances).__name__}; allowed: a callable "
+                            "trajectory -> distances[pool], or None")
+        self.neighbours, self.optimal, self.distances = int(neighbours), optimal, distances
 
     def preference(self, trajectories: np.ndarray) -> int:
         if self.optimal is not None:
@@ -153,7 +165,13 @@ class LocalEditTeacher:
 
     def neighbourhood(self, trajectory: np.ndarray) -> np.ndarray:
         """The ``neighbours`` pool trajectories nearest to ``trajectory``, nearest first."""
-        distances = np.linalg.norm(self.pool - np.asarray(trajectory, dtype=float), axis=1)
+        if self.distances is None:
+            distances = np.linalg.norm(self.pool - np.asarray(trajectory, dtype=float), axis=1)
+        else:
+            distances = np.asarray(self.distances(trajectory), dtype=float)
+            if distances.shape != (len(self.pool),):
+                raise ValueError(f"distances: got shape {distances.shape}; allowed: "
+                                 f"({len(self.pool)},), one per pool trajectory")
         return self.pool[np.argsort(distances, kind="stable")[:self.neighbours]]
 
     def correction(self, trajectory: np.ndarray) -> np.ndarray | None:
@@ -209,13 +227,14 @@ class BoltzmannTeacher:
 
 
 def make_teacher(name: str, reward: np.ndarray, optimal, pool: np.ndarray, *, beta: float,
-                 rng: np.random.Generator, neighbours: int):
+                 rng: np.random.Generator, neighbours: int, distances=None):
     """The teacher ``name`` (one of :data:`TEACHERS`) for ``reward``: ``optimal`` is the
-    domain's own optimal teacher, ``pool`` the teacher's trajectories."""
+    domain's own optimal teacher, ``pool`` the teacher's trajectories (``distances``: the
+    domain's distance to them, for ``local_edit``)."""
     if name == "optimal":
         return optimal
     if name == "boltzmann":
         return BoltzmannTeacher(reward, pool, beta, rng)
     if name == "local_edit":
-        return LocalEditTeacher(reward, pool, neighbours, optimal)
+        return LocalEditTeacher(reward, pool, neighbours, optimal, distances)
     raise ValueError(f"teacher: got {name!r}; allowed: {', '.join(TEACHERS)}")
