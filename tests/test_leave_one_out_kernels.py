@@ -165,3 +165,26 @@ def test_the_full_set_scorer_gives_information_gains_scores_batch_by_batch(famil
     belief = rrc.ParticleBelief(rewards, np.log(weights), np.random.default_rng(0))
     assert (rrc.best_query(batches, belief, FullSetGain()).query.shown
             == rrc.best_query(batches, belief, rrc.InformationGain()).query.shown)
+
+
+@pytest.mark.parametrize("reading", ["sample", "pairwise"])
+@pytest.mark.parametrize("beta", [0.05, 20.0])
+def test_the_full_sets_best_query_is_best_querys_over_every_kind(reading, beta):
+    from types import SimpleNamespace
+
+    from pipelines.linear_domain import KINDS, candidates
+    from pipelines.linear_domain.full_set import best_full_query
+
+    rng = np.random.default_rng(11)
+    sample = rng.normal(size=(50, 4))
+    sample /= np.linalg.norm(sample, axis=1, keepdims=True)
+    rewards = rng.normal(size=(25, 4))
+    rewards /= np.linalg.norm(rewards, axis=1, keepdims=True)
+    config = SimpleNamespace(beta=beta, binary="threshold",
+                             candidates=SimpleNamespace(pairs=10, binary=5))
+    batches = candidates(KINDS, sample, config, reading, full=True)
+    belief = rrc.ParticleBelief(rewards, np.zeros(25), rng)
+    fast = best_full_query(batches, belief, FullSetGain())
+    generic = rrc.best_query(batches, belief, rrc.InformationGain())
+    assert (fast.query.kind, fast.query.shown) == (generic.query.kind, generic.query.shown)
+    assert np.isclose(fast.score, generic.score, rtol=1e-10)

@@ -87,7 +87,7 @@ from pipelines.linear_domain.domain import (
     sample_trajectories,
     true_rewards,
 )
-from pipelines.linear_domain.full_set import FullSetGain
+from pipelines.linear_domain.full_set import FullSetGain, best_full_query
 from pipelines.linear_domain.teachers import (
     PAIRWISE_KIND,
     READINGS,
@@ -420,8 +420,9 @@ def learn(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFram
     for query_number in range(1, config.queries + 1):
         draw = next(draws.queries)
         scorer = scorer_for(method, belief, rng, draw.plans, full)
-        query = rrc.best_query(candidates(kinds, draw.sample, config, reading, full), belief,
-                               scorer).query
+        select = best_full_query if isinstance(scorer, FullSetGain) else rrc.best_query
+        query = select(candidates(kinds, draw.sample, config, reading, full), belief,
+                       scorer).query
         feedback = answer(query, draw.sample, draw.teacher, config, full)
         if feedback is not None:
             # one stream for the run, as INQUIRE draws from one: the belief's moves and the

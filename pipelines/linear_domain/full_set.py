@@ -54,7 +54,7 @@ from rrc.selection.kernels.leave_one_out import (
     shown_or_rest_gains,
 )
 
-__all__ = ["FullSetGain"]
+__all__ = ["FullSetGain", "best_full_query"]
 
 _KERNELS = {"sample": leave_one_out_gains, "pairwise": better_than_shown_gains,
             "set_valued": shown_or_rest_gains}
@@ -116,3 +116,36 @@ class FullSetGain(rrc.InformationGain):
         compact = np.stack([rated, repeated, repeated], axis=-1)
         log_p = batch.model.log_probabilities(compact, batch.beta)   # [reward, query, level]
         return rrc.selection.information_gain(log_p, weights)
+
+
+def _most_gain(batch: rrc.QueryBatch) -> float:
+    """The largest information gain any query of ``batch`` can have: the log of its answers."""
+    return float(np.log(batch.model.n_answers(batch.choices.shape[1])))
+
+
+def best_full_query(batches, belief, scorer: FullSetGain) -> rrc.ScoredQuery:
+    """``rrc.best_query(batches, belief, scorer)``, the batches that cannot win left unscored.
+
+    A query's information gain is at most the log of its number of answers: ``log 2`` for a
+    comparison or a binary label, ``log 999`` for a correction out of the sample. The batches
+    of the largest such bound (the corrections) are scored first; every other batch is scored
+    only when its bound reaches their best gain, and then wins a tie, as it comes before them
+    in :func:`pipelines.linear_domain.candidates` (``best_query``'s ties go to the earlier).
+    The choice is ``best_query``'s over all the batches.
+    """
+    bounds = [_most_gain(batch) for batch in batches]
+    top = max(bounds)
+    first = [batch for batch, bound in zip(batches, bounds, strict=True) if bound == top]
+    rest = [(batch, bound) for batch, bound in zip(batches, bounds, strict=True) if bound < top]
+    if not rest:
+        return rrc.best_query(batches, belief, scorer)
+    best = rrc.best_query(first, belief, scorer)
+    contenders = [batch for batch, bound in rest if bound >= best.score]
+    if not contenders:
+        return best
+    positions = {id(batch): index for index, batch in enumerate(batches)}
+    if max(positions[id(b)] for b in contenders) > min(positions[id(b)] for b in first):
+        raise ValueError("batches: got a batch of a smaller bound after the largest; allowed: "
+                         "the largest bound's batches last (their ties go to the others)")
+    other = rrc.best_query(contenders, belief, scorer)
+    return other if other.score >= best.score else best
