@@ -15,6 +15,7 @@ from pipelines.fig2.config import FIGURE, Config
 from pipelines.fig2.scenes import make_study
 from pipelines.fig2.study import STAGES, Study, run_stages, search_true_theta
 from pipelines.framework import ConfigError, lazy
+from pipelines.framework.runner import task_pool
 from pipelines.groups import build_reward_space
 from rrc import metrics
 from rrc.envs.arm import planning
@@ -103,11 +104,12 @@ def build_pools(config: Config,
     log.info("arm pools: %d cached, %d to optimize (%d optimizations)", len(paths) - len(missing),
              len(missing), len(tasks) * (1 + len(settings["detours"])))
     optimize = joblib.delayed(_optimize_chunk)
-    chunks = joblib.Parallel(n_jobs=config.n_jobs)(
-        optimize(environments[i], theta, _initials(environments[i], settings),
-                 settings["max_iterations"])
-        for i, theta in tasks
-    )
+    with task_pool():  # the workers that then run the tasks
+        chunks = joblib.Parallel(n_jobs=config.n_jobs)(
+            optimize(environments[i], theta, _initials(environments[i], settings),
+                     settings["max_iterations"])
+            for i, theta in tasks
+        )
     for i in missing:
         initials = _initials(environments[i], settings)
         parts = [chunk for (j, _), chunk in zip(tasks, chunks, strict=True) if j == i]

@@ -18,6 +18,7 @@ from pipelines.fig4_kinds.config import (
     Config,
 )
 from pipelines.framework import lazy, run_tasks, summarize
+from pipelines.framework.runner import task_pool
 from pipelines.gridworlds import METHOD_KINDS, held_out_regret
 from pipelines.groups import build_reward_space, build_worlds, draw_ground_truths
 from rrc import metrics
@@ -106,10 +107,11 @@ def build_context(config: Config) -> Context:
     seeds = np.random.SeedSequence(config.env.seed).spawn(len(train) + len(test))
     proxies = rewards[draw_ground_truths(len(rewards), config.grounding.proxy_count,
                                          config.seed, stream=5, sort=True)]
-    planned = joblib.Parallel(n_jobs=config.n_jobs)(
-        joblib.delayed(plan_world)(world, rewards, config, seed, index < len(train), proxies)
-        for index, (world, seed) in enumerate(zip(train + test, seeds, strict=True))
-    )
+    with task_pool():  # the workers that then run the tasks
+        planned = joblib.Parallel(n_jobs=config.n_jobs)(
+            joblib.delayed(plan_world)(world, rewards, config, seed, index < len(train), proxies)
+            for index, (world, seed) in enumerate(zip(train + test, seeds, strict=True))
+        )
     key_source = config.model_dump(mode="json", by_alias=True,
                                    exclude={"n_jobs", "progress", "paths"})
     environments = [env for world in planned[: len(train)] for env in world]

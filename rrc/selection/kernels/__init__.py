@@ -18,7 +18,11 @@ One module per family, every name exported here as well:
   (:func:`comparison_gain_bounds`);
 - :mod:`rrc.selection.kernels.decisions`: the robot's plans, the expected reduction of its
   regret (:func:`expected_regret_reduction`) and the information about its optimal plans
-  (:func:`optimal_plan_information`), over the plan sets of :func:`plan_table`.
+  (:func:`optimal_plan_information`), over the plan sets of :func:`plan_table`;
+- :mod:`rrc.selection.kernels.leave_one_out`: the queries asked of every item of one sample at
+  once, a correction answered from the sample without the shown item
+  (:func:`leave_one_out_gains`) or by an item better than it (:func:`better_than_shown_gains`),
+  and a set-valued label of every item (:func:`shown_or_rest_gains`).
 
 :func:`pair_indices`, the order of the pairs ``i < j`` that the pair kernels return, is shared.
 """
@@ -40,6 +44,13 @@ from rrc.selection.kernels.decisions import (
     plan_table,
 )
 from rrc.selection.kernels.gains import information_gain, query_gains
+from rrc.selection.kernels.leave_one_out import (
+    better_than_shown_gains,
+    leave_one_out_choices,
+    leave_one_out_gains,
+    shown_items,
+    shown_or_rest_gains,
+)
 from rrc.selection.kernels.pair_gains import (
     FACTORED_ENTRIES,
     FACTORED_RANGE,
@@ -63,6 +74,11 @@ __all__ = [
     "plan_table",
     "expected_regret_reduction",
     "optimal_plan_information",
+    "leave_one_out_choices",
+    "shown_items",
+    "leave_one_out_gains",
+    "better_than_shown_gains",
+    "shown_or_rest_gains",
     "FACTORED_ENTRIES",
     "FACTORED_RANGE",
     "SINGLE_RANGE",
