@@ -29,3 +29,6 @@ teachers: null              # issue 30 (D-37): a list of optimal, boltzmann, loc
 readings: null              # a list of sample (rrc's), pairwise (INQUIRE's) adds a `reading` column
 candidate_sets: null        # a list of subset (the candidates above), full (INQUIRE's) adds a `candidates` column
 teacher_neighbours: 20      # local_edit: the neighbourhood, the pool's trajectories nearest to the shown one
+inquire_max_iterations:     # INQUIRE's learner: the bound on its gradient ascent's iterations per update (D-39)
+  pairwise: 100000          # its own reading: its code's bound (the reproduction of its numbers)
+  sample: 100000

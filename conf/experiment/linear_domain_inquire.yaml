@@ -7,3 +7,6 @@ runs_per_other_reward: 1
 methods: [all_kinds, inquire_no_demos]
 teachers: [optimal, boltzmann, local_edit]
 readings: [sample, pairwise]
+inquire_max_iterations:     # D-39: the sample reading's ascent oscillates under soft teachers
+  pairwise: 100000
+  sample: 2000

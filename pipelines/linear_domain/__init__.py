@@ -170,6 +170,9 @@ class Config(Base):
     candidate_sets: Annotated[list[Literal[CANDIDATE_SETS]], Field(min_length=1),
                               AfterValidator(distinct)] | None = None
     teacher_neighbours: int = Field(default=20, ge=1)  # local_edit's neighbourhood
+    # INQUIRE's learner: its gradient ascent's bound on the iterations of an update, per reading
+    # of a correction (D-39); the rows of its runs count the restarts the bound stopped
+    inquire_max_iterations: dict[Literal[READINGS], Annotated[int, Field(ge=1)]]
 
     sizes = at_most(("candidates.pairs", "samples"), ("candidates.binary", "samples"),
                     ("teacher_neighbours", "samples"))
@@ -445,11 +448,14 @@ def learn_inquire(task: dict, rng: np.random.Generator, context: Context) -> pd.
     truth = context.rewards[task["reward_index"]]
     draws = protocol(task, context)
     reading = task.get("reading", "pairwise")  # INQUIRE's own reading unless told
+    reading = "pairwise" if reading == "none" else reading
+    bound = config.inquire_max_iterations.get(reading, inquire_learner.MAX_ITERATIONS)
     learner = inquire_learner.InquireLearner(draws.initial, config.beta,
-                                             INQUIRE_METHODS[task["method"]],
-                                             reading="pairwise" if reading == "none" else reading)
+                                             INQUIRE_METHODS[task["method"]], reading=reading,
+                                             max_iterations=bound)
     fresh_rng = np.random.RandomState(int(rng.integers(2**32)))
-    rows = [_row(0, "none", True, learner.estimate(), truth, draws.performance)]
+    rows = [_row(0, "none", True, learner.estimate(), truth, draws.performance)
+            | {"ascent_capped": 0}]
     cpu, wall = time.process_time(), time.perf_counter()
     for query_number in range(1, config.queries + 1):
         draw = next(draws.queries)
@@ -471,7 +477,7 @@ def learn_inquire(task: dict, rng: np.random.Generator, context: Context) -> pd.
                 learner.record_correction(corrected, shown, sample)
         learner.update(fresh_rng, starts=draw.restarts)
         rows.append(_row(query_number, query.modality, answered, learner.estimate(), truth,
-                         draws.performance))
+                         draws.performance) | {"ascent_capped": learner.capped})
     return _timed(rows, cpu, wall)
 
 

@@ -387,10 +387,28 @@ def gradient_ascent(answers: Sequence[Likelihood], n_samples: int, n_features: i
 
     Every sample starts at ``rng.normal(0, 1, d)`` normalised (one sample after the other, as
     INQUIRE draws them; or at the rows of ``starts``) and steps ``w <- normalise(w + rate *
-    grad)`` until a step is shorter than ``opt_threshold`` (or past ``max_iterations``).
+    grad)`` until a step is shorter than ``opt_threshold`` (or past ``max_iterations``, with a
+    ``RuntimeWarning``; :func:`ascend` says how many samples were stopped there).
     ``w_dist`` holds each sample where a step was first shorter than ``sample_threshold``.
     With no answers both are the starts.
     """
+    w_dist, w_opt, capped = ascend(answers, n_samples, n_features, rng, rate=rate,
+                                   sample_threshold=sample_threshold,
+                                   opt_threshold=opt_threshold,
+                                   max_iterations=max_iterations, starts=starts)
+    if capped:
+        warnings.warn("gradient_ascent: maximum iterations reached", RuntimeWarning,
+                      stacklevel=2)
+    return w_dist, w_opt
+
+
+def ascend(answers: Sequence[Likelihood], n_samples: int, n_features: int,
+           rng: np.random.RandomState | np.random.Generator, *,
+           rate: float = LEARNING_RATE, sample_threshold: float = SAMPLE_THRESHOLD,
+           opt_threshold: float = OPT_THRESHOLD, max_iterations: int = MAX_ITERATIONS,
+           starts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, int]:
+    """:func:`gradient_ascent`, silent, with the number of samples that ``max_iterations``
+    stopped before a step fell below ``opt_threshold``: ``(w_dist, w_opt, capped)``."""
     if not 0 < opt_threshold <= sample_threshold:
         raise ValueError(f"opt_threshold: got {opt_threshold!r}; allowed: a number in (0, "
                          f"sample_threshold = {sample_threshold!r}]")
@@ -399,11 +417,11 @@ def gradient_ascent(answers: Sequence[Likelihood], n_samples: int, n_features: i
     current = np.asarray(starts, dtype=float)
     current = current / np.linalg.norm(current, axis=1, keepdims=True)
     if not answers:
-        return current.copy(), current.copy()
+        return current.copy(), current.copy(), 0
     packed = _Packed(answers)
     dist = np.full_like(current, np.nan)
     active = np.arange(len(current))
-    iteration = 0
+    iteration = capped = 0
     while len(active):
         w = current[active]
         new = w + rate * packed.gradient(w)
@@ -414,15 +432,14 @@ def gradient_ascent(answers: Sequence[Likelihood], n_samples: int, n_features: i
         dist[active[first]] = w[first]
         done = step < opt_threshold
         if iteration > max_iterations:
-            warnings.warn("gradient_ascent: maximum iterations reached", RuntimeWarning,
-                          stacklevel=2)
+            capped = int((~done).sum())
             done[:] = True
         current[active] = new
         active = active[~done]
         iteration += 1
     missing = np.isnan(dist[:, 0])
     dist[missing] = current[missing]
-    return dist, current
+    return dist, current, capped
 
 
 # -- the learner --
@@ -469,6 +486,7 @@ class InquireLearner:
         self.w_dist = self.w_opt = initial / np.linalg.norm(initial, axis=1, keepdims=True)
         self.beta, self.modalities = float(beta), tuple(modalities)
         self.reading, self.ascent = _check_reading(reading), ascent
+        self.capped = 0  # the samples that the last update's max_iterations stopped (ascend)
         self._answers: list[Likelihood | tuple[np.ndarray, bool, object]] = []
 
     @property
@@ -513,6 +531,6 @@ class InquireLearner:
                                  "fresh(rng) -> features[trajectory, feature]")
             answers.append(Likelihood.binary(shown, label, draw(rng), self.beta))
         m, d = self.w_opt.shape
-        self.w_dist, self.w_opt = gradient_ascent(answers, m, d, rng, starts=starts,
-                                                  **self.ascent)
+        self.w_dist, self.w_opt, self.capped = ascend(answers, m, d, rng, starts=starts,
+                                                      **self.ascent)
         return self.w_opt
