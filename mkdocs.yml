@@ -97,6 +97,7 @@ nav:
       - rrc.selection.kernels.counts: reference/rrc.selection.kernels.counts.md
       - rrc.selection.kernels.gains: reference/rrc.selection.kernels.gains.md
       - rrc.selection.kernels.pair_gains: reference/rrc.selection.kernels.pair_gains.md
+      - rrc.selection.kernels.leave_one_out: reference/rrc.selection.kernels.leave_one_out.md
       - rrc.selection.kernels.decisions: reference/rrc.selection.kernels.decisions.md
       - rrc.selection.query_batch: reference/rrc.selection.query_batch.md
       - rrc.selection.scorers: reference/rrc.selection.scorers.md
