@@ -18,6 +18,7 @@ from pipelines.linear_domain.inquire_learner import (
     InquireLearner,
     Likelihood,
     _Packed,
+    ascend,
     binary_gains,
     correction_gains,
     gradient_ascent,
@@ -155,6 +156,22 @@ def test_the_samples_climb_as_inquires_loop_each_to_unit_norm(problem):
     np.testing.assert_allclose(np.linalg.norm(w_opt, axis=1), 1.0, atol=1e-12)
     np.testing.assert_allclose(np.linalg.norm(w_dist, axis=1), 1.0, atol=1e-12)
     assert ((w_opt @ features[0]) > (w_opt @ features[1])).all()  # the preference is obeyed
+
+
+def test_the_ascents_bound_stops_the_restarts_it_reaches_and_counts_them(problem):
+    _, features = problem
+    answers = [Likelihood.preference(features[0], features[1], 20.0),
+               Likelihood.correction(features[2], features[3], features, 20.0, "sample")]
+    starts = np.random.default_rng(1).normal(size=(5, 8))
+    converged = ascend(answers, 5, 8, None, starts=starts)
+    assert converged[2] == 0
+    with pytest.warns(RuntimeWarning, match="maximum iterations"):
+        stopped = gradient_ascent(answers, 5, 8, None, starts=starts, max_iterations=1)
+    dist, opt, capped = ascend(answers, 5, 8, None, starts=starts, max_iterations=1)
+    assert capped == 5  # no restart settles in two steps
+    np.testing.assert_array_equal(opt, stopped[1])
+    np.testing.assert_array_equal(dist, stopped[0])
+    assert not np.allclose(opt, converged[1])  # a stopped ascent is not the converged one
 
 
 def test_without_answers_the_belief_is_the_restarts_drawn_as_inquire_draws_them():

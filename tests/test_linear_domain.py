@@ -90,6 +90,8 @@ def test_inquire_streams_replay_the_runs_in_sequence(tmp_path):
     ("runs=11", "runs"),
     ("binary=maybe", "binary"),
     ("samples=0", "samples"),
+    ("inquire_max_iterations.sample=0", "inquire_max_iterations.sample"),
+    ("~inquire_max_iterations.pairwise", "inquire_max_iterations"),
 ])
 def test_a_bad_config_is_rejected_in_one_line(tmp_path, override, key):
     with pytest.raises(ConfigError) as error:

@@ -148,6 +148,14 @@ DOMAINS = ("linear_combo", "linear_dynamical_system")
 :mod:`~pipelines.linear_domain.lds`."""
 
 
+def _every_reading(bounds: dict) -> dict:
+    missing = [reading for reading in READINGS if reading not in bounds]
+    if missing:
+        raise ValueError(f"got no bound for {', '.join(missing)}; allowed: a bound for each "
+                         f"of {', '.join(READINGS)}")
+    return bounds
+
+
 class Config(Base):
     domain: Literal[DOMAINS] = "linear_combo"
     true_rewards: int = Field(ge=1)     # INQUIRE's --tasks: draws of default_rng(42)
@@ -172,7 +180,8 @@ class Config(Base):
     teacher_neighbours: int = Field(default=20, ge=1)  # local_edit's neighbourhood
     # INQUIRE's learner: its gradient ascent's bound on the iterations of an update, per reading
     # of a correction (D-39); the rows of its runs count the restarts the bound stopped
-    inquire_max_iterations: dict[Literal[READINGS], Annotated[int, Field(ge=1)]]
+    inquire_max_iterations: Annotated[dict[Literal[READINGS], Annotated[int, Field(ge=1)]],
+                                      AfterValidator(_every_reading)]
 
     sizes = at_most(("candidates.pairs", "samples"), ("candidates.binary", "samples"),
                     ("teacher_neighbours", "samples"))
@@ -449,7 +458,7 @@ def learn_inquire(task: dict, rng: np.random.Generator, context: Context) -> pd.
     draws = protocol(task, context)
     reading = task.get("reading", "pairwise")  # INQUIRE's own reading unless told
     reading = "pairwise" if reading == "none" else reading
-    bound = config.inquire_max_iterations.get(reading, inquire_learner.MAX_ITERATIONS)
+    bound = config.inquire_max_iterations[reading]
     learner = inquire_learner.InquireLearner(draws.initial, config.beta,
                                              INQUIRE_METHODS[task["method"]], reading=reading,
                                              max_iterations=bound)
