@@ -67,6 +67,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pipelines.linear_domain.teachers import READINGS  # how a correction is read (D-28)
+
 __all__ = [
     "MODALITIES",
     "READINGS",
@@ -75,6 +77,7 @@ __all__ = [
     "Likelihood",
     "binary_gains",
     "correction_gains",
+    "ascend",
     "gradient_ascent",
     "modality_gains",
     "preference_gains",
@@ -83,10 +86,6 @@ __all__ = [
 
 MODALITIES = ("comparison", "correction", "binary")
 """INQUIRE's ``no-demos`` agent's modalities, in its order (ties go to the first)."""
-READINGS = ("pairwise", "sample")
-"""How a correction is read: INQUIRE's "better than the shown one", or rrc's choice out of the
-sample (D-28)."""
-
 LEARNING_RATE = 0.005
 SAMPLE_THRESHOLD = 0.01
 OPT_THRESHOLD = 1e-5
