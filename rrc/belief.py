@@ -35,7 +35,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from scipy.special import logsumexp
 
-from rrc import metrics
+from rrc import metrics, misspecification
 from rrc._checks import is_integer
 from rrc.answers import answer_log_probability
 from rrc.feedback import Feedback
@@ -549,7 +549,10 @@ class RationalityBelief:
     the reward's marginal is ``p(r) prod_k sum_b p(b) L_k(r, b)``, and kind k's beta posterior
     ``p(beta_k | data) ∝ sum_r p(r) prod_{j != k} M_j(r) p(beta_k) L_k(r, beta_k)``. A
     feedback of a kind without a grid is read with its own beta (as :class:`GridBelief` does). As
-    a belief (:class:`BeliefProtocol`) it is the reward's marginal.
+    a belief (:class:`BeliefProtocol`) it is the reward's marginal. The posteriors are computed by
+    the library's one joint posterior over a beta grid,
+    :func:`rrc.misspecification.kind_joint_log_posterior` (D-40): with one kind, this belief's
+    numbers are those of :func:`rrc.misspecification.joint_log_posterior` to the bit.
 
     Attributes
     ----------
@@ -635,21 +638,26 @@ class RationalityBelief:
                              "reward and beta the belief allows")
         return self
 
-    def _kind_marginals(self) -> dict[str, np.ndarray]:
-        """``M_k[r] = log sum_b p(b) L_k(r, b)``: each kind's evidence about the reward."""
-        return {kind: logsumexp(table, axis=1) - np.log(table.shape[1])
-                for kind, table in self.log_likelihoods.items()}
+    def _joint(self, kind: str) -> np.ndarray:
+        """The posterior over (``kind``'s beta, reward), ``[beta, reward]``: the one joint
+        posterior of :func:`rrc.misspecification.kind_joint_log_posterior` (D-40), each kind's
+        beta uniform on its grid, the prior and the fixed-beta feedback as the reward's prior."""
+        kinds = list(self.grids)
+        tables = [self.log_likelihoods[name].T for name in kinds]  # [beta, reward] each
+        log_priors_beta = [np.full(grid.size, -np.log(grid.size)) for grid in self.grids.values()]
+        return misspecification.kind_joint_log_posterior(
+            tables, log_priors_beta, self.prior.log_weights + self.fixed, kinds.index(kind))
 
     def _log_marginal(self) -> np.ndarray:
-        total = self.prior.log_weights + self.fixed
-        for marginal in self._kind_marginals().values():
-            total = total + marginal
-        return total
+        """The reward's log posterior, ``[reward]``: the joint of the first kind with its beta
+        summed out (any kind's gives it; the joint is normalized, so is its marginal)."""
+        return misspecification.reward_log_marginal(self._joint(next(iter(self.grids))))
 
     @property
     def reward_belief(self) -> GridBelief:
-        """The reward's marginal as a :class:`GridBelief`."""
-        return GridBelief.from_log_weights(self._log_marginal(), self.rewards)
+        """The reward's marginal as a :class:`GridBelief` (normalized already, as the marginal of
+        a normalized joint: no second normalization)."""
+        return GridBelief(self._log_marginal(), self.rewards)
 
     @property
     def probabilities(self) -> np.ndarray:
@@ -661,10 +669,7 @@ class RationalityBelief:
         """The posterior over ``kind``'s beta grid, shape (beta,)."""
         if kind not in self.grids:
             raise ValueError(f"kind: got {kind!r}; allowed: one of {', '.join(self.grids)}")
-        others = self._log_marginal() - self._kind_marginals()[kind]  # [reward]
-        joint = others[:, None] + self.log_likelihoods[kind]  # [reward, beta]
-        log_beta = logsumexp(joint, axis=0)
-        return np.exp(log_beta - logsumexp(log_beta))
+        return np.exp(misspecification.beta0_log_marginal(self._joint(kind)))
 
     def beta_mean(self, kind: str) -> float:
         """The posterior mean of ``kind``'s beta."""

@@ -58,8 +58,10 @@ __all__ = [
     "expected_regret_under_rule",
     "fixed_beta0_log_posteriors",
     "joint_log_posterior",
+    "kind_joint_log_posterior",
     "misspecification_curves",
     "posterior_expected_regret",
+    "reward_log_evidence",
     "reward_log_marginal",
     "sample_answer_sequences",
     "sequence_log_likelihood",
@@ -542,6 +544,62 @@ def joint_log_posterior(
         )
     joint = log_likelihood + np.asarray(log_prior_beta0)[:, None] + np.asarray(log_prior_reward)
     return _normalize(joint, axis=(-2, -1))
+
+
+def reward_log_evidence(log_likelihood: np.ndarray, log_prior_beta0: np.ndarray) -> np.ndarray:
+    """``log sum_{beta_0} P(beta_0) P(a_1..a_K | r, beta_0)``: what one kind's answers, their
+    beta summed out under its prior, say about each reward.
+
+    Parameters
+    ----------
+    log_likelihood : ndarray, shape (..., beta0, reward)
+    log_prior_beta0 : ndarray, shape (beta0,)
+
+    Returns
+    -------
+    ndarray, shape (..., reward), not normalized.
+    """
+    log_likelihood = np.asarray(log_likelihood, dtype=float)
+    return _logsumexp(log_likelihood + np.asarray(log_prior_beta0)[:, None], axis=-2)
+
+
+def kind_joint_log_posterior(
+    log_likelihoods: Sequence[np.ndarray],
+    log_priors_beta: Sequence[np.ndarray],
+    log_prior_reward: np.ndarray,
+    kind: int,
+) -> np.ndarray:
+    """Joint posterior over (beta of one kind, reward) when several kinds of feedback each have
+    their own beta, independent given the reward (``rrc.RationalityBelief``, D-31, D-40).
+
+    ``P(beta_k, r | data) ∝ P(beta_k) L_k(r, beta_k) P(r) prod_{j != k} E_j(r)``, with
+    ``E_j = reward_log_evidence(L_j, P(beta_j))`` the other kinds' betas summed out: the other
+    kinds' evidence enters as part of the reward prior, and the joint is
+    ``joint_log_posterior``'s. With one kind it is ``joint_log_posterior`` itself, to the bit.
+
+    Parameters
+    ----------
+    log_likelihoods : sequence of ndarray, each shape (beta_j, reward)
+        ``L_j``: the summed log-likelihood of kind j's answers at each beta of its grid.
+    log_priors_beta : sequence of ndarray, each shape (beta_j,)
+    log_prior_reward : ndarray, shape (reward,)
+    kind : int
+        The index ``k`` of the kind whose beta the joint keeps.
+
+    Returns
+    -------
+    ndarray, shape (beta_k, reward), normalized over both axes: ``reward_log_marginal`` of it
+    is the reward's posterior (whichever ``kind``), ``beta0_log_marginal`` kind k's beta's.
+    """
+    if len(log_likelihoods) != len(log_priors_beta) or not 0 <= kind < len(log_likelihoods):
+        raise ValueError(f"kind: got {kind} of {len(log_likelihoods)} tables and "
+                         f"{len(log_priors_beta)} beta priors; allowed: an index into as many "
+                         "tables as priors")
+    others = np.asarray(log_prior_reward, dtype=float)
+    for j, (table, log_prior_beta) in enumerate(zip(log_likelihoods, log_priors_beta)):
+        if j != kind:
+            others = others + reward_log_evidence(table, log_prior_beta)
+    return joint_log_posterior(log_likelihoods[kind], log_priors_beta[kind], others)
 
 
 def beta0_log_marginal(joint: np.ndarray) -> np.ndarray:

@@ -173,11 +173,8 @@ def test_batched_candidates_equal_the_feedback_constructors(env):
     for kind, features in expected.items():
         found = kind_features(batches, kind)
         assert len(found) == len(features), kind
-        for got, want in zip(found, features, strict=True):
-            if kind == "off":  # running sums: equal to rounding
-                np.testing.assert_allclose(got, want, err_msg=kind)
-            else:  # the constructor itself
-                np.testing.assert_array_equal(got, want, err_msg=kind)
+        for got, want in zip(found, features, strict=True):  # the constructor itself
+            np.testing.assert_array_equal(got, want, err_msg=kind)
     pairs = kind_features(batches, "comparison")
     assert len(pairs) == 3  # every pair of the three paths
     assert all(batch.beta == 2.0 and batch.source == 0 for batch in batches)

@@ -340,6 +340,38 @@ def test_joint_posterior_is_bayes_rule_by_enumeration_with_any_priors():
         np.testing.assert_allclose(np.exp(prefix[0, -1]), bayes.sum(axis=1), rtol=1e-10)
 
 
+def test_the_joint_of_several_kinds_is_bayes_rule_by_enumeration_with_any_priors():
+    """Two kinds, each with its own beta grid and prior: every (reward, beta_1, beta_2) cell by
+    hand in the linear domain; the joint of each kind is that table with the other beta summed
+    out, and its reward marginal is the same whichever kind keeps its beta."""
+    rng = np.random.default_rng(12)
+    rewards, grids = circle(10), (np.linspace(0.0, 4.0, 4), np.array([0.5, 3.0, 9.0]))
+    tables = [np.log(rng.dirichlet(np.ones(10), size=len(grid))) for grid in grids]
+    priors = [rng.dirichlet(np.ones(len(grid))) for grid in grids]
+    prior_reward = rng.dirichlet(np.ones(len(rewards)))
+    bayes = (prior_reward[:, None, None] * (priors[0] * np.exp(tables[0]).T)[:, :, None]
+             * (priors[1] * np.exp(tables[1]).T)[:, None, :])  # [reward, beta_1, beta_2]
+    bayes /= bayes.sum()
+    log_priors = [np.log(prior) for prior in priors]
+    first = mis.kind_joint_log_posterior(tables, log_priors, np.log(prior_reward), 0)
+    second = mis.kind_joint_log_posterior(tables, log_priors, np.log(prior_reward), 1)
+    np.testing.assert_allclose(np.exp(first), bayes.sum(axis=2).T, rtol=1e-10, atol=1e-15)
+    np.testing.assert_allclose(np.exp(second), bayes.sum(axis=1).T, rtol=1e-10, atol=1e-15)
+    for joint in (first, second):
+        np.testing.assert_allclose(np.exp(mis.reward_log_marginal(joint)),
+                                   bayes.sum(axis=(1, 2)), rtol=1e-10)
+    np.testing.assert_allclose(np.exp(mis.beta0_log_marginal(second)), bayes.sum(axis=(0, 1)),
+                               rtol=1e-10)
+    np.testing.assert_allclose(  # a kind's evidence: its beta summed out under its prior
+        np.exp(mis.reward_log_evidence(tables[1], log_priors[1])),
+        (priors[1] * np.exp(tables[1]).T).sum(axis=1), rtol=1e-12)
+    alone = mis.kind_joint_log_posterior(tables[:1], log_priors[:1], np.log(prior_reward), 0)
+    np.testing.assert_array_equal(  # one kind: the joint posterior itself, to the bit
+        alone, mis.joint_log_posterior(tables[0], log_priors[0], np.log(prior_reward)))
+    with pytest.raises(ValueError, match=r"^kind: got 2 of 2 tables"):
+        mis.kind_joint_log_posterior(tables, log_priors, np.log(prior_reward), 2)
+
+
 def _window_mass(log_marginal, grid, centre, half_width):
     return np.exp(log_marginal)[..., np.abs(grid - centre) <= half_width].sum(axis=-1)
 

@@ -140,6 +140,13 @@ def test_it_agrees_with_the_misspecification_modules_joint_posterior_over_a_beta
     joint = mis.joint_log_posterior(log_likelihood, uniform_beta, uniform_reward)
     np.testing.assert_allclose(np.exp(mis.reward_log_marginal(joint)), belief.probabilities,
                                rtol=1e-10, atol=1e-14)
+    # one implementation (D-40): fed the belief's own table, the module's joint posterior is
+    # the belief's, to the bit
+    table = belief.log_likelihoods["comparison"].T  # [beta, reward]
+    own = mis.joint_log_posterior(table, uniform_beta, uniform_reward)
+    np.testing.assert_array_equal(mis.reward_log_marginal(own), belief.reward_belief.log_weights)
+    np.testing.assert_array_equal(np.exp(mis.beta0_log_marginal(own)),
+                                  belief.beta_probabilities("comparison"))
     beta_posterior = np.exp(mis.beta0_log_posterior(log_likelihood, uniform_beta,
                                                     uniform_reward))
     np.testing.assert_allclose(beta_posterior, belief.beta_probabilities("comparison"),

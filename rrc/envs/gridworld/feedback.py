@@ -223,12 +223,9 @@ def _kind_queries(kind: str, env: GridFeedbackEnvironment, robot: Walk, beta: fl
     :class:`rrc.feedback.Feedback` constructor (:func:`rrc.kinds.kind_constructor`) over
     ``env``, called with the arguments this query set gives it (:func:`_arguments`).
 
-    Two exceptions: the language query is the environment's (its utterances' groundings
-    computed once), read with ``beta``; off is one batch of every stop time, built from the
-    robot's running colour sums at once (:func:`_off_queries`), which equals
-    :meth:`rrc.feedback.Feedback.off` at each time to rounding (tests check it): the held cell
-    is counted by one multiplication where the constructor adds it step by step, and the
-    figures' tables are computed from these sums, to the last bit.
+    One exception: the language query is the environment's (its utterances' groundings
+    computed once), read with ``beta``. Off's constructor is called at every stop time and the
+    queries are held as one batch (:func:`_off_queries`; D-40).
     """
     if kind == "off":
         return _off_queries(env, robot, beta)
@@ -251,19 +248,11 @@ BEYOND_TABLE_1 = tuple(kind for kind in GROUNDED_KINDS if kind not in TABLE_1)
 
 
 def _off_queries(env: GridFeedbackEnvironment, robot: Walk, beta: float) -> list:
-    """:meth:`rrc.feedback.Feedback.off` at every stop time 1 .. moves - 1, one batch: choice 0
-    stops after ``time`` moves and holds, choice 1 continues (table row 0)."""
-    colours = env.library.world.cell_features[list(robot.cells)]  # [step, feature]
-    colours[0] = 0.0  # the start is not entered
-    so_far = np.cumsum(colours, axis=0)  # [moves made, feature]
-    moves = len(robot)
-    times = np.arange(1, moves)
-    if times.size == 0:
-        return []
-    held = so_far[times] + (moves - times)[:, None] * colours[times]
-    choices = np.stack([times, np.zeros_like(times)], axis=1)
-    return [QueryBatch("off", choices, groundings=np.concatenate([so_far[-1:], held]),
-                       beta=beta)]
+    """:meth:`rrc.feedback.Feedback.off` at every stop time 1 .. moves - 1, as one batch
+    (:meth:`rrc.selection.QueryBatch.from_feedback`): choice 0 stops after ``time`` moves and
+    holds, choice 1 continues."""
+    return QueryBatch.from_feedback([Feedback.off(env, robot, time, beta=beta)
+                                     for time in range(1, len(robot))])
 
 
 def _arguments(kind: str, env: GridFeedbackEnvironment, robot: Walk,
