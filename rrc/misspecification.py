@@ -26,7 +26,9 @@ conditional on the type chosen.
 
 Beyond the paper: a robot that does not assume a beta_0 but infers it, jointly with the reward,
 from a sequence of one human's independent feedback events (Eq. 6), and plans with the reward
-marginal of that joint posterior.
+marginal of that joint posterior. That joint posterior over a beta grid is the library's only
+one: ``kind_joint_log_posterior`` extends it to several kinds, each with its own beta grid and
+prior, and ``rrc.RationalityBelief`` computes its posteriors with it (D-40).
 
 Array convention (one for the whole module): the likelihood of one feedback event is
 ``log_likelihood[beta0, reward, answer]`` = log P(a | r, beta_0) of Eq. 12 (``rrc.meta``'s
@@ -596,7 +598,8 @@ def kind_joint_log_posterior(
                          f"{len(log_priors_beta)} beta priors; allowed: an index into as many "
                          "tables as priors")
     others = np.asarray(log_prior_reward, dtype=float)
-    for j, (table, log_prior_beta) in enumerate(zip(log_likelihoods, log_priors_beta)):
+    for j, (table, log_prior_beta) in enumerate(zip(log_likelihoods, log_priors_beta,
+                                                      strict=True)):
         if j != kind:
             others = others + reward_log_evidence(table, log_prior_beta)
     return joint_log_posterior(log_likelihoods[kind], log_priors_beta[kind], others)

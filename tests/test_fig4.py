@@ -125,6 +125,10 @@ def test_claims_fail_when_the_data_contradict_them():
         ("+ground_truth_count=5", "ground_truth_count: renamed; allowed: n_ground_truths"),
         ("+soft.enabled=false", "soft.enabled: renamed; allowed: soft=none"),
         ("+selection.max_candidates=3", "selection.max_candidates: renamed; allowed: max_cand"),
+        # the ranges of rrc.selection.comparison_candidates and rrc.metrics.credible_set
+        ("max_candidates=1", "^max_candidates: got 1; allowed: an integer >= 2$"),
+        ("soft.max_candidates=1", "^soft.max_candidates: got 1; allowed: an integer >= 2$"),
+        ("soft.credible_mass=1.0", r"^soft.credible_mass: got 1.0; allowed: a number in \(0, 1\)$"),
         ("human=boltzmann", "human._target_: got 'rrc.learning.BoltzmannHuman'; allowed: one of "
                             r"rrc.learning.RationalHuman \(the options human=rational\)"),
         ("reward_space=circle", "reward_space._target_: got 'rrc.reward_space.circle'; allowed: "

@@ -237,3 +237,18 @@ def test_the_full_and_the_smoke_sizes_pass_the_estimate_and_a_huge_grid_does_not
         "levels=[-1.0,-0.75,-0.5,-0.25,0.0,0.25,0.5,0.75,1.0,1.25,1.5]"]))
     with pytest.raises(ConfigError, match=r"; allowed: a smaller .*allow_large=true"):
         check_resources(huge, flightpref.estimate, paper)
+
+
+@pytest.mark.parametrize(("override", "message"), [
+    ("beta_action=-1", r"^beta_action: got -1.0; allowed: a beta >= 0 \(or set allow_negative"),
+    ("beta_reward=0", r"^beta_reward: got 0; allowed: a number > 0$"),
+    ("beta_reward=1e5", r"^beta_reward: got 100000.0; allowed: a number <= 10000$"),
+])
+def test_the_betas_are_the_configs_shared_beta_type(override, message):
+    """beta_action and beta_reward are ``pipelines.framework.Beta`` (beta_reward also > 0):
+    a refusal is one line naming the key."""
+    from conftest import compose_config
+
+    with pytest.raises(ConfigError, match=message) as refused:
+        flightpref.validate(compose_config("flightpref", [override]))
+    assert "\n" not in str(refused.value)

@@ -17,7 +17,16 @@ from pipelines.framework import (
     validator,
 )
 from pipelines.gridworlds import METHODS
-from pipelines.groups import Human, RationalHuman, RewardSpace3D, RGBWorlds, Scorer, Trajectories
+from pipelines.groups import (
+    CredibleMass,
+    Human,
+    MaxCandidates,
+    RationalHuman,
+    RewardSpace3D,
+    RGBWorlds,
+    Scorer,
+    Trajectories,
+)
 from rrc.selection import InformationGain
 
 FIGURE = "fig4"
@@ -32,8 +41,8 @@ class Soft(Schema):
     selection: Scorer
     human: Human
     n_ground_truths: int = Field(ge=1)
-    max_candidates: int = Field(ge=2)
-    credible_mass: float = Field(gt=0.0, lt=1.0)
+    max_candidates: MaxCandidates
+    credible_mass: CredibleMass
 
     min_weight_range = checked_by("min_weight", InformationGain)
 
@@ -49,7 +58,7 @@ class Config(Base):
     iterations: int = Field(ge=1)
     methods: Annotated[list[Literal[METHODS]], Field(min_length=1),
                        AfterValidator(distinct)]
-    max_candidates: int = Field(ge=2)
+    max_candidates: MaxCandidates
 
     sizes = at_most(("n_ground_truths", "reward_space.n"),
                     ("soft.n_ground_truths", "n_ground_truths"))

@@ -6,7 +6,7 @@ from typing import Annotated
 
 from pydantic import AfterValidator, Field
 
-from pipelines.framework import Base, Resources, Schema, distinct, validator
+from pipelines.framework import Base, Beta, Resources, Schema, distinct, validator
 
 FIGURE = "flightpref"
 READINGS = ("action", "reward", "mixed", "regression")
@@ -30,8 +30,8 @@ class Grounding(Schema):
 class Config(Base):
     data: str = Field(min_length=1)       # the data folder, relative to the repository
     grounding: Grounding
-    beta_action: float = Field(ge=0)      # pi(a | r, C): the speaker's choice among the options
-    beta_reward: float = Field(gt=0)      # Eq. 1's beta over utterances (1: the fitted scale)
+    beta_action: Beta                     # pi(a | r, C): the speaker's choice among the options
+    beta_reward: Annotated[Beta, Field(gt=0)]  # Eq. 1's beta over utterances (1: fitted scale)
     mixture: float = Field(ge=0, le=1)    # lambda: the action reading's weight (nearsightedness)
     levels: Annotated[list[float], Field(min_length=2), AfterValidator(distinct)]
     games: int | None = Field(default=None, ge=1)  # the first eval games (None: all)
