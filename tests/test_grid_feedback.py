@@ -175,6 +175,11 @@ def test_batched_candidates_equal_the_feedback_constructors(env):
         assert len(found) == len(features), kind
         for got, want in zip(found, features, strict=True):  # the constructor itself
             np.testing.assert_array_equal(got, want, err_msg=kind)
+    off = next(batch for batch in as_batches(batches) if batch.kind == "off")
+    for time, query in enumerate(off, start=1):  # the stop time is the stopped path's row
+        assert query.shown == (time, 0)
+        np.testing.assert_array_equal(query.choice_features,
+                                      Feedback.off(env, robot, time).choice_features)
     pairs = kind_features(batches, "comparison")
     assert len(pairs) == 3  # every pair of the three paths
     assert all(batch.beta == 2.0 and batch.source == 0 for batch in batches)

@@ -248,11 +248,18 @@ BEYOND_TABLE_1 = tuple(kind for kind in GROUNDED_KINDS if kind not in TABLE_1)
 
 
 def _off_queries(env: GridFeedbackEnvironment, robot: Walk, beta: float) -> list:
-    """:meth:`rrc.feedback.Feedback.off` at every stop time 1 .. moves - 1, as one batch
-    (:meth:`rrc.selection.QueryBatch.from_feedback`): choice 0 stops after ``time`` moves and
-    holds, choice 1 continues."""
-    return QueryBatch.from_feedback([Feedback.off(env, robot, time, beta=beta)
-                                     for time in range(1, len(robot))])
+    """:meth:`rrc.feedback.Feedback.off` at every stop time 1 .. moves - 1, as one batch over
+    one table: row 0 the robot's path (continue), row ``time`` the path stopped after ``time``
+    moves and held, so that query ``time``'s choices are ``(time, 0)`` (what a reader of the
+    batch's ``shown`` takes for the stop time)."""
+    queries = [Feedback.off(env, robot, time, beta=beta) for time in range(1, len(robot))]
+    if not queries:
+        return []
+    times = np.arange(1, len(robot))
+    groundings = np.stack([queries[0].choice_features[1],
+                           *(query.choice_features[0] for query in queries)])
+    return [QueryBatch("off", np.stack([times, np.zeros_like(times)], axis=1), groundings,
+                       beta=beta)]
 
 
 def _arguments(kind: str, env: GridFeedbackEnvironment, robot: Walk,
