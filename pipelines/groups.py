@@ -29,6 +29,7 @@ from pipelines.framework import Beta, Group, Schema, exactly, library_checked, l
 from rrc import metrics, reward_space, selection
 from rrc.envs import gridworld
 from rrc.envs.gridworld.feedback import GridFeedbackEnvironment
+from rrc.envs.gridworld.planning import check_trajectory_set
 
 # --- reward_space ------------------------------------------------------------------------------
 
@@ -212,12 +213,20 @@ class Grounding(Schema):
     proxy_count: int = Field(ge=1)
 
 
-class Trajectories(Schema):
-    """The trajectory sets of the RGB worlds (Figure 4 and fig4_kinds; D-7, D-9)."""
+def _trajectory_set_accepts(argument: str):
+    """The library's check of one of ``trajectory_library``'s arguments (the others at their
+    defaults)."""
+    return library_checked(lambda value: check_trajectory_set(**{argument: value}))
 
-    detour: int = Field(ge=0)
-    noise_scale: float = Field(ge=0.0)
-    noisy_per_reward: int = Field(ge=0)
+
+class Trajectories(Schema):
+    """The trajectory sets of the RGB worlds (Figure 4 and fig4_kinds; D-7, D-9): the arguments
+    of ``rrc.envs.gridworld.planning.trajectory_library``, their ranges the library's
+    (``check_trajectory_set``; ``noisy_per_reward`` is its ``n_noisy``)."""
+
+    detour: Annotated[int, AfterValidator(_trajectory_set_accepts("detour"))]
+    noise_scale: Annotated[float, AfterValidator(_trajectory_set_accepts("noise_scale"))]
+    noisy_per_reward: Annotated[int, AfterValidator(_trajectory_set_accepts("n_noisy"))]
 
 
 # --- env: the RGB worlds (Figures 3 and 4) and the arm scenes (Figure 2) ------------------------

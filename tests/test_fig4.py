@@ -129,6 +129,12 @@ def test_claims_fail_when_the_data_contradict_them():
         ("max_candidates=1", "^max_candidates: got 1; allowed: an integer >= 2$"),
         ("soft.max_candidates=1", "^soft.max_candidates: got 1; allowed: an integer >= 2$"),
         ("soft.credible_mass=1.0", r"^soft.credible_mass: got 1.0; allowed: a number in \(0, 1\)$"),
+        # the ranges of rrc.envs.gridworld.planning.check_trajectory_set (trajectory_library's)
+        ("trajectories.detour=-1", "^trajectories.detour: got -1; allowed: an integer >= 0$"),
+        ("trajectories.noise_scale=-0.5",
+         "^trajectories.noise_scale: got -0.5; allowed: a finite number >= 0$"),
+        ("trajectories.noisy_per_reward=-2",
+         "^trajectories.noisy_per_reward: got -2; allowed: an integer >= 0$"),
         ("human=boltzmann", "human._target_: got 'rrc.learning.BoltzmannHuman'; allowed: one of "
                             r"rrc.learning.RationalHuman \(the options human=rational\)"),
         ("reward_space=circle", "reward_space._target_: got 'rrc.reward_space.circle'; allowed: "

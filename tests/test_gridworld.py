@@ -13,6 +13,7 @@ from rrc.envs.gridworld import (
     sample_start_goal_pairs,
 )
 from rrc.envs.gridworld.planning import (
+    check_trajectory_set,
     manhattan,
     plan,
     rollouts,
@@ -230,3 +231,25 @@ def test_worlds_differ_and_colours_stay_in_the_unit_cube(colouring):
 def test_bad_input_raises_a_value_error(call):
     with pytest.raises(ValueError):
         call()
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        ({"detour": -1}, "^detour: got -1; allowed: an integer >= 0$"),
+        ({"detour": 1.5}, "^detour: got 1.5; allowed: an integer >= 0$"),
+        ({"noise_scale": -0.5}, "^noise_scale: got -0.5; allowed: a finite number >= 0$"),
+        ({"noise_scale": float("inf")}, "^noise_scale: got inf; allowed: a finite number >= 0$"),
+        ({"noise_scale": True}, "^noise_scale: got True; allowed: a finite number >= 0$"),
+        ({"n_noisy": -2}, "^n_noisy: got -2; allowed: an integer >= 0$"),
+    ],
+)
+def test_a_trajectory_set_s_arguments_are_refused_in_one_line_before_any_planning(
+        arguments, message):
+    with pytest.raises(ValueError, match=message):
+        check_trajectory_set(**arguments)
+    world, _ = make_gridworlds(n_train=1, n_test=1, height=5, width=5, n_pairs=1,
+                               min_pair_distance=2, seed=0)
+    # the library's own entry point refuses the same arguments with the same line
+    with pytest.raises(ValueError, match=message):
+        trajectory_library(world[0], 0, np.eye(3), **{"detour": 1, **arguments})

@@ -42,9 +42,11 @@ trajectory sets, ``paths[reward, step]`` (flat cells, ``-1`` after the goal is r
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
+from rrc._checks import check_integer
 from rrc.envs.gridworld.world import GridWorld
 
 MOVE_NAMES = ("up", "down", "left", "right")
@@ -428,6 +430,29 @@ class TrajectoryLibrary:
         return Walk(tuple(int(cell) for cell in row[row >= 0]))
 
 
+def check_trajectory_set(detour: Any = 0, noise_scale: Any = 0.0, n_noisy: Any = 0
+                         ) -> tuple[int, float, int]:
+    """The arguments of :func:`trajectory_library` that shape a trajectory set Xi, checked:
+    ``(detour, noise_scale, n_noisy)`` when ``detour`` and ``n_noisy`` are integers >= 0 and
+    ``noise_scale`` a finite number >= 0; else a one-line ValueError naming the first that is not.
+
+    Examples
+    --------
+    >>> from rrc.envs.gridworld.planning import check_trajectory_set
+    >>> check_trajectory_set(detour=2, noise_scale=0.5, n_noisy=3)
+    (2, 0.5, 3)
+    >>> check_trajectory_set(noise_scale=-1)
+    Traceback (most recent call last):
+    ...
+    ValueError: noise_scale: got -1; allowed: a finite number >= 0
+    """
+    detour = check_integer(detour, "detour", 0)
+    if (isinstance(noise_scale, bool) or not isinstance(noise_scale, int | float | np.number)
+            or not np.isfinite(noise_scale) or noise_scale < 0):
+        raise ValueError(f"noise_scale: got {noise_scale!r}; allowed: a finite number >= 0")
+    return detour, float(noise_scale), check_integer(n_noisy, "n_noisy", 0)
+
+
 def trajectory_library(
     world: GridWorld,
     pair: int,
@@ -464,8 +489,7 @@ def trajectory_library(
     >>> (walk.cells[0], walk.cells[-1]) == (library.start, library.goal)
     True
     """
-    if detour < 0 or n_noisy < 0:
-        raise ValueError(f"detour, n_noisy: got {detour} and {n_noisy}; allowed: integers >= 0")
+    detour, noise_scale, n_noisy = check_trajectory_set(detour, noise_scale, n_noisy)
     start, goal = (int(cell) for cell in world.start_goal_pairs[pair])
     horizon = manhattan(world, start, goal) + detour
     region, region_start, region_goal = reachable_region(world, start, goal, horizon)
