@@ -177,6 +177,44 @@ def test_task_hash_depends_on_task_index_and_config_only():
     assert key != task_hash({**base, "seed": 2}, {"x": 1}, 0)
 
 
+def test_task_list_keys_leave_the_key_and_every_other_key_still_changes_it():
+    base = {"seed": 1, "runs": 1, "size": 3, "nested": {"count": 2, "scale": 1.0}}
+    listing = ("runs", "nested.count", "absent.key")
+    key = task_hash(base, {"x": 1}, 0, "f", listing)
+    assert key == task_hash({**base, "runs": 5, "nested": {"count": 9, "scale": 1.0}},
+                            {"x": 1}, 0, "f", listing)
+    assert key != task_hash(base, {"x": 1}, 0, "f")  # undeclared, runs is part of the key
+    assert key != task_hash({**base, "size": 4}, {"x": 1}, 0, "f", listing)
+    assert key != task_hash({**base, "nested": {"count": 2, "scale": 2.0}}, {"x": 1}, 0, "f",
+                            listing)
+    assert key != task_hash(base, {"x": 1}, 1, "f", listing)  # the index: its stream
+    assert base["nested"] == {"count": 2, "scale": 1.0}  # the config is not altered
+
+
+def test_a_figures_task_list_keys_let_a_longer_list_reuse_its_cached_tasks(
+        tmp_path, call_dir, monkeypatch):
+    import sys
+
+    monkeypatch.setattr(sys.modules[noisy_task.__module__], cache.TASK_LIST_KEYS, ("count",),
+                        raising=False)
+    context = {"calls": str(call_dir), "rows": 2}
+    short = run_tasks(noisy_task, make_tasks(2), cfg=config(tmp_path, count=2), context=context)
+    longer = run_tasks(noisy_task, make_tasks(3), cfg=config(tmp_path, count=3), context=context)
+    assert calls(call_dir) == [0, 1, 2]  # the first two read back, the third computed
+    pd.testing.assert_frame_equal(longer[longer["index"] < 2].reset_index(drop=True), short)
+    run_tasks(noisy_task, make_tasks(3), cfg=config(tmp_path, count=3, size=5), context=context)
+    assert calls(call_dir) == [0, 0, 1, 1, 2, 2]  # a key that is not declared still misses
+
+
+def test_task_list_keys_must_be_a_tuple_of_keys(monkeypatch):
+    import sys
+
+    monkeypatch.setattr(sys.modules[noisy_task.__module__], cache.TASK_LIST_KEYS, "count",
+                        raising=False)
+    with pytest.raises(ValueError, match=r"TASK_LIST_KEYS: got 'count'; allowed: a tuple"):
+        cache.task_list_keys(noisy_task)
+
+
 def test_a_failing_task_leaves_no_file(tmp_path, call_dir):
     with pytest.raises(RuntimeError):
         run_tasks(noisy_task, make_tasks(1), cfg=config(tmp_path),

@@ -1,9 +1,9 @@
 """The task cache: one verified CSV entry per finished task, keyed by its config and code.
 
 Every finished task of :func:`pipelines.framework.runner.run_tasks` is cached as a CSV under
-``<paths.outputs>/cache/tasks/<FIGURE>/<sha256>.csv`` (:func:`task_hash`: the resolved config,
-the task, its index and the code version); a rerun reads the finished tasks back instead of
-recomputing them.
+``<paths.outputs>/cache/tasks/<FIGURE>/<sha256>.csv`` (:func:`task_hash`: the resolved config
+but the keys that only enumerate the task list, the task, its index and the code version); a
+rerun reads the finished tasks back instead of recomputing them.
 
 Every cache entry is verified on read: its first line is a marker written with it, holding the
 key of the task it belongs to (its file name's hash), the code version (the task function's
@@ -217,13 +217,25 @@ def _json_default(value: Any) -> Any:
     return str(value)
 
 
-def task_hash(cfg: Any, task: Mapping, index: int, function_name: str = "") -> str:
+def task_hash(cfg: Any, task: Mapping, index: int, function_name: str = "",
+              task_list_keys: Sequence[str] = ()) -> str:
     """The cache key of a task: sha256 over the resolved config (without n_jobs, paths,
-    progress), the task dict, its index and ``function_name`` (the task function's qualified
-    name and source digest)."""
+    progress, and without ``task_list_keys``), the task dict, its index and ``function_name``
+    (the task function's qualified name and source digest).
+
+    ``task_list_keys`` are the config's keys (dotted for a nested one, ``"a.b"``) that only say
+    which tasks there are, such as a number of runs: each task carries what it computes in its
+    own items (its run index, its reward index), so a task listed again under another value of
+    such a key keeps its key, and its cached entry, when its items and index are the same
+    (D-41). A figure declares them in :data:`TASK_LIST_KEYS` beside its task function
+    (:func:`task_list_keys`). The index stays in the key: a task's random stream is spawned by
+    its place in the list.
+    """
     config = plain_config(cfg)
     if isinstance(config, dict):
         config = {key: value for key, value in config.items() if key not in _KEYS_OUTSIDE_HASH}
+        for key in task_list_keys:
+            config = _without(config, key.split("."))
     payload = {
         "config": config,
         "task": dict(task),
@@ -232,6 +244,35 @@ def task_hash(cfg: Any, task: Mapping, index: int, function_name: str = "") -> s
     }
     text = json.dumps(payload, sort_keys=True, default=_json_default)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _without(config: dict, path: list[str]) -> dict:
+    """``config`` without the key at ``path`` (a copy where it changes; as it is when the key
+    is absent)."""
+    head, *rest = path
+    if head not in config:
+        return config
+    if not rest:
+        return {key: value for key, value in config.items() if key != head}
+    if not isinstance(config[head], dict):
+        return config
+    return {**config, head: _without(config[head], rest)}
+
+
+TASK_LIST_KEYS = "TASK_LIST_KEYS"
+"""The name of a task function's module's tuple of its task-list keys (:func:`task_hash`)."""
+
+
+def task_list_keys(fn: Callable) -> tuple[str, ...]:
+    """The task-list keys the module of the task function ``fn`` declares in its
+    :data:`TASK_LIST_KEYS` (none when it declares none); ValueError when they are not a tuple
+    of strings."""
+    keys = getattr(sys.modules.get(fn.__module__), TASK_LIST_KEYS, ())
+    if not isinstance(keys, tuple | list) or not all(isinstance(key, str) and key
+                                                     for key in keys):
+        raise ValueError(f"{fn.__module__}.{TASK_LIST_KEYS}: got {keys!r}; allowed: a tuple "
+                         "of config keys")
+    return tuple(keys)
 
 
 def _is_scalar(value: Any) -> bool:

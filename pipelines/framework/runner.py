@@ -24,6 +24,7 @@ from pipelines.framework.cache import (
     function_name,
     read_cache_entry,
     task_hash,
+    task_list_keys,
     with_task_columns,
     write_cache_entry,
 )
@@ -96,7 +97,8 @@ def run_tasks(
     cfg : the validated config (a pydantic model), a DictConfig or a mapping
         The run's config: ``seed``, ``n_jobs`` (1 runs in-process), ``paths.outputs`` and
         optionally ``progress``. Its resolved content (without ``n_jobs``, ``paths``,
-        ``progress``) is part of every task's cache key.
+        ``progress``, and the task-list keys ``fn``'s module declares,
+        :func:`~pipelines.framework.cache.task_list_keys`) is part of every task's cache key.
     context : object, optional
         Shared read-only inputs (large arrays) passed to every call; not part of the cache key,
         so it must be derived from the config alone.
@@ -118,8 +120,9 @@ def run_tasks(
         raise ConfigError(f"n_jobs: got {n_jobs}; allowed: an integer >= 1, or -1")
     seeds = np.random.SeedSequence(int(cfg["seed"])).spawn(len(tasks))
     cache_dir = Path(str(cfg["paths"]["outputs"])) / "cache" / "tasks" / (figure or _figure_of(fn))
-    name = function_name(fn)
-    paths = [cache_dir / f"{task_hash(cfg, task, i, name)}.csv" for i, task in enumerate(tasks)]
+    name, listing = function_name(fn), task_list_keys(fn)
+    paths = [cache_dir / f"{task_hash(cfg, task, i, name, listing)}.csv"
+             for i, task in enumerate(tasks)]
 
     cached = {i: read_cache_entry(p, name, tasks[i]) for i, p in enumerate(paths)}
     frames: dict[int, pd.DataFrame] = {i: f for i, f in cached.items() if f is not None}

@@ -122,6 +122,13 @@ CHUNK = 40
 """Queries per batch of the full set's binary and correction candidates (bounds the memory)."""
 INQUIRE_RUNS = 10
 """INQUIRE's ``--runs``: run ``r`` of true reward ``t`` takes its weight block ``t * 10 + r``."""
+TASK_LIST_KEYS = ("true_rewards", "runs", "runs_per_other_reward")
+"""The keys that only enumerate the tasks, left out of their cache keys (D-41): a task carries
+its reward index and run, true reward ``t`` is the ``t``-th draw whatever their number
+(:func:`~pipelines.linear_domain.domain.true_rewards`, and INQUIRE's tasks of
+:func:`~pipelines.linear_domain.lds.draw_tasks`), and a run's draws are its block of INQUIRE's
+streams (:func:`inquire_streams`). A task keeps its place in the list, hence its stream, when
+the runs grow in the comparison (its tasks are ordered run by run), not in D-32's order."""
 
 # Issue 19's table: INQUIRE's own code (linear_combo, 10 runs of 20 queries on the seed-42
 # reward, beta 20, no demonstrations), run on the 2-core machine this project is measured on.

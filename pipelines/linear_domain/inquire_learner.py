@@ -93,8 +93,9 @@ MAX_ITERATIONS = 100_000
 """INQUIRE's scripts' ``--alpha 0.005``, ``--convergence_threshold 0.01``; ``run``'s ``1e-5``;
 ``gradient_descent``'s bound."""
 
-_CHUNK = 2_000_000
-"""Entries (sample x candidate x answer) per block of the gains: bounds the memory."""
+_CHUNK = 200_000
+"""Entries (sample x candidate x answer) per block of the gains: bounds the memory, and keeps a
+block's buffers in the processor's cache (the gains do not depend on it)."""
 
 
 def _check_reading(reading: str) -> str:
@@ -140,22 +141,35 @@ def preference_gains(weights: np.ndarray, features: np.ndarray, beta: float) -> 
     -------
     gains : ndarray, shape (pair,), >= 0
     """
-    logits = _logits(weights, features, beta).astype(np.float32)
-    n_samples, n = logits.shape
+    # [trajectory, sample]: a pair's entries are contiguous, so each mean over the samples is
+    # numpy's pairwise sum of one row (the order these gains' bits depend on)
+    logits = np.ascontiguousarray(_logits(weights, features, beta).astype(np.float32).T)
+    n, n_samples = logits.shape
     first, second = np.triu_indices(n, 1)
     gains = np.empty(len(first))
     step = max(1, _CHUNK // n_samples)
+    difference, magnitude, t, one_plus = np.empty((4, min(step, len(first)), n_samples),
+                                                  dtype=np.float32)
     for start in range(0, len(first), step):
         i, j = first[start:start + step], second[start:start + step]
-        difference = logits[:, j] - logits[:, i]  # [sample, pair]
-        magnitude = np.abs(difference)
-        t = np.exp(-magnitude)
-        one_plus = 1.0 + t
-        own = (np.log(one_plus) + magnitude * t / one_plus).mean(axis=0, dtype=np.float64)
-        mean = (np.where(difference >= 0, 1.0, t) / one_plus).mean(axis=0, dtype=np.float64)
+        d, m, e, o = difference[:len(i)], magnitude[:len(i)], t[:len(i)], one_plus[:len(i)]
+        np.take(logits, j, axis=0, out=d)
+        np.take(logits, i, axis=0, out=m)
+        np.subtract(d, m, out=d)                                   # [pair, sample]
+        np.abs(d, out=m)
+        np.negative(m, out=e)
+        np.exp(e, out=e)
+        np.add(e, 1.0, out=o)
+        m *= e                                                     # |x| t / (1 + t)
+        m /= o
+        own = np.log(o)
+        own += m
+        np.copyto(e, 1.0, where=d >= 0)                            # sigmoid(x) (1 + t)
+        e /= o
+        mean = e.mean(axis=1, dtype=np.float64)
         with np.errstate(divide="ignore"):
             pooled = _binary_entropy(np.log(mean) - np.log1p(-mean))
-        gains[start:start + step] = pooled - own
+        gains[start:start + len(i)] = pooled - own.mean(axis=1, dtype=np.float64)
     return np.maximum(gains, 0.0)
 
 
@@ -187,19 +201,25 @@ def correction_gains(weights: np.ndarray, features: np.ndarray, beta: float,
         return np.maximum(_entropy(mean) - own.mean(axis=0), 0.0)
     logits = logits.astype(np.float32)
     step = max(1, _CHUNK // (n_samples * n))
+    # [shown, sample, answer]: each sum over the answers is a contiguous row, each mean over
+    # the samples runs over rows in order (the orders these gains' bits depend on)
+    t, log_better = np.empty((2, min(step, n), n_samples, n), dtype=np.float32)
     for start in range(0, n, step):
         shown = np.arange(start, min(start + step, n))
-        difference = logits[:, None, :] - logits[:, shown, None]  # [sample, shown, answer]
-        t = np.exp(-np.maximum(difference, -80.0))
-        t += 1.0
-        log_better = np.log(t)                                     # -log sigma(y beats x)
-        better = np.reciprocal(t, out=t)                           # sigma(y beats x)
-        total = better.sum(axis=2, dtype=np.float64)               # [sample, shown]
-        log_better *= better
-        own = np.log(total) + log_better.sum(axis=2, dtype=np.float64) / total
+        e, log_e = t[:len(shown)], log_better[:len(shown)]
+        # -(phi_y - phi_x) . beta w, exactly the negated difference, then -max(d, -80)
+        np.subtract(logits.T[shown, :, None], logits[None, :, :], out=e)
+        np.minimum(e, 80.0, out=e)
+        np.exp(e, out=e)
+        e += 1.0
+        np.log(e, out=log_e)                                       # -log sigma(y beats x)
+        better = np.reciprocal(e, out=e)                           # sigma(y beats x)
+        total = better.sum(axis=2, dtype=np.float64)               # [shown, sample]
+        log_e *= better
+        own = np.log(total) + log_e.sum(axis=2, dtype=np.float64) / total
         better /= total[..., None].astype(np.float32)
-        mean = better.mean(axis=0, dtype=np.float64)               # [shown, answer]
-        gains[shown] = _entropy(mean) - own.mean(axis=0)
+        mean = better.mean(axis=1, dtype=np.float64)               # [shown, answer]
+        gains[shown] = _entropy(mean) - own.mean(axis=1)
     return np.maximum(gains, 0.0)
 
 
@@ -347,6 +367,8 @@ class _Packed:
         betas = np.repeat([a.beta for a in answers], sizes)
         self.scaled = betas[:, None] * rows                           # beta_f * row
         self.starts = np.cumsum([0] + sizes[:-1])
+        self.segments = [slice(start, start + size) for start, size in zip(self.starts, sizes,
+                                                                           strict=True)]
         self.segment = np.repeat(np.arange(len(answers)), sizes)
         self.selected = np.concatenate([a.selected for a in answers])[:, None]
         # a bound on every logit of a segment (the samples are unit vectors): exp(logit - bound)
@@ -366,13 +388,15 @@ class _Packed:
             logits -= np.maximum.reduceat(logits, self.starts, axis=0)[self.segment]
         else:
             logits -= self.bound
-        e = np.exp(logits)
-        k = e.shape[1]
-        both = np.empty((len(e), 2 * k))
-        np.multiply(e, self.selected, out=both[:, :k])
-        both[:, k:] = e
-        sums = np.add.reduceat(both, self.starts, axis=0)[self.segment]
-        coefficient = both[:, :k] / sums[:, :k] - e / sums[:, k:]
+        k = logits.shape[1]
+        both = np.empty((len(logits), 2 * k))                       # [row, (S, C) x sample]
+        selected, e = both[:, :k], both[:, k:]
+        np.exp(logits, out=e)
+        np.multiply(e, self.selected, out=selected)
+        sums = np.add.reduceat(both, self.starts, axis=0)            # [answer, (S, C) x sample]
+        for segment, total in zip(self.segments, sums, strict=True):  # each row by its sums
+            both[segment] /= total
+        coefficient = np.subtract(selected, e, out=logits)           # e_S / S - e / C
         return gradient + coefficient.T @ self.scaled                 # [sample, feature]
 
 
