@@ -371,6 +371,10 @@ class _Packed:
                                                                            strict=True)]
         self.segment = np.repeat(np.arange(len(answers)), sizes)
         self.selected = np.concatenate([a.selected for a in answers])[:, None]
+        # an answer of one selected row (a correction, a +1 label): its selected sum is that
+        # row's own term, so its share of the selected part is 1 there and 0 elsewhere
+        self.single = [int(start + np.flatnonzero(a.selected)[0]) if a.selected.sum() == 1
+                       else None for start, a in zip(self.starts, answers, strict=True)]
         # a bound on every logit of a segment (the samples are unit vectors): exp(logit - bound)
         # is at most 1; the segment's maximum is taken instead where the bound is loose
         norms = np.linalg.norm(self.scaled, axis=1)
@@ -378,7 +382,9 @@ class _Packed:
         self.exact = bool((self.bound > 300).any())
 
     def gradient(self, weights: np.ndarray) -> np.ndarray:
-        """The log-likelihood's gradient at every row of ``weights[sample, feature]``."""
+        """The log-likelihood's gradient at every row of ``weights[sample, feature]``: per answer
+        ``sum_rows (e_S / sum_S e - e / sum_C e) beta row``, ``e`` the rows' exponentiated
+        logits and ``e_S`` those of the selected rows (0 elsewhere)."""
         # d/dw log sigmoid(w . delta) = sigmoid(-w . delta) delta
         gradient = (1.0 / (1.0 + np.exp(weights @ self.difference.T))) @ self.difference
         if not self.general:
@@ -388,15 +394,18 @@ class _Packed:
             logits -= np.maximum.reduceat(logits, self.starts, axis=0)[self.segment]
         else:
             logits -= self.bound
-        k = logits.shape[1]
-        both = np.empty((len(logits), 2 * k))                       # [row, (S, C) x sample]
-        selected, e = both[:, :k], both[:, k:]
-        np.exp(logits, out=e)
-        np.multiply(e, self.selected, out=selected)
-        sums = np.add.reduceat(both, self.starts, axis=0)            # [answer, (S, C) x sample]
-        for segment, total in zip(self.segments, sums, strict=True):  # each row by its sums
-            both[segment] /= total
-        coefficient = np.subtract(selected, e, out=logits)           # e_S / S - e / C
+        e = np.exp(logits, out=logits)
+        totals = np.add.reduceat(e, self.starts, axis=0)              # [answer, sample]
+        coefficient = np.empty_like(e)
+        for segment, total, single in zip(self.segments, totals, self.single, strict=True):
+            np.divide(e[segment], total, out=coefficient[segment])     # e / sum_C e
+            if single is None:  # the selected part's own sums
+                selected = e[segment] * self.selected[segment]
+                selected /= np.add.reduceat(selected, [0], axis=0)  # reduceat's order
+                np.subtract(selected, coefficient[segment], out=coefficient[segment])
+            else:  # 0 - e / C, and 1 - e / C at the selected row (e_S / sum_S e = 1 there)
+                np.subtract(0.0, coefficient[segment], out=coefficient[segment])
+                coefficient[single] = 1.0 - e[single] / total
         return gradient + coefficient.T @ self.scaled                 # [sample, feature]
 
 
