@@ -99,8 +99,8 @@ figure: venv  ## one registered figure: make figure NAME=<name> [ARGS="key=value
 # Several figure targets on one command line (`make appendix_a fig2 fig3`) run as the figures of
 # one process, in the order given, as `make reproduce` runs them (the imports and joblib's
 # workers start once): the first of them runs every one given, and the others are then done.
-FIGURE_TARGETS := appendix_a fig2 fig3 fig4 fig4_kinds beta_per_kind linear_domain flightpref \
-                  fig5 fig6 fig6_adaptive fig6_scenes
+FIGURE_TARGETS := appendix_a fig2 fig3 fig4 fig4_kinds beta_per_kind linear_domain \
+                  linear_domain_inquire flightpref fig5 fig6 fig6_adaptive fig6_scenes
 GIVEN_FIGURES := $(filter $(FIGURE_TARGETS),$(MAKECMDGOALS))
 # The figures target $(1) runs: every one given when it is the first given, none when it is a
 # later one, else itself (alone, or as another target's prerequisite).
@@ -127,6 +127,10 @@ beta_per_kind: venv  ## Beyond the paper: a beta per kind of feedback inferred w
 
 linear_domain: venv  ## Beyond the paper: INQUIRE's linear_combo benchmark, rrc's methods beside INQUIRE's numbers (D-32)
 	$(call run_figure,linear_domain)
+
+.PHONY: linear_domain_inquire
+linear_domain_inquire: venv  ## Beyond the paper: rrc's learner beside INQUIRE's, 3 teachers x 2 readings, its own outputs (D-37; in no group)
+	$(call run_figure,linear_domain_inquire)
 
 flightpref: venv  ## Beyond the paper: real people's words, FlightPref (Lin et al., ACL 2022), against the paper's numbers (D-35)
 	$(call run_figure,flightpref)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from conftest import smoke_config
 
-from pipelines import linear_domain
+from pipelines import linear_domain, linear_domain_inquire
 from pipelines.linear_domain import comparison
 from pipelines.linear_domain.domain import LinearTeacher, sample_trajectories, true_reward
 from pipelines.linear_domain.inquire_learner import (
@@ -245,13 +245,8 @@ def test_the_boltzmann_teacher_answers_with_the_learners_model():
 @pytest.fixture(scope="module")
 def comparison_run(tmp_path_factory):
     outputs = tmp_path_factory.mktemp("linear_domain_inquire")
-    config = linear_domain.validate(smoke_config(
-        "linear_domain", outputs, "methods=[all_kinds,inquire_no_demos]",
-        "teachers=[optimal,boltzmann,local_edit]", "readings=[sample,pairwise]",
-        "candidate_sets=[subset,full]", "true_rewards=2", "runs=1", "runs_per_other_reward=1",
-        "samples=60", "weight_samples=12", "queries=2", "candidates.pairs=12",
-        "candidates.binary=5", "teacher_neighbours=5"))
-    return config, linear_domain.run(config)["results"]
+    config = linear_domain_inquire.validate(smoke_config("linear_domain_inquire", outputs))
+    return config, linear_domain_inquire.run(config)["results"]
 
 
 def test_every_cell_is_run_and_both_learners_share_the_start(comparison_run):
@@ -275,13 +270,27 @@ def test_the_comparison_table_and_claims_come_from_the_table(comparison_run):
     assert (table["runs"] == 2).all() and table["q2"].between(0, 1).all()
     text = comparison.markdown(results, queries=(1, 2))
     assert text.count("\n") == len(table) + 1
-    claims = linear_domain.claims({"results": results})
-    assert len(claims) == 8 and all(claim.evidence for claim in claims)
+    claims = linear_domain_inquire.claims({"results": results})
+    assert len(claims) == 3 and all(claim.evidence for claim in claims)
+    assert {claim.figure for claim in claims} == {"linear_domain_inquire"}
     cpu = claims[-1]
     assert "full set" in cpu.evidence and "subset" in cpu.evidence
-    figures = linear_domain.plot({"results": results})
-    assert set(figures) == {"linear_domain", "linear_domain_teachers"}
-    assert len(figures["linear_domain_teachers"].axes) == 3
+    figures = linear_domain_inquire.plot({"results": results})
+    assert set(figures) == {"linear_domain_inquire"}  # its own image, not linear_domain's
+    assert len(figures["linear_domain_inquire"].axes) == 3
+
+
+def test_the_comparison_has_its_own_outputs_and_linear_domain_refuses_its_axes(tmp_path):
+    from pipelines.framework import ConfigError, registry
+
+    entry = registry.figure("linear_domain_inquire")
+    assert entry.group == "" and entry.name != linear_domain.FIGURE  # not in make beyond
+    for axis in ("teachers=[optimal]", "readings=[pairwise]", "candidate_sets=[full]"):
+        with pytest.raises(ConfigError) as error:
+            linear_domain.validate(smoke_config("linear_domain", tmp_path, axis))
+        message = str(error.value)
+        assert message.startswith(axis.split("=")[0] + ": got") and "\n" not in message
+        assert "pipelines.linear_domain_inquire" in message
 
 
 def test_the_reproduction_follows_inquires_streams_run_after_run():

@@ -97,3 +97,44 @@ def test_a_bad_config_is_rejected_in_one_line(tmp_path, override, key):
     with pytest.raises(ConfigError) as error:
         linear_domain.validate(smoke_config("linear_domain", tmp_path, override))
     assert str(error.value).startswith(key) and "\n" not in str(error.value)
+
+
+def test_a_true_reward_does_not_depend_on_how_many_are_drawn():
+    from pipelines.linear_domain import lds
+    from pipelines.linear_domain.domain import true_rewards
+
+    np.testing.assert_array_equal(true_rewards(3)[:2], true_rewards(2))
+    more, fewer = lds.draw_tasks(3, n_query_states=4), lds.draw_tasks(2, n_query_states=4)
+    for longer, shorter in zip(more, fewer, strict=False):
+        np.testing.assert_array_equal(longer.reward, shorter.reward)
+        np.testing.assert_array_equal(longer.query_states, shorter.query_states)
+
+
+def test_more_runs_reuse_the_cached_runs_and_another_size_misses(tmp_path):
+    """D-41: runs, runs_per_other_reward and true_rewards only enumerate the tasks; the
+    comparison orders its tasks run by run, so 2 rewards x 1 run's tasks are read back by
+    2 rewards x 2 runs, and a key that changes a task (queries) computes them again."""
+    from pipelines import linear_domain_inquire
+
+    def run(*overrides):
+        config = linear_domain_inquire.validate(smoke_config(
+            "linear_domain_inquire", tmp_path, "teachers=[optimal]", "readings=[pairwise]",
+            "candidate_sets=null", *overrides))
+        return linear_domain_inquire.run(config)["results"]
+
+    def entries():
+        folder = tmp_path / "cache" / "tasks" / linear_domain.FIGURE
+        return {path.name: path.stat().st_mtime_ns for path in folder.glob("*.csv")}
+
+    one = run("runs=1", "runs_per_other_reward=1")
+    first = entries()
+    assert len(first) == 2 * 2  # 2 methods x 2 rewards
+    two = run("runs=2", "runs_per_other_reward=2")
+    second = entries()
+    assert len(second) == 2 * len(first)
+    assert {name: second[name] for name in first} == first  # read back, not written again
+    timing = ["cpu_s", "wall_s"]
+    again = two[two["run"] == 0].drop(columns=timing).reset_index(drop=True)
+    assert again.equals(one.drop(columns=timing).reset_index(drop=True))
+    run("runs=2", "runs_per_other_reward=2", "queries=3")
+    assert len(entries()) == 2 * len(second)  # every task of the new size computed

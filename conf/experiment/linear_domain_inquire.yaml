@@ -1,6 +1,6 @@
 # @package _global_
 # Issue 30 (D-37): rrc's learner beside INQUIRE's, every teacher, both readings of a correction.
-#   python -m pipelines.linear_domain experiment=linear_domain_inquire
+#   python -m pipelines.linear_domain_inquire (conf/linear_domain_inquire.yaml: its own outputs)
 true_rewards: 10            # the 10 draws of default_rng(42)
 runs: 1                     # one run on each (INQUIRE's stream of that reward)
 runs_per_other_reward: 1

@@ -65,6 +65,7 @@ from pipelines.framework import (
     Base,
     Beta,
     Claim,
+    ConfigError,
     Resources,
     Schema,
     at_most,
@@ -194,7 +195,25 @@ class Config(Base):
                     ("teacher_neighbours", "samples"))
 
 
-validate = validator(Config)
+comparison_config = validator(Config)
+"""The config of issue 30's comparison (:mod:`pipelines.linear_domain_inquire`): its axes allowed."""
+
+AXES = {"teacher": "teachers", "reading": "readings", "candidates": "candidate_sets"}
+"""Issue 30's columns (D-37) and the config keys that list them; present when a config lists
+them, which only the comparison does (its own figure)."""
+
+
+def validate(cfg) -> Config:
+    """linear_domain's config, D-32's table: issue 30's axes (:data:`AXES`) are the comparison's,
+    which writes its own outputs (``python -m pipelines.linear_domain_inquire``), and are refused
+    here (one line), so that no comparison run overwrites linear_domain's."""
+    config = comparison_config(cfg)
+    for key in AXES.values():
+        if getattr(config, key) is not None:
+            raise ConfigError(f"{key}: got {getattr(config, key)}; allowed: null in linear_domain "
+                              "(issue 30's comparison is python -m pipelines.linear_domain_inquire, "
+                              "its own outputs)")
+    return config
 
 
 def estimate(config: Config) -> Resources:
@@ -583,10 +602,6 @@ def inquire_reward(results: pd.DataFrame) -> pd.DataFrame:
     return results[results["reward_index"] == 0]
 
 
-AXES = ("teacher", "reading", "candidates")
-"""Issue 30's columns (D-37), present when the config lists them."""
-
-
 def default_cells(results: pd.DataFrame) -> pd.DataFrame:
     """The rows of D-32's setting: the optimal teacher, rrc's reading, rrc's subset (every row
     when the table has none of :data:`AXES`)."""
@@ -614,22 +629,11 @@ def plot(tables: dict[str, pd.DataFrame]) -> dict:
         panels[f"{default['reward_index'].nunique()} true rewards"] = curves(default)
     reference = INQUIRE if domain_of(results) == "linear_combo" else {}  # its numbers' domain
     fig, _ = distance_curves(panels, reference, INQUIRE_QUERIES)
-    figures = {FIGURE: fig}
-    if any(axis in results for axis in AXES):
-        from pipelines.linear_domain import comparison
-
-        figures.update(comparison.figures(results))
-    return figures
+    return {FIGURE: fig}
 
 
 def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
-    results = tables["results"]
-    extra = []
-    if any(axis in results for axis in AXES):
-        from pipelines.linear_domain import comparison
-
-        extra = comparison.claims(results)
-    results = default_cells(results)
+    results = default_cells(tables["results"])
     results = results[~results["method"].isin(list(INQUIRE_METHODS))]
     own = inquire_reward(results)
     return [
@@ -648,7 +652,6 @@ def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
         Claim.check(FIGURE, "all kinds by expected regret reduction reaches information gain's "
                     "performance at the last query, within 2 SE of the paired difference",
                     lambda: claim_regret_scorer(own)),
-        *extra,
     ]
 
 

@@ -1,6 +1,7 @@
 """Issue 30's comparison (D-37): teacher x reading x learner, from the results table alone.
 
-The table is linear_domain's ``results`` with the columns of its axes (``teacher``, ``reading``,
+The figure ``linear_domain_inquire`` (:mod:`pipelines.linear_domain_inquire`, its own outputs)
+draws and checks it. The table is linear_domain's ``results`` with the columns of its axes (``teacher``, ``reading``,
 ``candidates``). A learner is rrc's ``all_kinds`` or INQUIRE's ``inquire_no_demos``; a cell is
 one (teacher, reading, learner, candidates). Claims compare the learners on the same (reward,
 run) pairs: the paired difference ``rrc - INQUIRE`` over them, "at or below" when its mean is at
@@ -16,7 +17,7 @@ from rrc.stats import NOISE_STDERRS, mean_and_stderr, paired_difference
 
 pd = lazy("pandas")
 
-FIGURE = "linear_domain"
+FIGURE = "linear_domain_inquire"
 LEARNERS = {"all_kinds": "rrc", "inquire_no_demos": "INQUIRE"}
 QUERIES = (1, 5, 10, 20)
 PAIR = ["reward_index", "run"]
@@ -168,7 +169,9 @@ def claim_cpu(results: pd.DataFrame) -> tuple[bool, str]:
     return verdict(bool(passed), "; ".join(texts))
 
 
-def claims(results: pd.DataFrame) -> list[Claim]:
+def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
+    """D-37's claims, fixed before the comparison run."""
+    results = tables["results"]
     return [
         Claim.check(FIGURE, "issue 30: under every teacher, rrc all kinds (its best reading) is "
                     "at or below INQUIRE's learner (its best reading) at queries 1, 5, 10 and 20, "
@@ -184,12 +187,12 @@ def claims(results: pd.DataFrame) -> list[Claim]:
     ]
 
 
-def figures(results: pd.DataFrame) -> dict:
-    """``linear_domain_teachers``: one panel per teacher, the distance against queries, a line
+def plot(tables: dict[str, pd.DataFrame]) -> dict:
+    """``linear_domain_inquire``: one panel per teacher, the distance against queries, a line
     per (learner, reading) (rrc on its subset)."""
     from pipelines.plots.style import mean_and_band, new_figure
 
-    rows = cells(results)
+    rows = cells(tables["results"])
     rows = rows[(rows["learner"] == "INQUIRE") | (rows["candidates"] == "subset")]
     teachers = sorted(rows["teacher"].unique())
     fig, axes = new_figure(1, len(teachers), panel_size=(4.2, 3.2), squeeze=False)
@@ -208,4 +211,4 @@ def figures(results: pd.DataFrame) -> dict:
         ax.set(title=f"teacher: {teacher}", xlabel="queries",
                ylabel="distance to w* (arccos / pi)")
         ax.legend(frameon=False, fontsize="x-small")
-    return {f"{FIGURE}_teachers": fig}
+    return {FIGURE: fig}
