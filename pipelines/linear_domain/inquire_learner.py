@@ -150,6 +150,7 @@ def preference_gains(weights: np.ndarray, features: np.ndarray, beta: float) -> 
     step = max(1, _CHUNK // n_samples)
     difference, magnitude, t, one_plus = np.empty((4, min(step, len(first)), n_samples),
                                                   dtype=np.float32)
+    below = np.empty(difference.shape, dtype=bool)
     for start in range(0, len(first), step):
         i, j = first[start:start + step], second[start:start + step]
         d, m, e, o = difference[:len(i)], magnitude[:len(i)], t[:len(i)], one_plus[:len(i)]
@@ -164,7 +165,11 @@ def preference_gains(weights: np.ndarray, features: np.ndarray, beta: float) -> 
         m /= o
         own = np.log(o)
         own += m
-        np.copyto(e, 1.0, where=d >= 0)                            # sigmoid(x) (1 + t)
+        # sigmoid(x) (1 + t): t where x < 0, else 1, as t * [x < 0] + [x >= 0] (exact, and
+        # several times as fast as np.where or a masked copy)
+        b = below[:len(i)]
+        np.multiply(e, np.less(d, 0, out=b), out=e)
+        np.add(e, np.greater_equal(d, 0, out=b), out=e)
         e /= o
         mean = e.mean(axis=1, dtype=np.float64)
         with np.errstate(divide="ignore"):
@@ -204,12 +209,15 @@ def correction_gains(weights: np.ndarray, features: np.ndarray, beta: float,
     # [shown, sample, answer]: each sum over the answers is a contiguous row, each mean over
     # the samples runs over rows in order (the orders these gains' bits depend on)
     t, log_better = np.empty((2, min(step, n), n_samples, n), dtype=np.float32)
+    # the clamp at 80 (exp's float32 range) binds only where logits lie that far apart
+    clamp = float(logits.max()) - float(logits.min()) > 79.0
     for start in range(0, n, step):
         shown = np.arange(start, min(start + step, n))
         e, log_e = t[:len(shown)], log_better[:len(shown)]
         # -(phi_y - phi_x) . beta w, exactly the negated difference, then -max(d, -80)
         np.subtract(logits.T[shown, :, None], logits[None, :, :], out=e)
-        np.minimum(e, 80.0, out=e)
+        if clamp:
+            np.minimum(e, 80.0, out=e)
         np.exp(e, out=e)
         e += 1.0
         np.log(e, out=log_e)                                       # -log sigma(y beats x)
