@@ -460,22 +460,29 @@ def ascend(answers: Sequence[Likelihood], n_samples: int, n_features: int,
         return current.copy(), current.copy(), 0
     packed = _Packed(answers)
     dist = np.full_like(current, np.nan)
-    active = np.arange(len(current))
+    # the climbing samples: their rows of `current`, their iterates and whether each still
+    # lacks its w_dist; a sample's row of `current` is written once, when it stops
+    active, w = np.arange(len(current)), current.copy()
+    undecided = np.ones(len(current), dtype=bool)
     iteration = capped = 0
     while len(active):
-        w = current[active]
         new = w + rate * packed.gradient(w)
         new /= np.sqrt(np.einsum("ij,ij->i", new, new))[:, None]
         change = new - w
         step = np.sqrt(np.einsum("ij,ij->i", change, change))
-        first = (step < sample_threshold) & np.isnan(dist[active, 0])
-        dist[active[first]] = w[first]
+        if undecided.any():
+            first = (step < sample_threshold) & undecided
+            dist[active[first]] = w[first]
+            undecided &= ~first
         done = step < opt_threshold
         if iteration > max_iterations:
             capped = int((~done).sum())
             done[:] = True
-        current[active] = new
-        active = active[~done]
+        if done.any():
+            current[active[done]] = new[done]
+            going = ~done
+            active, new, undecided = active[going], new[going], undecided[going]
+        w = new
         iteration += 1
     missing = np.isnan(dist[:, 0])
     dist[missing] = current[missing]
