@@ -138,3 +138,16 @@ def test_more_runs_reuse_the_cached_runs_and_another_size_misses(tmp_path):
     assert again.equals(one.drop(columns=timing).reset_index(drop=True))
     run("runs=2", "runs_per_other_reward=2", "queries=3")
     assert len(entries()) == 2 * len(second)  # every task of the new size computed
+
+
+def test_a_correction_pool_from_the_kept_best_rows_is_the_pool_drawn_again():
+    teacher = LinearTeacher(true_reward(), n_samples=200)
+    leasts = [0.8, 0.85, 0.7, 0.88, 0.6, 0.83, 0.3, -1.0]  # the deep pools first, then shallow
+    pools = [teacher.correction_pool(least) for least in leasts]
+    served = [teacher._kept_pool(least) is not None for least in leasts]
+    assert any(served) and not all(served)  # both paths taken
+    for least, pool in zip(leasts, pools, strict=True):
+        np.testing.assert_array_equal(pool, teacher._drawn_pool(least))
+        assert len(pool) >= 200 and (pool @ teacher.reward >= least).all()
+    with pytest.raises(RuntimeError, match="raise max_batches"):
+        LinearTeacher(true_reward(), n_samples=200, max_batches=2).correction_pool(0.9)

@@ -93,6 +93,10 @@ TEACHER_SEED = 0
 """Seed of the teacher's ``RandomState``, fresh at every answer (``OptimalTeacher``)."""
 BINARY_QUANTILE = 0.75
 """The binary teacher's quantile of its pool's rewards (``OptimalTeacher._alpha``)."""
+POOL_BEST = 32
+"""The best trajectories of each correction-pool batch a teacher keeps (``LinearTeacher``)."""
+POOL_KEPT_BATCHES = 50_000
+"""The batches whose best trajectories a teacher keeps, at most (about 2.3 kB each)."""
 
 RandomSource = np.random.RandomState | np.random.Generator
 
@@ -578,6 +582,8 @@ class LinearTeacher:
         self.quantile = float(quantile)
         self.seed = int(seed)
         self.max_batches = check_count(max_batches)
+        self._best: list[tuple[np.ndarray, np.ndarray, float]] = []  # _best_of_batch
+        self._stream = None
 
     @property
     def n_features(self) -> int:
@@ -628,10 +634,21 @@ class LinearTeacher:
         whole batches, between ``N`` and ``2 N - 1`` of them, in the drawn order. The first
         batch is :attr:`binary_pool`.
 
+        Every call draws the same batches, so the teacher keeps each batch's
+        :data:`POOL_BEST` best trajectories (with their rewards, in the drawn order) as it draws
+        them, for its first :data:`POOL_KEPT_BATCHES` batches: a pool whose every batch keeps
+        only trajectories among its best is taken from them (the same rows in the same order),
+        any other is drawn again.
+
         Returns
         -------
         pool : ndarray, shape (trajectory, feature)
         """
+        pool = self._kept_pool(least_reward)
+        return self._drawn_pool(least_reward) if pool is None else pool
+
+    def _drawn_pool(self, least_reward: float) -> np.ndarray:
+        """:meth:`correction_pool`, its batches drawn again."""
         kept, count = [], 0
         for batch in self._batches(self.max_batches):
             good = batch[np.dot(batch, self.reward) >= least_reward]
@@ -642,6 +659,37 @@ class LinearTeacher:
         raise RuntimeError(
             f"correction: fewer than {self.n_samples} of {self.max_batches} x {self.n_samples} "
             f"trajectories reach the shown reward {least_reward:.6g}; raise max_batches")
+
+    def _kept_pool(self, least_reward: float) -> np.ndarray | None:
+        """:meth:`correction_pool` from the batches' kept best trajectories; None where a batch
+        may keep one that is not among them, or past the batches kept."""
+        kept, count = [], 0
+        for index in range(min(self.max_batches, POOL_KEPT_BATCHES)):
+            rewards, rows, floor = self._best_of_batch(index)
+            if least_reward <= floor:  # a trajectory not kept may reach the shown reward
+                return None
+            good = rewards >= least_reward
+            kept.append(rows[good])
+            count += int(good.sum())
+            if count >= self.n_samples:
+                return np.concatenate(kept)
+        return None
+
+    def _best_of_batch(self, index: int) -> tuple[np.ndarray, np.ndarray, float]:
+        """Batch ``index``'s best trajectories: their rewards, their features (in the drawn
+        order), and the best reward among the others (-inf when none is left out)."""
+        while len(self._best) <= index:
+            if self._stream is None:
+                self._stream = self._batches(self.max_batches)
+            batch = next(self._stream)
+            rewards = np.dot(batch, self.reward)  # as :meth:`_drawn_pool` computes them
+            if len(batch) > POOL_BEST:
+                order = np.argpartition(rewards, -(POOL_BEST + 1))
+                floor, best = float(rewards[order[-(POOL_BEST + 1)]]), np.sort(order[-POOL_BEST:])
+            else:
+                floor, best = -np.inf, np.arange(len(batch))
+            self._best.append((rewards[best], batch[best], floor))
+        return self._best[index]
 
     # -- the answers --
 
