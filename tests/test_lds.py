@@ -225,7 +225,7 @@ def test_the_restarts_are_the_agents_next_draws_and_leave_its_samples_unchanged(
 
 
 def test_inquires_learner_and_both_readings_run_in_this_domain(tmp_path):
-    config = linear_domain.validate(smoke_config(
+    config = linear_domain.comparison_config(smoke_config(
         "linear_domain", tmp_path, "domain=linear_dynamical_system", "queries=3",
         "methods=[all_kinds,inquire_no_demos,inquire_binary]", "readings=[sample,pairwise]"))
     results = linear_domain.run(config)["results"]
@@ -288,7 +288,7 @@ def test_the_local_edit_is_the_best_of_the_nearest_by_this_domains_distance(task
 
 
 def test_every_teacher_runs_in_this_domain_at_each_querys_state(tmp_path):
-    config = linear_domain.validate(smoke_config(
+    config = linear_domain.comparison_config(smoke_config(
         "linear_domain", tmp_path, "domain=linear_dynamical_system", "queries=3",
         "methods=[all_kinds,inquire_no_demos]", "teachers=[optimal,boltzmann,local_edit]",
         "readings=[sample,pairwise]", "teacher_neighbours=10"))
