@@ -79,6 +79,22 @@ def test_the_gains_are_inquires_formula_on_every_candidate(problem):
         np.testing.assert_allclose(ours, literal_gains(theirs), atol=2e-6)
 
 
+@pytest.mark.parametrize("entries", [1, 97, 5_000])
+def test_the_gains_do_not_depend_on_their_block_size_to_the_last_bit(problem, monkeypatch, entries):
+    from pipelines.linear_domain import inquire_learner
+
+    weights, features = problem
+    weights = weights * 4.0  # logits more than 80 apart: the corrections' clamp binds
+    default = [preference_gains(weights, features, 20.0),
+               correction_gains(weights, features, 20.0, "pairwise")]
+    monkeypatch.setattr(inquire_learner, "_CHUNK", entries)
+    blocked = [preference_gains(weights, features, 20.0),
+               correction_gains(weights, features, 20.0, "pairwise")]
+    for first, second in zip(default, blocked, strict=True):
+        np.testing.assert_array_equal(first, second)
+        assert np.isfinite(first).all()
+
+
 def test_the_answer_probabilities_are_normalised_and_the_gains_bounded(problem):
     weights, features = problem
     for probabilities in literal_probabilities(weights, features, 20.0):
