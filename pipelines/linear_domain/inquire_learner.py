@@ -93,8 +93,9 @@ MAX_ITERATIONS = 100_000
 """INQUIRE's scripts' ``--alpha 0.005``, ``--convergence_threshold 0.01``; ``run``'s ``1e-5``;
 ``gradient_descent``'s bound."""
 
-_CHUNK = 2_000_000
-"""Entries (sample x candidate x answer) per block of the gains: bounds the memory."""
+_CHUNK = 200_000
+"""Entries (sample x candidate x answer) per block of the gains: bounds the memory, and keeps a
+block's buffers in the processor's cache (the gains do not depend on it)."""
 
 
 def _check_reading(reading: str) -> str:
@@ -140,22 +141,40 @@ def preference_gains(weights: np.ndarray, features: np.ndarray, beta: float) -> 
     -------
     gains : ndarray, shape (pair,), >= 0
     """
-    logits = _logits(weights, features, beta).astype(np.float32)
-    n_samples, n = logits.shape
+    # [trajectory, sample]: a pair's entries are contiguous, so each mean over the samples is
+    # numpy's pairwise sum of one row (the order these gains' bits depend on)
+    logits = np.ascontiguousarray(_logits(weights, features, beta).astype(np.float32).T)
+    n, n_samples = logits.shape
     first, second = np.triu_indices(n, 1)
     gains = np.empty(len(first))
     step = max(1, _CHUNK // n_samples)
+    difference, magnitude, t, one_plus = np.empty((4, min(step, len(first)), n_samples),
+                                                  dtype=np.float32)
+    below = np.empty(difference.shape, dtype=bool)
     for start in range(0, len(first), step):
         i, j = first[start:start + step], second[start:start + step]
-        difference = logits[:, j] - logits[:, i]  # [sample, pair]
-        magnitude = np.abs(difference)
-        t = np.exp(-magnitude)
-        one_plus = 1.0 + t
-        own = (np.log(one_plus) + magnitude * t / one_plus).mean(axis=0, dtype=np.float64)
-        mean = (np.where(difference >= 0, 1.0, t) / one_plus).mean(axis=0, dtype=np.float64)
+        d, m, e, o = difference[:len(i)], magnitude[:len(i)], t[:len(i)], one_plus[:len(i)]
+        np.take(logits, j, axis=0, out=d)
+        np.take(logits, i, axis=0, out=m)
+        np.subtract(d, m, out=d)                                   # [pair, sample]
+        np.abs(d, out=m)
+        np.negative(m, out=e)
+        np.exp(e, out=e)
+        np.add(e, 1.0, out=o)
+        m *= e                                                     # |x| t / (1 + t)
+        m /= o
+        own = np.log(o)
+        own += m
+        # sigmoid(x) (1 + t): t where x < 0, else 1, as t * [x < 0] + [x >= 0] (exact, and
+        # several times as fast as np.where or a masked copy)
+        b = below[:len(i)]
+        np.multiply(e, np.less(d, 0, out=b), out=e)
+        np.add(e, np.greater_equal(d, 0, out=b), out=e)
+        e /= o
+        mean = e.mean(axis=1, dtype=np.float64)
         with np.errstate(divide="ignore"):
             pooled = _binary_entropy(np.log(mean) - np.log1p(-mean))
-        gains[start:start + step] = pooled - own
+        gains[start:start + len(i)] = pooled - own.mean(axis=1, dtype=np.float64)
     return np.maximum(gains, 0.0)
 
 
@@ -187,19 +206,28 @@ def correction_gains(weights: np.ndarray, features: np.ndarray, beta: float,
         return np.maximum(_entropy(mean) - own.mean(axis=0), 0.0)
     logits = logits.astype(np.float32)
     step = max(1, _CHUNK // (n_samples * n))
+    # [shown, sample, answer]: each sum over the answers is a contiguous row, each mean over
+    # the samples runs over rows in order (the orders these gains' bits depend on)
+    t, log_better = np.empty((2, min(step, n), n_samples, n), dtype=np.float32)
+    # the clamp at 80 (exp's float32 range) binds only where logits lie that far apart
+    clamp = float(logits.max()) - float(logits.min()) > 79.0
     for start in range(0, n, step):
         shown = np.arange(start, min(start + step, n))
-        difference = logits[:, None, :] - logits[:, shown, None]  # [sample, shown, answer]
-        t = np.exp(-np.maximum(difference, -80.0))
-        t += 1.0
-        log_better = np.log(t)                                     # -log sigma(y beats x)
-        better = np.reciprocal(t, out=t)                           # sigma(y beats x)
-        total = better.sum(axis=2, dtype=np.float64)               # [sample, shown]
-        log_better *= better
-        own = np.log(total) + log_better.sum(axis=2, dtype=np.float64) / total
+        e, log_e = t[:len(shown)], log_better[:len(shown)]
+        # -(phi_y - phi_x) . beta w, exactly the negated difference, then -max(d, -80)
+        np.subtract(logits.T[shown, :, None], logits[None, :, :], out=e)
+        if clamp:
+            np.minimum(e, 80.0, out=e)
+        np.exp(e, out=e)
+        e += 1.0
+        np.log(e, out=log_e)                                       # -log sigma(y beats x)
+        better = np.reciprocal(e, out=e)                           # sigma(y beats x)
+        total = better.sum(axis=2, dtype=np.float64)               # [shown, sample]
+        log_e *= better
+        own = np.log(total) + log_e.sum(axis=2, dtype=np.float64) / total
         better /= total[..., None].astype(np.float32)
-        mean = better.mean(axis=0, dtype=np.float64)               # [shown, answer]
-        gains[shown] = _entropy(mean) - own.mean(axis=0)
+        mean = better.mean(axis=1, dtype=np.float64)               # [shown, answer]
+        gains[shown] = _entropy(mean) - own.mean(axis=1)
     return np.maximum(gains, 0.0)
 
 
@@ -347,8 +375,14 @@ class _Packed:
         betas = np.repeat([a.beta for a in answers], sizes)
         self.scaled = betas[:, None] * rows                           # beta_f * row
         self.starts = np.cumsum([0] + sizes[:-1])
+        self.segments = [slice(start, start + size) for start, size in zip(self.starts, sizes,
+                                                                           strict=True)]
         self.segment = np.repeat(np.arange(len(answers)), sizes)
         self.selected = np.concatenate([a.selected for a in answers])[:, None]
+        # an answer of one selected row (a correction, a +1 label): its selected sum is that
+        # row's own term, so its share of the selected part is 1 there and 0 elsewhere
+        self.single = [int(start + np.flatnonzero(a.selected)[0]) if a.selected.sum() == 1
+                       else None for start, a in zip(self.starts, answers, strict=True)]
         # a bound on every logit of a segment (the samples are unit vectors): exp(logit - bound)
         # is at most 1; the segment's maximum is taken instead where the bound is loose
         norms = np.linalg.norm(self.scaled, axis=1)
@@ -356,7 +390,9 @@ class _Packed:
         self.exact = bool((self.bound > 300).any())
 
     def gradient(self, weights: np.ndarray) -> np.ndarray:
-        """The log-likelihood's gradient at every row of ``weights[sample, feature]``."""
+        """The log-likelihood's gradient at every row of ``weights[sample, feature]``: per answer
+        ``sum_rows (e_S / sum_S e - e / sum_C e) beta row``, ``e`` the rows' exponentiated
+        logits and ``e_S`` those of the selected rows (0 elsewhere)."""
         # d/dw log sigmoid(w . delta) = sigmoid(-w . delta) delta
         gradient = (1.0 / (1.0 + np.exp(weights @ self.difference.T))) @ self.difference
         if not self.general:
@@ -366,13 +402,18 @@ class _Packed:
             logits -= np.maximum.reduceat(logits, self.starts, axis=0)[self.segment]
         else:
             logits -= self.bound
-        e = np.exp(logits)
-        k = e.shape[1]
-        both = np.empty((len(e), 2 * k))
-        np.multiply(e, self.selected, out=both[:, :k])
-        both[:, k:] = e
-        sums = np.add.reduceat(both, self.starts, axis=0)[self.segment]
-        coefficient = both[:, :k] / sums[:, :k] - e / sums[:, k:]
+        e = np.exp(logits, out=logits)
+        totals = np.add.reduceat(e, self.starts, axis=0)              # [answer, sample]
+        coefficient = np.empty_like(e)
+        for segment, total, single in zip(self.segments, totals, self.single, strict=True):
+            np.divide(e[segment], total, out=coefficient[segment])     # e / sum_C e
+            if single is None:  # the selected part's own sums
+                selected = e[segment] * self.selected[segment]
+                selected /= np.add.reduceat(selected, [0], axis=0)  # reduceat's order
+                np.subtract(selected, coefficient[segment], out=coefficient[segment])
+            else:  # 0 - e / C, and 1 - e / C at the selected row (e_S / sum_S e = 1 there)
+                np.subtract(0.0, coefficient[segment], out=coefficient[segment])
+                coefficient[single] = 1.0 - e[single] / total
         return gradient + coefficient.T @ self.scaled                 # [sample, feature]
 
 
@@ -419,22 +460,29 @@ def ascend(answers: Sequence[Likelihood], n_samples: int, n_features: int,
         return current.copy(), current.copy(), 0
     packed = _Packed(answers)
     dist = np.full_like(current, np.nan)
-    active = np.arange(len(current))
+    # the climbing samples: their rows of `current`, their iterates and whether each still
+    # lacks its w_dist; a sample's row of `current` is written once, when it stops
+    active, w = np.arange(len(current)), current.copy()
+    undecided = np.ones(len(current), dtype=bool)
     iteration = capped = 0
     while len(active):
-        w = current[active]
         new = w + rate * packed.gradient(w)
         new /= np.sqrt(np.einsum("ij,ij->i", new, new))[:, None]
         change = new - w
         step = np.sqrt(np.einsum("ij,ij->i", change, change))
-        first = (step < sample_threshold) & np.isnan(dist[active, 0])
-        dist[active[first]] = w[first]
+        if undecided.any():
+            first = (step < sample_threshold) & undecided
+            dist[active[first]] = w[first]
+            undecided &= ~first
         done = step < opt_threshold
         if iteration > max_iterations:
             capped = int((~done).sum())
             done[:] = True
-        current[active] = new
-        active = active[~done]
+        if done.any():
+            current[active[done]] = new[done]
+            going = ~done
+            active, new, undecided = active[going], new[going], undecided[going]
+        w = new
         iteration += 1
     missing = np.isnan(dist[:, 0])
     dist[missing] = current[missing]
