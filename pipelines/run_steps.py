@@ -33,6 +33,7 @@ import sys
 import time
 
 from pipelines.framework import registry
+from pipelines.framework.outputs import figures_in_background
 from pipelines.framework.signals import interruptible
 from pipelines.framework.workers import workers_die_with_parent
 
@@ -134,9 +135,12 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     empty_sweeps(args.group, args.figure)
     started = time.perf_counter()
-    # SIGTERM ends the steps as Ctrl-C does, the joblib workers they share included
-    with interruptible(), workers_die_with_parent():
+    # SIGTERM ends the steps as Ctrl-C does, the joblib workers they share included; each
+    # figure is drawn by a child process while the next step computes
+    with interruptible(), workers_die_with_parent(), figures_in_background() as figures:
         for step in steps:
+            if shlex.split(step)[:1] and shlex.split(step)[0] in READS_FIGURES:
+                figures.finish()
             step_started = time.perf_counter()
             code = run_step(step)
             print(f"[{time.perf_counter() - step_started:.1f} s] {step}", flush=True)
@@ -144,8 +148,30 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"error: step {step!r} failed (exit code {code}); later steps not run",
                       file=sys.stderr)
                 return code
+            if code := _drawing_failed(figures):
+                return code
+        figures.wait()
+        if code := _drawing_failed(figures):
+            return code
     print(f"[{time.perf_counter() - started:.1f} s] all {len(steps)} steps", flush=True)
     return 0
+
+
+READS_FIGURES = ("verify", "report", "pipelines.verify", "pipelines.report")
+"""The steps that read the saved figures or the report: the figures being drawn are waited for
+first, and the reports rebuilt."""
+
+
+def _drawing_failed(figures) -> int:
+    """The exit code of the first child that failed to draw its figures (its error printed),
+    else 0."""
+    failure = figures.failure()
+    if failure is None:
+        return 0
+    what, code = failure
+    print(f"error: drawing {what} failed (exit code {code}); later steps not run",
+          file=sys.stderr)
+    return code
 
 
 if __name__ == "__main__":

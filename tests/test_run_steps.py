@@ -39,3 +39,35 @@ def test_unknown_modules_and_empty_steps_are_errors(capsys):
     assert "pipelines.no_such_figure" in capsys.readouterr().err
     assert run_steps.main([""]) == 2
     assert run_steps.main([]) == 2
+
+
+def test_figures_drawn_in_the_background_are_the_ones_drawn_in_process(tmp_path):
+    """run_steps draws each figure in a child process while the next step computes: the same
+    PNG bytes as a run that draws them itself, and a report that shows every figure."""
+    background, inline = tmp_path / "background", tmp_path / "inline"
+    assert run_steps.main([f"fig3 paths.outputs={background} progress=false",
+                           f"fig3 paths.outputs={background} progress=false env.seed=1"]) == 0
+    assert run_steps.run_step(f"fig3 paths.outputs={inline} progress=false env.seed=1") == 0
+    png = "figures/fig3.png"
+    assert (background / png).read_bytes() == (inline / png).read_bytes()
+    assert (background / "figures" / "fig3.pdf").stat().st_size > 0
+    assert 'src="../figures/fig3.png"' in (background / "report" / "index.html").read_text()
+
+
+def test_a_figure_that_cannot_be_drawn_stops_the_steps(tmp_path, monkeypatch, capfd):
+    import pipelines.fig3
+
+    def broken(tables):
+        raise RuntimeError("no canvas")
+
+    monkeypatch.setattr(pipelines.fig3, "plot", broken)
+    outputs = tmp_path / "outputs"
+    code = run_steps.main([f"fig3 paths.outputs={outputs} progress=false",
+                           f"fig3 paths.outputs={outputs} progress=false env.seed=1",
+                           f"fig3 paths.outputs={outputs} progress=false env.seed=2"])
+    error = capfd.readouterr().err
+    assert code == 1
+    assert "no canvas" in error and "drawing the figures of fig3 failed" in error
+    assert len(list((outputs / "runs" / "fig3").iterdir())) == 2   # the third never ran
+    claims = pd.read_csv(outputs / "report" / "claims.csv")
+    assert set(claims["figure"]) == {"fig3"}                        # the claims were saved

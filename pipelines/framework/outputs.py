@@ -13,6 +13,7 @@ import contextlib
 import json
 import logging
 import os
+import sys
 import traceback
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
@@ -24,7 +25,13 @@ except ImportError:  # not POSIX: concurrent pipelines may then race on claims.c
     fcntl = None
 
 from pipelines.framework.claims import Claim
-from pipelines.framework.files import read_csv, write_csv_atomic, write_text_atomic
+from pipelines.framework.files import (
+    WRITABLE,
+    read_csv,
+    write_csv_atomic,
+    write_refusal,
+    write_text_atomic,
+)
 from pipelines.framework.lazymodule import lazy
 from pipelines.report import CLAIM_COLUMNS, PROVENANCE_FILE, build_report
 
@@ -107,6 +114,95 @@ def save_figures(figures: Mapping, outputs: str | os.PathLike) -> list[Path]:
     return written
 
 
+class BackgroundFigures:
+    """Figures drawn and saved by a forked child process while this one goes on
+    (:func:`figures_in_background`): drawing a figure takes one core, and the next figure's
+    computation can use the other.
+
+    At most one child runs at a time: :meth:`start` first waits for the one before. A child
+    that fails (its plot raises, or a write is refused) prints its error and exits non-zero;
+    :meth:`failure` then names it. The figures, PNG and PDF, are the bytes the process itself
+    would write, drawn from the same tables.
+    """
+
+    def __init__(self) -> None:
+        self._child: tuple[int, str] | None = None  # (pid, what it draws)
+        self._failures: list[tuple[str, int]] = []
+        self.outputs: set[Path] = set()
+
+    def start(self, module: ModuleType, tables: Mapping[str, pd.DataFrame],
+              outputs: str | os.PathLike) -> None:
+        """Draw ``module.plot(tables)`` into ``<outputs>/figures/`` in a child process."""
+        self.wait()
+        what = f"the figures of {module.FIGURE}"
+        pid = os.fork()
+        if pid == 0:  # the child: draw, save, and leave without running the parent's exit code
+            code, message = 1, ""
+            try:
+                saved = save_figures(module.plot(tables), outputs)
+                log.info("figures: %s", ", ".join(str(path) for path in saved))
+                code = 0
+            except OSError as error:
+                problem = write_refusal(error)
+                code, message = (2, f"{problem}; allowed: {WRITABLE}") if problem else (
+                    1, f"{what}: {error}")
+            except BaseException as error:  # noqa: BLE001 - reported by the exit code
+                message = f"{what}: {type(error).__name__}: {error}"
+            finally:
+                with contextlib.suppress(BaseException):
+                    sys.stdout.flush()
+                    sys.stderr.flush()
+                    if message:  # on the process's own stderr, whatever sys.stderr is
+                        os.write(2, f"error: {message}\n".encode())
+                os._exit(code)
+        self._child = (pid, what)
+        self.outputs.add(Path(outputs))
+
+    def wait(self) -> None:
+        """Wait for the running child, if any, and note its failure."""
+        if self._child is None:
+            return
+        pid, what = self._child
+        self._child = None
+        _, status = os.waitpid(pid, 0)
+        code = os.waitstatus_to_exitcode(status)
+        if code != 0:
+            self._failures.append((what, code if code > 0 else 1))
+
+    def failure(self) -> tuple[str, int] | None:
+        """``(what, exit code)`` of the first child that failed, or None."""
+        return self._failures[0] if self._failures else None
+
+    def finish(self) -> None:
+        """Wait for the running child and rebuild each report its figures belong in (a report
+        built while a figure was still being drawn lacks it)."""
+        self.wait()
+        for outputs in sorted(self.outputs):
+            with _exclusive_lock(outputs / "report" / ".claims.lock"):
+                build_report(outputs)
+        self.outputs.clear()
+
+
+_BACKGROUND: list[BackgroundFigures] = []
+
+
+@contextlib.contextmanager
+def figures_in_background():
+    """Within this context, :func:`publish` draws and saves the figures in a forked child
+    process (:class:`BackgroundFigures`, yielded) and goes on with the claims; on leaving it,
+    the last child is waited for and the reports rebuilt. Without ``os.fork`` the figures are
+    drawn in this process, as outside the context."""
+    background = BackgroundFigures()
+    if hasattr(os, "fork"):
+        _BACKGROUND.append(background)
+    try:
+        yield background
+    finally:
+        if background in _BACKGROUND:
+            _BACKGROUND.remove(background)
+        background.finish()
+
+
 def collect_claims(module: ModuleType, tables: Mapping[str, pd.DataFrame]) -> list[Claim]:
     """The module's claims; if ``claims`` itself raises, one failed claim carrying the error."""
     try:
@@ -176,19 +272,23 @@ def publish(
     they are checked and saved, the report rebuilt, and then the error is raised again.
     """
     write_results(tables, outputs, module, provenance)
-    plot_error, saved = None, []
-    try:
-        saved = save_figures(module.plot(tables), outputs)
-    except Exception as error:  # noqa: BLE001 - re-raised once the claims are saved
-        plot_error = error
-        log.error("plot failed: %s", error)
+    plot_error, saved = None, None
+    if _BACKGROUND:  # the figures are drawn by a child process, which logs them when saved
+        _BACKGROUND[-1].start(module, tables, outputs)
+    else:
+        try:
+            saved = save_figures(module.plot(tables), outputs)
+        except Exception as error:  # noqa: BLE001 - re-raised once the claims are saved
+            plot_error, saved = error, []
+            log.error("plot failed: %s", error)
     claims = collect_claims(module, tables)
     replaced = {claim.figure for claim in claims} | {module.FIGURE}
     merge_claims(claims, outputs, replaced, rebuild_report=True)
     report = Path(outputs) / "report" / "index.html"
     passed = sum(claim.passed for claim in claims)
     log.info("results: %s", Path(outputs) / "results" / module.FIGURE)
-    log.info("figures: %s", ", ".join(str(path) for path in saved))
+    if saved is not None:
+        log.info("figures: %s", ", ".join(str(path) for path in saved))
     log.info("claims: %d passed, %d failed; report: %s", passed, len(claims) - passed, report)
     for claim in claims:
         log.info("  [%s] %s: %s", "pass" if claim.passed else "FAIL", claim.claim, claim.evidence)
