@@ -107,8 +107,11 @@ def _degenerate(values: np.ndarray, choices: np.ndarray) -> np.ndarray:
     return degenerate
 
 
-def _first_informative(objective: np.ndarray, values: np.ndarray, choices: np.ndarray):
-    """Index of the first query with the largest objective that is not degenerate, or None.
+def _first_informative(objective: np.ndarray, values: np.ndarray, choices: np.ndarray,
+                       floor: float = -np.inf):
+    """Index of the first query with the largest objective that is not degenerate, or None
+    when none of those above ``floor`` is (one at or below it cannot beat the earlier batches'
+    best, which keeps a tie).
 
     Only the queries tied at the top are checked (degenerate ones score lowest anyway), so the
     check costs little even on large batches.
@@ -116,7 +119,7 @@ def _first_informative(objective: np.ndarray, values: np.ndarray, choices: np.nd
     copied = False
     while objective.size:
         top = objective.max()
-        if not top > -np.inf:
+        if not top > floor:
             return None
         tied = np.flatnonzero(objective == top)
         informative = tied[~_degenerate(values, choices[tied])]
@@ -151,7 +154,7 @@ def _best_of_batch(batch: QueryBatch, values: np.ndarray, weights: np.ndarray, s
             found = _scored_best(part, values, weights, scorer, cost, cost_mode)
             if found is not None:
                 return found[0], found[1], int(contenders[found[2]])
-    return _scored_best(batch, values, weights, scorer, cost, cost_mode)
+    return _scored_best(batch, values, weights, scorer, cost, cost_mode, floor)
 
 
 def _checked_bounds(bounds, n_queries: int, scorer) -> tuple[np.ndarray, np.ndarray]:
@@ -176,11 +179,12 @@ _MOST_CONTENDERS = 0.25  # the share of a bounded batch beyond which it is score
 
 
 def _scored_best(batch: QueryBatch, values: np.ndarray, weights: np.ndarray, scorer,
-                 cost: float, cost_mode: str):
-    """:func:`_best_of_batch` from every query's score."""
+                 cost: float, cost_mode: str, floor: float = -np.inf):
+    """:func:`_best_of_batch` from every query's score (None when no informative query scores
+    above ``floor``)."""
     scores = np.asarray(scorer(batch, values, weights), dtype=float)
     objective = _objective(scores, cost, cost_mode, scorer, batch.kind)
-    top = _first_informative(objective, values, batch.choices)
+    top = _first_informative(objective, values, batch.choices, floor)
     return None if top is None else (float(objective[top]), float(scores[top]), top)
 
 
