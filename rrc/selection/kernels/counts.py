@@ -72,12 +72,16 @@ def _prefers_first(block: np.ndarray) -> np.ndarray:
     magnitude, the band is 1e-9 of it): ``v_j <= v_i`` always prefers i (the rule subtracts
     a non-negative margin from ``v_j``, and rounding is monotone), ``v_j - v_i`` above the band
     never does. Only the rows with a difference inside the band take the rule itself.
+
+    A row has a difference ``0 < v_j - v_i <= band`` exactly when two neighbours of its sorted
+    values do: their difference is positive where the values differ, and never exceeds (in
+    floating point too, rounding being monotone) that of any two values around them.
     """
     difference = block[:, None, :] - block[:, :, None]  # v_j - v_i
     prefers = difference <= 0
     band = 2.0 * TIE_TOLERANCE * np.abs(block).max(axis=1)
-    near = (difference <= band[:, None, None]) != prefers  # 0 < v_j - v_i <= band
-    rows = np.flatnonzero(near.any(axis=(1, 2)))
+    gaps = np.diff(np.sort(block, axis=1), axis=1)
+    rows = np.flatnonzero(((gaps > 0) & (gaps <= band[:, None])).any(axis=1))
     if rows.size:
         near_block = block[rows]
         magnitude = np.abs(near_block)
