@@ -71,3 +71,26 @@ def test_a_figure_that_cannot_be_drawn_stops_the_steps(tmp_path, monkeypatch, ca
     assert len(list((outputs / "runs" / "fig3").iterdir())) == 2   # the third never ran
     claims = pd.read_csv(outputs / "report" / "claims.csv")
     assert set(claims["figure"]) == {"fig3"}                        # the claims were saved
+
+
+def test_a_child_drawing_is_stopped_at_once_when_the_run_is(tmp_path):
+    """An interrupted run does not wait for its drawing: stop() ends the child now."""
+    import os
+    import time
+    import types
+
+    from pipelines.framework.outputs import BackgroundFigures
+
+    def slow_plot(tables):
+        time.sleep(60)
+        return {}
+
+    background = BackgroundFigures()
+    background.start(types.SimpleNamespace(FIGURE="slow", plot=slow_plot), {}, tmp_path)
+    pid = background._child[0]
+    started = time.monotonic()
+    background.stop()
+    assert time.monotonic() - started < 10
+    assert background.failure() is not None and background.failure()[0] == "the figures of slow"
+    with pytest.raises(ChildProcessError):
+        os.waitpid(pid, os.WNOHANG)   # reaped: no child left

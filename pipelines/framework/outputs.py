@@ -13,6 +13,7 @@ import contextlib
 import json
 import logging
 import os
+import signal
 import sys
 import traceback
 from collections.abc import Callable, Iterable, Mapping
@@ -33,6 +34,7 @@ from pipelines.framework.files import (
     write_text_atomic,
 )
 from pipelines.framework.lazymodule import lazy
+from pipelines.framework.workers import die_with_parent
 from pipelines.report import CLAIM_COLUMNS, PROVENANCE_FILE, build_report
 
 pd = lazy("pandas")
@@ -135,10 +137,12 @@ class BackgroundFigures:
         """Draw ``module.plot(tables)`` into ``<outputs>/figures/`` in a child process."""
         self.wait()
         what = f"the figures of {module.FIGURE}"
+        parent = os.getpid()
         pid = os.fork()
         if pid == 0:  # the child: draw, save, and leave without running the parent's exit code
             code, message = 1, ""
             try:
+                die_with_parent(parent)  # a SIGKILLed run leaves no child drawing behind
                 saved = save_figures(module.plot(tables), outputs)
                 log.info("figures: %s", ", ".join(str(path) for path in saved))
                 code = 0
@@ -146,6 +150,8 @@ class BackgroundFigures:
                 problem = write_refusal(error)
                 code, message = (2, f"{problem}; allowed: {WRITABLE}") if problem else (
                     1, f"{what}: {error}")
+            except KeyboardInterrupt:  # stopped with the run (SIGINT, or SIGTERM by stop())
+                code = 130
             except BaseException as error:  # noqa: BLE001 - reported by the exit code
                 message = f"{what}: {type(error).__name__}: {error}"
             finally:
@@ -169,6 +175,14 @@ class BackgroundFigures:
         if code != 0:
             self._failures.append((what, code if code > 0 else 1))
 
+    def stop(self) -> None:
+        """End the running child, if any, now (SIGTERM: it takes Ctrl-C's way out, its
+        temporary files removed) and wait for it."""
+        if self._child is not None:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(self._child[0], signal.SIGTERM)
+            self.wait()
+
     def failure(self) -> tuple[str, int] | None:
         """``(what, exit code)`` of the first child that failed, or None."""
         return self._failures[0] if self._failures else None
@@ -190,17 +204,21 @@ _BACKGROUND: list[BackgroundFigures] = []
 def figures_in_background():
     """Within this context, :func:`publish` draws and saves the figures in a forked child
     process (:class:`BackgroundFigures`, yielded) and goes on with the claims; on leaving it,
-    the last child is waited for and the reports rebuilt. Without ``os.fork`` the figures are
-    drawn in this process, as outside the context."""
+    the last child is waited for and the reports rebuilt (left by an exception, an interrupt,
+    the child is stopped instead). Without ``os.fork`` the figures are drawn in this process,
+    as outside the context."""
     background = BackgroundFigures()
     if hasattr(os, "fork"):
         _BACKGROUND.append(background)
     try:
         yield background
+    except BaseException:
+        background.stop()
+        raise
     finally:
         if background in _BACKGROUND:
             _BACKGROUND.remove(background)
-        background.finish()
+    background.finish()
 
 
 def collect_claims(module: ModuleType, tables: Mapping[str, pd.DataFrame]) -> list[Claim]:
