@@ -196,7 +196,8 @@ class Config(Base):
 
 
 comparison_config = validator(Config)
-"""The config of issue 30's comparison (:mod:`pipelines.linear_domain_inquire`): its axes allowed."""
+"""The config of issue 30's comparison (:mod:`pipelines.linear_domain_inquire`): its axes
+allowed."""
 
 AXES = {"teacher": "teachers", "reading": "readings", "candidates": "candidate_sets"}
 """Issue 30's columns (D-37) and the config keys that list them; present when a config lists
@@ -211,8 +212,8 @@ def validate(cfg) -> Config:
     for key in AXES.values():
         if getattr(config, key) is not None:
             raise ConfigError(f"{key}: got {getattr(config, key)}; allowed: null in linear_domain "
-                              "(issue 30's comparison is python -m pipelines.linear_domain_inquire, "
-                              "its own outputs)")
+                              "(issue 30's comparison is python -m "
+                              "pipelines.linear_domain_inquire, its own outputs)")
     return config
 
 

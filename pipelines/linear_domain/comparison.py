@@ -1,11 +1,11 @@
 """Issue 30's comparison (D-37): teacher x reading x learner, from the results table alone.
 
 The figure ``linear_domain_inquire`` (:mod:`pipelines.linear_domain_inquire`, its own outputs)
-draws and checks it. The table is linear_domain's ``results`` with the columns of its axes (``teacher``, ``reading``,
-``candidates``). A learner is rrc's ``all_kinds`` or INQUIRE's ``inquire_no_demos``; a cell is
-one (teacher, reading, learner, candidates). Claims compare the learners on the same (reward,
-run) pairs: the paired difference ``rrc - INQUIRE`` over them, "at or below" when its mean is at
-most 2 SE above 0 (:data:`rrc.stats.NOISE_STDERRS`).
+draws and checks it. The table is linear_domain's ``results`` with the columns of its axes
+(``teacher``, ``reading``, ``candidates``). A learner is rrc's ``all_kinds`` or INQUIRE's
+``inquire_no_demos``; a cell is one (teacher, reading, learner, candidates). Claims compare the
+learners on the same (reward, run) pairs: the paired difference ``rrc - INQUIRE`` over them,
+"at or below" when its mean is at most 2 SE above 0 (:data:`rrc.stats.NOISE_STDERRS`).
 """
 
 from __future__ import annotations
