@@ -195,6 +195,8 @@ robustness: venv  ## every claim at seeds 1-3 and other settings, near ones at s
 	  seed=1,2,3 runs=5 runs_per_other_reward=1
 	$(PY) -m pipelines.linear_domain $(SWEEP_INTO)=$(ROBUSTNESS)/linear_domain-seeds10 \
 	  seed=0,1,2,3,4,5,6,7,8,9 runs=5 runs_per_other_reward=1
+	$(PY) -m pipelines.linear_domain_inquire $(SWEEP_INTO)=$(ROBUSTNESS)/linear_domain_inquire-seed \
+	  seed=1,2
 	$(PY) -m pipelines.flightpref $(SWEEP_INTO)=$(ROBUSTNESS)/flightpref-seed \
 	  seed=1,2,3
 	$(PY) -m pipelines.robustness $(ROBUSTNESS)
