@@ -139,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
     # figure is drawn by a child process while the next step computes
     with interruptible(), workers_die_with_parent(), figures_in_background() as figures:
         for step in steps:
-            if shlex.split(step)[:1] and shlex.split(step)[0] in READS_FIGURES:
+            if shlex.split(step)[:1] in ([name] for name in READS_FIGURES):
                 figures.finish()
             step_started = time.perf_counter()
             code = run_step(step)
