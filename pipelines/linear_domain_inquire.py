@@ -8,13 +8,16 @@ conf/experiment/linear_domain_inquire.yaml: rrc all kinds and INQUIRE's no-demos
 both readings of a correction). Its outputs are its own: ``results/linear_domain_inquire/``, the
 figure ``linear_domain_inquire`` (a panel per teacher) and D-37's claims
 (:mod:`pipelines.linear_domain.comparison`); the default linear_domain run's results, figure and
-claims are left as they are. Its tasks are linear_domain's, cached with them.
+claims are left as they are. Its tasks are linear_domain's, cached with them. Its domain is
+``linear_combo``: ``domain=linear_dynamical_system`` is refused in one line, that domain's
+comparison being :mod:`pipelines.linear_domain_inquire_lds` (D-42).
 """
 
 from pipelines.framework import hydra_entry
 from pipelines.linear_domain import Config, estimate, run
-from pipelines.linear_domain import comparison_config as validate
-from pipelines.linear_domain.comparison import FIGURE, claims, plot
+from pipelines.linear_domain.comparison import FIGURE, claims, plot, validator
+
+validate = validator("linear_combo")
 
 # D-37 (c): rrc's library scores a correction of every shown trajectory as separate choice sets
 KNOWN_FAILURES = ("issue 30: rrc all kinds on INQUIRE's full candidate set takes at most 1/10",)

@@ -1,7 +1,10 @@
 """Issue 30's comparison (D-37): teacher x reading x learner, from the results table alone.
 
 The figure ``linear_domain_inquire`` (:mod:`pipelines.linear_domain_inquire`, its own outputs)
-draws and checks it. The table is linear_domain's ``results`` with the columns of its axes
+draws and checks it in ``linear_combo``, the figure ``linear_domain_inquire_lds``
+(:mod:`pipelines.linear_domain_inquire_lds`) in ``linear_dynamical_system``: the same table,
+figure and claims, each under its own name (``figure``). The table is linear_domain's
+``results`` with the columns of its axes
 (``teacher``, ``reading``, ``candidates``). A learner is rrc's ``all_kinds`` or INQUIRE's
 ``inquire_no_demos``; a cell is one (teacher, reading, learner, candidates). Claims compare the
 learners on the same (reward, run) pairs: the paired difference ``rrc - INQUIRE`` over them,
@@ -12,12 +15,36 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipelines.framework import Claim, lazy, verdict
+from pipelines.framework import Claim, ConfigError, lazy, verdict
+from pipelines.linear_domain import Config, comparison_config
 from rrc.stats import NOISE_STDERRS, mean_and_stderr, paired_difference
 
 pd = lazy("pandas")
 
 FIGURE = "linear_domain_inquire"
+ENTRIES = {"linear_combo": FIGURE, "linear_dynamical_system": "linear_domain_inquire_lds"}
+"""Each domain's comparison: its figure, the entry ``python -m pipelines.<figure>`` with its own
+outputs (D-42)."""
+
+
+def validator(domain: str):
+    """The ``validate(cfg)`` of ``domain``'s comparison (:data:`ENTRIES`): linear_domain's config
+    with issue 30's axes allowed, any other domain refused in one line naming its own entry, so
+    that no comparison run writes into another domain's results, figure or claims."""
+
+    def validate(cfg) -> Config:
+        config = comparison_config(cfg)
+        if config.domain != domain:
+            raise ConfigError(
+                f"domain: got {config.domain}; allowed: {domain} in {ENTRIES[domain]} (the "
+                f"comparison in {config.domain} is python -m pipelines.{ENTRIES[config.domain]}, "
+                "its own outputs)")
+        return config
+
+    validate.__doc__ = (f"The comparison's config in ``{domain}``: another domain refused "
+                        f"(:func:`{__name__}.validator`).")
+    return validate
+
 LEARNERS = {"all_kinds": "rrc", "inquire_no_demos": "INQUIRE"}
 QUERIES = (1, 5, 10, 20)
 PAIR = ["reward_index", "run"]
@@ -169,27 +196,28 @@ def claim_cpu(results: pd.DataFrame) -> tuple[bool, str]:
     return verdict(bool(passed), "; ".join(texts))
 
 
-def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:
-    """D-37's claims, fixed before the comparison run."""
+def claims(tables: dict[str, pd.DataFrame], figure: str = FIGURE) -> list[Claim]:
+    """D-37's claims, fixed before the comparison run, as the claims of ``figure``."""
     results = tables["results"]
     return [
-        Claim.check(FIGURE, "issue 30: under every teacher, rrc all kinds (its best reading) is "
+        Claim.check(figure, "issue 30: under every teacher, rrc all kinds (its best reading) is "
                     "at or below INQUIRE's learner (its best reading) at queries 1, 5, 10 and 20, "
                     "within 2 SE of the paired difference",
                     lambda: claim_at_or_below(results, None)),
-        Claim.check(FIGURE, "issue 30: under every teacher, with INQUIRE's reading (pairwise) "
+        Claim.check(figure, "issue 30: under every teacher, with INQUIRE's reading (pairwise) "
                     "for both, rrc all kinds is at or below INQUIRE's learner at queries 1, 5, "
                     "10 and 20, within 2 SE of the paired difference",
                     lambda: claim_at_or_below(results, "pairwise")),
-        Claim.check(FIGURE, "issue 30: rrc all kinds on INQUIRE's full candidate set takes at "
+        Claim.check(figure, "issue 30: rrc all kinds on INQUIRE's full candidate set takes at "
                     "most 1/10 of INQUIRE's learner's CPU time per run",
                     lambda: claim_cpu(results)),
     ]
 
 
-def plot(tables: dict[str, pd.DataFrame]) -> dict:
-    """``linear_domain_inquire``: one panel per teacher, the distance against queries, a line
-    per (learner, reading) (rrc on its subset)."""
+def plot(tables: dict[str, pd.DataFrame], figure: str = FIGURE) -> dict:
+    """The image ``figure``: one panel per teacher, the distance against queries, a line per
+    (learner, reading) (rrc on its subset); the domain in the title when the table has a
+    ``domain`` column (``linear_dynamical_system``)."""
     from pipelines.plots.style import mean_and_band, new_figure
 
     rows = cells(tables["results"])
@@ -211,4 +239,6 @@ def plot(tables: dict[str, pd.DataFrame]) -> dict:
         ax.set(title=f"teacher: {teacher}", xlabel="queries",
                ylabel="distance to w* (arccos / pi)")
         ax.legend(frameon=False, fontsize="x-small")
-    return {FIGURE: fig}
+    if "domain" in tables["results"]:  # linear_combo's table has none, and its image no title
+        fig.suptitle(f"domain: {tables['results']['domain'].iloc[0]}")
+    return {figure: fig}
