@@ -99,12 +99,19 @@ figure: venv  ## one registered figure: make figure NAME=<name> [ARGS="key=value
 # Several figure targets on one command line (`make appendix_a fig2 fig3`) run as the figures of
 # one process, in the order given, as `make reproduce` runs them (the imports and joblib's
 # workers start once): the first of them runs every one given, and the others are then done.
+# A target may draw more than one figure (FIGURES_OF_<target>, in order): make
+# linear_domain_inquire draws the comparison in INQUIRE's two domains, linear_combo then
+# linear_dynamical_system (D-42). A figure given twice runs once.
 FIGURE_TARGETS := appendix_a fig2 fig3 fig4 fig4_kinds beta_per_kind linear_domain \
-                  linear_domain_inquire flightpref fig5 fig6 fig6_adaptive fig6_scenes
-GIVEN_FIGURES := $(filter $(FIGURE_TARGETS),$(MAKECMDGOALS))
+                  linear_domain_inquire linear_domain_inquire_lds flightpref fig5 fig6 \
+                  fig6_adaptive fig6_scenes
+FIGURES_OF_linear_domain_inquire := linear_domain_inquire linear_domain_inquire_lds
+figures_named = $(foreach target,$(1),$(or $(FIGURES_OF_$(target)),$(target)))
+unique = $(if $(1),$(firstword $(1)) $(call unique,$(filter-out $(firstword $(1)),$(1))))
+GIVEN_FIGURES := $(strip $(call unique,$(call figures_named,$(filter $(FIGURE_TARGETS),$(MAKECMDGOALS)))))
 # The figures target $(1) runs: every one given when it is the first given, none when it is a
-# later one, else itself (alone, or as another target's prerequisite).
-figures_of = $(if $(filter $(1),$(GIVEN_FIGURES)),$(if $(filter $(1),$(firstword $(GIVEN_FIGURES))),$(GIVEN_FIGURES)),$(1))
+# later one, else its own (alone, or as another target's prerequisite).
+figures_of = $(if $(filter $(1),$(GIVEN_FIGURES)),$(if $(filter $(1),$(firstword $(GIVEN_FIGURES))),$(GIVEN_FIGURES)),$(call figures_named,$(1)))
 run_figure = $(if $(call figures_of,$(1)),$(RUN_STEPS) $(addprefix --figure ,$(call figures_of,$(1))),@:)
 
 appendix_a: venv  ## Appendix A: beta(eps) and the maximum-entropy check
@@ -128,9 +135,12 @@ beta_per_kind: venv  ## Beyond the paper: a beta per kind of feedback inferred w
 linear_domain: venv  ## Beyond the paper: INQUIRE's linear_combo benchmark, rrc's methods beside INQUIRE's numbers (D-32)
 	$(call run_figure,linear_domain)
 
-.PHONY: linear_domain_inquire
-linear_domain_inquire: venv  ## Beyond the paper: rrc's learner beside INQUIRE's, 3 teachers x 2 readings, its own outputs (D-37; in no group)
+.PHONY: linear_domain_inquire linear_domain_inquire_lds
+linear_domain_inquire: venv  ## Beyond the paper: rrc's learner beside INQUIRE's, 3 teachers x 2 readings, in both INQUIRE domains (two steps), their own outputs (D-37, D-42; in no group)
 	$(call run_figure,linear_domain_inquire)
+
+linear_domain_inquire_lds: venv  ## Beyond the paper: the comparison in linear_dynamical_system alone, its own outputs (D-42; in no group)
+	$(call run_figure,linear_domain_inquire_lds)
 
 flightpref: venv  ## Beyond the paper: real people's words, FlightPref (Lin et al., ACL 2022), against the paper's numbers (D-35)
 	$(call run_figure,flightpref)
@@ -196,6 +206,8 @@ robustness: venv  ## every claim at seeds 1-3 and other settings, near ones at s
 	$(PY) -m pipelines.linear_domain $(SWEEP_INTO)=$(ROBUSTNESS)/linear_domain-seeds10 \
 	  seed=0,1,2,3,4,5,6,7,8,9 runs=5 runs_per_other_reward=1
 	$(PY) -m pipelines.linear_domain_inquire $(SWEEP_INTO)=$(ROBUSTNESS)/linear_domain_inquire-seed \
+	  seed=1,2
+	$(PY) -m pipelines.linear_domain_inquire_lds $(SWEEP_INTO)=$(ROBUSTNESS)/linear_domain_inquire_lds-seed \
 	  seed=1,2
 	$(PY) -m pipelines.flightpref $(SWEEP_INTO)=$(ROBUSTNESS)/flightpref-seed \
 	  seed=1,2,3

@@ -14,8 +14,7 @@ one line. Its tasks are linear_domain's, cached with them (their keys hold the d
 """
 
 from pipelines.framework import hydra_entry
-from pipelines.linear_domain import Config, estimate, run
-from pipelines.linear_domain import comparison
+from pipelines.linear_domain import Config, comparison, estimate, run
 from pipelines.linear_domain_inquire import KNOWN_FAILURES
 
 FIGURE = "linear_domain_inquire_lds"

@@ -11,7 +11,8 @@ from pipelines.framework import registry
 
 PAPER = ["appendix_a", "fig2", "fig3", "fig4", "fig5", "fig6", "fig6_adaptive", "fig6_scenes"]
 BEYOND = ["beta_per_kind", "fig4_kinds", "flightpref", "linear_domain"]
-ON_THEIR_OWN = ["linear_domain_inquire", "linear_domain_inquire_lds"]  # make figure NAME=<name>, in no group
+# make figure NAME=<name>, in no group
+ON_THEIR_OWN = ["linear_domain_inquire", "linear_domain_inquire_lds"]
 
 
 def test_the_groups_are_the_paper_s_figures_and_the_longer_ones_beyond_it():
