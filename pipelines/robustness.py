@@ -5,7 +5,9 @@
 ``outputs/multiruns/robustness/fig6-count/``), checks each job's claims on that job's own tables
 with the module named in its ``pipeline.json`` (exactly as ``pipelines.verify`` checks the saved
 results), and writes ``<outputs>/report/robustness.csv`` (figure, claim, variant, passed,
-evidence; the variant is the job's overrides) and rebuilds the report, whose claims tables then
+evidence, and the claim's margin nearest its threshold, ``margin_estimate``, ``margin_stderr``,
+``margin_threshold``, empty for a claim that compares no estimate with a standard error; the
+variant is the job's overrides) and rebuilds the report, whose claims tables then
 give each claim's pass rate over the variants. Prints one line per claim: passed / variants.
 
 Pass rates that do not flatter (issue 30): a claim whose evidence lies within its own standard
@@ -33,17 +35,19 @@ from pipelines.framework.files import refused_writes_exit
 from pipelines.framework.outputs import PIPELINE_FILE, collect_claims
 from pipelines.framework.pass_rates import (  # noqa: F401 - the rule's public names, here too
     HOLDS_SHARE,
+    MARGIN_COLUMNS,
     NEAR_STDERRS,
     WIDE_SWEEP,
     Margin,
     is_near,
     is_wide,
     margin,
+    nearest,
     pass_rates,
 )
 from pipelines.report import build_report
 
-ROBUSTNESS_COLUMNS = ["figure", "claim", "variant", "passed", "evidence"]
+ROBUSTNESS_COLUMNS = ["figure", "claim", "variant", "passed", "evidence", *MARGIN_COLUMNS]
 # Overrides that change where or how a job runs, not what it computes.
 _NOT_A_SETTING = ("hydra", "n_jobs", "paths", "progress")
 
@@ -65,9 +69,13 @@ def job_claims(folder: Path) -> pd.DataFrame:
     module = importlib.import_module(name)
     tables = {path.stem: read_csv(path) for path in sorted(folder.glob("*.csv"))}
     variant = f"{folder.parent.name}: {variant_name(job_overrides(folder))}"
-    rows = [{"figure": claim.figure, "claim": claim.claim, "variant": variant,
-             "passed": bool(claim.passed), "evidence": claim.evidence}
-            for claim in collect_claims(module, tables)]
+    rows = []
+    for claim in collect_claims(module, tables):
+        found = nearest(claim.margins)  # the point of the claim nearest its threshold
+        rows.append({"figure": claim.figure, "claim": claim.claim, "variant": variant,
+                     "passed": bool(claim.passed), "evidence": claim.evidence,
+                     **dict(zip(MARGIN_COLUMNS, (found.estimate, found.stderr, found.threshold)
+                                if found else (float("nan"),) * 3, strict=True))})
     return pd.DataFrame(rows, columns=ROBUSTNESS_COLUMNS)
 
 

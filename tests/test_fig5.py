@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -173,3 +174,16 @@ def test_results_do_not_depend_on_the_task_blocks(smoke_tables, tmp_path):
     tables, _ = smoke_tables
     blocks = fig5.run(fig5.validate(compose_fig5(tmp_path, "ground_truths_per_task=5")))
     pd.testing.assert_frame_equal(tables["results"], blocks["results"])
+
+
+def test_claims_with_an_se_give_the_margins_their_verdicts_compared(smoke_tables):
+    """``make robustness`` reads a claim's margins (estimate, SE, threshold at 2 SE on the
+    claim's side) to tell whether it sits near its threshold."""
+    claims = fig5.claims(smoke_tables[0])
+    for claim in claims:
+        assert bool(claim.margins) == bool(re.search(r"\bSE\b|\+/-", claim.evidence)), \
+            claim.claim
+        for found in claim.margins:
+            assert found.threshold == pytest.approx(2 * found.stderr) or \
+                found.threshold == pytest.approx(-2 * found.stderr)
+    assert any(claim.margins for claim in claims)

@@ -352,3 +352,31 @@ def test_multirun_merged_table_is_the_same_through_submitit_and_joblib(tmp_path)
     single = single["results"]
     pd.testing.assert_frame_equal(_comparable(merged["joblib"]), _comparable(single),
                                   check_dtype=False)
+
+
+def test_fig6_and_adaptive_claims_give_the_margins_their_verdicts_compared(fig6_tables,
+                                                                            adaptive_tables):
+    """Every claim whose evidence compares an estimate with its SE gives the margins it compared
+    (``make robustness`` reads them); a rise 2.5 SE above 0 sits within one SE of its 2 SE
+    threshold, one of 10 SE does not."""
+    from pipelines.framework.pass_rates import is_near, nearest
+    from rrc import stats
+
+    for module, tables in ((fig6, fig6_tables[0]), (fig6_adaptive, adaptive_tables[0])):
+        for claim in module.claims(tables):
+            assert bool(claim.margins) == bool(re.search(r"\bSE\b|\+/-", claim.evidence)), \
+                claim.claim
+    results = fig6_tables[0]["results"]
+    truths = np.sort(results["true_index"].unique())
+    sign = (-1.0) ** np.arange(len(truths))
+    noise = dict(zip(truths, sign - sign.mean(), strict=True))  # mean 0 over the r*
+    se = float(stats.stderr(np.array(list(noise.values()))))
+    for rise, near in ((2.5 * se, True), (10 * se, False)):
+        def regret(beta0, true_index, rise=rise):
+            last = np.isclose(beta0, beta0.max())
+            return 1.0 + 0.1 * true_index + last * (rise + np.vectorize(noise.get)(true_index))
+
+        _, raised = _zero_column_claims(results, regret)
+        found = nearest(raised.margins)
+        assert raised.passed and found.estimate == pytest.approx(rise)
+        assert found.stderr == pytest.approx(se) and is_near(found) is near

@@ -157,3 +157,18 @@ def test_pass_rates_count_and_name_the_failures():
     rates = robustness.pass_rates(rows).set_index("claim")
     assert rates.loc["c", "passed"] == 1 and rates.loc["c", "variants"] == 2
     assert rates.loc["c", "failing"] == "v2" and rates.loc["d", "failing"] == ""
+
+
+def test_claims_that_compare_estimates_with_their_se_give_their_margins(tables):
+    """``make robustness`` reads these margins: the mean change, the MAP share (its binomial SE
+    against both ends of 'about half'), the k = 5 against k = 2 difference (both sides of 'no
+    move beyond noise') and each scene's KL; the counts of scenes and the quantiles give none."""
+    outcomes = {claim.claim: claim for claim in fig6_scenes.claims(tables[0])}
+    with_margins = {text for text, claim in outcomes.items() if claim.margins}
+    assert len(with_margins) == 4
+    assert not any("depends on the scene" in text or "typical" in text for text in with_margins)
+    share = next(claim for text, claim in outcomes.items() if "about half" in text)
+    assert sorted(m.threshold for m in share.margins) == list(fig6_scenes.checks.ABOUT_HALF)
+    moved = next(claim for text, claim in outcomes.items() if "more corrections" in text)
+    assert sorted(m.threshold for m in moved.margins) == pytest.approx(
+        [-2 * moved.margins[0].stderr, 2 * moved.margins[0].stderr])

@@ -14,7 +14,17 @@ import pandas as pd
 import pytest
 
 from pipelines import fig4_kinds, flightpref, linear_domain, report, robustness
-from pipelines.framework.pass_rates import Margin, is_near, is_wide, margin, pass_rates
+from pipelines.framework import Claim, margins_of
+from pipelines.framework.pass_rates import (
+    MARGIN_COLUMNS,
+    Margin,
+    is_near,
+    is_wide,
+    margin,
+    nearest,
+    pass_rates,
+)
+from rrc import stats
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 
@@ -155,3 +165,53 @@ def test_make_robustness_reruns_the_near_claims_figures_at_seeds_0_to_9():
         assert sweep == figure and "seed=0,1,2,3,4,5,6,7,8,9" in overrides.split()
     assert "-m pipelines.flightpref $(SWEEP_INTO)=$(ROBUSTNESS)/flightpref-" in target
     assert robustness.WIDE_SWEEP == "-seeds10"
+
+
+# --- margins the checks give (the rule reads them before the evidence's text) -------------------
+
+def test_margins_of_puts_each_points_threshold_at_its_own_standard_errors():
+    estimate = stats.Estimate(np.array([0.3, -0.1, 0.0]), np.array([0.1, 0.05, 0.2]))
+    above = margins_of(estimate)
+    assert [m.estimate for m in above] == [0.3, -0.1, 0.0]
+    assert [m.threshold for m in above] == pytest.approx([0.2, 0.1, 0.4])
+    below = margins_of(estimate, -stats.NOISE_STDERRS, offset=0.5)
+    assert [m.threshold for m in below] == pytest.approx([0.3, 0.4, 0.1])
+    assert margins_of(stats.Estimate(0.2, 0.1)) == (Margin(0.2, 0.1, pytest.approx(0.2)),)
+
+
+def test_a_check_may_give_its_margins_and_a_broken_check_gives_none():
+    given = (Margin(0.25, 0.1, 0.2),)
+    claim = Claim.check("f", "c", lambda: (True, "rise 0.25 +/- 0.1", given))
+    assert claim.passed and claim.margins == given
+    assert Claim.check("f", "c", lambda: (False, "a count")).margins == ()
+    broken = Claim.check("f", "c", lambda: 1 / 0)
+    assert not broken.passed and broken.margins == () and "ZeroDivisionError" in broken.evidence
+
+
+def test_nearest_is_the_margin_fewest_of_its_standard_errors_from_its_threshold():
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        found = [Margin(float(e), float(s), float(t)) for e, s, t in
+                 zip(rng.normal(size=6), rng.uniform(0.01, 1, 6), rng.normal(size=6),
+                     strict=True)]
+        distances = [abs(m.estimate - m.threshold) / m.stderr for m in found]
+        assert nearest(found) == found[int(np.argmin(distances))]
+    # no noise (a standard error of 0) or undefined noise: nothing to be near
+    assert nearest([Margin(0.0, 0.0, 0.0), Margin(1.0, math.nan, 0.0)]) is None
+    assert not is_near(Margin(0.0, 0.0, 0.0))
+
+
+def test_the_rule_reads_a_rows_margin_columns_before_its_evidence():
+    text = "rise 0.25 +/- 0.1 (a form the evidence reader does not know)"
+    near_row = {"figure": "f", "claim": "x rises", "variant": "f-seed: seed=1", "passed": True,
+                "evidence": text, "margin_estimate": 0.25, "margin_stderr": 0.1,
+                "margin_threshold": 0.2}
+    far_row = {**near_row, "margin_estimate": 2.0}
+    assert margin("x rises", text) is None
+    assert bool(pass_rates(pd.DataFrame([near_row])).iloc[0].near)
+    assert not pass_rates(pd.DataFrame([far_row])).iloc[0].near
+    # without margin columns (a table written before checks gave them) the evidence is read
+    unread = {**near_row, "evidence": paired(0.03, 0.02), "margin_estimate": math.nan}
+    assert bool(pass_rates(pd.DataFrame([unread])).iloc[0].near)
+    old = pd.DataFrame([unread]).drop(columns=list(MARGIN_COLUMNS))
+    assert bool(pass_rates(old).iloc[0].near)

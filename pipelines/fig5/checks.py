@@ -6,7 +6,7 @@ import numpy as np
 
 from pipelines.fig5.config import FIGURE
 from pipelines.fig5.tasks import MODELS
-from pipelines.framework import Claim, lazy, verdict
+from pipelines.framework import Claim, lazy, margins_of, verdict
 from rrc import stats
 
 pd = lazy("pandas")
@@ -51,8 +51,9 @@ def _never_worse(tables) -> tuple[bool, str]:
         parts.append(f"{scene}: smallest naive - metareasoning over beta_0 > 0 is "
                      f"{gap.mean[worst]:.4f} +/- {gap.stderr[worst]:.4f} (beta_0 = "
                      f"{beta0[above][worst]:g})")
-    return verdict(passed, f"paired over r*, failing only on a gap below 0 by more than "
-                         f"{stats.NOISE_STDERRS:g} SE: " + "; ".join(parts), *gaps)
+    return (*verdict(passed, f"paired over r*, failing only on a gap below 0 by more than "
+                           f"{stats.NOISE_STDERRS:g} SE: " + "; ".join(parts), *gaps),
+            [m for gap in gaps for m in margins_of(gap, -stats.NOISE_STDERRS)])
 
 
 def _gap_grows(tables) -> tuple[bool, str]:
@@ -71,9 +72,11 @@ def _gap_grows(tables) -> tuple[bool, str]:
             f"{float(total.stderr):.4f}), smallest step {steps.mean[worst]:.2e} +/- "
             f"{steps.stderr[worst]:.2e}"
         )
-    return verdict(passed, f"paired over r*: a rise beyond {stats.NOISE_STDERRS:g} SE from "
-                         "the first to the last beta_0 and no step down beyond it: "
-                         + "; ".join(parts), *estimates)
+    margins = [m for steps, total in zip(estimates[::2], estimates[1::2], strict=True)
+               for m in (*margins_of(steps, -stats.NOISE_STDERRS), *margins_of(total))]
+    return (*verdict(passed, f"paired over r*: a rise beyond {stats.NOISE_STDERRS:g} SE from "
+                           "the first to the last beta_0 and no step down beyond it: "
+                           + "; ".join(parts), *estimates), margins)
 
 
 def _lower_entropy(tables) -> tuple[bool, str]:

@@ -6,7 +6,7 @@ import numpy as np
 
 from pipelines.fig6.config import FIGURE
 from pipelines.fig6.tasks import curves_by_column, per_truth
-from pipelines.framework import Claim, lazy, verdict
+from pipelines.framework import Claim, lazy, margins_of, verdict
 from pipelines.lava_scenes import PAPER_BETA0_STAR
 from rrc import stats
 
@@ -24,12 +24,12 @@ def _kl_grows_for_zero(results: pd.DataFrame) -> tuple[bool, str]:
     no_step_down, steps = stats.no_dip_beyond(values[:, 1:], values[:, :-1])
     rises, total = stats.rise_beyond(values[:, -1], values[:, 0])
     curve = stats.mean(values)
-    return verdict(no_step_down and rises, (
+    return (*verdict(no_step_down and rises, (
         f"beta_0*=0: KL {curve[0]:.4g} at beta_0={grid[0]:g} -> {curve[-1]:.4g} at "
         f"beta_0={grid[-1]:g} (paired rise {float(total.mean):.4g} +/- {float(total.stderr):.2g}); "
         f"smallest step {steps.mean.min():.3g}; passes on a rise beyond {stats.NOISE_STDERRS:g} SE "
         "and no step down beyond it"
-    ), steps, total)
+    ), steps, total), (*margins_of(steps, -stats.NOISE_STDERRS), *margins_of(total)))
 
 
 def _kl_largest_for_zero(results: pd.DataFrame) -> tuple[bool, str]:
@@ -48,9 +48,9 @@ def _kl_largest_for_zero(results: pd.DataFrame) -> tuple[bool, str]:
         described.append(f"beta_0*={beta0_star:g}: {stats.mean(other.to_numpy())[peak]:.4g} "
                          f"(difference {float(difference.mean):.4g} +/- "
                          f"{float(difference.stderr):.2g})")
-    return verdict(bool(verdicts) and all(verdicts), (
+    return (*verdict(bool(verdicts) and all(verdicts), (
         "largest KL over the grid per column, paired over r*: " + ", ".join(described)),
-        *differences)
+        *differences), [m for difference in differences for m in margins_of(difference)])
 
 
 def _kl_small_for_positive(kl: pd.DataFrame, fraction: float) -> tuple[bool, str]:
@@ -96,26 +96,26 @@ def _regret_not_lowered_for_zero(results: pd.DataFrame) -> tuple[bool, str]:
     low, high = int(np.argmin(difference.mean)), int(np.argmax(difference.mean))
     with np.errstate(divide="ignore", invalid="ignore"):  # a zero regret at beta_0 = 0
         relative = difference.mean / at_zero
-    return verdict(passed, (
+    return (*verdict(passed, (
         f"beta_0*=0: regret {at_zero:.4g} at beta_0={grid[0]:g}; paired over r*, the change "
         f"ranges from {difference.mean[low]:+.4g} +/- {difference.stderr[low]:.2g} "
         f"({relative[low]:+.1%}, beta_0={grid[1:][low]:g}) to {difference.mean[high]:+.4g} +/- "
         f"{difference.stderr[high]:.2g} ({relative[high]:+.1%}, beta_0={grid[1:][high]:g}); "
         f"fails only on a dip beyond {stats.NOISE_STDERRS:g} SE (D-15)"
-    ), difference)
+    ), difference), margins_of(difference, -stats.NOISE_STDERRS))
 
 
 def _regret_raised_for_zero(results: pd.DataFrame) -> tuple[bool, str]:
     grid, regret = _zero_column(results)
     passed, difference = stats.rise_beyond(regret[:, -1], regret[:, 0])
     at_zero = stats.mean(regret[:, 0])
-    return verdict(passed, (
+    return (*verdict(passed, (
         f"beta_0*=0: regret {at_zero:.4g} at beta_0={grid[0]:g} -> "
         f"{stats.mean(regret[:, -1]):.4g} at beta_0={grid[-1]:g}, paired change "
         f"{float(difference.mean):+.4g} +/- {float(difference.stderr):.2g} "
         f"({float(difference.mean) / at_zero:+.1%}); passes on a rise beyond "
         f"{stats.NOISE_STDERRS:g} SE (D-15)"
-    ), difference)
+    ), difference), margins_of(difference))
 
 
 def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:

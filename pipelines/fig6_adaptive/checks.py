@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from pipelines.fig6_adaptive.config import FIGURE
-from pipelines.framework import Claim, lazy, too_few, verdict
+from pipelines.framework import Claim, lazy, margins_of, too_few, verdict
 from pipelines.lava_scenes import PAPER_BETA0_STAR
 from rrc import stats
 
@@ -40,7 +40,7 @@ def _within_margin(results: pd.DataFrame) -> tuple[bool, str]:
     if too_few(truths):
         return verdict(False, "the fixed beta_0 is chosen on half of the r* and scored "
                              "on the other half", samples=truths)
-    verdicts, described, excesses = [], [], []
+    verdicts, described, excesses, margins = [], [], [], []
     for beta0_star in sorted(results["beta0_star"].unique()):
         fixed, inferred = _wide(results, beta0_star)
         select, score = np.arange(len(fixed)) % 2 == 0, np.arange(len(fixed)) % 2 == 1
@@ -52,14 +52,15 @@ def _within_margin(results: pd.DataFrame) -> tuple[bool, str]:
         over = stats.Estimate(excess.mean - margin, excess.stderr)
         verdicts.append(not bool(stats.beyond_noise(over)))
         excesses.append(excess)
+        margins += margins_of(excess, offset=margin)  # the excess over the margin, within 2 SE
         described.append(
             f"beta_0*={beta0_star:g}: inferred - fixed beta_0={fixed.columns[chosen]:g} "
             f"(chosen on the other r*) {float(excess.mean):+.4g} +/- {float(excess.stderr):.2g}, "
             f"margin {margin:.4g}"
         )
-    return verdict(bool(verdicts) and all(verdicts), (
+    return (*verdict(bool(verdicts) and all(verdicts), (
         f"fails only when the excess over the margin is beyond {stats.NOISE_STDERRS:g} SE: "
-        + "; ".join(described)), *excesses)
+        + "; ".join(described)), *excesses), margins)
 
 
 def _concentrates(concentration: pd.DataFrame) -> tuple[bool, str]:
@@ -78,10 +79,10 @@ def _concentrates(concentration: pd.DataFrame) -> tuple[bool, str]:
             parts.append(f"{name} {stats.mean(before):.3f} -> {stats.mean(after):.3f} "
                          f"(x{stats.mean(after) / stats.mean(before):.2f}, asked <= x{factor:.2g})")
         described.append(f"beta_0*={beta0_star:g}: " + ", ".join(parts))
-    return verdict(bool(verdicts) and all(verdicts), (
+    return (*verdict(bool(verdicts) and all(verdicts), (
         f"posterior over beta_0 after 1 and after {int(concentration['n_events'].max())} events, "
         f"each fall beyond {stats.NOISE_STDERRS:g} SE over r*: " + "; ".join(described)),
-        *falls_by)
+        *falls_by), [m for fall in falls_by for m in margins_of(fall)])
 
 
 def _zero_column_regret_rises(results: pd.DataFrame) -> tuple[bool, str]:
@@ -90,13 +91,13 @@ def _zero_column_regret_rises(results: pd.DataFrame) -> tuple[bool, str]:
     no_dip, change = stats.no_dip_beyond(values[:, 1:], values[:, 0])
     rises, total = stats.rise_beyond(values[:, -1], values[:, 0])
     low = int(np.argmin(change.mean))
-    return verdict(no_dip and rises, (
+    return (*verdict(no_dip and rises, (
         f"beta_0*=0, fixed robots, paired over r*: regret {stats.mean(values[:, 0]):.4g} at "
         f"beta_0={grid[0]:g}; smallest change {change.mean[low]:+.4g} +/- "
         f"{change.stderr[low]:.2g} (beta_0={grid[1:][low]:g}); at beta_0={grid[-1]:g} "
         f"{float(total.mean):+.4g} +/- {float(total.stderr):.2g}; passes on a rise beyond "
         f"{stats.NOISE_STDERRS:g} SE and no dip beyond it"
-    ), change, total)
+    ), change, total), (*margins_of(change, -stats.NOISE_STDERRS), *margins_of(total)))
 
 
 def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:

@@ -6,7 +6,7 @@ import numpy as np
 
 from pipelines.fig6_scenes.config import FIGURE
 from pipelines.fig6_scenes.tasks import scene_summary
-from pipelines.framework import Claim, lazy, verdict
+from pipelines.framework import Claim, Margin, lazy, margins_of, verdict
 from rrc import stats
 
 pd = lazy("pandas")
@@ -63,9 +63,9 @@ def _mean_change(summary, rule="posterior") -> tuple[bool, str]:
     part = _random(summary, rule)
     estimate = stats.mean_and_stderr(part["relative_change"].to_numpy())
     passed = bool(stats.beyond_noise(estimate))
-    return verdict(passed, f"{rule} rule: mean relative change over the random scenes "
-                         f"{float(estimate.mean):+.2%} +/- {float(estimate.stderr):.2%} (SE over "
-                         f"scenes); {_range(part)}", estimate)
+    return (*verdict(passed, f"{rule} rule: mean relative change over the random scenes "
+                           f"{float(estimate.mean):+.2%} +/- {float(estimate.stderr):.2%} (SE "
+                           f"over scenes); {_range(part)}", estimate), margins_of(estimate))
 
 
 def _map_rises_mostly(summary) -> tuple[bool, str]:
@@ -75,9 +75,11 @@ def _map_rises_mostly(summary) -> tuple[bool, str]:
     signs = _significant(part)
     fraction = float((signs > 0).mean())
     passed = ABOUT_HALF[0] <= fraction <= ABOUT_HALF[1]
-    return verdict(passed, f"map rule: a rise beyond {stats.NOISE_STDERRS:g} SE in "
-                         f"{int((signs > 0).sum())} of {len(part)} scenes ({fraction:.1%}); "
-                         f"{_range(part)}", _change(part))
+    share_stderr = float(np.sqrt(fraction * (1 - fraction) / len(part)))  # binomial, over scenes
+    return (*verdict(passed, f"map rule: a rise beyond {stats.NOISE_STDERRS:g} SE in "
+                           f"{int((signs > 0).sum())} of {len(part)} scenes ({fraction:.1%}); "
+                           f"{_range(part)}", _change(part)),
+            [Margin(fraction, share_stderr, bound) for bound in ABOUT_HALF])
 
 
 def _more_corrections(summary, rule="posterior") -> tuple[bool, str]:
@@ -92,10 +94,11 @@ def _more_corrections(summary, rule="posterior") -> tuple[bool, str]:
                                          low.loc[common].to_numpy())
     moved = stats.beyond_noise(difference) or stats.beyond_noise(
         stats.Estimate(-difference.mean, difference.stderr))
-    return verdict(not bool(moved), (
+    return (*verdict(not bool(moved), (
         f"{rule} rule, paired over {len(common)} scene draws: relative change at "
         f"k = {ks[-1]} minus at k = {ks[0]} is {float(difference.mean):+.2%} +/- "
-        f"{float(difference.stderr):.2%}"), difference)
+        f"{float(difference.stderr):.2%}"), difference),
+        (*margins_of(difference), *margins_of(difference, -stats.NOISE_STDERRS)))
 
 
 def _committed_typical(summary, rule="posterior") -> tuple[bool, str]:
@@ -118,10 +121,11 @@ def _kl_positive(summary) -> tuple[bool, str]:
     part = summary[summary["rule"] == summary["rule"].iloc[0]]
     kl = stats.Estimate(part["kl_last"].to_numpy(), part["kl_last_stderr"].to_numpy())
     positive = stats.beyond_noise(kl)
-    return verdict(bool(positive.all()), (
+    return (*verdict(bool(positive.all()), (
         f"KL at the largest beta_0 from {part['kl_last'].min():.3g} to "
         f"{part['kl_last'].max():.3g}; above 0 beyond {stats.NOISE_STDERRS:g} SE in "
-        f"{int(positive.sum())} of {len(part)} scenes (random and committed)"), kl)
+        f"{int(positive.sum())} of {len(part)} scenes (random and committed)"), kl),
+        margins_of(kl))
 
 
 def claims(tables: dict[str, pd.DataFrame]) -> list[Claim]:

@@ -19,8 +19,9 @@ Tasks (:mod:`~pipelines.framework.runner`, :mod:`~pipelines.framework.cache`)
 Config access (:mod:`~pipelines.framework.config`)
     :func:`lookup`, :func:`plain_config`.
 Claims (:mod:`~pipelines.framework.claims`)
-    :class:`Claim`, :func:`verdict`, :func:`noise_undefined`, :func:`too_few`,
-    :data:`MIN_SAMPLES`; the statistics they rest on are :mod:`rrc.stats`'.
+    :class:`Claim`, :func:`verdict`, :class:`Margin` and :func:`margins_of` (what a
+    verdict compared), :func:`noise_undefined`, :func:`too_few`, :data:`MIN_SAMPLES`; the
+    statistics they rest on are :mod:`rrc.stats`'.
 Tables (:mod:`~pipelines.framework.summary`, :mod:`~pipelines.framework.files`)
     :func:`summarize`, :func:`read_csv`, :func:`write_csv_atomic`, :func:`write_text_atomic`.
 The entry (:mod:`~pipelines.framework.entry`)
@@ -57,7 +58,8 @@ _MODULES = {
     "runner": ("run_tasks",),
     "cache": ("task_hash",),
     "config": ("lookup", "plain_config"),
-    "claims": ("Claim", "MIN_SAMPLES", "noise_undefined", "too_few", "verdict"),
+    "claims": ("Claim", "MIN_SAMPLES", "Margin", "margins_of", "noise_undefined", "too_few",
+               "verdict"),
     "summary": ("summarize",),
     "files": ("read_csv", "write_csv_atomic", "write_text_atomic"),
     "entry": ("execute", "hydra_entry"),

@@ -11,35 +11,78 @@ a split of the r* has fewer than :data:`MIN_SAMPLES` of them (:func:`too_few`).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from rrc.stats import Estimate
+from rrc.stats import NOISE_STDERRS, Estimate
 
 MIN_SAMPLES = 2
 """The fewest ground truths a share of them, or a split of them, can be judged on."""
 
 
 @dataclass(frozen=True)
+class Margin:
+    """What a claim's verdict compares: ``estimate`` against ``threshold``, with the estimate's
+    standard error ``stderr`` (``make robustness`` asks how many standard errors lie between
+    them, :func:`pipelines.framework.pass_rates.is_near`)."""
+
+    estimate: float
+    stderr: float
+    threshold: float
+
+
+def margins_of(estimate: Estimate, stderrs: float = NOISE_STDERRS,
+               offset: float = 0.0) -> tuple[Margin, ...]:
+    """A :class:`Margin` per point of ``estimate``, against the threshold ``offset + stderrs x``
+    its own standard error.
+
+    ``stderrs`` is the side: ``+2`` (:data:`rrc.stats.NOISE_STDERRS`) for "rises beyond 2 SE"
+    or "at or below within 2 SE" (the estimate a difference that must stay below, or rise
+    above, twice its SE), ``-2`` for "no dip beyond 2 SE" or "below beyond 2 SE". ``offset``
+    moves the threshold (a margin allowed besides the noise).
+
+    Examples
+    --------
+    >>> from rrc.stats import Estimate
+    >>> from pipelines.framework.claims import margins_of
+    >>> margins_of(Estimate(0.5, 0.1))
+    (Margin(estimate=0.5, stderr=0.1, threshold=0.2),)
+    >>> [m.threshold for m in margins_of(Estimate([0.1, -0.3], [0.1, 0.1]), stderrs=-2)]
+    [-0.2, -0.2]
+    """
+    means = np.ravel(np.asarray(estimate.mean, float))
+    errors = np.broadcast_to(np.ravel(np.asarray(estimate.stderr, float)), means.shape)
+    return tuple(Margin(float(mean), float(error), float(offset + stderrs * error))
+                 for mean, error in zip(means, errors, strict=True))
+
+
+@dataclass(frozen=True)
 class Claim:
-    """One claim of the paper checked on the data: ``passed`` with ``evidence`` (numbers)."""
+    """One claim of the paper checked on the data: ``passed`` with ``evidence`` (numbers), and
+    the ``margins`` its verdict compared (empty when it compares no estimate with a standard
+    error: a count, an ordering)."""
 
     figure: str
     claim: str
     passed: bool
     evidence: str
+    margins: tuple[Margin, ...] = ()
 
     @classmethod
-    def check(cls, figure: str, claim: str, check: Callable[[], tuple[bool, str]]) -> Claim:
-        """Run ``check() -> (passed, evidence)``; an exception becomes a failed claim whose
-        evidence is the exception, so a broken check is reported rather than lost."""
+    def check(cls, figure: str, claim: str,
+              check: Callable[[], tuple[bool, str] | tuple[bool, str, Sequence[Margin]]]
+              ) -> Claim:
+        """Run ``check() -> (passed, evidence)`` or ``(passed, evidence, margins)``; an exception
+        becomes a failed claim whose evidence is the exception, so a broken check is reported
+        rather than lost."""
         try:
-            passed, evidence = check()
+            passed, evidence, *margins = check()
         except Exception as error:  # noqa: BLE001 - any failure of a check is a failed claim
             return cls(figure, claim, False, f"check raised {type(error).__name__}: {error}")
-        return cls(figure, claim, bool(passed), str(evidence))
+        return cls(figure, claim, bool(passed), str(evidence),
+                   tuple(margins[0]) if margins else ())
 
 
 def _non_finite(values) -> str:

@@ -2,19 +2,22 @@
 which runs rate them, and whether they hold.
 
 A claim whose evidence lies within its own standard error of its threshold at some variant
-(:func:`margin`, :func:`is_near`) is rated on its runs at seeds 0-9 (the sweeps whose folder ends
-in :data:`WIDE_SWEEP`); a claim that passes at fewer than :data:`HOLDS_SHARE` of the runs it is
-rated on does not hold (:func:`pass_rates`). :mod:`pipelines.robustness` prints these rates and
-:mod:`pipelines.report` shows them beside each claim.
+(the :class:`~pipelines.framework.claims.Margin` s its check compared, :func:`nearest`, or those
+its evidence states, :func:`margin`; :func:`is_near`) is rated on its runs at seeds 0-9 (the
+sweeps whose folder ends in :data:`WIDE_SWEEP`); a claim that passes at fewer than
+:data:`HOLDS_SHARE` of the runs it is rated on does not hold (:func:`pass_rates`).
+:mod:`pipelines.robustness` prints these rates and :mod:`pipelines.report` shows them beside
+each claim.
 """
 
 from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
+from collections.abc import Iterable
 
 from pipelines.framework import lazy
+from pipelines.framework.claims import Margin
 from rrc.stats import NOISE_STDERRS
 
 pd = lazy("pandas")
@@ -28,16 +31,6 @@ HOLDS_SHARE = 0.5
 """A claim that passes in fewer than this share of the runs it is rated on does not hold."""
 
 
-@dataclass(frozen=True)
-class Margin:
-    """What a claim's verdict compares: ``estimate`` against ``threshold``, with the estimate's
-    standard error ``stderr``."""
-
-    estimate: float
-    stderr: float
-    threshold: float
-
-
 _NUMBER = r"([+-]?\d+(?:\.\d+)?(?:e[+-]?\d+)?|nan|inf)"
 _PAIRED = re.compile(rf"paired difference {_NUMBER} \+/- {_NUMBER}")
 _SHARE = re.compile(rf"(\d+) of (\d+) queries \({_NUMBER}%, asked >= {_NUMBER}%")
@@ -45,7 +38,9 @@ _PERCENT = re.compile(rf"{_NUMBER}% \+/- {_NUMBER}% \(SE[^)]*\) against the pape
 
 
 def margin(claim: str, evidence: str) -> Margin | None:
-    """The estimate, standard error and threshold a claim's evidence states, or None.
+    """The estimate, standard error and threshold a claim's evidence states, or None: the
+    rule's reading of a claim whose check gave no :class:`~pipelines.framework.claims.Margin`
+    (a table of claims written before checks gave them).
 
     Three forms, the ones the claims with a standard error print:
 
@@ -87,7 +82,8 @@ def is_near(found: Margin | None, width: float = NEAR_STDERRS) -> bool:
     """Whether the estimate lies within ``width`` of its own standard errors of the threshold.
 
     False without a margin, or with a standard error that is not finite (the claim then fails
-    on undefined noise, :func:`rrc.stats.verdict`, whatever its seeds).
+    on undefined noise, :func:`rrc.stats.verdict`, whatever its seeds) or 0 (no noise to lie
+    within: the same value at every r*).
 
     Examples
     --------
@@ -95,9 +91,44 @@ def is_near(found: Margin | None, width: float = NEAR_STDERRS) -> bool:
     >>> is_near(Margin(0.095, 0.02, 0.1)), is_near(Margin(0.2, 0.02, 0.1)), is_near(None)
     (True, False, False)
     """
-    if found is None or not math.isfinite(found.stderr) or not math.isfinite(found.estimate):
+    if found is None or not all(math.isfinite(value) for value in
+                                (found.estimate, found.stderr, found.threshold)):
         return False
-    return abs(found.estimate - found.threshold) <= width * found.stderr
+    return found.stderr > 0 and abs(found.estimate - found.threshold) <= width * found.stderr
+
+
+def nearest(margins: Iterable[Margin]) -> Margin | None:
+    """The margin whose estimate lies the fewest of its own standard errors from its threshold
+    (the point of a claim nearest its boundary), or None when no margin has a finite, positive
+    standard error.
+
+    Examples
+    --------
+    >>> from pipelines.framework.claims import Margin
+    >>> from pipelines.framework.pass_rates import nearest
+    >>> nearest([Margin(0.5, 0.1, 0.2), Margin(0.25, 0.1, 0.2), Margin(1.0, 0.0, 0.0)])
+    Margin(estimate=0.25, stderr=0.1, threshold=0.2)
+    >>> nearest([]) is None
+    True
+    """
+    scored = [(abs(m.estimate - m.threshold) / m.stderr, index, m)
+              for index, m in enumerate(margins)
+              if all(math.isfinite(v) for v in (m.estimate, m.stderr, m.threshold))
+              and m.stderr > 0]
+    return min(scored)[2] if scored else None
+
+
+MARGIN_COLUMNS = ["margin_estimate", "margin_stderr", "margin_threshold"]
+"""The columns of ``robustness.csv`` that hold a claim's :func:`nearest` margin at a variant."""
+
+
+def row_margin(row) -> Margin | None:
+    """A robustness row's margin: its :data:`MARGIN_COLUMNS` when they hold one, else the one
+    its evidence states (:func:`margin`)."""
+    values = [row.get(column) for column in MARGIN_COLUMNS]
+    if all(value is not None and not pd.isna(value) for value in values):
+        return Margin(*(float(value) for value in values))
+    return margin(row["claim"], row["evidence"])
 
 
 def is_wide(variant: str) -> bool:
@@ -132,7 +163,7 @@ def pass_rates(robustness: pd.DataFrame) -> pd.DataFrame:
     """
     rows = []
     for (figure, claim), part in robustness.groupby(["figure", "claim"], sort=False):
-        near = any(is_near(margin(claim, evidence)) for evidence in part["evidence"])
+        near = any(is_near(row_margin(row)) for _, row in part.iterrows())
         wide = part["variant"].map(is_wide)
         if near and wide.any():
             part, rated_on = part[wide], "seeds 0-9"

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipelines.framework import Claim, lazy, verdict
+from pipelines.framework import Claim, lazy, margins_of, verdict
 from rrc.stats import NOISE_STDERRS, mean_and_stderr, paired_difference
 
 pd = lazy("pandas")
@@ -140,7 +140,8 @@ def claim_at_or_below(results: pd.DataFrame, reading: str | None) -> tuple[bool,
                          f"{'' if holds else ', fails'})")
         texts.append(f"{teacher} (rrc {readings['rrc']}, INQUIRE {readings['INQUIRE']}, "
                      f"{len(ours)} runs): " + "; ".join(parts))
-    return verdict(passed and tested > 0, "; ".join(texts), *estimates)
+    return (*verdict(passed and tested > 0, "; ".join(texts), *estimates),
+            [m for difference in estimates for m in margins_of(difference)])
 
 
 def claim_cpu(results: pd.DataFrame) -> tuple[bool, str]:
