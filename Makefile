@@ -187,10 +187,16 @@ robustness: venv  ## every claim at seeds 1-3 and other settings, near ones at s
 	  seed=1,2,3 reward_space.n=50,100
 	$(PY) -m pipelines.fig6_adaptive $(SWEEP_INTO)=$(ROBUSTNESS)/fig6_adaptive-beta \
 	  seed=1,2,3 human.beta_correction=0.5,3
+	$(PY) -m pipelines.fig6 $(SWEEP_INTO)=$(ROBUSTNESS)/fig6-seeds10 \
+	  seed=0,1,2,3,4,5,6,7,8,9
+	$(PY) -m pipelines.fig6_adaptive $(SWEEP_INTO)=$(ROBUSTNESS)/fig6_adaptive-seeds10 \
+	  seed=0,1,2,3,4,5,6,7,8,9
 	$(PY) -m pipelines.fig6_scenes $(SWEEP_INTO)=$(ROBUSTNESS)/fig6_scenes-seed \
 	  seed=1,2,3 generator.rows.high=5,7
 	$(PY) -m pipelines.fig6_scenes $(SWEEP_INTO)=$(ROBUSTNESS)/fig6_scenes-beta \
 	  seed=1,2,3 human.beta_correction=0.5,3
+	$(PY) -m pipelines.fig6_scenes $(SWEEP_INTO)=$(ROBUSTNESS)/fig6_scenes-seeds10 \
+	  seed=0,1,2,3,4,5,6,7,8,9
 	$(PY) -m pipelines.linear_domain $(SWEEP_INTO)=$(ROBUSTNESS)/linear_domain-seed \
 	  seed=1,2,3 runs=5 runs_per_other_reward=1
 	$(PY) -m pipelines.linear_domain $(SWEEP_INTO)=$(ROBUSTNESS)/linear_domain-seeds10 \
