@@ -7,6 +7,7 @@ runs_per_other_reward: 1
 methods: [all_kinds, inquire_no_demos]
 teachers: [optimal, boltzmann, local_edit]
 readings: [sample, pairwise]
+candidate_sets: [subset, full]  # rrc on its subset and on INQUIRE's full set (D-37's CPU claim)
 inquire_max_iterations:     # D-39: the sample reading's ascent oscillates under soft teachers
   pairwise: 100000
   sample: 2000
