@@ -291,6 +291,14 @@ def test_the_comparison_table_and_claims_come_from_the_table(comparison_run):
     assert {claim.figure for claim in claims} == {"linear_domain_inquire"}
     cpu = claims[-1]
     assert "full set" in cpu.evidence and "subset" in cpu.evidence
+    # the smoke run stops before query 20, where (a) picks each learner's best reading
+    assert claims[0].evidence.count("not run to query 20") == 3 and not claims[0].margins
+    # (b) names the paired runs (2: the smoke run's rewards), not those of a query the short run
+    # never reached, and gives the margins it compared
+    reading = claims[1]
+    assert "0 runs" not in reading.evidence and reading.evidence.count("2 runs") == 3
+    assert reading.margins and all(m.threshold == pytest.approx(2 * m.stderr)
+                                   for m in reading.margins)
     figures = linear_domain_inquire.plot({"results": results})
     assert set(figures) == {"linear_domain_inquire"}  # its own image, not linear_domain's
     assert len(figures["linear_domain_inquire"].axes) == 3

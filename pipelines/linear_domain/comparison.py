@@ -143,16 +143,17 @@ def claim_at_or_below(results: pd.DataFrame, reading: str | None) -> tuple[bool,
         readings = {learner: reading or best_reading(rows, teacher, learner, last)
                     for learner in ("rrc", "INQUIRE")}
         if None in readings.values():
-            texts.append(f"{teacher}: a learner not run")
+            texts.append(f"{teacher}: a learner not run to query {last}")
             passed = False
             continue
-        parts = []
+        parts, paired_runs = [], 0
         for q in QUERIES:
             ours, theirs = _paired(rows, q, {"teacher": teacher, "learner": "rrc",
                                              "reading": readings["rrc"],
                                              "candidates": "subset"},
                                    {"teacher": teacher, "learner": "INQUIRE",
                                     "reading": readings["INQUIRE"]})
+            paired_runs = max(paired_runs, len(ours))  # the queries a short run never reached
             if len(ours) < 2:
                 parts.append(f"q{q} fewer than 2 paired runs")
                 passed = False
@@ -166,7 +167,7 @@ def claim_at_or_below(results: pd.DataFrame, reading: str | None) -> tuple[bool,
                          f"({float(difference.mean):+.3f} +/- {float(difference.stderr):.3f}"
                          f"{'' if holds else ', fails'})")
         texts.append(f"{teacher} (rrc {readings['rrc']}, INQUIRE {readings['INQUIRE']}, "
-                     f"{len(ours)} runs): " + "; ".join(parts))
+                     f"{paired_runs} runs): " + "; ".join(parts))
     return (*verdict(passed and tested > 0, "; ".join(texts), *estimates),
             [m for difference in estimates for m in margins_of(difference)])
 
