@@ -26,7 +26,8 @@ def test_make_reproduce_runs_each_figure_s_steps_then_verify_with_the_known_fail
     sweep = "outputs/multiruns/fig6/make"
     assert steps[:6] == ["appendix_a n_jobs=3", "fig2 n_jobs=3", "fig3", "fig4 n_jobs=3", "fig5",
                          "fig6 -m human.beta0_star=0,2.5,5,7.5 hydra/launcher=joblib "
-                         f"hydra.launcher.n_jobs=3 n_jobs=1 hydra.sweep.dir={sweep}"]
+                         "hydra.launcher.n_jobs=3 hydra.launcher.max_nbytes=1M n_jobs=1 "
+                         f"hydra.sweep.dir={sweep}"]
     assert steps[6] == f"aggregate {sweep} --pipeline fig6"
     assert steps[-2] == "aggregate outputs/multiruns/fig6_scenes/make --pipeline fig6_scenes"
     assert steps[-1].startswith("verify --group=reproduce '--known-failure=")

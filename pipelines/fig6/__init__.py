@@ -47,9 +47,13 @@ from pipelines.framework import hydra_entry
 GROUP = "reproduce"
 # One Hydra job per beta_0*, n_jobs of them at once (joblib launcher); inside a job the tasks run
 # in-process (n_jobs=1), as nesting workers under the launcher's only adds start-up time. The
-# aggregator merges the jobs.
+# aggregator merges the jobs. max_nbytes=1M is joblib's own default, which the launcher's config
+# would set to null: with the task pool's settings, the launcher's jobs run on the workers the
+# earlier steps started, and the later steps keep them (joblib starts new workers for a pool of
+# other settings).
 STEPS = ("fig6 -m human.beta0_star=0,2.5,5,7.5 hydra/launcher=joblib "
-         "hydra.launcher.n_jobs={n_jobs} n_jobs=1 hydra.sweep.dir={sweep}",
+         "hydra.launcher.n_jobs={n_jobs} hydra.launcher.max_nbytes=1M n_jobs=1 "
+         "hydra.sweep.dir={sweep}",
          "aggregate {sweep} --pipeline fig6")
 KNOWN_FAILURES = ("beta_0* = 0: assuming metareasoning",)  # D-15
 

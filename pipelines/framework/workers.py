@@ -72,8 +72,11 @@ def _watched_loky_backend() -> type:
                 executor_keywords.update(initializer=defaults["initializer"],
                                          initargs=defaults["initargs"])
             if idle_worker_timeout is None:
-                idle_worker_timeout = self.backend_kwargs.get("idle_worker_timeout",
-                                                              defaults["idle_worker_timeout"])
+                # as a backend keyword, where joblib.parallel_config(**worker_pool()) puts it:
+                # joblib compares the backend keywords to reuse loky's executor, so the
+                # launcher's pool and the task pool then share the workers already started
+                self.backend_kwargs.setdefault("idle_worker_timeout",
+                                               defaults["idle_worker_timeout"])
             return super().configure(n_jobs, parallel, prefer, require, idle_worker_timeout,
                                      **executor_keywords)
 
