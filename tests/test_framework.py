@@ -98,6 +98,22 @@ def test_results_do_not_depend_on_n_jobs(tmp_path, call_dir):
     assert list(serial["index"].drop_duplicates()) == list(range(6))
 
 
+def appending_task(task: dict, rng: np.random.Generator, context: dict) -> pd.DataFrame:
+    """Changes its context (which no task should): the next task must not see the change."""
+    context["seen"].append(task["index"])
+    return pd.DataFrame({"seen": [len(context["seen"])], "pid": [os.getpid()]})
+
+
+def test_workers_give_each_task_its_own_copy_of_the_context_and_remove_its_file(
+        tmp_path, monkeypatch):
+    monkeypatch.setattr("tempfile.tempdir", str(tmp_path))  # where the context's file goes
+    table = run_tasks(appending_task, make_tasks(8), cfg=config(tmp_path / "out", n_jobs=2),
+                      context={"seen": [], "rows": np.arange(10 ** 6)})
+    assert table["pid"].nunique() >= 1 and os.getpid() not in set(table["pid"])
+    assert (table["seen"] == 1).all()  # as a context sent with each task: a fresh copy
+    assert not [path for path in tmp_path.iterdir() if path.name.startswith("rrc-task-context")]
+
+
 def test_scalar_task_items_become_columns_and_never_overwrite(tmp_path, call_dir):
     table = run_tasks(noisy_task, [{"index": 0, "row": "kept from the frame", "label": "x",
                                     "weights": [1, 2]}],

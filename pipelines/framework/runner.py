@@ -13,8 +13,12 @@ table.
 
 from __future__ import annotations
 
+import contextlib
+import os
+import pickle
 import sys
-from collections.abc import Callable, Mapping, Sequence
+import tempfile
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -147,13 +151,56 @@ def _compute(fn, tasks, seeds, context, paths, pending, n_jobs, code):
         for i in pending:
             yield i, _run_one(fn, tasks[i], seeds[i], context, paths[i], code)
         return
-    with task_pool():
+    with task_pool(), _SharedContext.of(context) as shared:
         parallel = joblib.Parallel(n_jobs=n_jobs, return_as="generator_unordered")
         jobs = (
-            joblib.delayed(_indexed_run)(i, fn, tasks[i], seeds[i], context, paths[i], code)
+            joblib.delayed(_indexed_run)(i, fn, tasks[i], seeds[i], shared, paths[i], code)
             for i in pending
         )
         yield from parallel(jobs)
+
+
+class _SharedContext:
+    """A task's ``context`` as the workers get it: the name of a file holding it pickled,
+    written once per :func:`run_tasks` call, instead of the context itself in every task's
+    arguments (a context of a megabyte sent through the workers' pipe with each task costs
+    more than the pickling: tens of milliseconds per task on a loaded machine).
+
+    Each worker reads the file once (:meth:`get`) and unpickles its bytes for every task, so
+    a task gets its own copy of the context, as when it came with the task.
+    """
+
+    _bytes: dict[str, bytes] = {}  # per worker: the one file last read, by its name
+
+    def __init__(self, path: str):
+        self.path = path
+
+    @classmethod
+    @contextlib.contextmanager
+    def of(cls, context: Any) -> Iterator[Any]:
+        """``context`` written to a temporary file, as a handle (None as it is); the file
+        is removed at the end."""
+        if context is None:
+            yield None
+            return
+        # pickled as loky pickles the arguments (cloudpickle: a lambda in the context works)
+        from joblib.externals.loky.backend.reduction import dump
+
+        handle, path = tempfile.mkstemp(prefix="rrc-task-context-", suffix=".pickle")
+        try:
+            with os.fdopen(handle, "wb") as file:
+                dump(context, file, protocol=pickle.HIGHEST_PROTOCOL)
+            yield cls(path)
+        finally:
+            os.unlink(path)
+
+    def get(self) -> Any:
+        """The context: a fresh copy, unpickled from the file's bytes read once here."""
+        if self.path not in self._bytes:
+            self._bytes.clear()
+            with open(self.path, "rb") as file:
+                self._bytes[self.path] = file.read()
+        return pickle.loads(self._bytes[self.path])
 
 
 def task_pool():
@@ -167,4 +214,6 @@ def task_pool():
 
 
 def _indexed_run(index, fn, task, seed, context, cache_path, code):
+    if isinstance(context, _SharedContext):
+        context = context.get()
     return index, _run_one(fn, task, seed, context, cache_path, code)
