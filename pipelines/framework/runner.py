@@ -18,6 +18,7 @@ import os
 import pickle
 import sys
 import tempfile
+import uuid
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -167,13 +168,14 @@ class _SharedContext:
     more than the pickling: tens of milliseconds per task on a loaded machine).
 
     Each worker reads the file once (:meth:`get`) and unpickles its bytes for every task, so
-    a task gets its own copy of the context, as when it came with the task.
+    every task gets its own copy of the context (a change one task makes is not seen by the next).
     """
 
-    _bytes: dict[str, bytes] = {}  # per worker: the one file last read, by its name
+    _bytes: dict[tuple[str, str], bytes] = {}  # per worker: the one context last read
 
     def __init__(self, path: str):
-        self.path = path
+        # a later call's file may get a removed one's name: the key is the name and a token
+        self.path, self.key = path, (path, uuid.uuid4().hex)
 
     @classmethod
     @contextlib.contextmanager
@@ -196,11 +198,11 @@ class _SharedContext:
 
     def get(self) -> Any:
         """The context: a fresh copy, unpickled from the file's bytes read once here."""
-        if self.path not in self._bytes:
+        if self.key not in self._bytes:
             self._bytes.clear()
             with open(self.path, "rb") as file:
-                self._bytes[self.path] = file.read()
-        return pickle.loads(self._bytes[self.path])
+                self._bytes[self.key] = file.read()
+        return pickle.loads(self._bytes[self.key])
 
 
 def task_pool():
