@@ -186,15 +186,19 @@ class _SharedContext:
             yield None
             return
         # pickled as loky pickles the arguments (cloudpickle: a lambda in the context works)
+        from joblib.externals.loky.backend import resource_tracker
         from joblib.externals.loky.backend.reduction import dump
 
         handle, path = tempfile.mkstemp(prefix="rrc-task-context-", suffix=".pickle")
+        # loky's tracker process removes the file should this process be killed (SIGKILL)
+        resource_tracker.register(path, "file")
         try:
             with os.fdopen(handle, "wb") as file:
                 dump(context, file, protocol=pickle.HIGHEST_PROTOCOL)
             yield cls(path)
         finally:
             os.unlink(path)
+            resource_tracker.unregister(path, "file")
 
     def get(self) -> Any:
         """The context: a fresh copy, unpickled from the file's bytes read once here."""
