@@ -33,9 +33,11 @@ from pipelines.fig6_scenes.tasks import run
 from pipelines.framework import hydra_entry
 
 GROUP = "reproduce"
-# One Hydra job per number of corrections k, the random scenes as the tasks of each job.
+# One Hydra job per number of corrections k, the random scenes as the tasks of each job; the
+# launcher's pool on the workers the earlier steps started (max_nbytes=1M, as fig6's step).
 STEPS = ("fig6_scenes -m generator.corrections=2,3,5 hydra/launcher=joblib "
-         "hydra.launcher.n_jobs={n_jobs} n_jobs=1 hydra.sweep.dir={sweep}",
+         "hydra.launcher.n_jobs={n_jobs} hydra.launcher.max_nbytes=1M n_jobs=1 "
+         "hydra.sweep.dir={sweep}",
          "aggregate {sweep} --pipeline fig6_scenes")
 
 __all__ = [
