@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import math
 import os
 import sys
 from pathlib import Path
@@ -72,10 +73,10 @@ def job_claims(folder: Path) -> pd.DataFrame:
     rows = []
     for claim in collect_claims(module, tables):
         found = nearest(claim.margins)  # the point of the claim nearest its threshold
+        values = (found.estimate, found.stderr, found.threshold) if found else (math.nan,) * 3
         rows.append({"figure": claim.figure, "claim": claim.claim, "variant": variant,
                      "passed": bool(claim.passed), "evidence": claim.evidence,
-                     **dict(zip(MARGIN_COLUMNS, (found.estimate, found.stderr, found.threshold)
-                                if found else (float("nan"),) * 3, strict=True))})
+                     **dict(zip(MARGIN_COLUMNS, values, strict=True))})
     return pd.DataFrame(rows, columns=ROBUSTNESS_COLUMNS)
 
 

@@ -58,13 +58,14 @@ def _never_worse(tables) -> tuple[bool, str]:
 
 def _gap_grows(tables) -> tuple[bool, str]:
     curves, _ = _per_truth(tables)
-    parts, passed, estimates = [], True, []
+    parts, passed, estimates, margins = [], True, [], []
     for scene, (beta0, naive, metareasoning) in curves.items():
         gap = naive - metareasoning  # [true, beta0]
         no_step_down, steps = stats.no_dip_beyond(gap[:, 1:], gap[:, :-1])
         rises, total = stats.rise_beyond(gap[:, -1], gap[:, 0])
         passed &= no_step_down and rises
         estimates += [steps, total]
+        margins += [*margins_of(steps, -stats.NOISE_STDERRS), *margins_of(total)]
         worst = int(np.argmin(steps.mean))
         parts.append(
             f"{scene}: gap {stats.mean(gap[:, 0]):.4f} at beta_0 = {beta0[0]:g} -> "
@@ -72,8 +73,6 @@ def _gap_grows(tables) -> tuple[bool, str]:
             f"{float(total.stderr):.4f}), smallest step {steps.mean[worst]:.2e} +/- "
             f"{steps.stderr[worst]:.2e}"
         )
-    margins = [m for steps, total in zip(estimates[::2], estimates[1::2], strict=True)
-               for m in (*margins_of(steps, -stats.NOISE_STDERRS), *margins_of(total))]
     return (*verdict(passed, f"paired over r*: a rise beyond {stats.NOISE_STDERRS:g} SE from "
                            "the first to the last beta_0 and no step down beyond it: "
                            + "; ".join(parts), *estimates), margins)
