@@ -18,7 +18,8 @@ STAMP=$VENV/.installed
 # No PYTHON given (an empty first argument): the interpreter the venv was built with, while it
 # still exists, else python3. A PYTHON given explicitly that differs from it rebuilds the venv.
 if [[ -z $PYTHON ]]; then
-  built_with=$(sed -n 's/^python [^ ]* //p' "$STAMP" 2>/dev/null | head -1)
+  built_with=""  # a fresh clone has no stamp (and sed on a missing file would end the script)
+  if [[ -f $STAMP ]]; then built_with=$(sed -n 's/^python [^ ]* //p' "$STAMP" | head -1); fi
   if [[ -n $built_with && -x $built_with ]]; then PYTHON=$built_with; else PYTHON=python3; fi
 fi
 # The oldest interpreter requirements.lock was compiled for (pyproject.toml's requires-python).

@@ -54,6 +54,18 @@ def stamp(folder: Path) -> str:
 
 
 @pytest.mark.slow
+def test_a_fresh_clone_without_python_builds_the_venv_with_python3(tmp_path):
+    """The README's `make test` on a fresh clone: no PYTHON and no stamp yet, so python3."""
+    folder = project(tmp_path)
+    fresh = setup(folder, "")
+    assert fresh.returncode == 0, fresh.stderr
+    assert stamp(folder).splitlines()[-1] == "status ok"
+    version = subprocess.run(["python3", "-c", "import platform; print(platform.python_version())"],
+                             capture_output=True, text=True, check=True).stdout.strip()
+    assert stamp(folder).splitlines()[0].startswith(f"python {version} ")
+
+
+@pytest.mark.slow
 def test_the_venv_is_built_left_alone_rebuilt_when_stale_and_repaired_after_a_failure(tmp_path):
     folder = project(tmp_path)
     first = setup(folder)
