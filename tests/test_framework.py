@@ -176,6 +176,85 @@ def test_a_library_change_invalidates_the_cache(tmp_path, call_dir, monkeypatch)
     assert calls(call_dir) == [0, 0, 1, 1]
 
 
+def _figure_package(root: Path) -> dict[str, Path]:
+    """A package ``pkg``: a figure ``pkg.fig`` whose task imports a sibling (inside the
+    function), a relative module, a shared module (through the sibling) and the framework."""
+    files = {
+        "pkg/__init__.py": "",
+        "pkg/shared.py": "SCALE = 2\n",
+        "pkg/framework/__init__.py": "RUNNER = 1\n",
+        "pkg/fig/__init__.py": ("from pkg.framework import RUNNER\n"
+                                "from .other import OFFSET\n\n\n"
+                                "def task(x):\n"
+                                "    from pkg.fig import helper\n"
+                                "    return helper.scaled(x) + OFFSET + RUNNER\n"),
+        "pkg/fig/other.py": "OFFSET = 1\n",
+        "pkg/fig/helper.py": ("from pkg import shared\n\n\n"
+                              "def scaled(x):\n    return shared.SCALE * x\n"),
+        "pkg/unused.py": "",
+    }
+    for name, text in files.items():
+        (root / name).parent.mkdir(parents=True, exist_ok=True)
+        (root / name).write_text(text)
+    return {name: root / name for name in files}
+
+
+def test_pipeline_sources_follow_the_task_modules_imports_but_the_unkeyed(tmp_path):
+    files = _figure_package(tmp_path)
+    found = cache.pipeline_sources(files["pkg/fig/__init__.py"], "pkg.fig", tmp_path, "pkg",
+                                   unkeyed=("pkg.framework",))
+    assert found == sorted(files[name].resolve() for name in (
+        "pkg/__init__.py", "pkg/fig/__init__.py", "pkg/fig/helper.py", "pkg/fig/other.py",
+        "pkg/shared.py"))
+
+
+def test_editing_a_module_the_task_imports_invalidates_its_key(tmp_path, monkeypatch):
+    import importlib
+    import sys
+
+    files = _figure_package(tmp_path)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    for name in [name for name in sys.modules if name == "pkg" or name.startswith("pkg.")]:
+        monkeypatch.delitem(sys.modules, name)
+    task = importlib.import_module("pkg.fig").task
+    assert task(1) == 4
+
+    def key():
+        return cache.function_name(task)
+
+    before = key()
+    files["pkg/unused.py"].write_text("X = 1\n")        # imported by nothing: the same key
+    assert key() == before
+    files["pkg/shared.py"].write_text("SCALE = 3\n")    # reached through the helper
+    edited = key()
+    assert edited != before
+    files["pkg/fig/helper.py"].write_text(files["pkg/fig/helper.py"].read_text() + "# note\n")
+    assert key() not in (before, edited)
+    for name in [name for name in sys.modules if name == "pkg" or name.startswith("pkg.")]:
+        del sys.modules[name]
+
+
+def test_a_figures_helper_modules_are_in_its_tasks_key():
+    import inspect
+
+    import pipelines
+    from pipelines import linear_domain
+    from pipelines.fig4 import tasks as fig4_tasks
+
+    root = Path(pipelines.__file__).resolve().parent.parent
+
+    def sources(fn):
+        return {path.relative_to(root).as_posix() for path in cache.pipeline_sources(
+            Path(inspect.getsourcefile(fn)).resolve(), fn.__module__, root)}
+
+    linear = sources(linear_domain.learn)
+    assert {"pipelines/linear_domain/inquire_learner.py", "pipelines/linear_domain/domain.py",
+            "pipelines/linear_domain/teachers.py"} <= linear
+    assert "pipelines/fig4/methods.py" in sources(fig4_tasks.run_one)
+    assert not any(path.startswith(("pipelines/framework/", "pipelines/plots/"))
+                   for path in linear | sources(fig4_tasks.run_one))
+
+
 def test_cache_files_live_under_the_figure(tmp_path, call_dir):
     run_tasks(noisy_task, make_tasks(2), cfg=config(tmp_path), context={"calls": str(call_dir),
                                                                        "rows": 1})

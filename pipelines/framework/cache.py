@@ -6,17 +6,17 @@ but the keys that only enumerate the task list, the task, its index and the code
 rerun reads the finished tasks back instead of recomputing them.
 
 Every cache entry is verified on read: its first line is a marker written with it, holding the
-key of the task it belongs to (its file name's hash), the code version (the task function's
-and the library's source digests, as in the key), the content hash (sha256) of the CSV below
-it, its row count and its columns. An entry that cannot be read (a directory in its place, no
-permission, an I/O error), has no marker, belongs to another task (copied from another entry's
-file) or to other code, does not hash to its marker's, or whose table does not have the
-marker's rows and columns (corrupt, truncated, empty, wrong schema) is logged as one line naming
-the file, discarded and recomputed. Only a regular file of at most :data:`MAX_ENTRY_BYTES` is
-read (a FIFO, a device or a symlink in an entry's place is discarded unread), the content hash
-covers the task key as well as the table, and the columns the task added to its frame (its
-scalar items) must hold the task's values: an entry copied from another task and given this
-task's key in its marker is still told apart by its content.
+key of the task it belongs to (its file name's hash), the code version (the digests of the
+source of the task's pipeline modules and of the library, as in the key), the content hash
+(sha256) of the CSV below it, its row count and its columns. An entry that cannot be read (a
+directory in its place, no permission, an I/O error), has no marker, belongs to another task
+(copied from another entry's file) or to other code, does not hash to its marker's, or whose
+table does not have the marker's rows and columns (corrupt, truncated, empty, wrong schema) is
+logged as one line naming the file, discarded and recomputed. Only a regular file of at most
+:data:`MAX_ENTRY_BYTES` is read (a FIFO, a device or a symlink in an entry's place is discarded
+unread), the content hash covers the task key as well as the table, and the columns the task
+added to its frame (its scalar items) must hold the task's values: an entry copied from another
+task and given this task's key in its marker is still told apart by its content.
 """
 
 from __future__ import annotations
@@ -305,16 +305,83 @@ def library_digest() -> str:
     return digest.hexdigest()[:16]
 
 
+# The pipeline packages whose source is not in a task's key: the framework (the runner, the
+# cache, the schemas; a task's values depend on the config, which is in the key) and the plots
+# (drawn from the aggregated tables, after every task).
+UNKEYED_PACKAGES = ("pipelines.framework", "pipelines.plots")
+
+
+def _module_file(name: str, root: Path) -> Path | None:
+    """The source file of module ``name`` (``pipelines.a.b``) under ``root``, the directory
+    holding the ``pipelines`` package: ``a/b.py`` or ``a/b/__init__.py``; None if neither."""
+    base = root.joinpath(*name.split("."))
+    for path in (base.with_suffix(".py"), base / "__init__.py"):
+        if path.is_file():
+            return path
+    return None
+
+
+def _imported_names(path: Path, module: str) -> set[str]:
+    """The absolute names of every module ``path`` (module ``module``) imports, at any depth of
+    its code (a function's own import too), with ``from x import y`` giving ``x`` and ``x.y``
+    (``y`` may be a submodule); read from its syntax tree, nothing is imported."""
+    import ast
+
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_bytes(), filename=str(path))):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                parts = package.split(".")
+                base = ".".join(parts[:len(parts) - node.level + 1])
+                source = f"{base}.{node.module}" if node.module else base
+            else:
+                source = node.module or ""
+            names.add(source)
+            names.update(f"{source}.{alias.name}" for alias in node.names)
+    return names
+
+
+def pipeline_sources(path: Path, module: str, root: Path, top: str = "pipelines",
+                     unkeyed: Sequence[str] = UNKEYED_PACKAGES) -> list[Path]:
+    """The source files a task function's module computes with: its own (``path``, module
+    ``module``), then every module of package ``top`` it imports, and those they import, in
+    turn, but the ``unkeyed`` packages; sorted, each once (``root`` holds ``top``)."""
+    def keyed(name: str) -> bool:
+        return (name == top or name.startswith(top + ".")) and not any(
+            name == skip or name.startswith(skip + ".") for skip in unkeyed)
+
+    found, pending = {path.resolve(): module}, [(path, module)]
+    while pending:
+        current, name = pending.pop()
+        for imported in sorted(_imported_names(current, name)):
+            source = _module_file(imported, root) if keyed(imported) else None
+            if source is not None and source.resolve() not in found:
+                found[source.resolve()] = imported
+                pending.append((source, imported))
+    return sorted(found)
+
+
 def function_name(fn: Callable) -> str:
-    """The task function's qualified name, a digest of its module's source and of the library's:
-    editing the pipeline or the library invalidates the cached tasks."""
+    """The task function's qualified name, a digest of the source of its module and of every
+    pipeline module it imports (:func:`pipeline_sources`: a figure's helper modules, the
+    shared ones such as ``pipelines.groups``), and the library's digest: editing any code a
+    task computes with invalidates its cached tasks."""
     module = sys.modules.get(fn.__module__)
     spec = getattr(module, "__spec__", None)
     module_name = spec.name if spec is not None else fn.__module__
+    digest = hashlib.sha256()
     try:
-        source = Path(inspect.getsourcefile(fn) or "").read_bytes()
-    except (OSError, TypeError):
-        source = b""
-    source_digest = hashlib.sha256(source).hexdigest()[:16]
-    return f"{module_name}.{fn.__qualname__}:{source_digest}:{library_digest()}"
-
+        path = Path(inspect.getsourcefile(fn) or "").resolve()
+        top = module_name.partition(".")[0]
+        package = sys.modules.get(top)
+        root = (Path(next(iter(package.__path__))).resolve().parent
+                if hasattr(package, "__path__") else path.parent)
+        for source in pipeline_sources(path, module_name, root, top):
+            digest.update(source.relative_to(root).as_posix().encode())
+            digest.update(source.read_bytes())
+    except (OSError, TypeError, ValueError, SyntaxError):  # no source to read: the name alone
+        digest = hashlib.sha256()
+    return f"{module_name}.{fn.__qualname__}:{digest.hexdigest()[:16]}:{library_digest()}"
