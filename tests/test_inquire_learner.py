@@ -304,6 +304,57 @@ def test_the_comparison_table_and_claims_come_from_the_table(comparison_run):
     assert len(figures["linear_domain_inquire"].axes) == 3
 
 
+def test_a_comparison_run_splits_its_cpu_into_the_learners_and_the_worlds(comparison_run):
+    _, results = comparison_run
+    per_run = results.groupby(["method", "teacher", "reading", "candidates", "reward_index",
+                               "run"])[["cpu_s", "world_cpu_s", "learner_cpu_s"]]
+    assert (per_run.nunique() == 1).all().all()  # one value per run, on each of its rows
+    runs = per_run.first()
+    assert np.allclose(runs["learner_cpu_s"] + runs["world_cpu_s"], runs["cpu_s"], rtol=0,
+                       atol=1e-9)
+    assert (runs["world_cpu_s"] > 0).all() and (runs["learner_cpu_s"] > 0).all()
+    assert "learner CPU s/run" in comparison.markdown(results, queries=(1,))
+    cpu = linear_domain_inquire.claims({"results": results})[-1]
+    assert "learner CPU s per run" in cpu.evidence
+    whole = results.drop(columns=["world_cpu_s", "learner_cpu_s"])  # an older table: the run's
+    assert "CPU s (teacher included)" in linear_domain_inquire.claims(
+        {"results": whole})[-1].evidence
+
+
+def test_the_world_clock_counts_the_teachers_answers_and_its_blocks_only():
+    import time
+
+    from pipelines.linear_domain import WorldClock
+
+    def busy(seconds):
+        end = time.process_time() + seconds
+        while time.process_time() < end:
+            pass
+
+    class Slow:
+        def preference(self, trajectories):
+            busy(0.05)
+            return 1
+
+        def binary(self, trajectory):
+            busy(0.05)
+            return True
+
+        def correction(self, trajectory):
+            busy(0.05)
+            return trajectory
+
+    clock = WorldClock()
+    teacher = clock.teacher(Slow())
+    assert teacher.preference(None) == 1 and teacher.binary(None) is True
+    assert teacher.correction("x") == "x"
+    busy(0.1)  # outside the clock
+    assert 0.15 <= clock.seconds < 0.25
+    with clock:
+        busy(0.05)
+    assert 0.2 <= clock.seconds < 0.3
+
+
 def test_the_comparison_has_its_own_outputs_and_linear_domain_refuses_its_axes(tmp_path):
     from pipelines.framework import ConfigError, registry
 

@@ -33,6 +33,7 @@ def test_the_smoke_run_has_every_method_run_and_query(smoke):
         assert set(asked[asked["method"] == method]["kind"]) == {kind}
     per_run = results.groupby(["method", "reward_index", "run"])["cpu_s"]
     assert (per_run.nunique() == 1).all() and (per_run.first() > 0).all()
+    assert list(results.columns[-2:]) == ["cpu_s", "wall_s"]  # its own table: CPU not split
 
 
 def test_all_kinds_distance_falls_and_every_method_sees_the_same_start(smoke):
@@ -133,7 +134,7 @@ def test_more_runs_reuse_the_cached_runs_and_another_size_misses(tmp_path):
     second = entries()
     assert len(second) == 2 * len(first)
     assert {name: second[name] for name in first} == first  # read back, not written again
-    timing = ["cpu_s", "wall_s"]
+    timing = ["cpu_s", "wall_s", "world_cpu_s", "learner_cpu_s"]
     again = two[two["run"] == 0].drop(columns=timing).reset_index(drop=True)
     assert again.equals(one.drop(columns=timing).reset_index(drop=True))
     run("runs=2", "runs_per_other_reward=2", "queries=3")

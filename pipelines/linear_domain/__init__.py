@@ -48,6 +48,10 @@ Table ``results``: one row per (method, true reward, run, query), query 0 the pr
 for the prior), ``answered`` (False for a correction the teacher does not give), ``distance``,
 ``performance``, ``cpu_s`` and ``wall_s`` (the run's process CPU time and wall time, teacher
 included, on every row of the run); in ``linear_dynamical_system`` a first column ``domain``.
+Issue 30's comparison (a task with a ``teacher``, ``reading`` or ``candidates``) adds
+``world_cpu_s``, the part of ``cpu_s`` that is not the learner's (the query draws, the teacher's
+answers, the distance and performance of each estimate: :class:`WorldClock`), and
+``learner_cpu_s``, the rest (D-44).
 The claims (D-32) were fixed before the full-size run.
 """
 
@@ -444,6 +448,54 @@ def teacher_rng(task: dict, config: Config) -> np.random.Generator:
                                   TEACHERS.index(task.get("teacher", "optimal"))])
 
 
+class WorldClock:
+    """The process time a run spends outside its learner (D-44): the query draws, the teacher's
+    answers and the evaluation of each estimate, which both learners of the comparison share in
+    kind and neither computes (``seconds``). ``with clock:`` counts a block; ``clock.teacher(t)``
+    is ``t`` whose ``preference``, ``binary`` and ``correction`` are counted."""
+
+    def __init__(self):
+        self.seconds = 0.0
+        self._start = None
+
+    def __enter__(self):
+        self._start = time.process_time()
+        return self
+
+    def __exit__(self, *_):
+        self.seconds += time.process_time() - self._start
+        return False
+
+    def teacher(self, teacher) -> _TimedTeacher:
+        return _TimedTeacher(teacher, self)
+
+
+@dataclass(frozen=True, eq=False)
+class _TimedTeacher:
+    """A teacher whose answers are counted by ``clock`` (:meth:`WorldClock.teacher`)."""
+
+    inner: object
+    clock: WorldClock
+
+    def preference(self, trajectories):
+        with self.clock:
+            return self.inner.preference(trajectories)
+
+    def binary(self, trajectory):
+        with self.clock:
+            return self.inner.binary(trajectory)
+
+    def correction(self, trajectory):
+        with self.clock:
+            return self.inner.correction(trajectory)
+
+
+def _is_comparison(task: dict) -> bool:
+    """Issue 30's comparison task (a teacher, reading or candidates axis): its table splits the
+    CPU into the learner's and the world's."""
+    return bool(task.keys() & {"teacher", "reading", "candidates"})
+
+
 def learn(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFrame:
     """One run of one method: ``queries`` queries, the distance after each."""
     if task["method"] in INQUIRE_METHODS:
@@ -455,22 +507,26 @@ def learn(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFram
     belief = rrc.ParticleBelief(draws.initial, np.zeros(len(draws.initial)), rng)
     kinds = (SINGLE[method],) if method in SINGLE else KINDS
     rows = [_row(0, "none", True, belief.mean(), truth, draws.performance)]
+    clock = WorldClock()
     cpu, wall = time.process_time(), time.perf_counter()
     for query_number in range(1, config.queries + 1):
-        draw = next(draws.queries)
+        with clock:
+            draw = next(draws.queries)
         scorer = scorer_for(method, belief, rng, draw.plans, full)
         select = best_full_query if isinstance(scorer, FullSetGain) else rrc.best_query
         query = select(candidates(kinds, draw.sample, config, reading, full), belief,
                        scorer).query
-        feedback = answer(query, draw.sample, draw.teacher, config, full)
+        feedback = answer(query, draw.sample, clock.teacher(draw.teacher), config, full)
         if feedback is not None:
             # one stream for the run, as INQUIRE draws from one: the belief's moves and the
             # random kind's picks share the task's generator (D-32)
             belief = belief.update(feedback, rng=rng)
         kind = {"set_valued": "binary", PAIRWISE_KIND: "correction"}.get(query.kind, query.kind)
-        rows.append(_row(query_number, kind, feedback is not None, belief.mean(), truth,
-                         draws.performance))
-    return _timed(rows, cpu, wall)
+        estimate = belief.mean()
+        with clock:
+            rows.append(_row(query_number, kind, feedback is not None, estimate, truth,
+                             draws.performance))
+    return _timed(rows, cpu, wall, clock if _is_comparison(task) else None)
 
 
 def learn_inquire(task: dict, rng: np.random.Generator, context: Context) -> pd.DataFrame:
@@ -492,10 +548,12 @@ def learn_inquire(task: dict, rng: np.random.Generator, context: Context) -> pd.
     fresh_rng = np.random.RandomState(int(rng.integers(2**32)))
     rows = [_row(0, "none", True, learner.estimate(), truth, draws.performance)
             | {"ascent_capped": 0}]
+    clock = WorldClock()
     cpu, wall = time.process_time(), time.perf_counter()
     for query_number in range(1, config.queries + 1):
-        draw = next(draws.queries)
-        sample, teacher = draw.sample, draw.teacher
+        with clock:
+            draw = next(draws.queries)
+        sample, teacher = draw.sample, clock.teacher(draw.teacher)
         query = learner.query(sample)
         answered = True
         if query.modality == "comparison":
@@ -512,15 +570,21 @@ def learn_inquire(task: dict, rng: np.random.Generator, context: Context) -> pd.
             if answered:
                 learner.record_correction(corrected, shown, sample)
         learner.update(fresh_rng, starts=draw.restarts)
-        rows.append(_row(query_number, query.modality, answered, learner.estimate(), truth,
-                         draws.performance) | {"ascent_capped": learner.capped})
-    return _timed(rows, cpu, wall)
+        estimate = learner.estimate()
+        with clock:
+            rows.append(_row(query_number, query.modality, answered, estimate, truth,
+                             draws.performance) | {"ascent_capped": learner.capped})
+    return _timed(rows, cpu, wall, clock if _is_comparison(task) else None)
 
 
-def _timed(rows: list[dict], cpu: float, wall: float) -> pd.DataFrame:
+def _timed(rows: list[dict], cpu: float, wall: float,
+           world: WorldClock | None = None) -> pd.DataFrame:
     frame = pd.DataFrame(rows)
     frame["cpu_s"] = time.process_time() - cpu
     frame["wall_s"] = time.perf_counter() - wall
+    if world is not None:
+        frame["world_cpu_s"] = world.seconds
+        frame["learner_cpu_s"] = frame["cpu_s"] - world.seconds
     return frame
 
 

@@ -74,9 +74,16 @@ def cells(results: pd.DataFrame) -> pd.DataFrame:
 KEYS = ["teacher", "reading", "learner", "candidates"]
 
 
+def learner_cpu(results: pd.DataFrame) -> str:
+    """The column of a run's CPU that the comparison reports: ``learner_cpu_s`` (the learner's
+    alone, D-44) where the table has it, else ``cpu_s`` (the whole run's, teacher included)."""
+    return "learner_cpu_s" if "learner_cpu_s" in results else "cpu_s"
+
+
 def table(results: pd.DataFrame, queries=QUERIES) -> pd.DataFrame:
     """Mean and SE of the distance at ``queries`` for every cell, with the runs and the mean CPU
-    s per run: one row per cell, columns ``q<k>``, ``q<k>_se``, ``runs``, ``cpu_s``."""
+    s per run: one row per cell, columns ``q<k>``, ``q<k>_se``, ``runs``, ``cpu_s`` (the whole
+    run's), and ``learner_cpu_s`` (the learner's alone, D-44) where the results have it."""
     rows = []
     for key, part in cells(results).groupby(KEYS, sort=True):
         wide = part.pivot_table(index=PAIR, columns="query", values="distance")
@@ -86,16 +93,20 @@ def table(results: pd.DataFrame, queries=QUERIES) -> pd.DataFrame:
                 estimate = mean_and_stderr(wide[q].to_numpy())
                 row[f"q{q}"], row[f"q{q}_se"] = float(estimate.mean), float(estimate.stderr)
         row["runs"] = len(wide)
-        row["cpu_s"] = float(part.groupby(PAIR)["cpu_s"].first().mean())
+        for column in ("cpu_s", "learner_cpu_s")[:2 if "learner_cpu_s" in part else 1]:
+            row[column] = float(part.groupby(PAIR)[column].first().mean())
         rows.append(row)
     return pd.DataFrame(rows)
 
 
 def markdown(results: pd.DataFrame, queries=QUERIES) -> str:
-    """:func:`table` as a Markdown table (mean +/- SE)."""
+    """:func:`table` as a Markdown table (mean +/- SE); the CPU column is the learner's where
+    the results have it (:func:`learner_cpu`)."""
     frame = table(results, queries)
+    column = learner_cpu(results)
+    label = "learner CPU s/run" if column == "learner_cpu_s" else "CPU s/run"
     head = "| teacher | reading | learner | candidates | " + " | ".join(
-        f"q{q}" for q in queries) + " | runs | CPU s/run |"
+        f"q{q}" for q in queries) + f" | runs | {label} |"
     lines = [head, "|" + "---|" * (len(queries) + 6)]
     for row in frame.itertuples(index=False):
         row = row._asdict()
@@ -103,7 +114,7 @@ def markdown(results: pd.DataFrame, queries=QUERIES) -> str:
                             if f"q{q}" in row and not pd.isna(row[f"q{q}"]) else ""
                             for q in queries)
         lines.append(f"| {row['teacher']} | {row['reading']} | {row['learner']} | "
-                     f"{row['candidates']} | {values} | {row['runs']} | {row['cpu_s']:.1f} |")
+                     f"{row['candidates']} | {values} | {row['runs']} | {row[column]:.1f} |")
     return "\n".join(lines)
 
 
@@ -174,9 +185,11 @@ def claim_at_or_below(results: pd.DataFrame, reading: str | None) -> tuple[bool,
 
 def claim_cpu(results: pd.DataFrame) -> tuple[bool, str]:
     """rrc's CPU per run at most 1/10 of INQUIRE's on the same full candidates; the subset's
-    ratio beside it."""
+    ratio beside it. The learner's CPU alone where the results have it (:func:`learner_cpu`:
+    the query draws, the teacher's answers and the evaluations left out, D-44)."""
     rows = cells(results)
-    runs = rows.groupby([*KEYS, *PAIR])["cpu_s"].first().reset_index()
+    column = learner_cpu(results)
+    runs = rows.groupby([*KEYS, *PAIR])[column].first().reset_index(name="cpu_s")
     inquire = runs[runs["learner"] == "INQUIRE"]
     texts, passed = [], None
     for candidates in ("full", "subset"):
@@ -191,7 +204,8 @@ def claim_cpu(results: pd.DataFrame) -> tuple[bool, str]:
         ratio = common["cpu_s"].mean() / common["cpu_s_i"].mean()
         if candidates == "full":
             passed = bool(ratio <= 0.1)
-        texts.append(f"rrc all kinds on the {candidates} set {common['cpu_s'].mean():.1f} CPU s "
+        what = "learner CPU s" if column == "learner_cpu_s" else "CPU s (teacher included)"
+        texts.append(f"rrc all kinds on the {candidates} set {common['cpu_s'].mean():.1f} {what} "
                      f"per run against INQUIRE no-demos (full set) "
                      f"{common['cpu_s_i'].mean():.1f}: ratio {ratio:.3f} over {len(common)} "
                      "runs")
