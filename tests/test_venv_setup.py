@@ -54,27 +54,22 @@ def stamp(folder: Path) -> str:
 
 
 @pytest.mark.slow
-def test_a_fresh_clone_without_python_builds_the_venv_with_python3(tmp_path):
-    """The README's `make test` on a fresh clone: no PYTHON and no stamp yet, so python3."""
-    folder = project(tmp_path)
-    fresh = setup(folder, "")
-    assert fresh.returncode == 0, fresh.stderr
-    assert stamp(folder).splitlines()[-1] == "status ok"
-    version = subprocess.run(["python3", "-c", "import platform; print(platform.python_version())"],
-                             capture_output=True, text=True, check=True).stdout.strip()
-    assert stamp(folder).splitlines()[0].startswith(f"python {version} ")
-
-
-@pytest.mark.slow
 def test_the_venv_is_built_left_alone_rebuilt_when_stale_and_repaired_after_a_failure(tmp_path):
+    """The README's `make test` on a fresh clone first: no PYTHON and no stamp yet, so the
+    python3 on PATH builds it; then the same interpreter, named or not, as the Makefile runs it."""
     folder = project(tmp_path)
-    first = setup(folder)
+    python3 = shutil.which("python3")
+    assert python3 is not None
+    first = setup(folder, "")
     assert first.returncode == 0, first.stderr
     assert stamp(folder).splitlines()[-1] == "status ok"
-    assert "requirements.lock" in stamp(folder) and "python 3." in stamp(folder)
+    version = subprocess.run([python3, "-c", "import platform; print(platform.python_version())"],
+                             capture_output=True, text=True, check=True).stdout.strip()
+    assert stamp(folder).splitlines()[0].startswith(f"python {version} ")
+    assert "requirements.lock" in stamp(folder)
     marker = folder / ".venv" / "marker"
     marker.write_text("kept")
-    again = setup(folder)
+    again = setup(folder, python3)
     assert again.returncode == 0 and again.stderr == ""
     assert marker.exists()  # up to date: nothing was rebuilt
     unnamed = setup(folder, "")  # `make test` without PYTHON: the interpreter that built it
@@ -82,19 +77,19 @@ def test_the_venv_is_built_left_alone_rebuilt_when_stale_and_repaired_after_a_fa
     assert marker.exists()
 
     (folder / "requirements.lock").write_text("# a new lock\n")
-    rebuilt = setup(folder)
+    rebuilt = setup(folder, python3)
     assert rebuilt.returncode == 0, rebuilt.stderr
     assert "rebuilding" in rebuilt.stderr and "requirements.lock" in rebuilt.stderr
     assert not marker.exists()  # rebuilt from scratch
 
     # a build that fails (a package no index has) stays on record as unfinished ...
     (folder / "requirements.lock").write_text("no-such-package-of-rrc==0.0.0\n")
-    failed = setup(folder)
+    failed = setup(folder, python3)
     assert failed.returncode != 0
     assert stamp(folder).splitlines()[-1] == "status building"
     # ... and the next run rebuilds it, even with the lock it had before
     (folder / "requirements.lock").write_text("# a new lock\n")
-    repaired = setup(folder)
+    repaired = setup(folder, python3)
     assert repaired.returncode == 0, repaired.stderr
     assert "rebuilding" in repaired.stderr
     assert stamp(folder).splitlines()[-1] == "status ok"
