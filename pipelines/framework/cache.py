@@ -353,13 +353,13 @@ def pipeline_sources(path: Path, module: str, root: Path, top: str = "pipelines"
         return (name == top or name.startswith(top + ".")) and not any(
             name == skip or name.startswith(skip + ".") for skip in unkeyed)
 
-    found, pending = {path.resolve(): module}, [(path, module)]
+    found, pending = {path.resolve()}, [(path, module)]
     while pending:
         current, name = pending.pop()
-        for imported in sorted(_imported_names(current, name)):
+        for imported in _imported_names(current, name):
             source = _module_file(imported, root) if keyed(imported) else None
             if source is not None and source.resolve() not in found:
-                found[source.resolve()] = imported
+                found.add(source.resolve())
                 pending.append((source, imported))
     return sorted(found)
 

@@ -93,7 +93,7 @@ def table(results: pd.DataFrame, queries=QUERIES) -> pd.DataFrame:
                 estimate = mean_and_stderr(wide[q].to_numpy())
                 row[f"q{q}"], row[f"q{q}_se"] = float(estimate.mean), float(estimate.stderr)
         row["runs"] = len(wide)
-        for column in ("cpu_s", "learner_cpu_s")[:2 if "learner_cpu_s" in part else 1]:
+        for column in dict.fromkeys(("cpu_s", learner_cpu(part))):  # in order, once
             row[column] = float(part.groupby(PAIR)[column].first().mean())
         rows.append(row)
     return pd.DataFrame(rows)
