@@ -1,9 +1,10 @@
 """rrc on numpy and scipy alone: every module of the library imports in a venv without extras.
 
-A fresh virtual environment gets requirements.lock's numpy and scipy (and their own needs) and
-an editable install of the project without its extras (`pip install --no-deps -e .`): every
-module under rrc/ then imports, and none of pandas, matplotlib, Hydra, pydantic, joblib or tqdm
-is installed there, nor loaded by ``import rrc``.
+A fresh virtual environment, without pip, sees only requirements.lock's numpy and scipy (this
+environment's copies, linked into a folder of their own) and the project's root: every module
+under rrc/ then imports, and none of pandas, matplotlib, Hydra, pydantic, joblib or tqdm is
+importable there, nor loaded by ``import rrc``. (That `pip install -e .` builds the project is
+the set-up's test, tests/test_venv_setup.py, and every `make` target's.)
 """
 
 from __future__ import annotations
@@ -12,8 +13,6 @@ import re
 import subprocess
 import venv
 from pathlib import Path
-
-import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 EXTRAS = ("pandas", "matplotlib", "hydra", "omegaconf", "pydantic", "joblib", "tqdm")
@@ -35,16 +34,31 @@ def test_the_library_declares_numpy_and_scipy_alone():
     assert {"pipelines", "study", "docs", "dev", "slurm"} <= set(project["optional-dependencies"])
 
 
-@pytest.mark.slow
+def _alone(folder: Path) -> Path:
+    """``folder`` holding links to this environment's numpy and scipy (packages, bundled
+    libraries, metadata) and nothing else; each at its locked version."""
+    import numpy
+
+    site = Path(numpy.__file__).resolve().parents[1]
+    folder.mkdir()
+    for name in ("numpy", "scipy"):
+        [metadata] = site.glob(f"{name}-*.dist-info")
+        assert f"{name}=={metadata.name[len(name) + 1:-len('.dist-info')]}" == locked(name)
+        for path in (site / name, site / f"{name}.libs", metadata):
+            if path.exists():
+                (folder / path.name).symlink_to(path)
+    return folder
+
+
 def test_every_rrc_module_imports_in_a_venv_with_only_numpy_and_scipy(tmp_path):
     folder = tmp_path / "venv"
-    venv.create(folder, with_pip=True)
+    venv.create(folder, with_pip=False)
     python = str(folder / "bin" / "python")
-    pip = [python, "-m", "pip", "install", "--quiet", "--disable-pip-version-check"]
-    subprocess.run([*pip, locked("numpy"), locked("scipy")], check=True, timeout=600)
-    # the project without its extras
-    subprocess.run([*pip, "--no-deps", "-e", str(ROOT)], check=True,
-                   timeout=600, cwd=tmp_path)
+    purelib = subprocess.run([python, "-c", "import sysconfig; print(sysconfig.get_paths()"
+                              "['purelib'])"], capture_output=True, text=True, check=True,
+                             timeout=60).stdout.strip()
+    # numpy, scipy and the project (not installed: its root on the path, without its extras)
+    (Path(purelib) / "alone.pth").write_text(f"{_alone(tmp_path / 'site')}\n{ROOT}\n")
     probe = f"""
 import importlib, pkgutil, sys
 import rrc

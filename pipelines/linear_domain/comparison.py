@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipelines.framework import Claim, ConfigError, lazy, margins_of, verdict
+from pipelines.framework import Claim, ConfigError, Margin, lazy, margins_of, verdict
 from pipelines.linear_domain import Config, comparison_config
 from rrc.stats import NOISE_STDERRS, mean_and_stderr, paired_difference
 
@@ -144,7 +144,8 @@ def best_reading(rows: pd.DataFrame, teacher: str, learner: str, last: int) -> s
     return str(part.groupby("reading")["distance"].mean().idxmin())
 
 
-def claim_at_or_below(results: pd.DataFrame, reading: str | None) -> tuple[bool, str]:
+def claim_at_or_below(results: pd.DataFrame, reading: str | None
+                      ) -> tuple[bool, str, list[Margin]]:
     """rrc at or below INQUIRE at every query of :data:`QUERIES` under every teacher, each with
     its best reading (``reading`` None) or both with ``reading``."""
     rows = cells(results)
