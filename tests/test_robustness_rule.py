@@ -162,8 +162,9 @@ def test_make_robustness_reruns_the_near_claims_figures_at_seeds_0_to_9():
                       r"\s+(.*)\n", target)
     # the figures whose claims sat within one SE of their thresholds at a variant (fig5 draws
     # nothing at random: its seed is unused, so seeds 0-9 would repeat one run)
-    assert {figure for figure, _, _ in wide} >= {"fig4_kinds", "linear_domain", "fig6",
-                                                 "fig6_adaptive", "fig6_scenes"}
+    assert {figure for figure, _, _ in wide} >= {
+        "fig4_kinds", "linear_domain", "fig6", "fig6_adaptive", "fig6_scenes",
+        "linear_domain_inquire", "linear_domain_inquire_lds"}
     for figure, sweep, overrides in wide:
         assert sweep == figure and "seed=0,1,2,3,4,5,6,7,8,9" in overrides.split()
     assert "-m pipelines.flightpref $(SWEEP_INTO)=$(ROBUSTNESS)/flightpref-" in target
