@@ -55,6 +55,26 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 os.environ.setdefault("MPLBACKEND", "Agg")
 matplotlib.use("Agg")
 
+
+def _import_anyio_now() -> None:
+    """Import every lazy name of anyio here, in each test process's main thread.
+
+    pytest rewrites the modules of its plugins' packages as they are imported, through
+    ``ast.parse``, and anyio (a plugin) imports its parts lazily: a study server's first file
+    response imported ``anyio._core._fileio`` in the server's thread. Debian's Python 3.11.2
+    shares ``ast.parse``'s recursion counter between threads (CPython gh-106905, fixed in later
+    3.11 releases), so that import failed at random with "SystemError: AST constructor
+    recursion depth mismatch" and the request with it."""
+    try:
+        import anyio
+    except ImportError:  # the study's extra is not installed
+        return
+    for name in dir(anyio):
+        getattr(anyio, name)
+
+
+_import_anyio_now()
+
 REPO_ROOT = Path(__file__).resolve().parent.parent
 CONF_DIR = REPO_ROOT / "conf"
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import concurrent.futures
 import io
 import json
+import sys
 import time
 import urllib.error
 import urllib.request
@@ -265,3 +266,11 @@ def test_twenty_participants_at_once_lose_and_duplicate_no_answer(tmp_path):
         assert overview["counts"]["done"] == PARTICIPANTS
     finally:
         server.stop()
+
+
+def test_anyio_is_imported_before_a_server_thread_could_import_it():
+    # conftest's _import_anyio_now: no lazy import of a rewritten plugin package in a thread
+    import anyio
+
+    assert {"anyio._core._fileio", "anyio.to_thread", "anyio.streams.memory"} <= set(sys.modules)
+    assert "open_file" in vars(anyio)  # resolved, not left to anyio's lazy __getattr__
