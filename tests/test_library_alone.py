@@ -9,6 +9,7 @@ the set-up's test, tests/test_venv_setup.py, and every `make` target's.)
 
 from __future__ import annotations
 
+import importlib.metadata
 import re
 import subprocess
 import venv
@@ -42,8 +43,8 @@ def _alone(folder: Path) -> Path:
     site = Path(numpy.__file__).resolve().parents[1]
     folder.mkdir()
     for name in ("numpy", "scipy"):
+        assert f"{name}=={importlib.metadata.version(name)}" == locked(name)
         [metadata] = site.glob(f"{name}-*.dist-info")
-        assert f"{name}=={metadata.name[len(name) + 1:-len('.dist-info')]}" == locked(name)
         for path in (site / name, site / f"{name}.libs", metadata):
             if path.exists():
                 (folder / path.name).symlink_to(path)

@@ -272,5 +272,6 @@ def test_anyio_is_imported_before_a_server_thread_could_import_it():
     # conftest's _import_anyio_now: no lazy import of a rewritten plugin package in a thread
     import anyio
 
-    assert {"anyio._core._fileio", "anyio.to_thread", "anyio.streams.memory"} <= set(sys.modules)
-    assert "open_file" in vars(anyio)  # resolved, not left to anyio's lazy __getattr__
+    unresolved = [name for name in dir(anyio) if name not in vars(anyio)]
+    assert not unresolved  # each resolved, none left to anyio's lazy __getattr__
+    assert "anyio._core._fileio" in sys.modules  # the file responses' module
