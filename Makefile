@@ -169,7 +169,7 @@ ROBUSTNESS := outputs/multiruns/robustness
 SWEEP_INTO = -m hydra/launcher=joblib hydra.launcher.n_jobs=$(N_JOBS) n_jobs=1 progress=false \
   hydra.sweep.dir
 .PHONY: robustness
-robustness: venv  ## every claim at seeds 1-3 and other settings, near ones at seeds 0-9: pass rates (hours: the comparisons' seeds 0-9 alone are about 11 CPU h)
+robustness: venv  ## every claim at seeds 1-3 and other settings, near ones at seeds 0-9: pass rates (hours: the comparisons' seeds 0-9 alone are about 6 CPU h)
 	rm -rf $(ROBUSTNESS)
 	$(PY) -m pipelines.fig2 $(SWEEP_INTO)=$(ROBUSTNESS)/fig2-pool \
 	  optimizer.pool_thetas=4,6,8,10,12,14,20
@@ -211,8 +211,9 @@ robustness: venv  ## every claim at seeds 1-3 and other settings, near ones at s
 	  seed=1,2,3 runs=5 runs_per_other_reward=1
 	$(PY) -m pipelines.linear_domain $(SWEEP_INTO)=$(ROBUSTNESS)/linear_domain-seeds10 \
 	  seed=0,1,2,3,4,5,6,7,8,9 runs=5 runs_per_other_reward=1
-	@# the comparisons are most of the time: about 2,100 CPU s a seed in each domain (18 min on
-	@# 2 workers); their seeds 1 and 2 are computed once (the -seeds10 sweeps read their tasks back)
+	@# the comparisons are most of the time: about 1,000 CPU s a seed in linear_combo and 860-1,960
+	@# in linear_dynamical_system (9 and 7-18 min on 2 workers); their seeds 1 and 2 are computed
+	@# once (the -seeds10 sweeps read their tasks back)
 	$(PY) -m pipelines.linear_domain_inquire $(SWEEP_INTO)=$(ROBUSTNESS)/linear_domain_inquire-seed \
 	  seed=1,2
 	$(PY) -m pipelines.linear_domain_inquire_lds $(SWEEP_INTO)=$(ROBUSTNESS)/linear_domain_inquire_lds-seed \
