@@ -10,11 +10,11 @@ import struct
 import subprocess
 
 import pytest
-from conftest import REPO_ROOT, run_python_module, smoke_config
+from conftest import REPO_ROOT, compose_config, run_python_module, smoke_config
 
 from pipelines import linear_domain_inquire, linear_domain_inquire_lds
 from pipelines.framework import ConfigError, read_csv, registry
-from pipelines.linear_domain import comparison
+from pipelines.linear_domain import comparison, tasks_of
 
 LDS = linear_domain_inquire_lds.FIGURE
 COMBO = linear_domain_inquire.FIGURE
@@ -125,3 +125,22 @@ def test_make_linear_domain_inquire_draws_both_domains_in_that_order():
     assert dry_run("linear_domain_inquire", "linear_domain_inquire_lds") == [line]  # once each
     [alone] = dry_run("linear_domain_inquire_lds")
     assert alone.endswith(f"--figure {LDS}") and COMBO + " " not in alone
+
+
+@pytest.mark.parametrize("entry", [linear_domain_inquire, linear_domain_inquire_lds])
+def test_the_full_preset_is_the_comparison_with_ten_runs_on_every_reward(entry, tmp_path):
+    """``experiment=linear_domain_inquire_full`` (the README's tables) differs from the
+    comparison's config in ``runs`` and ``runs_per_other_reward`` alone, in both domains, so
+    its tasks hold the default run's tasks as their run 0 (D-41's keys leave the runs out)."""
+    name = entry.__name__.rsplit(".", 1)[-1]
+    common = [f"paths.outputs={tmp_path}", "n_jobs=1", "progress=false"]
+    default = entry.validate(compose_config(name, common))
+    full = entry.validate(compose_config(name, ["experiment=linear_domain_inquire_full",
+                                                *common]))
+    before, after = default.model_dump(), full.model_dump()
+    changed = {key for key in before if before[key] != after[key]}
+    assert changed == {"runs", "runs_per_other_reward"}
+    assert (full.runs, full.runs_per_other_reward, full.true_rewards) == (10, 10, 10)
+    tasks = tasks_of(full)
+    assert len(tasks) == 10 * len(tasks_of(default))
+    assert [task for task in tasks if task["run"] == 0] == tasks_of(default)
