@@ -141,6 +141,13 @@ def test_the_full_preset_is_the_comparison_with_ten_runs_on_every_reward(entry, 
     changed = {key for key in before if before[key] != after[key]}
     assert changed == {"runs", "runs_per_other_reward"}
     assert (full.runs, full.runs_per_other_reward, full.true_rewards) == (10, 10, 10)
-    tasks = tasks_of(full)
-    assert len(tasks) == 10 * len(tasks_of(default))
-    assert [task for task in tasks if task["run"] == 0] == tasks_of(default)
+    def pairs(config):  # (reward, run) pairs: the runs on the first reward, then the others'
+        return config.runs + (config.true_rewards - 1) * config.runs_per_other_reward
+
+    def in_default(task):
+        return task["run"] < (default.runs if task["reward_index"] == 0
+                              else default.runs_per_other_reward)
+
+    tasks, ours = tasks_of(full), tasks_of(default)
+    assert len(tasks) * pairs(default) == len(ours) * pairs(full)  # the same cells per pair
+    assert [task for task in tasks if in_default(task)] == ours
